@@ -1,0 +1,98 @@
+"""Math namespaces the law is written over: the same code builds SymPy, CasADi or NumPy values.
+
+A backend offers the elementary functions the law uses and, for the two
+symbolic backends, ``time_derivative``: the exact total derivative of an
+expression along given signal rates. That is the only way a derivative enters
+the law; nothing is differentiated by hand or by finite differences.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Protocol
+
+import casadi as ca
+import numpy as np
+import sympy as sp
+
+__all__ = ["Backend", "SYMPY", "CASADI", "NUMPY", "UnavailableRate"]
+
+
+class UnavailableRate(ValueError):
+    """An expression depends on a signal whose rate the controller cannot know."""
+
+
+class Backend(Protocol):
+    name: str
+
+    def sin(self, x: Any) -> Any: ...
+    def cos(self, x: Any) -> Any: ...
+    def tanh(self, x: Any) -> Any: ...
+    def atan2(self, y: Any, x: Any) -> Any: ...
+    def sqrt(self, x: Any) -> Any: ...
+    def abs(self, x: Any) -> Any: ...
+    def sign(self, x: Any) -> Any: ...
+    def fmin(self, a: Any, b: Any) -> Any: ...
+    def fmax(self, a: Any, b: Any) -> Any: ...
+
+    def time_derivative(self, expr: Any, rates: Mapping[Any, Any]) -> Any:
+        """d(expr)/dt = sum_s d(expr)/ds * rate(s) over the signals s in ``rates``.
+
+        A rate of ``None`` marks a signal whose derivative is not available to
+        the controller (an acceleration, an input rate, a third reference
+        derivative); depending on one raises :class:`UnavailableRate`.
+        Signals absent from ``rates`` are constants.
+        """
+        ...
+
+
+class _Sympy:
+    name = "sympy"
+    sin, cos, tanh, atan2, sqrt = staticmethod(sp.sin), staticmethod(sp.cos), staticmethod(sp.tanh), staticmethod(sp.atan2), staticmethod(sp.sqrt)
+    abs, sign = staticmethod(sp.Abs), staticmethod(sp.sign)
+    fmin, fmax = staticmethod(sp.Min), staticmethod(sp.Max)
+
+    def time_derivative(self, expr: Any, rates: Mapping[Any, Any]) -> Any:
+        expr = sp.sympify(expr)
+        total = sp.Integer(0)
+        for sig, rate in rates.items():
+            if not expr.has(sig):
+                continue
+            if rate is None:
+                raise UnavailableRate(f"expression depends on {sig}, whose rate is not available")
+            total += sp.diff(expr, sig) * rate
+        return total
+
+
+class _Casadi:
+    name = "casadi"
+    sin, cos, tanh, atan2, sqrt = staticmethod(ca.sin), staticmethod(ca.cos), staticmethod(ca.tanh), staticmethod(ca.atan2), staticmethod(ca.sqrt)
+    abs, sign = staticmethod(ca.fabs), staticmethod(ca.sign)
+    fmin, fmax = staticmethod(ca.fmin), staticmethod(ca.fmax)
+
+    def time_derivative(self, expr: Any, rates: Mapping[Any, Any]) -> Any:
+        used_sigs, used_rates = [], []
+        for sig, rate in rates.items():
+            if not ca.depends_on(expr, sig):
+                continue
+            if rate is None:
+                raise UnavailableRate(f"expression depends on {sig}, whose rate is not available")
+            used_sigs.append(sig)
+            used_rates.append(rate)
+        if not used_sigs:
+            return ca.SX(0)
+        return ca.jtimes(expr, ca.vertcat(*used_sigs), ca.vertcat(*used_rates))
+
+
+class _Numpy:
+    name = "numpy"
+    sin, cos, tanh, atan2, sqrt = staticmethod(np.sin), staticmethod(np.cos), staticmethod(np.tanh), staticmethod(np.arctan2), staticmethod(np.sqrt)
+    abs, sign = staticmethod(np.abs), staticmethod(np.sign)
+    fmin, fmax = staticmethod(np.fmin), staticmethod(np.fmax)
+
+    def time_derivative(self, expr: Any, rates: Mapping[Any, Any]) -> Any:
+        raise TypeError("the numpy backend evaluates numbers; derivatives need the sympy or casadi backend")
+
+
+SYMPY: Backend = _Sympy()
+CASADI: Backend = _Casadi()
+NUMPY: Backend = _Numpy()

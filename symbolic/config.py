@@ -1,0 +1,226 @@
+"""Vehicle parameters, controller gains and options: the one typed, validated configuration.
+
+Every number the model, the law, the generated C and the simulation use comes
+from a :class:`Config`. Defaults are the values of section 4 of Xu, Wang & Qiao
+(2015); each field carries its unit, its source and its allowed range, and a
+bad value is rejected with an error naming all three. ``load_config`` reads the
+same structure from a TOML file with the sections ``[vehicle]``, ``[gains]`` and
+``[options]``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+__all__ = [
+    "ConfigError",
+    "VehicleParams",
+    "Gains",
+    "Options",
+    "Config",
+    "load_config",
+    "VARIANTS",
+    "SWITCHING",
+]
+
+PAPER = "Xu, Wang & Qiao (2015), sec. 4"
+PETTERSEN = "Xu, Wang & Qiao (2015), sec. 4, after Pettersen"
+
+VARIANTS = ("paper", "corrected")
+SWITCHING = ("sign", "sat", "tanh")
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, unknown, of the wrong type or out of range."""
+
+
+# Allowed ranges, by name: (predicate, human-readable statement).
+_RANGES = {
+    "positive": (lambda x: x > 0, "> 0"),
+    "nonpositive": (lambda x: x <= 0, "<= 0 (hydrodynamic derivatives are negative by convention)"),
+    "nonnegative": (lambda x: x >= 0, ">= 0"),
+}
+
+
+def _num(default: float, unit: str, source: str, allowed: str, doc: str) -> Any:
+    return field(default=default, metadata={"unit": unit, "source": source, "range": allowed, "doc": doc})
+
+
+def _choice(default: str, choices: tuple[str, ...], doc: str) -> Any:
+    return field(default=default, metadata={"choices": choices, "doc": doc, "source": "uuv-dsmc option"})
+
+
+class _Validated:
+    """Checks every field on construction; a frozen dataclass mixin."""
+
+    _section: str = ""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            value = getattr(self, f.name)
+            where = f"{self._section}.{f.name}"
+            if "choices" in f.metadata:
+                if not isinstance(value, str) or value not in f.metadata["choices"]:
+                    raise ConfigError(
+                        f"{where} = {value!r}: must be one of {', '.join(map(repr, f.metadata['choices']))}"
+                    )
+                continue
+            unit = f.metadata["unit"]
+            pred, statement = _RANGES[f.metadata["range"]]
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ConfigError(
+                    f"{where} = {value!r}: must be a real number {statement} [{unit}], got {type(value).__name__}"
+                )
+            if not math.isfinite(value):
+                raise ConfigError(f"{where} = {value!r}: must be a finite number {statement} [{unit}]")
+            if not pred(value):
+                raise ConfigError(f"{where} = {value!r}: must be {statement} [{unit}]")
+            # Store floats only, so that equal configurations print and hash alike.
+            object.__setattr__(self, f.name, float(value))
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any]) -> Any:
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"[{cls._section}] must be a table, got {type(data).__name__}")
+        names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise ConfigError(
+                f"[{cls._section}] has unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(names))}"
+            )
+        return cls(**data)
+
+    def describe(self) -> list[tuple[str, Any, str, str]]:
+        """(name, value, unit, source) per field, for reports and generated headers."""
+        return [
+            (f.name, getattr(self, f.name), f.metadata.get("unit", ""), f.metadata["source"])
+            for f in dataclasses.fields(self)  # type: ignore[arg-type]
+        ]
+
+
+@dataclass(frozen=True)
+class VehicleParams(_Validated):
+    """Rigid-body and hydrodynamic parameters of model (1), horizontal plane."""
+
+    _section = "vehicle"
+    m: float = _num(185.0, "kg", PETTERSEN, "positive", "vehicle mass")
+    Iz: float = _num(50.0, "kg m^2", PETTERSEN, "positive", "yaw moment of inertia")
+    X_udot: float = _num(-30.0, "kg", PETTERSEN, "nonpositive", "surge added mass derivative")
+    Y_vdot: float = _num(-80.0, "kg", PETTERSEN, "nonpositive", "sway added mass derivative")
+    N_rdot: float = _num(-30.0, "kg m^2", PETTERSEN, "nonpositive", "yaw added inertia derivative")
+    X_u: float = _num(-70.0, "kg/s", PETTERSEN, "nonpositive", "linear surge damping")
+    X_uu: float = _num(-100.0, "kg/m", PETTERSEN, "nonpositive", "quadratic surge damping X_u|u|")
+    Y_v: float = _num(-100.0, "kg/s", PETTERSEN, "nonpositive", "linear sway damping")
+    Y_vv: float = _num(-200.0, "kg/m", PETTERSEN, "nonpositive", "quadratic sway damping Y_v|v|")
+    N_r: float = _num(-50.0, "kg m^2/s", PETTERSEN, "nonpositive", "linear yaw damping")
+    N_rr: float = _num(-100.0, "kg m^2", PETTERSEN, "nonpositive", "quadratic yaw damping N_r|r|")
+
+    @property
+    def m11(self) -> float:
+        """m11 = m - X_udot [kg]."""
+        return self.m - self.X_udot
+
+    @property
+    def m22(self) -> float:
+        """m22 = m - Y_vdot [kg]."""
+        return self.m - self.Y_vdot
+
+    @property
+    def m33(self) -> float:
+        """m33 = Iz - N_rdot [kg m^2]."""
+        return self.Iz - self.N_rdot
+
+    def scaled(self, factor: float) -> "VehicleParams":
+        """Every mass and damping coefficient times ``factor`` (the paper's plant uses 1.1)."""
+        return VehicleParams(**{f.name: getattr(self, f.name) * factor for f in dataclasses.fields(self)})
+
+
+@dataclass(frozen=True)
+class Gains(_Validated):
+    """Controller gains of laws (8), (9), (15), (21), (26), (35), (41)."""
+
+    _section = "gains"
+    k1: float = _num(1.7, "1/s", PAPER, "positive", "surge virtual-control gain, eq. (8)")
+    k2: float = _num(1.0, "1/s", PAPER, "positive", "sway virtual-control gain, eq. (9)")
+    k3: float = _num(0.1, "1/s", PAPER, "positive", "virtual-velocity error gain, eq. (26)")
+    c1: float = _num(0.8, "1/s", PAPER, "positive", "surge sliding surface slope, eq. (15)")
+    c2: float = _num(1.3, "1/s", PAPER, "positive", "yaw sliding surface slope, eq. (35)")
+    ks1: float = _num(0.5, "N/s", PAPER, "positive", "surge switching gain, eq. (21)")
+    ks2: float = _num(0.5, "N m/s", PAPER, "positive", "yaw switching gain, eq. (41)")
+    ws1: float = _num(1.0, "kg/s^2", PAPER, "positive", "surge proportional reaching gain, eq. (21)")
+    ws2: float = _num(1.0, "kg m^2/s^2", PAPER, "positive", "yaw proportional reaching gain, eq. (41)")
+
+
+@dataclass(frozen=True)
+class Options(_Validated):
+    """Choices the paper leaves open (spec section 5)."""
+
+    _section = "options"
+    variant: str = _choice(
+        "paper",
+        VARIANTS,
+        "F2 adaptive law: 'paper' F2_hat_dot = alpha_ve (31); "
+        "'corrected' adds vp cos(psi_e) S2, cancelling the certainty-equivalence residual of Q2_dot",
+    )
+    switching: str = _choice(
+        "sign", SWITCHING, "switching function in (21), (41): sgn(S), sat(S/phi) or tanh(S/phi)"
+    )
+    boundary_layer: float = _num(
+        0.1, "same as S", "uuv-dsmc option", "positive", "phi of sat/tanh switching; unused with 'sign'"
+    )
+
+
+@dataclass(frozen=True)
+class Config:
+    """Vehicle model the controller assumes, its gains and its options."""
+
+    vehicle: VehicleParams = field(default_factory=VehicleParams)
+    gains: Gains = field(default_factory=Gains)
+    options: Options = field(default_factory=Options)
+
+    def __post_init__(self) -> None:
+        for name, cls in (("vehicle", VehicleParams), ("gains", Gains), ("options", Options)):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(f"{name} must be a {cls.__name__}, got {type(getattr(self, name)).__name__}")
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any]) -> "Config":
+        sections = {"vehicle": VehicleParams, "gains": Gains, "options": Options}
+        unknown = sorted(set(data) - set(sections))
+        if unknown:
+            raise ConfigError(
+                f"unknown section(s) {', '.join(unknown)}; allowed: {', '.join(sorted(sections))}"
+            )
+        return cls(**{k: sec.from_mapping(data.get(k, {})) for k, sec in sections.items()})
+
+    def with_options(self, **changes: Any) -> "Config":
+        """A copy with some options replaced (validated again)."""
+        return dataclasses.replace(self, options=dataclasses.replace(self.options, **changes))
+
+
+def load_config(path: str | Path | None = None) -> Config:
+    """Config from a TOML file; the paper's defaults where ``path`` is None or a key is absent."""
+    if path is None:
+        return Config()
+    p = Path(path)
+    try:
+        with p.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"configuration file {p} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"configuration file {p} is not valid TOML: {exc}") from None
+    try:
+        return Config.from_mapping(data)
+    except ConfigError as exc:
+        raise ConfigError(f"{p}: {exc}") from None

@@ -1,0 +1,224 @@
+"""The backstepping + adaptive dynamical sliding mode law, eqs. (7)-(43), written once.
+
+Each quantity is a small function over a backend ``m`` (SymPy for the proof,
+CasADi for the generated C, NumPy where no derivative is needed), named after
+the paper's symbol. :func:`law_quantities` composes them for one set of
+signals; every derivative in it (xe_dot, ye_dot, vp_dot, psi_d_dot, Q1,
+Q2_dot) is the exact total derivative along the rates of
+:func:`symbolic.signals.measured_rates`.
+
+The single place where the law departs from exact differentiation is
+:func:`certainty_equivalent_rates`: Q2_dot needs the sway acceleration, which
+contains the unknown lumped term F2, and the controller uses its estimate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any
+
+from . import reference
+from .backend import Backend
+from .config import Config, Gains, Options
+from .signals import Signals, measured_rates
+
+__all__ = [
+    "alpha_v", "E", "ud", "alpha_vd", "S1", "F1_hat_dot", "T1", "rd", "F2_hat_dot",
+    "Q2", "S2", "F3_hat_dot", "T2", "switch", "certainty_equivalent_rates",
+    "LawQuantities", "law_quantities",
+]  # fmt: skip
+
+
+def switch(m: Backend, opts: Options, S: Any) -> Any:
+    """The switching term of (21), (41): sgn(S), or sat(S/phi) / tanh(S/phi) as boundary layer."""
+    if opts.switching == "sign":
+        return m.sign(S)
+    if opts.switching == "sat":
+        return m.fmin(1, m.fmax(-1, S / opts.boundary_layer))
+    return m.tanh(S / opts.boundary_layer)
+
+
+def alpha_v(vp: Any, sin_e: Any) -> Any:
+    """Virtual velocity alpha_v = vp sin(psi_e), eq. (7)."""
+    return vp * sin_e
+
+
+def E(m: Backend, xe: Any, ye: Any) -> Any:
+    """E = sqrt(1 + xe^2 + ye^2), below eq. (9): keeps the virtual controls bounded."""
+    return m.sqrt(1 + xe**2 + ye**2)
+
+
+def ud(g: Gains, vp: Any, cos_e: Any, xe: Any, E_: Any) -> Any:
+    """Desired surge velocity ud = vp cos(psi_e) - k1 xe/E, eq. (8)."""
+    return vp * cos_e - g.k1 * xe / E_
+
+
+def alpha_vd(g: Gains, v: Any, ye: Any, E_: Any) -> Any:
+    """Desired virtual velocity alpha_vd = -v - k2 ye/E, eq. (9)."""
+    return -v - g.k2 * ye / E_
+
+
+def S1(g: Gains, m11: float, ue: Any, F1_hat: Any, tau_u: Any, xe: Any) -> Any:
+    """Surge sliding surface S1 = c1 ue + (F1_hat + tau_u)/m11 + xe/m11, eq. (15)."""
+    return g.c1 * ue + (F1_hat + tau_u) / m11 + xe / m11
+
+
+def F1_hat_dot(g: Gains, ue: Any, S1_: Any) -> Any:
+    """Adaptive law of F1, eq. (23)."""
+    return ue + g.c1 * S1_
+
+
+def T1(
+    m: Backend, g: Gains, opts: Options, m11: float,
+    F1_hat: Any, tau_u: Any, F1_hat_dot_: Any, xe_dot: Any, ue: Any, S1_: Any,
+) -> Any:  # fmt: skip
+    """tau_u_dot = -c1 (F1_hat + tau_u) - F1_hat_dot - xe_dot - m11 ue - ks1 sgn(S1) - ws1 S1, eq. (21)."""
+    return (
+        -g.c1 * (F1_hat + tau_u) - F1_hat_dot_ - xe_dot - m11 * ue
+        - g.ks1 * switch(m, opts, S1_) - g.ws1 * S1_
+    )  # fmt: skip
+
+
+def rd(
+    g: Gains, m22: float, psi_d_dot: Any, vp: Any, vp_dot: Any,
+    sin_e: Any, cos_e: Any, F2_hat: Any, Q1: Any, alpha_ve: Any, ye: Any,
+) -> Any:  # fmt: skip
+    """Desired yaw rate, eq. (26); singular where vp cos(psi_e) = 0."""
+    return psi_d_dot + (-vp_dot * sin_e - F2_hat / m22 - Q1 - g.k3 * alpha_ve - ye / m22) / (vp * cos_e)
+
+
+def F2_hat_dot(opts: Options, alpha_ve: Any, vp: Any, cos_e: Any, S2_: Any) -> Any:
+    """Adaptive law of F2: eq. (31) as printed ('paper'), or with vp cos(psi_e) S2 added ('corrected').
+
+    The added term cancels, in V6_dot, the residual S2 vp cos(psi_e) (F2 - F2_hat)
+    that the certainty-equivalent Q2_dot leaves (see symbolic.prove).
+    """
+    if opts.variant == "paper":
+        return alpha_ve
+    return alpha_ve + vp * cos_e * S2_
+
+
+def Q2(m22: float, m33: float, alpha_ve: Any, vp: Any, cos_e: Any) -> Any:
+    """Q2 = m22 alpha_ve vp cos(psi_e)/m33, below eq. (35)."""
+    return m22 * alpha_ve * vp * cos_e / m33
+
+
+def S2(g: Gains, m33: float, re: Any, F3_hat: Any, tau_r: Any, Q2_: Any) -> Any:
+    """Yaw sliding surface S2 = c2 re + (F3_hat + tau_r)/m33 + Q2, eq. (35)."""
+    return g.c2 * re + (F3_hat + tau_r) / m33 + Q2_
+
+
+def F3_hat_dot(g: Gains, re: Any, S2_: Any) -> Any:
+    """Adaptive law of F3, eq. (43)."""
+    return re + g.c2 * S2_
+
+
+def T2(
+    m: Backend, g: Gains, opts: Options, m33: float,
+    F3_hat: Any, tau_r: Any, F3_hat_dot_: Any, re: Any, Q2_dot: Any, S2_: Any,
+) -> Any:  # fmt: skip
+    """tau_r_dot = -c2 (F3_hat + tau_r) - F3_hat_dot - m33 re - m33 Q2_dot - ks2 sgn(S2) - ws2 S2, eq. (41)."""
+    return (
+        -g.c2 * (F3_hat + tau_r) - F3_hat_dot_ - m33 * re - m33 * Q2_dot
+        - g.ks2 * switch(m, opts, S2_) - g.ws2 * S2_
+    )  # fmt: skip
+
+
+def certainty_equivalent_rates(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> dict[Any, Any]:
+    """Measured rates plus the sway acceleration Q2_dot needs: v_dot = F2_hat/m22 by default.
+
+    By model (1), m22 v_dot = -m11 u r - d22 v + tau_w2 = F2 exactly: the paper
+    lumps all of it into the unknown F2. Q2 depends on v (through alpha_ve), so
+    Q2_dot contains v_dot, i.e. F2; certainty equivalence puts the estimate F2_hat
+    in its place. Pass ``v_dot`` (e.g. the true F2/m22 in the proof) to override.
+    """
+    rates = measured_rates(m, s)
+    rates[s.v] = s.F2_hat / cfg.vehicle.m22 if v_dot is None else v_dot
+    return rates
+
+
+@dataclass(frozen=True)
+class LawQuantities:
+    """Every named quantity of the law at one set of signals."""
+
+    psi_d: Any
+    vp: Any
+    vp_dot: Any
+    psi_d_dot: Any
+    sin_e: Any
+    cos_e: Any
+    psi_e: Any
+    xe: Any
+    ye: Any
+    xe_dot: Any
+    ye_dot: Any
+    E: Any
+    alpha_v: Any
+    ud: Any
+    alpha_vd: Any
+    ue: Any
+    alpha_ve: Any
+    S1: Any
+    F1_hat_dot: Any
+    T1: Any
+    Q1: Any
+    rd: Any
+    re: Any
+    Q2: Any
+    Q2_dot: Any
+    S2: Any
+    F2_hat_dot: Any
+    F3_hat_dot: Any
+    T2: Any
+
+    def as_dict(self) -> dict[str, Any]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def law_quantities(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> LawQuantities:
+    """Compose the law (7)-(43) at signals ``s``; ``v_dot`` as in :func:`certainty_equivalent_rates`."""
+    p, g, o = cfg.vehicle, cfg.gains, cfg.options
+    known = measured_rates(m, s)
+    dt = m.time_derivative
+
+    psi_d = reference.psi_d(m, s.xd_dot, s.yd_dot)
+    vp = reference.vp(m, s.xd_dot, s.yd_dot)
+    vp_dot = dt(vp, known)
+    psi_d_dot = dt(psi_d, known)
+    sin_e, cos_e = reference.heading_error_sincos(m, s.psi, s.xd_dot, s.yd_dot, vp)
+    xe, ye = reference.tracking_errors(m, s.x, s.y, s.psi, s.xd, s.yd)
+    xe_dot, ye_dot = dt(xe, known), dt(ye, known)
+
+    # Step 1, (7)-(10)
+    E_ = E(m, xe, ye)
+    av = alpha_v(vp, sin_e)
+    ud_ = ud(g, vp, cos_e, xe, E_)
+    avd = alpha_vd(g, s.v, ye, E_)
+    ue = s.u - ud_
+    ave = av - avd
+
+    # Step 2, (15)-(23)
+    S1_ = S1(g, p.m11, ue, s.F1_hat, s.tau_u, xe)
+    F1d = F1_hat_dot(g, ue, S1_)
+    T1_ = T1(m, g, o, p.m11, s.F1_hat, s.tau_u, F1d, xe_dot, ue, S1_)
+
+    # Step 3, (25)-(27): Q1 is the rate of the k2 ye/E part of -alpha_vd.
+    Q1 = dt(g.k2 * ye / E_, known)
+    rd_ = rd(g, p.m22, psi_d_dot, vp, vp_dot, sin_e, cos_e, s.F2_hat, Q1, ave, ye)
+    re = s.r - rd_
+
+    # Step 4, (35)-(43)
+    Q2_ = Q2(p.m22, p.m33, ave, vp, cos_e)
+    Q2_dot = dt(Q2_, certainty_equivalent_rates(m, cfg, s, v_dot))
+    S2_ = S2(g, p.m33, re, s.F3_hat, s.tau_r, Q2_)
+    F2d = F2_hat_dot(o, ave, vp, cos_e, S2_)
+    F3d = F3_hat_dot(g, re, S2_)
+    T2_ = T2(m, g, o, p.m33, s.F3_hat, s.tau_r, F3d, re, Q2_dot, S2_)
+
+    return LawQuantities(
+        psi_d=psi_d, vp=vp, vp_dot=vp_dot, psi_d_dot=psi_d_dot, sin_e=sin_e, cos_e=cos_e,
+        psi_e=reference.psi_e(m, sin_e, cos_e), xe=xe, ye=ye, xe_dot=xe_dot, ye_dot=ye_dot,
+        E=E_, alpha_v=av, ud=ud_, alpha_vd=avd, ue=ue, alpha_ve=ave, S1=S1_, F1_hat_dot=F1d,
+        T1=T1_, Q1=Q1, rd=rd_, re=re, Q2=Q2_, Q2_dot=Q2_dot, S2=S2_, F2_hat_dot=F2d,
+        F3_hat_dot=F3d, T2=T2_,
+    )  # fmt: skip

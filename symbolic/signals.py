@@ -1,0 +1,105 @@
+"""The signals the controller reads and holds, and the rates it knows of them.
+
+``Signals`` names every input of the law: measured pose and velocities, the
+reference with two derivatives, and the controller's own state. ``measured_rates``
+says how each signal moves in time *as far as the controller can know*: the
+kinematics and the reference are known exactly; accelerations, input rates and
+the third reference derivative are not (rate ``None``), so any law quantity
+whose derivative would need them is refused by ``Backend.time_derivative``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import sympy as sp
+
+from .backend import Backend
+from .model import kinematics
+
+__all__ = ["Signals", "measured_rates", "ETA", "NU", "CTRL", "REF"]
+
+ETA = ("x", "y", "psi")
+NU = ("u", "v", "r")
+CTRL = ("tau_u", "tau_r", "F1_hat", "F2_hat", "F3_hat")
+REF = ("xd", "yd", "xd_dot", "yd_dot", "xd_ddot", "yd_ddot")
+
+
+@dataclass(frozen=True)
+class Signals:
+    """eta = (x, y, psi), nu = (u, v, r), ctrl = (tau_u, tau_r, F_i_hat), ref = (xd, yd, and derivatives)."""
+
+    x: Any
+    y: Any
+    psi: Any
+    u: Any
+    v: Any
+    r: Any
+    tau_u: Any
+    tau_r: Any
+    F1_hat: Any
+    F2_hat: Any
+    F3_hat: Any
+    xd: Any
+    yd: Any
+    xd_dot: Any
+    yd_dot: Any
+    xd_ddot: Any
+    yd_ddot: Any
+
+    @classmethod
+    def from_vectors(cls, eta: Any, nu: Any, ctrl: Any, ref: Any) -> "Signals":
+        """From indexable eta[3], nu[3], ctrl[5], ref[6] (CasADi SX, NumPy arrays, lists)."""
+        vals = {}
+        for names, vec in ((ETA, eta), (NU, nu), (CTRL, ctrl), (REF, ref)):
+            vals.update({n: vec[i] for i, n in enumerate(names)})
+        return cls(**vals)
+
+    @classmethod
+    def sympy(cls) -> "Signals":
+        """Real SymPy symbols named as the fields."""
+        return cls(**{f.name: sp.Symbol(f.name, real=True) for f in dataclasses.fields(cls)})
+
+    @classmethod
+    def casadi(cls) -> tuple["Signals", dict[str, ca.SX]]:
+        """CasADi SX symbols, with the four input vectors they are elements of."""
+        vecs = {
+            "eta": ca.SX.sym("eta", len(ETA)),
+            "nu": ca.SX.sym("nu", len(NU)),
+            "ctrl": ca.SX.sym("ctrl", len(CTRL)),
+            "ref": ca.SX.sym("ref", len(REF)),
+        }
+        return cls.from_vectors(vecs["eta"], vecs["nu"], vecs["ctrl"], vecs["ref"]), vecs
+
+
+def measured_rates(m: Backend, s: Signals) -> dict[Any, Any]:
+    """Signal -> its time derivative as known to the controller (None: not available).
+
+    Pose rates follow from model (1)'s kinematics and measured velocities;
+    reference rates from the next derivative supplied. Body accelerations
+    contain the unknown lumped terms and the inputs, and the controller state
+    rates are what the law computes, so they are unavailable here.
+    """
+    x_dot, y_dot, psi_dot = kinematics(m, s.psi, s.u, s.v, s.r)
+    return {
+        s.x: x_dot,
+        s.y: y_dot,
+        s.psi: psi_dot,
+        s.xd: s.xd_dot,
+        s.yd: s.yd_dot,
+        s.xd_dot: s.xd_ddot,
+        s.yd_dot: s.yd_ddot,
+        s.xd_ddot: None,
+        s.yd_ddot: None,
+        s.u: None,
+        s.v: None,
+        s.r: None,
+        s.tau_u: None,
+        s.tau_r: None,
+        s.F1_hat: None,
+        s.F2_hat: None,
+        s.F3_hat: None,
+    }

@@ -1,0 +1,83 @@
+"""`python -m validation`: the main job. Export the C, compile it, check it in the loop, summarise.
+
+Steps: (1) export generated/ from the law and the configuration; (2) compile
+generated/uuv_dsmc.c with the host compiler; (3) compare the compiled rhs and
+step with the CasADi functions at random non-singular inputs; (4) print a
+short summary. Exit status 1 if any comparison is off, 2 on a configuration
+or build error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from codegen.export import DEFAULT_OUT, export
+from codegen.functions import controller_functions
+from symbolic.config import ConfigError, load_config
+
+from .build import HOST_FLAGS, BuildError
+from .sampling import random_inputs
+from .sil import compile_generated
+
+# Same bound and reasoning as tests/sil: C and CasADi run one instruction list.
+SIL_RTOL = 1e-12
+
+
+def _max_rel(a: np.ndarray, b: np.ndarray) -> float:
+    scale = np.sqrt(np.mean(b**2, axis=0))
+    return float(np.max(np.abs(a - b) / (np.abs(b) + scale)))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m validation", description=__doc__.splitlines()[0])
+    ap.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's)")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="where to export the C (default: generated/)")
+    ap.add_argument("--samples", type=int, default=10_000, help="random inputs for the SIL check (>= 1)")
+    args = ap.parse_args(argv)
+    if args.samples < 1:
+        ap.error(f"--samples = {args.samples}: must be >= 1")
+    try:
+        cfg = load_config(args.config)
+        t0 = time.perf_counter()
+        written = export(cfg, args.out)
+        t_export = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        ctl = compile_generated(args.out)
+        t_build = time.perf_counter() - t0
+    except (ConfigError, BuildError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+    rhs, step = controller_functions(cfg)
+    x = random_inputs(args.samples, np.random.default_rng(0))
+    rows = [ctl.rhs(*x.row(i)[:4]) for i in range(len(x))]
+    c_dot = np.array([r[0] for r in rows])
+    c_diag = np.array([r[1] for r in rows])
+    c_next = np.array([ctl.step(*x.row(i))[0] for i in range(len(x))])
+    ref_rhs = rhs.map(len(x))(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T)
+    ref_next = step.map(len(x))(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T, x.dt.T)[0]
+    errs = {
+        "ctrl_dot": _max_rel(c_dot, np.asarray(ref_rhs[0]).T),
+        "diag": _max_rel(c_diag, np.asarray(ref_rhs[1]).T),
+        "ctrl_next": _max_rel(c_next, np.asarray(ref_next).T),
+    }
+    ok = all(e <= SIL_RTOL for e in errs.values())
+
+    print(f"export   {t_export:.2f} s: " + ", ".join(str(p) for p, _ in written))
+    for name, n in written[0][1].items():
+        print(f"         {name}: {n} CasADi instructions")
+    print(f"compile  {t_build:.2f} s: cc {' '.join(HOST_FLAGS)}")
+    print(f"SIL      {len(x)} random inputs, compiled C vs CasADi (max scaled rel. error, bound {SIL_RTOL:g}):")
+    for name, e in errs.items():
+        print(f"         {name:9s} {e:.2e}  {'ok' if e <= SIL_RTOL else 'FAIL'}")
+    print("result   " + ("all checks passed" if ok else "SIL MISMATCH"))
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
