@@ -1,0 +1,116 @@
+"""The simulated vehicle: model (1) with the paper's 10 % heavier parameters and disturbances (45), RK4.
+
+The model's lines are :func:`symbolic.model.kinematics` and
+:func:`symbolic.model.dynamics`, used here over a backend: :data:`MATH`
+(scalar ``math``, for the Python-loop engine, an order of magnitude faster
+than NumPy on scalars), NumPy (vectorised post-processing) or CasADi (the
+plant step emitted as C for the closed loop in C, :func:`plant_step_function`).
+Nothing of the model is retyped.
+
+Integration: classical RK4 with the input held over the control period
+(zero-order hold, as a sampled controller applies it), optionally split into
+``substeps``; the disturbance's noise is held over the period, its slow
+sin(0.01 t) part is evaluated at every RK4 stage time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import casadi as ca
+
+from symbolic.backend import CASADI, Backend
+from symbolic.config import VehicleParams
+from symbolic.model import dynamics, kinematics
+
+from .disturbances import bias, tau_w
+
+__all__ = [
+    "MATH",
+    "PLANT_FACTOR",
+    "STATE",
+    "PlantSpec",
+    "state_derivative",
+    "rk4_step",
+    "plant_step",
+    "plant_step_function",
+]
+
+#: Section 4: "the system parameters will simultaneously increase 10 %".
+PLANT_FACTOR = 1.1
+
+#: Plant state, in this order everywhere: eta then nu.
+STATE = ("x", "y", "psi", "u", "v", "r")
+
+
+class _Math:
+    """Scalar ``math`` namespace with the Backend protocol's numeric functions (no derivatives)."""
+
+    name = "math"
+    sin, cos, tanh, atan2, sqrt = (staticmethod(f) for f in (math.sin, math.cos, math.tanh, math.atan2, math.sqrt))
+    abs = staticmethod(abs)
+    fmin, fmax = staticmethod(min), staticmethod(max)
+
+    @staticmethod
+    def sign(x: float) -> float:
+        return 0.0 if x == 0 else math.copysign(1.0, x)
+
+    def time_derivative(self, expr: Any, rates: Any) -> Any:
+        raise TypeError("the math backend evaluates numbers; derivatives need the sympy or casadi backend")
+
+
+MATH: Backend = _Math()
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """What the simulated vehicle is: its parameters and the disturbance bias of (45)."""
+
+    params: VehicleParams
+    disturbance_bias: tuple[float, float, float]
+
+    @classmethod
+    def paper(cls, nominal: VehicleParams, factor: float = PLANT_FACTOR) -> "PlantSpec":
+        """Section 4: every mass and damping coefficient ``factor`` x nominal; (45) with nominal m_ii."""
+        return cls(nominal.scaled(factor), bias(nominal))
+
+
+def state_derivative(m: Backend, p: VehicleParams, X: Sequence[Any], tau: Sequence[Any], tw: Sequence[Any]) -> tuple:
+    """d/dt (x, y, psi, u, v, r) of model (1) at state ``X`` under ``tau`` = (tau_u, tau_r) and ``tw``."""
+    _, _, psi, u, v, r = X
+    return kinematics(m, psi, u, v, r) + dynamics(m, p, u, v, r, tau[0], tau[1], tuple(tw))
+
+
+def rk4_step(m: Backend, plant: PlantSpec, X: Sequence[Any], tau: Sequence[Any], lam: Sequence[Any], t: Any, h: Any) -> tuple:
+    """One classical RK4 step of length ``h`` from time ``t``; ``tau`` and ``lam`` held over it."""
+    p, b = plant.params, plant.disturbance_bias
+
+    def f(ts: Any, Xs: Sequence[Any]) -> tuple:
+        return state_derivative(m, p, Xs, tau, tau_w(m, b, lam, ts))
+
+    k1 = f(t, X)
+    k2 = f(t + h / 2, [x + h / 2 * k for x, k in zip(X, k1)])
+    k3 = f(t + h / 2, [x + h / 2 * k for x, k in zip(X, k2)])
+    k4 = f(t + h, [x + h * k for x, k in zip(X, k3)])
+    return tuple(x + h / 6 * (a + 2 * b_ + 2 * c + d) for x, a, b_, c, d in zip(X, k1, k2, k3, k4))
+
+
+def plant_step(
+    m: Backend, plant: PlantSpec, X: Sequence[Any], tau: Sequence[Any], lam: Sequence[Any], t: Any, dt: Any, substeps: int = 1
+) -> tuple:
+    """The plant over one control period ``dt``: ``substeps`` RK4 steps with the input held."""
+    h = dt / substeps
+    X = tuple(X)
+    for i in range(substeps):
+        X = rk4_step(m, plant, X, tau, lam, t + i * h, h)
+    return X
+
+
+def plant_step_function(plant: PlantSpec, substeps: int = 1, name: str = "uuv_plant_step") -> ca.Function:
+    """``name(x[6], tau[2], lam[3], t, dt) -> x_next[6]``: :func:`plant_step` over CasADi, for C emission."""
+    x, tau, lam = ca.SX.sym("x", 6), ca.SX.sym("tau", 2), ca.SX.sym("lam", 3)
+    t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
+    X = plant_step(CASADI, plant, [x[i] for i in range(6)], [tau[0], tau[1]], [lam[i] for i in range(3)], t, dt, substeps)
+    return ca.Function(name, [x, tau, lam, t, dt], [ca.vertcat(*X)], ["x", "tau", "lam", "t", "dt"], ["x_next"])
