@@ -61,9 +61,9 @@ def banner(filename: str, cfg: Config, functions: list[ca.Function], doc: str) -
         lines.append(f"  {f.name()}({ins}) -> ({outs})")
     lines.append("")
     o = cfg.options
-    lines.append(f"Options: variant = {o.variant}, switching = {o.switching}, boundary_layer = {o.boundary_layer!r}")
+    lines.append(f"Options: variant = {o.variant}, switching = {o.switching}, guards = {'on' if o.guards else 'off'}")
     lines.append("Baked-in configuration (value, unit, source):")
-    for section in (cfg.vehicle, cfg.gains):
+    for section in (cfg.vehicle, cfg.gains, o):
         for name, value, unit, source in section.describe():
             lines.append(f"  {section._section}.{name} = {value!r} {unit} ({source})")
     body = "\n".join((" * " + ln).rstrip() for ln in lines)

@@ -30,8 +30,14 @@ Signals (SI units, angles in rad):
   dt                               controller step [s]
   ctrl_dot = (T1, T2, F1_hat_dot, F2_hat_dot, F3_hat_dot)
   diag = (xe, ye, psi_e, ue, alpha_ve, re, S1, S2, ud, alpha_vd, rd, E, Q1, Q2, Q2_dot)
-  step: ctrl_next = ctrl + dt ctrl_dot (explicit Euler); tau = ctrl_next[0:2].
-Singular where vp = 0 or cos(psi_e) = 0 (rd divides by vp cos(psi_e)).
+  step: ctrl_next = ctrl + dt ctrl_dot (explicit Euler), tau_u and tau_r
+        clamped to their limits; tau = ctrl_next[0:2].
+  flags = (singular_guard, yaw_gain_low, reverse, saturated), 1.0 or 0.0.
+The paper's law is singular where vp = 0 or cos(psi_e) = 0 (rd divides by
+vp cos(psi_e)); with guards on, vp >= vp_min and |vp cos(psi_e)| >= rd_den_min
+(sign kept) in the divisions, and the status flags report when they act.
+Anti-windup: while an input is at its limit and its rate points outward, that
+rate and the rate of F1_hat (surge) or F3_hat (yaw) are zero.
 Memory: no allocation; call NAME_work() for the sizes of the caller-owned
 arg/res/iw/w arrays (NAME_SZ_* in the header).
 """

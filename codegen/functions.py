@@ -2,27 +2,32 @@
 
 uuv_dsmc_rhs(eta[3], nu[3], ctrl[5], ref[6]) -> (ctrl_dot[5], diag[15])
 uuv_dsmc_step(eta[3], nu[3], ctrl[5], ref[6], dt[1]) -> (ctrl_next[5], tau[2])
+uuv_dsmc_status(eta[3], nu[3], ctrl[5], ref[6]) -> (flags[4])
 
 Parameters and gains are numbers baked into the expressions, taken from the
 configuration; the law itself comes from :func:`symbolic.law.law_quantities`.
+Outputs go through CasADi's common-subexpression elimination, since SX
+graphs built term by term repeat sin/cos and products.
 """
 
 from __future__ import annotations
 
 import casadi as ca
 
+from symbolic import guards
 from symbolic.backend import CASADI
 from symbolic.config import Config
 from symbolic.law import law_quantities
 from symbolic.signals import Signals
 
-__all__ = ["CTRL_DOT", "DIAG", "rhs_function", "step_function", "controller_functions"]
+__all__ = ["CTRL_DOT", "DIAG", "FLAGS", "rhs_function", "step_function", "status_function", "controller_functions"]
 
 CTRL_DOT = ("T1", "T2", "F1_hat_dot", "F2_hat_dot", "F3_hat_dot")
 DIAG = (
     "xe", "ye", "psi_e", "ue", "alpha_ve", "re", "S1", "S2",
     "ud", "alpha_vd", "rd", "E", "Q1", "Q2", "Q2_dot",
 )  # fmt: skip
+FLAGS = guards.STATUS_FLAGS
 
 IN_NAMES = ["eta", "nu", "ctrl", "ref"]
 
@@ -30,27 +35,37 @@ IN_NAMES = ["eta", "nu", "ctrl", "ref"]
 def _law(cfg: Config):
     s, vecs = Signals.casadi()
     q = law_quantities(CASADI, cfg, s).as_dict()
-    inputs = [vecs[n] for n in IN_NAMES]
-    return q, inputs
+    return q, [vecs[n] for n in IN_NAMES]
+
+
+def _function(name: str, inputs: list, outputs: list, in_names: list[str], out_names: list[str]) -> ca.Function:
+    outs = ca.cse([ca.vertcat(*o) if isinstance(o, (list, tuple)) else o for o in outputs])
+    return ca.Function(name, inputs, outs, in_names, out_names)
 
 
 def rhs_function(cfg: Config, name: str = "uuv_dsmc_rhs") -> ca.Function:
     """Controller state rate (T1, T2, F1_hat_dot, F2_hat_dot, F3_hat_dot) and 15 diagnostics."""
     q, inputs = _law(cfg)
-    ctrl_dot = ca.vertcat(*[q[n] for n in CTRL_DOT])
-    diag = ca.vertcat(*[q[n] for n in DIAG])
-    return ca.Function(name, inputs, [ctrl_dot, diag], IN_NAMES, ["ctrl_dot", "diag"])
+    return _function(name, inputs, [[q[n] for n in CTRL_DOT], [q[n] for n in DIAG]], IN_NAMES, ["ctrl_dot", "diag"])
 
 
 def step_function(cfg: Config, name: str = "uuv_dsmc_step") -> ca.Function:
-    """One explicit-Euler step of the controller state; tau = (tau_u, tau_r) of ctrl_next."""
+    """One explicit-Euler step of the controller state, inputs clamped to their limits; tau = ctrl_next[0:2]."""
     q, inputs = _law(cfg)
     dt = ca.SX.sym("dt")
     ctrl = inputs[2]
-    ctrl_next = ctrl + dt * ca.vertcat(*[q[n] for n in CTRL_DOT])
-    return ca.Function(name, inputs + [dt], [ctrl_next, ctrl_next[0:2]], IN_NAMES + ["dt"], ["ctrl_next", "tau"])
+    raw = ctrl + dt * ca.vertcat(*[q[n] for n in CTRL_DOT])
+    tau_u, tau_r = guards.clamp_inputs(CASADI, cfg.options, raw[0], raw[1])
+    ctrl_next = ca.vertcat(tau_u, tau_r, raw[2:])
+    return _function(name, inputs + [dt], [ctrl_next, ctrl_next[0:2]], IN_NAMES + ["dt"], ["ctrl_next", "tau"])
+
+
+def status_function(cfg: Config, name: str = "uuv_dsmc_status") -> ca.Function:
+    """Status indicators (1/0) in the order of FLAGS, at the given signals (call with the new ctrl)."""
+    q, inputs = _law(cfg)
+    return _function(name, inputs, [list(q["flags"])], IN_NAMES, ["flags"])
 
 
 def controller_functions(cfg: Config, prefix: str = "uuv_dsmc") -> list[ca.Function]:
-    """[rhs, step] named ``{prefix}_rhs`` and ``{prefix}_step``."""
-    return [rhs_function(cfg, f"{prefix}_rhs"), step_function(cfg, f"{prefix}_step")]
+    """[rhs, step, status] named ``{prefix}_rhs``, ``{prefix}_step``, ``{prefix}_status``."""
+    return [rhs_function(cfg, f"{prefix}_rhs"), step_function(cfg, f"{prefix}_step"), status_function(cfg, f"{prefix}_status")]

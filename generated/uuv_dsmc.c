@@ -17,16 +17,23 @@
  *   dt                               controller step [s]
  *   ctrl_dot = (T1, T2, F1_hat_dot, F2_hat_dot, F3_hat_dot)
  *   diag = (xe, ye, psi_e, ue, alpha_ve, re, S1, S2, ud, alpha_vd, rd, E, Q1, Q2, Q2_dot)
- *   step: ctrl_next = ctrl + dt ctrl_dot (explicit Euler); tau = ctrl_next[0:2].
- * Singular where vp = 0 or cos(psi_e) = 0 (rd divides by vp cos(psi_e)).
+ *   step: ctrl_next = ctrl + dt ctrl_dot (explicit Euler), tau_u and tau_r
+ *         clamped to their limits; tau = ctrl_next[0:2].
+ *   flags = (singular_guard, yaw_gain_low, reverse, saturated), 1.0 or 0.0.
+ * The paper's law is singular where vp = 0 or cos(psi_e) = 0 (rd divides by
+ * vp cos(psi_e)); with guards on, vp >= vp_min and |vp cos(psi_e)| >= rd_den_min
+ * (sign kept) in the divisions, and the status flags report when they act.
+ * Anti-windup: while an input is at its limit and its rate points outward, that
+ * rate and the rate of F1_hat (surge) or F3_hat (yaw) are zero.
  * Memory: no allocation; call NAME_work() for the sizes of the caller-owned
  * arg/res/iw/w arrays (NAME_SZ_* in the header).
  *
  * Functions:
  *   uuv_dsmc_rhs(eta[3], nu[3], ctrl[5], ref[6]) -> (ctrl_dot[5], diag[15])
  *   uuv_dsmc_step(eta[3], nu[3], ctrl[5], ref[6], dt[1]) -> (ctrl_next[5], tau[2])
+ *   uuv_dsmc_status(eta[3], nu[3], ctrl[5], ref[6]) -> (flags[4])
  *
- * Options: variant = paper, switching = sign, boundary_layer = 0.1
+ * Options: variant = paper, switching = sign, guards = on
  * Baked-in configuration (value, unit, source):
  *   vehicle.m = 185.0 kg (Xu, Wang & Qiao (2015), sec. 4, after Pettersen)
  *   vehicle.Iz = 50.0 kg m^2 (Xu, Wang & Qiao (2015), sec. 4, after Pettersen)
@@ -48,6 +55,12 @@
  *   gains.ks2 = 0.5 N m/s (Xu, Wang & Qiao (2015), sec. 4)
  *   gains.ws1 = 1.0 kg/s^2 (Xu, Wang & Qiao (2015), sec. 4)
  *   gains.ws2 = 1.0 kg m^2/s^2 (Xu, Wang & Qiao (2015), sec. 4)
+ *   options.boundary_layer = 0.1 same as S (uuv-dsmc option)
+ *   options.vp_min = 0.05 m/s (uuv-dsmc guard)
+ *   options.rd_den_min = 0.05 m/s (uuv-dsmc guard)
+ *   options.tau_u_max = 2000.0 N (uuv-dsmc guard)
+ *   options.tau_r_max = 1000.0 N m (uuv-dsmc guard)
+ *   options.yaw_gain_min = 0.1 1 (uuv-dsmc status)
  */
 #ifdef __cplusplus
 extern "C" {
@@ -75,12 +88,17 @@ extern "C" {
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_fabs CASADI_PREFIX(fabs)
+#define casadi_fmax CASADI_PREFIX(fmax)
+#define casadi_fmin CASADI_PREFIX(fmin)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_s5 CASADI_PREFIX(s5)
+#define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_sign CASADI_PREFIX(sign)
 #define casadi_sq CASADI_PREFIX(sq)
 
@@ -101,7 +119,34 @@ extern "C" {
 
 casadi_real casadi_sq(casadi_real x) { return x*x;}
 
+casadi_real casadi_fmax(casadi_real x, casadi_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>y ? x : y;
+#else
+  return fmax(x, y);
+#endif
+}
+
 casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
+
+casadi_real casadi_fmin(casadi_real x, casadi_real y) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x<y ? x : y;
+#else
+  return fmin(x, y);
+#endif
+}
+
+casadi_real casadi_fabs(casadi_real x) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>0 ? x : -x;
+#else
+  return fabs(x);
+#endif
+}
 
 /* Configuration this file was compiled with */
 CASADI_SYMBOL_EXPORT int uuv_dsmc_casadi_int_size(void) { return (int) sizeof(casadi_int); }
@@ -113,307 +158,270 @@ static const casadi_int casadi_s2[3] = {6, 1, 1};
 static const casadi_int casadi_s3[3] = {15, 1, 1};
 static const casadi_int casadi_s4[3] = {1, 1, 1};
 static const casadi_int casadi_s5[3] = {2, 1, 1};
+static const casadi_int casadi_s6[3] = {4, 1, 1};
 
 /* uuv_dsmc_rhs:(eta[3],nu[3],ctrl[5],ref[6])->(ctrl_dot[5],diag[15]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46;
-  a00=-8.0000000000000004e-01;
-  a01=arg[2]? arg[2][2] : 0;
-  a02=arg[2]? arg[2][0] : 0;
-  a03=(a01+a02);
-  a00=(a00*a03);
-  a03=arg[1]? arg[1][0] : 0;
-  a04=arg[0]? arg[0][2] : 0;
-  a05=cos(a04);
+  casadi_real a36, a37, a38, a39, a40;
+  a00=2000.;
+  a01=arg[2]? arg[2][0] : 0;
+  a00=(a00<=a01);
+  a02=0.;
+  a03=-8.0000000000000004e-01;
+  a04=arg[2]? arg[2][2] : 0;
+  a04=(a04+a01);
+  a03=(a03*a04);
+  a05=arg[1]? arg[1][0] : 0;
   a06=arg[3]? arg[3][2] : 0;
-  a07=(a05*a06);
-  a08=sin(a04);
-  a09=arg[3]? arg[3][3] : 0;
-  a10=(a08*a09);
-  a07=(a07+a10);
-  a10=1.7000000000000000e+00;
-  a11=cos(a04);
-  a12=arg[0]? arg[0][0] : 0;
-  a13=arg[3]? arg[3][0] : 0;
-  a14=(a12-a13);
-  a15=(a11*a14);
-  a16=sin(a04);
-  a17=arg[0]? arg[0][1] : 0;
-  a18=arg[3]? arg[3][1] : 0;
-  a19=(a17-a18);
-  a20=(a16*a19);
-  a15=(a15+a20);
-  a10=(a10*a15);
-  a20=1.;
-  a21=casadi_sq(a15);
-  a20=(a20+a21);
-  a17=(a17-a18);
-  a18=(a11*a17);
-  a12=(a12-a13);
-  a13=(a16*a12);
-  a18=(a18-a13);
-  a13=casadi_sq(a18);
-  a20=(a20+a13);
-  a20=sqrt(a20);
-  a10=(a10/a20);
-  a10=(a07-a10);
-  a13=(a03-a10);
-  a21=8.0000000000000004e-01;
-  a22=(a21*a13);
-  a01=(a01+a02);
-  a02=215.;
-  a01=(a01/a02);
-  a22=(a22+a01);
-  a01=(a15/a02);
-  a22=(a22+a01);
-  a21=(a21*a22);
-  a21=(a13+a21);
-  a00=(a00-a21);
-  a01=cos(a04);
-  a01=(a01*a03);
-  a23=sin(a04);
-  a24=arg[1]? arg[1][1] : 0;
-  a23=(a23*a24);
-  a01=(a01-a23);
-  a23=(a01-a06);
-  a23=(a11*a23);
-  a25=sin(a04);
-  a26=arg[1]? arg[1][2] : 0;
-  a25=(a25*a26);
-  a25=(a14*a25);
-  a23=(a23-a25);
-  a25=cos(a04);
-  a25=(a25*a26);
-  a25=(a19*a25);
-  a27=sin(a04);
-  a27=(a27*a03);
-  a28=cos(a04);
-  a28=(a28*a24);
-  a27=(a27+a28);
-  a28=(a27-a09);
-  a28=(a16*a28);
-  a25=(a25+a28);
-  a23=(a23+a25);
-  a00=(a00-a23);
-  a02=(a02*a13);
-  a00=(a00-a02);
-  a02=5.0000000000000000e-01;
-  a23=casadi_sign(a22);
-  a23=(a02*a23);
-  a00=(a00-a23);
-  a00=(a00-a22);
-  if (res[0]!=0) res[0][0]=a00;
-  a00=-1.3000000000000000e+00;
-  a23=arg[2]? arg[2][4] : 0;
-  a25=arg[2]? arg[2][1] : 0;
-  a28=(a23+a25);
-  a00=(a00*a28);
-  a28=casadi_sq(a09);
-  a29=casadi_sq(a06);
-  a28=(a28+a29);
-  a29=(a06/a28);
-  a30=arg[3]? arg[3][5] : 0;
-  a29=(a29*a30);
-  a28=(a09/a28);
-  a31=arg[3]? arg[3][4] : 0;
-  a28=(a28*a31);
-  a29=(a29-a28);
-  a28=(2.*a06);
-  a28=(a28*a31);
-  a32=(2.*a09);
-  a32=(a32*a30);
-  a28=(a28+a32);
-  a32=casadi_sq(a06);
-  a33=casadi_sq(a09);
+  a07=casadi_sq(a06);
+  a08=arg[3]? arg[3][3] : 0;
+  a09=casadi_sq(a08);
+  a07=(a07+a09);
+  a09=2.5000000000000005e-03;
+  a10=casadi_fmax(a07,a09);
+  a10=sqrt(a10);
+  a11=arg[0]? arg[0][2] : 0;
+  a12=cos(a11);
+  a13=(a06/a10);
+  a14=(a12*a13);
+  a11=sin(a11);
+  a15=(a08/a10);
+  a16=(a11*a15);
+  a14=(a14+a16);
+  a16=(a10*a14);
+  a17=1.7000000000000000e+00;
+  a18=arg[0]? arg[0][0] : 0;
+  a19=arg[3]? arg[3][0] : 0;
+  a18=(a18-a19);
+  a19=(a12*a18);
+  a20=arg[0]? arg[0][1] : 0;
+  a21=arg[3]? arg[3][1] : 0;
+  a20=(a20-a21);
+  a21=(a11*a20);
+  a19=(a19+a21);
+  a17=(a17*a19);
+  a21=1.;
+  a22=casadi_sq(a19);
+  a21=(a21+a22);
+  a22=(a12*a20);
+  a23=(a11*a18);
+  a22=(a22-a23);
+  a23=casadi_sq(a22);
+  a21=(a21+a23);
+  a21=sqrt(a21);
+  a17=(a17/a21);
+  a17=(a16-a17);
+  a23=(a05-a17);
+  a24=8.0000000000000004e-01;
+  a25=(a24*a23);
+  a26=215.;
+  a04=(a04/a26);
+  a25=(a25+a04);
+  a04=(a19/a26);
+  a25=(a25+a04);
+  a24=(a24*a25);
+  a24=(a23+a24);
+  a03=(a03-a24);
+  a04=(a12*a05);
+  a27=arg[1]? arg[1][1] : 0;
+  a28=(a11*a27);
+  a04=(a04-a28);
+  a04=(a04-a06);
+  a28=(a12*a04);
+  a29=arg[1]? arg[1][2] : 0;
+  a30=(a11*a29);
+  a31=(a18*a30);
+  a28=(a28-a31);
+  a31=(a12*a29);
+  a32=(a20*a31);
+  a05=(a11*a05);
+  a33=(a12*a27);
+  a05=(a05+a33);
+  a05=(a05-a08);
+  a33=(a11*a05);
   a32=(a32+a33);
-  a32=sqrt(a32);
-  a33=(2.*a32);
-  a28=(a28/a33);
-  a33=(a08*a06);
-  a34=(a05*a09);
-  a33=(a33-a34);
-  a34=(a33/a32);
-  a28=(a28*a34);
-  a35=arg[2]? arg[2][3] : 0;
-  a36=265.;
-  a37=(a35/a36);
-  a28=(a28+a37);
-  a37=(a27-a09);
-  a37=(a11*a37);
-  a38=sin(a04);
-  a38=(a38*a26);
-  a39=(a17*a38);
-  a37=(a37-a39);
-  a39=cos(a04);
-  a39=(a39*a26);
-  a40=(a12*a39);
-  a41=(a01-a06);
-  a41=(a16*a41);
-  a40=(a40+a41);
-  a37=(a37-a40);
-  a40=(a37/a20);
-  a41=(a18/a20);
-  a41=(a41/a20);
-  a42=(2.*a15);
-  a01=(a01-a06);
-  a01=(a11*a01);
-  a38=(a14*a38);
-  a01=(a01-a38);
-  a39=(a19*a39);
-  a27=(a27-a09);
-  a27=(a16*a27);
-  a39=(a39+a27);
-  a01=(a01+a39);
-  a42=(a42*a01);
-  a01=(2.*a18);
-  a01=(a01*a37);
-  a42=(a42+a01);
-  a01=(2.*a20);
-  a42=(a42/a01);
-  a41=(a41*a42);
-  a40=(a40-a41);
-  a28=(a28+a40);
-  a41=1.0000000000000001e-01;
-  a42=(a18/a20);
-  a01=(a24+a42);
+  a28=(a28+a32);
+  a03=(a03-a28);
+  a26=(a26*a23);
+  a03=(a03-a26);
+  a26=5.0000000000000000e-01;
+  a32=casadi_sign(a25);
+  a32=(a26*a32);
+  a03=(a03-a32);
+  a03=(a03-a25);
+  a32=(a02<a03);
+  a00=(a00&&a32);
+  a32=-2000.;
+  a01=(a01<=a32);
+  a32=(a03<a02);
+  a01=(a01&&a32);
+  a00=(a00||a01);
+  a00=(!a00);
+  a03=(a00?a03:0);
+  if (res[0]!=0) res[0][0]=a03;
+  a03=1000.;
+  a01=arg[2]? arg[2][1] : 0;
+  a03=(a03<=a01);
+  a32=-1.3000000000000000e+00;
+  a33=arg[2]? arg[2][4] : 0;
   a33=(a33+a01);
-  a41=(a41*a33);
-  a28=(a28+a41);
-  a41=(a18/a36);
-  a28=(a28+a41);
-  a28=(a28/a07);
-  a29=(a29-a28);
-  a28=(a26-a29);
-  a41=1.3000000000000000e+00;
-  a37=(a41*a28);
-  a23=(a23+a25);
-  a25=80.;
-  a23=(a23/a25);
-  a37=(a37+a23);
-  a23=(a36*a33);
-  a39=(a23*a32);
-  a07=(a07/a32);
-  a27=(a39*a07);
-  a27=(a27/a25);
-  a37=(a37+a27);
-  a41=(a41*a37);
-  a41=(a28+a41);
-  a00=(a00-a41);
-  a25=(a25*a28);
-  a00=(a00-a25);
-  a25=cos(a04);
-  a25=(a25*a26);
-  a38=(a06*a25);
-  a43=(a08*a31);
-  a38=(a38+a43);
-  a43=(a05*a30);
-  a44=sin(a04);
-  a44=(a44*a26);
-  a45=(a09*a44);
-  a43=(a43-a45);
-  a38=(a38-a43);
-  a35=(a35/a36);
-  a43=sin(a04);
-  a43=(a43*a03);
-  a45=cos(a04);
-  a45=(a45*a24);
-  a43=(a43+a45);
-  a45=(a43-a09);
-  a45=(a11*a45);
-  a46=sin(a04);
-  a46=(a46*a26);
-  a17=(a17*a46);
-  a45=(a45-a17);
-  a17=cos(a04);
-  a17=(a17*a26);
-  a12=(a12*a17);
-  a26=cos(a04);
-  a26=(a26*a03);
-  a04=sin(a04);
-  a04=(a04*a24);
-  a26=(a26-a04);
-  a04=(a26-a06);
-  a04=(a16*a04);
-  a12=(a12+a04);
-  a45=(a45-a12);
-  a12=(a45/a20);
-  a42=(a42/a20);
-  a04=(2.*a15);
-  a26=(a26-a06);
-  a11=(a11*a26);
-  a14=(a14*a46);
-  a11=(a11-a14);
-  a19=(a19*a17);
-  a43=(a43-a09);
-  a16=(a16*a43);
-  a19=(a19+a16);
-  a11=(a11+a19);
-  a04=(a04*a11);
-  a11=(2.*a18);
-  a11=(a11*a45);
-  a04=(a04+a11);
-  a11=(2.*a20);
-  a04=(a04/a11);
-  a42=(a42*a04);
-  a12=(a12-a42);
-  a35=(a35+a12);
-  a38=(a38+a35);
-  a36=(a36*a38);
-  a36=(a32*a36);
-  a38=(2.*a06);
-  a38=(a38*a31);
-  a35=(2.*a09);
-  a35=(a35*a30);
-  a38=(a38+a35);
-  a35=(2.*a32);
-  a38=(a38/a35);
-  a23=(a23*a38);
-  a36=(a36+a23);
-  a36=(a07*a36);
-  a05=(a05*a31);
-  a06=(a06*a44);
-  a05=(a05-a06);
-  a09=(a09*a25);
-  a08=(a08*a30);
-  a09=(a09+a08);
-  a05=(a05+a09);
-  a05=(a05/a32);
-  a32=(a07/a32);
-  a32=(a32*a38);
-  a05=(a05-a32);
-  a39=(a39*a05);
-  a36=(a36+a39);
-  a00=(a00-a36);
-  a39=casadi_sign(a37);
-  a02=(a02*a39);
-  a00=(a00-a02);
-  a00=(a00-a37);
-  if (res[0]!=0) res[0][1]=a00;
-  if (res[0]!=0) res[0][2]=a21;
-  if (res[0]!=0) res[0][3]=a33;
-  if (res[0]!=0) res[0][4]=a41;
-  if (res[1]!=0) res[1][0]=a15;
-  if (res[1]!=0) res[1][1]=a18;
-  a34=atan2(a34,a07);
-  if (res[1]!=0) res[1][2]=a34;
-  if (res[1]!=0) res[1][3]=a13;
-  if (res[1]!=0) res[1][4]=a33;
-  if (res[1]!=0) res[1][5]=a28;
-  if (res[1]!=0) res[1][6]=a22;
-  if (res[1]!=0) res[1][7]=a37;
-  if (res[1]!=0) res[1][8]=a10;
-  a01=(-a01);
-  if (res[1]!=0) res[1][9]=a01;
-  if (res[1]!=0) res[1][10]=a29;
-  if (res[1]!=0) res[1][11]=a20;
-  if (res[1]!=0) res[1][12]=a40;
-  if (res[1]!=0) res[1][13]=a27;
-  a27=1.2500000000000001e-02;
-  a27=(a27*a36);
-  if (res[1]!=0) res[1][14]=a27;
+  a32=(a32*a33);
+  a34=arg[3]? arg[3][5] : 0;
+  a35=(a34/a10);
+  a36=(a15/a10);
+  a37=(a09<=a07);
+  a07=(a07<=a09);
+  a07=(a37+a07);
+  a37=(a37/a07);
+  a06=(2.*a06);
+  a07=arg[3]? arg[3][4] : 0;
+  a06=(a06*a07);
+  a08=(2.*a08);
+  a08=(a08*a34);
+  a06=(a06+a08);
+  a37=(a37*a06);
+  a06=(2.*a10);
+  a37=(a37/a06);
+  a36=(a36*a37);
+  a35=(a35-a36);
+  a36=(a13*a35);
+  a07=(a07/a10);
+  a06=(a13/a10);
+  a06=(a06*a37);
+  a07=(a07-a06);
+  a06=(a15*a07);
+  a36=(a36-a06);
+  a06=(a11*a13);
+  a08=(a12*a15);
+  a06=(a06-a08);
+  a08=(a37*a06);
+  a34=arg[2]? arg[2][3] : 0;
+  a09=265.;
+  a34=(a34/a09);
+  a08=(a08+a34);
+  a05=(a12*a05);
+  a20=(a20*a30);
+  a05=(a05-a20);
+  a18=(a18*a31);
+  a04=(a11*a04);
+  a18=(a18+a04);
+  a05=(a05-a18);
+  a18=(a05/a21);
+  a04=(a22/a21);
+  a20=(a04/a21);
+  a38=(2.*a19);
+  a38=(a38*a28);
+  a28=(2.*a22);
+  a28=(a28*a05);
+  a38=(a38+a28);
+  a28=(2.*a21);
+  a38=(a38/a28);
+  a20=(a20*a38);
+  a18=(a18-a20);
+  a08=(a08+a18);
+  a20=1.0000000000000001e-01;
+  a38=(a10*a06);
+  a27=(a27+a04);
+  a38=(a38+a27);
+  a20=(a20*a38);
+  a08=(a08+a20);
+  a20=(a22/a09);
+  a08=(a08+a20);
+  a20=(a02<=a16);
+  a04=5.0000000000000003e-02;
+  a04=casadi_fmax(a16,a04);
+  a04=(a20?a04:0);
+  a20=(!a20);
+  a28=-5.0000000000000003e-02;
+  a16=casadi_fmin(a16,a28);
+  a20=(a20?a16:0);
+  a04=(a04+a20);
+  a08=(a08/a04);
+  a36=(a36-a08);
+  a29=(a29-a36);
+  a08=1.3000000000000000e+00;
+  a04=(a08*a29);
+  a20=80.;
+  a33=(a33/a20);
+  a04=(a04+a33);
+  a33=(a09*a38);
+  a16=(a33*a10);
+  a28=(a16*a14);
+  a28=(a28/a20);
+  a04=(a04+a28);
+  a08=(a08*a04);
+  a08=(a29+a08);
+  a32=(a32-a08);
+  a20=(a20*a29);
+  a32=(a32-a20);
+  a20=(a06*a37);
+  a05=(a13*a31);
+  a39=(a11*a07);
+  a05=(a05+a39);
+  a39=(a12*a35);
+  a40=(a15*a30);
+  a39=(a39-a40);
+  a05=(a05-a39);
+  a05=(a10*a05);
+  a20=(a20+a05);
+  a34=(a34+a18);
+  a20=(a20+a34);
+  a09=(a09*a20);
+  a10=(a10*a09);
+  a33=(a33*a37);
+  a10=(a10+a33);
+  a10=(a14*a10);
+  a12=(a12*a07);
+  a13=(a13*a30);
+  a12=(a12-a13);
+  a15=(a15*a31);
+  a11=(a11*a35);
+  a15=(a15+a11);
+  a12=(a12+a15);
+  a16=(a16*a12);
+  a10=(a10+a16);
+  a32=(a32-a10);
+  a16=casadi_sign(a04);
+  a26=(a26*a16);
+  a32=(a32-a26);
+  a32=(a32-a04);
+  a26=(a02<a32);
+  a03=(a03&&a26);
+  a26=-1000.;
+  a01=(a01<=a26);
+  a02=(a32<a02);
+  a01=(a01&&a02);
+  a03=(a03||a01);
+  a03=(!a03);
+  a32=(a03?a32:0);
+  if (res[0]!=0) res[0][1]=a32;
+  a00=(a00?a24:0);
+  if (res[0]!=0) res[0][2]=a00;
+  if (res[0]!=0) res[0][3]=a38;
+  a03=(a03?a08:0);
+  if (res[0]!=0) res[0][4]=a03;
+  if (res[1]!=0) res[1][0]=a19;
+  if (res[1]!=0) res[1][1]=a22;
+  a06=atan2(a06,a14);
+  if (res[1]!=0) res[1][2]=a06;
+  if (res[1]!=0) res[1][3]=a23;
+  if (res[1]!=0) res[1][4]=a38;
+  if (res[1]!=0) res[1][5]=a29;
+  if (res[1]!=0) res[1][6]=a25;
+  if (res[1]!=0) res[1][7]=a04;
+  if (res[1]!=0) res[1][8]=a17;
+  a27=(-a27);
+  if (res[1]!=0) res[1][9]=a27;
+  if (res[1]!=0) res[1][10]=a36;
+  if (res[1]!=0) res[1][11]=a21;
+  if (res[1]!=0) res[1][12]=a18;
+  if (res[1]!=0) res[1][13]=a28;
+  a28=1.2500000000000001e-02;
+  a28=(a28*a10);
+  if (res[1]!=0) res[1][14]=a28;
   return 0;
 }
 
@@ -501,295 +509,261 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
-  casadi_real a36, a37, a38, a39, a40, a41, a42, a43;
-  a00=arg[2]? arg[2][0] : 0;
-  a01=arg[4]? arg[4][0] : 0;
-  a02=-8.0000000000000004e-01;
-  a03=arg[2]? arg[2][2] : 0;
-  a04=(a03+a00);
-  a02=(a02*a04);
-  a04=arg[1]? arg[1][0] : 0;
-  a05=arg[0]? arg[0][2] : 0;
-  a06=cos(a05);
-  a07=arg[3]? arg[3][2] : 0;
-  a08=(a06*a07);
-  a09=sin(a05);
-  a10=arg[3]? arg[3][3] : 0;
-  a11=(a09*a10);
-  a08=(a08+a11);
-  a11=1.7000000000000000e+00;
-  a12=cos(a05);
-  a13=arg[0]? arg[0][0] : 0;
-  a14=arg[3]? arg[3][0] : 0;
-  a15=(a13-a14);
-  a16=(a12*a15);
-  a17=sin(a05);
-  a18=arg[0]? arg[0][1] : 0;
-  a19=arg[3]? arg[3][1] : 0;
-  a20=(a18-a19);
-  a21=(a17*a20);
-  a16=(a16+a21);
-  a11=(a11*a16);
-  a21=1.;
-  a22=casadi_sq(a16);
-  a21=(a21+a22);
-  a18=(a18-a19);
-  a19=(a12*a18);
-  a13=(a13-a14);
-  a14=(a17*a13);
-  a19=(a19-a14);
-  a14=casadi_sq(a19);
-  a21=(a21+a14);
-  a21=sqrt(a21);
-  a11=(a11/a21);
-  a11=(a08-a11);
-  a11=(a04-a11);
-  a14=8.0000000000000004e-01;
-  a22=(a14*a11);
-  a23=(a03+a00);
-  a24=215.;
-  a23=(a23/a24);
-  a22=(a22+a23);
-  a23=(a16/a24);
-  a22=(a22+a23);
-  a14=(a14*a22);
-  a14=(a11+a14);
-  a02=(a02-a14);
-  a23=cos(a05);
-  a23=(a23*a04);
-  a25=sin(a05);
-  a26=arg[1]? arg[1][1] : 0;
-  a25=(a25*a26);
-  a23=(a23-a25);
-  a25=(a23-a07);
-  a25=(a12*a25);
-  a27=sin(a05);
-  a28=arg[1]? arg[1][2] : 0;
-  a27=(a27*a28);
-  a27=(a15*a27);
-  a25=(a25-a27);
-  a27=cos(a05);
-  a27=(a27*a28);
-  a27=(a20*a27);
-  a29=sin(a05);
-  a29=(a29*a04);
-  a30=cos(a05);
-  a30=(a30*a26);
-  a29=(a29+a30);
-  a30=(a29-a10);
-  a30=(a17*a30);
-  a27=(a27+a30);
-  a25=(a25+a27);
-  a02=(a02-a25);
-  a24=(a24*a11);
-  a02=(a02-a24);
-  a24=5.0000000000000000e-01;
-  a11=casadi_sign(a22);
-  a11=(a24*a11);
-  a02=(a02-a11);
-  a02=(a02-a22);
-  a02=(a01*a02);
-  a00=(a00+a02);
+  casadi_real a36, a37, a38, a39, a40, a41;
+  a00=2000.;
+  a01=-2000.;
+  a02=arg[2]? arg[2][0] : 0;
+  a03=(a00<=a02);
+  a04=0.;
+  a05=-8.0000000000000004e-01;
+  a06=arg[2]? arg[2][2] : 0;
+  a07=(a06+a02);
+  a05=(a05*a07);
+  a08=arg[1]? arg[1][0] : 0;
+  a09=arg[3]? arg[3][2] : 0;
+  a10=casadi_sq(a09);
+  a11=arg[3]? arg[3][3] : 0;
+  a12=casadi_sq(a11);
+  a10=(a10+a12);
+  a12=2.5000000000000005e-03;
+  a13=casadi_fmax(a10,a12);
+  a13=sqrt(a13);
+  a14=arg[0]? arg[0][2] : 0;
+  a15=cos(a14);
+  a16=(a09/a13);
+  a17=(a15*a16);
+  a14=sin(a14);
+  a18=(a11/a13);
+  a19=(a14*a18);
+  a17=(a17+a19);
+  a19=(a13*a17);
+  a20=1.7000000000000000e+00;
+  a21=arg[0]? arg[0][0] : 0;
+  a22=arg[3]? arg[3][0] : 0;
+  a21=(a21-a22);
+  a22=(a15*a21);
+  a23=arg[0]? arg[0][1] : 0;
+  a24=arg[3]? arg[3][1] : 0;
+  a23=(a23-a24);
+  a24=(a14*a23);
+  a22=(a22+a24);
+  a20=(a20*a22);
+  a24=1.;
+  a25=casadi_sq(a22);
+  a24=(a24+a25);
+  a25=(a15*a23);
+  a26=(a14*a21);
+  a25=(a25-a26);
+  a26=casadi_sq(a25);
+  a24=(a24+a26);
+  a24=sqrt(a24);
+  a20=(a20/a24);
+  a20=(a19-a20);
+  a20=(a08-a20);
+  a26=8.0000000000000004e-01;
+  a27=(a26*a20);
+  a28=215.;
+  a07=(a07/a28);
+  a27=(a27+a07);
+  a07=(a22/a28);
+  a27=(a27+a07);
+  a26=(a26*a27);
+  a26=(a20+a26);
+  a05=(a05-a26);
+  a07=(a15*a08);
+  a29=arg[1]? arg[1][1] : 0;
+  a30=(a14*a29);
+  a07=(a07-a30);
+  a07=(a07-a09);
+  a30=(a15*a07);
+  a31=arg[1]? arg[1][2] : 0;
+  a32=(a14*a31);
+  a33=(a21*a32);
+  a30=(a30-a33);
+  a33=(a15*a31);
+  a34=(a23*a33);
+  a08=(a14*a08);
+  a35=(a15*a29);
+  a08=(a08+a35);
+  a08=(a08-a11);
+  a35=(a14*a08);
+  a34=(a34+a35);
+  a30=(a30+a34);
+  a05=(a05-a30);
+  a28=(a28*a20);
+  a05=(a05-a28);
+  a28=5.0000000000000000e-01;
+  a20=casadi_sign(a27);
+  a20=(a28*a20);
+  a05=(a05-a20);
+  a05=(a05-a27);
+  a27=(a04<a05);
+  a03=(a03&&a27);
+  a27=(a02<=a01);
+  a20=(a05<a04);
+  a27=(a27&&a20);
+  a03=(a03||a27);
+  a03=(!a03);
+  a27=arg[4]? arg[4][0] : 0;
+  a05=(a27*a05);
+  a05=(a03?a05:0);
+  a02=(a02+a05);
+  a01=casadi_fmax(a01,a02);
+  a00=casadi_fmin(a00,a01);
   if (res[0]!=0) res[0][0]=a00;
-  a02=arg[2]? arg[2][1] : 0;
-  a22=-1.3000000000000000e+00;
-  a11=arg[2]? arg[2][4] : 0;
-  a25=(a11+a02);
-  a22=(a22*a25);
-  a25=casadi_sq(a10);
-  a27=casadi_sq(a07);
-  a25=(a25+a27);
-  a27=(a07/a25);
-  a30=arg[3]? arg[3][5] : 0;
-  a27=(a27*a30);
-  a25=(a10/a25);
-  a31=arg[3]? arg[3][4] : 0;
-  a25=(a25*a31);
-  a27=(a27-a25);
-  a25=(2.*a07);
-  a25=(a25*a31);
-  a32=(2.*a10);
-  a32=(a32*a30);
-  a25=(a25+a32);
-  a32=casadi_sq(a07);
-  a33=casadi_sq(a10);
-  a32=(a32+a33);
-  a32=sqrt(a32);
-  a33=(2.*a32);
-  a25=(a25/a33);
-  a33=(a09*a07);
-  a34=(a06*a10);
-  a33=(a33-a34);
-  a34=(a33/a32);
-  a25=(a25*a34);
-  a34=arg[2]? arg[2][3] : 0;
-  a35=265.;
-  a36=(a34/a35);
-  a25=(a25+a36);
-  a36=(a29-a10);
-  a36=(a12*a36);
-  a37=sin(a05);
-  a37=(a37*a28);
-  a38=(a18*a37);
-  a36=(a36-a38);
-  a38=cos(a05);
-  a38=(a38*a28);
-  a39=(a13*a38);
-  a40=(a23-a07);
-  a40=(a17*a40);
-  a39=(a39+a40);
-  a36=(a36-a39);
-  a39=(a36/a21);
-  a40=(a19/a21);
-  a40=(a40/a21);
-  a41=(2.*a16);
-  a23=(a23-a07);
-  a23=(a12*a23);
-  a37=(a15*a37);
-  a23=(a23-a37);
-  a38=(a20*a38);
-  a29=(a29-a10);
-  a29=(a17*a29);
-  a38=(a38+a29);
-  a23=(a23+a38);
-  a41=(a41*a23);
-  a23=(2.*a19);
-  a23=(a23*a36);
-  a41=(a41+a23);
-  a23=(2.*a21);
-  a41=(a41/a23);
-  a40=(a40*a41);
-  a39=(a39-a40);
-  a25=(a25+a39);
-  a39=1.0000000000000001e-01;
-  a40=(a19/a21);
-  a41=(a26+a40);
-  a33=(a33+a41);
-  a39=(a39*a33);
-  a25=(a25+a39);
-  a39=(a19/a35);
-  a25=(a25+a39);
-  a25=(a25/a08);
-  a27=(a27-a25);
-  a27=(a28-a27);
-  a25=1.3000000000000000e+00;
-  a39=(a25*a27);
-  a41=(a11+a02);
+  a01=1000.;
+  a02=-1000.;
+  a05=arg[2]? arg[2][1] : 0;
+  a20=(a01<=a05);
+  a34=-1.3000000000000000e+00;
+  a35=arg[2]? arg[2][4] : 0;
+  a36=(a35+a05);
+  a34=(a34*a36);
+  a37=arg[3]? arg[3][5] : 0;
+  a38=(a37/a13);
+  a39=(a18/a13);
+  a40=(a12<=a10);
+  a10=(a10<=a12);
+  a10=(a40+a10);
+  a40=(a40/a10);
+  a09=(2.*a09);
+  a10=arg[3]? arg[3][4] : 0;
+  a09=(a09*a10);
+  a11=(2.*a11);
+  a11=(a11*a37);
+  a09=(a09+a11);
+  a40=(a40*a09);
+  a09=(2.*a13);
+  a40=(a40/a09);
+  a39=(a39*a40);
+  a38=(a38-a39);
+  a39=(a16*a38);
+  a10=(a10/a13);
+  a09=(a16/a13);
+  a09=(a09*a40);
+  a10=(a10-a09);
+  a09=(a18*a10);
+  a39=(a39-a09);
+  a09=(a14*a16);
+  a11=(a15*a18);
+  a09=(a09-a11);
+  a11=(a40*a09);
+  a37=arg[2]? arg[2][3] : 0;
+  a12=265.;
+  a41=(a37/a12);
+  a11=(a11+a41);
+  a08=(a15*a08);
+  a23=(a23*a32);
+  a08=(a08-a23);
+  a21=(a21*a33);
+  a07=(a14*a07);
+  a21=(a21+a07);
+  a08=(a08-a21);
+  a21=(a08/a24);
+  a07=(a25/a24);
+  a23=(a07/a24);
+  a22=(2.*a22);
+  a22=(a22*a30);
+  a30=(2.*a25);
+  a30=(a30*a08);
+  a22=(a22+a30);
+  a24=(2.*a24);
+  a22=(a22/a24);
+  a23=(a23*a22);
+  a21=(a21-a23);
+  a11=(a11+a21);
+  a23=1.0000000000000001e-01;
+  a22=(a13*a09);
+  a29=(a29+a07);
+  a22=(a22+a29);
+  a23=(a23*a22);
+  a11=(a11+a23);
+  a25=(a25/a12);
+  a11=(a11+a25);
+  a25=(a04<=a19);
+  a23=5.0000000000000003e-02;
+  a23=casadi_fmax(a19,a23);
+  a23=(a25?a23:0);
+  a25=(!a25);
+  a29=-5.0000000000000003e-02;
+  a19=casadi_fmin(a19,a29);
+  a25=(a25?a19:0);
+  a23=(a23+a25);
+  a11=(a11/a23);
+  a39=(a39-a11);
+  a31=(a31-a39);
+  a39=1.3000000000000000e+00;
+  a11=(a39*a31);
   a23=80.;
-  a41=(a41/a23);
-  a39=(a39+a41);
-  a41=(a35*a33);
-  a36=(a41*a32);
-  a08=(a08/a32);
-  a38=(a36*a08);
-  a38=(a38/a23);
-  a39=(a39+a38);
-  a25=(a25*a39);
-  a25=(a27+a25);
-  a22=(a22-a25);
-  a23=(a23*a27);
-  a22=(a22-a23);
-  a23=cos(a05);
-  a23=(a23*a28);
-  a27=(a07*a23);
-  a38=(a09*a31);
-  a27=(a27+a38);
-  a38=(a06*a30);
-  a29=sin(a05);
-  a29=(a29*a28);
-  a37=(a10*a29);
-  a38=(a38-a37);
-  a27=(a27-a38);
-  a38=(a34/a35);
-  a37=sin(a05);
-  a37=(a37*a04);
-  a42=cos(a05);
-  a42=(a42*a26);
-  a37=(a37+a42);
-  a42=(a37-a10);
-  a42=(a12*a42);
-  a43=sin(a05);
-  a43=(a43*a28);
-  a18=(a18*a43);
-  a42=(a42-a18);
-  a18=cos(a05);
-  a18=(a18*a28);
-  a13=(a13*a18);
-  a28=cos(a05);
-  a28=(a28*a04);
-  a05=sin(a05);
-  a05=(a05*a26);
-  a28=(a28-a05);
-  a05=(a28-a07);
-  a05=(a17*a05);
-  a13=(a13+a05);
-  a42=(a42-a13);
-  a13=(a42/a21);
-  a40=(a40/a21);
-  a16=(2.*a16);
-  a28=(a28-a07);
-  a12=(a12*a28);
-  a15=(a15*a43);
-  a12=(a12-a15);
-  a20=(a20*a18);
-  a37=(a37-a10);
-  a17=(a17*a37);
-  a20=(a20+a17);
-  a12=(a12+a20);
-  a16=(a16*a12);
-  a19=(2.*a19);
-  a19=(a19*a42);
-  a16=(a16+a19);
-  a21=(2.*a21);
-  a16=(a16/a21);
-  a40=(a40*a16);
-  a13=(a13-a40);
-  a38=(a38+a13);
-  a27=(a27+a38);
-  a35=(a35*a27);
-  a35=(a32*a35);
-  a27=(2.*a07);
-  a27=(a27*a31);
-  a38=(2.*a10);
-  a38=(a38*a30);
-  a27=(a27+a38);
-  a38=(2.*a32);
-  a27=(a27/a38);
-  a41=(a41*a27);
-  a35=(a35+a41);
-  a35=(a08*a35);
-  a06=(a06*a31);
-  a07=(a07*a29);
-  a06=(a06-a07);
-  a10=(a10*a23);
-  a09=(a09*a30);
-  a10=(a10+a09);
-  a06=(a06+a10);
-  a06=(a06/a32);
-  a08=(a08/a32);
-  a08=(a08*a27);
-  a06=(a06-a08);
-  a36=(a36*a06);
-  a35=(a35+a36);
-  a22=(a22-a35);
-  a35=casadi_sign(a39);
-  a24=(a24*a35);
-  a22=(a22-a24);
-  a22=(a22-a39);
-  a22=(a01*a22);
-  a02=(a02+a22);
-  if (res[0]!=0) res[0][1]=a02;
-  a14=(a01*a14);
-  a03=(a03+a14);
-  if (res[0]!=0) res[0][2]=a03;
-  a33=(a01*a33);
-  a34=(a34+a33);
-  if (res[0]!=0) res[0][3]=a34;
-  a01=(a01*a25);
-  a11=(a11+a01);
-  if (res[0]!=0) res[0][4]=a11;
+  a36=(a36/a23);
+  a11=(a11+a36);
+  a36=(a12*a22);
+  a25=(a36*a13);
+  a19=(a25*a17);
+  a19=(a19/a23);
+  a11=(a11+a19);
+  a39=(a39*a11);
+  a39=(a31+a39);
+  a34=(a34-a39);
+  a23=(a23*a31);
+  a34=(a34-a23);
+  a09=(a09*a40);
+  a23=(a16*a33);
+  a31=(a14*a10);
+  a23=(a23+a31);
+  a31=(a15*a38);
+  a19=(a18*a32);
+  a31=(a31-a19);
+  a23=(a23-a31);
+  a23=(a13*a23);
+  a09=(a09+a23);
+  a41=(a41+a21);
+  a09=(a09+a41);
+  a12=(a12*a09);
+  a13=(a13*a12);
+  a36=(a36*a40);
+  a13=(a13+a36);
+  a17=(a17*a13);
+  a15=(a15*a10);
+  a16=(a16*a32);
+  a15=(a15-a16);
+  a18=(a18*a33);
+  a14=(a14*a38);
+  a18=(a18+a14);
+  a15=(a15+a18);
+  a25=(a25*a15);
+  a17=(a17+a25);
+  a34=(a34-a17);
+  a17=casadi_sign(a11);
+  a28=(a28*a17);
+  a34=(a34-a28);
+  a34=(a34-a11);
+  a11=(a04<a34);
+  a20=(a20&&a11);
+  a11=(a05<=a02);
+  a04=(a34<a04);
+  a11=(a11&&a04);
+  a20=(a20||a11);
+  a20=(!a20);
+  a34=(a27*a34);
+  a34=(a20?a34:0);
+  a05=(a05+a34);
+  a02=casadi_fmax(a02,a05);
+  a01=casadi_fmin(a01,a02);
+  if (res[0]!=0) res[0][1]=a01;
+  a26=(a27*a26);
+  a03=(a03?a26:0);
+  a06=(a06+a03);
+  if (res[0]!=0) res[0][2]=a06;
+  a22=(a27*a22);
+  a37=(a37+a22);
+  if (res[0]!=0) res[0][3]=a37;
+  a27=(a27*a39);
+  a20=(a20?a27:0);
+  a35=(a35+a20);
+  if (res[0]!=0) res[0][4]=a35;
   if (res[1]!=0) res[1][0]=a00;
-  if (res[1]!=0) res[1][1]=a02;
+  if (res[1]!=0) res[1][1]=a01;
   return 0;
 }
 
@@ -869,6 +843,180 @@ CASADI_SYMBOL_EXPORT int uuv_dsmc_step_work(casadi_int *sz_arg, casadi_int* sz_r
 CASADI_SYMBOL_EXPORT int uuv_dsmc_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* uuv_dsmc_status:(eta[3],nu[3],ctrl[5],ref[6])->(flags[4]) */
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13;
+  a00=arg[3]? arg[3][2] : 0;
+  a01=casadi_sq(a00);
+  a02=arg[3]? arg[3][3] : 0;
+  a03=casadi_sq(a02);
+  a01=(a01+a03);
+  a03=sqrt(a01);
+  a04=5.0000000000000003e-02;
+  a03=(a03<a04);
+  a05=2.5000000000000005e-03;
+  a01=casadi_fmax(a01,a05);
+  a01=sqrt(a01);
+  a05=arg[0]? arg[0][2] : 0;
+  a06=cos(a05);
+  a00=(a00/a01);
+  a00=(a06*a00);
+  a05=sin(a05);
+  a02=(a02/a01);
+  a02=(a05*a02);
+  a00=(a00+a02);
+  a01=(a01*a00);
+  a02=casadi_fabs(a01);
+  a02=(a02<a04);
+  a03=(a03||a02);
+  a02=1.;
+  a03=(a03?a02:0);
+  if (res[0]!=0) res[0][0]=a03;
+  a03=arg[0]? arg[0][1] : 0;
+  a07=arg[3]? arg[3][1] : 0;
+  a03=(a03-a07);
+  a07=(a03*a05);
+  a08=arg[0]? arg[0][0] : 0;
+  a09=arg[3]? arg[3][0] : 0;
+  a08=(a08-a09);
+  a09=(a08*a06);
+  a07=(a07+a09);
+  a09=(a06*a08);
+  a10=(a05*a03);
+  a09=(a09+a10);
+  a10=casadi_sq(a09);
+  a10=(a02+a10);
+  a11=(a06*a03);
+  a12=(a05*a08);
+  a11=(a11-a12);
+  a12=casadi_sq(a11);
+  a10=(a10+a12);
+  a10=sqrt(a10);
+  a12=(a07/a10);
+  a13=(a11/a10);
+  a13=(a13/a10);
+  a09=(2.*a09);
+  a03=(a03*a06);
+  a08=(a08*a05);
+  a03=(a03-a08);
+  a09=(a09*a03);
+  a11=(2.*a11);
+  a11=(a11*a07);
+  a09=(a09-a11);
+  a10=(2.*a10);
+  a09=(a09/a10);
+  a13=(a13*a09);
+  a12=(a12+a13);
+  a13=0.;
+  a09=(a13<=a01);
+  a04=casadi_fmax(a01,a04);
+  a04=(a09?a04:0);
+  a09=(!a09);
+  a10=-5.0000000000000003e-02;
+  a01=casadi_fmin(a01,a10);
+  a09=(a09?a01:0);
+  a04=(a04+a09);
+  a12=(a12/a04);
+  a12=(a02-a12);
+  a04=1.0000000000000001e-01;
+  a12=(a12<a04);
+  a12=(a12?a02:0);
+  if (res[0]!=0) res[0][1]=a12;
+  a00=(a00<a13);
+  a00=(a00?a02:0);
+  if (res[0]!=0) res[0][2]=a00;
+  a00=2000.;
+  a13=arg[2]? arg[2][0] : 0;
+  a13=casadi_fabs(a13);
+  a00=(a00<=a13);
+  a13=1000.;
+  a12=arg[2]? arg[2][1] : 0;
+  a12=casadi_fabs(a12);
+  a13=(a13<=a12);
+  a00=(a00||a13);
+  a00=(a00?a02:0);
+  if (res[0]!=0) res[0][3]=a00;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int uuv_dsmc_status(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f2(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int uuv_dsmc_status_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void uuv_dsmc_status_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void uuv_dsmc_status_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void uuv_dsmc_status_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int uuv_dsmc_status_n_in(void) { return 4;}
+
+CASADI_SYMBOL_EXPORT casadi_int uuv_dsmc_status_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real uuv_dsmc_status_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* uuv_dsmc_status_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "eta";
+    case 1: return "nu";
+    case 2: return "ctrl";
+    case 3: return "ref";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* uuv_dsmc_status_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "flags";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* uuv_dsmc_status_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    case 2: return casadi_s1;
+    case 3: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* uuv_dsmc_status_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s6;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int uuv_dsmc_status_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int uuv_dsmc_status_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

@@ -33,6 +33,13 @@ class Backend(Protocol):
     def sign(self, x: Any) -> Any: ...
     def fmin(self, a: Any, b: Any) -> Any: ...
     def fmax(self, a: Any, b: Any) -> Any: ...
+    def if_else(self, cond: Any, a: Any, b: Any) -> Any: ...
+    def logic_and(self, a: Any, b: Any) -> Any: ...
+    def logic_or(self, a: Any, b: Any) -> Any: ...
+
+    def partial(self, expr: Any, sig: Any) -> Any:
+        """d(expr)/d(sig), a partial derivative (symbolic backends only)."""
+        ...
 
     def time_derivative(self, expr: Any, rates: Mapping[Any, Any]) -> Any:
         """d(expr)/dt = sum_s d(expr)/ds * rate(s) over the signals s in ``rates``.
@@ -47,9 +54,19 @@ class Backend(Protocol):
 
 class _Sympy:
     name = "sympy"
-    sin, cos, tanh, atan2, sqrt = staticmethod(sp.sin), staticmethod(sp.cos), staticmethod(sp.tanh), staticmethod(sp.atan2), staticmethod(sp.sqrt)
+    sin, cos, tanh = staticmethod(sp.sin), staticmethod(sp.cos), staticmethod(sp.tanh)
+    atan2, sqrt = staticmethod(sp.atan2), staticmethod(sp.sqrt)
     abs, sign = staticmethod(sp.Abs), staticmethod(sp.sign)
     fmin, fmax = staticmethod(sp.Min), staticmethod(sp.Max)
+    logic_and, logic_or = staticmethod(sp.And), staticmethod(sp.Or)
+
+    @staticmethod
+    def if_else(cond: Any, a: Any, b: Any) -> Any:
+        return sp.Piecewise((a, cond), (b, True))
+
+    @staticmethod
+    def partial(expr: Any, sig: Any) -> Any:
+        return sp.diff(expr, sig)
 
     def time_derivative(self, expr: Any, rates: Mapping[Any, Any]) -> Any:
         expr = sp.sympify(expr)
@@ -65,9 +82,16 @@ class _Sympy:
 
 class _Casadi:
     name = "casadi"
-    sin, cos, tanh, atan2, sqrt = staticmethod(ca.sin), staticmethod(ca.cos), staticmethod(ca.tanh), staticmethod(ca.atan2), staticmethod(ca.sqrt)
+    sin, cos, tanh = staticmethod(ca.sin), staticmethod(ca.cos), staticmethod(ca.tanh)
+    atan2, sqrt = staticmethod(ca.atan2), staticmethod(ca.sqrt)
     abs, sign = staticmethod(ca.fabs), staticmethod(ca.sign)
     fmin, fmax = staticmethod(ca.fmin), staticmethod(ca.fmax)
+    logic_and, logic_or = staticmethod(ca.logic_and), staticmethod(ca.logic_or)
+    if_else = staticmethod(ca.if_else)
+
+    @staticmethod
+    def partial(expr: Any, sig: Any) -> Any:
+        return ca.jacobian(expr, sig)
 
     def time_derivative(self, expr: Any, rates: Mapping[Any, Any]) -> Any:
         used_sigs, used_rates = [], []
@@ -85,9 +109,15 @@ class _Casadi:
 
 class _Numpy:
     name = "numpy"
-    sin, cos, tanh, atan2, sqrt = staticmethod(np.sin), staticmethod(np.cos), staticmethod(np.tanh), staticmethod(np.arctan2), staticmethod(np.sqrt)
+    sin, cos, tanh = staticmethod(np.sin), staticmethod(np.cos), staticmethod(np.tanh)
+    atan2, sqrt = staticmethod(np.arctan2), staticmethod(np.sqrt)
     abs, sign = staticmethod(np.abs), staticmethod(np.sign)
     fmin, fmax = staticmethod(np.fmin), staticmethod(np.fmax)
+    logic_and, logic_or = staticmethod(np.logical_and), staticmethod(np.logical_or)
+    if_else = staticmethod(np.where)
+
+    def partial(self, expr: Any, sig: Any) -> Any:
+        raise TypeError("the numpy backend evaluates numbers; derivatives need the sympy or casadi backend")
 
     def time_derivative(self, expr: Any, rates: Mapping[Any, Any]) -> Any:
         raise TypeError("the numpy backend evaluates numbers; derivatives need the sympy or casadi backend")

@@ -56,6 +56,10 @@ def _num(default: float, unit: str, source: str, allowed: str, doc: str) -> Any:
     return field(default=default, metadata={"unit": unit, "source": source, "range": allowed, "doc": doc})
 
 
+def _flag(default: bool, doc: str) -> Any:
+    return field(default=default, metadata={"flag": True, "doc": doc, "source": "uuv-dsmc option"})
+
+
 def _choice(default: str, choices: tuple[str, ...], doc: str) -> Any:
     return field(default=default, metadata={"choices": choices, "doc": doc, "source": "uuv-dsmc option"})
 
@@ -69,6 +73,10 @@ class _Validated:
         for f in dataclasses.fields(self):  # type: ignore[arg-type]
             value = getattr(self, f.name)
             where = f"{self._section}.{f.name}"
+            if "flag" in f.metadata:
+                if not isinstance(value, bool):
+                    raise ConfigError(f"{where} = {value!r}: must be true or false, got {type(value).__name__}")
+                continue
             if "choices" in f.metadata:
                 if not isinstance(value, str) or value not in f.metadata["choices"]:
                     raise ConfigError(
@@ -105,6 +113,7 @@ class _Validated:
         return [
             (f.name, getattr(self, f.name), f.metadata.get("unit", ""), f.metadata["source"])
             for f in dataclasses.fields(self)  # type: ignore[arg-type]
+            if "unit" in f.metadata
         ]
 
 
@@ -178,6 +187,25 @@ class Options(_Validated):
     boundary_layer: float = _num(
         0.1, "same as S", "uuv-dsmc option", "positive", "phi of sat/tanh switching; unused with 'sign'"
     )
+    guards: bool = _flag(
+        True,
+        "apply the guards below (singularity floors, actuator limits with anti-windup); "
+        "off only for the proof, which concerns the region where they are inactive",
+    )
+    vp_min: float = _num(
+        0.05, "m/s", "uuv-dsmc guard", "positive",
+        "floor of the reference speed vp used in divisions (Assumption 1 asks vp >= vp_min > 0)",
+    )  # fmt: skip
+    rd_den_min: float = _num(
+        0.05, "m/s", "uuv-dsmc guard", "positive",
+        "floor of |vp cos(psi_e)|, the divisor of rd (26), keeping its sign",
+    )  # fmt: skip
+    tau_u_max: float = _num(2000.0, "N", "uuv-dsmc guard", "positive", "surge force limit |tau_u| <= tau_u_max")
+    tau_r_max: float = _num(1000.0, "N m", "uuv-dsmc guard", "positive", "yaw torque limit |tau_r| <= tau_r_max")
+    yaw_gain_min: float = _num(
+        0.1, "1", "uuv-dsmc status", "positive",
+        "status threshold: effective yaw input gain (1 - d rd/d r) below this is reported as low",
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)

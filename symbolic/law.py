@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from typing import Any
 
-from . import reference
+from . import guards, reference
 from .backend import Backend
 from .config import Config, Gains, Options
 from .signals import Signals, measured_rates
@@ -80,11 +80,11 @@ def T1(
 
 
 def rd(
-    g: Gains, m22: float, psi_d_dot: Any, vp: Any, vp_dot: Any,
-    sin_e: Any, cos_e: Any, F2_hat: Any, Q1: Any, alpha_ve: Any, ye: Any,
+    g: Gains, m22: float, psi_d_dot: Any, vp_dot: Any, sin_e: Any,
+    den: Any, F2_hat: Any, Q1: Any, alpha_ve: Any, ye: Any,
 ) -> Any:  # fmt: skip
-    """Desired yaw rate, eq. (26); singular where vp cos(psi_e) = 0."""
-    return psi_d_dot + (-vp_dot * sin_e - F2_hat / m22 - Q1 - g.k3 * alpha_ve - ye / m22) / (vp * cos_e)
+    """Desired yaw rate, eq. (26), with den = vp cos(psi_e) (singular at 0; guarded by the caller)."""
+    return psi_d_dot + (-vp_dot * sin_e - F2_hat / m22 - Q1 - g.k3 * alpha_ve - ye / m22) / den
 
 
 def F2_hat_dot(opts: Options, alpha_ve: Any, vp: Any, cos_e: Any, S2_: Any) -> Any:
@@ -170,22 +170,31 @@ class LawQuantities:
     F2_hat_dot: Any
     F3_hat_dot: Any
     T2: Any
+    yaw_gain: Any
+    flags: tuple[Any, Any, Any, Any]
 
     def as_dict(self) -> dict[str, Any]:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 def law_quantities(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> LawQuantities:
-    """Compose the law (7)-(43) at signals ``s``; ``v_dot`` as in :func:`certainty_equivalent_rates`."""
+    """Compose the law (7)-(43) at signals ``s``; ``v_dot`` as in :func:`certainty_equivalent_rates`.
+
+    With ``cfg.options.guards`` the floors of :mod:`symbolic.guards` apply to
+    vp and to rd's divisor, and the controller-state rates stop at the
+    actuator limits; without, this is the paper's law exactly.
+    """
     p, g, o = cfg.vehicle, cfg.gains, cfg.options
     known = measured_rates(m, s)
     dt = m.time_derivative
 
     psi_d = reference.psi_d(m, s.xd_dot, s.yd_dot)
-    vp = reference.vp(m, s.xd_dot, s.yd_dot)
+    vp_raw = reference.vp(m, s.xd_dot, s.yd_dot)
+    vp = reference.vp(m, s.xd_dot, s.yd_dot, o.vp_min) if o.guards else vp_raw
     vp_dot = dt(vp, known)
-    psi_d_dot = dt(psi_d, known)
-    sin_e, cos_e = reference.heading_error_sincos(m, s.psi, s.xd_dot, s.yd_dot, vp)
+    cos_d, sin_d = reference.course_sincos(s.xd_dot, s.yd_dot, vp)
+    psi_d_dot = reference.psi_d_dot(m, cos_d, sin_d, known)
+    sin_e, cos_e = reference.heading_error_sincos(m, s.psi, cos_d, sin_d)
     xe, ye = reference.tracking_errors(m, s.x, s.y, s.psi, s.xd, s.yd)
     xe_dot, ye_dot = dt(xe, known), dt(ye, known)
 
@@ -204,7 +213,9 @@ def law_quantities(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> La
 
     # Step 3, (25)-(27): Q1 is the rate of the k2 ye/E part of -alpha_vd.
     Q1 = dt(g.k2 * ye / E_, known)
-    rd_ = rd(g, p.m22, psi_d_dot, vp, vp_dot, sin_e, cos_e, s.F2_hat, Q1, ave, ye)
+    den_raw = vp * cos_e
+    den = guards.signed_floor(m, den_raw, o.rd_den_min) if o.guards else den_raw
+    rd_ = rd(g, p.m22, psi_d_dot, vp_dot, sin_e, den, s.F2_hat, Q1, ave, ye)
     re = s.r - rd_
 
     # Step 4, (35)-(43)
@@ -215,10 +226,17 @@ def law_quantities(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> La
     F3d = F3_hat_dot(g, re, S2_)
     T2_ = T2(m, g, o, p.m33, s.F3_hat, s.tau_r, F3d, re, Q2_dot, S2_)
 
+    # Applied rates: the paper's where no input is saturated.
+    T1_, T2_, F1d, F2d, F3d = guards.anti_windup_rates(m, o, s.tau_u, s.tau_r, (T1_, T2_, F1d, F2d, F3d))
+    # By (33), re_dot = (F3 + tau_r)/m33 with F3 containing -m33 rd_dot, and rd
+    # depends on r: the real coefficient of tau_r is (1 - d rd/d r)/m33.
+    yaw_gain = 1 - m.partial(rd_, s.r)
+    flags = guards.status_flags(m, o, vp_raw, den_raw, yaw_gain, cos_e, s.tau_u, s.tau_r)
+
     return LawQuantities(
         psi_d=psi_d, vp=vp, vp_dot=vp_dot, psi_d_dot=psi_d_dot, sin_e=sin_e, cos_e=cos_e,
         psi_e=reference.psi_e(m, sin_e, cos_e), xe=xe, ye=ye, xe_dot=xe_dot, ye_dot=ye_dot,
         E=E_, alpha_v=av, ud=ud_, alpha_vd=avd, ue=ue, alpha_ve=ave, S1=S1_, F1_hat_dot=F1d,
         T1=T1_, Q1=Q1, rd=rd_, re=re, Q2=Q2_, Q2_dot=Q2_dot, S2=S2_, F2_hat_dot=F2d,
-        F3_hat_dot=F3d, T2=T2_,
+        F3_hat_dot=F3d, T2=T2_, yaw_gain=yaw_gain, flags=flags,
     )  # fmt: skip

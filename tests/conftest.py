@@ -17,8 +17,7 @@ def cfg() -> Config:
 
 @pytest.fixture(scope="session")
 def casadi_functions(cfg):
-    rhs, step = controller_functions(cfg)
-    return {"rhs": rhs, "step": step}
+    return {f.name().removeprefix("uuv_dsmc_"): f for f in controller_functions(cfg)}
 
 
 @pytest.fixture(scope="session")

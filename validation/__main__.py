@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
 
-    rhs, step = controller_functions(cfg)
+    rhs, step, _status = controller_functions(cfg)
     x = random_inputs(args.samples, np.random.default_rng(0))
     rows = [ctl.rhs(*x.row(i)[:4]) for i in range(len(x))]
     c_dot = np.array([r[0] for r in rows])

@@ -1,8 +1,10 @@
 """Random controller inputs in the law's non-singular domain, for SIL, PIL and benchmarks.
 
 Ranges cover what the paper's scenarios visit with margin: tens of metres of
-error, surge up to 2.5 m/s, reference speed 0.2-3 m/s, forces of hundreds of N.
-``min_cos`` keeps |cos(psi_e)| away from 0, where rd (26) is singular.
+error, surge up to 2.5 m/s, reference speed 0.5-3 m/s, forces of hundreds of N
+(inside the default actuator limits). ``min_cos`` keeps |cos(psi_e)| away from
+0, where rd (26) is singular; with the default 0.2, |vp cos(psi_e)| >= 0.1 stays
+above the guard floor rd_den_min = 0.05, so the guards are inactive.
 """
 
 from __future__ import annotations
@@ -32,12 +34,12 @@ class ControllerInputs:
 
 
 def random_inputs(n: int, rng: np.random.Generator, min_cos: float = 0.2) -> ControllerInputs:
-    """``n`` input vectors with vp in [0.2, 3] m/s and |cos(psi_e)| >= ``min_cos``."""
+    """``n`` input vectors with vp in [0.5, 3] m/s and |cos(psi_e)| >= ``min_cos``."""
     if not 0 <= min_cos < 1:
         raise ValueError(f"min_cos = {min_cos!r}: must be in [0, 1)")
     U = rng.uniform
     course = U(-np.pi, np.pi, n)
-    speed = U(0.2, 3.0, n)
+    speed = U(0.5, 3.0, n)
     # Heading error drawn where |cos| >= min_cos, then psi = psi_d + psi_e.
     lim = np.arccos(min_cos)
     psi_e = U(-lim, lim, n) + np.where(rng.random(n) < 0.15, np.pi, 0.0)

@@ -1,0 +1,78 @@
+"""Guards around the paper's law: singularity floors, actuator limits with anti-windup, status flags.
+
+They are part of the symbolic law, so the proof (which switches them off with
+``options.guards = False`` and concerns the region where they are inactive),
+the simulation and the generated C all run the same thing.
+
+Anti-windup: tau_u, tau_r are controller states integrated from T1, T2. When
+an input sits at its limit and its rate points further out, the rate is set
+to zero, and so is the rate of the estimate that adapts through that input's
+sliding surface (F1_hat for surge, F3_hat for yaw): with the input clamped,
+S1 (or S2) can no longer be driven to zero, and integrating F_hat against it
+would only wind the estimate up. F2_hat, which acts through rd, keeps adapting.
+The Euler step is clamped to the limits afterwards (conditional integration).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .backend import Backend
+from .config import Options
+
+__all__ = ["signed_floor", "pushes_out", "anti_windup_rates", "clamp_inputs", "STATUS_FLAGS", "status_flags"]
+
+STATUS_FLAGS = ("singular_guard", "yaw_gain_low", "reverse", "saturated")
+
+
+def signed_floor(m: Backend, x: Any, eps: float) -> Any:
+    """x with |x| raised to at least eps, keeping its sign (0 counts as positive)."""
+    return m.if_else(x >= 0, m.fmax(x, eps), m.fmin(x, -eps))
+
+
+def pushes_out(m: Backend, tau: Any, rate: Any, limit: float) -> Any:
+    """True where tau is at or beyond +-limit and rate drives it further out."""
+    return m.logic_or(m.logic_and(tau >= limit, rate > 0), m.logic_and(tau <= -limit, rate < 0))
+
+
+def anti_windup_rates(
+    m: Backend, o: Options, tau_u: Any, tau_r: Any, ctrl_dot: tuple[Any, Any, Any, Any, Any]
+) -> tuple[Any, Any, Any, Any, Any]:
+    """(T1, T2, F1_hat_dot, F2_hat_dot, F3_hat_dot) with integration stopped per saturated axis."""
+    T1, T2, F1d, F2d, F3d = ctrl_dot
+    if not o.guards:
+        return ctrl_dot
+    hold_u = pushes_out(m, tau_u, T1, o.tau_u_max)
+    hold_r = pushes_out(m, tau_r, T2, o.tau_r_max)
+    return (m.if_else(hold_u, 0, T1), m.if_else(hold_r, 0, T2), m.if_else(hold_u, 0, F1d), F2d, m.if_else(hold_r, 0, F3d))
+
+
+def clamp_inputs(m: Backend, o: Options, tau_u: Any, tau_r: Any) -> tuple[Any, Any]:
+    """(tau_u, tau_r) clamped to the actuator limits."""
+    if not o.guards:
+        return (tau_u, tau_r)
+    return (
+        m.fmin(o.tau_u_max, m.fmax(-o.tau_u_max, tau_u)),
+        m.fmin(o.tau_r_max, m.fmax(-o.tau_r_max, tau_r)),
+    )
+
+
+def status_flags(
+    m: Backend, o: Options, vp_raw: Any, rd_den_raw: Any, yaw_gain: Any, cos_e: Any, tau_u: Any, tau_r: Any
+) -> tuple[Any, Any, Any, Any]:
+    """1/0 indicators, in the order of STATUS_FLAGS.
+
+    singular_guard: vp < vp_min or |vp cos(psi_e)| < rd_den_min (a floor changed the law);
+    yaw_gain_low:   effective yaw input gain 1 - d rd/d r below yaw_gain_min (or negative);
+    reverse:        cos(psi_e) < 0, i.e. |psi_e| > pi/2: the vehicle tracks backwards;
+    saturated:      tau_u or tau_r at its limit.
+    """
+    one, zero = 1, 0
+    singular = m.logic_or(vp_raw < o.vp_min, m.abs(rd_den_raw) < o.rd_den_min)
+    sat = m.logic_or(m.abs(tau_u) >= o.tau_u_max, m.abs(tau_r) >= o.tau_r_max)
+    return (
+        m.if_else(singular, one, zero),
+        m.if_else(yaw_gain < o.yaw_gain_min, one, zero),
+        m.if_else(cos_e < 0, one, zero),
+        m.if_else(sat, one, zero),
+    )
