@@ -124,7 +124,9 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    rhs, step = controller_functions(cfg)
+    # by name: the list may grow (e.g. a status function) without changing these two
+    fns = {f.name(): f for f in controller_functions(cfg)}
+    rhs, step = fns["uuv_dsmc_rhs"], fns["uuv_dsmc_step"]
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
 

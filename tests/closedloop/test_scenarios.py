@@ -24,11 +24,12 @@ SETTLE_BOUND = {"circle": 75.0, "dubins": 75.0, "sinusoid": 125.0}
 # controller + math plant). Both evaluate the same instruction list and the
 # same plant lines, so they can differ by rounding only. Measured: bit-identical
 # (0.0) when generated/ is fresh; up to 2e-13 m, 1.4e-13 m/s, 1e-13 relative tau
-# while symbolic/ held an equivalent but reordered law not yet re-exported. The
-# default starts keep |cos psi_e| > 0.89, where the loop is contracting (a 1e-9 m
-# change of the start stays 1e-9 m), so rounding does not grow. The bound 1e-9
-# leaves four orders over the rounding case and is six below what a real fault
-# does (holding the previous tau for one period: 1e-2 m; a 0.1 % error in dt: 2e-3 m).
+# while symbolic/ held a law with extra (inactive) guard operations not yet
+# re-exported. The default starts keep |cos psi_e| > 0.89, where the loop is
+# contracting (a 1e-9 m change of the start stays 1e-9 m), so rounding does not
+# grow. The bound 1e-9 leaves four orders over the rounding case and is six
+# below what a real fault does (holding the previous tau for one period: 1e-2 m;
+# a 0.1 % error in dt: 2e-3 m).
 AGREE = dict(position=1e-9, heading=1e-9, velocity=1e-9, tau_rel=1e-9)
 
 
@@ -57,13 +58,12 @@ def test_c_loop_is_fast(paper_runs):
 
 
 def test_engines_agree_until_the_singular_approach(cfg, casadi_functions, loop):
-    # Start turned away from the path (+0.3 rad) on the sinusoid: with the law as
-    # printed this crosses cos(psi_e) = 0, where rd (26) divides by ~0 and
-    # differences are amplified (a 1e-9 m change of the start ends 3e-7 m apart;
-    # sgn(S2) flips turned a 1e-13 rounding difference into metres), and the
-    # vehicle ends up tracking in reverse. Before |cos psi_e| first drops below
-    # 0.1 the engines must agree as on the default starts; if a future guard
-    # keeps the run away from it, over the whole run.
+    # Start turned away from the path (+0.3 rad) on the sinusoid: this drives
+    # psi_e through pi/2, where rd (26) divides by vp cos(psi_e) ~ 0 (floored by
+    # the guard) and differences are amplified (measured: a 1e-9 m change of the
+    # start ends 3e-7 m apart, x300, against x1 on the default start); the vehicle
+    # then tracks in reverse. Before |cos psi_e| first drops below 0.1 the engines
+    # must agree as on the default starts; if a run never gets there, over the whole run.
     s = Setup.paper(get_reference("sinusoid"), cfg, offset=InitialOffset(heading=0.3), duration=150.0)
     a, b = run_c(s, loop), run_python(s, casadi_step(casadi_functions["step"]))
     near = np.nonzero(np.abs(np.cos(heading_error(a))) < 0.1)[0]
