@@ -1,10 +1,19 @@
-"""Stage 2 of the export: CasADi Functions -> deterministic C source and header text.
+"""Stage 2 of the export: CasADi Functions -> deterministic, warning-free C source and header text.
 
-CasADi's own banner names its version, and it emits a function that reports
-that version; both are replaced or removed so that the committed files depend
-only on the law and the configuration. Each rewrite checks that the text it
-expects is there, so a CasADi release that changes its output fails loudly
-instead of leaving stale text behind.
+CasADi's output is rewritten in three ways, each checking that the text it
+expects is there (so a CasADi release that changes its output fails loudly
+instead of leaving stale text behind):
+
+- its banner names its version, and it emits a function reporting that
+  version: both are replaced or removed, so the files depend only on the law
+  and the configuration;
+- its functions take work arrays and a memory index they may not use, which
+  fails ``-Wextra -Werror``: each such parameter is cast to void;
+- with ``casadi_real = float`` it only renames the type, still calling
+  sin, cos, sqrt, ... and writing double constants, so on a single-precision
+  FPU every operation would go through software double arithmetic: math calls
+  become their float forms (sinf, ...) and every floating constant gets the
+  ``f`` suffix.
 """
 
 from __future__ import annotations
@@ -40,6 +49,14 @@ _VERSION_DEF = re.compile(
     r"CASADI_SYMBOL_EXPORT void (\w+)_casadi_version\(int\* major, int\* minor, int\* patch\) \{\n(?:  [^\n]*\n)*\}\n"
 )
 _VERSION_DECL = re.compile(r"void \w+_casadi_version\(int\* major, int\* minor, int\* patch\);\n")
+_WORK_SIGNATURE = re.compile(
+    r"^(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, casadi_real\* w, int mem\) \{\n)",
+    re.M,
+)
+_RELEASE_SIGNATURE = re.compile(r"^(CASADI_SYMBOL_EXPORT void \w+_release\(int mem\) \{\n)", re.M)
+_MATH_CALL = re.compile(r"\b(sin|cos|tan|asin|acos|atan|atan2|sinh|cosh|tanh|exp|log|sqrt|pow|fabs|fmin|fmax|floor|ceil|fmod|erf)\(")
+# A C floating literal: digits with a point and/or an exponent, not part of a name.
+_FLOAT_LITERAL = re.compile(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(?![\w.])")
 
 
 def banner(filename: str, cfg: Config, functions: list[ca.Function], doc: str) -> str:
@@ -77,6 +94,28 @@ def _sub_once(pattern: re.Pattern[str], repl: str, text: str, what: str) -> str:
     return new
 
 
+def _sub_all(pattern: re.Pattern[str], repl: str, text: str, what: str) -> str:
+    new, n = pattern.subn(repl, text)
+    if n == 0:
+        raise EmitError(f"expected at least one {what} in CasADi's output, found none")
+    return new
+
+
+def _silence_unused_parameters(c_text: str) -> str:
+    """Cast CasADi's possibly unused work-array and memory parameters to void (-Wunused-parameter)."""
+    c_text = _sub_all(_WORK_SIGNATURE, r"\1  (void)iw; (void)w; (void)mem;\n", c_text, "evaluation function")
+    return _sub_all(_RELEASE_SIGNATURE, r"\1  (void)mem;\n", c_text, "release function")
+
+
+def _to_float32(c_text: str) -> str:
+    """Float forms of every math call and float constants, so no double operation remains."""
+    head, sep, body = c_text.partition("#include <math.h>\n")
+    if not sep:
+        raise EmitError("expected '#include <math.h>' in CasADi's output")
+    body = _MATH_CALL.sub(lambda mo: mo.group(1) + "f(", body)
+    return head + sep + _FLOAT_LITERAL.sub(lambda mo: mo.group(1) + "f", body)
+
+
 def emit_c(
     functions: list[ca.Function], cfg: Config, opts: CodegenOptions, doc: str
 ) -> dict[str, str]:
@@ -93,10 +132,14 @@ def emit_c(
     out = {}
     for ext, text in raw.items():
         fname = f"{opts.name}.{ext}"
-        text = _sub_once(_CASADI_BANNER, banner(fname, cfg, functions, doc).replace("\\", "\\\\"), text, "CasADi banner")
         if ext == "c":
             text = _sub_once(_VERSION_DEF, "", text, "casadi_version definition")
-        else:
+            text = _silence_unused_parameters(text)
+            if opts.casadi_real == "float":
+                text = _to_float32(text)
+        # The banner goes in last: its numbers are documentation, not C constants.
+        text = _sub_once(_CASADI_BANNER, banner(fname, cfg, functions, doc).replace("\\", "\\\\"), text, "CasADi banner")
+        if ext == "h":
             text = _sub_once(_VERSION_DECL, "", text, "casadi_version declaration")
         out[fname] = text
     return out

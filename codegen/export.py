@@ -1,20 +1,27 @@
 """`python -m codegen.export`: write the controller's C into generated/ (stages: validate, build, emit, write).
 
     python -m codegen.export [--out DIR] [--config FILE] [--variant paper|corrected]
+
+Writes, for the double and the float32 precision, the CasADi functions
+(uuv_dsmc.c/.h, uuv_dsmc_f32.c/.h) and the friendly API over them
+(uuv_dsmc_api.c/.h, uuv_dsmc_f32_api.c/.h), plus uuv_dsmc_status.h, a
+Makefile for host and Cortex-M4F static libraries and an example main.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 from symbolic.config import VARIANTS, Config, ConfigError, load_config
 
+from .api import PRECISIONS, render_api, render_support_files
 from .emit import CodegenOptions, emit_c
 from .functions import controller_functions
 
-__all__ = ["DEFAULT_OUT", "export", "main"]
+__all__ = ["DEFAULT_OUT", "ExportResult", "export", "main"]
 
 DEFAULT_OUT = Path(__file__).resolve().parent.parent / "generated"
 
@@ -32,7 +39,10 @@ Signals (SI units, angles in rad):
   diag = (xe, ye, psi_e, ue, alpha_ve, re, S1, S2, ud, alpha_vd, rd, E, Q1, Q2, Q2_dot)
   step: ctrl_next = ctrl + dt ctrl_dot (explicit Euler), tau_u and tau_r
         clamped to their limits; tau = ctrl_next[0:2].
-  flags = (singular_guard, yaw_gain_low, reverse, saturated), 1.0 or 0.0.
+  step_status: the step plus flags = (singular_guard, yaw_gain_low, reverse,
+        saturated), each 1 or 0, at ctrl_next (what the C API calls).
+  The friendly API (state struct, init, step with status code) is in
+  NAME_api.h.
 The paper's law is singular where vp = 0 or cos(psi_e) = 0 (rd divides by
 vp cos(psi_e)); with guards on, vp >= vp_min and |vp cos(psi_e)| >= rd_den_min
 (sign kept) in the divisions, and the status flags report when they act.
@@ -43,19 +53,31 @@ arg/res/iw/w arrays (NAME_SZ_* in the header).
 """
 
 
-def export(cfg: Config, out: Path, name: str = "uuv_dsmc") -> list[tuple[Path, dict[str, int]]]:
-    """Write NAME.c / NAME.h into ``out``; returns the files with each function's instruction count."""
-    functions = controller_functions(cfg, name)
-    files = emit_c(functions, cfg, CodegenOptions(name=name), _DOC)
+@dataclass(frozen=True)
+class ExportResult:
+    files: list[Path]
+    instructions: dict[str, int]  # CasADi instruction count per emitted function
+
+
+def export(cfg: Config, out: Path) -> ExportResult:
+    """Write every generated file into ``out`` (created if needed)."""
+    files: dict[str, str] = {}
+    counts: dict[str, int] = {}
+    for p in PRECISIONS:
+        functions = controller_functions(cfg, p.prefix)
+        c_files = emit_c(functions, cfg, CodegenOptions(name=p.prefix, casadi_real=p.real), _DOC)
+        files.update(c_files)
+        files.update(render_api(p, cfg, functions, c_files[f"{p.prefix}.c"]))
+        counts.update({f.name(): f.n_instructions() for f in functions})
+    files.update(render_support_files())
     out.mkdir(parents=True, exist_ok=True)
-    counts = {f.name(): f.n_instructions() for f in functions}
     written = []
-    for fname, text in files.items():
+    for fname, text in sorted(files.items()):
         path = out / fname
         # newline="\n" so the committed bytes are the same on every platform.
         path.write_text(text, newline="\n")
-        written.append((path, counts))
-    return written
+        written.append(path)
+    return ExportResult(written, counts)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -71,10 +93,10 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    written = export(cfg, args.out)
-    for path, _ in written:
+    result = export(cfg, args.out)
+    for path in result.files:
         print(f"wrote {path}")
-    for fname, n in written[0][1].items():
+    for fname, n in result.instructions.items():
         print(f"  {fname}: {n} CasADi instructions")
     return 0
 

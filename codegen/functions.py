@@ -2,7 +2,8 @@
 
 uuv_dsmc_rhs(eta[3], nu[3], ctrl[5], ref[6]) -> (ctrl_dot[5], diag[15])
 uuv_dsmc_step(eta[3], nu[3], ctrl[5], ref[6], dt[1]) -> (ctrl_next[5], tau[2])
-uuv_dsmc_status(eta[3], nu[3], ctrl[5], ref[6]) -> (flags[4])
+uuv_dsmc_step_status(eta[3], nu[3], ctrl[5], ref[6], dt[1]) -> (ctrl_next[5], tau[2], flags[4])
+    (the step and its status flags in one body, for the C API: one pass, shared subexpressions)
 
 Parameters and gains are numbers baked into the expressions, taken from the
 configuration; the law itself comes from :func:`symbolic.law.law_quantities`.
@@ -20,7 +21,7 @@ from symbolic.config import Config
 from symbolic.law import law_quantities
 from symbolic.signals import Signals
 
-__all__ = ["CTRL_DOT", "DIAG", "FLAGS", "rhs_function", "step_function", "status_function", "controller_functions"]
+__all__ = ["CTRL_DOT", "DIAG", "FLAGS", "rhs_function", "step_function", "step_status_function", "controller_functions"]
 
 CTRL_DOT = ("T1", "T2", "F1_hat_dot", "F2_hat_dot", "F3_hat_dot")
 DIAG = (
@@ -49,23 +50,35 @@ def rhs_function(cfg: Config, name: str = "uuv_dsmc_rhs") -> ca.Function:
     return _function(name, inputs, [[q[n] for n in CTRL_DOT], [q[n] for n in DIAG]], IN_NAMES, ["ctrl_dot", "diag"])
 
 
-def step_function(cfg: Config, name: str = "uuv_dsmc_step") -> ca.Function:
-    """One explicit-Euler step of the controller state, inputs clamped to their limits; tau = ctrl_next[0:2]."""
+def _euler_step(cfg: Config):
+    """ctrl_next = ctrl + dt ctrl_dot with the inputs clamped, and the status flags at ctrl_next."""
     q, inputs = _law(cfg)
     dt = ca.SX.sym("dt")
-    ctrl = inputs[2]
-    raw = ctrl + dt * ca.vertcat(*[q[n] for n in CTRL_DOT])
+    raw = inputs[2] + dt * ca.vertcat(*[q[n] for n in CTRL_DOT])
     tau_u, tau_r = guards.clamp_inputs(CASADI, cfg.options, raw[0], raw[1])
     ctrl_next = ca.vertcat(tau_u, tau_r, raw[2:])
-    return _function(name, inputs + [dt], [ctrl_next, ctrl_next[0:2]], IN_NAMES + ["dt"], ["ctrl_next", "tau"])
+    # Saturation is reported for the inputs about to be applied; the other
+    # flags do not depend on ctrl.
+    flags = guards.status_flags(CASADI, cfg.options, q["vp_raw"], q["rd_den_raw"], q["yaw_gain"], q["cos_e"], tau_u, tau_r)
+    return inputs + [dt], ctrl_next, list(flags)
 
 
-def status_function(cfg: Config, name: str = "uuv_dsmc_status") -> ca.Function:
-    """Status indicators (1/0) in the order of FLAGS, at the given signals (call with the new ctrl)."""
-    q, inputs = _law(cfg)
-    return _function(name, inputs, [list(q["flags"])], IN_NAMES, ["flags"])
+def step_function(cfg: Config, name: str = "uuv_dsmc_step") -> ca.Function:
+    """One explicit-Euler step of the controller state, inputs clamped to their limits; tau = ctrl_next[0:2]."""
+    inputs, ctrl_next, _ = _euler_step(cfg)
+    return _function(name, inputs, [ctrl_next, ctrl_next[0:2]], IN_NAMES + ["dt"], ["ctrl_next", "tau"])
+
+
+def step_status_function(cfg: Config, name: str = "uuv_dsmc_step_status") -> ca.Function:
+    """The step and its status flags (1/0, in the order of FLAGS) from one expression graph."""
+    inputs, ctrl_next, flags = _euler_step(cfg)
+    return _function(name, inputs, [ctrl_next, ctrl_next[0:2], flags], IN_NAMES + ["dt"], ["ctrl_next", "tau", "flags"])
 
 
 def controller_functions(cfg: Config, prefix: str = "uuv_dsmc") -> list[ca.Function]:
-    """[rhs, step, status] named ``{prefix}_rhs``, ``{prefix}_step``, ``{prefix}_status``."""
-    return [rhs_function(cfg, f"{prefix}_rhs"), step_function(cfg, f"{prefix}_step"), status_function(cfg, f"{prefix}_status")]
+    """[rhs, step, step_status] named ``{prefix}_rhs``, ``{prefix}_step``, ``{prefix}_step_status``."""
+    return [
+        rhs_function(cfg, f"{prefix}_rhs"),
+        step_function(cfg, f"{prefix}_step"),
+        step_status_function(cfg, f"{prefix}_step_status"),
+    ]

@@ -19,7 +19,10 @@
  *   diag = (xe, ye, psi_e, ue, alpha_ve, re, S1, S2, ud, alpha_vd, rd, E, Q1, Q2, Q2_dot)
  *   step: ctrl_next = ctrl + dt ctrl_dot (explicit Euler), tau_u and tau_r
  *         clamped to their limits; tau = ctrl_next[0:2].
- *   flags = (singular_guard, yaw_gain_low, reverse, saturated), 1.0 or 0.0.
+ *   step_status: the step plus flags = (singular_guard, yaw_gain_low, reverse,
+ *         saturated), each 1 or 0, at ctrl_next (what the C API calls).
+ *   The friendly API (state struct, init, step with status code) is in
+ *   NAME_api.h.
  * The paper's law is singular where vp = 0 or cos(psi_e) = 0 (rd divides by
  * vp cos(psi_e)); with guards on, vp >= vp_min and |vp cos(psi_e)| >= rd_den_min
  * (sign kept) in the divisions, and the status flags report when they act.
@@ -31,7 +34,7 @@
  * Functions:
  *   uuv_dsmc_rhs(eta[3], nu[3], ctrl[5], ref[6]) -> (ctrl_dot[5], diag[15])
  *   uuv_dsmc_step(eta[3], nu[3], ctrl[5], ref[6], dt[1]) -> (ctrl_next[5], tau[2])
- *   uuv_dsmc_status(eta[3], nu[3], ctrl[5], ref[6]) -> (flags[4])
+ *   uuv_dsmc_step_status(eta[3], nu[3], ctrl[5], ref[6], dt[1]) -> (ctrl_next[5], tau[2], flags[4])
  *
  * Options: variant = paper, switching = sign, guards = on
  * Baked-in configuration (value, unit, source):
@@ -60,6 +63,7 @@
  *   options.rd_den_min = 0.05 m/s (uuv-dsmc guard)
  *   options.tau_u_max = 2000.0 N (uuv-dsmc guard)
  *   options.tau_r_max = 1000.0 N m (uuv-dsmc guard)
+ *   options.dt_max = 1.0 s (uuv-dsmc C API)
  *   options.yaw_gain_min = 0.1 1 (uuv-dsmc status)
  */
 #ifdef __cplusplus
@@ -162,6 +166,7 @@ static const casadi_int casadi_s6[3] = {4, 1, 1};
 
 /* uuv_dsmc_rhs:(eta[3],nu[3],ctrl[5],ref[6])->(ctrl_dot[5],diag[15]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -434,6 +439,7 @@ CASADI_SYMBOL_EXPORT int uuv_dsmc_rhs_checkout(void) {
 }
 
 CASADI_SYMBOL_EXPORT void uuv_dsmc_rhs_release(int mem) {
+  (void)mem;
 }
 
 CASADI_SYMBOL_EXPORT void uuv_dsmc_rhs_incref(void) {
@@ -506,6 +512,7 @@ CASADI_SYMBOL_EXPORT int uuv_dsmc_rhs_work_bytes(casadi_int *sz_arg, casadi_int*
 
 /* uuv_dsmc_step:(eta[3],nu[3],ctrl[5],ref[6],dt)->(ctrl_next[5],tau[2]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -776,6 +783,7 @@ CASADI_SYMBOL_EXPORT int uuv_dsmc_step_checkout(void) {
 }
 
 CASADI_SYMBOL_EXPORT void uuv_dsmc_step_release(int mem) {
+  (void)mem;
 }
 
 CASADI_SYMBOL_EXPORT void uuv_dsmc_step_incref(void) {
@@ -848,175 +856,385 @@ CASADI_SYMBOL_EXPORT int uuv_dsmc_step_work_bytes(casadi_int *sz_arg, casadi_int
   return 0;
 }
 
-/* uuv_dsmc_status:(eta[3],nu[3],ctrl[5],ref[6])->(flags[4]) */
+/* uuv_dsmc_step_status:(eta[3],nu[3],ctrl[5],ref[6],dt)->(ctrl_next[5],tau[2],flags[4]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
-  casadi_real a12, a13;
-  a00=arg[3]? arg[3][2] : 0;
-  a01=casadi_sq(a00);
-  a02=arg[3]? arg[3][3] : 0;
-  a03=casadi_sq(a02);
-  a01=(a01+a03);
-  a03=sqrt(a01);
-  a04=5.0000000000000003e-02;
-  a03=(a03<a04);
-  a05=2.5000000000000005e-03;
-  a01=casadi_fmax(a01,a05);
-  a01=sqrt(a01);
-  a05=arg[0]? arg[0][2] : 0;
-  a06=cos(a05);
-  a00=(a00/a01);
-  a00=(a06*a00);
-  a05=sin(a05);
-  a02=(a02/a01);
-  a02=(a05*a02);
-  a00=(a00+a02);
-  a01=(a01*a00);
-  a02=casadi_fabs(a01);
-  a02=(a02<a04);
-  a03=(a03||a02);
-  a02=1.;
-  a03=(a03?a02:0);
-  if (res[0]!=0) res[0][0]=a03;
-  a03=arg[0]? arg[0][1] : 0;
-  a07=arg[3]? arg[3][1] : 0;
-  a03=(a03-a07);
-  a07=(a03*a05);
-  a08=arg[0]? arg[0][0] : 0;
-  a09=arg[3]? arg[3][0] : 0;
-  a08=(a08-a09);
-  a09=(a08*a06);
-  a07=(a07+a09);
-  a09=(a06*a08);
-  a10=(a05*a03);
-  a09=(a09+a10);
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50;
+  a00=2000.;
+  a01=-2000.;
+  a02=arg[2]? arg[2][0] : 0;
+  a03=(a00<=a02);
+  a04=0.;
+  a05=-8.0000000000000004e-01;
+  a06=arg[2]? arg[2][2] : 0;
+  a07=(a06+a02);
+  a05=(a05*a07);
+  a08=arg[1]? arg[1][0] : 0;
+  a09=arg[3]? arg[3][2] : 0;
   a10=casadi_sq(a09);
-  a10=(a02+a10);
-  a11=(a06*a03);
-  a12=(a05*a08);
-  a11=(a11-a12);
+  a11=arg[3]? arg[3][3] : 0;
   a12=casadi_sq(a11);
   a10=(a10+a12);
-  a10=sqrt(a10);
-  a12=(a07/a10);
-  a13=(a11/a10);
-  a13=(a13/a10);
+  a12=2.5000000000000005e-03;
+  a13=casadi_fmax(a10,a12);
+  a13=sqrt(a13);
+  a14=arg[0]? arg[0][2] : 0;
+  a15=cos(a14);
+  a16=(a09/a13);
+  a17=(a15*a16);
+  a14=sin(a14);
+  a18=(a11/a13);
+  a19=(a14*a18);
+  a17=(a17+a19);
+  a19=(a13*a17);
+  a20=1.7000000000000000e+00;
+  a21=arg[0]? arg[0][0] : 0;
+  a22=arg[3]? arg[3][0] : 0;
+  a21=(a21-a22);
+  a22=(a15*a21);
+  a23=arg[0]? arg[0][1] : 0;
+  a24=arg[3]? arg[3][1] : 0;
+  a23=(a23-a24);
+  a24=(a14*a23);
+  a22=(a22+a24);
+  a20=(a20*a22);
+  a24=1.;
+  a25=casadi_sq(a22);
+  a25=(a24+a25);
+  a26=(a15*a23);
+  a27=(a14*a21);
+  a26=(a26-a27);
+  a27=casadi_sq(a26);
+  a25=(a25+a27);
+  a25=sqrt(a25);
+  a20=(a20/a25);
+  a20=(a19-a20);
+  a20=(a08-a20);
+  a27=8.0000000000000004e-01;
+  a28=(a27*a20);
+  a29=215.;
+  a07=(a07/a29);
+  a28=(a28+a07);
+  a07=(a22/a29);
+  a28=(a28+a07);
+  a27=(a27*a28);
+  a27=(a20+a27);
+  a05=(a05-a27);
+  a07=(a15*a08);
+  a30=arg[1]? arg[1][1] : 0;
+  a31=(a14*a30);
+  a07=(a07-a31);
+  a07=(a07-a09);
+  a31=(a15*a07);
+  a32=arg[1]? arg[1][2] : 0;
+  a33=(a14*a32);
+  a34=(a21*a33);
+  a31=(a31-a34);
+  a34=(a15*a32);
+  a35=(a23*a34);
+  a08=(a14*a08);
+  a36=(a15*a30);
+  a08=(a08+a36);
+  a08=(a08-a11);
+  a36=(a14*a08);
+  a35=(a35+a36);
+  a31=(a31+a35);
+  a05=(a05-a31);
+  a29=(a29*a20);
+  a05=(a05-a29);
+  a29=5.0000000000000000e-01;
+  a20=casadi_sign(a28);
+  a20=(a29*a20);
+  a05=(a05-a20);
+  a05=(a05-a28);
+  a28=(a04<a05);
+  a03=(a03&&a28);
+  a28=(a02<=a01);
+  a20=(a05<a04);
+  a28=(a28&&a20);
+  a03=(a03||a28);
+  a03=(!a03);
+  a28=arg[4]? arg[4][0] : 0;
+  a05=(a28*a05);
+  a05=(a03?a05:0);
+  a02=(a02+a05);
+  a01=casadi_fmax(a01,a02);
+  a01=casadi_fmin(a00,a01);
+  if (res[0]!=0) res[0][0]=a01;
+  a02=1000.;
+  a05=-1000.;
+  a20=arg[2]? arg[2][1] : 0;
+  a35=(a02<=a20);
+  a36=-1.3000000000000000e+00;
+  a37=arg[2]? arg[2][4] : 0;
+  a38=(a37+a20);
+  a36=(a36*a38);
+  a39=arg[3]? arg[3][5] : 0;
+  a40=(a39/a13);
+  a41=(a18/a13);
+  a42=(a12<=a10);
+  a12=(a10<=a12);
+  a12=(a42+a12);
+  a42=(a42/a12);
   a09=(2.*a09);
-  a03=(a03*a06);
-  a08=(a08*a05);
-  a03=(a03-a08);
-  a09=(a09*a03);
+  a12=arg[3]? arg[3][4] : 0;
+  a09=(a09*a12);
   a11=(2.*a11);
-  a11=(a11*a07);
+  a11=(a11*a39);
+  a09=(a09+a11);
+  a42=(a42*a09);
+  a09=(2.*a13);
+  a42=(a42/a09);
+  a41=(a41*a42);
+  a40=(a40-a41);
+  a41=(a16*a40);
+  a12=(a12/a13);
+  a09=(a16/a13);
+  a09=(a09*a42);
+  a12=(a12-a09);
+  a09=(a18*a12);
+  a41=(a41-a09);
+  a09=(a14*a16);
+  a11=(a15*a18);
   a09=(a09-a11);
-  a10=(2.*a10);
-  a09=(a09/a10);
-  a13=(a13*a09);
-  a12=(a12+a13);
-  a13=0.;
-  a09=(a13<=a01);
-  a04=casadi_fmax(a01,a04);
-  a04=(a09?a04:0);
-  a09=(!a09);
-  a10=-5.0000000000000003e-02;
-  a01=casadi_fmin(a01,a10);
-  a09=(a09?a01:0);
-  a04=(a04+a09);
-  a12=(a12/a04);
-  a12=(a02-a12);
-  a04=1.0000000000000001e-01;
-  a12=(a12<a04);
-  a12=(a12?a02:0);
-  if (res[0]!=0) res[0][1]=a12;
-  a00=(a00<a13);
-  a00=(a00?a02:0);
-  if (res[0]!=0) res[0][2]=a00;
-  a00=2000.;
-  a13=arg[2]? arg[2][0] : 0;
-  a13=casadi_fabs(a13);
-  a00=(a00<=a13);
-  a13=1000.;
-  a12=arg[2]? arg[2][1] : 0;
-  a12=casadi_fabs(a12);
-  a13=(a13<=a12);
-  a00=(a00||a13);
-  a00=(a00?a02:0);
-  if (res[0]!=0) res[0][3]=a00;
+  a11=(a42*a09);
+  a39=arg[2]? arg[2][3] : 0;
+  a43=265.;
+  a44=(a39/a43);
+  a11=(a11+a44);
+  a08=(a15*a08);
+  a45=(a23*a33);
+  a08=(a08-a45);
+  a45=(a21*a34);
+  a07=(a14*a07);
+  a45=(a45+a07);
+  a08=(a08-a45);
+  a45=(a08/a25);
+  a07=(a26/a25);
+  a46=(a07/a25);
+  a22=(2.*a22);
+  a31=(a22*a31);
+  a47=(2.*a26);
+  a08=(a47*a08);
+  a31=(a31+a08);
+  a08=(2.*a25);
+  a31=(a31/a08);
+  a31=(a46*a31);
+  a45=(a45-a31);
+  a11=(a11+a45);
+  a31=1.0000000000000001e-01;
+  a48=(a13*a09);
+  a30=(a30+a07);
+  a48=(a48+a30);
+  a30=(a31*a48);
+  a11=(a11+a30);
+  a26=(a26/a43);
+  a11=(a11+a26);
+  a26=(a04<=a19);
+  a30=5.0000000000000003e-02;
+  a07=casadi_fmax(a19,a30);
+  a07=(a26?a07:0);
+  a26=(!a26);
+  a49=-5.0000000000000003e-02;
+  a49=casadi_fmin(a19,a49);
+  a26=(a26?a49:0);
+  a07=(a07+a26);
+  a11=(a11/a07);
+  a41=(a41-a11);
+  a32=(a32-a41);
+  a41=1.3000000000000000e+00;
+  a11=(a41*a32);
+  a26=80.;
+  a38=(a38/a26);
+  a11=(a11+a38);
+  a38=(a43*a48);
+  a49=(a38*a13);
+  a50=(a49*a17);
+  a50=(a50/a26);
+  a11=(a11+a50);
+  a41=(a41*a11);
+  a41=(a32+a41);
+  a36=(a36-a41);
+  a26=(a26*a32);
+  a36=(a36-a26);
+  a09=(a09*a42);
+  a26=(a16*a34);
+  a32=(a14*a12);
+  a26=(a26+a32);
+  a32=(a15*a40);
+  a50=(a18*a33);
+  a32=(a32-a50);
+  a26=(a26-a32);
+  a26=(a13*a26);
+  a09=(a09+a26);
+  a44=(a44+a45);
+  a09=(a09+a44);
+  a43=(a43*a09);
+  a13=(a13*a43);
+  a38=(a38*a42);
+  a13=(a13+a38);
+  a13=(a17*a13);
+  a12=(a15*a12);
+  a16=(a16*a33);
+  a12=(a12-a16);
+  a18=(a18*a34);
+  a40=(a14*a40);
+  a18=(a18+a40);
+  a12=(a12+a18);
+  a49=(a49*a12);
+  a13=(a13+a49);
+  a36=(a36-a13);
+  a13=casadi_sign(a11);
+  a29=(a29*a13);
+  a36=(a36-a29);
+  a36=(a36-a11);
+  a11=(a04<a36);
+  a35=(a35&&a11);
+  a11=(a20<=a05);
+  a29=(a36<a04);
+  a11=(a11&&a29);
+  a35=(a35||a11);
+  a35=(!a35);
+  a36=(a28*a36);
+  a36=(a35?a36:0);
+  a20=(a20+a36);
+  a05=casadi_fmax(a05,a20);
+  a05=casadi_fmin(a02,a05);
+  if (res[0]!=0) res[0][1]=a05;
+  a27=(a28*a27);
+  a03=(a03?a27:0);
+  a06=(a06+a03);
+  if (res[0]!=0) res[0][2]=a06;
+  a48=(a28*a48);
+  a39=(a39+a48);
+  if (res[0]!=0) res[0][3]=a39;
+  a28=(a28*a41);
+  a35=(a35?a28:0);
+  a37=(a37+a35);
+  if (res[0]!=0) res[0][4]=a37;
+  if (res[1]!=0) res[1][0]=a01;
+  if (res[1]!=0) res[1][1]=a05;
+  a10=sqrt(a10);
+  a10=(a10<a30);
+  a19=casadi_fabs(a19);
+  a19=(a19<a30);
+  a10=(a10||a19);
+  a10=(a10?a24:0);
+  if (res[2]!=0) res[2][0]=a10;
+  a10=(a23*a14);
+  a19=(a21*a15);
+  a10=(a10+a19);
+  a25=(a10/a25);
+  a23=(a23*a15);
+  a21=(a21*a14);
+  a23=(a23-a21);
+  a22=(a22*a23);
+  a47=(a47*a10);
+  a22=(a22-a47);
+  a22=(a22/a08);
+  a46=(a46*a22);
+  a25=(a25+a46);
+  a25=(a25/a07);
+  a25=(a24-a25);
+  a25=(a25<a31);
+  a25=(a25?a24:0);
+  if (res[2]!=0) res[2][1]=a25;
+  a17=(a17<a04);
+  a17=(a17?a24:0);
+  if (res[2]!=0) res[2][2]=a17;
+  a01=casadi_fabs(a01);
+  a00=(a00<=a01);
+  a05=casadi_fabs(a05);
+  a02=(a02<=a05);
+  a00=(a00||a02);
+  a00=(a00?a24:0);
+  if (res[2]!=0) res[2][3]=a00;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int uuv_dsmc_status(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+CASADI_SYMBOL_EXPORT int uuv_dsmc_step_status(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f2(arg, res, iw, w, mem);
 }
 
-CASADI_SYMBOL_EXPORT int uuv_dsmc_status_checkout(void) {
+CASADI_SYMBOL_EXPORT int uuv_dsmc_step_status_checkout(void) {
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT void uuv_dsmc_status_release(int mem) {
+CASADI_SYMBOL_EXPORT void uuv_dsmc_step_status_release(int mem) {
+  (void)mem;
 }
 
-CASADI_SYMBOL_EXPORT void uuv_dsmc_status_incref(void) {
+CASADI_SYMBOL_EXPORT void uuv_dsmc_step_status_incref(void) {
 }
 
-CASADI_SYMBOL_EXPORT void uuv_dsmc_status_decref(void) {
+CASADI_SYMBOL_EXPORT void uuv_dsmc_step_status_decref(void) {
 }
 
-CASADI_SYMBOL_EXPORT casadi_int uuv_dsmc_status_n_in(void) { return 4;}
+CASADI_SYMBOL_EXPORT casadi_int uuv_dsmc_step_status_n_in(void) { return 5;}
 
-CASADI_SYMBOL_EXPORT casadi_int uuv_dsmc_status_n_out(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int uuv_dsmc_step_status_n_out(void) { return 3;}
 
-CASADI_SYMBOL_EXPORT casadi_real uuv_dsmc_status_default_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT casadi_real uuv_dsmc_step_status_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* uuv_dsmc_status_name_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* uuv_dsmc_step_status_name_in(casadi_int i) {
   switch (i) {
     case 0: return "eta";
     case 1: return "nu";
     case 2: return "ctrl";
     case 3: return "ref";
+    case 4: return "dt";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const char* uuv_dsmc_status_name_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const char* uuv_dsmc_step_status_name_out(casadi_int i) {
   switch (i) {
-    case 0: return "flags";
+    case 0: return "ctrl_next";
+    case 1: return "tau";
+    case 2: return "flags";
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* uuv_dsmc_status_sparsity_in(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* uuv_dsmc_step_status_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
     case 2: return casadi_s1;
     case 3: return casadi_s2;
+    case 4: return casadi_s4;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT const casadi_int* uuv_dsmc_status_sparsity_out(casadi_int i) {
+CASADI_SYMBOL_EXPORT const casadi_int* uuv_dsmc_step_status_sparsity_out(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s6;
+    case 0: return casadi_s1;
+    case 1: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
 
-CASADI_SYMBOL_EXPORT int uuv_dsmc_status_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4;
-  if (sz_res) *sz_res = 1;
+CASADI_SYMBOL_EXPORT int uuv_dsmc_step_status_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5;
+  if (sz_res) *sz_res = 3;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int uuv_dsmc_status_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
-  if (sz_arg) *sz_arg = 4*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+CASADI_SYMBOL_EXPORT int uuv_dsmc_step_status_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 5*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

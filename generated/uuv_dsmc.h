@@ -19,7 +19,10 @@
  *   diag = (xe, ye, psi_e, ue, alpha_ve, re, S1, S2, ud, alpha_vd, rd, E, Q1, Q2, Q2_dot)
  *   step: ctrl_next = ctrl + dt ctrl_dot (explicit Euler), tau_u and tau_r
  *         clamped to their limits; tau = ctrl_next[0:2].
- *   flags = (singular_guard, yaw_gain_low, reverse, saturated), 1.0 or 0.0.
+ *   step_status: the step plus flags = (singular_guard, yaw_gain_low, reverse,
+ *         saturated), each 1 or 0, at ctrl_next (what the C API calls).
+ *   The friendly API (state struct, init, step with status code) is in
+ *   NAME_api.h.
  * The paper's law is singular where vp = 0 or cos(psi_e) = 0 (rd divides by
  * vp cos(psi_e)); with guards on, vp >= vp_min and |vp cos(psi_e)| >= rd_den_min
  * (sign kept) in the divisions, and the status flags report when they act.
@@ -31,7 +34,7 @@
  * Functions:
  *   uuv_dsmc_rhs(eta[3], nu[3], ctrl[5], ref[6]) -> (ctrl_dot[5], diag[15])
  *   uuv_dsmc_step(eta[3], nu[3], ctrl[5], ref[6], dt[1]) -> (ctrl_next[5], tau[2])
- *   uuv_dsmc_status(eta[3], nu[3], ctrl[5], ref[6]) -> (flags[4])
+ *   uuv_dsmc_step_status(eta[3], nu[3], ctrl[5], ref[6], dt[1]) -> (ctrl_next[5], tau[2], flags[4])
  *
  * Options: variant = paper, switching = sign, guards = on
  * Baked-in configuration (value, unit, source):
@@ -60,6 +63,7 @@
  *   options.rd_den_min = 0.05 m/s (uuv-dsmc guard)
  *   options.tau_u_max = 2000.0 N (uuv-dsmc guard)
  *   options.tau_r_max = 1000.0 N m (uuv-dsmc guard)
+ *   options.dt_max = 1.0 s (uuv-dsmc C API)
  *   options.yaw_gain_min = 0.1 1 (uuv-dsmc status)
  */
 #ifdef __cplusplus
@@ -110,24 +114,24 @@ int uuv_dsmc_step_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int 
 #define uuv_dsmc_step_SZ_RES 2
 #define uuv_dsmc_step_SZ_IW 0
 #define uuv_dsmc_step_SZ_W 0
-int uuv_dsmc_status(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
-int uuv_dsmc_status_checkout(void);
-void uuv_dsmc_status_release(int mem);
-void uuv_dsmc_status_incref(void);
-void uuv_dsmc_status_decref(void);
-casadi_int uuv_dsmc_status_n_in(void);
-casadi_int uuv_dsmc_status_n_out(void);
-casadi_real uuv_dsmc_status_default_in(casadi_int i);
-const char* uuv_dsmc_status_name_in(casadi_int i);
-const char* uuv_dsmc_status_name_out(casadi_int i);
-const casadi_int* uuv_dsmc_status_sparsity_in(casadi_int i);
-const casadi_int* uuv_dsmc_status_sparsity_out(casadi_int i);
-int uuv_dsmc_status_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-int uuv_dsmc_status_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define uuv_dsmc_status_SZ_ARG 4
-#define uuv_dsmc_status_SZ_RES 1
-#define uuv_dsmc_status_SZ_IW 0
-#define uuv_dsmc_status_SZ_W 0
+int uuv_dsmc_step_status(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int uuv_dsmc_step_status_checkout(void);
+void uuv_dsmc_step_status_release(int mem);
+void uuv_dsmc_step_status_incref(void);
+void uuv_dsmc_step_status_decref(void);
+casadi_int uuv_dsmc_step_status_n_in(void);
+casadi_int uuv_dsmc_step_status_n_out(void);
+casadi_real uuv_dsmc_step_status_default_in(casadi_int i);
+const char* uuv_dsmc_step_status_name_in(casadi_int i);
+const char* uuv_dsmc_step_status_name_out(casadi_int i);
+const casadi_int* uuv_dsmc_step_status_sparsity_in(casadi_int i);
+const casadi_int* uuv_dsmc_step_status_sparsity_out(casadi_int i);
+int uuv_dsmc_step_status_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int uuv_dsmc_step_status_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define uuv_dsmc_step_status_SZ_ARG 5
+#define uuv_dsmc_step_status_SZ_RES 3
+#define uuv_dsmc_step_status_SZ_IW 0
+#define uuv_dsmc_step_status_SZ_W 0
 int uuv_dsmc_casadi_int_size(void);
 int uuv_dsmc_casadi_real_size(void);
 #ifdef __cplusplus

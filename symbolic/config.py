@@ -202,6 +202,7 @@ class Options(_Validated):
     )  # fmt: skip
     tau_u_max: float = _num(2000.0, "N", "uuv-dsmc guard", "positive", "surge force limit |tau_u| <= tau_u_max")
     tau_r_max: float = _num(1000.0, "N m", "uuv-dsmc guard", "positive", "yaw torque limit |tau_r| <= tau_r_max")
+    dt_max: float = _num(1.0, "s", "uuv-dsmc C API", "positive", "largest controller period the C API accepts")
     yaw_gain_min: float = _num(
         0.1, "1", "uuv-dsmc status", "positive",
         "status threshold: effective yaw input gain (1 - d rd/d r) below this is reported as low",

@@ -170,6 +170,8 @@ class LawQuantities:
     F2_hat_dot: Any
     F3_hat_dot: Any
     T2: Any
+    vp_raw: Any
+    rd_den_raw: Any
     yaw_gain: Any
     flags: tuple[Any, Any, Any, Any]
 
@@ -238,5 +240,5 @@ def law_quantities(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> La
         psi_e=reference.psi_e(m, sin_e, cos_e), xe=xe, ye=ye, xe_dot=xe_dot, ye_dot=ye_dot,
         E=E_, alpha_v=av, ud=ud_, alpha_vd=avd, ue=ue, alpha_ve=ave, S1=S1_, F1_hat_dot=F1d,
         T1=T1_, Q1=Q1, rd=rd_, re=re, Q2=Q2_, Q2_dot=Q2_dot, S2=S2_, F2_hat_dot=F2d,
-        F3_hat_dot=F3d, T2=T2_, yaw_gain=yaw_gain, flags=flags,
+        F3_hat_dot=F3d, T2=T2_, vp_raw=vp_raw, rd_den_raw=den_raw, yaw_gain=yaw_gain, flags=flags,
     )  # fmt: skip

@@ -53,7 +53,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
 
-    rhs, step, _status = controller_functions(cfg)
+    fns = {f.name(): f for f in controller_functions(cfg)}
+    rhs, step = fns["uuv_dsmc_rhs"], fns["uuv_dsmc_step"]
     x = random_inputs(args.samples, np.random.default_rng(0))
     rows = [ctl.rhs(*x.row(i)[:4]) for i in range(len(x))]
     c_dot = np.array([r[0] for r in rows])
@@ -68,8 +69,8 @@ def main(argv: list[str] | None = None) -> int:
     }
     ok = all(e <= SIL_RTOL for e in errs.values())
 
-    print(f"export   {t_export:.2f} s: " + ", ".join(str(p) for p, _ in written))
-    for name, n in written[0][1].items():
+    print(f"export   {t_export:.2f} s: {len(written.files)} files into {args.out}")
+    for name, n in written.instructions.items():
         print(f"         {name}: {n} CasADi instructions")
     print(f"compile  {t_build:.2f} s: cc {' '.join(HOST_FLAGS)}")
     print(f"SIL      {len(x)} random inputs, compiled C vs CasADi (max scaled rel. error, bound {SIL_RTOL:g}):")

@@ -53,14 +53,14 @@ class CompiledFunction:
 
 class CompiledController:
     """rhs(eta, nu, ctrl, ref) -> (ctrl_dot, diag); step(eta, nu, ctrl, ref, dt) -> (ctrl_next, tau);
-    status(eta, nu, ctrl, ref) -> (flags,)."""
+    step_status(eta, nu, ctrl, ref, dt) -> (ctrl_next, tau, flags)."""
 
     def __init__(self, library: Path, prefix: str = "uuv_dsmc"):
         self.library = Path(library)
         self._lib = ctypes.CDLL(str(self.library))
         self.rhs = CompiledFunction(self._lib, f"{prefix}_rhs", (3, 3, 5, 6), (5, 15))
         self.step = CompiledFunction(self._lib, f"{prefix}_step", (3, 3, 5, 6, 1), (5, 2))
-        self.status = CompiledFunction(self._lib, f"{prefix}_status", (3, 3, 5, 6), (4,))
+        self.step_status = CompiledFunction(self._lib, f"{prefix}_step_status", (3, 3, 5, 6, 1), (5, 2, 4))
 
 
 def compile_generated(source_dir: Path = GENERATED, build_dir: Path | None = None, name: str = "uuv_dsmc") -> CompiledController:
