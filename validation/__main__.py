@@ -2,9 +2,11 @@
 
 Steps: (1) export generated/ from the law and the configuration; (2) compile
 generated/uuv_dsmc.c with the host compiler; (3) compare the compiled rhs and
-step with the CasADi functions at random non-singular inputs; (4) print a
-short summary. Exit status 1 if any comparison is off, 2 on a configuration
-or build error.
+step with the CasADi functions at random non-singular inputs (SIL); (4) run
+the paper's three scenarios with the compiled C in the closed loop and the
+CasADi controller as cross-check; (5) print a short summary. Exit status 1 if
+any comparison is off or a run fails, 2 on a configuration or build error.
+Figures: `python -m validation.reproduce`.
 """
 
 from __future__ import annotations
@@ -21,8 +23,13 @@ from codegen.functions import controller_functions
 from symbolic.config import ConfigError, load_config
 
 from .build import HOST_FLAGS, BuildError
+from .closed_loop import build_closed_loop
+from .metrics import ENGINE_AGREEMENT
+from .references import REFERENCES, get_reference
+from .reproduce import run_scenario
 from .sampling import random_inputs
 from .sil import compile_generated
+from .simulate import Setup
 
 # Same bound and reasoning as tests/sil: C and CasADi run one instruction list.
 SIL_RTOL = 1e-12
@@ -76,7 +83,21 @@ def main(argv: list[str] | None = None) -> int:
     print(f"SIL      {len(x)} random inputs, compiled C vs CasADi (max scaled rel. error, bound {SIL_RTOL:g}):")
     for name, e in errs.items():
         print(f"         {name:9s} {e:.2e}  {'ok' if e <= SIL_RTOL else 'FAIL'}")
-    print("result   " + ("all checks passed" if ok else "SIL MISMATCH"))
+
+    t0 = time.perf_counter()
+    loop = build_closed_loop(cfg, Setup.paper(get_reference("circle"), cfg).plant)
+    print(f"closed loop, paper's setup (sec. 4), compiled C vs CasADi in the loop (bound {ENGINE_AGREEMENT['position']:g} m):")
+    for name in REFERENCES:
+        run = run_scenario(name, cfg, loop, rhs, step)
+        agree = run.difference is not None and run.difference.within(**ENGINE_AGREEMENT)
+        good = run.c.finished and agree
+        ok &= good
+        print(
+            f"         {name:9s} e RMS last quarter {run.metrics.e_rms_last_quarter:.3f} m, "
+            f"C - CasADi {run.difference.position:.1e} m  {'ok' if good else 'FAIL'}"
+        )
+    print(f"         ({time.perf_counter() - t0:.1f} s; figures and the full table: python -m validation.reproduce)")
+    print("result   " + ("all checks passed" if ok else "FAILED"))
     return 0 if ok else 1
 
 

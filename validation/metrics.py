@@ -156,6 +156,19 @@ def markdown_table(rows: list[Metrics], extra: list[dict] | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
+# C loop (compiled controller + emitted plant) vs Python loop (CasADi
+# controller + math plant). Both evaluate the same instruction list and the
+# same plant lines, so they can differ by rounding only. Measured: bit-identical
+# (0.0) when generated/ is fresh; up to 2e-13 m, 1.4e-13 m/s, 1e-13 relative tau
+# while symbolic/ held a law with extra (inactive) guard operations not yet
+# re-exported. The default starts keep |cos psi_e| > 0.89, where the loop is
+# contracting (a 1e-9 m change of the start stays 1e-9 m), so rounding does not
+# grow. The bound 1e-9 leaves four orders over the rounding case and is six
+# below what a real fault does (holding the previous tau for one period: 1e-2 m;
+# a 0.1 % error in dt: 2e-3 m).
+ENGINE_AGREEMENT = dict(position=1e-9, heading=1e-9, velocity=1e-9, tau_rel=1e-9)
+
+
 @dataclass(frozen=True)
 class EngineDifference:
     """Largest differences between two runs of one setup, over the samples both reached."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from validation.metrics import compute_metrics, engine_difference, heading_error
+from validation.metrics import ENGINE_AGREEMENT, compute_metrics, engine_difference, heading_error
 from validation.references import REFERENCES, get_reference
 from validation.reproduce import start_label
 from validation.simulate import InitialOffset, Setup, casadi_step, run_c, run_python
@@ -20,17 +20,8 @@ E_RMS_BOUND = {"circle": 0.2, "dubins": 0.2, "sinusoid": 0.35}
 # Settling (e < 1 m for good): measured 36.8 s, 35.9 s, 60.7 s; bound 2x.
 SETTLE_BOUND = {"circle": 75.0, "dubins": 75.0, "sinusoid": 125.0}
 
-# C loop (compiled controller + emitted plant) vs Python loop (CasADi
-# controller + math plant). Both evaluate the same instruction list and the
-# same plant lines, so they can differ by rounding only. Measured: bit-identical
-# (0.0) when generated/ is fresh; up to 2e-13 m, 1.4e-13 m/s, 1e-13 relative tau
-# while symbolic/ held a law with extra (inactive) guard operations not yet
-# re-exported. The default starts keep |cos psi_e| > 0.89, where the loop is
-# contracting (a 1e-9 m change of the start stays 1e-9 m), so rounding does not
-# grow. The bound 1e-9 leaves four orders over the rounding case and is six
-# below what a real fault does (holding the previous tau for one period: 1e-2 m;
-# a 0.1 % error in dt: 2e-3 m).
-AGREE = dict(position=1e-9, heading=1e-9, velocity=1e-9, tau_rel=1e-9)
+# C loop vs Python loop: the bound and its reasoning live with the metric.
+AGREE = ENGINE_AGREEMENT
 
 
 @pytest.mark.parametrize("name", list(REFERENCES))
