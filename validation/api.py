@@ -1,0 +1,109 @@
+"""The generated C API (uuv_dsmc_api.h, uuv_dsmc_f32_api.h) called from Python through ctypes.
+
+Mirrors the header's structs field by field, so tests and tools can drive
+``*_ctl_init`` / ``*_ctl_step`` exactly as firmware does, including with null
+pointers, NaN and denormal inputs.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .build import build_shared
+from .sil import GENERATED
+
+__all__ = ["STATUS", "ERROR_MASK", "StepResult", "CompiledApi", "compile_api"]
+
+# uuv_dsmc_status.h
+STATUS = {
+    "ERR_INPUT": 1 << 0,
+    "ERR_NUMERIC": 1 << 1,
+    "SINGULAR_GUARD": 1 << 2,
+    "YAW_GAIN_LOW": 1 << 3,
+    "REVERSE": 1 << 4,
+    "SATURATED": 1 << 5,
+}
+ERROR_MASK = STATUS["ERR_INPUT"] | STATUS["ERR_NUMERIC"]
+
+
+def _structs(real: type[ctypes._SimpleCData]):
+    class Measurement(ctypes.Structure):
+        _fields_ = [(n, real) for n in ("x", "y", "psi", "u", "v", "r")]
+
+    class Reference(ctypes.Structure):
+        _fields_ = [(n, real) for n in ("xd", "yd", "xd_dot", "yd_dot", "xd_ddot", "yd_ddot")]
+
+    class Output(ctypes.Structure):
+        _fields_ = [("tau_u", real), ("tau_r", real), ("status", ctypes.c_uint32)]
+
+    class State(ctypes.Structure):
+        _fields_ = [("ctrl", real * 5), ("tau_last", real * 2), ("steps", ctypes.c_uint32), ("status", ctypes.c_uint32)]
+
+    return Measurement, Reference, Output, State
+
+
+@dataclass(frozen=True)
+class StepResult:
+    status: int
+    tau: np.ndarray  # (tau_u, tau_r) written to the output struct
+    state_before: bytes
+    state_after: bytes
+
+
+class CompiledApi:
+    """One precision of the API: ``prefix`` is 'uuv_dsmc' (double) or 'uuv_dsmc_f32' (float)."""
+
+    def __init__(self, library: Path, prefix: str = "uuv_dsmc"):
+        self.prefix = prefix
+        self.real = ctypes.c_float if prefix.endswith("_f32") else ctypes.c_double
+        self.Measurement, self.Reference, self.Output, self.State = _structs(self.real)
+        lib = ctypes.CDLL(str(library))
+        self._init = getattr(lib, f"{prefix}_ctl_init")
+        self._init.restype = None
+        self._step = getattr(lib, f"{prefix}_ctl_step")
+        self._step.restype = ctypes.c_uint32
+        self._step.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, self.real, ctypes.c_void_p]
+        self.state = self.State()
+        self._init(ctypes.byref(self.state))
+
+    def reset(self, ctrl: np.ndarray | None = None) -> None:
+        self._init(ctypes.byref(self.state))
+        if ctrl is not None:
+            for i, c in enumerate(ctrl):
+                self.state.ctrl[i] = c
+
+    def state_bytes(self) -> bytes:
+        return bytes(self.state)
+
+    @property
+    def ctrl(self) -> np.ndarray:
+        return np.array(self.state.ctrl[:])
+
+    def step(self, eta, nu, ref, dt: float, *, null: str | None = None) -> StepResult:
+        """One ``ctl_step``; ``null`` in {'state', 'meas', 'ref', 'out'} passes that pointer as NULL."""
+        meas = self.Measurement(*eta, *nu)
+        refs = self.Reference(*ref)
+        out = self.Output(np.nan, np.nan, 0xFFFFFFFF)
+        ptrs = {
+            "state": ctypes.byref(self.state),
+            "meas": ctypes.byref(meas),
+            "ref": ctypes.byref(refs),
+            "out": ctypes.byref(out),
+        }
+        if null is not None:
+            ptrs[null] = None
+        before = self.state_bytes()
+        status = self._step(ptrs["state"], ptrs["meas"], ptrs["ref"], dt, ptrs["out"])
+        return StepResult(int(status), np.array([out.tau_u, out.tau_r]), before, self.state_bytes())
+
+
+def compile_api(source_dir: Path = GENERATED, build_dir: Path | None = None) -> Path:
+    """Shared library with both precisions of the controller and the API; returns its path."""
+    build_dir = Path(build_dir) if build_dir is not None else Path(tempfile.mkdtemp(prefix="uuv_dsmc_api_"))
+    names = ("uuv_dsmc", "uuv_dsmc_api", "uuv_dsmc_f32", "uuv_dsmc_f32_api")
+    return build_shared([Path(source_dir) / f"{n}.c" for n in names], build_dir / "libuuv_dsmc_api.so")
