@@ -16,7 +16,7 @@ import casadi as ca
 
 from symbolic.config import Config
 
-__all__ = ["Precision", "PRECISIONS", "stack_bound", "render_api", "render_support_files"]
+__all__ = ["Precision", "PRECISIONS", "LIBM_STACK_ALLOWANCE", "stack_bound", "render_api", "render_support_files"]
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 
@@ -38,7 +38,7 @@ PRECISIONS = (Precision("uuv_dsmc", "double", 8, ""), Precision("uuv_dsmc_f32", 
 # lr and s16-s31: 100 bytes), and newlib/glibc's sinf/cosf/sqrtf, whose
 # frames -fstack-usage cannot see (argument reduction keeps a few words).
 _FRAME_ALLOWANCE = 112
-_LIBM_ALLOWANCE = 256
+LIBM_STACK_ALLOWANCE = 256
 
 
 def _locals_per_function(c_text: str) -> dict[str, int]:
@@ -58,7 +58,7 @@ def _wrapper_locals_bytes(p: Precision, sz: dict[str, int]) -> int:
 def stack_bound(p: Precision, c_text: str, sz: dict[str, int]) -> int:
     """Upper bound of ctl_step's stack, callees included: the wrapper, the larger generated body, libm."""
     body = max(_locals_per_function(c_text).values()) * p.size + _FRAME_ALLOWANCE
-    total = _wrapper_locals_bytes(p, sz) + _FRAME_ALLOWANCE + body + _LIBM_ALLOWANCE
+    total = _wrapper_locals_bytes(p, sz) + _FRAME_ALLOWANCE + body + LIBM_STACK_ALLOWANCE
     return int(math.ceil(total / 16) * 16)
 
 

@@ -1,0 +1,104 @@
+"""The generated C API on the host: same numbers as the law, status bits, errors that touch nothing."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from codegen.functions import FLAGS
+from symbolic.config import Config
+from validation.api import ERROR_MASK, STATUS, CompiledApi, compile_api
+from validation.sampling import random_inputs
+
+pytestmark = pytest.mark.sil
+
+OPTS = Config().options
+GOOD = dict(eta=[1.0, 2.0, 0.3], nu=[1.0, 0.1, 0.05], ref=[0.0, 0.0, 1.0, 0.2, 0.01, 0.02], dt=0.01)
+BIT_OF_FLAG = {"singular_guard": "SINGULAR_GUARD", "yaw_gain_low": "YAW_GAIN_LOW", "reverse": "REVERSE", "saturated": "SATURATED"}
+
+
+@pytest.fixture(scope="module")
+def lib(tmp_path_factory):
+    return compile_api(build_dir=tmp_path_factory.mktemp("api"))
+
+
+@pytest.fixture(params=["uuv_dsmc", "uuv_dsmc_f32"])
+def api(lib, request):
+    return CompiledApi(lib, request.param)
+
+
+def _expected_bits(flags: np.ndarray) -> int:
+    return sum(STATUS[BIT_OF_FLAG[n]] for n, f in zip(FLAGS, flags) if f != 0)
+
+
+def test_double_api_is_the_step_status_function(lib, casadi_functions):
+    # Bit-exact: the API copies inputs, calls uuv_dsmc_step_status and copies
+    # the results; the status bits are its flags.
+    api = CompiledApi(lib, "uuv_dsmc")
+    fn = casadi_functions["step_status"]
+    x = random_inputs(300, np.random.default_rng(3))
+    for i in range(len(x)):
+        eta, nu, ctrl, ref, dt = x.row(i)
+        api.reset(ctrl)
+        res = api.step(eta, nu, ref, float(dt[0]))
+        ctrl_next, tau, flags = (np.asarray(o).ravel() for o in fn(eta, nu, ctrl, ref, dt))
+        assert np.array_equal(res.tau, tau) and np.array_equal(api.ctrl, ctrl_next)
+        assert res.status == _expected_bits(flags)
+        assert api.state.steps == 1
+
+
+@pytest.mark.parametrize("where, index", [("eta", 0), ("eta", 2), ("nu", 1), ("ref", 0), ("ref", 3), ("ref", 5)])
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_non_finite_input_is_refused_and_touches_nothing(api, where, index, bad):
+    first = api.step(GOOD["eta"], GOOD["nu"], GOOD["ref"], GOOD["dt"])
+    assert not first.status & ERROR_MASK
+    args = {k: list(v) if isinstance(v, list) else v for k, v in GOOD.items()}
+    args[where][index] = bad
+    res = api.step(args["eta"], args["nu"], args["ref"], args["dt"])
+    assert res.status == STATUS["ERR_INPUT"]
+    assert res.state_after == res.state_before, "state changed on a refused step"
+    assert np.array_equal(res.tau, first.tau), "output must be the last valid tau"
+
+
+@pytest.mark.parametrize("dt", [0.0, -0.01, math.nan, math.inf, OPTS.dt_max * 1.5])
+def test_dt_outside_range_is_refused(api, dt):
+    res = api.step(GOOD["eta"], GOOD["nu"], GOOD["ref"], dt)
+    assert res.status == STATUS["ERR_INPUT"] and res.state_after == res.state_before
+    assert np.array_equal(res.tau, [0.0, 0.0])
+
+
+@pytest.mark.parametrize("null", ["state", "meas", "ref", "out"])
+def test_null_pointers_are_refused(api, null):
+    res = api.step(GOOD["eta"], GOOD["nu"], GOOD["ref"], GOOD["dt"], null=null)
+    assert res.status == STATUS["ERR_INPUT"] and res.state_after == res.state_before
+    if null != "out":
+        assert np.array_equal(res.tau, [0.0, 0.0])
+
+
+def test_reverse_tracking_is_reported(api):
+    # Heading opposite to the reference course (psi_d = atan2(0.2, 1)).
+    eta = [1.0, 2.0, math.atan2(0.2, 1.0) + math.pi]
+    res = api.step(eta, GOOD["nu"], GOOD["ref"], GOOD["dt"])
+    assert res.status & STATUS["REVERSE"] and not res.status & ERROR_MASK
+
+
+def test_zero_reference_speed_is_guarded(api):
+    res = api.step(GOOD["eta"], GOOD["nu"], [0, 0, 0, 0, 0, 0], GOOD["dt"])
+    assert res.status & STATUS["SINGULAR_GUARD"] and not res.status & ERROR_MASK
+    assert np.all(np.isfinite(res.tau)) and np.all(np.isfinite(api.ctrl))
+
+
+def test_saturation_clamps_and_stops_integration(api):
+    # Far behind the reference the surge law pushes tau_u up: at the limit it
+    # stays there and F1_hat stops adapting (anti-windup), while F2_hat goes on.
+    eta, nu, ref = [-500.0, 5.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+    # F1_hat far below -tau_u makes -c1 (F1_hat + tau_u) in T1 (21) push outward.
+    ctrl0 = np.array([OPTS.tau_u_max, 0.0, -3000.0, 5.0, 0.0])
+    api.reset(ctrl0)
+    res = api.step(eta, nu, ref, 0.05)
+    assert res.status & STATUS["SATURATED"] and not res.status & ERROR_MASK
+    assert res.tau[0] == pytest.approx(OPTS.tau_u_max, rel=1e-7)  # float32 rounds the limit
+    assert api.ctrl[2] == pytest.approx(ctrl0[2], rel=1e-7), "F1_hat adapted while tau_u was held at its limit"
+    assert api.ctrl[3] != ctrl0[3], "F2_hat should keep adapting"
