@@ -1,6 +1,6 @@
 """Stage 2 of the export: CasADi Functions -> deterministic, warning-free C source and header text.
 
-CasADi's output is rewritten in three ways, each checking that the text it
+CasADi's output is rewritten in four ways, each checking that the text it
 expects is there (so a CasADi release that changes its output fails loudly
 instead of leaving stale text behind):
 
@@ -13,7 +13,15 @@ instead of leaving stale text behind):
   sin, cos, sqrt, ... and writing double constants, so on a single-precision
   FPU every operation would go through software double arithmetic: math calls
   become their float forms (sinf, ...) and every floating constant gets the
-  ``f`` suffix.
+  ``f`` suffix;
+- its fmin/fmax helpers call libm's fmin/fmax, which compilers keep as calls
+  unless NaN handling is switched off (-ffinite-math-only): on the host each
+  is a call into glibc, on the Cortex-M4F newlib's fmaxf calls __fpclassifyf
+  twice (about 30 instructions per use, 7 uses per step). They become the
+  same C99 function written inline: the smaller/larger operand, and where one
+  operand is a NaN the other one (C99 7.12.12). Measured by
+  ``python -m validation.bench``: the step ~7 % faster on the host, results
+  bit-identical.
 """
 
 from __future__ import annotations
@@ -107,6 +115,36 @@ def _silence_unused_parameters(c_text: str) -> str:
     return _sub_all(_RELEASE_SIGNATURE, r"\1  (void)mem;\n", c_text, "release function")
 
 
+def _minmax_helper(fn: str) -> re.Pattern[str]:
+    """CasADi's libm-calling helper casadi_fmin or casadi_fmax, exactly as it emits it."""
+    cmp = "<" if fn == "fmin" else ">"
+    return re.compile(
+        rf"casadi_real casadi_{fn}\(casadi_real x, casadi_real y\) \{{\n"
+        r"/\* Pre-c99 compatibility \*/\n"
+        r"#if __STDC_VERSION__ < 199901L\n"
+        rf"  return x{cmp}y \? x : y;\n"
+        r"#else\n"
+        rf"  return {fn}\(x, y\);\n"
+        r"#endif\n"
+        r"\}\n"
+    )
+
+
+def _inline_min_max(c_text: str) -> str:
+    """fmin/fmax helpers without the libm call: (x < y || isnan(y)) ? x : y is C99 fmin (fmax with >)."""
+    for fn, cmp in (("fmin", "<"), ("fmax", ">")):
+        if f"casadi_real casadi_{fn}(" not in c_text:
+            continue  # the functions do not use it
+        inline = (
+            f"casadi_real casadi_{fn}(casadi_real x, casadi_real y) {{\n"
+            f"  /* C99 {fn} without the libm call: a NaN operand yields the other one. */\n"
+            f"  return (x {cmp} y || isnan(y)) ? x : y;\n"
+            "}\n"
+        )
+        c_text = _sub_once(_minmax_helper(fn), inline, c_text, f"casadi_{fn} helper")
+    return c_text
+
+
 def _to_float32(c_text: str) -> str:
     """Float forms of every math call and float constants, so no double operation remains."""
     head, sep, body = c_text.partition("#include <math.h>\n")
@@ -135,6 +173,7 @@ def emit_c(
         if ext == "c":
             text = _sub_once(_VERSION_DEF, "", text, "casadi_version definition")
             text = _silence_unused_parameters(text)
+            text = _inline_min_max(text)
             if opts.casadi_real == "float":
                 text = _to_float32(text)
         # The banner goes in last: its numbers are documentation, not C constants.

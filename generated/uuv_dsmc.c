@@ -124,23 +124,15 @@ extern "C" {
 casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 casadi_real casadi_fmax(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x>y ? x : y;
-#else
-  return fmax(x, y);
-#endif
+  /* C99 fmax without the libm call: a NaN operand yields the other one. */
+  return (x > y || isnan(y)) ? x : y;
 }
 
 casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
 
 casadi_real casadi_fmin(casadi_real x, casadi_real y) {
-/* Pre-c99 compatibility */
-#if __STDC_VERSION__ < 199901L
-  return x<y ? x : y;
-#else
-  return fmin(x, y);
-#endif
+  /* C99 fmin without the libm call: a NaN operand yields the other one. */
+  return (x < y || isnan(y)) ? x : y;
 }
 
 casadi_real casadi_fabs(casadi_real x) {
