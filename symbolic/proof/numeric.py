@@ -302,3 +302,66 @@ def evaluate(nl: NumericLoop, X: dict[str, np.ndarray], exprs: dict[str, Any]) -
     vals = fn(*[X[k] for k in nl.names])
     vals = vals if isinstance(vals, (list, tuple)) else [vals]
     return {k: float(np.asarray(v).ravel()[0]) for k, v in zip(exprs, vals)}
+
+
+@dataclass
+class CodegenAnchor:
+    """The proof's SymPy law (symbolic gains at the configured values) against the Function codegen emits."""
+
+    variant: str
+    n: int
+    n_compared: int  # rows where no guard of the emitted law is active
+    worst: float
+    rtol: float
+    passed: bool
+
+
+#: Same formulas, two evaluation orders (SymPy lambdified vs CasADi after CSE):
+#: measured <= 1.3e-15 relative to the outputs' RMS on 2x10^4 states; 1e-11
+#: leaves 4 orders of margin and still catches any differing term (>= 1e-3).
+RTOL_CODEGEN = 1e-11
+
+
+def codegen_anchor(cfg: Config, n: int = 20000, seed: int = 1) -> list[CodegenAnchor]:
+    """codegen.functions.rhs_function(cfg) (guards as configured) == the proof's law where no guard acts."""
+    from codegen.functions import CTRL_DOT, rhs_function
+    from validation.sampling import random_inputs
+
+    from .setting import law_build, proof_config, sgn
+
+    out = []
+    rng = np.random.default_rng(seed)
+    x = random_inputs(n, rng)
+    for variant in ("paper", "corrected"):
+        cfg_v = cfg.with_options(variant=variant)
+        rhs = rhs_function(cfg_v)
+        emitted = np.asarray(rhs.map(n)(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T)[0]).T
+        s, vecs = Signals.casadi()
+        flags = law_quantities(CASADI, cfg_v, s).flags
+        fl = ca.Function("fl", [vecs[k] for k in ("eta", "nu", "ctrl", "ref")], [ca.vertcat(*flags)])
+        active = np.asarray(fl.map(n)(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T)).T
+        # singular_guard and saturated change the law; yaw_gain_low and reverse only report.
+        idx = [i for i, name in enumerate(_flag_names()) if name in ("singular_guard", "saturated")]
+        keep = ~np.any(active[:, idx] > 0.5, axis=1)
+        pc = proof_config(cfg, variant)
+        ss = Signals.sympy()
+        q = law_build(pc, ss)
+        nv = numeric_values(cfg)
+        args = [getattr(ss, f.name) for f in dataclasses.fields(ss)]
+        fn = sp.lambdify(args, [getattr(q, k).xreplace(nv) for k in CTRL_DOT], modules=[{"sgn": np.sign}, "numpy"])
+        cols = {"x": x.eta[:, 0], "y": x.eta[:, 1], "psi": x.eta[:, 2], "u": x.nu[:, 0], "v": x.nu[:, 1], "r": x.nu[:, 2],
+                "tau_u": x.ctrl[:, 0], "tau_r": x.ctrl[:, 1], "F1_hat": x.ctrl[:, 2], "F2_hat": x.ctrl[:, 3],
+                "F3_hat": x.ctrl[:, 4], "xd": x.ref[:, 0], "yd": x.ref[:, 1], "xd_dot": x.ref[:, 2],
+                "yd_dot": x.ref[:, 3], "xd_ddot": x.ref[:, 4], "yd_ddot": x.ref[:, 5]}  # fmt: skip
+        proof = np.column_stack([np.broadcast_to(v, (n,)) for v in fn(*[cols[a.name] for a in args])])
+        a, b = emitted[keep], proof[keep]
+        scale = np.sqrt(np.mean(b**2, axis=0))
+        worst = float(np.max(np.abs(a - b) / (np.abs(b) + scale))) if len(a) else float("nan")
+        out.append(CodegenAnchor(variant, n, int(keep.sum()), worst, RTOL_CODEGEN, bool(len(a)) and worst <= RTOL_CODEGEN))
+    return out
+
+
+def _flag_names() -> tuple[str, ...]:
+    from symbolic import guards
+
+    return tuple(guards.STATUS_FLAGS)

@@ -52,6 +52,7 @@ class ProofRun:
     smt: list[SG.SmtResult] = field(default_factory=list)
     counterexamples: list[Counterexample] = field(default_factory=list)
     cross: list[N.CrossCheck] = field(default_factory=list)
+    codegen: list[N.CodegenAnchor] = field(default_factory=list)
     gain_points: list[dict[str, Any]] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
     coords: Coords = field(default_factory=Coords)
@@ -67,8 +68,9 @@ class ProofRun:
     def failures(self) -> list[str]:
         """Everything that should hold and does not, first the lemmas in the paper's order."""
         bad = [f"{c.eq} {c.title} [{c.config}]" for c in self.all_checks() if c.failed]
-        bad += [f"SMT: {r.claim}: {r.status}" for r in self.smt if getattr(r, "must", True) and not r.proved and r.claim.startswith("(44)")]
+        bad += [f"SMT: {r.claim}: {r.status}" for r in self.smt if r.must_prove and not r.proved]
         bad += [f"numeric cross-check {x.label}: {x.worst}" for x in self.cross if not x.passed]
+        bad += [f"codegen anchor {x.variant}: {x.worst:.1e} on {x.n_compared} rows" for x in self.codegen if not x.passed]
         bad += [f"counterexample not verified: {x.config}" for x in self.counterexamples if not x.verified]
         return bad
 
@@ -111,35 +113,25 @@ def _smt(run: ProofRun) -> None:
     pc = proof_config(run.cfg, "paper")
     paper = run.chains[Configuration("paper", True, True)]
     errs = [c.xe, c.ye, c.ue, c.alpha_ve, c.re, c.S1, c.S2]
-    run.smt.append(SG.prove_nonpositive(paper.rhs44, "(44) RHS <= 0 for all positive gains and masses"))
-    run.smt.append(SG.prove_zero_only_at(paper.rhs44, errs, "(44) RHS = 0 only where xe = ye = ue = alpha_ve = re = S1 = S2 = 0"))
+    run.smt.append(SG.prove_nonpositive(paper.rhs44, "(44) RHS <= 0 for all positive gains and masses", must=True))
+    run.smt.append(SG.prove_zero_only_at(paper.rhs44, errs, "(44) RHS = 0 only where xe = ye = ue = alpha_ve = re = S1 = S2 = 0",
+                                         must=True))  # fmt: skip
     V6 = lyapunov_functions(pc, c, s)["V6"]
-    r = SG.exponential_rate_claim(paper.rhs44, V6, "Theorem 1's V6_dot <= -2 gamma V6 (some gamma > 0)")
-    run.smt.append(r)
+    run.smt.append(SG.exponential_rate_claim(paper.rhs44, V6, "Theorem 1's V6_dot <= -2 gamma V6 (some gamma > 0)"))
     if run.switching == "sat":
-        S, phi = sp.Symbol("S", real=True), sp.Rational(pc.options.boundary_layer)
         from symbolic import law as L
 
-        run.smt.append(SG.prove_nonpositive(-S * L.switch(PROOF, pc.options, S), "boundary layer: S sat(S/phi) >= 0"))
-    # Where the yaw gain ratio is positive for sure: vp |cos psi_e| (1 + delta) >= k2 (|xe| < E).
+        S = sp.Symbol("S", real=True)
+        run.smt.append(SG.prove_nonpositive(-S * L.switch(PROOF, pc.options, S), "boundary layer: S sat(S/phi) >= 0",
+                                            must=True))  # fmt: skip
+    # Where the yaw gain ratio is positive for sure: vp |cos psi_e| (1 + delta) >= k2, since |xe| < E.
     for v in VARIANTS:
         pcv = proof_config(run.cfg, v)
-        ratio = yaw_gain_closed_form(pcv, c)
         delta = 1 / pcv.vehicle.m22 if v == "corrected" else 0
         cond = sp.Abs(c.vp * c.cos_e) * (1 + delta) - pcv.gains.k2
-        run.smt.append(SG.prove_nonpositive(-ratio, f"yaw gain ratio > 0 wherever vp |cos psi_e| (1 + delta) >= k2 ({v})",
-                                            extra=[sp.Ge(cond, 0)]) if False else _gain_positive(ratio, cond, v))  # fmt: skip
-
-
-def _gain_positive(ratio: Any, cond: Any, variant: str) -> SG.SmtResult:
-    import z3
-
-    t0 = time.perf_counter()
-    tr = SG.Z3Translation()
-    st, model, why = SG._solve([tr(ratio) <= 0, tr(cond) >= 0], tr, 20000)
-    status = {"unsat": "proved", "sat": "counterexample", "unknown": "unknown"}[st]
-    return SG.SmtResult(f"yaw gain ratio > 0 wherever vp |cos psi_e| (1 + delta) >= k2 [{variant}]", status, model,
-                        time.perf_counter() - t0, why)  # fmt: skip
+        run.smt.append(SG.prove_implies_positive(
+            yaw_gain_closed_form(pcv, c), [cond >= 0],
+            f"yaw gain ratio > 0 wherever vp |cos psi_e| (1 + delta) >= k2 [{v}]", must=True))  # fmt: skip
 
 
 def run_proof(cfg: Config | None = None, samples: int = 100_000, seed: int = 20150622) -> ProofRun:
@@ -168,7 +160,13 @@ def run_proof(cfg: Config | None = None, samples: int = 100_000, seed: int = 201
     t[f"numeric cross-check ({samples} states x 4 laws)"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    _counterexamples(run, loops)
+    run.codegen = N.codegen_anchor(cfg)
+    t["codegen anchor (emitted rhs == proof law)"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    if not run.failures():
+        # Counterexamples refute the printed claim where an assumption is dropped; for a law whose
+        # must-hold steps already fail they would refute nothing of the paper's, so none are sought.
+        _counterexamples(run, loops)
     _gain_zero(run, loops)
     t["counterexamples"] = time.perf_counter() - t0
     return run
@@ -190,7 +188,8 @@ def _counterexamples(run: ProofRun, loops: dict[str, N.NumericLoop]) -> None:
         if not conf.lumped_constant or ch.residuals["(44)"] == 0:
             continue
         label = f"{conf.variant}, {'true F2' if conf.q2_true_f2 else 'F2_hat'} in Q2_dot"
-        smt = SG.find_positive(ch.V6_dot.xreplace(nv), f"V6_dot > 1 [{conf.short}]", bounds, 1.0, {c.vp: 1})
+        smt = SG.find_positive(ch.V6_dot.xreplace(nv), f"V6_dot > 1 [{conf.short}]", bounds, 1.0, {c.vp: 1},
+                               timeout_ms=10000)  # fmt: skip
         nl = loops[label]
         if smt.status != "counterexample":
             run.counterexamples.append(Counterexample(conf.short, "SMT found no model", {}, {}, {}, False, smt))

@@ -16,7 +16,7 @@ import sympy as sp
 import z3
 
 __all__ = ["Z3Translation", "to_z3", "SmtResult", "prove_nonpositive", "prove_zero_only_at", "find_positive",
-           "model_value", "exponential_rate_claim"]  # fmt: skip
+           "model_value", "exponential_rate_claim", "prove_implies_positive"]  # fmt: skip
 
 
 class Z3Translation:
@@ -99,6 +99,7 @@ class SmtResult:
     model: dict[str, float] = field(default_factory=dict)
     seconds: float = 0.0
     reason: str = ""
+    must_prove: bool = False  # a claim of the paper that should hold: failure -> non-zero exit
 
     @property
     def proved(self) -> bool:
@@ -128,28 +129,50 @@ def _solve(constraints: list[Any], tr: Z3Translation, timeout_ms: int) -> tuple[
     return "unknown", {}, solver.reason_unknown()
 
 
-def prove_nonpositive(expr: Any, claim: str, extra: Iterable[Any] = (), timeout_ms: int = 20000) -> SmtResult:
+def _result(claim: str, st: str, model: dict, why: str, t0: float, must: bool) -> SmtResult:
+    import time
+
+    status = {"unsat": "proved", "sat": "counterexample", "unknown": "unknown"}[st]
+    return SmtResult(claim, status, model, time.perf_counter() - t0, why, must)
+
+
+def prove_nonpositive(expr: Any, claim: str, timeout_ms: int = 20000, must: bool = False) -> SmtResult:
     """expr <= 0 for every real assignment (positive symbols > 0): unsat of expr > 0."""
     import time
 
     t0 = time.perf_counter()
     tr = Z3Translation()
     z = tr(expr)
-    st, model, why = _solve([z > 0, *[tr(x) for x in extra]], tr, timeout_ms)
-    status = {"unsat": "proved", "sat": "counterexample", "unknown": "unknown"}[st]
-    return SmtResult(claim, status, model, time.perf_counter() - t0, why)
+    return _result(claim, *_solve([z > 0], tr, timeout_ms), t0=t0, must=must)
 
 
-def prove_zero_only_at(expr: Any, coords: Iterable[sp.Symbol], claim: str, timeout_ms: int = 20000) -> SmtResult:
+def prove_implies_positive(expr: Any, hypotheses: Iterable[Any], claim: str, timeout_ms: int = 20000,
+                           must: bool = False) -> SmtResult:  # fmt: skip
+    """hypotheses (SymPy relations) imply expr > 0: unsat of hypotheses and expr <= 0."""
+    import time
+
+    t0 = time.perf_counter()
+    tr = Z3Translation()
+    z = tr(expr)
+    hyp = [_relation(tr, h) for h in hypotheses]
+    return _result(claim, *_solve([z <= 0, *hyp], tr, timeout_ms), t0=t0, must=must)
+
+
+def _relation(tr: Z3Translation, h: Any) -> Any:
+    ops = {sp.GreaterThan: lambda a, b: a >= b, sp.StrictGreaterThan: lambda a, b: a > b,
+           sp.LessThan: lambda a, b: a <= b, sp.StrictLessThan: lambda a, b: a < b}  # fmt: skip
+    return ops[type(h)](tr(h.lhs), tr(h.rhs))
+
+
+def prove_zero_only_at(expr: Any, coords: Iterable[sp.Symbol], claim: str, timeout_ms: int = 20000,
+                       must: bool = False) -> SmtResult:  # fmt: skip
     """expr = 0 implies every coordinate = 0: unsat of expr = 0 and some coordinate != 0."""
     import time
 
     t0 = time.perf_counter()
     tr = Z3Translation()
     z = tr(expr)
-    st, model, why = _solve([z == 0, z3.Or([tr(x) != 0 for x in coords])], tr, timeout_ms)
-    status = {"unsat": "proved", "sat": "counterexample", "unknown": "unknown"}[st]
-    return SmtResult(claim, status, model, time.perf_counter() - t0, why)
+    return _result(claim, *_solve([z == 0, z3.Or([tr(x) != 0 for x in coords])], tr, timeout_ms), t0=t0, must=must)
 
 
 def find_positive(expr: Any, claim: str, bounds: dict[sp.Symbol, tuple[float, float]], margin: float,

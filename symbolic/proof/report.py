@@ -1,0 +1,340 @@
+"""The Markdown report and the console summary of a :class:`~.runner.ProofRun`."""
+
+from __future__ import annotations
+
+import json
+import platform
+from typing import Any
+
+import sympy as sp
+
+from .assumptions import ASSUMPTIONS, CONFIGURATIONS, LYAPUNOV_STEPS, Configuration
+from .coords import LATEX_NAMES, Coords
+from .runner import ProofRun
+
+__all__ = ["tilde_form", "latex", "markdown", "summary"]
+
+_r = lambda n: sp.Symbol(n, real=True)  # noqa: E731
+FT = tuple(_r(f"Ft{i}") for i in (1, 2, 3))
+_NAMES = {**LATEX_NAMES, **{ft: rf"\tilde F_{i}" for i, ft in enumerate(FT, 1)}}
+
+
+def tilde_form(expr: Any, c: Coords | None = None) -> Any:
+    """The residual with F_i - F_i_hat written as one symbol Ft_i, collected in them (for reading)."""
+    c = c or Coords()
+    hats = (_r("F1_hat"), _r("F2_hat"), _r("F3_hat"))
+    e = sp.expand(sp.sympify(expr).xreplace({F: ft + h for F, ft, h in zip(c.F, FT, hats)}))
+    if e == 0:
+        return e
+    return sp.collect(e, list(FT) + list(c.F_dot), func=sp.factor)
+
+
+def latex(expr: Any) -> str:
+    return sp.latex(tilde_form(expr), symbol_names=_NAMES)
+
+
+def plain(expr: Any) -> str:
+    return str(tilde_form(expr))
+
+
+def _steps_off(run: ProofRun, conf: Configuration) -> list[str]:
+    return [c.eq for c in run.chains[conf].checks if not c.holds]
+
+
+def _smt(run: ProofRun, prefix: str) -> Any:
+    return next((r for r in run.smt if r.claim.startswith(prefix)), None)
+
+
+def _verdict(run: ProofRun) -> list[str]:
+    """The findings, each sentence read off a computed result."""
+    ch = run.chains
+    out = []
+    paper = Configuration("paper", True, True)
+    off = _steps_off(run, paper)
+    out.append(
+        "- Under the paper's assumptions (lumped terms constant, true F2 in Q2_dot) the `paper` law's printed steps "
+        + ("(12)-(44) all hold as exact identities." if not off else f"do NOT all hold: {', '.join(off)} fail.")
+    )
+    ce = Configuration("paper", True, False)
+    out.append(
+        "- T2 (41) with the true Q2_dot needs the unknown F2"
+        + (" (checked: W1)" if run.wellposed and any(c.eq == "W1" and "needs the unknown F2" in c.title and c.holds
+                                                        for c in run.wellposed.checks) else "")
+        + ". With the certainty-equivalent Q2_dot (what any implementation, ours included, computes) the `paper` "
+        f"law's steps {', '.join(_steps_off(run, ce)) or 'none'} fail; V6_dot - RHS(44) = {plain(ch[ce].residuals['(44)'])}, "
+        "which has no sign."
+    )
+    corr = Configuration("corrected", True, False)
+    res = ch[corr].residuals
+    out.append(
+        "- With the `corrected` F2 law (F2_hat_dot = alpha_ve + vp cos(psi_e) S2) and the certainty-equivalent "
+        f"Q2_dot, (44) {'holds exactly' if res['(44)'] == 0 else 'does NOT hold: ' + plain(res['(44)'])}"
+        + (f"; the intermediate steps {', '.join(_steps_off(run, corr))} differ from print by "
+           f"{plain(res[_steps_off(run, corr)[0]])} (the printed (31) is replaced), cancelled at (42)."
+           if _steps_off(run, corr) else ".")
+    )
+    free = Configuration("corrected", False, False)
+    out.append(
+        "- Dropping F_i_dot = 0 leaves sum (F_i - F_i_hat) F_i_dot in every variant (for `corrected`: "
+        f"V6_dot - RHS(44) = {plain(ch[free].residuals['(44)'])})."
+    )
+    if run.wellposed:
+        w5 = [c for c in run.wellposed.checks if c.eq == "W5" and c.holds]
+        if w5:
+            out.append("  The lumped terms are not constant along solutions: " + "; ".join(c.title for c in w5[:2]) + ".")
+    moving = [x for x in run.counterexamples if "F moving" in x.config and x.verified]
+    held = [x for x in run.counterexamples if "F moving" not in x.config and x.verified]
+    if held or moving:
+        out.append(f"- Concrete states with V6_dot > 0, verified on the numeric closed loop: {len(held)} where only the "
+                   f"Q2_dot assumption/F2 law mismatch acts, {len(moving)} with constant disturbances and the lumped "
+                   "terms moving (see Counterexamples).")  # fmt: skip
+    nonpos, zero, expo = _smt(run, "(44) RHS <="), _smt(run, "(44) RHS = 0"), _smt(run, "Theorem 1's")
+    if nonpos and zero:
+        out.append(
+            f"- RHS(44) <= 0 for all positive gains and masses: {nonpos.status}; RHS(44) = 0 only at the origin of "
+            f"the tracking errors (xe, ye, ue, alpha_ve, re, S1, S2): {zero.status} (z3)."
+        )
+    if expo and expo.status == "counterexample":
+        shown = ", ".join(f"{k} = {v:g}" for k, v in expo.model.items() if k in ("F1", "F1_hat", "F2", "F2_hat", "F3", "F3_hat") and v)
+        out.append(
+            "- RHS(44) does not contain F_i - F_i_hat, so V6_dot is only negative *semi*-definite in Theorem 1's state "
+            "rho: the proof's step V6_dot <= -2 gamma V6 fails for every gamma > 0 at once (z3 model with all "
+            f"tracking errors 0 and {shown or 'some F_i != F_i_hat'}). Convergence of the estimation errors, and the "
+            "exponential rate, do not follow from (44)."
+        )
+    if run.wellposed:
+        w2 = {(c.config, c.title.split()[0]): c for c in run.wellposed.checks if c.eq == "W2"}
+        free_ = sorted({k[1] for k, c in w2.items() if c.holds})
+        dep = sorted({k[1] for k, c in w2.items() if not c.holds})
+        out.append(f"- Input-free as the paper assumes: {', '.join(free_) or 'none'}; NOT input-free: "
+                   f"{', '.join(dep) or 'none'} (it contains -m33 rd_dot; rd depends on r through Q1, and on u).")  # fmt: skip
+        for v in ("paper", "corrected"):
+            f = run.wellposed.findings.get(v)
+            if f:
+                out.append(f"  Real tau_r coefficient of re_dot times m33 [{v}]: {f['yaw_gain_ratio']}; "
+                           f"tau_u coefficient: {f['cross_gain']}.")  # fmt: skip
+        pos = [r for r in run.smt if r.claim.startswith("yaw gain ratio > 0")]
+        if pos:
+            out.append("  It vanishes where k2 xe = (1 [+1/m22 corrected]) E vp cos(psi_e) and changes sign there; "
+                       "positive wherever vp |cos psi_e| (1 [+1/m22]) >= k2: "
+                       + ", ".join(f"{r.claim.split('[')[-1].rstrip(']')} {r.status}" for r in pos) + ".")  # fmt: skip
+        for g in run.gain_points[:1]:
+            out.append(f"  On the paper's circle (vp = {g['vp']:g} m/s, k2 = {run.cfg.gains.k2:g}) it vanishes e.g. at "
+                       f"psi_e = {g['psi_e']} rad, ye = 0, xe = {g['xe']:.3f} m (CasADi: {g['ratio at the point']:.1e}; "
+                       f"{g['ratio at xe + 0.05 m']:.2e} at xe + 5 cm).")  # fmt: skip
+        w4 = [c for c in run.wellposed.checks if c.eq == "W4" and not c.holds]
+        for c in w4:
+            out.append(f"- law_quantities' `yaw_gain` (status bit) [{c.config}]: " + "; ".join(c.notes))
+    return out
+
+
+def summary(run: ProofRun, seconds: float | None = None) -> str:
+    lines = ["symbolic.prove: the Lyapunov argument of Xu, Wang & Qiao (2015), Theorem 1, on symbolic.law"]
+    rates = run.rates.checks
+    lines.append(f"error dynamics (4)-(41): {sum(c.holds for c in rates)}/{len(rates)} hold")
+    lines.append(f"anchors (proof quantities == law_quantities): {sum(c.holds for c in run.anchors)}/{len(run.anchors)}")
+    lines.append("Lyapunov chain, V6_dot - RHS per step:")
+    for conf in CONFIGURATIONS:
+        ch = run.chains[conf]
+        bad = [c.eq for c in ch.checks if not c.holds]
+        tag = "" if conf.must_hold is None else "  [must hold]"
+        if not bad:
+            lines.append(f"  {conf.short:38s} all of (12)-(44) hold as printed{tag}")
+        else:
+            r44 = ch.residuals["(44)"]
+            lines.append(f"  {conf.short:38s} off from print: {','.join(bad)}; (44) "
+                         + ("holds" if r44 == 0 else f"residual = {plain(r44)}") + tag)  # fmt: skip
+    if run.wellposed:
+        for c in run.wellposed.checks:
+            if c.eq in ("W2", "W4") and not c.holds:
+                lines.append(f"  well-posedness {c.eq} [{c.config}]: NOT {c.title}" + (f" ({c.notes[0]})" if c.notes else ""))
+    for r in run.smt:
+        lines.append(f"SMT: {r.claim}: {r.status} ({r.seconds:.2f} s)")
+    for x in run.cross:
+        lines.append(f"numeric {x.label}: {'pass' if x.passed else 'FAIL'} on {x.n} states "
+                     f"(worst AD {max(v for k, v in x.worst.items() if k.startswith('AD')):.1e}, "
+                     f"FD {max(v for k, v in x.worst.items() if k.startswith('FD')):.1e}; printed (44) alone off by {x.printed_gap:.1e})")  # fmt: skip
+    for x in run.codegen:
+        lines.append(f"codegen anchor {x.variant}: emitted rhs == proof law on {x.n_compared}/{x.n} states "
+                     f"(worst {x.worst:.1e}) {'pass' if x.passed else 'FAIL'}")
+    for x in run.counterexamples:
+        v = next((val for k, val in x.values.items() if k.startswith("V6_dot (AD")), float("nan"))
+        lines.append(f"counterexample [{x.config}]: V6_dot = {v:.4g} > 0 {'(verified)' if x.verified else '(NOT verified)'}")
+    fails = run.failures()
+    lines.append("result: " + ("every statement that should hold holds" if not fails else
+                               f"FAIL, first failing lemma {run.failing_lemmas()[0] if run.failing_lemmas() else '-'}: " + "; ".join(fails[:5])))  # fmt: skip
+    if seconds is not None:
+        lines.append(f"time: {seconds:.1f} s")
+    return "\n".join(lines)
+
+
+def _status(ok: bool, must: bool) -> str:
+    if ok:
+        return "holds"
+    return "**FAILS**" if must else "residual"
+
+
+def markdown(run: ProofRun, seconds: float | None = None) -> str:
+    c = run.coords
+    md: list[str] = []
+    md.append("# Proof check of Theorem 1 (Xu, Wang & Qiao, Ocean Eng. 105, 2015)\n")
+    md.append("Generated by `python -m symbolic.prove`. Every statement below was computed from the law as "
+              "`symbolic.law.law_quantities` writes it (the expressions `codegen` emits), guards off, with every gain "
+              "and mass a positive symbol; nothing of the law is retyped in the proof.\n")  # fmt: skip
+    fails = run.failures()
+    md.append(f"**Result:** {'every statement that should hold holds (exit 0)' if not fails else 'FAILURES (exit 1): ' + '; '.join(fails)}\n")
+    md.append("## Verdict\n")
+    md += _verdict(run)
+    md.append("")
+    md.append("## Method\n")
+    md.append(
+        "1. **Raw closed loop.** Signals as SymPy symbols; their rates are model (1) (`symbolic.model`) with "
+        "disturbances tau_w, the reference moving with its derivatives (third: xd_dddot, yd_dddot), the controller "
+        "state with generic rates T1, T2, F_i_hat_dot. `sign` is an undefined function sgn; the only property used "
+        "is S sgn(S) = |S|.\n"
+        "2. **Error dynamics** (4)-(38): each printed equation over the error coordinates is mapped to the law's raw "
+        "expressions and compared with the true derivative along the closed loop; the difference is put over a "
+        "common denominator and its numerator expanded and reduced with sin^2 + cos^2 = 1 to 0.\n"
+        "3. **Lyapunov chain** (12)-(44): V1..V6 (the paper's) are differentiated by the chain rule over the "
+        "coordinates, whose rates are the proved error dynamics; the law's T1, T2 and adaptive laws, built from "
+        "`symbolic.law`'s functions over the coordinates, are substituted step by step as in the paper. Each printed "
+        "right-hand side is subtracted; the residual is reduced exactly.\n"
+        "4. **Anchors:** each quantity the chain builds over the coordinates, mapped back to the raw signals, is "
+        "identical to `law_quantities`' own, for each law build.\n"
+        "5. **SMT** (z3) on the chain's own expressions (square roots and |S| as constrained auxiliaries).\n"
+        "6. **Numeric:** the closed loop rebuilt in CasADi from `law_quantities` and `symbolic.model`; V6_dot by AD "
+        "(`jtimes`) and by central finite differences along the vector field, against the symbolic result.\n"
+    )
+    md.append("## Assumptions\n")
+    md.append("| name | statement | droppable | where |")
+    md.append("|---|---|---|---|")
+    for a in ASSUMPTIONS:
+        md.append(f"| `{a.name}` | {a.statement} | {'yes: residual derived' if a.droppable else 'no'} | {a.source} |")
+    md.append("")
+    md.append("## Error dynamics (raw closed loop)\n")
+    md.append("| eq. | statement | status | method | time [s] |")
+    md.append("|---|---|---|---|---|")
+    for ch in run.rates.checks:
+        md.append(f"| {ch.eq} | {ch.title} | {_status(ch.holds, ch.must_hold)} | {ch.method} | {ch.seconds:.2f} |")
+    md.append("")
+    n_ok = sum(a.holds for a in run.anchors)
+    md.append(f"**Anchors:** {n_ok}/{len(run.anchors)} re-composed quantities identical to `law_quantities`' "
+              "(E, S1, S2, Q2, F_i_hat_dot, T1, T2 per law build; shared coordinates across builds).")
+    bad = [a for a in run.anchors if not a.holds]
+    for a in bad:
+        md.append(f"- **FAILS:** {a.title}")
+    md.append("")
+    md.append("## Lyapunov chain (12)-(44) per configuration\n")
+    md.append("Cells: `holds`, or the residual V_k_dot - RHS(k) (F~_i = F_i - F_i_hat). **Bold** = must hold.\n")
+    head = "| step | " + " | ".join(conf.short for conf in CONFIGURATIONS) + " |"
+    md.append(head)
+    md.append("|---" * (len(CONFIGURATIONS) + 1) + "|")
+    for step in LYAPUNOV_STEPS:
+        row = [step]
+        for conf in CONFIGURATIONS:
+            chk = next(x for x in run.chains[conf].checks if x.eq == step)
+            cell = "holds" if chk.holds else f"${latex(chk.residual)}$"
+            if chk.must_hold:
+                cell = f"**{cell}**" if chk.holds else f"**FAILS: {cell}**"
+            row.append(cell)
+        md.append("| " + " | ".join(row) + " |")
+    md.append("")
+    md.append("### Residual of (44), V6_dot - RHS(44), per variant and assumption\n")
+    for conf in CONFIGURATIONS:
+        res = run.chains[conf].residuals["(44)"]
+        md.append(f"- {conf.name}:\n\n  $$V_6' - \\mathrm{{RHS}}(44) = {latex(res)}$$\n")
+    md.append("RHS(44) as printed (and as checked):\n")
+    md.append(f"$$ {sp.latex(run.chains[CONFIGURATIONS[0]].rhs44, symbol_names=_NAMES)} $$\n")
+    if run.wellposed:
+        md.append("## Well-posedness and implementability\n")
+        md.append("| id | variant | statement | status | note |")
+        md.append("|---|---|---|---|---|")
+        for ch in run.wellposed.checks:
+            note = "; ".join(ch.notes) if ch.notes else ("" if ch.holds else str(ch.residual))
+            status = "holds" if ch.holds else ("**FAILS**" if ch.must_hold else "does not hold (finding)")
+            md.append(f"| {ch.eq} | {ch.config} | {ch.title} | {status} | {note} |")
+        md.append("")
+        for v in ("paper", "corrected"):
+            f = run.wellposed.findings.get(v)
+            if f:
+                md.append(f"**Effective input gains ({v}).** Real coefficient of tau_r in re_dot, times m33 "
+                          "(1 in (33) as printed):\n")  # fmt: skip
+                md.append(f"$$ m_{{33}}\\,\\frac{{\\partial \\dot r_e}}{{\\partial \\tau_r}} = "
+                          f"{sp.latex(f['yaw_gain_ratio'], symbol_names=_NAMES)} $$\n")
+                md.append(f"$$ \\frac{{\\partial \\dot r_e}}{{\\partial \\tau_u}} = "
+                          f"{sp.latex(f['cross_gain'], symbol_names=_NAMES)} $$\n")
+        md.append(
+            "The yaw gain vanishes on the surface k2 xe = (1 [+1/m22]) E vp cos(psi_e) and changes sign across it "
+            "(below: the gain at the point and 5 cm further in xe). Since |xe| < E, it is positive wherever "
+            "vp |cos psi_e| (1 [+1/m22]) >= k2 (z3, below); for vp |cos psi_e| < k2 there is always such a surface. "
+            "`symbolic.wellposed.yaw_input_gain_ratio(m, cfg, signals)` builds it over any backend (CasADi for a "
+            "status bit).\n"
+        )
+        md.append("| variant | psi_e [rad] | xe [m] | ye | vp [m/s] | gain ratio at point (CasADi) | at xe + 0.05 m |")
+        md.append("|---|---|---|---|---|---|---|")
+        for g in run.gain_points:
+            md.append(f"| {g['variant']} | {g['psi_e']} | {g['xe']:.4f} | 0 | 1 | {g['ratio at the point']:.2e} | "
+                      f"{g['ratio at xe + 0.05 m']:.3e} |")  # fmt: skip
+        md.append("")
+    md.append("## Sign of (44) (z3)\n")
+    md.append("| claim | result | time [s] | model |")
+    md.append("|---|---|---|---|")
+    for r in run.smt:
+        model = "" if not r.model else ", ".join(f"{k}={v:.4g}" for k, v in r.model.items() if not k.startswith(("sqrt_", "abs_")))
+        md.append(f"| {r.claim} | {r.status}{' (' + r.reason + ')' if r.reason else ''} | {r.seconds:.2f} | {model} |")
+    md.append("")
+    md.append("## Counterexamples (assumption dropped: a concrete state with V6_dot > 0)\n")
+    for x in run.counterexamples:
+        md.append(f"### {x.config}\n")
+        md.append(f"{x.how}; {'verified on the numeric closed loop' if x.verified else '**not verified**'}.\n")
+        if x.smt is not None and x.smt.model:
+            md.append("SMT model: " + ", ".join(f"{k} = {v:.6g}" for k, v in x.smt.model.items()) + "\n")
+        md.append("Raw state (eta = x, y, psi; nu = u, v, r; ctrl = tau_u, tau_r, F1_hat, F2_hat, F3_hat; "
+                  "ref = xd, yd, xd_dot, yd_dot, xd_ddot, yd_ddot; ref3; tau_w):\n")  # fmt: skip
+        md.append("```json\n" + json.dumps({k: [round(float(v), 10) for v in vals] for k, vals in x.state.items()}, indent=None) + "\n```\n")
+        md.append("| quantity | value |")
+        md.append("|---|---|")
+        for k, v in x.values.items():
+            md.append(f"| {k} | {v:.6g} |")
+        md.append("")
+    md.append("## Numeric cross-check\n")
+    if run.cross:
+        x0 = run.cross[0]
+        md.append(f"{x0.n} random states per law build (validation.sampling, |cos psi_e| >= 0.2, plus random reference "
+                  f"third/fourth derivatives and disturbances with rates); error relative to the size of the summed "
+                  f"terms. Tolerances: AD {x0.rtol_ad:g} (rounding only), FD {x0.rtol_fd:g} (step "
+                  f"{__import__('symbolic.proof.numeric', fromlist=['FD_STEP']).FD_STEP:g} s). Engine: {x0.engine}.\n")  # fmt: skip
+        md.append("| law | " + " | ".join(x0.worst) + " | pass | printed (44) alone, worst |")
+        md.append("|---" * (len(x0.worst) + 3) + "|")
+        for x in run.cross:
+            md.append(f"| {x.label} | " + " | ".join(f"{v:.1e}" for v in x.worst.values()) +
+                      f" | {'yes' if x.passed else '**no**'} | {x.printed_gap:.1e} |")  # fmt: skip
+        md.append("")
+    if run.codegen:
+        md.append("**Codegen anchor:** the proof's SymPy law, gains at the configured values, against "
+                  "`codegen.functions.rhs_function(cfg)` (guards as configured) on random states where no guard acts:\n")
+        for x in run.codegen:
+            md.append(f"- {x.variant}: {x.n_compared}/{x.n} states compared, worst relative difference {x.worst:.1e} "
+                      f"(tolerance {x.rtol:g}): {'pass' if x.passed else '**FAIL**'}")
+        md.append("")
+    md.append("## Where this derivation differs from the spec transcription\n")
+    md.append(
+        "- The spec and the paper write T2 (41) with Q2_dot containing alpha_ve_dot of (28), i.e. the unknown F2; "
+        "the law computes it by certainty equivalence (v_dot -> F2_hat/m22). Checked here: the gap is exactly "
+        "vp cos(psi_e) (F2 - F2_hat)/m33 and it is what breaks (42)-(44) for the `paper` F2 law.\n"
+        "- (33) holds only by defining F3 with the closed-loop rd_dot, which contains tau_r, tau_u and T2-driven "
+        "terms: F3 is not the input-free 'lumped uncertainty' the text describes (see well-posedness).\n"
+        "- Otherwise every printed step holds as transcribed, with the spec's (4), (11), (13), (16), (18), (25), (28), "
+        "(33), (36), (38) derived, not assumed.\n"
+    )
+    md.append("## Timings\n")
+    md.append("| part | seconds |")
+    md.append("|---|---|")
+    for k, v in run.timings.items():
+        md.append(f"| {k} | {v:.2f} |")
+    if seconds is not None:
+        md.append(f"| **total (`python -m symbolic.prove`, in process)** | {seconds:.2f} |")
+    md.append("")
+    md.append(f"Python {platform.python_version()}, SymPy {sp.__version__}, "
+              f"CasADi {__import__('casadi').__version__}, z3 {__import__('z3').get_version_string()}.\n")  # fmt: skip
+    return "\n".join(md)
