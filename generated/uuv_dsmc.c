@@ -125,14 +125,17 @@ casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 casadi_real casadi_fmax(casadi_real x, casadi_real y) {
   /* C99 fmax without the libm call: a NaN operand yields the other one. */
-  return (x > y || isnan(y)) ? x : y;
+  return (isnan(x) || x < y) ? y : x;
 }
 
-casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
+casadi_real casadi_sign(casadi_real x) {
+  /* -1, 1, or x itself for 0 and NaN, without a branch on the sign of x. */
+  return (x < 0 || x > 0) ? copysign(1.0, x) : x;
+}
 
 casadi_real casadi_fmin(casadi_real x, casadi_real y) {
   /* C99 fmin without the libm call: a NaN operand yields the other one. */
-  return (x < y || isnan(y)) ? x : y;
+  return (isnan(x) || x > y) ? y : x;
 }
 
 casadi_real casadi_fabs(casadi_real x) {

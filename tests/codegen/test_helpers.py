@@ -1,0 +1,71 @@
+"""The emitted fmin/fmax/sign helpers compute what libm and CasADi's own sign compute, bit for bit.
+
+codegen.emit replaces CasADi's libm-calling fmin/fmax and its branchy sign by
+inline code (for speed, see validation.bench); this compiles the committed
+generated/ sources and compares the helpers with the host's libm (fmin, fmax,
+fminf, fmaxf) and with CasADi's sign formula on every pair of special values:
+zeros of both signs, NaNs of both signs, infinities, subnormals, normals.
+"""
+
+from __future__ import annotations
+
+import subprocess
+
+import pytest
+
+from codegen.export import DEFAULT_OUT as GEN
+from tests.toolchains import require_tools
+
+pytestmark = pytest.mark.codegen
+
+_CHECK = r"""
+#include <float.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#define CAT(a, b) a##b
+#define NAME(p, f) CAT(p, f)
+REAL NAME(PREFIX, fmax)(REAL x, REAL y);
+REAL NAME(PREFIX, fmin)(REAL x, REAL y);
+REAL NAME(PREFIX, sign)(REAL x);
+static REAL casadi_sign_ref(REAL x) { return x<0 ? -1 : x>0 ? 1 : x; }
+static int same(REAL a, REAL b) { return memcmp(&a, &b, sizeof a) == 0; }
+int main(void) {
+    volatile REAL v[] = {0, -0.0, NAN, -NAN, INFINITY, -INFINITY, MIN / 4, -MIN / 4, MIN, 1.5, -2.5, MAX, -MAX};
+    int n = (int)(sizeof v / sizeof v[0]), bad = 0;
+    for (int i = 0; i < n; ++i) {
+        if (!same(NAME(PREFIX, sign)(v[i]), casadi_sign_ref(v[i]))) { printf("sign(%g)\n", (double)v[i]); ++bad; }
+        for (int j = 0; j < n; ++j) {
+            if (!same(NAME(PREFIX, fmax)(v[i], v[j]), LIBMAX(v[i], v[j]))) { printf("fmax(%g, %g)\n", (double)v[i], (double)v[j]); ++bad; }
+            if (!same(NAME(PREFIX, fmin)(v[i], v[j]), LIBMIN(v[i], v[j]))) { printf("fmin(%g, %g)\n", (double)v[i], (double)v[j]); ++bad; }
+        }
+    }
+    return bad != 0;
+}
+"""
+
+_PRECISIONS = {
+    "uuv_dsmc": ("double", "DBL_MIN", "DBL_MAX", "fmax", "fmin"),
+    "uuv_dsmc_f32": ("float", "FLT_MIN", "FLT_MAX", "fmaxf", "fminf"),
+}
+
+
+@pytest.mark.parametrize("prefix", sorted(_PRECISIONS))
+def test_inline_helpers_match_libm_and_casadi(tmp_path, prefix):
+    require_tools("gcc")
+    real, lo, hi, fmax, fmin = _PRECISIONS[prefix]
+    src = tmp_path / "check.c"
+    src.write_text(_CHECK)
+    exe = tmp_path / "check"
+    defs = [f"-DREAL={real}", f"-DPREFIX={prefix}_", f"-DMIN={lo}", f"-DMAX={hi}", f"-DLIBMAX={fmax}", f"-DLIBMIN={fmin}"]
+    subprocess.run(["gcc", "-std=c99", "-O2", *defs, str(src), str(GEN / f"{prefix}.c"), "-o", str(exe), "-lm"],
+                   check=True, capture_output=True)  # fmt: skip
+    run = subprocess.run([str(exe)], capture_output=True, text=True)
+    assert run.returncode == 0, f"helpers differ from libm / CasADi's sign:\n{run.stdout}"
+
+
+def test_helpers_are_inline_not_libm_calls():
+    for prefix in _PRECISIONS:
+        code = (GEN / f"{prefix}.c").read_text()
+        assert "return fmax" not in code and "return fmin" not in code, prefix
+        assert "x<0 ? -1 : x>0 ? 1 : x" not in code, prefix
