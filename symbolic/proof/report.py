@@ -276,12 +276,22 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
             md.append(f"| {g['variant']} | {g['psi_e']} | {g['xe']:.4f} | 0 | 1 | {g['ratio at the point']:.2e} | "
                       f"{g['ratio at xe + 0.05 m']:.3e} |")  # fmt: skip
         md.append("")
+        if run.gain_points:
+            g = run.gain_points[0]
+            md.append(f"Raw state of the first row (circle at t = 0): `{json.dumps({k: [round(v, 6) for v in x] for k, x in g['state'].items()})}`\n")
+        div = run.wellposed.findings.get("divisors", {})
+        if div:
+            md.append("Divisors of the emitted law: " + "; ".join(f"{v}: {', '.join(d)}" for v, d in div.items()) + ".\n")
     md.append("## Sign of (44) (z3)\n")
     md.append("| claim | result | time [s] | model |")
     md.append("|---|---|---|---|")
     for r in run.smt:
         model = "" if not r.model else ", ".join(f"{k}={v:.4g}" for k, v in r.model.items() if not k.startswith(("sqrt_", "abs_")))
         md.append(f"| {r.claim} | {r.status}{' (' + r.reason + ')' if r.reason else ''} | {r.seconds:.2f} | {model} |")
+    md.append("")
+    axioms = sorted({a for r in run.smt for a in r.axioms})
+    for a in axioms:
+        md.append(f"- Assumed in SMT, not proved by z3: {a}.")
     md.append("")
     md.append("## Counterexamples (assumption dropped: a concrete state with V6_dot > 0)\n")
     for x in run.counterexamples:
@@ -318,15 +328,24 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
                       f"(tolerance {x.rtol:g}): {'pass' if x.passed else '**FAIL**'}")
         md.append("")
     md.append("## Where this derivation differs from the spec transcription\n")
+    ce = run.chains[Configuration("paper", True, False)]
+    gap = next((x for x in run.rates.checks if x.title.startswith("certainty equivalence")), None)
     md.append(
         "- The spec and the paper write T2 (41) with Q2_dot containing alpha_ve_dot of (28), i.e. the unknown F2; "
-        "the law computes it by certainty equivalence (v_dot -> F2_hat/m22). Checked here: the gap is exactly "
-        "vp cos(psi_e) (F2 - F2_hat)/m33 and it is what breaks (42)-(44) for the `paper` F2 law.\n"
-        "- (33) holds only by defining F3 with the closed-loop rd_dot, which contains tau_r, tau_u and T2-driven "
-        "terms: F3 is not the input-free 'lumped uncertainty' the text describes (see well-posedness).\n"
-        "- Otherwise every printed step holds as transcribed, with the spec's (4), (11), (13), (16), (18), (25), (28), "
-        "(33), (36), (38) derived, not assumed.\n"
+        "the law computes it by certainty equivalence (v_dot -> F2_hat/m22). The gap is vp cos(psi_e) (F2 - F2_hat)/m33 "
+        f"({'proved' if gap and gap.holds else 'NOT proved'}), and with the `paper` F2 law it is what makes "
+        f"{', '.join(c_.eq for c_ in ce.checks if not c_.holds) or 'nothing'} differ from print."
     )
+    if run.wellposed:
+        f3 = [x for x in run.wellposed.checks if x.eq == "W2" and x.title.startswith("F3") and not x.holds]
+        if f3:
+            md.append("- (33) holds only by defining F3 with the closed-loop rd_dot, which contains tau_r and tau_u (and "
+                      "its rate T2): F3 is not the input-free 'lumped uncertainty' the text describes.")
+    off = [x.eq for x in run.rates.checks if not x.holds]
+    md.append("- The spec's error dynamics (4), (11), (13), (16), (18), (25), (28), (33), (36), (38) were derived here, "
+              + ("and all agree with the transcription." if not off else f"and {', '.join(off)} do NOT agree."))
+    md.append("- The spec's F1 needs only the reference's second derivative (through ud_dot); F3 needs the third "
+              "(through rd_dot), which the controller never reads.\n")
     md.append("## Timings\n")
     md.append("| part | seconds |")
     md.append("|---|---|")

@@ -118,12 +118,12 @@ def _smt(run: ProofRun) -> None:
                                          must=True))  # fmt: skip
     V6 = lyapunov_functions(pc, c, s)["V6"]
     run.smt.append(SG.exponential_rate_claim(paper.rhs44, V6, "Theorem 1's V6_dot <= -2 gamma V6 (some gamma > 0)"))
-    if run.switching == "sat":
+    if run.switching != "sign":
         from symbolic import law as L
 
         S = sp.Symbol("S", real=True)
-        run.smt.append(SG.prove_nonpositive(-S * L.switch(PROOF, pc.options, S), "boundary layer: S sat(S/phi) >= 0",
-                                            must=True))  # fmt: skip
+        run.smt.append(SG.prove_nonpositive(-S * L.switch(PROOF, pc.options, S),
+                                            f"boundary layer: S {run.switching}(S/phi) >= 0", must=True))  # fmt: skip
     # Where the yaw gain ratio is positive for sure: vp |cos psi_e| (1 + delta) >= k2, since |xe| < E.
     for v in VARIANTS:
         pcv = proof_config(run.cfg, v)

@@ -25,6 +25,7 @@ class Z3Translation:
     def __init__(self) -> None:
         self.vars: dict[str, z3.ArithRef] = {}
         self.side: list[Any] = []
+        self.axioms: list[str] = []  # properties assumed, not proved by z3 (stated in the report)
         self._aux: dict[Any, z3.ArithRef] = {}
 
     def var(self, sym: sp.Symbol) -> z3.ArithRef:
@@ -75,6 +76,16 @@ class Z3Translation:
                 a = self(e.args[0])
                 self.side.append(A == z3.If(a >= 0, a, -a))
             return A
+        if isinstance(e, sp.tanh):
+            # Not expressible in z3: an auxiliary with the properties (44) needs of a boundary layer.
+            T, new = self._aux_var(("tanh", e.args[0]), "tanh")
+            if new:
+                a = self(e.args[0])
+                self.side += [T > -1, T < 1, T * a >= 0, (T == 0) == (a == 0)]
+                ax = "tanh(x): -1 < tanh x < 1, x tanh x >= 0, tanh x = 0 iff x = 0 (odd, increasing, bounded)"
+                if ax not in self.axioms:
+                    self.axioms.append(ax)
+            return T
         if isinstance(e, (sp.Min, sp.Max)):
             args = [self(a) for a in e.args]
             acc = args[0]
@@ -100,6 +111,7 @@ class SmtResult:
     seconds: float = 0.0
     reason: str = ""
     must_prove: bool = False  # a claim of the paper that should hold: failure -> non-zero exit
+    axioms: list[str] = field(default_factory=list)
 
     @property
     def proved(self) -> bool:
@@ -129,11 +141,11 @@ def _solve(constraints: list[Any], tr: Z3Translation, timeout_ms: int) -> tuple[
     return "unknown", {}, solver.reason_unknown()
 
 
-def _result(claim: str, st: str, model: dict, why: str, t0: float, must: bool) -> SmtResult:
+def _result(claim: str, st: str, model: dict, why: str, t0: float, must: bool, tr: Z3Translation | None = None) -> SmtResult:
     import time
 
     status = {"unsat": "proved", "sat": "counterexample", "unknown": "unknown"}[st]
-    return SmtResult(claim, status, model, time.perf_counter() - t0, why, must)
+    return SmtResult(claim, status, model, time.perf_counter() - t0, why, must, list(tr.axioms) if tr else [])
 
 
 def prove_nonpositive(expr: Any, claim: str, timeout_ms: int = 20000, must: bool = False) -> SmtResult:
@@ -143,7 +155,7 @@ def prove_nonpositive(expr: Any, claim: str, timeout_ms: int = 20000, must: bool
     t0 = time.perf_counter()
     tr = Z3Translation()
     z = tr(expr)
-    return _result(claim, *_solve([z > 0], tr, timeout_ms), t0=t0, must=must)
+    return _result(claim, *_solve([z > 0], tr, timeout_ms), t0=t0, must=must, tr=tr)
 
 
 def prove_implies_positive(expr: Any, hypotheses: Iterable[Any], claim: str, timeout_ms: int = 20000,
@@ -155,7 +167,7 @@ def prove_implies_positive(expr: Any, hypotheses: Iterable[Any], claim: str, tim
     tr = Z3Translation()
     z = tr(expr)
     hyp = [_relation(tr, h) for h in hypotheses]
-    return _result(claim, *_solve([z <= 0, *hyp], tr, timeout_ms), t0=t0, must=must)
+    return _result(claim, *_solve([z <= 0, *hyp], tr, timeout_ms), t0=t0, must=must, tr=tr)
 
 
 def _relation(tr: Z3Translation, h: Any) -> Any:
@@ -172,7 +184,7 @@ def prove_zero_only_at(expr: Any, coords: Iterable[sp.Symbol], claim: str, timeo
     t0 = time.perf_counter()
     tr = Z3Translation()
     z = tr(expr)
-    return _result(claim, *_solve([z == 0, z3.Or([tr(x) != 0 for x in coords])], tr, timeout_ms), t0=t0, must=must)
+    return _result(claim, *_solve([z == 0, z3.Or([tr(x) != 0 for x in coords])], tr, timeout_ms), t0=t0, must=must, tr=tr)
 
 
 def find_positive(expr: Any, claim: str, bounds: dict[sp.Symbol, tuple[float, float]], margin: float,

@@ -80,6 +80,15 @@ def well_posedness(pcfgs: dict[str, ProofConfig], c: Coords) -> WellPosedness:
         out.append(_check("W1", f"every emitted output ({len(CTRL_DOT + DIAG)}) reads only measured signals and controller state",
                           not extra, sorted(map(str, extra)) or 0, config=variant,
                           method="free symbols of law_quantities over the measured rates"))  # fmt: skip
+        # The domain of the identities: what the emitted law divides by.
+        bases = {p_.base for n in CTRL_DOT for p_ in sp.sympify(getattr(q, n)).atoms(sp.Pow) if p_.exp.is_negative}
+        known = {q.vp**2: "vp", q.cos_e: "cos(psi_e)", q.E**2: "E (>= 1)"}
+        known.update({m_: str(m_) for m_ in (pcfg.vehicle.m11, pcfg.vehicle.m22, pcfg.vehicle.m33)})
+        other = [b for b in bases if b not in known]
+        findings.setdefault("divisors", {})[variant] = sorted(known[b] for b in bases if b in known)
+        out.append(_check("W6", "the emitted law divides only by vp, cos(psi_e), E and the masses: the identities hold "
+                          "wherever vp != 0 and cos(psi_e) != 0", not other, [str(b) for b in other] or 0, config=variant,
+                          method="negative powers in law_quantities' outputs"))  # fmt: skip
         q_true = law_build(pcfg, s, F2=c.F2)
         needs = q_true.T2.has(c.F2)
         out.append(_check("W1", "T2 (41) with the true Q2_dot needs the unknown F2 (the paper's law is not implementable as printed)",
@@ -88,6 +97,10 @@ def well_posedness(pcfgs: dict[str, ProofConfig], c: Coords) -> WellPosedness:
         rates = {"tau_u": q.T1, "tau_r": q.T2, "F1_hat": q.F1_hat_dot, "F2_hat": q.F2_hat_dot, "F3_hat": q.F3_hat_dot}
         loop = raw_loop(pcfg, s, rates)
         F = {"F1": lumped_F1(pcfg, loop, q), "F2": lumped_F2(pcfg, loop), "F3": lumped_F3(pcfg, loop, q)}
+        out.append(_check("W1", "F3 needs the reference's third derivative (xd_dddot, yd_dddot); no emitted output does",
+                          F["F3"].has(*loop.ref3) and not any(sp.sympify(getattr(q, n)).has(*loop.ref3)
+                                                               for n in CTRL_DOT + DIAG),
+                          config=variant, method="free symbols"))  # fmt: skip
         dep: dict[str, dict[str, Any]] = {}
         for name, Fi in F.items():
             dep[name] = {}

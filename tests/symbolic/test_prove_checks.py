@@ -161,3 +161,24 @@ def test_cli_exits_1_and_names_the_lemma_for_a_broken_law(monkeypatch, capsys):
     monkeypatch.setattr(L, "T1", lambda m, g, o, m11, F1h, tu, F1hd, xed, ue, S1: orig(m, g, o, m11, F1h, tu, F1hd, -xed, ue, S1))
     assert prove.main(["--samples", "2000"]) == 1
     assert "first failing lemma (22)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("switching", ["sat", "tanh"])
+def test_boundary_layer_switching_terms_are_nonnegative_by_smt(switching):
+    from symbolic import law as L
+    from symbolic.proof.setting import PROOF, proof_config
+
+    S = sp.Symbol("S", real=True)
+    pc = proof_config(Config().with_options(switching=switching), "paper")
+    term = S * L.switch(PROOF, pc.options, S)
+    assert SG.prove_nonpositive(-term, "S sw(S) >= 0").proved
+    assert SG.prove_zero_only_at(term, [S], "S sw(S) = 0 only at 0").proved
+    # and not vacuously: the opposite sign is refuted
+    assert SG.prove_nonpositive(term, "S sw(S) <= 0").status == "counterexample"
+    r = SG.prove_nonpositive(-term, "axioms recorded")
+    assert bool(r.axioms) == (switching == "tanh")
+
+
+def test_law_divides_only_by_vp_cos_and_E(proof_run):
+    assert all(ch.holds for ch in proof_run.wellposed.checks if ch.eq == "W6")
+    assert proof_run.wellposed.findings["divisors"]["paper"] == sorted(["E (>= 1)", "cos(psi_e)", "vp", "m11", "m22", "m33"])
