@@ -65,9 +65,17 @@ DEFAULT_OUT = Path("out/bench")
 DRIVER = Path(__file__).resolve().parent / "csrc" / "bench" / "bench_driver.c"
 #: validation.build.HOST_FLAGS without -fPIC/-shared: the SIL flags, for executables.
 BENCH_FLAGS = tuple(f for f in HOST_FLAGS if f not in ("-fPIC", "-shared"))
-#: The Makefile's M4F flags (generated/Makefile), without the warning set.
-M4F_FLAGS = ("-std=c99", "-O2", "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16",
-             "-ffunction-sections", "-fdata-sections")  # fmt: skip
+
+
+def makefile_m4f_flags(makefile: Path = GENERATED / "Makefile") -> tuple[str, ...]:
+    """M4F_FLAGS of generated/Makefile with $(WARN) expanded, minus -Werror (a size probe, not a lint)."""
+    text = (makefile).read_text().replace("\\\n", " ")
+    var = {m.group(1): m.group(2).split() for m in re.finditer(r"^(\w+)\s*\??=\s*(.*)$", text, re.M)}
+    flags: list[str] = []
+    for f in var["M4F_FLAGS"]:
+        flags += var.get(f[2:-1], []) if f.startswith("$(") else [f]
+    return tuple(f for f in flags if f != "-Werror")
+
 
 
 @dataclass
@@ -89,7 +97,8 @@ class Row:
 ROW_KEYS = (
     "c_double", "c_float32", "c_double_noguards", "sympy_peer",
     "chain_c_double", "chain_c_float32", "chain_c_double_noguards", "chain_sympy_peer",
-    "diag_recip", "diag_finite", "diag_nonull",
+    "rec_c_double", "rec_c_float32", "rec_c_double_noguards", "rec_sympy_peer",
+    "diag_casadi_raw", "diag_recip", "diag_finite", "diag_nonull",
     "numpy_call", "numpy_vector", "casadi_call", "casadi_buffer", "casadi_map",
     "ops_casadi", "ops_casadi_noguards", "ops_sympy_peer",
     "ir_c_double", "ir_c_float32", "ir_c_double_noguards", "ir_sympy_peer", "ir_m4f",
@@ -177,15 +186,22 @@ def prepare_impls(build: Path) -> tuple[list[Impl], dict]:
     nonull = re.sub(r"if \(res\[(\d+)\]!=0\) ", "", nonull)
     (build / "uuv_dsmc_nonull.c").write_text(nonull)
 
+    # Diagnostic variant: the default step as CasADi emits it, before codegen.emit's rewrites.
+    raw = ca.CodeGenerator("casadi_raw.c", {"casadi_int": "int"})
+    raw.add(step_function(cfg, "casadi_raw_step"))
+    raw.generate(str(build) + "/")
+
     impls = [
         Impl("c_double", "our C double, generated/uuv_dsmc.c", GENERATED / "uuv_dsmc.c", "uuv_dsmc_step", ""),
         Impl("c_float32", "our C float32, generated/uuv_dsmc_f32.c", GENERATED / "uuv_dsmc_f32.c", "uuv_dsmc_f32_step", "", "float"),
         Impl("c_double_noguards", "our C double, guards off (build folder)", ng / "bench_ng.c", "bench_ng_step", ""),
         Impl("sympy_peer", "SymPy cse + C99CodePrinter, guards off", build / "sympy_peer.c", peer.name, peer.name),
+        Impl("diag_casadi_raw", "the default step as CasADi emits it, without codegen.emit's rewrites (libm fmin/fmax, branchy sign)",
+             build / "casadi_raw.c", "casadi_raw_step", ""),
         Impl("diag_recip", "our C double + -freciprocal-math (divisions by a constant or a shared divisor become multiplications)",
              GENERATED / "uuv_dsmc.c", "uuv_dsmc_step", "", flags=("-freciprocal-math",)),
-        Impl("diag_finite", "our C double + -ffinite-math-only (fmax/fmin inlined instead of libm calls)",
-             GENERATED / "uuv_dsmc.c", "uuv_dsmc_step", "", flags=("-ffinite-math-only",)),
+        Impl("diag_finite", "our C double + -ffinite-math-only -fno-math-errno (no NaN or errno handling left anywhere)",
+             GENERATED / "uuv_dsmc.c", "uuv_dsmc_step", "", flags=("-ffinite-math-only", "-fno-math-errno")),
         Impl("diag_nonull", "our C double without CasADi's `arg[i]? arg[i][j] : 0` and `if (res[i]!=0)` tests",
              build / "uuv_dsmc_nonull.c", "uuv_dsmc_step", ""),
     ]  # fmt: skip
@@ -208,14 +224,14 @@ def _write_inputs(path: Path, n: int, seed: int = 6):
     return inp
 
 
-def check_agreement(impls: list[Impl], inputs: Path, n: int, build: Path, inp) -> dict[str, float]:
+def check_agreement(impls: list[Impl], inputs: Path, n: int, build: Path, inp, tag: str = "") -> dict[str, float]:
     """Every implementation's outputs against our C double; the peer must agree before it is timed.
 
     Returns the largest relative difference per implementation (scaled by max(1, |ours|)).
     """
     outs = {}
     for im in impls:
-        dst = build / f"eval_{im.key}.bin"
+        dst = build / f"eval{tag}_{im.key}.bin"
         _run([str(im.exe), "eval", str(inputs), str(n), str(dst)])
         outs[im.key] = np.fromfile(dst, dtype=np.float64).reshape(n, 7)
     ref = outs["c_double"]
@@ -225,22 +241,26 @@ def check_agreement(impls: list[Impl], inputs: Path, n: int, build: Path, inp) -
     ctrl_next = _numpy_step(inp.eta, inp.nu, inp.ctrl, inp.ref, inp.dt)
     diff["numpy_spec"] = float(np.max(np.abs(ctrl_next - ref[:, :5]) / scale[:, :5]))
     limits = {"c_double_noguards": 1e-12, "sympy_peer": 1e-9, "c_float32": 1e-3, "numpy_spec": 1e-9,
-              "diag_recip": 1e-12, "diag_finite": 0.0, "diag_nonull": 0.0}  # fmt: skip
+              "diag_casadi_raw": 0.0, "diag_recip": 1e-12, "diag_finite": 0.0, "diag_nonull": 0.0}  # fmt: skip
+    limits = {k: v for k, v in limits.items() if k in diff}
     for k, lim in limits.items():
         if not diff[k] <= lim:
             raise AssertionError(f"{k} disagrees with our C double step: max rel. difference {diff[k]:.3g} > {lim:g}")
     return diff
 
 
-def time_c(impls: list[Impl], inputs: Path, sz: Sizes) -> dict[str, dict[str, list[float]]]:
-    """ns per call per round, {'time'|'chain': {key: [...]}}; rounds interleaved over implementations and modes."""
-    per: dict[str, dict[str, list[float]]] = {mode: {im.key: [] for im in impls} for mode in ("time", "chain")}
+def time_c(runs: list[tuple[str, str, Path, list[Impl]]], sz: Sizes) -> dict[str, dict[str, list[float]]]:
+    """ns per call per round, {run name: {impl key: [...]}} for runs (name, driver mode, input file, impls).
+
+    Rounds are interleaved over every run and implementation, so machine drift hits all alike.
+    """
+    per: dict[str, dict[str, list[float]]] = {name: {im.key: [] for im in ims} for name, _, _, ims in runs}
     for _ in range(sz.rounds):
-        for im in impls:
-            for mode in ("time", "chain"):
+        for name, mode, inputs, ims in runs:
+            for im in ims:
                 out = _run([str(im.exe), mode, str(inputs), str(sz.n_rows), str(sz.calls), "2"]).stdout
                 ns = [float(ln.split()[1]) for ln in out.splitlines() if ln.startswith("ns_per_call")]
-                per[mode][im.key].append(ns[-1])  # the first repeat is the warm-up
+                per[name][im.key].append(ns[-1])  # the first repeat is the warm-up
     return per
 
 
@@ -392,15 +412,40 @@ def python_rows(inp, step: ca.Function, sz: Sizes) -> dict[str, list[float]]:
 # --- closed loop, prove, export ------------------------------------------------------------------
 
 
-def closed_loop_rows(sz: Sizes, build: Path) -> dict:
+def _build_loop(build: Path):
+    """The closed loop in C (validation.closed_loop) for the default configuration and the paper's plant."""
     from .closed_loop import build_closed_loop
     from .plant import PlantSpec
-    from .references import circle
-    from .simulate import Setup, run_c, run_c_batch
 
     cfg = Config()
-    loop = build_closed_loop(cfg, PlantSpec.paper(cfg.vehicle), build_dir=build / "closed_loop")
-    setup = Setup.paper(circle(), cfg, dt=0.01, duration=sz.loop_duration)
+    return build_closed_loop(cfg, PlantSpec.paper(cfg.vehicle), build_dir=build / "closed_loop")
+
+
+def _circle_setup(duration: float | None):
+    from .references import circle
+    from .simulate import Setup
+
+    return Setup.paper(circle(), Config(), dt=0.01, duration=duration)
+
+
+def _write_recorded_inputs(path: Path, n: int, loop):
+    """The controller's inputs at the first ``n`` periods of the circle run, in order (realistic branch patterns)."""
+    from .sampling import ControllerInputs
+    from .simulate import run_c
+
+    tr = run_c(_circle_setup(n * 0.01), loop)
+    if tr.completed < n:
+        raise RuntimeError("the circle run stopped early")
+    inp = ControllerInputs(tr.X[:n, :3], tr.X[:n, 3:], tr.ctrl[:n], tr.ref[:n], np.full((n, 1), tr.setup.dt))
+    rows = np.hstack([inp.eta, inp.nu, inp.ctrl, inp.ref, inp.dt])
+    np.ascontiguousarray(rows, dtype=np.float64).tofile(path)
+    return inp
+
+
+def closed_loop_rows(sz: Sizes, loop) -> dict:
+    from .simulate import run_c, run_c_batch
+
+    setup = _circle_setup(sz.loop_duration)
     run_c(setup, loop)  # warm-up
     single = []
     for _ in range(sz.loop_rounds):
@@ -479,12 +524,19 @@ def run_bench(sz: Sizes, build: Path, log: Callable[[str], None] = print) -> dic
     inp = _write_inputs(inputs, sz.n_rows)
     agreement = check_agreement(impls, inputs, sz.n_rows, build, inp)
     log("agreement with our C double (max rel. diff): " + ", ".join(f"{k} {v:.2g}" for k, v in agreement.items()))
+    main_impls, diag_impls = impls[:4], impls[4:]
+    loop = _build_loop(build)
+    recorded = build / "recorded.bin"
+    rec = _write_recorded_inputs(recorded, sz.n_rows, loop)
+    rec_agreement = check_agreement(main_impls, recorded, sz.n_rows, build, rec, "_rec")
+    log("on the recorded closed-loop inputs: " + ", ".join(f"{k} {v:.2g}" for k, v in rec_agreement.items()))
 
     log(f"timing the C step: {sz.rounds} rounds x {sz.calls} calls per implementation and mode ...")
-    c_all = time_c(impls, inputs, sz)
-    c_ns, c_chain = c_all["time"], c_all["chain"]
+    c_all = time_c([("time", "time", inputs, impls), ("chain", "chain", inputs, impls), ("rec", "chain", recorded, main_impls)], sz)
+    c_ns, c_chain, c_rec = c_all["time"], c_all["chain"], c_all["rec"]
     ref_ns = statistics.median(c_ns["c_double"])
     ref_chain = statistics.median(c_chain["c_double"])
+    ref_rec = statistics.median(c_rec["c_double"])
     rows: list[Row] = []
 
     def timing(key, group, what, xs, unit="ns/call", note=""):
@@ -497,7 +549,6 @@ def run_bench(sz: Sizes, build: Path, log: Callable[[str], None] = print) -> dic
         "c_double_noguards": "like for like with the peer: same law, same inputs/outputs",
         "sympy_peer": "",
     }
-    main_impls, diag_impls = impls[:4], impls[4:]
     for im in main_impls:
         timing(im.key, "C step, tight loop (independent calls)", im.label, c_ns[im.key], note=notes[im.key])
     ours_ng, peer_ns = statistics.median(c_ns["c_double_noguards"]), statistics.median(c_ns["sympy_peer"])
@@ -508,6 +559,12 @@ def run_bench(sz: Sizes, build: Path, log: Callable[[str], None] = print) -> dic
                f"{statistics.median(c_chain[im.key]) / ref_chain:.2f}" if im.key != "c_double" else ""))  # fmt: skip
     ng_chain, peer_chain = statistics.median(c_chain["c_double_noguards"]), statistics.median(c_chain["sympy_peer"])
     rows[-1].note += f"; ours guards off / peer = {ng_chain / peer_chain:.2f}"
+    for im in main_impls:
+        timing(f"rec_{im.key}", "C step, recorded closed loop (chained)", im.label, c_rec[im.key],
+               note=f"first {sz.n_rows} periods of the circle run, in order, chained" + (f"; ratio vs our C double here: "
+               f"{statistics.median(c_rec[im.key]) / ref_rec:.2f}" if im.key != "c_double" else ""))  # fmt: skip
+    ng_rec, peer_rec = statistics.median(c_rec["c_double_noguards"]), statistics.median(c_rec["sympy_peer"])
+    rows[-1].note += f"; ours guards off / peer = {ng_rec / peer_rec:.2f}"
     for im in diag_impls:
         ch = statistics.median(c_chain[im.key])
         timing(im.key, "diagnostics (what limits the step)", im.label, c_ns[im.key],
@@ -542,7 +599,7 @@ def run_bench(sz: Sizes, build: Path, log: Callable[[str], None] = print) -> dic
         v = grind[im.key]
         rows.append(Row(f"ir_{im.key}", "instructions per call", f"{im.label}, host (callgrind, incl. libm)", v, "instr",
                         ratio=(v / g_ref) if (v and g_ref) else None,
-                        note="" if v else "n/a (valgrind not available)"))  # fmt: skip
+                        note=_grind_note(shares[im.key], im.entry) if v else "n/a (valgrind not available)"))  # fmt: skip
     m4, m4_note = m4f_instructions()
     rows.append(Row("ir_m4f", "instructions per call", "our C float32 on the Cortex-M4F (PIL)", m4, "instr",
                     ratio=(m4 / g_ref) if (m4 and g_ref) else None, note=m4_note))  # fmt: skip
@@ -554,9 +611,10 @@ def run_bench(sz: Sizes, build: Path, log: Callable[[str], None] = print) -> dic
     for k in ("c_double", "c_double_noguards", "sympy_peer"):
         rows.append(Row(f"size_{k}", "code size", f"{by[k].label}: machine code of the step, host", sizes[k], "bytes",
                         ratio=(sizes[k] / s_ref) if (sizes[k] and s_ref) else None,
-                        note=f"{by[k].entry} (+ {by[k].body} if not inlined); libm not included"))  # fmt: skip
+                        note=(f"{by[k].entry} (+ {by[k].body} if not inlined)" if by[k].body != by[k].entry else by[k].entry)
+                        + "; libm not included"))  # fmt: skip
     arm_cc, arm_nm = shutil.which("arm-none-eabi-gcc"), shutil.which("arm-none-eabi-nm")
-    m4_size = code_size(by["c_float32"], build, arm_cc, M4F_FLAGS, arm_nm, "m4f") if (arm_cc and arm_nm) else None
+    m4_size = code_size(by["c_float32"], build, arm_cc, makefile_m4f_flags(), arm_nm, "m4f") if (arm_cc and arm_nm) else None
     m4_ops = m4f_static_ops(build / "size_m4f_c_float32.o", by["c_float32"].entry) if m4_size else {}
     m4_ops_note = ", ".join(f"{v} {k}" for k, v in m4_ops.items())
     rows.append(Row("size_m4f_float32", "code size", "our C float32, machine code of the step, Cortex-M4F (Thumb-2)", m4_size, "bytes",
@@ -564,7 +622,7 @@ def run_bench(sz: Sizes, build: Path, log: Callable[[str], None] = print) -> dic
                     note=f"generated/Makefile M4F flags; {m4_ops_note}" if m4_size else "n/a (arm-none-eabi-gcc not available)"))  # fmt: skip
 
     log("closed loop ...")
-    cl = closed_loop_rows(sz, build)
+    cl = closed_loop_rows(sz, loop)
     med, lo, hi = _stats(cl["single"])
     per_period = cl["horizon"] / med / cl["n_steps"] * 1e9
     rows.append(Row("loop_single", "closed loop (C)", f"circle {cl['horizon']:g} s, dt 0.01 s, C controller + RK4 plant, one run", med,
@@ -610,6 +668,12 @@ def run_bench(sz: Sizes, build: Path, log: Callable[[str], None] = print) -> dic
             "callgrind_instr_per_call_by_function": shares,
         },
     }
+
+
+def _grind_note(shares: dict[str, float], entry: str) -> str:
+    """'step body N, __sincos_fma M, ...': callgrind's exclusive instructions per call by function."""
+    parts = sorted(((v, k) for k, v in shares.items() if k != "PROGRAM" and v >= 1.0), reverse=True)
+    return ", ".join(f"{'step body' if k == entry else k} {v:.0f}" for v, k in parts)
 
 
 def _fmt(x: float | None) -> str:
