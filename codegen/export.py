@@ -87,9 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--variant", choices=VARIANTS, default=None, help="F2 adaptive law (overrides the config)")
     args = ap.parse_args(argv)
     try:
-        cfg = load_config(args.config)
-        if args.variant is not None:
-            cfg = cfg.with_options(variant=args.variant)
+        cfg = load_config(args.config, variant=args.variant)
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -237,10 +237,13 @@ class Config:
         return dataclasses.replace(self, options=dataclasses.replace(self.options, **changes))
 
 
-def load_config(path: str | Path | None = None) -> Config:
-    """Config from a TOML file; the paper's defaults where ``path`` is None or a key is absent."""
+def load_config(path: str | Path | None = None, variant: str | None = None) -> Config:
+    """Config from a TOML file; the paper's defaults where ``path`` is None or a key is absent.
+
+    ``variant``, where given (a command line's --variant), replaces the file's options.variant.
+    """
     if path is None:
-        return Config()
+        return Config() if variant is None else Config().with_options(variant=variant)
     p = Path(path)
     try:
         with p.open("rb") as fh:
@@ -250,6 +253,7 @@ def load_config(path: str | Path | None = None) -> Config:
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"configuration file {p} is not valid TOML: {exc}") from None
     try:
-        return Config.from_mapping(data)
+        cfg = Config.from_mapping(data)
     except ConfigError as exc:
         raise ConfigError(f"{p}: {exc}") from None
+    return cfg if variant is None else cfg.with_options(variant=variant)

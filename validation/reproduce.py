@@ -118,9 +118,7 @@ def main(argv: list[str] | None = None) -> int:
     headings = args.heading or list(DEFAULT_HEADINGS)
 
     try:
-        cfg = load_config(args.config)
-        if args.variant is not None:
-            cfg = cfg.with_options(variant=args.variant)
+        cfg = load_config(args.config, variant=args.variant)
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
