@@ -16,7 +16,7 @@ one run hold):
   and vectorised, and the CasADi Function called from Python;
 - operation counts (CasADi instructions, SymPy count_ops after cse),
   instructions per call on the host (callgrind) and on the Cortex-M4F (from
-  validation.pil when it is there), code size of the step on both;
+  validation.pil's QEMU run when it is there), code size of the step on both;
 - closed-loop throughput (600 s circle, dt 0.01 s; one run and a batch);
 - the time of `python -m symbolic.prove` and `python -m codegen.export`.
 
@@ -101,7 +101,7 @@ ROW_KEYS = (
     "diag_casadi_raw", "diag_recip", "diag_finite", "diag_nonull",
     "numpy_call", "numpy_vector", "casadi_call", "casadi_buffer", "casadi_map",
     "ops_casadi", "ops_casadi_noguards", "ops_sympy_peer",
-    "ir_c_double", "ir_c_float32", "ir_c_double_noguards", "ir_sympy_peer", "ir_m4f",
+    "ir_c_double", "ir_c_float32", "ir_c_double_noguards", "ir_sympy_peer", "ir_m4f", "ir_m4f_double",
     "size_c_double", "size_c_double_noguards", "size_sympy_peer", "size_m4f_float32",
     "loop_single", "loop_batch", "time_prove", "time_export",
 )  # fmt: skip
@@ -327,21 +327,27 @@ def m4f_static_ops(obj: Path, entry: str) -> dict[str, int]:
     return ops
 
 
-def m4f_instructions() -> tuple[float | None, str]:
-    """Instructions per float32 step on the Cortex-M4F from validation.pil, if it offers them."""
-    if importlib.util.find_spec("validation.pil") is None:
-        return None, "n/a (PIL not available)"
-    import validation.pil as pil
+def m4f_instructions(build: Path) -> dict[str, tuple[float | None, str]]:
+    """Instructions per step on the Cortex-M4F from the PIL run (validation.pil), float32 and double.
 
-    for name in ("instructions_per_step", "m4f_instructions_per_step", "step_instructions"):
-        fn = getattr(pil, name, None)
-        if callable(fn):
-            try:
-                v = fn()
-            except Exception as exc:  # the PIL harness is another module's: report, do not fail the bench
-                return None, f"n/a (validation.pil.{name} failed: {type(exc).__name__}: {exc})"
-            return float(v), f"validation.pil.{name}()"
-    return None, "n/a (validation.pil exposes no instructions-per-step function)"
+    {'f32': (mean, note), 'f64': (mean, note)}: the mean over the PIL's
+    recorded closed-loop inputs of ``uuv_dsmc*_step`` (SysTick under QEMU
+    -icount, null-call baseline subtracted, as validation.pil measures it).
+    """
+    na = lambda why: {"f32": (None, why), "f64": (None, why)}  # noqa: E731
+    if importlib.util.find_spec("validation.pil") is None:
+        return na("n/a (PIL not available)")
+    try:
+        import validation.pil as pil
+
+        rep = pil.run_pil(build / "pil")
+        out = {}
+        for prec in ("f32", "f64"):
+            mean, longest = rep.instructions(prec)["step"]
+            out[prec] = (float(mean), f"validation.pil.run_pil: mean over {rep.n_recorded} recorded inputs, longest {longest:.0f}")
+        return out
+    except Exception as exc:  # another module's harness (or a missing QEMU): report it, do not fail the bench
+        return na(f"n/a (validation.pil: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})")
 
 
 # --- Python rows -----------------------------------------------------------------------------------
@@ -600,9 +606,12 @@ def run_bench(sz: Sizes, build: Path, log: Callable[[str], None] = print) -> dic
         rows.append(Row(f"ir_{im.key}", "instructions per call", f"{im.label}, host (callgrind, incl. libm)", v, "instr",
                         ratio=(v / g_ref) if (v and g_ref) else None,
                         note=_grind_note(shares[im.key], im.entry) if v else "n/a (valgrind not available)"))  # fmt: skip
-    m4, m4_note = m4f_instructions()
-    rows.append(Row("ir_m4f", "instructions per call", "our C float32 on the Cortex-M4F (PIL)", m4, "instr",
-                    ratio=(m4 / g_ref) if (m4 and g_ref) else None, note=m4_note))  # fmt: skip
+    log("PIL (validation.pil) ...")
+    m4 = m4f_instructions(build)
+    for prec, key, what in (("f32", "ir_m4f", "our C float32 on the Cortex-M4F (PIL, QEMU)"),
+                            ("f64", "ir_m4f_double", "our C double on the Cortex-M4F (PIL; soft-float double)")):  # fmt: skip
+        v, note = m4[prec]
+        rows.append(Row(key, "instructions per call", what, v, "instr", ratio=(v / g_ref) if (v and g_ref) else None, note=note))
 
     cc = find_compiler()
     nm = shutil.which("nm") or "nm"

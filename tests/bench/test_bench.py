@@ -14,7 +14,7 @@ import math
 from validation.bench import ROW_KEYS, main
 
 # Rows that are n/a only when a tool or another engineer's module is absent, or skipped in --quick.
-MAY_BE_NA = {"ir_c_double", "ir_c_float32", "ir_c_double_noguards", "ir_sympy_peer", "ir_m4f",
+MAY_BE_NA = {"ir_c_double", "ir_c_float32", "ir_c_double_noguards", "ir_sympy_peer", "ir_m4f", "ir_m4f_double",
              "size_m4f_float32", "time_prove"}  # fmt: skip
 
 
