@@ -10,7 +10,7 @@ import sympy as sp
 
 from .setting import sgn
 
-__all__ = ["Check", "timed", "reduce_raw", "reduce_rho", "apply_sign_rule", "SignRuleError"]
+__all__ = ["Check", "timed", "reduce_raw", "reduce_rho", "apply_sign_rule"]
 
 
 @dataclass
@@ -66,10 +66,6 @@ def reduce_raw(expr: Any) -> Any:
     num = sp.numer(sp.together(expr))
     red = _trig_reduce(sp.expand(num))
     return red if red == 0 else sp.factor_terms(red)
-
-
-class SignRuleError(ValueError):
-    pass
 
 
 def apply_sign_rule(expr: Any) -> Any:

@@ -16,7 +16,7 @@ from typing import Any
 import sympy as sp
 
 from .assumptions import Configuration
-from .checks import Check, reduce_rho, timed
+from .checks import Check, apply_sign_rule, reduce_rho, timed
 from .coords import Coords, rho_law
 from .rates import ErrorDynamics
 from .setting import GENERIC_RATES, PROOF, ProofConfig
@@ -149,6 +149,4 @@ def lyapunov_chain(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, conf
                 must is not None and eq in must, sec, conf.name, "chain rule over the proved error dynamics",
             )
         )  # fmt: skip
-    from .checks import apply_sign_rule
-
     return ChainResult(conf, checks, residuals, apply_sign_rule(computed_last), printed["(44)"])

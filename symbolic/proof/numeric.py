@@ -29,7 +29,7 @@ from symbolic.law import law_quantities
 from symbolic.signals import Signals
 
 from .coords import Coords
-from .setting import SymbolicVehicle, numeric_values, proof_options
+from .setting import numeric_values, proof_options
 
 __all__ = ["NumericLoop", "numeric_loop", "CrossCheck", "cross_check", "sample_states", "LAMBDIFY_MODULES",
            "to_casadi", "compile_function", "FD_STEP", "LoopInputs",
@@ -327,7 +327,7 @@ def codegen_anchor(cfg: Config, n: int = 20000, seed: int = 1) -> list[CodegenAn
     from codegen.functions import CTRL_DOT, rhs_function
     from validation.sampling import random_inputs
 
-    from .setting import law_build, proof_config, sgn
+    from .setting import law_build, proof_config
 
     out = []
     rng = np.random.default_rng(seed)

@@ -24,7 +24,7 @@ import sympy as sp
 from symbolic import law as L
 
 from .checks import Check, reduce_raw, timed
-from .coords import Coords, rho_law
+from .coords import Coords
 from .setting import GENERIC_RATES, PROOF, ProofConfig, RawLoop, lumped_F1, lumped_F2, lumped_F3
 
 __all__ = ["ErrorDynamics", "error_dynamics", "claims"]

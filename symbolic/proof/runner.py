@@ -16,7 +16,7 @@ from . import numeric as N
 from . import sign as SG
 from .anchors import anchor_checks
 from .assumptions import CONFIGURATIONS, Configuration
-from .checks import Check, apply_sign_rule
+from .checks import Check
 from .coords import Coords
 from .lemmas import ChainResult, lyapunov_chain, lyapunov_functions
 from .rates import ErrorDynamics, error_dynamics

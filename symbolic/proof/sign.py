@@ -15,7 +15,7 @@ from typing import Any, Iterable
 import sympy as sp
 import z3
 
-__all__ = ["Z3Translation", "to_z3", "SmtResult", "prove_nonpositive", "prove_zero_only_at", "find_positive",
+__all__ = ["Z3Translation", "SmtResult", "prove_nonpositive", "prove_zero_only_at", "find_positive",
            "model_value", "exponential_rate_claim", "prove_implies_positive"]  # fmt: skip
 
 
@@ -98,9 +98,6 @@ class Z3Translation:
 def _pow(R: z3.ArithRef, n: int) -> Any:
     pw = R if abs(n) == 1 else z3.Product([R] * abs(n))
     return pw if n > 0 else 1 / pw
-
-
-to_z3 = Z3Translation
 
 
 @dataclass
