@@ -266,7 +266,8 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
         md.append(
             "The yaw gain vanishes on the surface k2 xe = (1 [+1/m22]) E vp cos(psi_e) and changes sign across it "
             "(below: the gain at the point and 5 cm further in xe). Since |xe| < E, it is positive wherever "
-            "vp |cos psi_e| (1 [+1/m22]) >= k2 (z3, below); for vp |cos psi_e| < k2 there is always such a surface. "
+            "vp |cos psi_e| (1 [+1/m22]) >= k2 (z3, below); where vp |cos psi_e| (1 [+1/m22]) < k2, xe/E = "
+            "(1 [+1/m22]) vp cos(psi_e)/k2 lies in (-1, 1) and has solutions, such as the points below. "
             "`symbolic.wellposed.yaw_input_gain_ratio(m, cfg, signals)` builds it over any backend (CasADi for a "
             "status bit).\n"
         )

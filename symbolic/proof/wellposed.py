@@ -97,8 +97,8 @@ def well_posedness(pcfgs: dict[str, ProofConfig], c: Coords) -> WellPosedness:
         rates = {"tau_u": q.T1, "tau_r": q.T2, "F1_hat": q.F1_hat_dot, "F2_hat": q.F2_hat_dot, "F3_hat": q.F3_hat_dot}
         loop = raw_loop(pcfg, s, rates)
         F = {"F1": lumped_F1(pcfg, loop, q), "F2": lumped_F2(pcfg, loop), "F3": lumped_F3(pcfg, loop, q)}
-        out.append(_check("W1", "F3 needs the reference's third derivative (xd_dddot, yd_dddot); no emitted output does",
-                          F["F3"].has(*loop.ref3) and not any(sp.sympify(getattr(q, n)).has(*loop.ref3)
+        out.append(_check("W1", "F3 needs the reference's third derivative (xd_dddot, yd_dddot); F1 and no emitted output do",
+                          F["F3"].has(*loop.ref3) and not F["F1"].has(*loop.ref3) and not any(sp.sympify(getattr(q, n)).has(*loop.ref3)
                                                                for n in CTRL_DOT + DIAG),
                           config=variant, method="free symbols"))  # fmt: skip
         dep: dict[str, dict[str, Any]] = {}
