@@ -1,0 +1,171 @@
+"""Bad input, hard: property-based tests of the compiled C API (both precisions) on the host.
+
+Hypothesis drives ``*_ctl_step`` with plain values in which up to three of
+the 13 inputs (measurement, reference, dt) are replaced by extreme finite
+numbers, NaN, Inf, denormals or signed zeros, from random finite states.
+Derandomized (the same examples every run) and without deadlines; 400
+examples per precision and property keep the file at a few seconds.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from symbolic.config import Config
+from validation.api import ERROR_MASK, STATUS, CompiledApi, compile_api
+
+pytestmark = pytest.mark.sil
+
+OPTS = Config().options
+FLT_MAX, FLT_MIN, DBL_MAX, DBL_MIN = 3.4028234663852886e38, 1.1754943508222875e-38, 1.7976931348623157e308, 2.2250738585072014e-308
+SPECIAL = [
+    0.0, -0.0, math.nan, -math.nan, math.inf, -math.inf,
+    5e-324, -5e-324, DBL_MIN, 1e-40, -1.4e-45, FLT_MIN, -FLT_MIN,
+    FLT_MAX, -FLT_MAX, 3.5e38, 1e19, -1e20, 1e30, -1e200, DBL_MAX, -DBL_MAX,
+]  # fmt: skip
+# Plain ranges per input: x y psi u v r | xd yd xd_dot yd_dot xd_ddot yd_ddot | dt.
+PLAIN = [50, 50, 10, 3, 1, 1, 50, 50, 3, 3, 0.5, 0.5]
+
+hard_value = st.one_of(
+    st.sampled_from(SPECIAL),
+    st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True),  # anything, incl. NaN payloads
+    st.floats(min_value=-1e-30, max_value=1e-30, allow_subnormal=True),  # tiny and denormal
+    st.tuples(st.floats(min_value=1e6, max_value=DBL_MAX), st.booleans()).map(lambda t: t[0] if t[1] else -t[0]),  # huge
+)
+plain_inputs = st.tuples(*[st.floats(-p, p) for p in PLAIN], st.floats(1e-4, 0.1))
+corruptions = st.lists(st.tuples(st.integers(0, 12), hard_value), max_size=3)
+finite_state = st.lists(st.floats(-3000.0, 3000.0), min_size=7, max_size=7)  # ctrl[5], tau_last[2]
+
+SETTINGS = settings(max_examples=400, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+
+
+@pytest.fixture(scope="module")
+def lib(tmp_path_factory):
+    return compile_api(build_dir=tmp_path_factory.mktemp("api_props"))
+
+
+@pytest.fixture(scope="module", params=["uuv_dsmc", "uuv_dsmc_f32"])
+def api(lib, request):
+    return CompiledApi(lib, request.param)
+
+
+def _inputs(plain, corrupt):
+    x = list(plain)
+    for i, v in corrupt:
+        x[i] = v
+    return x[0:3], x[3:6], x[6:12], x[12]
+
+
+def _as_real(api: CompiledApi, v: float) -> float:
+    """The value the C function receives (float32: rounded, out of range -> +-Inf)."""
+    return api.real(v).value
+
+
+def _set_state(api: CompiledApi, state) -> None:
+    api.reset(state[:5])
+    api.state.tau_last[0], api.state.tau_last[1] = state[5], state[6]
+
+
+def _check_step(api: CompiledApi, eta, nu, ref, dt):
+    """One ctl_step and every property that must hold after it; returns its status."""
+    before = api.State.from_buffer_copy(api.state_bytes())
+    res = api.step(eta, nu, ref, dt)
+    s = res.status
+    received = [_as_real(api, v) for v in (*eta, *nu, *ref)]
+    bad_input = not all(map(math.isfinite, received)) or not (0 < _as_real(api, dt) <= OPTS.dt_max)
+
+    assert np.all(np.isfinite(res.tau)), f"non-finite output {res.tau} (status {s:#x})"
+    assert bool(s & STATUS["ERR_INPUT"]) == bad_input, f"status {s:#x}, inputs {received}, dt {dt}"
+    if s & ERROR_MASK:
+        assert s & ~ERROR_MASK == 0, f"condition bits with an error: {s:#x}"
+        assert res.state_after == res.state_before, "state changed on a refused step"
+        assert np.array_equal(res.tau, before.tau_last[:]), "output is not the last valid tau"
+        if s & STATUS["ERR_NUMERIC"]:
+            assert not bad_input  # ERR_NUMERIC only for finite inputs the law could not handle
+        return s
+    after = api.state
+    assert all(math.isfinite(c) for c in after.ctrl), f"non-finite state after an accepted step: {after.ctrl[:]}"
+    assert list(res.tau) == after.ctrl[:2] == after.tau_last[:]
+    assert abs(res.tau[0]) <= OPTS.tau_u_max and abs(res.tau[1]) <= OPTS.tau_r_max
+    at_limit = abs(res.tau[0]) >= _as_real(api, OPTS.tau_u_max) or abs(res.tau[1]) >= _as_real(api, OPTS.tau_r_max)
+    assert bool(s & STATUS["SATURATED"]) == at_limit
+    assert after.steps == before.steps + 1 and after.status == s
+    return s
+
+
+@SETTINGS
+@given(state=finite_state, plain=plain_inputs, corrupt=corruptions)
+def test_one_step_from_any_finite_state(api, state, plain, corrupt):
+    _set_state(api, state)
+    _check_step(api, *_inputs(plain, corrupt))
+
+
+@SETTINGS
+@given(state=finite_state, plain=plain_inputs, corrupt=corruptions)
+def test_same_call_same_result(api, state, plain, corrupt):
+    # No hidden state (no static mutable data): the same call from the same state gives the same bytes.
+    args = _inputs(plain, corrupt)
+    _set_state(api, state)
+    first = api.step(*args)
+    _set_state(api, state)
+    second = api.step(*args)
+    assert first.status == second.status and first.state_after == second.state_after
+    assert first.tau.tobytes() == second.tau.tobytes()
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(steps=st.lists(st.tuples(plain_inputs, corruptions), min_size=5, max_size=40))
+def test_sequences_never_corrupt_the_state(api, steps):
+    # A controller run through bad stretches: after every accepted step the
+    # state is finite, refused steps leave it alone, and steps counts accepts.
+    api.reset()
+    accepted = 0
+    for plain, corrupt in steps:
+        s = _check_step(api, *_inputs(plain, corrupt))
+        accepted += not s & ERROR_MASK
+    assert api.state.steps == accepted
+
+
+@pytest.mark.parametrize("prefix, far", [("uuv_dsmc_f32", 1e20), ("uuv_dsmc", 1e200)])
+def test_finite_inputs_beyond_the_laws_range_give_err_numeric(lib, prefix, far):
+    # 1e20 m is a float32, but its square in sqrt(1 + xe^2 + ye^2) overflows:
+    # the law yields Inf/NaN, which must come back as ERR_NUMERIC with the
+    # state untouched and the last valid output (likewise 1e200 in double).
+    api = CompiledApi(lib, prefix)
+    good = api.step([1.0, 2.0, 0.3], [1.0, 0.1, 0.05], [0, 0, 1, 0.2, 0.01, 0.02], 0.01)
+    assert good.status & ERROR_MASK == 0
+    res = api.step([far, -far, 0.3], [1.0, 0.1, 0.05], [0, 0, 1, 0.2, 0.01, 0.02], 0.01)
+    assert res.status == STATUS["ERR_NUMERIC"]
+    assert res.state_after == res.state_before and np.array_equal(res.tau, good.tau)
+
+
+def test_strategies_reach_every_outcome(lib):
+    # The generators are not vacuous: over a fixed sample they produce
+    # accepted steps, refused inputs, ERR_NUMERIC and saturation.
+    api = CompiledApi(lib, "uuv_dsmc_f32")
+    seen = 0
+
+    @settings(max_examples=400, deadline=None, derandomize=True)
+    @given(state=finite_state, plain=plain_inputs, corrupt=corruptions)
+    def collect(state, plain, corrupt):
+        nonlocal seen
+        _set_state(api, state)
+        s = api.step(*_inputs(plain, corrupt)).status
+        seen |= (1 << 8) if s & ERROR_MASK == 0 else 0
+        seen |= s
+
+    collect()
+    for name in ("ERR_INPUT", "ERR_NUMERIC", "SATURATED", "SINGULAR_GUARD"):
+        assert seen & STATUS[name], name
+    assert seen & (1 << 8), "no accepted step"
+
+
+def test_real_conversion_is_what_c_receives():
+    # The expected-status rule depends on it: float32 rounds 3.5e38 to Inf.
+    assert math.isinf(ctypes.c_float(3.5e38).value) and ctypes.c_float(1e-46).value == 0.0

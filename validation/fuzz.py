@@ -1,0 +1,91 @@
+"""The API fuzz loop (``csrc/fuzz/api_fuzz.c``) built with AddressSanitizer and UBSan on the host.
+
+    python -m validation.fuzz [STEPS] [SEED]
+
+The loop checks the API's contract itself (see the C file's header) and
+exits 1 at the first violation; the sanitizers abort on the first memory
+error or undefined behaviour (``-fno-sanitize-recover=all``).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from .build import BuildError, find_compiler
+from .sil import GENERATED
+
+__all__ = ["FUZZ_SOURCE", "SANITIZE", "FuzzRun", "build_fuzzer", "run_fuzzer", "main"]
+
+FUZZ_SOURCE = Path(__file__).resolve().parent / "csrc" / "fuzz" / "api_fuzz.c"
+SOURCES = ("uuv_dsmc.c", "uuv_dsmc_api.c", "uuv_dsmc_f32.c", "uuv_dsmc_f32_api.c")
+SANITIZE = ("-fsanitize=address,undefined,float-cast-overflow", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer")
+# -O1 -g: sanitizer reports with lines; -ffp-contract=off as the SIL builds.
+FLAGS = ("-std=c99", "-O1", "-g", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off")
+
+_SANITIZER_REPORT = re.compile(r"runtime error:|AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer")
+_SUMMARY = re.compile(r"^(\w+): steps (\d+) accepted (\d+) err_input (\d+) err_numeric (\d+) saturated (\d+) singular_guard (\d+) nulls (\d+)$", re.M)
+
+
+@dataclass(frozen=True)
+class FuzzRun:
+    returncode: int
+    stdout: str
+    stderr: str
+
+    @property
+    def sanitizer_report(self) -> bool:
+        return bool(_SANITIZER_REPORT.search(self.stderr))
+
+    @property
+    def counts(self) -> dict[str, dict[str, int]]:
+        """prefix -> {steps, accepted, err_input, err_numeric, saturated, singular_guard, nulls}."""
+        keys = ("steps", "accepted", "err_input", "err_numeric", "saturated", "singular_guard", "nulls")
+        return {m[0]: dict(zip(keys, map(int, m[1:]))) for m in _SUMMARY.findall(self.stdout)}
+
+
+def build_fuzzer(build_dir: Path, source_dir: Path = GENERATED, sanitize: bool = True) -> Path:
+    """Compile the fuzz loop with the API sources of ``source_dir`` into ``build_dir/api_fuzz``."""
+    build_dir = Path(build_dir)
+    build_dir.mkdir(parents=True, exist_ok=True)
+    exe = build_dir / "api_fuzz"
+    cmd = [find_compiler(), *FLAGS, *(SANITIZE if sanitize else ()), f"-I{source_dir}", str(FUZZ_SOURCE),
+           *(str(Path(source_dir) / s) for s in SOURCES), "-lm", "-o", str(exe)]  # fmt: skip
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise BuildError(f"fuzz build failed ({shlex.join(cmd)}):\n{proc.stderr.strip()}")
+    return exe
+
+
+def run_fuzzer(exe: Path, steps: int, seed: int, timeout: float = 120.0) -> FuzzRun:
+    # detect_leaks: the loop allocates nothing, so any leak report is real;
+    # abort_on_error=0: exit with a status instead of a core dump.
+    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=0", UBSAN_OPTIONS="print_stacktrace=1")
+    proc = subprocess.run([str(exe), str(steps), str(seed)], capture_output=True, text=True, timeout=timeout, env=env)
+    return FuzzRun(proc.returncode, proc.stdout, proc.stderr)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    steps = int(args[0]) if args else 200_000
+    seed = int(args[1]) if len(args) > 1 else 20150622
+    with tempfile.TemporaryDirectory(prefix="uuv_dsmc_fuzz_") as tmp:
+        try:
+            exe = build_fuzzer(Path(tmp))
+        except BuildError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        run = run_fuzzer(exe, steps, seed)
+    sys.stdout.write(run.stdout)
+    sys.stderr.write(run.stderr)
+    return run.returncode
+
+
+if __name__ == "__main__":
+    sys.exit(main())

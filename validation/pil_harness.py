@@ -1,0 +1,182 @@
+"""Build the PIL images for the Cortex-M4F, run them in QEMU, parse what they print.
+
+Images (all in one build folder, never in generated/):
+
+* ``pil_f32.elf`` / ``pil_f64.elf``: ``csrc/pil/harness.c`` over the float32
+  or double controller and API, with the input rows as a C array; prints
+  results as bit patterns, SysTick counts and the stack high-water mark
+  (see the harness's header for the record format).
+* ``ctl_only.elf``: ``csrc/pil/ctl_only.c``, init + ``uuv_dsmc_f32_ctl_step``
+  only, ``--gc-sections``, no C library start-up: what the controller costs
+  in flash and RAM, and the image checked for double-precision routines.
+
+The controller objects are compiled with ``M4F_FLAGS`` of
+``generated/Makefile``; the harness files with the same flags.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .m4f import M4fError, QemuRun, Toolchain, makefile_flags
+from .pil_inputs import write_inputs_c
+from .sil import GENERATED
+
+__all__ = ["CSRC_PIL", "PRECISIONS", "Images", "HarnessOutput", "build_images", "run_harness", "parse_output"]
+
+CSRC_PIL = Path(__file__).resolve().parent / "csrc" / "pil"
+
+#: precision -> (C real type, controller sources, harness define)
+PRECISIONS = {
+    "f32": ("float", ("uuv_dsmc_f32.c", "uuv_dsmc_f32_api.c"), ("-DPIL_F32",)),
+    "f64": ("double", ("uuv_dsmc.c", "uuv_dsmc_api.c"), ()),
+}
+
+LINK_FLAGS = ("-nostartfiles", "-Wl,--gc-sections")
+
+
+@dataclass
+class Images:
+    build_dir: Path
+    flags: tuple[str, ...]
+    objects: dict[str, Path] = field(default_factory=dict)  # controller objects by source name
+    harness: dict[str, Path] = field(default_factory=dict)  # precision -> elf
+    ctl_only: Path | None = None
+    ctl_only_map: Path | None = None
+
+
+def build_images(tc: Toolchain, rows: np.ndarray, n_recorded: int, build_dir: Path, generated: Path = GENERATED) -> Images:
+    """Cross-compile the controller objects, both harness images and the controller-only image."""
+    build_dir = Path(build_dir)
+    flags = makefile_flags(Path(generated) / "Makefile")
+    img = Images(build_dir, flags)
+    inc = (f"-I{generated}", f"-I{CSRC_PIL}")
+    startup = tc.compile(CSRC_PIL / "startup.c", build_dir / "startup.o", flags + inc)
+    ld = (*flags, *LINK_FLAGS, f"-T{CSRC_PIL / 'm4f.ld'}")
+    for prec, (real, sources, defs) in PRECISIONS.items():
+        objs = []
+        for src in sources:
+            obj = tc.compile(Path(generated) / src, build_dir / "controller" / src.replace(".c", ".o"), flags + inc)
+            img.objects[src] = obj
+            objs.append(obj)
+        pdir = build_dir / prec
+        c_inputs, _ = write_inputs_c(rows, n_recorded, pdir, real)
+        hflags = flags + defs + inc + (f"-I{pdir}",)
+        own = [tc.compile(CSRC_PIL / n, pdir / n.replace(".c", ".o"), hflags) for n in ("harness.c", "null_step.c")]
+        own.append(tc.compile(c_inputs, pdir / "pil_inputs.o", hflags))
+        elf = pdir / f"pil_{prec}.elf"
+        img.harness[prec] = tc.link(
+            [*own, startup, *objs], elf, (*ld, "--specs=rdimon.specs", f"-Wl,-Map={elf.with_suffix('.map')}"), ("-lm",)
+        )
+    co = tc.compile(CSRC_PIL / "ctl_only.c", build_dir / "ctl_only" / "ctl_only.o", flags + inc)
+    img.ctl_only_map = build_dir / "ctl_only" / "ctl_only.map"
+    img.ctl_only = tc.link(
+        [co, startup, img.objects["uuv_dsmc_f32.c"], img.objects["uuv_dsmc_f32_api.c"]],
+        build_dir / "ctl_only" / "ctl_only.elf",
+        (*ld, "-nostdlib", f"-Wl,-Map={img.ctl_only_map}"),
+        ("-lm", "-lc", "-lgcc"),
+    )
+    return img
+
+
+@dataclass
+class HarnessOutput:
+    """One harness run, decoded. Arrays are in the controller's own precision."""
+
+    precision: str
+    api_status: np.ndarray  # (n,) ctl_step return value
+    api_tau: np.ndarray  # (n, 2) output struct
+    api_ctrl: np.ndarray  # (n, 5) state.ctrl after the call
+    raw_ret: np.ndarray  # (n,) NAME_step return value
+    raw_ctrl: np.ndarray  # (n, 5)
+    raw_tau: np.ndarray  # (n, 2)
+    ticks: dict[str, tuple[int, int, int]]  # name -> (calls, total ticks, max ticks of one call)
+    row_ticks: np.ndarray  # (n, 3) ticks of one call of ctl_step, step, step_status per row
+    calibration: tuple[int, int]  # (iterations of a 2-instruction loop, ticks)
+    stack: dict[str, int]  # name -> deepest stack use in bytes
+    qemu_seconds: float
+
+    @property
+    def instructions_per_tick(self) -> float:
+        iters, ticks = self.calibration
+        return 2.0 * iters / ticks
+
+    def mean_instructions(self, name: str, null: str) -> float:
+        """Instructions of one call of ``name``, averaged over the rows, the null stand-in's subtracted."""
+        calls, total, _ = self.ticks[name]
+        _, total0, _ = self.ticks[null]
+        return (total - total0) * self.instructions_per_tick / calls
+
+    def max_instructions(self, name: str) -> float:
+        """Longest single call over the recorded rows, in whole ticks (one tick = 40 instructions)."""
+        return self.ticks[name][2] * self.instructions_per_tick
+
+    def row_instructions(self, column: int) -> np.ndarray:
+        """Per row, one call of ctl_step (0), step (1) or step_status (2), in whole ticks as instructions."""
+        return self.row_ticks[:, column] * self.instructions_per_tick
+
+
+def _decode(words: list[str], precision: str) -> np.ndarray:
+    if precision == "f32":
+        return np.array([int(w, 16) for w in words], dtype=np.uint32).view(np.float32)
+    return np.array([int(w, 16) for w in words], dtype=np.uint64).view(np.float64)
+
+
+def parse_output(text: str, precision: str, n_rows: int, qemu_seconds: float = 0.0) -> HarnessOutput:
+    """Decode the harness's records; M4fError if any record is missing or malformed."""
+    api: dict[int, list[str]] = {}
+    raw: dict[int, list[str]] = {}
+    ticks, stack, calib, ended = {}, {}, None, False
+    per_row: dict[int, list[int]] = {}
+    for line in text.splitlines():
+        p = line.split()
+        if not p:
+            continue
+        tag = p[0]
+        if tag == "A" and len(p) == 10:
+            api[int(p[1])] = p[2:]
+        elif tag == "S" and len(p) == 10:
+            raw[int(p[1])] = p[2:]
+        elif tag == "T" and len(p) == 5:
+            ticks[p[1]] = (int(p[2]), int(p[3]), int(p[4]))
+        elif tag == "C" and len(p) == 5:
+            per_row[int(p[1])] = [int(v) for v in p[2:]]
+        elif tag == "K" and len(p) == 3:
+            calib = (int(p[1]), int(p[2]))
+        elif tag == "M" and len(p) == 3:
+            stack[p[1]] = int(p[2])
+        elif tag == "END":
+            ended = True
+    complete = all(sorted(d) == list(range(n_rows)) for d in (api, raw, per_row))
+    if not ended or calib is None or not complete:
+        tail = "\n".join(text.splitlines()[-5:])
+        raise M4fError(f"harness output incomplete ({len(api)}/{n_rows} rows, END {'seen' if ended else 'missing'}):\n{tail}")
+    a = [api[i] for i in range(n_rows)]
+    s = [raw[i] for i in range(n_rows)]
+    api_vals = np.array([_decode(r[1:], precision) for r in a])
+    raw_vals = np.array([_decode(r[1:], precision) for r in s])
+    return HarnessOutput(
+        precision,
+        np.array([int(r[0], 16) for r in a], dtype=np.uint32),
+        api_vals[:, 0:2],
+        api_vals[:, 2:7],
+        np.array([int(r[0]) for r in s]),
+        raw_vals[:, 0:5],
+        raw_vals[:, 5:7],
+        ticks,
+        np.array([per_row[i] for i in range(n_rows)]),
+        calib,
+        stack,
+        qemu_seconds,
+    )
+
+
+def run_harness(tc: Toolchain, elf: Path, precision: str, n_rows: int, timeout: float = 300.0) -> HarnessOutput:
+    """Run one harness image in QEMU and decode it; M4fError on a fault, a non-zero exit or missing records."""
+    run = QemuRun.of(tc, elf, timeout)
+    if run.returncode != 0:
+        raise M4fError(f"{elf.name} exited with status {run.returncode} (70: a fault)\n{run.stdout[-2000:]}")
+    return parse_output(run.stdout, precision, n_rows, run.seconds)

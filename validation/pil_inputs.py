@@ -1,0 +1,190 @@
+"""Input vectors for the PIL run: recorded from closed-loop runs, plus edge cases; written as C arrays.
+
+Recorded vectors are the controller's inputs (eta, nu, ctrl, ref, dt) at
+sampled steps of the compiled closed loop (:mod:`validation.simulate`, the
+paper's plant and disturbances): the dense start of the circle run (the
+transient, large errors), the rest of it thinned, and the sinusoid from the
+start turned away from the path, which crosses cos(psi_e) = 0 (singular
+guard, reverse tracking). Edge cases are float32-exact rows that exercise
+the guards, saturation, far-away and unwrapped values, denormals, and the
+input checks (NaN, Inf, dt out of range).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from symbolic.config import Config
+
+from .closed_loop import build_closed_loop
+from .references import get_reference
+from .sampling import ControllerInputs
+from .simulate import InitialOffset, Setup, run_c
+
+__all__ = ["WORDS", "LabelledInputs", "recorded_inputs", "edge_inputs", "as_rows", "write_inputs_c"]
+
+#: Words per row in the harness: eta[3] nu[3] ctrl[5] ref[6] dt.
+WORDS = 18
+
+
+@dataclass(frozen=True)
+class LabelledInputs:
+    """Controller inputs with a label per row (where it came from / what it tests)."""
+
+    inputs: ControllerInputs
+    labels: tuple[str, ...]
+
+    def __len__(self) -> int:
+        return len(self.labels)
+
+    def rows(self) -> np.ndarray:
+        return as_rows(self.inputs)
+
+
+def as_rows(x: ControllerInputs) -> np.ndarray:
+    """(n, 18) array, columns eta, nu, ctrl, ref, dt (the harness's row layout)."""
+    return np.hstack([x.eta, x.nu, x.ctrl, x.ref, x.dt])
+
+
+def _from_rows(rows: np.ndarray) -> ControllerInputs:
+    rows = np.asarray(rows, dtype=float)
+    return ControllerInputs(rows[:, 0:3], rows[:, 3:6], rows[:, 6:11], rows[:, 11:17], rows[:, 17:18])
+
+
+def _run_rows(cfg: Config, reference: str, heading: float, dt: float, steps: np.ndarray, build_dir: Path | None) -> np.ndarray:
+    setup = Setup.paper(get_reference(reference), cfg, dt=dt, offset=InitialOffset(15.0, 10.0, heading))
+    loop = build_closed_loop(cfg, setup.plant, setup.substeps, build_dir)
+    tr = run_c(setup, loop)
+    if not tr.finished:
+        raise RuntimeError(f"closed-loop run {reference} {heading:+} stopped at step {tr.completed}")
+    k = steps[steps < tr.completed]
+    return np.hstack([tr.X[k, :3], tr.X[k, 3:], tr.ctrl[k], tr.ref[k], np.full((len(k), 1), dt)])
+
+
+def recorded_inputs(cfg: Config | None = None, build_dir: Path | None = None, dt: float = 0.01) -> LabelledInputs:
+    """1,500 input vectors from two closed-loop runs of the default configuration.
+
+    circle, start turned toward the path (the figures' start): steps 0-799
+    (the first 8 s), then 400 steps evenly over the remaining 592 s;
+    sinusoid, start turned away (+0.3 rad): 274 steps evenly over 800 s
+    and every other step of 1675-1726, where the guards act and the
+    tracking turns to reverse.
+    """
+    cfg = cfg or Config()
+    circle_steps = np.concatenate([np.arange(800), np.linspace(800, 59_999, 400).astype(int)])
+    sin_steps = np.unique(np.concatenate([np.linspace(0, 79_999, 274).astype(int), np.arange(1675, 1727, 2)]))
+    a = _run_rows(cfg, "circle", -0.3, dt, circle_steps, build_dir)
+    b = _run_rows(cfg, "sinusoid", +0.3, dt, sin_steps, build_dir)
+    rows = np.vstack([a, b])
+    labels = tuple(f"circle-0.3 k={k}" for k in circle_steps[: len(a)]) + tuple(f"sinusoid+0.3 k={k}" for k in sin_steps[: len(b)])
+    return LabelledInputs(_from_rows(rows), labels)
+
+
+# Row index: eta 0-2, nu 3-5, ctrl 6-10, ref 11-16, dt 17.
+X, Y, PSI, U, V, R = range(6)
+TAU_U, TAU_R, F1, F2, F3 = range(6, 11)
+XD, YD, XD_DOT, YD_DOT, XD_DDOT, YD_DDOT = range(11, 17)
+DT = 17
+
+#: Kinds of edge rows: what the PIL check expects of them.
+COMPARE = "compare"  # finite, in the law's float range: float32 matches double within the tolerance
+ERROR = "error"  # an input is non-finite or dt out of range: ERR_INPUT, output = last valid, state untouched
+
+
+def _base() -> np.ndarray:
+    """A plain mid-run row: 2 m behind a reference moving at 1 m/s along +x, some state."""
+    row = np.zeros(WORDS)
+    row[[X, Y, PSI, U, V, R]] = [-2.0, 1.5, 0.1, 0.9, 0.05, -0.02]
+    row[[TAU_U, TAU_R, F1, F2, F3]] = [120.0, 4.0, 60.0, -1.5, 3.0]
+    row[[XD, YD, XD_DOT, YD_DOT, XD_DDOT, YD_DDOT]] = [0.0, 0.0, 1.0, 0.0, 0.0, 0.01]
+    row[DT] = 0.01
+    return row
+
+
+def _zero_row(**changes: float) -> np.ndarray:
+    return _edit(np.zeros(WORDS), **changes)
+
+
+def _edit(row: np.ndarray | None = None, **changes: float) -> np.ndarray:
+    row = _base() if row is None else row.copy()
+    names = globals()
+    for key, value in changes.items():
+        row[names[key.upper()]] = value
+    return row
+
+
+def edge_inputs() -> tuple[LabelledInputs, tuple[str, ...]]:
+    """Edge rows (float32-exact values) and, per row, its kind (:data:`COMPARE` or :data:`ERROR`)."""
+    nan, inf = math.nan, math.inf
+    cases: list[tuple[str, str, np.ndarray]] = [
+        ("base", COMPARE, _edit()),
+        ("vp = 0 (reference at rest): vp floor", COMPARE, _edit(xd_dot=0.0, yd_dot=0.0, yd_ddot=0.0)),
+        ("vp = 0.01 < vp_min", COMPARE, _edit(xd_dot=0.01, yd_ddot=0.0)),
+        ("psi_e = pi/2 - 0.01: rd floor, sign kept", COMPARE, _edit(psi=math.pi / 2 - 0.01)),
+        ("psi_e = -(pi/2 - 0.01)", COMPARE, _edit(psi=-(math.pi / 2 - 0.01))),
+        ("psi_e = pi: reverse", COMPARE, _edit(psi=math.pi)),
+        ("tau at +limits", COMPARE, _edit(tau_u=2000.0, tau_r=1000.0, x=-30.0)),
+        ("tau at -limits", COMPARE, _edit(tau_u=-2000.0, tau_r=-1000.0, x=30.0)),
+        ("1 km off", COMPARE, _edit(x=-1000.0, y=700.0)),
+        ("1000 km off", COMPARE, _edit(x=1.0e6, y=-1.0e6)),
+        ("psi unwrapped +100 turns", COMPARE, _edit(psi=0.1 + 200 * math.pi)),
+        ("psi unwrapped -10^4 turns", COMPARE, _edit(psi=0.1 - 2e4 * math.pi)),
+        ("fast: u = 20 m/s, r = 3 rad/s", COMPARE, _edit(u=20.0, v=-5.0, r=3.0)),
+        ("fast reference 30 m/s", COMPARE, _edit(xd_dot=30.0, yd_dot=-10.0, xd_ddot=2.0, yd_ddot=3.0)),
+        ("dt = dt_max", COMPARE, _edit(dt=1.0)),
+        ("dt = 1e-6", COMPARE, _edit(dt=1e-6)),
+        ("dt denormal in float", COMPARE, _edit(dt=1e-40)),
+        ("denormal velocities and state", COMPARE, _edit(v=1e-40, r=-1e-41, f2=1e-39, tau_r=-2e-39)),
+        ("all zero but reference speed and dt", COMPARE, _zero_row(xd_dot=1.0, dt=0.01)),
+        ("x = NaN", ERROR, _edit(x=nan)),
+        ("psi = +Inf", ERROR, _edit(psi=inf)),
+        ("r = -Inf", ERROR, _edit(r=-inf)),
+        ("yd_ddot = NaN", ERROR, _edit(yd_ddot=nan)),
+        ("xd_dot = -Inf", ERROR, _edit(xd_dot=-inf)),
+        ("dt = 0", ERROR, _edit(dt=0.0)),
+        ("dt = -0.01", ERROR, _edit(dt=-0.01)),
+        ("dt = 1.5 > dt_max", ERROR, _edit(dt=1.5)),
+        ("dt = NaN", ERROR, _edit(dt=nan)),
+        ("dt = +Inf", ERROR, _edit(dt=inf)),
+    ]
+    rows = np.array([c[2] for c in cases]).astype(np.float32).astype(np.float64)  # float32-exact
+    labels = tuple(c[0] for c in cases)
+    kinds = tuple(c[1] for c in cases)
+    return LabelledInputs(_from_rows(rows), labels), kinds
+
+
+def write_inputs_c(rows: np.ndarray, n_recorded: int, build_dir: Path, real: str) -> tuple[Path, Path]:
+    """``pil_inputs.c``/``.h``: ``pil_in[PIL_N][PIL_WORDS]`` as bit patterns of ``real`` ('float' or 'double').
+
+    The first ``n_recorded`` rows are the recorded ones (``PIL_N_RECORDED``):
+    the harness averages its timings over them.
+    """
+    if real == "float":
+        bits, word, fmt = np.asarray(rows, dtype=np.float32).view(np.uint32), "uint32_t", "0x{:08x}u"
+    elif real == "double":
+        bits, word, fmt = np.asarray(rows, dtype=np.float64).view(np.uint64), "uint64_t", "0x{:016x}ull"
+    else:
+        raise ValueError(f"real = {real!r}: 'float' or 'double'")
+    n, w = bits.shape
+    if w != WORDS:
+        raise ValueError(f"rows have {w} columns, the harness expects {WORDS}")
+    if not 0 < n_recorded <= n:
+        raise ValueError(f"n_recorded = {n_recorded}: need 1..{n}")
+    build_dir = Path(build_dir)
+    build_dir.mkdir(parents=True, exist_ok=True)
+    h = build_dir / "pil_inputs.h"
+    c = build_dir / "pil_inputs.c"
+    h.write_text(
+        "/* pil_inputs.h: written by validation/pil_inputs.py for one PIL build (not generated/). */\n"
+        "#ifndef PIL_INPUTS_H\n#define PIL_INPUTS_H\n#include <stdint.h>\n"
+        f"#define PIL_N {n}u\n#define PIL_N_RECORDED {n_recorded}u\n#define PIL_WORDS {WORDS}\n"
+        f"/* Rows: eta[3] nu[3] ctrl[5] ref[6] dt, bit patterns of {real}. */\n"
+        f"extern const {word} pil_in[PIL_N][PIL_WORDS];\n#endif\n"
+    )
+    body = ",\n".join("    {" + ", ".join(fmt.format(int(v)) for v in row) + "}" for row in bits)
+    c.write_text(f'#include "pil_inputs.h"\nconst {word} pil_in[PIL_N][PIL_WORDS] = {{\n{body}\n}};\n')
+    return c, h
