@@ -230,9 +230,11 @@ def law_quantities(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> La
 
     # Applied rates: the paper's where no input is saturated.
     T1_, T2_, F1d, F2d, F3d = guards.anti_windup_rates(m, o, s.tau_u, s.tau_r, (T1_, T2_, F1d, F2d, F3d))
-    # By (33), re_dot = (F3 + tau_r)/m33 with F3 containing -m33 rd_dot, and rd
-    # depends on r: the real coefficient of tau_r is (1 - d rd/d r)/m33.
-    yaw_gain = 1 - m.partial(rd_, s.r)
+    # By (33), re_dot = (F3 + tau_r)/m33 with F3 containing -m33 rd_dot; rd
+    # depends on r (r_dot holds tau_r/m33) and on F2_hat (whose 'corrected'
+    # rate holds S2, so tau_r/m33): the real coefficient of tau_r is this
+    # ratio over m33. symbolic.wellposed derives it in general; a test ties the two.
+    yaw_gain = 1 - m.partial(rd_, s.r) - p.m33 * m.partial(rd_, s.F2_hat) * m.partial(F2d, s.tau_r)
     flags = guards.status_flags(m, o, vp_raw, den_raw, yaw_gain, cos_e, s.tau_u, s.tau_r)
 
     return LawQuantities(

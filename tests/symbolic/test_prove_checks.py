@@ -65,8 +65,8 @@ def test_yaw_input_gain_in_casadi_matches_the_closed_form(variant, rng):
     extra = 1 / cfg.vehicle.m22 if variant == "corrected" else 0.0
     closed = 1 - cfg.gains.k2 * xe / (np.sqrt(1 + xe**2 + ye**2) * vp * ce) + extra
     assert np.max(np.abs(g - closed) / (1 + np.abs(closed))) < 1e-12
-    # The law's status-bit yaw_gain omits exactly the corrected law's 1/m22.
-    assert np.max(np.abs(law_gain + extra - g)) < 1e-12
+    # The law's status-bit yaw_gain (its cheap partial-derivative form) is the same gain.
+    assert np.max(np.abs(law_gain - g) / (1 + np.abs(g))) < 1e-12
 
 
 def test_yaw_gain_vanishes_and_changes_sign_on_the_papers_circle(proof_run):
