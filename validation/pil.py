@@ -19,6 +19,7 @@ toolchain or QEMU is missing (the message names the apt packages).
 from __future__ import annotations
 
 import argparse
+import hashlib
 import re
 import shutil
 import subprocess
@@ -73,6 +74,8 @@ class PilReport:
     f32_input_only: Comparison  # host double at float32-rounded inputs vs host double: input rounding alone
     f32_arith_only: Comparison  # target float32 vs host double at float32-rounded inputs: arithmetic alone
     host_ctrl: np.ndarray
+    flags: tuple[str, ...] = ()
+    source_hash: str = ""
     problems: list[str] = field(default_factory=list)
     seconds: dict[str, float] = field(default_factory=dict)
 
@@ -92,6 +95,7 @@ class PilReport:
     def lines(self) -> list[str]:
         L: list[str] = []
         rec = slice(0, self.n_recorded)
+        L.append(f"generated/uuv_dsmc_f32.c sha256 {self.source_hash[:16]}, M4F flags: {' '.join(self.flags)}")
         L.append("== sizes (bytes; arm-none-eabi-size) ==")
         for name, s in self.sizes.items():
             L.append(f"  {name:34s} {s}")
@@ -118,6 +122,12 @@ class PilReport:
             hh = self.harness[prec]
             libm = {n: hh.mean_instructions(n, "null_math") for n in ("sin", "cos", "sqrt", "fmax", "fmin")}
             L.append(f"  {prec} libm per call: " + ", ".join(f"{n} {v:.0f}" for n, v in libm.items()))
+        f = self.instructions("f32")
+        trig = h.mean_instructions("sin", "null_math") + h.mean_instructions("cos", "null_math")
+        L.append(
+            f"  f32 ctl_step = step_status {f['step_status'][0]:.0f} (sinf + cosf {trig:.0f}, the rest the generated body) "
+            f"+ API wrapper {f['ctl_step'][0] - f['step_status'][0]:.0f} (input/output finiteness checks, copies, flags)"
+        )
         edge_ctl = h.row_instructions(0)[self.n_recorded :]
         worst = int(np.argmax(edge_ctl))
         L.append(f"  f32 ctl_step on edge rows: longest {edge_ctl[worst]:.0f} ({self.edge_labels[worst]})")
@@ -256,6 +266,8 @@ def run_pil(build_dir: Path, cfg: Config | None = None) -> PilReport:
         f32_in,
         f32_ar,
         host.ctrl,
+        img.flags,
+        hashlib.sha256((GENERATED / "uuv_dsmc_f32.c").read_bytes()).hexdigest(),
         seconds=secs,
     )
     p = report.problems

@@ -25,7 +25,7 @@ from .references import get_reference
 from .sampling import ControllerInputs
 from .simulate import InitialOffset, Setup, run_c
 
-__all__ = ["WORDS", "LabelledInputs", "recorded_inputs", "edge_inputs", "as_rows", "write_inputs_c"]
+__all__ = ["WORDS", "COLUMN", "COMPARE", "ERROR", "LabelledInputs", "recorded_inputs", "edge_inputs", "as_rows", "write_inputs_c"]
 
 #: Words per row in the harness: eta[3] nu[3] ctrl[5] ref[6] dt.
 WORDS = 18
@@ -84,11 +84,14 @@ def recorded_inputs(cfg: Config | None = None, build_dir: Path | None = None, dt
     return LabelledInputs(_from_rows(rows), labels)
 
 
-# Row index: eta 0-2, nu 3-5, ctrl 6-10, ref 11-16, dt 17.
-X, Y, PSI, U, V, R = range(6)
-TAU_U, TAU_R, F1, F2, F3 = range(6, 11)
-XD, YD, XD_DOT, YD_DOT, XD_DDOT, YD_DDOT = range(11, 17)
-DT = 17
+# Column of each input in a row: eta 0-2, nu 3-5, ctrl 6-10, ref 11-16, dt 17.
+COLUMN = {
+    name: i
+    for i, name in enumerate(
+        ("x", "y", "psi", "u", "v", "r", "tau_u", "tau_r", "f1", "f2", "f3",
+         "xd", "yd", "xd_dot", "yd_dot", "xd_ddot", "yd_ddot", "dt")
+    )
+}  # fmt: skip
 
 #: Kinds of edge rows: what the PIL check expects of them.
 COMPARE = "compare"  # finite, in the law's float range: float32 matches double within the tolerance
@@ -97,12 +100,9 @@ ERROR = "error"  # an input is non-finite or dt out of range: ERR_INPUT, output 
 
 def _base() -> np.ndarray:
     """A plain mid-run row: 2 m behind a reference moving at 1 m/s along +x, some state."""
-    row = np.zeros(WORDS)
-    row[[X, Y, PSI, U, V, R]] = [-2.0, 1.5, 0.1, 0.9, 0.05, -0.02]
-    row[[TAU_U, TAU_R, F1, F2, F3]] = [120.0, 4.0, 60.0, -1.5, 3.0]
-    row[[XD, YD, XD_DOT, YD_DOT, XD_DDOT, YD_DDOT]] = [0.0, 0.0, 1.0, 0.0, 0.0, 0.01]
-    row[DT] = 0.01
-    return row
+    values = dict(x=-2.0, y=1.5, psi=0.1, u=0.9, v=0.05, r=-0.02, tau_u=120.0, tau_r=4.0, f1=60.0, f2=-1.5, f3=3.0,
+                  xd=0.0, yd=0.0, xd_dot=1.0, yd_dot=0.0, xd_ddot=0.0, yd_ddot=0.01, dt=0.01)  # fmt: skip
+    return _edit(np.zeros(WORDS), **values)
 
 
 def _zero_row(**changes: float) -> np.ndarray:
@@ -111,9 +111,8 @@ def _zero_row(**changes: float) -> np.ndarray:
 
 def _edit(row: np.ndarray | None = None, **changes: float) -> np.ndarray:
     row = _base() if row is None else row.copy()
-    names = globals()
     for key, value in changes.items():
-        row[names[key.upper()]] = value
+        row[COLUMN[key]] = value
     return row
 
 

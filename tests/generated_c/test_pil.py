@@ -14,13 +14,15 @@ import subprocess
 import numpy as np
 import pytest
 
+from symbolic.config import Config
+from tests.toolchains import require_tools
 from validation.api import STATUS
 from validation.m4f import APT_PACKAGES, M4fError, ToolchainMissing, find_toolchain, makefile_flags
 from validation.pil import TARGET_INSTRUCTIONS, run_pil
+from validation.pil import main as pil_main
 from validation.pil_error import MARGIN, U32, HostRun, Sensitivity, compare
 from validation.pil_harness import parse_output
 from validation.pil_inputs import COMPARE, ERROR, edge_inputs, write_inputs_c
-from symbolic.config import Config
 
 pytestmark = pytest.mark.pil
 
@@ -144,6 +146,12 @@ def test_missing_toolchain_fails_under_ci_and_skips_elsewhere(monkeypatch):
         require_pil_toolchain()
 
 
+def test_cli_reports_a_missing_toolchain(monkeypatch, tmp_path, capsys):
+    monkeypatch.setenv("PATH", "/nonexistent")
+    assert pil_main(["--build", str(tmp_path)]) == 2
+    assert "apt-get install" in capsys.readouterr().err
+
+
 def test_target_flags_come_from_the_generated_makefile():
     flags = makefile_flags()
     assert {"-mcpu=cortex-m4", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-O2", "-Werror"} <= set(flags)
@@ -152,6 +160,7 @@ def test_target_flags_come_from_the_generated_makefile():
 
 def test_input_rows_reach_c_bit_exactly(tmp_path):
     # NaN payloads, -0, denormals and Inf survive the C array unchanged (host gcc reads them back).
+    require_tools("gcc")
     rows = np.zeros((2, 18))
     rows[0, :6] = [np.nan, -0.0, 1e-40, np.inf, -np.inf, 0.1]
     rows[1, :3] = [3.4e38, -1.1754943508222875e-38, 1e-45]
