@@ -10,8 +10,13 @@ from __future__ import annotations
 
 import json
 import math
+import os
+
+import pytest
 
 from validation.bench import ROW_KEYS, main
+
+pytestmark = pytest.mark.bench
 
 # Rows that are n/a only when a tool or another engineer's module is absent, or skipped in --quick.
 MAY_BE_NA = {"ir_c_double", "ir_c_float32", "ir_c_double_noguards", "ir_sympy_peer", "ir_m4f", "ir_m4f_double",
@@ -29,6 +34,8 @@ def test_bench_quick_has_every_row(tmp_path):
         r = rows[key]
         assert f"| {r['group']} | {r['what']} |" in md, key
         if r["value"] is None:
+            # CI installs valgrind and the M4F toolchain: there only --quick's skips may be missing.
+            assert os.environ.get("CI") != "true" or r["note"].startswith("skipped"), r
             assert key in MAY_BE_NA and (r["note"].startswith("n/a") or r["note"].startswith("skipped")), r
             continue
         assert math.isfinite(r["value"]) and r["value"] > 0, r
