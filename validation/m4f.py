@@ -13,6 +13,7 @@ import re
 import shlex
 import shutil
 import subprocess
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -173,8 +174,6 @@ class QemuRun:
 
     @classmethod
     def of(cls, tc: Toolchain, elf: Path, timeout: float = 300.0) -> "QemuRun":
-        import time
-
         cmd = tc.qemu_command(elf)
         t0 = time.perf_counter()
         try:

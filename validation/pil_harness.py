@@ -36,6 +36,10 @@ PRECISIONS = {
 }
 
 LINK_FLAGS = ("-nostartfiles", "-Wl,--gc-sections")
+# The harness times a batch over the recorded rows with the 24-bit SysTick
+# (2^24 ticks = 671 M instructions, no wrap detection): at ~32,000
+# instructions per double call, 20,000 rows stay below it.
+MAX_RECORDED = 20_000
 
 
 @dataclass
@@ -50,6 +54,8 @@ class Images:
 
 def build_images(tc: Toolchain, rows: np.ndarray, n_recorded: int, build_dir: Path, generated: Path = GENERATED) -> Images:
     """Cross-compile the controller objects, both harness images and the controller-only image."""
+    if n_recorded > MAX_RECORDED:
+        raise ValueError(f"{n_recorded} recorded rows: at most {MAX_RECORDED} (24-bit SysTick batch totals)")
     build_dir = Path(build_dir)
     flags = makefile_flags(Path(generated) / "Makefile")
     img = Images(build_dir, flags)

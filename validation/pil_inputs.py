@@ -55,14 +55,12 @@ def _from_rows(rows: np.ndarray) -> ControllerInputs:
     return ControllerInputs(rows[:, 0:3], rows[:, 3:6], rows[:, 6:11], rows[:, 11:17], rows[:, 17:18])
 
 
-def _run_rows(cfg: Config, reference: str, heading: float, dt: float, steps: np.ndarray, build_dir: Path | None) -> np.ndarray:
-    setup = Setup.paper(get_reference(reference), cfg, dt=dt, offset=InitialOffset(15.0, 10.0, heading))
-    loop = build_closed_loop(cfg, setup.plant, setup.substeps, build_dir)
+def _run_rows(setup: Setup, loop, steps: np.ndarray) -> np.ndarray:
     tr = run_c(setup, loop)
     if not tr.finished:
-        raise RuntimeError(f"closed-loop run {reference} {heading:+} stopped at step {tr.completed}")
+        raise RuntimeError(f"closed-loop run {setup.reference.name} stopped at step {tr.completed}")
     k = steps[steps < tr.completed]
-    return np.hstack([tr.X[k, :3], tr.X[k, 3:], tr.ctrl[k], tr.ref[k], np.full((len(k), 1), dt)])
+    return np.hstack([tr.X[k, :3], tr.X[k, 3:], tr.ctrl[k], tr.ref[k], np.full((len(k), 1), setup.dt)])
 
 
 def recorded_inputs(cfg: Config | None = None, build_dir: Path | None = None, dt: float = 0.01) -> LabelledInputs:
@@ -75,13 +73,15 @@ def recorded_inputs(cfg: Config | None = None, build_dir: Path | None = None, dt
     tracking turns to reverse.
     """
     cfg = cfg or Config()
+    circle = Setup.paper(get_reference("circle"), cfg, dt=dt, offset=InitialOffset(15.0, 10.0, -0.3))
+    sinusoid = Setup.paper(get_reference("sinusoid"), cfg, dt=dt, offset=InitialOffset(15.0, 10.0, +0.3))
+    loop = build_closed_loop(cfg, circle.plant, circle.substeps, build_dir)  # one plant for both runs
     circle_steps = np.concatenate([np.arange(800), np.linspace(800, 59_999, 400).astype(int)])
     sin_steps = np.unique(np.concatenate([np.linspace(0, 79_999, 274).astype(int), np.arange(1675, 1727, 2)]))
-    a = _run_rows(cfg, "circle", -0.3, dt, circle_steps, build_dir)
-    b = _run_rows(cfg, "sinusoid", +0.3, dt, sin_steps, build_dir)
-    rows = np.vstack([a, b])
+    a = _run_rows(circle, loop, circle_steps)
+    b = _run_rows(sinusoid, loop, sin_steps)
     labels = tuple(f"circle-0.3 k={k}" for k in circle_steps[: len(a)]) + tuple(f"sinusoid+0.3 k={k}" for k in sin_steps[: len(b)])
-    return LabelledInputs(_from_rows(rows), labels)
+    return LabelledInputs(_from_rows(np.vstack([a, b])), labels)
 
 
 # Column of each input in a row: eta 0-2, nu 3-5, ctrl 6-10, ref 11-16, dt 17.
