@@ -24,14 +24,18 @@ TEMPLATES = Path(__file__).resolve().parent / "templates"
 class Precision:
     """One emitted precision: function prefix, C type, its size and its literal suffix."""
 
-    def __init__(self, prefix: str, real: str, size: int, suffix: str):
+    def __init__(self, prefix: str, real: str, size: int, suffix: str, fabs: str, real_max: str):
         self.prefix, self.real, self.size, self.suffix = prefix, real, size, suffix
+        self.fabs, self.real_max = fabs, real_max
 
     def literal(self, x: float) -> str:
         return f"{x!r}{self.suffix}"
 
 
-PRECISIONS = (Precision("uuv_dsmc", "double", 8, ""), Precision("uuv_dsmc_f32", "float", 4, "f"))
+PRECISIONS = (
+    Precision("uuv_dsmc", "double", 8, "", "fabs", "DBL_MAX"),
+    Precision("uuv_dsmc_f32", "float", 4, "f", "fabsf", "FLT_MAX"),
+)
 
 # Frame allowances on top of the counted locals, in bytes: saved registers,
 # return address and alignment per frame (a Cortex-M4F pushes at most r4-r11,
@@ -81,6 +85,8 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
         "PREFIX": p.prefix.upper(),
         "guard": f"{p.prefix.upper()}_API_H",
         "real": p.real,
+        "fabs": p.fabs,
+        "real_max": p.real_max,
         "zero": p.literal(0.0),
         "dt_max": p.literal(o.dt_max),
         "tau_u_max": p.literal(o.tau_u_max),
