@@ -63,11 +63,13 @@ def build_fuzzer(build_dir: Path, source_dir: Path = GENERATED, sanitize: bool =
     return exe
 
 
-def run_fuzzer(exe: Path, steps: int, seed: int, timeout: float = 120.0) -> FuzzRun:
+def run_fuzzer(exe: Path, steps: int, seed: int, timeout: float = 120.0, selftest: str | None = None) -> FuzzRun:
+    """Run the loop; ``selftest`` ('selftest-asan' or 'selftest-ubsan') runs a deliberate bug instead."""
     # detect_leaks: the loop allocates nothing, so any leak report is real;
     # abort_on_error=0: exit with a status instead of a core dump.
     env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=0", UBSAN_OPTIONS="print_stacktrace=1")
-    proc = subprocess.run([str(exe), str(steps), str(seed)], capture_output=True, text=True, timeout=timeout, env=env)
+    cmd = [str(exe), str(steps), str(seed), *([selftest] if selftest else [])]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     return FuzzRun(proc.returncode, proc.stdout, proc.stderr)
 
 

@@ -21,7 +21,7 @@ Error model, per row (input vector x, 18 numbers) and output k (ctrl_next):
 
 MARGIN = 4: on the 1,500 recorded closed-loop rows the measured error is
 at most 0.87 of the first-order bound without margin (input rounding alone
-0.56, arithmetic alone 0.49); 4 keeps a factor > 4 of headroom and still
+up to 0.64, arithmetic alone up to 0.49); 4 keeps a factor > 4 of headroom and still
 flags any error a few float32 ulp larger than the model allows (a double
 constant or call left in the float32 code, a lost guard, a wrong libm).
 The double build on the M4F (newlib's soft-float libm) is held to the same

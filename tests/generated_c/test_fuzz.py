@@ -17,10 +17,14 @@ SEED = 20150622
 
 
 @pytest.fixture(scope="module")
-def fuzz_run(tmp_path_factory):
+def fuzz_exe(tmp_path_factory):
     require_tools("gcc")
-    exe = build_fuzzer(tmp_path_factory.mktemp("fuzz"))
-    return run_fuzzer(exe, STEPS, SEED)
+    return build_fuzzer(tmp_path_factory.mktemp("fuzz"))
+
+
+@pytest.fixture(scope="module")
+def fuzz_run(fuzz_exe):
+    return run_fuzzer(fuzz_exe, STEPS, SEED)
 
 
 def test_fuzz_loop_is_clean_under_sanitizers(fuzz_run):
@@ -42,31 +46,25 @@ def test_fuzz_loop_reaches_every_outcome(fuzz_run):
         assert c["accepted"] > c["saturated"], (prefix, c)
 
 
-def _mutant(tmp_path, old: str, new: str):
+def test_fuzz_loop_catches_a_state_changed_on_error(tmp_path):
+    # A mutant API that touches the state before refusing a step (the
+    # ERR_NUMERIC branch): the loop must report the violation.
+    require_tools("gcc")
     src = tmp_path / "src"
     shutil.copytree(GENERATED, src)
     api = src / "uuv_dsmc_f32_api.c"
-    text = api.read_text()
-    assert old in text, old
-    api.write_text(text.replace(old, new))
-    return build_fuzzer(tmp_path / "build", source_dir=src)
+    refuse = "return fail(st, out, UUV_DSMC_ERR_NUMERIC);"
+    assert api.read_text().count(refuse) == 1
+    api.write_text(api.read_text().replace(refuse, "{ st->steps += 1u; " + refuse + " }"))
+    run = run_fuzzer(build_fuzzer(tmp_path / "build", source_dir=src), STEPS, SEED)
+    assert run.returncode == 1 and "state changed on error" in run.stderr, run.stderr[-2000:]
 
 
-def test_fuzz_loop_catches_a_missing_numeric_check(tmp_path):
-    require_tools("gcc")
-    exe = _mutant(tmp_path, " || !all_finite(ctrl_next, 5))", ")")
-    run = run_fuzzer(exe, STEPS, SEED)
-    assert run.returncode == 1 and "violation" in run.stderr, run.stderr[-2000:]
-
-
-@pytest.mark.parametrize("old, new, sanitizer", [
-    # index past a local array: UBSan's bounds check
-    ("for (i = 0; i < 5; ++i) st->ctrl[i] = ctrl_next[i];", "for (i = 0; i <= 5; ++i) st->ctrl[i] = ctrl_next[i];",
-     "runtime error: index 5 out of bounds"),
-    # read past an array through a pointer: only AddressSanitizer sees it
-    ("for (i = 0; i < n; ++i) {", "for (i = 0; i <= n; ++i) {", "AddressSanitizer: stack-buffer-overflow"),
+@pytest.mark.parametrize("selftest, report", [
+    ("selftest-asan", "AddressSanitizer: stack-buffer-overflow"),
+    ("selftest-ubsan", "runtime error: signed integer overflow"),
 ])  # fmt: skip
-def test_sanitizers_are_active(tmp_path, old, new, sanitizer):
-    require_tools("gcc")
-    run = run_fuzzer(_mutant(tmp_path, old, new), 1000, SEED)
-    assert run.returncode != 0 and run.sanitizer_report and sanitizer in run.stderr, run.stderr[-2000:]
+def test_sanitizers_are_active(fuzz_exe, selftest, report):
+    # The fuzz build's own deliberate bugs must abort it: the flags are in effect.
+    run = run_fuzzer(fuzz_exe, 1, SEED, selftest=selftest)
+    assert run.returncode != 0 and run.sanitizer_report and report in run.stderr, run.stderr[-2000:]

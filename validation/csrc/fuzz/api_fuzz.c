@@ -3,7 +3,7 @@
  * float32), for a host build with -fsanitize=address,undefined.
  * Hand-written, not generated; built and run by validation/fuzz.py.
  *
- *     api_fuzz STEPS SEED
+ *     api_fuzz STEPS SEED [selftest-asan | selftest-ubsan]
  *
  * Every step draws a measurement, a reference and dt from a mix of plain
  * values, extreme finite ones (up to DBL_MAX), NaN/Inf, denormals, signed
@@ -17,6 +17,8 @@
  *   - otherwise: state.ctrl finite, tau = ctrl[0:2] = tau_last within the
  *     actuator limits, SATURATED iff a limit is reached, steps + 1.
  * Prints one summary line per precision; exits 1 at the first violation.
+ * selftest-asan / selftest-ubsan commit a deliberate bug (a read past a
+ * stack array, a signed overflow) instead: the sanitizers must abort.
  */
 #include <math.h>
 #include <stdint.h>
@@ -149,9 +151,21 @@ static int violations;
 DEFINE_FUZZ(fuzz_f64, uuv_dsmc, double, UUV_DSMC_DT_MAX, UUV_DSMC_TAU_U_MAX, UUV_DSMC_TAU_R_MAX)
 DEFINE_FUZZ(fuzz_f32, uuv_dsmc_f32, float, UUV_DSMC_F32_DT_MAX, UUV_DSMC_F32_TAU_U_MAX, UUV_DSMC_F32_TAU_R_MAX)
 
+/* Deliberate bugs, to show that the sanitizers are on in this build. */
+static int selftest(const char *kind) {
+    volatile int index = 4, big = 2147483647; /* a[4]: one past the end */
+    int a[4] = {1, 2, 3, 4};
+    int *volatile p = a; /* opaque to the compiler: only AddressSanitizer knows the bounds */
+    if (strcmp(kind, "selftest-asan") == 0) return p[index]; /* past the end: stack-buffer-overflow */
+    if (strcmp(kind, "selftest-ubsan") == 0) return big + 1;      /* signed integer overflow */
+    fprintf(stderr, "unknown self-test %s\n", kind);
+    return 2;
+}
+
 int main(int argc, char **argv) {
     unsigned long steps = argc > 1 ? strtoul(argv[1], NULL, 10) : 100000ul;
     rng_state = argc > 2 ? strtoull(argv[2], NULL, 10) | 1u : 20150622u;
+    if (argc > 3) return selftest(argv[3]);
     if (fuzz_f64(steps) != 0) return 1;
     if (fuzz_f32(steps) != 0) return 1;
     return violations == 0 ? 0 : 1;
