@@ -10,7 +10,7 @@ controller contributes to a --gc-sections image, instructions per call
 (SysTick under ``-icount shift=0``), the stack high-water mark against the
 header's bound, and the float-vs-double error.
 
-    python -m validation.pil [--build DIR] [--keep]
+    python -m validation.pil [--build DIR] [--keep] [--generated DIR]
 
 Exit status 0 when every check passes, 1 when one fails, 2 when the
 toolchain or QEMU is missing (the message names the apt packages).
@@ -95,7 +95,7 @@ class PilReport:
     def lines(self) -> list[str]:
         L: list[str] = []
         rec = slice(0, self.n_recorded)
-        L.append(f"generated/uuv_dsmc_f32.c sha256 {self.source_hash[:16]}, M4F flags: {' '.join(self.flags)}")
+        L.append(f"uuv_dsmc_f32.c sha256 {self.source_hash[:16]}, M4F flags: {' '.join(self.flags)}")
         L.append("== sizes (bytes; arm-none-eabi-size) ==")
         for name, s in self.sizes.items():
             L.append(f"  {name:34s} {s}")
@@ -199,8 +199,14 @@ def _symbols(tc: Toolchain, elf: Path) -> list[tuple[str, int]]:
     return syms
 
 
-def run_pil(build_dir: Path, cfg: Config | None = None) -> PilReport:
-    """Build, run and check everything; ToolchainMissing or M4fError if it cannot."""
+def run_pil(build_dir: Path, generated: Path = GENERATED, cfg: Config | None = None) -> PilReport:
+    """Build, run and check everything; ToolchainMissing or M4fError if it cannot.
+
+    ``generated`` is the folder of C sources (default: the committed
+    generated/; any export of the default configuration works, e.g. one
+    written by ``python -m codegen.export --out DIR`` to try a generator change).
+    """
+    generated = Path(generated)
     cfg = cfg or Config()
     if cfg != Config():
         raise ValueError("the PIL runs the committed generated/ code, i.e. the default configuration")
@@ -216,19 +222,19 @@ def run_pil(build_dir: Path, cfg: Config | None = None) -> PilReport:
     secs["record inputs"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    img = build_images(tc, rows, nrec, build_dir)
+    img = build_images(tc, rows, nrec, build_dir, generated)
     secs["cross-compile"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     harness = {p: run_harness(tc, elf, p, n) for p, elf in img.harness.items()}
     secs["QEMU"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    lib = compile_api(build_dir=build_dir / "host")
+    lib = compile_api(source_dir=generated, build_dir=build_dir / "host")
     api64 = CompiledApi(lib, "uuv_dsmc")
     host = host_api(api64, rows)
     rows32 = rows.astype(np.float32).astype(np.float64)
     host_r = host_api(api64, rows32)
-    raw64 = compile_generated(build_dir=build_dir / "host")
+    raw64 = compile_generated(source_dir=generated, build_dir=build_dir / "host")
     raw = np.array([raw64.step(*(r[0:3], r[3:6], r[6:11], r[11:17], r[17:18]))[0] if m else np.full(5, np.nan)
                     for r, m in zip(rows, kind == COMPARE)])  # fmt: skip
     sens = sensitivity(cfg, rows)
@@ -259,7 +265,7 @@ def run_pil(build_dir: Path, cfg: Config | None = None) -> PilReport:
         double_routines(tc, img.ctl_only),
         double_routines(tc, img.harness["f64"]),
         harness,
-        {"f32": stated_stack_bytes("uuv_dsmc_f32"), "f64": stated_stack_bytes("uuv_dsmc")},
+        {"f32": stated_stack_bytes("uuv_dsmc_f32", generated), "f64": stated_stack_bytes("uuv_dsmc", generated)},
         f32,
         f32_raw,
         f64,
@@ -267,7 +273,7 @@ def run_pil(build_dir: Path, cfg: Config | None = None) -> PilReport:
         f32_ar,
         host.ctrl,
         img.flags,
-        hashlib.sha256((GENERATED / "uuv_dsmc_f32.c").read_bytes()).hexdigest(),
+        hashlib.sha256((generated / "uuv_dsmc_f32.c").read_bytes()).hexdigest(),
         seconds=secs,
     )
     p = report.problems
@@ -289,11 +295,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m validation.pil", description=__doc__.splitlines()[0])
     ap.add_argument("--build", type=Path, default=None, help="build folder (default: a temporary one, removed unless --keep)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary build folder and print its path")
+    ap.add_argument("--generated", type=Path, default=GENERATED, help="C sources to measure (default: generated/)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     build = args.build if args.build is not None else Path(tempfile.mkdtemp(prefix="uuv_dsmc_pil_"))
     try:
-        report = run_pil(build)
+        report = run_pil(build, args.generated)
     except ToolchainMissing as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
