@@ -55,7 +55,7 @@ def _locals_per_function(c_text: str) -> dict[str, int]:
 
 
 def _wrapper_locals_bytes(p: Precision, sz: dict[str, int]) -> int:
-    reals = 3 + 3 + 6 + 5 + 2 + 4 + sz["w"] + 1  # eta, nu, refv, ctrl_next, tau, flags, w, dt
+    reals = 12 + 5 + 2 + 4 + sz["w"] + 2  # in, ctrl_next, tau, flags, w, dt, sum
     return reals * p.size + 8 * (sz["arg"] + sz["res"]) + 4 * sz["iw"] + 16
 
 
@@ -66,19 +66,25 @@ def stack_bound(p: Precision, c_text: str, sz: dict[str, int]) -> int:
     return int(math.ceil(total / 16) * 16)
 
 
-def _work_sizes(functions: list[ca.Function]) -> dict[str, int]:
+def _work_sizes(functions: list[ca.Function], h_text: str) -> dict[str, int]:
+    """Largest arg/res/iw/w array the C of ``functions`` needs, from the emitted header's NAME_SZ_*.
+
+    The header, not Function.sz_w(): CasADi's C keeps work values in locals and
+    needs no w array even where its virtual machine has registers.
+    """
+    def size(f: ca.Function, what: str) -> int:
+        m = re.search(rf"#define {f.name()}_SZ_{what} (\d+)", h_text)
+        if not m:
+            raise ValueError(f"{f.name()}_SZ_{what} not in the emitted header")
+        return int(m.group(1))
+
     # Zero-length arrays are not C99: at least one element each.
-    return {
-        "arg": max(f.sz_arg() for f in functions),
-        "res": max(f.sz_res() for f in functions),
-        "iw": max(1, max(f.sz_iw() for f in functions)),
-        "w": max(1, max(f.sz_w() for f in functions)),
-    }
+    return {k.lower(): max(1, max(size(f, k) for f in functions)) for k in ("ARG", "RES", "IW", "W")}
 
 
-def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: str) -> dict[str, str]:
+def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: str, h_text: str) -> dict[str, str]:
     """{'PREFIX_api.h': ..., 'PREFIX_api.c': ...} for one precision."""
-    sz = _work_sizes([f for f in functions if f.name().endswith("_step_status")])
+    sz = _work_sizes([f for f in functions if f.name().endswith("_step_status")], h_text)
     o = cfg.options
     values = {
         "prefix": p.prefix,
@@ -94,6 +100,8 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
         "vp_min": repr(o.vp_min),
         "state_bytes": str(7 * p.size + 8),
         "stack_bound": str(stack_bound(p, c_text, sz)),
+        "in_sum": " + ".join(f"in[{i}]" for i in range(12)),
+        "out_sum": " + ".join(f"ctrl_next[{i}]" for i in range(5)),
         "sz_arg": str(sz["arg"]),
         "sz_res": str(sz["res"]),
         "sz_iw": str(sz["iw"]),

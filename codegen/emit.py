@@ -9,6 +9,10 @@ instead of leaving stale text behind):
   and the configuration;
 - its functions take work arrays and a memory index they may not use, which
   fails ``-Wextra -Werror``: each such parameter is cast to void;
+- it reads every input as ``arg[i]? arg[i][j] : 0`` (a null input meaning
+  zeros): the test is dropped, so every input pointer must be valid (null
+  *outputs* are still skipped). Our inputs are all required, and the tests
+  cost 430 bytes of the 2.7 KB float32 step on a Cortex-M4F;
 - with ``casadi_real = float`` it only renames the type, still calling
   sin, cos, sqrt, ... and writing double constants, so on a single-precision
   FPU every operation would go through software double arithmetic: math calls
@@ -65,6 +69,7 @@ _WORK_SIGNATURE = re.compile(
     re.M,
 )
 _RELEASE_SIGNATURE = re.compile(r"^(CASADI_SYMBOL_EXPORT void \w+_release\(int mem\) \{\n)", re.M)
+_OPTIONAL_INPUT = re.compile(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
 _MATH_CALL = re.compile(
     r"\b(sin|cos|tan|asin|acos|atan|atan2|sinh|cosh|tanh|exp|log|sqrt|pow|fabs|fmin|fmax|floor|ceil|fmod|erf|copysign)\("
 )
@@ -203,6 +208,7 @@ def emit_c(
         if ext == "c":
             text = _sub_once(_VERSION_DEF, "", text, "casadi_version definition")
             text = _silence_unused_parameters(text)
+            text = _sub_all(_OPTIONAL_INPUT, r"arg[\1][\2]", text, "optional input read")
             text = _inline_min_max(text)
             text = _branch_free_sign(text)
             if opts.casadi_real == "float":

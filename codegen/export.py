@@ -49,7 +49,9 @@ vp cos(psi_e)); with guards on, vp >= vp_min and |vp cos(psi_e)| >= rd_den_min
 Anti-windup: while an input is at its limit and its rate points outward, that
 rate and the rate of F1_hat (surge) or F3_hat (yaw) are zero.
 Memory: no allocation; call NAME_work() for the sizes of the caller-owned
-arg/res/iw/w arrays (NAME_SZ_* in the header).
+arg/res/iw/w arrays (NAME_SZ_* in the header). Every input pointer arg[i]
+must be valid (unlike CasADi's default, a null input is not read as zeros);
+a null output res[i] is skipped.
 """
 
 
@@ -67,7 +69,7 @@ def export(cfg: Config, out: Path) -> ExportResult:
         functions = controller_functions(cfg, p.prefix)
         c_files = emit_c(functions, cfg, CodegenOptions(name=p.prefix, casadi_real=p.real), _DOC)
         files.update(c_files)
-        files.update(render_api(p, cfg, functions, c_files[f"{p.prefix}.c"]))
+        files.update(render_api(p, cfg, functions, c_files[f"{p.prefix}.c"], c_files[f"{p.prefix}.h"]))
         counts.update({f.name(): f.n_instructions() for f in functions})
     files.update(render_support_files())
     out.mkdir(parents=True, exist_ok=True)

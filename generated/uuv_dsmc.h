@@ -29,7 +29,9 @@
  * Anti-windup: while an input is at its limit and its rate points outward, that
  * rate and the rate of F1_hat (surge) or F3_hat (yaw) are zero.
  * Memory: no allocation; call NAME_work() for the sizes of the caller-owned
- * arg/res/iw/w arrays (NAME_SZ_* in the header).
+ * arg/res/iw/w arrays (NAME_SZ_* in the header). Every input pointer arg[i]
+ * must be valid (unlike CasADi's default, a null input is not read as zeros);
+ * a null output res[i] is skipped.
  *
  * Functions:
  *   uuv_dsmc_rhs(eta[3], nu[3], ctrl[5], ref[6]) -> (ctrl_dot[5], diag[15])

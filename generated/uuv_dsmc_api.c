@@ -10,8 +10,7 @@
 /* The header's RAM figure, checked by the compiler (C99: negative array size on mismatch). */
 typedef char uuv_dsmc_state_bytes_check[(sizeof(uuv_dsmc_state) == UUV_DSMC_STATE_BYTES) ? 1 : -1];
 
-/* |x| <= max is false for NaN and for +-Inf: one compare, where isfinite()
- * may call the C library's classification routine (newlib on the M4F does). */
+/* |x| <= max is false for NaN and +-Inf: the per-element test. */
 static int all_finite(const uuv_dsmc_real *x, int n) {
     int i;
     for (i = 0; i < n; ++i) {
@@ -19,6 +18,12 @@ static int all_finite(const uuv_dsmc_real *x, int n) {
     }
     return 1;
 }
+
+/* A sum is NaN or Inf if any term is, and finite sums are the common case:
+ * one compare decides them (the sum is written out, unrolled, by the
+ * generator); only a sum that overflowed, or a real error, takes the
+ * per-element test. */
+#define SUM_IS_FINITE(sum) (fabs(sum) <= DBL_MAX)
 
 void uuv_dsmc_ctl_init(uuv_dsmc_state *st) {
     int i;
@@ -45,24 +50,24 @@ uint32_t uuv_dsmc_ctl_step(uuv_dsmc_state *st, const uuv_dsmc_measurement *meas,
     const uuv_dsmc_real *arg[5];
     uuv_dsmc_real *res[3];
     casadi_int iw[1];
-    uuv_dsmc_real w[51];
-    uuv_dsmc_real eta[3], nu[3], refv[6], ctrl_next[5], tau[2], flags[4];
+    uuv_dsmc_real w[1];
+    uuv_dsmc_real in[12], ctrl_next[5], tau[2], flags[4]; /* in = eta[3], nu[3], ref[6] */
     uint32_t status = UUV_DSMC_OK;
     int i;
 
     if (st == NULL || meas == NULL || ref == NULL || out == NULL) return fail(st, out, UUV_DSMC_ERR_INPUT);
-    eta[0] = meas->x; eta[1] = meas->y; eta[2] = meas->psi;
-    nu[0] = meas->u; nu[1] = meas->v; nu[2] = meas->r;
-    refv[0] = ref->xd; refv[1] = ref->yd; refv[2] = ref->xd_dot;
-    refv[3] = ref->yd_dot; refv[4] = ref->xd_ddot; refv[5] = ref->yd_ddot;
+    in[0] = meas->x; in[1] = meas->y; in[2] = meas->psi;
+    in[3] = meas->u; in[4] = meas->v; in[5] = meas->r;
+    in[6] = ref->xd; in[7] = ref->yd; in[8] = ref->xd_dot;
+    in[9] = ref->yd_dot; in[10] = ref->xd_ddot; in[11] = ref->yd_ddot;
     /* NaN fails both comparisons, so a NaN dt is refused too. */
-    if (!all_finite(eta, 3) || !all_finite(nu, 3) || !all_finite(refv, 6) || !(dt > 0.0 && dt <= UUV_DSMC_DT_MAX)) {
+    if (!(SUM_IS_FINITE(in[0] + in[1] + in[2] + in[3] + in[4] + in[5] + in[6] + in[7] + in[8] + in[9] + in[10] + in[11]) || all_finite(in, 12)) || !(dt > 0.0 && dt <= UUV_DSMC_DT_MAX)) {
         return fail(st, out, UUV_DSMC_ERR_INPUT);
     }
 
-    arg[0] = eta; arg[1] = nu; arg[2] = st->ctrl; arg[3] = refv; arg[4] = &dt;
+    arg[0] = in; arg[1] = in + 3; arg[2] = st->ctrl; arg[3] = in + 6; arg[4] = &dt;
     res[0] = ctrl_next; res[1] = tau; res[2] = flags;
-    if (uuv_dsmc_step_status(arg, res, iw, w, 0) != 0 || !all_finite(ctrl_next, 5)) {
+    if (uuv_dsmc_step_status(arg, res, iw, w, 0) != 0 || !(SUM_IS_FINITE(ctrl_next[0] + ctrl_next[1] + ctrl_next[2] + ctrl_next[3] + ctrl_next[4]) || all_finite(ctrl_next, 5))) {
         return fail(st, out, UUV_DSMC_ERR_NUMERIC);
     }
     if (flags[0] != 0.0) status |= UUV_DSMC_SINGULAR_GUARD;
