@@ -40,9 +40,11 @@ PRECISIONS = (
 # Frame allowances on top of the counted locals, in bytes: saved registers,
 # return address and alignment per frame (a Cortex-M4F pushes at most r4-r11,
 # lr and s16-s31: 100 bytes), and newlib/glibc's sinf/cosf/sqrtf, whose
-# frames -fstack-usage cannot see (argument reduction keeps a few words).
+# frames -fstack-usage cannot see: measured in QEMU, newlib's large-argument
+# reduction (|psi| above about 200 rad) takes about 444 bytes more than the
+# normal path, so the allowance is 512.
 _FRAME_ALLOWANCE = 112
-LIBM_STACK_ALLOWANCE = 256
+LIBM_STACK_ALLOWANCE = 512
 
 
 def _locals_per_function(c_text: str) -> dict[str, int]:

@@ -15,8 +15,10 @@ BUILD   ?= build
 
 WARN       = -std=c99 -Wall -Wextra -Wpedantic -Werror
 HOST_FLAGS = $(WARN) -O2 -ffp-contract=off
+# -fno-math-errno: sqrtf becomes the FPU's vsqrt alone, and newlib's errno
+# state (1 KB of data) stays out of the image; the controller never reads errno.
 M4F_FLAGS  = $(WARN) -O2 -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 \
-             -Wdouble-promotion -Wfloat-conversion -ffunction-sections -fdata-sections
+             -Wdouble-promotion -Wfloat-conversion -ffunction-sections -fdata-sections -fno-math-errno
 
 SOURCES = uuv_dsmc.c uuv_dsmc_api.c uuv_dsmc_f32.c uuv_dsmc_f32_api.c
 HEADERS = uuv_dsmc.h uuv_dsmc_api.h uuv_dsmc_f32.h uuv_dsmc_f32_api.h uuv_dsmc_status.h

@@ -14,7 +14,7 @@
  *
  * Memory: everything lives in the caller's uuv_dsmc_state (64 bytes, checked
  * at compile time); no allocation, no recursion, no static mutable data.
- * Worst-case stack of uuv_dsmc_ctl_step, callees included: 1184 bytes
+ * Worst-case stack of uuv_dsmc_ctl_step, callees included: 1440 bytes
  * (bound derived from the generated code; tests check it against gcc -fstack-usage
  * on the host and on the Cortex-M4F).
  * Real type: double. Units SI, angles in rad; every input must be finite.
@@ -31,7 +31,7 @@ typedef double uuv_dsmc_real;
 #define UUV_DSMC_TAU_U_MAX 2000.0 /* N: surge force limit */
 #define UUV_DSMC_TAU_R_MAX 1000.0 /* N m: yaw torque limit */
 #define UUV_DSMC_STATE_BYTES 64
-#define UUV_DSMC_STACK_BYTES 1184
+#define UUV_DSMC_STACK_BYTES 1440
 
 /* Measured pose and body velocities. */
 typedef struct {

@@ -12,11 +12,13 @@ from codegen.api import LIBM_STACK_ALLOWANCE
 from codegen.emit import _FLOAT_LITERAL, _MATH_CALL
 from codegen.export import DEFAULT_OUT as GEN
 from tests.toolchains import require_tools
+from validation.m4f import double_routines, find_toolchain, makefile_flags
 
 pytestmark = pytest.mark.codegen
 
 WARN = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2"]
-M4F = ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-Wdouble-promotion", "-Wfloat-conversion"]
+# The target flags as the generated Makefile builds with (warnings included).
+M4F = list(makefile_flags())
 SOURCES = ["uuv_dsmc.c", "uuv_dsmc_api.c", "uuv_dsmc_f32.c", "uuv_dsmc_f32_api.c", "example_main.c"]
 
 
@@ -50,10 +52,15 @@ def test_warning_free_on_host(tmp_path, src):
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr
 
 
+def test_makefile_target_flags_are_the_strict_ones():
+    for flag in (*WARN, "-Wdouble-promotion", "-Wfloat-conversion", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"):
+        assert flag in M4F, flag
+
+
 @pytest.mark.parametrize("src", SOURCES)
 def test_warning_free_on_cortex_m4f(tmp_path, src):
     require_tools("arm-none-eabi-gcc")
-    cmd = ["arm-none-eabi-gcc", *WARN, *M4F, "-c", str(GEN / src), "-o", str(tmp_path / "x.o")]
+    cmd = ["arm-none-eabi-gcc", *M4F, "-c", str(GEN / src), "-o", str(tmp_path / "x.o")]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr
 
@@ -76,20 +83,12 @@ def test_makefile_builds_libraries_and_example(make_build):
     assert run.returncode == 0, "the example loop reported controller errors"
 
 
-# Double-precision routines: soft-float helpers of libgcc and the double libm entry points.
-_DOUBLE_SYMBOL = re.compile(
-    r"^(__aeabi_d\w+|__aeabi_[fil]2d|__aeabi_d2\w+|__\w+df[23]|__extendsfdf2|__truncdfsf2|"
-    r"sin|cos|tan|atan2?|sqrt|exp|log|pow|fabs|fmin|fmax|tanh|__ieee754_\w+(?<!f)|__kernel_\w+(?<!f))$"
-)
-
-
 def test_m4f_image_links_no_double_routine(make_build):
     require_tools("arm-none-eabi-nm")
-    nm = subprocess.run(["arm-none-eabi-nm", str(make_build / "m4f/example.elf")], capture_output=True, text=True, check=True)
-    symbols = [line.split()[-1] for line in nm.stdout.splitlines() if line.strip()]
-    assert "uuv_dsmc_f32_ctl_step" in symbols and "sinf" in symbols  # the check looks at a real image
-    doubles = sorted(s for s in symbols if _DOUBLE_SYMBOL.match(s))
-    assert not doubles, f"double-precision routines linked: {doubles}"
+    elf = make_build / "m4f/example.elf"
+    nm = subprocess.run(["arm-none-eabi-nm", str(elf)], capture_output=True, text=True, check=True).stdout
+    assert "uuv_dsmc_f32_ctl_step" in nm and " sinf" in nm  # the check looks at a real image
+    assert double_routines(find_toolchain(), elf) == []
 
 
 def _header_define(header: str, name: str) -> int:
