@@ -4,15 +4,19 @@ Steps: (1) export generated/ from the law and the configuration; (2) compile
 generated/uuv_dsmc.c with the host compiler; (3) compare the compiled rhs and
 step with the CasADi functions at random non-singular inputs (SIL); (4) run
 the paper's three scenarios with the compiled C in the closed loop and the
-CasADi controller as cross-check; (5) print a short summary. Exit status 1 if
-any comparison is off or a run fails, 2 on a configuration or build error.
-Figures: `python -m validation.reproduce`.
+CasADi controller as cross-check; (5) where the Cortex-M4F toolchain and QEMU
+are installed, run the float32 controller on the emulated target (PIL) and
+check it against the host double build; (6) print a short summary. Exit
+status 1 if any comparison is off or a run fails, 2 on a configuration or
+build error. Figures: `python -m validation.reproduce`; full PIL printout:
+`python -m validation.pil`.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -20,11 +24,13 @@ import numpy as np
 
 from codegen.export import DEFAULT_OUT, export
 from codegen.functions import controller_functions
-from symbolic.config import ConfigError, load_config
+from symbolic.config import Config, ConfigError, load_config
 
 from .build import HOST_FLAGS, BuildError
 from .closed_loop import build_closed_loop
+from .m4f import ToolchainMissing
 from .metrics import ENGINE_AGREEMENT
+from .pil import run_pil
 from .references import REFERENCES, get_reference
 from .reproduce import run_scenario
 from .sampling import random_inputs
@@ -97,6 +103,25 @@ def main(argv: list[str] | None = None) -> int:
             f"C - CasADi {run.difference.position:.1e} m  {'ok' if good else 'FAIL'}"
         )
     print(f"         ({time.perf_counter() - t0:.1f} s; figures and the full table: python -m validation.reproduce)")
+
+    t0 = time.perf_counter()
+    if cfg != Config():
+        print("PIL      skipped: it measures the committed generated/ of the default configuration")
+    else:
+        try:
+            with tempfile.TemporaryDirectory(prefix="uuv_dsmc_pil_") as build:
+                pil = run_pil(Path(build))
+        except ToolchainMissing as exc:
+            print(f"PIL      skipped: {exc}")
+        else:
+            ctl = pil.instructions("f32")["ctl_step"]
+            ok &= not pil.problems
+            print(
+                f"PIL      Cortex-M4F (QEMU), float32 vs host double on {pil.n_recorded} recorded inputs: "
+                f"{'ok' if not pil.problems else 'FAIL: ' + '; '.join(pil.problems)}\n"
+                f"         ctl_step {ctl[0]:.0f} instructions (mean), controller text {pil.controller_text} B "
+                f"({time.perf_counter() - t0:.1f} s; full printout: python -m validation.pil)"
+            )
     print("result   " + ("all checks passed" if ok else "FAILED"))
     return 0 if ok else 1
 
