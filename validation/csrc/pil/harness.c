@@ -36,19 +36,7 @@
 #include "pil_inputs.h"
 #include "pil_startup.h"
 
-#ifdef PIL_F32
-#include "uuv_dsmc_f32.h"
-#include "uuv_dsmc_f32_api.h"
-#define P(x) uuv_dsmc_f32_##x
-#define NULL_STEP pil_null_step_f32
-#define NULL_CTL pil_null_ctl_f32
-#else
-#include "uuv_dsmc.h"
-#include "uuv_dsmc_api.h"
-#define P(x) uuv_dsmc_##x
-#define NULL_STEP pil_null_step_f64
-#define NULL_CTL pil_null_ctl_f64
-#endif
+#include "pil_precision.h"
 
 typedef P(real) real_t;
 typedef P(state) state_t;

@@ -2,19 +2,7 @@
  * harness.c's timing loops (their own file, so no call is optimised away). */
 #include <stdint.h>
 
-#ifdef PIL_F32
-#include "uuv_dsmc_f32.h"
-#include "uuv_dsmc_f32_api.h"
-#define P(x) uuv_dsmc_f32_##x
-#define NULL_STEP pil_null_step_f32
-#define NULL_CTL pil_null_ctl_f32
-#else
-#include "uuv_dsmc.h"
-#include "uuv_dsmc_api.h"
-#define P(x) uuv_dsmc_##x
-#define NULL_STEP pil_null_step_f64
-#define NULL_CTL pil_null_ctl_f64
-#endif
+#include "pil_precision.h"
 
 uint32_t NULL_CTL(P(state) *st, const P(measurement) *m, const P(reference) *r, P(real) dt, P(output) *o);
 int NULL_STEP(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, int mem);
