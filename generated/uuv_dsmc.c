@@ -408,7 +408,15 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[1]!=0) res[1][0]=a19;
   if (res[1]!=0) res[1][1]=a22;
   a06=atan2(a06,a14);
-  if (res[1]!=0) res[1][2]=a06;
+  a14=-3.1415926535897931e+00;
+  a14=(a06<=a14);
+  a22=6.2831853071795862e+00;
+  a22=(a06+a22);
+  a22=(a14?a22:0);
+  a14=(!a14);
+  a14=(a14?a06:0);
+  a22=(a22+a14);
+  if (res[1]!=0) res[1][2]=a22;
   if (res[1]!=0) res[1][3]=a23;
   if (res[1]!=0) res[1][4]=a38;
   if (res[1]!=0) res[1][5]=a29;

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from .backend import Backend
@@ -46,8 +47,13 @@ def heading_error_sincos(m: Backend, psi: Any, cos_d: Any, sin_d: Any) -> tuple[
 
 
 def psi_e(m: Backend, sin_e: Any, cos_e: Any) -> Any:
-    """psi_e wrapped to [-pi, pi], eq. (3); for reporting only, never inside the law."""
-    return m.atan2(sin_e, cos_e)
+    """psi_e wrapped to (-pi, pi], eq. (3); for reporting only, never inside the law.
+
+    atan2 gives -pi for a sine of -0.0 with a negative cosine; that one value
+    is moved to +pi.
+    """
+    a = m.atan2(sin_e, cos_e)
+    return m.if_else(a <= -math.pi, a + 2 * math.pi, a)
 
 
 def tracking_errors(m: Backend, x: Any, y: Any, psi: Any, xd: Any, yd: Any) -> tuple[Any, Any]:

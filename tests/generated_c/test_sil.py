@@ -66,3 +66,11 @@ def test_missing_compiler_is_a_clear_error(monkeypatch, tmp_path):
 def test_missing_source_is_a_clear_error(tmp_path):
     with pytest.raises(BuildError, match="does not exist; run `python -m codegen.export`"):
         build_shared([tmp_path / "absent.c"], tmp_path / "x.so")
+
+
+@pytest.mark.parametrize("psi", [np.pi, -np.pi, 3 * np.pi, -3 * np.pi])
+def test_reported_psi_e_is_wrapped_to_half_open_interval(compiled, psi):
+    # Heading opposite to an eastward reference: atan2 lands on -pi for
+    # psi = -pi; the wrap to (-pi, pi] must report +pi.
+    _, diag = compiled.rhs(np.array([0.0, 0.0, psi]), np.zeros(3), np.zeros(5), np.array([0, 0, 1.0, -0.0, 0, 0]))
+    assert -np.pi < diag[2] <= np.pi and diag[2] == pytest.approx(np.pi, abs=1e-12)
