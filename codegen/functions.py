@@ -54,9 +54,10 @@ def _euler_step(cfg: Config):
     """ctrl_next = ctrl + dt ctrl_dot with the inputs clamped, and the status flags at ctrl_next."""
     q, inputs = _law(cfg)
     dt = ca.SX.sym("dt")
-    raw = inputs[2] + dt * ca.vertcat(*[q[n] for n in CTRL_DOT])
-    tau_u, tau_r = guards.clamp_inputs(CASADI, cfg.options, raw[0], raw[1])
-    ctrl_next = ca.vertcat(tau_u, tau_r, raw[2:])
+    ctrl = inputs[2]
+    nxt = guards.euler_step(CASADI, cfg.options, [ctrl[i] for i in range(ctrl.numel())], [q[n] for n in CTRL_DOT], dt)
+    tau_u, tau_r = nxt[0], nxt[1]
+    ctrl_next = ca.vertcat(*nxt)
     # Saturation is reported for the inputs about to be applied; the other
     # flags do not depend on ctrl.
     flags = guards.status_flags(CASADI, cfg.options, q["vp_raw"], q["rd_den_raw"], q["yaw_gain"], q["cos_e"], tau_u, tau_r)

@@ -15,12 +15,14 @@ The Euler step is clamped to the limits afterwards (conditional integration).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Sequence
 
 from .backend import Backend
 from .config import Options
 
-__all__ = ["signed_floor", "pushes_out", "anti_windup_rates", "clamp_inputs", "STATUS_FLAGS", "status_flags"]
+__all__ = [
+    "signed_floor", "pushes_out", "anti_windup_rates", "clamp_inputs", "euler_step", "STATUS_FLAGS", "status_flags",
+]  # fmt: skip
 
 STATUS_FLAGS = ("singular_guard", "yaw_gain_low", "reverse", "saturated")
 
@@ -55,6 +57,16 @@ def clamp_inputs(m: Backend, o: Options, tau_u: Any, tau_r: Any) -> tuple[Any, A
         m.fmin(o.tau_u_max, m.fmax(-o.tau_u_max, tau_u)),
         m.fmin(o.tau_r_max, m.fmax(-o.tau_r_max, tau_r)),
     )
+
+
+def euler_step(m: Backend, o: Options, ctrl: Sequence[Any], ctrl_dot: Sequence[Any], dt: Any) -> tuple[Any, ...]:
+    """ctrl_next = ctrl + dt ctrl_dot (explicit Euler, the generated step), inputs clamped to their limits.
+
+    Component-wise over the five controller states, so the same lines serve
+    CasADi elements, SymPy symbols and NumPy columns.
+    """
+    raw = [c + dt * d for c, d in zip(ctrl, ctrl_dot, strict=True)]
+    return (*clamp_inputs(m, o, raw[0], raw[1]), *raw[2:])
 
 
 def status_flags(

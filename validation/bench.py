@@ -51,6 +51,8 @@ import numpy as np
 
 from codegen.emit import CodegenOptions, emit_c
 from codegen.functions import step_function
+from symbolic import guards
+from symbolic.backend import NUMPY
 from symbolic.config import Config
 
 from .build import HOST_FLAGS, BuildError, find_compiler
@@ -364,12 +366,8 @@ def _numpy_step(eta, nu, ctrl, ref, dt):
     """
     from tests.spec_numpy import controller  # the bench runs from the repo root (see docstring)
 
-    o = Config().options
     ctrl_dot, _ = controller(eta, nu, ctrl, ref)
-    nxt = ctrl + dt * ctrl_dot
-    nxt[:, 0] = np.clip(nxt[:, 0], -o.tau_u_max, o.tau_u_max)
-    nxt[:, 1] = np.clip(nxt[:, 1], -o.tau_r_max, o.tau_r_max)
-    return nxt
+    return np.column_stack(guards.euler_step(NUMPY, Config().options, list(ctrl.T), list(ctrl_dot.T), dt[:, 0]))
 
 
 def _time_per_call(call: Callable[[int], None], n: int, rounds: int) -> list[float]:
@@ -738,11 +736,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-prove", action="store_true", help="do not time python -m symbolic.prove")
     ap.add_argument("--build", type=Path, default=None, help="build folder (default: a temporary one)")
     args = ap.parse_args(argv)
+    if importlib.util.find_spec("tests") is None or importlib.util.find_spec("tests.spec_numpy") is None:
+        ap.error("run from a checkout of the repository: the numpy rows time tests/spec_numpy.py")
     sz = Sizes.quick() if args.quick else Sizes()
-    if args.calls:
-        sz.calls = args.calls
-    if args.rounds:
-        sz.rounds = args.rounds
+    for flag in ("calls", "rounds"):
+        value = getattr(args, flag)
+        if value is not None and value < 1:
+            ap.error(f"--{flag} = {value}: must be >= 1")
+        if value is not None:
+            setattr(sz, flag, value)
     if args.no_prove:
         sz.prove = False
     command = "python -m validation.bench" + "".join(f" {a}" for a in (argv if argv is not None else sys.argv[1:]))

@@ -51,9 +51,7 @@ def sympy_peer_source(cfg: Config, name: str = "sympy_step") -> PeerSource:
     q = law_quantities(SYMPY, cfg, s).as_dict()
     dt = sp.Symbol("dt", real=True)
     ctrl = [getattr(s, n) for n in CTRL]
-    raw = [c + dt * q[n] for c, n in zip(ctrl, CTRL_DOT)]
-    tau_u, tau_r = guards.clamp_inputs(SYMPY, cfg.options, raw[0], raw[1])  # identity without guards
-    outs = [tau_u, tau_r, *raw[2:]]
+    outs = list(guards.euler_step(SYMPY, cfg.options, ctrl, [q[n] for n in CTRL_DOT], dt))  # no clamp without guards
     if any(sp.sympify(o).has(sp.Piecewise) for o in outs):
         raise ValueError("the law without guards should have no Piecewise")
 

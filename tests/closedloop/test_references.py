@@ -61,7 +61,10 @@ def test_dubins_joints_continuous_in_position_and_velocity_acceleration_jumps():
     eps = 1e-9
     for j, turning_after in zip(ref.joints, (True, False)):
         before, after = ref.ref(j - eps)[0], ref.ref(j)[0]
-        assert np.allclose(before[:4], after[:4], atol=1e-6)
+        # Continuous: over eps the position moves by V eps = 1e-9 m and the
+        # velocity by a eps = 1e-11 m/s; 1e-8 allows that plus rounding of
+        # positions of ~300 m (3e-14), and a jump of any real size fails.
+        assert np.allclose(before[:4], after[:4], rtol=0, atol=1e-8)
         # |acceleration| = V^2 / R = 0.01 m/s^2 on the arc, 0 on the lines; right-continuous.
         a_before, a_after = np.hypot(*before[4:6]), np.hypot(*after[4:6])
         assert (a_before, a_after) == pytest.approx((0.0, 0.01) if turning_after else (0.01, 0.0), abs=1e-12)
@@ -71,6 +74,7 @@ def test_segment_path_closes_a_loop():
     # Four quarter turns of a left-turning square with rounded corners returns to the start.
     p = SegmentPath((0.0, 0.0), 0.3, tuple(x for _ in range(4) for x in (Line(10.0), Arc(5.0, math.pi / 2))), 2.0)
     end = p.derivatives(np.array([p.duration]))
+    # 1e-9 m: eight segments summed in double on 10 m scales round at ~1e-14.
     assert np.allclose(end[0, :, 0], [0, 0], atol=1e-9) and np.allclose(end[1, :, 0], [2 * math.cos(0.3), 2 * math.sin(0.3)])
     assert DUBINS_PATH.duration == pytest.approx(600.0)
 

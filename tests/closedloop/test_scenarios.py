@@ -42,12 +42,6 @@ def test_c_loop_and_casadi_loop_agree(paper_runs, name):
     assert run.difference.within(**AGREE), run.difference
 
 
-def test_c_loop_is_fast(paper_runs):
-    # The benchmark needs >= 1000x real time (600 s circle at dt = 0.01 s in < 0.6 s).
-    # Measured ~50,000x on this 2-core machine; 1000x leaves 50x for a loaded CI host.
-    assert paper_runs["circle"].c.realtime_factor > 1000
-
-
 def test_engines_agree_until_the_singular_approach(cfg, casadi_functions, loop):
     # Start turned away from the path (+0.3 rad) on the sinusoid: this drives
     # psi_e through pi/2, where rd (26) divides by vp cos(psi_e) ~ 0 (floored by

@@ -99,6 +99,8 @@ def test_saturation_clamps_and_stops_integration(api):
     api.reset(ctrl0)
     res = api.step(eta, nu, ref, 0.05)
     assert res.status & STATUS["SATURATED"] and not res.status & ERROR_MASK
-    assert res.tau[0] == pytest.approx(OPTS.tau_u_max, rel=1e-7)  # float32 rounds the limit
-    assert api.ctrl[2] == pytest.approx(ctrl0[2], rel=1e-7), "F1_hat adapted while tau_u was held at its limit"
+    # Exact: 2000 and -3000 are floats in both precisions, the clamp returns
+    # the limit itself and the anti-windup rate of F1_hat is exactly 0.
+    assert res.tau[0] == OPTS.tau_u_max
+    assert api.ctrl[2] == ctrl0[2], "F1_hat adapted while tau_u was held at its limit"
     assert api.ctrl[3] != ctrl0[3], "F2_hat should keep adapting"
