@@ -91,7 +91,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"         {name:9s} {e:.2e}  {'ok' if e <= SIL_RTOL else 'FAIL'}")
 
     t0 = time.perf_counter()
-    loop = build_closed_loop(cfg, Setup.paper(get_reference("circle"), cfg).plant)
+    # The loop and the PIL run the C just exported into --out, not the committed copy.
+    loop = build_closed_loop(cfg, Setup.paper(get_reference("circle"), cfg).plant, controller_dir=args.out)
     print(f"closed loop, paper's setup (sec. 4), compiled C vs CasADi in the loop (bound {ENGINE_AGREEMENT['position']:g} m):")
     for name in REFERENCES:
         run = run_scenario(name, cfg, loop, rhs, step)
@@ -106,11 +107,11 @@ def main(argv: list[str] | None = None) -> int:
 
     t0 = time.perf_counter()
     if cfg != Config():
-        print("PIL      skipped: it measures the committed generated/ of the default configuration")
+        print("PIL      skipped: its edge cases and error model are those of the default configuration")
     else:
         try:
             with tempfile.TemporaryDirectory(prefix="uuv_dsmc_pil_") as build:
-                pil = run_pil(Path(build))
+                pil = run_pil(Path(build), generated=args.out)
         except ToolchainMissing as exc:
             print(f"PIL      skipped: {exc}")
         else:

@@ -77,10 +77,16 @@ class ClosedLoop:
         return done
 
 
-def build_closed_loop(cfg: Config, plant: PlantSpec, substeps: int = 1, build_dir: Path | None = None) -> ClosedLoop:
-    """Emit the plant, pick the controller source for ``cfg``, compile everything into one library."""
+def build_closed_loop(
+    cfg: Config, plant: PlantSpec, substeps: int = 1, build_dir: Path | None = None, controller_dir: Path | None = None
+) -> ClosedLoop:
+    """Emit the plant, pick the controller source for ``cfg``, compile everything into one library.
+
+    ``controller_dir``: a folder already holding the export of ``cfg`` (e.g. the
+    main job's --out); by default generated/ or a fresh export, as above.
+    """
     build_dir = Path(build_dir) if build_dir is not None else Path(tempfile.mkdtemp(prefix="uuv_closed_loop_"))
-    ctl_dir = controller_source_dir(cfg, build_dir)
+    ctl_dir = Path(controller_dir) if controller_dir is not None else controller_source_dir(cfg, build_dir)
     plant_c = emit_plant(plant, substeps, build_dir)
     lib = build_shared(
         [CSRC / "closed_loop.c", ctl_dir / "uuv_dsmc.c", plant_c],
