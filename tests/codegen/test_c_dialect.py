@@ -136,3 +136,28 @@ def test_no_allocation_or_recursion_in_generated_code():
     for src in SOURCES[:4]:
         code = _code_of(GEN / src) if "api" not in src else (GEN / src).read_text()
         assert not re.search(r"\b(malloc|calloc|realloc|free|alloca)\s*\(", code), src
+        # No mutable data at file scope: every file-scope static object is const.
+        statics = re.findall(r"^static (?!const\b)[^(\n]*[;=]", code, flags=re.M)
+        assert not statics, (src, statics)
+
+
+def test_call_graph_has_no_cycle(tmp_path):
+    # gcc's own call graph of every generated translation unit: no function
+    # reaches itself (no recursion, direct or mutual), so the stack bound holds.
+    require_tools("gcc")
+    edges: dict[str, set[str]] = {}
+    for src in SOURCES[:4]:
+        obj = tmp_path / (src + ".o")
+        subprocess.run(["gcc", *WARN, "-fcallgraph-info", "-c", str(GEN / src), "-o", str(obj)], check=True, cwd=tmp_path)
+        ci = (tmp_path / (src + ".ci")).read_text()
+        for a, b in re.findall(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', ci):
+            edges.setdefault(a, set()).add(b)
+    assert edges.get("uuv_dsmc_f32_ctl_step") == {"uuv_dsmc_f32_step_status"}  # the graph was read
+
+    def reaches(start: str, goal: str, seen: set[str]) -> bool:
+        for nxt in edges.get(start, ()):
+            if nxt == goal or (nxt not in seen and reaches(nxt, goal, seen | {nxt})):
+                return True
+        return False
+
+    assert not [f for f in edges if reaches(f, f, {f})]
