@@ -1,6 +1,6 @@
 """Stage 2 of the export: CasADi Functions -> deterministic, warning-free C source and header text.
 
-CasADi's output is rewritten in four ways, each checking that the text it
+CasADi's output is rewritten in these ways, each checking that the text it
 expects is there (so a CasADi release that changes its output fails loudly
 instead of leaving stale text behind):
 
