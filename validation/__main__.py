@@ -28,6 +28,7 @@ from symbolic.config import Config, ConfigError, load_config
 
 from .build import HOST_FLAGS, BuildError
 from .closed_loop import build_closed_loop
+from .compare import column_scaled_error
 from .m4f import ToolchainMissing
 from .metrics import ENGINE_AGREEMENT
 from .pil import run_pil
@@ -42,8 +43,7 @@ SIL_RTOL = 1e-12
 
 
 def _max_rel(a: np.ndarray, b: np.ndarray) -> float:
-    scale = np.sqrt(np.mean(b**2, axis=0))
-    return float(np.max(np.abs(a - b) / (np.abs(b) + scale)))
+    return float(column_scaled_error(a, b).max())
 
 
 def main(argv: list[str] | None = None) -> int:

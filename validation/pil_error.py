@@ -39,6 +39,7 @@ from codegen.functions import DIAG, controller_functions
 from symbolic.config import Config
 
 from .api import STATUS, CompiledApi
+from .compare import column_scaled_error
 
 __all__ = ["U32", "U64", "MARGIN", "Sensitivity", "HostRun", "Comparison", "sensitivity", "host_api", "compare", "error_row_problems"]
 
@@ -138,10 +139,10 @@ class Comparison:
         (the metric of tests/tolerance.py)."""
         sel = self.mask if rows is None else rows
         y = host_ctrl[sel]
-        scale = np.sqrt(np.mean(y**2, axis=0))
         keep = np.ones_like(self.err[sel], dtype=bool)
         keep[:, :2] = ~self.switching[sel]
-        rel = np.where(keep, self.err[sel] / (np.abs(y) + scale), 0.0)
+        # err is |target - host| already: compare it against 0 with host's column scale.
+        rel = np.where(keep, column_scaled_error(y + self.err[sel], y), 0.0)
         return rel.max(axis=0)
 
 
