@@ -173,6 +173,9 @@ class LawQuantities:
     vp_raw: Any
     rd_den_raw: Any
     yaw_gain: Any
+    # Status indicators (symbolic.guards.STATUS_FLAGS) at these signals, i.e.
+    # saturation of the ctrl given; the generated step_status reports them for
+    # the inputs about to be applied (ctrl_next) instead.
     flags: tuple[Any, Any, Any, Any]
 
     def as_dict(self) -> dict[str, Any]:
