@@ -231,6 +231,8 @@ static __attribute__((noinline)) void time_unary(const char *name, real_t (*f)(r
 static real_t sin_(real_t x) { return SIN(x); }
 static real_t cos_(real_t x) { return COS(x); }
 static real_t sqrt_(real_t x) { return SQRT(x); }
+/* Operands like the guards' (vp_min^2 and -rd_den_min of the default options); only the
+ * cost of the call is measured here, so the exact values do not matter. */
 static real_t fmax_(real_t x) { return FMAX(x, (real_t)0.0025); }
 static real_t fmin_(real_t x) { return FMIN(x, (real_t)-0.05); }
 
