@@ -116,10 +116,6 @@ class HarnessOutput:
         _, total0, _ = self.ticks[null]
         return (total - total0) * self.instructions_per_tick / calls
 
-    def max_instructions(self, name: str) -> float:
-        """Longest single call over the recorded rows, in whole ticks (one tick = 40 instructions)."""
-        return self.ticks[name][2] * self.instructions_per_tick
-
     def row_instructions(self, column: int) -> np.ndarray:
         """Per row, one call of ctl_step (0), step (1) or step_status (2), in whole ticks as instructions."""
         return self.row_ticks[:, column] * self.instructions_per_tick
