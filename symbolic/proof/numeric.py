@@ -22,14 +22,15 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from symbolic import model
+from symbolic import guards, model
 from symbolic.backend import CASADI
 from symbolic.config import Config
 from symbolic.law import law_quantities
+from symbolic.sampling import random_inputs
 from symbolic.signals import Signals
 
 from .coords import Coords
-from .setting import numeric_values, proof_options
+from .setting import law_build, lumped_F1, lumped_F2, lumped_F3, numeric_values, proof_config, proof_options
 
 __all__ = ["NumericLoop", "numeric_loop", "CrossCheck", "cross_check", "sample_states", "LAMBDIFY_MODULES",
            "to_casadi", "compile_function", "FD_STEP", "LoopInputs",
@@ -101,10 +102,7 @@ def numeric_loop(
     def D(e: ca.SX) -> ca.SX:
         return ca.jtimes(e, X, Xdot)
 
-    F1 = p.m22 * s.v * s.r - model.d11(CASADI, p, s.u) * s.u + tw[0] - p.m11 * D(q.ud)
-    F2 = -p.m11 * s.u * s.r - model.d22(CASADI, p, s.v) * s.v + tw[1]
-    F3 = (p.m11 - p.m22) * s.u * s.v - model.d33(CASADI, p, s.r) * s.r + tw[2] - p.m33 * D(q.rd)
-    F = ca.vertcat(F1, F2, F3)
+    F = ca.vertcat(lumped_F1(CASADI, p, s, tw, q, D), lumped_F2(CASADI, p, s, tw), lumped_F3(CASADI, p, s, tw, q, D))
 
     # V6 from the chain's own (SymPy) Lyapunov function, at the law's coordinates.
     P = ca.SX.sym("P", 3)
@@ -152,9 +150,7 @@ def compile_function(name: str, ins: list[ca.SX], outs: list[ca.SX], names: Sequ
 
 
 def sample_states(n: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
-    """Controller inputs of validation.sampling (|cos psi_e| >= 0.2) plus reference and disturbance extras."""
-    from validation.sampling import random_inputs
-
+    """Controller inputs of symbolic.sampling (|cos psi_e| >= 0.2) plus reference and disturbance extras."""
     x = random_inputs(n, rng)
     U = rng.uniform
     return {
@@ -325,9 +321,6 @@ RTOL_CODEGEN = 1e-11
 def codegen_anchor(cfg: Config, n: int = 20000, seed: int = 1) -> list[CodegenAnchor]:
     """codegen.functions.rhs_function(cfg) (guards as configured) == the proof's law where no guard acts."""
     from codegen.functions import CTRL_DOT, rhs_function
-    from validation.sampling import random_inputs
-
-    from .setting import law_build, proof_config
 
     out = []
     rng = np.random.default_rng(seed)
@@ -362,6 +355,4 @@ def codegen_anchor(cfg: Config, n: int = 20000, seed: int = 1) -> list[CodegenAn
 
 
 def _flag_names() -> tuple[str, ...]:
-    from symbolic import guards
-
     return tuple(guards.STATUS_FLAGS)

@@ -78,8 +78,8 @@ def error_dynamics(
     """
     s, p = loop.s, pcfg.vehicle
     cl = claims(pcfg, c, s)
-    F1, F2 = lumped_F1(pcfg, loop, q), lumped_F2(pcfg, loop)
-    F3 = lumped_F3(pcfg, loop, q, rd_dot=c.rd_dot)
+    F1, F2 = lumped_F1(PROOF, p, s, loop.tau_w, q, loop.D), lumped_F2(PROOF, p, s, loop.tau_w)
+    F3 = lumped_F3(PROOF, p, s, loop.tau_w, q, rd_dot=c.rd_dot)
     raw = c.to_raw(q)
     raw_F = {**raw, c.F1: F1, c.F2: F2, c.F3: F3}
     D = loop.D

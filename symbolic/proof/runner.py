@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Any
 
+import casadi as ca
 import numpy as np
 import sympy as sp
 
+from symbolic import law as L
+from symbolic import wellposed as W
+from symbolic.backend import CASADI
 from symbolic.config import Config
 from symbolic.signals import Signals
 
@@ -20,7 +25,7 @@ from .checks import Check
 from .coords import Coords
 from .lemmas import ChainResult, lyapunov_chain, lyapunov_functions
 from .rates import ErrorDynamics, error_dynamics
-from .setting import numeric_values, proof_config, raw_loop, law_build, PROOF
+from .setting import PROOF, law_build, numeric_values, proof_config, proof_options, raw_loop
 from .wellposed import WellPosedness, well_posedness, yaw_gain_closed_form
 
 __all__ = ["ProofRun", "run_symbolic", "run_proof", "Counterexample"]
@@ -119,8 +124,6 @@ def _smt(run: ProofRun) -> None:
     V6 = lyapunov_functions(pc, c, s)["V6"]
     run.smt.append(SG.exponential_rate_claim(paper.rhs44, V6, "Theorem 1's V6_dot <= -2 gamma V6 (some gamma > 0)"))
     if run.switching != "sign":
-        from symbolic import law as L
-
         S = sp.Symbol("S", real=True)
         run.smt.append(SG.prove_nonpositive(-S * L.switch(PROOF, pc.options, S),
                                             f"boundary layer: S {run.switching}(S/phi) >= 0", must=True))  # fmt: skip
@@ -223,8 +226,6 @@ def _counterexamples(run: ProofRun, loops: dict[str, N.NumericLoop]) -> None:
 
 
 def _search_moving(nl: N.NumericLoop, rng: np.random.Generator, n: int, cfg: Config):
-    import casadi as ca
-
     U = rng.uniform
     p = cfg.vehicle
     ref = np.tile(N.CIRCLE_T0["ref"], (n, 1))
@@ -254,9 +255,6 @@ def _search_moving(nl: N.NumericLoop, rng: np.random.Generator, n: int, cfg: Con
 
 def _gain_zero(run: ProofRun, loops: dict[str, N.NumericLoop]) -> None:
     """A state on the circle (vp = 1) where the yaw input gain vanishes, from the closed form, checked in CasADi."""
-    from symbolic import wellposed as W
-    from symbolic.backend import CASADI
-
     cfg = run.cfg
     k2 = cfg.gains.k2
     for v in VARIANTS:
@@ -270,9 +268,6 @@ def _gain_zero(run: ProofRun, loops: dict[str, N.NumericLoop]) -> None:
             tgt = {"xe": xe, "ye": 0.0, "cos_e": np.cos(psi_e), "ue": 0.0, "alpha_ve": 0.0, "re": 0.0, "S1": 0.0,
                    "S2": 0.0, "F1": 0.0, "F2": 0.0, "F3": 0.0}  # fmt: skip
             cfg_v = cfg.with_options(variant=v)
-            from .setting import proof_options
-            import dataclasses
-
             cfg_v = dataclasses.replace(cfg_v, options=proof_options(cfg_v.options, v))
             ratio = W.yaw_input_gain_ratio(CASADI, cfg_v, nl.s)
             X = N.realize(nl, tgt, lumped=False, solve=(), nu=(1.0, 0.0, 0.0))

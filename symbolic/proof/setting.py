@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 import sympy as sp
 
 from symbolic import law as L
 from symbolic import model
-from symbolic.backend import SYMPY
+from symbolic.backend import SYMPY, Backend
 from symbolic.config import Config, Options
 from symbolic.signals import Signals
 
@@ -182,20 +182,27 @@ def law_build(pcfg: ProofConfig, s: Signals, F2: Any = None) -> L.LawQuantities:
     return L.law_quantities(PROOF, pcfg, s, v_dot=v_dot)  # type: ignore[arg-type]
 
 
-def lumped_F1(pcfg: ProofConfig, loop: RawLoop, q: L.LawQuantities) -> Any:
-    """F1 = m22 v r - d11 u + tau_w1 - m11 ud_dot, below (13), ud_dot along the closed loop."""
-    p, s = pcfg.vehicle, loop.s
-    return p.m22 * s.v * s.r - model.d11(PROOF, p, s.u) * s.u + loop.tau_w[0] - p.m11 * loop.D(q.ud)
+def lumped_F1(bk: Backend, p: Any, s: Signals, tau_w: Any, q: L.LawQuantities, D: Callable[[Any], Any]) -> Any:
+    """F1 = m22 v r - d11 u + tau_w1 - m11 ud_dot, below (13), ud_dot = ``D(q.ud)`` along the closed loop.
+
+    The one definition of the lumped terms, over any backend: ``p`` the vehicle
+    (symbols or numbers), ``tau_w`` the disturbances, ``D`` the total time
+    derivative along the closed loop (:meth:`RawLoop.D` for the proof, AD in
+    :mod:`.numeric`).
+    """
+    return p.m22 * s.v * s.r - model.d11(bk, p, s.u) * s.u + tau_w[0] - p.m11 * D(q.ud)
 
 
-def lumped_F2(pcfg: ProofConfig, loop: RawLoop) -> Any:
+def lumped_F2(bk: Backend, p: Any, s: Signals, tau_w: Any) -> Any:
     """F2 = -m11 u r - d22 v + tau_w2, below (25): m22 v_dot exactly."""
-    p, s = pcfg.vehicle, loop.s
-    return -p.m11 * s.u * s.r - model.d22(PROOF, p, s.v) * s.v + loop.tau_w[1]
+    return -p.m11 * s.u * s.r - model.d22(bk, p, s.v) * s.v + tau_w[1]
 
 
-def lumped_F3(pcfg: ProofConfig, loop: RawLoop, q: L.LawQuantities, rd_dot: Any = None) -> Any:
-    """F3 = (m11 - m22) u v - d33 r + tau_w3 - m33 rd_dot, below (38); rd_dot along the closed loop by default."""
-    p, s = pcfg.vehicle, loop.s
-    rd_dot = loop.D(q.rd) if rd_dot is None else rd_dot
-    return (p.m11 - p.m22) * s.u * s.v - model.d33(PROOF, p, s.r) * s.r + loop.tau_w[2] - p.m33 * rd_dot
+def lumped_F3(bk: Backend, p: Any, s: Signals, tau_w: Any, q: L.LawQuantities,
+              D: Callable[[Any], Any] | None = None, rd_dot: Any = None) -> Any:  # fmt: skip
+    """F3 = (m11 - m22) u v - d33 r + tau_w3 - m33 rd_dot, below (38); rd_dot = ``D(q.rd)`` unless given."""
+    if rd_dot is None:
+        if D is None:
+            raise TypeError("lumped_F3 needs the closed loop's derivative D or rd_dot")
+        rd_dot = D(q.rd)
+    return (p.m11 - p.m22) * s.u * s.v - model.d33(bk, p, s.r) * s.r + tau_w[2] - p.m33 * rd_dot

@@ -10,10 +10,12 @@ symbols, so the proof is for all positive gains.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 import sympy as sp
 import z3
+
+from .checks import timed
 
 __all__ = ["Z3Translation", "SmtResult", "prove_nonpositive", "prove_zero_only_at", "find_positive",
            "model_value", "exponential_rate_claim", "prove_implies_positive"]  # fmt: skip
@@ -138,33 +140,35 @@ def _solve(constraints: list[Any], tr: Z3Translation, timeout_ms: int) -> tuple[
     return "unknown", {}, solver.reason_unknown()
 
 
-def _result(claim: str, st: str, model: dict, why: str, t0: float, must: bool, tr: Z3Translation | None = None) -> SmtResult:
-    import time
+_STATUS = {"unsat": "proved", "sat": "counterexample", "unknown": "unknown"}
 
-    status = {"unsat": "proved", "sat": "counterexample", "unknown": "unknown"}[st]
-    return SmtResult(claim, status, model, time.perf_counter() - t0, why, must, list(tr.axioms) if tr else [])
+
+def _run_smt(claim: str, constraints: Callable[[Z3Translation], list[Any]], timeout_ms: int, must: bool = False,
+         axioms: bool = True) -> SmtResult:  # fmt: skip
+    """Translate and solve ``constraints(tr)`` (unsat: the claim is proved), timed; ``axioms``: record tr's axioms."""
+
+    def solve() -> tuple[Z3Translation, tuple[str, dict[str, float], str]]:
+        tr = Z3Translation()
+        return tr, _solve(constraints(tr), tr, timeout_ms)
+
+    (tr, (st, model, why)), seconds = timed(solve)
+    return SmtResult(claim, _STATUS[st], model, seconds, why, must, list(tr.axioms) if axioms else [])
 
 
 def prove_nonpositive(expr: Any, claim: str, timeout_ms: int = 20000, must: bool = False) -> SmtResult:
     """expr <= 0 for every real assignment (positive symbols > 0): unsat of expr > 0."""
-    import time
-
-    t0 = time.perf_counter()
-    tr = Z3Translation()
-    z = tr(expr)
-    return _result(claim, *_solve([z > 0], tr, timeout_ms), t0=t0, must=must, tr=tr)
+    return _run_smt(claim, lambda tr: [tr(expr) > 0], timeout_ms, must)
 
 
 def prove_implies_positive(expr: Any, hypotheses: Iterable[Any], claim: str, timeout_ms: int = 20000,
                            must: bool = False) -> SmtResult:  # fmt: skip
     """hypotheses (SymPy relations) imply expr > 0: unsat of hypotheses and expr <= 0."""
-    import time
 
-    t0 = time.perf_counter()
-    tr = Z3Translation()
-    z = tr(expr)
-    hyp = [_relation(tr, h) for h in hypotheses]
-    return _result(claim, *_solve([z <= 0, *hyp], tr, timeout_ms), t0=t0, must=must, tr=tr)
+    def constraints(tr: Z3Translation) -> list[Any]:
+        z = tr(expr)
+        return [z <= 0, *[_relation(tr, h) for h in hypotheses]]
+
+    return _run_smt(claim, constraints, timeout_ms, must)
 
 
 def _relation(tr: Z3Translation, h: Any) -> Any:
@@ -176,39 +180,30 @@ def _relation(tr: Z3Translation, h: Any) -> Any:
 def prove_zero_only_at(expr: Any, coords: Iterable[sp.Symbol], claim: str, timeout_ms: int = 20000,
                        must: bool = False) -> SmtResult:  # fmt: skip
     """expr = 0 implies every coordinate = 0: unsat of expr = 0 and some coordinate != 0."""
-    import time
 
-    t0 = time.perf_counter()
-    tr = Z3Translation()
-    z = tr(expr)
-    return _result(claim, *_solve([z == 0, z3.Or([tr(x) != 0 for x in coords])], tr, timeout_ms), t0=t0, must=must, tr=tr)
+    def constraints(tr: Z3Translation) -> list[Any]:
+        z = tr(expr)
+        return [z == 0, z3.Or([tr(x) != 0 for x in coords])]
+
+    return _run_smt(claim, constraints, timeout_ms, must)
 
 
 def find_positive(expr: Any, claim: str, bounds: dict[sp.Symbol, tuple[float, float]], margin: float,
                   fixed: dict[sp.Symbol, Any] | None = None, timeout_ms: int = 20000) -> SmtResult:  # fmt: skip
     """A model of expr > margin within ``bounds`` (symbols in ``fixed`` set to values): a counterexample to <= 0."""
-    import time
 
-    t0 = time.perf_counter()
-    expr = sp.sympify(expr).xreplace(fixed or {})
-    tr = Z3Translation()
-    z = tr(expr)
-    cons = [z > z3.RealVal(str(sp.Rational(margin)))]
-    for sym, (lo, hi) in bounds.items():
-        v = tr(sym)
-        cons += [v >= z3.RealVal(str(sp.Rational(lo))), v <= z3.RealVal(str(sp.Rational(hi)))]
-    st, model, why = _solve(cons, tr, timeout_ms)
-    status = {"unsat": "proved", "sat": "counterexample", "unknown": "unknown"}[st]
-    return SmtResult(claim, status, model, time.perf_counter() - t0, why)
+    def constraints(tr: Z3Translation) -> list[Any]:
+        z = tr(sp.sympify(expr).xreplace(fixed or {}))
+        cons = [z > z3.RealVal(str(sp.Rational(margin)))]
+        for sym, (lo, hi) in bounds.items():
+            v = tr(sym)
+            cons += [v >= z3.RealVal(str(sp.Rational(lo))), v <= z3.RealVal(str(sp.Rational(hi)))]
+        return cons
+
+    return _run_smt(claim, constraints, timeout_ms, axioms=False)
 
 
 def exponential_rate_claim(rhs44: Any, V6: Any, claim: str, timeout_ms: int = 20000) -> SmtResult:
     """Theorem 1's proof uses V6_dot <= -2 gamma V6 with gamma > 0. A state with RHS(44) >= 0 < V6
     violates it for every gamma at once: search one."""
-    import time
-
-    t0 = time.perf_counter()
-    tr = Z3Translation()
-    st, model, why = _solve([tr(rhs44) >= 0, tr(V6) > 0], tr, timeout_ms)
-    status = {"unsat": "proved", "sat": "counterexample", "unknown": "unknown"}[st]
-    return SmtResult(claim, status, model, time.perf_counter() - t0, why)
+    return _run_smt(claim, lambda tr: [tr(rhs44) >= 0, tr(V6) > 0], timeout_ms, axioms=False)

@@ -96,7 +96,9 @@ def well_posedness(pcfgs: dict[str, ProofConfig], c: Coords) -> WellPosedness:
 
         rates = {"tau_u": q.T1, "tau_r": q.T2, "F1_hat": q.F1_hat_dot, "F2_hat": q.F2_hat_dot, "F3_hat": q.F3_hat_dot}
         loop = raw_loop(pcfg, s, rates)
-        F = {"F1": lumped_F1(pcfg, loop, q), "F2": lumped_F2(pcfg, loop), "F3": lumped_F3(pcfg, loop, q)}
+        p, tw = pcfg.vehicle, loop.tau_w
+        F = {"F1": lumped_F1(PROOF, p, s, tw, q, loop.D), "F2": lumped_F2(PROOF, p, s, tw),
+             "F3": lumped_F3(PROOF, p, s, tw, q, loop.D)}  # fmt: skip
         out.append(_check("W1", "F3 needs the reference's third derivative (xd_dddot, yd_dddot); F1 and no emitted output do",
                           F["F3"].has(*loop.ref3) and not F["F1"].has(*loop.ref3) and not any(sp.sympify(getattr(q, n)).has(*loop.ref3)
                                                                for n in CTRL_DOT + DIAG),
@@ -147,7 +149,7 @@ def well_posedness(pcfgs: dict[str, ProofConfig], c: Coords) -> WellPosedness:
         T2 = sp.Symbol("T2", real=True)
         gen = raw_loop(pcfg, s, {**rates, "tau_r": T2})
         only_tau_r = all(not sp.sympify(v).has(T2) for k, v in gen.rates.items() if k != s.tau_r)
-        dF3_dT2 = PROOF.time_derivative(lumped_F3(pcfg, gen, q), {s.tau_r: 1})
+        dF3_dT2 = PROOF.time_derivative(lumped_F3(PROOF, p, s, gen.tau_w, q, gen.D), {s.tau_r: 1})
         out.append(_check("W5", "T2 enters the closed loop only as tau_r's rate, so dF3_dot/dT2 = dF3/dtau_r != 0",
                           only_tau_r and reduce_raw(dF3_dT2 - closed_rr.xreplace(raw)) == 0, config=variant,
                           method="rates scanned; chain rule"))  # fmt: skip
