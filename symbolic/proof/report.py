@@ -311,7 +311,7 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
     md.append("## Numeric cross-check\n")
     if run.cross:
         x0 = run.cross[0]
-        md.append(f"{x0.n} random states per law build (validation.sampling, |cos psi_e| >= 0.2, plus random reference "
+        md.append(f"{x0.n} random states per law build (symbolic.sampling, |cos psi_e| >= 0.2, plus random reference "
                   f"third/fourth derivatives and disturbances with rates); error relative to the size of the summed "
                   f"terms. Tolerances: AD {x0.rtol_ad:g} (rounding only), FD {x0.rtol_fd:g} (step "
                   f"{__import__('symbolic.proof.numeric', fromlist=['FD_STEP']).FD_STEP:g} s). Engine: {x0.engine}.\n")  # fmt: skip
