@@ -1,0 +1,43 @@
+"""`python -m validation.bench`: how fast and how small the generated step is, next to what a user would use instead.
+
+    python -m validation.bench [--out DIR] [--quick] [--calls N] [--rounds R] [--no-prove]
+
+One run measures, for the controller step of the default law, and reports as
+ratios to our compiled C double step (shared machines drift; ratios within
+one run hold):
+
+- our C from generated/ (double, float32), and our C for the law without
+  guards (emitted into the build folder), in a tight C loop
+  (csrc/bench/bench_driver.c, one executable per implementation, same flags);
+- the peer code generator: SymPy's cse + C99 printer on the SymPy form of the
+  law without guards (:mod:`validation.sympy_peer`), same driver, same flags,
+  checked to compute our numbers before it is timed;
+- what a Python user would otherwise do: a plain numpy evaluation per call
+  and vectorised, and the CasADi Function called from Python;
+- operation counts (CasADi instructions, SymPy count_ops after cse),
+  instructions per call on the host (callgrind) and on the Cortex-M4F (from
+  validation.pil's QEMU run when it is there), code size of the step on both;
+- closed-loop throughput (600 s circle, dt 0.01 s; one run and a batch);
+- the time of `python -m symbolic.prove` and `python -m codegen.export`.
+
+Timings of the C rows are interleaved: each round runs every driver once
+(after one warm-up repeat in the same process), so drift on a shared machine
+hits all implementations alike; the table gives the median over rounds and
+the min and max. Writes bench.md and bench.json into --out (default
+out/bench/); never writes into generated/.
+
+Modules: ``cli`` (the command), ``run`` (run_bench: every group in table
+order), ``impls`` (the C implementations and their agreement), ``c_timing``,
+``instructions``, ``code_size``, ``op_counts``, ``python_rows``,
+``loop_rows``, ``tooling`` (one group of rows each), ``report`` (Row, the
+table, targets, bench.md / bench.json), ``sizes`` and ``toolchain``.
+"""
+
+from __future__ import annotations
+
+from .cli import DEFAULT_OUT, main
+from .report import ROW_KEYS, Row, markdown
+from .run import run_bench
+from .toolchain import BENCH_FLAGS
+
+__all__ = ["DEFAULT_OUT", "BENCH_FLAGS", "ROW_KEYS", "Row", "run_bench", "markdown", "main"]

@@ -1,0 +1,7 @@
+"""`python -m validation.bench` (see the package docstring)."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

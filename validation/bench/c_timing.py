@@ -1,0 +1,80 @@
+"""The C step timed by the driver: tight loop, chained calls, recorded closed loop, and the diagnostics."""
+
+from __future__ import annotations
+
+import statistics
+from pathlib import Path
+
+from .impls import Impl
+from .report import Row, timing_row
+from .sizes import Sizes
+from .toolchain import run_checked
+
+#: Notes of the tight-loop rows (the peer's is its ratio to our guards-off C, see tight_loop_rows).
+TIGHT_LOOP_NOTES = {
+    "c_double": "reference row: the default law (guards on), as committed",
+    "c_float32": "float32 on the host (sinf, cosf, sqrtf)",
+    "c_double_noguards": "like for like with the peer: same law, same inputs/outputs",
+    "sympy_peer": "",
+}
+
+
+def time_c(runs: list[tuple[str, str, Path, list[Impl]]], sz: Sizes) -> dict[str, dict[str, list[float]]]:
+    """ns per call per round, {run name: {impl key: [...]}} for runs (name, driver mode, input file, impls).
+
+    Rounds are interleaved over every run and implementation, so machine drift hits all alike.
+    """
+    per: dict[str, dict[str, list[float]]] = {name: {im.key: [] for im in ims} for name, _, _, ims in runs}
+    for _ in range(sz.rounds):
+        for name, mode, inputs, ims in runs:
+            for im in ims:
+                out = run_checked([str(im.exe), mode, str(inputs), str(sz.n_rows), str(sz.calls), "2"]).stdout
+                ns = [float(ln.split()[1]) for ln in out.splitlines() if ln.startswith("ns_per_call")]
+                per[name][im.key].append(ns[-1])  # the first repeat is the warm-up
+    return per
+
+
+def _noguards_vs_peer(per: dict[str, list[float]]) -> str:
+    ours_ng, peer = statistics.median(per["c_double_noguards"]), statistics.median(per["sympy_peer"])
+    return f"ours guards off / peer = {ours_ng / peer:.2f}"
+
+
+def tight_loop_rows(impls: list[Impl], c_ns: dict[str, list[float]], agreement: dict[str, float], ref_ns: float) -> list[Row]:
+    """'C step, tight loop (independent calls)': the four compared implementations, the peer last."""
+    rows = [timing_row(im.key, "C step, tight loop (independent calls)", im.label, c_ns[im.key], ref_ns, note=TIGHT_LOOP_NOTES[im.key])
+            for im in impls]  # fmt: skip
+    rows[-1].note = f"{_noguards_vs_peer(c_ns)}; agrees to {agreement['sympy_peer']:.1e} (rel.)"
+    return rows
+
+
+def chained_rows(impls: list[Impl], c_chain: dict[str, list[float]], ref_ns: float) -> list[Row]:
+    """'C step, chained calls (latency)': ratios to the tight loop, and to our chained C double in the note."""
+    ref_chain = statistics.median(c_chain["c_double"])
+    rows = [timing_row(f"chain_{im.key}", "C step, chained calls (latency)", im.label, c_chain[im.key], ref_ns,
+                       note="each call waits for the previous result" + (f"; ratio vs our chained C double: "
+                       f"{statistics.median(c_chain[im.key]) / ref_chain:.2f}" if im.key != "c_double" else ""))
+            for im in impls]  # fmt: skip
+    rows[-1].note += f"; {_noguards_vs_peer(c_chain)}"
+    return rows
+
+
+def recorded_rows(impls: list[Impl], c_rec: dict[str, list[float]], n_rows: int, ref_ns: float) -> list[Row]:
+    """'C step, recorded closed loop (chained)': the circle run's first ``n_rows`` inputs, in order."""
+    ref_rec = statistics.median(c_rec["c_double"])
+    rows = [timing_row(f"rec_{im.key}", "C step, recorded closed loop (chained)", im.label, c_rec[im.key], ref_ns,
+                       note=f"first {n_rows} periods of the circle run, in order, chained" + (f"; ratio vs our C double here: "
+                       f"{statistics.median(c_rec[im.key]) / ref_rec:.2f}" if im.key != "c_double" else ""))
+            for im in impls]  # fmt: skip
+    rows[-1].note += f"; {_noguards_vs_peer(c_rec)}"
+    return rows
+
+
+def diagnostic_rows(impls: list[Impl], c_ns: dict[str, list[float]], c_chain: dict[str, list[float]], ref_ns: float) -> list[Row]:
+    """'diagnostics (what limits the step)': variants of our C double, tight loop, with their chained time."""
+    ref_chain = statistics.median(c_chain["c_double"])
+    rows = []
+    for im in impls:
+        ch = statistics.median(c_chain[im.key])
+        rows.append(timing_row(im.key, "diagnostics (what limits the step)", im.label, c_ns[im.key], ref_ns,
+                               note=f"chained {ch:.1f} ns ({ch / ref_chain:.2f}x our chained C double)"))  # fmt: skip
+    return rows

@@ -1,0 +1,85 @@
+"""Instructions per call: callgrind on the host (incl. libm) and the PIL run on the Cortex-M4F."""
+
+from __future__ import annotations
+
+import importlib.util
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+from .impls import Impl
+from .report import Row, optional_ratio
+from .sizes import Sizes
+from .toolchain import run_checked
+
+
+def callgrind(im: Impl, inputs: Path, sz: Sizes, build: Path) -> tuple[float | None, dict[str, float]]:
+    """Instructions per call of the step (inclusive of libm), and the per-function share, or (None, {})."""
+    if shutil.which("valgrind") is None:
+        return None, {}
+    out = build / f"callgrind_{im.key}.out"
+    cmd = ["valgrind", "--tool=callgrind", f"--toggle-collect={im.entry}", f"--callgrind-out-file={out}",
+           str(im.exe), "count", str(inputs), str(sz.n_rows), str(sz.grind_calls)]  # fmt: skip
+    proc = run_checked(cmd)
+    m = re.search(r"Collected\s*:\s*(\d+)", proc.stderr)
+    if not m:
+        return None, {}
+    per_call = int(m.group(1)) / sz.grind_calls
+    shares: dict[str, float] = {}
+    if shutil.which("callgrind_annotate"):
+        ann = subprocess.run(["callgrind_annotate", "--inclusive=no", str(out)], capture_output=True, text=True).stdout
+        for ln in ann.splitlines():
+            mm = re.match(r"\s*([\d,]+)\s+\(\s*[\d.]+%\)\s+(\S+)", ln)
+            if mm:
+                fn = mm.group(2).split(":")[-1]
+                shares[fn] = shares.get(fn, 0.0) + int(mm.group(1).replace(",", "")) / sz.grind_calls
+    return per_call, shares
+
+
+def _grind_note(shares: dict[str, float], entry: str) -> str:
+    """'step body N, __sincos_fma M, ...': callgrind's exclusive instructions per call by function."""
+    parts = sorted(((v, k) for k, v in shares.items() if k != "PROGRAM" and v >= 1.0), reverse=True)
+    return ", ".join(f"{'step body' if k == entry else k} {v:.0f}" for v, k in parts)
+
+
+def m4f_instructions(build: Path) -> dict[str, tuple[float | None, str]]:
+    """Instructions per step on the Cortex-M4F from the PIL run (validation.pil), float32 and double.
+
+    {'f32': (mean, note), 'f64': (mean, note)}: the mean over the PIL's
+    recorded closed-loop inputs of ``uuv_dsmc*_step`` (SysTick under QEMU
+    -icount, null-call baseline subtracted, as validation.pil measures it).
+    """
+    na = lambda why: {"f32": (None, why), "f64": (None, why)}  # noqa: E731
+    if importlib.util.find_spec("validation.pil") is None:
+        return na("n/a (PIL not available)")
+    try:
+        import validation.pil as pil
+
+        rep = pil.run_pil(build / "pil")
+        out = {}
+        for prec in ("f32", "f64"):
+            mean, longest = rep.instructions(prec)["step"]
+            out[prec] = (float(mean), f"validation.pil.run_pil: mean over {rep.n_recorded} recorded inputs, longest {longest:.0f}")
+        return out
+    except Exception as exc:  # another module's harness (or a missing QEMU): report it, do not fail the bench
+        return na(f"n/a (validation.pil: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})")
+
+
+def host_instruction_rows(impls: list[Impl], grind: dict[str, float | None], shares: dict[str, dict[str, float]]) -> list[Row]:
+    """'instructions per call' on the host, one row per compared implementation (callgrind's per-call counts)."""
+    g_ref = grind["c_double"]
+    return [Row(f"ir_{im.key}", "instructions per call", f"{im.label}, host (callgrind, incl. libm)", grind[im.key], "instr",
+                ratio=optional_ratio(grind[im.key], g_ref),
+                note=_grind_note(shares[im.key], im.entry) if grind[im.key] else "n/a (valgrind not available)")
+            for im in impls]  # fmt: skip
+
+
+def m4f_instruction_rows(m4: dict[str, tuple[float | None, str]], g_ref: float | None) -> list[Row]:
+    """'instructions per call' on the Cortex-M4F (m4f_instructions), as ratios to our C double on the host."""
+    rows = []
+    for prec, key, what in (("f32", "ir_m4f", "our C float32 on the Cortex-M4F (PIL, QEMU)"),
+                            ("f64", "ir_m4f_double", "our C double on the Cortex-M4F (PIL; soft-float double)")):  # fmt: skip
+        v, note = m4[prec]
+        rows.append(Row(key, "instructions per call", what, v, "instr", ratio=optional_ratio(v, g_ref), note=note))
+    return rows
