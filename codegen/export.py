@@ -11,6 +11,7 @@ Makefile for host and Cortex-M4F static libraries and an example main.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,7 +22,7 @@ from .api import PRECISIONS, render_api, render_support_files
 from .emit import CodegenOptions, emit_c
 from .functions import controller_functions
 
-__all__ = ["DEFAULT_OUT", "ExportResult", "export", "main"]
+__all__ = ["DEFAULT_OUT", "ExportResult", "OutputError", "export", "main"]
 
 DEFAULT_OUT = Path(__file__).resolve().parent.parent / "generated"
 
@@ -61,8 +62,23 @@ class ExportResult:
     instructions: dict[str, int]  # CasADi instruction count per emitted function
 
 
+class OutputError(OSError):
+    """The output folder could not be created or a file in it written (an OSError, with the folder)."""
+
+    def __init__(self, out: Path, cause: OSError):
+        super().__init__(cause.errno, cause.strerror, cause.filename)
+        self.out = Path(out)
+        self.cause = cause
+
+    @property
+    def reason(self) -> str:
+        why = self.cause.strerror or str(self.cause)
+        name = self.cause.filename
+        return f"{why}: {name}" if name is not None and Path(name) != self.out else why
+
+
 def export(cfg: Config, out: Path) -> ExportResult:
-    """Write every generated file into ``out`` (created if needed)."""
+    """Write every generated file into ``out`` (created if needed); OutputError (an OSError) if it cannot."""
     files: dict[str, str] = {}
     counts: dict[str, int] = {}
     for p in PRECISIONS:
@@ -72,14 +88,28 @@ def export(cfg: Config, out: Path) -> ExportResult:
         files.update(render_api(p, cfg, functions, c_files[f"{p.prefix}.c"], c_files[f"{p.prefix}.h"]))
         counts.update({f.name(): f.n_instructions() for f in functions})
     files.update(render_support_files())
-    out.mkdir(parents=True, exist_ok=True)
     written = []
-    for fname, text in sorted(files.items()):
-        path = out / fname
-        # newline="\n" so the committed bytes are the same on every platform.
-        path.write_text(text, newline="\n")
-        written.append(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        for fname, text in sorted(files.items()):
+            path = out / fname
+            # newline="\n" so the committed bytes are the same on every platform.
+            path.write_text(text, newline="\n")
+            written.append(path)
+    except OSError as exc:
+        raise OutputError(out, exc) from exc
     return ExportResult(written, counts)
+
+
+def _check_out(out: Path) -> str | None:
+    """Why ``out`` cannot receive the files, found before the emission (None if it can, as far as one can tell)."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return OutputError(out, exc).reason
+    if not os.access(out, os.W_OK | os.X_OK):
+        return "Permission denied"
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -93,7 +123,19 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    result = export(cfg, args.out)
+    except OSError as exc:  # e.g. a folder or an unreadable file
+        print(f"error: --config {args.config}: cannot read ({exc.strerror or exc})", file=sys.stderr)
+        return 2
+    # The folder is checked before the emission, and the writing itself is guarded too.
+    why = _check_out(args.out)
+    if why is None:
+        try:
+            result = export(cfg, args.out)
+        except OutputError as exc:
+            why = exc.reason
+    if why is not None:
+        print(f"error: --out {args.out}: cannot write ({why})", file=sys.stderr)
+        return 2
     for path in result.files:
         print(f"wrote {path}")
     for fname, n in result.instructions.items():

@@ -1,6 +1,6 @@
 """Check the Lyapunov argument of Theorem 1 by computation, on the law codegen emits.
 
-    python -m symbolic.prove [--report FILE.md] [--config FILE.toml] [--samples N]
+    python -m symbolic.prove [--report FILE.md] [--config FILE.toml] [--samples N] [--seed N]
 
 Prints a summary; with ``--report`` also writes the Markdown report. Exit
 status 0 if every statement that should hold holds (the paper's printed steps
@@ -17,25 +17,53 @@ import time
 from pathlib import Path
 
 
+#: Bounds of --samples: one state already exercises every comparison of the
+#: numeric cross-check (CI runs >= 1e5); 10^6 states take about 1.2 GB and 20 s,
+#: so the cap keeps a run within memory.
+MIN_SAMPLES = 1
+MAX_SAMPLES = 10_000_000
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m symbolic.prove", description=__doc__.split("\n")[0])
     ap.add_argument("--report", type=Path, help="write the Markdown report here")
     ap.add_argument("--config", type=Path, help="TOML configuration (default: the paper's values)")
-    ap.add_argument("--samples", type=int, default=100_000, help="random states of the numeric cross-check (>= 1e5 in CI)")
-    ap.add_argument("--seed", type=int, default=20150622)
+    ap.add_argument("--samples", type=int, default=100_000,
+                    help=f"random states of the numeric cross-check, {MIN_SAMPLES} to {MAX_SAMPLES:,} "
+                    "(default 100,000; >= 1e5 in CI)")  # fmt: skip
+    ap.add_argument("--seed", type=int, default=20150622, help="seed of the cross-check's states, >= 0 (default 20150622)")
     args = ap.parse_args(argv)
+    if not MIN_SAMPLES <= args.samples <= MAX_SAMPLES:
+        ap.error(f"--samples {args.samples}: must be in [{MIN_SAMPLES}, {MAX_SAMPLES}] (states of the numeric cross-check)")
+    if args.seed < 0:
+        ap.error(f"--seed {args.seed}: must be >= 0 (numpy seeds are non-negative integers)")
+    if args.report is not None and not args.report.parent.is_dir():
+        ap.error(f"--report {args.report}: folder {args.report.parent} does not exist")
 
     t0 = time.perf_counter()
-    from symbolic.config import load_config
+    from symbolic.config import ConfigError, load_config
+
+    try:
+        cfg = load_config(args.config)
+    except ConfigError as exc:
+        print(f"error: --config {args.config}: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # e.g. a folder or an unreadable file
+        print(f"error: --config {args.config}: cannot read ({exc.strerror or exc})", file=sys.stderr)
+        return 2
 
     from .proof.report import markdown, summary
     from .proof.runner import run_proof
 
-    run = run_proof(load_config(args.config), samples=args.samples, seed=args.seed)
+    run = run_proof(cfg, samples=args.samples, seed=args.seed)
     seconds = time.perf_counter() - t0
     print(summary(run, seconds))
     if args.report:
-        args.report.write_text(markdown(run, seconds))
+        try:
+            args.report.write_text(markdown(run, seconds))
+        except OSError as exc:
+            print(f"error: --report {args.report}: cannot write ({exc.strerror or exc})", file=sys.stderr)
+            return 2
         print(f"report: {args.report}")
     return 1 if run.failures() else 0
 

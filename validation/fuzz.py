@@ -1,6 +1,6 @@
 """The API fuzz loop (``csrc/fuzz/api_fuzz.c``) built with AddressSanitizer and UBSan on the host.
 
-    python -m validation.fuzz [STEPS] [SEED]
+    python -m validation.fuzz [--steps N] [--seed N]
 
 The loop checks the API's contract itself (see the C file's header) and
 exits 1 at the first violation; the sanitizers abort on the first memory
@@ -9,6 +9,7 @@ error or undefined behaviour (``-fno-sanitize-recover=all``).
 
 from __future__ import annotations
 
+import argparse
 import os
 import re
 import shlex
@@ -73,17 +74,40 @@ def run_fuzzer(exe: Path, steps: int, seed: int, timeout: float = 120.0, selftes
     return FuzzRun(proc.returncode, proc.stdout, proc.stderr)
 
 
+#: Bounds of --steps (per precision): about 0.35 us per step and precision
+#: with the sanitizers, so 10^8 steps take about a minute.
+MAX_STEPS = 100_000_000
+#: The C loop reads the seed with strtoull.
+MAX_SEED = 2**64 - 1
+
+
+def _timeout(steps: int) -> float:
+    """Seconds allowed for a run of ``steps`` per precision: 120 s, or 20 us per step for long runs."""
+    return max(120.0, 2e-5 * steps)
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    steps = int(args[0]) if args else 200_000
-    seed = int(args[1]) if len(args) > 1 else 20150622
+    ap = argparse.ArgumentParser(prog="python -m validation.fuzz", description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=200_000,
+                    help=f"random API calls per precision, 1 to {MAX_STEPS:,} (default 200,000)")  # fmt: skip
+    ap.add_argument("--seed", type=int, default=20150622, help="seed of the loop's generator, 0 to 2^64-1 (default 20150622)")
+    args = ap.parse_args(argv)
+    if not 1 <= args.steps <= MAX_STEPS:
+        ap.error(f"--steps {args.steps}: must be in [1, {MAX_STEPS}] (API calls per precision)")
+    if not 0 <= args.seed <= MAX_SEED:
+        ap.error(f"--seed {args.seed}: must be in [0, 2^64-1]")
     with tempfile.TemporaryDirectory(prefix="uuv_dsmc_fuzz_") as tmp:
         try:
             exe = build_fuzzer(Path(tmp))
         except BuildError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
-        run = run_fuzzer(exe, steps, seed)
+        timeout = _timeout(args.steps)
+        try:
+            run = run_fuzzer(exe, args.steps, args.seed, timeout=timeout)
+        except subprocess.TimeoutExpired:
+            print(f"error: the fuzz loop did not finish {args.steps} steps within {timeout:.0f} s", file=sys.stderr)
+            return 1
     sys.stdout.write(run.stdout)
     sys.stderr.write(run.stderr)
     return run.returncode

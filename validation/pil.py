@@ -48,6 +48,25 @@ TARGET_TEXT = 3 * 1024  # bytes of controller text (issue 5)
 CONTROLLER_OBJECTS = ("uuv_dsmc_f32.o", "uuv_dsmc_f32_api.o")
 
 
+#: What run_pil reads from a --generated folder: the Makefile (M4F_FLAGS), both
+#: precisions' functions and API (sources, headers; the API headers state the
+#: stack bound) and the shared status header.
+REQUIRED_SOURCES = (
+    "Makefile",
+    "uuv_dsmc.c", "uuv_dsmc.h", "uuv_dsmc_api.c", "uuv_dsmc_api.h",
+    "uuv_dsmc_f32.c", "uuv_dsmc_f32.h", "uuv_dsmc_f32_api.c", "uuv_dsmc_f32_api.h",
+    "uuv_dsmc_status.h",
+)  # fmt: skip
+
+
+def missing_sources(generated: Path) -> list[str]:
+    """The files of REQUIRED_SOURCES that ``generated`` lacks (all of them if it is no folder)."""
+    generated = Path(generated)
+    if not generated.is_dir():
+        return list(REQUIRED_SOURCES)
+    return [n for n in REQUIRED_SOURCES if not (generated / n).is_file()]
+
+
 def stated_stack_bytes(prefix: str, generated: Path = GENERATED) -> int:
     m = re.search(rf"#define {prefix.upper()}_STACK_BYTES (\d+)", (Path(generated) / f"{prefix}_api.h").read_text())
     if not m:
@@ -297,6 +316,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--keep", action="store_true", help="keep the temporary build folder and print its path")
     ap.add_argument("--generated", type=Path, default=GENERATED, help="C sources to measure (default: generated/)")
     args = ap.parse_args(argv)
+    missing = missing_sources(args.generated)
+    if missing:
+        if not args.generated.is_dir():
+            what = f"no such folder; it must hold the exported C sources ({', '.join(REQUIRED_SOURCES)})"
+        else:
+            what = f"lacks {', '.join(missing)} (of the exported C sources the PIL builds)"
+        ap.error(f"--generated {args.generated}: {what}; write them with `python -m codegen.export --out DIR`")
+    if args.build is not None:
+        try:
+            args.build.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            ap.error(f"--build {args.build}: cannot create the build folder ({exc.strerror or exc})")
     t0 = time.perf_counter()
     build = args.build if args.build is not None else Path(tempfile.mkdtemp(prefix="uuv_dsmc_pil_"))
     try:

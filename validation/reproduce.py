@@ -13,6 +13,7 @@ table (metrics.md, metrics.csv) into --out; prints one progress line per run.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import tempfile
 import time
@@ -56,6 +57,16 @@ class ScenarioRun:
     difference: EngineDifference | None
 
 
+#: Shortest control period --dt accepts [s]: the longest scenario (the
+#: sinusoid, 800 s) then has 800,000 periods. Every period's state, input,
+#: noise and analysed signals are kept (about 1.2 kB): the default six runs at
+#: dt = 1e-3 s peak at about 4 GB and take about 4 minutes with the
+#: cross-check; one run at 1e-4 s alone would need more than 9 GB.
+DT_MIN = 1e-3
+#: Most RK4 steps per control period --substeps accepts.
+MAX_SUBSTEPS = 100
+
+
 def start_label(offset: InitialOffset) -> str:
     return f"{offset.behind:g} m behind, {offset.left:g} m left, {offset.heading:+.2f} rad"
 
@@ -95,7 +106,7 @@ def _title(run: ScenarioRun, cfg: Config) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m validation.reproduce", description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", action="append", choices=list(REFERENCES), help="scenario (repeatable; default: all)")
-    ap.add_argument("--dt", type=float, default=0.01, help="control period [s] (default 0.01)")
+    ap.add_argument("--dt", type=float, default=0.01, help=f"control period [s], {DT_MIN:g} to options.dt_max (1 s by default; default 0.01)")
     ap.add_argument("--variant", choices=VARIANTS, default=None, help="F2 adaptive law (overrides the config)")
     ap.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's)")
     ap.add_argument(
@@ -105,15 +116,20 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     ap.add_argument("--behind", type=float, default=15.0, help="initial offset behind the reference start [m]")
     ap.add_argument("--left", type=float, default=10.0, help="initial offset left of the reference start [m]")
-    ap.add_argument("--seed", type=int, default=2015, help="seed of the disturbance noise")
-    ap.add_argument("--substeps", type=int, default=1, help="RK4 steps per control period (default 1)")
+    ap.add_argument("--seed", type=int, default=2015, help="seed of the disturbance noise, >= 0 (default 2015)")
+    ap.add_argument("--substeps", type=int, default=1, help=f"RK4 steps per control period, 1 to {MAX_SUBSTEPS} (default 1)")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     ap.add_argument("--no-crosscheck", action="store_true", help="skip the Python/CasADi engine")
     args = ap.parse_args(argv)
-    if not args.dt > 0:
-        ap.error(f"--dt = {args.dt}: must be > 0")
-    if args.substeps < 1:
-        ap.error(f"--substeps = {args.substeps}: must be >= 1")
+    # Arguments are checked before anything is built; --dt after the configuration, which holds dt_max.
+    if not 1 <= args.substeps <= MAX_SUBSTEPS:
+        ap.error(f"--substeps {args.substeps}: must be in [1, {MAX_SUBSTEPS}] (RK4 steps per control period)")
+    for flag, values in (("--heading", args.heading or ()), ("--behind", (args.behind,)), ("--left", (args.left,))):
+        for v in values:
+            if not math.isfinite(v):
+                ap.error(f"{flag} {v}: must be a finite number ({'rad' if flag == '--heading' else 'm'})")
+    if args.seed < 0:
+        ap.error(f"--seed {args.seed}: must be >= 0 (numpy seeds are non-negative integers)")
     names = args.scenario or list(REFERENCES)
     headings = args.heading or list(DEFAULT_HEADINGS)
 
@@ -122,11 +138,24 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # e.g. a folder or an unreadable file
+        print(f"error: --config {args.config}: cannot read ({exc.strerror or exc})", file=sys.stderr)
+        return 2
+    dt_max = cfg.options.dt_max
+    if not (math.isfinite(args.dt) and DT_MIN <= args.dt <= dt_max):
+        horizon = max(get_reference(n).duration for n in names)
+        ap.error(f"--dt {args.dt}: must be in [{DT_MIN:g}, {dt_max:g}] s (the C API refuses a period above "
+                 f"options.dt_max = {dt_max:g} s; the lower bound keeps a {horizon:g} s run at "
+                 f"{horizon / DT_MIN:,.0f} control periods or fewer)")  # fmt: skip
+    out = args.out
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        print(f"error: --out {out}: cannot write ({exc.strerror or exc})", file=sys.stderr)
+        return 2
     # by name: the list may grow (e.g. a status function) without changing these two
     fns = {f.name(): f for f in controller_functions(cfg)}
     rhs, step = fns["uuv_dsmc_rhs"], fns["uuv_dsmc_step"]
-    out = args.out
-    out.mkdir(parents=True, exist_ok=True)
 
     runs: list[ScenarioRun] = []
     total = len(names) * len(headings)

@@ -32,5 +32,8 @@ def test_reproduce_options(tmp_path, capsys):
                            "--variant", "corrected", "--no-crosscheck"]) == 0  # fmt: skip
     assert (tmp_path / "circle.png").is_file()
     assert "dt = 0.02 s, variant 'corrected'" in (tmp_path / "metrics.md").read_text()
-    with pytest.raises(SystemExit):
-        reproduce.main(["--dt", "-1"])
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exc:
+        reproduce.main(["--dt", "-1", "--out", str(tmp_path / "refused")])
+    assert exc.value.code == 2
+    assert "--dt -1.0: must be in [0.001, 1] s" in capsys.readouterr().err

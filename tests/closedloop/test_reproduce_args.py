@@ -1,0 +1,58 @@
+"""`python -m validation.reproduce` refuses bad arguments with exit 2 and a message, before building the loop."""
+
+from __future__ import annotations
+
+import pytest
+
+from validation import reproduce
+
+pytestmark = pytest.mark.closedloop
+
+
+@pytest.fixture
+def no_build(monkeypatch):
+    def refuse(*_a, **_k):
+        raise AssertionError("the closed loop was built although the arguments are bad")
+
+    monkeypatch.setattr(reproduce, "controller_functions", refuse)
+    monkeypatch.setattr(reproduce, "build_closed_loop", refuse)
+
+
+DT_RANGE = "must be in [0.001, 1] s"
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--dt", "inf"], f"--dt inf: {DT_RANGE}"),
+    (["--dt", "nan"], f"--dt nan: {DT_RANGE}"),
+    (["--dt", "1e-9"], f"--dt 1e-09: {DT_RANGE}"),
+    (["--dt", "1e-4"], f"--dt 0.0001: {DT_RANGE}"),
+    (["--dt", "0"], f"--dt 0.0: {DT_RANGE}"),
+    (["--dt", "100"], f"--dt 100.0: {DT_RANGE}"),
+    (["--heading", "nan"], "--heading nan: must be a finite number"),
+    (["--heading", "0.3", "--heading", "inf"], "--heading inf: must be a finite number"),
+    (["--behind", "nan"], "--behind nan: must be a finite number"),
+    (["--left=-inf"], "--left -inf: must be a finite number"),
+    (["--seed", "-1"], "--seed -1: must be >= 0"),
+    (["--substeps", "0"], "--substeps 0: must be in [1, 100]"),
+])  # fmt: skip
+def test_reproduce_refuses_bad_arguments(argv, message, tmp_path, capsys, no_build):
+    with pytest.raises(SystemExit) as exc:
+        reproduce.main([*argv, "--out", str(tmp_path / "out")])
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_reproduce_dt_bound_follows_the_configuration(tmp_path, capsys, no_build):
+    f = tmp_path / "c.toml"
+    f.write_text("[options]\ndt_max = 0.05\n")
+    with pytest.raises(SystemExit) as exc:
+        reproduce.main(["--config", str(f), "--dt", "0.1", "--out", str(tmp_path / "out")])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "--dt 0.1: must be in [0.001, 0.05] s" in err and "options.dt_max = 0.05 s" in err
+
+
+def test_reproduce_reports_an_unwritable_out_folder(capsys, no_build):
+    assert reproduce.main(["--out", "/proc/x"]) == 2
+    assert capsys.readouterr().err.startswith("error: --out /proc/x: cannot write (")
