@@ -250,6 +250,8 @@ def load_config(path: str | Path | None = None, variant: str | None = None) -> C
             data = tomllib.load(fh)
     except FileNotFoundError:
         raise ConfigError(f"configuration file {p} does not exist") from None
+    except OSError as exc:  # a folder, no permission, ...
+        raise ConfigError(f"configuration file {p} cannot be read: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"configuration file {p} is not valid TOML: {exc}") from None
     try:

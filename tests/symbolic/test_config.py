@@ -88,6 +88,8 @@ def test_frozen():
 def test_missing_and_broken_files(tmp_path):
     with pytest.raises(ConfigError, match="does not exist"):
         load_config(tmp_path / "none.toml")
+    with pytest.raises(ConfigError, match="cannot be read"):
+        load_config(tmp_path)  # a folder
     f = tmp_path / "broken.toml"
     f.write_text("[gains\n")
     with pytest.raises(ConfigError, match="not valid TOML"):
