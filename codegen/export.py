@@ -123,9 +123,6 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except OSError as exc:  # e.g. a folder or an unreadable file
-        print(f"error: --config {args.config}: cannot read ({exc.strerror or exc})", file=sys.stderr)
-        return 2
     # The folder is checked before the emission, and the writing itself is guarded too.
     why = _check_out(args.out)
     if why is None:

@@ -48,9 +48,6 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"error: --config {args.config}: {exc}", file=sys.stderr)
         return 2
-    except OSError as exc:  # e.g. a folder or an unreadable file
-        print(f"error: --config {args.config}: cannot read ({exc.strerror or exc})", file=sys.stderr)
-        return 2
 
     from .proof.report import markdown, summary
     from .proof.runner import run_proof

@@ -138,9 +138,6 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except OSError as exc:  # e.g. a folder or an unreadable file
-        print(f"error: --config {args.config}: cannot read ({exc.strerror or exc})", file=sys.stderr)
-        return 2
     dt_max = cfg.options.dt_max
     if not (math.isfinite(args.dt) and DT_MIN <= args.dt <= dt_max):
         horizon = max(get_reference(n).duration for n in names)
