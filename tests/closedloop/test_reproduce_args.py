@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from tests.cli import forbid, refused
 from validation import reproduce
 
 pytestmark = pytest.mark.closedloop
@@ -11,11 +12,7 @@ pytestmark = pytest.mark.closedloop
 
 @pytest.fixture
 def no_build(monkeypatch):
-    def refuse(*_a, **_k):
-        raise AssertionError("the closed loop was built although the arguments are bad")
-
-    monkeypatch.setattr(reproduce, "controller_functions", refuse)
-    monkeypatch.setattr(reproduce, "build_closed_loop", refuse)
+    forbid(monkeypatch, reproduce, "controller_functions", "build_closed_loop")
 
 
 DT_RANGE = "must be in [0.001, 1] s"
@@ -36,20 +33,14 @@ DT_RANGE = "must be in [0.001, 1] s"
     (["--substeps", "0"], "--substeps 0: must be in [1, 100]"),
 ])  # fmt: skip
 def test_reproduce_refuses_bad_arguments(argv, message, tmp_path, capsys, no_build):
-    with pytest.raises(SystemExit) as exc:
-        reproduce.main([*argv, "--out", str(tmp_path / "out")])
-    assert exc.value.code == 2
-    assert message in capsys.readouterr().err
+    assert message in refused(reproduce.main, [*argv, "--out", str(tmp_path / "out")], capsys)
     assert not (tmp_path / "out").exists()
 
 
 def test_reproduce_dt_bound_follows_the_configuration(tmp_path, capsys, no_build):
     f = tmp_path / "c.toml"
     f.write_text("[options]\ndt_max = 0.05\n")
-    with pytest.raises(SystemExit) as exc:
-        reproduce.main(["--config", str(f), "--dt", "0.1", "--out", str(tmp_path / "out")])
-    assert exc.value.code == 2
-    err = capsys.readouterr().err
+    err = refused(reproduce.main, ["--config", str(f), "--dt", "0.1", "--out", str(tmp_path / "out")], capsys)
     assert "--dt 0.1: must be in [0.001, 0.05] s" in err and "options.dt_max = 0.05 s" in err
 
 

@@ -5,15 +5,13 @@ from __future__ import annotations
 import pytest
 
 from codegen import export as E
+from tests.cli import forbid
 
 pytestmark = pytest.mark.codegen
 
 
 def test_export_refuses_an_out_folder_it_cannot_create(capsys, monkeypatch):
-    def refuse(*_a, **_k):
-        raise AssertionError("emission started although --out cannot be created")
-
-    monkeypatch.setattr(E, "export", refuse)
+    forbid(monkeypatch, E, "export")
     assert E.main(["--out", "/proc/x"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: --out /proc/x: cannot write (") and "Traceback" not in err

@@ -6,6 +6,7 @@ import shutil
 
 import pytest
 
+from tests.cli import forbid, refused
 from validation import fuzz, pil
 from validation.sil import GENERATED
 
@@ -14,24 +15,13 @@ from validation.sil import GENERATED
 def no_heavy_work(monkeypatch):
     """An argument error must stop the command before it builds or runs anything."""
 
-    def refuse(*_a, **_k):
-        raise AssertionError("heavy work started although the arguments are bad")
-
-    monkeypatch.setattr(pil, "run_pil", refuse)
-    monkeypatch.setattr(fuzz, "build_fuzzer", refuse)
-    monkeypatch.setattr(fuzz, "run_fuzzer", refuse)
-
-
-def _refused(main, argv, capsys) -> str:
-    with pytest.raises(SystemExit) as exc:
-        main(argv)
-    assert exc.value.code == 2
-    return capsys.readouterr().err
+    forbid(monkeypatch, pil, "run_pil")
+    forbid(monkeypatch, fuzz, "build_fuzzer", "run_fuzzer")
 
 
 @pytest.mark.pil
 def test_pil_refuses_a_missing_generated_folder(tmp_path, capsys, no_heavy_work):
-    err = _refused(pil.main, ["--generated", str(tmp_path / "nonexistent")], capsys)
+    err = refused(pil.main, ["--generated", str(tmp_path / "nonexistent")], capsys)
     assert "--generated" in err and "no such folder" in err
     assert "python -m codegen.export --out DIR" in err and "Traceback" not in err
 
@@ -42,7 +32,7 @@ def test_pil_refuses_an_incomplete_generated_folder(tmp_path, capsys, no_heavy_w
     shutil.copytree(GENERATED, src)
     (src / "uuv_dsmc_f32.c").unlink()
     (src / "Makefile").unlink()
-    err = _refused(pil.main, ["--generated", str(src)], capsys)
+    err = refused(pil.main, ["--generated", str(src)], capsys)
     assert "--generated" in err and "lacks Makefile, uuv_dsmc_f32.c " in err
     assert "python -m codegen.export --out DIR" in err
 
@@ -61,7 +51,7 @@ def test_generated_holds_what_pil_requires():
     (["--seed", str(2**64)], f"--seed {2**64}", "[0, 2^64-1]"),
 ])  # fmt: skip
 def test_fuzz_refuses_out_of_range_arguments(argv, flag, allowed, capsys, no_heavy_work):
-    err = _refused(fuzz.main, argv, capsys)
+    err = refused(fuzz.main, argv, capsys)
     assert f"{flag}: must be in {allowed}" in err
 
 
@@ -73,5 +63,5 @@ def test_fuzz_help_and_unknown_arguments(capsys, no_heavy_work):
     out = capsys.readouterr().out
     assert "--steps" in out and "--seed" in out
     # The old positional form is gone (nothing in the repository used it): refused, not misread.
-    assert "unrecognized arguments: 1000" in _refused(fuzz.main, ["1000"], capsys)
-    assert "--steps: invalid int value" in _refused(fuzz.main, ["--steps", "many"], capsys)
+    assert "unrecognized arguments: 1000" in refused(fuzz.main, ["1000"], capsys)
+    assert "--steps: invalid int value" in refused(fuzz.main, ["--steps", "many"], capsys)

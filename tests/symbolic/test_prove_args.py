@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from symbolic import prove
+from tests.cli import forbid, refused
 
 pytestmark = pytest.mark.symbolic
 
@@ -13,10 +14,7 @@ pytestmark = pytest.mark.symbolic
 def no_proof(monkeypatch):
     import symbolic.proof.runner as runner
 
-    def refuse(*_a, **_k):
-        raise AssertionError("the proof started although the arguments are bad")
-
-    monkeypatch.setattr(runner, "run_proof", refuse)
+    forbid(monkeypatch, runner, "run_proof")
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -26,17 +24,11 @@ def no_proof(monkeypatch):
     (["--seed", "-1"], "--seed -1: must be >= 0"),
 ])  # fmt: skip
 def test_prove_refuses_out_of_range_arguments(argv, message, capsys, no_proof):
-    with pytest.raises(SystemExit) as exc:
-        prove.main(argv)
-    assert exc.value.code == 2
-    assert message in capsys.readouterr().err
+    assert message in refused(prove.main, argv, capsys)
 
 
 def test_prove_refuses_a_missing_report_folder(tmp_path, capsys, no_proof):
-    with pytest.raises(SystemExit) as exc:
-        prove.main(["--report", str(tmp_path / "no" / "report.md")])
-    assert exc.value.code == 2
-    assert "--report" in capsys.readouterr().err
+    assert "--report" in refused(prove.main, ["--report", str(tmp_path / "no" / "report.md")], capsys)
 
 
 def test_prove_reports_a_bad_config_file(tmp_path, capsys, no_proof):
