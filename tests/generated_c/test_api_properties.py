@@ -39,7 +39,14 @@ hard_value = st.one_of(
     st.tuples(st.floats(min_value=1e6, max_value=DBL_MAX), st.booleans()).map(lambda t: t[0] if t[1] else -t[0]),  # huge
 )
 plain_inputs = st.tuples(*[st.floats(-p, p) for p in PLAIN], st.floats(1e-4, 0.1))
-corruptions = st.lists(st.tuples(st.integers(0, 12), hard_value), max_size=3)
+# Finite positions whose squares overflow inside the law (E = sqrt(1 + xe^2 + ye^2)):
+# 1e30 for float32, 1e200 for double. Drawn as their own family (a quarter of
+# the corruptions) so that ERR_NUMERIC is reached whatever order a Hypothesis
+# release draws the other values in.
+beyond_range = st.sampled_from([1e30, 1e200]).flatmap(
+    lambda far: st.tuples(st.integers(0, 1), st.booleans()).map(lambda t: [(t[0], far if t[1] else -far)])
+)
+corruptions = st.one_of(*[st.lists(st.tuples(st.integers(0, 12), hard_value), max_size=3)] * 3, beyond_range)
 finite_state = st.lists(st.floats(-3000.0, 3000.0), min_size=7, max_size=7)  # ctrl[5], tau_last[2]
 
 SETTINGS = settings(max_examples=400, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
