@@ -7,7 +7,7 @@ import pytest
 
 from codegen.functions import controller_functions
 from symbolic.config import Config
-from validation.sil import CompiledController, compile_generated
+from validation.host.sil import CompiledController, compile_generated
 
 
 @pytest.fixture(scope="session")

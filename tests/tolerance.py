@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from validation.compare import column_scaled_error
+from validation.host.compare import column_scaled_error
 
 
 def assert_close_columns(actual: np.ndarray, expected: np.ndarray, rtol: float, names: tuple[str, ...]) -> None:

@@ -26,17 +26,17 @@ from codegen.export import DEFAULT_OUT, export
 from codegen.functions import controller_functions
 from symbolic.config import Config, ConfigError, load_config
 
-from .build import HOST_FLAGS, BuildError
-from .closed_loop import build_closed_loop
-from .compare import column_scaled_error
-from .m4f import ToolchainMissing
-from .metrics import ENGINE_AGREEMENT
-from .pil import run_pil
-from .references import REFERENCES, get_reference
-from .reproduce import run_scenario
-from .sampling import random_inputs
-from .sil import compile_generated
-from .simulate import Setup
+from validation.host.build import HOST_FLAGS, BuildError
+from validation.sim.closed_loop import build_closed_loop
+from validation.host.compare import column_scaled_error
+from validation.target.m4f import ToolchainMissing
+from validation.sim.metrics import ENGINE_AGREEMENT
+from validation.target.pil import run_pil
+from validation.sim.references import REFERENCES, get_reference
+from validation.sim.reproduce import run_scenario
+from validation.host.sampling import random_inputs
+from validation.host.sil import compile_generated
+from validation.sim.simulate import Setup
 
 # Same bound and reasoning as tests/sil: C and CasADi run one instruction list.
 SIL_RTOL = 1e-12

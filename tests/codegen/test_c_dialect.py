@@ -12,7 +12,7 @@ from codegen.api import LIBM_STACK_ALLOWANCE
 from codegen.emit import _FLOAT_LITERAL, _MATH_CALL
 from codegen.export import DEFAULT_OUT as GEN
 from tests.toolchains import require_tools
-from validation.m4f import double_routines, find_toolchain, makefile_flags
+from validation.target.m4f import double_routines, find_toolchain, makefile_flags
 
 pytestmark = pytest.mark.codegen
 

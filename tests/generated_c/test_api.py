@@ -9,8 +9,8 @@ import pytest
 
 from codegen.functions import FLAGS
 from symbolic.config import Config
-from validation.api import ERROR_MASK, STATUS, CompiledApi, compile_api
-from validation.sampling import random_inputs
+from validation.host.api import ERROR_MASK, STATUS, CompiledApi, compile_api
+from validation.host.sampling import random_inputs
 
 pytestmark = pytest.mark.sil
 

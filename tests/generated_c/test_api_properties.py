@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from symbolic.config import Config
-from validation.api import ERROR_MASK, STATUS, CompiledApi, compile_api
+from validation.host.api import ERROR_MASK, STATUS, CompiledApi, compile_api
 
 pytestmark = pytest.mark.sil
 

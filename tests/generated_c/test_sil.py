@@ -8,8 +8,8 @@ import pytest
 from codegen.functions import CTRL_DOT, DIAG
 from tests import spec_numpy
 from tests.tolerance import assert_close_columns
-from validation.build import BuildError, build_shared
-from validation.sampling import random_inputs
+from validation.host.build import BuildError, build_shared
+from validation.host.sampling import random_inputs
 
 pytestmark = pytest.mark.sil
 

@@ -12,7 +12,7 @@ from symbolic.backend import CASADI, SYMPY, UnavailableRate
 from symbolic.law import law_quantities
 from symbolic.signals import CTRL, ETA, NU, REF, Signals, measured_rates
 from tests.tolerance import assert_close_columns
-from validation.sampling import random_inputs
+from validation.host.sampling import random_inputs
 
 pytestmark = pytest.mark.symbolic
 

@@ -21,7 +21,7 @@ from symbolic.proof.coords import Coords
 from symbolic.proof.report import markdown
 from symbolic.proof.setting import proof_options
 from symbolic.signals import Signals
-from validation.sampling import random_inputs
+from validation.host.sampling import random_inputs
 
 pytestmark = pytest.mark.symbolic
 

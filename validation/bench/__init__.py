@@ -8,9 +8,9 @@ one run hold):
 
 - our C from generated/ (double, float32), and our C for the law without
   guards (emitted into the build folder), in a tight C loop
-  (csrc/bench/bench_driver.c, one executable per implementation, same flags);
+  (csrc/bench_driver.c, one executable per implementation, same flags);
 - the peer code generator: SymPy's cse + C99 printer on the SymPy form of the
-  law without guards (:mod:`validation.sympy_peer`), same driver, same flags,
+  law without guards (:mod:`.sympy_peer`), same driver, same flags,
   checked to compute our numbers before it is timed;
 - what a Python user would otherwise do: a plain numpy evaluation per call
   and vectorised, and the CasADi Function called from Python;
@@ -30,7 +30,10 @@ Modules: ``cli`` (the command), ``run`` (run_bench: every group in table
 order), ``impls`` (the C implementations and their agreement), ``c_timing``,
 ``instructions``, ``code_size``, ``op_counts``, ``python_rows``,
 ``loop_rows``, ``tooling`` (one group of rows each), ``report`` (Row, the
-table, targets, bench.md / bench.json), ``sizes`` and ``toolchain``.
+table, targets, bench.md / bench.json), ``sizes``, ``toolchain`` and
+``sympy_peer`` (the peer's C).
+
+Top layer: may import every other package of :mod:`validation`.
 """
 
 from __future__ import annotations

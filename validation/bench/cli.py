@@ -8,7 +8,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from ..build import BuildError
+from validation.host.build import BuildError
 from .report import markdown, write_report
 from .run import run_bench
 from .sizes import Sizes

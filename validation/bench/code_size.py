@@ -7,8 +7,8 @@ import shutil
 import subprocess
 from pathlib import Path
 
-from ..build import find_compiler
-from ..sil import GENERATED
+from validation.host.build import find_compiler
+from validation.host.sil import GENERATED
 from .impls import Impl
 from .report import Row, optional_ratio
 from .toolchain import BENCH_FLAGS

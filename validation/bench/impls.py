@@ -13,14 +13,14 @@ from codegen.emit import CodegenOptions, emit_c
 from codegen.functions import step_function
 from symbolic.config import Config
 
-from ..build import BuildError, find_compiler
-from ..sampling import random_inputs
-from ..sil import GENERATED
-from ..sympy_peer import sympy_peer_source
+from validation.host.build import BuildError, find_compiler
+from validation.host.sampling import random_inputs
+from validation.host.sil import GENERATED
+from .sympy_peer import sympy_peer_source
 from .python_rows import numpy_step
 from .toolchain import BENCH_FLAGS, run_checked
 
-DRIVER = Path(__file__).resolve().parent.parent / "csrc" / "bench" / "bench_driver.c"
+DRIVER = Path(__file__).resolve().parent / "csrc" / "bench_driver.c"
 
 #: Largest relative difference to our C double step each implementation may show (checked before timing).
 AGREEMENT_LIMITS = {"c_double_noguards": 1e-12, "sympy_peer": 1e-9, "c_float32": 1e-3, "numpy_spec": 1e-9,

@@ -54,7 +54,7 @@ def m4f_instructions(build: Path) -> dict[str, tuple[float | None, str]]:
     if importlib.util.find_spec("validation.pil") is None:
         return na("n/a (PIL not available)")
     try:
-        import validation.pil as pil
+        import validation.target.pil as pil
 
         rep = pil.run_pil(build / "pil")
         out = {}

@@ -16,24 +16,24 @@ from .sizes import Sizes
 
 def build_loop(build: Path):
     """The closed loop in C (validation.closed_loop) for the default configuration and the paper's plant."""
-    from ..closed_loop import build_closed_loop
-    from ..plant import PlantSpec
+    from validation.sim.closed_loop import build_closed_loop
+    from validation.sim.plant import PlantSpec
 
     cfg = Config()
     return build_closed_loop(cfg, PlantSpec.paper(cfg.vehicle), build_dir=build / "closed_loop")
 
 
 def _circle_setup(duration: float | None):
-    from ..references import circle
-    from ..simulate import Setup
+    from validation.sim.references import circle
+    from validation.sim.simulate import Setup
 
     return Setup.paper(circle(), Config(), dt=0.01, duration=duration)
 
 
 def write_recorded_inputs(path: Path, n: int, loop):
     """The controller's inputs at the first ``n`` periods of the circle run, in order (realistic branch patterns)."""
-    from ..sampling import ControllerInputs
-    from ..simulate import run_c
+    from validation.host.sampling import ControllerInputs
+    from validation.sim.simulate import run_c
 
     tr = run_c(_circle_setup(n * 0.01), loop)
     if tr.completed < n:
@@ -45,7 +45,7 @@ def write_recorded_inputs(path: Path, n: int, loop):
 
 def time_closed_loop(sz: Sizes, loop) -> dict:
     """Real-time factors of the circle run (per round) and of a batch of seeds, with what the rows derive from them."""
-    from ..simulate import run_c, run_c_batch
+    from validation.sim.simulate import run_c, run_c_batch
 
     setup = _circle_setup(sz.loop_duration)
     run_c(setup, loop)  # warm-up

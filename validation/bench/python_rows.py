@@ -12,7 +12,7 @@ from symbolic import guards
 from symbolic.backend import NUMPY
 from symbolic.config import Config
 
-from ..sampling import random_inputs
+from validation.host.sampling import random_inputs
 from .report import Row, timing_row
 from .sizes import Sizes
 
@@ -56,7 +56,7 @@ def _time_per_row(call: Callable[[], None], n_rows: int, rounds: int) -> list[fl
 
 def time_python(inp, step: ca.Function, sz: Sizes) -> dict[str, list[float]]:
     """ns per call (or per row, vectorised) over repeats, for each Python row."""
-    from ..simulate import casadi_step
+    from validation.sim.simulate import casadi_step
 
     m = len(inp)
     rows = [tuple(a[i : i + 1] for a in (inp.eta, inp.nu, inp.ctrl, inp.ref, inp.dt)) for i in range(m)]

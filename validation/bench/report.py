@@ -14,7 +14,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..build import find_compiler
+from validation.host.build import find_compiler
 from .toolchain import BENCH_FLAGS
 
 

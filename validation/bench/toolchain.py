@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import subprocess
 
-from ..build import HOST_FLAGS, BuildError
+from validation.host.build import HOST_FLAGS, BuildError
 
 #: validation.build.HOST_FLAGS without -fPIC/-shared: the SIL flags, for executables.
 BENCH_FLAGS = tuple(f for f in HOST_FLAGS if f not in ("-fPIC", "-shared"))

@@ -6,7 +6,7 @@ import csv
 
 import pytest
 
-from validation import reproduce
+from validation.sim import reproduce
 
 pytestmark = pytest.mark.closedloop
 

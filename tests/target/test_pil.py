@@ -16,13 +16,13 @@ import pytest
 
 from symbolic.config import Config
 from tests.toolchains import require_tools
-from validation.api import STATUS
-from validation.m4f import APT_PACKAGES, M4fError, ToolchainMissing, find_toolchain, makefile_flags
-from validation.pil import run_pil
-from validation.pil import main as pil_main
-from validation.pil_error import MARGIN, U32, HostRun, Sensitivity, compare
-from validation.pil_harness import parse_output
-from validation.pil_inputs import COMPARE, ERROR, edge_inputs, write_inputs_c
+from validation.host.api import STATUS
+from validation.target.m4f import APT_PACKAGES, M4fError, ToolchainMissing, find_toolchain, makefile_flags
+from validation.target.pil import run_pil
+from validation.target.pil import main as pil_main
+from validation.target.pil_error import MARGIN, U32, HostRun, Sensitivity, compare
+from validation.target.pil_harness import parse_output
+from validation.target.pil_inputs import COMPARE, ERROR, edge_inputs, write_inputs_c
 
 pytestmark = pytest.mark.pil
 

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from validation.closed_loop import build_closed_loop
-from validation.references import REFERENCES, get_reference
-from validation.reproduce import run_scenario
-from validation.simulate import Setup
+from validation.sim.closed_loop import build_closed_loop
+from validation.sim.references import REFERENCES, get_reference
+from validation.sim.reproduce import run_scenario
+from validation.sim.simulate import Setup
 
 
 @pytest.fixture(scope="session")

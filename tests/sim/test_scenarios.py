@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from validation.metrics import ENGINE_AGREEMENT, compute_metrics, engine_difference, heading_error
-from validation.references import REFERENCES, get_reference
-from validation.reproduce import start_label
-from validation.simulate import InitialOffset, Setup, casadi_step, run_c, run_python
+from validation.sim.metrics import ENGINE_AGREEMENT, compute_metrics, engine_difference, heading_error
+from validation.sim.references import REFERENCES, get_reference
+from validation.sim.reproduce import start_label
+from validation.sim.simulate import InitialOffset, Setup, casadi_step, run_c, run_python
 
 pytestmark = pytest.mark.closedloop
 

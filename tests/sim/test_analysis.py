@@ -7,12 +7,12 @@ import pytest
 
 from symbolic.backend import NUMPY
 from symbolic.model import d11, d22, d33
-from validation.analysis import analyse
-from validation.disturbances import bias
-from validation.metrics import heading_error, position_error
-from validation.plant import PlantSpec
-from validation.references import get_reference
-from validation.simulate import Setup, casadi_step, run_c, run_python
+from validation.sim.analysis import analyse
+from validation.sim.disturbances import bias
+from validation.sim.metrics import heading_error, position_error
+from validation.sim.plant import PlantSpec
+from validation.sim.references import get_reference
+from validation.sim.simulate import Setup, casadi_step, run_c, run_python
 
 pytestmark = pytest.mark.closedloop
 

@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from symbolic.backend import CASADI, NUMPY
-from validation.closed_loop import build_closed_loop
-from validation.disturbances import draw_lambda, tau_w
-from validation.metrics import engine_difference
-from validation.plant import MATH, PlantSpec, plant_step, plant_step_function
-from validation.references import REFERENCES, get_reference
-from validation.simulate import InitialOffset, Setup, run_c, run_python
+from validation.sim.closed_loop import build_closed_loop
+from validation.sim.disturbances import draw_lambda, tau_w
+from validation.sim.metrics import engine_difference
+from validation.sim.plant import MATH, PlantSpec, plant_step, plant_step_function
+from validation.sim.references import REFERENCES, get_reference
+from validation.sim.simulate import InitialOffset, Setup, run_c, run_python
 
 pytestmark = pytest.mark.closedloop
 

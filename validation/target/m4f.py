@@ -17,7 +17,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from .sil import GENERATED
+from validation.host.sil import GENERATED
 
 __all__ = [
     "APT_PACKAGES",

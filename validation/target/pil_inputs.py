@@ -20,10 +20,10 @@ import numpy as np
 
 from symbolic.config import Config
 
-from .closed_loop import build_closed_loop
-from .references import get_reference
-from .sampling import ControllerInputs
-from .simulate import InitialOffset, Setup, run_c
+from validation.sim.closed_loop import build_closed_loop
+from validation.sim.references import get_reference
+from validation.host.sampling import ControllerInputs
+from validation.sim.simulate import InitialOffset, Setup, run_c
 
 __all__ = ["WORDS", "COLUMN", "COMPARE", "ERROR", "LabelledInputs", "recorded_inputs", "edge_inputs", "as_rows", "write_inputs_c"]
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from tests.cli import forbid, refused
-from validation import reproduce
+from validation.sim import reproduce
 
 pytestmark = pytest.mark.closedloop
 

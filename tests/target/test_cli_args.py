@@ -7,8 +7,9 @@ import shutil
 import pytest
 
 from tests.cli import forbid, refused
-from validation import fuzz, pil
-from validation.sil import GENERATED
+from validation.target import fuzz
+from validation.target import pil
+from validation.host.sil import GENERATED
 
 
 @pytest.fixture

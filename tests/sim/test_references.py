@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from validation.references import DUBINS_PATH, REFERENCES, Arc, Line, Reference, SegmentPath, get_reference, register
+from validation.sim.references import DUBINS_PATH, REFERENCES, Arc, Line, Reference, SegmentPath, get_reference, register
 
 pytestmark = pytest.mark.closedloop
 

@@ -17,7 +17,7 @@ from .build import build_shared
 
 __all__ = ["GENERATED", "CompiledFunction", "CompiledController", "compile_generated"]
 
-GENERATED = Path(__file__).resolve().parent.parent / "generated"
+GENERATED = Path(__file__).resolve().parents[2] / "generated"
 
 
 class CompiledFunction:

@@ -38,8 +38,8 @@ import numpy as np
 from codegen.functions import DIAG, controller_functions
 from symbolic.config import Config
 
-from .api import STATUS, CompiledApi
-from .compare import column_scaled_error
+from validation.host.api import STATUS, CompiledApi
+from validation.host.compare import column_scaled_error
 
 __all__ = ["U32", "U64", "MARGIN", "Sensitivity", "HostRun", "Comparison", "sensitivity", "host_api", "compare", "error_row_problems"]
 

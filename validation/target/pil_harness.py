@@ -23,7 +23,7 @@ import numpy as np
 
 from .m4f import M4fError, QemuRun, Toolchain, makefile_flags
 from .pil_inputs import write_inputs_c
-from .sil import GENERATED
+from validation.host.sil import GENERATED
 
 __all__ = ["CSRC_PIL", "PRECISIONS", "Images", "HarnessOutput", "build_images", "run_harness", "parse_output"]
 

@@ -20,9 +20,9 @@ import numpy as np
 
 from symbolic.config import Config
 
-from .build import build_shared
+from validation.host.build import build_shared
 from .plant import PlantSpec, plant_step_function
-from .sil import GENERATED
+from validation.host.sil import GENERATED
 
 __all__ = ["CSRC", "controller_source_dir", "emit_plant", "ClosedLoop", "build_closed_loop"]
 

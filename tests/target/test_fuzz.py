@@ -7,8 +7,8 @@ import shutil
 import pytest
 
 from tests.toolchains import require_tools
-from validation.fuzz import build_fuzzer, run_fuzzer
-from validation.sil import GENERATED
+from validation.target.fuzz import build_fuzzer, run_fuzzer
+from validation.host.sil import GENERATED
 
 pytestmark = pytest.mark.sil
 

@@ -1,0 +1,117 @@
+"""The API fuzz loop (``csrc/fuzz/api_fuzz.c``) built with AddressSanitizer and UBSan on the host.
+
+    python -m validation.fuzz [--steps N] [--seed N]
+
+The loop checks the API's contract itself (see the C file's header) and
+exits 1 at the first violation; the sanitizers abort on the first memory
+error or undefined behaviour (``-fno-sanitize-recover=all``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shlex
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from validation.host.build import BuildError, find_compiler
+from validation.host.sil import GENERATED
+
+__all__ = ["FUZZ_SOURCE", "SANITIZE", "FuzzRun", "build_fuzzer", "run_fuzzer", "main"]
+
+FUZZ_SOURCE = Path(__file__).resolve().parent / "csrc" / "fuzz" / "api_fuzz.c"
+SOURCES = ("uuv_dsmc.c", "uuv_dsmc_api.c", "uuv_dsmc_f32.c", "uuv_dsmc_f32_api.c")
+SANITIZE = ("-fsanitize=address,undefined,float-cast-overflow", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer")
+# -O1 -g: sanitizer reports with lines; -ffp-contract=off as the SIL builds.
+FLAGS = ("-std=c99", "-O1", "-g", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off")
+
+_SANITIZER_REPORT = re.compile(r"runtime error:|AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer")
+_SUMMARY = re.compile(r"^(\w+): steps (\d+) accepted (\d+) err_input (\d+) err_numeric (\d+) saturated (\d+) singular_guard (\d+) nulls (\d+)$", re.M)
+
+
+@dataclass(frozen=True)
+class FuzzRun:
+    returncode: int
+    stdout: str
+    stderr: str
+
+    @property
+    def sanitizer_report(self) -> bool:
+        return bool(_SANITIZER_REPORT.search(self.stderr))
+
+    @property
+    def counts(self) -> dict[str, dict[str, int]]:
+        """prefix -> {steps, accepted, err_input, err_numeric, saturated, singular_guard, nulls}."""
+        keys = ("steps", "accepted", "err_input", "err_numeric", "saturated", "singular_guard", "nulls")
+        return {m[0]: dict(zip(keys, map(int, m[1:]))) for m in _SUMMARY.findall(self.stdout)}
+
+
+def build_fuzzer(build_dir: Path, source_dir: Path = GENERATED, sanitize: bool = True) -> Path:
+    """Compile the fuzz loop with the API sources of ``source_dir`` into ``build_dir/api_fuzz``."""
+    build_dir = Path(build_dir)
+    build_dir.mkdir(parents=True, exist_ok=True)
+    exe = build_dir / "api_fuzz"
+    cmd = [find_compiler(), *FLAGS, *(SANITIZE if sanitize else ()), f"-I{source_dir}", str(FUZZ_SOURCE),
+           *(str(Path(source_dir) / s) for s in SOURCES), "-lm", "-o", str(exe)]  # fmt: skip
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise BuildError(f"fuzz build failed ({shlex.join(cmd)}):\n{proc.stderr.strip()}")
+    return exe
+
+
+def run_fuzzer(exe: Path, steps: int, seed: int, timeout: float = 120.0, selftest: str | None = None) -> FuzzRun:
+    """Run the loop; ``selftest`` ('selftest-asan' or 'selftest-ubsan') runs a deliberate bug instead."""
+    # detect_leaks: the loop allocates nothing, so any leak report is real;
+    # abort_on_error=0: exit with a status instead of a core dump.
+    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=0", UBSAN_OPTIONS="print_stacktrace=1")
+    cmd = [str(exe), str(steps), str(seed), *([selftest] if selftest else [])]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+    return FuzzRun(proc.returncode, proc.stdout, proc.stderr)
+
+
+#: Bounds of --steps (per precision): about 0.35 us per step and precision
+#: with the sanitizers, so 10^8 steps take about a minute.
+MAX_STEPS = 100_000_000
+#: The C loop reads the seed with strtoull.
+MAX_SEED = 2**64 - 1
+
+
+def _timeout(steps: int) -> float:
+    """Seconds allowed for a run of ``steps`` per precision: 120 s, or 20 us per step for long runs."""
+    return max(120.0, 2e-5 * steps)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m validation.fuzz", description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=200_000,
+                    help=f"random API calls per precision, 1 to {MAX_STEPS:,} (default 200,000)")  # fmt: skip
+    ap.add_argument("--seed", type=int, default=20150622, help="seed of the loop's generator, 0 to 2^64-1 (default 20150622)")
+    args = ap.parse_args(argv)
+    if not 1 <= args.steps <= MAX_STEPS:
+        ap.error(f"--steps {args.steps}: must be in [1, {MAX_STEPS}] (API calls per precision)")
+    if not 0 <= args.seed <= MAX_SEED:
+        ap.error(f"--seed {args.seed}: must be in [0, 2^64-1]")
+    with tempfile.TemporaryDirectory(prefix="uuv_dsmc_fuzz_") as tmp:
+        try:
+            exe = build_fuzzer(Path(tmp))
+        except BuildError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        timeout = _timeout(args.steps)
+        try:
+            run = run_fuzzer(exe, args.steps, args.seed, timeout=timeout)
+        except subprocess.TimeoutExpired:
+            print(f"error: the fuzz loop did not finish {args.steps} steps within {timeout:.0f} s", file=sys.stderr)
+            return 1
+    sys.stdout.write(run.stdout)
+    sys.stderr.write(run.stderr)
+    return run.returncode
+
+
+if __name__ == "__main__":
+    sys.exit(main())
