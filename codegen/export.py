@@ -21,10 +21,9 @@ from symbolic.config import VARIANTS, Config, ConfigError, load_config
 from .api import PRECISIONS, render_api, render_support_files
 from .emit import CodegenOptions, emit_c
 from .functions import controller_functions
+from .paths import DEFAULT_OUT
 
 __all__ = ["DEFAULT_OUT", "ExportResult", "OutputError", "export", "main"]
-
-DEFAULT_OUT = Path(__file__).resolve().parent.parent / "generated"
 
 _DOC = """
 Signals (SI units, angles in rad):
@@ -114,7 +113,7 @@ def _check_out(out: Path) -> str | None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m codegen.export", description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder (default: generated/)")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT}; see codegen/paths.py)")
     ap.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's values)")
     ap.add_argument("--variant", choices=VARIANTS, default=None, help="F2 adaptive law (overrides the config)")
     args = ap.parse_args(argv)

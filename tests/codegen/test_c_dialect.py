@@ -10,7 +10,7 @@ import pytest
 
 from codegen.api import LIBM_STACK_ALLOWANCE
 from codegen.emit import _FLOAT_LITERAL, _MATH_CALL
-from codegen.export import DEFAULT_OUT as GEN
+from codegen.paths import GENERATED as GEN
 from tests.toolchains import require_tools
 from validation.target.m4f import double_routines, find_toolchain, makefile_flags
 

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from codegen.export import DEFAULT_OUT, export
+from codegen.export import export
+from codegen.paths import GENERATED
 from symbolic.config import Config
 
 pytestmark = pytest.mark.codegen
@@ -20,13 +21,13 @@ REFRESH = "python -m codegen.export"
 def test_generated_is_fresh(tmp_path):
     export(Config(), tmp_path)
     fresh = sorted(p.name for p in tmp_path.iterdir())
-    committed = sorted(p.name for p in DEFAULT_OUT.iterdir())
+    committed = sorted(p.name for p in GENERATED.iterdir())
     # Everything in generated/ comes from the generator: no file missing, none extra.
     assert committed == fresh, f"generated/ holds {committed}, the generator writes {fresh}; run `{REFRESH}`"
     problems = []
     for name in fresh:
         new = (tmp_path / name).read_text()
-        old = (DEFAULT_OUT / name).read_text()
+        old = (GENERATED / name).read_text()
         if new != old:
             diff = "".join(
                 difflib.unified_diff(old.splitlines(True), new.splitlines(True), f"generated/{name}", f"fresh/{name}", n=2)

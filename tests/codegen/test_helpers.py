@@ -13,7 +13,7 @@ import subprocess
 
 import pytest
 
-from codegen.export import DEFAULT_OUT as GEN
+from codegen.paths import GENERATED as GEN
 from tests.toolchains import require_tools
 
 pytestmark = pytest.mark.codegen

@@ -10,11 +10,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from codegen.paths import SOURCE_ROOT
+
 from .report import Row
 from .sizes import Sizes
 
-#: The repository root (validation/bench/ is two levels below it): on PYTHONPATH of the timed commands.
-REPO = Path(__file__).resolve().parent.parent.parent
+#: The folder holding the packages (a checkout or site-packages): on PYTHONPATH of the timed commands,
+#: so that they time this code even when it is imported from a checkout without an install.
+REPO = SOURCE_ROOT
 
 #: The timed commands' row keys and what the table calls them.
 TOOLS = (("time_prove", "python -m symbolic.prove"), ("time_export", "python -m codegen.export --out <tmp>"))

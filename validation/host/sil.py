@@ -13,11 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
+# The committed C: the checkout's generated/, or codegen/generated/ when installed (one rule, codegen/paths.py).
+from codegen.paths import GENERATED
+
 from .build import build_shared
 
 __all__ = ["GENERATED", "CompiledFunction", "CompiledController", "compile_generated"]
-
-GENERATED = Path(__file__).resolve().parents[2] / "generated"
 
 
 class CompiledFunction:

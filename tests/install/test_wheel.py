@@ -1,0 +1,125 @@
+"""A real install: the wheel holds every file of the packages and the committed C, and its commands run from any folder.
+
+The wheel is built from a copy of the project's files (so the checkout gets no
+build/ or egg-info) and installed into a fresh venv. The venv sees the system
+site-packages, so CasADi, NumPy, SymPy and z3 come from there instead of a
+download; the project's own modules must come from the venv's site-packages,
+which the test checks before it trusts any command (an editable install in the
+system site-packages would otherwise pass for the wheel).
+"""
+
+from __future__ import annotations
+
+import filecmp
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from codegen.paths import CHECKOUT, GENERATED
+
+pytestmark = pytest.mark.install
+
+PACKAGES = ("symbolic", "codegen", "validation")
+
+
+def _project_files() -> list[str]:
+    """The checkout's files as git sees them (tracked, and new ones not ignored), relative to the root."""
+    if CHECKOUT is None or shutil.which("git") is None or not (CHECKOUT / ".git").exists():
+        pytest.skip("needs a git checkout of the repository to build the wheel from")
+    out = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=CHECKOUT, capture_output=True,
+                         text=True, check=True).stdout  # fmt: skip
+    return [f for f in out.splitlines() if (CHECKOUT / f).is_file()]
+
+
+def _clean_env() -> dict[str, str]:
+    """The environment without PYTHONPATH, so that nothing points back at the checkout."""
+    return {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+
+
+@pytest.fixture(scope="module")
+def project_files() -> list[str]:
+    return _project_files()
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory, project_files) -> Path:
+    src, dist = tmp_path_factory.mktemp("src"), tmp_path_factory.mktemp("dist")
+    for f in project_files:
+        (src / f).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(CHECKOUT / f, src / f)
+    # No build isolation and no index: setuptools and wheel come from the test extra, nothing is downloaded.
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation", "--no-index",
+                    "-w", str(dist), str(src)], check=True, capture_output=True, env=_clean_env())  # fmt: skip
+    (whl,) = dist.glob("uuv_dsmc-*.whl")
+    return whl
+
+
+@pytest.fixture(scope="module")
+def venv_python(tmp_path_factory, wheel) -> Path:
+    venv = tmp_path_factory.mktemp("venv")
+    # --without-pip: the system pip, visible through --system-site-packages, installs into the venv (sys.prefix).
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)], check=True)
+    python = venv / "bin" / "python"
+    subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-deps", "--no-index", "--ignore-installed",
+                    str(wheel)], check=True, capture_output=True, env=_clean_env())  # fmt: skip
+    return python
+
+
+def _run(python: Path, args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    proc = subprocess.run([str(python), *args], cwd=cwd, env=_clean_env(), capture_output=True, text=True)
+    assert proc.returncode == 0, f"{' '.join(args)} exited {proc.returncode}:\n{proc.stderr[-3000:]}"
+    return proc
+
+
+def test_wheel_holds_every_package_file_and_the_committed_c(wheel, project_files):
+    """Nothing lost: every file under the packages (modules, templates, csrc) and generated/ as codegen/generated/."""
+    names = set(zipfile.ZipFile(wheel).namelist())
+    expected = {f for f in project_files if f.split("/", 1)[0] in PACKAGES}
+    expected |= {"codegen/" + f for f in project_files if f.startswith("generated/")}
+    assert any(f.startswith("codegen/generated/uuv_dsmc") for f in expected)  # the rule below has something to check
+    missing = sorted(expected - names)
+    assert not missing, f"not in the wheel (add them to [tool.setuptools.package-data] in pyproject.toml): {missing}"
+    assert not [n for n in names if "__pycache__" in n or n.startswith(("tests/", "generated/"))]
+
+
+def test_installed_modules_come_from_the_venv(venv_python, tmp_path):
+    code = ("import codegen, symbolic, validation, codegen.paths as p; "
+            "print(codegen.__file__, symbolic.__file__, validation.__file__, p.CHECKOUT, p.GENERATED, sep='\\n')")  # fmt: skip
+    lines = _run(venv_python, ["-c", code], tmp_path).stdout.splitlines()
+    purelib = subprocess.run([str(venv_python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                             capture_output=True, text=True, check=True).stdout.strip()  # fmt: skip
+    assert purelib != sysconfig.get_paths()["purelib"]
+    for module_file in lines[:3]:
+        assert Path(module_file).is_relative_to(purelib), (module_file, purelib)
+    assert lines[3] == "None"  # installed: not a checkout
+    installed_c = Path(lines[4])
+    assert installed_c == Path(purelib) / "codegen" / "generated"
+    cmp = filecmp.dircmp(GENERATED, installed_c)
+    assert not (cmp.left_only or cmp.right_only or cmp.diff_files), "the installed C is not the committed C"
+
+
+def test_installed_commands_run_from_a_temporary_folder(venv_python, tmp_path):
+    out = tmp_path / "export"
+    _run(venv_python, ["-m", "codegen.export", "--out", str(out)], tmp_path)
+    # The installed generator writes exactly the committed C (same law, same CasADi as the checkout).
+    cmp = filecmp.dircmp(GENERATED, out)
+    assert not (cmp.left_only or cmp.right_only or cmp.diff_files), (cmp.left_only, cmp.right_only, cmp.diff_files)
+    # Outside a checkout the default output is ./generated of the current folder.
+    _run(venv_python, ["-m", "codegen.export"], tmp_path)
+    assert (tmp_path / "generated" / "uuv_dsmc_f32_api.h").is_file()
+    proc = _run(venv_python, ["-m", "symbolic.prove", "--samples", "2000", "--report", "proof.md"], tmp_path)
+    assert (tmp_path / "proof.md").read_text().startswith("#")
+    assert proc.stdout.strip()
+
+
+def test_installed_main_job_finds_its_c_sources(venv_python, tmp_path):
+    """README's first command, installed: the closed loop's csrc/, the committed C and (where installed) PIL's csrc/."""
+    proc = _run(venv_python, ["-m", "validation", "--samples", "200", "--out", "gen"], tmp_path)
+    assert "result   all checks passed" in proc.stdout, proc.stdout[-2000:]
+    assert (tmp_path / "gen" / "uuv_dsmc.c").is_file()
