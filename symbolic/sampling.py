@@ -1,7 +1,7 @@
 """Random controller inputs in the law's non-singular domain, for the proof, SIL, PIL and benchmarks.
 
 In the symbolic layer, since the proof's numeric cross-check samples them and
-:mod:`symbolic` depends on nothing of :mod:`validation`; :mod:`validation.sampling`
+:mod:`symbolic` depends on nothing of :mod:`validation`; :mod:`validation.host.sampling`
 re-exports them.
 
 Ranges cover what the paper's scenarios visit with margin: tens of metres of

@@ -1,6 +1,6 @@
-"""The one comparison rule the numeric tests share: validation.compare's, with an assertion.
+"""The one comparison rule the numeric tests share: validation.host.compare's, with an assertion.
 
-Its reasoning is in :mod:`validation.compare`: each output column is compared
+Its reasoning is in :mod:`validation.host.compare`: each output column is compared
 relative to the size the quantity has in the sample, since outputs cross zero.
 """
 

@@ -38,7 +38,7 @@ from validation.host.sampling import random_inputs
 from validation.host.sil import compile_generated
 from validation.sim.simulate import Setup
 
-# Same bound and reasoning as tests/sil: C and CasADi run one instruction list.
+# Same bound and reasoning as tests/generated_c/test_sil.py: C and CasADi run one instruction list.
 SIL_RTOL = 1e-12
 
 

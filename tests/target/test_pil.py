@@ -1,6 +1,6 @@
 """Processor in the loop: the generated controller cross-compiled for a Cortex-M4F and run in QEMU.
 
-One PIL run (``validation.pil.run_pil``, about 4 s) feeds 1,500 recorded
+One PIL run (``validation.target.pil.run_pil``, about 4 s) feeds 1,500 recorded
 closed-loop input vectors and 29 edge rows to the float32 and the double
 controller on the emulated target; the tests check what it measured.
 Without the toolchain the PIL tests skip, under CI=true they fail.
@@ -57,7 +57,7 @@ def test_float32_on_m4f_is_within_the_error_model_of_host_double(report):
     # Tolerance: MARGIN (4) x the first-order effect of rounding every input
     # to float32, u (sum |dy/dx_j| |x_j| + |y|), u = 2^-24, plus the 2 ks dt
     # switching jump where |S| is inside its own float32 band; derivation
-    # and measured headroom in validation/pil_error.py.
+    # and measured headroom in validation/target/pil_error.py.
     assert not report.f32.problems("f32 API"), report.f32.problems("f32 API")[:10]
     assert not report.f32_raw.problems("f32 step"), report.f32_raw.problems("f32 step")[:10]
 

@@ -60,7 +60,7 @@ def m4f_instructions(build: Path) -> dict[str, tuple[float | None, str]]:
         out = {}
         for prec in ("f32", "f64"):
             mean, longest = rep.instructions(prec)["step"]
-            out[prec] = (float(mean), f"validation.pil.run_pil: mean over {rep.n_recorded} recorded inputs, longest {longest:.0f}")
+            out[prec] = (float(mean), f"validation.target.pil.run_pil: mean over {rep.n_recorded} recorded inputs, longest {longest:.0f}")
         return out
     except Exception as exc:  # another module's harness (or a missing QEMU): report it, do not fail the bench
         return na(f"n/a (validation.pil: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})")

@@ -15,7 +15,7 @@ from .sizes import Sizes
 
 
 def build_loop(build: Path):
-    """The closed loop in C (validation.closed_loop) for the default configuration and the paper's plant."""
+    """The closed loop in C (validation.sim.closed_loop) for the default configuration and the paper's plant."""
     from validation.sim.closed_loop import build_closed_loop
     from validation.sim.plant import PlantSpec
 

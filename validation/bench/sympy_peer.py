@@ -67,7 +67,7 @@ def sympy_peer_source(cfg: Config, name: str = "sympy_step") -> PeerSource:
     pr = C99CodePrinter()
     lines = [
         "/* SymPy peer of uuv_dsmc_step (guards off): sympy.cse + C99CodePrinter, written by",
-        f" * validation/sympy_peer.py with SymPy {sp.__version__}, for the benchmarks only. */",
+        f" * validation/bench/sympy_peer.py with SymPy {sp.__version__}, for the benchmarks only. */",
         "#include <math.h>",
         "",
         f"int {name}(const double **arg, double **res, int *iw, double *w, int mem)",

@@ -6,7 +6,7 @@ import subprocess
 
 from validation.host.build import HOST_FLAGS, BuildError
 
-#: validation.build.HOST_FLAGS without -fPIC/-shared: the SIL flags, for executables.
+#: validation.host.build.HOST_FLAGS without -fPIC/-shared: the SIL flags, for executables.
 BENCH_FLAGS = tuple(f for f in HOST_FLAGS if f not in ("-fPIC", "-shared"))
 
 

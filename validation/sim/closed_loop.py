@@ -1,7 +1,7 @@
 """The closed loop in C: build ``csrc/closed_loop.c`` with the controller and an emitted plant, call it per run.
 
 The build folder receives ``uuv_plant.c``/``.h`` (the RK4 plant step of
-:func:`validation.plant.plant_step_function`, emitted by CasADi from
+:func:`validation.sim.plant.plant_step_function`, emitted by CasADi from
 symbolic/model.py with the plant's numbers baked in) and the shared library.
 The controller is the committed ``generated/uuv_dsmc.c`` when the
 configuration is the default one it was exported from; any other

@@ -6,9 +6,9 @@ drawn beforehand, :class:`Setup`):
 * :func:`run_python`: a Python loop over any controller ``step(eta, nu, ctrl,
   ref, dt) -> (ctrl_next, tau)`` callable, i.e. the CasADi function
   (:func:`casadi_step`, CasADi's own evaluator) or the compiled C through the
-  SIL library (:class:`validation.sil.CompiledController`); the plant is
-  :func:`validation.plant.plant_step` over scalar ``math``.
-* :func:`run_c`: the whole loop in C (:mod:`validation.closed_loop`): the
+  SIL library (:class:`validation.host.sil.CompiledController`); the plant is
+  :func:`validation.sim.plant.plant_step` over scalar ``math``.
+* :func:`run_c`: the whole loop in C (:mod:`validation.sim.closed_loop`): the
   compiled ``uuv_dsmc_step`` and the CasADi-emitted plant step, one ctypes
   call per run. This is the fast path, engine (a) of the validation.
 
@@ -215,7 +215,7 @@ def run_python(setup: Setup, step: StepFn, engine: str = "python", ctrl0: np.nda
 
 
 def run_c(setup: Setup, loop, ctrl0: np.ndarray | None = None, ref: np.ndarray | None = None) -> Trajectory:
-    """The closed loop in C: one call into ``loop`` (a :class:`validation.closed_loop.ClosedLoop`).
+    """The closed loop in C: one call into ``loop`` (a :class:`validation.sim.closed_loop.ClosedLoop`).
 
     ``ref`` may pass the reference samples precomputed (batches over one reference).
     """

@@ -4,7 +4,7 @@ Cross-compiles the float32 and the double controller with the generated
 Makefile's flags and the harness of ``csrc/pil``, feeds both 1,500 input
 vectors recorded from closed-loop runs plus edge cases, and checks the
 target's results against the host's double build with the error model of
-:mod:`validation.pil_error`. Prints sizes (text/data/bss) of the controller
+:mod:`validation.target.pil_error`. Prints sizes (text/data/bss) of the controller
 objects, of the controller-only image and of the harness images, what the
 controller contributes to a --gc-sections image, instructions per call
 (SysTick under ``-icount shift=0``), the stack high-water mark against the

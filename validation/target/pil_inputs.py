@@ -1,7 +1,7 @@
 """Input vectors for the PIL run: recorded from closed-loop runs, plus edge cases; written as C arrays.
 
 Recorded vectors are the controller's inputs (eta, nu, ctrl, ref, dt) at
-sampled steps of the compiled closed loop (:mod:`validation.simulate`, the
+sampled steps of the compiled closed loop (:mod:`validation.sim.simulate`, the
 paper's plant and disturbances): the dense start of the circle run (the
 transient, large errors), the rest of it thinned, and the sinusoid from the
 start turned away from the path, which crosses cos(psi_e) = 0 (singular
@@ -178,7 +178,7 @@ def write_inputs_c(rows: np.ndarray, n_recorded: int, build_dir: Path, real: str
     h = build_dir / "pil_inputs.h"
     c = build_dir / "pil_inputs.c"
     h.write_text(
-        "/* pil_inputs.h: written by validation/pil_inputs.py for one PIL build (not generated/). */\n"
+        "/* pil_inputs.h: written by validation/target/pil_inputs.py for one PIL build (not generated/). */\n"
         "#ifndef PIL_INPUTS_H\n#define PIL_INPUTS_H\n#include <stdint.h>\n"
         f"#define PIL_N {n}u\n#define PIL_N_RECORDED {n_recorded}u\n#define PIL_WORDS {WORDS}\n"
         f"/* Rows: eta[3] nu[3] ctrl[5] ref[6] dt, bit patterns of {real}. */\n"

@@ -4,9 +4,9 @@
  * Hand-written driver (not generated). It links
  *   - uuv_dsmc_step, the controller exactly as emitted into generated/, and
  *   - uuv_plant_step, one control period of model (1) (RK4, input held),
- *     emitted at run time by validation/closed_loop.py from symbolic/model.py
+ *     emitted at run time by validation/sim/closed_loop.py from symbolic/model.py
  *     with the plant's parameters baked in (never written into generated/).
- * Timing, as validation/simulate.py documents: at sample k the controller
+ * Timing, as validation/sim/simulate.py documents: at sample k the controller
  * reads X[k], ctrl[k], ref[k] and returns ctrl[k+1] and tau[k]; tau[k] and
  * the noise lam[k] are held on the plant over [t[k], t[k] + dt].
  *

@@ -1,7 +1,7 @@
 /*
  * api_fuzz.c: a seeded fuzz loop over the generated C API (double and
  * float32), for a host build with -fsanitize=address,undefined.
- * Hand-written, not generated; built and run by validation/fuzz.py.
+ * Hand-written, not generated; built and run by validation/target/fuzz.py.
  *
  *     api_fuzz STEPS SEED [selftest-asan | selftest-ubsan]
  *

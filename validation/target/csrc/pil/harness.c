@@ -4,7 +4,7 @@
  *
  * Built once per precision: -DPIL_F32 for uuv_dsmc_f32 (float), else
  * uuv_dsmc (double, software floating point on this FPU). The input vectors
- * come from pil_inputs.c, written into the build folder by validation/pil_inputs.py:
+ * come from pil_inputs.c, written into the build folder by validation/target/pil_inputs.py:
  * PIL_N rows of 18 words (the first PIL_N_RECORDED from a closed-loop run,
  * then edge cases), the bit patterns of
  *     eta[3] nu[3] ctrl[5] ref[6] dt
