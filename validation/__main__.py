@@ -49,7 +49,7 @@ def _max_rel(a: np.ndarray, b: np.ndarray) -> float:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m validation", description=__doc__.splitlines()[0])
     ap.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's)")
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="where to export the C (default: generated/)")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"where to export the C (default: {DEFAULT_OUT}; see codegen/paths.py)")
     ap.add_argument("--samples", type=int, default=10_000, help="random inputs for the SIL check (>= 1)")
     args = ap.parse_args(argv)
     if args.samples < 1:
