@@ -1,11 +1,13 @@
 """A real install: the wheel holds every file of the packages and the committed C, and its commands run from any folder.
 
 The wheel is built from a copy of the project's files (so the checkout gets no
-build/ or egg-info) and installed into a fresh venv. The venv sees the system
-site-packages, so CasADi, NumPy, SymPy and z3 come from there instead of a
-download; the project's own modules must come from the venv's site-packages,
-which the test checks before it trusts any command (an editable install in the
-system site-packages would otherwise pass for the wheel).
+build/ or egg-info) and installed into a fresh venv. The dependencies (CasADi,
+NumPy, SymPy, z3, pip) are not downloaded: a .pth file puts the running
+interpreter's site-packages *after* the venv's own, as plain folders (their
+.pth files, such as an editable install's finder, are not run), which works
+whether the tests run in a venv or not. The project's own modules must come
+from the venv's site-packages, which the test checks before it trusts any
+command.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import filecmp
 import os
 import shutil
+import site
 import subprocess
 import sys
 import sysconfig
@@ -63,9 +66,13 @@ def wheel(tmp_path_factory, project_files) -> Path:
 @pytest.fixture(scope="module")
 def venv_python(tmp_path_factory, wheel) -> Path:
     venv = tmp_path_factory.mktemp("venv")
-    # --without-pip: the system pip, visible through --system-site-packages, installs into the venv (sys.prefix).
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", "--without-pip", str(venv)], check=True)
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
     python = venv / "bin" / "python"
+    purelib = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                                  capture_output=True, text=True, check=True).stdout.strip())  # fmt: skip
+    # The running interpreter's packages, behind the venv's; its pip then installs into the venv (sys.prefix).
+    deps = [p for p in site.getsitepackages() + [sysconfig.get_paths()["purelib"]] if Path(p).is_dir()]
+    (purelib / "_uuv_dsmc_test_dependencies.pth").write_text("\n".join(dict.fromkeys(deps)) + "\n")
     subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-deps", "--no-index", "--ignore-installed",
                     str(wheel)], check=True, capture_output=True, env=_clean_env())  # fmt: skip
     return python
