@@ -6,6 +6,8 @@ Writes, for the double and the float32 precision, the CasADi functions
 (uuv_dsmc.c/.h, uuv_dsmc_f32.c/.h) and the friendly API over them
 (uuv_dsmc_api.c/.h, uuv_dsmc_f32_api.c/.h), plus uuv_dsmc_status.h, a
 Makefile for host and Cortex-M4F static libraries and an example main.
+Without --out it writes into the checkout's generated/, or into ./generated
+when uuv-dsmc is installed (the rule is codegen/paths.py's).
 """
 
 from __future__ import annotations
