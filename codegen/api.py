@@ -14,6 +14,7 @@ from string import Template
 
 import casadi as ca
 
+from symbolic import guards
 from symbolic.config import Config
 
 __all__ = ["Precision", "PRECISIONS", "LIBM_STACK_ALLOWANCE", "stack_bound", "render_api", "render_support_files"]
@@ -99,6 +100,10 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
         "dt_max": p.literal(o.dt_max),
         "tau_u_max": p.literal(o.tau_u_max),
         "tau_r_max": p.literal(o.tau_r_max),
+        "F1_hat_max": p.literal(o.F1_hat_max),
+        "F2_hat_max": p.literal(o.F2_hat_max),
+        "F3_hat_max": p.literal(o.F3_hat_max),
+        "state_boxed": "1" if guards.projects(o) else "0",
         "vp_min": repr(o.vp_min),
         "state_bytes": str(7 * p.size + 8),
         "stack_bound": str(stack_bound(p, c_text, sz)),

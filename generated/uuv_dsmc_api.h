@@ -14,7 +14,7 @@
  *
  * Memory: everything lives in the caller's uuv_dsmc_state (64 bytes, checked
  * at compile time); no allocation, no recursion, no static mutable data.
- * Worst-case stack of uuv_dsmc_ctl_step, callees included: 1440 bytes
+ * Worst-case stack of uuv_dsmc_ctl_step, callees included: 1472 bytes
  * (bound derived from the generated code; tests check it against gcc -fstack-usage
  * on the host and on the Cortex-M4F).
  * Real type: double. Units SI, angles in rad; every input must be finite.
@@ -30,8 +30,15 @@ typedef double uuv_dsmc_real;
 #define UUV_DSMC_DT_MAX 1.0 /* s: largest accepted controller period */
 #define UUV_DSMC_TAU_U_MAX 2000.0 /* N: surge force limit */
 #define UUV_DSMC_TAU_R_MAX 1000.0 /* N m: yaw torque limit */
+/* Box of the controller state st->ctrl: |tau_u| <= TAU_U_MAX, |tau_r| <= TAU_R_MAX,
+ * |F_i_hat| <= F<i>_HAT_MAX. Where STATE_BOXED is 1 (guards and projection on), a step
+ * from inside the box ends inside it, or returns an error bit with st unchanged. */
+#define UUV_DSMC_F1_HAT_MAX 2000.0 /* N: projection bound of F1_hat */
+#define UUV_DSMC_F2_HAT_MAX 1000.0 /* N: projection bound of F2_hat */
+#define UUV_DSMC_F3_HAT_MAX 1000.0 /* N m: projection bound of F3_hat */
+#define UUV_DSMC_STATE_BOXED 1
 #define UUV_DSMC_STATE_BYTES 64
-#define UUV_DSMC_STACK_BYTES 1440
+#define UUV_DSMC_STACK_BYTES 1472
 
 /* Measured pose and body velocities. */
 typedef struct {

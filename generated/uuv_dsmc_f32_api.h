@@ -14,7 +14,7 @@
  *
  * Memory: everything lives in the caller's uuv_dsmc_f32_state (36 bytes, checked
  * at compile time); no allocation, no recursion, no static mutable data.
- * Worst-case stack of uuv_dsmc_f32_ctl_step, callees included: 1136 bytes
+ * Worst-case stack of uuv_dsmc_f32_ctl_step, callees included: 1152 bytes
  * (bound derived from the generated code; tests check it against gcc -fstack-usage
  * on the host and on the Cortex-M4F).
  * Real type: float. Units SI, angles in rad; every input must be finite.
@@ -30,8 +30,15 @@ typedef float uuv_dsmc_f32_real;
 #define UUV_DSMC_F32_DT_MAX 1.0f /* s: largest accepted controller period */
 #define UUV_DSMC_F32_TAU_U_MAX 2000.0f /* N: surge force limit */
 #define UUV_DSMC_F32_TAU_R_MAX 1000.0f /* N m: yaw torque limit */
+/* Box of the controller state st->ctrl: |tau_u| <= TAU_U_MAX, |tau_r| <= TAU_R_MAX,
+ * |F_i_hat| <= F<i>_HAT_MAX. Where STATE_BOXED is 1 (guards and projection on), a step
+ * from inside the box ends inside it, or returns an error bit with st unchanged. */
+#define UUV_DSMC_F32_F1_HAT_MAX 2000.0f /* N: projection bound of F1_hat */
+#define UUV_DSMC_F32_F2_HAT_MAX 1000.0f /* N: projection bound of F2_hat */
+#define UUV_DSMC_F32_F3_HAT_MAX 1000.0f /* N m: projection bound of F3_hat */
+#define UUV_DSMC_F32_STATE_BOXED 1
 #define UUV_DSMC_F32_STATE_BYTES 36
-#define UUV_DSMC_F32_STACK_BYTES 1136
+#define UUV_DSMC_F32_STACK_BYTES 1152
 
 /* Measured pose and body velocities. */
 typedef struct {

@@ -35,6 +35,10 @@ __all__ = [
 
 PAPER = "Xu, Wang & Qiao (2015), sec. 4"
 PETTERSEN = "Xu, Wang & Qiao (2015), sec. 4, after Pettersen"
+GAMMA = "uuv-dsmc; 1 is the paper's (23), (31), (43), cf. Ioannou & Sun (1996) sec. 4.3"
+#: Why the projection bounds are what they are (measured peaks: the paper's six
+#: reproduce runs, 3 scenarios x headings -0.3/+0.3, dt = 0.01 s, projection off).
+F_BOUND = "uuv-dsmc projection; measured peak over the paper's six runs {peak}; physical: {why}"
 
 VARIANTS = ("paper", "corrected")
 SWITCHING = ("sign", "sat", "tanh")
@@ -168,6 +172,18 @@ class Gains(_Validated):
     ks2: float = _num(0.5, "N m/s", PAPER, "positive", "yaw switching gain, eq. (41)")
     ws1: float = _num(1.0, "kg/s^2", PAPER, "positive", "surge proportional reaching gain, eq. (21)")
     ws2: float = _num(1.0, "kg m^2/s^2", PAPER, "positive", "yaw proportional reaching gain, eq. (41)")
+    gamma1: float = _num(
+        1.0, "N/m", GAMMA, "positive",
+        "adaptation gain of F1: F1_hat_dot = gamma1 (ue + c1 S1), eq. (23); V2 holds (F1 - F1_hat)^2/(2 gamma1)",
+    )  # fmt: skip
+    gamma2: float = _num(
+        1.0, "N/m", GAMMA, "positive",
+        "adaptation gain of F2: F2_hat_dot = gamma2 alpha_ve, eq. (31) (+ vp cos(psi_e) S2 'corrected')",
+    )  # fmt: skip
+    gamma3: float = _num(
+        1.0, "N m/rad", GAMMA, "positive",
+        "adaptation gain of F3: F3_hat_dot = gamma3 (re + c2 S2), eq. (43)",
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -202,6 +218,30 @@ class Options(_Validated):
     )  # fmt: skip
     tau_u_max: float = _num(2000.0, "N", "uuv-dsmc guard", "positive", "surge force limit |tau_u| <= tau_u_max")
     tau_r_max: float = _num(1000.0, "N m", "uuv-dsmc guard", "positive", "yaw torque limit |tau_r| <= tau_r_max")
+    projection: bool = _flag(
+        True,
+        "project each F_i_hat onto [-F_i_hat_max, F_i_hat_max]: its rate is zeroed at a bound where it points "
+        "outward, and the Euler step clamps it into the interval (with guards on)",
+    )  # fmt: skip
+    F1_hat_max: float = _num(
+        2000.0, "N",
+        F_BOUND.format(peak="236 N (sinusoid, +0.3 rad)",
+                       why="tracking holds tau_u = -F1 (13), so |F1| > tau_u_max (2000 N) cannot be tracked"),
+        "positive", "projection bound of F1_hat (assumed |F1| <= F1_hat_max)",
+    )  # fmt: skip
+    F2_hat_max: float = _num(
+        1000.0, "N",
+        F_BOUND.format(peak="7.5 N (circle, +0.3 rad)",
+                       why="|F2| <= m11 |u r| + d22 |v| + |tau_w2| = 645 + 300 + 31 N at |u| = 3 m/s, "
+                           "|r| = 1 rad/s, |v| = 1 m/s and (45) with |lambda| <= 2"),
+        "positive", "projection bound of F2_hat (assumed |F2| <= F2_hat_max)",
+    )  # fmt: skip
+    F3_hat_max: float = _num(
+        1000.0, "N m",
+        F_BOUND.format(peak="49 N m (sinusoid, +0.3 rad)",
+                       why="tracking holds tau_r = -F3 (33), so |F3| > tau_r_max (1000 N m) cannot be tracked"),
+        "positive", "projection bound of F3_hat (assumed |F3| <= F3_hat_max)",
+    )  # fmt: skip
     dt_max: float = _num(1.0, "s", "uuv-dsmc C API", "positive", "largest controller period the C API accepts")
     yaw_gain_min: float = _num(
         0.1, "1", "uuv-dsmc status", "positive",

@@ -11,6 +11,16 @@ sliding surface (F1_hat for surge, F3_hat for yaw): with the input clamped,
 S1 (or S2) can no longer be driven to zero, and integrating F_hat against it
 would only wind the estimate up. F2_hat, which acts through rd, keeps adapting.
 The Euler step is clamped to the limits afterwards (conditional integration).
+
+Projection (``options.projection``, with the guards): each estimate F_i_hat
+lives in [-F_i_hat_max, F_i_hat_max]. Its rate is zeroed where the estimate
+is at (or beyond) a bound and the rate points outward, the discontinuous
+projection of Ioannou & Sun (1996, sec. 8.5.3): inside the interval and on a
+bound pointing inward the law is the paper's, bit for bit, so a run that
+never reaches a bound is unchanged. The Euler step then clamps the estimate
+into its interval, as it clamps the inputs. In V6_dot the projection adds
+-(F_i - F_i_hat)(proj_i - raw_i)/gamma_i, <= 0 whenever |F_i| <= F_i_hat_max
+(``symbolic.prove`` proves it).
 """
 
 from __future__ import annotations
@@ -21,7 +31,8 @@ from .backend import Backend
 from .config import Options
 
 __all__ = [
-    "signed_floor", "pushes_out", "anti_windup_rates", "clamp_inputs", "euler_step", "STATUS_FLAGS", "status_flags",
+    "signed_floor", "pushes_out", "anti_windup_rates", "projects", "project_rate", "clamp_inputs", "clamp_estimates",
+    "estimate_bounds", "euler_step", "STATUS_FLAGS", "status_flags",
 ]  # fmt: skip
 
 STATUS_FLAGS = ("singular_guard", "yaw_gain_low", "reverse", "saturated")
@@ -49,6 +60,21 @@ def anti_windup_rates(
     return (m.if_else(hold_u, 0, T1), m.if_else(hold_r, 0, T2), m.if_else(hold_u, 0, F1d), F2d, m.if_else(hold_r, 0, F3d))
 
 
+def projects(o: Options) -> bool:
+    """True where the estimates are projected onto their intervals (projection needs the guards on)."""
+    return o.guards and o.projection
+
+
+def estimate_bounds(o: Options) -> tuple[float, float, float]:
+    """(F1_hat_max, F2_hat_max, F3_hat_max)."""
+    return (o.F1_hat_max, o.F2_hat_max, o.F3_hat_max)
+
+
+def project_rate(m: Backend, F_hat: Any, rate: Any, bound: Any) -> Any:
+    """Proj(rate): 0 where F_hat is at or beyond +-bound and rate points outward, else rate."""
+    return m.if_else(pushes_out(m, F_hat, rate, bound), 0, rate)
+
+
 def clamp_inputs(m: Backend, o: Options, tau_u: Any, tau_r: Any) -> tuple[Any, Any]:
     """(tau_u, tau_r) clamped to the actuator limits."""
     if not o.guards:
@@ -59,14 +85,25 @@ def clamp_inputs(m: Backend, o: Options, tau_u: Any, tau_r: Any) -> tuple[Any, A
     )
 
 
-def euler_step(m: Backend, o: Options, ctrl: Sequence[Any], ctrl_dot: Sequence[Any], dt: Any) -> tuple[Any, ...]:
-    """ctrl_next = ctrl + dt ctrl_dot (explicit Euler, the generated step), inputs clamped to their limits.
+def clamp_estimates(m: Backend, o: Options, F_hats: Sequence[Any]) -> tuple[Any, ...]:
+    """(F1_hat, F2_hat, F3_hat) clamped into their projection intervals (unchanged without projection)."""
+    if not projects(o):
+        return tuple(F_hats)
+    # Comparisons, not fmin/fmax: C99's fmax(-b, NaN) is -b, which would turn a
+    # non-finite estimate into a bound the C API accepts; NaN passes through
+    # here, so the API reports ERR_NUMERIC and keeps the state.
+    return tuple(m.if_else(F > b, b, m.if_else(F < -b, -b, F)) for F, b in zip(F_hats, estimate_bounds(o), strict=True))
 
-    Component-wise over the five controller states, so the same lines serve
-    CasADi elements, SymPy symbols and NumPy columns.
+
+def euler_step(m: Backend, o: Options, ctrl: Sequence[Any], ctrl_dot: Sequence[Any], dt: Any) -> tuple[Any, ...]:
+    """ctrl_next = ctrl + dt ctrl_dot (explicit Euler, the generated step), clamped into the state's box.
+
+    Inputs to their actuator limits, estimates (with projection) to their
+    intervals. Component-wise over the five controller states, so the same
+    lines serve CasADi elements, SymPy symbols and NumPy columns.
     """
     raw = [c + dt * d for c, d in zip(ctrl, ctrl_dot, strict=True)]
-    return (*clamp_inputs(m, o, raw[0], raw[1]), *raw[2:])
+    return (*clamp_inputs(m, o, raw[0], raw[1]), *clamp_estimates(m, o, raw[2:]))
 
 
 def status_flags(

@@ -64,8 +64,8 @@ def S1(g: Gains, m11: float, ue: Any, F1_hat: Any, tau_u: Any, xe: Any) -> Any:
 
 
 def F1_hat_dot(g: Gains, ue: Any, S1_: Any) -> Any:
-    """Adaptive law of F1, eq. (23)."""
-    return ue + g.c1 * S1_
+    """Adaptive law of F1, eq. (23), with adaptation gain gamma1 (1 in the paper)."""
+    return g.gamma1 * (ue + g.c1 * S1_)
 
 
 def T1(
@@ -87,15 +87,15 @@ def rd(
     return psi_d_dot + (-vp_dot * sin_e - F2_hat / m22 - Q1 - g.k3 * alpha_ve - ye / m22) / den
 
 
-def F2_hat_dot(opts: Options, alpha_ve: Any, vp: Any, cos_e: Any, S2_: Any) -> Any:
-    """Adaptive law of F2: eq. (31) as printed ('paper'), or with vp cos(psi_e) S2 added ('corrected').
+def F2_hat_dot(g: Gains, opts: Options, alpha_ve: Any, vp: Any, cos_e: Any, S2_: Any) -> Any:
+    """Adaptive law of F2, gain gamma2: eq. (31) as printed ('paper'), or with vp cos(psi_e) S2 added ('corrected').
 
     The added term cancels, in V6_dot, the residual S2 vp cos(psi_e) (F2 - F2_hat)
     that the certainty-equivalent Q2_dot leaves (see symbolic.prove).
     """
     if opts.variant == "paper":
-        return alpha_ve
-    return alpha_ve + vp * cos_e * S2_
+        return g.gamma2 * alpha_ve
+    return g.gamma2 * (alpha_ve + vp * cos_e * S2_)
 
 
 def Q2(m22: float, m33: float, alpha_ve: Any, vp: Any, cos_e: Any) -> Any:
@@ -109,8 +109,8 @@ def S2(g: Gains, m33: float, re: Any, F3_hat: Any, tau_r: Any, Q2_: Any) -> Any:
 
 
 def F3_hat_dot(g: Gains, re: Any, S2_: Any) -> Any:
-    """Adaptive law of F3, eq. (43)."""
-    return re + g.c2 * S2_
+    """Adaptive law of F3, eq. (43), with adaptation gain gamma3 (1 in the paper)."""
+    return g.gamma3 * (re + g.c2 * S2_)
 
 
 def T2(
@@ -182,12 +182,22 @@ class LawQuantities:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
+def _projected(m: Backend, o: Options, F_hat: Any, rate: Any, bound: float) -> Any:
+    """The adaptive law's rate, projected onto [-bound, bound] where options.projection (and guards) say so.
+
+    T1 (21) and T2 (41) hold the estimate's actual rate, so they get the projected one.
+    """
+    return guards.project_rate(m, F_hat, rate, bound) if guards.projects(o) else rate
+
+
 def law_quantities(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> LawQuantities:
     """Compose the law (7)-(43) at signals ``s``; ``v_dot`` as in :func:`certainty_equivalent_rates`.
 
     With ``cfg.options.guards`` the floors of :mod:`symbolic.guards` apply to
-    vp and to rd's divisor, and the controller-state rates stop at the
-    actuator limits; without, this is the paper's law exactly.
+    vp and to rd's divisor, the controller-state rates stop at the actuator
+    limits and (with ``options.projection``) the estimates' rates are projected
+    onto their intervals; without, this is the paper's law exactly (with the
+    adaptation gains gamma_i; 1 is the paper's).
     """
     p, g, o = cfg.vehicle, cfg.gains, cfg.options
     known = measured_rates(m, s)
@@ -213,7 +223,7 @@ def law_quantities(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> La
 
     # Step 2, (15)-(23)
     S1_ = S1(g, p.m11, ue, s.F1_hat, s.tau_u, xe)
-    F1d = F1_hat_dot(g, ue, S1_)
+    F1d = _projected(m, o, s.F1_hat, F1_hat_dot(g, ue, S1_), o.F1_hat_max)
     T1_ = T1(m, g, o, p.m11, s.F1_hat, s.tau_u, F1d, xe_dot, ue, S1_)
 
     # Step 3, (25)-(27): Q1 is the rate of the k2 ye/E part of -alpha_vd.
@@ -227,8 +237,8 @@ def law_quantities(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> La
     Q2_ = Q2(p.m22, p.m33, ave, vp, cos_e)
     Q2_dot = dt(Q2_, certainty_equivalent_rates(m, cfg, s, v_dot))
     S2_ = S2(g, p.m33, re, s.F3_hat, s.tau_r, Q2_)
-    F2d = F2_hat_dot(o, ave, vp, cos_e, S2_)
-    F3d = F3_hat_dot(g, re, S2_)
+    F2d = _projected(m, o, s.F2_hat, F2_hat_dot(g, o, ave, vp, cos_e, S2_), o.F2_hat_max)
+    F3d = _projected(m, o, s.F3_hat, F3_hat_dot(g, re, S2_), o.F3_hat_max)
     T2_ = T2(m, g, o, p.m33, s.F3_hat, s.tau_r, F3d, re, Q2_dot, S2_)
 
     # Applied rates: the paper's where no input is saturated.

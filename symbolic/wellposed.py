@@ -14,9 +14,9 @@ backend, so the same lines build a SymPy expression (the proof) or a CasADi
 one (a status bit in the generated C). For the paper's law:
 
     yaw_input_gain_ratio = 1 - k2 xe / (E vp cos(psi_e))       ('paper')
-                         = 1 - k2 xe / (E vp cos(psi_e)) + 1/m22  ('corrected')
+                         = 1 - k2 xe / (E vp cos(psi_e)) + gamma2/m22  ('corrected')
 
-which vanishes where E vp cos(psi_e) (1 [+ 1/m22]) = k2 xe.
+which vanishes where E vp cos(psi_e) (1 [+ gamma2/m22]) = k2 xe.
 """
 
 from __future__ import annotations

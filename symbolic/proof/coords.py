@@ -99,7 +99,7 @@ def rho_law(pcfg: ProofConfig, c: Coords, s: Signals) -> RhoLaw:
     E = L.E(PROOF, c.xe, c.ye)
     F1d = L.F1_hat_dot(g, c.ue, c.S1)
     Q2 = L.Q2(p.m22, p.m33, c.alpha_ve, c.vp, c.cos_e)
-    F2d = L.F2_hat_dot(o, c.alpha_ve, c.vp, c.cos_e, c.S2)
+    F2d = L.F2_hat_dot(g, o, c.alpha_ve, c.vp, c.cos_e, c.S2)
     F3d = L.F3_hat_dot(g, c.re, c.S2)
     gen = {k: v for k, v in GENERIC_RATES.items()}
 

@@ -28,16 +28,24 @@ F1_hat_dot, F2_hat_dot, F3_hat_dot = (GENERIC_RATES[f"F{i}_hat"] for i in (1, 2,
 
 
 def lyapunov_functions(pcfg: ProofConfig, c: Coords, s: Any) -> dict[str, Any]:
-    """V1 (5), V2 (14), V3 (19), V4 (29), V5 (34), V6 (39)."""
-    p = pcfg.vehicle
+    """V1 (5), V2 (14), V3 (19), V4 (29), V5 (34), V6 (39), the estimation errors weighted 1/gamma_i.
+
+    The paper's functions are these at gamma_i = 1.
+    """
+    p, gm = pcfg.vehicle, _gammas(pcfg)
     Ft = [F - Fh for F, Fh in zip(c.F, (s.F1_hat, s.F2_hat, s.F3_hat))]
     V1 = (c.xe**2 + c.ye**2) / 2
-    V2 = V1 + p.m11 * c.ue**2 / 2 + Ft[0] ** 2 / 2
+    V2 = V1 + p.m11 * c.ue**2 / 2 + Ft[0] ** 2 / (2 * gm[0])
     V3 = V2 + p.m11 * c.S1**2 / 2
-    V4 = V3 + p.m22 * c.alpha_ve**2 / 2 + Ft[1] ** 2 / 2
-    V5 = V4 + p.m33 * c.re**2 / 2 + Ft[2] ** 2 / 2
+    V4 = V3 + p.m22 * c.alpha_ve**2 / 2 + Ft[1] ** 2 / (2 * gm[1])
+    V5 = V4 + p.m33 * c.re**2 / 2 + Ft[2] ** 2 / (2 * gm[2])
     V6 = V5 + p.m33 * c.S2**2 / 2
     return {"V1": V1, "V2": V2, "V3": V3, "V4": V4, "V5": V5, "V6": V6}
+
+
+def _gammas(pcfg: ProofConfig) -> tuple[Any, Any, Any]:
+    g = pcfg.gains
+    return (g.gamma1, g.gamma2, g.gamma3)
 
 
 def switching_term(pcfg: ProofConfig, S: Any, switch: Any) -> Any:
@@ -46,8 +54,13 @@ def switching_term(pcfg: ProofConfig, S: Any, switch: Any) -> Any:
 
 
 def printed_steps(pcfg: ProofConfig, c: Coords, s: Any) -> dict[str, Any]:
-    """The right-hand sides of (12)-(44) as printed (with F_hat_dot generic until its law is chosen)."""
+    """The right-hand sides of (12)-(44) as printed (with F_hat_dot generic until its law is chosen).
+
+    With adaptation gains, each F_i_hat_dot of the paper's text reads F_i_hat_dot/gamma_i
+    (the estimation error enters V as (F_i - F_i_hat)^2/(2 gamma_i)); gamma_i = 1 is the print.
+    """
     p, g = pcfg.vehicle, pcfg.gains
+    gm = _gammas(pcfg)
     rl = rho_law(pcfg, c, s)
     E = rl.E
     Ft = [F - Fh for F, Fh in zip(c.F, (s.F1_hat, s.F2_hat, s.F3_hat))]
@@ -61,17 +74,17 @@ def printed_steps(pcfg: ProofConfig, c: Coords, s: Any) -> dict[str, Any]:
     cross = p.m22 * c.alpha_ve * c.re * c.vp * c.cos_e
     st: dict[str, Any] = {
         "(12)": W + c.ue * c.xe + c.alpha_ve * c.ye,
-        "(17)": W + c.alpha_ve * c.ye + p.m11 * c.ue * c.S1 + u1 + (c.ue - F1_hat_dot) * Ft[0],
-        "(22)": W + c.alpha_ve * c.ye + u1 + s1 + (c.ue - F1_hat_dot + g.c1 * c.S1) * Ft[0],
+        "(17)": W + c.alpha_ve * c.ye + p.m11 * c.ue * c.S1 + u1 + (c.ue - F1_hat_dot / gm[0]) * Ft[0],
+        "(22)": W + c.alpha_ve * c.ye + u1 + s1 + (c.ue - F1_hat_dot / gm[0] + g.c1 * c.S1) * Ft[0],
         "(24)": W + u1 + s1 + c.alpha_ve * c.ye,
-        "(30)": W + u1 + v3 + s1 + (c.alpha_ve - F2_hat_dot) * Ft[1] + cross,
+        "(30)": W + u1 + v3 + s1 + (c.alpha_ve - F2_hat_dot / gm[1]) * Ft[1] + cross,
         "(32)": W + u1 + v3 + s1 + cross,
-        "(37)": W + u1 + s1 + v3 + p.m33 * c.re * c.S2 + w3 + (c.re - F3_hat_dot) * Ft[2],
+        "(37)": W + u1 + s1 + v3 + p.m33 * c.re * c.S2 + w3 + (c.re - F3_hat_dot / gm[2]) * Ft[2],
     }
     st["(40)"] = st["(37)"] + p.m33 * c.S2 * (
         (g.c2 * (c.F3 + s.tau_r) + T2 + F3_hat_dot) / p.m33 + c.Q2_dot_true
     )
-    st["(42)"] = W + u1 + s1 + v3 + w3 + s2 + (c.re - F3_hat_dot + g.c2 * c.S2) * Ft[2]
+    st["(42)"] = W + u1 + s1 + v3 + w3 + s2 + (c.re - F3_hat_dot / gm[2] + g.c2 * c.S2) * Ft[2]
     st["(44)"] = W + v3 + u1 + w3 + s1 + s2
     return st
 

@@ -120,7 +120,8 @@ def numeric_loop(
     F_shift = ca.Function("F", [X], [F])
     fd_true = (V6_of(z + h * f, F_shift(X + h * Xdot)) - V6_of(z - h * f, F_shift(X - h * Xdot))) / (2 * h)
     grad = ca.jacobian(V6_P, z).T
-    magnitude = ca.substitute(ca.sum1(ca.fabs(grad * f)), P, F) + ca.fabs(ca.dot(F - ctrl[2:5], D(F)))
+    gam = ca.DM([cfg.gains.gamma1, cfg.gains.gamma2, cfg.gains.gamma3])
+    magnitude = ca.substitute(ca.sum1(ca.fabs(grad * f)), P, F) + ca.fabs(ca.dot(F - ctrl[2:5], D(F) / gam))
     inputs = [eta, nu, ctrl, ref, ref3, ref4, tw, twd]
     names = ["eta", "nu", "ctrl", "ref", "ref3", "ref4", "tau_w", "tau_w_dot"]
     return NumericLoop(inputs, names, q, s, F, D(F), V6_const, V6_dot_const, V6_dot_true, fd_const, fd_true,

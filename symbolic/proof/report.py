@@ -115,8 +115,8 @@ def _verdict(run: ProofRun) -> list[str]:
                            f"tau_u coefficient: {f['cross_gain']}.")  # fmt: skip
         pos = [r for r in run.smt if r.claim.startswith("yaw gain ratio > 0")]
         if pos:
-            out.append("  It vanishes where k2 xe = (1 [+1/m22 corrected]) E vp cos(psi_e) and changes sign there; "
-                       "positive wherever vp |cos psi_e| (1 [+1/m22]) >= k2: "
+            out.append("  It vanishes where k2 xe = (1 [+gamma2/m22 corrected]) E vp cos(psi_e) and changes sign there; "
+                       "positive wherever vp |cos psi_e| (1 [+gamma2/m22]) >= k2: "
                        + ", ".join(f"{r.claim.split('[')[-1].rstrip(']')} {r.status}" for r in pos) + ".")  # fmt: skip
         for g in run.gain_points[:1]:
             out.append(f"  On the paper's circle (vp = {g['vp']:g} m/s, k2 = {run.cfg.gains.k2:g}) it vanishes e.g. at "
@@ -264,10 +264,10 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
                 md.append(f"$$ \\frac{{\\partial \\dot r_e}}{{\\partial \\tau_u}} = "
                           f"{sp.latex(f['cross_gain'], symbol_names=_NAMES)} $$\n")
         md.append(
-            "The yaw gain vanishes on the surface k2 xe = (1 [+1/m22]) E vp cos(psi_e) and changes sign across it "
+            "The yaw gain vanishes on the surface k2 xe = (1 [+gamma2/m22]) E vp cos(psi_e) and changes sign across it "
             "(below: the gain at the point and 5 cm further in xe). Since |xe| < E, it is positive wherever "
-            "vp |cos psi_e| (1 [+1/m22]) >= k2 (z3, below); where vp |cos psi_e| (1 [+1/m22]) < k2, xe/E = "
-            "(1 [+1/m22]) vp cos(psi_e)/k2 lies in (-1, 1) and has solutions, such as the points below. "
+            "vp |cos psi_e| (1 [+gamma2/m22]) >= k2 (z3, below); where vp |cos psi_e| (1 [+gamma2/m22]) < k2, xe/E = "
+            "(1 [+gamma2/m22]) vp cos(psi_e)/k2 lies in (-1, 1) and has solutions, such as the points below. "
             "`symbolic.wellposed.yaw_input_gain_ratio(m, cfg, signals)` builds it over any backend (CasADi for a "
             "status bit).\n"
         )

@@ -130,7 +130,7 @@ def _smt(run: ProofRun) -> None:
     # Where the yaw gain ratio is positive for sure: vp |cos psi_e| (1 + delta) >= k2, since |xe| < E.
     for v in VARIANTS:
         pcv = proof_config(run.cfg, v)
-        delta = 1 / pcv.vehicle.m22 if v == "corrected" else 0
+        delta = pcv.gains.gamma2 / pcv.vehicle.m22 if v == "corrected" else 0
         cond = sp.Abs(c.vp * c.cos_e) * (1 + delta) - pcv.gains.k2
         run.smt.append(SG.prove_implies_positive(
             yaw_gain_closed_form(pcv, c), [cond >= 0],
@@ -241,7 +241,7 @@ def _search_moving(nl: N.NumericLoop, rng: np.random.Generator, n: int, cfg: Con
     rhs44_terms = nl.V6_dot_true  # evaluated below with its decomposition
     Ft = nl.F - ca.vertcat(nl.s.F1_hat, nl.s.F2_hat, nl.s.F3_hat)
     exprs = {"V6_dot (AD, F moving)": rhs44_terms, "V6_dot (AD, F held)": nl.V6_dot_const,
-             "sum (F_i - F_i_hat) F_i_dot": ca.dot(Ft, nl.F_dot), "F1_dot": nl.F_dot[0], "F2_dot": nl.F_dot[1],
+             "sum (F_i - F_i_hat) F_i_dot / gamma_i": ca.dot(Ft, nl.F_dot / ca.DM([cfg.gains.gamma1, cfg.gains.gamma2, cfg.gains.gamma3])), "F1_dot": nl.F_dot[0], "F2_dot": nl.F_dot[1],
              "F3_dot": nl.F_dot[2], "xe": q.xe, "ye": q.ye, "re": q.re, "S2": q.S2}  # fmt: skip
     fn = ca.Function("f", nl.inputs, list(exprs.values())).map(n)
     vals = [np.asarray(v).ravel() for v in fn(*[X[k].T for k in nl.names])]
@@ -259,7 +259,7 @@ def _gain_zero(run: ProofRun, loops: dict[str, N.NumericLoop]) -> None:
     k2 = cfg.gains.k2
     for v in VARIANTS:
         nl = loops[f"{v}, F2_hat in Q2_dot"]
-        delta = 1 / cfg.vehicle.m22 if v == "corrected" else 0.0
+        delta = cfg.gains.gamma2 / cfg.vehicle.m22 if v == "corrected" else 0.0
         for psi_e in (0.5, 0.3):
             a = (1 + delta) * 1.0 * np.cos(psi_e) / k2  # xe/E at the zero with ye = 0
             if not a < 1:

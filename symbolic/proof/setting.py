@@ -64,7 +64,7 @@ class SymbolicVehicle:
 
 @dataclass(frozen=True)
 class SymbolicGains:
-    """Gains with positive symbols, the sign condition of Theorem 1."""
+    """Gains with positive symbols, the sign condition of Theorem 1 (adaptation gains gamma_i included)."""
 
     k1: Any = _pos("k1")
     k2: Any = _pos("k2")
@@ -75,6 +75,9 @@ class SymbolicGains:
     ks2: Any = _pos("ks2")
     ws1: Any = _pos("ws1")
     ws2: Any = _pos("ws2")
+    gamma1: Any = _pos("gamma1")
+    gamma2: Any = _pos("gamma2")
+    gamma3: Any = _pos("gamma3")
 
 
 @dataclass(frozen=True)

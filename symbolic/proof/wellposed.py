@@ -29,15 +29,15 @@ __all__ = ["WellPosedness", "well_posedness", "yaw_gain_closed_form", "cross_gai
 
 
 def yaw_gain_closed_form(pcfg: ProofConfig, c: Coords) -> Any:
-    """m33 d(re_dot)/d(tau_r) over the coordinates: 1 - d rd/d r (+ 1/m22 with the corrected F2 law).
+    """m33 d(re_dot)/d(tau_r) over the coordinates: 1 - d rd/d r (+ gamma2/m22 with the corrected F2 law).
 
     d rd/d r = -(d Q1/d r)/(vp cos psi_e) and d Q1/d r = -k2 xe/E (Q1 is the rate
     of k2 ye/E, and d(ye)/d(psi) = -xe, d(xe)/d(psi) = ye); the corrected F2 law
-    adds d rd/d F2_hat * d F2_hat_dot/d tau_r = -(1/(m22 vp cos)) (vp cos/m33).
+    adds d rd/d F2_hat * d F2_hat_dot/d tau_r = -(1/(m22 vp cos)) (gamma2 vp cos/m33).
     """
     g, p = pcfg.gains, pcfg.vehicle
     E = sp.sqrt(1 + c.xe**2 + c.ye**2)
-    extra = 1 / p.m22 if pcfg.options.variant == "corrected" else 0
+    extra = g.gamma2 / p.m22 if pcfg.options.variant == "corrected" else 0
     return 1 - g.k2 * c.xe / (E * c.vp * c.cos_e) + extra
 
 
@@ -119,14 +119,14 @@ def well_posedness(pcfgs: dict[str, ProofConfig], c: Coords) -> WellPosedness:
         r1 = reduce_raw(sp.diff(F["F3"], s.tau_r) - closed_rr.xreplace(raw))
         closed_ru = pcfg.vehicle.m33 * cross_gain_closed_form(pcfg, c)
         r2 = reduce_raw(sp.diff(F["F3"], s.tau_u) - closed_ru.xreplace(raw))
-        out.append(_check("W3", "dF3/dtau_r = -d rd/d r (+ 1/m22 corrected) = -k2 xe/(E vp cos psi_e) (+1/m22)", r1 == 0, r1,
+        out.append(_check("W3", "dF3/dtau_r = -d rd/d r (+ gamma2/m22 corrected) = -k2 xe/(E vp cos psi_e) (+gamma2/m22)", r1 == 0, r1,
                           config=variant, method="raw closed loop vs closed form"))  # fmt: skip
         out.append(_check("W3", "dF3/dtau_u = -m33 k2 xe ye/(m11 E^3 vp cos psi_e)", r2 == 0, r2, config=variant,
                           method="raw closed loop vs closed form"))  # fmt: skip
 
         g_ratio, sec = timed(lambda: W.yaw_input_gain_ratio(PROOF, pcfg, s))  # type: ignore[arg-type]
         r3 = reduce_raw(g_ratio - yaw_gain_closed_form(pcfg, c).xreplace(raw))
-        out.append(_check("W3", "symbolic.wellposed.yaw_input_gain_ratio == 1 - k2 xe/(E vp cos psi_e) (+1/m22)", r3 == 0,
+        out.append(_check("W3", "symbolic.wellposed.yaw_input_gain_ratio == 1 - k2 xe/(E vp cos psi_e) (+gamma2/m22)", r3 == 0,
                           r3, sec, variant, "the backend function vs the closed form"))  # fmt: skip
         r3b = reduce_raw(g_ratio - (1 + sp.diff(F["F3"], s.tau_r)))
         out.append(_check("W3", "yaw_input_gain_ratio == 1 + dF3/dtau_r (the tau_r coefficient of (F3 + tau_r))", r3b == 0,
@@ -137,10 +137,10 @@ def well_posedness(pcfgs: dict[str, ProofConfig], c: Coords) -> WellPosedness:
         if hasattr(q, "yaw_gain"):
             r5 = reduce_raw(q.yaw_gain - g_ratio)
             notes = []
-            if r5 != 0 and reduce_raw(q.yaw_gain - g_ratio + 1 / pcfg.vehicle.m22) == 0:
-                notes = ["law yaw_gain = real ratio - 1/m22 exactly: it omits the F2_hat_dot path of the corrected "
+            if r5 != 0 and reduce_raw(q.yaw_gain - g_ratio + pcfg.gains.gamma2 / pcfg.vehicle.m22) == 0:
+                notes = ["law yaw_gain = real ratio - gamma2/m22 exactly: it omits the F2_hat_dot path of the corrected "
                          "law; the status bit should use symbolic.wellposed.yaw_input_gain_ratio"]
-                r5 = -1 / pcfg.vehicle.m22
+                r5 = -pcfg.gains.gamma2 / pcfg.vehicle.m22
             out.append(_check("W4", "law_quantities' yaw_gain (1 - d rd/d r, for the status bit) equals the real ratio",
                               r5 == 0, r5, config=variant, method="law field vs symbolic.wellposed", must=False,
                               notes=notes))  # fmt: skip

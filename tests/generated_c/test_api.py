@@ -94,12 +94,13 @@ def test_saturation_clamps_and_stops_integration(api):
     # Far behind the reference the surge law pushes tau_u up: at the limit it
     # stays there and F1_hat stops adapting (anti-windup), while F2_hat goes on.
     eta, nu, ref = [-500.0, 5.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
-    # F1_hat far below -tau_u makes -c1 (F1_hat + tau_u) in T1 (21) push outward.
-    ctrl0 = np.array([OPTS.tau_u_max, 0.0, -3000.0, 5.0, 0.0])
+    # F1_hat below -tau_u makes -c1 (F1_hat + tau_u) in T1 (21) push outward
+    # (inside its projection interval, so that only the anti-windup acts).
+    ctrl0 = np.array([OPTS.tau_u_max, 0.0, -1500.0, 5.0, 0.0])
     api.reset(ctrl0)
     res = api.step(eta, nu, ref, 0.05)
     assert res.status & STATUS["SATURATED"] and not res.status & ERROR_MASK
-    # Exact: 2000 and -3000 are floats in both precisions, the clamp returns
+    # Exact: 2000 and -1500 are floats in both precisions, the clamp returns
     # the limit itself and the anti-windup rate of F1_hat is exactly 0.
     assert res.tau[0] == OPTS.tau_u_max
     assert api.ctrl[2] == ctrl0[2], "F1_hat adapted while tau_u was held at its limit"

@@ -14,7 +14,7 @@ from symbolic.proof.assumptions import CONFIGURATIONS, LYAPUNOV_STEPS, Configura
 from symbolic.proof.checks import apply_sign_rule, reduce_raw
 from symbolic.proof.coords import Coords
 from symbolic.proof.runner import run_symbolic
-from symbolic.proof.setting import law_build, proof_config, sgn
+from symbolic.proof.setting import SymbolicGains, law_build, proof_config, sgn
 from symbolic.signals import Signals
 
 pytestmark = pytest.mark.symbolic
@@ -23,7 +23,8 @@ c = Coords()
 s = Signals.sympy()
 Ft = [F - Fh for F, Fh in zip(c.F, (s.F1_hat, s.F2_hat, s.F3_hat))]
 CE = c.S2 * c.vp * c.cos_e * Ft[1]  # the certainty-equivalence term of V6_dot
-MOVING = sum(Fd * f for Fd, f in zip(c.F_dot, Ft))  # sum (F_i - F_i_hat) F_i_dot
+GAMMA = SymbolicGains().gamma1, SymbolicGains().gamma2, SymbolicGains().gamma3
+MOVING = sum(Fd * f / g for Fd, f, g in zip(c.F_dot, Ft, GAMMA))  # sum (F_i - F_i_hat) F_i_dot / gamma_i
 
 
 def expected_44(conf: Configuration):
@@ -77,8 +78,8 @@ def test_corrected_law_intermediate_steps_carry_minus_the_ce_term(proof_run):
 def test_dropping_lumped_constant_adds_F_tilde_F_dot_from_where_each_enters(proof_run):
     res = proof_run.chains[Configuration("paper", False, True)].residuals
     assert res["(12)"] == 0
-    assert sp.simplify(res["(17)"] - Ft[0] * c.F1_dot) == 0
-    assert sp.simplify(res["(30)"] - Ft[0] * c.F1_dot - Ft[1] * c.F2_dot) == 0
+    assert sp.simplify(res["(17)"] - Ft[0] * c.F1_dot / GAMMA[0]) == 0
+    assert sp.simplify(res["(30)"] - Ft[0] * c.F1_dot / GAMMA[0] - Ft[1] * c.F2_dot / GAMMA[1]) == 0
     assert sp.simplify(res["(37)"] - MOVING) == 0
 
 

@@ -52,7 +52,7 @@ def _cfg(variant):
 @pytest.mark.parametrize("variant", ["paper", "corrected"])
 def test_yaw_input_gain_in_casadi_matches_the_closed_form(variant, rng):
     # The backend function, built in CasADi as a status bit would be, against
-    # 1 - k2 xe/(E vp cos psi_e) (+ 1/m22) evaluated from the law's own xe, ye, vp, cos.
+    # 1 - k2 xe/(E vp cos psi_e) (+ gamma2/m22) evaluated from the law's own xe, ye, vp, cos.
     # 1e-12: the same real number by two operation orders (~100 operations).
     cfg = _cfg(variant)
     s, vecs = Signals.casadi()
@@ -61,7 +61,7 @@ def test_yaw_input_gain_in_casadi_matches_the_closed_form(variant, rng):
                      [W.yaw_input_gain_ratio(CASADI, cfg, s), q.xe, q.ye, q.vp, q.cos_e, q.yaw_gain])  # fmt: skip
     x = random_inputs(2000, rng)
     g, xe, ye, vp, ce, law_gain = (np.asarray(o).ravel() for o in fn.map(2000)(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T))
-    extra = 1 / cfg.vehicle.m22 if variant == "corrected" else 0.0
+    extra = cfg.gains.gamma2 / cfg.vehicle.m22 if variant == "corrected" else 0.0
     closed = 1 - cfg.gains.k2 * xe / (np.sqrt(1 + xe**2 + ye**2) * vp * ce) + extra
     assert np.max(np.abs(g - closed) / (1 + np.abs(closed))) < 1e-12
     # The law's status-bit yaw_gain (its cheap partial-derivative form) is the same gain.
