@@ -16,7 +16,7 @@ sin(0.01 t) part is evaluated at every RK4 stage time.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any, Sequence
 
 import casadi as ca
@@ -36,6 +36,11 @@ __all__ = [
     "rk4_step",
     "plant_step",
     "plant_step_function",
+    "PLANT_PARAMS",
+    "plant_parameters",
+    "lagged_plant_step",
+    "param_plant_step_function",
+    "lagged_plant_step_function",
 ]
 
 #: Section 4: "the system parameters will simultaneously increase 10 %".
@@ -90,6 +95,11 @@ def rk4_step(m: Backend, plant: PlantSpec, X: Sequence[Any], tau: Sequence[Any],
     def f(ts: Any, Xs: Sequence[Any]) -> tuple:
         return state_derivative(m, p, Xs, tau, tau_w(m, b, lam, ts))
 
+    return _rk4(f, X, t, h)
+
+
+def _rk4(f: Any, X: Sequence[Any], t: Any, h: Any) -> tuple:
+    """Classical RK4 of ``dX/dt = f(t, X)`` over [t, t + h]."""
     k1 = f(t, X)
     k2 = f(t + h / 2, [x + h / 2 * k for x, k in zip(X, k1)])
     k3 = f(t + h / 2, [x + h / 2 * k for x, k in zip(X, k2)])
@@ -114,3 +124,84 @@ def plant_step_function(plant: PlantSpec, substeps: int = 1, name: str = "uuv_pl
     t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
     X = plant_step(CASADI, plant, [x[i] for i in range(6)], [tau[0], tau[1]], [lam[i] for i in range(3)], t, dt, substeps)
     return ca.Function(name, [x, tau, lam, t, dt], [ca.vertcat(*X)], ["x", "tau", "lam", "t", "dt"], ["x_next"])
+
+
+# --- the plant with run-time parameters (robustness campaigns) ------------------------------------
+
+#: Layout of the run-time parameter vector ``p`` of the parameterised plant steps:
+#: the model's eleven coefficients (:class:`symbolic.config.VehicleParams` order),
+#: then the constant parts (b1, b2, b3) of disturbance (45).
+PLANT_PARAMS = tuple(f.name for f in fields(VehicleParams)) + ("bias1", "bias2", "bias3")
+
+
+def plant_parameters(plant: PlantSpec) -> list[float]:
+    """``plant`` as the run-time parameter vector, in :data:`PLANT_PARAMS` order."""
+    return [float(getattr(plant.params, f.name)) for f in fields(VehicleParams)] + [float(b) for b in plant.disturbance_bias]
+
+
+class _SymbolicParams:
+    """VehicleParams' fields as CasADi symbols; m11, m22, m33 by VehicleParams' own properties."""
+
+    m11 = VehicleParams.m11
+    m22 = VehicleParams.m22
+    m33 = VehicleParams.m33
+
+    def __init__(self, values: Sequence[Any]):
+        for f, v in zip(fields(VehicleParams), values):
+            setattr(self, f.name, v)
+
+
+def _symbolic_plant(p: Any) -> PlantSpec:
+    n = len(fields(VehicleParams))
+    return PlantSpec(_SymbolicParams([p[i] for i in range(n)]), (p[n], p[n + 1], p[n + 2]))  # type: ignore[arg-type]
+
+
+def lagged_plant_step(
+    m: Backend, plant: PlantSpec, X: Sequence[Any], tau_cmd: Sequence[Any], lam: Sequence[Any], t: Any, dt: Any,
+    inv_lag: Any, substeps: int = 1,
+) -> tuple:
+    """The plant behind a first-order actuator lag T dtau_a/dt = tau_cmd - tau_a, over one period ``dt``.
+
+    ``X`` = (x, y, psi, u, v, r, tau_a_u, tau_a_r); ``inv_lag`` = 1/T > 0. With
+    tau_cmd held over the period the lag has the closed form tau_a(s) =
+    tau_cmd + (tau_a(t) - tau_cmd) exp(-(s - t)/T), evaluated at every RK4
+    stage: exact for any T, so no stiffness when T is much shorter than dt.
+    """
+    p, b = plant.params, plant.disturbance_bias
+    a0 = (X[6], X[7])
+
+    def applied(s: Any) -> tuple:
+        decay = ca.exp(-(s - t) * inv_lag)  # the Backend protocol has no exp; CasADi's takes floats too
+        return tuple(c + (a - c) * decay for a, c in zip(a0, tau_cmd))
+
+    def f(ts: Any, Xs: Sequence[Any]) -> tuple:
+        return state_derivative(m, p, Xs, applied(ts), tau_w(m, b, lam, ts))
+
+    h = dt / substeps
+    Y = tuple(X[:6])
+    for i in range(substeps):
+        Y = _rk4(f, Y, t + i * h, h)
+    return Y + applied(t + dt)
+
+
+def param_plant_step_function(substeps: int = 1, name: str = "uuv_plant_p_step") -> ca.Function:
+    """``name(x[6], tau[2], lam[3], t, dt, p[14]) -> x_next[6]``: :func:`plant_step` with the plant as input ``p``.
+
+    The same lines as :func:`plant_step_function` with the coefficients as
+    symbols instead of numbers: with ``p = plant_parameters(plant)`` the C
+    performs the very roundings of the baked-in plant (tests check bit equality).
+    """
+    x, tau, lam = ca.SX.sym("x", 6), ca.SX.sym("tau", 2), ca.SX.sym("lam", 3)
+    t, dt, p = ca.SX.sym("t"), ca.SX.sym("dt"), ca.SX.sym("p", len(PLANT_PARAMS))
+    X = plant_step(CASADI, _symbolic_plant(p), [x[i] for i in range(6)], [tau[0], tau[1]], [lam[i] for i in range(3)], t, dt, substeps)
+    return ca.Function(name, [x, tau, lam, t, dt, p], [ca.vertcat(*X)], ["x", "tau", "lam", "t", "dt", "p"], ["x_next"])
+
+
+def lagged_plant_step_function(substeps: int = 1, name: str = "uuv_plant_lag_step") -> ca.Function:
+    """``name(x[8], tau_cmd[2], lam[3], t, dt, p[14], inv_lag) -> x_next[8]``: :func:`lagged_plant_step` for C."""
+    x, tau, lam = ca.SX.sym("x", 8), ca.SX.sym("tau", 2), ca.SX.sym("lam", 3)
+    t, dt, p, a = ca.SX.sym("t"), ca.SX.sym("dt"), ca.SX.sym("p", len(PLANT_PARAMS)), ca.SX.sym("inv_lag")
+    X = lagged_plant_step(CASADI, _symbolic_plant(p), [x[i] for i in range(8)], [tau[0], tau[1]], [lam[i] for i in range(3)], t, dt, a, substeps)
+    return ca.Function(
+        name, [x, tau, lam, t, dt, p, a], [ca.vertcat(*X)], ["x", "tau", "lam", "t", "dt", "p", "inv_lag"], ["x_next"]
+    )

@@ -1,0 +1,116 @@
+"""The compiled campaign loop a worker needs, built by the worker itself and cached by a hash of its C sources.
+
+No shared filesystem is assumed: each worker process emits the plant, takes
+the controller C from ``generated/`` (the default configuration, both
+precisions) or exports its configuration with :func:`codegen.export.export`,
+and compiles, into a cache folder on its own disk (``$UUV_DSMC_CACHE``, else
+``~/.cache/uuv-dsmc/campaign``). Every folder is named by a SHA-256 of what
+decides its content (the configuration's repr, or the C sources' text and the
+compiler flags) and written under a temporary name then renamed, so worker
+processes sharing a disk never see a half-written build. Within a process the
+loaded library is kept per configuration.
+"""
+
+from __future__ import annotations
+
+import atexit
+import hashlib
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+from symbolic.config import Config
+from validation.host.build import HOST_FLAGS
+from validation.host.sil import GENERATED
+from validation.sim.campaign_loop import CampaignLoop, build_campaign_loop, emit_campaign_plant, loop_sources
+
+__all__ = ["cache_root", "controller_dir", "loop_for"]
+
+_LOOPS: dict[tuple[str, Config], CampaignLoop] = {}
+
+
+def cache_root(cache_dir: Path | None = None) -> Path:
+    if cache_dir is not None:
+        return Path(cache_dir)
+    env = os.environ.get("UUV_DSMC_CACHE")
+    return Path(env) if env else Path.home() / ".cache" / "uuv-dsmc" / "campaign"
+
+
+def _atomic_dir(final: Path, fill) -> Path:
+    """``final`` filled by ``fill(tmp_dir)`` once: built under a temporary name, then renamed."""
+    if final.is_dir():
+        return final
+    final.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", dir=final.parent))
+    try:
+        fill(tmp)
+        try:
+            os.rename(tmp, final)
+        except OSError:  # another process finished first: its copy is as good
+            if not final.is_dir():
+                raise
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return final
+
+
+def _digest(*parts: bytes) -> str:
+    h = hashlib.sha256()
+    for p in parts:
+        h.update(hashlib.sha256(p).digest())
+    return h.hexdigest()[:16]
+
+
+_PLANT_DIR: list[Path] = []
+
+
+def _emitted_plant() -> Path:
+    """The plant C emitted by this process (once): emission follows the installed CasADi and model, so not cached on disk."""
+    if not _PLANT_DIR:
+        d = Path(tempfile.mkdtemp(prefix="uuv_campaign_plant_"))
+        atexit.register(shutil.rmtree, d, True)
+        emit_campaign_plant(d)
+        _PLANT_DIR.append(d)
+    return _PLANT_DIR[0]
+
+
+def controller_dir(cfg: Config, root: Path) -> Path:
+    """Folder with the controller C of ``cfg``: ``generated/`` for the default, else an export in the cache."""
+    if cfg == Config():
+        return GENERATED
+    from codegen.export import export  # only for non-default configurations
+
+    return _atomic_dir(root / f"controller-{_digest(repr(cfg).encode(), *_generator_sources())}", lambda d: export(cfg, d))
+
+
+def _generator_sources() -> list[bytes]:
+    """What an export depends on besides the configuration: the law, the generator and CasADi's version."""
+    import casadi
+
+    pkgs = [Path(__file__).resolve().parents[2] / name for name in ("symbolic", "codegen")]
+    files = sorted(p for d in pkgs for p in d.rglob("*") if p.suffix in (".py", ".in"))
+    return [casadi.__version__.encode(), *(p.read_bytes() for p in files)]
+
+
+def loop_for(cfg: Config, cache_dir: Path | None = None) -> CampaignLoop:
+    """The campaign loop for controller ``cfg`` in this process: loaded, built or taken from the disk cache."""
+    root = cache_root(cache_dir)
+    key = (str(root), cfg)
+    if key in _LOOPS:
+        return _LOOPS[key]
+    ctl = controller_dir(cfg, root)
+    plant_dir = _emitted_plant()
+    plant_c = plant_dir / "uuv_campaign_plant.c"
+    sources = loop_sources(ctl, plant_c)
+    digest = _digest(" ".join(HOST_FLAGS).encode(), *(p.read_bytes() for p in sources),
+                     (plant_dir / "uuv_campaign_plant.h").read_bytes())  # fmt: skip
+
+    def build(d: Path) -> None:
+        for name in ("uuv_campaign_plant.c", "uuv_campaign_plant.h"):
+            shutil.copy2(plant_dir / name, d / name)
+        build_campaign_loop(ctl, d, d / "uuv_campaign_plant.c")
+
+    lib_dir = _atomic_dir(root / f"loop-{digest}", build)
+    _LOOPS[key] = loop = CampaignLoop(lib_dir / "libuuv_campaign_loop.so")
+    return loop

@@ -1,0 +1,61 @@
+"""Dask for the campaign: a LocalCluster started and stopped around a command, or an existing scheduler.
+
+Public interface: ``open_client(workers: int | None, scheduler: str | None)``,
+a context manager yielding a ``distributed.Client``. With ``scheduler`` None
+it starts a ``distributed.LocalCluster`` of ``workers`` worker processes
+(default: one per core), one thread each (the C loop holds the GIL-free CPU
+for itself; threads would only share a core), no dashboard, and stops it on
+exit; with ``scheduler`` (``tcp://HOST:PORT``) it connects to that cluster and
+leaves it running. Workers there need the package installed and a C compiler;
+they build their C themselves (:mod:`.build_cache`).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import re
+from contextlib import contextmanager
+from typing import Iterator
+
+__all__ = ["INSTALL_HINT", "SCHEDULER_FORM", "require_dask", "open_client", "default_workers"]
+
+INSTALL_HINT = "python -m pip install 'uuv-dsmc[campaign]'  (dask[distributed], pandas, pyarrow, tqdm)"
+#: What --scheduler accepts.
+SCHEDULER_FORM = re.compile(r"^(tcp|tls|inproc|ws|wss)://[^\s/:]+(:\d{1,5})?/?$")
+
+
+def require_dask() -> None:
+    """ImportError with the install command if the campaign's optional dependencies are missing."""
+    missing = []
+    for mod in ("distributed", "pandas", "pyarrow", "tqdm"):
+        try:
+            __import__(mod)
+        except ImportError:
+            missing.append(mod)
+    if missing:
+        raise ImportError(f"the campaign needs {', '.join(missing)}; install with: {INSTALL_HINT}")
+
+
+def default_workers() -> int:
+    """One worker process per core this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+@contextmanager
+def open_client(workers: int | None, scheduler: str | None) -> Iterator["distributed.Client"]:  # noqa: F821
+    """A Client on a fresh LocalCluster (``scheduler`` None) or on the cluster at ``scheduler``."""
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        with Client(scheduler) as client:
+            yield client
+        return
+    n = workers if workers is not None else default_workers()
+    with LocalCluster(
+        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR,
+    ) as cluster, Client(cluster) as client:  # fmt: skip
+        yield client

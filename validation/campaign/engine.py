@@ -1,0 +1,177 @@
+"""Runs of a campaign through the C closed loop, in chunks, in-process or on a Dask cluster.
+
+Public interface (the tuner, ``validation.tune``, relies on it):
+
+* ``evaluate(runs: Sequence[RunSpec], client: distributed.Client | None = None,
+  chunk_size: int = CHUNK_SIZE, progress: bool = True) -> pandas.DataFrame``:
+  one row per run, in the order of ``runs``: the run's columns
+  (:meth:`RunSpec.columns`: run id, every drawn parameter) and every metric
+  (:data:`validation.campaign.metrics.METRICS`). ``client`` None runs
+  in-process (tests); otherwise chunks of ``chunk_size`` runs are Dask tasks,
+  retried by Dask on a lost worker. Results do not depend on the client, the
+  number of workers or the chunking: every run is computed from its RunSpec alone.
+* :func:`simulate` runs one RunSpec and returns its arrays (replay, tests).
+
+Workers build the C they need themselves (:mod:`.build_cache`), so a cluster
+without a shared filesystem works.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+import uuid
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+import pandas as pd
+
+from validation.sim.campaign_loop import LoopResult
+from validation.sim.disturbances import bias
+from validation.sim.plant import PlantSpec, plant_parameters
+from validation.sim.references import get_reference
+from validation.sim.simulate import InitialOffset, Setup
+
+from .build_cache import loop_for
+from .metrics import run_metrics
+from .spec import SENSORS, RunSpec
+
+__all__ = ["CHUNK_SIZE", "Simulated", "setup_of", "simulate", "evaluate_chunk", "evaluate"]
+
+#: Runs per Dask task: ~50 runs of 600 s at dt 0.01 take ~1 s, so the
+#: scheduler's ~2 ms a task is far below 1 % and a lost worker loses little.
+CHUNK_SIZE = 50
+
+
+@dataclass
+class Simulated:
+    """One run: its setup (reference, plant, period, noise seed), reference samples, noise, the loop's arrays."""
+
+    run: RunSpec
+    setup: Setup
+    t: np.ndarray
+    ref: np.ndarray
+    lam: np.ndarray
+    result: LoopResult
+    wall_time: float  # [s] of the C call alone
+
+
+def setup_of(run: RunSpec) -> Setup:
+    """The :class:`Setup` of ``run``: drawn plant, (45) scaled by disturbance_scale, its start and seed."""
+    nominal = run.controller.vehicle
+    b = tuple(run.disturbance_scale * x for x in bias(nominal))
+    plant = PlantSpec(run.plant_params(nominal), b)  # type: ignore[arg-type]
+    offset = InitialOffset(behind=-run.along, left=run.cross, heading=run.heading)
+    return Setup(
+        get_reference(run.scenario), plant, dt=run.dt, duration=run.duration, offset=offset,
+        seed=run.disturbance_seed, noise_std=run.disturbance_scale,
+    )  # fmt: skip
+
+
+@lru_cache(maxsize=16)
+def _reference_samples(scenario: str, dt: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    t = np.arange(n + 1) * dt
+    ref = get_reference(scenario).ref(t)
+    t.flags.writeable = ref.flags.writeable = False  # shared between runs
+    return t, ref
+
+
+def measurement_noise(run: RunSpec, n: int) -> np.ndarray | None:
+    """(n + 1, 6) Gaussian measurement noise of ``run`` (None when every standard deviation is 0)."""
+    std = np.array(run.noise_std)
+    if not np.any(std > 0):
+        return None
+    return np.random.default_rng(run.noise_seed).standard_normal((n + 1, len(SENSORS))) * std
+
+
+def simulate(run: RunSpec, record_ctrl: bool = False, cache_dir: Path | None = None) -> Simulated:
+    """Run ``run`` through the campaign loop of its controller (built or taken from the cache)."""
+    loop = loop_for(run.controller, cache_dir)
+    setup = setup_of(run)
+    n = setup.n_steps
+    t, ref = _reference_samples(run.scenario, run.dt, n)
+    lam = setup.noise()
+    noise = measurement_noise(run, n)
+    p = np.array(plant_parameters(setup.plant))
+    t0 = time.perf_counter()
+    res = loop.run(run.precision, run.dt, t, ref, lam, setup.offset.plant_state(setup.reference), p,
+                   noise=noise, delay=run.delay, lag=run.lag, record_ctrl=record_ctrl)  # fmt: skip
+    return Simulated(run, setup, t, ref, lam, res, time.perf_counter() - t0)
+
+
+def evaluate_chunk(runs: Sequence[RunSpec]) -> list[dict[str, Any]]:
+    """Rows (columns + metrics) of ``runs``, one after the other: the body of one Dask task."""
+    return [{**r.columns(), **run_metrics(simulate(r))} for r in runs]
+
+
+def _frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
+    return pd.DataFrame(rows).reset_index(drop=True)
+
+
+def _progress_bar(total: int, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="run", file=sys.stderr, smoothing=0.1, dynamic_ncols=True)
+
+
+def evaluate(
+    runs: Sequence[RunSpec],
+    client: Any | None = None,
+    chunk_size: int = CHUNK_SIZE,
+    progress: bool = True,
+    *,
+    on_chunk: Callable[[int, pd.DataFrame], None] | None = None,
+    skip_chunks: Sequence[int] = (),
+) -> pd.DataFrame:
+    """Rows of ``runs`` in their order (see the module docstring).
+
+    ``on_chunk(index, frame)`` is called on the client as each chunk finishes
+    (the CLI writes it to disk, so an interrupted campaign keeps it);
+    ``skip_chunks`` are chunk indices not to run (already on disk). On
+    KeyboardInterrupt the pending Dask tasks are cancelled and the interrupt
+    propagates; every chunk reported through ``on_chunk`` is complete.
+    """
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
+        raise ValueError(f"chunk_size {chunk_size!r}: must be an integer >= 1")
+    runs = list(runs)
+    chunks = [runs[i : i + chunk_size] for i in range(0, len(runs), chunk_size)]
+    todo = [i for i in range(len(chunks)) if i not in set(skip_chunks)]
+    frames: dict[int, pd.DataFrame] = {}
+    bar = _progress_bar(sum(len(chunks[i]) for i in todo), progress)
+
+    def finished(i: int, rows: list[dict[str, Any]]) -> None:
+        frames[i] = _frame(rows)
+        if on_chunk is not None:
+            on_chunk(i, frames[i])
+        if bar is not None:
+            bar.update(len(rows))
+
+    try:
+        if client is None:
+            for i in todo:
+                finished(i, evaluate_chunk(chunks[i]))
+        else:
+            from distributed import as_completed
+
+            token = uuid.uuid4().hex[:12]  # keys unique per call: a client may evaluate many campaigns
+            # pure=False: a chunk is identified by its index, not by hashing its (large) arguments
+            futures = {client.submit(evaluate_chunk, chunks[i], pure=False, key=f"campaign-chunk-{token}-{i}"): i
+                       for i in todo}  # fmt: skip
+            try:
+                for fut in as_completed(futures):
+                    finished(futures[fut], fut.result())
+            except BaseException:
+                client.cancel(list(futures))
+                raise
+    finally:
+        if bar is not None:
+            bar.close()
+    if not frames:
+        return pd.DataFrame()
+    return pd.concat([frames[i] for i in sorted(frames)], ignore_index=True)

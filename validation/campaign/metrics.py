@@ -1,0 +1,101 @@
+"""Per-run metrics of a campaign, from the C loop's arrays: tracking, reversal, effort, status bits, blow-ups.
+
+All tracking figures use the *true* plant state (not the noisy, delayed
+measurement the controller saw); e = |(x, y) - (xd, yd)| = sqrt(xe^2 + ye^2),
+psi_e = psi - psi_d wrapped to [-pi, pi]. The last quarter is t >= 3/4 of the
+run's duration. A run that produced a non-finite plant state is a result:
+``finite`` False, its figures over the samples it reached, never converged.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from validation.host.api import STATUS
+
+__all__ = ["REACH_BAND", "STATUS_COUNTS", "METRICS", "run_metrics"]
+
+#: e below this counts as having reached the path [m] (the issue's "time to e < 1 m").
+REACH_BAND = 1.0
+#: Status bit -> column counting the steps it was raised in.
+STATUS_COUNTS = {name: f"n_{name.lower()}" for name in ("REVERSE", "YAW_GAIN_LOW", "SINGULAR_GUARD", "SATURATED", "ERR_INPUT", "ERR_NUMERIC")}
+
+#: Metric columns, with their unit and meaning (docs/campaign.md lists them).
+METRICS = {
+    "finite": "plant state stayed finite over the whole run (False: the run blew up)",
+    "t_stop": "s, last sample reached",
+    "e_rms_last_quarter": "m, RMS of e over the last quarter",
+    "e_max_after_approach": "m, max e after e first fell below 1 m (nan: never)",
+    "t_reach": "s, first time e < 1 m (nan: never)",
+    "converged": "e RMS last quarter < converged_e_rms and finite",
+    "reversed": "cos(psi_e) < 0 over the whole last quarter (tracking stern first) and finite",
+    "psi_e_abs_final": "rad, |psi_e| at the last sample",
+    "true_reverse_time": "s, time with true |psi_e| > pi/2",
+    "peak_tau_u": "N, max |tau_u| commanded",
+    "peak_tau_r": "N m, max |tau_r| commanded",
+    "tv_tau_u": "N, total variation of tau_u (chattering)",
+    "tv_tau_r": "N m, total variation of tau_r",
+    "saturated_fraction": "fraction of steps with the SATURATED bit",
+    **{col: f"steps with the {bit} status bit" for bit, col in STATUS_COUNTS.items()},
+    "reverse_first_t": "s, first step with the REVERSE bit (nan: never)",
+    "reverse_last_t": "s, last step with the REVERSE bit (nan: never)",
+    "reverse_bit_last_quarter": "fraction of last-quarter steps with the REVERSE bit",
+}
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return np.arctan2(np.sin(a), np.cos(a))
+
+
+def run_metrics(sim: Any) -> dict[str, Any]:
+    """The :data:`METRICS` of one :class:`validation.campaign.engine.Simulated` run."""
+    res, run = sim.result, sim.run
+    k = res.completed
+    t, X, ref = sim.t[: k + 1], res.X, sim.ref[: k + 1]
+    e = np.hypot(X[:, 0] - ref[:, 0], X[:, 1] - ref[:, 1])
+    psi_e = _wrap(X[:, 2] - np.arctan2(ref[:, 3], ref[:, 2]))
+    finite = k == sim.setup.n_steps
+    last = t >= 0.75 * run.duration
+    if not np.any(last):  # stopped before the last quarter: judge what it reached
+        last = t >= 0.75 * t[-1]
+    e_rms = float(np.sqrt(np.mean(e[last] ** 2)))
+    inside = np.nonzero(e < REACH_BAND)[0]
+    t_reach = float(t[inside[0]]) if inside.size else math.nan
+    e_after = float(np.max(e[inside[0] :])) if inside.size else math.nan
+    reversed_ = bool(finite and np.all(np.cos(psi_e[last]) < 0))
+    status = res.status
+    out: dict[str, Any] = {
+        "finite": bool(finite),
+        "t_stop": float(t[-1]),
+        "e_rms_last_quarter": e_rms,
+        "e_max_after_approach": e_after,
+        "t_reach": t_reach,
+        "converged": bool(finite and e_rms < run.converged_e_rms),
+        "reversed": reversed_,
+        "psi_e_abs_final": float(abs(psi_e[-1])),
+        "true_reverse_time": float(np.count_nonzero(np.cos(psi_e) < 0) * run.dt),
+    }
+    tau = res.tau
+    if len(tau):
+        tau_seq = np.vstack([np.zeros((1, 2)), tau])  # from the initial (zero) controller output
+        out.update(
+            peak_tau_u=float(np.max(np.abs(tau[:, 0]))), peak_tau_r=float(np.max(np.abs(tau[:, 1]))),
+            tv_tau_u=float(np.sum(np.abs(np.diff(tau_seq[:, 0])))), tv_tau_r=float(np.sum(np.abs(np.diff(tau_seq[:, 1])))),
+        )  # fmt: skip
+    else:
+        out.update(peak_tau_u=math.nan, peak_tau_r=math.nan, tv_tau_u=math.nan, tv_tau_r=math.nan)
+    n = max(len(status), 1)
+    out["saturated_fraction"] = float(np.count_nonzero(status & STATUS["SATURATED"]) / n)
+    for bit, col in STATUS_COUNTS.items():
+        out[col] = int(np.count_nonzero(status & STATUS[bit]))
+    rev = np.nonzero(status & STATUS["REVERSE"])[0]
+    out["reverse_first_t"] = float(t[rev[0]]) if rev.size else math.nan
+    out["reverse_last_t"] = float(t[rev[-1]]) if rev.size else math.nan
+    last_steps = last[: len(status)]
+    out["reverse_bit_last_quarter"] = (
+        float(np.count_nonzero(status[last_steps] & STATUS["REVERSE"]) / np.count_nonzero(last_steps)) if np.any(last_steps) else 0.0
+    )
+    return out

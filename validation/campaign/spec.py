@@ -1,0 +1,416 @@
+"""Campaign specs: a TOML file naming the distribution of every factor -> validated dataclasses; drawing runs.
+
+Public interface (the tuner, ``validation.tune``, relies on it):
+
+* ``load_spec(path: Path | None) -> CampaignSpec``; ``None`` is the default spec
+  shipped as ``validation/campaign/default.toml`` (:data:`DEFAULT_SPEC`);
+  :data:`BASIN_SPEC` is the "basin" family (a grid of starts, all else nominal).
+* ``CampaignSpec.draw(run_id: int, seed: int) -> RunSpec``: the run's every
+  drawn parameter, from a seed derived from (campaign seed, run id) alone
+  (``numpy.random.SeedSequence([seed, run_id])``), so any worker and any
+  chunking draws the same run. ``RunSpec.controller`` is the controller's
+  :class:`symbolic.config.Config` (the drawn variant is in it); replace it with
+  ``dataclasses.replace(run, controller=cfg)`` to evaluate another controller
+  on the very same draw.
+
+A spec file has three tables (every key optional; the default spec's value
+where absent):
+
+``[campaign]``: ``runs`` (>= 1), ``seed`` (>= 0), ``converged_e_rms`` [m] (> 0),
+``duration`` [s] (> 0; default: each scenario's own).
+
+``[draw]``: one distribution per factor (:data:`FACTORS`), written
+``{value = x}``, ``{uniform = [lo, hi]}`` (lo < hi), ``{choice = [a, b, ...]}``,
+``{grid = [a, b, ...]}`` or ``{linspace = [lo, hi, n]}``. Grid factors form a
+Cartesian product indexed by the run id (mixed radix, first factor slowest),
+so ``runs`` defaults to the grid's size; the others are drawn. ``[draw.plant]``
+holds the factor on each nominal plant coefficient (:data:`PLANT_FACTORS`;
+``all`` sets every one, a named coefficient overrides it).
+
+``[noise]``: Gaussian measurement noise standard deviation per sensor at
+``noise_scale = 1`` (``x``, ``y`` [m], ``psi`` [rad], ``u``, ``v`` [m/s], ``r`` [rad/s], >= 0).
+
+Every factor draws exactly one uniform number, in :data:`FACTORS` order, fixed
+or not: changing one factor's distribution leaves the others' draws alone
+(common random numbers, e.g. paper vs corrected law on the same starts).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import sys
+from dataclasses import dataclass, field, fields, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from symbolic.config import VARIANTS, Config, VehicleParams
+from validation.sim.campaign_loop import MAX_DELAY, PRECISIONS
+from validation.sim.references import REFERENCES
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = [
+    "SpecError",
+    "Distribution",
+    "CampaignSpec",
+    "RunSpec",
+    "FACTORS",
+    "PLANT_FACTORS",
+    "SENSORS",
+    "DEFAULT_SPEC",
+    "BASIN_SPEC",
+    "DT_MIN",
+    "load_spec",
+]
+
+DEFAULT_SPEC = "default.toml"
+BASIN_SPEC = "basin.toml"
+#: Shortest control period a spec may draw [s] (a 800 s run then has 800,000 periods).
+DT_MIN = 1e-3
+#: The plant coefficients a run scales, VehicleParams order.
+PLANT_FACTORS = tuple(f.name for f in fields(VehicleParams))
+#: Sensors of the measurement noise, in the controller's measurement order.
+SENSORS = ("x", "y", "psi", "u", "v", "r")
+_SENSOR_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s")
+_DT_MAX = Config().options.dt_max
+
+
+class SpecError(ValueError):
+    """A campaign spec is malformed: the message names the key and the allowed values."""
+
+
+@dataclass(frozen=True)
+class _Factor:
+    """What a factor may take: discrete ``options`` or a numeric interval [lo, hi], integer or real."""
+
+    unit: str
+    doc: str
+    options: tuple[Any, ...] | None = None
+    lo: float = -math.inf
+    hi: float = math.inf
+    integer: bool = False
+
+    def allowed(self) -> str:
+        if self.options is not None:
+            return "one of " + ", ".join(map(repr, self.options))
+        kind = "integers" if self.integer else "numbers"
+        return f"{kind} in [{self.lo:g}, {self.hi:g}]" + (f" {self.unit}" if self.unit else "")
+
+    def admits(self, v: Any) -> bool:
+        if self.options is not None:
+            return v in self.options and not isinstance(v, bool)
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            return False
+        if self.integer and not float(v).is_integer():
+            return False
+        return math.isfinite(v) and self.lo <= v <= self.hi
+
+
+#: Every drawn factor, in draw order, with its allowed values.
+FACTORS: dict[str, _Factor] = {
+    "scenario": _Factor("", "reference trajectory (section 4)", options=tuple(REFERENCES)),
+    "variant": _Factor("", "F2 adaptive law of the controller", options=VARIANTS),
+    "precision": _Factor("", "compiled controller: double or float32 C from generated/", options=tuple(PRECISIONS)),
+    "dt": _Factor("s", "control period", lo=DT_MIN, hi=_DT_MAX),
+    "disturbance_scale": _Factor("x (45)", "factor on the paper's disturbance (45), bias and noise", lo=0.0, hi=100.0),
+    "noise_scale": _Factor("x [noise]", "factor on the [noise] standard deviations", lo=0.0, hi=100.0),
+    "delay": _Factor("periods", "measurement delay", lo=0, hi=MAX_DELAY, integer=True),
+    "lag": _Factor("s", "actuator first-order lag time constant (0: none)", lo=0.0, hi=10.0),
+    "along": _Factor("m", "start along the reference's tangent at t = 0 (+ ahead)", lo=-1000.0, hi=1000.0),
+    "cross": _Factor("m", "start across the tangent (+ left)", lo=-1000.0, hi=1000.0),
+    "heading": _Factor("rad", "start heading psi(0) - psi_d(0)", lo=-2 * math.pi, hi=2 * math.pi),
+}
+_PLANT_FACTOR = _Factor("x nominal", "factor on a nominal plant coefficient", lo=0.01, hi=100.0)
+_KINDS = ("value", "uniform", "choice", "grid", "linspace")
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """One factor's law: ``kind`` in value, uniform, choice, grid (``values`` = what it takes or [lo, hi])."""
+
+    kind: str
+    values: tuple[Any, ...]
+
+    @property
+    def is_grid(self) -> bool:
+        return self.kind == "grid"
+
+    def pick(self, u: float, grid_index: int | None = None) -> Any:
+        """The value for uniform number ``u`` in [0, 1) (or grid point ``grid_index``)."""
+        if self.kind == "value":
+            return self.values[0]
+        if self.kind == "uniform":
+            lo, hi = self.values
+            return lo + (hi - lo) * u
+        if self.kind == "choice":
+            return self.values[min(int(u * len(self.values)), len(self.values) - 1)]
+        return self.values[grid_index]
+
+
+def _parse_distribution(key: str, raw: Any, factor: _Factor) -> Distribution:
+    if not isinstance(raw, Mapping) or len(raw) != 1 or next(iter(raw)) not in _KINDS:
+        raise SpecError(f"{key} = {raw!r}: must be a table with exactly one of {', '.join(_KINDS)} (e.g. {{value = ...}})")
+    kind, v = next(iter(raw.items()))
+    discrete = factor.options is not None
+    if kind == "value":
+        values: tuple[Any, ...] = (v,)
+    elif kind in ("choice", "grid"):
+        if not isinstance(v, list) or not v:
+            raise SpecError(f"{key}.{kind} = {v!r}: must be a non-empty list of {factor.allowed()}")
+        values = tuple(v)
+    elif discrete:
+        raise SpecError(f"{key}.{kind}: {key} is discrete; use value, choice or grid with {factor.allowed()}")
+    elif kind == "uniform":
+        if not (isinstance(v, list) and len(v) == 2):
+            raise SpecError(f"{key}.uniform = {v!r}: must be [lo, hi] with lo < hi, {factor.allowed()}")
+        if factor.integer:
+            raise SpecError(f"{key}.uniform: {key} takes integers; use choice or grid with {factor.allowed()}")
+        values = tuple(v)
+    else:  # linspace
+        if not (isinstance(v, list) and len(v) == 3 and isinstance(v[2], int) and not isinstance(v[2], bool) and v[2] >= 1):
+            raise SpecError(f"{key}.linspace = {v!r}: must be [lo, hi, n] with n an integer >= 1, lo <= hi, {factor.allowed()}")
+        lo, hi, n = v
+        for x in (lo, hi):
+            if not factor.admits(x):
+                raise SpecError(f"{key}.linspace = {v!r}: {x!r} is outside the allowed values, {factor.allowed()}")
+        if lo > hi or (n > 1 and lo == hi) or (n == 1 and lo != hi):
+            raise SpecError(f"{key}.linspace = {v!r}: empty range; need lo < hi with n >= 2 (or lo == hi with n = 1)")
+        return Distribution("grid", tuple(float(x) for x in np.linspace(lo, hi, n)))
+    for x in values:
+        if not factor.admits(x):
+            raise SpecError(f"{key}.{kind}: {x!r} is not allowed; {key} takes {factor.allowed()}")
+    if kind == "uniform" and not values[0] < values[1]:
+        raise SpecError(f"{key}.uniform = {list(values)}: empty range; need lo < hi ({factor.allowed()})")
+    if not discrete:
+        values = tuple(int(x) if factor.integer else float(x) for x in values)
+    return Distribution(kind, values)
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One closed-loop run: every drawn parameter, the seeds of its random sequences, the controller.
+
+    Initial pose relative to the reference at t = 0 (its tangent frame):
+    ``along`` ahead, ``cross`` left, heading psi_d(0) + ``heading``; zero
+    velocities and controller state. Plant coefficients are ``f_<name>`` x
+    nominal, the controller keeps the nominal model. Measurement noise
+    standard deviations ``noise_<sensor>`` already include ``noise_scale``.
+    """
+
+    run_id: int
+    seed: int  # campaign seed
+    scenario: str
+    variant: str
+    precision: str
+    dt: float  # [s]
+    duration: float  # [s]
+    disturbance_scale: float  # x (45)
+    noise_scale: float
+    delay: int  # [control periods]
+    lag: float  # [s]
+    along: float  # [m]
+    cross: float  # [m]
+    heading: float  # [rad]
+    f_m: float
+    f_Iz: float
+    f_X_udot: float
+    f_Y_vdot: float
+    f_N_rdot: float
+    f_X_u: float
+    f_X_uu: float
+    f_Y_v: float
+    f_Y_vv: float
+    f_N_r: float
+    f_N_rr: float
+    noise_x: float  # [m]
+    noise_y: float  # [m]
+    noise_psi: float  # [rad]
+    noise_u: float  # [m/s]
+    noise_v: float  # [m/s]
+    noise_r: float  # [rad/s]
+    disturbance_seed: int
+    noise_seed: int
+    converged_e_rms: float  # [m] threshold of the metric 'converged'
+    controller: Config = field(default_factory=Config, compare=True)
+
+    def plant_params(self, nominal: VehicleParams) -> VehicleParams:
+        """The drawn plant: each coefficient of ``nominal`` times its factor."""
+        return VehicleParams(**{n: getattr(nominal, n) * getattr(self, f"f_{n}") for n in PLANT_FACTORS})
+
+    @property
+    def noise_std(self) -> tuple[float, ...]:
+        return tuple(getattr(self, f"noise_{s}") for s in SENSORS)
+
+    def columns(self) -> dict[str, Any]:
+        """The run as table columns: every field but the controller, plus its variant and a hash of it."""
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "controller"}
+        out["controller_variant"] = self.controller.options.variant
+        out["controller_hash"] = config_hash(self.controller)
+        return out
+
+
+def config_hash(cfg: Config) -> str:
+    """Short stable hash of a controller configuration (its repr holds every field)."""
+    return hashlib.sha256(repr(cfg).encode()).hexdigest()[:12]
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """A validated campaign: size, seed, thresholds, one :class:`Distribution` per factor, noise levels."""
+
+    runs: int
+    seed: int
+    converged_e_rms: float
+    duration: float | None
+    draws: dict[str, Distribution]  # FACTORS and plant.<coefficient>
+    noise: tuple[float, ...]  # std per sensor at noise_scale 1, SENSORS order
+    source: str = "default.toml"
+    base: Config = field(default_factory=Config)
+
+    @property
+    def grid_factors(self) -> list[str]:
+        return [k for k, d in self.draws.items() if d.is_grid]
+
+    @property
+    def grid_size(self) -> int:
+        return math.prod(len(self.draws[k].values) for k in self.grid_factors)
+
+    def _grid_indices(self, run_id: int) -> dict[str, int]:
+        idx, rest = {}, run_id % self.grid_size
+        for k in reversed(self.grid_factors):
+            n = len(self.draws[k].values)
+            idx[k], rest = rest % n, rest // n
+        return idx
+
+    def draw(self, run_id: int, seed: int) -> RunSpec:
+        """Run ``run_id`` of the campaign with seed ``seed``: from SeedSequence([seed, run_id]) alone."""
+        if isinstance(run_id, bool) or not isinstance(run_id, (int, np.integer)) or run_id < 0:
+            raise ValueError(f"run_id {run_id!r}: must be an integer >= 0")
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed {seed!r}: must be an integer >= 0")
+        factors_ss, dist_ss, noise_ss = np.random.SeedSequence([int(seed), int(run_id)]).spawn(3)
+        u = np.random.default_rng(factors_ss).random(len(self.draws))
+        grid = self._grid_indices(int(run_id))
+        v = {k: d.pick(float(u[i]), grid.get(k)) for i, (k, d) in enumerate(self.draws.items())}
+        duration = self.duration if self.duration is not None else REFERENCES[v["scenario"]]().duration
+        return RunSpec(
+            run_id=int(run_id), seed=int(seed), scenario=v["scenario"], variant=v["variant"], precision=v["precision"],
+            dt=float(v["dt"]), duration=float(duration), disturbance_scale=float(v["disturbance_scale"]),
+            noise_scale=float(v["noise_scale"]), delay=int(v["delay"]), lag=float(v["lag"]), along=float(v["along"]),
+            cross=float(v["cross"]), heading=float(v["heading"]),
+            **{f"f_{n}": float(v[f"plant.{n}"]) for n in PLANT_FACTORS},
+            **{f"noise_{s}": float(v["noise_scale"]) * sd for s, sd in zip(SENSORS, self.noise)},
+            disturbance_seed=int(dist_ss.generate_state(1, np.uint32)[0]),
+            noise_seed=int(noise_ss.generate_state(1, np.uint32)[0]),
+            converged_e_rms=self.converged_e_rms,
+            controller=self.base.with_options(variant=v["variant"]),
+        )  # fmt: skip
+
+    def with_(self, **changes: Any) -> "CampaignSpec":
+        return replace(self, **changes)
+
+
+def _check_keys(where: str, data: Mapping[str, Any], allowed: tuple[str, ...]) -> None:
+    unknown = sorted(set(data) - set(allowed))
+    if unknown:
+        raise SpecError(f"{where} has unknown key(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}")
+
+
+def _number(key: str, v: Any, ok: Any, statement: str, integer: bool = False) -> Any:
+    if isinstance(v, bool) or not isinstance(v, int if integer else (int, float)) or not math.isfinite(v) or not ok(v):
+        raise SpecError(f"{key} = {v!r}: must be {'an integer' if integer else 'a number'} {statement}")
+    return int(v) if integer else float(v)
+
+
+def parse_spec(data: Mapping[str, Any], defaults: Mapping[str, Any] | None = None, source: str = "<spec>") -> CampaignSpec:
+    """A :class:`CampaignSpec` from TOML data; keys absent fall back to ``defaults`` (the default spec's data)."""
+    _check_keys("spec", data, ("campaign", "draw", "noise"))
+    d = defaults or {}
+    for name in ("campaign", "draw", "noise"):
+        if not isinstance(data.get(name, {}), Mapping):
+            raise SpecError(f"[{name}] must be a table")
+    camp = {**d.get("campaign", {}), **data.get("campaign", {})}
+    _check_keys("[campaign]", data.get("campaign", {}), ("runs", "seed", "converged_e_rms", "duration"))
+    draw_in = data.get("draw", {})
+    _check_keys("[draw]", draw_in, (*FACTORS, "plant"))
+    plant_in = draw_in.get("plant", {})
+    if not isinstance(plant_in, Mapping):
+        raise SpecError("[draw.plant] must be a table")
+    _check_keys("[draw.plant]", plant_in, ("all", *PLANT_FACTORS))
+    noise_in = data.get("noise", {})
+    _check_keys("[noise]", noise_in, SENSORS)
+
+    draw = {**d.get("draw", {}), **{k: v for k, v in draw_in.items() if k != "plant"}}
+    plant = {**d.get("draw", {}).get("plant", {}), **plant_in}
+    if "all" in plant_in:  # a file's 'all' replaces the defaults' per-coefficient entries too
+        plant = {"all": plant_in["all"], **{k: v for k, v in plant_in.items() if k != "all"}}
+    draws: dict[str, Distribution] = {}
+    for k, factor in FACTORS.items():
+        if k not in draw:
+            raise SpecError(f"[draw] {k} is missing; it takes {factor.allowed()}")
+        draws[k] = _parse_distribution(f"draw.{k}", draw[k], factor)
+    for n in PLANT_FACTORS:
+        raw = plant.get(n, plant.get("all"))
+        if raw is None:
+            raise SpecError(f"[draw.plant] {n} is missing (and no 'all'); it takes {_PLANT_FACTOR.allowed()}")
+        draws[f"plant.{n}"] = _parse_distribution(f"draw.plant.{n}", raw, _PLANT_FACTOR)
+    noise = {**d.get("noise", {}), **noise_in}
+    stds = []
+    for s, unit in zip(SENSORS, _SENSOR_UNITS):
+        if s not in noise:
+            raise SpecError(f"[noise] {s} is missing; a standard deviation >= 0 {unit}")
+        stds.append(_number(f"noise.{s}", noise[s], lambda x: x >= 0, f">= 0 {unit} (a standard deviation)"))
+
+    spec = CampaignSpec(
+        runs=1, seed=0, converged_e_rms=1.0, duration=None, draws=draws, noise=tuple(stds), source=source
+    )
+    if "runs" in data.get("campaign", {}):
+        runs = data["campaign"]["runs"]
+    elif spec.grid_factors:  # a grid's runs default to its size
+        runs = spec.grid_size
+    else:
+        runs = camp.get("runs", 1)
+    runs = _number("campaign.runs", runs, lambda x: x >= 1, ">= 1", integer=True)
+    seed = _number("campaign.seed", camp.get("seed", 0), lambda x: x >= 0, ">= 0", integer=True)
+    conv = _number("campaign.converged_e_rms", camp.get("converged_e_rms", 0.5), lambda x: x > 0, "> 0 m")
+    duration = camp.get("duration")
+    if duration is not None:
+        duration = _number("campaign.duration", duration, lambda x: 0 < x <= 1e5, "in (0, 100000] s")
+    return spec.with_(runs=runs, seed=seed, converged_e_rms=conv, duration=duration)
+
+
+def _read_toml(text: str, where: str) -> dict[str, Any]:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{where} is not valid TOML: {exc}") from None
+
+
+def packaged_spec_text(name: str) -> str:
+    """Text of a spec shipped with the package (:data:`DEFAULT_SPEC`, :data:`BASIN_SPEC`)."""
+    return resources.files("validation.campaign").joinpath(name).read_text()
+
+
+def load_spec(path: Path | None) -> CampaignSpec:
+    """The campaign spec at ``path`` (None: the default spec), keys absent taken from the default spec."""
+    defaults = _read_toml(packaged_spec_text(DEFAULT_SPEC), DEFAULT_SPEC)
+    if path is None:
+        return parse_spec(defaults, None, DEFAULT_SPEC)
+    p = Path(path)
+    if p.name == p.as_posix() and not p.exists() and p.name in (DEFAULT_SPEC, BASIN_SPEC):
+        text = packaged_spec_text(p.name)  # the shipped families by name: --spec basin.toml
+    else:
+        try:
+            text = p.read_text()
+        except FileNotFoundError:
+            raise SpecError(f"campaign spec {p} does not exist") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise SpecError(f"campaign spec {p} cannot be read: {getattr(exc, 'strerror', None) or exc}") from None
+    return parse_spec(_read_toml(text, str(p)), defaults, str(p))

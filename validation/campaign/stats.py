@@ -1,0 +1,25 @@
+"""Binomial confidence intervals for the campaign's fractions."""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ["Z95", "wilson"]
+
+#: Two-sided 95 % normal quantile.
+Z95 = 1.959963984540054
+
+
+def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float, float]:
+    """(fraction, lower, upper): the Wilson score interval of ``successes`` out of ``n`` (nan for n = 0).
+
+    Wilson rather than the normal approximation because campaign fractions
+    sit near 0 or 1, where p +- z sqrt(p(1-p)/n) collapses to a point.
+    """
+    if n == 0:
+        return (math.nan, math.nan, math.nan)
+    p = successes / n
+    den = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (p, max(0.0, centre - half), min(1.0, centre + half))
