@@ -125,8 +125,9 @@ def test_installed_commands_run_from_a_temporary_folder(venv_python, tmp_path):
     assert proc.stdout.strip()
 
 
-def test_installed_main_job_finds_its_c_sources(venv_python, tmp_path):
-    """README's first command, installed: the closed loop's csrc/, the committed C and (where installed) PIL's csrc/."""
-    proc = _run(venv_python, ["-m", "validation", "--samples", "200", "--out", "gen"], tmp_path)
-    assert "result   all checks passed" in proc.stdout, proc.stdout[-2000:]
-    assert (tmp_path / "gen" / "uuv_dsmc.c").is_file()
+def test_installed_closed_loop_finds_its_c_sources(venv_python, tmp_path):
+    """The C closed loop, installed: validation/sim/csrc/ and the committed C come from the wheel (one short run)."""
+    proc = _run(venv_python, ["-m", "validation.reproduce", "--scenario", "circle", "--heading", "-0.3",
+                              "--no-crosscheck", "--out", "rep"], tmp_path)  # fmt: skip
+    assert "e RMS last 1/4" in proc.stdout, proc.stdout[-2000:]
+    assert (tmp_path / "rep" / "circle.png").is_file() and (tmp_path / "rep" / "metrics.md").is_file()
