@@ -31,8 +31,8 @@ from .backend import Backend
 from .config import Options
 
 __all__ = [
-    "signed_floor", "pushes_out", "anti_windup_rates", "projects", "project_rate", "clamp_inputs", "clamp_estimates",
-    "estimate_bounds", "euler_step", "STATUS_FLAGS", "status_flags",
+    "signed_floor", "pushes_out", "anti_windup_rates", "projects", "estimate_bounds", "project_rate",
+    "clamp_inputs", "clamp_estimates", "clamp_estimate", "euler_step", "STATUS_FLAGS", "status_flags",
 ]  # fmt: skip
 
 STATUS_FLAGS = ("singular_guard", "yaw_gain_low", "reverse", "saturated")
@@ -89,10 +89,17 @@ def clamp_estimates(m: Backend, o: Options, F_hats: Sequence[Any]) -> tuple[Any,
     """(F1_hat, F2_hat, F3_hat) clamped into their projection intervals (unchanged without projection)."""
     if not projects(o):
         return tuple(F_hats)
-    # Comparisons, not fmin/fmax: C99's fmax(-b, NaN) is -b, which would turn a
-    # non-finite estimate into a bound the C API accepts; NaN passes through
-    # here, so the API reports ERR_NUMERIC and keeps the state.
-    return tuple(m.if_else(F > b, b, m.if_else(F < -b, -b, F)) for F, b in zip(F_hats, estimate_bounds(o), strict=True))
+    return tuple(clamp_estimate(m, F, b) for F, b in zip(F_hats, estimate_bounds(o), strict=True))
+
+
+def clamp_estimate(m: Backend, F_hat: Any, bound: Any) -> Any:
+    """F_hat clamped into [-bound, bound]; NaN stays NaN.
+
+    Comparisons, not fmin/fmax: C99's fmax(-b, NaN) is -b, which would turn a
+    non-finite estimate into a bound the C API accepts; NaN passes through
+    here, so the API reports ERR_NUMERIC and keeps the state.
+    """
+    return m.if_else(F_hat > bound, bound, m.if_else(F_hat < -bound, -bound, F_hat))
 
 
 def euler_step(m: Backend, o: Options, ctrl: Sequence[Any], ctrl_dot: Sequence[Any], dt: Any) -> tuple[Any, ...]:

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Assumption", "ASSUMPTIONS", "LUMPED_CONSTANT", "Q2_TRUE_F2", "KNOWN_INERTIA", "DOMAIN", "Configuration", "CONFIGURATIONS"]
+__all__ = ["Assumption", "ASSUMPTIONS", "LUMPED_CONSTANT", "Q2_TRUE_F2", "KNOWN_INERTIA", "DOMAIN", "ESTIMATE_BOUNDS",
+           "Configuration", "CONFIGURATIONS"]
 
 
 @dataclass(frozen=True)
@@ -27,7 +28,7 @@ class Assumption:
 LUMPED_CONSTANT = Assumption(
     "lumped_constant",
     "the lumped terms are constant along solutions: F1_dot = F2_dot = F3_dot = 0 in the derivatives of "
-    "(F_i - F_i_hat)^2/2 in (14), (29), (34)",
+    "(F_i - F_i_hat)^2/(2 gamma_i) in (14), (29), (34)",
     r"\dot F_1 = \dot F_2 = \dot F_3 = 0",
     True,
     "implicit in (17), (30), (37) of the paper",
@@ -55,7 +56,15 @@ DOMAIN = Assumption(
     False,
     "Assumption 1 and (26)",
 )
-ASSUMPTIONS = (LUMPED_CONSTANT, Q2_TRUE_F2, KNOWN_INERTIA, DOMAIN)
+ESTIMATE_BOUNDS = Assumption(
+    "estimate_bounds",
+    "the true lumped terms lie in the projection intervals: |F_i| <= F_i_hat_max (i = 1, 2, 3) along solutions; "
+    "only the projection lemma uses it (dropped, z3 finds a state where the projection raises V6_dot)",
+    r"|F_i| \le \bar F_i",
+    True,
+    "uuv-dsmc projection ([options] F1_hat_max, F2_hat_max, F3_hat_max); standard in Ioannou & Sun (1996) sec. 8.5",
+)
+ASSUMPTIONS = (LUMPED_CONSTANT, Q2_TRUE_F2, KNOWN_INERTIA, DOMAIN, ESTIMATE_BOUNDS)
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ from .coords import Coords, rho_law
 from .rates import ErrorDynamics
 from .setting import GENERIC_RATES, PROOF, ProofConfig
 
-__all__ = ["ChainResult", "lyapunov_functions", "printed_steps", "lyapunov_chain"]
+__all__ = ["ChainResult", "lyapunov_functions", "printed_steps", "coordinate_rates", "lyapunov_chain"]
 
 T1, T2 = GENERIC_RATES["tau_u"], GENERIC_RATES["tau_r"]
 F1_hat_dot, F2_hat_dot, F3_hat_dot = (GENERIC_RATES[f"F{i}_hat"] for i in (1, 2, 3))
@@ -112,22 +112,31 @@ _TITLES = {
 }
 
 
+def coordinate_rates(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, conf: Configuration) -> tuple[dict, Any, Any]:
+    """Rates of the coordinates (the proved error dynamics) under ``conf``, and the law's T1, T2 over them.
+
+    The estimates keep their generic rates F_i_hat_dot (T1, T2 hold them too), for the caller to substitute.
+    """
+    rl = rho_law(pcfg, c, s)
+    gap = ed.q2_gap["true_F2" if conf.q2_true_f2 else "certainty_equivalent"]
+    # The law's xe_dot is the true one ((4)), = (11)'s right-hand side.
+    rates = {k: v.xreplace({c.xe_dot: ed.rates[c.xe]}) for k, v in ed.rates.items()}
+    for F, Fd in zip(c.F, c.F_dot):
+        rates[F] = sp.Integer(0) if conf.lumped_constant else Fd
+    rates.update({s.F1_hat: F1_hat_dot, s.F2_hat: F2_hat_dot, s.F3_hat: F3_hat_dot})
+    T1_law = rl.T1_generic.xreplace({c.xe_dot: ed.rates[c.xe]})
+    T2_law = rl.T2_generic.xreplace({c.Q2_dot: c.Q2_dot_true - gap})
+    return rates, T1_law, T2_law
+
+
 def lyapunov_chain(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, conf: Configuration) -> ChainResult:
     """Run (12)-(44) for ``pcfg`` (whose variant must be ``conf.variant``) under ``conf``'s assumptions."""
     assert pcfg.options.variant == conf.variant, (pcfg.options.variant, conf.variant)
     rl = rho_law(pcfg, c, s)
     V = lyapunov_functions(pcfg, c, s)
     printed = printed_steps(pcfg, c, s)
-    gap = ed.q2_gap["true_F2" if conf.q2_true_f2 else "certainty_equivalent"]
 
-    # The law's xe_dot is the true one ((4)), = (11)'s right-hand side.
-    rates = {k: v.xreplace({c.xe_dot: ed.rates[c.xe]}) for k, v in ed.rates.items()}
-    for F, Fd in zip(c.F, c.F_dot):
-        rates[F] = sp.Integer(0) if conf.lumped_constant else Fd
-    rates.update({s.F1_hat: F1_hat_dot, s.F2_hat: F2_hat_dot, s.F3_hat: F3_hat_dot})
-
-    T1_law = rl.T1_generic.xreplace({c.xe_dot: ed.rates[c.xe]})
-    T2_law = rl.T2_generic.xreplace({c.Q2_dot: c.Q2_dot_true - gap})
+    rates, T1_law, T2_law = coordinate_rates(pcfg, c, s, ed, conf)
     stages = [
         ("(12)", "V1", {}),
         ("(17)", "V2", {}),

@@ -75,7 +75,7 @@ def _verdict(run: ProofRun) -> list[str]:
     )
     free = Configuration("corrected", False, False)
     out.append(
-        "- Dropping F_i_dot = 0 leaves sum (F_i - F_i_hat) F_i_dot in every variant (for `corrected`: "
+        "- Dropping F_i_dot = 0 leaves sum (F_i - F_i_hat) F_i_dot/gamma_i in every variant (for `corrected`: "
         f"V6_dot - RHS(44) = {plain(ch[free].residuals['(44)'])})."
     )
     if run.wellposed:
@@ -125,6 +125,58 @@ def _verdict(run: ProofRun) -> list[str]:
         w4 = [c for c in run.wellposed.checks if c.eq == "W4" and not c.holds]
         for c in w4:
             out.append(f"- law_quantities' `yaw_gain` (status bit) [{c.config}]: " + "; ".join(c.notes))
+    out += _adaptation_verdict(run)
+    return out
+
+
+def _adaptation_verdict(run: ProofRun) -> list[str]:
+    a = run.adaptation
+    if a is None:
+        return []
+    out = []
+    gam = [c for c in a.checks if c.eq == "gamma"]
+    out.append(
+        "- **Adaptation gains.** With F_i_hat_dot = gamma_i (the paper's rate) and (F_i - F_i_hat)^2/(2 gamma_i) in "
+        "V2, V4, V5, the chain (12)-(44) "
+        + ("holds with gamma1, gamma2, gamma3 positive symbols, i.e. for every gamma_i > 0, and reduces exactly to "
+           "the paper's V6 (39) and laws (23), (31), (43) at gamma_i = 1"
+           if all(c.holds for c in gam) else "does NOT carry over: " + "; ".join(c.title for c in gam if not c.holds))
+        + ". RHS(44) does not contain gamma_i: the gains change how fast the estimates move, not the bound on V6_dot."
+    )
+    ident = [c for c in a.checks if c.eq == "proj" and c.must_hold]
+    signs = [r for r in a.smt if r.must_prove and r.claim.startswith("projection")]
+    clamps = [r for r in a.smt if r.claim.startswith("Euler clamp")]
+    dropped = [r for r in a.smt if "dropped" in r.claim]
+    raw_T = next((c for c in a.checks if c.eq == "proj" and not c.must_hold), None)
+    out.append(
+        "- **Projection.** V6_dot with the projected rates = V6_dot without - sum (F_i - F_i_hat)(proj_i - raw_i)/gamma_i: "
+        + ("exact identity" if ident and all(c.holds for c in ident) else "**identity FAILS**")
+        + f" ({', '.join(c.config.split(' |')[0] for c in ident)} builds). Each added term is <= 0 whenever "
+        "|F_i| <= F_i_max (assumption `estimate_bounds`): "
+        + ", ".join(f"{r.claim.split(':')[0].removeprefix('projection of ')} {r.status}" for r in signs)
+        + " (z3, on `symbolic.guards.project_rate` itself, all bounds and gains). So V6_dot <= RHS(44) wherever the "
+        "unprojected identity holds. Dropping the assumption, z3 finds states where the projection raises V6_dot ("
+        + ", ".join(r.status for r in dropped) + "). The Euler step's clamp never moves an estimate away from a true "
+        "value inside its interval: " + ", ".join(r.status for r in clamps) + "."
+        + (f" T1 (21) and T2 (41) hold the applied (projected) rate; with the raw one V6_dot would gain "
+           f"{plain(raw_T.residual)}, which has no sign." if raw_T is not None and not raw_T.holds else "")
+    )
+    rv = a.reversed
+    if rv is not None:
+        ok = all(c.holds for c in rv.checks)
+        out.append(
+            "- **What V6 cannot see.** "
+            + ("Every error coordinate (xe, ye, ue, alpha_ve, re, S1, S2) and every F_i - F_i_hat vanish, and so does "
+               "V6, on the reversed motion psi_e = pi: x = xd, y = yd, psi = psi_d + pi, u = -vp, v = 0, "
+               "r = psi_d_dot + F2_hat/(m22 vp), tau_u = -F1_hat, tau_r = -F3_hat (exact, on law_quantities); all "
+               "rates of the error dynamics vanish there too: it is an equilibrium, like the forward one (psi_e = 0, "
+               "u = vp, r = psi_d_dot - F2_hat/(m22 vp)). V6 depends on psi_e only through cos(psi_e) in Q2, which "
+               "multiplies alpha_ve = 0. Theorem 1's conclusion (the errors tend to 0) therefore holds for the "
+               "reversed motion as well and cannot exclude it: the runs that settle into reverse tracking converge "
+               "in exactly the sense the theorem promises."
+               if ok else "the reversed-motion computation FAILS: "
+               + "; ".join(c.title for c in rv.checks if not c.holds))
+        )
     return out
 
 
@@ -144,6 +196,11 @@ def summary(run: ProofRun, seconds: float | None = None) -> str:
             r44 = ch.residuals["(44)"]
             lines.append(f"  {conf.short:38s} off from print: {','.join(bad)}; (44) "
                          + ("holds" if r44 == 0 else f"residual = {plain(r44)}") + tag)  # fmt: skip
+    if run.adaptation:
+        for eq, what in (("gamma", "adaptation gains (gamma_i symbols, = paper at 1)"), ("proj", "projection identity"),
+                         ("V6=0", "reversed equilibrium psi_e = pi in the zero set of V6")):
+            chk = [c for c in run.adaptation.checks if c.eq == eq and c.must_hold]
+            lines.append(f"{what}: {sum(c.holds for c in chk)}/{len(chk)} hold")
     if run.wellposed:
         for c in run.wellposed.checks:
             if c.eq in ("W2", "W4") and not c.holds:
@@ -166,6 +223,56 @@ def summary(run: ProofRun, seconds: float | None = None) -> str:
     if seconds is not None:
         lines.append(f"time: {seconds:.1f} s")
     return "\n".join(lines)
+
+
+def _adaptation_section(run: ProofRun) -> list[str]:
+    a = run.adaptation
+    if a is None:
+        return []
+    md = ["## Adaptation gains and projection of the estimates\n"]
+    md.append(
+        "What they are, for a user: `[gains] gamma1, gamma2, gamma3` (> 0, default 1 = the paper) scale the adaptive "
+        "laws, F1_hat_dot = gamma1 (ue + c1 S1), F2_hat_dot = gamma2 alpha_ve (+ vp cos(psi_e) S2 `corrected`), "
+        "F3_hat_dot = gamma3 (re + c2 S2): a larger gamma_i lets F_i_hat follow the lumped term F_i faster (more "
+        "noise passes into it, too). `[options] projection = true` (default; needs `guards`) keeps each estimate in "
+        "[-F_i_hat_max, F_i_hat_max] (defaults 2000 N, 1000 N, 1000 N m; the paper's runs peak at 236 N, 7.5 N, "
+        "49 N m): the rate is set to 0 where the estimate is at a bound and points outward (the discontinuous "
+        "projection of Ioannou & Sun, sec. 8.5.3, chosen over the smooth one because it leaves the law bit-identical "
+        "wherever no bound is reached, and needs no second, inner boundary), and the Euler step clamps the "
+        "estimate into its interval. Together with the actuator clamp, the controller state stays in the box the "
+        "API headers state (`*_F1_HAT_MAX`, ...; hypothesis test on the compiled C).\n"
+    )
+    md.append("| id | statement | configuration | status | residual |")
+    md.append("|---|---|---|---|---|")
+    for ch in a.checks:
+        if ch.eq in ("gamma", "proj"):
+            res = "" if ch.holds else f"${latex(ch.residual)}$"
+            md.append(f"| {ch.eq} | {ch.title} | {ch.config.split(' |')[0]} | {_status(ch.holds, ch.must_hold)} | {res} |")
+    md.append("")
+    md.append("| claim (z3) | result | model |")
+    md.append("|---|---|---|")
+    for r in a.smt:
+        model = ", ".join(f"{k}={v:.4g}" for k, v in r.model.items())
+        md.append(f"| {r.claim} | {r.status} | {model} |")
+    md.append("")
+    rv = a.reversed
+    if rv is not None:
+        md.append("## Zero set of V6: the reversed equilibrium\n")
+        md.append("Raw state (reference free, estimates free; psi_d = atan2(yd_dot, xd_dot), vp = |(xd_dot, yd_dot)|):\n")
+        md.append("| signal | value |")
+        md.append("|---|---|")
+        for k, v in rv.state.items():
+            md.append(f"| {k} | ${sp.latex(v, symbol_names=_NAMES)}$ |")
+        md.append("")
+        md.append("| check | configuration | status |")
+        md.append("|---|---|---|")
+        for ch in rv.checks:
+            md.append(f"| {ch.title} | {ch.config.split(' |')[0]} | {_status(ch.holds, ch.must_hold)} |")
+        md.append("")
+        md.append("The emitted law (`codegen.functions.rhs_function`, guards on) at this state on the circle at t = 0 "
+                  "(F_hat = 40 N, 5 N, -3 N m): " + ", ".join(f"{k} = {v:.2g}" for k, v in rv.numeric.items())
+                  + " (T1, T2 = -ks sgn(S) of a rounding residual of S; sgn(0) = 0 in the proof and in C).\n")
+    return md
 
 
 def _status(ok: bool, must: bool) -> str:
@@ -283,10 +390,12 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
         div = run.wellposed.findings.get("divisors", {})
         if div:
             md.append("Divisors of the emitted law: " + "; ".join(f"{v}: {', '.join(d)}" for v, d in div.items()) + ".\n")
+    md += _adaptation_section(run)
     md.append("## Sign of (44) (z3)\n")
     md.append("| claim | result | time [s] | model |")
     md.append("|---|---|---|---|")
-    for r in run.smt:
+    shown = {id(r) for r in run.adaptation.smt} if run.adaptation else set()
+    for r in (r for r in run.smt if id(r) not in shown):
         model = "" if not r.model else ", ".join(f"{k}={v:.4g}" for k, v in r.model.items() if not k.startswith(("sqrt_", "abs_")))
         md.append(f"| {r.claim} | {r.status}{' (' + r.reason + ')' if r.reason else ''} | {r.seconds:.2f} | {model} |")
     md.append("")

@@ -19,6 +19,7 @@ from symbolic.signals import Signals
 
 from . import numeric as N
 from . import sign as SG
+from .adaptation import AdaptationResult, run_adaptation
 from .anchors import anchor_checks
 from .assumptions import CONFIGURATIONS, Configuration
 from .checks import Check
@@ -61,6 +62,7 @@ class ProofRun:
     gain_points: list[dict[str, Any]] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
     coords: Coords = field(default_factory=Coords)
+    adaptation: AdaptationResult | None = None
 
     def all_checks(self) -> list[Check]:
         out = list(self.rates.checks) + list(self.anchors)
@@ -68,6 +70,8 @@ class ProofRun:
             out += ch.checks
         if self.wellposed:
             out += self.wellposed.checks
+        if self.adaptation:
+            out += self.adaptation.checks
         return out
 
     def failures(self) -> list[str]:
@@ -109,7 +113,12 @@ def run_symbolic(cfg: Config | None = None) -> ProofRun:
     t0 = time.perf_counter()
     chains = {conf: lyapunov_chain(pcfgs[conf.variant], c, s, ed, conf) for conf in CONFIGURATIONS}
     t["Lyapunov chain (12)-(44), 8 configurations"] = time.perf_counter() - t0
-    return ProofRun(cfg, pcfgs["paper"].options.switching, ed, anchors, chains, timings=t, coords=c)
+    t0 = time.perf_counter()
+    adaptation = run_adaptation(cfg, pcfgs, c, s, ed, chains)
+    t["gains, projection (with z3), zero set of V6"] = time.perf_counter() - t0
+    run = ProofRun(cfg, pcfgs["paper"].options.switching, ed, anchors, chains, timings=t, coords=c, adaptation=adaptation)
+    run.smt += adaptation.smt
+    return run
 
 
 def _smt(run: ProofRun) -> None:

@@ -18,7 +18,7 @@ import z3
 from .checks import timed
 
 __all__ = ["Z3Translation", "SmtResult", "prove_nonpositive", "prove_zero_only_at", "find_positive",
-           "model_value", "exponential_rate_claim", "prove_implies_positive"]  # fmt: skip
+           "model_value", "exponential_rate_claim", "prove_implies_positive", "prove_nonpositive_given"]  # fmt: skip
 
 
 class Z3Translation:
@@ -94,7 +94,27 @@ class Z3Translation:
             for a in args[1:]:
                 acc = z3.If(acc <= a, acc, a) if isinstance(e, sp.Min) else z3.If(acc >= a, acc, a)
             return acc
+        if isinstance(e, sp.Piecewise):
+            # The guards' if_else (projection): nested If over the branches, the last one's condition True.
+            acc = self(e.args[-1].expr)
+            for branch in reversed(e.args[:-1]):
+                acc = z3.If(self.boolean(branch.cond), self(branch.expr), acc)
+            return acc
         raise NotImplementedError(f"no z3 translation for {type(e).__name__}: {e}")
+
+    def boolean(self, c: Any) -> Any:
+        """A SymPy condition (relations joined by And/Or/Not) as a z3 Boolean."""
+        if c is sp.true:
+            return z3.BoolVal(True)
+        if c is sp.false:
+            return z3.BoolVal(False)
+        if isinstance(c, sp.And):
+            return z3.And([self.boolean(a) for a in c.args])
+        if isinstance(c, sp.Or):
+            return z3.Or([self.boolean(a) for a in c.args])
+        if isinstance(c, sp.Not):
+            return z3.Not(self.boolean(c.args[0]))
+        return _relation(self, c)
 
 
 def _pow(R: z3.ArithRef, n: int) -> Any:
@@ -171,9 +191,16 @@ def prove_implies_positive(expr: Any, hypotheses: Iterable[Any], claim: str, tim
     return _run_smt(claim, constraints, timeout_ms, must)
 
 
+def prove_nonpositive_given(expr: Any, hypotheses: Iterable[Any], claim: str, timeout_ms: int = 20000,
+                            must: bool = False) -> SmtResult:  # fmt: skip
+    """hypotheses (SymPy relations) imply expr <= 0: unsat of hypotheses and expr > 0."""
+    return _run_smt(claim, lambda tr: [tr(expr) > 0, *[tr.boolean(h) for h in hypotheses]], timeout_ms, must)
+
+
 def _relation(tr: Z3Translation, h: Any) -> Any:
     ops = {sp.GreaterThan: lambda a, b: a >= b, sp.StrictGreaterThan: lambda a, b: a > b,
-           sp.LessThan: lambda a, b: a <= b, sp.StrictLessThan: lambda a, b: a < b}  # fmt: skip
+           sp.LessThan: lambda a, b: a <= b, sp.StrictLessThan: lambda a, b: a < b,
+           sp.Eq: lambda a, b: a == b, sp.Ne: lambda a, b: a != b}  # fmt: skip
     return ops[type(h)](tr(h.lhs), tr(h.rhs))
 
 

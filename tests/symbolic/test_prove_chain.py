@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import pytest
 import sympy as sp
@@ -144,3 +145,50 @@ def test_boundary_layer_switching_keeps_the_chain_with_S_sat_S():
     assert run.failures() == []
     rhs = run.chains[Configuration("paper", True, True)].rhs44
     assert rhs.has(sp.Min) and not rhs.has(sp.Abs)
+
+
+def test_chain_holds_for_every_gamma_and_is_the_paper_at_one(proof_run):
+    gam = [ch for ch in proof_run.adaptation.checks if ch.eq == "gamma"]
+    assert len(gam) == 5 and all(ch.holds for ch in gam)
+    V6_dot = proof_run.chains[Configuration("paper", True, True)].V6_dot
+    assert set(GAMMA) & V6_dot.free_symbols == set(), "V6_dot (= RHS(44)) holds no gamma_i"
+
+
+def test_projection_adds_a_nonpositive_term_only_under_the_bound_assumption(proof_run):
+    ident = [ch for ch in proof_run.adaptation.checks if ch.eq == "proj" and ch.must_hold]
+    assert len(ident) == 2 and all(ch.holds for ch in ident)
+    smt = {r.claim.split(":")[0]: r.status for r in proof_run.adaptation.smt}
+    for i in (1, 2, 3):
+        assert smt[f"projection of F{i}_hat"] == "proved"
+        assert smt[f"projection of F{i}_hat, estimate_bounds dropped (|F{i}| unbounded)"] == "counterexample"
+        assert smt[f"Euler clamp of F{i}_hat"] == "proved"
+    # T1, T2 must hold the projected rate: with the raw one the identity gains S1 delta1 + S2 delta3.
+    raw_T = next(ch for ch in proof_run.adaptation.checks if ch.eq == "proj" and not ch.must_hold)
+    d1, d3 = sp.Symbol("delta1", real=True), sp.Symbol("delta3", real=True)
+    assert sp.expand(raw_T.residual - (c.S1 * d1 + c.S2 * d3)) == 0
+
+
+def test_a_projection_that_also_zeroes_the_inward_rate_is_caught(monkeypatch):
+    from symbolic import guards
+
+    def stops_at_the_bound(m, F_hat, rate, bound):  # zeroes the rate at a bound whichever way it points
+        return m.if_else(m.logic_or(F_hat >= bound, F_hat <= -bound), 0, rate)
+
+    monkeypatch.setattr(guards, "project_rate", stops_at_the_bound)
+    run = run_symbolic(Config())
+    caught = [f for f in run.failures() if f.startswith("SMT: projection of F")]
+    assert len(caught) == 3 and all(f.endswith("counterexample") for f in caught), run.failures()
+    # The chain itself cannot see it (projection is off there): only the projection lemma catches it.
+    assert run.chains[Configuration("paper", True, True)].residuals["(44)"] == 0
+
+
+def test_the_reversed_motion_is_in_the_zero_set_of_V6(proof_run):
+    rv = proof_run.adaptation.reversed
+    assert all(ch.holds for ch in rv.checks) and len(rv.checks) == 11
+    assert rv.coords["cos_e"] == -1 and all(rv.coords[n] == 0 for n in ("xe", "ye", "ue", "alpha_ve", "re", "S1", "S2"))
+    assert str(rv.state["u"]) == "-sqrt(xd_dot**2 + yd_dot**2)"
+    # The emitted C's law at the state: coordinates zero up to rounding of O(1)..O(100) terms (1e-12 is
+    # 10^4 eps of them), psi_e = pi, the estimates at rest.
+    num = rv.numeric
+    assert all(abs(num[n]) < 1e-12 for n in ("xe", "ye", "ue", "alpha_ve", "re", "S1", "S2")), num
+    assert abs(abs(num["psi_e [rad]"]) - math.pi) < 1e-12 and num["max |F_i_hat_dot|"] < 1e-12
