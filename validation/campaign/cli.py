@@ -21,7 +21,7 @@ import sys
 import time
 from pathlib import Path
 
-from .cluster import INSTALL_HINT, SCHEDULER_FORM, require_dask
+from .cluster import SCHEDULER_FORM, open_client, require_dask
 from .spec import SpecError, load_spec
 
 __all__ = ["DEFAULT_OUT", "MAX_RUNS", "MAX_WORKERS", "main"]
@@ -105,11 +105,10 @@ def _campaign(spec, args) -> int:
 
     from validation.host.build import BuildError
 
-    from .cluster import open_client
-    from .engine import CHUNK_SIZE, evaluate
+    from . import engine
     from .report import write_report
 
-    chunk = args.chunk_size or CHUNK_SIZE
+    chunk = args.chunk_size or engine.CHUNK_SIZE
     runs = [spec.draw(i, spec.seed) for i in range(spec.runs)]
     parts = args.out / "parts"
     key = _campaign_key(repr(spec), spec.runs, spec.seed, chunk)
@@ -134,7 +133,7 @@ def _campaign(spec, args) -> int:
     print(f"campaign: {spec.runs:,} runs of {spec.source}, seed {spec.seed}, chunks of {chunk}, on {where}", file=sys.stderr)
     try:
         with open_client(args.workers, args.scheduler) as client:
-            evaluate(runs, client, chunk, progress=not args.no_progress, on_chunk=write_part, skip_chunks=done)
+            engine.evaluate(runs, client, chunk, progress=not args.no_progress, on_chunk=write_part, skip_chunks=done)
     except KeyboardInterrupt:
         n = len(list(parts.glob("chunk-*.parquet")))
         print(f"\ninterrupted: {n} finished chunk(s) kept in {parts}; run the same command again to resume",

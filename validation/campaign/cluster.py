@@ -3,8 +3,9 @@
 Public interface: ``open_client(workers: int | None, scheduler: str | None)``,
 a context manager yielding a ``distributed.Client``. With ``scheduler`` None
 it starts a ``distributed.LocalCluster`` of ``workers`` worker processes
-(default: one per core), one thread each (the C loop holds the GIL-free CPU
-for itself; threads would only share a core), no dashboard, and stops it on
+(default: one per core), one thread each (the C loop keeps its core busy; threads
+would only share it), the scheduler's HTTP server on a free port (the fixed
+8787 may be taken by another cluster on the machine), and stops it on
 exit; with ``scheduler`` (``tcp://HOST:PORT``) it connects to that cluster and
 leaves it running. Workers there need the package installed and a C compiler;
 they build their C themselves (:mod:`.build_cache`).
@@ -56,6 +57,6 @@ def open_client(workers: int | None, scheduler: str | None) -> Iterator["distrib
         return
     n = workers if workers is not None else default_workers()
     with LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR,
+        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.ERROR,
     ) as cluster, Client(cluster) as client:  # fmt: skip
         yield client

@@ -46,8 +46,8 @@ METRICS = {
 }
 
 
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return np.arctan2(np.sin(a), np.cos(a))
+def _wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
 
 
 def run_metrics(sim: Any) -> dict[str, Any]:
@@ -56,7 +56,9 @@ def run_metrics(sim: Any) -> dict[str, Any]:
     k = res.completed
     t, X, ref = sim.t[: k + 1], res.X, sim.ref[: k + 1]
     e = np.hypot(X[:, 0] - ref[:, 0], X[:, 1] - ref[:, 1])
-    psi_e = _wrap(X[:, 2] - np.arctan2(ref[:, 3], ref[:, 2]))
+    # sign of cos(psi_e) = sign of (cos psi, sin psi) . (xd_dot, yd_dot): no angle wrapping over the whole run
+    ahead = np.cos(X[:, 2]) * ref[:, 2] + np.sin(X[:, 2]) * ref[:, 3] >= 0
+    psi_e_final = float(_wrap(X[-1, 2] - np.arctan2(ref[-1, 3], ref[-1, 2])))
     finite = k == sim.setup.n_steps
     last = t >= 0.75 * run.duration
     if not np.any(last):  # stopped before the last quarter: judge what it reached
@@ -65,7 +67,7 @@ def run_metrics(sim: Any) -> dict[str, Any]:
     inside = np.nonzero(e < REACH_BAND)[0]
     t_reach = float(t[inside[0]]) if inside.size else math.nan
     e_after = float(np.max(e[inside[0] :])) if inside.size else math.nan
-    reversed_ = bool(finite and np.all(np.cos(psi_e[last]) < 0))
+    reversed_ = bool(finite and not np.any(ahead[last]))
     status = res.status
     out: dict[str, Any] = {
         "finite": bool(finite),
@@ -75,8 +77,8 @@ def run_metrics(sim: Any) -> dict[str, Any]:
         "t_reach": t_reach,
         "converged": bool(finite and e_rms < run.converged_e_rms),
         "reversed": reversed_,
-        "psi_e_abs_final": float(abs(psi_e[-1])),
-        "true_reverse_time": float(np.count_nonzero(np.cos(psi_e) < 0) * run.dt),
+        "psi_e_abs_final": abs(psi_e_final),
+        "true_reverse_time": float(np.count_nonzero(~ahead) * run.dt),
     }
     tau = res.tau
     if len(tau):
