@@ -1,0 +1,136 @@
+"""`python -m validation.campaign.bench`: campaign throughput on a local Dask cluster, and where the time goes.
+
+    python -m validation.campaign.bench [--runs N] [--scaling-runs N] [--workers N ...]
+
+The issue's targets, printed as figures (never asserted in a test):
+10,000 runs of 600 s at dt = 0.01 s on the default local cluster in <= 120 s
+end to end (cluster start and the workers' C builds included); 2 workers >=
+1.8 x the throughput of 1. Each row also splits a run's cost: the C loop
+alone, the whole run inside a worker (reference samples, noise draws, C loop,
+metrics) and the cluster's wall time per run per worker, so the Python and
+Dask overheads are visible.
+
+:func:`campaign_throughput` is the function ``validation.bench`` calls for its rows.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+from typing import Any, Sequence
+
+from .cluster import default_workers, open_client, require_dask
+from .spec import RunSpec, load_spec
+
+__all__ = ["BENCH_DT", "BENCH_DURATION", "bench_runs", "timed_chunk", "campaign_throughput", "main"]
+
+#: The target's runs: 600 s at dt = 0.01 s (60,000 control periods each), all else as the default spec draws it.
+BENCH_DT, BENCH_DURATION = 0.01, 600.0
+#: Runs timed piecewise inside the workers for the cost split (the split is an average; 100 runs fix it to ~5 %).
+SPLIT_RUNS = 100
+
+
+def bench_runs(runs: int, seed: int = 2015) -> list[RunSpec]:
+    """The default campaign's first ``runs`` draws with dt = 0.01 s and 600 s runs."""
+    spec = load_spec(None)
+    return [dataclasses.replace(spec.draw(i, seed), dt=BENCH_DT, duration=BENCH_DURATION) for i in range(runs)]
+
+
+def timed_chunk(runs: Sequence[RunSpec]) -> tuple[int, float, float]:
+    """(runs, seconds for the whole runs, seconds in the C loop alone) of ``runs`` on this process."""
+    from .engine import simulate
+    from .metrics import run_metrics
+
+    total = c_loop = 0.0
+    for r in runs:
+        t0 = time.perf_counter()
+        sim = simulate(r)
+        run_metrics(sim)
+        total += time.perf_counter() - t0
+        c_loop += sim.wall_time
+    return len(runs), total, c_loop
+
+
+def campaign_throughput(workers: int, runs: int, chunk_size: int | None = None) -> dict[str, Any]:
+    """``runs`` bench runs through :func:`~validation.campaign.engine.evaluate` on a fresh local cluster of ``workers``.
+
+    Returns wall [s] end to end (cluster start and C builds included), the
+    cluster start [s], runs per second, and per run [ms]: ``c_loop_ms`` (the C
+    call alone), ``in_worker_ms`` (the whole run inside a worker) and
+    ``cluster_ms`` (wall x workers / runs: what a run costs a worker-slot,
+    scheduling and idle time included).
+    """
+    from .engine import CHUNK_SIZE, evaluate
+
+    todo = bench_runs(runs)
+    t0 = time.perf_counter()
+    with open_client(workers, None) as client:
+        started = time.perf_counter() - t0
+        table = evaluate(todo, client, chunk_size or CHUNK_SIZE, progress=False)
+        wall = time.perf_counter() - t0
+        sample = todo[: min(SPLIT_RUNS, runs)]
+        per = max(1, len(sample) // workers)
+        parts = client.gather([client.submit(timed_chunk, sample[i : i + per], pure=False)
+                               for i in range(0, len(sample), per)])  # fmt: skip
+    n = sum(p[0] for p in parts)
+    return {
+        "workers": workers,
+        "runs": len(table),
+        "wall_s": wall,
+        "cluster_start_s": started,
+        "runs_per_s": len(table) / wall,
+        "c_loop_ms": 1e3 * sum(p[2] for p in parts) / n,
+        "in_worker_ms": 1e3 * sum(p[1] for p in parts) / n,
+        "cluster_ms": 1e3 * wall * workers / len(table),
+    }
+
+
+def _row(r: dict[str, Any]) -> str:
+    return (f"| {r['workers']} | {r['runs']:,} | {r['wall_s']:.1f} | {r['cluster_start_s']:.1f} | {r['runs_per_s']:.1f} | "
+            f"{r['c_loop_ms']:.1f} | {r['in_worker_ms']:.1f} | {r['cluster_ms']:.1f} |")  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m validation.campaign.bench", description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=10_000, help="runs of the end-to-end target row, >= 1 (default 10000)")
+    ap.add_argument("--scaling-runs", type=int, default=1_000, help="runs of the 1- vs 2-worker rows, >= 1 (default 1000)")
+    ap.add_argument("--skip-scaling", action="store_true", help="only the end-to-end row")
+    args = ap.parse_args(argv)
+    for flag, v in (("--runs", args.runs), ("--scaling-runs", args.scaling_runs)):
+        if not 1 <= v <= 1_000_000:
+            ap.error(f"{flag} {v}: must be in [1, 1000000]")
+    try:
+        require_dask()
+    except ImportError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    cores = default_workers()
+    print(f"campaign throughput: runs of {BENCH_DURATION:g} s at dt = {BENCH_DT:g} s (60,000 periods), default spec "
+          f"otherwise; {cores} core(s)\n")  # fmt: skip
+    print("| workers | runs | wall [s] | cluster start [s] | runs/s | C loop [ms/run] | in worker [ms/run] | cluster [ms/run/worker] |")
+    print("|---|---|---|---|---|---|---|---|")
+    rows = []
+    if not args.skip_scaling:
+        for w in (1, 2):
+            rows.append(campaign_throughput(w, args.scaling_runs))
+            print(_row(rows[-1]), flush=True)
+    main_row = campaign_throughput(cores, args.runs)
+    print(_row(main_row), flush=True)
+    print()
+    ok = "met" if main_row["wall_s"] <= 120 else "MISSED"
+    print(f"target: {args.runs:,} runs end to end on the default cluster ({cores} workers): {main_row['wall_s']:.1f} s "
+          f"(target <= 120 s for 10,000 runs: {ok if args.runs == 10_000 else 'n/a, other run count'})")  # fmt: skip
+    if rows:
+        ratio = rows[1]["runs_per_s"] / rows[0]["runs_per_s"]
+        print(f"scaling: 2 workers / 1 worker throughput = {ratio:.2f}x (target >= 1.8x: {'met' if ratio >= 1.8 else 'MISSED'})")
+    r = main_row
+    print(f"per run: C loop {r['c_loop_ms']:.1f} ms, whole run in a worker {r['in_worker_ms']:.1f} ms "
+          f"(+{r['in_worker_ms'] - r['c_loop_ms']:.1f} ms Python: reference, noise draws, metrics), cluster "
+          f"{r['cluster_ms']:.1f} ms per worker-slot (+{r['cluster_ms'] - r['in_worker_ms']:.1f} ms Dask, start, idle)")  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
