@@ -7,11 +7,11 @@ and the compiler's own message, never a bare subprocess traceback.
 
 from __future__ import annotations
 
-import os
 import shlex
-import shutil
 import subprocess
 from pathlib import Path
+
+from codegen.compiler import BuildError, find_compiler
 
 __all__ = ["BuildError", "HOST_FLAGS", "find_compiler", "build_shared"]
 
@@ -19,23 +19,6 @@ __all__ = ["BuildError", "HOST_FLAGS", "find_compiler", "build_shared"]
 # roundings CasADi's virtual machine performs and SIL comparisons stay at
 # the level of libm differences. -std=c99: what the emitted code targets.
 HOST_FLAGS = ("-O2", "-std=c99", "-ffp-contract=off", "-fPIC", "-shared")
-
-
-class BuildError(RuntimeError):
-    """No C compiler, a missing source, or a compile that failed."""
-
-
-def find_compiler() -> str:
-    """Path of the C compiler to use, or BuildError naming what was tried."""
-    cc = os.environ.get("CC")
-    candidates = [cc] if cc else ["cc", "gcc", "clang"]
-    for name in candidates:
-        path = shutil.which(name)
-        if path:
-            return path
-    raise BuildError(
-        f"no C compiler found (tried {', '.join(candidates)}); install one, e.g. `apt-get install gcc`, or set CC"
-    )
 
 
 def build_shared(sources: list[Path], out: Path, extra_flags: tuple[str, ...] = ()) -> Path:

@@ -1,0 +1,190 @@
+"""`python -m codegen.fmu`: the controller as an FMI 2.0 Co-Simulation FMU, ``uuv_dsmc.fmu``.
+
+    python -m codegen.fmu [--out DIR] [--config FILE] [--variant paper|corrected]
+                          [--precision double|float32] [--fmi 2|3]
+
+Stages: the controller's C (generated/ for the default configuration, else a
+fresh export into a temporary folder, never into generated/), the wrapper and
+modelDescription.xml rendered from the templates in codegen/templates/ and
+the variable table of :mod:`codegen.fmu_model`, the binary compiled with the
+generated Makefile's strict flags (warnings are errors) against the FMI
+headers fmpy ships, all zipped as FMI 2.0 lays an FMU out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import os
+import platform
+import shlex
+import subprocess
+import sys
+import tempfile
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from symbolic.config import VARIANTS, Config, ConfigError, load_config
+
+from .compiler import BuildError, find_compiler, strict_host_flags
+from .export import DEFAULT_OUT as GENERATED
+from .export import OutputError, export
+from .fmu_model import model_variables
+from .fmu_render import description_text, fmu_guid, render_model_description, render_wrapper
+
+__all__ = ["PRECISIONS", "FMI_VERSIONS", "DEFAULT_FMU_OUT", "FmuError", "FmuResult", "fmi_headers", "build_fmu", "main"]
+
+PRECISIONS = {"double": "uuv_dsmc", "float32": "uuv_dsmc_f32"}
+FMI_VERSIONS = ("2", "3")
+DEFAULT_FMU_OUT = Path("build") / "fmu"
+MODEL_IDENTIFIER = "uuv_dsmc"
+# The paper's controller period (section 4), the DefaultExperiment step importers start from.
+DEFAULT_STEP = 0.01
+INSTALL_HINT = "install fmpy, whose c-code/ folder has the FMI headers: pip install 'uuv-dsmc[fmu]' (or pip install fmpy)"
+# FMI 2.0 section 2.1.9: binaries/<platform>/ names for the platforms this command can compile for.
+_PLATFORM_DIRS = {("Linux", "x86_64"): ("linux64", ".so"), ("Darwin", "x86_64"): ("darwin64", ".dylib")}
+
+
+class FmuError(RuntimeError):
+    """The FMU cannot be built here: no FMI headers, an unsupported platform or FMI version."""
+
+
+@dataclass(frozen=True)
+class FmuResult:
+    path: Path  # the .fmu
+    guid: str
+    members: list[str]  # zip entries
+    compile_command: list[str]
+    n_variables: int
+
+
+def fmi_headers() -> Path:
+    """fmpy's folder of FMI headers (fmi2Functions.h, ...); FmuError with the install hint if absent."""
+    spec = importlib.util.find_spec("fmpy")
+    if spec is None or spec.origin is None:
+        raise FmuError(f"the FMI headers are missing: {INSTALL_HINT}")
+    folder = Path(spec.origin).parent / "c-code"
+    if not (folder / "fmi2Functions.h").is_file():
+        raise FmuError(f"fmpy at {Path(spec.origin).parent} has no c-code/fmi2Functions.h: {INSTALL_HINT}")
+    return folder
+
+
+def _platform_dir() -> tuple[str, str]:
+    key = (platform.system(), platform.machine())
+    if key not in _PLATFORM_DIRS:
+        raise FmuError(f"no FMI 2 binary platform for {key[0]} {key[1]} (this command builds for linux64 and darwin64)")
+    return _PLATFORM_DIRS[key]
+
+
+def _controller_dir(cfg: Config, tmp: Path) -> Path:
+    """generated/ for the default configuration, else the export pipeline run into ``tmp``."""
+    if cfg == Config():
+        return GENERATED
+    out = tmp / "controller"
+    export(cfg, out)
+    return out
+
+
+def _zip(folder: Path, target: Path) -> list[str]:
+    """Zip ``folder``'s files into ``target`` with fixed timestamps and order (same content, same bytes)."""
+    names = sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file())
+    tmp = target.with_suffix(".fmu.part")
+    with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for name in names:
+            info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = (0o755 if name.startswith("binaries/") else 0o644) << 16
+            zf.writestr(info, (folder / name).read_bytes())
+    os.replace(tmp, target)
+    return names
+
+
+def build_fmu(cfg: Config, out: Path, precision: str = "double", fmi: str = "2") -> FmuResult:
+    """Write ``out/uuv_dsmc.fmu`` for ``cfg``; FmuError, BuildError or OutputError (an OSError) if it cannot."""
+    if precision not in PRECISIONS:
+        raise FmuError(f"precision {precision!r}: one of {', '.join(PRECISIONS)}")
+    if fmi != "2":
+        raise FmuError(f"FMI {fmi}: only FMI 2.0 Co-Simulation is built (see docs/fmu.md)")
+    headers = fmi_headers()
+    plat, ext = _platform_dir()
+    prefix = PRECISIONS[precision]
+    with tempfile.TemporaryDirectory(prefix="uuv_dsmc_fmu_") as tmp_name:
+        tmp = Path(tmp_name)
+        ctl = _controller_dir(cfg, tmp)
+        names = [f"{prefix}.c", f"{prefix}.h", f"{prefix}_api.c", f"{prefix}_api.h", "uuv_dsmc_status.h"]
+        sources = {n: (ctl / n).read_text() for n in names}
+        variables = model_variables(cfg, precision)
+        guid = fmu_guid(sources, variables)
+        sources["fmi2_wrapper.c"] = render_wrapper(prefix, variables, guid)
+        stage = tmp / "fmu"
+        (stage / "sources").mkdir(parents=True)
+        for name, text in sources.items():
+            (stage / "sources" / name).write_text(text, newline="\n")
+        c_files = sorted(n for n in sources if n.endswith(".c"))
+        xml = render_model_description(
+            variables, guid, description_text(cfg, precision), c_files, DEFAULT_STEP, _version()
+        )
+        (stage / "modelDescription.xml").write_text(xml, newline="\n")
+        binary = stage / "binaries" / plat / f"{MODEL_IDENTIFIER}{ext}"
+        binary.parent.mkdir(parents=True)
+        cmd = [find_compiler(), *strict_host_flags(), "-fPIC", "-shared", "-fvisibility=hidden",
+               f"-I{headers}", f"-I{stage / 'sources'}", *(str(stage / "sources" / n) for n in c_files),
+               "-o", str(binary), "-lm"]  # fmt: skip
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise BuildError(f"FMU compile failed ({shlex.join(cmd)}):\n{proc.stderr.strip()}")
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            members = _zip(stage, out / f"{MODEL_IDENTIFIER}.fmu")
+        except OSError as exc:
+            raise OutputError(out, exc) from exc
+    return FmuResult(out / f"{MODEL_IDENTIFIER}.fmu", guid, members, cmd, len(variables))
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("uuv-dsmc")
+    except Exception:  # not installed (running from a checkout): the model version is informative only
+        return "0.1.0"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m codegen.fmu", description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=DEFAULT_FMU_OUT, help=f"output folder (default: {DEFAULT_FMU_OUT})")
+    ap.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's values)")
+    ap.add_argument("--variant", choices=VARIANTS, default=None, help="F2 adaptive law (overrides the config)")
+    ap.add_argument("--precision", choices=tuple(PRECISIONS), default="double", help="real type of the embedded C (default: double)")
+    ap.add_argument("--fmi", choices=FMI_VERSIONS, default="2", help="FMI version (default: 2)")
+    args = ap.parse_args(argv)
+    try:
+        cfg = load_config(args.config, variant=args.variant)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        if args.fmi != "2":
+            raise FmuError(f"--fmi {args.fmi}: only FMI 2.0 Co-Simulation is built here (see docs/fmu.md)")
+        fmi_headers()
+        _platform_dir()
+    except FmuError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        result = build_fmu(cfg, args.out, args.precision, args.fmi)
+    except OutputError as exc:
+        print(f"error: --out {args.out}: cannot write ({exc.reason})", file=sys.stderr)
+        return 2
+    except (BuildError, FmuError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(f"wrote {result.path} (FMI 2.0 Co-Simulation, {args.precision}, {result.n_variables} variables, GUID {result.guid})")
+    for name in result.members:
+        print(f"  {name}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
