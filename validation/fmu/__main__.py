@@ -1,0 +1,156 @@
+"""`python -m validation.fmu`: build (or take) the FMU and check it with fmpy, an independent FMI implementation.
+
+    python -m validation.fmu [--fmu FILE] [--config FILE] [--variant paper|corrected]
+                             [--precision double|float32] [--plot DIR]
+
+Checks: (1) fmpy.validate_fmu reports nothing; (2) fmpy.simulate_fmu, fed the
+C loop's plant states and references on the circle's first 20 s as an input
+table, reproduces its tau; (3) the closed loop with the FMU as controller
+(fmpy's FMU2Slave) and the C loop's own compiled plant equals the compiled C
+loop bit for bit on the circle (double FMU; a float32 FMU is reported against
+the double loop, not required equal); (4) the FMU state saved, restored and
+serialized reproduces the following steps exactly. --plot DIR writes
+DIR/fmu_circle.png (paths, inputs and the difference). Exit 1 if a check
+fails, 2 on bad arguments, a bad configuration or fmpy missing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from codegen.compiler import BuildError
+from codegen.fmu import PRECISIONS, FmuError, build_fmu, fmi_headers
+from symbolic.config import VARIANTS, Config, ConfigError, load_config
+
+from validation.sim.closed_loop import build_closed_loop
+from validation.sim.references import get_reference
+from validation.sim.simulate import Setup, run_c
+
+from .checks import compare_closed_loop, rollback_reproduces, simulate_table, validate
+from .plots import plot_comparison
+
+# fmpy's communication steps are (k+1)h - kh, off from h by up to ~4e-15 s within 20 s; with the input
+# rates |T1|, |T2| below 1e4 N/s that moves tau by < 1e-10 N per step, < 1e-7 N over 2000 steps:
+# 1e-6 N keeps a factor 10 (measured: ~2e-13 N).
+TABLE_TOL = 1e-6
+TABLE_SECONDS = 20.0
+ROLLBACK_AT, ROLLBACK_STEPS = 1000, 50
+
+
+def _config_of_fmu(fmu: Path) -> tuple[dict[str, object], str]:
+    """The FMU's baked configuration constants (name -> value) and its precision, from its model description."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(fmu))
+    consts = {v.name: v.start for v in md.modelVariables if v.name.startswith("config.")}
+    precision = next(v.start for v in md.modelVariables if v.name == "precision")
+    return consts, precision
+
+
+def _check_fmu_matches(fmu: Path, cfg: Config) -> str | None:
+    """Why ``fmu`` was not built from ``cfg`` (None if it was)."""
+    consts, _ = _config_of_fmu(fmu)
+    for section in (cfg.vehicle, cfg.gains, cfg.options):
+        for name in section.__dataclass_fields__:
+            key, want = f"config.{section._section}.{name}", getattr(section, name)
+            got = consts.get(key)
+            same = (float(got) == want) if isinstance(want, float) else (str(got).lower() == str(want).lower())
+            if got is None or not same:
+                return f"{key} = {got!r} in the FMU, {want!r} in the configuration"
+    return None
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m validation.fmu", description=__doc__.splitlines()[0])
+    ap.add_argument("--fmu", type=Path, default=None, help="an FMU to check (default: build one with codegen.fmu)")
+    ap.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's values)")
+    ap.add_argument("--variant", choices=VARIANTS, default=None, help="F2 adaptive law (overrides the config)")
+    ap.add_argument("--precision", choices=tuple(PRECISIONS), default="double", help="of the FMU built (default: double)")
+    ap.add_argument("--plot", type=Path, default=None, metavar="DIR", help="write DIR/fmu_circle.png")
+    args = ap.parse_args(argv)
+    try:
+        cfg = load_config(args.config, variant=args.variant)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        fmi_headers()  # fmpy: the headers for the build and the importer for the checks
+    except FmuError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.fmu is not None and not args.fmu.is_file():
+        print(f"error: --fmu {args.fmu}: no such file", file=sys.stderr)
+        return 2
+    with tempfile.TemporaryDirectory(prefix="uuv_dsmc_fmu_check_") as tmp_name:
+        tmp = Path(tmp_name)
+        if args.fmu is None:
+            try:
+                fmu = build_fmu(cfg, tmp / "fmu", args.precision).path
+            except (BuildError, FmuError) as exc:
+                print(f"error: {exc}", file=sys.stderr)
+                return 1
+            precision = args.precision
+        else:
+            fmu = args.fmu
+            try:
+                why = _check_fmu_matches(fmu, cfg)
+                precision = str(_config_of_fmu(fmu)[1])
+            except Exception as exc:  # fmpy's reader raises plain exceptions for a file that is no FMU
+                print(f"error: --fmu {fmu}: not a readable FMU ({exc})", file=sys.stderr)
+                return 2
+            if why is not None:
+                print(f"error: --fmu {fmu} was built from another configuration: {why}", file=sys.stderr)
+                return 2
+        return _run_checks(cfg, fmu, precision, tmp, args.plot)
+
+
+def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Path | None) -> int:
+    ok = True
+    print(f"FMU {fmu} ({precision})")
+    problems = validate(fmu)
+    print(f"[{'ok' if not problems else 'FAIL'}] fmpy.validate_fmu: {len(problems)} problem(s)")
+    for p in problems:
+        print(f"       {p}")
+    ok &= not problems
+
+    setup = Setup.paper(get_reference("circle"), cfg)
+    try:
+        loop = build_closed_loop(cfg, setup.plant, setup.substeps, tmp / "loop")
+    except BuildError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    exact = precision == "double"  # the C loop runs the double controller
+
+    short = run_c(setup.with_(duration=TABLE_SECONDS), loop)
+    res = simulate_table(fmu, short)
+    d = max(float(np.max(np.abs(res["tau_u"][1:] - short.tau[:, 0]))), float(np.max(np.abs(res["tau_r"][1:] - short.tau[:, 1]))))
+    good = bool(d <= TABLE_TOL) or not exact
+    print(f"[{'ok' if good else 'FAIL'}] fmpy.simulate_fmu, input table of the C loop's first {TABLE_SECONDS:g} s "
+          f"({short.completed} steps): max |tau - tau_C| = {d:.3g} (tolerance {TABLE_TOL:g}{'' if exact else ', not applied to float32'})")  # fmt: skip
+    ok &= good
+
+    cmp = compare_closed_loop(setup, fmu, loop)
+    n_entries = sum(getattr(cmp.c, a).size for a in ("X", "ctrl", "tau"))
+    good = cmp.identical or not exact
+    print(f"[{'ok' if good else 'FAIL'}] closed loop, circle, {cmp.fmu.completed} of {cmp.c.completed} steps: FMU vs C loop "
+          f"{'bit-identical' if cmp.identical else 'differs'} ({sum(cmp.differing.values())} of {n_entries} entries differ; "
+          f"max |dX| = {cmp.max_abs_diff['X']:.3g}, |dctrl| = {cmp.max_abs_diff['ctrl']:.3g}, |dtau| = {cmp.max_abs_diff['tau']:.3g}); "
+          f"FMU loop {cmp.fmu.wall_time:.1f} s wall")  # fmt: skip
+    ok &= good
+
+    same = rollback_reproduces(fmu, cmp.c, ROLLBACK_AT, ROLLBACK_STEPS)
+    print(f"[{'ok' if same else 'FAIL'}] FMU state saved at step {ROLLBACK_AT}, restored (set and deserialized): "
+          f"the next {ROLLBACK_STEPS} steps {'repeat exactly' if same else 'differ'}")  # fmt: skip
+    ok &= same
+    if plot_dir is not None:
+        print(f"wrote {plot_comparison(cmp, plot_dir / 'fmu_circle.png')}")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
