@@ -29,7 +29,7 @@ from symbolic.config import VARIANTS, Config, ConfigError, load_config
 
 from .compiler import BuildError, find_compiler, strict_host_flags
 from .export import DEFAULT_OUT as GENERATED
-from .export import OutputError, export
+from .export import OutputError, _check_out, export
 from .fmu_model import model_variables
 from .fmu_render import description_text, fmu_guid, render_model_description, render_wrapper
 
@@ -171,6 +171,10 @@ def main(argv: list[str] | None = None) -> int:
         _platform_dir()
     except FmuError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return 2
+    why = _check_out(args.out)
+    if why is not None:
+        print(f"error: --out {args.out}: cannot write ({why})", file=sys.stderr)
         return 2
     try:
         result = build_fmu(cfg, args.out, args.precision, args.fmi)
