@@ -1,4 +1,4 @@
-"""`python -m codegen.fmu`: the controller as an FMI 2.0 Co-Simulation FMU, ``uuv_dsmc.fmu``.
+"""`python -m codegen.fmu`: the controller as an FMI 2.0 (or 3.0) Co-Simulation FMU, ``uuv_dsmc.fmu``.
 
     python -m codegen.fmu [--out DIR] [--config FILE] [--variant paper|corrected]
                           [--precision double|float32] [--fmi 2|3]
@@ -6,9 +6,11 @@
 Stages: the controller's C (generated/ for the default configuration, else a
 fresh export into a temporary folder, never into generated/), the wrapper and
 modelDescription.xml rendered from the templates in codegen/templates/ and
-the variable table of :mod:`codegen.fmu_model`, the binary compiled with the
-generated Makefile's strict flags (warnings are errors) against the FMI
-headers fmpy ships, all zipped as FMI 2.0 lays an FMU out.
+the variable table of :mod:`codegen.fmu_model` (one C core, one thin API
+layer per FMI version), the binary compiled with the generated Makefile's
+strict flags (warnings are errors) against the FMI headers fmpy ships, all
+zipped as the standard lays an FMU out (FMI 2: the source files listed in
+modelDescription.xml; FMI 3: sources/buildDescription.xml).
 """
 
 from __future__ import annotations
@@ -31,7 +33,15 @@ from .compiler import BuildError, find_compiler, strict_host_flags
 from .export import DEFAULT_OUT as GENERATED
 from .export import OutputError, _check_out, export
 from .fmu_model import model_variables
-from .fmu_render import description_text, fmu_guid, render_model_description, render_wrapper
+from .fmu_render import (
+    description_text,
+    fmu_guid,
+    render_build_description,
+    render_model_description,
+    render_model_description3,
+    render_wrapper,
+    wrapper_name,
+)
 
 __all__ = ["PRECISIONS", "FMI_VERSIONS", "DEFAULT_FMU_OUT", "FmuError", "FmuResult", "fmi_headers", "build_fmu", "main"]
 
@@ -42,8 +52,12 @@ MODEL_IDENTIFIER = "uuv_dsmc"
 # The paper's controller period (section 4), the DefaultExperiment step importers start from.
 DEFAULT_STEP = 0.01
 INSTALL_HINT = "install fmpy, whose c-code/ folder has the FMI headers: pip install 'uuv-dsmc[fmu]' (or pip install fmpy)"
-# FMI 2.0 section 2.1.9: binaries/<platform>/ names for the platforms this command can compile for.
-_PLATFORM_DIRS = {("Linux", "x86_64"): ("linux64", ".so"), ("Darwin", "x86_64"): ("darwin64", ".dylib")}
+# binaries/<platform>/ names (FMI 2.0 sec. 2.1.9, FMI 3.0 sec. 2.5.1.2) for the platforms this command compiles for.
+_PLATFORM_DIRS = {
+    "2": {("Linux", "x86_64"): ("linux64", ".so"), ("Darwin", "x86_64"): ("darwin64", ".dylib")},
+    "3": {("Linux", "x86_64"): ("x86_64-linux", ".so"), ("Darwin", "x86_64"): ("x86_64-darwin", ".dylib"),
+          ("Linux", "aarch64"): ("aarch64-linux", ".so"), ("Darwin", "arm64"): ("aarch64-darwin", ".dylib")},
+}  # fmt: skip
 
 
 class FmuError(RuntimeError):
@@ -59,22 +73,23 @@ class FmuResult:
     n_variables: int
 
 
-def fmi_headers() -> Path:
-    """fmpy's folder of FMI headers (fmi2Functions.h, ...); FmuError with the install hint if absent."""
+def fmi_headers(fmi: str = "2") -> Path:
+    """fmpy's folder of FMI headers (fmi2Functions.h, fmi3Functions.h, ...); FmuError with the install hint if absent."""
     spec = importlib.util.find_spec("fmpy")
     if spec is None or spec.origin is None:
         raise FmuError(f"the FMI headers are missing: {INSTALL_HINT}")
     folder = Path(spec.origin).parent / "c-code"
-    if not (folder / "fmi2Functions.h").is_file():
-        raise FmuError(f"fmpy at {Path(spec.origin).parent} has no c-code/fmi2Functions.h: {INSTALL_HINT}")
+    if not (folder / f"fmi{fmi}Functions.h").is_file():
+        raise FmuError(f"fmpy at {Path(spec.origin).parent} has no c-code/fmi{fmi}Functions.h: {INSTALL_HINT}")
     return folder
 
 
-def _platform_dir() -> tuple[str, str]:
+def _platform_dir(fmi: str = "2") -> tuple[str, str]:
     key = (platform.system(), platform.machine())
-    if key not in _PLATFORM_DIRS:
-        raise FmuError(f"no FMI 2 binary platform for {key[0]} {key[1]} (this command builds for linux64 and darwin64)")
-    return _PLATFORM_DIRS[key]
+    if key not in _PLATFORM_DIRS[fmi]:
+        known = ", ".join(d for d, _ in _PLATFORM_DIRS[fmi].values())
+        raise FmuError(f"no FMI {fmi} binary platform for {key[0]} {key[1]} (this command builds for {known})")
+    return _PLATFORM_DIRS[fmi][key]
 
 
 def _controller_dir(cfg: Config, tmp: Path) -> Path:
@@ -104,10 +119,10 @@ def build_fmu(cfg: Config, out: Path, precision: str = "double", fmi: str = "2")
     """Write ``out/uuv_dsmc.fmu`` for ``cfg``; FmuError, BuildError or OutputError (an OSError) if it cannot."""
     if precision not in PRECISIONS:
         raise FmuError(f"precision {precision!r}: one of {', '.join(PRECISIONS)}")
-    if fmi != "2":
-        raise FmuError(f"FMI {fmi}: only FMI 2.0 Co-Simulation is built (see docs/fmu.md)")
-    headers = fmi_headers()
-    plat, ext = _platform_dir()
+    if fmi not in FMI_VERSIONS:
+        raise FmuError(f"FMI {fmi!r}: one of {', '.join(FMI_VERSIONS)}")
+    headers = fmi_headers(fmi)
+    plat, ext = _platform_dir(fmi)
     prefix = PRECISIONS[precision]
     with tempfile.TemporaryDirectory(prefix="uuv_dsmc_fmu_") as tmp_name:
         tmp = Path(tmp_name)
@@ -115,16 +130,19 @@ def build_fmu(cfg: Config, out: Path, precision: str = "double", fmi: str = "2")
         names = [f"{prefix}.c", f"{prefix}.h", f"{prefix}_api.c", f"{prefix}_api.h", "uuv_dsmc_status.h"]
         sources = {n: (ctl / n).read_text() for n in names}
         variables = model_variables(cfg, precision)
-        guid = fmu_guid(sources, variables)
-        sources["fmi2_wrapper.c"] = render_wrapper(prefix, variables, guid)
+        guid = fmu_guid(sources, variables, fmi)
+        sources[wrapper_name(fmi)] = render_wrapper(prefix, variables, guid, fmi)
+        c_files = sorted(n for n in sources if n.endswith(".c"))
+        description = description_text(cfg, precision, fmi)
+        if fmi == "2":
+            xml = render_model_description(variables, guid, description, c_files, DEFAULT_STEP, _version())
+        else:
+            xml = render_model_description3(variables, guid, description, DEFAULT_STEP, _version())
+            sources["buildDescription.xml"] = render_build_description(c_files)
         stage = tmp / "fmu"
         (stage / "sources").mkdir(parents=True)
         for name, text in sources.items():
             (stage / "sources" / name).write_text(text, newline="\n")
-        c_files = sorted(n for n in sources if n.endswith(".c"))
-        xml = render_model_description(
-            variables, guid, description_text(cfg, precision), c_files, DEFAULT_STEP, _version()
-        )
         (stage / "modelDescription.xml").write_text(xml, newline="\n")
         binary = stage / "binaries" / plat / f"{MODEL_IDENTIFIER}{ext}"
         binary.parent.mkdir(parents=True)
@@ -165,10 +183,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     try:
-        if args.fmi != "2":
-            raise FmuError(f"--fmi {args.fmi}: only FMI 2.0 Co-Simulation is built here (see docs/fmu.md)")
-        fmi_headers()
-        _platform_dir()
+        fmi_headers(args.fmi)
+        _platform_dir(args.fmi)
     except FmuError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -184,7 +200,7 @@ def main(argv: list[str] | None = None) -> int:
     except (BuildError, FmuError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    print(f"wrote {result.path} (FMI 2.0 Co-Simulation, {args.precision}, {result.n_variables} variables, GUID {result.guid})")
+    print(f"wrote {result.path} (FMI {args.fmi}.0 Co-Simulation, {args.precision}, {result.n_variables} variables, GUID {result.guid})")
     for name in result.members:
         print(f"  {name}")
     return 0

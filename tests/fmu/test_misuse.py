@@ -129,7 +129,7 @@ def test_only_inputs_are_settable_and_references_must_exist(ctl):
     assert "does not exist" in _refused(ctl, ctl.slave.getReal, [10_000])
     ctl.slave.reset()
     ctl.initialize()
-    assert "no settable variable" in _refused(ctl, ctl.slave.setInteger, [ctl.vr["status"]], [0])
+    assert "no variable of this type" in _refused(ctl, ctl.slave.setInteger, [ctl.vr["status"]], [0])
 
 
 def test_wrong_guid_is_not_instantiated(fmu_path, monkeypatch):
