@@ -7,7 +7,7 @@ import os
 
 import pytest
 
-from codegen.fmu import build_fmu
+from codegen.fmu import FMI_VERSIONS, build_fmu
 from validation.fmu.slave import FmuController
 from validation.sim.closed_loop import build_closed_loop
 from validation.sim.references import get_reference
@@ -25,9 +25,25 @@ def _fmpy_installed():
 
 
 @pytest.fixture(scope="session")
-def fmu_path(cfg, tmp_path_factory):
-    """uuv_dsmc.fmu of the default configuration, double precision, FMI 2.0."""
-    return build_fmu(cfg, tmp_path_factory.mktemp("fmu"), "double").path
+def fmus(cfg, tmp_path_factory):
+    """FMI version -> uuv_dsmc.fmu of the default configuration, double precision."""
+    return {v: build_fmu(cfg, tmp_path_factory.mktemp(f"fmu{v}"), "double", v).path for v in FMI_VERSIONS}
+
+
+@pytest.fixture(scope="session")
+def fmu2_path(fmus):
+    return fmus["2"]
+
+
+@pytest.fixture(scope="session")
+def fmu3_path(fmus):
+    return fmus["3"]
+
+
+@pytest.fixture(params=FMI_VERSIONS, ids=lambda v: f"fmi{v}")
+def fmu_path(request, fmus):
+    """Each FMI version's FMU in turn: the behaviour tests hold for both."""
+    return fmus[request.param]
 
 
 @pytest.fixture(scope="session")

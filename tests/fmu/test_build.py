@@ -24,11 +24,11 @@ def _md(fmu: Path) -> ET.Element:
         return ET.fromstring(zf.read("modelDescription.xml"))
 
 
-def test_the_zip_holds_description_sources_and_binary(fmu_path):
-    with zipfile.ZipFile(fmu_path) as zf:
+def test_the_zip_holds_description_sources_and_binary(fmu2_path):
+    with zipfile.ZipFile(fmu2_path) as zf:
         names = set(zf.namelist())
     assert {"modelDescription.xml", "binaries/linux64/uuv_dsmc.so", "sources/fmi2_wrapper.c"} <= names
-    listed = {f.get("name") for f in _md(fmu_path).iter("File")}
+    listed = {f.get("name") for f in _md(fmu2_path).iter("File")}
     # FMI 2.0 sec. 2.1.9: SourceFiles lists the .c files to compile; every one of them is in sources/.
     assert listed == {"fmi2_wrapper.c", "uuv_dsmc.c", "uuv_dsmc_api.c"}
     assert {f"sources/{n}" for n in listed} <= names
@@ -39,8 +39,22 @@ def test_fmpy_validation_reports_nothing(fmu_path):
     assert validate(fmu_path) == []
 
 
-def test_embedded_controller_is_the_committed_generated_c(fmu_path):
-    with zipfile.ZipFile(fmu_path) as zf:
+def test_fmi3_zip_has_the_build_description_and_its_platform_folder(fmu3_path):
+    with zipfile.ZipFile(fmu3_path) as zf:
+        names = set(zf.namelist())
+        build = ET.fromstring(zf.read("sources/buildDescription.xml"))
+    assert "binaries/x86_64-linux/uuv_dsmc.so" in names and "sources/fmi3_wrapper.c" in names
+    listed = {f.get("name") for f in build.iter("SourceFile")}
+    assert listed == {"fmi3_wrapper.c", "uuv_dsmc.c", "uuv_dsmc_api.c"}
+    assert {f"sources/{n}" for n in listed} <= names
+    md = _md(fmu3_path)
+    assert md.get("fmiVersion") == "3.0" and md.find("CoSimulation").get("canGetAndSetFMUState") == "true"
+    refs = [int(v.get("valueReference")) for v in md.find("ModelVariables")]
+    assert len(set(refs)) == len(refs)  # FMI 3: one value-reference space for all types
+
+
+def test_embedded_controller_is_the_committed_generated_c(fmu2_path):
+    with zipfile.ZipFile(fmu2_path) as zf:
         for name in ("uuv_dsmc.c", "uuv_dsmc.h", "uuv_dsmc_api.c", "uuv_dsmc_api.h", "uuv_dsmc_status.h"):
             assert zf.read(f"sources/{name}").decode() == (GENERATED / name).read_text(), name
 
@@ -54,8 +68,8 @@ def test_strict_flags_are_the_generated_makefiles():
     assert "-Werror" in warn and "-Wpedantic" in warn
 
 
-def test_every_variable_is_described_and_every_unit_defined(fmu_path):
-    md = _md(fmu_path)
+def test_every_variable_is_described_and_every_unit_defined(fmu2_path):
+    md = _md(fmu2_path)
     defined = {u.get("name") for u in md.iter("Unit")}
     assert defined <= set(UNITS)
     variables = list(md.iter("ScalarVariable"))
@@ -74,8 +88,8 @@ def test_every_variable_is_described_and_every_unit_defined(fmu_path):
     assert by_name["state.ctrl.F1_hat"].get("causality") == "local"
 
 
-def test_the_baked_configuration_is_listed(fmu_path, cfg):
-    md = _md(fmu_path)
+def test_the_baked_configuration_is_listed(fmu2_path, cfg):
+    md = _md(fmu2_path)
     consts = {sv.get("name"): sv[0].get("start") for sv in md.iter("ScalarVariable") if sv.get("variability") == "constant"}
     for section in (cfg.vehicle, cfg.gains, cfg.options):
         for name, value, _, _ in section.describe():
@@ -84,21 +98,21 @@ def test_the_baked_configuration_is_listed(fmu_path, cfg):
     assert "vehicle.m = 185.0 kg" in md.get("description")
 
 
-def test_rebuilding_changes_nothing_but_the_binary(fmu_path, cfg, tmp_path):
+def test_rebuilding_changes_nothing_but_the_binary(fmu2_path, cfg, tmp_path):
     again = build_fmu(cfg, tmp_path, "double").path
-    with zipfile.ZipFile(fmu_path) as a, zipfile.ZipFile(again) as b:
+    with zipfile.ZipFile(fmu2_path) as a, zipfile.ZipFile(again) as b:
         for name in a.namelist():
             if not name.startswith("binaries/"):
                 assert a.read(name) == b.read(name), name
 
 
 @pytest.mark.parametrize("precision, variant", [("float32", "paper"), ("double", "corrected")])
-def test_other_precision_and_configuration_build_and_validate(precision, variant, cfg, fmu_path, tmp_path):
+def test_other_precision_and_configuration_build_and_validate(precision, variant, cfg, fmu2_path, tmp_path):
     other = Config().with_options(variant=variant)
     path = build_fmu(other, tmp_path, precision).path
     assert validate(path) == []
     md = _md(path)
-    assert md.get("guid") != _md(fmu_path).get("guid")
+    assert md.get("guid") != _md(fmu2_path).get("guid")
     consts = {sv.get("name"): sv[0].get("start") for sv in md.iter("ScalarVariable")}
     assert consts["precision"] == precision and consts["config.options.variant"] == variant
     with zipfile.ZipFile(path) as zf:

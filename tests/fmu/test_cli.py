@@ -56,9 +56,9 @@ def test_check_refuses_a_missing_fmu(tmp_path, capsys, monkeypatch):
     assert "--fmu" in capsys.readouterr().err
 
 
-def test_check_refuses_an_fmu_of_another_configuration(fmu_path, capsys, monkeypatch):
+def test_check_refuses_an_fmu_of_another_configuration(fmu2_path, capsys, monkeypatch):
     forbid(monkeypatch, V, "build_fmu", "_run_checks")
-    assert V.main(["--fmu", str(fmu_path), "--variant", "corrected"]) == 2
+    assert V.main(["--fmu", str(fmu2_path), "--variant", "corrected"]) == 2
     assert "config.options.variant = 'paper' in the FMU, 'corrected' in the configuration" in capsys.readouterr().err
 
 
@@ -70,10 +70,16 @@ def test_check_refuses_a_file_that_is_no_fmu(tmp_path, capsys, monkeypatch):
     assert "not a readable FMU" in capsys.readouterr().err
 
 
-def test_check_command_passes_and_writes_the_figure(fmu_path, tmp_path, capsys):
-    assert V.main(["--fmu", str(fmu_path), "--plot", str(tmp_path)]) == 0
+def test_check_command_passes_and_writes_the_figure(fmu2_path, tmp_path, capsys):
+    assert V.main(["--fmu", str(fmu2_path), "--plot", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert out.count("[ok]") == 4 and "FAIL" not in out
     assert "bit-identical (0 of 780011 entries differ" in out
     png = tmp_path / "fmu_circle.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_check_refuses_build_choices_with_a_given_fmu(fmu2_path, capsys, monkeypatch):
+    forbid(monkeypatch, V, "build_fmu", "_run_checks")
+    assert V.main(["--fmu", str(fmu2_path), "--fmi", "3"]) == 2
+    assert "with --fmu they come from the file" in capsys.readouterr().err

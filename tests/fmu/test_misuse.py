@@ -35,7 +35,7 @@ def _errors(ctl: FmuController) -> list[str]:
 
 
 def _refused(ctl: FmuController, call, *args) -> str:
-    """``call(*args)`` returns fmi2Error (fmpy raises), with a logged message; that message."""
+    """``call(*args)`` returns fmi2Error / fmi3Error (fmpy raises), with a logged message; that message."""
     n = len(_errors(ctl))
     with pytest.raises(FMICallException) as exc:
         call(*args)
@@ -54,8 +54,8 @@ def test_step_size_outside_0_dt_max_is_refused(ctl, traj, h):
     assert ctl.integer("state.steps") == [0] and ctl.tau() == [0.0, 0.0]  # nothing was stepped
     # The instance is in the error state (FMI 2.0 sec. 2.1.3) ...
     _refused(ctl, ctl.do_step, 0.0, DT)
-    # ... and fmi2Reset brings it back.
-    ctl.slave.reset()
+    # ... and Reset brings it back.
+    ctl.reset()
     ctl.initialize()
     ctl.set_inputs(traj.X[0], traj.ref[0])
     assert ctl.do_step(0.0, DT) == FMI_OK and ctl.integer("state.steps") == [1]
@@ -95,7 +95,7 @@ def test_calls_out_of_order_are_refused(fmu_path, traj):
         "doStep before initialization": lambda c: c.do_step(0.0, DT),
         "getReal while only instantiated": lambda c: c.real("tau_u"),
         "exitInitializationMode before enter": lambda c: c.slave.exitInitializationMode(),
-        "terminate before initialization": lambda c: c.slave.terminate(),
+        "terminate before initialization": lambda c: c.terminate(),
     }
     for what, call in cases.items():
         c = FmuController(fmu_path)
@@ -107,7 +107,8 @@ def test_calls_out_of_order_are_refused(fmu_path, traj):
     c = FmuController(fmu_path)
     try:
         c.initialize()
-        assert "not allowed in state 'step complete'" in _refused(c, c.slave.setupExperiment)
+        step_mode = "step complete" if c.fmi == "2" else "step mode"
+        assert f"not allowed in state '{step_mode}'" in _refused(c, c.slave.enterInitializationMode)
     finally:
         c.close()
     c = FmuController(fmu_path)
@@ -115,7 +116,7 @@ def test_calls_out_of_order_are_refused(fmu_path, traj):
         c.initialize()
         c.set_inputs(traj.X[0], traj.ref[0])
         c.do_step(0.0, DT)
-        c.slave.terminate()
+        c.terminate()
         assert "not allowed in state 'terminated'" in _refused(c, c.do_step, DT, DT)
     finally:
         c.close()
@@ -123,24 +124,27 @@ def test_calls_out_of_order_are_refused(fmu_path, traj):
 
 def test_only_inputs_are_settable_and_references_must_exist(ctl):
     ctl.initialize()
-    assert "not an input" in _refused(ctl, ctl.slave.setReal, [ctl.vr["tau_u"]], [1.0])
-    ctl.slave.reset()
+    assert "not an input" in _refused(ctl, ctl.set_real, [ctl.vr["tau_u"]], [1.0])
+    ctl.reset()
     ctl.initialize()
-    assert "does not exist" in _refused(ctl, ctl.slave.getReal, [10_000])
-    ctl.slave.reset()
+    missing = "does not exist" if ctl.fmi == "2" else "is not a variable of this type"
+    assert missing in _refused(ctl, ctl.get_real, [10_000])
+    ctl.reset()
     ctl.initialize()
-    assert "no variable of this type" in _refused(ctl, ctl.slave.setInteger, [ctl.vr["status"]], [0])
+    set_int = ctl.slave.setInteger if ctl.fmi == "2" else ctl.slave.setUInt32
+    assert "no variable of this type" in _refused(ctl, set_int, [ctl.vr["status"]], [0])
 
 
 def test_wrong_guid_is_not_instantiated(fmu_path, monkeypatch):
-    from fmpy import fmi2
+    from fmpy import fmi2, fmi3
 
-    real_init = fmi2.FMU2Slave.__init__
+    for cls in (fmi2.FMU2Slave, fmi3.FMU3Slave):
+        real_init = cls.__init__
 
-    def with_other_guid(self, **kw):
-        real_init(self, **{**kw, "guid": "{00000000-0000-0000-0000-000000000000}"})
+        def with_other_guid(self, _init=real_init, **kw):
+            _init(self, **{**kw, "guid": "{00000000-0000-0000-0000-000000000000}"})
 
-    monkeypatch.setattr(fmi2.FMU2Slave, "__init__", with_other_guid)
+        monkeypatch.setattr(cls, "__init__", with_other_guid)
     with pytest.raises(Exception, match="Failed to instantiate"):
         FmuController(fmu_path)
 
@@ -152,7 +156,7 @@ def test_reset_restarts_from_ctl_init(ctl, traj):
         ctl.set_inputs(traj.X[k], traj.ref[k])
         ctl.do_step(k * DT, DT)
         first.append(ctl.tau())
-    ctl.slave.reset()
+    ctl.reset()
     ctl.initialize()
     assert ctl.tau() == [0.0, 0.0] and ctl.integer("state.steps") == [0]
     again = []
@@ -165,11 +169,11 @@ def test_reset_restarts_from_ctl_init(ctl, traj):
 
 def test_foreign_serialized_state_is_refused(ctl, traj):
     ctl.initialize()
-    blob = ctl.slave.serializeFMUstate(ctl.slave.getFMUstate())
+    blob = ctl.serialize(ctl.get_state())
     bad = bytes([blob[0] ^ 0xFF]) + blob[1:]
-    assert "not a state of this FMU" in _refused(ctl, ctl.slave.deSerializeFMUstate, bad)
-    ctl.slave.reset()
-    assert "bytes" in _refused(ctl, ctl.slave.deSerializeFMUstate, blob[:-8])
+    assert "not a state of this FMU" in _refused(ctl, ctl.deserialize, bad)
+    ctl.reset()
+    assert "bytes" in _refused(ctl, ctl.deserialize, blob[:-8])
 
 
 def test_logging_on_traces_the_calls(fmu_path, traj):
@@ -179,8 +183,12 @@ def test_logging_on_traces_the_calls(fmu_path, traj):
         c.set_inputs(traj.X[0], traj.ref[0])
         c.do_step(0.0, DT)
         calls = [r.message for r in c.log if r.category == "logCalls"]
-        assert calls[:5] == ["fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode",
-                             "fmi2SetReal", "fmi2DoStep"]  # fmt: skip
+        if c.fmi == "2":
+            expected = ["fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode",
+                        "fmi2SetReal", "fmi2DoStep"]  # fmt: skip
+        else:
+            expected = ["fmi3EnterInitializationMode", "fmi3ExitInitializationMode", "fmi3SetFloat64", "fmi3DoStep"]
+        assert calls[: len(expected)] == expected
         c.slave.setDebugLogging(False, [])
         n = len(c.log)
         c.do_step(DT, DT)

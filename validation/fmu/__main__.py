@@ -1,7 +1,7 @@
 """`python -m validation.fmu`: build (or take) the FMU and check it with fmpy, an independent FMI implementation.
 
     python -m validation.fmu [--fmu FILE] [--config FILE] [--variant paper|corrected]
-                             [--precision double|float32] [--plot DIR]
+                             [--precision double|float32] [--fmi 2|3] [--plot DIR]
 
 Checks: (1) fmpy.validate_fmu reports nothing; (2) fmpy.simulate_fmu, fed the
 C loop's plant states and references on the circle's first 20 s as an input
@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from codegen.compiler import BuildError
-from codegen.fmu import PRECISIONS, FmuError, build_fmu, fmi_headers
+from codegen.fmu import FMI_VERSIONS, PRECISIONS, FmuError, build_fmu, fmi_headers
 from symbolic.config import VARIANTS, Config, ConfigError, load_config
 
 from validation.sim.closed_loop import build_closed_loop
@@ -70,7 +70,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fmu", type=Path, default=None, help="an FMU to check (default: build one with codegen.fmu)")
     ap.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's values)")
     ap.add_argument("--variant", choices=VARIANTS, default=None, help="F2 adaptive law (overrides the config)")
-    ap.add_argument("--precision", choices=tuple(PRECISIONS), default="double", help="of the FMU built (default: double)")
+    ap.add_argument("--precision", choices=tuple(PRECISIONS), default=None, help="of the FMU built (default: double)")
+    ap.add_argument("--fmi", choices=FMI_VERSIONS, default=None, help="FMI version of the FMU built (default: 2)")
     ap.add_argument("--plot", type=Path, default=None, metavar="DIR", help="write DIR/fmu_circle.png")
     args = ap.parse_args(argv)
     try:
@@ -79,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     try:
-        fmi_headers()  # fmpy: the headers for the build and the importer for the checks
+        fmi_headers(args.fmi or "2")  # fmpy: the headers for the build and the importer for the checks
     except FmuError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -88,13 +89,16 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     with tempfile.TemporaryDirectory(prefix="uuv_dsmc_fmu_check_") as tmp_name:
         tmp = Path(tmp_name)
+        if args.fmu is not None and (args.precision is not None or args.fmi is not None):
+            print("error: --precision and --fmi choose the FMU to build; with --fmu they come from the file", file=sys.stderr)
+            return 2
         if args.fmu is None:
             try:
-                fmu = build_fmu(cfg, tmp / "fmu", args.precision).path
+                fmu = build_fmu(cfg, tmp / "fmu", args.precision or "double", args.fmi or "2").path
             except (BuildError, FmuError) as exc:
                 print(f"error: {exc}", file=sys.stderr)
                 return 1
-            precision = args.precision
+            precision = args.precision or "double"
         else:
             fmu = args.fmu
             try:
@@ -111,7 +115,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Path | None) -> int:
     ok = True
-    print(f"FMU {fmu} ({precision})")
+    from fmpy import read_model_description
+
+    print(f"FMU {fmu} (FMI {read_model_description(str(fmu)).fmiVersion}, {precision})")
     problems = validate(fmu)
     print(f"[{'ok' if not problems else 'FAIL'}] fmpy.validate_fmu: {len(problems)} problem(s)")
     for p in problems:

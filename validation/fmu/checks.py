@@ -108,17 +108,16 @@ def rollback_reproduces(fmu: Path, traj: Trajectory, k_save: int, n_after: int) 
 
         for k in range(k_save):
             step(k)
-        s = ctl.slave
-        saved = s.getFMUstate()
-        blob = s.serializeFMUstate(saved)
+        saved = ctl.get_state()
+        blob = ctl.serialize(saved)
         first = [step(k) for k in range(k_save, k_save + n_after)]
-        s.setFMUstate(saved)
+        ctl.set_state(saved)
         again = [step(k) for k in range(k_save, k_save + n_after)]
-        restored = s.deSerializeFMUstate(blob)
-        s.setFMUstate(restored)
+        restored = ctl.deserialize(blob)
+        ctl.set_state(restored)
         third = [step(k) for k in range(k_save, k_save + n_after)]
-        s.freeFMUstate(saved)
-        s.freeFMUstate(restored)
+        ctl.free_state(saved)
+        ctl.free_state(restored)
         as_bits = [np.array(x).view(np.uint64).tobytes() for x in (first, again, third)]
         return as_bits[0] == as_bits[1] == as_bits[2]
     finally:
