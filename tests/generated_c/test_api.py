@@ -104,3 +104,38 @@ def test_saturation_clamps_and_stops_integration(api):
     assert res.tau[0] == OPTS.tau_u_max
     assert api.ctrl[2] == ctrl0[2], "F1_hat adapted while tau_u was held at its limit"
     assert api.ctrl[3] != ctrl0[3], "F2_hat should keep adapting"
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_yaw_saturation_clamps_and_stops_integration(api, sign):
+    # The yaw axis like the surge one: tau_r held at +-tau_r_max by a T2 pointing
+    # outward (-c2 (F3_hat + tau_r) in (41) dominates with F3_hat far beyond
+    # -tau_r), F3_hat stops adapting, F2_hat (through rd) and the unsaturated
+    # surge axis go on.
+    eta, nu, ref = [1.0, 2.0, 0.3], [1.0, 0.1, 0.05], [0.0, 0.0, 1.0, 0.2, 0.01, 0.02]
+    ctrl0 = np.array([100.0, sign * OPTS.tau_r_max, -50.0, 5.0, -sign * 3000.0])
+    api.reset(ctrl0)
+    res = api.step(eta, nu, ref, 0.05)
+    assert res.status & STATUS["SATURATED"] and not res.status & ERROR_MASK
+    # Exact: 1000 and 3000 are floats in both precisions; the held rate is exactly 0.
+    assert res.tau[1] == sign * OPTS.tau_r_max
+    assert api.ctrl[4] == ctrl0[4], "F3_hat adapted while tau_r was held at its limit"
+    assert api.ctrl[3] != ctrl0[3], "F2_hat should keep adapting"
+    assert api.ctrl[0] != ctrl0[0] and api.ctrl[2] != ctrl0[2], "the surge axis is not saturated: it integrates"
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_an_input_at_its_limit_pulled_inward_integrates(api, axis):
+    # Anti-windup holds only a rate that points outward: with the estimate
+    # pulling the input back (F_hat far on the other side), the input leaves its
+    # limit and its estimate adapts.
+    eta, nu, ref = [1.0, 2.0, 0.3], [1.0, 0.1, 0.05], [0.0, 0.0, 1.0, 0.2, 0.01, 0.02]
+    limit = (OPTS.tau_u_max, OPTS.tau_r_max)[axis]
+    ctrl0 = np.array([100.0, 10.0, -50.0, 5.0, 0.0])
+    ctrl0[axis] = limit
+    ctrl0[2 + 2 * axis] = 3000.0  # -c1 (F1_hat + tau_u) (21) / -c2 (F3_hat + tau_r) (41) pull inward
+    api.reset(ctrl0)
+    res = api.step(eta, nu, ref, 0.05)
+    assert not res.status & ERROR_MASK
+    assert res.tau[axis] < limit, "a rate pointing inward must move the input off its limit"
+    assert api.ctrl[2 + 2 * axis] != ctrl0[2 + 2 * axis]

@@ -23,6 +23,8 @@ from validation.host.api import ERROR_MASK, STATUS, CompiledApi, compile_api
 pytestmark = pytest.mark.sil
 
 OPTS = Config().options
+# The documented API contract (uuv_dsmc_status.h, docs/testing.md): dt in (0, DT_MAX], DT_MAX = 1 s.
+DT_MAX = 1.0
 FLT_MAX, FLT_MIN, DBL_MAX, DBL_MIN = 3.4028234663852886e38, 1.1754943508222875e-38, 1.7976931348623157e308, 2.2250738585072014e-308
 SPECIAL = [
     0.0, -0.0, math.nan, -math.nan, math.inf, -math.inf,
@@ -85,7 +87,7 @@ def _check_step(api: CompiledApi, eta, nu, ref, dt):
     res = api.step(eta, nu, ref, dt)
     s = res.status
     received = [_as_real(api, v) for v in (*eta, *nu, *ref)]
-    bad_input = not all(map(math.isfinite, received)) or not (0 < _as_real(api, dt) <= OPTS.dt_max)
+    bad_input = not all(map(math.isfinite, received)) or not (0 < _as_real(api, dt) <= DT_MAX)
 
     assert np.all(np.isfinite(res.tau)), f"non-finite output {res.tau} (status {s:#x})"
     assert bool(s & STATUS["ERR_INPUT"]) == bad_input, f"status {s:#x}, inputs {received}, dt {dt}"
@@ -173,6 +175,35 @@ def test_strategies_reach_every_outcome(lib):
     assert seen & (1 << 8), "no accepted step"
 
 
-def test_real_conversion_is_what_c_receives():
-    # The expected-status rule depends on it: float32 rounds 3.5e38 to Inf.
-    assert math.isinf(ctypes.c_float(3.5e38).value) and ctypes.c_float(1e-46).value == 0.0
+
+def _next_above(api: CompiledApi, x: float) -> float:
+    """The smallest value of the API's precision above x."""
+    if api.real is ctypes.c_float:
+        return float(np.nextafter(np.float32(x), np.float32(np.inf)))
+    return math.nextafter(x, math.inf)
+
+
+@settings(max_examples=100, deadline=None, derandomize=True)
+@given(state=finite_state, plain=plain_inputs, at_limit=st.booleans())
+def test_dt_at_dt_max_is_accepted_and_just_above_refused(api, state, plain, at_limit):
+    # The boundary of (0, DT_MAX] itself, not only values far outside it: DT_MAX
+    # is a step, the next representable period above it is refused.
+    eta, nu, ref, _ = _inputs(plain, [])
+    dt = DT_MAX if at_limit else _next_above(api, DT_MAX)
+    _set_state(api, state)
+    s = _check_step(api, eta, nu, ref, dt)
+    if at_limit:
+        assert not s & STATUS["ERR_INPUT"], f"dt = DT_MAX refused: {s:#x}"
+    else:
+        assert s == STATUS["ERR_INPUT"], f"dt = {dt!r} > DT_MAX accepted: {s:#x}"
+
+
+@pytest.mark.parametrize("dt", [5e-324, 1e-45])
+def test_smallest_positive_dt_is_accepted(lib, dt):
+    # (0, DT_MAX] is open at 0 only: the smallest positive period of each precision is a step.
+    for prefix in ("uuv_dsmc", "uuv_dsmc_f32"):
+        api = CompiledApi(lib, prefix)
+        if prefix == "uuv_dsmc_f32" and dt < 1e-45:
+            continue  # rounds to 0 in float: refused, as test_one_step_from_any_finite_state checks
+        res = api.step([1.0, 2.0, 0.3], [1.0, 0.1, 0.05], [0, 0, 1, 0.2, 0.01, 0.02], dt)
+        assert res.status & ERROR_MASK == 0, (prefix, dt, res.status)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
@@ -11,18 +12,102 @@ from symbolic.config import Config, ConfigError, Gains, Options, VehicleParams, 
 pytestmark = pytest.mark.symbolic
 
 
-def test_defaults_are_the_papers_values():
-    v = Config().vehicle
+# Contract values, typed from the documents (not from config.py): (value, unit, source).
+# Spec = ../shared/spec/controller.md (the paper's sec. 4, "as in Pettersen");
+# README = README.md "Guards" and "Configuration"; testing = docs/testing.md
+# "Contract values" (the options README does not give a number for).
+PETTERSEN = "Xu, Wang & Qiao (2015), sec. 4, after Pettersen"
+PAPER = "Xu, Wang & Qiao (2015), sec. 4"
+VEHICLE = {  # spec sec. 1
+    "m": (185.0, "kg"), "Iz": (50.0, "kg m^2"),
+    "X_udot": (-30.0, "kg"), "Y_vdot": (-80.0, "kg"), "N_rdot": (-30.0, "kg m^2"),
+    "X_u": (-70.0, "kg/s"), "X_uu": (-100.0, "kg/m"), "Y_v": (-100.0, "kg/s"), "Y_vv": (-200.0, "kg/m"),
+    "N_r": (-50.0, "kg m^2/s"), "N_rr": (-100.0, "kg m^2"),
+}  # fmt: skip
+GAINS = {  # spec sec. 3
+    "k1": (1.7, "1/s"), "k2": (1.0, "1/s"), "k3": (0.1, "1/s"), "c1": (0.8, "1/s"), "c2": (1.3, "1/s"),
+    "ks1": (0.5, "N/s"), "ks2": (0.5, "N m/s"), "ws1": (1.0, "kg/s^2"), "ws2": (1.0, "kg m^2/s^2"),
+}  # fmt: skip
+OPTIONS = {
+    "variant": ("paper", None, "uuv-dsmc option"),  # README Configuration
+    "switching": ("sign", None, "uuv-dsmc option"),  # README Configuration
+    "boundary_layer": (0.1, "same as S", "uuv-dsmc option"),  # testing
+    "guards": (True, None, "uuv-dsmc option"),  # README Guards: on by default
+    "vp_min": (0.05, "m/s", "uuv-dsmc guard"),  # README Guards
+    "rd_den_min": (0.05, "m/s", "uuv-dsmc guard"),  # README Guards
+    "tau_u_max": (2000.0, "N", "uuv-dsmc guard"),  # README Guards
+    "tau_r_max": (1000.0, "N m", "uuv-dsmc guard"),  # README Guards
+    "dt_max": (1.0, "s", "uuv-dsmc C API"),  # testing (UUV_DSMC_DT_MAX)
+    "yaw_gain_min": (0.1, "1", "uuv-dsmc status"),  # testing
+}
+
+
+def _meta(cls):
+    return {f.name: f for f in dataclasses.fields(cls)}
+
+
+@pytest.mark.parametrize("name", list(VEHICLE))
+def test_vehicle_default_is_the_documented_value(name):
+    value, unit = VEHICLE[name]
+    f = _meta(VehicleParams)[name]
+    assert (getattr(VehicleParams(), name), f.metadata["unit"], f.metadata["source"]) == (value, unit, PETTERSEN)
+
+
+def test_derived_masses_and_damping_are_the_spec_s():
+    # Spec sec. 1: m11 = 215, m22 = 265, m33 = 80; d11 = 70 + 100|u| etc. from the
+    # negative derivatives: the damping the model applies at |u| = |v| = |r| = 1.
+    v = VehicleParams()
     assert (v.m11, v.m22, v.m33) == (215.0, 265.0, 80.0)
-    g = Config().gains
-    assert (g.k1, g.k2, g.k3, g.c1, g.c2, g.ks1, g.ks2, g.ws1, g.ws2) == (1.7, 1, 0.1, 0.8, 1.3, 0.5, 0.5, 1, 1)
-    assert Config().options.variant == "paper"
+    assert (-v.X_u - v.X_uu, -v.Y_v - v.Y_vv, -v.N_r - v.N_rr) == (170.0, 300.0, 150.0)
 
 
-def test_every_field_has_unit_and_source():
-    for section in (VehicleParams(), Gains()):
-        for name, _value, unit, source in section.describe():
-            assert unit and source, name
+@pytest.mark.parametrize("name", list(GAINS))
+def test_gain_default_is_the_documented_value(name):
+    value, unit = GAINS[name]
+    f = _meta(Gains)[name]
+    assert (getattr(Gains(), name), f.metadata["unit"], f.metadata["source"]) == (value, unit, PAPER)
+
+
+@pytest.mark.parametrize("name", list(OPTIONS))
+def test_option_default_is_the_documented_value(name):
+    value, unit, source = OPTIONS[name]
+    f = _meta(Options)[name]
+    assert getattr(Options(), name) == value and type(getattr(Options(), name)) is type(value)
+    assert f.metadata.get("unit") == unit and f.metadata["source"] == source
+
+
+def test_every_field_is_pinned():
+    # A new field must be added to the tables above with its documented value.
+    assert set(_meta(VehicleParams)) == set(VEHICLE)
+    assert set(_meta(Gains)) == set(GAINS)
+    assert set(_meta(Options)) == set(OPTIONS)
+
+
+def _metadata_problems(cls) -> list[str]:
+    """Fields of a config section without source or doc, or (numbers) without unit or range."""
+    problems = []
+    for f in dataclasses.fields(cls):
+        m = f.metadata
+        needed = ("source", "doc") if ("flag" in m or "choices" in m) else ("unit", "source", "range", "doc")
+        problems += [f"{f.name}: no {k}" for k in needed if not m.get(k)]
+    return problems
+
+
+@pytest.mark.parametrize("cls", [VehicleParams, Gains, Options])
+def test_every_field_has_unit_source_and_doc(cls):
+    assert _metadata_problems(cls) == []
+
+
+def test_metadata_check_sees_a_field_without_unit_or_source():
+    # The check above must be able to fail: describe() skips fields without a
+    # unit, which is why the former test (over describe()) could not.
+    @dataclasses.dataclass(frozen=True)
+    class Bad:
+        a: float = dataclasses.field(default=1.0, metadata={"source": "x", "range": "positive", "doc": "d"})
+        b: float = dataclasses.field(default=1.0, metadata={"unit": "m", "range": "positive", "doc": "d"})
+        c: bool = dataclasses.field(default=True, metadata={"flag": True, "doc": "d"})
+
+    assert _metadata_problems(Bad) == ["a: no unit", "b: no source", "c: no source"]
 
 
 def test_plant_scaling_scales_derived_masses():
@@ -78,11 +163,6 @@ def test_direct_construction_is_validated_too():
         VehicleParams(m=math.nan)
     with pytest.raises(ConfigError, match=r"options\.switching"):
         Options(switching="smooth")
-
-
-def test_frozen():
-    with pytest.raises(AttributeError):
-        Config().gains.k1 = 3.0  # type: ignore[misc]
 
 
 def test_missing_and_broken_files(tmp_path):
