@@ -14,6 +14,7 @@ definitions, moving with the state; their rates come from AD as well).
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, Sequence
@@ -186,6 +187,9 @@ RTOL_AD = 1e-11
 RTOL_FD = 1e-6
 
 
+_MEASURES = ("AD vs symbolic, F_dot = 0", "AD vs symbolic, F moving", "FD vs symbolic, F_dot = 0", "FD vs symbolic, F moving")
+
+
 def cross_check(loops: dict[str, NumericLoop], predictions: dict[str, dict[str, Any]], c: Coords, cfg: Config,
                 n: int, seed: int = 20150622) -> list[CrossCheck]:  # fmt: skip
     """Per law build: AD and FD of V6 vs RHS(44) + residual, held and dropped lumped-constant assumption.
@@ -194,31 +198,37 @@ def cross_check(loops: dict[str, NumericLoop], predictions: dict[str, dict[str, 
     SymPy over the coordinates, from the chain.
     """
     t0 = time.perf_counter()
-    ins, outs, keys = None, [], []
+    ins, outs, keys, unevaluable = None, [], [], {}
     for label, nl in loops.items():
         ins = ins or nl.inputs
         sig = {sp.Symbol(k, real=True): getattr(nl.s, k) for k in ("F1_hat", "F2_hat", "F3_hat", "tau_u", "tau_r", "u", "v", "r")}
         vals = {**nl.rho, **sig, c.F1: nl.F[0], c.F2: nl.F[1], c.F3: nl.F[2],
                 c.F1_dot: nl.F_dot[0], c.F2_dot: nl.F_dot[1], c.F3_dot: nl.F_dot[2]}  # fmt: skip
         pr = predictions[label]
-        outs += [nl.V6_dot_const, nl.V6_dot_true, nl.V6_dot_fd_const, nl.V6_dot_fd_true, nl.magnitude,
-                 to_casadi(pr["const"], vals, cfg), to_casadi(pr["true"], vals, cfg), to_casadi(pr["rhs44"], vals, cfg)]  # fmt: skip
+        try:
+            predicted = [to_casadi(pr[k], vals, cfg) for k in ("const", "true", "rhs44")]
+        except KeyError as exc:
+            # A broken law leaves a chain the coordinates cannot express (e.g. a
+            # Q2_dot placeholder that no longer cancels): the build fails its
+            # cross-check, and the failing lemmas are named by the chain.
+            unevaluable[label] = f"cannot evaluate the chain's prediction: {exc.args[0]}"
+            continue
+        outs += [nl.V6_dot_const, nl.V6_dot_true, nl.V6_dot_fd_const, nl.V6_dot_fd_true, nl.magnitude, *predicted]
         keys.append(label)
+    out = [CrossCheck(label, n, RTOL_AD, RTOL_FD, dict.fromkeys(_MEASURES, math.nan), False, math.nan, 0.0, "none", [why])
+           for label, why in unevaluable.items()]  # fmt: skip
+    if not keys:
+        return out
     fn, engine = compile_function("uuv_dsmc_v6dot", ins, outs, loops[keys[0]].names)
     rng = np.random.default_rng(seed)
     X = sample_states(n, rng)
     res = fn.map(n)(*[X[k].T for k in loops[keys[0]].names])
     res = [np.asarray(r).ravel() for r in res]
-    out = []
     for i, label in enumerate(keys):
         ad_c, ad_t, fd_c, fd_t, mag, pc, pt, p44 = res[8 * i : 8 * i + 8]
         scale = mag + np.abs(pt) + np.abs(pc)
-        worst = {
-            "AD vs symbolic, F_dot = 0": float(np.max(np.abs(ad_c - pc) / scale)),
-            "AD vs symbolic, F moving": float(np.max(np.abs(ad_t - pt) / scale)),
-            "FD vs symbolic, F_dot = 0": float(np.max(np.abs(fd_c - pc) / scale)),
-            "FD vs symbolic, F moving": float(np.max(np.abs(fd_t - pt) / scale)),
-        }
+        worst = dict(zip(_MEASURES, (float(np.max(np.abs(a - p) / scale))
+                                     for a, p in ((ad_c, pc), (ad_t, pt), (fd_c, pc), (fd_t, pt)))))  # fmt: skip
         finite = all(np.all(np.isfinite(a)) for a in (ad_c, ad_t, pc, pt))
         passed = finite and all(
             w <= (RTOL_AD if k.startswith("AD") else RTOL_FD) for k, w in worst.items()

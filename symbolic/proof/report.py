@@ -153,7 +153,8 @@ def summary(run: ProofRun, seconds: float | None = None) -> str:
     for x in run.cross:
         lines.append(f"numeric {x.label}: {'pass' if x.passed else 'FAIL'} on {x.n} states "
                      f"(worst AD {max(v for k, v in x.worst.items() if k.startswith('AD')):.1e}, "
-                     f"FD {max(v for k, v in x.worst.items() if k.startswith('FD')):.1e}; printed (44) alone off by {x.printed_gap:.1e})")  # fmt: skip
+                     f"FD {max(v for k, v in x.worst.items() if k.startswith('FD')):.1e}; printed (44) alone off by {x.printed_gap:.1e})"
+                     + "".join(f"; {n}" for n in x.notes))  # fmt: skip
     for x in run.codegen:
         lines.append(f"codegen anchor {x.variant}: emitted rhs == proof law on {x.n_compared}/{x.n} states "
                      f"(worst {x.worst:.1e}) {'pass' if x.passed else 'FAIL'}")

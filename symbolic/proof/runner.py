@@ -74,7 +74,7 @@ class ProofRun:
         """Everything that should hold and does not, first the lemmas in the paper's order."""
         bad = [f"{c.eq} {c.title} [{c.config}]" for c in self.all_checks() if c.failed]
         bad += [f"SMT: {r.claim}: {r.status}" for r in self.smt if r.must_prove and not r.proved]
-        bad += [f"numeric cross-check {x.label}: {x.worst}" for x in self.cross if not x.passed]
+        bad += [f"numeric cross-check {x.label}: {'; '.join(x.notes) or x.worst}" for x in self.cross if not x.passed]
         bad += [f"codegen anchor {x.variant}: {x.worst:.1e} on {x.n_compared} rows" for x in self.codegen if not x.passed]
         bad += [f"counterexample not verified: {x.config}" for x in self.counterexamples if not x.verified]
         return bad

@@ -138,6 +138,35 @@ def test_a_missing_term_in_rd_is_named_at_28(monkeypatch):
     assert run.failures()
 
 
+def test_a_sign_flip_in_T2_is_named_at_42(monkeypatch):
+    orig = L.T2
+
+    def T2_flipped(m, g, opts, m33, F3_hat, tau_r, F3_hat_dot_, re, Q2_dot, S2_):
+        return orig(m, g, opts, m33, F3_hat, tau_r, F3_hat_dot_, -re, Q2_dot, S2_)  # + m33 re instead of - m33 re
+
+    run = _broken(monkeypatch, "T2", T2_flipped)
+    assert run.failing_lemmas()[0] == "(42)"
+    assert "(44)" in run.failing_lemmas()
+    assert all(ch.holds for ch in run.rates.checks)  # the error dynamics do not involve T2
+    res = run.chains[Configuration("paper", True, True)].residuals["(42)"]
+    assert res != 0 and res.has(c.S2)
+
+
+def test_a_wrong_sway_acceleration_in_Q2_dot_is_named_at_41(monkeypatch):
+    # Q2_dot with v_dot = -F2_hat/m22 instead of the certainty-equivalent +F2_hat/m22.
+    orig = L.certainty_equivalent_rates
+
+    def rates_flipped(m, cfg, s, v_dot=None):
+        rates = orig(m, cfg, s, v_dot)
+        if v_dot is None:
+            rates[s.v] = -rates[s.v]
+        return rates
+
+    run = _broken(monkeypatch, "certainty_equivalent_rates", rates_flipped)
+    assert run.failing_lemmas() == ["(41)"]
+    assert any("certainty equivalence" in f for f in run.failures())
+
+
 def test_boundary_layer_switching_keeps_the_chain_with_S_sat_S():
     run = run_symbolic(Config().with_options(switching="sat"))
     assert run.failures() == []

@@ -160,6 +160,21 @@ def test_cli_exits_1_and_names_the_lemma_for_a_broken_law(monkeypatch, capsys):
     assert "first failing lemma (22)" in capsys.readouterr().out
 
 
+def test_cli_names_the_lemma_when_the_cross_check_cannot_evaluate(monkeypatch, capsys):
+    # T2 without its - m33 Q2_dot term: the chain keeps a Q2_dot the coordinates
+    # cannot express, so the numeric cross-check cannot evaluate the prediction.
+    # It used to raise KeyError (Q2_dot_true); now the build fails by name.
+    from symbolic import law as L
+    from symbolic import prove
+
+    orig = L.T2
+    monkeypatch.setattr(L, "T2", lambda m, g, o, m33, F3h, tr, F3hd, re, q2d, S2: orig(m, g, o, m33, F3h, tr, F3hd, re, 0 * q2d, S2))
+    assert prove.main(["--samples", "2000"]) == 1
+    out = capsys.readouterr().out
+    assert "first failing lemma (42)" in out
+    assert "cannot evaluate the chain's prediction: no numeric value for [Q2_dot_true]" in out
+
+
 @pytest.mark.parametrize("switching", ["sat", "tanh"])
 def test_boundary_layer_switching_terms_are_nonnegative_by_smt(switching):
     from symbolic import law as L
