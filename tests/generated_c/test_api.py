@@ -110,15 +110,16 @@ def test_saturation_clamps_and_stops_integration(api):
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_yaw_saturation_clamps_and_stops_integration(api, sign):
     # The yaw axis like the surge one: tau_r held at +-tau_r_max by a T2 pointing
-    # outward (-c2 (F3_hat + tau_r) in (41) dominates with F3_hat far beyond
-    # -tau_r), F3_hat stops adapting, F2_hat (through rd) and the unsaturated
-    # surge axis go on.
-    eta, nu, ref = [1.0, 2.0, 0.3], [1.0, 0.1, 0.05], [0.0, 0.0, 1.0, 0.2, 0.01, 0.02]
-    ctrl0 = np.array([100.0, sign * OPTS.tau_r_max, -50.0, 5.0, -sign * 3000.0])
+    # outward (a yaw rate of 2 rad/s against the limit's sign: -m33 re in (41)
+    # dominates; F3_hat inside its projection bound, so only the anti-windup
+    # can hold it), F3_hat stops adapting although its law's rate is not zero,
+    # F2_hat (through rd) and the unsaturated surge axis go on.
+    eta, nu, ref = [1.0, 2.0, 0.3], [1.0, 0.1, -sign * 2.0], [0.0, 0.0, 1.0, 0.2, 0.01, 0.02]
+    ctrl0 = np.array([100.0, sign * OPTS.tau_r_max, -50.0, 5.0, -sign * 900.0])
     api.reset(ctrl0)
     res = api.step(eta, nu, ref, 0.05)
     assert res.status & STATUS["SATURATED"] and not res.status & ERROR_MASK
-    # Exact: 1000 and 3000 are floats in both precisions; the held rate is exactly 0.
+    # Exact: 1000 and 900 are floats in both precisions; the held rate is exactly 0.
     assert res.tau[1] == sign * OPTS.tau_r_max
     assert api.ctrl[4] == ctrl0[4], "F3_hat adapted while tau_r was held at its limit"
     assert api.ctrl[3] != ctrl0[3], "F2_hat should keep adapting"

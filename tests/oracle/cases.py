@@ -66,6 +66,8 @@ def _solve_affine(f, target: float, a: float = 0.0, b: float = 1.0) -> float:
     """p with f(p) = target for f affine in p on the branch reached (three secant steps)."""
     for _ in range(3):
         fa, fb = f(a) - target, f(b) - target
+        if fb == 0 or fa == fb:
+            break
         a, b = b, b - fb * (b - a) / (fb - fa)
     return b
 
@@ -175,7 +177,51 @@ def switching_layer(law: spec.Law, rows: Rows, offsets) -> None:
                 rows.add(f"S{col - 5} {t:+.4g}", eta, NU, ctrl, ref)
 
 
-FAMILIES = (vp_floor, rd_divisor_floor, yaw_gain, reverse, actuator_clamp, anti_windup, switching_layer)
+def projection(law: spec.Law, rows: Rows, offsets) -> None:
+    """Each estimate at, beyond and just inside +-F_i_hat_max, its rate pointing out or in (near 0 too),
+    and the Euler step landing across the bound.
+
+    The rate is moved by a signal it is affine in: F1_hat_dot = gamma1 (ue + c1 S1)
+    by tau_u (S1 (15)), F2_hat_dot = gamma2 alpha_ve by v (alpha_vd (9)), F3_hat_dot =
+    gamma3 (re + c2 S2) by tau_r (S2 (35)).
+    """
+    ref = _ref(1.0)
+    eta = _pose(3.0, -2.0, 0.3 + 0.2, ref)
+    small = 1e3 * min(abs(d) for d in offsets)
+    bounds = (law.F1_hat_max, law.F2_hat_max, law.F3_hat_max)
+    movers = (("ctrl", 0), ("nu", 1), ("ctrl", 1))
+    for i, (bound, (vec, j)) in enumerate(zip(bounds, movers)):
+        for sign in (1.0, -1.0):
+            for where, F in (("at", bound), ("beyond", bound * 1.001), ("inside", bound * (1 - 1e-6))):
+                for rate_target in (5.0, small, -small, -5.0):
+                    ctrl, nu = list(CTRL), list(NU)
+                    ctrl[2 + i] = sign * F
+
+                    def rate_of(p, ctrl=ctrl, nu=nu):
+                        c, n = list(ctrl), list(nu)
+                        (c if vec == "ctrl" else n)[j] = p
+                        return float(spec.evaluate(law.with_(guards=False), [eta], [n], [c], [ref]).ctrl_dot[0, 2 + i])
+
+                    p = _solve_affine(rate_of, sign * rate_target)
+                    (ctrl if vec == "ctrl" else nu)[j] = p
+                    rows.add(f"projection F{i + 1} {where} {sign:+g} rate {sign * rate_target:+g}", eta, nu, ctrl, ref)
+            # The step landing across the bound from inside: dt solved from the rate there.
+            ctrl, nu = list(CTRL), list(NU)
+            ctrl[2 + i] = sign * bound * 0.99  # 1 % inside: dt <= 0.5 s reaches 1e-3 beyond at rate 50
+
+            def rate_at(p, ctrl=ctrl, nu=nu):
+                c, n = list(ctrl), list(nu)
+                (c if vec == "ctrl" else n)[j] = p
+                return float(spec.evaluate(law, [eta], [n], [c], [ref]).ctrl_dot[0, 2 + i])
+
+            p = _solve_affine(rate_at, sign * 50.0)
+            (ctrl if vec == "ctrl" else nu)[j] = p
+            for d in (d for d in offsets if abs(d) < 0.01):
+                dt = (sign * bound * (1 + d) - ctrl[2 + i]) / rate_at(p)
+                rows.add(f"projection clamp F{i + 1} {sign:+g}x{d:+g}", eta, nu, ctrl, ref, dt)
+
+
+FAMILIES = (vp_floor, rd_divisor_floor, yaw_gain, reverse, actuator_clamp, anti_windup, switching_layer, projection)
 
 
 def threshold_rows(law: spec.Law, offsets=F64_OFFSETS) -> Rows:

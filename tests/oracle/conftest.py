@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,23 +26,26 @@ class Build:
     api_lib: Path
 
 
-# (name, options of the export, the same options for the oracle). generated/ is
-# the default law (paper, sign); the two others cover the corrected F2 law and
-# both boundary layers, the options the committed C does not hold.
+# name -> (options, gains) of the export; the oracle gets the same values. generated/
+# is the default law (paper, sgn, gamma_i = 1); the two others cover the corrected
+# F2 law, both boundary layers and adaptation gains other than 1 (at 1, a gain
+# multiplied or raised to a power is the same number).
 BUILDS = {
     "default": ({}, {}),
-    "corrected-sat": ({"variant": "corrected", "switching": "sat"}, {"variant": "corrected", "switching": "sat"}),
-    "paper-tanh": ({"switching": "tanh"}, {"switching": "tanh"}),
+    "corrected-sat": ({"variant": "corrected", "switching": "sat"}, {"gamma1": 2.0, "gamma2": 0.5, "gamma3": 3.0}),
+    "paper-tanh": ({"switching": "tanh"}, {}),
 }
 
 
 @pytest.fixture(scope="session", params=list(BUILDS))
 def build(request, tmp_path_factory) -> Build:
     name = request.param
-    opts, law_opts = BUILDS[name]
+    opts, gains = BUILDS[name]
     src = GENERATED
-    if opts:
+    if opts or gains:
         src = tmp_path_factory.mktemp(f"export_{name}")
-        export(Config().with_options(**opts), src)
+        cfg = Config().with_options(**opts)
+        export(dataclasses.replace(cfg, gains=dataclasses.replace(cfg.gains, **gains)), src)
     where = tmp_path_factory.mktemp(f"build_{name}")
-    return Build(name, spec.LAW.with_(**law_opts), compile_generated(src, where / "raw"), compile_api(src, where / "api"))
+    law = spec.LAW.with_(**opts, **gains)
+    return Build(name, law, compile_generated(src, where / "raw"), compile_api(src, where / "api"))

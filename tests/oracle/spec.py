@@ -1,7 +1,9 @@
 """The whole guarded law as an independent NumPy oracle, typed from the spec and the README's guard section.
 
-Written from ``../shared/spec/controller.md`` (model (1), law (2)-(43)) and
-README "Guards" / "Choices where the paper is open"; it imports nothing of
+Written from ``../shared/spec/controller.md`` (model (1), law (2)-(43)),
+docs/embedded.md "Guards", the README's "Choices where the paper is open" (now
+docs/validation.md, docs/proof.md) and issue 10 (adaptation gains gamma_i,
+projection of the estimates); it imports nothing of
 ``symbolic/`` or ``codegen/`` and its numbers are typed here from those pages,
 so that a wrong constant or comparison in the package cannot be copied into it.
 Vectorised over rows.
@@ -18,13 +20,19 @@ Derivatives are closed forms derived by hand, not by differentiating code:
   ``v_dot = F2_hat/m22`` (README, "Q2_dot"): ``A_dot + F2_hat/m22 + Q1``;
 - ``Q2_dot = (m22/m33) (alpha_ve_dot P + alpha_ve P_dot)`` (product rule on Q2).
 
-Guards (README): ``vp -> max(vp, vp_min)`` in every division by the reference
+Guards (docs/embedded.md): ``vp -> max(vp, vp_min)`` in every division by the reference
 speed (the reference direction, psi_d_dot, vp_dot); below the floor the floored
 vp is a constant, so its rate vp_dot is 0. rd's divisor ``vp cos(psi_e)`` is
 floored to ``|.| >= rd_den_min`` with its sign (0 counts as positive).
 Anti-windup: with an input at or beyond its limit and its rate pointing out,
 that rate and the rate of F1_hat (surge) or F3_hat (yaw) are 0; the Euler step
 is clamped to the limits. Status flags are evaluated at the clamped next inputs.
+
+Adaptation gains and projection (issue 10): ``F_i_hat_dot = gamma_i (the paper's
+expression)``; with projection (and guards) an estimate at or beyond
+``+-F_i_hat_max`` whose rate points outward gets rate 0, and the Euler step
+clamps it into ``[-F_i_hat_max, F_i_hat_max]``. T1 (21) and T2 (41) contain the
+estimate's actual (projected) rate.
 """
 
 from __future__ import annotations
@@ -54,7 +62,11 @@ class Law:
     ks2: float = 0.5
     ws1: float = 1.0
     ws2: float = 1.0
-    # README "Configuration" (options) and "Guards".
+    # Issue 10: adaptation gains, 1 = the paper's (23), (31), (43).
+    gamma1: float = 1.0
+    gamma2: float = 1.0
+    gamma3: float = 1.0
+    # README "Configuration" (options), docs/embedded.md "Guards", docs/testing.md "Contract values".
     variant: str = "paper"
     switching: str = "sign"
     boundary_layer: float = 0.1
@@ -64,6 +76,10 @@ class Law:
     tau_u_max: float = 2000.0  # N
     tau_r_max: float = 1000.0  # N m
     yaw_gain_min: float = 0.1
+    projection: bool = True  # issue 10: default on
+    F1_hat_max: float = 2000.0  # N
+    F2_hat_max: float = 1000.0  # N
+    F3_hat_max: float = 1000.0  # N m
     dt_max: float = 1.0  # s, README/status header: dt in (0, DT_MAX]
 
     def with_(self, **kw) -> "Law":
@@ -96,6 +112,18 @@ def _switch(law: Law, S: np.ndarray) -> np.ndarray:
     if law.switching == "tanh":
         return np.tanh(S / law.boundary_layer)
     raise ValueError(law.switching)
+
+
+def _held(law: Law, F_hat: np.ndarray, rate: np.ndarray, bound: float) -> np.ndarray:
+    """Where the projection (issue 10) stops the estimate: at or beyond +-bound with its rate pointing outward."""
+    if not (law.guards and law.projection):
+        return np.zeros(np.shape(rate), dtype=bool)
+    return ((F_hat >= bound) & (rate > 0)) | ((F_hat <= -bound) & (rate < 0))
+
+
+def _project(law: Law, F_hat: np.ndarray, rate: np.ndarray, bound: float) -> np.ndarray:
+    """Proj(rate): the rate, 0 where :func:`_held`."""
+    return np.where(_held(law, F_hat, rate, bound), 0.0, rate)
 
 
 def evaluate(law: Law, eta, nu, ctrl, ref) -> Result:
@@ -137,7 +165,7 @@ def evaluate(law: Law, eta, nu, ctrl, ref) -> Result:
 
     # Step 2 (15), (21), (23)
     S1 = law.c1 * ue + (F1h + tau_u) / law.m11 + xe / law.m11
-    F1_dot = ue + law.c1 * S1
+    F1_dot = _project(law, F1h, law.gamma1 * (ue + law.c1 * S1), law.F1_hat_max)
     T1 = (-law.c1 * (F1h + tau_u) - F1_dot - xe_dot - law.m11 * ue
           - law.ks1 * _switch(law, S1) - law.ws1 * S1)  # fmt: skip
 
@@ -153,8 +181,9 @@ def evaluate(law: Law, eta, nu, ctrl, ref) -> Result:
     alpha_ve_dot = A_dot + F2h / law.m22 + Q1
     Q2_dot = law.m22 / law.m33 * (alpha_ve_dot * P + alpha_ve * P_dot)
     S2 = law.c2 * re + (F3h + tau_r) / law.m33 + Q2
-    F2_dot = alpha_ve if law.variant == "paper" else alpha_ve + P * S2
-    F3_dot = re + law.c2 * S2
+    F2_raw = law.gamma2 * (alpha_ve if law.variant == "paper" else alpha_ve + P * S2)
+    F2_dot = _project(law, F2h, F2_raw, law.F2_hat_max)
+    F3_dot = _project(law, F3h, law.gamma3 * (re + law.c2 * S2), law.F3_hat_max)
     T2 = (-law.c2 * (F3h + tau_r) - F3_dot - law.m33 * re - law.m33 * Q2_dot
           - law.ks2 * _switch(law, S2) - law.ws2 * S2)  # fmt: skip
 
@@ -167,10 +196,11 @@ def evaluate(law: Law, eta, nu, ctrl, ref) -> Result:
 
     # Yaw input gain: tau_r enters re_dot through r_dot (rd depends on r via Q1:
     # dQ1/dr = -k2 xe/E, so d rd/dr = k2 xe/(E den)) and, for 'corrected', through
-    # F2_hat_dot (P S2, dS2/dtau_r = 1/m33; d rd/dF2_hat = -1/(m22 den)).
+    # F2_hat_dot (gamma2 P S2, dS2/dtau_r = 1/m33; d rd/dF2_hat = -1/(m22 den)),
+    # unless the projection holds F2_hat (its rate is then 0 whatever tau_r).
     yaw_gain = 1 - law.k2 * xe / (E * den)
     if law.variant == "corrected":
-        yaw_gain = yaw_gain + P / (law.m22 * den)
+        yaw_gain = yaw_gain + np.where(_held(law, F2h, F2_raw, law.F2_hat_max), 0.0, law.gamma2 * P / (law.m22 * den))
 
     ctrl_dot = np.column_stack([T1, T2, F1_dot, F2_dot, F3_dot])
     diag = np.column_stack([xe, ye, psi_e, ue, alpha_ve, re, S1, S2, ud, alpha_vd, rd, E, Q1, Q2, Q2_dot])
@@ -191,4 +221,7 @@ def step(law: Law, eta, nu, ctrl, ref, dt) -> tuple[np.ndarray, np.ndarray, Resu
     if law.guards:
         nxt[:, 0] = np.clip(nxt[:, 0], -law.tau_u_max, law.tau_u_max)
         nxt[:, 1] = np.clip(nxt[:, 1], -law.tau_r_max, law.tau_r_max)
+    if law.guards and law.projection:
+        for k, bound in ((2, law.F1_hat_max), (3, law.F2_hat_max), (4, law.F3_hat_max)):
+            nxt[:, k] = np.clip(nxt[:, k], -bound, bound)
     return nxt, flags(law, res, nxt[:, :2]), res

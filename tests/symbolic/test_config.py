@@ -14,7 +14,8 @@ pytestmark = pytest.mark.symbolic
 
 # Contract values, typed from the documents (not from config.py): (value, unit, source).
 # Spec = ../shared/spec/controller.md (the paper's sec. 4, "as in Pettersen");
-# README = README.md "Guards" and "Configuration"; testing = docs/testing.md
+# embedded = docs/embedded.md "Guards"; README/proof = the "Configuration" choices
+# (docs/proof.md, docs/configuration.md); testing = docs/testing.md
 # "Contract values" (the options README does not give a number for).
 PETTERSEN = "Xu, Wang & Qiao (2015), sec. 4, after Pettersen"
 PAPER = "Xu, Wang & Qiao (2015), sec. 4"
@@ -24,19 +25,26 @@ VEHICLE = {  # spec sec. 1
     "X_u": (-70.0, "kg/s"), "X_uu": (-100.0, "kg/m"), "Y_v": (-100.0, "kg/s"), "Y_vv": (-200.0, "kg/m"),
     "N_r": (-50.0, "kg m^2/s"), "N_rr": (-100.0, "kg m^2"),
 }  # fmt: skip
-GAINS = {  # spec sec. 3
-    "k1": (1.7, "1/s"), "k2": (1.0, "1/s"), "k3": (0.1, "1/s"), "c1": (0.8, "1/s"), "c2": (1.3, "1/s"),
-    "ks1": (0.5, "N/s"), "ks2": (0.5, "N m/s"), "ws1": (1.0, "kg/s^2"), "ws2": (1.0, "kg m^2/s^2"),
+GAINS = {  # spec sec. 3; gamma_i: issue 10 ("default 1.0, the paper")
+    "k1": (1.7, "1/s", PAPER), "k2": (1.0, "1/s", PAPER), "k3": (0.1, "1/s", PAPER),
+    "c1": (0.8, "1/s", PAPER), "c2": (1.3, "1/s", PAPER),
+    "ks1": (0.5, "N/s", PAPER), "ks2": (0.5, "N m/s", PAPER), "ws1": (1.0, "kg/s^2", PAPER), "ws2": (1.0, "kg m^2/s^2", PAPER),
+    "gamma1": (1.0, "N/m", "uuv-dsmc; 1 is the paper's"), "gamma2": (1.0, "N/m", "uuv-dsmc; 1 is the paper's"),
+    "gamma3": (1.0, "N m/rad", "uuv-dsmc; 1 is the paper's"),
 }  # fmt: skip
 OPTIONS = {
-    "variant": ("paper", None, "uuv-dsmc option"),  # README Configuration
-    "switching": ("sign", None, "uuv-dsmc option"),  # README Configuration
+    "variant": ("paper", None, "uuv-dsmc option"),  # README (variant, switching)
+    "switching": ("sign", None, "uuv-dsmc option"),  # README (variant, switching)
     "boundary_layer": (0.1, "same as S", "uuv-dsmc option"),  # testing
-    "guards": (True, None, "uuv-dsmc option"),  # README Guards: on by default
-    "vp_min": (0.05, "m/s", "uuv-dsmc guard"),  # README Guards
-    "rd_den_min": (0.05, "m/s", "uuv-dsmc guard"),  # README Guards
-    "tau_u_max": (2000.0, "N", "uuv-dsmc guard"),  # README Guards
-    "tau_r_max": (1000.0, "N m", "uuv-dsmc guard"),  # README Guards
+    "guards": (True, None, "uuv-dsmc option"),  # embedded: "on by default"
+    "vp_min": (0.05, "m/s", "uuv-dsmc guard"),  # embedded
+    "rd_den_min": (0.05, "m/s", "uuv-dsmc guard"),  # embedded
+    "tau_u_max": (2000.0, "N", "uuv-dsmc guard"),  # embedded
+    "tau_r_max": (1000.0, "N m", "uuv-dsmc guard"),  # embedded
+    "projection": (True, None, "uuv-dsmc option"),  # issue 10: default true
+    "F1_hat_max": (2000.0, "N", "uuv-dsmc projection"),  # testing
+    "F2_hat_max": (1000.0, "N", "uuv-dsmc projection"),  # testing
+    "F3_hat_max": (1000.0, "N m", "uuv-dsmc projection"),  # testing
     "dt_max": (1.0, "s", "uuv-dsmc C API"),  # testing (UUV_DSMC_DT_MAX)
     "yaw_gain_min": (0.1, "1", "uuv-dsmc status"),  # testing
 }
@@ -63,9 +71,10 @@ def test_derived_masses_and_damping_are_the_spec_s():
 
 @pytest.mark.parametrize("name", list(GAINS))
 def test_gain_default_is_the_documented_value(name):
-    value, unit = GAINS[name]
+    value, unit, source = GAINS[name]
     f = _meta(Gains)[name]
-    assert (getattr(Gains(), name), f.metadata["unit"], f.metadata["source"]) == (value, unit, PAPER)
+    assert (getattr(Gains(), name), f.metadata["unit"]) == (value, unit)
+    assert f.metadata["source"].startswith(source)  # the gamma_i's source goes on with a reference
 
 
 @pytest.mark.parametrize("name", list(OPTIONS))
@@ -73,7 +82,7 @@ def test_option_default_is_the_documented_value(name):
     value, unit, source = OPTIONS[name]
     f = _meta(Options)[name]
     assert getattr(Options(), name) == value and type(getattr(Options(), name)) is type(value)
-    assert f.metadata.get("unit") == unit and f.metadata["source"] == source
+    assert f.metadata.get("unit") == unit and f.metadata["source"].startswith(source)  # F bounds: + the measured peaks
 
 
 def test_every_field_is_pinned():
