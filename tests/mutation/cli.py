@@ -1,0 +1,100 @@
+"""``python -m tests.mutation``: mutation score of the law, guards, config defaults and C API template.
+
+    python -m tests.mutation [--sample N] [--seed S] [--files law guards config template ...]
+                             [--before REV] [--timeout S] [--out DIR] [--list] [--keep]
+
+Enumerates every mutant (cosmic-ray's operators over symbolic/law.py,
+symbolic/guards.py and the defaults in symbolic/config.py; tests.mutation.template
+over codegen/templates/api.c.in), runs all of them or a seeded sample of N, and
+writes results.csv and summary.md (score before and after, each survivor with its
+diff) into --out. One progress line per mutant with rate and ETA; Ctrl-C stops
+after the current mutant and keeps what finished.
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+import sys
+import time
+from pathlib import Path
+
+from .python_mutants import python_mutants
+from .report import summary_markdown
+from .runner import ROOT, TEMPLATE, Workspace, write_results
+from .template import template_mutants
+
+FILES = {"law": "symbolic/law.py", "guards": "symbolic/guards.py", "config": "symbolic/config.py", "template": TEMPLATE}
+DEFAULT_OUT = Path("out/mutation")
+#: The test files before the oracle and the pinned contract values: main when this work began.
+DEFAULT_BEFORE = "4ad1ac7"
+
+
+def all_mutants(files: list[str]) -> list:
+    muts = [m for m in python_mutants(ROOT) if m.path in [FILES[f] for f in files]]
+    if "template" in files:
+        muts += template_mutants((ROOT / TEMPLATE).read_text())
+    return muts
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m tests.mutation", description=__doc__.splitlines()[0])
+    ap.add_argument("--sample", type=int, default=0, help="run a seeded random sample of N mutants (default 0: all)")
+    ap.add_argument("--seed", type=int, default=16, help="seed of the sample, >= 0 (default 16)")
+    ap.add_argument("--files", nargs="+", choices=list(FILES), default=list(FILES), help="what to mutate (default: all)")
+    ap.add_argument("--before", default=DEFAULT_BEFORE, help=f"git revision of the tests scored as 'before' (default {DEFAULT_BEFORE})")
+    ap.add_argument("--timeout", type=float, default=600.0, help="seconds per step of one mutant, 10 to 3600 (default 600)")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
+    ap.add_argument("--list", action="store_true", help="list the mutants and exit")
+    ap.add_argument("--keep", action="store_true", help="keep the temporary project copy")
+    args = ap.parse_args(argv)
+    if args.sample < 0:
+        ap.error(f"--sample {args.sample}: must be >= 0 (0 runs every mutant)")
+    if args.seed < 0:
+        ap.error(f"--seed {args.seed}: must be >= 0")
+    if not 10 <= args.timeout <= 3600:
+        ap.error(f"--timeout {args.timeout:g}: must be in [10, 3600] s")
+    try:
+        import cosmic_ray  # noqa: F401
+    except ImportError:
+        print("error: cosmic-ray is not installed; pip install -e '.[mutation]'", file=sys.stderr)
+        return 2
+
+    muts = all_mutants(args.files)
+    total = len(muts)
+    if args.sample and args.sample < total:
+        muts = sorted(random.Random(args.seed).sample(muts, args.sample), key=lambda m: (getattr(m, "path", TEMPLATE), m.line))
+    if args.list:
+        for m in muts:
+            print(f"{getattr(m, 'path', TEMPLATE)}: {m.label}")
+        print(f"{len(muts)} of {total} mutants")
+        return 0
+
+    print(f"{len(muts)} of {total} mutants; preparing the project copy ...", flush=True)
+    ws = Workspace(args.before, keep=args.keep)
+    outcomes = []
+    t0 = time.perf_counter()
+    try:
+        bad = ws.baseline(args.timeout)
+        if bad:
+            print("error: the unmutated copy fails its tests: " + "; ".join(bad), file=sys.stderr)
+            return 1
+        print(f"baseline passes ({time.perf_counter() - t0:.0f} s); workspace {ws.dir}", flush=True)
+        t0 = time.perf_counter()
+        for i, m in enumerate(muts, start=1):
+            o = ws.run(m, args.timeout)
+            outcomes.append(o)
+            write_results(outcomes, args.out / "results.csv")
+            rate = i / (time.perf_counter() - t0)
+            eta = (len(muts) - i) / rate
+            print(f"[{i}/{len(muts)}] {o.after:8s} (before: {o.before:8s}) {o.seconds:5.1f} s  {o.mutant}  "
+                  f"{o.diff[:90]}  | {rate * 60:.1f}/min, ETA {eta / 60:.0f} min", flush=True)  # fmt: skip
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: keeping the {len(outcomes)} finished mutants", file=sys.stderr)
+    finally:
+        ws.close()
+    wall = time.perf_counter() - t0
+    (args.out / "summary.md").write_text(summary_markdown(outcomes, total, args, wall))
+    write_results(outcomes, args.out / "results.csv")
+    print(f"wrote {args.out / 'summary.md'} and {args.out / 'results.csv'}")
+    return 0
