@@ -8,6 +8,7 @@ skipped in --quick).
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import os
@@ -20,7 +21,12 @@ pytestmark = pytest.mark.bench
 
 # Rows that are n/a only when a tool or another engineer's module is absent, or skipped in --quick.
 MAY_BE_NA = {"ir_c_double", "ir_c_float32", "ir_c_double_noguards", "ir_sympy_peer", "ir_m4f", "ir_m4f_double",
-             "size_m4f_float32", "time_prove"}  # fmt: skip
+             "size_m4f_float32", "time_prove", "cycles_m4f_ctl_step", "cycles_m4f_ctl_step_longest"}  # fmt: skip
+# The SymForce peer's rows: n/a with the reason where SymForce (an optional extra, in `test`) is absent.
+SYMFORCE_KEYS = {"symforce_peer", "chain_symforce_peer", "rec_symforce_peer", "ops_symforce_peer", "ir_symforce_peer",
+                 "size_symforce_peer", "pow_symforce_peer"}  # fmt: skip
+# A count that may legitimately be 0 (a SymForce release that prints x^(-1/2) as 1/sqrt(x)).
+MAY_BE_ZERO = {"pow_symforce_peer"}
 
 
 def test_bench_quick_has_every_row(tmp_path):
@@ -36,16 +42,32 @@ def test_bench_quick_has_every_row(tmp_path):
         if r["value"] is None:
             # CI installs valgrind and the M4F toolchain: there only --quick's skips may be missing.
             assert os.environ.get("CI") != "true" or r["note"].startswith("skipped"), r
+            if key in SYMFORCE_KEYS:
+                assert importlib.util.find_spec("symforce") is None or "C++" in r["note"] or "Eigen" in r["note"], r
+                assert r["note"].startswith("n/a (") and r["note"] != "n/a ()", r
+                continue
             assert key in MAY_BE_NA and (r["note"].startswith("n/a") or r["note"].startswith("skipped")), r
             continue
-        assert math.isfinite(r["value"]) and r["value"] > 0, r
+        assert math.isfinite(r["value"]) and (r["value"] > 0 or (key in MAY_BE_ZERO and r["value"] == 0)), r
         if r["ratio"] is not None:
             assert math.isfinite(r["ratio"]) and r["ratio"] > 0, r
         for bound in ("lo", "hi"):
             if r[bound] is not None:
                 assert math.isfinite(r[bound]) and r[bound] > 0, r
     assert rows["c_double"]["ratio"] == 1.0
-    # The peer was checked to compute our numbers before it was timed.
-    assert data["details"]["agreement_max_rel_diff"]["sympy_peer"] <= 1e-9
+    # The peers were checked to compute our numbers before they were timed (limit: impls.AGREEMENT_LIMITS).
+    agreement = data["details"]["agreement_max_rel_diff"]
+    assert agreement["sympy_peer"] <= 1e-9
+    assert (rows["symforce_peer"]["value"] is None) == ("symforce_peer" not in agreement)
+    if rows["symforce_peer"]["value"] is not None:
+        assert agreement["symforce_peer"] <= 1e-9
+        assert "agrees to" in rows["symforce_peer"]["note"] and "this peer =" in rows["chain_symforce_peer"]["note"]
+    targets = {t["target"].split(" (")[0] + (" chained" if "chained" in t["target"] else ""): t for t in data["targets"]}
+    assert "C double step <= 0.6x SymForce chained" in targets and "C double step <= 0.6x SymForce" in targets
+    # The M4F cycle rows state their time at 168 MHz, and the target states the worst case.
+    if rows["cycles_m4f_ctl_step"]["value"] is not None:
+        assert "us at 168 MHz" in rows["cycles_m4f_ctl_step"]["note"]
+        assert rows["cycles_m4f_ctl_step"]["value"] <= rows["cycles_m4f_ctl_step_longest"]["value"]
+        assert any("stated worst case: longest call" in t["target"] for t in data["targets"])
     assert {t["target"] for t in data["targets"]} and "| target | value | goal | met |" in md
     assert data["machine"]["cpu"] and data["command"].startswith("python -m validation.bench")

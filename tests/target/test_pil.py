@@ -193,3 +193,17 @@ def test_error_model_flags_an_error_beyond_the_bound():
     assert len(probs) == 1 and "F1_hat" in probs[0]
     # A status difference is a problem too.
     assert compare(y, np.array([4]), host, sens, rows, np.array([True]), U32, cfg).problems("t")
+
+
+def test_the_cycle_trace_counts_the_instructions_the_pil_counts(report, tmp_path):
+    # Two independent counts of the float32 ctl_step on the same 1,500 recorded rows: SysTick under
+    # -icount (the PIL, null call subtracted) and the addresses of QEMU's -singlestep exec log between
+    # entry and return (validation.target.trace). The PIL subtracts a null stand-in's call, whose own
+    # body (a return value and bx lr, 2 instructions) the trace does not subtract; SysTick totals are
+    # whole ticks of 40 instructions over the batch (+-0.03 per call): 3 instructions is the tolerance.
+    from validation.target.trace import cycle_report
+
+    cyc = cycle_report(tmp_path)
+    assert len(cyc.recorded) == report.n_recorded
+    pil_mean, _ = report.instructions("f32")["ctl_step"]
+    assert abs(cyc.instructions_mean - pil_mean) <= 3, (cyc.instructions_mean, pil_mean)

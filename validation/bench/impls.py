@@ -17,13 +17,16 @@ from validation.host.build import BuildError, find_compiler
 from validation.host.sampling import random_inputs
 from validation.host.sil import GENERATED
 from .sympy_peer import sympy_peer_source
+from .symforce_peer import SymforcePeer, symforce_missing, symforce_peer_source
 from .python_rows import numpy_step
-from .toolchain import BENCH_FLAGS, run_checked
+from .toolchain import BENCH_CXX_FLAGS, BENCH_FLAGS, eigen_include, find_cxx_compiler, run_checked
 
 DRIVER = Path(__file__).resolve().parent / "csrc" / "bench_driver.c"
 
 #: Largest relative difference to our C double step each implementation may show (checked before timing).
-AGREEMENT_LIMITS = {"c_double_noguards": 1e-12, "sympy_peer": 1e-9, "c_float32": 1e-3, "numpy_spec": 1e-9,
+# The two peers evaluate the same double expressions in another order (their own CSE): 1e-9 leaves room for
+# cancellation on the random inputs (both measure ~1e-14) while a wrong term would show at O(1e-3) or more.
+AGREEMENT_LIMITS = {"c_double_noguards": 1e-12, "sympy_peer": 1e-9, "symforce_peer": 1e-9, "c_float32": 1e-3, "numpy_spec": 1e-9,
                     "diag_casadi_raw": 0.0, "diag_recip": 1e-12, "diag_finite": 0.0, "diag_nonull": 0.0}  # fmt: skip
 
 
@@ -39,6 +42,12 @@ class Impl:
     real: str = "double"
     flags: tuple[str, ...] = ()  # extra compile flags (diagnostic variants only)
     exe: Path | None = None
+    cxx: bool = False  # C++ source (the SymForce peer): compiled with BENCH_CXX_FLAGS, linked with the C++ compiler
+    unavailable: str = ""  # why it cannot be built here (its rows are n/a); '' when it can
+
+    @property
+    def available(self) -> bool:
+        return not self.unavailable
 
 
 def _casadi_body(c_text: str, entry: str) -> str:
@@ -64,13 +73,34 @@ def _write_diagnostic_sources(build: Path, cfg: Config) -> None:
     raw.generate(str(build) + "/")
 
 
-def _impl_list(build: Path, ng: Path, peer_name: str) -> list[Impl]:
-    """The four compared implementations, then the four diagnostic variants (run_bench splits them there)."""
+#: The compared implementations' keys, in table order (the rest are diagnostic variants).
+MAIN_KEYS = ("c_double", "c_float32", "c_double_noguards", "sympy_peer", "symforce_peer")
+#: The peers: code generators other than ours, timed against our guards-off C.
+PEER_KEYS = ("sympy_peer", "symforce_peer")
+
+
+def _symforce_impl(build: Path, cfg_ng: Config) -> tuple[Impl, SymforcePeer | None]:
+    """The SymForce peer's Impl (unavailable, with the reason, when SymForce, a C++ compiler or Eigen is missing)."""
+    label = "SymForce 0.12 Codegen + CppConfig (C++, Eigen), guards off"
+    why = symforce_missing() or ("" if find_cxx_compiler() else "no C++ compiler (g++, c++, clang++ or $CXX)")
+    why = why or ("" if eigen_include() else "no Eigen headers (CasADi's include/eigen3 or /usr/include/eigen3)")
+    if why:
+        return Impl("symforce_peer", label, Path(), "symforce_step", "", unavailable=why), None
+    import symforce
+
+    sfp = symforce_peer_source(cfg_ng, build)
+    label = label.replace("0.12", symforce.__version__)
+    return Impl("symforce_peer", label, sfp.wrapper, sfp.name, sfp.name, cxx=True), sfp
+
+
+def _impl_list(build: Path, ng: Path, peer_name: str, symforce: Impl) -> list[Impl]:
+    """The five compared implementations (MAIN_KEYS), then the four diagnostic variants."""
     return [
         Impl("c_double", "our C double, generated/uuv_dsmc.c", GENERATED / "uuv_dsmc.c", "uuv_dsmc_step", ""),
         Impl("c_float32", "our C float32, generated/uuv_dsmc_f32.c", GENERATED / "uuv_dsmc_f32.c", "uuv_dsmc_f32_step", "", "float"),
         Impl("c_double_noguards", "our C double, guards off (build folder)", ng / "bench_ng.c", "bench_ng_step", ""),
         Impl("sympy_peer", "SymPy cse + C99CodePrinter, guards off", build / "sympy_peer.c", peer_name, peer_name),
+        symforce,
         Impl("diag_casadi_raw", "the default step as CasADi emits it, without codegen.emit's rewrites (libm fmin/fmax, branchy sign)",
              build / "casadi_raw.c", "casadi_raw_step", ""),
         Impl("diag_recip", "our C double + -freciprocal-math (divisions by a constant or a shared divisor become multiplications)",
@@ -86,16 +116,33 @@ def _compile_drivers(impls: list[Impl], build: Path) -> None:
     """One driver executable per implementation (build/bench_KEY), the SIL flags plus the variant's own."""
     cc = find_compiler()
     for im in impls:
+        if not im.available:
+            continue
         if not im.body:
             im.body = _casadi_body(im.source.read_text(), im.entry)
         im.exe = build / f"bench_{im.key}"
+        defs = (f"-DREAL={im.real}", f"-DSTEP={im.entry}")
         # -z now: bind libm at load time, so callgrind does not count the lazy binding of the first call.
-        run_checked([cc, *BENCH_FLAGS, *im.flags, f"-DREAL={im.real}", f"-DSTEP={im.entry}", str(DRIVER), str(im.source),
-                     "-o", str(im.exe), "-Wl,-z,now", "-lm"])  # fmt: skip
+        if not im.cxx:
+            run_checked([cc, *BENCH_FLAGS, *im.flags, *defs, str(DRIVER), str(im.source), "-o", str(im.exe), "-Wl,-z,now", "-lm"])
+            continue
+        # The C++ peer: the same driver compiled as C, its wrapper as C++, linked by the C++ compiler.
+        cxx, drv = find_cxx_compiler(), build / f"driver_{im.key}.o"
+        run_checked([cc, *BENCH_FLAGS, *defs, "-c", str(DRIVER), "-o", str(drv)])
+        run_checked([cxx, *cxx_flags(im), "-c", str(im.source), "-o", str(im.source.with_suffix(".o"))])
+        run_checked([cxx, str(drv), str(im.source.with_suffix(".o")), "-o", str(im.exe), "-Wl,-z,now", "-lm"])
+
+
+def cxx_flags(im: Impl) -> tuple[str, ...]:
+    """Compile flags of a C++ implementation: BENCH_CXX_FLAGS, Eigen and the generated header's folder."""
+    return (*BENCH_CXX_FLAGS, *im.flags, f"-I{eigen_include()}", f"-I{im.source.parent}")
 
 
 def prepare_impls(build: Path) -> tuple[list[Impl], dict]:
-    """Our C (generated/ double, float32; guards off into ``build``) and the SymPy peer, built with the driver."""
+    """Our C (generated/ double, float32; guards off into ``build``) and the two peers, built with the driver.
+
+    The SymForce peer is in the list even where it cannot be built (``unavailable`` says why).
+    """
     cfg = Config()
     cfg_ng = cfg.with_options(guards=False)
     extra: dict = {}
@@ -110,8 +157,11 @@ def prepare_impls(build: Path) -> tuple[list[Impl], dict]:
     (build / "sympy_peer.c").write_text(peer.c_text)
     extra["peer"] = peer
 
+    symforce, sfp = _symforce_impl(build, cfg_ng)
+    extra["symforce"] = sfp
+
     _write_diagnostic_sources(build, cfg)
-    impls = _impl_list(build, ng, peer.name)
+    impls = _impl_list(build, ng, peer.name, symforce)
     _compile_drivers(impls, build)
     extra["functions"] = {"default": step_function(cfg), "noguards": f_ng}
     return impls, extra
@@ -135,7 +185,7 @@ def check_agreement(impls: list[Impl], inputs: Path, n: int, build: Path, inp, t
     Returns the largest relative difference per implementation (scaled by max(1, |ours|)).
     """
     outs = {}
-    for im in impls:
+    for im in (im for im in impls if im.available):
         dst = build / f"eval{tag}_{im.key}.bin"
         run_checked([str(im.exe), "eval", str(inputs), str(n), str(dst)])
         outs[im.key] = np.fromfile(dst, dtype=np.float64).reshape(n, 7)

@@ -8,6 +8,8 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
+
 from .impls import Impl
 from .report import Row, optional_ratio
 from .sizes import Sizes
@@ -16,7 +18,7 @@ from .toolchain import run_checked
 
 def callgrind(im: Impl, inputs: Path, sz: Sizes, build: Path) -> tuple[float | None, dict[str, float]]:
     """Instructions per call of the step (inclusive of libm), and the per-function share, or (None, {})."""
-    if shutil.which("valgrind") is None:
+    if shutil.which("valgrind") is None or not im.available:
         return None, {}
     out = build / f"callgrind_{im.key}.out"
     cmd = ["valgrind", "--tool=callgrind", f"--toggle-collect={im.entry}", f"--callgrind-out-file={out}",
@@ -30,16 +32,17 @@ def callgrind(im: Impl, inputs: Path, sz: Sizes, build: Path) -> tuple[float | N
     if shutil.which("callgrind_annotate"):
         ann = subprocess.run(["callgrind_annotate", "--inclusive=no", str(out)], capture_output=True, text=True).stdout
         for ln in ann.splitlines():
-            mm = re.match(r"\s*([\d,]+)\s+\(\s*[\d.]+%\)\s+(\S+)", ln)
+            mm = re.match(r"\s*([\d,]+)\s+\(\s*[\d.]+%\)\s+(.+?)(?:\s+\[[^]]*\])?$", ln)
             if mm:
-                fn = mm.group(2).split(":")[-1]
+                # 'file:function [object]'; C++ names are demangled ('void sym::F<double>(...)'): keep 'sym::F<double>'.
+                fn = re.sub(r"\(.*", "", mm.group(2).split(":", 1)[-1]).split()[-1]
                 shares[fn] = shares.get(fn, 0.0) + int(mm.group(1).replace(",", "")) / sz.grind_calls
     return per_call, shares
 
 
 def _grind_note(shares: dict[str, float], entry: str) -> str:
     """'step body N, __sincos_fma M, ...': callgrind's exclusive instructions per call by function."""
-    parts = sorted(((v, k) for k, v in shares.items() if k != "PROGRAM" and v >= 1.0), reverse=True)
+    parts = sorted(((v, k) for k, v in shares.items() if k not in ("PROGRAM", "TOTALS") and v >= 1.0), reverse=True)
     return ", ".join(f"{'step body' if k == entry else k} {v:.0f}" for v, k in parts)
 
 
@@ -71,7 +74,8 @@ def host_instruction_rows(impls: list[Impl], grind: dict[str, float | None], sha
     g_ref = grind["c_double"]
     return [Row(f"ir_{im.key}", "instructions per call", f"{im.label}, host (callgrind, incl. libm)", grind[im.key], "instr",
                 ratio=optional_ratio(grind[im.key], g_ref),
-                note=_grind_note(shares[im.key], im.entry) if grind[im.key] else "n/a (valgrind not available)")
+                note=_grind_note(shares[im.key], im.entry) if grind[im.key]
+                else f"n/a ({im.unavailable or 'valgrind not available'})")
             for im in impls]  # fmt: skip
 
 
@@ -83,3 +87,41 @@ def m4f_instruction_rows(m4: dict[str, tuple[float | None, str]], g_ref: float |
         v, note = m4[prec]
         rows.append(Row(key, "instructions per call", what, v, "instr", ratio=optional_ratio(v, g_ref), note=note))
     return rows
+
+
+def m4f_cycle_rows(build: Path, sz: Sizes) -> tuple[list[Row], dict]:
+    """'cycles on the Cortex-M4F': the TRM cycle model over the QEMU trace of ctl_step (validation.target.trace).
+
+    Returns the two rows (mean and longest call over the recorded rows) and the details for bench.json.
+    """
+    group, unit = "cycles on the Cortex-M4F (estimate)", "cycles"
+    what_mean = "our C float32 ctl_step, mean over recorded closed-loop rows (TRM timings over the QEMU trace)"
+    what_long = "our C float32 ctl_step, longest call over the recorded rows"
+    try:
+        from validation.target.trace import CLOCK_HZ, cycle_report
+
+        rep = cycle_report(build / "trace", sz.cycle_rows)
+    except Exception as exc:  # a missing cross toolchain or QEMU: report it, do not fail the bench
+        why = f"n/a ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})"
+        return [Row("cycles_m4f_ctl_step", group, what_mean, None, unit, note=why),
+                Row("cycles_m4f_ctl_step_longest", group, what_long, None, unit, note=why)], {}  # fmt: skip
+    us = 1e6 / CLOCK_HZ
+    c = rep.cycles()
+    lo, hi = rep.cycles(p=1), rep.cycles(p=3)
+    kinds = rep.by_kind()
+    e = rep.cycles("edge")
+    w = int(np.argmax(e))
+    rows = [
+        Row("cycles_m4f_ctl_step", group, what_mean, rep.mean, unit, float(c.min()), float(c.max()),
+            note=f"{rep.mean * us:.2f} us at {CLOCK_HZ / 1e6:.0f} MHz; {len(c)} rows, {rep.instructions_mean:.0f} instructions a call; "
+            f"branch refill P = 1..3: {lo.mean():.0f}..{hi.mean():.0f}; VDIV/VSQRT {kinds.get('fp div/sqrt', 0):.0f}, "
+            f"VLDR/VSTR/VLDM {kinds.get('fp load/store', 0):.0f}, other FPU {kinds.get('fp', 0) + kinds.get('fp multiply-accumulate', 0):.0f} cycles; "
+            f"zero wait states"),
+        Row("cycles_m4f_ctl_step_longest", group, what_long, rep.longest, unit,
+            note=f"{rep.longest * us:.2f} us at {CLOCK_HZ / 1e6:.0f} MHz; edge rows: longest {e[w]:.0f} cycles "
+            f"({e[w] * us:.1f} us, {rep.edge_labels[w]}: sinf/cosf range reduction)"),
+    ]  # fmt: skip
+    details = {"mean": rep.mean, "longest": rep.longest, "edge_longest": float(e[w]), "edge_longest_row": rep.edge_labels[w],
+               "mean_p1": float(lo.mean()), "mean_p3": float(hi.mean()), "mean_if_fp_loads_pipeline": rep.mean_fp_pipelined,
+               "by_kind": kinds, "assumptions": list(rep.assumptions), "clock_hz": CLOCK_HZ}  # fmt: skip
+    return rows, details

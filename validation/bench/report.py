@@ -35,14 +35,15 @@ class Row:
 
 #: Every row the table has, in order (the test checks these).
 ROW_KEYS = (
-    "c_double", "c_float32", "c_double_noguards", "sympy_peer",
-    "chain_c_double", "chain_c_float32", "chain_c_double_noguards", "chain_sympy_peer",
-    "rec_c_double", "rec_c_float32", "rec_c_double_noguards", "rec_sympy_peer",
+    "c_double", "c_float32", "c_double_noguards", "sympy_peer", "symforce_peer",
+    "chain_c_double", "chain_c_float32", "chain_c_double_noguards", "chain_sympy_peer", "chain_symforce_peer",
+    "rec_c_double", "rec_c_float32", "rec_c_double_noguards", "rec_sympy_peer", "rec_symforce_peer",
     "diag_casadi_raw", "diag_recip", "diag_finite", "diag_nonull",
     "numpy_call", "numpy_vector", "casadi_call", "casadi_buffer", "casadi_map",
-    "ops_casadi", "ops_casadi_noguards", "ops_sympy_peer",
-    "ir_c_double", "ir_c_float32", "ir_c_double_noguards", "ir_sympy_peer", "ir_m4f", "ir_m4f_double",
-    "size_c_double", "size_c_double_noguards", "size_sympy_peer", "size_m4f_float32",
+    "ops_casadi", "ops_casadi_noguards", "ops_sympy_peer", "ops_symforce_peer",
+    "ir_c_double", "ir_c_float32", "ir_c_double_noguards", "ir_sympy_peer", "ir_symforce_peer", "ir_m4f", "ir_m4f_double",
+    "cycles_m4f_ctl_step", "cycles_m4f_ctl_step_longest",
+    "size_c_double", "size_c_double_noguards", "size_sympy_peer", "size_symforce_peer", "pow_symforce_peer", "size_m4f_float32",
     "loop_single", "loop_batch", "time_prove", "time_export",
 )  # fmt: skip
 
@@ -62,15 +63,30 @@ def timing_row(key: str, group: str, what: str, xs: list[float], ref_ns: float, 
     return Row(key, group, what, med, unit, lo, hi, med / ref_ns, note)
 
 
-def targets(rows: list[Row], c_ns: dict[str, list[float]], tool_times: dict[str, tuple[float | None, str]]) -> list[dict]:
+def _ratio_target(what: str, per: dict[str, list[float]], peer: str, goal: float) -> tuple:
+    """(target, our guards-off C / peer, '<= goal', met) from per-round ns; met None when the peer is absent."""
+    if not per.get(peer):
+        return (what, None, f"<= {goal:g}", None)
+    r = statistics.median(per["c_double_noguards"]) / statistics.median(per[peer])
+    return (what, r, f"<= {goal:g}", r <= goal)
+
+
+def targets(rows: list[Row], c_ns: dict[str, list[float]], c_chain: dict[str, list[float]],
+            tool_times: dict[str, tuple[float | None, str]]) -> list[dict]:  # fmt: skip
     """The goals the table is read against, each with its value and whether it is met (None: not measured)."""
     val = {r.key: r.value for r in rows}
     ref_ns = statistics.median(c_ns["c_double"])
-    ours_ng, peer_ns = statistics.median(c_ns["c_double_noguards"]), statistics.median(c_ns["sympy_peer"])
+    peer_ns = statistics.median(c_ns["sympy_peer"])
     (t_prove, n_prove), (t_exp, n_exp) = tool_times["time_prove"], tool_times["time_export"]
+    cyc, cyc_max = val["cycles_m4f_ctl_step"], val["cycles_m4f_ctl_step_longest"]
     goals = [
-        ("C double step <= 0.8x the SymPy peer (guards off, like for like)", ours_ng / peer_ns, "<= 0.8", ours_ng / peer_ns <= 0.8),
+        _ratio_target("C double step <= 0.8x the SymPy peer (guards off, like for like)", c_ns, "sympy_peer", 0.8),
         ("C double step (default) <= 0.8x the SymPy peer", ref_ns / peer_ns, "<= 0.8", ref_ns / peer_ns <= 0.8),
+        _ratio_target("C double step <= 0.6x SymForce (guards off, like for like), tight loop", c_ns, "symforce_peer", 0.6),
+        _ratio_target("C double step <= 0.6x SymForce (guards off, like for like), chained", c_chain, "symforce_peer", 0.6),
+        ("float32 ctl_step on the M4F <= 1,000 estimated cycles mean (<= 6 us at 168 MHz); stated worst case: "
+         + (f"longest call {cyc_max:.0f} cycles = {cyc_max / 168:.2f} us" if cyc_max else "n/a"), cyc, "<= 1000",
+         (cyc <= 1000) if cyc is not None else None),
         ("C double step >= 300x faster than numpy per call", val["numpy_call"] / ref_ns, ">= 300", val["numpy_call"] / ref_ns >= 300),
         ("closed loop >= 1000x real time (600 s circle, dt 0.01)", val["loop_single"], ">= 1000", val["loop_single"] >= 1000),
         ("python -m symbolic.prove < 30 s", t_prove, "< 30 s", (t_prove < 30) if t_prove is not None and not n_prove else None),

@@ -9,8 +9,8 @@ from typing import Callable
 
 from .c_timing import chained_rows, diagnostic_rows, recorded_rows, tight_loop_rows, time_c
 from .code_size import code_size_rows
-from .impls import check_agreement, prepare_impls, write_random_inputs
-from .instructions import callgrind, host_instruction_rows, m4f_instruction_rows, m4f_instructions
+from .impls import MAIN_KEYS, check_agreement, prepare_impls, write_random_inputs
+from .instructions import callgrind, host_instruction_rows, m4f_cycle_rows, m4f_instruction_rows, m4f_instructions
 from .loop_rows import build_loop, closed_loop_rows, time_closed_loop, write_recorded_inputs
 from .op_counts import casadi_op_histogram, op_count_rows
 from .python_rows import python_rows, time_python
@@ -29,7 +29,8 @@ def run_bench(sz: Sizes, build: Path, log: Callable[[str], None] = print) -> dic
     inp = write_random_inputs(inputs, sz.n_rows)
     agreement = check_agreement(impls, inputs, sz.n_rows, build, inp)
     log("agreement with our C double (max rel. diff): " + ", ".join(f"{k} {v:.2g}" for k, v in agreement.items()))
-    main_impls, diag_impls = impls[:4], impls[4:]
+    main_impls = [im for im in impls if im.key in MAIN_KEYS]
+    diag_impls = [im for im in impls if im.key not in MAIN_KEYS]
     loop = build_loop(build)
     recorded = build / "recorded.bin"
     rec = write_recorded_inputs(recorded, sz.n_rows, loop)
@@ -51,7 +52,7 @@ def run_bench(sz: Sizes, build: Path, log: Callable[[str], None] = print) -> dic
     rows += python_rows(time_python(inp, extra["functions"]["default"], sz), sz, ref_ns)
 
     hists = {k: casadi_op_histogram(f) for k, f in extra["functions"].items()}
-    rows += op_count_rows(extra["functions"], hists, extra["peer"])
+    rows += op_count_rows(extra["functions"], hists, extra["peer"], extra["symforce"], by["symforce_peer"].unavailable)
 
     log("callgrind ...")
     grind, shares = {}, {}
@@ -60,6 +61,9 @@ def run_bench(sz: Sizes, build: Path, log: Callable[[str], None] = print) -> dic
     rows += host_instruction_rows(main_impls, grind, shares)
     log("PIL (validation.pil) ...")
     rows += m4f_instruction_rows(m4f_instructions(build), grind["c_double"])
+    log("cycle estimate on the Cortex-M4F (QEMU instruction trace) ...")
+    cyc_rows, cycles = m4f_cycle_rows(build, sz)
+    rows += cyc_rows
 
     rows += code_size_rows(by, build)
 
@@ -75,12 +79,13 @@ def run_bench(sz: Sizes, build: Path, log: Callable[[str], None] = print) -> dic
         "rows": rows,
         "machine": machine(),
         "sizes": asdict(sz),
-        "targets": targets(rows, c_ns, tool_times),
+        "targets": targets(rows, c_ns, c_chain, tool_times),
         "details": {
             "agreement_max_rel_diff": agreement,
             "c_ns_per_round": c_ns,
             "casadi_op_histogram": hists,
             "sympy_peer_op_histogram": extra["peer"].op_histogram,
+            "m4f_cycle_model": cycles,
             "callgrind_instr_per_call_by_function": shares,
         },
     }
