@@ -21,7 +21,8 @@ pytestmark = pytest.mark.bench
 
 # Rows that are n/a only when a tool or another engineer's module is absent, or skipped in --quick.
 MAY_BE_NA = {"ir_c_double", "ir_c_float32", "ir_c_double_noguards", "ir_sympy_peer", "ir_m4f", "ir_m4f_double",
-             "size_m4f_float32", "time_prove", "cycles_m4f_ctl_step", "cycles_m4f_ctl_step_longest"}  # fmt: skip
+             "size_m4f_float32", "time_prove", "cycles_m4f_ctl_step", "cycles_m4f_ctl_step_longest",
+             "campaign_loop_only", "campaign_inprocess", "campaign_dask_1", "campaign_dask_2"}  # fmt: skip
 # The SymForce peer's rows: n/a with the reason where SymForce (an optional extra, in `test`) is absent.
 SYMFORCE_KEYS = {"symforce_peer", "chain_symforce_peer", "rec_symforce_peer", "ops_symforce_peer", "ir_symforce_peer",
                  "size_symforce_peer", "pow_symforce_peer"}  # fmt: skip

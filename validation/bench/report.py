@@ -44,7 +44,9 @@ ROW_KEYS = (
     "ir_c_double", "ir_c_float32", "ir_c_double_noguards", "ir_sympy_peer", "ir_symforce_peer", "ir_m4f", "ir_m4f_double",
     "cycles_m4f_ctl_step", "cycles_m4f_ctl_step_longest",
     "size_c_double", "size_c_double_noguards", "size_sympy_peer", "size_symforce_peer", "pow_symforce_peer", "size_m4f_float32",
-    "loop_single", "loop_batch", "time_prove", "time_export",
+    "loop_single", "loop_batch",
+    "campaign_loop_only", "campaign_inprocess", "campaign_dask_1", "campaign_dask_2",
+    "time_prove", "time_export",
 )  # fmt: skip
 
 

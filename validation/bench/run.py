@@ -7,6 +7,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Callable
 
+from .campaign_rows import campaign_rows
 from .c_timing import chained_rows, diagnostic_rows, recorded_rows, tight_loop_rows, time_c
 from .code_size import code_size_rows
 from .impls import MAIN_KEYS, check_agreement, prepare_impls, write_random_inputs
@@ -69,6 +70,8 @@ def run_bench(sz: Sizes, build: Path, log: Callable[[str], None] = print) -> dic
 
     log("closed loop ...")
     rows += closed_loop_rows(time_closed_loop(sz, loop), sz, ref_ns)
+    log(f"campaign runs: C loop alone, in-process, Dask with 1 and 2 workers ({sz.campaign_runs} runs each) ...")
+    rows += campaign_rows(sz)
 
     log("timing prove and export ...")
     tool_times = time_tooling(sz)

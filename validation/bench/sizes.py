@@ -17,10 +17,11 @@ class Sizes:
     batch: int = 100
     loop_rounds: int = 5
     loop_duration: float | None = None  # None: the circle's 600 s
+    campaign_runs: int = 96  # runs of the default campaign spec per campaign row
     cycle_rows: int | None = None  # recorded rows traced for the M4F cycle estimate (None: all 1,500)
     prove: bool = True
 
     @classmethod
     def quick(cls) -> "Sizes":
         return cls(n_rows=256, calls=5000, rounds=3, py_calls=100, py_rounds=2, vec_rows=2000,
-                   grind_calls=200, batch=3, loop_rounds=1, loop_duration=20.0, cycle_rows=100, prove=False)  # fmt: skip
+                   grind_calls=200, batch=3, loop_rounds=1, loop_duration=20.0, cycle_rows=100, campaign_runs=8, prove=False)  # fmt: skip
