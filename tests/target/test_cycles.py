@@ -223,3 +223,16 @@ def test_cycles_per_call_exceed_instructions_by_the_fpu_and_memory_costs(traced)
     for c in calls[:30]:
         assert c.by_kind["fp div/sqrt"] % 14 == 0 and c.by_kind["fp div/sqrt"] >= 14 * 20
         assert c.at() > c.instructions
+
+
+# --- the command ------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("argv, flag", [(["--rows", "0"], "--rows"), (["--rows", "-5"], "--rows")])
+def test_the_trace_command_refuses_bad_arguments_before_any_build(monkeypatch, capsys, argv, flag):
+    from tests.cli import forbid, refused
+    from validation.target import trace as tr
+
+    forbid(monkeypatch, tr, "cycle_report", "build_trace_image", "trace_calls")
+    err = refused(tr.main, argv, capsys)
+    assert f"{flag} = " in err and ">= 1" in err and "Traceback" not in err
