@@ -1,0 +1,9 @@
+"""Robust gain tuning (issue 11): CMA-ES over the campaign engine, a held-out check, a tuned.toml for codegen.export.
+
+Modules: ``variables`` (the one table of tuned gains and ranges), ``settings``
+([tune] table: sizes, budget, weights), ``figures`` (per-run figures),
+``objective`` (J), ``search`` (CMA-ES ask/tell, per-generation state,
+resume), ``training`` (training and held-out sets on the campaign engine),
+``holdout`` (paper vs tuned comparison), ``report`` (tune.md, tuned.toml,
+plots), ``cli`` (``python -m validation.tune``).
+"""

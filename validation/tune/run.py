@@ -1,0 +1,62 @@
+"""The tuning job behind the command: search on the training set, write tuned.toml, held-out check, report."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any
+
+from symbolic.config import Config
+from validation.campaign.cluster import open_client
+
+from .holdout import paired, paper_scenarios, scenario_figures, summarise, targets
+from .report import CIRCLE_PNG, CONVERGENCE_PNG, TUNED_TOML, Report, plot_circle, plot_convergence, write_report, write_tuned
+from .search import tune
+from .settings import TuneSettings
+from .training import draw_runs, evaluate_figures, training_evaluator
+from .variables import active_variables
+
+__all__ = ["run_tuning"]
+
+
+def run_tuning(cfg: Config, spec: Any, settings: TuneSettings, budget: int, args: argparse.Namespace, command: str) -> int:
+    out: Path = args.out
+    variables = active_variables(cfg)
+    tag = f"spec={args.spec or 'default'}; training_runs={settings.training_runs}; weights={settings.weights}"
+    workers = args.scheduler or f"{args.workers or 'one per core'} local"
+    print(f"tuning {', '.join(v.name for v in variables)} with CMA-ES: budget {budget} evaluations, "
+          f"{settings.training_runs} training runs each, population {settings.popsize}; workers {workers}", flush=True)
+    with open_client(args.workers, args.scheduler) as client:
+        result = tune(cfg, variables, training_evaluator(spec, settings, args.seed, client), budget, settings.popsize,
+                      settings.sigma0, args.seed, out, resume=args.resume, tag=tag,
+                      progress=lambda line: print(line, flush=True))
+        tune_s = sum(g.wall_time for g in result.history)
+        toml = write_tuned(result.best, out / TUNED_TOML,
+                           f"Tuned by: {command}\nTraining objective J {result.best_value:.6g} (start gains {result.start_value:.6g}).\n"
+                           "Export to C: python -m codegen.export --config tuned.toml --out DIR")
+        print(f"wrote {toml} (J {result.best_value:.4g}, start {result.start_value:.4g}); held-out check ...", flush=True)
+
+        t0 = time.perf_counter()
+        runs = draw_runs(spec, settings.validation_runs, args.seed + settings.validation_seed_offset)
+        start_rows, tuned_rows = evaluate_figures([cfg, result.best], runs, client, progress=True)
+    traj_start, traj_tuned = paper_scenarios(cfg), paper_scenarios(result.best)
+    holdout_s = time.perf_counter() - t0
+
+    a, b = summarise(start_rows), summarise(tuned_rows)
+    tg = targets(a, b, result.best.options.tau_u_max, result.best.options.tau_r_max)
+    plot_convergence(result.history, out / CONVERGENCE_PNG, f"CMA-ES objective, {command}")
+    plot_circle(traj_start["circle"], traj_tuned["circle"], out / CIRCLE_PNG,
+                "circle (scenario 1) from the paper's start: paper gains vs tuned gains, plant +10 %, disturbances (45)")
+    md = write_report(Report(
+        command=command, config_path=str(args.config or "paper (defaults)"), spec_path=str(args.spec or "default"),
+        seed=args.seed, settings=settings, variables=variables, start=cfg, tuned=result.best,
+        start_value=result.start_value, tuned_value=result.best_value, history=result.history, tune_seconds=tune_s,
+        holdout_seconds=holdout_s, workers=workers, validation_start=a, validation_tuned=b,
+        validation_paired=paired(start_rows, tuned_rows), targets=tg,
+        scenarios_start=scenario_figures(cfg, traj_start), scenarios_tuned=scenario_figures(result.best, traj_tuned),
+    ), out)  # fmt: skip
+    for t in tg:
+        print(f"  {t.name:32s} start {t.start:10.4g}  tuned {t.tuned:10.4g}  goal {t.goal:18s} {'met' if t.met else 'NOT MET'}")
+    print(f"wrote {md}, {out / CONVERGENCE_PNG}, {out / CIRCLE_PNG}; tuning {tune_s:.0f} s, held-out {holdout_s:.0f} s")
+    return 0
