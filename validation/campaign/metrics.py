@@ -28,6 +28,7 @@ METRICS = {
     "finite": "plant state stayed finite over the whole run (False: the run blew up)",
     "t_stop": "s, last sample reached",
     "e_rms_last_quarter": "m, RMS of e over the last quarter",
+    "e_rms_last_half": "m, RMS of e over the last half (the tuner's objective, validation.tune)",
     "e_max_after_approach": "m, max e after e first fell below 1 m (nan: never)",
     "t_reach": "s, first time e < 1 m (nan: never)",
     "converged": "e RMS last quarter < converged_e_rms and finite",
@@ -38,6 +39,8 @@ METRICS = {
     "peak_tau_r": "N m, max |tau_r| commanded",
     "tv_tau_u": "N, total variation of tau_u (chattering)",
     "tv_tau_r": "N m, total variation of tau_r",
+    "mean_abs_tau_u": "N, mean |tau_u| over the steps (control effort)",
+    "mean_abs_tau_r": "N m, mean |tau_r| over the steps",
     "saturated_fraction": "fraction of steps with the SATURATED bit",
     **{col: f"steps with the {bit} status bit" for bit, col in STATUS_COUNTS.items()},
     "reverse_first_t": "s, first step with the REVERSE bit (nan: never)",
@@ -62,6 +65,9 @@ def run_metrics(sim: Any) -> dict[str, Any]:
     if not np.any(last):  # stopped before the last quarter: judge what it reached
         last = t >= 0.75 * t[-1]
     e_rms = float(np.sqrt(np.mean(e[last] ** 2)))
+    half = t >= 0.5 * run.duration
+    if not np.any(half):
+        half = t >= 0.5 * t[-1]
     inside = np.nonzero(e < REACH_BAND)[0]
     t_reach = float(t[inside[0]]) if inside.size else math.nan
     e_after = float(np.max(e[inside[0] :])) if inside.size else math.nan
@@ -71,6 +77,7 @@ def run_metrics(sim: Any) -> dict[str, Any]:
         "finite": bool(finite),
         "t_stop": float(t[-1]),
         "e_rms_last_quarter": e_rms,
+        "e_rms_last_half": float(np.sqrt(np.mean(e[half] ** 2))),
         "e_max_after_approach": e_after,
         "t_reach": t_reach,
         "converged": bool(finite and e_rms < run.converged_e_rms),
@@ -84,9 +91,11 @@ def run_metrics(sim: Any) -> dict[str, Any]:
         out.update(
             peak_tau_u=float(np.max(np.abs(tau[:, 0]))), peak_tau_r=float(np.max(np.abs(tau[:, 1]))),
             tv_tau_u=float(np.sum(np.abs(np.diff(tau_seq[:, 0])))), tv_tau_r=float(np.sum(np.abs(np.diff(tau_seq[:, 1])))),
+            mean_abs_tau_u=float(np.mean(np.abs(tau[:, 0]))), mean_abs_tau_r=float(np.mean(np.abs(tau[:, 1]))),
         )  # fmt: skip
     else:
-        out.update(peak_tau_u=math.nan, peak_tau_r=math.nan, tv_tau_u=math.nan, tv_tau_r=math.nan)
+        out.update(peak_tau_u=math.nan, peak_tau_r=math.nan, tv_tau_u=math.nan, tv_tau_r=math.nan,
+                   mean_abs_tau_u=math.nan, mean_abs_tau_r=math.nan)
     n = max(len(status), 1)
     out["saturated_fraction"] = float(np.count_nonzero(status & STATUS["SATURATED"]) / n)
     for bit, col in STATUS_COUNTS.items():
