@@ -12,7 +12,10 @@ from validation.sim.closed_loop import build_closed_loop
 from validation.sim.metrics import compute_metrics
 from validation.sim.references import get_reference
 from validation.sim.simulate import Setup, run_c
-from validation.tune.figures import FIGURES, figures_from_trajectory
+from validation.campaign.engine import evaluate
+from validation.campaign.spec import load_spec
+from validation.tune.figures import FIGURES, engine_figures
+from validation.tune.training import paper_runs
 from validation.tune.objective import objective, run_cost
 from validation.tune.settings import Weights, load_settings
 
@@ -55,24 +58,31 @@ def test_objective_is_the_mean_over_runs_and_refuses_an_empty_set():
         objective([], W, 2000.0, 1000.0)
 
 
-def test_figures_of_a_real_run_agree_with_the_simulation_metrics(tmp_path):
-    """The tuner's figures against validation.sim.metrics, an independent implementation, on a 150 s circle."""
+def test_engine_figures_of_the_paper_circle_agree_with_the_simulation(tmp_path, monkeypatch):
+    """The tuner's figures from the campaign engine against validation.sim (the reproduce loop and its metrics,
+    an independent implementation) on the paper's circle from the paper's start."""
+    monkeypatch.setenv("UUV_DSMC_CACHE", str(tmp_path / "cache"))
     cfg = Config()
-    setup = Setup.paper(get_reference("circle"), cfg, duration=150.0)
-    traj = run_c(setup, build_closed_loop(cfg, setup.plant, 1, tmp_path))
-    fig = figures_from_trajectory(traj, cfg)
+    run = paper_runs(load_spec(None))[0]
+    assert run.scenario == "circle"
+    fig = engine_figures(evaluate([run], client=None, progress=False))[0]
+    setup = Setup.paper(get_reference("circle"), cfg)  # reproduce's defaults: start, seed 2015, dt 0.01
+    traj = run_c(setup, build_closed_loop(cfg, setup.plant, 1, tmp_path / "sim"))
     m = compute_metrics(traj, "circle", "default")
+    e = np.hypot(traj.X[:, 0] - traj.ref[:, 0], traj.X[:, 1] - traj.ref[:, 1])
     assert set(fig) == set(FIGURES)
-    # same samples, same formula, summed in another order: rounding only
-    assert fig["e_rms_last_quarter"] == pytest.approx(m.e_rms_last_quarter, rel=1e-12)
-    assert fig["tv_tau_r_per_s"] == pytest.approx(m.tv_tau_r / 150.0, rel=1e-12)
+    # the two loops are the same C on the same inputs (bit-identical by tests/sim); the figures are the same
+    # formulas summed in other orders: rounding only
+    close = dict(rel=1e-12)
+    assert fig["e_rms_last_quarter"] == pytest.approx(m.e_rms_last_quarter, **close)
+    assert fig["e_rms_last_half"] == pytest.approx(np.sqrt(np.mean(e[traj.t >= 300.0] ** 2)), **close)
+    assert fig["tv_tau_r_per_s"] == pytest.approx(m.tv_tau_r / 600.0, **close)
+    assert fig["tv_tau_u_per_s"] == pytest.approx(m.tv_tau_u / 600.0, **close)
+    assert fig["mean_abs_tau_u"] == pytest.approx(m.int_abs_tau_u / 600.0, **close)
+    assert fig["mean_abs_tau_r"] == pytest.approx(m.int_abs_tau_r / 600.0, **close)
     assert fig["peak_tau_u"] == m.peak_tau_u and fig["peak_tau_r"] == m.peak_tau_r
-    assert fig["mean_abs_tau_u"] == pytest.approx(m.int_abs_tau_u / 150.0, rel=1e-12)
-    assert fig["reversed"] == m.reverse and fig["nonfinite"] is False
-    # the last half starts at 75 s, while e still falls from the 18 m start: its RMS is larger
-    assert fig["e_rms_last_half"] > fig["e_rms_last_quarter"]
-    assert fig["frac_saturated"] == 0.0  # peak |tau| well below the limits on the paper's circle
-    assert m.peak_tau_u < 0.5 * cfg.options.tau_u_max
+    assert fig["nonfinite"] is False and fig["reversed"] is False and fig["converged"] is True
+    assert fig["frac_saturated"] == 0.0 and m.peak_tau_u < 0.5 * cfg.options.tau_u_max
 
 
 def test_default_weights_load():

@@ -13,7 +13,7 @@ Public interface (the tuner, ``validation.tune``, relies on it):
   ``dataclasses.replace(run, controller=cfg)`` to evaluate another controller
   on the very same draw.
 
-A spec file has three tables (every key optional; the default spec's value
+A spec file has three tables, plus the tuner's (every key optional; the default spec's value
 where absent):
 
 ``[campaign]``: ``runs`` (>= 1), ``seed`` (>= 0), ``converged_e_rms`` [m] (> 0),
@@ -29,6 +29,10 @@ holds the factor on each nominal plant coefficient (:data:`PLANT_FACTORS`;
 
 ``[noise]``: Gaussian measurement noise standard deviation per sensor at
 ``noise_scale = 1`` (``x``, ``y`` [m], ``psi`` [rad], ``u``, ``v`` [m/s], ``r`` [rad/s], >= 0).
+
+``[tune]``: settings of the gain tuner ``python -m validation.tune`` (training-set
+size, budget, objective weights), read and checked by
+:mod:`validation.tune.settings`; the campaign itself ignores it.
 
 Every factor draws exactly one uniform number, in :data:`FACTORS` order, fixed
 or not: changing one factor's distribution leaves the others' draws alone
@@ -331,7 +335,8 @@ def _number(key: str, v: Any, ok: Any, statement: str, integer: bool = False) ->
 
 def parse_spec(data: Mapping[str, Any], defaults: Mapping[str, Any] | None = None, source: str = "<spec>") -> CampaignSpec:
     """A :class:`CampaignSpec` from TOML data; keys absent fall back to ``defaults`` (the default spec's data)."""
-    _check_keys("spec", data, ("campaign", "draw", "noise"))
+    # [tune] holds the gain tuner's settings (validation.tune.settings checks it); the campaign ignores it
+    _check_keys("spec", data, ("campaign", "draw", "noise", "tune"))
     d = defaults or {}
     for name in ("campaign", "draw", "noise"):
         if not isinstance(data.get(name, {}), Mapping):

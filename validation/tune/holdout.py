@@ -1,32 +1,21 @@
 """The held-out check: start gains (the paper's) and tuned gains on runs the tuner never saw, compared run for run.
 
-Two sets: the validation runs of the campaign spec (another seed, so other
-parameter errors, disturbances, noise and starts) on the engine, and the
-paper's three scenarios from the paper's start (15 m behind, 10 m left,
--0.3 rad; the figures of ``validation.reproduce``) on the C closed loop of
-validation.sim.
+Two sets, both on the campaign engine (:mod:`validation.tune.training`): the
+validation runs of the campaign spec (another seed, so other parameter
+errors, disturbances, noise and starts) and the paper's three scenarios from
+the paper's start. This module summarises and compares their figures.
 """
 
 from __future__ import annotations
 
 import math
-import tempfile
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from symbolic.config import Config
-from validation.sim.closed_loop import build_closed_loop
-from validation.sim.references import get_reference
-from validation.sim.simulate import InitialOffset, Setup, Trajectory, run_c
+__all__ = ["Summary", "summarise", "paired", "Target", "targets"]
 
-from .figures import figures_from_trajectory
-
-__all__ = ["PAPER_SCENARIOS", "Summary", "summarise", "paired", "Target", "targets", "paper_scenarios"]
-
-PAPER_SCENARIOS = ("circle", "dubins", "sinusoid")
 Rows = Sequence[Mapping[str, Any]]
 
 
@@ -111,21 +100,3 @@ def targets(start: Summary, tuned: Summary, tau_u_max: float, tau_r_max: float) 
         Target("peak abs(tau_u) [N]", start.peak_tau_u, tuned.peak_tau_u, f"<= {tau_u_max:g}", tuned.peak_tau_u <= tau_u_max),
         Target("peak abs(tau_r) [N m]", start.peak_tau_r, tuned.peak_tau_r, f"<= {tau_r_max:g}", tuned.peak_tau_r <= tau_r_max),
     ]
-
-
-def paper_scenarios(cfg: Config, names: Sequence[str] = PAPER_SCENARIOS) -> dict[str, Trajectory]:
-    """The paper's scenarios from the paper's start, plant 10 % heavier than ``cfg.vehicle``, C loop."""
-    out: dict[str, Trajectory] = {}
-    with tempfile.TemporaryDirectory(prefix="uuv_tune_scenarios_") as build:
-        loop = None
-        for name in names:
-            setup = Setup.paper(get_reference(name), cfg, offset=InitialOffset())
-            if loop is None:  # one plant for all three: the paper's, from cfg.vehicle
-                loop = build_closed_loop(cfg, setup.plant, setup.substeps, Path(build))
-            out[name] = run_c(setup, loop)
-    return out
-
-
-def scenario_figures(cfg: Config, trajectories: Mapping[str, Trajectory]) -> list[dict[str, Any]]:
-    """Figures of the scenario runs, with the scenario's name."""
-    return [{"scenario": name, **figures_from_trajectory(t, cfg)} for name, t in trajectories.items()]

@@ -16,8 +16,6 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from symbolic.config import Config, load_config
-from validation.sim.metrics import heading_error, position_error
-from validation.sim.simulate import Trajectory
 
 from .holdout import Summary, Target
 from .search import Generation
@@ -25,7 +23,7 @@ from .settings import TuneSettings
 from .variables import Variable
 
 __all__ = ["TUNED_TOML", "TUNE_MD", "CONVERGENCE_PNG", "CIRCLE_PNG", "config_toml", "write_tuned", "plot_convergence",
-           "plot_circle", "Report", "write_report"]
+           "RunArrays", "plot_circle", "Report", "write_report"]
 
 TUNED_TOML = "tuned.toml"
 TUNE_MD = "tune.md"
@@ -90,7 +88,35 @@ def plot_convergence(history: Sequence[Generation], path: Path, title: str) -> P
     return Path(path)
 
 
-def plot_circle(start: Trajectory, tuned: Trajectory, path: Path, title: str) -> Path:
+@dataclass(frozen=True)
+class RunArrays:
+    """What the panels draw of one run: sample times, true plant state, reference, input held per period."""
+
+    t: np.ndarray  # (k + 1,)
+    X: np.ndarray  # (k + 1, 6)
+    ref: np.ndarray  # (k + 1, 6)
+    tau: np.ndarray  # (k, 2)
+    horizon: float
+
+    @classmethod
+    def of(cls, sim: Any) -> "RunArrays":
+        """From a :class:`validation.campaign.engine.Simulated` run."""
+        k = sim.result.completed
+        return cls(sim.t[: k + 1], sim.result.X, sim.ref[: k + 1], sim.result.tau, sim.setup.horizon)
+
+    @property
+    def e(self) -> np.ndarray:
+        """e = |(x, y) - (xd, yd)| [m]."""
+        return np.hypot(self.X[:, 0] - self.ref[:, 0], self.X[:, 1] - self.ref[:, 1])
+
+    @property
+    def psi_e(self) -> np.ndarray:
+        """psi - psi_d wrapped to [-pi, pi] [rad]."""
+        d = self.X[:, 2] - np.arctan2(self.ref[:, 3], self.ref[:, 2])
+        return np.arctan2(np.sin(d), np.cos(d))
+
+
+def plot_circle(start: RunArrays, tuned: RunArrays, path: Path, title: str) -> Path:
     """The circle run with start (paper) gains and tuned gains: path, e, psi_e, tau_u, tau_r, e of the last half."""
     fig = _figure((15, 8.5))
     fig.suptitle(title, fontsize=10)
@@ -100,12 +126,12 @@ def plot_circle(start: Trajectory, tuned: Trajectory, path: Path, title: str) ->
     a.plot(start.ref[:, 0], start.ref[:, 1], color="red", ls=":", lw=1.3, label="reference")
     for (label, st), tr in zip(styles.items(), (start, tuned)):
         a.plot(tr.X[:, 0], tr.X[:, 1], label=label, **st)
-        e = position_error(tr)
+        e = tr.e
         ax[0, 1].semilogy(tr.t, np.maximum(e, 1e-6), label=label, **st)
-        ax[0, 2].plot(tr.t, heading_error(tr), label=label, **st)
+        ax[0, 2].plot(tr.t, tr.psi_e, label=label, **st)
         ax[1, 0].plot(tr.t[:-1], tr.tau[:, 0], label=label, **st)
         ax[1, 1].plot(tr.t[:-1], tr.tau[:, 1], label=label, **st)
-        half = tr.t >= 0.5 * tr.setup.horizon
+        half = tr.t >= 0.5 * tr.horizon
         ax[1, 2].plot(tr.t[half], e[half], label=label, **st)
     a.set_aspect("equal", adjustable="datalim")
     a.set_xlabel("x (m)")

@@ -9,12 +9,14 @@ from typing import Any
 
 from symbolic.config import Config
 from validation.campaign.cluster import open_client
+from validation.campaign.engine import simulate
 
-from .holdout import paired, paper_scenarios, scenario_figures, summarise, targets
-from .report import CIRCLE_PNG, CONVERGENCE_PNG, TUNED_TOML, Report, plot_circle, plot_convergence, write_report, write_tuned
+from .holdout import paired, summarise, targets
+from .report import (CIRCLE_PNG, CONVERGENCE_PNG, TUNED_TOML, Report, RunArrays, plot_circle, plot_convergence,
+                     write_report, write_tuned)
 from .search import tune
 from .settings import TuneSettings
-from .training import draw_runs, evaluate_figures, training_evaluator
+from .training import PAPER_SCENARIOS, draw_runs, evaluate_figures, paper_runs, training_evaluator, with_controller
 from .variables import active_variables
 
 __all__ = ["run_tuning"]
@@ -39,14 +41,19 @@ def run_tuning(cfg: Config, spec: Any, settings: TuneSettings, budget: int, args
 
         t0 = time.perf_counter()
         runs = draw_runs(spec, settings.validation_runs, args.seed + settings.validation_seed_offset)
-        start_rows, tuned_rows = evaluate_figures([cfg, result.best], runs, client, progress=True)
-    traj_start, traj_tuned = paper_scenarios(cfg), paper_scenarios(result.best)
+        paper = paper_runs(spec)
+        start_all, tuned_all = evaluate_figures([cfg, result.best], runs + paper, client, progress=True)
+    n = len(runs)
+    start_rows, tuned_rows = start_all[:n], tuned_all[:n]
+    scen_start = [{"scenario": s, **row} for s, row in zip(PAPER_SCENARIOS, start_all[n:])]
+    scen_tuned = [{"scenario": s, **row} for s, row in zip(PAPER_SCENARIOS, tuned_all[n:])]
+    circle = [RunArrays.of(simulate(with_controller(paper[:1], c)[0])) for c in (cfg, result.best)]
     holdout_s = time.perf_counter() - t0
 
     a, b = summarise(start_rows), summarise(tuned_rows)
     tg = targets(a, b, result.best.options.tau_u_max, result.best.options.tau_r_max)
     plot_convergence(result.history, out / CONVERGENCE_PNG, f"CMA-ES objective, {command}")
-    plot_circle(traj_start["circle"], traj_tuned["circle"], out / CIRCLE_PNG,
+    plot_circle(circle[0], circle[1], out / CIRCLE_PNG,
                 "circle (scenario 1) from the paper's start: paper gains vs tuned gains, plant +10 %, disturbances (45)")
     md = write_report(Report(
         command=command, config_path=str(args.config or "paper (defaults)"), spec_path=str(args.spec or "default"),
@@ -54,7 +61,7 @@ def run_tuning(cfg: Config, spec: Any, settings: TuneSettings, budget: int, args
         start_value=result.start_value, tuned_value=result.best_value, history=result.history, tune_seconds=tune_s,
         holdout_seconds=holdout_s, workers=workers, validation_start=a, validation_tuned=b,
         validation_paired=paired(start_rows, tuned_rows), targets=tg,
-        scenarios_start=scenario_figures(cfg, traj_start), scenarios_tuned=scenario_figures(result.best, traj_tuned),
+        scenarios_start=scen_start, scenarios_tuned=scen_tuned,
     ), out)  # fmt: skip
     for t in tg:
         print(f"  {t.name:32s} start {t.start:10.4g}  tuned {t.tuned:10.4g}  goal {t.goal:18s} {'met' if t.met else 'NOT MET'}")

@@ -1,7 +1,8 @@
 """The tuner's settings: training-set size, budget, CMA-ES population and step, objective weights ([tune] table).
 
-Defaults live in ``default.toml`` beside this module; a campaign spec given
-with ``--spec`` may carry a ``[tune]`` table overriding some of them. Every
+Defaults are the ``[tune]`` table of the default campaign spec
+(``validation/campaign/default.toml``); a campaign spec given with ``--spec``
+may carry a ``[tune]`` table overriding some of them. Every
 field is checked on construction and an error names the key, the value and
 the allowed range.
 """
@@ -20,9 +21,9 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["DEFAULT_SETTINGS_FILE", "SettingsError", "Weights", "TuneSettings", "load_settings"]
+from validation.campaign.spec import DEFAULT_SPEC, packaged_spec_text
 
-DEFAULT_SETTINGS_FILE = Path(__file__).resolve().parent / "default.toml"
+__all__ = ["SettingsError", "Weights", "TuneSettings", "load_settings"]
 
 
 class SettingsError(ValueError):
@@ -113,8 +114,11 @@ class TuneSettings(_Checked):
 
 
 def _read(path: Path) -> dict:
+    p = Path(path)
+    if p.name == p.as_posix() and not p.exists() and p.name == DEFAULT_SPEC:  # the shipped spec by name, as load_spec
+        return tomllib.loads(packaged_spec_text(DEFAULT_SPEC))
     try:
-        with Path(path).open("rb") as fh:
+        with p.open("rb") as fh:
             return tomllib.load(fh)
     except FileNotFoundError:
         raise SettingsError(f"file {path} does not exist") from None
@@ -125,8 +129,8 @@ def _read(path: Path) -> dict:
 
 
 def load_settings(spec_path: Path | None = None) -> TuneSettings:
-    """The defaults of default.toml, with the [tune] table of the campaign spec ``spec_path`` (if any) over them."""
-    base = TuneSettings.from_mapping(_read(DEFAULT_SETTINGS_FILE)["tune"])
+    """The default spec's [tune] table, with the [tune] table of the campaign spec ``spec_path`` (if any) over it."""
+    base = TuneSettings.from_mapping(tomllib.loads(packaged_spec_text(DEFAULT_SPEC))["tune"])
     if spec_path is None:
         return base
     table = _read(spec_path).get("tune")

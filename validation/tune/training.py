@@ -1,10 +1,11 @@
-"""The tuner on the campaign engine: training and held-out run sets drawn from a campaign spec, one Dask batch per call.
+"""The tuner on the campaign engine: run sets drawn from a campaign spec, every candidate on the same runs, one batch.
 
 Every candidate runs the same training runs (``spec.draw(i, seed)``, i <
-training_runs), with its gains put into the run's controller configuration;
-the held-out set draws other runs at another seed. One call of
-:func:`validation.campaign.engine.evaluate` carries all candidates' runs, so
-a generation is one Dask batch; the workers export and compile each
+training_runs) with its configuration as the run's controller; the held-out
+set draws other runs at another seed; the paper's three scenarios are runs
+too (:func:`paper_runs`), so every figure comes from the one engine. One call
+of :func:`validation.campaign.engine.evaluate` carries all candidates' runs:
+a generation is one Dask batch, and the workers export and compile each
 candidate's C themselves (cached by source hash).
 """
 
@@ -15,47 +16,60 @@ from typing import Any, Sequence
 
 from symbolic.config import Config
 from validation.campaign.engine import evaluate
+from validation.campaign.spec import PLANT_FACTORS, SENSORS, CampaignSpec, RunSpec
+from validation.sim.plant import PLANT_FACTOR
+from validation.sim.references import get_reference
+from validation.sim.simulate import InitialOffset, Setup
 
-from .figures import FIGURES
+from .figures import engine_figures
 from .objective import objective
 from .search import EvaluateBatch
 from .settings import TuneSettings
 
-__all__ = ["draw_runs", "with_controller", "engine_figures", "evaluate_figures", "training_evaluator"]
+__all__ = ["PAPER_SCENARIOS", "PAPER_SEED", "draw_runs", "paper_runs", "with_controller", "evaluate_figures",
+           "training_evaluator"]
+
+PAPER_SCENARIOS = ("circle", "dubins", "sinusoid")
+#: The disturbance seed of ``python -m validation.reproduce`` (its --seed default).
+PAPER_SEED = Setup.__dataclass_fields__["seed"].default
 
 
-def draw_runs(spec: Any, count: int, seed: int) -> list[Any]:
+def draw_runs(spec: CampaignSpec, count: int, seed: int) -> list[RunSpec]:
     """Runs 0..count-1 of campaign ``spec`` at campaign seed ``seed``."""
     return [spec.draw(i, seed) for i in range(count)]
 
 
-def with_controller(runs: Sequence[Any], cfg: Config) -> list[Any]:
-    """The runs with controller configuration ``cfg`` (a variant draw of the spec, if any, is kept)."""
-    out = []
-    for r in runs:
-        c = cfg if r.controller.options.variant == cfg.options.variant else cfg.with_options(variant=r.controller.options.variant)
-        out.append(dataclasses.replace(r, controller=c))
-    return out
+def paper_runs(spec: CampaignSpec) -> list[RunSpec]:
+    """Section 4's three runs as RunSpecs: the paper's start, plant +10 %, disturbances (45) seed 2015, dt 0.01,
+    no measurement noise, delay or lag, double precision."""
+    start = InitialOffset()  # 15 m behind, 10 m left, -0.3 rad: the start of the paper's figures in reproduce
+    template = spec.draw(0, 0)
+    return [dataclasses.replace(
+        template, run_id=i, scenario=name, precision="double", dt=0.01, duration=get_reference(name).duration,
+        disturbance_scale=1.0, noise_scale=0.0, delay=0, lag=0.0, along=-start.behind, cross=start.left,
+        heading=start.heading, disturbance_seed=PAPER_SEED,
+        **{f"f_{n}": PLANT_FACTOR for n in PLANT_FACTORS}, **{f"noise_{s}": 0.0 for s in SENSORS},
+    ) for i, name in enumerate(PAPER_SCENARIOS)]  # fmt: skip
 
 
-def engine_figures(frame: Any) -> list[dict[str, Any]]:
-    """The engine's table as one dict per run under the names of :data:`FIGURES`."""
-    missing = [name for name in FIGURES if name not in frame.columns]
-    if missing:
-        raise KeyError(f"the campaign engine's table lacks column(s) {', '.join(missing)} the tuner needs")
-    return [dict(zip(FIGURES, row)) for row in frame[list(FIGURES)].itertuples(index=False, name=None)]
+def with_controller(runs: Sequence[RunSpec], cfg: Config) -> list[RunSpec]:
+    """The runs with controller ``cfg``, variant included: the tuned configuration is the whole controller,
+    so a variant drawn by the spec gives way to the configuration's own."""
+    return [dataclasses.replace(r, controller=cfg, variant=cfg.options.variant) for r in runs]
 
 
-def evaluate_figures(configs: Sequence[Config], runs: Sequence[Any], client: Any = None,
+def evaluate_figures(configs: Sequence[Config], runs: Sequence[RunSpec], client: Any = None,
                      progress: bool = False) -> list[list[dict[str, Any]]]:
     """Figures of every run for every configuration: all in one engine batch, split back per configuration."""
     batch = [r for cfg in configs for r in with_controller(runs, cfg)]
-    rows = engine_figures(evaluate(batch, client=client, progress=progress))
+    # one task per candidate: each worker compiles a candidate's C once (a build, ~2 s, costs more than
+    # its 24 training runs, ~1 s); a chunk spanning two candidates would compile on two workers
+    rows = engine_figures(evaluate(batch, client=client, chunk_size=max(1, len(runs)), progress=progress))
     n = len(runs)
     return [rows[i * n:(i + 1) * n] for i in range(len(configs))]
 
 
-def training_evaluator(spec: Any, settings: TuneSettings, seed: int, client: Any = None) -> EvaluateBatch:
+def training_evaluator(spec: CampaignSpec, settings: TuneSettings, seed: int, client: Any = None) -> EvaluateBatch:
     """``configs -> J`` over the training set of ``spec`` (one engine batch per call)."""
     runs = draw_runs(spec, settings.training_runs, seed)
 
