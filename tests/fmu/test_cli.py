@@ -73,7 +73,9 @@ def test_check_refuses_a_file_that_is_no_fmu(tmp_path, capsys, monkeypatch):
 def test_check_command_passes_and_writes_the_figure(fmu2_path, tmp_path, capsys):
     assert V.main(["--fmu", str(fmu2_path), "--plot", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert out.count("[ok]") == 4 and "FAIL" not in out
+    assert "FAIL" not in out
+    ecos = "[skip] closed loop through Ecos" not in out  # Ecos is optional
+    assert out.count("[ok]") == 4 + ecos
     assert "bit-identical (0 of 780011 entries differ" in out
     png = tmp_path / "fmu_circle.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

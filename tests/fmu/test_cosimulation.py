@@ -7,6 +7,7 @@ import pytest
 
 from validation.fmu.__main__ import TABLE_TOL
 from validation.fmu.checks import compare_closed_loop, rollback_reproduces, simulate_table
+from validation.fmu.ecos import ecos_unavailable
 from validation.sim.simulate import run_c
 
 pytestmark = [pytest.mark.fmu, pytest.mark.closedloop]
@@ -39,3 +40,14 @@ def test_closed_loop_through_fmpy_equals_the_c_loop_bit_for_bit(fmu_path, circle
 def test_fmu_state_rollback_reproduces_the_steps_exactly(fmu_path, circle, circle_loop):
     traj = run_c(circle.with_(duration=15.0), circle_loop)
     assert rollback_reproduces(fmu_path, traj, 1000, 50)
+
+
+def test_closed_loop_through_ecos_equals_the_c_loop_bit_for_bit(fmu_path, circle, circle_loop):
+    """Ecos (ecospy, optional: not in the test extra) as a second importer; the first 100 s of the circle
+    (the full 600 s run is in `python -m validation.fmu`)."""
+    why = ecos_unavailable()
+    if why is not None:
+        pytest.skip(why)
+    cmp = compare_closed_loop(circle.with_(duration=100.0), fmu_path, circle_loop, "ecos")
+    assert cmp.c.completed == cmp.fmu.completed == 10000
+    assert cmp.differing == {"X": 0, "ctrl": 0, "tau": 0}

@@ -9,7 +9,9 @@ table, reproduces its tau; (3) the closed loop with the FMU as controller
 (fmpy's FMU2Slave) and the C loop's own compiled plant equals the compiled C
 loop bit for bit on the circle (double FMU; a float32 FMU is reported against
 the double loop, not required equal); (4) the FMU state saved, restored and
-serialized reproduces the following steps exactly. --plot DIR writes
+serialized reproduces the following steps exactly; (5) where ecospy is
+installed, the closed loop again with Ecos, a second independent importer,
+as the master (skipped, not failed, without it). --plot DIR writes
 DIR/fmu_circle.png (paths, inputs and the difference). Exit 1 if a check
 fails, 2 on bad arguments, a bad configuration or fmpy missing.
 """
@@ -32,6 +34,7 @@ from validation.sim.references import get_reference
 from validation.sim.simulate import Setup, run_c
 
 from .checks import compare_closed_loop, rollback_reproduces, simulate_table, validate
+from .ecos import ecos_unavailable
 from .plots import plot_comparison
 
 # fmpy's communication steps are (k+1)h - kh, off from h by up to ~4e-15 s within 20 s; with the input
@@ -148,6 +151,19 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
           f"max |dX| = {cmp.max_abs_diff['X']:.3g}, |dctrl| = {cmp.max_abs_diff['ctrl']:.3g}, |dtau| = {cmp.max_abs_diff['tau']:.3g}); "
           f"FMU loop {cmp.fmu.wall_time:.1f} s wall")  # fmt: skip
     ok &= good
+
+    why = ecos_unavailable()
+    if why is not None:
+        print(f"[skip] closed loop through Ecos, a second importer: {why}")
+    else:
+        from importlib.metadata import version
+
+        e = compare_closed_loop(setup, fmu, loop, "ecos")
+        good = e.identical or not exact
+        print(f"[{'ok' if good else 'FAIL'}] closed loop through Ecos (ecospy {version('ecospy')}), circle, {e.fmu.completed} steps: "
+              f"{'bit-identical' if e.identical else 'differs'} ({sum(e.differing.values())} entries differ, "
+              f"max |dX| = {e.max_abs_diff['X']:.3g})")  # fmt: skip
+        ok &= good
 
     same = rollback_reproduces(fmu, cmp.c, ROLLBACK_AT, ROLLBACK_STEPS)
     print(f"[{'ok' if same else 'FAIL'}] FMU state saved at step {ROLLBACK_AT}, restored (set and deserialized): "

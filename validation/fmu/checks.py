@@ -18,6 +18,7 @@ from .loop import CTRL_NAMES, run_fmu
 from .slave import INPUTS, FMI_OK, FmuController
 
 __all__ = [
+    "IMPORTERS",
     "LoopComparison",
     "validate",
     "input_table",
@@ -74,12 +75,22 @@ def _bits_differ(a: np.ndarray, b: np.ndarray) -> int:
     return int(np.count_nonzero(a.view(np.uint64) != b.view(np.uint64)))
 
 
-def compare_closed_loop(setup: Setup, fmu: Path, loop: ClosedLoop) -> LoopComparison:
-    """Run the C loop and the FMU loop on ``setup`` and compare them sample by sample, bit by bit."""
+IMPORTERS = ("fmpy", "ecos")
+
+
+def compare_closed_loop(setup: Setup, fmu: Path, loop: ClosedLoop, importer: str = "fmpy") -> LoopComparison:
+    """Run the C loop and the FMU loop (driven by ``importer``) on ``setup``; compare them sample by sample, bit by bit."""
     c = run_c(setup, loop)
-    ctl = FmuController(fmu)
+    if importer == "fmpy":
+        ctl = FmuController(fmu)
+    elif importer == "ecos":
+        from .ecos import EcosController
+
+        ctl = EcosController(fmu, setup.dt)
+    else:
+        raise ValueError(f"importer {importer!r}: one of {', '.join(IMPORTERS)}")
     try:
-        f = run_fmu(setup, ctl, loop)
+        f = run_fmu(setup, ctl, loop, f"fmu via {importer}")
     finally:
         ctl.close()
     n = min(c.completed, f.completed)

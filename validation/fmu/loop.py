@@ -20,7 +20,7 @@ from validation.host.sil import CompiledFunction
 from validation.sim.closed_loop import ClosedLoop
 from validation.sim.simulate import Setup, Trajectory
 
-from .slave import FMI_OK, FmuController
+from .slave import FMI_OK
 
 __all__ = ["CTRL_NAMES", "plant_function", "run_fmu"]
 
@@ -32,8 +32,12 @@ def plant_function(loop: ClosedLoop) -> CompiledFunction:
     return CompiledFunction(ctypes.CDLL(str(loop.library)), "uuv_plant_step", (6, 2, 3, 1, 1), (6,))
 
 
-def run_fmu(setup: Setup, ctl: FmuController, loop: ClosedLoop) -> Trajectory:
-    """The closed loop with ``ctl`` (instantiated, not initialised) as the controller; engine 'fmu'.
+def run_fmu(setup: Setup, ctl, loop: ClosedLoop, engine: str = "fmu") -> Trajectory:
+    """The closed loop with ``ctl`` (instantiated, not initialised) as the controller.
+
+    ``ctl``: an importer's handle on the FMU with initialize, set_inputs,
+    do_step, tau and real (:class:`validation.fmu.slave.FmuController` for
+    fmpy, :class:`validation.fmu.ecos.EcosController` for Ecos).
 
     Stops early, as the C loop does, at the first step whose controller
     state or plant state is not finite, or whose doStep is not fmi2OK.
@@ -67,5 +71,5 @@ def run_fmu(setup: Setup, ctl: FmuController, loop: ClosedLoop) -> Trajectory:
             done = k
             break
     wall = time.perf_counter() - t0
-    return Trajectory(setup, "fmu", t[: done + 1], X[: done + 1], ctrl[: done + 1], tau[:done], ref[: done + 1],
+    return Trajectory(setup, engine, t[: done + 1], X[: done + 1], ctrl[: done + 1], tau[:done], ref[: done + 1],
                       lam[:done], wall, done)  # fmt: skip
