@@ -116,6 +116,11 @@ def main(argv: list[str] | None = None) -> int:
         return _run_checks(cfg, fmu, precision, tmp, args.plot)
 
 
+def _tag(passed: bool, required: bool) -> str:
+    """ok, FAIL, or info for a comparison a float32 FMU is not required to pass (the C loop is double)."""
+    return "ok" if passed else ("FAIL" if required else "info")
+
+
 def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Path | None) -> int:
     ok = True
     from fmpy import read_model_description
@@ -139,14 +144,14 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
     res = simulate_table(fmu, short)
     d = max(float(np.max(np.abs(res["tau_u"][1:] - short.tau[:, 0]))), float(np.max(np.abs(res["tau_r"][1:] - short.tau[:, 1]))))
     good = bool(d <= TABLE_TOL) or not exact
-    print(f"[{'ok' if good else 'FAIL'}] fmpy.simulate_fmu, input table of the C loop's first {TABLE_SECONDS:g} s "
+    print(f"[{_tag(d <= TABLE_TOL, exact)}] fmpy.simulate_fmu, input table of the C loop's first {TABLE_SECONDS:g} s "
           f"({short.completed} steps): max |tau - tau_C| = {d:.3g} (tolerance {TABLE_TOL:g}{'' if exact else ', not applied to float32'})")  # fmt: skip
     ok &= good
 
     cmp = compare_closed_loop(setup, fmu, loop)
     n_entries = sum(getattr(cmp.c, a).size for a in ("X", "ctrl", "tau"))
     good = cmp.identical or not exact
-    print(f"[{'ok' if good else 'FAIL'}] closed loop, circle, {cmp.fmu.completed} of {cmp.c.completed} steps: FMU vs C loop "
+    print(f"[{_tag(cmp.identical, exact)}] closed loop, circle, {cmp.fmu.completed} of {cmp.c.completed} steps: FMU vs C loop "
           f"{'bit-identical' if cmp.identical else 'differs'} ({sum(cmp.differing.values())} of {n_entries} entries differ; "
           f"max |dX| = {cmp.max_abs_diff['X']:.3g}, |dctrl| = {cmp.max_abs_diff['ctrl']:.3g}, |dtau| = {cmp.max_abs_diff['tau']:.3g}); "
           f"FMU loop {cmp.fmu.wall_time:.1f} s wall")  # fmt: skip
@@ -160,7 +165,7 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
 
         e = compare_closed_loop(setup, fmu, loop, "ecos")
         good = e.identical or not exact
-        print(f"[{'ok' if good else 'FAIL'}] closed loop through Ecos (ecospy {version('ecospy')}), circle, {e.fmu.completed} steps: "
+        print(f"[{_tag(e.identical, exact)}] closed loop through Ecos (ecospy {version('ecospy')}), circle, {e.fmu.completed} steps: "
               f"{'bit-identical' if e.identical else 'differs'} ({sum(e.differing.values())} entries differ, "
               f"max |dX| = {e.max_abs_diff['X']:.3g})")  # fmt: skip
         ok &= good
