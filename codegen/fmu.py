@@ -30,9 +30,9 @@ from pathlib import Path
 from symbolic.config import VARIANTS, Config, ConfigError, load_config
 
 from .compiler import BuildError, find_compiler, strict_host_flags
-from .export import DEFAULT_OUT as GENERATED
 from .export import OutputError, _check_out, export
 from .fmu_model import model_variables
+from .paths import GENERATED
 from .fmu_render import (
     description_text,
     fmu_guid,

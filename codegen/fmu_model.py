@@ -48,6 +48,8 @@ UNITS: dict[str, dict[str, int]] = {
     "kg.m2/s": {"kg": 1, "m": 2, "s": -1},
     "kg/s2": {"kg": 1, "s": -2},
     "kg.m2/s2": {"kg": 1, "m": 2, "s": -2},
+    "N/m": {"kg": 1, "s": -2},
+    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
 }
 
 # symbolic/config.py's unit strings -> FMI unit names ("same as S": phi has the unit of S1 or S2, so none).
@@ -55,6 +57,7 @@ _CONFIG_UNITS = {
     "kg": "kg", "kg m^2": "kg.m2", "kg/s": "kg/s", "kg/m": "kg/m", "kg m^2/s": "kg.m2/s",
     "1/s": "1/s", "N/s": "N/s", "N m/s": "N.m/s", "kg/s^2": "kg/s2", "kg m^2/s^2": "kg.m2/s2",
     "m/s": "m/s", "N": "N", "N m": "N.m", "s": "s", "1": "1", "same as S": None,
+    "N/m": "N/m", "N m/rad": "N.m/rad",
 }  # fmt: skip
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from codegen.compiler import strict_host_flags
-from codegen.export import DEFAULT_OUT as GENERATED
+from codegen.paths import GENERATED
 from codegen.fmu import build_fmu
 from codegen.fmu_model import UNITS
 from symbolic.config import Config
