@@ -15,6 +15,7 @@ PACKAGES = {
     "valgrind": "valgrind",
     "make": "make",
     "gcc": "gcc",
+    "cmake": "cmake",
 }
 
 

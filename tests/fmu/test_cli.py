@@ -74,8 +74,8 @@ def test_check_command_passes_and_writes_the_figure(fmu2_path, tmp_path, capsys)
     assert V.main(["--fmu", str(fmu2_path), "--plot", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "FAIL" not in out
-    ecos = "[skip] closed loop through Ecos" not in out  # Ecos is optional
-    assert out.count("[ok]") == 4 + ecos
+    # six checks; Ecos and cmake are optional, and say so when absent
+    assert out.count("[ok]") + out.count("[skip]") == 6 and out.count("[skip]") <= 2
     assert "bit-identical (0 of 780011 entries differ" in out
     png = tmp_path / "fmu_circle.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

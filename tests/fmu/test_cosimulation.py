@@ -8,7 +8,10 @@ import pytest
 from validation.fmu.__main__ import TABLE_TOL
 from validation.fmu.checks import compare_closed_loop, rollback_reproduces, simulate_table
 from validation.fmu.ecos import ecos_unavailable
+from validation.fmu.rebuild import rebuild_from_sources
 from validation.sim.simulate import run_c
+
+from tests.toolchains import require_tools
 
 pytestmark = [pytest.mark.fmu, pytest.mark.closedloop]
 
@@ -51,3 +54,14 @@ def test_closed_loop_through_ecos_equals_the_c_loop_bit_for_bit(fmu_path, circle
     cmp = compare_closed_loop(circle.with_(duration=100.0), fmu_path, circle_loop, "ecos")
     assert cmp.c.completed == cmp.fmu.completed == 10000
     assert cmp.differing == {"X": 0, "ctrl": 0, "tau": 0}
+
+
+def test_sources_rebuilt_by_fmpys_cmake_project_give_the_same_loop(fmu_path, circle, circle_loop, tmp_path):
+    """What an importer does with a source FMU: build sources/ from the FMU's own description (fmpy's
+    CMake project, all warnings on). The rebuilt binary must be warning-free and run the loop bit for bit
+    (the first 20 s here; the whole circle in `python -m validation.fmu`)."""
+    require_tools("cmake")
+    rebuilt, warnings = rebuild_from_sources(fmu_path, tmp_path)
+    assert warnings == ""
+    cmp = compare_closed_loop(circle.with_(duration=20.0), rebuilt, circle_loop)
+    assert cmp.fmu.completed == 2000 and cmp.identical

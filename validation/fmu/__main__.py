@@ -11,7 +11,9 @@ loop bit for bit on the circle (double FMU; a float32 FMU is reported against
 the double loop, not required equal); (4) the FMU state saved, restored and
 serialized reproduces the following steps exactly; (5) where ecospy is
 installed, the closed loop again with Ecos, a second independent importer,
-as the master (skipped, not failed, without it). --plot DIR writes
+as the master (skipped, not failed, without it); (6) where cmake is
+installed, the binary rebuilt from sources/ by fmpy's CMake project (what
+an importer does with a source FMU) passes (3) too. --plot DIR writes
 DIR/fmu_circle.png (paths, inputs and the difference). Exit 1 if a check
 fails, 2 on bad arguments, a bad configuration or fmpy missing.
 """
@@ -36,6 +38,7 @@ from validation.sim.simulate import Setup, run_c
 from .checks import compare_closed_loop, rollback_reproduces, simulate_table, validate
 from .ecos import ecos_unavailable
 from .plots import plot_comparison
+from .rebuild import RebuildError, cmake_unavailable, rebuild_from_sources
 
 # fmpy's communication steps are (k+1)h - kh, off from h by up to ~4e-15 s within 20 s; with the input
 # rates |T1|, |T2| below 1e4 N/s that moves tau by < 1e-10 N per step, < 1e-7 N over 2000 steps:
@@ -169,6 +172,23 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
               f"{'bit-identical' if e.identical else 'differs'} ({sum(e.differing.values())} entries differ, "
               f"max |dX| = {e.max_abs_diff['X']:.3g})")  # fmt: skip
         ok &= good
+
+    why = cmake_unavailable()
+    if why is not None:
+        print(f"[skip] binary rebuilt from sources/ by fmpy's CMake project: {why}")
+    else:
+        try:
+            rebuilt, warnings = rebuild_from_sources(fmu, tmp / "rebuilt")
+        except RebuildError as exc:
+            print(f"[FAIL] binary rebuilt from sources/ by fmpy's CMake project: {exc}")
+            ok = False
+        else:
+            r = compare_closed_loop(setup, rebuilt, loop)
+            good = not warnings and (r.identical or not exact)
+            print(f"[{_tag(not warnings and r.identical, exact)}] binary rebuilt from sources/ by fmpy's CMake project "
+                  f"(all warnings on: {'none' if not warnings else warnings}): closed loop {r.fmu.completed} steps "
+                  f"{'bit-identical' if r.identical else 'differs'}")  # fmt: skip
+            ok &= good
 
     same = rollback_reproduces(fmu, cmp.c, ROLLBACK_AT, ROLLBACK_STEPS)
     print(f"[{'ok' if same else 'FAIL'}] FMU state saved at step {ROLLBACK_AT}, restored (set and deserialized): "
