@@ -198,3 +198,18 @@ def test_logging_on_traces_the_calls(fmu_path, traj):
         assert "unknown log category 'noSuchCategory'" in c.log[-1].message
     finally:
         c.close()
+
+
+def test_fmi3_event_mode_is_refused_at_instantiation(fmu3_path):
+    """hasEventMode=false: an importer asking for event mode gets no instance, and a logged reason."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi3 import FMU3Slave
+
+    md = read_model_description(str(fmu3_path))
+    slave = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(fmu3_path)), modelIdentifier="uuv_dsmc",
+                      instanceName="ctl")  # fmt: skip
+    messages = []
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        slave.instantiate(eventModeUsed=True, logMessage=lambda _e, _s, _c, msg: messages.append(msg.decode()))
+    assert any("hasEventMode=false" in m for m in messages)
+    slave.freeLibrary()
