@@ -9,7 +9,11 @@ table, reproduces its tau; (3) the closed loop with the FMU as controller
 (fmpy's FMU2Slave) and the C loop's own compiled plant equals the compiled C
 loop bit for bit on the circle (double FMU; a float32 FMU is reported against
 the double loop, not required equal); (4) the FMU state saved, restored and
-serialized reproduces the following steps exactly. --plot DIR writes
+serialized reproduces the following steps exactly; (5) where ecospy is
+installed, the closed loop again with Ecos, a second independent importer,
+as the master (skipped, not failed, without it); (6) where cmake is
+installed, the binary rebuilt from sources/ by fmpy's CMake project (what
+an importer does with a source FMU) passes (3) too. --plot DIR writes
 DIR/fmu_circle.png (paths, inputs and the difference). Exit 1 if a check
 fails, 2 on bad arguments, a bad configuration or fmpy missing.
 """
@@ -32,7 +36,9 @@ from validation.sim.references import get_reference
 from validation.sim.simulate import Setup, run_c
 
 from .checks import compare_closed_loop, rollback_reproduces, simulate_table, validate
+from .ecos import ecos_unavailable
 from .plots import plot_comparison
+from .rebuild import RebuildError, cmake_unavailable, rebuild_from_sources
 
 # fmpy's communication steps are (k+1)h - kh, off from h by up to ~4e-15 s within 20 s; with the input
 # rates |T1|, |T2| below 1e4 N/s that moves tau by < 1e-10 N per step, < 1e-7 N over 2000 steps:
@@ -113,6 +119,11 @@ def main(argv: list[str] | None = None) -> int:
         return _run_checks(cfg, fmu, precision, tmp, args.plot)
 
 
+def _tag(passed: bool, required: bool) -> str:
+    """ok, FAIL, or info for a comparison a float32 FMU is not required to pass (the C loop is double)."""
+    return "ok" if passed else ("FAIL" if required else "info")
+
+
 def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Path | None) -> int:
     ok = True
     from fmpy import read_model_description
@@ -136,18 +147,48 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
     res = simulate_table(fmu, short)
     d = max(float(np.max(np.abs(res["tau_u"][1:] - short.tau[:, 0]))), float(np.max(np.abs(res["tau_r"][1:] - short.tau[:, 1]))))
     good = bool(d <= TABLE_TOL) or not exact
-    print(f"[{'ok' if good else 'FAIL'}] fmpy.simulate_fmu, input table of the C loop's first {TABLE_SECONDS:g} s "
+    print(f"[{_tag(d <= TABLE_TOL, exact)}] fmpy.simulate_fmu, input table of the C loop's first {TABLE_SECONDS:g} s "
           f"({short.completed} steps): max |tau - tau_C| = {d:.3g} (tolerance {TABLE_TOL:g}{'' if exact else ', not applied to float32'})")  # fmt: skip
     ok &= good
 
     cmp = compare_closed_loop(setup, fmu, loop)
     n_entries = sum(getattr(cmp.c, a).size for a in ("X", "ctrl", "tau"))
     good = cmp.identical or not exact
-    print(f"[{'ok' if good else 'FAIL'}] closed loop, circle, {cmp.fmu.completed} of {cmp.c.completed} steps: FMU vs C loop "
+    print(f"[{_tag(cmp.identical, exact)}] closed loop, circle, {cmp.fmu.completed} of {cmp.c.completed} steps: FMU vs C loop "
           f"{'bit-identical' if cmp.identical else 'differs'} ({sum(cmp.differing.values())} of {n_entries} entries differ; "
           f"max |dX| = {cmp.max_abs_diff['X']:.3g}, |dctrl| = {cmp.max_abs_diff['ctrl']:.3g}, |dtau| = {cmp.max_abs_diff['tau']:.3g}); "
           f"FMU loop {cmp.fmu.wall_time:.1f} s wall")  # fmt: skip
     ok &= good
+
+    why = ecos_unavailable()
+    if why is not None:
+        print(f"[skip] closed loop through Ecos, a second importer: {why}")
+    else:
+        from importlib.metadata import version
+
+        e = compare_closed_loop(setup, fmu, loop, "ecos")
+        good = e.identical or not exact
+        print(f"[{_tag(e.identical, exact)}] closed loop through Ecos (ecospy {version('ecospy')}), circle, {e.fmu.completed} steps: "
+              f"{'bit-identical' if e.identical else 'differs'} ({sum(e.differing.values())} entries differ, "
+              f"max |dX| = {e.max_abs_diff['X']:.3g})")  # fmt: skip
+        ok &= good
+
+    why = cmake_unavailable()
+    if why is not None:
+        print(f"[skip] binary rebuilt from sources/ by fmpy's CMake project: {why}")
+    else:
+        try:
+            rebuilt, warnings = rebuild_from_sources(fmu, tmp / "rebuilt")
+        except RebuildError as exc:
+            print(f"[FAIL] binary rebuilt from sources/ by fmpy's CMake project: {exc}")
+            ok = False
+        else:
+            r = compare_closed_loop(setup, rebuilt, loop)
+            good = not warnings and (r.identical or not exact)
+            print(f"[{_tag(not warnings and r.identical, exact)}] binary rebuilt from sources/ by fmpy's CMake project "
+                  f"(all warnings on: {'none' if not warnings else warnings}): closed loop {r.fmu.completed} steps "
+                  f"{'bit-identical' if r.identical else 'differs'}")  # fmt: skip
+            ok &= good
 
     same = rollback_reproduces(fmu, cmp.c, ROLLBACK_AT, ROLLBACK_STEPS)
     print(f"[{'ok' if same else 'FAIL'}] FMU state saved at step {ROLLBACK_AT}, restored (set and deserialized): "
