@@ -81,7 +81,7 @@ PEER_KEYS = ("sympy_peer", "symforce_peer")
 
 def _symforce_impl(build: Path, cfg_ng: Config) -> tuple[Impl, SymforcePeer | None]:
     """The SymForce peer's Impl (unavailable, with the reason, when SymForce, a C++ compiler or Eigen is missing)."""
-    label = "SymForce 0.12 Codegen + CppConfig (C++, Eigen), guards off"
+    label = "SymForce Codegen + CppConfig (C++, Eigen), guards off"
     why = symforce_missing() or ("" if find_cxx_compiler() else "no C++ compiler (g++, c++, clang++ or $CXX)")
     why = why or ("" if eigen_include() else "no Eigen headers (CasADi's include/eigen3 or /usr/include/eigen3)")
     if why:
@@ -89,7 +89,7 @@ def _symforce_impl(build: Path, cfg_ng: Config) -> tuple[Impl, SymforcePeer | No
     import symforce
 
     sfp = symforce_peer_source(cfg_ng, build)
-    label = label.replace("0.12", symforce.__version__)
+    label = f"SymForce {symforce.__version__} Codegen + CppConfig (C++, Eigen), guards off"
     return Impl("symforce_peer", label, sfp.wrapper, sfp.name, sfp.name, cxx=True), sfp
 
 

@@ -24,7 +24,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
@@ -136,7 +136,6 @@ class CycleReport:
     edge_labels: tuple[str, ...]
     seconds: float = 0.0
     assumptions: tuple[str, ...] = ASSUMPTIONS
-    extra: dict = field(default_factory=dict)
 
     def cycles(self, which: str = "recorded", p: int = P_NOMINAL, fp_pipelined: bool = False) -> np.ndarray:
         return np.array([c.at(p, fp_pipelined) for c in getattr(self, which)], dtype=float)
