@@ -62,8 +62,8 @@ def main(argv: list[str] | None = None) -> int:
 
     muts = all_mutants(args.files)
     total = len(muts)
-    if args.sample and args.sample < total:
-        muts = sorted(random.Random(args.seed).sample(muts, args.sample), key=lambda m: (getattr(m, "path", TEMPLATE), m.line))
+    # Run in a seeded random order: any prefix (a run stopped with Ctrl-C) is a uniform sample too.
+    muts = random.Random(args.seed).sample(muts, args.sample if 0 < args.sample < total else total)
     if args.list:
         for m in muts:
             print(f"{getattr(m, 'path', TEMPLATE)}: {m.label}")

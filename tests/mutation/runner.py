@@ -98,6 +98,11 @@ class Workspace:
         with tempfile.TemporaryDirectory() as t:
             subprocess.run(["tar", "-x", "-C", t], input=tar, check=True)
             shutil.copytree(Path(t) / "tests", self.dir / "tests_before")
+        self.unchanged = {
+            p for p in (str(f.relative_to(self.dir)) for f in (self.dir / "tests").rglob("test_*.py"))
+            if (self.dir / p.replace("tests/", "tests_before/", 1)).is_file()
+            and filecmp.cmp(self.dir / p, self.dir / p.replace("tests/", "tests_before/", 1), shallow=False)
+        }  # fmt: skip
         self.reference = self.dir / "_generated_unmutated"
         code, out = _run([sys.executable, "-m", "codegen.export", "--out", str(self.reference)], self.dir, 300)
         if code != 0:
@@ -160,7 +165,11 @@ class Workspace:
             after = "timeout" if code is None else ("survived" if code == 0 else "killed")
             by = _first_failure(out) if after != "survived" else ""
             before, before_by = "not run", ""
-            if after == "killed":
+            killer = by.split("::")[0].removeprefix("FAILED ").removeprefix("ERROR ")
+            if after == "killed" and killer in self.unchanged:
+                # Killed by a test file that is byte-identical in the before-tests: so is the kill.
+                before, before_by = "killed", by + " (same file before)"
+            elif after == "killed":
                 code, out = self._pytest(BEFORE, timeout)
                 before = "timeout" if code is None else ("survived" if code == 0 else "killed")
                 before_by = _first_failure(out) if before != "survived" else ""
