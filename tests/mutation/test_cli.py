@@ -1,0 +1,38 @@
+"""`python -m tests.mutation` refuses bad arguments before building anything; its mutant lists are complete."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.cli import forbid, refused
+from tests.mutation import cli
+from tests.mutation.python_mutants import config_default_lines
+from tests.mutation.template import template_mutants
+
+pytestmark = pytest.mark.mutation
+
+
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["--sample", "-1"], "--sample -1: must be >= 0"),
+        (["--seed", "-3"], "--seed -3: must be >= 0"),
+        (["--timeout", "5"], "--timeout 5: must be in [10, 3600] s"),
+        (["--files", "nope"], "invalid choice: 'nope'"),
+    ],
+)
+def test_bad_arguments_are_refused_before_any_work(monkeypatch, capsys, argv, words):
+    forbid(monkeypatch, cli, "all_mutants", "Workspace")
+    assert words in refused(cli.main, argv, capsys)
+
+
+def test_template_mutants_skip_comments_and_placeholders():
+    text = "/* a < b */\n#define X (1 < 2)\nif (a <= ${max}) return 0; /* c == d */\n"
+    muts = template_mutants(text)
+    assert {(m.line, m.old, m.new) for m in muts} == {(3, "<=", "<"), (3, "<=", ">="), (3, "0", "1")}
+    assert muts[0].apply(text).split("\n")[2] == "if (a < ${max}) return 0; /* c == d */"
+
+
+def test_config_mutants_are_the_field_defaults_only():
+    src = "class Gains:\n    k1: float = _num(1.7)\n    def f(self):\n        return 2\nX = 3\n"
+    assert config_default_lines(src) == {2}
