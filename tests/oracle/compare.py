@@ -17,13 +17,14 @@ CTRL = ("tau_u", "tau_r", "F1_hat", "F2_hat", "F3_hat")
 # closed forms, (25) instead of differentiated code), so the two roundings differ
 # by a few ulp of the terms summed, amplified by the floored divisions (1/rd_den_min
 # = 20 in rd, 1/vp_min^2 = 400 in psi_d_dot): measured 6e-14 (column-scaled,
-# tests.tolerance). 1e-11 keeps over two orders of margin; a changed term shows at 1e-4 or more.
+# all three builds; tests.tolerance). 1e-11 keeps over two orders of margin; a changed term shows at 1e-4 or more.
 RTOL_F64 = 1e-11
 # float32 against the double oracle fed the float-rounded inputs: float rounding
 # (u = 6e-8) of ~200 operations, with cancellation in vp cos(psi_e) near the rd
 # floor (terms of size vp = 1 summing to 0.05: x20) and the same divisions:
-# measured 3.8e-7 (F3_hat, at the reverse threshold rows); 5e-6 is ~13x that
-# and still 1e3 below a changed term.
+# measured 3.8e-7 (default build) and 1.1e-6 (corrected-sat, gamma3 = 3: larger
+# F3_hat steps), both at the reverse threshold rows (vp = 100 m/s); 5e-6 is ~5x
+# the worst and still 1e3 below a changed term.
 RTOL_F32 = 5e-6
 
 
