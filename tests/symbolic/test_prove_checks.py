@@ -81,7 +81,7 @@ def test_sign_of_44_is_proved_and_the_exponential_claim_refuted(proof_run):
     by = {r.claim: r for r in proof_run.smt}
     assert by["(44) RHS <= 0 for all positive gains and masses"].proved
     assert next(r for k, r in by.items() if k.startswith("(44) RHS = 0 only")).proved
-    expo = next(r for k, r in by.items() if "gamma" in k)
+    expo = next(r for k, r in by.items() if k.startswith("Theorem 1's"))
     assert expo.status == "counterexample"
     m = expo.model
     # The refuting state: every tracking error zero, some estimation error not.
