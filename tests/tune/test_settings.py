@@ -44,3 +44,17 @@ def test_bad_values_name_key_and_range(tmp_path, text, words):
 def test_a_missing_spec_file_is_a_settings_error(tmp_path):
     with pytest.raises(SettingsError, match="does not exist"):
         load_settings(tmp_path / "nope.toml")
+
+
+def test_the_campaign_accepts_a_spec_with_a_tune_table(tmp_path):
+    """One file serves both commands: the campaign ignores [tune], the tuner reads it."""
+    from validation.campaign.spec import load_spec
+
+    spec = tmp_path / "campaign.toml"
+    spec.write_text("[campaign]\nruns = 7\n[tune]\nbudget = 36\n")
+    assert load_spec(spec).runs == 7
+    assert load_settings(spec).budget == 36
+
+
+def test_the_default_spec_by_name_is_the_packaged_one():
+    assert load_settings("default.toml") == load_settings()

@@ -189,7 +189,8 @@ def _table(head: list[str], rows: list[list[str]]) -> list[str]:
 def _summary_rows(a: Summary, b: Summary) -> list[list[str]]:
     fields = [
         ("median e RMS last 1/4 [m]", "e_median", ".4f"), ("p95 e RMS last 1/4 [m]", "e_p95", ".4f"),
-        ("converged (e < 1 m over the last 1/4)", "converged", ".3f"), ("reversed (abs(psi_e) > 3 pi/4)", "reversed", ".3f"),
+        ("converged (e RMS last 1/4 < converged_e_rms)", "converged", ".3f"),
+        ("reversed (cos psi_e < 0 over the last 1/4)", "reversed", ".3f"),
         ("non-finite", "nonfinite", ".3f"), ("peak abs(tau_u) [N]", "peak_tau_u", ".1f"),
         ("peak abs(tau_r) [N m]", "peak_tau_r", ".1f"), ("median TV tau_u per s [N/s]", "tv_tau_u_per_s", ".3f"),
         ("median TV tau_r per s [N m/s]", "tv_tau_r_per_s", ".3f"), ("mean time saturated [fraction]", "saturated", ".4f"),

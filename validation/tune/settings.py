@@ -128,7 +128,7 @@ def _read(path: Path) -> dict:
         raise SettingsError(f"file {path} is not valid TOML: {exc}") from None
 
 
-def load_settings(spec_path: Path | None = None) -> TuneSettings:
+def load_settings(spec_path: Path | str | None = None) -> TuneSettings:
     """The default spec's [tune] table, with the [tune] table of the campaign spec ``spec_path`` (if any) over it."""
     base = TuneSettings.from_mapping(tomllib.loads(packaged_spec_text(DEFAULT_SPEC))["tune"])
     if spec_path is None:
