@@ -70,5 +70,6 @@ def test_bench_quick_has_every_row(tmp_path):
         assert "us at 168 MHz" in rows["cycles_m4f_ctl_step"]["note"]
         assert rows["cycles_m4f_ctl_step"]["value"] <= rows["cycles_m4f_ctl_step_longest"]["value"]
         assert any("stated worst case: longest call" in t["target"] for t in data["targets"])
+        assert (out / "m4f_cycles.png").stat().st_size > 10_000 and "(m4f_cycles.png)" in md
     assert {t["target"] for t in data["targets"]} and "| target | value | goal | met |" in md
     assert data["machine"]["cpu"] and data["command"].startswith("python -m validation.bench")

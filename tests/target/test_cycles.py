@@ -228,11 +228,12 @@ def test_cycles_per_call_exceed_instructions_by_the_fpu_and_memory_costs(traced)
 # --- the command ------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("argv, flag", [(["--rows", "0"], "--rows"), (["--rows", "-5"], "--rows")])
-def test_the_trace_command_refuses_bad_arguments_before_any_build(monkeypatch, capsys, argv, flag):
+@pytest.mark.parametrize("argv, says", [(["--rows", "0"], "--rows = 0: must be >= 1"), (["--rows", "-5"], "--rows = -5: must be >= 1"),
+                                        (["--plot", "cycles.svg"], "--plot cycles.svg: must name a .png file")])  # fmt: skip
+def test_the_trace_command_refuses_bad_arguments_before_any_build(monkeypatch, capsys, argv, says):
     from tests.cli import forbid, refused
     from validation.target import trace as tr
 
     forbid(monkeypatch, tr, "cycle_report", "build_trace_image", "trace_calls")
     err = refused(tr.main, argv, capsys)
-    assert f"{flag} = " in err and ">= 1" in err and "Traceback" not in err
+    assert says in err and "Traceback" not in err

@@ -160,7 +160,16 @@ def _jsonable(result: dict, command: str) -> dict:
 
 
 def write_report(out: Path, md: str, result: dict, command: str) -> None:
-    """bench.md (the table as printed) and bench.json (every row, the machine, sizes, targets, details) into ``out``."""
+    """bench.md (the table as printed), bench.json (every row, the machine, sizes, targets, details) into ``out``.
+
+    With the M4F cycle rows measured, also m4f_cycles.png (cycles per call, by instruction class), linked from bench.md.
+    """
     out.mkdir(parents=True, exist_ok=True)
+    cyc = result.get("details", {}).get("m4f_cycle_model") or {}
+    if cyc.get("per_call"):
+        from validation.target.trace import plot_cycles
+
+        plot_cycles(out / "m4f_cycles.png", cyc["per_call"], cyc["by_kind"], cyc["by_kind"].get("branch refills", 0.0))
+        md += "\n![estimated cycles per call of the float32 ctl_step on the Cortex-M4F](m4f_cycles.png)\n"
     (out / "bench.md").write_text(md)
     (out / "bench.json").write_text(json.dumps(_jsonable(result, command), indent=2, default=str) + "\n")

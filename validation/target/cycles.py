@@ -185,9 +185,9 @@ def insn_cost(ins: Insn, prev: Insn | None, next_addr: int | None) -> Cost:
     if b in _FP_MAC:
         return Cost(3, 0, "fp multiply-accumulate")
     if b == "vmov":
-        return Cost(2 if len(_CORE_REG.findall(ops)) >= 2 else 1, 0, "fp")
+        return Cost(2 if len(_CORE_REG.findall(ops)) >= 2 else 1, 0, "fp 1-cycle ops and vmov")
     if b in _FP_ONE:
-        return Cost(1, 0, "fp")
+        return Cost(1, 0, "fp 1-cycle ops and vmov")
     if b.startswith("v"):
         raise ValueError(f"no TRM timing in the model for FPU instruction {ins.mnemonic} {ops} at {ins.addr:#x}")
     if b in ("mla", "mls"):

@@ -1,6 +1,6 @@
 """The executed instruction stream of the float32 ``ctl_step`` on the Cortex-M4F (QEMU), and its cycle estimate.
 
-    python -m validation.target.trace [--rows N] [--build DIR]
+    python -m validation.target.trace [--rows N] [--build DIR] [--plot FILE.png]
 
 This QEMU (7.2, Debian) has no TCG plugins, so the stream comes from its
 debug log: ``-singlestep -d exec,nochain`` makes every translation block one
@@ -36,7 +36,7 @@ from .m4f import M4fError, Toolchain, ToolchainMissing, find_toolchain, makefile
 from .pil_harness import CSRC_PIL, LINK_FLAGS
 from .pil_inputs import edge_inputs, recorded_inputs, write_inputs_c
 
-__all__ = ["CLOCK_HZ", "ENTRY", "TraceImage", "CycleReport", "build_trace_image", "trace_calls", "cycle_report", "main"]
+__all__ = ["CLOCK_HZ", "ENTRY", "TraceImage", "CycleReport", "build_trace_image", "trace_calls", "cycle_report", "plot_cycles", "main"]
 
 #: The clock the issue sizes the part at (an STM32F4-class Cortex-M4F).
 CLOCK_HZ = 168e6
@@ -184,6 +184,34 @@ class CycleReport:
         return L
 
 
+def plot_cycles(path: Path, per_call: np.ndarray, by_kind: dict[str, float], refills: float, title: str = "") -> Path:
+    """PNG: histogram of estimated cycles per call (the 1,000-cycle target marked) and the mean by instruction class."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10, 3.8), layout="constrained")
+    canvas = FigureCanvasAgg(fig)
+    ax, bx = fig.subplots(1, 2, width_ratios=(3, 2))
+    per_call = np.asarray(per_call, dtype=float)
+    ax.hist(per_call, bins=40, color="#4c72b0")
+    ax.axvline(1000, color="#c44e52", ls="--", label="target mean 1,000")
+    ax.axvline(per_call.mean(), color="k", label=f"mean {per_call.mean():.0f} ({per_call.mean() * 1e6 / CLOCK_HZ:.1f} us)")
+    ax.set_xlabel(f"estimated cycles per call (P = {P_NOMINAL}, zero wait states)")
+    ax.set_ylabel("calls")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title(title or f"float32 ctl_step on the Cortex-M4F, {len(per_call)} recorded rows", fontsize=10)
+    parts = {k: v for k, v in by_kind.items() if k != "branch refills"}
+    parts["branch refills (P each)"] = refills * P_NOMINAL
+    names = sorted(parts, key=parts.get)
+    bx.barh(names, [parts[n] for n in names], color="#55a868")
+    bx.set_xlabel("mean cycles per call")
+    bx.tick_params(axis="y", labelsize=8)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    canvas.print_png(str(path))
+    return path
+
+
 def cycle_report(build_dir: Path, n_rows: int | None = None, generated: Path = GENERATED, cfg=None) -> CycleReport:
     """Trace ctl_step over the PIL's recorded rows (every k-th, to about ``n_rows``; None: all) and its edge rows."""
     t0 = time.perf_counter()
@@ -204,9 +232,14 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m validation.target.trace", description=__doc__.splitlines()[0])
     ap.add_argument("--rows", type=int, default=None, help="recorded rows to trace, evenly spread (default: all 1,500)")
     ap.add_argument("--build", type=Path, default=None, help="build folder (default: a temporary one)")
+    ap.add_argument("--plot", type=Path, default=None, help="write the histogram of cycles per call to this PNG")
     args = ap.parse_args(argv)
     if args.rows is not None and args.rows < 1:
         ap.error(f"--rows = {args.rows}: must be >= 1")
+    if args.plot is not None and args.plot.suffix.lower() != ".png":
+        ap.error(f"--plot {args.plot}: must name a .png file")
+    n = args.rows if args.rows is not None else "all 1,500"
+    print(f"tracing ctl_step in QEMU over {n} recorded rows and the edge rows ...", file=sys.stderr)
     try:
         if args.build is not None:
             rep = cycle_report(args.build, args.rows)
@@ -220,6 +253,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 1
     print("\n".join(rep.lines()))
+    if args.plot is not None:
+        kinds = rep.by_kind()
+        print(f"  wrote {plot_cycles(args.plot, rep.cycles(), kinds, kinds.get('branch refills', 0.0))}")
     print(f"  ({rep.seconds:.1f} s)")
     return 0
 
