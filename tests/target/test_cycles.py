@@ -137,6 +137,15 @@ def test_the_optimistic_variant_pipelines_fp_loads_as_ldr():
     assert c.at() == 8 and c.at(fp_pipelined=True) == 8 - 3
 
 
+def test_literal_pool_loads_are_counted_for_the_contention_bound():
+    # TRM 3.3.2: "LDR Rx,[PC,#imm] might add a cycle because of contention with the fetch unit":
+    # not charged, counted (the bound the report states).
+    s = seq("ldr r3, [pc, #12]", "vldr s14, [pc, #488]", "vldr s0, [r1]", "ldr.w r2, [sp, #4]")
+    c = stream_cost(s, s[-1].addr + 4)
+    # Table 3-1 / 7-1: 2 each; VLDR is not pipelined (the model's choice), nor an LDR after a VLDR.
+    assert c.literal_loads == 2 and c.at() == 2 + 2 + 2 + 2
+
+
 def test_an_fpu_instruction_without_a_timing_is_refused():
     with pytest.raises(ValueError, match="no TRM timing"):
         insn_cost(Insn(0x100, 4, "vrintz.f32", "s0, s1"), None, 0x104)

@@ -114,7 +114,8 @@ def m4f_cycle_rows(build: Path, sz: Sizes) -> tuple[list[Row], dict]:
     rows = [
         Row("cycles_m4f_ctl_step", group, what_mean, rep.mean, unit, float(c.min()), float(c.max()),
             note=f"{rep.mean * us:.2f} us at {CLOCK_HZ / 1e6:.0f} MHz; {len(c)} rows, {rep.instructions_mean:.0f} instructions a call; "
-            f"branch refill P = 1..3: {lo.mean():.0f}..{hi.mean():.0f}; VDIV/VSQRT {kinds.get('fp div/sqrt', 0):.0f}, "
+            f"branch refill P = 1..3: {lo.mean():.0f}..{hi.mean():.0f}; +{rep.literal_loads_mean:.0f} if every literal-pool load "
+            f"contends with the fetch; VDIV/VSQRT {kinds.get('fp div/sqrt', 0):.0f}, "
             f"VLDR/VSTR/VLDM {kinds.get('fp load/store', 0):.0f}, other FPU {kinds.get('fp 1-cycle ops and vmov', 0) + kinds.get('fp multiply-accumulate', 0):.0f} cycles; "
             f"zero wait states"),
         Row("cycles_m4f_ctl_step_longest", group, what_long, rep.longest, unit,
@@ -123,6 +124,7 @@ def m4f_cycle_rows(build: Path, sz: Sizes) -> tuple[list[Row], dict]:
     ]  # fmt: skip
     details = {"mean": rep.mean, "longest": rep.longest, "edge_longest": float(e[w]), "edge_longest_row": rep.edge_labels[w],
                "mean_p1": float(lo.mean()), "mean_p3": float(hi.mean()), "mean_if_fp_loads_pipeline": rep.mean_fp_pipelined,
+               "literal_loads_per_call": rep.literal_loads_mean,
                "by_kind": kinds, "assumptions": list(rep.assumptions), "clock_hz": CLOCK_HZ,
                "per_call": [float(x) for x in c]}  # fmt: skip
     return rows, details

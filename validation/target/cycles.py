@@ -210,6 +210,7 @@ class CallCycles:
     instructions: int
     by_kind: dict[str, int]  # fixed cycles by instruction class (refills under 'branch refills')
     fp_pipelinable: int = 0  # cycles fewer if VLDR/VSTR pipelined as LDR/STR do (not assumed by at())
+    literal_loads: int = 0  # LDR/VLDR from [pc, #imm]: each may cost 1 more (fetch contention, TRM 3.3.2; not assumed)
 
     def at(self, p: int = P_NOMINAL, fp_pipelined: bool = False) -> int:
         return self.fixed + p * self.refills - (self.fp_pipelinable if fp_pipelined else 0)
@@ -217,7 +218,7 @@ class CallCycles:
 
 def stream_cost(stream: list[Insn], next_addr: int | None) -> CallCycles:
     """Cycles of the executed instructions ``stream`` (in order), ``next_addr`` the address after the last one."""
-    fixed = refills = saved = 0
+    fixed = refills = saved = literals = 0
     kinds: dict[str, int] = {}
     for i, ins in enumerate(stream):
         nxt = stream[i + 1].addr if i + 1 < len(stream) else next_addr
@@ -225,6 +226,7 @@ def stream_cost(stream: list[Insn], next_addr: int | None) -> CallCycles:
         fixed += c.cycles
         refills += c.refills
         saved += c.fp_pipelinable
+        literals += ins.base in ("ldr", "vldr") and ins.operands.split(",", 1)[-1].strip().startswith("[pc")
         kinds[c.kind] = kinds.get(c.kind, 0) + c.cycles
     kinds["branch refills"] = refills
-    return CallCycles(fixed, refills, len(stream), kinds, saved)
+    return CallCycles(fixed, refills, len(stream), kinds, saved, literals)

@@ -154,6 +154,10 @@ class CycleReport:
         return float(self.cycles().max())
 
     @property
+    def literal_loads_mean(self) -> float:
+        return float(np.mean([c.literal_loads for c in self.recorded]))
+
+    @property
     def instructions_mean(self) -> float:
         return float(np.mean([c.instructions for c in self.recorded]))
 
@@ -174,6 +178,8 @@ class CycleReport:
             f"{self.instructions_mean:.0f} instructions a call",
             f"  pipeline refill P = {P_RANGE[0]}..{P_RANGE[1]}: mean {lo.mean():.0f}..{hi.mean():.0f}, longest {lo.max():.0f}..{hi.max():.0f}",
             f"  if VLDR/VSTR pipelined as LDR/STR do (not assumed): mean {self.mean_fp_pipelined:.0f}",
+            f"  if every literal-pool load (LDR/VLDR [pc, #imm]) lost a cycle to fetch contention (not assumed): "
+            f"mean {self.mean + self.literal_loads_mean:.0f} ({self.literal_loads_mean:.0f} such loads a call)",
             f"  target mean <= 1,000 cycles (<= 6 us at 168 MHz): " + ("met" if self.mean <= 1000 else f"MISSED by {self.mean - 1000:.0f}"),
         ]
         if len(e):
