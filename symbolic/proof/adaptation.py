@@ -177,11 +177,7 @@ def reversed_equilibrium(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics
     """psi = psi_d + pi, x = xd, y = yd, u = -vp, v = 0, r = rd, tau_u = -F1_hat, tau_r = -F3_hat: every coordinate 0."""
     q = law_build(pcfg, s)
     p = pcfg.vehicle
-    vp = sp.sqrt(s.xd_dot**2 + s.yd_dot**2)
-    # rd at xe = ye = 0, psi_e = pi: Q1 = 0 (ye_dot = 0) and the divisor vp cos(psi_e) = -vp.
-    r_eq = q.psi_d_dot + s.F2_hat / (p.m22 * vp)
-    state = {s.x: s.xd, s.y: s.yd, s.psi: sp.atan2(s.yd_dot, s.xd_dot) + sp.pi, s.u: -vp, s.v: sp.Integer(0),
-             s.r: r_eq, s.tau_u: -s.F1_hat, s.tau_r: -s.F3_hat}  # fmt: skip
+    state = _reversed_state(s, p.m22, sp.atan2(s.yd_dot, s.xd_dot), sp.sqrt(s.xd_dot**2 + s.yd_dot**2), q.psi_d_dot)
     checks: list[Check] = []
     coords: dict[str, Any] = {}
     for name in (*COORDS, "cos_e", "sin_e"):
@@ -214,8 +210,15 @@ def reversed_equilibrium(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics
         bad = {k: v for k, v in row.items() if v != 0}
         checks.append(Check("V6=0", "every coordinate and estimate rate is 0 there: an equilibrium of the error dynamics",
                             "rates = 0", not bad, bad or 0, True, 0.0, conf.name, "proved error dynamics at rho = 0"))  # fmt: skip
-    return ReversedEquilibrium({str(k): v for k, v in state.items()}, coords, rates_at, V6_at,
-                               _numeric_reversed(cfg), checks)
+    # For reading: the same state with psi_d, vp, psi_d_dot as names.
+    shown = {str(k): v for k, v in _reversed_state(s, p.m22, _sym("psi_d", real=True), c.vp, c.psi_d_dot).items()}
+    return ReversedEquilibrium(shown, coords, rates_at, V6_at, _numeric_reversed(cfg), checks)
+
+
+def _reversed_state(s: Any, m22: Any, psi_d: Any, vp: Any, psi_d_dot: Any) -> dict[Any, Any]:
+    """The reversed motion's raw signals; rd there is psi_d_dot + F2_hat/(m22 vp) (Q1 = 0, divisor vp cos = -vp)."""
+    return {s.x: s.xd, s.y: s.yd, s.psi: psi_d + sp.pi, s.u: -vp, s.v: sp.Integer(0),
+            s.r: psi_d_dot + s.F2_hat / (m22 * vp), s.tau_u: -s.F1_hat, s.tau_r: -s.F3_hat}  # fmt: skip
 
 
 def _sgn_at_zero(expr: Any) -> Any:

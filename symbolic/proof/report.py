@@ -263,7 +263,7 @@ def _adaptation_section(run: ProofRun) -> list[str]:
         md.append("| signal | value |")
         md.append("|---|---|")
         for k, v in rv.state.items():
-            md.append(f"| {k} | ${sp.latex(v, symbol_names=_NAMES)}$ |")
+            md.append(f"| {k} | `{v}` |")
         md.append("")
         md.append("| check | configuration | status |")
         md.append("|---|---|---|")

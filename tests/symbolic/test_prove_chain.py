@@ -215,7 +215,8 @@ def test_the_reversed_motion_is_in_the_zero_set_of_V6(proof_run):
     rv = proof_run.adaptation.reversed
     assert all(ch.holds for ch in rv.checks) and len(rv.checks) == 11
     assert rv.coords["cos_e"] == -1 and all(rv.coords[n] == 0 for n in ("xe", "ye", "ue", "alpha_ve", "re", "S1", "S2"))
-    assert str(rv.state["u"]) == "-sqrt(xd_dot**2 + yd_dot**2)"
+    assert str(rv.state["u"]) == "-vp" and str(rv.state["psi"]) == "psi_d + pi"
+    assert sp.expand(rv.state["r"] - (c.psi_d_dot + s.F2_hat / (sp.Symbol("m22", positive=True) * c.vp))) == 0
     # The emitted C's law at the state: coordinates zero up to rounding of O(1)..O(100) terms (1e-12 is
     # 10^4 eps of them), psi_e = pi, the estimates at rest.
     num = rv.numeric
