@@ -9,12 +9,15 @@ from __future__ import annotations
 
 import math
 import re
+import textwrap
 from pathlib import Path
 from string import Template
 
 import casadi as ca
 
 from symbolic.config import Config
+
+from .domain import domain_bounds, float32_ulp
 
 __all__ = ["Precision", "PRECISIONS", "LIBM_STACK_ALLOWANCE", "stack_bound", "render_api", "render_support_files"]
 
@@ -102,8 +105,12 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
         "vp_min": repr(o.vp_min),
         "state_bytes": str(7 * p.size + 8),
         "stack_bound": str(stack_bound(p, c_text, sz)),
-        "in_sum": " + ".join(f"in[{i}]" for i in range(12)),
-        "out_sum": " + ".join(f"ctrl_next[{i}]" for i in range(5)),
+        "domain_doc": _domain_doc(p),
+        "domain_defines": "\n".join(
+            f"#define {p.prefix.upper()}_{b.name} {p.literal(b.limit)} /* {b.unit}: |{b.applies_to}| bound */"
+            for b in domain_bounds()
+        ),
+        "precision_note": _precision_note(p),
         "sz_arg": str(sz["arg"]),
         "sz_res": str(sz["res"]),
         "sz_iw": str(sz["iw"]),
@@ -115,6 +122,27 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
         text = Template((TEMPLATES / f"api.{ext}.in").read_text()).substitute(values)
         out[name] = _banner_line(name) + text
     return out
+
+
+def _domain_doc(p: Precision) -> str:
+    lines = []
+    for b in domain_bounds():
+        lines.append(f" *   |{b.applies_to}| <= {p.prefix.upper()}_{b.name} = {b.limit:g} {b.unit}:")
+        lines += [" *       " + ln for ln in textwrap.wrap(b.why, 88)]
+    return "\n".join(lines)
+
+
+def _precision_note(p: Precision) -> str:
+    """What float32 does to large absolute positions (none for double)."""
+    if p.real != "float":
+        return " *\n * double resolves positions to 2 nm even at POS_MAX."
+    pos_max = domain_bounds()[0].limit
+    return (
+        " *\n"
+        f" * float32 and large positions: x is stored to {float32_ulp(1e6):g} m near 1e6 m and to\n"
+        f" * {float32_ulp(pos_max):g} m near POS_MAX, and the error x - xd is only as good. Give positions in a local\n"
+        f" * origin near the mission (within 10 km, x to {float32_ulp(1e4) * 1000:.2g} mm) and move it as the vehicle travels."
+    )
 
 
 def render_support_files() -> dict[str, str]:

@@ -24,11 +24,17 @@ instead of leaving stale text behind):
   on the Cortex-M4F (about 30 instructions per use, 7 uses per step); sign,
   ``x<0 ? -1 : x>0 ? 1 : x``, compiles to a branch on the sign of x, which
   mispredicts about half the time where S1, S2 chatter around 0. They become
-  inline code with the same result for every operand (glibc's, for fmin/fmax:
-  a NaN yields the other operand, a tie of +0 and -0 the first; copysign(1, x)
-  for nonzero x and x itself for 0 and NaN, for sign). Measured by
-  ``python -m validation.bench``: bit-identical results, the host step
-  faster by about 10 % (fmin/fmax) and, on random inputs, another 10 % (sign).
+  inline code (copysign(1, x) for nonzero x and x itself for 0 and NaN, for
+  sign). Measured by ``python -m validation.bench``: the host step faster by
+  about 10 % (fmin/fmax) and, on random inputs, another 10 % (sign);
+- fmin/fmax keep NaN and overflow: for two finite operands they give glibc's
+  result (a tie of +0 and -0 the first operand), but a NaN or infinite
+  operand gives NaN, where C99's fmin/fmax return the other operand. The
+  actuator clamp and the floors are built from them, and with C99's rule
+  they turned a NaN rate into +-limit and an accepted step (issue 12); now
+  every non-finite value reaches the outputs and the API's ERR_NUMERIC test.
+  The finiteness test is written ``x == x && -MAX <= x && x <= MAX``, a form
+  Frama-C/Eva narrows (it does not narrow through isnan or fabs).
 """
 
 from __future__ import annotations
@@ -140,21 +146,29 @@ def _minmax_helper(fn: str) -> re.Pattern[str]:
     )
 
 
-def _inline_min_max(c_text: str) -> str:
-    """fmin/fmax helpers without the libm call, as glibc computes them.
+#: Largest finite value per casadi_real, as a literal (float32: suffixed later with the other constants).
+_REAL_MAX = {"double": "1.7976931348623157e+308", "float": "3.4028234663852886e+38"}
 
-    fmax(x, y) = (isnan(x) || x < y) ? y : x: a NaN operand yields the other
-    one (C99 7.12.12), a tie (+0, -0) yields x; fmin likewise with >. Checked
-    bit for bit against glibc on zeros of both signs, NaNs, infinities and
-    subnormals.
+
+def _inline_min_max(c_text: str, real: str) -> str:
+    """fmin/fmax helpers without the libm call, NaN for a non-finite operand.
+
+    For finite x, y: fmax(x, y) = x < y ? y : x, glibc's value (a tie of +0
+    and -0 yields x); fmin likewise with >. A NaN or infinite operand gives
+    NaN ((x + y) * 0), so no clamp or floor turns an overflow into a number.
     """
+    big = _REAL_MAX[real]
     for fn, cmp in (("fmin", ">"), ("fmax", "<")):
         if f"casadi_real casadi_{fn}(" not in c_text:
             continue  # the functions do not use it
         inline = (
             f"casadi_real casadi_{fn}(casadi_real x, casadi_real y) {{\n"
-            f"  /* C99 {fn} without the libm call: a NaN operand yields the other one. */\n"
-            f"  return (isnan(x) || x {cmp} y) ? y : x;\n"
+            f"  /* {fn} of two finite values (no libm call); NaN if either is NaN or infinite, */\n"
+            "  /* where C99 returns the other operand: no guard may hide an overflow. */\n"
+            f"  if (x == x && y == y && x >= -{big} && x <= {big} && y >= -{big} && y <= {big}) {{\n"
+            f"    return x {cmp} y ? y : x;\n"
+            "  }\n"
+            "  return (x + y) * 0.0;\n"
             "}\n"
         )
         c_text = _sub_once(_minmax_helper(fn), inline, c_text, f"casadi_{fn} helper")
@@ -209,7 +223,7 @@ def emit_c(
             text = _sub_once(_VERSION_DEF, "", text, "casadi_version definition")
             text = _silence_unused_parameters(text)
             text = _sub_all(_OPTIONAL_INPUT, r"arg[\1][\2]", text, "optional input read")
-            text = _inline_min_max(text)
+            text = _inline_min_max(text, opts.casadi_real)
             text = _branch_free_sign(text)
             if opts.casadi_real == "float":
                 text = _to_float32(text)

@@ -10,20 +10,36 @@
 /* The header's RAM figure, checked by the compiler (C99: negative array size on mismatch). */
 typedef char uuv_dsmc_state_bytes_check[(sizeof(uuv_dsmc_state) == UUV_DSMC_STATE_BYTES) ? 1 : -1];
 
-/* |x| <= max is false for NaN and +-Inf: the per-element test. */
+/* -lim <= x <= lim, false for NaN: the x == x test is explicit because an
+ * analyser (Frama-C/Eva 25) narrows x by it, and it costs one compare. */
+static int within(uuv_dsmc_real x, uuv_dsmc_real lim) {
+    return x == x && x >= -lim && x <= lim;
+}
+
+/* Every element finite, tested one by one (a test on their sum cannot be
+ * traced back to each element by an analyser). */
 static int all_finite(const uuv_dsmc_real *x, int n) {
     int i;
     for (i = 0; i < n; ++i) {
-        if (!(fabs(x[i]) <= DBL_MAX)) return 0;
+        if (!within(x[i], DBL_MAX)) return 0;
     }
     return 1;
 }
 
-/* A sum is NaN or Inf if any term is, and finite sums are the common case:
- * one compare decides them (the sum is written out, unrolled, by the
- * generator); only a sum that overflowed, or a real error, takes the
- * per-element test. */
-#define SUM_IS_FINITE(sum) (fabs(sum) <= DBL_MAX)
+/* The stated input domain of uuv_dsmc_api.h. */
+static int in_domain(const uuv_dsmc_measurement *m, const uuv_dsmc_reference *r, uuv_dsmc_real dt) {
+    return within(m->x, UUV_DSMC_POS_MAX) && within(m->y, UUV_DSMC_POS_MAX)
+        && within(r->xd, UUV_DSMC_POS_MAX) && within(r->yd, UUV_DSMC_POS_MAX)
+        /* both positions are within POS_MAX, so the differences are finite */
+        && within(m->x - r->xd, UUV_DSMC_POS_ERR_MAX) && within(m->y - r->yd, UUV_DSMC_POS_ERR_MAX)
+        && within(m->psi, UUV_DSMC_PSI_MAX)
+        && within(m->u, UUV_DSMC_VEL_MAX) && within(m->v, UUV_DSMC_VEL_MAX)
+        && within(m->r, UUV_DSMC_YAW_RATE_MAX)
+        && within(r->xd_dot, UUV_DSMC_VEL_MAX) && within(r->yd_dot, UUV_DSMC_VEL_MAX)
+        && within(r->xd_ddot, UUV_DSMC_ACC_MAX) && within(r->yd_ddot, UUV_DSMC_ACC_MAX)
+        /* NaN fails both comparisons, so a NaN dt is refused too. */
+        && dt > 0.0 && dt <= UUV_DSMC_DT_MAX;
+}
 
 void uuv_dsmc_ctl_init(uuv_dsmc_state *st) {
     int i;
@@ -55,19 +71,17 @@ uint32_t uuv_dsmc_ctl_step(uuv_dsmc_state *st, const uuv_dsmc_measurement *meas,
     uint32_t status = UUV_DSMC_OK;
     int i;
 
-    if (st == NULL || meas == NULL || ref == NULL || out == NULL) return fail(st, out, UUV_DSMC_ERR_INPUT);
+    if (st == NULL || meas == NULL || ref == NULL || out == NULL || !in_domain(meas, ref, dt)) {
+        return fail(st, out, UUV_DSMC_ERR_INPUT);
+    }
     in[0] = meas->x; in[1] = meas->y; in[2] = meas->psi;
     in[3] = meas->u; in[4] = meas->v; in[5] = meas->r;
     in[6] = ref->xd; in[7] = ref->yd; in[8] = ref->xd_dot;
     in[9] = ref->yd_dot; in[10] = ref->xd_ddot; in[11] = ref->yd_ddot;
-    /* NaN fails both comparisons, so a NaN dt is refused too. */
-    if (!(SUM_IS_FINITE(in[0] + in[1] + in[2] + in[3] + in[4] + in[5] + in[6] + in[7] + in[8] + in[9] + in[10] + in[11]) || all_finite(in, 12)) || !(dt > 0.0 && dt <= UUV_DSMC_DT_MAX)) {
-        return fail(st, out, UUV_DSMC_ERR_INPUT);
-    }
 
     arg[0] = in; arg[1] = in + 3; arg[2] = st->ctrl; arg[3] = in + 6; arg[4] = &dt;
     res[0] = ctrl_next; res[1] = tau; res[2] = flags;
-    if (uuv_dsmc_step_status(arg, res, iw, w, 0) != 0 || !(SUM_IS_FINITE(ctrl_next[0] + ctrl_next[1] + ctrl_next[2] + ctrl_next[3] + ctrl_next[4]) || all_finite(ctrl_next, 5))) {
+    if (uuv_dsmc_step_status(arg, res, iw, w, 0) != 0 || !all_finite(ctrl_next, 5)) {
         return fail(st, out, UUV_DSMC_ERR_NUMERIC);
     }
     if (flags[0] != 0.0) status |= UUV_DSMC_SINGULAR_GUARD;

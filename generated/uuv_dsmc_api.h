@@ -17,7 +17,34 @@
  * Worst-case stack of uuv_dsmc_ctl_step, callees included: 1440 bytes
  * (bound derived from the generated code; tests check it against gcc -fstack-usage
  * on the host and on the Cortex-M4F).
- * Real type: double. Units SI, angles in rad; every input must be finite.
+ * Real type: double. Units SI, angles in rad.
+ *
+ * Input domain. ctl_step refuses, with UUV_DSMC_ERR_INPUT and before any
+ * arithmetic, every input outside these bounds (NaN and +-Inf included):
+ *   |x, y, xd, yd| <= UUV_DSMC_POS_MAX = 1e+07 m:
+ *       10 000 km from the origin: a quarter of the earth's circumference, beyond which a flat
+ *       earth frame means nothing; every mission fits with margin
+ *   |x - xd, y - yd| <= UUV_DSMC_POS_ERR_MAX = 100000 m:
+ *       100 km between vehicle and reference: far beyond any tracking error (a reference that
+ *       far away is a planning error); keeps xe^2 + ye^2 well inside float32
+ *   |psi| <= UUV_DSMC_PSI_MAX = 10000 rad:
+ *       1600 turns of unwrapped yaw (days of circling at 0.1 rad/s); the law uses only sin/cos
+ *       of psi, so wrapping it (any branch) costs nothing and keeps float32 resolution
+ *   |u, v, xd_dot, yd_dot| <= UUV_DSMC_VEL_MAX = 100 m/s:
+ *       194 knots: twice the fastest torpedo; UUVs move at 0.5-5 m/s
+ *   |r| <= UUV_DSMC_YAW_RATE_MAX = 10 rad/s:
+ *       573 deg/s, ten times the yaw rate of an agile AUV
+ *   |xd_ddot, yd_ddot| <= UUV_DSMC_ACC_MAX = 100 m/s^2:
+ *       10 g of reference acceleration; a smooth reference for a UUV asks below 1 m/s^2
+ *   dt in (0, UUV_DSMC_DT_MAX] s
+ * The bounds cover every real vehicle with a wide margin; they exist so that
+ * the absence of numeric errors can be proven. For inputs inside the domain
+ * and a controller state inside its box, Frama-C/Eva proves that no value in
+ * the step overflows or is NaN (`python -m validation.formal`, docs/formal.md),
+ * so UUV_DSMC_ERR_NUMERIC is unreachable there; it remains as a defence for a
+ * state written from outside the API.
+ *
+ * double resolves positions to 2 nm even at POS_MAX.
  */
 #ifndef UUV_DSMC_API_H
 #define UUV_DSMC_API_H
@@ -28,6 +55,12 @@
 typedef double uuv_dsmc_real;
 
 #define UUV_DSMC_DT_MAX 1.0 /* s: largest accepted controller period */
+#define UUV_DSMC_POS_MAX 10000000.0 /* m: |x, y, xd, yd| bound */
+#define UUV_DSMC_POS_ERR_MAX 100000.0 /* m: |x - xd, y - yd| bound */
+#define UUV_DSMC_PSI_MAX 10000.0 /* rad: |psi| bound */
+#define UUV_DSMC_VEL_MAX 100.0 /* m/s: |u, v, xd_dot, yd_dot| bound */
+#define UUV_DSMC_YAW_RATE_MAX 10.0 /* rad/s: |r| bound */
+#define UUV_DSMC_ACC_MAX 100.0 /* m/s^2: |xd_ddot, yd_ddot| bound */
 #define UUV_DSMC_TAU_U_MAX 2000.0 /* N: surge force limit */
 #define UUV_DSMC_TAU_R_MAX 1000.0 /* N m: yaw torque limit */
 #define UUV_DSMC_STATE_BYTES 64
@@ -35,19 +68,19 @@ typedef double uuv_dsmc_real;
 
 /* Measured pose and body velocities. */
 typedef struct {
-    uuv_dsmc_real x;   /* m, earth-frame north/x position, any finite value */
-    uuv_dsmc_real y;   /* m, earth-frame east/y position, any finite value */
-    uuv_dsmc_real psi; /* rad, yaw, any finite value (not wrapped) */
-    uuv_dsmc_real u;   /* m/s, surge velocity */
-    uuv_dsmc_real v;   /* m/s, sway velocity */
-    uuv_dsmc_real r;   /* rad/s, yaw rate */
+    uuv_dsmc_real x;   /* m, earth-frame north/x position, |x| <= UUV_DSMC_POS_MAX */
+    uuv_dsmc_real y;   /* m, earth-frame east/y position, |y| <= UUV_DSMC_POS_MAX */
+    uuv_dsmc_real psi; /* rad, yaw, |psi| <= UUV_DSMC_PSI_MAX (need not be wrapped) */
+    uuv_dsmc_real u;   /* m/s, surge velocity, |u| <= UUV_DSMC_VEL_MAX */
+    uuv_dsmc_real v;   /* m/s, sway velocity, |v| <= UUV_DSMC_VEL_MAX */
+    uuv_dsmc_real r;   /* rad/s, yaw rate, |r| <= UUV_DSMC_YAW_RATE_MAX */
 } uuv_dsmc_measurement;
 
 /* Reference point and its first two time derivatives (analytic, no differencing). */
 typedef struct {
-    uuv_dsmc_real xd, yd;           /* m */
-    uuv_dsmc_real xd_dot, yd_dot;   /* m/s; speed vp = |(xd_dot, yd_dot)| should stay >= 0.05 m/s (guarded below) */
-    uuv_dsmc_real xd_ddot, yd_ddot; /* m/s^2 */
+    uuv_dsmc_real xd, yd;           /* m, within POS_MAX, and within POS_ERR_MAX of (x, y) */
+    uuv_dsmc_real xd_dot, yd_dot;   /* m/s, within VEL_MAX; speed vp = |(xd_dot, yd_dot)| should stay >= 0.05 m/s (guarded below) */
+    uuv_dsmc_real xd_ddot, yd_ddot; /* m/s^2, within ACC_MAX */
 } uuv_dsmc_reference;
 
 /* What to apply until the next step. */
@@ -70,7 +103,9 @@ void uuv_dsmc_ctl_init(uuv_dsmc_state *st);
 
 /* One controller period: reads meas and ref, advances st by dt, writes out.
  * Returns UUV_DSMC_* bits; on an error bit st is unchanged and out holds the
- * last valid tau. dt in (0, UUV_DSMC_DT_MAX] s. */
+ * last valid tau (st, meas, ref, out may be NULL: ERR_INPUT). Inputs outside the
+ * domain above: ERR_INPUT. A NaN or overflow anywhere inside the step:
+ * ERR_NUMERIC (every guard keeps NaN, so none is hidden in a finite output). */
 uint32_t uuv_dsmc_ctl_step(uuv_dsmc_state *st, const uuv_dsmc_measurement *meas,
                             const uuv_dsmc_reference *ref, uuv_dsmc_real dt, uuv_dsmc_output *out);
 

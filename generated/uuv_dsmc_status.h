@@ -5,8 +5,8 @@
 
 /* Errors: the step did nothing. The controller state is left untouched and
  * the output holds the last valid (tau_u, tau_r). */
-#define UUV_DSMC_ERR_INPUT      (1u << 0) /* null pointer, a non-finite measurement or reference, or dt outside (0, DT_MAX] */
-#define UUV_DSMC_ERR_NUMERIC    (1u << 1) /* the law produced a non-finite value from finite inputs */
+#define UUV_DSMC_ERR_INPUT      (1u << 0) /* null pointer, or an input outside the header's domain (NaN, Inf included; dt outside (0, DT_MAX]) */
+#define UUV_DSMC_ERR_NUMERIC    (1u << 1) /* a NaN or overflow inside the step (unreachable for inputs in the domain and a state in the box) */
 #define UUV_DSMC_ERROR_MASK     (UUV_DSMC_ERR_INPUT | UUV_DSMC_ERR_NUMERIC)
 
 /* Conditions: the step was taken; these say how the law behaved. */

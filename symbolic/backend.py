@@ -31,6 +31,7 @@ class Backend(Protocol):
     def sqrt(self, x: Any) -> Any: ...
     def abs(self, x: Any) -> Any: ...
     def sign(self, x: Any) -> Any: ...
+    def copysign(self, a: Any, b: Any) -> Any: ...
     def fmin(self, a: Any, b: Any) -> Any: ...
     def fmax(self, a: Any, b: Any) -> Any: ...
     def if_else(self, cond: Any, a: Any, b: Any) -> Any: ...
@@ -61,6 +62,10 @@ class _Sympy:
     logic_and, logic_or = staticmethod(sp.And), staticmethod(sp.Or)
 
     @staticmethod
+    def copysign(a: Any, b: Any) -> Any:
+        return sp.Piecewise((sp.Abs(a), b >= 0), (-sp.Abs(a), True))
+
+    @staticmethod
     def if_else(cond: Any, a: Any, b: Any) -> Any:
         return sp.Piecewise((a, cond), (b, True))
 
@@ -85,7 +90,7 @@ class _Casadi:
     sin, cos, tanh = staticmethod(ca.sin), staticmethod(ca.cos), staticmethod(ca.tanh)
     atan2, sqrt = staticmethod(ca.atan2), staticmethod(ca.sqrt)
     abs, sign = staticmethod(ca.fabs), staticmethod(ca.sign)
-    fmin, fmax = staticmethod(ca.fmin), staticmethod(ca.fmax)
+    fmin, fmax, copysign = staticmethod(ca.fmin), staticmethod(ca.fmax), staticmethod(ca.copysign)
     logic_and, logic_or = staticmethod(ca.logic_and), staticmethod(ca.logic_or)
     if_else = staticmethod(ca.if_else)
 
@@ -112,7 +117,7 @@ class _Numpy:
     sin, cos, tanh = staticmethod(np.sin), staticmethod(np.cos), staticmethod(np.tanh)
     atan2, sqrt = staticmethod(np.arctan2), staticmethod(np.sqrt)
     abs, sign = staticmethod(np.abs), staticmethod(np.sign)
-    fmin, fmax = staticmethod(np.fmin), staticmethod(np.fmax)
+    fmin, fmax, copysign = staticmethod(np.fmin), staticmethod(np.fmax), staticmethod(np.copysign)
     logic_and, logic_or = staticmethod(np.logical_and), staticmethod(np.logical_or)
     if_else = staticmethod(np.where)
 

@@ -21,15 +21,22 @@ from .backend import Backend
 from .config import Options
 
 __all__ = [
-    "signed_floor", "pushes_out", "anti_windup_rates", "clamp_inputs", "euler_step", "STATUS_FLAGS", "status_flags",
+    "signed_floor", "pushes_out", "held", "anti_windup_rates", "clamp_inputs", "euler_step", "STATUS_FLAGS", "status_flags",
 ]  # fmt: skip
 
 STATUS_FLAGS = ("singular_guard", "yaw_gain_low", "reverse", "saturated")
 
 
 def signed_floor(m: Backend, x: Any, eps: float) -> Any:
-    """x with |x| raised to at least eps, keeping its sign (0 counts as positive)."""
-    return m.if_else(x >= 0, m.fmax(x, eps), m.fmin(x, -eps))
+    """x with |x| raised to at least eps, keeping its sign (0, also -0, counts as positive).
+
+    One expression, copysign(fmax(|x|, eps), (x >= 0) - 1/2), rather than the
+    sum of two conditionals if_else(x >= 0, fmax(x, eps), fmin(x, -eps)): the
+    same value for every x (the sign comes from the comparison, so -0 still
+    gives +eps), and an analyser (Frama-C/Eva) sees |result| >= eps at once,
+    where it could not correlate the two branches of the sum and feared a 0.
+    """
+    return m.copysign(m.fmax(m.abs(x), eps), m.if_else(x >= 0, 0.5, -0.5))
 
 
 def pushes_out(m: Backend, tau: Any, rate: Any, limit: float) -> Any:
@@ -46,7 +53,17 @@ def anti_windup_rates(
         return ctrl_dot
     hold_u = pushes_out(m, tau_u, T1, o.tau_u_max)
     hold_r = pushes_out(m, tau_r, T2, o.tau_r_max)
-    return (m.if_else(hold_u, 0, T1), m.if_else(hold_r, 0, T2), m.if_else(hold_u, 0, F1d), F2d, m.if_else(hold_r, 0, F3d))
+    return (held(m, hold_u, T1), held(m, hold_r, T2), held(m, hold_u, F1d), F2d, held(m, hold_r, F3d))
+
+
+def held(m: Backend, hold: Any, rate: Any) -> Any:
+    """rate, or 0 where ``hold``: written rate - (hold ? rate : 0), so that a held NaN or infinite rate stays NaN.
+
+    The plain if_else(hold, 0, rate) replaced an overflowed rate by an exact 0
+    and the step was accepted (issue 12). For every finite rate the value is
+    that of the plain form, bit for bit (rate - rate = +0, rate - 0 = rate).
+    """
+    return rate - m.if_else(hold, rate, 0)
 
 
 def clamp_inputs(m: Backend, o: Options, tau_u: Any, tau_r: Any) -> tuple[Any, Any]:

@@ -16,9 +16,15 @@ def psi_d(m: Backend, xd_dot: Any, yd_dot: Any) -> Any:
 
 
 def vp(m: Backend, xd_dot: Any, yd_dot: Any, floor: float | None = None) -> Any:
-    """vp = sqrt(xd_dot^2 + yd_dot^2), eq. (2); with ``floor``, vp = max(that, floor) (guard)."""
+    """vp = sqrt(xd_dot^2 + yd_dot^2), eq. (2); with ``floor``, vp = max(that, floor) (guard).
+
+    The floor is if_else(sq >= floor^2, sq, floor^2), not fmax: the same value,
+    but its derivative (vp_dot) is one conditional, where CasADi's derivative
+    of fmax splits a tie by the ratio 1/((a >= b) + (a <= b)), a division an
+    analyser cannot prove nonzero. At an exact tie vp_dot takes the upper branch.
+    """
     sq = xd_dot**2 + yd_dot**2
-    return m.sqrt(sq if floor is None else m.fmax(sq, floor**2))
+    return m.sqrt(sq if floor is None else m.if_else(sq >= floor**2, sq, floor**2))
 
 
 def course_sincos(xd_dot: Any, yd_dot: Any, vp_: Any) -> tuple[Any, Any]:

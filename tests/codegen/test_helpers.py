@@ -1,10 +1,13 @@
-"""The emitted fmin/fmax/sign helpers compute what libm and CasADi's own sign compute, bit for bit.
+"""The emitted fmin/fmax/sign helpers: libm's and CasADi's values bit for bit, NaN kept for non-finite operands.
 
 codegen.emit replaces CasADi's libm-calling fmin/fmax and its branchy sign by
-inline code (for speed, see validation.bench); this compiles the committed
-generated/ sources and compares the helpers with the host's libm (fmin, fmax,
-fminf, fmaxf) and with CasADi's sign formula on every pair of special values:
-zeros of both signs, NaNs of both signs, infinities, subnormals, normals.
+inline code (for speed, see validation.bench), and its fmin/fmax return NaN
+for a NaN or infinite operand where C99 returns the other operand (issue 12:
+the actuator clamp hid a NaN). This compiles the committed generated/ sources
+and compares the helpers with the host's libm (fmin, fmax, fminf, fmaxf) on
+every pair of finite special values (zeros of both signs, subnormals,
+normals, +-MAX), checks NaN for every pair with a NaN or an infinity, and
+compares sign with CasADi's formula on all of them.
 """
 
 from __future__ import annotations
@@ -36,8 +39,13 @@ int main(void) {
     for (int i = 0; i < n; ++i) {
         if (!same(NAME(PREFIX, sign)(v[i]), casadi_sign_ref(v[i]))) { printf("sign(%g)\n", (double)v[i]); ++bad; }
         for (int j = 0; j < n; ++j) {
-            if (!same(NAME(PREFIX, fmax)(v[i], v[j]), LIBMAX(v[i], v[j]))) { printf("fmax(%g, %g)\n", (double)v[i], (double)v[j]); ++bad; }
-            if (!same(NAME(PREFIX, fmin)(v[i], v[j]), LIBMIN(v[i], v[j]))) { printf("fmin(%g, %g)\n", (double)v[i], (double)v[j]); ++bad; }
+            REAL hi = NAME(PREFIX, fmax)(v[i], v[j]), lo = NAME(PREFIX, fmin)(v[i], v[j]);
+            if (isfinite(v[i]) && isfinite(v[j])) {
+                if (!same(hi, LIBMAX(v[i], v[j]))) { printf("fmax(%g, %g)\n", (double)v[i], (double)v[j]); ++bad; }
+                if (!same(lo, LIBMIN(v[i], v[j]))) { printf("fmin(%g, %g)\n", (double)v[i], (double)v[j]); ++bad; }
+            } else if (!isnan(hi) || !isnan(lo)) {
+                printf("fmax/fmin(%g, %g) not NaN\n", (double)v[i], (double)v[j]); ++bad;
+            }
         }
     }
     return bad != 0;
@@ -61,7 +69,7 @@ def test_inline_helpers_match_libm_and_casadi(tmp_path, prefix):
     subprocess.run(["gcc", "-std=c99", "-O2", *defs, str(src), str(GEN / f"{prefix}.c"), "-o", str(exe), "-lm"],
                    check=True, capture_output=True)  # fmt: skip
     run = subprocess.run([str(exe)], capture_output=True, text=True)
-    assert run.returncode == 0, f"helpers differ from libm / CasADi's sign:\n{run.stdout}"
+    assert run.returncode == 0, f"helpers differ from libm / CasADi's sign / NaN-keeping:\n{run.stdout}"
 
 
 def test_helpers_are_inline_not_libm_calls():

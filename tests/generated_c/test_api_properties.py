@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from symbolic.config import Config
-from validation.host.api import ERROR_MASK, STATUS, CompiledApi, compile_api
+from validation.host.api import ERROR_MASK, STATUS, CompiledApi, compile_api, in_domain
 
 pytestmark = pytest.mark.sil
 
@@ -40,9 +40,9 @@ hard_value = st.one_of(
 )
 plain_inputs = st.tuples(*[st.floats(-p, p) for p in PLAIN], st.floats(1e-4, 0.1))
 # Finite positions whose squares overflow inside the law (E = sqrt(1 + xe^2 + ye^2)):
-# 1e30 for float32, 1e200 for double. Drawn as their own family (a quarter of
-# the corruptions) so that ERR_NUMERIC is reached whatever order a Hypothesis
-# release draws the other values in.
+# 1e30 for float32, 1e200 for double, outside the stated domain (ERR_INPUT).
+# Drawn as their own family (a quarter of the corruptions) so that these
+# inputs are reached whatever order a Hypothesis release draws the others in.
 beyond_range = st.sampled_from([1e30, 1e200]).flatmap(
     lambda far: st.tuples(st.integers(0, 1), st.booleans()).map(lambda t: [(t[0], far if t[1] else -far)])
 )
@@ -85,7 +85,7 @@ def _check_step(api: CompiledApi, eta, nu, ref, dt):
     res = api.step(eta, nu, ref, dt)
     s = res.status
     received = [_as_real(api, v) for v in (*eta, *nu, *ref)]
-    bad_input = not all(map(math.isfinite, received)) or not (0 < _as_real(api, dt) <= OPTS.dt_max)
+    bad_input = not in_domain(api.real, eta, nu, ref, dt)
 
     assert np.all(np.isfinite(res.tau)), f"non-finite output {res.tau} (status {s:#x})"
     assert bool(s & STATUS["ERR_INPUT"]) == bad_input, f"status {s:#x}, inputs {received}, dt {dt}"
@@ -139,22 +139,25 @@ def test_sequences_never_corrupt_the_state(api, steps):
     assert api.state.steps == accepted
 
 
-@pytest.mark.parametrize("prefix, far", [("uuv_dsmc_f32", 1e20), ("uuv_dsmc", 1e200)])
-def test_finite_inputs_beyond_the_laws_range_give_err_numeric(lib, prefix, far):
-    # 1e20 m is a float32, but its square in sqrt(1 + xe^2 + ye^2) overflows:
-    # the law yields Inf/NaN, which must come back as ERR_NUMERIC with the
-    # state untouched and the last valid output (likewise 1e200 in double).
+@pytest.mark.parametrize("prefix, far", [("uuv_dsmc_f32", 1e20), ("uuv_dsmc", 1e200), ("uuv_dsmc", 1.0000001e7)])
+def test_finite_inputs_beyond_the_domain_give_err_input(lib, prefix, far):
+    # 1e20 m is a float32, but its square in sqrt(1 + xe^2 + ye^2) overflows
+    # (likewise 1e200 in double): refused as outside the stated domain
+    # (POS_MAX = 1e7 m) before any arithmetic, state untouched, last valid output.
+    # Before issue 12 the float32 step was accepted with tau clamped to the limits.
     api = CompiledApi(lib, prefix)
     good = api.step([1.0, 2.0, 0.3], [1.0, 0.1, 0.05], [0, 0, 1, 0.2, 0.01, 0.02], 0.01)
     assert good.status & ERROR_MASK == 0
     res = api.step([far, -far, 0.3], [1.0, 0.1, 0.05], [0, 0, 1, 0.2, 0.01, 0.02], 0.01)
-    assert res.status == STATUS["ERR_NUMERIC"]
+    assert res.status == STATUS["ERR_INPUT"]
     assert res.state_after == res.state_before and np.array_equal(res.tau, good.tau)
 
 
 def test_strategies_reach_every_outcome(lib):
     # The generators are not vacuous: over a fixed sample they produce
-    # accepted steps, refused inputs, ERR_NUMERIC and saturation.
+    # accepted steps, refused inputs, saturation and the guard. (ERR_NUMERIC
+    # needs a state outside the box now that the domain refuses overflowing
+    # inputs: tests/generated_c/test_api_numeric.py.)
     api = CompiledApi(lib, "uuv_dsmc_f32")
     seen = 0
 
@@ -168,7 +171,7 @@ def test_strategies_reach_every_outcome(lib):
         seen |= s
 
     collect()
-    for name in ("ERR_INPUT", "ERR_NUMERIC", "SATURATED", "SINGULAR_GUARD"):
+    for name in ("ERR_INPUT", "SATURATED", "SINGULAR_GUARD"):
         assert seen & STATUS[name], name
     assert seen & (1 << 8), "no accepted step"
 

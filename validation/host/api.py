@@ -14,10 +14,13 @@ from pathlib import Path
 
 import numpy as np
 
+from codegen.domain import DOMAIN
+from symbolic.config import Config
+
 from .build import build_shared
 from .sil import GENERATED
 
-__all__ = ["STATUS", "ERROR_MASK", "StepResult", "CompiledApi", "compile_api"]
+__all__ = ["STATUS", "ERROR_MASK", "StepResult", "CompiledApi", "compile_api", "in_domain"]
 
 # uuv_dsmc_status.h
 STATUS = {
@@ -100,6 +103,32 @@ class CompiledApi:
         before = self.state_bytes()
         status = self._step(ptrs["state"], ptrs["meas"], ptrs["ref"], dt, ptrs["out"])
         return StepResult(int(status), np.array([out.tau_u, out.tau_r]), before, self.state_bytes())
+
+
+def in_domain(real: type[ctypes._SimpleCData], eta, nu, ref, dt: float, cfg: Config | None = None) -> bool:
+    """Whether ctl_step of precision ``real`` accepts these inputs: the header's domain, in that precision.
+
+    Written from codegen.domain (the numbers the header prints), not from the
+    C: the differences x - xd, y - yd are taken in ``real`` as the C does.
+    """
+    t = np.float32 if real is ctypes.c_float else np.float64
+    dt_max = (cfg or Config()).options.dt_max
+    d = DOMAIN
+
+    def ok(val, bound) -> bool:
+        return bool(-t(bound.limit) <= val <= t(bound.limit))  # False for NaN
+
+    with np.errstate(all="ignore"):  # float32: beyond FLT_MAX rounds to Inf, as in C
+        x, y, psi = (t(a) for a in eta)
+        u, v, r = (t(a) for a in nu)
+        xd, yd, xd_dot, yd_dot, xd_ddot, yd_ddot = (t(a) for a in ref)
+        return (
+            all(ok(p, d.pos) for p in (x, y, xd, yd))
+            and ok(x - xd, d.pos_err) and ok(y - yd, d.pos_err) and ok(psi, d.psi)
+            and all(ok(w, d.vel) for w in (u, v, xd_dot, yd_dot)) and ok(r, d.yaw_rate)
+            and ok(xd_ddot, d.acc) and ok(yd_ddot, d.acc)
+            and bool(t(0) < t(dt) <= t(dt_max))
+        )  # fmt: skip
 
 
 def compile_api(source_dir: Path = GENERATED, build_dir: Path | None = None) -> Path:

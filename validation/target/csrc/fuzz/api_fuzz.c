@@ -10,8 +10,11 @@
  * zeros and raw random bit patterns, sometimes passes a null pointer, and
  * checks the API's contract after the call:
  *   - the return value equals out->status; the output is finite;
- *   - ERR_INPUT is set iff a pointer is null, an input is non-finite in the
- *     API's type, or dt is outside (0, DT_MAX];
+ *   - ERR_INPUT is set iff a pointer is null or an input is outside the
+ *     header's stated domain in the API's type (NaN, Inf, beyond POS_MAX,
+ *     POS_ERR_MAX, PSI_MAX, VEL_MAX, YAW_RATE_MAX, ACC_MAX; dt outside
+ *     (0, DT_MAX]); states with huge estimates (a state written from outside,
+ *     never reached by steps) make ERR_NUMERIC reachable;
  *   - on an error bit: no condition bit, the state is bit for bit what it
  *     was, the output is the last valid tau;
  *   - otherwise: state.ctrl finite, tau = ctrl[0:2] = tau_last within the
@@ -82,7 +85,8 @@ static int violations;
     } while (0)
 
 /* One fuzz loop per precision, written once. */
-#define DEFINE_FUZZ(NAME, P, REAL, DT_MAX_, TAU_U_MAX_, TAU_R_MAX_)                                                     \
+#define WITHIN(x, lim) ((x) >= -(lim) && (x) <= (lim)) /* false for NaN */
+#define DEFINE_FUZZ(NAME, P, PP, REAL, LOG10_MAX_, DT_MAX_, TAU_U_MAX_, TAU_R_MAX_)                                     \
     static int NAME(unsigned long steps) {                                                                              \
         P##_state st, before;                                                                                           \
         P##_measurement m;                                                                                              \
@@ -92,16 +96,24 @@ static int violations;
         P##_ctl_init(&st);                                                                                              \
         for (k = 0; k < steps; ++k) {                                                                                   \
             REAL in[12], dt;                                                                                            \
-            int i, finite = 1, which_null;                                                                              \
+            int i, finite, which_null;                                                                                  \
             uint32_t ret;                                                                                               \
             if (next_u64() % 29u == 0u) P##_ctl_init(&st);                                                              \
             if (next_u64() % 89u == 0u) /* a state far from the origin, still finite */                                \
                 for (i = 0; i < 5; ++i) st.ctrl[i] = (REAL)uniform(-5e3, 5e3);                                           \
+            if (next_u64() % 97u == 0u) /* estimates near the type's largest value: overflow inside the step */         \
+                for (i = 2; i < 5; ++i)                                                                                 \
+                    st.ctrl[i] = (REAL)((next_u64() & 1u ? 1.0 : -1.0) * pow(10.0, uniform(LOG10_MAX_ - 2.0, LOG10_MAX_))); \
             for (i = 0; i < 12; ++i) {                                                                                  \
                 /* most inputs plain, about one in eight from the mix */                                               \
                 in[i] = next_u64() % 8u ? (REAL)uniform(-plain[i], plain[i]) : (REAL)draw();                            \
-                if (!isfinite(in[i])) finite = 0;                                                                       \
             }                                                                                                           \
+            finite = WITHIN(in[0], PP##_POS_MAX) && WITHIN(in[1], PP##_POS_MAX) && WITHIN(in[6], PP##_POS_MAX) &&      \
+                     WITHIN(in[7], PP##_POS_MAX) && WITHIN((REAL)(in[0] - in[6]), PP##_POS_ERR_MAX) &&                  \
+                     WITHIN((REAL)(in[1] - in[7]), PP##_POS_ERR_MAX) && WITHIN(in[2], PP##_PSI_MAX) &&                  \
+                     WITHIN(in[3], PP##_VEL_MAX) && WITHIN(in[4], PP##_VEL_MAX) && WITHIN(in[5], PP##_YAW_RATE_MAX) &&  \
+                     WITHIN(in[8], PP##_VEL_MAX) && WITHIN(in[9], PP##_VEL_MAX) && WITHIN(in[10], PP##_ACC_MAX) &&      \
+                     WITHIN(in[11], PP##_ACC_MAX); /* in the stated domain */                                           \
             dt = (REAL)draw_dt();                                                                                       \
             m.x = in[0]; m.y = in[1]; m.psi = in[2]; m.u = in[3]; m.v = in[4]; m.r = in[5];                             \
             r.xd = in[6]; r.yd = in[7]; r.xd_dot = in[8]; r.yd_dot = in[9]; r.xd_ddot = in[10]; r.yd_ddot = in[11];     \
@@ -148,8 +160,8 @@ static int violations;
         return 0;                                                                                                       \
     }
 
-DEFINE_FUZZ(fuzz_f64, uuv_dsmc, double, UUV_DSMC_DT_MAX, UUV_DSMC_TAU_U_MAX, UUV_DSMC_TAU_R_MAX)
-DEFINE_FUZZ(fuzz_f32, uuv_dsmc_f32, float, UUV_DSMC_F32_DT_MAX, UUV_DSMC_F32_TAU_U_MAX, UUV_DSMC_F32_TAU_R_MAX)
+DEFINE_FUZZ(fuzz_f64, uuv_dsmc, UUV_DSMC, double, 308.25, UUV_DSMC_DT_MAX, UUV_DSMC_TAU_U_MAX, UUV_DSMC_TAU_R_MAX)
+DEFINE_FUZZ(fuzz_f32, uuv_dsmc_f32, UUV_DSMC_F32, float, 38.5, UUV_DSMC_F32_DT_MAX, UUV_DSMC_F32_TAU_U_MAX, UUV_DSMC_F32_TAU_R_MAX)
 
 /* Deliberate bugs, to show that the sanitizers are on in this build. */
 static int selftest(const char *kind) {
