@@ -17,9 +17,11 @@ import casadi as ca
 
 from symbolic.config import Config
 
-from .domain import domain_bounds, float32_ulp
+from .domain import domain_bounds, estimate_box, float32_ulp
 
-__all__ = ["Precision", "PRECISIONS", "LIBM_STACK_ALLOWANCE", "stack_bound", "render_api", "render_support_files"]
+__all__ = [
+    "Precision", "PRECISIONS", "LIBM_STACK_ALLOWANCE", "stack_bound", "render_api", "render_eva_driver", "render_support_files",
+]  # fmt: skip
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 
@@ -122,6 +124,39 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
         text = Template((TEMPLATES / f"api.{ext}.in").read_text()).substitute(values)
         out[name] = _banner_line(name) + text
     return out
+
+
+def render_eva_driver(p: Precision, cfg: Config) -> dict[str, str]:
+    """{'PREFIX_eva.c': ...}: the Frama-C/Eva driver of one precision's API (validation.formal runs it)."""
+    box, projected = estimate_box(cfg.options)
+    double = p.real == "double"
+    P = p.prefix.upper()
+    if projected:
+        box_assertion = (
+            "        /*@ assert state_estimates_in_box: "
+            f"-{P}_EVA_F1_HAT_MAX <= st.ctrl[2] <= {P}_EVA_F1_HAT_MAX\n"
+            f"                 && -{P}_EVA_F2_HAT_MAX <= st.ctrl[3] <= {P}_EVA_F2_HAT_MAX\n"
+            f"                 && -{P}_EVA_F3_HAT_MAX <= st.ctrl[4] <= {P}_EVA_F3_HAT_MAX; */"
+        )
+    else:
+        box_assertion = "        /* no projection in this law: the estimates may leave the box (state_finite above holds) */"
+    values = {
+        "prefix": p.prefix,
+        "PREFIX": P,
+        "real": p.real,
+        "fabs": p.fabs,
+        "copysign": "copysign" if double else "copysignf",
+        "uint": "uint64_t" if double else "uint32_t",
+        "sign_shift": "63" if double else "31",
+        "interval": "Frama_C_double_interval" if double else "Frama_C_float_interval",
+        "zero": p.literal(0.0),
+        "f1_hat_max": p.literal(box[0]),
+        "f2_hat_max": p.literal(box[1]),
+        "f3_hat_max": p.literal(box[2]),
+        "box_assertion": box_assertion,
+    }
+    name = f"{p.prefix}_eva.c"
+    return {name: _banner_line(name) + Template((TEMPLATES / "eva.c.in").read_text()).substitute(values)}
 
 
 def _domain_doc(p: Precision) -> str:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-__all__ = ["Bound", "DOMAIN", "domain_bounds", "float32_ulp"]
+__all__ = ["Bound", "DOMAIN", "domain_bounds", "float32_ulp", "estimate_box"]
 
 
 @dataclass(frozen=True)
@@ -64,3 +64,17 @@ def float32_ulp(x: float) -> float:
     """Spacing of float32 values at |x| (2^(e - 23) for 2^e <= |x| < 2^(e+1))."""
     e = math.floor(math.log2(abs(x)))
     return 2.0 ** (e - 23)
+
+
+#: Bounds of (F1_hat, F2_hat, F3_hat) [N, N, N m] for the proof while the configuration has no
+#: projection (options.F<i>_hat_max, issue 10): the same numbers as its defaults.
+_PROVISIONAL_ESTIMATE_BOX = (2000.0, 1000.0, 1000.0)
+
+
+def estimate_box(options: object) -> tuple[tuple[float, float, float], bool]:
+    """((F1_hat_max, F2_hat_max, F3_hat_max), projected): the estimates' box, and whether the law projects onto it."""
+    names = ("F1_hat_max", "F2_hat_max", "F3_hat_max")
+    if all(hasattr(options, n) for n in names):
+        projected = bool(getattr(options, "projection", False)) and bool(getattr(options, "guards", False))
+        return tuple(float(getattr(options, n)) for n in names), projected  # type: ignore[return-value]
+    return _PROVISIONAL_ESTIMATE_BOX, False

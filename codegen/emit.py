@@ -33,8 +33,9 @@ instead of leaving stale text behind):
   actuator clamp and the floors are built from them, and with C99's rule
   they turned a NaN rate into +-limit and an accepted step (issue 12); now
   every non-finite value reaches the outputs and the API's ERR_NUMERIC test.
-  The finiteness test is written ``x == x && -MAX <= x && x <= MAX``, a form
-  Frama-C/Eva narrows (it does not narrow through isnan or fabs).
+  The finiteness test is written ``-MAX <= x && x <= MAX`` (false for NaN),
+  which Frama-C/Eva decides for a finite interval (``x == x`` it cannot: it
+  does not know both sides are one value).
 """
 
 from __future__ import annotations
@@ -165,7 +166,7 @@ def _inline_min_max(c_text: str, real: str) -> str:
             f"casadi_real casadi_{fn}(casadi_real x, casadi_real y) {{\n"
             f"  /* {fn} of two finite values (no libm call); NaN if either is NaN or infinite, */\n"
             "  /* where C99 returns the other operand: no guard may hide an overflow. */\n"
-            f"  if (x == x && y == y && x >= -{big} && x <= {big} && y >= -{big} && y <= {big}) {{\n"
+            f"  if (x >= -{big} && x <= {big} && y >= -{big} && y <= {big}) {{ /* false for NaN, +-Inf */\n"
             f"    return x {cmp} y ? y : x;\n"
             "  }\n"
             "  return (x + y) * 0.0;\n"

@@ -5,7 +5,9 @@
 Writes, for the double and the float32 precision, the CasADi functions
 (uuv_dsmc.c/.h, uuv_dsmc_f32.c/.h) and the friendly API over them
 (uuv_dsmc_api.c/.h, uuv_dsmc_f32_api.c/.h), plus uuv_dsmc_status.h, a
-Makefile for host and Cortex-M4F static libraries and an example main.
+Makefile for host and Cortex-M4F static libraries, an example main and the
+Frama-C/Eva drivers of the APIs (uuv_dsmc_eva.c, uuv_dsmc_f32_eva.c, read by
+``python -m validation.formal``, never compiled into the controller).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from pathlib import Path
 
 from symbolic.config import VARIANTS, Config, ConfigError, load_config
 
-from .api import PRECISIONS, render_api, render_support_files
+from .api import PRECISIONS, render_api, render_eva_driver, render_support_files
 from .emit import CodegenOptions, emit_c
 from .functions import controller_functions
 
@@ -86,6 +88,7 @@ def export(cfg: Config, out: Path) -> ExportResult:
         c_files = emit_c(functions, cfg, CodegenOptions(name=p.prefix, casadi_real=p.real), _DOC)
         files.update(c_files)
         files.update(render_api(p, cfg, functions, c_files[f"{p.prefix}.c"], c_files[f"{p.prefix}.h"]))
+        files.update(render_eva_driver(p, cfg))
         counts.update({f.name(): f.n_instructions() for f in functions})
     files.update(render_support_files())
     written = []

@@ -142,7 +142,7 @@ casadi_real casadi_fabs(casadi_real x) {
 casadi_real casadi_fmax(casadi_real x, casadi_real y) {
   /* fmax of two finite values (no libm call); NaN if either is NaN or infinite, */
   /* where C99 returns the other operand: no guard may hide an overflow. */
-  if (x == x && y == y && x >= -1.7976931348623157e+308 && x <= 1.7976931348623157e+308 && y >= -1.7976931348623157e+308 && y <= 1.7976931348623157e+308) {
+  if (x >= -1.7976931348623157e+308 && x <= 1.7976931348623157e+308 && y >= -1.7976931348623157e+308 && y <= 1.7976931348623157e+308) { /* false for NaN, +-Inf */
     return x < y ? y : x;
   }
   return (x + y) * 0.0;
@@ -151,7 +151,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 casadi_real casadi_fmin(casadi_real x, casadi_real y) {
   /* fmin of two finite values (no libm call); NaN if either is NaN or infinite, */
   /* where C99 returns the other operand: no guard may hide an overflow. */
-  if (x == x && y == y && x >= -1.7976931348623157e+308 && x <= 1.7976931348623157e+308 && y >= -1.7976931348623157e+308 && y <= 1.7976931348623157e+308) {
+  if (x >= -1.7976931348623157e+308 && x <= 1.7976931348623157e+308 && y >= -1.7976931348623157e+308 && y <= 1.7976931348623157e+308) { /* false for NaN, +-Inf */
     return x > y ? y : x;
   }
   return (x + y) * 0.0;

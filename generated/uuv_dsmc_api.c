@@ -10,36 +10,10 @@
 /* The header's RAM figure, checked by the compiler (C99: negative array size on mismatch). */
 typedef char uuv_dsmc_state_bytes_check[(sizeof(uuv_dsmc_state) == UUV_DSMC_STATE_BYTES) ? 1 : -1];
 
-/* -lim <= x <= lim, false for NaN: the x == x test is explicit because an
- * analyser (Frama-C/Eva 25) narrows x by it, and it costs one compare. */
-static int within(uuv_dsmc_real x, uuv_dsmc_real lim) {
-    return x == x && x >= -lim && x <= lim;
-}
-
-/* Every element finite, tested one by one (a test on their sum cannot be
- * traced back to each element by an analyser). */
-static int all_finite(const uuv_dsmc_real *x, int n) {
-    int i;
-    for (i = 0; i < n; ++i) {
-        if (!within(x[i], DBL_MAX)) return 0;
-    }
-    return 1;
-}
-
-/* The stated input domain of uuv_dsmc_api.h. */
-static int in_domain(const uuv_dsmc_measurement *m, const uuv_dsmc_reference *r, uuv_dsmc_real dt) {
-    return within(m->x, UUV_DSMC_POS_MAX) && within(m->y, UUV_DSMC_POS_MAX)
-        && within(r->xd, UUV_DSMC_POS_MAX) && within(r->yd, UUV_DSMC_POS_MAX)
-        /* both positions are within POS_MAX, so the differences are finite */
-        && within(m->x - r->xd, UUV_DSMC_POS_ERR_MAX) && within(m->y - r->yd, UUV_DSMC_POS_ERR_MAX)
-        && within(m->psi, UUV_DSMC_PSI_MAX)
-        && within(m->u, UUV_DSMC_VEL_MAX) && within(m->v, UUV_DSMC_VEL_MAX)
-        && within(m->r, UUV_DSMC_YAW_RATE_MAX)
-        && within(r->xd_dot, UUV_DSMC_VEL_MAX) && within(r->yd_dot, UUV_DSMC_VEL_MAX)
-        && within(r->xd_ddot, UUV_DSMC_ACC_MAX) && within(r->yd_ddot, UUV_DSMC_ACC_MAX)
-        /* NaN fails both comparisons, so a NaN dt is refused too. */
-        && dt > 0.0 && dt <= UUV_DSMC_DT_MAX;
-}
+/* -lim <= x <= lim, false for NaN. A macro with the x == x test explicit, so
+ * that an analyser (Frama-C/Eva 25) narrows each input by it in ctl_step
+ * itself (a helper function's result would not narrow the caller's values). */
+#define WITHIN(x, lim) ((x) == (x) && (x) >= -(lim) && (x) <= (lim))
 
 void uuv_dsmc_ctl_init(uuv_dsmc_state *st) {
     int i;
@@ -68,20 +42,46 @@ uint32_t uuv_dsmc_ctl_step(uuv_dsmc_state *st, const uuv_dsmc_measurement *meas,
     casadi_int iw[1];
     uuv_dsmc_real w[1];
     uuv_dsmc_real in[12], ctrl_next[5], tau[2], flags[4]; /* in = eta[3], nu[3], ref[6] */
+    uuv_dsmc_real ex, ey; /* position error x - xd, y - yd */
     uint32_t status = UUV_DSMC_OK;
     int i;
 
-    if (st == NULL || meas == NULL || ref == NULL || out == NULL || !in_domain(meas, ref, dt)) {
+    if (st == NULL || meas == NULL || ref == NULL || out == NULL) return fail(st, out, UUV_DSMC_ERR_INPUT);
+    /* The stated input domain of uuv_dsmc_api.h; NaN fails every test, dt included. */
+    if (!(WITHIN(meas->x, UUV_DSMC_POS_MAX) && WITHIN(meas->y, UUV_DSMC_POS_MAX)
+          && WITHIN(ref->xd, UUV_DSMC_POS_MAX) && WITHIN(ref->yd, UUV_DSMC_POS_MAX))) {
         return fail(st, out, UUV_DSMC_ERR_INPUT);
     }
-    in[0] = meas->x; in[1] = meas->y; in[2] = meas->psi;
+    ex = meas->x - ref->xd; /* finite: both are within POS_MAX */
+    ey = meas->y - ref->yd;
+    if (!(WITHIN(ex, UUV_DSMC_POS_ERR_MAX) && WITHIN(ey, UUV_DSMC_POS_ERR_MAX)
+          && WITHIN(meas->psi, UUV_DSMC_PSI_MAX)
+          && WITHIN(meas->u, UUV_DSMC_VEL_MAX) && WITHIN(meas->v, UUV_DSMC_VEL_MAX)
+          && WITHIN(meas->r, UUV_DSMC_YAW_RATE_MAX)
+          && WITHIN(ref->xd_dot, UUV_DSMC_VEL_MAX) && WITHIN(ref->yd_dot, UUV_DSMC_VEL_MAX)
+          && WITHIN(ref->xd_ddot, UUV_DSMC_ACC_MAX) && WITHIN(ref->yd_ddot, UUV_DSMC_ACC_MAX)
+          && dt > 0.0 && dt <= UUV_DSMC_DT_MAX)) {
+        return fail(st, out, UUV_DSMC_ERR_INPUT);
+    }
+    /* The reference point as origin: the law reads positions only as x - xd and
+     * y - yd (it is translation-invariant), and (x - xd) - 0 is x - xd exactly,
+     * so results are bit for bit those of the absolute positions, while an
+     * analyser sees the error bound checked above instead of two unrelated
+     * positions within POS_MAX. */
+    in[0] = ex; in[1] = ey; in[2] = meas->psi;
     in[3] = meas->u; in[4] = meas->v; in[5] = meas->r;
-    in[6] = ref->xd; in[7] = ref->yd; in[8] = ref->xd_dot;
+    in[6] = 0.0; in[7] = 0.0; in[8] = ref->xd_dot;
     in[9] = ref->yd_dot; in[10] = ref->xd_ddot; in[11] = ref->yd_ddot;
 
     arg[0] = in; arg[1] = in + 3; arg[2] = st->ctrl; arg[3] = in + 6; arg[4] = &dt;
     res[0] = ctrl_next; res[1] = tau; res[2] = flags;
-    if (uuv_dsmc_step_status(arg, res, iw, w, 0) != 0 || !all_finite(ctrl_next, 5)) {
+    /* Every element tested on its own, in line: an analyser then knows each
+     * one finite after the test (not through a helper's result, nor through a
+     * test on their sum). Every guard in the step keeps NaN, so a NaN or an
+     * overflow anywhere inside it reaches ctrl_next (issue 12). */
+    if (uuv_dsmc_step_status(arg, res, iw, w, 0) != 0
+        || !(WITHIN(ctrl_next[0], DBL_MAX) && WITHIN(ctrl_next[1], DBL_MAX) && WITHIN(ctrl_next[2], DBL_MAX)
+             && WITHIN(ctrl_next[3], DBL_MAX) && WITHIN(ctrl_next[4], DBL_MAX))) {
         return fail(st, out, UUV_DSMC_ERR_NUMERIC);
     }
     if (flags[0] != 0.0) status |= UUV_DSMC_SINGULAR_GUARD;
@@ -90,12 +90,13 @@ uint32_t uuv_dsmc_ctl_step(uuv_dsmc_state *st, const uuv_dsmc_measurement *meas,
     if (flags[3] != 0.0) status |= UUV_DSMC_SATURATED;
 
     for (i = 0; i < 5; ++i) st->ctrl[i] = ctrl_next[i];
-    st->tau_last[0] = tau[0];
-    st->tau_last[1] = tau[1];
+    /* tau is ctrl_next[0:2] by construction; read from the tested copy. */
+    st->tau_last[0] = ctrl_next[0];
+    st->tau_last[1] = ctrl_next[1];
     st->steps += 1u;
     st->status = status;
-    out->tau_u = tau[0];
-    out->tau_r = tau[1];
+    out->tau_u = ctrl_next[0];
+    out->tau_r = ctrl_next[1];
     out->status = status;
     return status;
 }

@@ -142,7 +142,7 @@ casadi_real casadi_fabs(casadi_real x) {
 casadi_real casadi_fmax(casadi_real x, casadi_real y) {
   /* fmax of two finite values (no libm call); NaN if either is NaN or infinite, */
   /* where C99 returns the other operand: no guard may hide an overflow. */
-  if (x == x && y == y && x >= -3.4028234663852886e+38f && x <= 3.4028234663852886e+38f && y >= -3.4028234663852886e+38f && y <= 3.4028234663852886e+38f) {
+  if (x >= -3.4028234663852886e+38f && x <= 3.4028234663852886e+38f && y >= -3.4028234663852886e+38f && y <= 3.4028234663852886e+38f) { /* false for NaN, +-Inf */
     return x < y ? y : x;
   }
   return (x + y) * 0.0f;
@@ -151,7 +151,7 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
 casadi_real casadi_fmin(casadi_real x, casadi_real y) {
   /* fmin of two finite values (no libm call); NaN if either is NaN or infinite, */
   /* where C99 returns the other operand: no guard may hide an overflow. */
-  if (x == x && y == y && x >= -3.4028234663852886e+38f && x <= 3.4028234663852886e+38f && y >= -3.4028234663852886e+38f && y <= 3.4028234663852886e+38f) {
+  if (x >= -3.4028234663852886e+38f && x <= 3.4028234663852886e+38f && y >= -3.4028234663852886e+38f && y <= 3.4028234663852886e+38f) { /* false for NaN, +-Inf */
     return x > y ? y : x;
   }
   return (x + y) * 0.0f;
