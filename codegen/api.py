@@ -15,6 +15,7 @@ from string import Template
 
 import casadi as ca
 
+from symbolic import guards
 from symbolic.config import Config
 
 from .domain import domain_bounds, estimate_box, float32_ulp
@@ -104,6 +105,10 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
         "dt_max": p.literal(o.dt_max),
         "tau_u_max": p.literal(o.tau_u_max),
         "tau_r_max": p.literal(o.tau_r_max),
+        "F1_hat_max": p.literal(o.F1_hat_max),
+        "F2_hat_max": p.literal(o.F2_hat_max),
+        "F3_hat_max": p.literal(o.F3_hat_max),
+        "state_boxed": "1" if guards.projects(o) else "0",
         "vp_min": repr(o.vp_min),
         "state_bytes": str(7 * p.size + 8),
         "stack_bound": str(stack_bound(p, c_text, sz)),

@@ -8,6 +8,8 @@ Writes, for the double and the float32 precision, the CasADi functions
 Makefile for host and Cortex-M4F static libraries, an example main and the
 Frama-C/Eva drivers of the APIs (uuv_dsmc_eva.c, uuv_dsmc_f32_eva.c, read by
 ``python -m validation.formal``, never compiled into the controller).
+Without --out it writes into the checkout's generated/, or into ./generated
+when uuv-dsmc is installed (the rule is codegen/paths.py's).
 """
 
 from __future__ import annotations
@@ -23,10 +25,9 @@ from symbolic.config import VARIANTS, Config, ConfigError, load_config
 from .api import PRECISIONS, render_api, render_eva_driver, render_support_files
 from .emit import CodegenOptions, emit_c
 from .functions import controller_functions
+from .paths import DEFAULT_OUT
 
 __all__ = ["DEFAULT_OUT", "ExportResult", "OutputError", "export", "main"]
-
-DEFAULT_OUT = Path(__file__).resolve().parent.parent / "generated"
 
 _DOC = """
 Signals (SI units, angles in rad):
@@ -117,7 +118,7 @@ def _check_out(out: Path) -> str | None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m codegen.export", description=__doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder (default: generated/)")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT}; see codegen/paths.py)")
     ap.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's values)")
     ap.add_argument("--variant", choices=VARIANTS, default=None, help="F2 adaptive law (overrides the config)")
     args = ap.parse_args(argv)

@@ -131,7 +131,9 @@ int main(void) {
                  && \is_finite(st.ctrl[3]) && \is_finite(st.ctrl[4]); */
         /*@ assert state_tau_in_box: -UUV_DSMC_F32_TAU_U_MAX <= st.ctrl[0] <= UUV_DSMC_F32_TAU_U_MAX
                  && -UUV_DSMC_F32_TAU_R_MAX <= st.ctrl[1] <= UUV_DSMC_F32_TAU_R_MAX; */
-        /* no projection in this law: the estimates may leave the box (state_finite above holds) */
+        /*@ assert state_estimates_in_box: -UUV_DSMC_F32_EVA_F1_HAT_MAX <= st.ctrl[2] <= UUV_DSMC_F32_EVA_F1_HAT_MAX
+                 && -UUV_DSMC_F32_EVA_F2_HAT_MAX <= st.ctrl[3] <= UUV_DSMC_F32_EVA_F2_HAT_MAX
+                 && -UUV_DSMC_F32_EVA_F3_HAT_MAX <= st.ctrl[4] <= UUV_DSMC_F32_EVA_F3_HAT_MAX; */
     }
     /* Relations between two values (out->status == return value, the state equal to its copy on an error, tau
      * equal to ctrl[0:2]) are beyond Eva's non-relational domains at this size; libFuzzer and the fuzz loop

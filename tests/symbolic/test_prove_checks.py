@@ -52,7 +52,7 @@ def _cfg(variant):
 @pytest.mark.parametrize("variant", ["paper", "corrected"])
 def test_yaw_input_gain_in_casadi_matches_the_closed_form(variant, rng):
     # The backend function, built in CasADi as a status bit would be, against
-    # 1 - k2 xe/(E vp cos psi_e) (+ 1/m22) evaluated from the law's own xe, ye, vp, cos.
+    # 1 - k2 xe/(E vp cos psi_e) (+ gamma2/m22) evaluated from the law's own xe, ye, vp, cos.
     # 1e-12: the same real number by two operation orders (~100 operations).
     cfg = _cfg(variant)
     s, vecs = Signals.casadi()
@@ -61,7 +61,7 @@ def test_yaw_input_gain_in_casadi_matches_the_closed_form(variant, rng):
                      [W.yaw_input_gain_ratio(CASADI, cfg, s), q.xe, q.ye, q.vp, q.cos_e, q.yaw_gain])  # fmt: skip
     x = random_inputs(2000, rng)
     g, xe, ye, vp, ce, law_gain = (np.asarray(o).ravel() for o in fn.map(2000)(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T))
-    extra = 1 / cfg.vehicle.m22 if variant == "corrected" else 0.0
+    extra = cfg.gains.gamma2 / cfg.vehicle.m22 if variant == "corrected" else 0.0
     closed = 1 - cfg.gains.k2 * xe / (np.sqrt(1 + xe**2 + ye**2) * vp * ce) + extra
     assert np.max(np.abs(g - closed) / (1 + np.abs(closed))) < 1e-12
     # The law's status-bit yaw_gain (its cheap partial-derivative form) is the same gain.
@@ -81,7 +81,7 @@ def test_sign_of_44_is_proved_and_the_exponential_claim_refuted(proof_run):
     by = {r.claim: r for r in proof_run.smt}
     assert by["(44) RHS <= 0 for all positive gains and masses"].proved
     assert next(r for k, r in by.items() if k.startswith("(44) RHS = 0 only")).proved
-    expo = next(r for k, r in by.items() if "gamma" in k)
+    expo = next(r for k, r in by.items() if k.startswith("Theorem 1's"))
     assert expo.status == "counterexample"
     m = expo.model
     # The refuting state: every tracking error zero, some estimation error not.
@@ -158,6 +158,21 @@ def test_cli_exits_1_and_names_the_lemma_for_a_broken_law(monkeypatch, capsys):
     monkeypatch.setattr(L, "T1", lambda m, g, o, m11, F1h, tu, F1hd, xed, ue, S1: orig(m, g, o, m11, F1h, tu, F1hd, -xed, ue, S1))
     assert prove.main(["--samples", "2000"]) == 1
     assert "first failing lemma (22)" in capsys.readouterr().out
+
+
+def test_cli_names_the_lemma_when_the_cross_check_cannot_evaluate(monkeypatch, capsys):
+    # T2 without its - m33 Q2_dot term: the chain keeps a Q2_dot the coordinates
+    # cannot express, so the numeric cross-check cannot evaluate the prediction.
+    # It used to raise KeyError (Q2_dot_true); now the build fails by name.
+    from symbolic import law as L
+    from symbolic import prove
+
+    orig = L.T2
+    monkeypatch.setattr(L, "T2", lambda m, g, o, m33, F3h, tr, F3hd, re, q2d, S2: orig(m, g, o, m33, F3h, tr, F3hd, re, 0 * q2d, S2))
+    assert prove.main(["--samples", "2000"]) == 1
+    out = capsys.readouterr().out
+    assert "first failing lemma (42)" in out
+    assert "cannot evaluate the chain's prediction: no numeric value for [Q2_dot_true]" in out
 
 
 @pytest.mark.parametrize("switching", ["sat", "tanh"])

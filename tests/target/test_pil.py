@@ -1,6 +1,6 @@
 """Processor in the loop: the generated controller cross-compiled for a Cortex-M4F and run in QEMU.
 
-One PIL run (``validation.pil.run_pil``, about 4 s) feeds 1,500 recorded
+One PIL run (``validation.target.pil.run_pil``, about 4 s) feeds 1,500 recorded
 closed-loop input vectors and 29 edge rows to the float32 and the double
 controller on the emulated target; the tests check what it measured.
 Without the toolchain the PIL tests skip, under CI=true they fail.
@@ -57,7 +57,7 @@ def test_float32_on_m4f_is_within_the_error_model_of_host_double(report):
     # Tolerance: MARGIN (4) x the first-order effect of rounding every input
     # to float32, u (sum |dy/dx_j| |x_j| + |y|), u = 2^-24, plus the 2 ks dt
     # switching jump where |S| is inside its own float32 band; derivation
-    # and measured headroom in validation/pil_error.py.
+    # and measured headroom in validation/target/pil_error.py.
     assert not report.f32.problems("f32 API"), report.f32.problems("f32 API")[:10]
     assert not report.f32_raw.problems("f32 step"), report.f32_raw.problems("f32 step")[:10]
 
@@ -193,3 +193,17 @@ def test_error_model_flags_an_error_beyond_the_bound():
     assert len(probs) == 1 and "F1_hat" in probs[0]
     # A status difference is a problem too.
     assert compare(y, np.array([4]), host, sens, rows, np.array([True]), U32, cfg).problems("t")
+
+
+def test_the_cycle_trace_counts_the_instructions_the_pil_counts(report, tmp_path):
+    # Two independent counts of the float32 ctl_step on the same 1,500 recorded rows: SysTick under
+    # -icount (the PIL, null call subtracted) and the addresses of QEMU's -singlestep exec log between
+    # entry and return (validation.target.trace). The PIL subtracts a null stand-in's call, whose own
+    # body (a return value and bx lr, 2 instructions) the trace does not subtract; SysTick totals are
+    # whole ticks of 40 instructions over the batch (+-0.03 per call): 3 instructions is the tolerance.
+    from validation.target.trace import cycle_report
+
+    cyc = cycle_report(tmp_path)
+    assert len(cyc.recorded) == report.n_recorded
+    pil_mean, _ = report.instructions("f32")["ctl_step"]
+    assert abs(cyc.instructions_mean - pil_mean) <= 3, (cyc.instructions_mean, pil_mean)
