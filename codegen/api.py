@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import re
+import textwrap
 from pathlib import Path
 from string import Template
 
@@ -17,7 +18,11 @@ import casadi as ca
 from symbolic import guards
 from symbolic.config import Config
 
-__all__ = ["Precision", "PRECISIONS", "LIBM_STACK_ALLOWANCE", "stack_bound", "render_api", "render_support_files"]
+from .domain import domain_bounds, estimate_box, float32_ulp
+
+__all__ = [
+    "Precision", "PRECISIONS", "LIBM_STACK_ALLOWANCE", "stack_bound", "render_api", "render_eva_driver", "render_support_files",
+]  # fmt: skip
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 
@@ -107,8 +112,12 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
         "vp_min": repr(o.vp_min),
         "state_bytes": str(7 * p.size + 8),
         "stack_bound": str(stack_bound(p, c_text, sz)),
-        "in_sum": " + ".join(f"in[{i}]" for i in range(12)),
-        "out_sum": " + ".join(f"ctrl_next[{i}]" for i in range(5)),
+        "domain_doc": _domain_doc(p),
+        "domain_defines": "\n".join(
+            f"#define {p.prefix.upper()}_{b.name} {p.literal(b.limit)} /* {b.unit}: |{b.applies_to}| bound */"
+            for b in domain_bounds()
+        ),
+        "precision_note": _precision_note(p),
         "sz_arg": str(sz["arg"]),
         "sz_res": str(sz["res"]),
         "sz_iw": str(sz["iw"]),
@@ -120,6 +129,60 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
         text = Template((TEMPLATES / f"api.{ext}.in").read_text()).substitute(values)
         out[name] = _banner_line(name) + text
     return out
+
+
+def render_eva_driver(p: Precision, cfg: Config) -> dict[str, str]:
+    """{'PREFIX_eva.c': ...}: the Frama-C/Eva driver of one precision's API (validation.formal runs it)."""
+    box, projected = estimate_box(cfg.options)
+    double = p.real == "double"
+    P = p.prefix.upper()
+    if projected:
+        box_assertion = (
+            "        /*@ assert state_estimates_in_box: "
+            f"-{P}_EVA_F1_HAT_MAX <= st.ctrl[2] <= {P}_EVA_F1_HAT_MAX\n"
+            f"                 && -{P}_EVA_F2_HAT_MAX <= st.ctrl[3] <= {P}_EVA_F2_HAT_MAX\n"
+            f"                 && -{P}_EVA_F3_HAT_MAX <= st.ctrl[4] <= {P}_EVA_F3_HAT_MAX; */"
+        )
+    else:
+        box_assertion = "        /* no projection in this law: the estimates may leave the box (state_finite above holds) */"
+    values = {
+        "prefix": p.prefix,
+        "PREFIX": P,
+        "real": p.real,
+        "fabs": p.fabs,
+        "copysign": "copysign" if double else "copysignf",
+        "uint": "uint64_t" if double else "uint32_t",
+        "sign_shift": "63" if double else "31",
+        "interval": "Frama_C_double_interval" if double else "Frama_C_float_interval",
+        "zero": p.literal(0.0),
+        "f1_hat_max": p.literal(box[0]),
+        "f2_hat_max": p.literal(box[1]),
+        "f3_hat_max": p.literal(box[2]),
+        "box_assertion": box_assertion,
+    }
+    name = f"{p.prefix}_eva.c"
+    return {name: _banner_line(name) + Template((TEMPLATES / "eva.c.in").read_text()).substitute(values)}
+
+
+def _domain_doc(p: Precision) -> str:
+    lines = []
+    for b in domain_bounds():
+        lines.append(f" *   |{b.applies_to}| <= {p.prefix.upper()}_{b.name} = {b.limit:g} {b.unit}:")
+        lines += [" *       " + ln for ln in textwrap.wrap(b.why, 88)]
+    return "\n".join(lines)
+
+
+def _precision_note(p: Precision) -> str:
+    """What float32 does to large absolute positions (none for double)."""
+    if p.real != "float":
+        return " *\n * double resolves positions to 2 nm even at POS_MAX."
+    pos_max = domain_bounds()[0].limit
+    return (
+        " *\n"
+        f" * float32 and large positions: x is stored to {float32_ulp(1e6):g} m near 1e6 m and to\n"
+        f" * {float32_ulp(pos_max):g} m near POS_MAX, and the error x - xd is only as good. Give positions in a local\n"
+        f" * origin near the mission (within 10 km, x to {float32_ulp(1e4) * 1000:.2g} mm) and move it as the vehicle travels."
+    )
 
 
 def render_support_files() -> dict[str, str]:
