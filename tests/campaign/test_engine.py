@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import logging
 
 import numpy as np
 import pandas as pd
 import pytest
+from distributed import LocalCluster
 
 from symbolic.config import Config
 from validation.campaign.cluster import open_client
@@ -38,13 +40,19 @@ def _parquet_roundtrip(df: pd.DataFrame, path) -> pd.DataFrame:
 
 
 def test_chunking_and_workers_give_identical_tables(reference_table, small_runs, tmp_path):
-    """1 and 2 Dask workers, chunks of 5 and 7: the Parquet tables equal the in-process one exactly."""
+    """1 worker (an existing cluster, reached by --scheduler's path) with chunks of 5, and a fresh local
+    cluster of 2 workers with chunks of 7: the Parquet tables equal the in-process one exactly."""
     ref = _parquet_roundtrip(reference_table, tmp_path / "ref.parquet")
-    for workers, chunk in ((1, 5), (2, 7)):
-        with open_client(workers, None) as client:
-            df = evaluate(small_runs, client, chunk_size=chunk, progress=False)
-        got = _parquet_roundtrip(df, tmp_path / f"w{workers}c{chunk}.parquet")
-        pd.testing.assert_frame_equal(got, ref, check_exact=True)
+    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=":0", silence_logs=logging.ERROR) as existing:
+        with open_client(None, existing.scheduler_address) as client:
+            one = evaluate(small_runs, client, chunk_size=5, progress=False)
+        assert existing.status.name == "running"  # open_client leaves an existing cluster alone
+    with open_client(2, None) as client:
+        assert len(client.scheduler_info()["workers"]) == 2
+        two = evaluate(small_runs, client, chunk_size=7, progress=False)
+    for name, df in (("1 worker", one), ("2 workers", two)):
+        got = _parquet_roundtrip(df, tmp_path / f"{name}.parquet")
+        pd.testing.assert_frame_equal(got, ref, check_exact=True, obj=name)
 
 
 def test_replay_reproduces_the_table_row(reference_table, small_runs):

@@ -59,7 +59,8 @@ def _md_table(rows: list[dict[str, Any]]) -> str:
         return "(none)\n"
     cols = list(rows[0])
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    lines += ["| " + " | ".join(str(r[c]) for c in cols) + " |" for r in rows]
+    # a cell's own | (e.g. |psi_e|) would end the cell: escaped
+    lines += ["| " + " | ".join(str(r[c]).replace("|", "\\|") for c in cols) + " |" for r in rows]
     return "\n".join(lines) + "\n"
 
 
@@ -115,6 +116,20 @@ def _worst(df: pd.DataFrame, spec: CampaignSpec, spec_arg: Path | None, k: int =
     ]  # fmt: skip
 
 
+def start_rows(df: pd.DataFrame) -> list[dict[str, Any]]:
+    """Reversed fraction per law by start class: facing along the path or away (|psi_e(0)| vs pi/2), ahead or behind."""
+    rows = []
+    facing = df["heading"].abs() <= math.pi / 2
+    for v in sorted(df["variant"].unique()):
+        for face_label, f in (("facing along (|psi_e(0)| <= pi/2)", facing), ("facing away (|psi_e(0)| > pi/2)", ~facing)):
+            for pos_label, a in (("ahead (along > 0)", df["along"] > 0), ("behind (along <= 0)", df["along"] <= 0)):
+                d = df[(df["variant"] == v) & f & a]
+                rows.append({"law": v, "start heading": face_label, "start position": pos_label, "runs": len(d),
+                             "reversed": _ci(int(d["reversed"].sum()), len(d)),
+                             "converged": _ci(int(d["converged"].sum()), len(d))})  # fmt: skip
+    return rows
+
+
 def _law_headline(df: pd.DataFrame) -> str:
     lines = []
     for v in sorted(df["variant"].unique()):
@@ -146,6 +161,8 @@ def write_report(df: pd.DataFrame, spec: CampaignSpec, out: Path, wall: float, s
         "intervals. Table: `runs.parquet`.\n",
         "## Headline\n",
         _law_headline(df),
+        "\n## Reversal by start\n",
+        _md_table(start_rows(df)) if df["along"].nunique() > 1 and df["heading"].nunique() > 1 else "(starts not varied)\n",
         "\n## Fractions\n",
         _md_table(summary_rows(df)),
         "\n## REVERSE status bit against true reversal\n",
