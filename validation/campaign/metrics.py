@@ -55,7 +55,8 @@ def run_metrics(sim: Any) -> dict[str, Any]:
     res, run = sim.result, sim.run
     k = res.completed
     t, X, ref = sim.t[: k + 1], res.X, sim.ref[: k + 1]
-    e = np.hypot(X[:, 0] - ref[:, 0], X[:, 1] - ref[:, 1])
+    dx, dy = X[:, 0] - ref[:, 0], X[:, 1] - ref[:, 1]
+    e2 = dx * dx + dy * dy  # e^2: the metrics need e only in a mean, a max and a threshold
     # sign of cos(psi_e) = sign of (cos psi, sin psi) . (xd_dot, yd_dot): no angle wrapping over the whole run
     ahead = np.cos(X[:, 2]) * ref[:, 2] + np.sin(X[:, 2]) * ref[:, 3] >= 0
     psi_e_final = float(_wrap(X[-1, 2] - np.arctan2(ref[-1, 3], ref[-1, 2])))
@@ -63,10 +64,10 @@ def run_metrics(sim: Any) -> dict[str, Any]:
     last = t >= 0.75 * run.duration
     if not np.any(last):  # stopped before the last quarter: judge what it reached
         last = t >= 0.75 * t[-1]
-    e_rms = float(np.sqrt(np.mean(e[last] ** 2)))
-    inside = np.nonzero(e < REACH_BAND)[0]
+    e_rms = float(np.sqrt(np.mean(e2[last])))
+    inside = np.flatnonzero(e2 < REACH_BAND * REACH_BAND)
     t_reach = float(t[inside[0]]) if inside.size else math.nan
-    e_after = float(np.max(e[inside[0] :])) if inside.size else math.nan
+    e_after = float(np.sqrt(np.max(e2[inside[0] :]))) if inside.size else math.nan
     reversed_ = bool(finite and not np.any(ahead[last]))
     status = res.status
     out: dict[str, Any] = {

@@ -108,11 +108,12 @@ class CampaignLoop:
         for name, (a, shape) in arrays.items():
             if a.shape != shape or a.dtype != np.float64 or not a.flags.c_contiguous:
                 raise ValueError(f"{name}: need a C-contiguous float64 array of shape {shape}, got {a.shape} {a.dtype}")
-        X = np.full((n + 1, 6), np.nan)
+        # empty, not NaN-filled: the C writes every sample up to the one returned, and the rest is cut off
+        X = np.empty((n + 1, 6))
         X[0] = X0
-        tau = np.full((n, 2), np.nan)
-        status = np.zeros(n, dtype=np.uint32)
-        ctrl = np.full((n + 1, 5), np.nan) if record_ctrl else None
+        tau = np.empty((n, 2))
+        status = np.empty(n, dtype=np.uint32)
+        ctrl = np.empty((n + 1, 5)) if record_ctrl else None
         dp = ctypes.POINTER(ctypes.c_double)
 
         def ptr(a: np.ndarray | None):
