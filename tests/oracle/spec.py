@@ -41,7 +41,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-__all__ = ["Law", "LAW", "Result", "evaluate", "step"]
+__all__ = ["Law", "LAW", "Result", "evaluate", "step", "in_domain"]
 
 
 @dataclass(frozen=True)
@@ -81,6 +81,13 @@ class Law:
     F2_hat_max: float = 1000.0  # N
     F3_hat_max: float = 1000.0  # N m
     dt_max: float = 1.0  # s, README/status header: dt in (0, DT_MAX]
+    # The API's input domain (issue 12; the "Input domain" comment of uuv_dsmc_api.h).
+    pos_max: float = 1e7  # m, |x|, |y|, |xd|, |yd|
+    pos_err_max: float = 1e5  # m, |x - xd|, |y - yd|
+    psi_max: float = 1e4  # rad
+    vel_max: float = 100.0  # m/s, |u|, |v|, |xd_dot|, |yd_dot|
+    yaw_rate_max: float = 10.0  # rad/s, |r|
+    acc_max: float = 100.0  # m/s^2, |xd_ddot|, |yd_ddot|
 
     def with_(self, **kw) -> "Law":
         return replace(self, **kw)
@@ -225,3 +232,18 @@ def step(law: Law, eta, nu, ctrl, ref, dt) -> tuple[np.ndarray, np.ndarray, Resu
         for k, bound in ((2, law.F1_hat_max), (3, law.F2_hat_max), (4, law.F3_hat_max)):
             nxt[:, k] = np.clip(nxt[:, k], -bound, bound)
     return nxt, flags(law, res, nxt[:, :2]), res
+
+
+def in_domain(law: Law, eta, nu, ref, dt) -> np.ndarray:
+    """Rows the C API accepts (issue 12): every input within its bound (NaN fails), dt in (0, dt_max]."""
+    eta, nu, ref = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (eta, nu, ref))
+    dt = np.reshape(np.asarray(dt, dtype=float), -1)
+    with np.errstate(invalid="ignore"):
+        ok = np.all(np.abs(np.column_stack([eta[:, :2], ref[:, :2]])) <= law.pos_max, axis=1)
+        ok &= np.all(np.abs(eta[:, :2] - ref[:, :2]) <= law.pos_err_max, axis=1)
+        ok &= np.abs(eta[:, 2]) <= law.psi_max
+        ok &= np.all(np.abs(np.column_stack([nu[:, :2], ref[:, 2:4]])) <= law.vel_max, axis=1)
+        ok &= np.abs(nu[:, 2]) <= law.yaw_rate_max
+        ok &= np.all(np.abs(ref[:, 4:6]) <= law.acc_max, axis=1)
+        ok &= (dt > 0) & (dt <= law.dt_max)
+    return ok

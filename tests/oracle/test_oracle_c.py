@@ -68,6 +68,50 @@ def test_api_equals_the_oracle(build, prefix):
         got.append(api.ctrl)
         status.append(res.status)
         assert np.array_equal(res.tau, api.ctrl[:2])
+    assert spec.in_domain(build.law, eta, nu, ref, dt).all()  # the rows lie inside the API's input domain
     nxt, flags, _ = spec.step(build.law, eta, nu, ctrl, ref, dt)
     bits = np.array([[bool(s & b) for b in BITS] for s in status], dtype=float)
     assert not problems(labels, nxt, flags, np.array(got), bits, RTOL_F32 if f32 else RTOL_F64)
+
+
+def _domain_edges(law: spec.Law, beyond: float):
+    """Rows with one input exactly at its domain bound or ``beyond`` it (relative), each sign, from a plain row."""
+    base = ([3.0, -2.0, 0.5], [1.0, 0.1, 0.05], [0.0, 0.0, 1.0, 0.2, 0.01, 0.02], 0.01)
+    # (which vector, index, bound); a position at POS_MAX with its reference
+    # alongside (x = xd), y - yd at POS_ERR_MAX by moving y with yd = 0.
+    edges = [("eta", 0, law.pos_max), ("ref", 1, law.pos_max), ("eta", 1, law.pos_err_max), ("eta", 2, law.psi_max),
+             ("nu", 0, law.vel_max), ("nu", 1, law.vel_max), ("ref", 2, law.vel_max), ("ref", 3, law.vel_max),
+             ("nu", 2, law.yaw_rate_max), ("ref", 4, law.acc_max), ("ref", 5, law.acc_max), ("dt", 0, law.dt_max)]  # fmt: skip
+    out = []
+    for where, i, bound in edges:
+        for sign in ((1.0,) if where == "dt" else (1.0, -1.0)):
+            for factor in (1.0, 1.0 + beyond):
+                eta, nu, ref, dt = (list(base[0]), list(base[1]), list(base[2]), base[3])
+                v = sign * bound * factor
+                if where == "dt":
+                    dt = v
+                elif bound == law.pos_max:
+                    ref[i], eta[i] = v, v
+                else:
+                    {"eta": eta, "nu": nu, "ref": ref}[where][i] = v
+                out.append((f"{where}[{i}] = {v:g}", eta, nu, ref, dt))
+    return out
+
+
+@pytest.mark.parametrize("prefix", ["uuv_dsmc", "uuv_dsmc_f32"])
+def test_api_input_domain_edges(build, prefix):
+    # Each bound of the stated domain itself is accepted, 1e-6 beyond it (1e-3 in
+    # float32, whose spacing at 1e7 is 1 m) refused with ERR_INPUT and the state untouched.
+    f32 = prefix.endswith("_f32")
+    api = CompiledApi(build.api_lib, prefix)
+    rows_ = _domain_edges(build.law, 1e-3 if f32 else 1e-6)
+    wrong = []
+    for label, eta, nu, ref, dt in rows_:
+        expect = bool(spec.in_domain(build.law, [eta], [nu], [ref], [dt])[0])
+        api.reset([100.0, 10.0, -50.0, 20.0, 5.0])
+        res = api.step(eta, nu, ref, dt)
+        accepted = not res.status & STATUS["ERR_INPUT"]
+        if accepted != expect or (not accepted and res.state_after != res.state_before):
+            wrong.append(f"{label}: status {res.status:#x}, oracle {'accepts' if expect else 'refuses'}")
+    assert sum(1 for r in rows_ if spec.in_domain(build.law, [r[1]], [r[2]], [r[3]], [r[4]])[0]) == len(rows_) // 2
+    assert not wrong, wrong
