@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import random
+import signal
 import sys
 import time
 from pathlib import Path
@@ -28,6 +29,10 @@ FILES = {"law": "symbolic/law.py", "guards": "symbolic/guards.py", "config": "sy
 DEFAULT_OUT = Path("out/mutation")
 #: The test files before the oracle and the pinned contract values: main when this work began.
 DEFAULT_BEFORE = "4ad1ac7"
+
+
+def _interrupt(_signum, _frame):
+    raise KeyboardInterrupt
 
 
 def all_mutants(files: list[str]) -> list:
@@ -70,6 +75,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{len(muts)} of {total} mutants")
         return 0
 
+    # Stop cleanly on Ctrl-C and on SIGTERM, also when started in the background
+    # (where a non-interactive shell sets SIGINT to ignored).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, _interrupt)
     print(f"{len(muts)} of {total} mutants; preparing the project copy ...", flush=True)
     ws = Workspace(args.before, keep=args.keep)
     outcomes = []
