@@ -81,7 +81,8 @@ def test_sign_of_44_is_proved_and_the_exponential_claim_refuted(proof_run):
     by = {r.claim: r for r in proof_run.smt}
     assert by["(44) RHS <= 0 for all positive gains and masses"].proved
     assert next(r for k, r in by.items() if k.startswith("(44) RHS = 0 only")).proved
-    expo = next(r for k, r in by.items() if "gamma" in k)
+    # By its own name: the adaptation claims (gamma_i, projection) also mention gamma.
+    expo = by["Theorem 1's V6_dot <= -2 gamma V6 (some gamma > 0)"]
     assert expo.status == "counterexample"
     m = expo.model
     # The refuting state: every tracking error zero, some estimation error not.
