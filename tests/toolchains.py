@@ -16,6 +16,9 @@ PACKAGES = {
     "make": "make",
     "gcc": "gcc",
     "cmake": "cmake",
+    "frama-c": "frama-c-base",
+    "clang": "clang libclang-rt-14-dev",
+    "gcov": "gcc",
 }
 
 
