@@ -106,3 +106,13 @@ def test_basin_family_is_a_grid_of_starts():
     r = b.draw(0, b.seed)
     assert (r.along, r.cross, r.heading) == (-30.0, -30.0, -math.pi)
     assert r.noise_scale == 0 and r.delay == 0 and r.lag == 0 and r.dt == 0.01 and r.f_m == 1.1
+
+
+def test_all_runs_is_the_lazy_sequence_of_draws():
+    s = load_spec(None).with_(runs=1_000_000)  # a million runs: nothing is drawn until indexed
+    runs = s.all_runs()
+    assert len(runs) == 1_000_000
+    assert runs[123_456] == s.draw(123_456, s.seed) and runs[-1] == s.draw(999_999, s.seed)
+    assert runs[10:13] == [s.draw(i, s.seed) for i in (10, 11, 12)]
+    with pytest.raises(IndexError):
+        runs[1_000_000]

@@ -27,8 +27,9 @@ from .spec import SpecError, load_spec
 __all__ = ["DEFAULT_OUT", "MAX_RUNS", "MAX_WORKERS", "main"]
 
 DEFAULT_OUT = Path("out/campaign")
-#: Most runs one command accepts (a Parquet row is ~0.5 kB; 10^7 runs ~5 GB of table).
-MAX_RUNS = 10_000_000
+#: Most runs one command accepts: the merged table (~60 columns, ~0.5 kB a row in memory) of 2 x 10^6
+#: runs is ~1 GB, which the final merge and the report hold at once.
+MAX_RUNS = 2_000_000
 #: Most local worker processes --workers accepts.
 MAX_WORKERS = 256
 TABLE = "runs.parquet"
@@ -109,7 +110,7 @@ def _campaign(spec, args) -> int:
     from .report import write_report
 
     chunk = args.chunk_size or engine.CHUNK_SIZE
-    runs = [spec.draw(i, spec.seed) for i in range(spec.runs)]
+    runs = spec.all_runs()  # drawn chunk by chunk as they are submitted
     parts = args.out / "parts"
     key = _campaign_key(repr(spec), spec.runs, spec.seed, chunk)
     meta = parts / "campaign.json"
@@ -133,7 +134,8 @@ def _campaign(spec, args) -> int:
     print(f"campaign: {spec.runs:,} runs of {spec.source}, seed {spec.seed}, chunks of {chunk}, on {where}", file=sys.stderr)
     try:
         with open_client(args.workers, args.scheduler) as client:
-            engine.evaluate(runs, client, chunk, progress=not args.no_progress, on_chunk=write_part, skip_chunks=done)
+            engine.evaluate(runs, client, chunk, progress=not args.no_progress, on_chunk=write_part, skip_chunks=done,
+                            collect=False)  # the rows are in the part files  # fmt: skip
     except KeyboardInterrupt:
         n = len(list(parts.glob("chunk-*.parquet")))
         print(f"\ninterrupted: {n} finished chunk(s) kept in {parts}; run the same command again to resume",

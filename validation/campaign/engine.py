@@ -128,50 +128,83 @@ def evaluate(
     *,
     on_chunk: Callable[[int, pd.DataFrame], None] | None = None,
     skip_chunks: Sequence[int] = (),
+    collect: bool = True,
 ) -> pd.DataFrame:
     """Rows of ``runs`` in their order (see the module docstring).
 
-    ``on_chunk(index, frame)`` is called on the client as each chunk finishes
-    (the CLI writes it to disk, so an interrupted campaign keeps it);
-    ``skip_chunks`` are chunk indices not to run (already on disk). On
-    KeyboardInterrupt the pending Dask tasks are cancelled and the interrupt
-    propagates; every chunk reported through ``on_chunk`` is complete.
+    ``runs`` may be lazy (:meth:`CampaignSpec.all_runs`): chunks are taken
+    from it as they are submitted, and at most :data:`IN_FLIGHT` chunks per
+    worker are pending at a time, so the client holds a bounded number of
+    runs. ``on_chunk(index, frame)`` is called on the client as each chunk
+    finishes (the CLI writes it to disk, so an interrupted campaign keeps it);
+    ``skip_chunks`` are chunk indices not to run (already on disk);
+    ``collect`` False returns an empty frame (the rows went to ``on_chunk``).
+    On KeyboardInterrupt the pending Dask tasks are cancelled and the
+    interrupt propagates; every chunk reported through ``on_chunk`` is complete.
     """
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
         raise ValueError(f"chunk_size {chunk_size!r}: must be an integer >= 1")
-    runs = list(runs)
-    chunks = [runs[i : i + chunk_size] for i in range(0, len(runs), chunk_size)]
-    todo = [i for i in range(len(chunks)) if i not in set(skip_chunks)]
+    n = len(runs)
+    skip = set(skip_chunks)
+    todo = [i for i in range(-(-n // chunk_size)) if i not in skip]
+
+    def chunk(i: int) -> list[RunSpec]:
+        return [runs[j] for j in range(i * chunk_size, min((i + 1) * chunk_size, n))]
+
     frames: dict[int, pd.DataFrame] = {}
-    bar = _progress_bar(sum(len(chunks[i]) for i in todo), progress)
+    bar = _progress_bar(sum(min(chunk_size, n - i * chunk_size) for i in todo), progress)
 
     def finished(i: int, rows: list[dict[str, Any]]) -> None:
-        frames[i] = _frame(rows)
+        frame = _frame(rows)
+        if collect:
+            frames[i] = frame
         if on_chunk is not None:
-            on_chunk(i, frames[i])
+            on_chunk(i, frame)
         if bar is not None:
             bar.update(len(rows))
 
     try:
         if client is None:
             for i in todo:
-                finished(i, evaluate_chunk(chunks[i]))
+                finished(i, evaluate_chunk(chunk(i)))
         else:
-            from distributed import as_completed
-
-            token = uuid.uuid4().hex[:12]  # keys unique per call: a client may evaluate many campaigns
-            # pure=False: a chunk is identified by its index, not by hashing its (large) arguments
-            futures = {client.submit(evaluate_chunk, chunks[i], pure=False, key=f"campaign-chunk-{token}-{i}"): i
-                       for i in todo}  # fmt: skip
-            try:
-                for fut in as_completed(futures):
-                    finished(futures[fut], fut.result())
-            except BaseException:
-                client.cancel(list(futures))
-                raise
+            _on_cluster(client, todo, chunk, finished)
     finally:
         if bar is not None:
             bar.close()
     if not frames:
         return pd.DataFrame()
     return pd.concat([frames[i] for i in sorted(frames)], ignore_index=True)
+
+
+#: Pending chunks per worker thread: enough to keep every worker busy while results travel back.
+IN_FLIGHT = 4
+
+
+def _on_cluster(client: Any, todo: list[int], chunk: Callable[[int], list[RunSpec]], finished: Callable) -> None:
+    """Submit ``todo`` chunks with a bounded window; report each as it completes; cancel the rest on any exception."""
+    from distributed import as_completed
+
+    token = uuid.uuid4().hex[:12]  # keys unique per call: a client may evaluate many campaigns
+    window = IN_FLIGHT * max(1, sum(client.nthreads().values()))
+    pending = iter(todo)
+    futures: dict[Any, int] = {}
+    done = as_completed()
+
+    def submit_next() -> None:
+        i = next(pending, None)
+        if i is not None:
+            # pure=False: a chunk is identified by its index, not by hashing its arguments
+            fut = client.submit(evaluate_chunk, chunk(i), pure=False, key=f"campaign-chunk-{token}-{i}")
+            futures[fut] = i
+            done.add(fut)
+
+    try:
+        for _ in range(window):
+            submit_next()
+        for fut in done:
+            finished(futures.pop(fut), fut.result())
+            submit_next()
+    except BaseException:
+        client.cancel(list(futures))
+        raise

@@ -40,7 +40,9 @@ from __future__ import annotations
 import hashlib
 import math
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass, field, fields, replace
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
@@ -61,6 +63,7 @@ __all__ = [
     "Distribution",
     "CampaignSpec",
     "RunSpec",
+    "DrawnRuns",
     "FACTORS",
     "PLANT_FACTORS",
     "SENSORS",
@@ -299,7 +302,7 @@ class CampaignSpec:
         u = np.random.default_rng(factors_ss).random(len(self.draws))
         grid = self._grid_indices(int(run_id))
         v = {k: d.pick(float(u[i]), grid.get(k)) for i, (k, d) in enumerate(self.draws.items())}
-        duration = self.duration if self.duration is not None else REFERENCES[v["scenario"]]().duration
+        duration = self.duration if self.duration is not None else _scenario_duration(v["scenario"])
         return RunSpec(
             run_id=int(run_id), seed=int(seed), scenario=v["scenario"], variant=v["variant"], precision=v["precision"],
             dt=float(v["dt"]), duration=float(duration), disturbance_scale=float(v["disturbance_scale"]),
@@ -310,11 +313,44 @@ class CampaignSpec:
             disturbance_seed=int(dist_ss.generate_state(1, np.uint32)[0]),
             noise_seed=int(noise_ss.generate_state(1, np.uint32)[0]),
             converged_e_rms=self.converged_e_rms,
-            controller=self.base.with_options(variant=v["variant"]),
+            controller=_with_variant(self.base, v["variant"]),
         )  # fmt: skip
 
     def with_(self, **changes: Any) -> "CampaignSpec":
         return replace(self, **changes)
+
+    def all_runs(self) -> "DrawnRuns":
+        """Runs 0..runs-1 of this campaign as a lazy sequence (drawn when indexed, so millions fit)."""
+        return DrawnRuns(self)
+
+
+class DrawnRuns(Sequence[RunSpec]):
+    """The runs of a campaign, drawn on indexing: ``spec.draw(i, spec.seed)`` for i in 0..spec.runs-1."""
+
+    def __init__(self, spec: CampaignSpec):
+        self.spec = spec
+
+    def __len__(self) -> int:
+        return self.spec.runs
+
+    def __getitem__(self, i: Any) -> Any:
+        if isinstance(i, slice):
+            return [self[j] for j in range(*i.indices(len(self)))]
+        if i < 0:
+            i += len(self)
+        if not 0 <= i < len(self):
+            raise IndexError(f"run {i} outside 0..{len(self) - 1}")
+        return self.spec.draw(i, self.spec.seed)
+
+
+@lru_cache(maxsize=None)
+def _scenario_duration(name: str) -> float:
+    return REFERENCES[name]().duration
+
+
+@lru_cache(maxsize=64)
+def _with_variant(base: Config, variant: str) -> Config:
+    return base.with_options(variant=variant)  # one frozen Config per (base, variant): drawing stays cheap
 
 
 def _check_keys(where: str, data: Mapping[str, Any], allowed: tuple[str, ...]) -> None:
