@@ -14,6 +14,7 @@ from typing import Any
 
 from symbolic.config import Config
 
+from .domain import DOMAIN
 from .functions import DIAG
 
 __all__ = [
@@ -73,6 +74,7 @@ class Var:
     start: Any
     unit: str | None = None
     macro: str | None = None  # VR_<macro> in the wrapper; None: reached through a table only
+    bound: float | None = None  # |value| <= bound: the C API's input domain (min = -bound, max = bound)
 
     @property
     def initial(self) -> str | None:
@@ -125,6 +127,16 @@ _STATE = (
 )
 
 
+# Each input's bound of the C API's domain (codegen/domain.py, printed in PREFIX_api.h).
+_INPUT_BOUND = {
+    **dict.fromkeys(("x", "y", "xd", "yd"), DOMAIN.pos),
+    "psi": DOMAIN.psi,
+    **dict.fromkeys(("u", "v", "xd_dot", "yd_dot"), DOMAIN.vel),
+    "r": DOMAIN.yaw_rate,
+    **dict.fromkeys(("xd_ddot", "yd_ddot"), DOMAIN.acc),
+}
+
+
 def config_unit(unit: str, where: str) -> str | None:
     """The FMI unit of a configuration field's unit string; KeyError naming the field if it has none yet."""
     if unit not in _CONFIG_UNITS:
@@ -154,7 +166,12 @@ def model_variables(cfg: Config, precision: str) -> list[Var]:
     """The FMU's variables in modelDescription order (inputs, outputs, state, configuration)."""
     v: list[Var] = []
     for name, unit, doc in MEASUREMENT + REFERENCE:
-        v.append(Var(name, "Real", "input", "continuous", doc, 0.0, unit, name.upper()))
+        b = _INPUT_BOUND[name]
+        doc = f"{doc}; C API domain |{name}| <= {b.limit:g} {b.unit} (outside: ERR_INPUT, tau held)"
+        if name in ("x", "y", "xd", "yd"):
+            pe = DOMAIN.pos_err
+            doc += f", and |{pe.applies_to}| <= {pe.limit:g} {pe.unit}"
+        v.append(Var(name, "Real", "input", "continuous", doc, 0.0, unit, name.upper(), b.limit))
     v.append(Var("tau_u", "Real", "output", "discrete", "surge force to apply until the next step, |tau_u| <= tau_u_max", 0.0, "N", "TAU_U"))
     v.append(Var("tau_r", "Real", "output", "discrete", "yaw torque to apply until the next step, |tau_r| <= tau_r_max", 0.0, "N.m", "TAU_R"))
     v.append(Var("status", "Integer", "output", "discrete",

@@ -64,6 +64,8 @@ def _scalar_variable(var: Var, vr: int) -> str:
     if var.initial is not None:
         attrs.append(f'initial="{var.initial}"')
     type_attrs = [f"start={quoteattr(_xml_value(var))}"]
+    if var.bound is not None:
+        type_attrs[:0] = [f'min="{-var.bound!r}"', f'max="{var.bound!r}"']
     if var.unit is not None:
         type_attrs.insert(0, f'unit="{var.unit}"')
     return f"    <ScalarVariable {' '.join(attrs)}>\n      <{var.type} {' '.join(type_attrs)}/>\n    </ScalarVariable>"
@@ -178,6 +180,8 @@ def _scalar_variable3(var: Var, vr: int) -> str:
         attrs.append(f'initial="{var.initial}"')
     if var.unit is not None:
         attrs.append(f'unit="{var.unit}"')
+    if var.bound is not None:
+        attrs += [f'min="{-var.bound!r}"', f'max="{var.bound!r}"']
     if var.type == "String":
         return f"    <String {' '.join(attrs)}>\n      <Start value={quoteattr(str(var.start))}/>\n    </String>"
     return f"    <{tag} {' '.join(attrs)} start={quoteattr(_xml_value(var))}/>"

@@ -86,6 +86,8 @@ def test_every_variable_is_described_and_every_unit_defined(fmu2_path):
     for name in ("status", "xe", "ye", "psi_e", "S1", "S2", "F1_hat", "F2_hat", "F3_hat"):
         assert by_name[name].get("causality") == "output", name
     assert by_name["state.ctrl.F1_hat"].get("causality") == "local"
+    # the C API's domain as min/max (codegen/domain.py)
+    assert by_name["r"][0].get("max") == "10.0" and by_name["x"][0].get("min") == "-10000000.0"
 
 
 def test_the_baked_configuration_is_listed(fmu2_path, cfg):

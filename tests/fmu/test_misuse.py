@@ -67,9 +67,16 @@ def test_dt_max_itself_is_accepted(ctl, traj, cfg):
     assert ctl.do_step(0.0, cfg.options.dt_max) == FMI_OK
 
 
-@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
-@pytest.mark.parametrize("which", [0, 2, 5, 6, 11])  # x, psi, r, xd, yd_ddot
-def test_non_finite_inputs_give_the_c_apis_status_and_held_tau(ctl, traj, api_library, bad, which):
+# (input index, bad value): NaN and +-Inf in several inputs, and finite values outside the C API's
+# domain (codegen/domain.py): |x| > POS_MAX, |x - xd| > POS_ERR_MAX, |psi| > PSI_MAX, |u| > VEL_MAX,
+# |r| > YAW_RATE_MAX, |yd_ddot| > ACC_MAX.
+BAD_INPUTS = [(i, b) for b in (math.nan, math.inf, -math.inf) for i in (0, 2, 5, 6, 11)] + [
+    (0, 1.5e7), (0, 2.0e5), (2, 2.0e4), (3, 150.0), (5, -10.5), (11, 101.0),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("which, bad", BAD_INPUTS)
+def test_inputs_outside_the_domain_give_the_c_apis_status_and_held_tau(ctl, traj, api_library, which, bad):
     api = CompiledApi(api_library)
     ctl.initialize()
     for k in range(12):
