@@ -19,7 +19,11 @@ from .settings import TuneSettings
 from .training import PAPER_SCENARIOS, draw_runs, evaluate_figures, paper_runs, training_evaluator, with_controller
 from .variables import active_variables
 
-__all__ = ["run_tuning"]
+__all__ = ["HOLDOUT_CHUNK", "run_tuning"]
+
+#: Held-out runs per Dask task: two configurations on ~200 runs each, so the progress bar moves and both
+#: workers stay busy; the two builds per worker this costs are a few seconds against ~400 runs.
+HOLDOUT_CHUNK = 25
 
 
 def run_tuning(cfg: Config, spec: Any, settings: TuneSettings, budget: int, args: argparse.Namespace, command: str) -> int:
@@ -42,7 +46,8 @@ def run_tuning(cfg: Config, spec: Any, settings: TuneSettings, budget: int, args
         t0 = time.perf_counter()
         runs = draw_runs(spec, settings.validation_runs, args.seed + settings.validation_seed_offset)
         paper = paper_runs(spec)
-        start_all, tuned_all = evaluate_figures([cfg, result.best], runs + paper, client, progress=True)
+        start_all, tuned_all = evaluate_figures([cfg, result.best], runs + paper, client, progress=True,
+                                                chunk_size=HOLDOUT_CHUNK)
     n = len(runs)
     start_rows, tuned_rows = start_all[:n], tuned_all[:n]
     scen_start = [{"scenario": s, **row} for s, row in zip(PAPER_SCENARIOS, start_all[n:])]

@@ -59,12 +59,17 @@ def with_controller(runs: Sequence[RunSpec], cfg: Config) -> list[RunSpec]:
 
 
 def evaluate_figures(configs: Sequence[Config], runs: Sequence[RunSpec], client: Any = None,
-                     progress: bool = False) -> list[list[dict[str, Any]]]:
-    """Figures of every run for every configuration: all in one engine batch, split back per configuration."""
+                     progress: bool = False, chunk_size: int | None = None) -> list[list[dict[str, Any]]]:
+    """Figures of every run for every configuration: all in one engine batch, split back per configuration.
+
+    ``chunk_size`` None: one task per configuration, so each worker compiles a candidate's C once (a
+    build, ~2 s, costs more than its 24 training runs, ~1 s; a chunk spanning two candidates would
+    compile on two workers). The held-out check of two configurations on hundreds of runs passes smaller
+    chunks, for progress and load balance.
+    """
     batch = [r for cfg in configs for r in with_controller(runs, cfg)]
-    # one task per candidate: each worker compiles a candidate's C once (a build, ~2 s, costs more than
-    # its 24 training runs, ~1 s); a chunk spanning two candidates would compile on two workers
-    rows = engine_figures(evaluate(batch, client=client, chunk_size=max(1, len(runs)), progress=progress))
+    chunk = max(1, len(runs)) if chunk_size is None else chunk_size
+    rows = engine_figures(evaluate(batch, client=client, chunk_size=chunk, progress=progress))
     n = len(runs)
     return [rows[i * n:(i + 1) * n] for i in range(len(configs))]
 
