@@ -13,13 +13,13 @@ generation, and --resume continues from the last one.
 from __future__ import annotations
 
 import argparse
-import re
 import shlex
 import sys
 import time
 from pathlib import Path
 
 from symbolic.config import ConfigError, load_config
+from validation.campaign.cluster import SCHEDULER_FORM
 
 __all__ = ["DEFAULT_OUT", "MAX_WORKERS", "main"]
 
@@ -28,7 +28,6 @@ DEFAULT_OUT = Path("out/tune")
 #: cluster is reached with --scheduler.
 MAX_WORKERS = 64
 MAX_BUDGET = 1_000_000
-_ADDRESS = re.compile(r"^([a-z]+://)?[A-Za-z0-9_.\-\[\]:]+:\d{1,5}$")
 _INSTALL = "python -m pip install 'uuv-dsmc[tune]' (cma, dask[distributed], pandas)"
 
 
@@ -51,8 +50,8 @@ def _check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
         ap.error(f"--workers {args.workers}: must be in [1, {MAX_WORKERS}] local worker processes")
     if args.scheduler is not None:
-        if not _ADDRESS.match(args.scheduler):
-            ap.error(f"--scheduler {args.scheduler!r}: must be an address HOST:PORT, optionally with a protocol (tcp://HOST:PORT)")
+        if not SCHEDULER_FORM.match(args.scheduler):
+            ap.error(f"--scheduler {args.scheduler!r}: must be a scheduler address PROTOCOL://HOST:PORT, e.g. tcp://10.0.0.5:8786")
         if args.workers is not None:
             ap.error("--workers: sizes the local cluster only; with --scheduler the cluster has its own workers")
     if args.seed < 0 or args.seed >= 2**31:
