@@ -133,7 +133,7 @@ def _campaign(spec, args) -> int:
     where = args.scheduler or f"a local cluster of {args.workers or 'one worker per core'}"
     print(f"campaign: {spec.runs:,} runs of {spec.source}, seed {spec.seed}, chunks of {chunk}, on {where}", file=sys.stderr)
     try:
-        with open_client(args.workers, args.scheduler) as client:
+        with engine.interruptible(), open_client(args.workers, args.scheduler) as client:
             engine.evaluate(runs, client, chunk, progress=not args.no_progress, on_chunk=write_part, skip_chunks=done,
                             collect=False)  # the rows are in the part files  # fmt: skip
     except KeyboardInterrupt:

@@ -16,6 +16,8 @@ from __future__ import annotations
 import logging
 import os
 import re
+import signal
+import threading
 from contextlib import contextmanager
 from typing import Iterator
 
@@ -56,7 +58,29 @@ def open_client(workers: int | None, scheduler: str | None) -> Iterator["distrib
             yield client
         return
     n = workers if workers is not None else default_workers()
-    with LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.ERROR,
-    ) as cluster, Client(cluster) as client:  # fmt: skip
+    with _sigint_ignored_by_children():
+        cluster = LocalCluster(
+            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.ERROR,
+        )  # fmt: skip
+    with cluster, Client(cluster) as client:
         yield client
+
+
+@contextmanager
+def _sigint_ignored_by_children() -> Iterator[None]:
+    """Start processes with SIGINT ignored (inherited, and kept by Python at their start).
+
+    Ctrl-C reaches the whole foreground process group: the workers would
+    each die with a KeyboardInterrupt traceback while the command is still
+    cancelling. Ignoring it there leaves the interrupt to the command, which
+    cancels the pending tasks and closes the cluster (its nannies stop the
+    workers); restarted workers inherit the nannies' disposition.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -19,13 +19,16 @@ without a shared filesystem works.
 from __future__ import annotations
 
 import math
+import signal
 import sys
+import threading
 import time
 import uuid
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 import pandas as pd
@@ -177,6 +180,35 @@ def evaluate(
     return pd.concat([frames[i] for i in sorted(frames)], ignore_index=True)
 
 
+#: Set by the SIGINT handler of :func:`interruptible`.
+INTERRUPTED = threading.Event()
+
+
+@contextmanager
+def interruptible() -> Iterator[None]:
+    """Ctrl-C raises KeyboardInterrupt *and* sets :data:`INTERRUPTED`, which the cluster loop checks per chunk.
+
+    An interrupt that lands while the interpreter runs a callback (Dask's gc
+    callback, for one) is printed and swallowed there; the flag makes the
+    campaign stop at the next finished chunk anyway.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    INTERRUPTED.clear()
+
+    def handler(signum: int, frame: Any) -> None:
+        INTERRUPTED.set()
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        INTERRUPTED.clear()
+
+
 #: Pending chunks per worker thread: enough to keep every worker busy while results travel back.
 IN_FLIGHT = 4
 
@@ -204,6 +236,8 @@ def _on_cluster(client: Any, todo: list[int], chunk: Callable[[int], list[RunSpe
             submit_next()
         for fut in done:
             finished(futures.pop(fut), fut.result())
+            if INTERRUPTED.is_set():  # a Ctrl-C whose KeyboardInterrupt was swallowed (see interruptible)
+                raise KeyboardInterrupt
             submit_next()
     except BaseException:
         client.cancel(list(futures))
