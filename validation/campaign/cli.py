@@ -144,8 +144,9 @@ def _campaign(spec, args) -> int:
     except BuildError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except OSError as exc:  # e.g. --scheduler unreachable
-        print(f"error: --scheduler {args.scheduler}: {exc}", file=sys.stderr)
+    except OSError as exc:  # --scheduler unreachable, or --out filled up
+        where = f"--scheduler {args.scheduler}" if args.scheduler is not None else f"--out {args.out}"
+        print(f"error: {where}: {exc}", file=sys.stderr)
         return 2
     wall = time.perf_counter() - t0
     files = sorted(parts.glob("chunk-*.parquet"))
