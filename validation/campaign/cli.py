@@ -133,7 +133,7 @@ def _campaign(spec, args) -> int:
     where = args.scheduler or f"a local cluster of {args.workers or 'one worker per core'}"
     print(f"campaign: {spec.runs:,} runs of {spec.source}, seed {spec.seed}, chunks of {chunk}, on {where}", file=sys.stderr)
     try:
-        with open_client(args.workers, args.scheduler) as client:
+        with engine.interruptible(), open_client(args.workers, args.scheduler) as client:
             engine.evaluate(runs, client, chunk, progress=not args.no_progress, on_chunk=write_part, skip_chunks=done,
                             collect=False)  # the rows are in the part files  # fmt: skip
     except KeyboardInterrupt:
@@ -144,8 +144,9 @@ def _campaign(spec, args) -> int:
     except BuildError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except OSError as exc:  # e.g. --scheduler unreachable
-        print(f"error: --scheduler {args.scheduler}: {exc}", file=sys.stderr)
+    except OSError as exc:  # --scheduler unreachable, or --out filled up
+        where = f"--scheduler {args.scheduler}" if args.scheduler is not None else f"--out {args.out}"
+        print(f"error: {where}: {exc}", file=sys.stderr)
         return 2
     wall = time.perf_counter() - t0
     files = sorted(parts.glob("chunk-*.parquet"))
