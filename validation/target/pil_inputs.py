@@ -126,12 +126,17 @@ def edge_inputs() -> tuple[LabelledInputs, tuple[str, ...]]:
         ("psi_e = pi/2 - 0.01: rd floor, sign kept", COMPARE, _edit(psi=math.pi / 2 - 0.01)),
         ("psi_e = -(pi/2 - 0.01)", COMPARE, _edit(psi=-(math.pi / 2 - 0.01))),
         ("psi_e = pi: reverse", COMPARE, _edit(psi=math.pi)),
-        ("tau at +limits", COMPARE, _edit(tau_u=2000.0, tau_r=1000.0, x=-30.0)),
-        ("tau at -limits", COMPARE, _edit(tau_u=-2000.0, tau_r=-1000.0, x=30.0)),
+        # Estimates near the opposite bound, so the rates push the inputs past their limits and the
+        # clamp (SATURATED) acts: at tau_u = 2000, F1_hat = -1900 leaves -c1 (F1_hat + tau_u) small.
+        ("tau at +limits, pushed outward", COMPARE, _edit(tau_u=2000.0, tau_r=1000.0, f1=-1900.0, f3=-950.0, x=-30.0)),
+        ("tau at -limits, pushed outward", COMPARE, _edit(tau_u=-2000.0, tau_r=-1000.0, f1=1900.0, f3=950.0, x=30.0)),
         ("1 km off", COMPARE, _edit(x=-1000.0, y=700.0)),
-        ("1000 km off", COMPARE, _edit(x=1.0e6, y=-1.0e6)),
+        # Far from the origin but near the reference: float32 resolution of absolute positions.
+        ("1000 km from the origin", COMPARE, _edit(x=1.0e6 - 2.0, y=-1.0e6 + 1.5, xd=1.0e6, yd=-1.0e6)),
+        ("1000 km off: position error outside the domain", ERROR, _edit(x=1.0e6, y=-1.0e6)),
         ("psi unwrapped +100 turns", COMPARE, _edit(psi=0.1 + 200 * math.pi)),
-        ("psi unwrapped -10^4 turns", COMPARE, _edit(psi=0.1 - 2e4 * math.pi)),
+        ("psi unwrapped -1500 turns", COMPARE, _edit(psi=0.1 - 3e3 * math.pi)),
+        ("psi unwrapped -10^4 turns: outside the domain", ERROR, _edit(psi=0.1 - 2e4 * math.pi)),
         ("fast: u = 20 m/s, r = 3 rad/s", COMPARE, _edit(u=20.0, v=-5.0, r=3.0)),
         ("fast reference 30 m/s", COMPARE, _edit(xd_dot=30.0, yd_dot=-10.0, xd_ddot=2.0, yd_ddot=3.0)),
         ("dt = dt_max", COMPARE, _edit(dt=1.0)),
