@@ -35,7 +35,12 @@ instead of leaving stale text behind):
   every non-finite value reaches the outputs and the API's ERR_NUMERIC test.
   The finiteness test is written ``-MAX <= x && x <= MAX`` (false for NaN),
   which Frama-C/Eva decides for a finite interval (``x == x`` it cannot: it
-  does not know both sides are one value).
+  does not know both sides are one value);
+- after each sign-kept floor (``aN=copysign(...)``, rd's divisor) an ACSL
+  comment ``/*@ split aN < 0; */``: compilers ignore it, and it tells Eva to
+  keep the negative and the positive divisor apart for the rest of the body,
+  where an interval joining the two would contain 0 and every later division
+  by it would be an alarm.
 """
 
 from __future__ import annotations
@@ -176,6 +181,14 @@ def _inline_min_max(c_text: str, real: str) -> str:
     return c_text
 
 
+_SIGNED_FLOOR = re.compile(r"^(  (a\d+)=copysignf?\(a\d+,a\d+\);)$", re.M)
+
+
+def _eva_split_hints(c_text: str) -> str:
+    """``/*@ split aN < 0; */`` after each copysign assignment (see the module docstring)."""
+    return _SIGNED_FLOOR.sub(r"\1 /*@ split \2 < 0; */", c_text)
+
+
 _SIGN_HELPER = "casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}\n"
 _SIGN_INLINE = (
     "casadi_real casadi_sign(casadi_real x) {\n"
@@ -228,6 +241,7 @@ def emit_c(
             text = _branch_free_sign(text)
             if opts.casadi_real == "float":
                 text = _to_float32(text)
+            text = _eva_split_hints(text)
         # The banner goes in last: its numbers are documentation, not C constants.
         text = _sub_once(_CASADI_BANNER, banner(fname, cfg, functions, doc).replace("\\", "\\\\"), text, "CasADi banner")
         if ext == "h":

@@ -366,7 +366,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a28=-5.0000000000000000e-01;
   a14=(a14?a28:0);
   a25=(a25+a14);
-  a18=copysign(a18,a25);
+  a18=copysign(a18,a25); /*@ split a18 < 0; */
   a33=(a33/a18);
   a35=(a35-a33);
   a29=(a29-a35);
@@ -763,7 +763,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a28=-5.0000000000000000e-01;
   a17=(a17?a28:0);
   a21=(a21+a17);
-  a23=copysign(a23,a21);
+  a23=copysign(a23,a21); /*@ split a23 < 0; */
   a37=(a37/a23);
   a39=(a39-a37);
   a30=(a30-a39);
@@ -1176,7 +1176,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a51=-5.0000000000000000e-01;
   a18=(a18?a51:0);
   a50=(a50+a18);
-  a06=copysign(a06,a50);
+  a06=copysign(a06,a50); /*@ split a06 < 0; */
   a39=(a39/a06);
   a41=(a41-a39);
   a32=(a32-a41);

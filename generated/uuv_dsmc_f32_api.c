@@ -14,6 +14,10 @@ typedef char uuv_dsmc_f32_state_bytes_check[(sizeof(uuv_dsmc_f32_state) == UUV_D
  * that an analyser (Frama-C/Eva 25) narrows each input by it in ctl_step
  * itself (a helper function's result would not narrow the caller's values). */
 #define WITHIN(x, lim) ((x) == (x) && (x) >= -(lim) && (x) <= (lim))
+/* Finite: range compares only (false for NaN too). For values an analyser
+ * knows finite it decides this test, where it cannot decide x == x (it does
+ * not know both sides are one value), so the ERR_NUMERIC branch is provably dead. */
+#define FINITE(x) ((x) >= -FLT_MAX && (x) <= FLT_MAX)
 
 void uuv_dsmc_f32_ctl_init(uuv_dsmc_f32_state *st) {
     int i;
@@ -80,8 +84,8 @@ uint32_t uuv_dsmc_f32_ctl_step(uuv_dsmc_f32_state *st, const uuv_dsmc_f32_measur
      * test on their sum). Every guard in the step keeps NaN, so a NaN or an
      * overflow anywhere inside it reaches ctrl_next (issue 12). */
     if (uuv_dsmc_f32_step_status(arg, res, iw, w, 0) != 0
-        || !(WITHIN(ctrl_next[0], FLT_MAX) && WITHIN(ctrl_next[1], FLT_MAX) && WITHIN(ctrl_next[2], FLT_MAX)
-             && WITHIN(ctrl_next[3], FLT_MAX) && WITHIN(ctrl_next[4], FLT_MAX))) {
+        || !(FINITE(ctrl_next[0]) && FINITE(ctrl_next[1]) && FINITE(ctrl_next[2]) && FINITE(ctrl_next[3])
+             && FINITE(ctrl_next[4]))) {
         return fail(st, out, UUV_DSMC_ERR_NUMERIC);
     }
     if (flags[0] != 0.0f) status |= UUV_DSMC_SINGULAR_GUARD;
