@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
+from codegen.paths import SOURCE_ROOT
 from symbolic.backend import UnavailableRate
 from symbolic.config import Config
 
@@ -40,7 +41,7 @@ __all__ = ["SymforcePeer", "SymforceBackend", "symforce_missing", "law_hash", "s
 #: The extern "C" entry point the driver calls.
 WRAPPER_NAME = "symforce_step"
 
-_SYMBOLIC = Path(__file__).resolve().parent.parent.parent / "symbolic"
+_SYMBOLIC = SOURCE_ROOT / "symbolic"
 
 
 def symforce_missing() -> str:

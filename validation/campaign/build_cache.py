@@ -20,6 +20,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from codegen.paths import SOURCE_ROOT
 from symbolic.config import Config
 from validation.host.build import HOST_FLAGS
 from validation.host.sil import GENERATED
@@ -88,7 +89,7 @@ def _generator_sources() -> list[bytes]:
     """What an export depends on besides the configuration: the law, the generator and CasADi's version."""
     import casadi
 
-    pkgs = [Path(__file__).resolve().parents[2] / name for name in ("symbolic", "codegen")]
+    pkgs = [SOURCE_ROOT / name for name in ("symbolic", "codegen")]
     files = sorted(p for d in pkgs for p in d.rglob("*") if p.suffix in (".py", ".in"))
     return [casadi.__version__.encode(), *(p.read_bytes() for p in files)]
 
