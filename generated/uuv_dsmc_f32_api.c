@@ -51,7 +51,8 @@ uint32_t uuv_dsmc_f32_ctl_step(uuv_dsmc_f32_state *st, const uuv_dsmc_f32_measur
     int i;
 
     if (st == NULL || meas == NULL || ref == NULL || out == NULL) return fail(st, out, UUV_DSMC_ERR_INPUT);
-    /* The stated input domain of uuv_dsmc_f32_api.h; NaN fails every test, dt included. */
+    /* The stated input domain of uuv_dsmc_f32_api.h; NaN fails every test, dt included
+     * (dt == dt is redundant for a compiler, but lets an analyser drop NaN from dt). */
     if (!(WITHIN(meas->x, UUV_DSMC_F32_POS_MAX) && WITHIN(meas->y, UUV_DSMC_F32_POS_MAX)
           && WITHIN(ref->xd, UUV_DSMC_F32_POS_MAX) && WITHIN(ref->yd, UUV_DSMC_F32_POS_MAX))) {
         return fail(st, out, UUV_DSMC_ERR_INPUT);
@@ -64,7 +65,7 @@ uint32_t uuv_dsmc_f32_ctl_step(uuv_dsmc_f32_state *st, const uuv_dsmc_f32_measur
           && WITHIN(meas->r, UUV_DSMC_F32_YAW_RATE_MAX)
           && WITHIN(ref->xd_dot, UUV_DSMC_F32_VEL_MAX) && WITHIN(ref->yd_dot, UUV_DSMC_F32_VEL_MAX)
           && WITHIN(ref->xd_ddot, UUV_DSMC_F32_ACC_MAX) && WITHIN(ref->yd_ddot, UUV_DSMC_F32_ACC_MAX)
-          && dt > 0.0f && dt <= UUV_DSMC_F32_DT_MAX)) {
+          && dt == dt && dt > 0.0f && dt <= UUV_DSMC_F32_DT_MAX)) {
         return fail(st, out, UUV_DSMC_ERR_INPUT);
     }
     /* The reference point as origin: the law reads positions only as x - xd and
