@@ -35,8 +35,8 @@ def test_eva_proves_the_api(prefix, analysis):
     r = run_eva(prefix, analysis, GENERATED)
     assert r.alarms == 0, "\n".join(r.alarm_lines())
     valid, unknown, invalid = r.assertions
-    # 'any' has 5 assertions of the driver, 'domain' 7 (ERR_INPUT/ERR_NUMERIC ones added): all must be proven.
-    assert unknown == 0 and invalid == 0 and valid >= 5, r.assertions
+    # Measured: 'any' reaches 8 assertions, 'domain' 9 (err_numeric_unreachable added): all must be proven.
+    assert unknown == 0 and invalid == 0 and valid >= (9 if analysis == "domain" else 8), r.assertions
     assert r.proven
 
 
