@@ -102,44 +102,40 @@ def gain_checks(pcfg: ProofConfig, c: Coords, s: Any, chains: dict[Configuration
     return out
 
 
-def projection_identity(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, chain: ChainResult) -> Check:
-    """V6_dot with F_i_hat_dot = raw_i + delta_i equals the unprojected V6_dot - sum Ft_i delta_i/gamma_i, exactly."""
-    conf = chain.config
+def _projected_v6_dot_excess(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, chain: ChainResult,
+                             t_hold_raw: bool) -> Any:
+    """V6_dot with F_i_hat_dot = raw_i + delta_i, minus (44), the chain's residual and -sum Ft_i delta_i/gamma_i.
+
+    ``t_hold_raw``: T1 (21), T2 (41) hold the unprojected rates raw_i instead of the applied ones.
+    """
     rl = rho_law(pcfg, c, s)
-    rates, T1_law, T2_law = coordinate_rates(pcfg, c, s, ed, conf)
+    rates, T1_law, T2_law = coordinate_rates(pcfg, c, s, ed, chain.config)
     V6 = lyapunov_functions(pcfg, c, s)["V6"]
     raw = (rl.F1_hat_dot, rl.F2_hat_dot, rl.F3_hat_dot)
     Ft = [F - Fh for F, Fh in zip(c.F, (s.F1_hat, s.F2_hat, s.F3_hat))]
+    if t_hold_raw:
+        held_raw = dict(zip(F_HAT_DOT, raw))
+        T1_law, T2_law = T1_law.xreplace(held_raw), T2_law.xreplace(held_raw)
+    # T1, T2 are substituted first, then the estimate rates (in T1, T2 too unless they hold raw_i).
+    vd = PROOF.time_derivative(V6, rates).xreplace({T1: T1_law, T2: T2_law})
+    vd = vd.xreplace({h: r + d for h, r, d in zip(F_HAT_DOT, raw, DELTA)})
+    term = -sum(f * d / g for f, d, g in zip(Ft, DELTA, _gammas(pcfg)))
+    return reduce_rho(vd - chain.rhs44 - chain.residuals["(44)"] - term)
 
-    def compute() -> Any:
-        # T1, T2 hold the applied (projected) estimate rates: substitute them first, then the rates.
-        vd = PROOF.time_derivative(V6, rates).xreplace({T1: T1_law, T2: T2_law})
-        vd = vd.xreplace({h: r + d for h, r, d in zip(F_HAT_DOT, raw, DELTA)})
-        term = -sum(f * d / g for f, d, g in zip(Ft, DELTA, _gammas(pcfg)))
-        return reduce_rho(vd - chain.rhs44 - chain.residuals["(44)"] - term)
 
-    res, sec = timed(compute)
+def projection_identity(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, chain: ChainResult) -> Check:
+    """V6_dot with F_i_hat_dot = raw_i + delta_i equals the unprojected V6_dot - sum Ft_i delta_i/gamma_i, exactly."""
+    res, sec = timed(lambda: _projected_v6_dot_excess(pcfg, c, s, ed, chain, t_hold_raw=False))
     return Check("proj", "V6_dot with projected rates = V6_dot unprojected - sum (F_i - F_i_hat)(proj_i - raw_i)/gamma_i",
-                 "identity over the coordinates", res == 0, res, True, sec, conf.name,
+                 "identity over the coordinates", res == 0, res, True, sec, chain.config.name,
                  "chain rule with F_i_hat_dot = raw_i + delta_i, T1/T2 holding them")  # fmt: skip
 
 
 def raw_rate_in_T(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, chain: ChainResult) -> Check:
     """Why T1 (21), T2 (41) must hold the projected rate: with the raw one, what V6_dot gains (a finding)."""
-    conf = chain.config
-    rl = rho_law(pcfg, c, s)
-    rates, T1_law, T2_law = coordinate_rates(pcfg, c, s, ed, conf)
-    V6 = lyapunov_functions(pcfg, c, s)["V6"]
-    raw = (rl.F1_hat_dot, rl.F2_hat_dot, rl.F3_hat_dot)
-    Ft = [F - Fh for F, Fh in zip(c.F, (s.F1_hat, s.F2_hat, s.F3_hat))]
-    applied = {h: r + d for h, r, d in zip(F_HAT_DOT, raw, DELTA)}
-    held_raw = {h: r for h, r in zip(F_HAT_DOT, raw)}
-    vd = PROOF.time_derivative(V6, rates).xreplace({T1: T1_law.xreplace(held_raw), T2: T2_law.xreplace(held_raw)})
-    vd = vd.xreplace(applied)
-    term = -sum(f * d / g for f, d, g in zip(Ft, DELTA, _gammas(pcfg)))
-    res = reduce_rho(vd - chain.rhs44 - chain.residuals["(44)"] - term)
+    res = _projected_v6_dot_excess(pcfg, c, s, ed, chain, t_hold_raw=True)
     return Check("proj", "if T1, T2 held the unprojected rate instead: V6_dot gains this term (no sign)",
-                 "finding", res == 0, res, False, 0.0, conf.name, "as above, T1/T2 with raw_i")  # fmt: skip
+                 "finding", res == 0, res, False, 0.0, chain.config.name, "as above, T1/T2 with raw_i")  # fmt: skip
 
 
 def _sym(name: str, **kw: Any) -> sp.Symbol:
