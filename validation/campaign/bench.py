@@ -41,13 +41,12 @@ def bench_runs(runs: int, seed: int = 2015) -> list[RunSpec]:
 def timed_chunk(runs: Sequence[RunSpec]) -> tuple[int, float, float]:
     """(runs, seconds for the whole runs, seconds in the C loop alone) of ``runs`` on this process."""
     from .engine import simulate
-    from .metrics import run_metrics
 
     total = c_loop = 0.0
     for r in runs:
         t0 = time.perf_counter()
-        sim = simulate(r)
-        run_metrics(sim)
+        sim = simulate(r, traces=False)
+        r.columns()  # the rest of a table row (evaluate_chunk's run_row)
         total += time.perf_counter() - t0
         c_loop += sim.wall_time
     return len(runs), total, c_loop

@@ -10,7 +10,13 @@ Public interface (the tuner, ``validation.tune``, relies on it):
   in-process (tests); otherwise chunks of ``chunk_size`` runs are Dask tasks,
   retried by Dask on a lost worker. Results do not depend on the client, the
   number of workers or the chunking: every run is computed from its RunSpec alone.
-* :func:`simulate` runs one RunSpec and returns its arrays (replay, tests).
+* :func:`simulate` runs one RunSpec and returns its metrics and, unless
+  ``traces=False``, its arrays (replay, the tuner's plots, tests).
+
+Everything per step happens in the C loop (``validation/sim/csrc/campaign_loop.c``):
+the disturbance and sensor noise are drawn there from a counter-based
+generator keyed by the run's seeds, and the metrics are accumulated there,
+so a campaign run returns a few dozen numbers, not 60,000-sample traces.
 
 Workers build the C they need themselves (:mod:`.build_cache`), so a cluster
 without a shared filesystem works.
@@ -18,7 +24,6 @@ without a shared filesystem works.
 
 from __future__ import annotations
 
-import math
 import signal
 import sys
 import threading
@@ -33,17 +38,17 @@ from typing import Any, Callable, Iterator, Sequence
 import numpy as np
 import pandas as pd
 
-from validation.sim.campaign_loop import LoopResult
+from validation.sim.campaign_loop import Draws, LoopResult
 from validation.sim.disturbances import bias
 from validation.sim.plant import PlantSpec, plant_parameters
 from validation.sim.references import get_reference
 from validation.sim.simulate import InitialOffset, Setup
 
 from .build_cache import loop_for
-from .metrics import run_metrics
-from .spec import SENSORS, RunSpec
+from .metrics import fallback_windows, row_metrics, windows_of
+from .spec import RunSpec
 
-__all__ = ["CHUNK_SIZE", "Simulated", "setup_of", "simulate", "evaluate_chunk", "evaluate"]
+__all__ = ["CHUNK_SIZE", "Simulated", "setup_of", "draws_of", "simulate", "run_row", "evaluate_chunk", "evaluate"]
 
 #: Runs per Dask task: ~50 runs of 600 s at dt 0.01 take ~1 s, so the
 #: scheduler's ~2 ms a task is far below 1 % and a lost worker loses little.
@@ -52,15 +57,20 @@ CHUNK_SIZE = 50
 
 @dataclass
 class Simulated:
-    """One run: its setup (reference, plant, period, noise seed), reference samples, noise, the loop's arrays."""
+    """One run: its setup (reference, plant, period), reference samples, the loop's result and the metrics row.
+
+    ``lam`` is the disturbance noise the plant received (None without traces):
+    drawn by the C loop, or validation.reproduce's when the run asks for it.
+    """
 
     run: RunSpec
     setup: Setup
     t: np.ndarray
     ref: np.ndarray
-    lam: np.ndarray
+    lam: np.ndarray | None
     result: LoopResult
-    wall_time: float  # [s] of the C call alone
+    metrics: dict[str, Any]  # METRICS
+    wall_time: float  # [s] of the C call(s) alone
 
 
 def setup_of(run: RunSpec) -> Setup:
@@ -83,32 +93,48 @@ def _reference_samples(scenario: str, dt: float, n: int) -> tuple[np.ndarray, np
     return t, ref
 
 
-def measurement_noise(run: RunSpec, n: int) -> np.ndarray | None:
-    """(n + 1, 6) Gaussian measurement noise of ``run`` (None when every standard deviation is 0)."""
-    std = np.array(run.noise_std)
-    if not np.any(std > 0):
-        return None
-    return np.random.default_rng(run.noise_seed).standard_normal((n + 1, len(SENSORS))) * std
+def draws_of(run: RunSpec) -> Draws:
+    """What the C loop draws for ``run``: (45)'s noise from key disturbance_seed, the sensors' from noise_seed.
+
+    Both keys come from SeedSequence([campaign seed, run id]) alone (:meth:`CampaignSpec.draw`), and every
+    number is a function of (key, stream, step), so a run is the same on any worker, in any chunk.
+    """
+    return Draws(run.disturbance_seed, run.disturbance_scale, run.noise_seed, run.noise_std)
 
 
-def simulate(run: RunSpec, record_ctrl: bool = False, cache_dir: Path | None = None) -> Simulated:
-    """Run ``run`` through the campaign loop of its controller (built or taken from the cache)."""
+def simulate(run: RunSpec, record_ctrl: bool = False, cache_dir: Path | None = None, traces: bool = True) -> Simulated:
+    """Run ``run`` through the campaign loop of its controller (built or taken from the cache).
+
+    ``traces`` False: metrics only, no per-sample arrays (what a campaign run needs; ``result``'s arrays are None).
+    """
     loop = loop_for(run.controller, cache_dir)
     setup = setup_of(run)
     n = setup.n_steps
     t, ref = _reference_samples(run.scenario, run.dt, n)
-    lam = setup.noise()
-    noise = measurement_noise(run, n)
+    lam = setup.noise() if run.reproduce_disturbance else None
     p = np.array(plant_parameters(setup.plant))
+    x0 = np.array(setup.offset.plant_state(setup.reference), dtype=float)
+    windows = windows_of(run.duration)
     t0 = time.perf_counter()
-    res = loop.run(run.precision, run.dt, t, ref, lam, setup.offset.plant_state(setup.reference), p,
-                   noise=noise, delay=run.delay, lag=run.lag, record_ctrl=record_ctrl)  # fmt: skip
-    return Simulated(run, setup, t, ref, lam, res, time.perf_counter() - t0)
+    res = loop.run(run.precision, run.dt, t, ref, lam, x0, p, delay=run.delay, lag=run.lag, record_ctrl=record_ctrl,
+                   draws=draws_of(run), windows=windows, traces=traces or record_ctrl)  # fmt: skip
+    again = fallback_windows(res.acc, windows, res.completed * run.dt)
+    if again is not None:  # stopped before a window: its figures over what it reached, from a second pass
+        res = loop.run(run.precision, run.dt, t, ref, lam, x0, p, delay=run.delay, lag=run.lag, record_ctrl=record_ctrl,
+                       draws=draws_of(run), windows=again, traces=traces or record_ctrl)  # fmt: skip
+    wall = time.perf_counter() - t0
+    metrics = row_metrics(res.acc, run.dt, n, run.converged_e_rms)
+    return Simulated(run, setup, t, ref, lam if lam is not None else res.lam, res, metrics, wall)
+
+
+def run_row(run: RunSpec) -> dict[str, Any]:
+    """The table row of ``run``: its columns and metrics (no traces)."""
+    return {**run.columns(), **simulate(run, traces=False).metrics}
 
 
 def evaluate_chunk(runs: Sequence[RunSpec]) -> list[dict[str, Any]]:
     """Rows (columns + metrics) of ``runs``, one after the other: the body of one Dask task."""
-    return [{**r.columns(), **run_metrics(simulate(r))} for r in runs]
+    return [run_row(r) for r in runs]
 
 
 def _frame(rows: list[dict[str, Any]]) -> pd.DataFrame:

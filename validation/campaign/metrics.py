@@ -1,4 +1,10 @@
-"""Per-run metrics of a campaign, from the C loop's arrays: tracking, reversal, effort, status bits, blow-ups.
+"""Per-run metrics of a campaign, from the C loop's accumulators: tracking, reversal, effort, status bits, blow-ups.
+
+The loop (``validation/sim/csrc/campaign_loop.c``) accumulates sums, counts,
+maxima and first/last times as it runs (:data:`ACCUMULATORS`); this module
+names the windows it accumulates over and turns the accumulators into the
+table's row. ``tests/campaign/oracle.py`` computes the same row from the
+loop's traces with NumPy, the test oracle of the accumulators.
 
 All tracking figures use the *true* plant state (not the noisy, delayed
 measurement the controller saw); e = |(x, y) - (xd, yd)| = sqrt(xe^2 + ye^2),
@@ -12,11 +18,10 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numpy as np
-
 from validation.host.api import STATUS
+from validation.sim.campaign_loop import ACCUMULATORS, Windows
 
-__all__ = ["REACH_BAND", "STATUS_COUNTS", "METRICS", "run_metrics"]
+__all__ = ["REACH_BAND", "STATUS_COUNTS", "METRICS", "ACCUMULATORS", "windows_of", "fallback_windows", "row_metrics"]
 
 #: e below this counts as having reached the path [m] (the issue's "time to e < 1 m").
 REACH_BAND = 1.0
@@ -49,65 +54,58 @@ METRICS = {
 }
 
 
-def _wrap(a: float) -> float:
-    return math.atan2(math.sin(a), math.cos(a))
+#: Status bit -> its index in the loop's ``bit0``..``bit5`` accumulators.
+_BIT_INDEX = {name: value.bit_length() - 1 for name, value in STATUS.items()}
 
 
-def run_metrics(sim: Any) -> dict[str, Any]:
-    """The :data:`METRICS` of one :class:`validation.campaign.engine.Simulated` run."""
-    res, run = sim.result, sim.run
-    k = res.completed
-    t, X, ref = sim.t[: k + 1], res.X, sim.ref[: k + 1]
-    dx, dy = X[:, 0] - ref[:, 0], X[:, 1] - ref[:, 1]
-    e2 = dx * dx + dy * dy  # e^2: the metrics need e only in a mean, a max and a threshold
-    # sign of cos(psi_e) = sign of (cos psi, sin psi) . (xd_dot, yd_dot): no angle wrapping over the whole run
-    ahead = np.cos(X[:, 2]) * ref[:, 2] + np.sin(X[:, 2]) * ref[:, 3] >= 0
-    psi_e_final = float(_wrap(X[-1, 2] - np.arctan2(ref[-1, 3], ref[-1, 2])))
-    finite = k == sim.setup.n_steps
-    last = t >= 0.75 * run.duration
-    if not np.any(last):  # stopped before the last quarter: judge what it reached
-        last = t >= 0.75 * t[-1]
-    e_rms = float(np.sqrt(np.mean(e2[last])))
-    half = t >= 0.5 * run.duration
-    if not np.any(half):
-        half = t >= 0.5 * t[-1]
-    inside = np.flatnonzero(e2 < REACH_BAND * REACH_BAND)
-    t_reach = float(t[inside[0]]) if inside.size else math.nan
-    e_after = float(np.sqrt(np.max(e2[inside[0] :]))) if inside.size else math.nan
-    reversed_ = bool(finite and not np.any(ahead[last]))
-    status = res.status
+def windows_of(duration: float) -> Windows:
+    """The metric windows of a run of ``duration`` [s]: last quarter, last half, the reach band."""
+    return Windows(last=0.75 * duration, half=0.5 * duration, reach2=REACH_BAND * REACH_BAND)
+
+
+def fallback_windows(acc: dict[str, float], windows: Windows, t_stop: float) -> Windows | None:
+    """Windows over what a run that stopped early reached (None: the given ones hold samples).
+
+    A run that blew up before the last quarter (or half) has no sample there;
+    its figures are then those of the last quarter (half) of what it reached,
+    which needs a second pass: the loop is deterministic, so the engine runs it again.
+    """
+    last = windows.last if acc["n_last"] > 0 else 0.75 * t_stop
+    half = windows.half if acc["n_half"] > 0 else 0.5 * t_stop
+    if last == windows.last and half == windows.half:
+        return None
+    return Windows(last, half, windows.reach2)
+
+
+def row_metrics(acc: dict[str, float], dt: float, n_steps: int, converged_e_rms: float) -> dict[str, Any]:
+    """The :data:`METRICS` of one run from the C loop's accumulators (:data:`ACCUMULATORS`)."""
+    k = int(acc["completed"])
+    finite = k == n_steps
+    e_rms = math.sqrt(acc["sum_e2_last"] / acc["n_last"])
     out: dict[str, Any] = {
         "finite": bool(finite),
-        "t_stop": float(t[-1]),
+        "t_stop": float(k * dt),
         "e_rms_last_quarter": e_rms,
-        "e_rms_last_half": float(np.sqrt(np.mean(e2[half]))),
-        "e_max_after_approach": e_after,
-        "t_reach": t_reach,
-        "converged": bool(finite and e_rms < run.converged_e_rms),
-        "reversed": reversed_,
-        "psi_e_abs_final": abs(psi_e_final),
-        "true_reverse_time": float(np.count_nonzero(~ahead) * run.dt),
+        "e_rms_last_half": math.sqrt(acc["sum_e2_half"] / acc["n_half"]),
+        "e_max_after_approach": math.sqrt(acc["max_e2_after"]),  # NaN (never reached) stays NaN
+        "t_reach": acc["t_reach"],
+        "converged": bool(finite and e_rms < converged_e_rms),
+        "reversed": bool(finite and acc["ahead_last"] == 0),
+        "psi_e_abs_final": acc["psi_e_abs_final"],
+        "true_reverse_time": float(acc["n_behind"] * dt),
     }
-    tau = res.tau
-    if len(tau):
-        tau_seq = np.vstack([np.zeros((1, 2)), tau])  # from the initial (zero) controller output
-        out.update(
-            peak_tau_u=float(np.max(np.abs(tau[:, 0]))), peak_tau_r=float(np.max(np.abs(tau[:, 1]))),
-            tv_tau_u=float(np.sum(np.abs(np.diff(tau_seq[:, 0])))), tv_tau_r=float(np.sum(np.abs(np.diff(tau_seq[:, 1])))),
-            mean_abs_tau_u=float(np.mean(np.abs(tau[:, 0]))), mean_abs_tau_r=float(np.mean(np.abs(tau[:, 1]))),
-        )  # fmt: skip
+    if k > 0:
+        out.update(peak_tau_u=acc["peak_tau_u"], peak_tau_r=acc["peak_tau_r"], tv_tau_u=acc["tv_tau_u"],
+                   tv_tau_r=acc["tv_tau_r"], mean_abs_tau_u=acc["sum_abs_tau_u"] / k, mean_abs_tau_r=acc["sum_abs_tau_r"] / k)  # fmt: skip
     else:
         out.update(peak_tau_u=math.nan, peak_tau_r=math.nan, tv_tau_u=math.nan, tv_tau_r=math.nan,
                    mean_abs_tau_u=math.nan, mean_abs_tau_r=math.nan)
-    n = max(len(status), 1)
-    out["saturated_fraction"] = float(np.count_nonzero(status & STATUS["SATURATED"]) / n)
+    count = {bit: int(acc[f"bit{i}"]) for bit, i in _BIT_INDEX.items()}
+    out["saturated_fraction"] = float(count["SATURATED"] / max(k, 1))
     for bit, col in STATUS_COUNTS.items():
-        out[col] = int(np.count_nonzero(status & STATUS[bit]))
-    rev = np.nonzero(status & STATUS["REVERSE"])[0]
-    out["reverse_first_t"] = float(t[rev[0]]) if rev.size else math.nan
-    out["reverse_last_t"] = float(t[rev[-1]]) if rev.size else math.nan
-    last_steps = last[: len(status)]
-    out["reverse_bit_last_quarter"] = (
-        float(np.count_nonzero(status[last_steps] & STATUS["REVERSE"]) / np.count_nonzero(last_steps)) if np.any(last_steps) else 0.0
-    )
+        out[col] = count[bit]
+    out["reverse_first_t"] = acc["reverse_first_t"]
+    out["reverse_last_t"] = acc["reverse_last_t"]
+    steps = acc["n_last_steps"]
+    out["reverse_bit_last_quarter"] = float(acc["reverse_last_steps"] / steps) if steps else 0.0
     return out

@@ -23,7 +23,6 @@ from validation.sim.plots import plot_run
 from validation.sim.simulate import Trajectory
 
 from .engine import Simulated, simulate
-from .metrics import run_metrics
 from .spec import CampaignSpec, RunSpec
 
 __all__ = ["trajectory_of", "replay_row", "replay"]
@@ -39,7 +38,7 @@ def trajectory_of(sim: Simulated) -> Trajectory:
 def replay_row(run: RunSpec) -> tuple[dict[str, Any], Simulated]:
     """The table row of ``run`` (columns and metrics) and its simulation, with the controller state recorded."""
     sim = simulate(run, record_ctrl=True)
-    return {**run.columns(), **run_metrics(sim)}, sim
+    return {**run.columns(), **sim.metrics}, sim
 
 
 def _title(run: RunSpec, row: dict[str, Any]) -> str:

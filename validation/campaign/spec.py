@@ -242,10 +242,13 @@ class RunSpec:
     noise_u: float  # [m/s]
     noise_v: float  # [m/s]
     noise_r: float  # [rad/s]
-    disturbance_seed: int
-    noise_seed: int
+    disturbance_seed: int  # key of the disturbance noise of (45) in the C loop's generator
+    noise_seed: int  # key of the sensor noise
     converged_e_rms: float  # [m] threshold of the metric 'converged'
     controller: Config = field(default_factory=Config, compare=True)
+    #: True: (45)'s noise is validation.reproduce's NumPy draw from disturbance_seed (the paper's runs of the
+    #: tuner, seed 2015), passed to the loop as an array; False (every drawn run): drawn in the C loop.
+    reproduce_disturbance: bool = False
 
     def plant_params(self, nominal: VehicleParams) -> VehicleParams:
         """The drawn plant: each coefficient of ``nominal`` times its factor."""
@@ -261,6 +264,12 @@ class RunSpec:
         out["controller_variant"] = self.controller.options.variant
         out["controller_hash"] = config_hash(self.controller)
         return out
+
+
+def _key(ss: np.random.SeedSequence) -> int:
+    """A 63-bit generator key from ``ss`` (63: an int64 column; 2^63 keys make a collision among millions of runs
+    ~1e-7 likely, where 32-bit seeds would give hundreds)."""
+    return int(ss.generate_state(1, np.uint64)[0] >> np.uint64(1))
 
 
 def config_hash(cfg: Config) -> str:
@@ -314,8 +323,8 @@ class CampaignSpec:
             cross=float(v["cross"]), heading=float(v["heading"]),
             **{f"f_{n}": float(v[f"plant.{n}"]) for n in PLANT_FACTORS},
             **{f"noise_{s}": float(v["noise_scale"]) * sd for s, sd in zip(SENSORS, self.noise)},
-            disturbance_seed=int(dist_ss.generate_state(1, np.uint32)[0]),
-            noise_seed=int(noise_ss.generate_state(1, np.uint32)[0]),
+            disturbance_seed=_key(dist_ss),
+            noise_seed=_key(noise_ss),
             converged_e_rms=self.converged_e_rms,
             controller=_with_variant(self.base, v["variant"]),
         )  # fmt: skip

@@ -27,7 +27,7 @@ from validation.host.build import build_shared
 from .closed_loop import CSRC
 from .plant import PLANT_PARAMS, lagged_plant_step_function, param_plant_step_function
 
-__all__ = ["PRECISIONS", "CONTROLLER_SOURCES", "LoopResult", "CampaignLoop", "emit_campaign_plant", "loop_sources", "build_campaign_loop"]
+__all__ = ["PRECISIONS", "CONTROLLER_SOURCES", "ACCUMULATORS", "Draws", "Windows", "LoopResult", "CampaignLoop", "emit_campaign_plant", "loop_sources", "build_campaign_loop"]
 
 #: Controller precision -> the loop's C function.
 PRECISIONS = {"double": "uuv_campaign_loop", "float32": "uuv_campaign_loop_f32"}
@@ -53,15 +53,73 @@ def loop_sources(ctl_dir: Path, plant_c: Path) -> list[Path]:
     return [CSRC / "campaign_loop.c", *(Path(ctl_dir) / n for n in CONTROLLER_SOURCES), Path(plant_c)]
 
 
+#: The loop's metric accumulators, in the order of ``enum uuv_campaign_metric`` in campaign_loop.c
+#: (``validation.campaign.metrics`` turns them into a table row). ``bit0``..``bit5``: steps with status bit i.
+ACCUMULATORS = (
+    "completed", "n_last", "sum_e2_last", "n_half", "sum_e2_half", "t_reach", "max_e2_after", "ahead_last",
+    "n_behind", "psi_e_abs_final", "peak_tau_u", "peak_tau_r", "tv_tau_u", "tv_tau_r", "sum_abs_tau_u",
+    "sum_abs_tau_r", "bit0", "bit1", "bit2", "bit3", "bit4", "bit5", "reverse_first_t", "reverse_last_t",
+    "n_last_steps", "reverse_last_steps",
+)  # fmt: skip
+#: Sensors in the measurement order of the loop (its noise streams 0..5).
+N_SENSORS = 6
+
+
+@dataclass(frozen=True)
+class Draws:
+    """Random numbers the loop draws itself, per step, from its counter-based generator (campaign_loop.c).
+
+    Disturbance noise lambda_i of (45) = ``lam_std`` x stream i (i = 0..2) of key ``lam_key``; sensor noise
+    = ``noise_std[i]`` x stream i (i = 0..5, SENSORS order) of key ``noise_key``. Keys are 64-bit words.
+    """
+
+    lam_key: int
+    lam_std: float
+    noise_key: int
+    noise_std: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Windows:
+    """Metric windows [s]: samples with t >= ``last`` (the last quarter), t >= ``half``; e^2 < ``reach2`` [m^2] reached."""
+
+    last: float
+    half: float
+    reach2: float = 1.0
+
+
 @dataclass
 class LoopResult:
-    """One run's arrays (cut at ``completed``, like :class:`validation.sim.simulate.Trajectory`)."""
+    """One run: its metric accumulators and, where asked, its arrays (cut at ``completed``, like
+    :class:`validation.sim.simulate.Trajectory`)."""
 
-    X: np.ndarray  # (completed + 1, 6) true plant state
-    tau: np.ndarray  # (completed, 2) controller output held over each period
-    status: np.ndarray  # (completed,) API status bits per step (uint32)
-    ctrl: np.ndarray | None  # (completed + 1, 5) controller state, if asked for
     completed: int
+    acc: dict[str, float]  # ACCUMULATORS
+    X: np.ndarray | None = None  # (completed + 1, 6) true plant state
+    tau: np.ndarray | None = None  # (completed, 2) controller output held over each period
+    status: np.ndarray | None = None  # (completed,) API status bits per step (uint32)
+    ctrl: np.ndarray | None = None  # (completed + 1, 5) controller state, if asked for
+    lam: np.ndarray | None = None  # (completed, 3) disturbance noise applied
+
+
+_dp = ctypes.POINTER(ctypes.c_double)
+
+
+class _In(ctypes.Structure):
+    _fields_ = [("n", ctypes.c_int), ("dt", ctypes.c_double), ("delay", ctypes.c_int), ("inv_lag", ctypes.c_double),
+                ("t", _dp), ("ref", _dp), ("p", _dp), ("x0", _dp), ("lam", _dp), ("lam_key", ctypes.c_uint64),
+                ("lam_std", ctypes.c_double), ("noise", _dp), ("noise_key", ctypes.c_uint64),
+                ("noise_std", ctypes.c_double * N_SENSORS), ("t_last", ctypes.c_double), ("t_half", ctypes.c_double),
+                ("reach2", ctypes.c_double)]  # fmt: skip
+
+
+class _Out(ctypes.Structure):
+    _fields_ = [("X", _dp), ("tau", _dp), ("ctrl", _dp), ("status", ctypes.POINTER(ctypes.c_uint32)), ("lam", _dp),
+                ("metrics", _dp)]  # fmt: skip
+
+
+def _ptr(a: np.ndarray | None):
+    return None if a is None else a.ctypes.data_as(_dp)
 
 
 class CampaignLoop:
@@ -70,14 +128,24 @@ class CampaignLoop:
     def __init__(self, library: Path):
         self.library = Path(library)
         self._lib = ctypes.CDLL(str(self.library))
-        dp = ctypes.POINTER(ctypes.c_double)
+        n_acc = self._lib.uuv_campaign_n_metrics()
+        if n_acc != len(ACCUMULATORS):  # the C enum and the Python names must agree
+            raise RuntimeError(f"{self.library}: {n_acc} metric accumulators in C, {len(ACCUMULATORS)} named in Python")
         self._fns = {}
         for precision, name in PRECISIONS.items():
             fn = getattr(self._lib, name)
-            fn.argtypes = [ctypes.c_int, ctypes.c_double, dp, dp, dp, dp, ctypes.c_int, dp, ctypes.c_double, dp, dp, dp,
-                           ctypes.POINTER(ctypes.c_uint32)]  # fmt: skip
+            fn.argtypes = [ctypes.POINTER(_In), ctypes.POINTER(_Out)]
             fn.restype = ctypes.c_int
             self._fns[precision] = fn
+        g = self._lib.uuv_campaign_gaussian
+        g.argtypes = [ctypes.c_uint64, ctypes.c_int, ctypes.c_int64, ctypes.c_int64, _dp]
+        g.restype = None
+
+    def gaussian(self, key: int, stream: int, n: int, k0: int = 0) -> np.ndarray:
+        """Numbers k0..k0+n-1 of ``stream`` of ``key``: what the loop draws at those steps (before scaling)."""
+        out = np.empty(n)
+        self._lib.uuv_campaign_gaussian(key, stream, k0, n, _ptr(out))
+        return out
 
     def run(
         self,
@@ -85,15 +153,23 @@ class CampaignLoop:
         dt: float,
         t: np.ndarray,
         ref: np.ndarray,
-        lam: np.ndarray,
+        lam: np.ndarray | None,
         X0: np.ndarray,
         p: np.ndarray,
         noise: np.ndarray | None = None,
         delay: int = 0,
         lag: float = 0.0,
         record_ctrl: bool = False,
+        *,
+        draws: Draws | None = None,
+        windows: Windows | None = None,
+        traces: bool = True,
     ) -> LoopResult:
-        """One run from plant state ``X0``; ``lag`` = actuator time constant T [s] (0: none)."""
+        """One run from plant state ``X0``; ``lag`` = actuator time constant T [s] (0: none).
+
+        ``lam``/``noise`` None: drawn by the loop as ``draws`` says (no ``draws``: none).
+        ``windows`` default: the last quarter and half of t. ``traces`` False: metrics only (a campaign run).
+        """
         if precision not in self._fns:
             raise ValueError(f"precision {precision!r}: must be one of {', '.join(self._fns)}")
         if not 0 <= delay <= MAX_DELAY:
@@ -102,30 +178,40 @@ class CampaignLoop:
             raise ValueError(f"lag {lag}: must be a finite time constant >= 0 s")
         n = len(t) - 1
         t = np.ascontiguousarray(t, dtype=np.float64)
-        arrays = {"ref": (ref, (n + 1, 6)), "lam": (lam, (n, 3)), "p": (p, (len(PLANT_PARAMS),))}
+        x0 = np.ascontiguousarray(X0, dtype=np.float64)
+        arrays = {"ref": (ref, (n + 1, 6)), "p": (p, (len(PLANT_PARAMS),)), "X0": (x0, (6,))}
+        if lam is not None:
+            arrays["lam"] = (lam, (n, 3))
         if noise is not None:
             arrays["noise"] = (noise, (n + 1, 6))
         for name, (a, shape) in arrays.items():
             if a.shape != shape or a.dtype != np.float64 or not a.flags.c_contiguous:
                 raise ValueError(f"{name}: need a C-contiguous float64 array of shape {shape}, got {a.shape} {a.dtype}")
+        w = windows or Windows(0.75 * t[-1], 0.5 * t[-1])
+        d = draws or Draws(0, 0.0, 0, (0.0,) * N_SENSORS)
+        if len(d.noise_std) != N_SENSORS:
+            raise ValueError(f"draws.noise_std: need {N_SENSORS} standard deviations, got {len(d.noise_std)}")
+        inp = _In(n, float(dt), int(delay), 1.0 / lag if lag > 0 else 0.0, _ptr(t), _ptr(ref), _ptr(p), _ptr(x0),
+                  _ptr(lam), d.lam_key, d.lam_std, _ptr(noise), d.noise_key, (ctypes.c_double * N_SENSORS)(*d.noise_std),
+                  w.last, w.half, w.reach2)  # fmt: skip
+        acc = np.empty(len(ACCUMULATORS))
         # empty, not NaN-filled: the C writes every sample up to the one returned, and the rest is cut off
-        X = np.empty((n + 1, 6))
-        X[0] = X0
-        tau = np.empty((n, 2))
-        status = np.empty(n, dtype=np.uint32)
+        X = np.empty((n + 1, 6)) if traces else None
+        tau = np.empty((n, 2)) if traces else None
+        status = np.empty(n, dtype=np.uint32) if traces else None
+        lam_out = np.empty((n, 3)) if traces else None
         ctrl = np.empty((n + 1, 5)) if record_ctrl else None
-        dp = ctypes.POINTER(ctypes.c_double)
-
-        def ptr(a: np.ndarray | None):
-            return None if a is None else a.ctypes.data_as(dp)
-
-        done = self._fns[precision](
-            n, float(dt), ptr(t), ptr(ref), ptr(lam), ptr(noise), int(delay), ptr(p), 1.0 / lag if lag > 0 else 0.0,
-            ptr(X), ptr(tau), ptr(ctrl), status.ctypes.data_as(ctypes.POINTER(ctypes.c_uint32)),
-        )  # fmt: skip
+        out = _Out(_ptr(X), _ptr(tau), _ptr(ctrl), None if status is None else status.ctypes.data_as(ctypes.POINTER(ctypes.c_uint32)),
+                   _ptr(lam_out), _ptr(acc))  # fmt: skip
+        done = self._fns[precision](ctypes.byref(inp), ctypes.byref(out))
         if done < 0:
             raise RuntimeError("a generated plant function in the campaign loop reported an error")
-        return LoopResult(X[: done + 1], tau[:done], status[:done], None if ctrl is None else ctrl[: done + 1], done)
+
+        def cut(a: np.ndarray | None, k: int) -> np.ndarray | None:
+            return None if a is None else a[:k]
+
+        return LoopResult(done, dict(zip(ACCUMULATORS, acc.tolist())), cut(X, done + 1), cut(tau, done),
+                          cut(status, done), cut(ctrl, done + 1), cut(lam_out, done))  # fmt: skip
 
 
 def build_campaign_loop(ctl_dir: Path, build_dir: Path, plant_c: Path | None = None) -> CampaignLoop:

@@ -47,7 +47,7 @@ def paper_runs(spec: CampaignSpec) -> list[RunSpec]:
     return [dataclasses.replace(
         template, run_id=i, scenario=name, precision="double", dt=0.01, duration=get_reference(name).duration,
         disturbance_scale=1.0, noise_scale=0.0, delay=0, lag=0.0, along=-start.behind, cross=start.left,
-        heading=start.heading, disturbance_seed=PAPER_SEED,
+        heading=start.heading, disturbance_seed=PAPER_SEED, reproduce_disturbance=True,
         **{f"f_{n}": PLANT_FACTOR for n in PLANT_FACTORS}, **{f"noise_{s}": 0.0 for s in SENSORS},
     ) for i, name in enumerate(PAPER_SCENARIOS)]  # fmt: skip
 
