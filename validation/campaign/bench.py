@@ -6,9 +6,10 @@ The issue's targets, printed as figures (never asserted in a test):
 10,000 runs of 600 s at dt = 0.01 s on the default local cluster in <= 120 s
 end to end (cluster start and the workers' C builds included); 2 workers >=
 1.8 x the throughput of 1. Each row also splits a run's cost: the C loop
-alone, the whole run inside a worker (reference samples, noise draws, C loop,
-metrics) and the cluster's wall time per run per worker, so the Python and
-Dask overheads are visible.
+alone (which draws the noise and accumulates the metrics itself), the whole
+run inside a worker (that plus the run's setup and its table row in Python)
+and the cluster's wall time per run per worker, so the Python and Dask
+overheads are visible.
 
 :func:`campaign_throughput` is the function ``validation.bench`` calls for its rows.
 """
@@ -57,7 +58,7 @@ def campaign_throughput(workers: int, runs: int, chunk_size: int | None = None) 
 
     Returns wall [s] end to end (cluster start and C builds included), the
     cluster start [s], runs per second, and per run [ms]: ``c_loop_ms`` (the C
-    call alone), ``in_worker_ms`` (the whole run inside a worker) and
+    call alone: noise draws and metrics included), ``in_worker_ms`` (the whole run inside a worker) and
     ``cluster_ms`` (wall x workers / runs: what a run costs a worker-slot,
     scheduling and idle time included).
     """
@@ -126,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"scaling: 2 workers / 1 worker throughput = {ratio:.2f}x (target >= 1.8x: {'met' if ratio >= 1.8 else 'MISSED'})")
     r = main_row
     print(f"per run: C loop {r['c_loop_ms']:.1f} ms, whole run in a worker {r['in_worker_ms']:.1f} ms "
-          f"(+{r['in_worker_ms'] - r['c_loop_ms']:.1f} ms Python: reference, noise draws, metrics), cluster "
+          f"(+{r['in_worker_ms'] - r['c_loop_ms']:.1f} ms Python: setup, table row), cluster "
           f"{r['cluster_ms']:.1f} ms per worker-slot (+{r['cluster_ms'] - r['in_worker_ms']:.1f} ms Dask, start, idle)")  # fmt: skip
     return 0
 
