@@ -3,10 +3,11 @@
 The same runs of the default campaign spec (mixed scenarios, periods,
 precisions; drawn from its seed) are evaluated four ways:
 
-* the C loop alone: ``engine.simulate`` per run, timing only the C call
-  (``Simulated.wall_time``): the floor of what a run costs;
-* in-process: ``engine.evaluate(runs, client=None)``, C loop + reference
-  samples + noise + metrics, one core, no Dask;
+* the C loop alone: ``engine.simulate(run, traces=False)`` per run, timing
+  only the C call (``Simulated.wall_time``; it draws the noise and accumulates
+  the metrics itself): the floor of what a run costs;
+* in-process: ``engine.evaluate(runs, client=None)``, the C loop + the run's
+  setup and table row in Python, one core, no Dask;
 * on a Dask ``LocalCluster`` of 1 and of 2 worker processes
   (``cluster.open_client``), after a warm-up task per worker (workers build
   their C once, :mod:`validation.campaign.build_cache`); the cluster's start
@@ -28,7 +29,7 @@ from .sizes import Sizes
 CAMPAIGN_ROWS = (("campaign_loop_only", 0), ("campaign_inprocess", None), ("campaign_dask_1", 1), ("campaign_dask_2", 2))
 _WHAT = {
     "campaign_loop_only": "campaign runs, the C loop alone (engine.simulate, C call timed)",
-    "campaign_inprocess": "campaign runs in-process (engine.evaluate, no Dask: C loop + metrics)",
+    "campaign_inprocess": "campaign runs in-process (engine.evaluate, no Dask: C loop + setup and row)",
     "campaign_dask_1": "campaign runs on a Dask LocalCluster, 1 worker",
     "campaign_dask_2": "campaign runs on a Dask LocalCluster, 2 workers",
 }
@@ -58,7 +59,7 @@ def time_campaign(sz: Sizes) -> dict:
     out: dict[str, tuple[float, str]] = {}
 
     simulate(runs[0])  # warm-up: builds the loop's C in this process
-    loop_s = sum(simulate(r).wall_time for r in runs)
+    loop_s = sum(simulate(r, traces=False).wall_time for r in runs)
     out["campaign_loop_only"] = (len(runs) / loop_s, f"{simulated / loop_s:.0f}x real time over {simulated:.0f} simulated s")
 
     t0 = time.perf_counter()
