@@ -39,18 +39,20 @@ def bench_runs(runs: int, seed: int = 2015) -> list[RunSpec]:
     return [dataclasses.replace(spec.draw(i, seed), dt=BENCH_DT, duration=BENCH_DURATION) for i in range(runs)]
 
 
-def timed_chunk(runs: Sequence[RunSpec]) -> tuple[int, float, float]:
-    """(runs, seconds for the whole runs, seconds in the C loop alone) of ``runs`` on this process."""
+def timed_chunk(runs: Sequence[RunSpec]) -> tuple[int, float, float, float]:
+    """(runs, seconds for the whole runs, seconds in the C loop alone, CPU seconds of this process for the whole
+    runs) of ``runs`` on this process."""
     from .engine import simulate
 
-    total = c_loop = 0.0
+    total = c_loop = cpu = 0.0
     for r in runs:
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         sim = simulate(r, traces=False)
         r.columns()  # the rest of a table row (evaluate_chunk's run_row)
         total += time.perf_counter() - t0
+        cpu += time.process_time() - c0
         c_loop += sim.wall_time
-    return len(runs), total, c_loop
+    return len(runs), total, c_loop, cpu
 
 
 def campaign_throughput(workers: int, runs: int, chunk_size: int | None = None) -> dict[str, Any]:
@@ -60,7 +62,10 @@ def campaign_throughput(workers: int, runs: int, chunk_size: int | None = None) 
     cluster start [s], runs per second, and per run [ms]: ``c_loop_ms`` (the C
     call alone: noise draws and metrics included), ``in_worker_ms`` (the whole run inside a worker) and
     ``cluster_ms`` (wall x workers / runs: what a run costs a worker-slot,
-    scheduling and idle time included).
+    scheduling and idle time included); ``in_worker_cpu_ms`` is the CPU time
+    of the whole run inside a worker: on a shared machine the wall times
+    above grow with the other processes' load, the CPU time far less, so it
+    tells what a quiet core would take.
     """
     from .engine import CHUNK_SIZE, evaluate
 
@@ -83,13 +88,14 @@ def campaign_throughput(workers: int, runs: int, chunk_size: int | None = None) 
         "runs_per_s": len(table) / wall,
         "c_loop_ms": 1e3 * sum(p[2] for p in parts) / n,
         "in_worker_ms": 1e3 * sum(p[1] for p in parts) / n,
+        "in_worker_cpu_ms": 1e3 * sum(p[3] for p in parts) / n,
         "cluster_ms": 1e3 * wall * workers / len(table),
     }
 
 
 def _row(r: dict[str, Any]) -> str:
     return (f"| {r['workers']} | {r['runs']:,} | {r['wall_s']:.1f} | {r['cluster_start_s']:.1f} | {r['runs_per_s']:.1f} | "
-            f"{r['c_loop_ms']:.1f} | {r['in_worker_ms']:.1f} | {r['cluster_ms']:.1f} |")  # fmt: skip
+            f"{r['c_loop_ms']:.1f} | {r['in_worker_ms']:.1f} | {r['in_worker_cpu_ms']:.1f} | {r['cluster_ms']:.1f} |")  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -109,8 +115,9 @@ def main(argv: list[str] | None = None) -> int:
     cores = default_workers()
     print(f"campaign throughput: runs of {BENCH_DURATION:g} s at dt = {BENCH_DT:g} s (60,000 periods), default spec "
           f"otherwise; {cores} core(s)\n")  # fmt: skip
-    print("| workers | runs | wall [s] | cluster start [s] | runs/s | C loop [ms/run] | in worker [ms/run] | cluster [ms/run/worker] |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| workers | runs | wall [s] | cluster start [s] | runs/s | C loop [ms/run] | in worker [ms/run] | in worker CPU [ms/run] "
+          "| cluster [ms/run/worker] |")
+    print("|---|---|---|---|---|---|---|---|---|")
     rows = []
     if not args.skip_scaling:
         for w in (1, 2):
@@ -128,7 +135,8 @@ def main(argv: list[str] | None = None) -> int:
     r = main_row
     print(f"per run: C loop {r['c_loop_ms']:.1f} ms, whole run in a worker {r['in_worker_ms']:.1f} ms "
           f"(+{r['in_worker_ms'] - r['c_loop_ms']:.1f} ms Python: setup, table row), cluster "
-          f"{r['cluster_ms']:.1f} ms per worker-slot (+{r['cluster_ms'] - r['in_worker_ms']:.1f} ms Dask, start, idle)")  # fmt: skip
+          f"{r['cluster_ms']:.1f} ms per worker-slot (+{r['cluster_ms'] - r['in_worker_ms']:.1f} ms Dask, start, idle); "
+          f"CPU time of a run in a worker {r['in_worker_cpu_ms']:.1f} ms")  # fmt: skip
     return 0
 
 
