@@ -245,7 +245,8 @@ def write_report(r: Report, out: Path) -> Path:
                       _g(g.best_so_far), f"{g.wall_time:.1f}"] for g in r.history])
     w = r.settings.weights
     lines += ["", "## Objective and search ranges", "",
-              "J = mean over the training runs of e RMS over the last half "
+              f"J = mean over the training runs of {w.tracking:g} e RMS over the last half [m] "
+              f"+ {w.log_tracking:g} ln(1 + e RMS over the last half / {w.tracking_floor:g} m) "
               f"+ {w.effort:g} (mean abs(tau_u)/tau_u_max + mean abs(tau_r)/tau_r_max) "
               f"+ {w.chattering_u:g} TV tau_u per s / tau_u_max + {w.chattering_r:g} TV tau_r per s / tau_r_max "
               f"+ {w.reversal:g} [reversed] + {w.nonconvergence:g} [not converged] "

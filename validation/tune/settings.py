@@ -65,6 +65,9 @@ class Weights(_Checked):
     """Weights of the objective J (see default.toml for the formula); e RMS terms in m, so weights are in m."""
 
     _table = "tune.weights"
+    tracking: float = _range(0.0, 1e3)  # on e RMS over the last half [m/m]
+    log_tracking: float = _range(0.0, 1e3)  # on ln(1 + e RMS last half / tracking_floor) [m]
+    tracking_floor: float = _range(1e-6, 10.0)  # [m]
     effort: float = _range(0.0, 1e3)
     chattering_u: float = _range(0.0, 1e4)
     chattering_r: float = _range(0.0, 1e4)
