@@ -176,6 +176,8 @@ class Report:
     targets: Sequence[Target]
     scenarios_start: Sequence[Mapping[str, Any]]
     scenarios_tuned: Sequence[Mapping[str, Any]]
+    by_delay: Sequence[Mapping[str, float]] = ()  # validation.tune.floor.by_period_and_delay of the held-out runs
+    floor_above_target: int | None = None  # held-out runs whose latency floor exceeds 1/3 of the start's median
 
 
 def _g(x: float, spec: str = ".4g") -> str:
@@ -228,6 +230,21 @@ def write_report(r: Report, out: Path) -> Path:
               f"median ratio tuned / start {r.validation_paired['median_ratio']:.3f}.", "", "Targets:", ""]
     lines += _table(["target", "start", "tuned", "goal", "met"],
                     [[t.name, _g(t.start), _g(t.tuned), t.goal, "yes" if t.met else "**no**"] for t in r.targets])
+    if r.by_delay:
+        third = r.validation_start.e_median / 3
+        lines += ["", "### What limits the median: measurement delay", "",
+                  "The controller sees the vehicle delay x dt seconds late and compares it with the reference now; a law "
+                  "that drives its measured error to zero leaves the true vehicle ahead by the distance the reference "
+                  "covers meanwhile (the latency floor: RMS over the last quarter of |p_d(t) - p_d(t - delay dt)|, "
+                  "`validation.tune.floor`). No gain set removes it for every delay at once.", ""]
+        if r.floor_above_target is not None:
+            lines += [f"{r.floor_above_target} of the {r.validation_start.runs} held-out runs have a latency floor above "
+                      f"1/3 of the start gains' median ({third:.4f} m): the median can reach that only if at least half "
+                      "of all runs are below it, i.e. almost all of the others.", ""]
+        lines += _table(["dt [s]", "delay [periods]", "runs", "latency floor [m] (median)", "start e RMS last 1/4 [m] (median)",
+                         "tuned e RMS last 1/4 [m] (median)"],
+                        [[f"{g['dt']:g}", str(g["delay"]), str(g["runs"]), _g(g["floor"], ".4f"), _g(g["start"], ".4f"),
+                          _g(g["tuned"], ".4f")] for g in r.by_delay])
     lines += ["", "## The paper's three scenarios from the paper's start", "",
               "15 m behind, 10 m left, -0.3 rad; plant 10 % heavier than the configuration's vehicle; disturbances (45), seed 2015.", ""]
     srows = []

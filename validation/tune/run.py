@@ -11,6 +11,7 @@ from symbolic.config import Config
 from validation.campaign.cluster import open_client
 from validation.campaign.engine import simulate
 
+from .floor import by_period_and_delay, floor_count
 from .holdout import paired, summarise, targets
 from .report import (CIRCLE_PNG, CONVERGENCE_PNG, TUNED_TOML, Report, RunArrays, plot_circle, plot_convergence,
                      write_report, write_tuned)
@@ -67,6 +68,7 @@ def run_tuning(cfg: Config, spec: Any, settings: TuneSettings, budget: int, args
         holdout_seconds=holdout_s, workers=workers, validation_start=a, validation_tuned=b,
         validation_paired=paired(start_rows, tuned_rows), targets=tg,
         scenarios_start=scen_start, scenarios_tuned=scen_tuned,
+        by_delay=by_period_and_delay(runs, start_rows, tuned_rows), floor_above_target=floor_count(runs, a.e_median / 3),
     ), out)  # fmt: skip
     for t in tg:
         print(f"  {t.name:32s} start {t.start:10.4g}  tuned {t.tuned:10.4g}  goal {t.goal:18s} {'met' if t.met else 'NOT MET'}")

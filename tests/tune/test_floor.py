@@ -1,0 +1,62 @@
+"""The latency floor: hand-computed on the paper's paths, and what a converging law really leaves on a delayed run."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from symbolic.config import Config, Gains
+from validation.campaign.engine import evaluate
+from validation.campaign.spec import load_spec
+from validation.tune.floor import by_period_and_delay, floor_count, latency_floor
+from validation.tune.training import paper_runs, with_controller
+
+pytestmark = pytest.mark.tune
+
+RUNS = {r.scenario: r for r in paper_runs(load_spec(None))}
+
+
+def test_no_delay_no_floor():
+    assert latency_floor(dataclasses.replace(RUNS["circle"], delay=0, dt=0.1)) == 0.0
+
+
+@pytest.mark.parametrize("dt, delay", [(0.01, 1), (0.05, 1), (0.1, 2)])
+def test_on_the_circle_the_floor_is_the_chord_of_the_arc_flown_in_delay_dt(dt, delay):
+    # circle R = 100 m at 1 m/s: the chord of an arc of length s is 2 R sin(s / 2R), the same at every t
+    s = delay * dt
+    expected = 2 * 100.0 * math.sin(s / 200.0)
+    # the floor is an RMS of ~15,000 equal chords computed from sin/cos of t: rounding only
+    assert latency_floor(dataclasses.replace(RUNS["circle"], dt=dt, delay=delay)) == pytest.approx(expected, rel=1e-9)
+
+
+def test_on_the_sinusoid_the_floor_follows_its_speed_between_1_and_sqrt2():
+    f = latency_floor(dataclasses.replace(RUNS["sinusoid"], dt=0.1, delay=2))
+    # speed sqrt(1 + cos^2(0.01 t)) is in [1, sqrt 2] m/s; over 0.2 s the path is straight to 1e-5 m
+    assert 0.2 < f < 0.2 * math.sqrt(2)
+
+
+def test_floor_count_and_groups():
+    runs = [dataclasses.replace(RUNS["circle"], dt=dt, delay=d) for dt, d in ((0.1, 0), (0.1, 1), (0.1, 2), (0.01, 1))]
+    assert floor_count(runs, 0.05) == 2  # 0.1 and 0.2 m; not 0 and 0.01 m
+    start = [{"e_rms_last_quarter": x} for x in (0.3, 0.2, 0.25, 0.1)]
+    tuned = [{"e_rms_last_quarter": x} for x in (0.01, 0.1, 0.2, 0.02)]
+    groups = by_period_and_delay(runs, start, tuned)
+    assert [(g["dt"], g["delay"], g["runs"]) for g in groups] == [(0.01, 1, 1), (0.1, 0, 1), (0.1, 1, 1), (0.1, 2, 1)]
+    assert [g["tuned"] for g in groups] == [0.02, 0.01, 0.1, 0.2]
+    with pytest.raises(ValueError, match="rows"):
+        by_period_and_delay(runs, start[:2], tuned)
+
+
+def test_a_converging_law_on_a_delayed_run_sits_on_the_floor(tmp_path, monkeypatch):
+    """Why the floor limits the median: gains that settle (here the first tuning's, docs/tuning.md) on the circle
+    at dt 0.1 s with 2 periods of delay, no noise or disturbance, end with e RMS = the floor, 0.2 m."""
+    monkeypatch.setenv("UUV_DSMC_CACHE", str(tmp_path / "cache"))
+    gains = Gains(k1=0.7385, k2=0.6203, k3=0.04343, c1=4.86, c2=1.696, ks1=0.01834, ks2=0.1497, ws1=11.28,
+                  ws2=1.673, gamma1=4.855, gamma2=1.622, gamma3=0.1052)
+    run = dataclasses.replace(RUNS["circle"], dt=0.1, delay=2, disturbance_scale=0.0)
+    e = float(evaluate(with_controller([run], Config(gains=gains)), progress=False)["e_rms_last_quarter"][0])
+    # measured 0.2000 against the floor 0.19999; 2 % leaves room for another law variant's settling, while any
+    # gain-dependent residual of the size the median target needs (0.04 m) would fail it
+    assert e == pytest.approx(latency_floor(run), rel=0.02)
