@@ -60,3 +60,25 @@ def test_a_converging_law_on_a_delayed_run_sits_on_the_floor(tmp_path, monkeypat
     # measured 0.2000 against the floor 0.19999; 2 % leaves room for another law variant's settling, while any
     # gain-dependent residual of the size the median target needs (0.04 m) would fail it
     assert e == pytest.approx(latency_floor(run), rel=0.02)
+
+
+@pytest.mark.parametrize("argv, words", [
+    ([], ["--tuned", "required"]),
+    (["--tuned", "t.toml", "--seed", "-1"], ["--seed -1", "[0, 2^31)"]),
+    (["--tuned", "t.toml", "--workers", "0"], ["--workers 0", "[1, 64]"]),
+])
+def test_floor_command_refuses_bad_arguments(argv, words, capsys, monkeypatch):
+    from tests.cli import forbid, refused
+    from validation.tune import floor
+
+    forbid(monkeypatch, floor, "floor_table")
+    err = refused(floor.main, argv, capsys)
+    assert all(w in err for w in words) and "Traceback" not in err
+
+
+def test_floor_command_names_a_missing_configuration(tmp_path, capsys):
+    from validation.tune import floor
+
+    assert floor.main(["--tuned", str(tmp_path / "none.toml")]) == 2
+    err = capsys.readouterr().err
+    assert "none.toml" in err and "Traceback" not in err

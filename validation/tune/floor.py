@@ -10,18 +10,27 @@ with one period of 0.1 s. No gain can remove it, since the gains are the
 same for every delay (the law has no delay compensation); this module
 measures that distance per run, as the RMS over the last quarter of
 ``|p_d(t) - p_d(t - delay dt)|`` (the metric's window), from the reference alone.
+
+``python -m validation.tune.floor --tuned TOML`` measures the other limits:
+the held-out runs again with the noise off, without delay and lag, at dt
+0.01 s, ... (:data:`CONDITIONS`), for the start and the tuned gains.
 """
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from validation.campaign.spec import RunSpec
+from symbolic.config import Config
+from validation.campaign.spec import SENSORS, RunSpec
 from validation.sim.references import get_reference
 
-__all__ = ["latency_floor", "by_period_and_delay", "floor_count"]
+__all__ = ["latency_floor", "by_period_and_delay", "floor_count", "CONDITIONS", "floor_table", "main"]
 
 
 def latency_floor(run: RunSpec) -> float:
@@ -52,3 +61,78 @@ def by_period_and_delay(runs: Sequence[RunSpec], start: Sequence[Mapping[str, An
     e = lambda rows, idx: float(np.median([float(rows[i]["e_rms_last_quarter"]) for i in idx]))  # noqa: E731
     return [{"dt": dt, "delay": delay, "runs": len(idx), "floor": float(np.median([latency_floor(runs[i]) for i in idx])),
              "start": e(start, idx), "tuned": e(tuned, idx)} for (dt, delay), idx in sorted(groups.items())]
+
+
+# --- the floor measurement: the held-out runs again with one limit removed at a time -------------------------
+
+def _quiet(r: RunSpec) -> RunSpec:
+    return dataclasses.replace(r, noise_scale=0.0, **{f"noise_{s}": 0.0 for s in SENSORS})
+
+
+#: name -> the held-out run with that limit removed (everything else, seeds included, as drawn)
+CONDITIONS: dict[str, Callable[[RunSpec], RunSpec]] = {
+    "as drawn": lambda r: r,
+    "noise off": _quiet,
+    "no delay, no lag": lambda r: dataclasses.replace(r, delay=0, lag=0.0),
+    "dt 0.01 s": lambda r: dataclasses.replace(r, dt=0.01),
+    "noise off, no delay, no lag": lambda r: dataclasses.replace(_quiet(r), delay=0, lag=0.0),
+}
+
+
+def floor_table(start: Config, tuned: Config, runs: Sequence[RunSpec], client: Any = None) -> list[dict[str, float | str]]:
+    """Per condition of :data:`CONDITIONS`: median e RMS last 1/4 of both gain sets on the held-out ``runs`` and how
+    many runs each has below 1/3 of the start gains' median as drawn (the target's level)."""
+    from .training import evaluate_figures  # the engine batch: imported here so the floor functions stay light
+
+    rows, level = [], None
+    for name, change in CONDITIONS.items():
+        a, b = evaluate_figures([start, tuned], [change(r) for r in runs], client, chunk_size=25)
+        ea, eb = (np.array([float(x["e_rms_last_quarter"]) for x in rows_]) for rows_ in (a, b))
+        level = float(np.median(ea)) / 3 if level is None else level
+        rows.append({"condition": name, "start": float(np.median(ea)), "tuned": float(np.median(eb)),
+                     "start_below": int(np.sum(ea <= level)), "tuned_below": int(np.sum(eb <= level)), "level": level})
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m validation.tune.floor --tuned TOML``: the floor measurement of docs/tuning.md, as a table."""
+    ap = argparse.ArgumentParser(prog="python -m validation.tune.floor", description=main.__doc__)
+    ap.add_argument("--tuned", type=Path, required=True, help="tuned configuration (a tuned.toml)")
+    ap.add_argument("--config", type=Path, default=None, help="start configuration (default: the paper's)")
+    ap.add_argument("--spec", type=Path, default=None, help="campaign spec (default: the default spec)")
+    ap.add_argument("--seed", type=int, default=0, help="the tuning's --seed, >= 0: held-out runs at seed + validation_seed_offset")
+    ap.add_argument("--workers", type=int, default=None, help="local Dask worker processes, 1 to 64 (default: one per core)")
+    args = ap.parse_args(argv)
+    if args.seed < 0 or args.seed >= 2**31:
+        ap.error(f"--seed {args.seed}: must be in [0, 2^31)")
+    if args.workers is not None and not 1 <= args.workers <= 64:
+        ap.error(f"--workers {args.workers}: must be in [1, 64] local worker processes")
+    from symbolic.config import ConfigError, load_config
+    from validation.campaign.cluster import open_client
+    from validation.campaign.spec import load_spec
+
+    from .settings import SettingsError, load_settings
+    from .training import draw_runs
+
+    try:
+        settings, spec = load_settings(args.spec), load_spec(args.spec)
+        start, tuned = load_config(args.config), load_config(args.tuned)
+    except (ConfigError, SettingsError, ValueError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    runs = draw_runs(spec, settings.validation_runs, args.seed + settings.validation_seed_offset)
+    print(f"{len(runs)} held-out runs (seed {args.seed + settings.validation_seed_offset}); ", end="", flush=True)
+    with open_client(args.workers, None) as client:
+        table = floor_table(start, tuned, runs, client)
+    level = table[0]["level"]
+    print(f"{floor_count(runs, level)} of them have a latency floor above {level:.4f} m (1/3 of the start's median)\n")
+    print(f"| condition | start median [m] | tuned median [m] | tuned / start | runs <= {level:.4f} m: start | tuned |")
+    print("|---|---|---|---|---|---|")
+    for row in table:
+        print(f"| {row['condition']} | {row['start']:.4f} | {row['tuned']:.4f} | {row['tuned'] / row['start']:.2f} | "
+              f"{row['start_below']} | {row['tuned_below']} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
