@@ -4,6 +4,8 @@ Modules: ``variables`` (the one table of tuned gains and ranges), ``settings``
 ([tune] table: sizes, budget, weights), ``figures`` (per-run figures),
 ``objective`` (J), ``search`` (CMA-ES ask/tell, per-generation state,
 resume), ``training`` (training and held-out sets on the campaign engine),
-``holdout`` (paper vs tuned comparison), ``report`` (tune.md, tuned.toml,
+``holdout`` (paper vs tuned comparison), ``floor`` (the latency floor of
+a delayed run; ``python -m validation.tune.floor``, the held-out runs with
+one limit removed), ``report`` (tune.md, tuned.toml,
 plots), ``cli`` (``python -m validation.tune``).
 """
