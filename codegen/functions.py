@@ -8,7 +8,10 @@ uuv_dsmc_step_status(eta[3], nu[3], ctrl[5], ref[6], dt[1]) -> (ctrl_next[5], ta
 Parameters and gains are numbers baked into the expressions, taken from the
 configuration; the law itself comes from :func:`symbolic.law.law_quantities`.
 Outputs go through CasADi's common-subexpression elimination, since SX
-graphs built term by term repeat sin/cos and products.
+graphs built term by term repeat sin/cos and products, and then through
+:func:`codegen.reciprocals.reciprocal_divisions` (divisions by constants and
+shared divisors become multiplications: 22 divisions of the step become 3
+reciprocals), so the Functions and the C emitted from them are one graph.
 """
 
 from __future__ import annotations
@@ -20,6 +23,8 @@ from symbolic.backend import CASADI
 from symbolic.config import Config
 from symbolic.law import law_quantities
 from symbolic.signals import Signals
+
+from .reciprocals import reciprocal_divisions
 
 __all__ = ["CTRL_DOT", "DIAG", "FLAGS", "rhs_function", "step_function", "step_status_function", "controller_functions"]
 
@@ -41,6 +46,8 @@ def _law(cfg: Config):
 
 def _function(name: str, inputs: list, outputs: list, in_names: list[str], out_names: list[str]) -> ca.Function:
     outs = ca.cse([ca.vertcat(*o) if isinstance(o, (list, tuple)) else o for o in outputs])
+    # After the CSE: CasADi's cse simplifies on the fly and would turn x * (1/d) back into x / d.
+    outs = reciprocal_divisions(inputs, outs)
     return ca.Function(name, inputs, outs, in_names, out_names)
 
 
