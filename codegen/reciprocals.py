@@ -1,4 +1,4 @@
-"""A pass over the CasADi SX graph: divisions become multiplications by reciprocals where that saves divisions.
+"""A pass over the CasADi SX graph: divisions become multiplications by reciprocals, one per divisor.
 
 A division costs 14 cycles on the Cortex-M4F's FPU (VDIV, TRM Table 7-1) and
 about 13-20 on a host core, a multiplication 1 and 3-4. The law divides by
@@ -14,10 +14,16 @@ Rules, for x / w:
 * w a constant c (finite, nonzero, 1/c finite and normal): x * (1/c). Exact when
   c is a power of two, otherwise within one rounding of x / c (the 1/c rounded
   to the working precision, then the product).
-* w = d, or w = c d with c a constant, where d is the divisor (alone or with such
-  a constant factor) of two or more divisions: one reciprocal r = 1/d, then
-  x * r, or x * ((1/c) r). Two roundings instead of one, or three for c d.
-* a divisor used once stays a division (rewriting it would save nothing).
+* any other w = d, or w = c d with c such a constant: x * r, or x * ((1/c) r), with
+  one reciprocal r = 1/d per divisor d, shared by all its divisions. Two roundings
+  instead of one, or three for c d (exactly two when c is a power of two).
+
+Every division is rewritten, also a divisor's only one (one multiplication more
+than the division it replaces): the rule then depends on the division alone,
+not on the other outputs of the Function, so the step and the step with its
+status flags (whose flags divide by the same quantities) still agree bit for
+bit, as the C loop (``uuv_dsmc_step``) and the FMU and C API
+(``uuv_dsmc_step_status``) must.
 
 For x / d and x * (1/d) the special values agree: d = +-0 gives +-inf (NaN
 for x = 0), d = +-inf gives +-0 (NaN for x = +-inf), a NaN gives NaN. They
@@ -29,7 +35,6 @@ floored divisor, far from both.
 from __future__ import annotations
 
 import math
-from collections import Counter
 from contextlib import contextmanager
 from typing import Iterator
 
@@ -88,9 +93,6 @@ def reciprocal_divisions(inputs: list[ca.SX], outputs: list[ca.SX]) -> list[ca.S
         c, d = scaled.get(w, (1.0, w))
         return (c, d) if _usable_reciprocal(c) is not None else (1.0, w)
 
-    uses = Counter(base(args[k][1])[1] for k in range(n) if ops[k] == ca.OP_DIV and args[k][1] not in const)
-    shared = {d for d, m in uses.items() if m >= 2}
-
     w: dict[int, ca.SX] = {}
     recip: dict[tuple[float, int], ca.SX] = {}
 
@@ -114,7 +116,7 @@ def reciprocal_divisions(inputs: list[ca.SX], outputs: list[ca.SX]) -> list[ca.S
             w[o[0]] = ca.SX(const[o[0]])
         elif op == ca.OP_DIV and a[1] in const and _usable_reciprocal(const[a[1]]) is not None:
             w[o[0]] = w[a[0]] * ca.SX(_usable_reciprocal(const[a[1]]))
-        elif op == ca.OP_DIV and base(a[1])[1] in shared:
+        elif op == ca.OP_DIV:
             r = reciprocal(*base(a[1]))
             with _as_written():
                 w[o[0]] = w[a[0]] * r

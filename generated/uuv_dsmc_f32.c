@@ -370,7 +370,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a15=(a15?a03:0);
   a19=(a19+a15);
   a35=copysignf(a35,a19); /*@ split a35 < 0; */
-  a08=(a08/a35);
+  a35=(1.f/a35);
+  a08=(a08*a35);
   a37=(a37-a08);
   a30=(a30-a37);
   a08=1.3000000000000000e+00f;
@@ -771,7 +772,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a18=(a18?a22:0);
   a24=(a24+a18);
   a38=copysignf(a38,a24); /*@ split a38 < 0; */
-  a11=(a11/a38);
+  a38=(1.f/a38);
+  a11=(a11*a38);
   a40=(a40-a11);
   a30=(a30-a40);
   a40=1.3000000000000000e+00f;

@@ -107,16 +107,27 @@ def _one_graph(expr_of, x: ca.SX, d: ca.SX) -> ca.Function:
     return ca.Function("g", [x, d], reciprocal_divisions([x, d], [expr_of(x, d)]))
 
 
-def test_power_of_two_constants_exact_and_single_divisions_kept():
+def test_power_of_two_constants_exact():
     x, d = ca.SX.sym("x"), ca.SX.sym("d")
-    g = _one_graph(lambda x, d: ca.vertcat(x / 4, x / 0.5, x / 1024, x / d), x, d)
-    assert division_count(g) == 1  # x / d: a divisor used once stays a division
+    g = _one_graph(lambda x, d: ca.vertcat(x / 4, x / 0.5, x / 1024), x, d)
+    assert _divides(g) == 0
     xs = np.random.default_rng(2).normal(0, 1e3, 500)
     got = np.array([np.asarray(g(v, 3.0)).ravel() for v in xs])
     np.testing.assert_array_equal(got[:, 0], xs / 4)  # a power of two: 1/c exact, so bit for bit
     np.testing.assert_array_equal(got[:, 1], xs / 0.5)
     np.testing.assert_array_equal(got[:, 2], xs / 1024)
-    np.testing.assert_array_equal(got[:, 3], xs / 3.0)
+
+
+def test_the_rule_depends_on_the_division_alone():
+    # A divisor's only division is rewritten too, so adding outputs (the step's status flags)
+    # cannot change how the others are computed: both Functions agree bit for bit.
+    x, d = ca.SX.sym("x"), ca.SX.sym("d")
+    alone = _one_graph(lambda x, d: x / d, x, d)
+    more = _one_graph(lambda x, d: ca.vertcat(x / d, (x - 1) / (2 * d)), x, d)
+    assert division_count(alone) == 0 and _divides(alone) == _divides(more) == 1
+    rng = np.random.default_rng(4)
+    for xv, dv in zip(rng.normal(0, 10, 300), rng.normal(0, 10, 300)):
+        assert float(alone(xv, dv)) == float(np.asarray(more(xv, dv)).ravel()[0])
 
 
 def test_other_constant_within_one_rounding():

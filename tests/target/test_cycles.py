@@ -226,11 +226,19 @@ def test_the_traced_stream_is_a_control_flow_path_of_the_disassembly(traced):
 
 @pytest.mark.pil
 def test_cycles_per_call_exceed_instructions_by_the_fpu_and_memory_costs(traced):
-    # Not a timing assertion: the model's breakdown must hold the VDIV/VSQRT of the law (20 VDIV and
-    # 2 VSQRT in the f32 step's code, at 14 cycles each) and pay 2 cycles for each VLDR.
+    # Not a timing assertion: the model's breakdown must hold the VDIV/VSQRT of the law, 14 cycles
+    # each: the step is straight-line code, so every division, reciprocal and square root of the
+    # CasADi Function (after codegen.reciprocals: 3 reciprocals, 3 square roots) runs once a call.
+    import casadi as ca
+
+    from codegen.functions import step_status_function
+    from symbolic.config import load_config
+
+    f = step_status_function(load_config(None), "uuv_dsmc_f32_step_status")
+    n = sum(f.instruction_id(k) in (ca.OP_DIV, ca.OP_INV, ca.OP_SQRT) for k in range(f.n_instructions()))
     _, _, calls, _ = traced
     for c in calls[:30]:
-        assert c.by_kind["fp div/sqrt"] % 14 == 0 and c.by_kind["fp div/sqrt"] >= 14 * 20
+        assert c.by_kind["fp div/sqrt"] == 14 * n
         assert c.at() > c.instructions
 
 
