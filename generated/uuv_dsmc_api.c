@@ -10,14 +10,25 @@
 /* The header's RAM figure, checked by the compiler (C99: negative array size on mismatch). */
 typedef char uuv_dsmc_state_bytes_check[(sizeof(uuv_dsmc_state) == UUV_DSMC_STATE_BYTES) ? 1 : -1];
 
-/* -lim <= x <= lim, false for NaN. A macro with the x == x test explicit, so
- * that an analyser (Frama-C/Eva 25) narrows each input by it in ctl_step
- * itself (a helper function's result would not narrow the caller's values). */
+/* -lim <= x <= lim, false for NaN; finite. Two spellings of each, the same
+ * predicate for every value of x (NaN and +-Inf fail both; |x| is exact; lim > 0):
+ * tests/generated_c/test_domain_macros.py checks them against each other on every
+ * float32 and on the double special values.
+ * - For an analyser (Frama-C defines __FRAMAC__): compares on x itself, the x == x
+ *   test explicit, so that Frama-C/Eva 25 narrows each input by it in ctl_step
+ *   itself (a helper's result, fabs(x) included, would not narrow the caller's
+ *   values); FINITE as range compares only, which Eva decides for values it
+ *   knows finite (x == x it cannot: it does not know both sides are one value),
+ *   so the ERR_NUMERIC branch is provably dead.
+ * - For a compiler: one compare on |x|, an FPU VABS, where the three compares
+ *   cost about 7 cycles more per input on a Cortex-M4F (docs/benchmarks-symforce-cycles.md). */
+#ifdef __FRAMAC__
 #define WITHIN(x, lim) ((x) == (x) && (x) >= -(lim) && (x) <= (lim))
-/* Finite: range compares only (false for NaN too). For values an analyser
- * knows finite it decides this test, where it cannot decide x == x (it does
- * not know both sides are one value), so the ERR_NUMERIC branch is provably dead. */
 #define FINITE(x) ((x) >= -DBL_MAX && (x) <= DBL_MAX)
+#else
+#define WITHIN(x, lim) (fabs(x) <= (lim))
+#define FINITE(x) (fabs(x) <= DBL_MAX)
+#endif
 
 void uuv_dsmc_ctl_init(uuv_dsmc_state *st) {
     int i;

@@ -58,14 +58,17 @@ _PRECISIONS = {
 }
 
 
+@pytest.mark.parametrize("analyser", [False, True], ids=["compiled", "as-frama-c-reads-it"])
 @pytest.mark.parametrize("prefix", sorted(_PRECISIONS))
-def test_inline_helpers_match_libm_and_casadi(tmp_path, prefix):
+def test_inline_helpers_match_libm_and_casadi(tmp_path, prefix, analyser):
+    # Both spellings of the finiteness test (fabs for compilers, range compares under __FRAMAC__).
     require_tools("gcc")
     real, lo, hi, fmax, fmin = _PRECISIONS[prefix]
     src = tmp_path / "check.c"
     src.write_text(_CHECK)
     exe = tmp_path / "check"
     defs = [f"-DREAL={real}", f"-DPREFIX={prefix}_", f"-DMIN={lo}", f"-DMAX={hi}", f"-DLIBMAX={fmax}", f"-DLIBMIN={fmin}"]
+    defs += ["-D__FRAMAC__"] if analyser else []
     subprocess.run(["gcc", "-std=c99", "-O2", *defs, str(src), str(GEN / f"{prefix}.c"), "-o", str(exe), "-lm"],
                    check=True, capture_output=True)  # fmt: skip
     run = subprocess.run([str(exe)], capture_output=True, text=True)
