@@ -69,8 +69,19 @@ def test_api_equals_the_oracle(build, prefix):
         status.append(res.status)
         assert np.array_equal(res.tau, api.ctrl[:2])
     assert spec.in_domain(build.law, eta, nu, ref, dt).all()  # the rows lie inside the API's input domain
-    nxt, flags, _ = spec.step(build.law, eta, nu, ctrl, ref, dt)
+    nxt, flags, res = spec.step(build.law, eta, nu, ctrl, ref, dt)
     bits = np.array([[bool(s & b) for b in BITS] for s in status], dtype=float)
+    if f32:
+        # Ties float32 cannot decide: at "den +-1 exact" vp cos(psi_e) is exactly rd_den_min in real
+        # numbers, but the float32 step computes it from vp = sqrt(..) and cos_d = xd_dot * (1/vp)
+        # (codegen.reciprocals), a few roundings (u = 6e-8 each) away, so singular_guard's '<' goes
+        # either way there. The flag is compared wherever |den| is more than 1e-6 relative from the
+        # floor (every offset row: 1e-3 and beyond), and both sides of the tie stay tested in double.
+        tie = np.abs(np.abs(res.den_raw) - build.law.rd_den_min) <= 1e-6 * build.law.rd_den_min
+        # "den +-1 exact" and "vp exact" (vp = vp_min = rd_den_min, psi_e = 0) at most: it cannot hide a family.
+        assert tie.sum() <= 3
+        k = spec.FLAGS.index("singular_guard")
+        bits[tie, k] = flags[tie, k]
     assert not problems(labels, nxt, flags, np.array(got), bits, RTOL_F32 if f32 else RTOL_F64)
 
 
