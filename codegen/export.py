@@ -20,7 +20,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from symbolic.config import VARIANTS, Config, ConfigError, load_config
+from symbolic.cli import add_config_arguments, config_from_args
+from symbolic.config import Config
 
 from .api import PRECISIONS, render_api, render_eva_driver, render_support_files
 from .emit import CodegenOptions, emit_c
@@ -119,13 +120,10 @@ def _check_out(out: Path) -> str | None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m codegen.export", description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT}; see codegen/paths.py)")
-    ap.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's values)")
-    ap.add_argument("--variant", choices=VARIANTS, default=None, help="F2 adaptive law (overrides the config)")
+    add_config_arguments(ap)
     args = ap.parse_args(argv)
-    try:
-        cfg = load_config(args.config, variant=args.variant)
-    except ConfigError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    cfg = config_from_args(args)
+    if cfg is None:
         return 2
     # The folder is checked before the emission, and the writing itself is guarded too.
     why = _check_out(args.out)

@@ -27,7 +27,8 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from symbolic.config import VARIANTS, Config, ConfigError, load_config
+from symbolic.cli import add_config_arguments, config_from_args
+from symbolic.config import Config
 
 from .compiler import BuildError, find_compiler, strict_host_flags
 from .export import OutputError, _check_out, export
@@ -172,15 +173,12 @@ def _version() -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m codegen.fmu", description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=DEFAULT_FMU_OUT, help=f"output folder (default: {DEFAULT_FMU_OUT})")
-    ap.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's values)")
-    ap.add_argument("--variant", choices=VARIANTS, default=None, help="F2 adaptive law (overrides the config)")
+    add_config_arguments(ap)
     ap.add_argument("--precision", choices=tuple(PRECISIONS), default="double", help="real type of the embedded C (default: double)")
     ap.add_argument("--fmi", choices=FMI_VERSIONS, default="2", help="FMI version (default: 2)")
     args = ap.parse_args(argv)
-    try:
-        cfg = load_config(args.config, variant=args.variant)
-    except ConfigError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    cfg = config_from_args(args)
+    if cfg is None:
         return 2
     try:
         fmi_headers(args.fmi)

@@ -29,7 +29,8 @@ import numpy as np
 
 from codegen.compiler import BuildError
 from codegen.fmu import FMI_VERSIONS, PRECISIONS, FmuError, build_fmu, fmi_headers
-from symbolic.config import VARIANTS, Config, ConfigError, load_config
+from symbolic.cli import add_config_arguments, config_from_args
+from symbolic.config import Config
 
 from validation.sim.closed_loop import build_closed_loop
 from validation.sim.references import get_reference
@@ -74,16 +75,13 @@ def _check_fmu_matches(fmu: Path, cfg: Config) -> str | None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m validation.fmu", description=__doc__.splitlines()[0])
     ap.add_argument("--fmu", type=Path, default=None, help="an FMU to check (default: build one with codegen.fmu)")
-    ap.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's values)")
-    ap.add_argument("--variant", choices=VARIANTS, default=None, help="F2 adaptive law (overrides the config)")
+    add_config_arguments(ap)
     ap.add_argument("--precision", choices=tuple(PRECISIONS), default=None, help="of the FMU built (default: double)")
     ap.add_argument("--fmi", choices=FMI_VERSIONS, default=None, help="FMI version of the FMU built (default: 2)")
     ap.add_argument("--plot", type=Path, default=None, metavar="DIR", help="write DIR/fmu_circle.png")
     args = ap.parse_args(argv)
-    try:
-        cfg = load_config(args.config, variant=args.variant)
-    except ConfigError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    cfg = config_from_args(args)
+    if cfg is None:
         return 2
     try:
         fmi_headers(args.fmi or "2")  # fmpy: the headers for the build and the importer for the checks

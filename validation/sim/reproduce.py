@@ -23,7 +23,8 @@ from pathlib import Path
 import casadi as ca
 
 from codegen.functions import controller_functions
-from symbolic.config import VARIANTS, Config, ConfigError, load_config
+from symbolic.cli import add_config_arguments, config_from_args
+from symbolic.config import Config
 
 from .analysis import RunSignals, analyse
 from validation.host.build import BuildError
@@ -107,8 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m validation.reproduce", description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", action="append", choices=list(REFERENCES), help="scenario (repeatable; default: all)")
     ap.add_argument("--dt", type=float, default=0.01, help=f"control period [s], {DT_MIN:g} to options.dt_max (1 s by default; default 0.01)")
-    ap.add_argument("--variant", choices=VARIANTS, default=None, help="F2 adaptive law (overrides the config)")
-    ap.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's)")
+    add_config_arguments(ap)
     ap.add_argument(
         "--heading", type=float, action="append", default=None,
         help="initial heading offset psi(0) - psi_d(0) [rad] (repeatable; default: -0.3 and +0.3; "
@@ -133,10 +133,8 @@ def main(argv: list[str] | None = None) -> int:
     names = args.scenario or list(REFERENCES)
     headings = args.heading or list(DEFAULT_HEADINGS)
 
-    try:
-        cfg = load_config(args.config, variant=args.variant)
-    except ConfigError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    cfg = config_from_args(args)
+    if cfg is None:
         return 2
     dt_max = cfg.options.dt_max
     if not (math.isfinite(args.dt) and DT_MIN <= args.dt <= dt_max):
