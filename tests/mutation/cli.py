@@ -1,19 +1,24 @@
 """``python -m tests.mutation``: mutation score of the law, guards, config defaults and C API template.
 
     python -m tests.mutation [--sample N] [--seed S] [--files law guards config template ...]
-                             [--before REV] [--timeout S] [--out DIR] [--list] [--keep]
+                             [--before REV | --no-before] [--workers N] [--timeout S]
+                             [--out DIR] [--list] [--keep]
 
 Enumerates every mutant (cosmic-ray's operators over symbolic/law.py,
 symbolic/guards.py and the defaults in symbolic/config.py; tests.mutation.template
 over codegen/templates/api.c.in), runs all of them or a seeded sample of N, and
 writes results.csv and summary.md (score before and after, each survivor with its
-diff) into --out. One progress line per mutant with rate and ETA; Ctrl-C stops
-after the current mutant and keeps what finished.
+diff) into --out. The mutants run on --workers persistent worker processes
+(tests.mutation.worker: heavy imports once, the mutated module reloaded from
+source per mutant, C regenerated and compiled, the tests in-process). One
+progress line per mutant with rate and ETA; Ctrl-C stops the run and keeps
+every mutant that finished.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import random
 import signal
 import sys
@@ -22,7 +27,7 @@ from pathlib import Path
 
 from .python_mutants import python_mutants
 from .report import summary_markdown
-from .runner import ROOT, TEMPLATE, Workspace, write_results
+from .runner import ROOT, TEMPLATE, Pool, WorkerError, mutant_path, write_results
 from .template import template_mutants
 
 FILES = {"law": "symbolic/law.py", "guards": "symbolic/guards.py", "config": "symbolic/config.py", "template": TEMPLATE}
@@ -48,15 +53,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=16, help="seed of the sample, >= 0 (default 16)")
     ap.add_argument("--files", nargs="+", choices=list(FILES), default=list(FILES), help="what to mutate (default: all)")
     ap.add_argument("--before", default=DEFAULT_BEFORE, help=f"git revision of the tests scored as 'before' (default {DEFAULT_BEFORE})")
-    ap.add_argument("--timeout", type=float, default=600.0, help="seconds per step of one mutant, 10 to 3600 (default 600)")
+    ap.add_argument("--no-before", action="store_true", help="score only the current tests (no rerun of the before-tests)")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                    help=f"worker processes, 1 to 64 (default: the cores, {os.cpu_count() or 1})")
+    ap.add_argument("--timeout", type=float, default=300.0,
+                    help="seconds for one mutant (export, build, tests), 10 to 3600 (default 300)")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     ap.add_argument("--list", action="store_true", help="list the mutants and exit")
     ap.add_argument("--keep", action="store_true", help="keep the temporary project copy")
     args = ap.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)
     if args.sample < 0:
         ap.error(f"--sample {args.sample}: must be >= 0 (0 runs every mutant)")
     if args.seed < 0:
         ap.error(f"--seed {args.seed}: must be >= 0")
+    if not 1 <= args.workers <= 64:
+        ap.error(f"--workers {args.workers}: must be in [1, 64]")
     if not 10 <= args.timeout <= 3600:
         ap.error(f"--timeout {args.timeout:g}: must be in [10, 3600] s")
     try:
@@ -71,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     muts = random.Random(args.seed).sample(muts, args.sample if 0 < args.sample < total else total)
     if args.list:
         for m in muts:
-            print(f"{getattr(m, 'path', TEMPLATE)}: {m.label}")
+            print(f"{mutant_path(m)}: {m.label}")
         print(f"{len(muts)} of {total} mutants")
         return 0
 
@@ -79,31 +91,37 @@ def main(argv: list[str] | None = None) -> int:
     # (where a non-interactive shell sets SIGINT to ignored).
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, _interrupt)
-    print(f"{len(muts)} of {total} mutants; preparing the project copy ...", flush=True)
-    ws = Workspace(args.before, keep=args.keep)
+    print(f"{len(muts)} of {total} mutants; {args.workers} workers preparing their project copies "
+          f"(reference export, baseline of the tests) ...", flush=True)  # fmt: skip
     outcomes = []
     t0 = time.perf_counter()
+    load0, baseline, stale = os.getloadavg()[0], 0.0, []
+    pool = None
     try:
-        bad = ws.baseline(args.timeout)
-        if bad:
-            print("error: the unmutated copy fails its tests: " + "; ".join(bad), file=sys.stderr)
-            return 1
-        print(f"baseline passes ({time.perf_counter() - t0:.0f} s); workspace {ws.dir}", flush=True)
+        pool = Pool(args.workers, args.before, not args.no_before, args.timeout, keep=args.keep)
+        baseline, stale = time.perf_counter() - t0, pool.stale
+        print(f"baseline passes ({baseline:.0f} s); workspaces {', '.join(map(str, pool.dirs))}", flush=True)
         t0 = time.perf_counter()
-        for i, m in enumerate(muts, start=1):
-            o = ws.run(m, args.timeout)
+        for i, o in enumerate(pool.run(muts), start=1):
             outcomes.append(o)
             write_results(outcomes, args.out / "results.csv")
             rate = i / (time.perf_counter() - t0)
             eta = (len(muts) - i) / rate
-            print(f"[{i}/{len(muts)}] {o.after:8s} (before: {o.before:8s}) {o.seconds:5.1f} s  {o.mutant}  "
-                  f"{o.diff[:90]}  | {rate * 60:.1f}/min, ETA {eta / 60:.0f} min", flush=True)  # fmt: skip
+            by = f" by {o.after_by}" if o.after not in ("survived",) else ""
+            print(f"[{i}/{len(muts)}] {o.after:11s} {o.seconds:5.1f} s  {o.mutant}  {o.diff[:70]}{by[:110]}  "
+                  f"| {rate * 60:.1f}/min, ETA {eta / 60:.1f} min", flush=True)  # fmt: skip
     except KeyboardInterrupt:
         print(f"\ninterrupted: keeping the {len(outcomes)} finished mutants", file=sys.stderr)
+    except WorkerError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        if not outcomes:
+            return 1
     finally:
-        ws.close()
+        if pool is not None:
+            pool.close()
     wall = time.perf_counter() - t0
-    (args.out / "summary.md").write_text(summary_markdown(outcomes, total, args, wall))
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "summary.md").write_text(summary_markdown(outcomes, total, args, wall, baseline, (load0, os.getloadavg()[0]), stale))
     write_results(outcomes, args.out / "results.csv")
     print(f"wrote {args.out / 'summary.md'} and {args.out / 'results.csv'}")
     return 0

@@ -1,84 +1,83 @@
-"""Run mutants in a temporary copy of the project: apply, regenerate generated/ there, run the fast layers.
+"""Run mutants on a pool of persistent workers, each in its own temporary copy of the project.
 
-Per mutant, in the copy (the project's own files are never touched):
-1. apply the mutant (cosmic-ray's ``use_mutation`` for Python, a text edit for
-   the C template), restored afterwards;
-2. ``python -m codegen.export`` into the copy's generated/ (a mutant that
-   cannot even export is killed there: ``export``);
-3. the behaviour layers ``AFTER`` with ``pytest -x`` (the freshness tests are not
-   among them: a regenerated generated/ is always fresh); a failure kills it;
-4. for a killed mutant, the same layers as they were before the oracle
-   (``BEFORE``, the test files of revision ``before_rev`` copied into the
-   workspace as ``tests_before/``), to score the suite before and after.
+The project's own files are never touched. Per worker (:mod:`.worker`): a copy
+of the tracked files with the before-tests beside (``tests_before/``, the test
+files of revision ``before_rev``), one process that imports the heavy modules
+once and then, per mutant, writes the mutated file into its copy, reloads the
+project's modules from source, regenerates generated/ and runs the behaviour
+layers in-process. The pool gives each mutant ``timeout`` seconds: a worker
+that has not answered by then is killed (the mutant is ``timeout``, killed by
+it) and replaced; a worker that dies (a mutated C crashing the process) is
+replaced too and the mutant is ``killed`` by the crash. Workers are recycled
+after :data:`RECYCLE` mutants (each reload keeps some memory).
+
+Every mutant ends as one of: ``killed`` (by which test), ``export`` (the
+mutated project cannot export its C), ``incompetent`` (the mutated module does
+not import, or cosmic-ray applied nothing), ``timeout``, ``survived``.
 """
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import filecmp
-import os
+import multiprocessing as mp
 import shutil
 import subprocess
-import sys
 import tempfile
 import time
-from dataclasses import dataclass
+from collections import deque
+from dataclasses import dataclass, field
+from multiprocessing.connection import wait
 from pathlib import Path
 
-from .python_mutants import PyMutant
+from .python_mutants import MUTATED_FILES, PyMutant
 from .template import TextMutant
+from .worker import AFTER, BEFORE, serve
 
-__all__ = ["AFTER", "BEFORE", "Outcome", "Workspace"]
+__all__ = ["AFTER", "BEFORE", "Outcome", "Pool", "Workspace", "mutated_text"]
 
 ROOT = Path(__file__).resolve().parents[2]
 TEMPLATE = "codegen/templates/api.c.in"
-
-#: The behaviour layers run per mutant, fastest killers first (pytest -x stops at
-#: the first failure). Not run: the freshness tests (tests/codegen/test_export.py,
-#: tests/symbolic/test_config_doc.py: they compare generated files with the
-#: generator and pass on any regenerated copy), the proof, the closed loop and PIL
-#: (minutes per mutant).
-AFTER = (
-    "tests/symbolic/test_config.py",
-    "tests/generated_c/test_sil.py",
-    "tests/generated_c/test_api.py",
-    "tests/oracle",
-    "tests/generated_c/test_state_box.py",
-    "tests/generated_c/test_api_properties.py",
-)
-#: The same layers before the oracle and the pinned values (from ``before_rev``).
-BEFORE = tuple(p.replace("tests/", "tests_before/", 1) for p in AFTER if not p.startswith("tests/oracle"))
+#: A worker is replaced after this many mutants: each reload of the project's
+#: modules (CasADi Functions, loaded libraries) keeps a little memory.
+RECYCLE = 80
 
 
 @dataclass
 class Outcome:
     mutant: str  # file: label
     kind: str  # "python" or "template"
-    c_changed: bool | None  # default generated/ differs from the unmutated export
-    after: str  # "killed", "survived", "export", "timeout"
-    after_by: str  # first failing test (or the export error's last line)
-    before: str  # "killed", "survived", "not run"
+    c_changed: bool | None  # the default export differs from the unmutated one
+    c_same: bool | None  # every C the tests compiled is byte-identical to the unmutated run's
+    after: str  # "killed", "survived", "export", "incompetent", "timeout"
+    after_by: str  # first failing test (or the export / import error)
+    before: str  # the same, for the tests before the oracle, or "not run"
     before_by: str
     seconds: float
     diff: str
 
 
-def _run(cmd: list[str], cwd: Path, timeout: float) -> tuple[int | None, str]:
-    env = {**os.environ, "PYTHONPATH": str(cwd), "PYTHONDONTWRITEBYTECODE": "1"}
-    try:
-        p = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired:
-        return None, "timeout"
-    return p.returncode, p.stdout + p.stderr
+def mutant_path(m: PyMutant | TextMutant) -> str:
+    return m.path if isinstance(m, PyMutant) else TEMPLATE
 
 
-def _first_failure(out: str) -> str:
-    for line in out.splitlines():
-        if line.startswith(("FAILED ", "ERROR ")):
-            return line.split(" - ")[0]
-    tail = [ln for ln in out.splitlines() if ln.strip()]
-    return tail[-1][:200] if tail else "?"
+def mutated_text(m: PyMutant | TextMutant, orig: str) -> str | None:
+    """The mutated source of ``m``'s file (cosmic-ray's mutate_code for Python), None if nothing was mutated."""
+    if isinstance(m, TextMutant):
+        return m.apply(orig)
+    from cosmic_ray.mutating import mutate_code
+    from cosmic_ray.plugins import get_operator
+
+    return mutate_code(orig, get_operator(m.operator)(**dict(m.operator_args)), m.occurrence)
+
+
+def _diff_line(orig: str, mutated: str | None) -> str:
+    if mutated is None:
+        return "(no mutation applied)"
+    for x, y in zip(orig.split("\n"), mutated.split("\n")):
+        if x != y:
+            return f"{x.strip()}  ->  {y.strip()}"
+    return "(whitespace)"
 
 
 class Workspace:
@@ -103,87 +102,158 @@ class Workspace:
             if (self.dir / p.replace("tests/", "tests_before/", 1)).is_file()
             and filecmp.cmp(self.dir / p, self.dir / p.replace("tests/", "tests_before/", 1), shallow=False)
         }  # fmt: skip
-        self.reference = self.dir / "_generated_unmutated"
-        code, out = _run([sys.executable, "-m", "codegen.export", "--out", str(self.reference)], self.dir, 300)
-        if code != 0:
-            raise RuntimeError(f"the unmutated export failed:\n{out}")
+
+    def restore(self) -> None:
+        """The mutable files as in the project (a killed worker may have left one mutated)."""
+        for rel in (*MUTATED_FILES, TEMPLATE):
+            shutil.copy2(ROOT / rel, self.dir / rel)
 
     def close(self) -> None:
         if not self.keep:
             shutil.rmtree(self.dir, ignore_errors=True)
 
-    def baseline(self, timeout: float) -> list[str]:
-        """Both selections must pass on the unmutated copy; returns what failed."""
-        bad = []
-        for name, sel in (("after", AFTER), ("before", BEFORE)):
-            code, out = self._pytest(sel, timeout)
-            if code != 0:
-                bad.append(f"{name}: {_first_failure(out)}")
-        return bad
 
-    def _pytest(self, selection, timeout):
-        cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "-o", "addopts=--strict-markers",
-               *selection]  # fmt: skip
-        return _run(cmd, self.dir, timeout)
-
-    @contextlib.contextmanager
-    def applied(self, mutant: PyMutant | TextMutant):
-        if isinstance(mutant, PyMutant):
-            from cosmic_ray.mutating import use_mutation
-            from cosmic_ray.plugins import get_operator
-
-            op = get_operator(mutant.operator)(**dict(mutant.operator_args))
-            with use_mutation(self.dir / mutant.path, op, mutant.occurrence) as (orig, mutated):
-                yield orig, mutated
-        else:
-            path = self.dir / TEMPLATE
-            orig = path.read_text()
-            try:
-                mutated = mutant.apply(orig)
-                path.write_text(mutated)
-                yield orig, mutated
-            finally:
-                path.write_text(orig)
-
-    def run(self, mutant: PyMutant | TextMutant, timeout: float) -> Outcome:
-        t0 = time.perf_counter()
-        kind = "python" if isinstance(mutant, PyMutant) else "template"
-        name = f"{mutant.path if kind == 'python' else TEMPLATE}: {mutant.label}"
-        with self.applied(mutant) as (orig, mutated):
-            diff = _diff_line(orig, mutated)
-            code, out = _run([sys.executable, "-m", "codegen.export"], self.dir, timeout)
-            if code != 0:
-                # The export is the same before and after the oracle: killed (or hung) in both.
-                why = "timeout" if code is None else "export"
-                by = _first_failure(out)
-                return Outcome(name, kind, None, why, by, why, by, time.perf_counter() - t0, diff)
-            changed = not all(
-                filecmp.cmp(self.reference / f.name, f, shallow=False) for f in (self.dir / "generated").iterdir()
-                if (self.reference / f.name).exists()
-            )  # fmt: skip
-            code, out = self._pytest(AFTER, timeout)
-            after = "timeout" if code is None else ("survived" if code == 0 else "killed")
-            by = _first_failure(out) if after != "survived" else ""
-            before, before_by = "not run", ""
-            killer = by.split("::")[0].removeprefix("FAILED ").removeprefix("ERROR ")
-            if after == "killed" and killer in self.unchanged:
-                # Killed by a test file that is byte-identical in the before-tests: so is the kill.
-                before, before_by = "killed", by + " (same file before)"
-            elif after == "killed":
-                code, out = self._pytest(BEFORE, timeout)
-                before = "timeout" if code is None else ("survived" if code == 0 else "killed")
-                before_by = _first_failure(out) if before != "survived" else ""
-        return Outcome(name, kind, changed, after, by, before, before_by, time.perf_counter() - t0, diff)
+class WorkerError(RuntimeError):
+    """A worker could not start (its baseline failed) or failed on its own, not because of a mutant."""
 
 
-def _diff_line(orig: str, mutated: str | None) -> str:
-    if mutated is None:
-        return "(no mutation applied)"
-    a, b = orig.split("\n"), mutated.split("\n")
-    for i, (x, y) in enumerate(zip(a, b)):
-        if x != y:
-            return f"{x.strip()}  ->  {y.strip()}"
-    return "(whitespace)"
+@dataclass
+class _Slot:
+    ws: Workspace
+    proc: mp.process.BaseProcess | None = None
+    conn: object = None
+    done: int = 0
+    job: tuple | None = None  # (mutant, name, kind, diff, t0)
+    busy_since: float = field(default=0.0)
+
+
+class Pool:
+    """``workers`` persistent worker processes; :meth:`run` yields an Outcome per mutant as each finishes."""
+
+    def __init__(self, workers: int, before_rev: str, before: bool, timeout: float, keep: bool = False):
+        self.ctx = mp.get_context("spawn")
+        self.timeout = timeout
+        self.before = before
+        self.cache = Path(tempfile.mkdtemp(prefix="uuv_mutation_cc_"))
+        self.slots = [_Slot(Workspace(before_rev, keep)) for _ in range(workers)]
+        self.keep = keep
+        for s in self.slots:  # start all, then wait for all: the baselines run in parallel
+            self._spawn(s)
+        for s in self.slots:
+            self._ready(s, max(timeout, 600.0))
+
+    @property
+    def dirs(self) -> list[Path]:
+        return [s.ws.dir for s in self.slots]
+
+    def _spawn(self, s: _Slot) -> None:
+        s.ws.restore()
+        parent, child = self.ctx.Pipe()
+        s.proc = self.ctx.Process(
+            target=serve, args=(child, str(s.ws.dir), str(self.cache), str(ROOT), self.before, s.ws.unchanged), daemon=True
+        )
+        s.proc.start()
+        child.close()
+        s.conn, s.done, s.job = parent, 0, None
+
+    def _ready(self, s: _Slot, timeout: float) -> None:
+        if not s.conn.poll(timeout):
+            self._kill(s)
+            raise WorkerError(f"a worker did not get ready in {timeout:.0f} s (see {s.ws.dir}/_worker.log)")
+        try:
+            msg = s.conn.recv()
+        except EOFError:
+            raise WorkerError(f"a worker died while starting (see {s.ws.dir}/_worker.log)") from None
+        if "error" in msg:
+            raise WorkerError(msg["error"])
+        self.stale = msg["stale"]
+
+    def _kill(self, s: _Slot) -> None:
+        if s.proc is not None and s.proc.is_alive():
+            s.proc.kill()
+        if s.proc is not None:
+            s.proc.join(10)
+        s.proc = None
+
+    def _restart(self, s: _Slot) -> None:
+        self._kill(s)
+        self._spawn(s)
+        self._ready(s, max(self.timeout, 600.0))
+
+    def close(self) -> None:
+        for s in self.slots:
+            if s.proc is not None and s.proc.is_alive() and s.job is None:
+                try:
+                    s.conn.send(None)
+                    s.proc.join(10)
+                except (BrokenPipeError, OSError):
+                    pass
+            self._kill(s)
+            s.ws.close()
+        shutil.rmtree(self.cache, ignore_errors=True)
+
+    def _submit(self, s: _Slot, m) -> Outcome | None:
+        path = mutant_path(m)
+        orig = (ROOT / path).read_text()
+        kind = "python" if isinstance(m, PyMutant) else "template"
+        name = f"{path}: {m.label}"
+        mutated = mutated_text(m, orig)
+        diff = _diff_line(orig, mutated)
+        if mutated is None:
+            why = "cosmic-ray applied no mutation"
+            return Outcome(name, kind, None, None, "incompetent", why, "incompetent", why, 0.0, diff)
+        s.conn.send((path, mutated))
+        s.job, s.busy_since = (m, name, kind, diff), time.perf_counter()
+        return None
+
+    def _finish(self, s: _Slot, res: dict) -> Outcome:
+        _m, name, kind, diff = s.job
+        s.job, s.done = None, s.done + 1
+        if "error" in res:
+            raise WorkerError(res["error"])
+        return Outcome(name, kind, res["c_changed"], res["c_same"], res["after"], res["after_by"], res["before"],
+                       res["before_by"], res["seconds"], diff)  # fmt: skip
+
+    def run(self, mutants):
+        """Yield one Outcome per mutant, in the order they finish."""
+        pending = deque(mutants)
+        while pending or any(s.job for s in self.slots):
+            for s in self.slots:
+                while s.job is None and pending:
+                    if s.done >= RECYCLE:
+                        s.conn.send(None)
+                        self._restart(s)
+                    out = self._submit(s, pending.popleft())
+                    if out is not None:
+                        yield out
+            busy = [s for s in self.slots if s.job]
+            if not busy:
+                continue
+            now = time.perf_counter()
+            left = min(s.busy_since + self.timeout - now for s in busy)
+            ready = wait([s.conn for s in busy], timeout=max(left, 0.0))
+            for s in busy:
+                if s.conn in ready:
+                    try:
+                        res = s.conn.recv()
+                    except EOFError:  # the process died under the mutant (a crash in its C)
+                        code = s.proc.exitcode if s.proc is not None else None
+                        s.proc.join(10)
+                        by = f"crash: the test process died (exit code {code})"
+                        res = {"c_changed": None, "c_same": None, "after": "killed", "after_by": by,
+                               "before": "not run", "before_by": "", "seconds": time.perf_counter() - s.busy_since}  # fmt: skip
+                        out = self._finish(s, res)
+                        self._restart(s)
+                        yield out
+                        continue
+                    yield self._finish(s, res)
+                elif time.perf_counter() - s.busy_since >= self.timeout:
+                    res = {"c_changed": None, "c_same": None, "after": "timeout",
+                           "after_by": f"no answer in {self.timeout:g} s", "before": "not run", "before_by": "",
+                           "seconds": time.perf_counter() - s.busy_since}  # fmt: skip
+                    out = self._finish(s, res)
+                    self._restart(s)
+                    yield out
 
 
 def write_results(outcomes: list[Outcome], path: Path) -> None:
