@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ctypes
 import math
 
 import numpy as np
@@ -141,3 +142,49 @@ def test_an_input_at_its_limit_pulled_inward_integrates(api, axis):
     assert not res.status & ERROR_MASK
     assert res.tau[axis] < limit, "a rate pointing inward must move the input off its limit"
     assert api.ctrl[2 + 2 * axis] != ctrl0[2 + 2 * axis]
+
+
+# The domain's position bound, typed from the header's documentation (the oracle's copy), not from codegen.
+POS_MAX = 1e7
+
+
+@pytest.mark.parametrize("field", ["x", "y", "xd", "yd"])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_a_position_beyond_pos_max_is_refused_also_where_the_error_is_small(api, field, sign):
+    # One position 1e-3 beyond POS_MAX (float32 spacing there is 1 m), its partner
+    # exactly at POS_MAX: x - xd = 1e4 m lies inside POS_ERR_MAX (1e5 m), so only the
+    # position test itself can refuse it (the domain-edge test moves x and xd together).
+    eta, ref = list(GOOD["eta"]), list(GOOD["ref"])
+    where = {"x": (eta, 0, ref, 0), "y": (eta, 1, ref, 1), "xd": (ref, 0, eta, 0), "yd": (ref, 1, eta, 1)}
+    vec, i, partner, j = where[field]
+    vec[i], partner[j] = sign * POS_MAX * (1 + 1e-3), sign * POS_MAX
+    api.reset([100.0, 10.0, -50.0, 20.0, 5.0])
+    res = api.step(eta, GOOD["nu"], ref, GOOD["dt"])
+    assert res.status == STATUS["ERR_INPUT"], f"{field} = {vec[i]:g} accepted: status {res.status:#x}"
+    assert res.state_after == res.state_before
+    # The partner alone at the bound is accepted: the refusal above is the beyond-bound position's.
+    vec[i] = partner[j]
+    assert not api.step(eta, GOOD["nu"], ref, GOOD["dt"]).status & ERROR_MASK
+
+
+def test_init_sets_every_field_of_a_state_holding_garbage(api):
+    # A state in static or stack memory holds anything before ctl_init: init must
+    # write each field, not rely on zeroed memory (ctypes' structs start zeroed).
+    ctypes.memset(ctypes.byref(api.state), 0x5A, ctypes.sizeof(api.state))
+    api.reset()
+    assert list(api.state.ctrl) == [0.0] * 5 and list(api.state.tau_last) == [0.0, 0.0]
+    assert api.state.steps == 0 and api.state.status == 0  # UUV_DSMC_OK
+
+
+@pytest.mark.parametrize("index", range(5))
+def test_a_nan_in_the_state_gives_err_numeric_and_touches_nothing(api, index):
+    # The header: ERR_NUMERIC "remains as a defence for a state written from outside
+    # the API"; every guard keeps NaN, so a NaN in any one of tau_u, tau_r,
+    # F1_hat..F3_hat reaches ctrl_next and each element of it must be tested.
+    ctrl = [100.0, 10.0, -50.0, 20.0, 5.0]
+    ctrl[index] = math.nan
+    api.reset(ctrl)
+    res = api.step(GOOD["eta"], GOOD["nu"], GOOD["ref"], GOOD["dt"])
+    assert res.status == STATUS["ERR_NUMERIC"], f"NaN in ctrl[{index}]: status {res.status:#x}"
+    assert res.state_after == res.state_before
+    assert np.array_equal(res.tau, [0.0, 0.0]), "output must be the last valid tau (none yet: 0)"

@@ -2,7 +2,7 @@
 
     python -m tests.mutation [--sample N] [--seed S] [--files law guards config template ...]
                              [--before REV | --no-before] [--workers N] [--timeout S]
-                             [--out DIR] [--list] [--keep]
+                             [--out DIR] [--only FILE] [--list] [--keep]
 
 Enumerates every mutant (cosmic-ray's operators over symbolic/law.py,
 symbolic/guards.py and the defaults in symbolic/config.py; tests.mutation.template
@@ -59,6 +59,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--timeout", type=float, default=300.0,
                     help="seconds for one mutant (export, build, tests), 10 to 3600 (default 300)")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
+    ap.add_argument("--only", type=Path, default=None,
+                    help="run only the mutants named in this file, one a line as --list prints them (e.g. a run's survivors)")
     ap.add_argument("--list", action="store_true", help="list the mutants and exit")
     ap.add_argument("--keep", action="store_true", help="keep the temporary project copy")
     args = ap.parse_args(argv)
@@ -71,6 +73,12 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--workers {args.workers}: must be in [1, 64]")
     if not 10 <= args.timeout <= 3600:
         ap.error(f"--timeout {args.timeout:g}: must be in [10, 3600] s")
+    wanted = None
+    if args.only is not None:
+        try:
+            wanted = {ln.strip() for ln in args.only.read_text().splitlines() if ln.strip()}
+        except OSError as exc:
+            ap.error(f"--only {args.only}: cannot read it ({exc.strerror})")
     try:
         import cosmic_ray  # noqa: F401
     except ImportError:
@@ -79,8 +87,15 @@ def main(argv: list[str] | None = None) -> int:
 
     muts = all_mutants(args.files)
     total = len(muts)
+    if wanted is not None:
+        names = {f"{mutant_path(m)}: {m.label}" for m in muts}
+        if missing := sorted(wanted - names):
+            print(f"error: --only {args.only}: {len(missing)} names are no mutant of --files, e.g. {missing[0]!r}",
+                  file=sys.stderr)  # fmt: skip
+            return 2
+        muts = [m for m in muts if f"{mutant_path(m)}: {m.label}" in wanted]
     # Run in a seeded random order: any prefix (a run stopped with Ctrl-C) is a uniform sample too.
-    muts = random.Random(args.seed).sample(muts, args.sample if 0 < args.sample < total else total)
+    muts = random.Random(args.seed).sample(muts, args.sample if 0 < args.sample < len(muts) else len(muts))
     if args.list:
         for m in muts:
             print(f"{mutant_path(m)}: {m.label}")

@@ -10,4 +10,33 @@ from __future__ import annotations
 
 __all__ = ["EQUIVALENT"]
 
-EQUIVALENT: dict[str, str] = {}
+_T = "codegen/templates/api.c.in"
+_LARGER = (
+    "a larger local work array in ctl_step: every index written and read stays below the original size "
+    "(step_status writes 2 taus, 4 flags, 5 states; in[] holds 12 inputs), so the code reads and writes the same elements"
+)
+_CLAMPED_FINITE = (
+    "ctrl_next[0:2] are tau_u, tau_r after the actuator clamp fmin(fmax(x, -max), max), finite for every input "
+    "(C99 fmin/fmax return the other operand for a NaN; the CasADi VM agrees), so FINITE of either always holds "
+    "and testing the other element twice refuses exactly the same steps"
+)
+_AT_MOST_LIMIT = (
+    "the saturated flag is computed at ctrl_next, after the actuator clamp: |tau| <= tau_max always, "
+    "so |tau| >= tau_max and |tau| == tau_max are the same test (NaN: both false)"
+)
+
+EQUIVALENT: dict[str, str] = {
+    f"{_T}: line 10: '1' -> '2'": "a compile-time assertion whose true branch only sizes an unused typedef; "
+    "any positive size compiles the same code",
+    f"{_T}: line 47: '12' -> '13'": _LARGER,
+    f"{_T}: line 47: '5' -> '6'": _LARGER,
+    f"{_T}: line 47: '2' -> '3'": _LARGER,
+    f"{_T}: line 47: '4' -> '5'": _LARGER,
+    f"{_T}: line 87: '0' -> '1'": _CLAMPED_FINITE,
+    f"{_T}: line 87: '1' -> '2'": _CLAMPED_FINITE,
+    "symbolic/guards.py: line 145: core/ReplaceComparisonOperator_GtE_Eq #2": _AT_MOST_LIMIT,
+    "symbolic/guards.py: line 145: core/ReplaceComparisonOperator_GtE_Eq #3": _AT_MOST_LIMIT,
+    "symbolic/guards.py: line 129: core/ReplaceTrueWithFalse #1": "zip(..., strict=False): ctrl and ctrl_dot "
+    "always hold the five controller states (both built from the same 5-vector), and strict only adds a "
+    "check that raises on unequal lengths",
+}

@@ -35,6 +35,12 @@ def scores(outcomes, key: str = "after") -> dict:
     }  # fmt: skip
 
 
+def _selection(args, n: int, total: int) -> str:
+    if getattr(args, "only", None):
+        return f"those named in {args.only}"
+    return "all" if n == total else f"seeded sample, --sample {args.sample} --seed {args.seed}"
+
+
 def _cell(text: str) -> str:
     return text.replace("|", "\\|")
 
@@ -46,7 +52,7 @@ def summary_markdown(outcomes, total: int, args, wall: float, baseline: float = 
         "",
         f"`python -m tests.mutation {' '.join(getattr(args, 'argv', []))}`".replace(" `", "`"),
         "",
-        f"{n} of {total} mutants ({'all' if n == total else f'seeded sample, --sample {args.sample} --seed {args.seed}'}), "
+        f"{n} of {total} mutants ({_selection(args, n, total)}), "
         f"files {', '.join(args.files)}; {args.workers} workers; "
         f"mutants {wall / 60:.1f} min ({wall / max(n, 1):.2f} s of wall time per mutant) after a {baseline:.0f} s baseline"
         + (f"; load average {load[0]:.1f} at the start, {load[1]:.1f} at the end" if load else "")

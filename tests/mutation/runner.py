@@ -237,8 +237,8 @@ class Pool:
                     try:
                         res = s.conn.recv()
                     except EOFError:  # the process died under the mutant (a crash in its C)
-                        code = s.proc.exitcode if s.proc is not None else None
                         s.proc.join(10)
+                        code = s.proc.exitcode
                         by = f"crash: the test process died (exit code {code})"
                         res = {"c_changed": None, "c_same": None, "after": "killed", "after_by": by,
                                "before": "not run", "before_by": "", "seconds": time.perf_counter() - s.busy_since}  # fmt: skip

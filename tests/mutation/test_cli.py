@@ -19,10 +19,12 @@ pytestmark = pytest.mark.mutation
         (["--seed", "-3"], "--seed -3: must be >= 0"),
         (["--timeout", "5"], "--timeout 5: must be in [10, 3600] s"),
         (["--files", "nope"], "invalid choice: 'nope'"),
+        (["--workers", "0"], "--workers 0: must be in [1, 64]"),
+        (["--only", "/nonexistent/survivors.txt"], "--only /nonexistent/survivors.txt: cannot read it"),
     ],
 )
 def test_bad_arguments_are_refused_before_any_work(monkeypatch, capsys, argv, words):
-    forbid(monkeypatch, cli, "all_mutants", "Workspace")
+    forbid(monkeypatch, cli, "all_mutants", "Pool")
     assert words in refused(cli.main, argv, capsys)
 
 

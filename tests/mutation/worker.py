@@ -45,7 +45,7 @@ PROJECT_PACKAGES = ("symbolic", "codegen", "validation", "tests", "tests_before"
 #: The behaviour layers run per mutant. Not run: the freshness tests
 #: (tests/codegen/test_export.py, tests/symbolic/test_config_doc.py: they compare
 #: generated files with the generator and pass on any regenerated copy), the
-#: proof, the closed loop and PIL (minutes per mutant).
+#: proof, the closed loop and PIL (minutes per mutant, QEMU).
 AFTER = (
     "tests/symbolic/test_config.py",
     "tests/generated_c/test_sil.py",
@@ -53,6 +53,10 @@ AFTER = (
     "tests/oracle",
     "tests/generated_c/test_state_box.py",
     "tests/generated_c/test_api_properties.py",
+    # The API under ASan + UBSan (host gcc, seconds): sees an index one past an
+    # array that no comparison of outputs can (the value read is overwritten).
+    "tests/target/test_fuzz.py::test_fuzz_loop_is_clean_under_sanitizers",
+    "tests/target/test_fuzz.py::test_fuzz_loop_reaches_every_outcome",
 )
 #: The first, cheap pass of each mutant (the usual killers: the pins, the oracle's
 #: double comparisons, C against CasADi and the NumPy spec); only a mutant it

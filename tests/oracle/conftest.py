@@ -28,11 +28,15 @@ class Build:
 
 # name -> (options, gains) of the export; the oracle gets the same values. generated/
 # is the default law (paper, sgn, gamma_i = 1); the two others cover the corrected
-# F2 law, both boundary layers and adaptation gains other than 1 (at 1, a gain
-# multiplied or raised to a power is the same number).
+# F2 law, both boundary layers and gains other than 1: the adaptation gains and
+# k2 (at 1, a gain multiplied or raised to a power is the same number, and the rate
+# of k2 + ye/E equals that of k2 ye/E, a mutant of Q1 the default build cannot see).
 BUILDS = {
     "default": ({}, {}),
-    "corrected-sat": ({"variant": "corrected", "switching": "sat"}, {"gamma1": 2.0, "gamma2": 0.5, "gamma3": 3.0}),
+    "corrected-sat": (
+        {"variant": "corrected", "switching": "sat"},
+        {"gamma1": 2.0, "gamma2": 0.5, "gamma3": 3.0, "k2": 1.5},
+    ),
     "paper-tanh": ({"switching": "tanh"}, {}),
 }
 

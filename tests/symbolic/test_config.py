@@ -134,6 +134,26 @@ def test_toml_roundtrip(tmp_path):
     assert c.options.variant == "corrected"
 
 
+
+@pytest.mark.parametrize("variant, switching", [("paper", "sign"), ("corrected", "sat"), ("paper", "tanh")])
+def test_options_read_from_a_file_give_the_same_law_as_the_same_options_in_code(tmp_path, variant, switching):
+    # tomllib returns new str objects, not the interned literals of the defaults and of
+    # with_options: the law must compare choices by value. Exact equality: one law,
+    # two routes to the same options.
+    import numpy as np
+
+    from codegen.functions import rhs_function
+    from validation.host.sampling import random_inputs
+
+    f = tmp_path / "c.toml"
+    f.write_text(f'[options]\nvariant = "{variant}"\nswitching = "{switching}"\n')
+    x = random_inputs(50, np.random.default_rng(16))
+    args = (x.eta.T, x.nu.T, x.ctrl.T, x.ref.T)
+    from_file = rhs_function(load_config(f)).map(50)(*args)
+    in_code = rhs_function(Config().with_options(variant=variant, switching=switching)).map(50)(*args)
+    for a, b in zip(from_file, in_code):
+        assert np.array_equal(np.asarray(a), np.asarray(b))
+
 @pytest.mark.parametrize(
     "toml, words",
     [
