@@ -34,6 +34,11 @@ EQUIVALENT: dict[str, str] = {
     f"{_T}: line 47: '4' -> '5'": _LARGER,
     f"{_T}: line 87: '0' -> '1'": _CLAMPED_FINITE,
     f"{_T}: line 87: '1' -> '2'": _CLAMPED_FINITE,
+    f"{_T}: line 86: '0' -> '1'": "the mem argument of the CasADi function (step_status(arg, res, iw, w, 1)): "
+    "a function of SX expressions ignores it ((void)mem in the generated body)",
+    "symbolic/law.py: line 36: core/ReplaceComparisonOperator_Eq_LtE #1": "switching <= 'sat' instead of == 'sat', "
+    "reached only when switching != 'sign': of the two choices left (validated, SWITCHING), 'sat' <= 'sat' and "
+    "not 'tanh' <= 'sat', as with ==",
     "symbolic/guards.py: line 145: core/ReplaceComparisonOperator_GtE_Eq #2": _AT_MOST_LIMIT,
     "symbolic/guards.py: line 145: core/ReplaceComparisonOperator_GtE_Eq #3": _AT_MOST_LIMIT,
     "symbolic/guards.py: line 129: core/ReplaceTrueWithFalse #1": "zip(..., strict=False): ctrl and ctrl_dot "
