@@ -41,6 +41,10 @@ EQUIVALENT: dict[str, str] = {
     "not 'tanh' <= 'sat', as with ==",
     "symbolic/guards.py: line 145: core/ReplaceComparisonOperator_GtE_Eq #2": _AT_MOST_LIMIT,
     "symbolic/guards.py: line 145: core/ReplaceComparisonOperator_GtE_Eq #3": _AT_MOST_LIMIT,
+    "symbolic/guards.py: line 109: core/ReplaceTrueWithFalse #0": "zip(..., strict=False): the three estimates "
+    "and the three projection bounds always pair up, and strict only adds a check that raises on unequal lengths",
+    "symbolic/guards.py: line 50: core/NumberReplacer #2": "copysign(|x| floored, 1.5) instead of 0.5 for x >= 0: "
+    "copysign takes only the sign of its second operand, and 1.5 and 0.5 are both positive",
     "symbolic/guards.py: line 129: core/ReplaceTrueWithFalse #1": "zip(..., strict=False): ctrl and ctrl_dot "
     "always hold the five controller states (both built from the same 5-vector), and strict only adds a "
     "check that raises on unequal lengths",

@@ -34,7 +34,9 @@ class Build:
 BUILDS = {
     "default": ({}, {}),
     "corrected-sat": (
-        {"variant": "corrected", "switching": "sat"},
+        # vp_min above rd_den_min: below it, |vp cos psi_e| <= vp < vp_min <= rd_den_min
+        # would raise the singular flag through the rd test alone, hiding its vp test.
+        {"variant": "corrected", "switching": "sat", "vp_min": 0.1},
         {"gamma1": 2.0, "gamma2": 0.5, "gamma3": 3.0, "k2": 1.5},
     ),
     "paper-tanh": ({"switching": "tanh"}, {}),
