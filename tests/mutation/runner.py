@@ -137,10 +137,14 @@ class Pool:
         self.cache = Path(tempfile.mkdtemp(prefix="uuv_mutation_cc_"))
         self.slots = [_Slot(Workspace(before_rev, keep)) for _ in range(workers)]
         self.keep = keep
-        for s in self.slots:  # start all, then wait for all: the baselines run in parallel
-            self._spawn(s)
-        for s in self.slots:
-            self._ready(s, max(timeout, 600.0))
+        try:
+            for s in self.slots:  # start all, then wait for all: the baselines run in parallel
+                self._spawn(s)
+            for s in self.slots:
+                self._ready(s, max(timeout, 600.0))
+        except BaseException:  # Ctrl-C or a failed baseline: leave no process and no copy behind
+            self.close()
+            raise
 
     @property
     def dirs(self) -> list[Path]:
