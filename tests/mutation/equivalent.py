@@ -15,11 +15,6 @@ _LARGER = (
     "a larger local work array in ctl_step: every index written and read stays below the original size "
     "(step_status writes 2 taus, 4 flags, 5 states; in[] holds 12 inputs), so the code reads and writes the same elements"
 )
-_CLAMPED_FINITE = (
-    "ctrl_next[0:2] are tau_u, tau_r after the actuator clamp fmin(fmax(x, -max), max), finite for every input "
-    "(C99 fmin/fmax return the other operand for a NaN; the CasADi VM agrees), so FINITE of either always holds "
-    "and testing the other element twice refuses exactly the same steps"
-)
 _AT_MOST_LIMIT = (
     "the saturated flag is computed at ctrl_next, after the actuator clamp: |tau| <= tau_max always, "
     "so |tau| >= tau_max and |tau| == tau_max are the same test (NaN: both false)"
@@ -32,8 +27,6 @@ EQUIVALENT: dict[str, str] = {
     f"{_T}: line 47: '5' -> '6'": _LARGER,
     f"{_T}: line 47: '2' -> '3'": _LARGER,
     f"{_T}: line 47: '4' -> '5'": _LARGER,
-    f"{_T}: line 87: '0' -> '1'": _CLAMPED_FINITE,
-    f"{_T}: line 87: '1' -> '2'": _CLAMPED_FINITE,
     f"{_T}: line 86: '0' -> '1'": "the mem argument of the CasADi function (step_status(arg, res, iw, w, 1)): "
     "a function of SX expressions ignores it ((void)mem in the generated body)",
     "symbolic/law.py: line 36: core/ReplaceComparisonOperator_Eq_LtE #1": "switching <= 'sat' instead of == 'sat', "
@@ -45,6 +38,16 @@ EQUIVALENT: dict[str, str] = {
     "and the three projection bounds always pair up, and strict only adds a check that raises on unequal lengths",
     "symbolic/guards.py: line 50: core/NumberReplacer #2": "copysign(|x| floored, 1.5) instead of 0.5 for x >= 0: "
     "copysign takes only the sign of its second operand, and 1.5 and 0.5 are both positive",
+    "symbolic/guards.py: line 50: core/NumberReplacer #4": "copysign(|x| floored, -1.5) instead of -0.5 for x < 0: "
+    "copysign takes only the sign of its second operand, and both are negative",
+    "symbolic/law.py: line 96: core/ReplaceComparisonOperator_Eq_GtE #2": "variant >= 'paper' instead of == 'paper': "
+    "of the two validated choices (VARIANTS), 'paper' >= 'paper' and not 'corrected' >= 'paper', as with ==",
+    "symbolic/guards.py: line 119: core/ReplaceComparisonOperator_Gt_GtE #1": "F_hat >= bound -> bound instead of "
+    "F_hat > bound: at F_hat == bound both give bound, which is F_hat (NaN: both keep it)",
+    "symbolic/guards.py: line 119: core/ReplaceComparisonOperator_Lt_LtE #1": "F_hat <= -bound -> -bound instead of "
+    "F_hat < -bound: at F_hat == -bound both give -bound, which is F_hat (NaN: both keep it)",
+    "symbolic/law.py: line 140: core/ReplaceTrueWithFalse #0": "LawQuantities not frozen: no code assigns to a "
+    "field of it or hashes it (it is built once per law build and only read)",
     "symbolic/guards.py: line 129: core/ReplaceTrueWithFalse #1": "zip(..., strict=False): ctrl and ctrl_dot "
     "always hold the five controller states (both built from the same 5-vector), and strict only adds a "
     "check that raises on unequal lengths",
