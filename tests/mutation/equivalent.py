@@ -1,0 +1,54 @@
+"""Surviving mutants judged equivalent, each with the reason (the full run's survivors, docs/mutation/).
+
+Keyed by the mutant's name as the runner prints it (``file: line N: operator #k``
+or, for the template, ``file: line N: 'old' -> 'new'``); a survivor not listed
+here is reported as not explained. A mutant is equivalent when no input, build
+option or caller can tell it from the original: the reason says why.
+"""
+
+from __future__ import annotations
+
+__all__ = ["EQUIVALENT"]
+
+_T = "codegen/templates/api.c.in"
+_LARGER = (
+    "a larger local work array in ctl_step: every index written and read stays below the original size "
+    "(step_status writes 2 taus, 4 flags, 5 states; in[] holds 12 inputs), so the code reads and writes the same elements"
+)
+_AT_MOST_LIMIT = (
+    "the saturated flag is computed at ctrl_next, after the actuator clamp: |tau| <= tau_max always, "
+    "so |tau| >= tau_max and |tau| == tau_max are the same test (NaN: both false)"
+)
+
+EQUIVALENT: dict[str, str] = {
+    f"{_T}: line 10: '1' -> '2'": "a compile-time assertion whose true branch only sizes an unused typedef; "
+    "any positive size compiles the same code",
+    f"{_T}: line 47: '12' -> '13'": _LARGER,
+    f"{_T}: line 47: '5' -> '6'": _LARGER,
+    f"{_T}: line 47: '2' -> '3'": _LARGER,
+    f"{_T}: line 47: '4' -> '5'": _LARGER,
+    f"{_T}: line 86: '0' -> '1'": "the mem argument of the CasADi function (step_status(arg, res, iw, w, 1)): "
+    "a function of SX expressions ignores it ((void)mem in the generated body)",
+    "symbolic/law.py: line 36: core/ReplaceComparisonOperator_Eq_LtE #1": "switching <= 'sat' instead of == 'sat', "
+    "reached only when switching != 'sign': of the two choices left (validated, SWITCHING), 'sat' <= 'sat' and "
+    "not 'tanh' <= 'sat', as with ==",
+    "symbolic/guards.py: line 145: core/ReplaceComparisonOperator_GtE_Eq #2": _AT_MOST_LIMIT,
+    "symbolic/guards.py: line 145: core/ReplaceComparisonOperator_GtE_Eq #3": _AT_MOST_LIMIT,
+    "symbolic/guards.py: line 109: core/ReplaceTrueWithFalse #0": "zip(..., strict=False): the three estimates "
+    "and the three projection bounds always pair up, and strict only adds a check that raises on unequal lengths",
+    "symbolic/guards.py: line 50: core/NumberReplacer #2": "copysign(|x| floored, 1.5) instead of 0.5 for x >= 0: "
+    "copysign takes only the sign of its second operand, and 1.5 and 0.5 are both positive",
+    "symbolic/guards.py: line 50: core/NumberReplacer #4": "copysign(|x| floored, -1.5) instead of -0.5 for x < 0: "
+    "copysign takes only the sign of its second operand, and both are negative",
+    "symbolic/law.py: line 96: core/ReplaceComparisonOperator_Eq_GtE #2": "variant >= 'paper' instead of == 'paper': "
+    "of the two validated choices (VARIANTS), 'paper' >= 'paper' and not 'corrected' >= 'paper', as with ==",
+    "symbolic/guards.py: line 119: core/ReplaceComparisonOperator_Gt_GtE #1": "F_hat >= bound -> bound instead of "
+    "F_hat > bound: at F_hat == bound both give bound, which is F_hat (NaN: both keep it)",
+    "symbolic/guards.py: line 119: core/ReplaceComparisonOperator_Lt_LtE #1": "F_hat <= -bound -> -bound instead of "
+    "F_hat < -bound: at F_hat == -bound both give -bound, which is F_hat (NaN: both keep it)",
+    "symbolic/law.py: line 140: core/ReplaceTrueWithFalse #0": "LawQuantities not frozen: no code assigns to a "
+    "field of it or hashes it (it is built once per law build and only read)",
+    "symbolic/guards.py: line 129: core/ReplaceTrueWithFalse #1": "zip(..., strict=False): ctrl and ctrl_dot "
+    "always hold the five controller states (both built from the same 5-vector), and strict only adds a "
+    "check that raises on unequal lengths",
+}
