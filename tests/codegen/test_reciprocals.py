@@ -55,11 +55,15 @@ def _stripped_divisors(f: ca.Function) -> set[int]:
     return divs
 
 
+def _paper_config(guards: bool):
+    """The paper's configuration, with or without the guards."""
+    cfg = load_config(None)
+    return cfg if guards else cfg.with_options(guards=False)
+
+
 @pytest.mark.parametrize("guards", [True, False])
 def test_one_division_per_distinct_divisor(guards):
-    cfg = load_config(None)
-    cfg = cfg if guards else cfg.with_options(guards=False)
-    plain, new = _step_status_graphs(cfg)
+    plain, new = _step_status_graphs(_paper_config(guards))
     # The law divides by vp, E and rd's divisor vp cos(psi_e) (floored with guards),
     # each several times; every other division is by a vehicle constant.
     assert len(_stripped_divisors(plain)) == 3
@@ -87,9 +91,7 @@ def _random_inputs(rng: np.random.Generator, n: int) -> list[list[np.ndarray]]:
 
 @pytest.mark.parametrize("guards", [True, False])
 def test_values_within_a_few_roundings(guards):
-    cfg = load_config(None)
-    cfg = cfg if guards else cfg.with_options(guards=False)
-    plain, new = _step_status_graphs(cfg)
+    plain, new = _step_status_graphs(_paper_config(guards))
     worst = 0.0
     for row in _random_inputs(np.random.default_rng(14), 2000):
         for a, b in zip(plain(*row), new(*row)):
