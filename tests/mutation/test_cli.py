@@ -38,3 +38,13 @@ def test_template_mutants_skip_comments_and_placeholders():
 def test_config_mutants_are_the_field_defaults_only():
     src = "class Gains:\n    k1: float = _num(1.7)\n    def f(self):\n        return 2\nX = 3\n"
     assert config_default_lines(src) == {2}
+
+
+def test_every_equivalence_names_a_mutant_of_todays_sources():
+    # Names carry line numbers, so an edit above a mutated line renames its mutants; a stale key would
+    # leave a survivor "not explained" and an explanation pointing at nothing.
+    from tests.mutation.equivalent import EQUIVALENT
+
+    names = {f"{cli.mutant_path(m)}: {m.label}" for m in cli.all_mutants(list(cli.FILES) + ["template"])}
+    stale = sorted(set(EQUIVALENT) - names)
+    assert not stale, f"equivalent.py names mutants that no longer exist: {stale}"
