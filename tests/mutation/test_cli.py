@@ -42,9 +42,16 @@ def test_config_mutants_are_the_field_defaults_only():
 
 def test_every_equivalence_names_a_mutant_of_todays_sources():
     # Names carry line numbers, so an edit above a mutated line renames its mutants; a stale key would
-    # leave a survivor "not explained" and an explanation pointing at nothing.
+    # leave a survivor "not explained" and an explanation pointing at nothing. The template's mutants are
+    # ours and always listed; the Python ones need cosmic-ray (the mutation extra, not installed by CI).
+    import importlib.util
+
     from tests.mutation.equivalent import EQUIVALENT
 
-    names = {f"{cli.mutant_path(m)}: {m.label}" for m in cli.all_mutants(list(cli.FILES) + ["template"])}
-    stale = sorted(set(EQUIVALENT) - names)
+    with_python = importlib.util.find_spec("cosmic_ray") is not None
+    muts = cli.all_mutants(list(cli.FILES)) if with_python else template_mutants((cli.ROOT / cli.TEMPLATE).read_text())
+    names = {f"{cli.mutant_path(m)}: {m.label}" for m in muts}
+    checked = {k for k in EQUIVALENT if with_python or k.startswith(cli.TEMPLATE + ":")}
+    assert checked, "no equivalence key checked"
+    stale = sorted(checked - names)
     assert not stale, f"equivalent.py names mutants that no longer exist: {stale}"
