@@ -10,7 +10,7 @@ import pytest
 from symbolic.config import Config, Gains
 from validation.campaign.engine import evaluate
 from validation.campaign.spec import load_spec
-from validation.tune.floor import by_period_and_delay, floor_count, latency_floor
+from validation.tune.floor import below_level, by_period_and_delay, floor_count, latency_floor, median_evaluator
 from validation.tune.training import paper_runs, with_controller
 
 pytestmark = pytest.mark.tune
@@ -66,6 +66,7 @@ def test_a_converging_law_on_a_delayed_run_sits_on_the_floor(tmp_path, monkeypat
     ([], ["--tuned", "required"]),
     (["--tuned", "t.toml", "--seed", "-1"], ["--seed -1", "[0, 2^31)"]),
     (["--tuned", "t.toml", "--workers", "0"], ["--workers 0", "[1, 64]"]),
+    (["--tuned", "t.toml", "--bound", "-1"], ["--bound -1", "[0, 100000]"]),
 ])
 def test_floor_command_refuses_bad_arguments(argv, words, capsys, monkeypatch):
     from tests.cli import forbid, refused
@@ -82,3 +83,28 @@ def test_floor_command_names_a_missing_configuration(tmp_path, capsys):
     assert floor.main(["--tuned", str(tmp_path / "none.toml")]) == 2
     err = capsys.readouterr().err
     assert "none.toml" in err and "Traceback" not in err
+
+
+def test_the_bound_minimises_the_median_of_the_runs_it_is_given(monkeypatch):
+    """The bound's objective is the target's figure on the held-out runs themselves: the median of their e RMS over
+    the last quarter, per candidate, in one engine batch."""
+    from validation.tune import training
+
+    runs = [dataclasses.replace(RUNS["circle"], dt=0.1, delay=d) for d in (0, 1, 2)]
+    seen = []
+
+    def fake(configs, runs_, client=None, **_kw):
+        seen.append((len(configs), list(runs_)))
+        return [[{"e_rms_last_quarter": x} for x in rows] for rows in ([0.3, 0.01, 0.02], [0.5, 0.4, 0.1])]
+
+    monkeypatch.setattr(training, "evaluate_figures", fake)
+    assert median_evaluator(runs)([Config(), Config()]) == [0.02, 0.4]
+    assert seen == [(2, runs)]
+
+
+def test_below_level_counts_the_runs_a_median_needs():
+    runs = [dataclasses.replace(RUNS["circle"], dt=0.1, delay=d) for d in (0, 1, 2, 0)]  # floors 0, 0.1, 0.2, 0 m
+    rows = [{"e_rms_last_quarter": x} for x in (0.01, 0.1, 0.3, 0.06)]
+    # at 0.05 m: two runs have no floor above it, one of them (0.01) is below; the 0.1 m run is not "free"
+    assert below_level(runs, rows, 0.05) == {"below": 1, "free": 2, "free_below": 1}
+    assert below_level(runs, rows, 0.15) == {"below": 3, "free": 3, "free_below": 3}

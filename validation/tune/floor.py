@@ -14,6 +14,12 @@ measures that distance per run, as the RMS over the last quarter of
 ``python -m validation.tune.floor --tuned TOML`` measures the other limits:
 the held-out runs again with the noise off, without delay and lag, at dt
 0.01 s, ... (:data:`CONDITIONS`), for the start and the tuned gains.
+
+``--bound N`` measures how low the held-out median can go at all: CMA-ES from
+the tuned gains, minimising the median of the held-out runs themselves
+(:func:`median_evaluator`). A search that sees the test set is no tuning; it
+gives the figure that a tuning could at best reach on that set, as far as
+CMA-ES finds it.
 """
 
 from __future__ import annotations
@@ -30,7 +36,8 @@ from symbolic.config import Config
 from validation.campaign.spec import SENSORS, RunSpec
 from validation.sim.references import get_reference
 
-__all__ = ["latency_floor", "by_period_and_delay", "floor_count", "CONDITIONS", "floor_table", "main"]
+__all__ = ["latency_floor", "by_period_and_delay", "floor_count", "CONDITIONS", "floor_table", "median_evaluator",
+           "below_level", "main"]
 
 
 def latency_floor(run: RunSpec) -> float:
@@ -94,6 +101,50 @@ def floor_table(start: Config, tuned: Config, runs: Sequence[RunSpec], client: A
     return rows
 
 
+# --- the bound: the lowest held-out median a search that sees the held-out runs finds ----------------------------
+
+def median_evaluator(runs: Sequence[RunSpec], client: Any = None) -> Callable[[list[Config]], list[float]]:
+    """``configs -> median e RMS last 1/4 over runs`` [m] (the target's figure, nothing else: no constraint on
+    convergence or effort, so the bound is the most favourable to the target)."""
+    from .training import evaluate_figures
+
+    def evaluate_batch(configs: list[Config]) -> list[float]:
+        per = evaluate_figures(configs, runs, client)
+        return [float(np.median([float(x["e_rms_last_quarter"]) for x in rows])) for rows in per]
+
+    return evaluate_batch
+
+
+def below_level(runs: Sequence[RunSpec], rows: Sequence[Mapping[str, Any]], level: float) -> dict[str, int]:
+    """How many ``runs`` end at or below ``level`` [m], in all and among those whose latency floor is not above it."""
+    e = [float(x["e_rms_last_quarter"]) for x in rows]
+    free = [latency_floor(r) <= level for r in runs]
+    return {"below": sum(x <= level for x in e), "free": sum(free),
+            "free_below": sum(x <= level and f for x, f in zip(e, free))}
+
+
+def _bound(tuned: Config, runs: Sequence[RunSpec], level: float, budget: int, out: Path, client: Any) -> None:
+    from .search import ResumeError, STATE_FILE, tune
+    from .training import evaluate_figures
+    from .variables import active_variables, gain_values
+
+    variables = active_variables(tuned)
+    # sigma0 and popsize of the default [tune] settings: the start is already a tuned point
+    try:
+        res = tune(tuned, variables, median_evaluator(runs, client), budget, 8, 0.05, 0, out,
+                   resume=(out / STATE_FILE).exists(), tag="held-out median bound")
+    except ResumeError as exc:
+        print(f"error: --out {out}: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
+    counts = below_level(runs, evaluate_figures([res.best], runs, client)[0], level)
+    print(f"\nbound ({res.history[-1].evaluations} evaluations on the held-out runs themselves, state in {out}): "
+          f"median {res.start_value:.4f} -> {res.best_value:.4f} m, {res.best_value / (3 * level):.3f} of the start "
+          f"gains' median (target <= 1/3); {counts['below']} runs <= {level:.4f} m, of them {counts['free_below']} of "
+          f"the {counts['free']} runs whose latency floor is not above it (a median at or below it takes "
+          f"{len(runs) // 2 + 1} of {len(runs)})")
+    print("gains: " + ", ".join(f"{k} {v:.4g}" for k, v in gain_values(res.best, variables).items()))
+
+
 def main(argv: list[str] | None = None) -> int:
     """``python -m validation.tune.floor --tuned TOML``: the floor measurement of docs/tuning.md, as a table."""
     ap = argparse.ArgumentParser(prog="python -m validation.tune.floor", description=main.__doc__)
@@ -102,7 +153,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--spec", type=Path, default=None, help="campaign spec (default: the default spec)")
     ap.add_argument("--seed", type=int, default=0, help="the tuning's --seed, >= 0: held-out runs at seed + validation_seed_offset")
     ap.add_argument("--workers", type=int, default=None, help="local Dask worker processes, 1 to 64 (default: one per core)")
+    ap.add_argument("--bound", type=int, default=0, metavar="N",
+                    help="then N evaluations (1 to 100000) of CMA-ES minimising the held-out median itself, from the "
+                         "tuned gains: the lowest median a tuning could reach on these runs (default 0: off)")
+    ap.add_argument("--out", type=Path, default=Path("out/tune_bound"),
+                    help="folder of the --bound search's state and tables; resumed if it holds one (default out/tune_bound)")
     args = ap.parse_args(argv)
+    if not 0 <= args.bound <= 100_000:
+        ap.error(f"--bound {args.bound}: must be in [0, 100000] evaluations")
     if args.seed < 0 or args.seed >= 2**31:
         ap.error(f"--seed {args.seed}: must be in [0, 2^31)")
     if args.workers is not None and not 1 <= args.workers <= 64:
@@ -124,14 +182,20 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(runs)} held-out runs (seed {args.seed + settings.validation_seed_offset}); ", end="", flush=True)
     with open_client(args.workers, None) as client:
         table = floor_table(start, tuned, runs, client)
-    level = table[0]["level"]
-    print(f"{floor_count(runs, level)} of them have a latency floor above {level:.4f} m (1/3 of the start's median)\n")
+        level = table[0]["level"]
+        print(f"{floor_count(runs, level)} of them have a latency floor above {level:.4f} m (1/3 of the start's median)\n")
+        _table(table, level)
+        if args.bound:
+            _bound(tuned, runs, level, args.bound, args.out, client)
+    return 0
+
+
+def _table(table: list[dict[str, float | str]], level: float) -> None:
     print(f"| condition | start median [m] | tuned median [m] | tuned / start | runs <= {level:.4f} m: start | tuned |")
     print("|---|---|---|---|---|---|")
     for row in table:
         print(f"| {row['condition']} | {row['start']:.4f} | {row['tuned']:.4f} | {row['tuned'] / row['start']:.2f} | "
               f"{row['start_below']} | {row['tuned_below']} |")
-    return 0
 
 
 if __name__ == "__main__":
