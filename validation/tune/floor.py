@@ -119,8 +119,8 @@ def below_level(runs: Sequence[RunSpec], rows: Sequence[Mapping[str, Any]], leve
     """How many ``runs`` end at or below ``level`` [m], in all and among those whose latency floor is not above it."""
     e = [float(x["e_rms_last_quarter"]) for x in rows]
     free = [latency_floor(r) <= level for r in runs]
-    return {"below": sum(x <= level for x in e), "free": sum(free),
-            "free_below": sum(x <= level and f for x, f in zip(e, free))}
+    return {"below": int(sum(x <= level for x in e)), "free": int(sum(free)),
+            "free_below": int(sum(x <= level and f for x, f in zip(e, free)))}
 
 
 def _bound(tuned: Config, runs: Sequence[RunSpec], level: float, budget: int, out: Path, client: Any) -> None:
