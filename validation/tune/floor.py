@@ -140,8 +140,8 @@ def _bound(tuned: Config, runs: Sequence[RunSpec], level: float, budget: int, ou
     print(f"\nbound ({res.history[-1].evaluations} evaluations on the held-out runs themselves, state in {out}): "
           f"median {res.start_value:.4f} -> {res.best_value:.4f} m, {res.best_value / (3 * level):.3f} of the start "
           f"gains' median (target <= 1/3); {counts['below']} runs <= {level:.4f} m, of them {counts['free_below']} of "
-          f"the {counts['free']} runs whose latency floor is not above it (a median at or below it takes "
-          f"{len(runs) // 2 + 1} of {len(runs)})")
+          f"the {counts['free']} runs whose latency floor is not above it (a median at or below it needs at least "
+          f"{(len(runs) + 1) // 2} of the {len(runs)})")
     print("gains: " + ", ".join(f"{k} {v:.4g}" for k, v in gain_values(res.best, variables).items()))
 
 
