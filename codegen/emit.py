@@ -36,8 +36,10 @@ instead of leaving stale text behind):
   The finiteness test is written ``-MAX <= x && x <= MAX`` (false for NaN)
   where ``__FRAMAC__`` is defined: Frama-C/Eva decides it for a finite
   interval (``x == x`` it cannot: it does not know both sides are one value).
-  Compilers get the same predicate as ``fabs(x) <= MAX``, one compare on an
-  exact |x| (tests/codegen/test_helpers.py runs the compiled form);
+  Compilers get the same values without a test or a branch:
+  ``(x < y ? y : x) - ((x - x) + (y - y))``, where the subtracted term is +0
+  for finite operands (and ``r - (+0)`` is r, -0 included) and NaN otherwise
+  (tests/codegen/test_helpers.py runs the compiled form);
 - after each sign-kept floor (``aN=copysign(...)``, rd's divisor) an ACSL
   comment ``/*@ split aN < 0; */``: compilers ignore it, and it tells Eva to
   keep the negative and the positive divisor apart for the rest of the body,
@@ -55,6 +57,8 @@ from pathlib import Path
 import casadi as ca
 
 from symbolic.config import Config
+
+from .selects import typed_selects
 
 __all__ = ["CodegenOptions", "EmitError", "emit_c", "banner"]
 
@@ -175,12 +179,13 @@ def _inline_min_max(c_text: str, real: str) -> str:
             "  /* where C99 returns the other operand: no guard may hide an overflow. */\n"
             "#ifdef __FRAMAC__ /* range compares, which Frama-C/Eva decides for values it knows finite */\n"
             f"  if (x >= -{big} && x <= {big} && y >= -{big} && y <= {big}) {{ /* false for NaN, +-Inf */\n"
-            "#else /* the same test (|x| is exact), one compare each: about 3 cycles fewer on a Cortex-M4F */\n"
-            f"  if (fabs(x) <= {big} && fabs(y) <= {big}) {{\n"
-            "#endif\n"
             f"    return x {cmp} y ? y : x;\n"
             "  }\n"
             "  return (x + y) * 0.0;\n"
+            "#else /* the same values without a branch: (x - x) + (y - y) is +0 for finite x, y and NaN */\n"
+            "  /* otherwise, and r - (+0) is r bit for bit (-0 included): about 6 cycles a use fewer on a Cortex-M4F */\n"
+            f"  return (x {cmp} y ? y : x) - ((x - x) + (y - y));\n"
+            "#endif\n"
             "}\n"
         )
         c_text = _sub_once(_minmax_helper(fn), inline, c_text, f"casadi_{fn} helper")
@@ -245,6 +250,7 @@ def emit_c(
             text = _sub_all(_OPTIONAL_INPUT, r"arg[\1][\2]", text, "optional input read")
             text = _inline_min_max(text, opts.casadi_real)
             text = _branch_free_sign(text)
+            text, _ = typed_selects(text)
             if opts.casadi_real == "float":
                 text = _to_float32(text)
             text = _eva_split_hints(text)
