@@ -19,6 +19,7 @@ from symbolic import guards
 from symbolic.config import Config
 
 from .domain import domain_bounds, estimate_box, float32_ulp
+from .one_unit import step_body_copy
 
 __all__ = [
     "Precision", "PRECISIONS", "LIBM_STACK_ALLOWANCE", "stack_bound", "render_api", "render_eva_driver", "render_support_files",
@@ -122,6 +123,7 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
         "sz_res": str(sz["res"]),
         "sz_iw": str(sz["iw"]),
         "sz_w": str(sz["w"]),
+        "step_body": step_body_copy(c_text, f"{p.prefix}_step_status"),
     }
     out = {}
     for ext in ("h", "c"):

@@ -7,6 +7,400 @@
 #include "uuv_dsmc_f32.h"
 #include "uuv_dsmc_f32_api.h"
 
+/* uuv_dsmc_f32_step_status of the generated step's file, copied here by codegen.export (codegen/one_unit.py) as static
+ * functions, so that the compiler inlines the step into ctl_step: the argument and result pointer
+ * arrays and the res[i] != 0 tests fold away. The statements are those of the step's file. */
+
+static casadi_real step_status_body_sq(casadi_real x) { return x*x;}
+
+static casadi_real step_status_body_sign(casadi_real x) {
+  /* -1, 1, or x itself for 0 and NaN, without a branch on the sign of x. */
+  return (x < 0 || x > 0) ? copysignf(1.0f, x) : x;
+}
+
+static casadi_real step_status_body_fabs(casadi_real x) {
+/* Pre-c99 compatibility */
+#if __STDC_VERSION__ < 199901L
+  return x>0 ? x : -x;
+#else
+  return fabsf(x);
+#endif
+}
+
+static casadi_real step_status_body_fmax(casadi_real x, casadi_real y) {
+  /* fmax of two finite values (no libm call); NaN if either is NaN or infinite, */
+  /* where C99 returns the other operand: no guard may hide an overflow. */
+#ifdef __FRAMAC__ /* range compares, which Frama-C/Eva decides for values it knows finite */
+  if (x >= -3.4028234663852886e+38f && x <= 3.4028234663852886e+38f && y >= -3.4028234663852886e+38f && y <= 3.4028234663852886e+38f) { /* false for NaN, +-Inf */
+    return x < y ? y : x;
+  }
+  return (x + y) * 0.0f;
+#else /* the same values without a branch: (x - x) + (y - y) is +0 for finite x, y and NaN */
+  /* otherwise, and r - (+0) is r bit for bit (-0 included): about 6 cycles a use fewer on a Cortex-M4F */
+  return (x < y ? y : x) - ((x - x) + (y - y));
+#endif
+}
+
+static casadi_real step_status_body_fmin(casadi_real x, casadi_real y) {
+  /* fmin of two finite values (no libm call); NaN if either is NaN or infinite, */
+  /* where C99 returns the other operand: no guard may hide an overflow. */
+#ifdef __FRAMAC__ /* range compares, which Frama-C/Eva decides for values it knows finite */
+  if (x >= -3.4028234663852886e+38f && x <= 3.4028234663852886e+38f && y >= -3.4028234663852886e+38f && y <= 3.4028234663852886e+38f) { /* false for NaN, +-Inf */
+    return x > y ? y : x;
+  }
+  return (x + y) * 0.0f;
+#else /* the same values without a branch: (x - x) + (y - y) is +0 for finite x, y and NaN */
+  /* otherwise, and r - (+0) is r bit for bit (-0 included): about 6 cycles a use fewer on a Cortex-M4F */
+  return (x > y ? y : x) - ((x - x) + (y - y));
+#endif
+}
+
+static int step_status_body(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  (void)iw; (void)w; (void)mem;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51;
+  a00=2000.f;
+  a01=-2000.f;
+  a02=arg[2][0];
+  a03=arg[4][0];
+  a04=-8.0000000000000004e-01f;
+  a05=arg[2][2];
+  a06=(a05+a02);
+  a04=(a04*a06);
+  a07=arg[1][0];
+  a08=2.5000000000000005e-03f;
+  a09=arg[3][2];
+  a10=step_status_body_sq(a09);
+  a11=arg[3][3];
+  a12=step_status_body_sq(a11);
+  a10=(a10+a12);
+  const int b0=(a08<=a10);
+  a13=(b0?a10:a08)+0;
+  a13=sqrtf(a13);
+  a14=arg[0][2];
+  a08=cosf(a14);
+  a15=(1.f/a13);
+  a16=(a09*a15);
+  a17=(a08*a16);
+  a14=sinf(a14);
+  a18=(a11*a15);
+  a19=(a14*a18);
+  a17=(a17+a19);
+  a19=(a13*a17);
+  a20=1.7000000000000000e+00f;
+  a21=arg[0][0];
+  a22=arg[3][0];
+  a21=(a21-a22);
+  a22=(a08*a21);
+  a23=arg[0][1];
+  a24=arg[3][1];
+  a23=(a23-a24);
+  a24=(a14*a23);
+  a22=(a22+a24);
+  a20=(a20*a22);
+  a24=1.f;
+  a25=step_status_body_sq(a22);
+  a25=(a24+a25);
+  a26=(a08*a23);
+  a27=(a14*a21);
+  a26=(a26-a27);
+  a27=step_status_body_sq(a26);
+  a25=(a25+a27);
+  a25=sqrtf(a25);
+  a25=(1.f/a25);
+  a20=(a20*a25);
+  a20=(a19-a20);
+  a20=(a07-a20);
+  a27=8.0000000000000004e-01f;
+  a28=(a27*a20);
+  a29=4.6511627906976744e-03f;
+  a06=(a29*a06);
+  a28=(a28+a06);
+  a29=(a29*a22);
+  a28=(a28+a29);
+  a27=(a27*a28);
+  a27=(a20+a27);
+  const int b1=(a00<=a05);
+  a06=0.f;
+  const int b2=(a06<a27);
+  const int b3=(b1&b2);
+  const int b4=(a05<=a01);
+  const int b5=(a27<a06);
+  const int b6=(b4&b5);
+  const int b7=(b3|b6);
+  a29=(b7?a27:0);
+  a27=(a27-a29);
+  a04=(a04-a27);
+  a29=(a08*a07);
+  a30=arg[1][1];
+  a31=(a14*a30);
+  a29=(a29-a31);
+  a29=(a29-a09);
+  a31=(a08*a29);
+  a32=arg[1][2];
+  a33=(a14*a32);
+  a34=(a21*a33);
+  a31=(a31-a34);
+  a34=(a08*a32);
+  a35=(a23*a34);
+  a07=(a14*a07);
+  a36=(a08*a30);
+  a07=(a07+a36);
+  a07=(a07-a11);
+  a36=(a14*a07);
+  a35=(a35+a36);
+  a31=(a31+a35);
+  a04=(a04-a31);
+  a35=215.f;
+  a35=(a35*a20);
+  a04=(a04-a35);
+  a35=5.0000000000000000e-01f;
+  a20=step_status_body_sign(a28);
+  a20=(a35*a20);
+  a04=(a04-a20);
+  a04=(a04-a28);
+  const int b8=(a00<=a02);
+  const int b9=(a06<a04);
+  const int b10=(b8&b9);
+  const int b11=(a02<=a01);
+  const int b12=(a04<a06);
+  const int b13=(b11&b12);
+  const int b14=(b10|b13);
+  a20=(b14?a04:0);
+  a04=(a04-a20);
+  a04=(a03*a04);
+  a02=(a02+a04);
+  a02=step_status_body_fmax(a01,a02);
+  a02=step_status_body_fmin(a00,a02);
+  if (res[0]!=0) res[0][0]=a02;
+  a04=1000.f;
+  a20=-1000.f;
+  a36=arg[2][1];
+  a37=-1.3000000000000000e+00f;
+  a38=arg[2][4];
+  a39=(a38+a36);
+  a37=(a37*a39);
+  a40=arg[3][5];
+  a41=(a40*a15);
+  a42=(a18*a15);
+  a09=(2.f*a09);
+  a43=arg[3][4];
+  a09=(a09*a43);
+  a11=(2.f*a11);
+  a11=(a11*a40);
+  a09=(a09+a11);
+  a11=(a35*a15);
+  a09=(a09*a11);
+  a42=(a42*a09);
+  a42=(-a42);
+  a42=(b0?a42:0);
+  a41=(a41+a42);
+  a42=(a16*a41);
+  a43=(a43*a15);
+  a15=(a16*a15);
+  a15=(a15*a09);
+  a15=(-a15);
+  a15=(b0?a15:0);
+  a43=(a43+a15);
+  a15=(a18*a43);
+  a42=(a42-a15);
+  a15=(a14*a16);
+  a11=(a08*a18);
+  a15=(a15-a11);
+  a11=(a09*a15);
+  a11=(b0?a11:0);
+  a40=3.7735849056603774e-03f;
+  a44=arg[2][3];
+  a45=(a40*a44);
+  a11=(a11+a45);
+  a07=(a08*a07);
+  a46=(a23*a33);
+  a07=(a07-a46);
+  a46=(a21*a34);
+  a29=(a14*a29);
+  a46=(a46+a29);
+  a07=(a07-a46);
+  a46=(a07*a25);
+  a29=(a26*a25);
+  a47=(a29*a25);
+  a22=(2.f*a22);
+  a31=(a22*a31);
+  a48=(2.f*a26);
+  a07=(a48*a07);
+  a31=(a31+a07);
+  a07=(a35*a25);
+  a31=(a31*a07);
+  a31=(a47*a31);
+  a46=(a46-a31);
+  a11=(a11+a46);
+  a31=1.0000000000000001e-01f;
+  a49=(a13*a15);
+  a30=(a30+a29);
+  a49=(a49+a30);
+  a30=(a31*a49);
+  a11=(a11+a30);
+  a40=(a40*a26);
+  a11=(a11+a40);
+  a40=step_status_body_fabs(a19);
+  a26=5.0000000000000003e-02f;
+  a30=step_status_body_fmax(a40,a26);
+  const int b15=(a06<=a19);
+  a50=-5.0000000000000000e-01f;
+  a29=(b15?a35:a50)+0;
+  a30=copysignf(a30,a29); /*@ split a30 < 0; */
+  a30=(1.f/a30);
+  a11=(a11*a30);
+  a42=(a42-a11);
+  a32=(a32-a42);
+  a42=1.3000000000000000e+00f;
+  a11=(a42*a32);
+  a29=1.2500000000000001e-02f;
+  a39=(a29*a39);
+  a11=(a11+a39);
+  a39=265.f;
+  a19=(a39*a49);
+  a50=(a19*a13);
+  a51=(a50*a17);
+  a29=(a29*a51);
+  a11=(a11+a29);
+  a42=(a42*a11);
+  a42=(a32+a42);
+  const int b16=(a04<=a38);
+  const int b17=(a06<a42);
+  const int b18=(b16&b17);
+  const int b19=(a38<=a20);
+  const int b20=(a42<a06);
+  const int b21=(b19&b20);
+  const int b22=(b18|b21);
+  a29=(b22?a42:0);
+  a42=(a42-a29);
+  a37=(a37-a42);
+  a29=80.f;
+  a29=(a29*a32);
+  a37=(a37-a29);
+  a15=(a15*a09);
+  a15=(b0?a15:0);
+  a29=(a16*a34);
+  a32=(a14*a43);
+  a29=(a29+a32);
+  a32=(a08*a41);
+  a51=(a18*a33);
+  a32=(a32-a51);
+  a29=(a29-a32);
+  a29=(a13*a29);
+  a15=(a15+a29);
+  a45=(a45+a46);
+  a15=(a15+a45);
+  a39=(a39*a15);
+  a13=(a13*a39);
+  a19=(a19*a09);
+  a12=(b0?a19:0);
+  a13=(a13+a12);
+  a13=(a17*a13);
+  a43=(a08*a43);
+  a16=(a16*a33);
+  a43=(a43-a16);
+  a18=(a18*a34);
+  a41=(a14*a41);
+  a18=(a18+a41);
+  a43=(a43+a18);
+  a50=(a50*a43);
+  a13=(a13+a50);
+  a37=(a37-a13);
+  a13=step_status_body_sign(a11);
+  a35=(a35*a13);
+  a37=(a37-a35);
+  a37=(a37-a11);
+  const int b23=(a04<=a36);
+  const int b24=(a06<a37);
+  const int b25=(b23&b24);
+  const int b26=(a36<=a20);
+  const int b27=(a37<a06);
+  const int b28=(b26&b27);
+  const int b29=(b25|b28);
+  a35=(b29?a37:0);
+  a37=(a37-a35);
+  a37=(a03*a37);
+  a36=(a36+a37);
+  a36=step_status_body_fmax(a20,a36);
+  a36=step_status_body_fmin(a04,a36);
+  if (res[0]!=0) res[0][1]=a36;
+  a28=(b14?a27:0);
+  a27=(a27-a28);
+  a27=(a03*a27);
+  a05=(a05+a27);
+  const int b30=(a00<a05);
+  const int b31=(a05<a01);
+  a01=(b31?a01:a05)+0;
+  a28=(b30?a00:a01)+0;
+  if (res[0]!=0) res[0][2]=a28;
+  const int b32=(a04<=a44);
+  const int b33=(a06<a49);
+  const int b34=(b32&b33);
+  const int b35=(a44<=a20);
+  const int b36=(a49<a06);
+  const int b37=(b35&b36);
+  const int b38=(b34|b37);
+  a28=(b38?a49:0);
+  a49=(a49-a28);
+  a49=(a03*a49);
+  a44=(a44+a49);
+  const int b39=(a04<a44);
+  const int b40=(a44<a20);
+  a01=(b40?a20:a44)+0;
+  a28=(b39?a04:a01)+0;
+  if (res[0]!=0) res[0][3]=a28;
+  a11=(b29?a42:0);
+  a42=(a42-a11);
+  a03=(a03*a42);
+  a38=(a38+a03);
+  const int b41=(a04<a38);
+  const int b42=(a38<a20);
+  a20=(b42?a20:a38)+0;
+  a42=(b41?a04:a20)+0;
+  if (res[0]!=0) res[0][4]=a42;
+  if (res[1]!=0) res[1][0]=a02;
+  if (res[1]!=0) res[1][1]=a36;
+  a10=sqrtf(a10);
+  const int b43=(a10<a26);
+  const int b44=(a40<a26);
+  const int b45=(b43|b44);
+  a10=(b45?a24:0);
+  if (res[2]!=0) res[2][0]=a10;
+  a10=(a23*a14);
+  a40=(a21*a08);
+  a10=(a10+a40);
+  a25=(a10*a25);
+  a23=(a23*a08);
+  a21=(a21*a14);
+  a23=(a23-a21);
+  a22=(a22*a23);
+  a48=(a48*a10);
+  a22=(a22-a48);
+  a22=(a22*a07);
+  a47=(a47*a22);
+  a25=(a25+a47);
+  a25=(a25*a30);
+  a25=(a24-a25);
+  const int b46=(a25<a31);
+  a25=(b46?a24:0);
+  if (res[2]!=0) res[2][1]=a25;
+  const int b47=(a17<a06);
+  a17=(b47?a24:0);
+  if (res[2]!=0) res[2][2]=a17;
+  a02=step_status_body_fabs(a02);
+  const int b48=(a00<=a02);
+  a36=step_status_body_fabs(a36);
+  const int b49=(a04<=a36);
+  const int b50=(b48|b49);
+  a00=(b50?a24:0);
+  if (res[2]!=0) res[2][3]=a00;
+  return 0;
+}
+
 /* The header's RAM figure, checked by the compiler (C99: negative array size on mismatch). */
 typedef char uuv_dsmc_f32_state_bytes_check[(sizeof(uuv_dsmc_f32_state) == UUV_DSMC_F32_STATE_BYTES) ? 1 : -1];
 
@@ -95,7 +489,7 @@ uint32_t uuv_dsmc_f32_ctl_step(uuv_dsmc_f32_state *st, const uuv_dsmc_f32_measur
      * one finite after the test (not through a helper's result, nor through a
      * test on their sum). Every guard in the step keeps NaN, so a NaN or an
      * overflow anywhere inside it reaches ctrl_next (issue 12). */
-    if (uuv_dsmc_f32_step_status(arg, res, iw, w, 0) != 0
+    if (step_status_body(arg, res, iw, w, 0) != 0
         || !(FINITE(ctrl_next[0]) && FINITE(ctrl_next[1]) && FINITE(ctrl_next[2]) && FINITE(ctrl_next[3])
              && FINITE(ctrl_next[4]))) {
         return fail(st, out, UUV_DSMC_ERR_NUMERIC);

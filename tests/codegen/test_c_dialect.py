@@ -152,7 +152,10 @@ def test_call_graph_has_no_cycle(tmp_path):
         ci = (tmp_path / (src + ".ci")).read_text()
         for a, b in re.findall(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', ci):
             edges.setdefault(a, set()).add(b)
-    assert edges.get("uuv_dsmc_f32_ctl_step") == {"uuv_dsmc_f32_step_status"}  # the graph was read
+    # The graph was read, and at -O2 ctl_step has the step's body (copied into its file, codegen/one_unit.py)
+    # inlined: it calls libm only, no function of the generated files.
+    callees = edges.get("uuv_dsmc_f32_ctl_step", set())
+    assert callees and callees <= {"sincosf", "sinf", "cosf", "sqrtf", "fabsf", "copysignf"}, callees
 
     def reaches(start: str, goal: str, seen: set[str]) -> bool:
         for nxt in edges.get(start, ()):

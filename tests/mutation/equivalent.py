@@ -27,7 +27,7 @@ EQUIVALENT: dict[str, str] = {
     f"{_T}: line 58: '5' -> '6'": _LARGER,
     f"{_T}: line 58: '2' -> '3'": _LARGER,
     f"{_T}: line 58: '4' -> '5'": _LARGER,
-    f"{_T}: line 97: '0' -> '1'": "the mem argument of the CasADi function (step_status(arg, res, iw, w, 1)): "
+    f"{_T}: line 97: '0' -> '1'": "the mem argument of the CasADi body (step_status_body(arg, res, iw, w, 1)): "
     "a function of SX expressions ignores it ((void)mem in the generated body)",
     "symbolic/law.py: line 36: core/ReplaceComparisonOperator_Eq_LtE #1": "switching <= 'sat' instead of == 'sat', "
     "reached only when switching != 'sign': of the two choices left (validated, SWITCHING), 'sat' <= 'sat' and "
