@@ -37,8 +37,8 @@ instead of leaving stale text behind):
   where ``__FRAMAC__`` is defined: Frama-C/Eva decides it for a finite
   interval (``x == x`` it cannot: it does not know both sides are one value).
   Compilers get the same values without a test or a branch:
-  ``(x < y ? y : x) - ((x - x) + (y - y))``, where the subtracted term is +0
-  for finite operands (and ``r - (+0)`` is r, -0 included) and NaN otherwise
+  ``(x < y ? y : x) - (x - x) - (y - y)``, where each subtracted term is +0
+  for a finite operand (and ``r - (+0)`` is r, -0 included) and NaN otherwise
   (tests/codegen/test_helpers.py runs the compiled form);
 - after each sign-kept floor (``aN=copysign(...)``, rd's divisor) an ACSL
   comment ``/*@ split aN < 0; */``: compilers ignore it, and it tells Eva to
@@ -182,9 +182,9 @@ def _inline_min_max(c_text: str, real: str) -> str:
             f"    return x {cmp} y ? y : x;\n"
             "  }\n"
             "  return (x + y) * 0.0;\n"
-            "#else /* the same values without a branch: (x - x) + (y - y) is +0 for finite x, y and NaN */\n"
-            "  /* otherwise, and r - (+0) is r bit for bit (-0 included): about 6 cycles a use fewer on a Cortex-M4F */\n"
-            f"  return (x {cmp} y ? y : x) - ((x - x) + (y - y));\n"
+            "#else /* the same values without a branch: x - x is +0 for a finite x and NaN otherwise, and */\n"
+            "  /* r - (+0) is r bit for bit (-0 included); a constant operand's term folds away. */\n"
+            f"  return (x {cmp} y ? y : x) - (x - x) - (y - y);\n"
             "#endif\n"
             "}\n"
         )
@@ -204,7 +204,12 @@ _SIGN_HELPER = "casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ?
 _SIGN_INLINE = (
     "casadi_real casadi_sign(casadi_real x) {\n"
     "  /* -1, 1, or x itself for 0 and NaN, without a branch on the sign of x. */\n"
+    "#ifdef __FRAMAC__ /* the spelling Frama-C/Eva's proofs were made on */\n"
     "  return (x < 0 || x > 0) ? copysign(1.0, x) : x;\n"
+    "#else /* the same bits for every x: copysign(|x|, x) is x (0 and NaN included), and a select */\n"
+    "  /* on |x| > 0 a conditional move, where the test above is two branches on a Cortex-M4F */\n"
+    "  return copysign(fabs(x) > 0 ? 1.0 : fabs(x), x);\n"
+    "#endif\n"
     "}\n"
 )
 

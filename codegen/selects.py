@@ -57,6 +57,7 @@ _NOT = re.compile(r"^\(!(a\d+)\)$")
 _LOGIC = re.compile(r"^\((a\d+)(&&|\|\|)(a\d+)\)$")
 _SELECT_ZERO = re.compile(rf"^\((a\d+)\?{_OPERAND}:0\)$")
 _ADD = re.compile(r"^\((a\d+)\+(a\d+)\)$")
+_LITERAL = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?[fF]?")
 
 
 @dataclass
@@ -78,6 +79,7 @@ class SelectStats:
 
     conditions: int = 0
     folded: int = 0
+    bare: int = 0  # folded selects without their +0 (see _rewrite)
     removed: int = 0
 
 
@@ -155,6 +157,7 @@ def _rewrite(body: str, stats: SelectStats, real: str) -> str:
 
     # Fold if_else_zero(c, A) + if_else_zero(!c, B) into one select.
     folds: dict[int, tuple[int, str, str]] = {}  # add index -> (condition stmt, A token, B token)
+    halves: dict[int, tuple[int, int]] = {}  # add index -> its two if_else_zero statements
     for l, s in enumerate(stmts):
         if s.kind != "add":
             continue
@@ -175,7 +178,34 @@ def _rewrite(body: str, stats: SelectStats, real: str) -> str:
             continue
         stmts[i].deleted = stmts[k].deleted = True
         folds[l] = (ci, stmts[i].reads[1] if _is_slot(a_tok) else a_tok, stmts[k].reads[1] if _is_slot(b_tok) else b_tok)
+        halves[l] = (i, k)
         stats.folded += 1
+
+    # Where the +0 can go: it only maps -0 to +0 (and quiets a signalling NaN), so it is not needed when
+    # neither operand can be -0 or NaN (nonzero constants), nor on a select whose only reader is one
+    # operand of another folded select that keeps its own +0 ((v + 0) + 0 is v + 0).
+    def nonzero_constant(ref_or_tok) -> bool:
+        if isinstance(ref_or_tok, str):
+            tok = ref_or_tok
+        else:
+            d = defs.get(ref_or_tok)
+            if d is None or stmts[d].kind != "other" or not _LITERAL.fullmatch(stmts[d].parts[0]):
+                return False
+            tok = stmts[d].parts[0]
+        return float(tok.rstrip("fF")) != 0.0
+
+    plus0 = {l: not (nonzero_constant(a) and nonzero_constant(b)) for l, (_, a, b) in folds.items()}
+    operand_of = {}  # (slot, version) read as an operand of the select folded at l -> l
+    for l, (i, k) in halves.items():
+        for st in (stmts[i], stmts[k]):
+            if len(st.reads) == 2:
+                operand_of[st.reads[1]] = l
+    for l in folds:
+        ref = (stmts[l].dest, stmts[l].version)
+        outer = operand_of.get(ref)
+        if outer is not None and plus0[outer] and len(readers.get(ref, ())) == 1:
+            plus0[l] = False
+            stats.bare += 1
 
     uses: dict[int, int] = {i: 0 for i in boolean}
 
@@ -244,7 +274,7 @@ def _rewrite(body: str, stats: SelectStats, real: str) -> str:
             continue
         if j in folds:
             ci, a, b = folds[j]
-            out.append(f"  {s.dest}=({names[ci]}?{read(a, True)}:{read(b, True)})+0;")
+            out.append(f"  {s.dest}=({names[ci]}?{read(a, True)}:{read(b, True)}){'+0' if plus0[j] else ''};")
             continue
         if s.kind == "output":
             out.append(f"  {s.line[2:s.line.rindex('=') + 1]}{read(s.reads[0], True)};")

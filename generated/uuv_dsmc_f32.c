@@ -133,7 +133,12 @@ casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 casadi_real casadi_sign(casadi_real x) {
   /* -1, 1, or x itself for 0 and NaN, without a branch on the sign of x. */
+#ifdef __FRAMAC__ /* the spelling Frama-C/Eva's proofs were made on */
   return (x < 0 || x > 0) ? copysignf(1.0f, x) : x;
+#else /* the same bits for every x: copysignf(|x|, x) is x (0 and NaN included), and a select */
+  /* on |x| > 0 a conditional move, where the test above is two branches on a Cortex-M4F */
+  return copysignf(fabsf(x) > 0 ? 1.0f : fabsf(x), x);
+#endif
 }
 
 casadi_real casadi_fabs(casadi_real x) {
@@ -153,9 +158,9 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
     return x < y ? y : x;
   }
   return (x + y) * 0.0f;
-#else /* the same values without a branch: (x - x) + (y - y) is +0 for finite x, y and NaN */
-  /* otherwise, and r - (+0) is r bit for bit (-0 included): about 6 cycles a use fewer on a Cortex-M4F */
-  return (x < y ? y : x) - ((x - x) + (y - y));
+#else /* the same values without a branch: x - x is +0 for a finite x and NaN otherwise, and */
+  /* r - (+0) is r bit for bit (-0 included); a constant operand's term folds away. */
+  return (x < y ? y : x) - (x - x) - (y - y);
 #endif
 }
 
@@ -167,9 +172,9 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
     return x > y ? y : x;
   }
   return (x + y) * 0.0f;
-#else /* the same values without a branch: (x - x) + (y - y) is +0 for finite x, y and NaN */
-  /* otherwise, and r - (+0) is r bit for bit (-0 included): about 6 cycles a use fewer on a Cortex-M4F */
-  return (x > y ? y : x) - ((x - x) + (y - y));
+#else /* the same values without a branch: x - x is +0 for a finite x and NaN otherwise, and */
+  /* r - (+0) is r bit for bit (-0 included); a constant operand's term folds away. */
+  return (x > y ? y : x) - (x - x) - (y - y);
 #endif
 }
 
@@ -372,7 +377,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a35=casadi_fmax(a35,a19);
   const int b15=(a27<=a15);
   a03=-5.0000000000000000e-01f;
-  a19=(b15?a33:a03)+0;
+  a19=(b15?a33:a03);
   a35=copysignf(a35,a19); /*@ split a35 < 0; */
   a35=(1.f/a35);
   a08=(a08*a35);
@@ -765,7 +770,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a38=casadi_fmax(a38,a24);
   const int b15=(a06<=a18);
   a22=-5.0000000000000000e-01f;
-  a24=(b15?a33:a22)+0;
+  a24=(b15?a33:a22);
   a38=copysignf(a38,a24); /*@ split a38 < 0; */
   a38=(1.f/a38);
   a11=(a11*a38);
@@ -850,7 +855,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a05+a25);
   const int b30=(a00<a05);
   const int b31=(a05<a01);
-  a01=(b31?a01:a05)+0;
+  a01=(b31?a01:a05);
   a00=(b30?a00:a01)+0;
   if (res[0]!=0) res[0][2]=a00;
   const int b32=(a04<=a42);
@@ -866,7 +871,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a42=(a42+a21);
   const int b39=(a04<a42);
   const int b40=(a42<a19);
-  a06=(b40?a19:a42)+0;
+  a06=(b40?a19:a42);
   a00=(b39?a04:a06)+0;
   if (res[0]!=0) res[0][3]=a00;
   a11=(b29?a40:0);
@@ -875,7 +880,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a36=(a36+a03);
   const int b41=(a04<a36);
   const int b42=(a36<a19);
-  a19=(b42?a19:a36)+0;
+  a19=(b42?a19:a36);
   a04=(b41?a04:a19)+0;
   if (res[0]!=0) res[0][4]=a04;
   if (res[1]!=0) res[1][0]=a02;
@@ -1160,7 +1165,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a30=casadi_fmax(a40,a26);
   const int b15=(a06<=a19);
   a50=-5.0000000000000000e-01f;
-  a29=(b15?a35:a50)+0;
+  a29=(b15?a35:a50);
   a30=copysignf(a30,a29); /*@ split a30 < 0; */
   a30=(1.f/a30);
   a11=(a11*a30);
@@ -1245,7 +1250,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a05=(a05+a27);
   const int b30=(a00<a05);
   const int b31=(a05<a01);
-  a01=(b31?a01:a05)+0;
+  a01=(b31?a01:a05);
   a28=(b30?a00:a01)+0;
   if (res[0]!=0) res[0][2]=a28;
   const int b32=(a04<=a44);
@@ -1261,7 +1266,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a44=(a44+a49);
   const int b39=(a04<a44);
   const int b40=(a44<a20);
-  a01=(b40?a20:a44)+0;
+  a01=(b40?a20:a44);
   a28=(b39?a04:a01)+0;
   if (res[0]!=0) res[0][3]=a28;
   a11=(b29?a42:0);
@@ -1270,7 +1275,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a38=(a38+a03);
   const int b41=(a04<a38);
   const int b42=(a38<a20);
-  a20=(b42?a20:a38)+0;
+  a20=(b42?a20:a38);
   a42=(b41?a04:a20)+0;
   if (res[0]!=0) res[0][4]=a42;
   if (res[1]!=0) res[1][0]=a02;

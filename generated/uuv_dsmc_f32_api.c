@@ -15,7 +15,12 @@ static casadi_real step_status_body_sq(casadi_real x) { return x*x;}
 
 static casadi_real step_status_body_sign(casadi_real x) {
   /* -1, 1, or x itself for 0 and NaN, without a branch on the sign of x. */
+#ifdef __FRAMAC__ /* the spelling Frama-C/Eva's proofs were made on */
   return (x < 0 || x > 0) ? copysignf(1.0f, x) : x;
+#else /* the same bits for every x: copysignf(|x|, x) is x (0 and NaN included), and a select */
+  /* on |x| > 0 a conditional move, where the test above is two branches on a Cortex-M4F */
+  return copysignf(fabsf(x) > 0 ? 1.0f : fabsf(x), x);
+#endif
 }
 
 static casadi_real step_status_body_fabs(casadi_real x) {
@@ -35,9 +40,9 @@ static casadi_real step_status_body_fmax(casadi_real x, casadi_real y) {
     return x < y ? y : x;
   }
   return (x + y) * 0.0f;
-#else /* the same values without a branch: (x - x) + (y - y) is +0 for finite x, y and NaN */
-  /* otherwise, and r - (+0) is r bit for bit (-0 included): about 6 cycles a use fewer on a Cortex-M4F */
-  return (x < y ? y : x) - ((x - x) + (y - y));
+#else /* the same values without a branch: x - x is +0 for a finite x and NaN otherwise, and */
+  /* r - (+0) is r bit for bit (-0 included); a constant operand's term folds away. */
+  return (x < y ? y : x) - (x - x) - (y - y);
 #endif
 }
 
@@ -49,9 +54,9 @@ static casadi_real step_status_body_fmin(casadi_real x, casadi_real y) {
     return x > y ? y : x;
   }
   return (x + y) * 0.0f;
-#else /* the same values without a branch: (x - x) + (y - y) is +0 for finite x, y and NaN */
-  /* otherwise, and r - (+0) is r bit for bit (-0 included): about 6 cycles a use fewer on a Cortex-M4F */
-  return (x > y ? y : x) - ((x - x) + (y - y));
+#else /* the same values without a branch: x - x is +0 for a finite x and NaN otherwise, and */
+  /* r - (+0) is r bit for bit (-0 included); a constant operand's term folds away. */
+  return (x > y ? y : x) - (x - x) - (y - y);
 #endif
 }
 
@@ -249,7 +254,7 @@ static int step_status_body(const casadi_real** arg, casadi_real** res, casadi_i
   a30=step_status_body_fmax(a40,a26);
   const int b15=(a06<=a19);
   a50=-5.0000000000000000e-01f;
-  a29=(b15?a35:a50)+0;
+  a29=(b15?a35:a50);
   a30=copysignf(a30,a29); /*@ split a30 < 0; */
   a30=(1.f/a30);
   a11=(a11*a30);
@@ -334,7 +339,7 @@ static int step_status_body(const casadi_real** arg, casadi_real** res, casadi_i
   a05=(a05+a27);
   const int b30=(a00<a05);
   const int b31=(a05<a01);
-  a01=(b31?a01:a05)+0;
+  a01=(b31?a01:a05);
   a28=(b30?a00:a01)+0;
   if (res[0]!=0) res[0][2]=a28;
   const int b32=(a04<=a44);
@@ -350,7 +355,7 @@ static int step_status_body(const casadi_real** arg, casadi_real** res, casadi_i
   a44=(a44+a49);
   const int b39=(a04<a44);
   const int b40=(a44<a20);
-  a01=(b40?a20:a44)+0;
+  a01=(b40?a20:a44);
   a28=(b39?a04:a01)+0;
   if (res[0]!=0) res[0][3]=a28;
   a11=(b29?a42:0);
@@ -359,7 +364,7 @@ static int step_status_body(const casadi_real** arg, casadi_real** res, casadi_i
   a38=(a38+a03);
   const int b41=(a04<a38);
   const int b42=(a38<a20);
-  a20=(b42?a20:a38)+0;
+  a20=(b42?a20:a38);
   a42=(b41?a04:a20)+0;
   if (res[0]!=0) res[0][4]=a42;
   if (res[1]!=0) res[1][0]=a02;
