@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import re
 
-__all__ = ["BODY_NAME", "step_body_copy"]
+__all__ = ["BODY_NAME", "OneUnitError", "step_body_copy"]
 
 #: The name of the copied body in PREFIX_api.c.
 BODY_NAME = "step_status_body"

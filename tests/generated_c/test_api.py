@@ -35,7 +35,7 @@ def _expected_bits(flags: np.ndarray) -> int:
 
 
 def test_double_api_is_the_step_status_function(lib, casadi_functions):
-    # Bit-exact: the API copies inputs, calls uuv_dsmc_step_status and copies
+    # Bit-exact: the API copies inputs, runs uuv_dsmc_step_status (its body, copied into the API file) and copies
     # the results; the status bits are its flags.
     api = CompiledApi(lib, "uuv_dsmc")
     fn = casadi_functions["step_status"]
