@@ -162,6 +162,22 @@ def _minmax_helper(fn: str) -> re.Pattern[str]:
 _REAL_MAX = {"double": "1.7976931348623157e+308", "float": "3.4028234663852886e+38"}
 
 
+#: The compiled fmin/fmax per precision: the same values as the __FRAMAC__ spelling for every x, y.
+_MINMAX_COMPILED = {
+    # Host cores predict the finiteness test (always true) and keep it off the step's dependency chain.
+    "double": "#else /* the same test (|x| is exact), one compare each */\n"
+    "  if (fabs(x) <= {big} && fabs(y) <= {big}) {{\n"
+    "    return x {cmp} y ? y : x;\n"
+    "  }}\n"
+    "  return (x + y) * 0.0;\n",
+    # The Cortex-M4F has no branch predictor (GCC also laid the finite case out of line, a taken branch
+    # each way): no branch. x - x is +0 for a finite x and NaN otherwise, and r - (+0) is r bit for bit.
+    "float": "#else /* the same values without a branch: x - x is +0 for a finite x and NaN otherwise, and */\n"
+    "  /* r - (+0) is r bit for bit (-0 included); a constant operand's term folds away. */\n"
+    "  return (x {cmp} y ? y : x) - (x - x) - (y - y);\n",
+}
+
+
 def _inline_min_max(c_text: str, real: str) -> str:
     """fmin/fmax helpers without the libm call, NaN for a non-finite operand.
 
@@ -182,9 +198,7 @@ def _inline_min_max(c_text: str, real: str) -> str:
             f"    return x {cmp} y ? y : x;\n"
             "  }\n"
             "  return (x + y) * 0.0;\n"
-            "#else /* the same values without a branch: x - x is +0 for a finite x and NaN otherwise, and */\n"
-            "  /* r - (+0) is r bit for bit (-0 included); a constant operand's term folds away. */\n"
-            f"  return (x {cmp} y ? y : x) - (x - x) - (y - y);\n"
+            + _MINMAX_COMPILED[real].format(big=big, cmp=cmp) +
             "#endif\n"
             "}\n"
         )
@@ -201,27 +215,33 @@ def _eva_split_hints(c_text: str) -> str:
 
 
 _SIGN_HELPER = "casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}\n"
-_SIGN_INLINE = (
-    "casadi_real casadi_sign(casadi_real x) {\n"
+_SIGN_HOST = "  return (x < 0 || x > 0) ? copysign(1.0, x) : x;\n"
+_SIGN_INLINE = {
+    # An out-of-order host core predicts the x == 0 branch (never taken) and keeps the test off the
+    # dependency chain of the step (chained latency); a select would put it on.
+    "double": "casadi_real casadi_sign(casadi_real x) {\n"
+    "  /* -1, 1, or x itself for 0 and NaN, without a branch on the sign of x. */\n" + _SIGN_HOST + "}\n",
+    # The Cortex-M4F (float32) has no branch predictor: a taken branch costs 1 + P cycles, a select
+    # (IT + VMOV) 2, so its compiled form has no branch at all.
+    "float": "casadi_real casadi_sign(casadi_real x) {\n"
     "  /* -1, 1, or x itself for 0 and NaN, without a branch on the sign of x. */\n"
-    "#ifdef __FRAMAC__ /* the spelling Frama-C/Eva's proofs were made on */\n"
-    "  return (x < 0 || x > 0) ? copysign(1.0, x) : x;\n"
-    "#else /* the same bits for every x: copysign(|x|, x) is x (0 and NaN included), and a select */\n"
-    "  /* on |x| > 0 a conditional move, where the test above is two branches on a Cortex-M4F */\n"
+    "#ifdef __FRAMAC__ /* the spelling Frama-C/Eva's proofs were made on */\n" + _SIGN_HOST +
+    "#else /* the same bits for every x: copysign(|x|, x) is x (0 and NaN included), and the select */\n"
+    "  /* on |x| > 0 is a conditional move, where the test above is two branches on a Cortex-M4F */\n"
     "  return copysign(fabs(x) > 0 ? 1.0 : fabs(x), x);\n"
     "#endif\n"
-    "}\n"
-)
+    "}\n",
+}
 
 
-def _branch_free_sign(c_text: str) -> str:
+def _branch_free_sign(c_text: str, real: str) -> str:
     """CasADi's sign helper with the sign taken by copysign (same values for every x, incl. -0 and NaN)."""
     if "casadi_real casadi_sign(" not in c_text:
         return c_text  # the functions do not use it
     n = c_text.count(_SIGN_HELPER)
     if n != 1:
         raise EmitError(f"expected one casadi_sign helper in CasADi's output, found {n}")
-    return c_text.replace(_SIGN_HELPER, _SIGN_INLINE)
+    return c_text.replace(_SIGN_HELPER, _SIGN_INLINE[real])
 
 
 def _to_float32(c_text: str) -> str:
@@ -254,7 +274,7 @@ def emit_c(
             text = _silence_unused_parameters(text)
             text = _sub_all(_OPTIONAL_INPUT, r"arg[\1][\2]", text, "optional input read")
             text = _inline_min_max(text, opts.casadi_real)
-            text = _branch_free_sign(text)
+            text = _branch_free_sign(text, opts.casadi_real)
             text, _ = typed_selects(text)
             if opts.casadi_real == "float":
                 text = _to_float32(text)

@@ -133,12 +133,7 @@ casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 casadi_real casadi_sign(casadi_real x) {
   /* -1, 1, or x itself for 0 and NaN, without a branch on the sign of x. */
-#ifdef __FRAMAC__ /* the spelling Frama-C/Eva's proofs were made on */
   return (x < 0 || x > 0) ? copysign(1.0, x) : x;
-#else /* the same bits for every x: copysign(|x|, x) is x (0 and NaN included), and a select */
-  /* on |x| > 0 a conditional move, where the test above is two branches on a Cortex-M4F */
-  return copysign(fabs(x) > 0 ? 1.0 : fabs(x), x);
-#endif
 }
 
 casadi_real casadi_fabs(casadi_real x) {
@@ -158,9 +153,11 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
     return x < y ? y : x;
   }
   return (x + y) * 0.0;
-#else /* the same values without a branch: x - x is +0 for a finite x and NaN otherwise, and */
-  /* r - (+0) is r bit for bit (-0 included); a constant operand's term folds away. */
-  return (x < y ? y : x) - (x - x) - (y - y);
+#else /* the same test (|x| is exact), one compare each */
+  if (fabs(x) <= 1.7976931348623157e+308 && fabs(y) <= 1.7976931348623157e+308) {
+    return x < y ? y : x;
+  }
+  return (x + y) * 0.0;
 #endif
 }
 
@@ -172,9 +169,11 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
     return x > y ? y : x;
   }
   return (x + y) * 0.0;
-#else /* the same values without a branch: x - x is +0 for a finite x and NaN otherwise, and */
-  /* r - (+0) is r bit for bit (-0 included); a constant operand's term folds away. */
-  return (x > y ? y : x) - (x - x) - (y - y);
+#else /* the same test (|x| is exact), one compare each */
+  if (fabs(x) <= 1.7976931348623157e+308 && fabs(y) <= 1.7976931348623157e+308) {
+    return x > y ? y : x;
+  }
+  return (x + y) * 0.0;
 #endif
 }
 

@@ -135,8 +135,8 @@ casadi_real casadi_sign(casadi_real x) {
   /* -1, 1, or x itself for 0 and NaN, without a branch on the sign of x. */
 #ifdef __FRAMAC__ /* the spelling Frama-C/Eva's proofs were made on */
   return (x < 0 || x > 0) ? copysignf(1.0f, x) : x;
-#else /* the same bits for every x: copysignf(|x|, x) is x (0 and NaN included), and a select */
-  /* on |x| > 0 a conditional move, where the test above is two branches on a Cortex-M4F */
+#else /* the same bits for every x: copysignf(|x|, x) is x (0 and NaN included), and the select */
+  /* on |x| > 0 is a conditional move, where the test above is two branches on a Cortex-M4F */
   return copysignf(fabsf(x) > 0 ? 1.0f : fabsf(x), x);
 #endif
 }
