@@ -1,4 +1,4 @@
-"""A pass over CasADi's emitted C: its conditions as int, its if_else as one select, so GCC emits no branches.
+"""A pass over CasADi's emitted C: each if_else as one select, and conditions written where they are used.
 
 CasADi's SX has no select node: ``if_else(c, a, b)`` is
 ``if_else_zero(c, a) + if_else_zero(!c, b)``, emitted as
@@ -6,28 +6,37 @@ CasADi's SX has no select node: ``if_else(c, a, b)`` is
     aX=(aC?aA:0);  aY=(!aC);  aY=(aY?aB:0);  aX=(aX+aY);
 
 and every comparison, ``!``, ``&&`` and ``||`` result is stored as a
-``casadi_real`` 1 or 0, tested against 0 again where it is used. GCC compiles
-the guards' ~50 such tests a step on the Cortex-M4F as about 30 taken branches
-(VCMP, VMRS, B: about 110 cycles; docs/benchmarks-symforce-cycles.md). This
-pass rewrites the body of each ``casadi_fN``:
+``casadi_real`` 1 or 0 and tested against 0 again where it is used. On the
+Cortex-M4F, GCC turns those 0/1 values into VCMP, VMRS and IT blocks per
+operand, and the guards' tests into about 30 taken branches a step
+(docs/benchmarks-symforce-cycles.md). This pass rewrites the body of each
+``casadi_fN``:
 
-* every condition (the result of ``<``, ``<=``, ``==``, ``!=``, ``!``, ``&&``,
-  ``||``) becomes a ``const int bK`` declared where it is computed, one name per
-  value, so no later statement overwrites it. ``&&`` and ``||`` of two such
-  0/1 values become ``&`` and ``|`` (the same value, with no short circuit to
-  branch on); a condition read as a number is cast, ``(casadi_real)bK``;
-* ``aX=(aX+aY)`` of the pattern above becomes ``aX=(bC?aA:aB)+0``, where
-  both operands still hold their values at the addition, the two halves are
-  read nowhere else, and ``aY``'s condition is ``!bC``. The ``+0`` keeps the
-  value bit for bit: ``a + 0`` and ``0 + b`` turn -0 into +0 and quiet a
-  signalling NaN, and so does ``(bC?aA:aB)+0``; without it a -0 would stay -0;
-* conditions nothing reads any more are removed (``-Wunused-variable``).
+* ``aX=(aX+aY)`` of the pattern above becomes ``aX=(C?aA:aB)+0``, where both
+  operands still hold their values at the addition, the two halves are read
+  nowhere else, and ``aY``'s condition is ``!C``. The ``+0`` keeps the value
+  bit for bit: ``a + 0`` and ``0 + b`` turn -0 into +0 (and quiet a
+  signalling NaN), and so does ``(C?aA:aB)+0``. It is left out where it
+  changes nothing: both operands nonzero constants, or the select is the only
+  reader of an operand of another select that has its own ``+0``;
+* a condition is written into the statement that uses it, as the C
+  expression it stands for (``(a0<=a1)``, ``&&``, ``||``, ``!``), and a select
+  on ``p && q``, ``p || q`` or ``!p`` becomes nested selects on the
+  comparisons (``p ? (q ? x : y) : y``, ``p ? x : (q ? x : y)``, ``p ? y :
+  x``): the same value, with each comparison compiled once as a compare and a
+  branch or an IT block. Where a slot the condition reads has been
+  overwritten before the use, the condition is kept as a ``const int bK``
+  computed where CasADi computed it; read as a number it is cast,
+  ``(casadi_real)``;
+* conditions nothing reads any more are removed, and so are the slots that
+  only held conditions (``-Wunused-variable``).
 
-The statements keep CasADi's order and its ``casadi_real`` slots, so the C
-computes the same IEEE operations on the same values as the CasADi Function's
-own evaluation: the SIL comparison stays bit for bit. A line of any other
-shape inside a body raises :class:`codegen.emit.EmitError`-style errors via
-``SelectError``, rather than being passed through unexamined.
+The other statements keep CasADi's order and its ``casadi_real`` slots, so the
+C computes the same IEEE operations on the same values as the CasADi
+Function's own evaluation: the SIL comparison stays bit for bit
+(tests/codegen/test_selects.py checks special values against CasADi). A line of
+any other shape inside a body raises :class:`SelectError` instead of being
+passed through unexamined.
 """
 
 from __future__ import annotations
@@ -79,6 +88,7 @@ class SelectStats:
 
     conditions: int = 0
     folded: int = 0
+    inlined: int = 0  # conditions written into their uses
     bare: int = 0  # folded selects without their +0 (see _rewrite)
     removed: int = 0
 
@@ -151,7 +161,7 @@ def _rewrite(body: str, stats: SelectStats, real: str) -> str:
         slot, ver = ref
         start = defs.get(ref, -1)
         return all(
-            stmts[j].deleted or j in allowed or stmts[j].dest != slot
+            stmts[j].deleted or j in allowed or j in boolean or stmts[j].dest != slot  # conditions write no slot
             for j in range(start + 1, at)
         )
 
@@ -236,68 +246,113 @@ def _rewrite(body: str, stats: SelectStats, real: str) -> str:
             stmts[i].deleted = True
             stats.removed += 1
         count_uses()
-    # Condition names, numbered in order once the unread ones are gone.
-    names = {i: f"b{n}" for n, i in enumerate(i for i in sorted(boolean) if not stmts[i].deleted)}
-    stats.conditions += len(names)
+    # Conditions are written into the statements that use them, as C expressions (a < b, &&, ||, !):
+    # GCC then compiles each test as a compare and a branch or an IT block, where a condition kept as a
+    # 0/1 value costs an IT block and a register move per operand. A condition is kept as a named
+    # ``const int`` only where a real slot it reads no longer holds its value at the use.
+    tree_slots: dict[int, list[tuple[str, int]]] = {}
 
-    def read(ref_or_tok, as_real: bool) -> str:
-        if isinstance(ref_or_tok, str):
-            return ref_or_tok
-        d = defs.get(ref_or_tok)
-        if d in names:
-            return f"(({real}){names[d]})" if as_real else names[d]
-        return ref_or_tok[0]
+    def slots_of(d: int) -> list[tuple[str, int]]:
+        if d not in tree_slots:
+            acc = []
+            for r in stmts[d].reads:
+                rd = defs.get(r)
+                acc += slots_of(rd) if rd in boolean else [r]
+            tree_slots[d] = acc
+        return tree_slots[d]
 
-    def cond(ref: tuple[str, int]) -> str:
+    need: set[int] = set()
+
+    def placeholder(d: int) -> str:
+        return f"\x00{d}\x00"
+
+    def cond_text(ref: tuple[str, int], at: int) -> str:
+        """``ref`` as an int-valued condition at statement ``at``."""
         d = defs.get(ref)
-        return names[d] if d in names else f"({ref[0]}!=0)"
+        if d not in boolean:
+            return f"({ref[0]}!=0)"
+        if all(holds_at(r, at, set()) for r in slots_of(d)):
+            return bool_expr(d, at)
+        need.add(d)
+        return placeholder(d)
+
+    def bool_expr(d: int, at: int) -> str:
+        st = stmts[d]
+        if st.kind == "cmp":
+            toks = iter(st.reads)
+            lhs, op, rhs = st.parts
+            lhs = real_text(next(toks), at) if _is_slot(lhs) else lhs
+            rhs = real_text(next(toks), at) if _is_slot(rhs) else rhs
+            return f"({lhs}{op}{rhs})"
+        if st.kind == "not":
+            return f"(!{cond_text(st.reads[0], at)})"
+        return f"({cond_text(st.reads[0], at)}{st.parts[1]}{cond_text(st.reads[1], at)})"
+
+    def select_text(ref: tuple[str, int], a: str, b: str, at: int) -> str:
+        """``ref ? a : b`` with ``&&``, ``||`` and ``!`` of ``ref`` pushed into nested selects of the values."""
+        d = defs.get(ref)
+        st = stmts[d] if d in boolean else None
+        if st is None or st.kind == "cmp" or not all(holds_at(r, at, set()) for r in slots_of(d)):
+            return f"({cond_text(ref, at)}?{a}:{b})"
+        if st.kind == "not":
+            return select_text(st.reads[0], b, a, at)
+        x, y = st.reads
+        if st.parts[1] == "&&":
+            return select_text(x, select_text(y, a, b, at), b, at)
+        return select_text(x, a, select_text(y, a, b, at), at)
+
+    def real_text(ref, at: int) -> str:
+        """``ref`` (or a literal token) read as a casadi_real at statement ``at``."""
+        if isinstance(ref, str):
+            return ref
+        if defs.get(ref) in boolean:
+            return f"(({real}){cond_text(ref, at)})"
+        return ref[0]
+
+    # Every statement's text first (this decides which conditions need a name), then the named ones.
+    text: dict[int, str] = {}
+    for j, s in enumerate(stmts):
+        if s.deleted or j in boolean:
+            continue
+        if s.kind == "pass":
+            text[j] = s.line
+        elif j in folds:
+            ci, a, b = folds[j]
+            sel = select_text((stmts[ci].dest, stmts[ci].version), real_text(a, j), real_text(b, j), j)
+            text[j] = f"  {s.dest}={sel}{'+0' if plus0[j] else ''};"
+        elif s.kind == "output":
+            text[j] = f"  {s.line[2:s.line.rindex('=') + 1]}{real_text(s.reads[0], j)};"
+        elif s.kind == "sel0":
+            rest = s.parts[1]
+            val = real_text(s.reads[1], j) if _is_slot(rest) else rest
+            text[j] = f"  {s.dest}={select_text(s.reads[0], val, '0', j)};"
+        else:
+            toks = iter(s.reads)
+            text[j] = f"  {s.dest}=" + _SLOT.sub(lambda mo: real_text(next(toks), j), _ASSIGN.match(s.line).group(2)) + ";"
+    done: set[int] = set()
+    while need - done:
+        for d in sorted(need - done):
+            text[d] = f"  const int {placeholder(d)}={bool_expr(d, d)};"
+            done.add(d)
+    names = {d: f"b{n}" for n, d in enumerate(sorted(need))}
+    stats.conditions += len(names)
+    stats.inlined += sum(1 for i in boolean if not stmts[i].deleted and i not in need)
 
     # The casadi_real slots still written or read (a slot that only held conditions goes).
-    slots = {s.dest for j, s in enumerate(stmts) if not s.deleted and s.dest is not None and j not in names}
-    slots |= {r[0] for j, s in enumerate(stmts) if not s.deleted and j not in folds and j not in names for r in s.reads
-              if defs.get(r) not in names}
+    slots = {s.dest for j, s in enumerate(stmts) if not s.deleted and s.dest is not None and j not in boolean}
+    slots |= {r[0] for j, s in enumerate(stmts) if not s.deleted and j not in folds and j not in boolean for r in s.reads
+              if defs.get(r) not in boolean}
     for ci, a, b in folds.values():
-        slots |= {ref[0] for ref in (a, b) if not isinstance(ref, str) and defs.get(ref) not in names}
+        slots |= {ref[0] for ref in (a, b) if not isinstance(ref, str) and defs.get(ref) not in boolean}
     order = sorted(slots, key=lambda t: int(t[1:]))
     decls = [f"  casadi_real {', '.join(order[n:n + 12])};" for n in range(0, len(order), 12)]
 
     out = []
-    for j, s in enumerate(stmts):
-        if s.deleted:
+    for j in sorted(text):
+        line = text[j]
+        if stmts[j].kind == "pass" and line.startswith("  casadi_real "):
+            out += decls
+            decls = []
             continue
-        if s.kind == "pass":
-            if s.line.startswith("  casadi_real "):
-                out += decls
-                decls = []
-            else:
-                out.append(s.line)
-            continue
-        if j in folds:
-            ci, a, b = folds[j]
-            out.append(f"  {s.dest}=({names[ci]}?{read(a, True)}:{read(b, True)}){'+0' if plus0[j] else ''};")
-            continue
-        if s.kind == "output":
-            out.append(f"  {s.line[2:s.line.rindex('=') + 1]}{read(s.reads[0], True)};")
-            continue
-        if j in names:
-            if s.kind == "cmp":
-                toks = iter(s.reads)
-                lhs, op, rhs = s.parts
-                lhs = read(next(toks), True) if _is_slot(lhs) else lhs
-                rhs = read(next(toks), True) if _is_slot(rhs) else rhs
-                expr = f"({lhs}{op}{rhs})"
-            elif s.kind == "not":
-                expr = f"(!{cond(s.reads[0])})"
-            else:
-                expr = f"({cond(s.reads[0])}{'&' if s.parts[1] == '&&' else '|'}{cond(s.reads[1])})"
-            out.append(f"  const int {names[j]}={expr};")
-            continue
-        if s.kind == "sel0":
-            rest = s.parts[1]
-            val = read(s.reads[1], True) if _is_slot(rest) else rest
-            out.append(f"  {s.dest}=({cond(s.reads[0])}?{val}:0);")
-            continue
-        toks = iter(s.reads)
-        expr = _SLOT.sub(lambda mo: read(next(toks), True), _ASSIGN.match(s.line).group(2))
-        out.append(f"  {s.dest}={expr};")
+        out.append(re.sub("\x00(\\d+)\x00", lambda mo: names[int(mo.group(1))], line))
     return "\n".join(out)

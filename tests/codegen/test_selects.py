@@ -37,26 +37,27 @@ def _body(*lines: str) -> str:
     return _HEAD + "\n".join(["  (void)iw; (void)w; (void)mem;", "  casadi_real a0, a1, a2, a3, a4;", *lines]) + _TAIL
 
 
-def test_if_else_becomes_one_select_with_int_condition():
+def test_if_else_becomes_one_select_with_its_condition_written_in():
     text, st = typed_selects(_body(
         "  a0=arg[0][0];", "  a1=arg[0][1];",
         "  a2=(a0<=a1);", "  a3=(a2?a1:0);", "  a2=(!a2);", "  a2=(a2?a0:0);", "  a3=(a3+a2);",
         "  if (res[0]!=0) res[0][0]=a3;",
     ))  # fmt: skip
-    assert "  const int b0=(a0<=a1);\n  a3=(b0?a1:a0)+0;\n" in text, text
-    assert "(!" not in text and "a2" not in text  # the negation and the slot that held conditions are gone
-    assert (st.conditions, st.folded, st.removed) == (1, 1, 1)
+    assert "  a1=arg[0][1];\n  a3=((a0<=a1)?a1:a0)+0;\n" in text, text
+    assert "(!" not in text and "a2" not in text and "const int" not in text  # negation and condition slot gone
+    assert (st.conditions, st.inlined, st.folded, st.removed) == (0, 1, 1, 1)
 
 
 def test_no_fold_when_an_operand_is_overwritten_before_the_addition():
     # a0 is reassigned between if_else_zero(c, a0) and the addition: the select would read the new a0.
+    # The condition reads a0 too, so where it is used after the reassignment it is kept as a named int.
     text, st = typed_selects(_body(
         "  a0=arg[0][0];", "  a1=arg[0][1];",
         "  a2=(a0<=a1);", "  a3=(a2?a0:0);", "  a2=(!a2);", "  a0=(a1*a1);", "  a2=(a2?a1:0);", "  a3=(a3+a2);",
         "  if (res[0]!=0) res[0][0]=a3;", "  if (res[0]!=0) res[0][1]=a0;",
     ))  # fmt: skip
     assert st.folded == 0
-    assert "a3=(b0?a0:0);" in text and "a2=(b1?a1:0);" in text and "a3=(a3+a2);" in text, text
+    assert "  a3=((a0<=a1)?a0:0);\n  const int b0=(!(a0<=a1));\n  a0=(a1*a1);\n  a2=(b0?a1:0);\n  a3=(a3+a2);\n" in text, text
 
 
 def test_no_fold_when_a_half_is_read_elsewhere():
@@ -68,14 +69,23 @@ def test_no_fold_when_a_half_is_read_elsewhere():
     assert st.folded == 0 and "a4=(a3+a2);" in text
 
 
-def test_logic_on_conditions_is_bitwise_and_conditions_read_as_numbers_are_cast():
+def test_conditions_combine_in_one_expression_and_are_cast_where_read_as_numbers():
     text, _ = typed_selects(_body(
         "  a0=arg[0][0];", "  a1=arg[0][1];",
         "  a2=(a0<a1);", "  a3=(a1<=a0);", "  a2=(a2&&a3);", "  a3=(a0==a1);", "  a2=(a2||a3);",
         "  if (res[0]!=0) res[0][0]=a2;",
     ))  # fmt: skip
-    assert "const int b2=(b0&b1);" in text and "const int b4=(b2|b3);" in text, text
-    assert "res[0][0]=((casadi_real)b4);" in text
+    assert "res[0][0]=((casadi_real)(((a0<a1)&&(a1<=a0))||(a0==a1)));" in text, text
+
+
+def test_a_select_on_and_or_not_becomes_nested_selects():
+    text, _ = typed_selects(_body(
+        "  a0=arg[0][0];", "  a1=arg[0][1];",
+        "  a2=(a0<a1);", "  a3=(a1<=a0);", "  a2=(a2&&a3);", "  a3=(a0==a1);", "  a3=(!a3);", "  a2=(a2||a3);",
+        "  a4=(a2?a0:0);", "  if (res[0]!=0) res[0][0]=a4;",
+    ))  # fmt: skip
+    # (p && q) || !r ? x : 0  ==  p ? (q ? x : (r ? 0 : x)) : (r ? 0 : x)
+    assert "a4=((a0<a1)?((a1<=a0)?a0:((a0==a1)?0:a0)):((a0==a1)?0:a0));" in text, text
 
 
 def test_an_unknown_line_is_refused():
@@ -107,7 +117,7 @@ def test_compiled_selects_match_casadi_bit_for_bit(tmp_path):
     files = emit_c([f], Config(), CodegenOptions(name="sel"), "test of codegen.selects")
     text = files["sel.c"]
     body = text.split("static int casadi_f0(", 1)[1].split("return 0;", 1)[0]
-    assert "+0;" in body and "const int b" in body and "&&" not in body and "||" not in body, body
+    assert "+0;" in body and "?" in body and "&&" not in body and "||" not in body, body
     for name, body in files.items():
         (tmp_path / name).write_text(body)
     lib = build_shared([tmp_path / "sel.c"], tmp_path / "libsel.so")
