@@ -17,8 +17,14 @@ WARN       = -std=c99 -Wall -Wextra -Wpedantic -Werror
 HOST_FLAGS = $(WARN) -O2 -ffp-contract=off
 # -fno-math-errno: sqrtf becomes the FPU's vsqrt alone, and newlib's errno
 # state (1 KB of data) stays out of the image; the controller never reads errno.
+# -fno-guess-branch-probability: GCC's static guesses take the guards' usual
+# paths (not saturated, not floored) for unlikely ones, lay them out of line
+# and optimise them for size (VMLA at 3 cycles where VMUL + VADD take 2); the
+# M4F has no branch predictor to make up for it. Measured by
+# `python -m validation.target.trace`: 1,193 -> 1,091 cycles a ctl_step.
 M4F_FLAGS  = $(WARN) -O2 -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 \
-             -Wdouble-promotion -Wfloat-conversion -ffunction-sections -fdata-sections -fno-math-errno
+             -Wdouble-promotion -Wfloat-conversion -ffunction-sections -fdata-sections -fno-math-errno \
+             -fno-guess-branch-probability
 
 SOURCES = uuv_dsmc.c uuv_dsmc_api.c uuv_dsmc_f32.c uuv_dsmc_f32_api.c
 HEADERS = uuv_dsmc.h uuv_dsmc_api.h uuv_dsmc_f32.h uuv_dsmc_f32_api.h uuv_dsmc_status.h
