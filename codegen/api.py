@@ -55,11 +55,12 @@ LIBM_STACK_ALLOWANCE = 512
 
 
 def _locals_per_function(c_text: str) -> dict[str, int]:
-    """Number of casadi_real locals declared in each generated casadi_fN."""
+    """Number of locals declared in each generated casadi_fN: its casadi_real slots and its named conditions."""
     counts = {}
     for fn, body in re.findall(r"static int (casadi_f\d+)\(.*?\) \{\n(.*?)\n\}\n", c_text, flags=re.S):
         decls = re.findall(r"^  casadi_real ([^;]*);", body, flags=re.M)
-        counts[fn] = sum(len(d.split(",")) for d in decls)
+        conditions = re.findall(r"^  const int b\d+=", body, flags=re.M)  # codegen.selects; counted at the real's size
+        counts[fn] = sum(len(d.split(",")) for d in decls) + len(conditions)
     return counts
 
 

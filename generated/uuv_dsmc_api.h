@@ -14,7 +14,7 @@
  *
  * Memory: everything lives in the caller's uuv_dsmc_state (64 bytes, checked
  * at compile time); no allocation, no recursion, no static mutable data.
- * Worst-case stack of uuv_dsmc_ctl_step, callees included: 1456 bytes
+ * Worst-case stack of uuv_dsmc_ctl_step, callees included: 1472 bytes
  * (bound derived from the generated code; tests check it against gcc -fstack-usage
  * on the host and on the Cortex-M4F).
  * Real type: double. Units SI, angles in rad.
@@ -71,7 +71,7 @@ typedef double uuv_dsmc_real;
 #define UUV_DSMC_F3_HAT_MAX 1000.0 /* N m: projection bound of F3_hat */
 #define UUV_DSMC_STATE_BOXED 1
 #define UUV_DSMC_STATE_BYTES 64
-#define UUV_DSMC_STACK_BYTES 1456
+#define UUV_DSMC_STACK_BYTES 1472
 
 /* Measured pose and body velocities. */
 typedef struct {
