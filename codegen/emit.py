@@ -36,10 +36,16 @@ instead of leaving stale text behind):
   The finiteness test is written ``-MAX <= x && x <= MAX`` (false for NaN)
   where ``__FRAMAC__`` is defined: Frama-C/Eva decides it for a finite
   interval (``x == x`` it cannot: it does not know both sides are one value).
-  Compilers get the same values without a test or a branch:
+  Compilers get the same predicate as ``fabs(x) <= MAX`` in double (a branch
+  a host core predicts, off the dependency chain), and in float32, the
+  Cortex-M4F's precision, the same values without a branch:
   ``(x < y ? y : x) - (x - x) - (y - y)``, where each subtracted term is +0
   for a finite operand (and ``r - (+0)`` is r, -0 included) and NaN otherwise
-  (tests/codegen/test_helpers.py runs the compiled form);
+  (tests/codegen/test_helpers.py runs the compiled forms);
+- each if_else (CasADi's ``(c?a:0) + (!c?b:0)``) becomes one select, and the
+  conditions are written into the statements that use them, as nested selects
+  on the comparisons: :mod:`codegen.selects` (bit for bit CasADi's values; GCC
+  then compiles the guards' tests without storing 0/1 values);
 - after each sign-kept floor (``aN=copysign(...)``, rd's divisor) an ACSL
   comment ``/*@ split aN < 0; */``: compilers ignore it, and it tells Eva to
   keep the negative and the positive divisor apart for the rest of the body,

@@ -84,7 +84,8 @@ class _Stmt:
 
 @dataclass
 class SelectStats:
-    """What the pass did, summed over the bodies: conditions typed int, if_else folded, conditions removed."""
+    """What the pass did, summed over the bodies: conditions kept as named ints or written into their uses,
+    if_else folded into one select (and how many without their +0), conditions nothing read any more."""
 
     conditions: int = 0
     folded: int = 0
