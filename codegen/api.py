@@ -19,6 +19,7 @@ from symbolic import guards
 from symbolic.config import Config
 
 from .domain import domain_bounds, estimate_box, float32_ulp
+from .one_unit import step_body_copy
 
 __all__ = [
     "Precision", "PRECISIONS", "LIBM_STACK_ALLOWANCE", "stack_bound", "render_api", "render_eva_driver", "render_support_files",
@@ -54,11 +55,12 @@ LIBM_STACK_ALLOWANCE = 512
 
 
 def _locals_per_function(c_text: str) -> dict[str, int]:
-    """Number of casadi_real locals declared in each generated casadi_fN."""
+    """Number of locals declared in each generated casadi_fN: its casadi_real slots and its named conditions."""
     counts = {}
     for fn, body in re.findall(r"static int (casadi_f\d+)\(.*?\) \{\n(.*?)\n\}\n", c_text, flags=re.S):
         decls = re.findall(r"^  casadi_real ([^;]*);", body, flags=re.M)
-        counts[fn] = sum(len(d.split(",")) for d in decls)
+        conditions = re.findall(r"^  const int b\d+=", body, flags=re.M)  # codegen.selects; counted at the real's size
+        counts[fn] = sum(len(d.split(",")) for d in decls) + len(conditions)
     return counts
 
 
@@ -122,6 +124,7 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
         "sz_res": str(sz["res"]),
         "sz_iw": str(sz["iw"]),
         "sz_w": str(sz["w"]),
+        "step_body": step_body_copy(c_text, f"{p.prefix}_step_status"),
     }
     out = {}
     for ext in ("h", "c"):

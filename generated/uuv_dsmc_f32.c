@@ -133,7 +133,12 @@ casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 casadi_real casadi_sign(casadi_real x) {
   /* -1, 1, or x itself for 0 and NaN, without a branch on the sign of x. */
+#ifdef __FRAMAC__ /* the spelling Frama-C/Eva's proofs were made on */
   return (x < 0 || x > 0) ? copysignf(1.0f, x) : x;
+#else /* the same bits for every x: copysignf(|x|, x) is x (0 and NaN included), and the select */
+  /* on |x| > 0 is a conditional move, where the test above is two branches on a Cortex-M4F */
+  return copysignf(fabsf(x) > 0 ? 1.0f : fabsf(x), x);
+#endif
 }
 
 casadi_real casadi_fabs(casadi_real x) {
@@ -150,12 +155,13 @@ casadi_real casadi_fmax(casadi_real x, casadi_real y) {
   /* where C99 returns the other operand: no guard may hide an overflow. */
 #ifdef __FRAMAC__ /* range compares, which Frama-C/Eva decides for values it knows finite */
   if (x >= -3.4028234663852886e+38f && x <= 3.4028234663852886e+38f && y >= -3.4028234663852886e+38f && y <= 3.4028234663852886e+38f) { /* false for NaN, +-Inf */
-#else /* the same test (|x| is exact), one compare each: about 3 cycles fewer on a Cortex-M4F */
-  if (fabsf(x) <= 3.4028234663852886e+38f && fabsf(y) <= 3.4028234663852886e+38f) {
-#endif
     return x < y ? y : x;
   }
   return (x + y) * 0.0f;
+#else /* the same values without a branch: x - x is +0 for a finite x and NaN otherwise, and */
+  /* r - (+0) is r bit for bit (-0 included); a constant operand's term folds away. */
+  return (x < y ? y : x) - (x - x) - (y - y);
+#endif
 }
 
 casadi_real casadi_fmin(casadi_real x, casadi_real y) {
@@ -163,12 +169,13 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
   /* where C99 returns the other operand: no guard may hide an overflow. */
 #ifdef __FRAMAC__ /* range compares, which Frama-C/Eva decides for values it knows finite */
   if (x >= -3.4028234663852886e+38f && x <= 3.4028234663852886e+38f && y >= -3.4028234663852886e+38f && y <= 3.4028234663852886e+38f) { /* false for NaN, +-Inf */
-#else /* the same test (|x| is exact), one compare each: about 3 cycles fewer on a Cortex-M4F */
-  if (fabsf(x) <= 3.4028234663852886e+38f && fabsf(y) <= 3.4028234663852886e+38f) {
-#endif
     return x > y ? y : x;
   }
   return (x + y) * 0.0f;
+#else /* the same values without a branch: x - x is +0 for a finite x and NaN otherwise, and */
+  /* r - (+0) is r bit for bit (-0 included); a constant operand's term folds away. */
+  return (x > y ? y : x) - (x - x) - (y - y);
+#endif
 }
 
 /* Configuration this file was compiled with */
@@ -202,11 +209,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a08=arg[3][3];
   a09=casadi_sq(a08);
   a07=(a07+a09);
-  a09=(a05<=a07);
-  a07=(a09?a07:0);
-  a10=(!a09);
-  a10=(a10?a05:0);
-  a07=(a07+a10);
+  const int b0=(a05<=a07);
+  a07=((a05<=a07)?a07:a05)+0;
   a07=sqrtf(a07);
   a10=arg[0][2];
   a05=cosf(a10);
@@ -252,16 +256,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a24=(a24*a25);
   a24=(a23+a24);
   a26=2000.f;
-  a03=(a26<=a01);
   a27=0.f;
-  a28=(a27<a24);
-  a03=(a03&&a28);
   a28=-2000.f;
-  a01=(a01<=a28);
-  a29=(a24<a27);
-  a01=(a01&&a29);
-  a03=(a03||a01);
-  a03=(a03?a24:0);
+  a03=((a26<=a01)?((a27<a24)?a24:((a01<=a28)?((a24<a27)?a24:0):0)):((a01<=a28)?((a24<a27)?a24:0):0));
   a24=(a24-a03);
   a00=(a00-a24);
   a03=(a05*a04);
@@ -292,14 +289,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a34=(a33*a34);
   a00=(a00-a34);
   a00=(a00-a25);
-  a26=(a26<=a02);
-  a34=(a27<a00);
-  a26=(a26&&a34);
-  a02=(a02<=a28);
-  a28=(a00<a27);
-  a02=(a02&&a28);
-  a26=(a26||a02);
-  a02=(a26?a00:0);
+  const int b1=(((a26<=a02)&&(a27<a00))||((a02<=a28)&&(a00<a27)));
+  a02=((a26<=a02)?((a27<a00)?a00:((a02<=a28)?((a00<a27)?a00:0):0)):((a02<=a28)?((a00<a27)?a00:0):0));
   a00=(a00-a02);
   if (res[0]!=0) res[0][0]=a00;
   a00=-1.3000000000000000e+00f;
@@ -320,14 +311,14 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a06=(a06*a08);
   a37=(a37*a06);
   a37=(-a37);
-  a37=(a09?a37:0);
+  a37=(b0?a37:0);
   a36=(a36+a37);
   a37=(a12*a36);
   a38=(a38*a11);
   a11=(a12*a11);
   a11=(a11*a06);
   a11=(-a11);
-  a11=(a09?a11:0);
+  a11=(b0?a11:0);
   a38=(a38+a11);
   a11=(a14*a38);
   a37=(a37-a11);
@@ -335,7 +326,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a08=(a05*a14);
   a11=(a11-a08);
   a08=(a06*a11);
-  a08=(a09?a08:0);
+  a08=(b0?a08:0);
   a35=3.7735849056603774e-03f;
   a39=arg[2][3];
   a40=(a35*a39);
@@ -371,12 +362,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a35=casadi_fabs(a15);
   a19=5.0000000000000003e-02f;
   a35=casadi_fmax(a35,a19);
-  a15=(a27<=a15);
-  a19=(a15?a33:0);
-  a15=(!a15);
   a03=-5.0000000000000000e-01f;
-  a15=(a15?a03:0);
-  a19=(a19+a15);
+  a19=((a27<=a15)?a33:a03);
   a35=copysignf(a35,a19); /*@ split a35 < 0; */
   a35=(1.f/a35);
   a08=(a08*a35);
@@ -396,22 +383,15 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a08=(a08*a35);
   a08=(a30+a08);
   a29=1000.f;
-  a04=(a29<=a02);
-  a42=(a27<a08);
-  a04=(a04&&a42);
   a42=-1000.f;
-  a02=(a02<=a42);
-  a43=(a08<a27);
-  a02=(a02&&a43);
-  a04=(a04||a02);
-  a04=(a04?a08:0);
+  a04=((a29<=a02)?((a27<a08)?a08:((a02<=a42)?((a08<a27)?a08:0):0)):((a02<=a42)?((a08<a27)?a08:0):0));
   a08=(a08-a04);
   a00=(a00-a08);
   a04=80.f;
   a04=(a04*a30);
   a00=(a00-a04);
   a04=(a11*a06);
-  a04=(a09?a04:0);
+  a04=(b0?a04:0);
   a02=(a12*a32);
   a43=(a10*a38);
   a02=(a02+a43);
@@ -426,7 +406,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a34=(a34*a04);
   a07=(a07*a34);
   a15=(a15*a06);
-  a09=(a09?a15:0);
+  a09=(b0?a15:0);
   a07=(a07+a09);
   a07=(a13*a07);
   a05=(a05*a38);
@@ -443,43 +423,26 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a33=(a33*a03);
   a00=(a00-a33);
   a00=(a00-a35);
-  a33=(a29<=a28);
-  a03=(a27<a00);
-  a33=(a33&&a03);
-  a28=(a28<=a42);
-  a03=(a00<a27);
-  a28=(a28&&a03);
-  a33=(a33||a28);
-  a28=(a33?a00:0);
+  const int b2=(((a29<=a28)&&(a27<a00))||((a28<=a42)&&(a00<a27)));
+  a28=((a29<=a28)?((a27<a00)?a00:((a28<=a42)?((a00<a27)?a00:0):0)):((a28<=a42)?((a00<a27)?a00:0):0));
   a00=(a00-a28);
   if (res[0]!=0) res[0][1]=a00;
-  a26=(a26?a24:0);
+  a26=(b1?a24:0);
   a24=(a24-a26);
   if (res[0]!=0) res[0][2]=a24;
-  a29=(a29<=a39);
-  a24=(a27<a41);
-  a29=(a29&&a24);
-  a39=(a39<=a42);
-  a27=(a41<a27);
-  a39=(a39&&a27);
-  a29=(a29||a39);
-  a29=(a29?a41:0);
+  a29=((a29<=a39)?((a27<a41)?a41:((a39<=a42)?((a41<a27)?a41:0):0)):((a39<=a42)?((a41<a27)?a41:0):0));
   a29=(a41-a29);
   if (res[0]!=0) res[0][3]=a29;
-  a33=(a33?a08:0);
+  a33=(b2?a08:0);
   a08=(a08-a33);
   if (res[0]!=0) res[0][4]=a08;
   if (res[1]!=0) res[1][0]=a18;
   if (res[1]!=0) res[1][1]=a21;
   a11=atan2f(a11,a13);
   a13=-3.1415926535897931e+00f;
-  a13=(a11<=a13);
   a21=6.2831853071795862e+00f;
   a21=(a11+a21);
-  a21=(a13?a21:0);
-  a13=(!a13);
-  a13=(a13?a11:0);
-  a21=(a21+a13);
+  a21=((a11<=a13)?a21:a11)+0;
   if (res[1]!=0) res[1][2]=a21;
   if (res[1]!=0) res[1][3]=a23;
   if (res[1]!=0) res[1][4]=a41;
@@ -600,11 +563,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=arg[3][3];
   a12=casadi_sq(a11);
   a10=(a10+a12);
-  a12=(a08<=a10);
-  a10=(a12?a10:0);
-  a13=(!a12);
-  a13=(a13?a08:0);
-  a10=(a10+a13);
+  const int b0=(a08<=a10);
+  a10=((a08<=a10)?a10:a08)+0;
   a10=sqrtf(a10);
   a13=arg[0][2];
   a08=cosf(a13);
@@ -649,15 +609,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a26=(a26+a27);
   a25=(a25*a26);
   a25=(a19+a25);
-  a27=(a00<=a05);
   a06=0.f;
-  a28=(a06<a25);
-  a27=(a27&&a28);
-  a28=(a05<=a01);
-  a29=(a25<a06);
-  a28=(a28&&a29);
-  a27=(a27||a28);
-  a27=(a27?a25:0);
+  a27=((a00<=a05)?((a06<a25)?a25:((a05<=a01)?((a25<a06)?a25:0):0)):((a05<=a01)?((a25<a06)?a25:0):0));
   a25=(a25-a27);
   a04=(a04-a25);
   a27=(a08*a07);
@@ -688,14 +641,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a19=(a33*a19);
   a04=(a04-a19);
   a04=(a04-a26);
-  a26=(a00<=a02);
-  a19=(a06<a04);
-  a26=(a26&&a19);
-  a19=(a02<=a01);
-  a34=(a04<a06);
-  a19=(a19&&a34);
-  a26=(a26||a19);
-  a19=(a26?a04:0);
+  const int b1=(((a00<=a02)&&(a06<a04))||((a02<=a01)&&(a04<a06)));
+  a19=((a00<=a02)?((a06<a04)?a04:((a02<=a01)?((a04<a06)?a04:0):0)):((a02<=a01)?((a04<a06)?a04:0):0));
   a04=(a04-a19);
   a04=(a03*a04);
   a02=(a02+a04);
@@ -722,14 +669,14 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a09=(a09*a11);
   a40=(a40*a09);
   a40=(-a40);
-  a40=(a12?a40:0);
+  a40=(b0?a40:0);
   a39=(a39+a40);
   a40=(a15*a39);
   a41=(a41*a14);
   a14=(a15*a14);
   a14=(a14*a09);
   a14=(-a14);
-  a14=(a12?a14:0);
+  a14=(b0?a14:0);
   a41=(a41+a14);
   a14=(a17*a41);
   a40=(a40-a14);
@@ -737,7 +684,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a08*a17);
   a14=(a14-a11);
   a11=(a09*a14);
-  a11=(a12?a11:0);
+  a11=(b0?a11:0);
   a38=3.7735849056603774e-03f;
   a42=arg[2][3];
   a43=(a38*a42);
@@ -773,12 +720,8 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a38=casadi_fabs(a18);
   a24=5.0000000000000003e-02f;
   a38=casadi_fmax(a38,a24);
-  a18=(a06<=a18);
-  a24=(a18?a33:0);
-  a18=(!a18);
   a22=-5.0000000000000000e-01f;
-  a18=(a18?a22:0);
-  a24=(a24+a18);
+  a24=((a06<=a18)?a33:a22);
   a38=copysignf(a38,a24); /*@ split a38 < 0; */
   a38=(1.f/a38);
   a11=(a11*a38);
@@ -797,21 +740,14 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a11+a38);
   a40=(a40*a11);
   a40=(a30+a40);
-  a38=(a04<=a36);
-  a22=(a06<a40);
-  a38=(a38&&a22);
-  a22=(a36<=a19);
-  a28=(a40<a06);
-  a22=(a22&&a28);
-  a38=(a38||a22);
-  a38=(a38?a40:0);
+  a38=((a04<=a36)?((a06<a40)?a40:((a36<=a19)?((a40<a06)?a40:0):0)):((a36<=a19)?((a40<a06)?a40:0):0));
   a40=(a40-a38);
   a35=(a35-a40);
   a38=80.f;
   a38=(a38*a30);
   a35=(a35-a38);
   a14=(a14*a09);
-  a14=(a12?a14:0);
+  a14=(b0?a14:0);
   a38=(a15*a32);
   a30=(a13*a41);
   a38=(a38+a30);
@@ -826,7 +762,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a37=(a37*a14);
   a10=(a10*a37);
   a24=(a24*a09);
-  a12=(a12?a24:0);
+  a12=(b0?a24:0);
   a10=(a10+a12);
   a16=(a16*a10);
   a08=(a08*a41);
@@ -843,71 +779,34 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a33=(a33*a16);
   a35=(a35-a33);
   a35=(a35-a11);
-  a11=(a04<=a34);
-  a33=(a06<a35);
-  a11=(a11&&a33);
-  a33=(a34<=a19);
-  a16=(a35<a06);
-  a33=(a33&&a16);
-  a11=(a11||a33);
-  a33=(a11?a35:0);
+  const int b2=(((a04<=a34)&&(a06<a35))||((a34<=a19)&&(a35<a06)));
+  a33=((a04<=a34)?((a06<a35)?a35:((a34<=a19)?((a35<a06)?a35:0):0)):((a34<=a19)?((a35<a06)?a35:0):0));
   a35=(a35-a33);
   a35=(a03*a35);
   a34=(a34+a35);
   a34=casadi_fmax(a19,a34);
   a34=casadi_fmin(a04,a34);
   if (res[0]!=0) res[0][1]=a34;
-  a26=(a26?a25:0);
+  a26=(b1?a25:0);
   a25=(a25-a26);
   a25=(a03*a25);
   a05=(a05+a25);
-  a25=(a00<a05);
-  a00=(a25?a00:0);
-  a25=(!a25);
-  a26=(a05<a01);
-  a01=(a26?a01:0);
-  a26=(!a26);
-  a26=(a26?a05:0);
-  a01=(a01+a26);
-  a25=(a25?a01:0);
-  a00=(a00+a25);
+  a01=((a05<a01)?a01:a05);
+  a00=((a00<a05)?a00:a01)+0;
   if (res[0]!=0) res[0][2]=a00;
-  a00=(a04<=a42);
-  a25=(a06<a21);
-  a00=(a00&&a25);
-  a25=(a42<=a19);
-  a06=(a21<a06);
-  a25=(a25&&a06);
-  a00=(a00||a25);
-  a00=(a00?a21:0);
+  a00=((a04<=a42)?((a06<a21)?a21:((a42<=a19)?((a21<a06)?a21:0):0)):((a42<=a19)?((a21<a06)?a21:0):0));
   a21=(a21-a00);
   a21=(a03*a21);
   a42=(a42+a21);
-  a21=(a04<a42);
-  a00=(a21?a04:0);
-  a21=(!a21);
-  a25=(a42<a19);
-  a06=(a25?a19:0);
-  a25=(!a25);
-  a25=(a25?a42:0);
-  a06=(a06+a25);
-  a21=(a21?a06:0);
-  a00=(a00+a21);
+  a06=((a42<a19)?a19:a42);
+  a00=((a04<a42)?a04:a06)+0;
   if (res[0]!=0) res[0][3]=a00;
-  a11=(a11?a40:0);
+  a11=(b2?a40:0);
   a40=(a40-a11);
   a03=(a03*a40);
   a36=(a36+a03);
-  a03=(a04<a36);
-  a04=(a03?a04:0);
-  a03=(!a03);
-  a40=(a36<a19);
-  a19=(a40?a19:0);
-  a40=(!a40);
-  a40=(a40?a36:0);
-  a19=(a19+a40);
-  a03=(a03?a19:0);
-  a04=(a04+a03);
+  a19=((a36<a19)?a19:a36);
+  a04=((a04<a36)?a04:a19)+0;
   if (res[0]!=0) res[0][4]=a04;
   if (res[1]!=0) res[1][0]=a02;
   if (res[1]!=0) res[1][1]=a34;
@@ -1003,7 +902,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
-  casadi_real a48, a49, a50, a51, a52;
+  casadi_real a48, a49, a50, a51;
   a00=2000.f;
   a01=-2000.f;
   a02=arg[2][0];
@@ -1019,11 +918,8 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=arg[3][3];
   a12=casadi_sq(a11);
   a10=(a10+a12);
-  a12=(a08<=a10);
-  a13=(a12?a10:0);
-  a14=(!a12);
-  a14=(a14?a08:0);
-  a13=(a13+a14);
+  const int b0=(a08<=a10);
+  a13=((a08<=a10)?a10:a08)+0;
   a13=sqrtf(a13);
   a14=arg[0][2];
   a08=cosf(a14);
@@ -1068,15 +964,8 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a28=(a28+a29);
   a27=(a27*a28);
   a27=(a20+a27);
-  a29=(a00<=a05);
   a06=0.f;
-  a30=(a06<a27);
-  a29=(a29&&a30);
-  a30=(a05<=a01);
-  a31=(a27<a06);
-  a30=(a30&&a31);
-  a29=(a29||a30);
-  a29=(a29?a27:0);
+  a29=((a00<=a05)?((a06<a27)?a27:((a05<=a01)?((a27<a06)?a27:0):0)):((a05<=a01)?((a27<a06)?a27:0):0));
   a27=(a27-a29);
   a04=(a04-a27);
   a29=(a08*a07);
@@ -1107,14 +996,8 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a20=(a35*a20);
   a04=(a04-a20);
   a04=(a04-a28);
-  a28=(a00<=a02);
-  a20=(a06<a04);
-  a28=(a28&&a20);
-  a20=(a02<=a01);
-  a36=(a04<a06);
-  a20=(a20&&a36);
-  a28=(a28||a20);
-  a20=(a28?a04:0);
+  const int b1=(((a00<=a02)&&(a06<a04))||((a02<=a01)&&(a04<a06)));
+  a20=((a00<=a02)?((a06<a04)?a04:((a02<=a01)?((a04<a06)?a04:0):0)):((a02<=a01)?((a04<a06)?a04:0):0));
   a04=(a04-a20);
   a04=(a03*a04);
   a02=(a02+a04);
@@ -1141,14 +1024,14 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a09=(a09*a11);
   a42=(a42*a09);
   a42=(-a42);
-  a42=(a12?a42:0);
+  a42=(b0?a42:0);
   a41=(a41+a42);
   a42=(a16*a41);
   a43=(a43*a15);
   a15=(a16*a15);
   a15=(a15*a09);
   a15=(-a15);
-  a15=(a12?a15:0);
+  a15=(b0?a15:0);
   a43=(a43+a15);
   a15=(a18*a43);
   a42=(a42-a15);
@@ -1156,7 +1039,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a08*a18);
   a15=(a15-a11);
   a11=(a09*a15);
-  a11=(a12?a11:0);
+  a11=(b0?a11:0);
   a40=3.7735849056603774e-03f;
   a44=arg[2][3];
   a45=(a40*a44);
@@ -1192,12 +1075,8 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a40=casadi_fabs(a19);
   a26=5.0000000000000003e-02f;
   a30=casadi_fmax(a40,a26);
-  a19=(a06<=a19);
-  a29=(a19?a35:0);
-  a19=(!a19);
   a50=-5.0000000000000000e-01f;
-  a19=(a19?a50:0);
-  a29=(a29+a19);
+  a29=((a06<=a19)?a35:a50);
   a30=copysignf(a30,a29); /*@ split a30 < 0; */
   a30=(1.f/a30);
   a11=(a11*a30);
@@ -1216,21 +1095,14 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a11=(a11+a29);
   a42=(a42*a11);
   a42=(a32+a42);
-  a29=(a04<=a38);
-  a51=(a06<a42);
-  a29=(a29&&a51);
-  a51=(a38<=a20);
-  a52=(a42<a06);
-  a51=(a51&&a52);
-  a29=(a29||a51);
-  a29=(a29?a42:0);
+  a29=((a04<=a38)?((a06<a42)?a42:((a38<=a20)?((a42<a06)?a42:0):0)):((a38<=a20)?((a42<a06)?a42:0):0));
   a42=(a42-a29);
   a37=(a37-a42);
   a29=80.f;
   a29=(a29*a32);
   a37=(a37-a29);
   a15=(a15*a09);
-  a15=(a12?a15:0);
+  a15=(b0?a15:0);
   a29=(a16*a34);
   a32=(a14*a43);
   a29=(a29+a32);
@@ -1245,7 +1117,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a39=(a39*a15);
   a13=(a13*a39);
   a19=(a19*a09);
-  a12=(a12?a19:0);
+  a12=(b0?a19:0);
   a13=(a13+a12);
   a13=(a17*a13);
   a43=(a08*a43);
@@ -1262,79 +1134,39 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a35=(a35*a13);
   a37=(a37-a35);
   a37=(a37-a11);
-  a11=(a04<=a36);
-  a35=(a06<a37);
-  a11=(a11&&a35);
-  a35=(a36<=a20);
-  a13=(a37<a06);
-  a35=(a35&&a13);
-  a11=(a11||a35);
-  a35=(a11?a37:0);
+  const int b2=(((a04<=a36)&&(a06<a37))||((a36<=a20)&&(a37<a06)));
+  a35=((a04<=a36)?((a06<a37)?a37:((a36<=a20)?((a37<a06)?a37:0):0)):((a36<=a20)?((a37<a06)?a37:0):0));
   a37=(a37-a35);
   a37=(a03*a37);
   a36=(a36+a37);
   a36=casadi_fmax(a20,a36);
   a36=casadi_fmin(a04,a36);
   if (res[0]!=0) res[0][1]=a36;
-  a28=(a28?a27:0);
+  a28=(b1?a27:0);
   a27=(a27-a28);
   a27=(a03*a27);
   a05=(a05+a27);
-  a27=(a00<a05);
-  a28=(a27?a00:0);
-  a27=(!a27);
-  a37=(a05<a01);
-  a01=(a37?a01:0);
-  a37=(!a37);
-  a37=(a37?a05:0);
-  a01=(a01+a37);
-  a27=(a27?a01:0);
-  a28=(a28+a27);
+  a01=((a05<a01)?a01:a05);
+  a28=((a00<a05)?a00:a01)+0;
   if (res[0]!=0) res[0][2]=a28;
-  a28=(a04<=a44);
-  a27=(a06<a49);
-  a28=(a28&&a27);
-  a27=(a44<=a20);
-  a01=(a49<a06);
-  a27=(a27&&a01);
-  a28=(a28||a27);
-  a28=(a28?a49:0);
+  a28=((a04<=a44)?((a06<a49)?a49:((a44<=a20)?((a49<a06)?a49:0):0)):((a44<=a20)?((a49<a06)?a49:0):0));
   a49=(a49-a28);
   a49=(a03*a49);
   a44=(a44+a49);
-  a49=(a04<a44);
-  a28=(a49?a04:0);
-  a49=(!a49);
-  a27=(a44<a20);
-  a01=(a27?a20:0);
-  a27=(!a27);
-  a27=(a27?a44:0);
-  a01=(a01+a27);
-  a49=(a49?a01:0);
-  a28=(a28+a49);
+  a01=((a44<a20)?a20:a44);
+  a28=((a04<a44)?a04:a01)+0;
   if (res[0]!=0) res[0][3]=a28;
-  a11=(a11?a42:0);
+  a11=(b2?a42:0);
   a42=(a42-a11);
   a03=(a03*a42);
   a38=(a38+a03);
-  a03=(a04<a38);
-  a42=(a03?a04:0);
-  a03=(!a03);
-  a11=(a38<a20);
-  a20=(a11?a20:0);
-  a11=(!a11);
-  a11=(a11?a38:0);
-  a20=(a20+a11);
-  a03=(a03?a20:0);
-  a42=(a42+a03);
+  a20=((a38<a20)?a20:a38);
+  a42=((a04<a38)?a04:a20)+0;
   if (res[0]!=0) res[0][4]=a42;
   if (res[1]!=0) res[1][0]=a02;
   if (res[1]!=0) res[1][1]=a36;
   a10=sqrtf(a10);
-  a10=(a10<a26);
-  a40=(a40<a26);
-  a10=(a10||a40);
-  a10=(a10?a24:0);
+  a10=((a10<a26)?a24:((a40<a26)?a24:0));
   if (res[2]!=0) res[2][0]=a10;
   a10=(a23*a14);
   a40=(a21*a08);
@@ -1351,18 +1183,13 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a25=(a25+a47);
   a25=(a25*a30);
   a25=(a24-a25);
-  a25=(a25<a31);
-  a25=(a25?a24:0);
+  a25=((a25<a31)?a24:0);
   if (res[2]!=0) res[2][1]=a25;
-  a17=(a17<a06);
-  a17=(a17?a24:0);
+  a17=((a17<a06)?a24:0);
   if (res[2]!=0) res[2][2]=a17;
   a02=casadi_fabs(a02);
-  a00=(a00<=a02);
   a36=casadi_fabs(a36);
-  a04=(a04<=a36);
-  a00=(a00||a04);
-  a00=(a00?a24:0);
+  a00=((a00<=a02)?a24:((a04<=a36)?a24:0));
   if (res[2]!=0) res[2][3]=a00;
   return 0;
 }
