@@ -38,6 +38,10 @@ instead of leaving stale text behind):
   interval (``x == x`` it cannot: it does not know both sides are one value).
   Compilers get the same predicate as ``fabs(x) <= MAX``, one compare on an
   exact |x| (tests/codegen/test_helpers.py runs the compiled form);
+- float32 only: each function's ``cosf(a)`` and ``sinf(a)`` of one argument
+  become one call of a static inline ``NAME_sincos(a, &s, &c)``
+  (:mod:`codegen.sincos`: one Cody-Waite reduction, two minimax polynomials;
+  about 200 cycles a call fewer on a Cortex-M4F than newlib's pair);
 - after each sign-kept floor (``aN=copysign(...)``, rd's divisor) an ACSL
   comment ``/*@ split aN < 0; */``: compilers ignore it, and it tells Eva to
   keep the negative and the positive divisor apart for the rest of the body,
@@ -55,6 +59,8 @@ from pathlib import Path
 import casadi as ca
 
 from symbolic.config import Config
+
+from .sincos import fuse_sincos, sincos_c
 
 __all__ = ["CodegenOptions", "EmitError", "emit_c", "banner"]
 
@@ -223,6 +229,19 @@ def _to_float32(c_text: str) -> str:
     return head + sep + _FLOAT_LITERAL.sub(lambda mo: mo.group(1) + "f", body)
 
 
+_CONFIG_BLOCK = "\n/* Configuration this file was compiled with */\n"
+
+
+def _fused_sincos(c_text: str, name: str) -> str:
+    """Each function's sinf/cosf pair of one argument as one call of the helper NAME (codegen/sincos.py)."""
+    c_text, n = fuse_sincos(c_text, name)
+    if n == 0:
+        return c_text  # the functions take no sine and cosine of one value
+    if c_text.count(_CONFIG_BLOCK) != 1:
+        raise EmitError("expected one 'Configuration this file was compiled with' block in CasADi's output")
+    return c_text.replace(_CONFIG_BLOCK, "\n" + sincos_c(name) + _CONFIG_BLOCK)
+
+
 def emit_c(
     functions: list[ca.Function], cfg: Config, opts: CodegenOptions, doc: str
 ) -> dict[str, str]:
@@ -247,6 +266,7 @@ def emit_c(
             text = _branch_free_sign(text)
             if opts.casadi_real == "float":
                 text = _to_float32(text)
+                text = _fused_sincos(text, f"{opts.name}_sincos")
             text = _eva_split_hints(text)
         # The banner goes in last: its numbers are documentation, not C constants.
         text = _sub_once(_CASADI_BANNER, banner(fname, cfg, functions, doc).replace("\\", "\\\\"), text, "CasADi banner")

@@ -67,7 +67,7 @@ def _euler_step(cfg: Config):
     ctrl_next = ca.vertcat(*nxt)
     # Saturation is reported for the inputs about to be applied; the other
     # flags do not depend on ctrl.
-    flags = guards.status_flags(CASADI, cfg.options, q["vp_raw"], q["rd_den_raw"], q["yaw_gain"], q["cos_e"], tau_u, tau_r)
+    flags = guards.status_flags(CASADI, cfg.options, q["vp_sq"], q["rd_den_raw"], q["yaw_gain"], q["cos_e"], tau_u, tau_r)
     return inputs + [dt], ctrl_next, list(flags)
 
 

@@ -1330,8 +1330,8 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][4]=a42;
   if (res[1]!=0) res[1][0]=a02;
   if (res[1]!=0) res[1][1]=a36;
-  a10=sqrt(a10);
-  a10=(a10<a26);
+  a42=2.5000000000000001e-03;
+  a10=(a10<a42);
   a40=(a40<a26);
   a10=(a10||a40);
   a10=(a10?a24:0);

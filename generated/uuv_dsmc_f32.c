@@ -171,6 +171,41 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
   return (x + y) * 0.0f;
 }
 
+/* uuv_dsmc_f32_sincos: sin x and cos x in one pass, in float32 (codegen/sincos.py; the double C calls libm):
+ * k = nearest integer to x/(pi/2), r = x - k pi/2 by three fmaf (pi/2 = P1 + P2 + P3 to 2^-96),
+ * Cephes' minimax polynomials on |r| <= pi/4, then the quadrant k mod 4. Within 1.51 ulp of the
+ * exact values for every float32 |x| <= 10000 (exhaustive sweep); libm beyond, and for +-Inf, NaN. */
+static inline void uuv_dsmc_f32_sincos(casadi_real x, casadi_real* s, casadi_real* c) {
+  casadi_real k, r, z, z2, ps, pc, a, b;
+  int q;
+#ifdef __FRAMAC__ /* range compares, which Frama-C/Eva narrows x by */
+  if (!(x >= -1.0e+04f && x <= 1.0e+04f)) {
+#else /* the same test (|x| is exact, NaN fails both): one compare */
+  if (!(fabsf(x) <= 1.0e+04f)) {
+#endif
+    *s = sinf(x);
+    *c = cosf(x);
+    return;
+  }
+  k = (x * 0x1.45f306p-1f + 0x1.8p+23f) - 0x1.8p+23f; /* |x 2/pi| < 2^22: rounds to an integer */
+  q = (int)k;
+  r = fmaf(-k, 0x1.921fb4p+0f, x); /* exact */
+  r = fmaf(-k, 0x1.4442d0p-24f, r);
+  r = fmaf(-k, 0x1.84698ap-48f, r);
+#ifdef __FRAMAC__
+  /* Eva does not relate r to x and k; |r| <= 0.7862f for every x above (exhaustive sweep), so this is the identity. */
+  r = r < -0.7862f ? -0.7862f : (r > 0.7862f ? 0.7862f : r);
+#endif
+  z = r * r;
+  z2 = z * z;
+  ps = r + r * (z * -1.6666654611e-1f + z2 * (8.3321608736e-3f + z * -1.9515295891e-4f));
+  pc = (z2 * (4.166664568298827e-2f + z * (-1.388731625493765e-3f + z * 2.443315711809948e-5f)) - 0.5f * z) + 1.0f;
+  a = (q & 1) ? pc : ps;
+  b = (q & 1) ? ps : pc;
+  *s = (q & 2) ? -a : a;
+  *c = ((q + 1) & 2) ? -b : b;
+}
+
 /* Configuration this file was compiled with */
 CASADI_SYMBOL_EXPORT int uuv_dsmc_f32_casadi_int_size(void) { return (int) sizeof(casadi_int); }
 CASADI_SYMBOL_EXPORT int uuv_dsmc_f32_casadi_real_size(void) { return (int) sizeof(casadi_real); }
@@ -190,6 +225,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44;
+  casadi_real sc_s, sc_c; /* sin and cos of one argument, from one call */
   a00=-8.0000000000000004e-01f;
   a01=arg[2][2];
   a02=arg[2][0];
@@ -209,11 +245,12 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=(a07+a10);
   a07=sqrtf(a07);
   a10=arg[0][2];
-  a05=cosf(a10);
+  uuv_dsmc_f32_sincos(a10, &sc_s, &sc_c);
+  a05=sc_c;
   a11=(1.f/a07);
   a12=(a06*a11);
   a13=(a05*a12);
-  a10=sinf(a10);
+  a10=sc_s;
   a14=(a08*a11);
   a15=(a10*a14);
   a13=(a13+a15);
@@ -585,6 +622,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43;
+  casadi_real sc_s, sc_c; /* sin and cos of one argument, from one call */
   a00=2000.f;
   a01=-2000.f;
   a02=arg[2][0];
@@ -607,11 +645,12 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=(a10+a13);
   a10=sqrtf(a10);
   a13=arg[0][2];
-  a08=cosf(a13);
+  uuv_dsmc_f32_sincos(a13, &sc_s, &sc_c);
+  a08=sc_c;
   a14=(1.f/a10);
   a15=(a09*a14);
   a16=(a08*a15);
-  a13=sinf(a13);
+  a13=sc_s;
   a17=(a11*a14);
   a18=(a13*a17);
   a16=(a16+a18);
@@ -1004,6 +1043,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   casadi_real a48, a49, a50, a51, a52;
+  casadi_real sc_s, sc_c; /* sin and cos of one argument, from one call */
   a00=2000.f;
   a01=-2000.f;
   a02=arg[2][0];
@@ -1026,11 +1066,12 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=(a13+a14);
   a13=sqrtf(a13);
   a14=arg[0][2];
-  a08=cosf(a14);
+  uuv_dsmc_f32_sincos(a14, &sc_s, &sc_c);
+  a08=sc_c;
   a15=(1.f/a13);
   a16=(a09*a15);
   a17=(a08*a16);
-  a14=sinf(a14);
+  a14=sc_s;
   a18=(a11*a15);
   a19=(a14*a18);
   a17=(a17+a19);
@@ -1330,8 +1371,8 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][4]=a42;
   if (res[1]!=0) res[1][0]=a02;
   if (res[1]!=0) res[1][1]=a36;
-  a10=sqrtf(a10);
-  a10=(a10<a26);
+  a42=2.5000000000000001e-03f;
+  a10=(a10<a42);
   a40=(a40<a26);
   a10=(a10||a40);
   a10=(a10?a24:0);

@@ -14,7 +14,7 @@
  *
  * Memory: everything lives in the caller's uuv_dsmc_f32_state (36 bytes, checked
  * at compile time); no allocation, no recursion, no static mutable data.
- * Worst-case stack of uuv_dsmc_f32_ctl_step, callees included: 1136 bytes
+ * Worst-case stack of uuv_dsmc_f32_ctl_step, callees included: 1152 bytes
  * (bound derived from the generated code; tests check it against gcc -fstack-usage
  * on the host and on the Cortex-M4F).
  * Real type: float. Units SI, angles in rad.
@@ -73,7 +73,7 @@ typedef float uuv_dsmc_f32_real;
 #define UUV_DSMC_F32_F3_HAT_MAX 1000.0f /* N m: projection bound of F3_hat */
 #define UUV_DSMC_F32_STATE_BOXED 1
 #define UUV_DSMC_F32_STATE_BYTES 36
-#define UUV_DSMC_F32_STACK_BYTES 1136
+#define UUV_DSMC_F32_STACK_BYTES 1152
 
 /* Measured pose and body velocities. */
 typedef struct {

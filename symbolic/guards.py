@@ -32,7 +32,7 @@ from .config import Options
 
 __all__ = [
     "signed_floor", "pushes_out", "held", "anti_windup_rates", "projects", "estimate_bounds", "project_rate",
-    "clamp_inputs", "clamp_estimates", "clamp_estimate", "euler_step", "STATUS_FLAGS", "status_flags",
+    "clamp_inputs", "clamp_estimates", "clamp_estimate", "euler_step", "STATUS_FLAGS", "status_flags", "vp_below_min",
 ]  # fmt: skip
 
 STATUS_FLAGS = ("singular_guard", "yaw_gain_low", "reverse", "saturated")
@@ -131,17 +131,17 @@ def euler_step(m: Backend, o: Options, ctrl: Sequence[Any], ctrl_dot: Sequence[A
 
 
 def status_flags(
-    m: Backend, o: Options, vp_raw: Any, rd_den_raw: Any, yaw_gain: Any, cos_e: Any, tau_u: Any, tau_r: Any
+    m: Backend, o: Options, vp_sq: Any, rd_den_raw: Any, yaw_gain: Any, cos_e: Any, tau_u: Any, tau_r: Any
 ) -> tuple[Any, Any, Any, Any]:
     """1/0 indicators, in the order of STATUS_FLAGS.
 
-    singular_guard: vp < vp_min or |vp cos(psi_e)| < rd_den_min (a floor changed the law);
+    singular_guard: vp < vp_min (from vp_sq = vp^2, vp_below_min) or |vp cos(psi_e)| < rd_den_min;
     yaw_gain_low:   effective yaw input gain 1 - d rd/d r below yaw_gain_min (or negative);
     reverse:        cos(psi_e) < 0, i.e. |psi_e| > pi/2: the vehicle tracks backwards;
     saturated:      tau_u or tau_r at its limit.
     """
     one, zero = 1, 0
-    singular = m.logic_or(vp_raw < o.vp_min, m.abs(rd_den_raw) < o.rd_den_min)
+    singular = m.logic_or(vp_below_min(m, vp_sq, o.vp_min), m.abs(rd_den_raw) < o.rd_den_min)
     sat = m.logic_or(m.abs(tau_u) >= o.tau_u_max, m.abs(tau_r) >= o.tau_r_max)
     return (
         m.if_else(singular, one, zero),
@@ -149,3 +149,38 @@ def status_flags(
         m.if_else(cos_e < 0, one, zero),
         m.if_else(sat, one, zero),
     )
+
+
+def vp_sq_threshold(vp_min: float) -> float | None:
+    """T with sqrt(q) < vp_min exactly when q < T, for every q >= 0, in double and in float32 alike; else None.
+
+    sqrt is correctly rounded, hence monotone, so {q >= 0: sqrt(q) < vp_min}
+    is [0, T) with T the least q whose sqrt reaches vp_min: found next to
+    vp_min^2 in double. The float32 C reads the same constant rounded to
+    float32 and compares with sqrtf and fl32(vp_min): T serves only if that is
+    float32's least such q too (true for the default 0.05, whose T is the
+    double 0.0025 and not 0.05^2 = 0.0025000000000000005).
+    """
+    import math  # here, not at the top: tests/mutation's keys name lines of this file
+
+    import numpy as np
+
+    t = vp_min * vp_min
+    while math.sqrt(math.nextafter(t, 0.0)) >= vp_min:
+        t = math.nextafter(t, 0.0)
+    while math.sqrt(t) < vp_min:
+        t = math.nextafter(t, math.inf)
+    c32, t32 = np.float32(vp_min), np.float32(t)
+    below = np.nextafter(t32, np.float32(0.0))
+    return t if (np.sqrt(t32) >= c32 and np.sqrt(below) < c32) else None
+
+
+def vp_below_min(m: Backend, vp_sq: Any, vp_min: float) -> Any:
+    """vp < vp_min, tested on vp_sq = xd_dot^2 + yd_dot^2 (no square root: one VSQRT less on a Cortex-M4F).
+
+    vp_sq < T (:func:`vp_sq_threshold`) is the predicate sqrt(vp_sq) < vp_min
+    for every vp_sq >= 0 (a sum of squares is never negative), +Inf and NaN
+    (false both ways); where no such T exists, the square root is kept.
+    """
+    t = vp_sq_threshold(vp_min)
+    return m.sqrt(vp_sq) < vp_min if t is None else vp_sq < t

@@ -171,6 +171,7 @@ class LawQuantities:
     F3_hat_dot: Any
     T2: Any
     vp_raw: Any
+    vp_sq: Any  # vp_raw^2 before the root: the status flag tests it
     rd_den_raw: Any
     yaw_gain: Any
     # Status indicators (symbolic.guards.STATUS_FLAGS) at these signals, i.e.
@@ -205,6 +206,7 @@ def law_quantities(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> La
 
     psi_d = reference.psi_d(m, s.xd_dot, s.yd_dot)
     vp_raw = reference.vp(m, s.xd_dot, s.yd_dot)
+    vp_sq = reference.vp_squared(s.xd_dot, s.yd_dot)
     vp = reference.vp(m, s.xd_dot, s.yd_dot, o.vp_min) if o.guards else vp_raw
     vp_dot = dt(vp, known)
     cos_d, sin_d = reference.course_sincos(s.xd_dot, s.yd_dot, vp)
@@ -248,12 +250,12 @@ def law_quantities(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> La
     # rate holds S2, so tau_r/m33): the real coefficient of tau_r is this
     # ratio over m33. symbolic.wellposed derives it in general; a test ties the two.
     yaw_gain = 1 - m.partial(rd_, s.r) - p.m33 * m.partial(rd_, s.F2_hat) * m.partial(F2d, s.tau_r)
-    flags = guards.status_flags(m, o, vp_raw, den_raw, yaw_gain, cos_e, s.tau_u, s.tau_r)
+    flags = guards.status_flags(m, o, vp_sq, den_raw, yaw_gain, cos_e, s.tau_u, s.tau_r)
 
     return LawQuantities(
         psi_d=psi_d, vp=vp, vp_dot=vp_dot, psi_d_dot=psi_d_dot, sin_e=sin_e, cos_e=cos_e,
         psi_e=reference.psi_e(m, sin_e, cos_e), xe=xe, ye=ye, xe_dot=xe_dot, ye_dot=ye_dot,
         E=E_, alpha_v=av, ud=ud_, alpha_vd=avd, ue=ue, alpha_ve=ave, S1=S1_, F1_hat_dot=F1d,
         T1=T1_, Q1=Q1, rd=rd_, re=re, Q2=Q2_, Q2_dot=Q2_dot, S2=S2_, F2_hat_dot=F2d,
-        F3_hat_dot=F3d, T2=T2_, vp_raw=vp_raw, rd_den_raw=den_raw, yaw_gain=yaw_gain, flags=flags,
+        F3_hat_dot=F3d, T2=T2_, vp_raw=vp_raw, vp_sq=vp_sq, rd_den_raw=den_raw, yaw_gain=yaw_gain, flags=flags,
     )  # fmt: skip

@@ -7,12 +7,17 @@ from typing import Any
 
 from .backend import Backend
 
-__all__ = ["psi_d", "vp", "course_sincos", "psi_d_dot", "heading_error_sincos", "psi_e", "tracking_errors"]
+__all__ = ["psi_d", "vp_squared", "vp", "course_sincos", "psi_d_dot", "heading_error_sincos", "psi_e", "tracking_errors"]
 
 
 def psi_d(m: Backend, xd_dot: Any, yd_dot: Any) -> Any:
     """psi_d = atan2(yd_dot, xd_dot), eq. (2): the reference course (reported, not used by the law)."""
     return m.atan2(yd_dot, xd_dot)
+
+
+def vp_squared(xd_dot: Any, yd_dot: Any) -> Any:
+    """vp^2 = xd_dot^2 + yd_dot^2, eq. (2): what the vp floor and the status flag compare."""
+    return xd_dot**2 + yd_dot**2
 
 
 def vp(m: Backend, xd_dot: Any, yd_dot: Any, floor: float | None = None) -> Any:
@@ -23,7 +28,7 @@ def vp(m: Backend, xd_dot: Any, yd_dot: Any, floor: float | None = None) -> Any:
     of fmax splits a tie by the ratio 1/((a >= b) + (a <= b)), a division an
     analyser cannot prove nonzero. At an exact tie vp_dot takes the upper branch.
     """
-    sq = xd_dot**2 + yd_dot**2
+    sq = vp_squared(xd_dot, yd_dot)
     return m.sqrt(sq if floor is None else m.if_else(sq >= floor**2, sq, floor**2))
 
 

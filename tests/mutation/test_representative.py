@@ -42,15 +42,15 @@ def _signed_floor_loses_sign(m, x, eps):
     return m.if_else(x >= 0, m.fmax(x, eps), m.fmin(x, eps))  # fmin(x, -eps) -> fmin(x, eps)
 
 
-def _flag_vp_le(m, o, vp_raw, rd_den_raw, yaw_gain, cos_e, tau_u, tau_r):
-    flags = list(ORIG["status_flags"](m, o, vp_raw, rd_den_raw, yaw_gain, cos_e, tau_u, tau_r))
-    singular = m.logic_or(vp_raw <= o.vp_min, m.abs(rd_den_raw) < o.rd_den_min)  # < -> <=
+def _flag_vp_le(m, o, vp_sq, rd_den_raw, yaw_gain, cos_e, tau_u, tau_r):
+    flags = list(ORIG["status_flags"](m, o, vp_sq, rd_den_raw, yaw_gain, cos_e, tau_u, tau_r))
+    singular = m.logic_or(m.sqrt(vp_sq) <= o.vp_min, m.abs(rd_den_raw) < o.rd_den_min)  # vp < vp_min -> <=
     flags[0] = m.if_else(singular, 1, 0)
     return tuple(flags)
 
 
-def _saturated_gt(m, o, vp_raw, rd_den_raw, yaw_gain, cos_e, tau_u, tau_r):
-    flags = list(ORIG["status_flags"](m, o, vp_raw, rd_den_raw, yaw_gain, cos_e, tau_u, tau_r))
+def _saturated_gt(m, o, vp_sq, rd_den_raw, yaw_gain, cos_e, tau_u, tau_r):
+    flags = list(ORIG["status_flags"](m, o, vp_sq, rd_den_raw, yaw_gain, cos_e, tau_u, tau_r))
     sat = m.logic_or(m.abs(tau_u) > o.tau_u_max, m.abs(tau_r) >= o.tau_r_max)  # >= -> > on the surge axis
     flags[3] = m.if_else(sat, 1, 0)
     return tuple(flags)
