@@ -131,6 +131,23 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
     return out
 
 
+#: The float32 step's sincos helper (codegen/sincos.py) calls fmaf, which Frama-C 25's libc declares without
+#: a specification: the driver gives Eva a body that contains the correctly rounded result.
+_FMAF_STUB = """\
+/* fmaf: no specification in Frama-C 25's libc. This body contains it: x * y + z in double (x * y is exact,
+ * two 24-bit significands; the sum is within 2^-53 of the exact value), rounded to float (f), then widened
+ * by d >= one ulp of f each way: the correctly rounded fmaf is f or a float next to it, f + t for a t in
+ * [-d, d] (the interval's bounds are constants, so its precondition lo <= hi holds as written). */
+float fmaf(float x, float y, float z) {
+    double e = (double)x * (double)y + (double)z;
+    float f = (float)e;
+    float d = fabsf(f) * 0x1p-23f + 0x1p-149f;
+    return f + d * Frama_C_float_interval(-1.0f, 1.0f);
+}
+
+"""
+
+
 def render_eva_driver(p: Precision, cfg: Config) -> dict[str, str]:
     """{'PREFIX_eva.c': ...}: the Frama-C/Eva driver of one precision's API (validation.formal runs it)."""
     box, projected = estimate_box(cfg.options)
@@ -159,6 +176,7 @@ def render_eva_driver(p: Precision, cfg: Config) -> dict[str, str]:
         "f2_hat_max": p.literal(box[1]),
         "f3_hat_max": p.literal(box[2]),
         "box_assertion": box_assertion,
+        "fma_stub": "" if double else _FMAF_STUB,
     }
     name = f"{p.prefix}_eva.c"
     return {name: _banner_line(name) + Template((TEMPLATES / "eva.c.in").read_text()).substitute(values)}

@@ -35,6 +35,7 @@ the C. The double C keeps libm's sin/cos (it must agree with CasADi bit for bit)
 
 from __future__ import annotations
 
+import math
 import re
 from fractions import Fraction
 
@@ -95,11 +96,16 @@ def fmaf(a: np.float32, b: np.float32, c: np.float32) -> np.float32:
 
 
 def sincos_f32(x: float) -> tuple[np.float32, np.float32]:
-    """(sin x, cos x) exactly as the generated helper computes them in float32 (libm's beyond PSI_LIMIT)."""
+    """(sin x, cos x) exactly as the generated helper computes them in float32, for |x| <= PSI_LIMIT.
+
+    Beyond, where the helper calls the target's libm, the double values rounded to float32 (a libm's
+    sinf/cosf may differ from those by an ulp; NaN and +-Inf give NaN as libm's do).
+    """
     x = _F(x)
     if not abs(x) <= PSI_LIMIT:
-        with np.errstate(invalid="ignore"):
-            return _F(np.sin(x)), _F(np.cos(x))
+        if not np.isfinite(x):
+            return _F(np.nan), _F(np.nan)
+        return _F(math.sin(float(x))), _F(math.cos(float(x)))
     k = (x * _f32(_INV_PIO2) + _f32(_ROUNDER)) - _f32(_ROUNDER)
     q = int(k)
     r = x

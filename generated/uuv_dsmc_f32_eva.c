@@ -53,6 +53,17 @@ float copysignf(float x, float y) {
     return (bits >> 31) ? -ax : ax;
 }
 
+/* fmaf: no specification in Frama-C 25's libc. This body contains it: x * y + z in double (x * y is exact,
+ * two 24-bit significands; the sum is within 2^-53 of the exact value), rounded to float (f), then widened
+ * by d >= one ulp of f each way: the correctly rounded fmaf is f or a float next to it, f + t for a t in
+ * [-d, d] (the interval's bounds are constants, so its precondition lo <= hi holds as written). */
+float fmaf(float x, float y, float z) {
+    double e = (double)x * (double)y + (double)z;
+    float f = (float)e;
+    float d = fabsf(f) * 0x1p-23f + 0x1p-149f;
+    return f + d * Frama_C_float_interval(-1.0f, 1.0f);
+}
+
 static float between(float lo, float hi) { return Frama_C_float_interval(lo, hi); }
 
 #if EVA_INPUTS == 1

@@ -23,8 +23,8 @@ SOURCES = ["uuv_dsmc.c", "uuv_dsmc_api.c", "uuv_dsmc_f32.c", "uuv_dsmc_f32_api.c
 
 
 def _code_of(path: Path) -> str:
-    """The C after CasADi's #include <math.h>: what is compiled, without the banner's prose."""
-    return path.read_text().partition("#include <math.h>\n")[2]
+    """The C after CasADi's #include <math.h>: what is compiled, without the banner's prose or comments."""
+    return re.sub(r"/\*.*?\*/", "", path.read_text().partition("#include <math.h>\n")[2], flags=re.S)
 
 
 def test_float32_source_has_only_float_math_and_constants():
@@ -33,6 +33,9 @@ def test_float32_source_has_only_float_math_and_constants():
     unsuffixed = [m.group(0) for m in _FLOAT_LITERAL.finditer(code) if code[m.end() : m.end() + 1] != "f"]
     assert not unsuffixed, f"double constants left: {unsuffixed[:5]}"
     assert "sinf(" in code and "cosf(" in code and "sqrtf(" in code
+    # sinf/cosf only in the fused helper's fallback beyond PSI_MAX (codegen/sincos.py): one call each.
+    assert code.count("sinf(") == 1 and code.count("cosf(") == 1, "a sinf/cosf pair not fused into uuv_dsmc_f32_sincos"
+    assert code.count("uuv_dsmc_f32_sincos(") == 4  # the helper and one call in each of the 3 functions
 
 
 def test_step_uses_no_atan2():

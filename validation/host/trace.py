@@ -6,6 +6,8 @@ emitted from is replayed instruction by instruction in NumPy at the C's
 precision, and every work value is checked. The replay reads CasADi's
 instruction list, not the generated C, so a C helper that discards a NaN
 (C99 fmin/fmax, a comparison in a guard) cannot hide it from this check.
+In float32 the sines and cosines are those of the C's fused helper
+(:func:`codegen.sincos.sincos_f32`, bit for bit), not NumPy's.
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ from typing import Callable, Sequence
 
 import casadi as ca
 import numpy as np
+
+from codegen.sincos import sincos_f32
 
 __all__ = ["Trace", "trace_step"]
 
@@ -35,6 +39,12 @@ _BINARY: dict[int, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
 }  # fmt: skip
 
 
+#: float32: the generated C takes sin and cos from one helper (codegen/sincos.py), not from libm.
+_UNARY_F32: dict[int, Callable[[np.ndarray], np.ndarray]] = {
+    ca.OP_SIN: lambda x: sincos_f32(x)[0], ca.OP_COS: lambda x: sincos_f32(x)[1],
+}  # fmt: skip
+
+
 @dataclass(frozen=True)
 class Trace:
     outputs: list[np.ndarray]  # the Function's outputs, as the replay computed them
@@ -45,6 +55,7 @@ class Trace:
 def trace_step(fn: ca.Function, inputs: Sequence[Sequence[float]], dtype: type = np.float64) -> Trace:
     """Replay ``fn`` (an SX Function) on ``inputs`` in ``dtype``; report any non-finite work value."""
     real = np.dtype(dtype).type
+    unary = {**_UNARY, **(_UNARY_F32 if real is np.float32 else {})}
     args = [np.asarray(a, dtype=dtype).ravel() for a in inputs]
     outs = [np.zeros(fn.nnz_out(i), dtype=dtype) for i in range(fn.n_out())]
     w = np.zeros(fn.sz_w(), dtype=dtype)
@@ -60,8 +71,8 @@ def trace_step(fn: ca.Function, inputs: Sequence[Sequence[float]], dtype: type =
                 continue
             if op == ca.OP_CONST:
                 val = real(fn.instruction_constant(k))
-            elif op in _UNARY and len(i_in) == 1:
-                val = real(_UNARY[op](w[i_in[0]]))
+            elif op in unary and len(i_in) == 1:
+                val = real(unary[op](w[i_in[0]]))
             elif op in _BINARY:
                 val = real(_BINARY[op](w[i_in[0]], w[i_in[1]]))
             else:
