@@ -52,13 +52,16 @@ PSI_LIMIT = float(DOMAIN.psi.limit)
 #: |r| after the reduction, bound for every float32 |x| <= PSI_LIMIT (exhaustive sweep: max 0.78608);
 #: Frama-C/Eva reads the reduction through a clamp to this bound (the identity for the compiled code).
 R_MAX = 0.7862
+#: |rl|, the low part of the reduced argument: at most half an ulp of r (2^-25) plus |cl| (< 4e-11).
+RL_MAX = 3.0e-8
 #: Max error of the helper in ulps of float32 against double libm, over every float32 |x| <= PSI_LIMIT
 #: (the exhaustive sweep measured 1.50 for sin and 1.48 for cos; newlib's sinf/cosf: up to 1).
-ULP_BOUND = 1.51
+ULP_BOUND = 1.0
 
 # hex literals: exact in C and in Python alike.
 _INV_PIO2 = "0x1.45f306p-1"  # fl32(2/pi)
-_ROUNDER = "0x1.8p+23"  # 1.5 * 2^23: x + it - it rounds x to an integer for |x| < 2^22
+_ROUNDER = "0x1.8p+23"
+_TINY = "0x1p-12"  # below it sin x rounds to x and cos x to 1 (x^2/6 < 2^-25 |x|, x^2/2 < 2^-25)  # 1.5 * 2^23: x + it - it rounds x to an integer for |x| < 2^22
 _PIO2 = ("0x1.921fb4p+0", "0x1.4442d0p-24", "0x1.84698ap-48")  # pi/2 = P1 + P2 + P3 + 9.5e-23, all > 0
 _SIN = ("-1.6666654611e-1", "8.3321608736e-3", "-1.9515295891e-4")  # S1, S2, S3
 _COS = ("4.166664568298827e-2", "-1.388731625493765e-3", "2.443315711809948e-5")  # C1, C2, C3
@@ -106,17 +109,27 @@ def sincos_f32(x: float) -> tuple[np.float32, np.float32]:
         if not np.isfinite(x):
             return _F(np.nan), _F(np.nan)
         return _F(math.sin(float(x))), _F(math.cos(float(x)))
+    if abs(x) < _f32(_TINY):
+        return x, _F(1.0)
     k = (x * _f32(_INV_PIO2) + _f32(_ROUNDER)) - _f32(_ROUNDER)
     q = int(k)
-    r = x
-    for p in _PIO2:
-        r = fmaf(-k, _f32(p), r)
+    p1, p2, p3 = (_f32(p) for p in _PIO2)
+    r1 = fmaf(-k, p1, x)
+    ch = k * p2
+    cl = fmaf(k, p2, -ch) + k * p3
+    r = r1 - ch
+    v = r - r1
+    rl = ((r1 - (r - v)) + (-ch - v)) - cl
     s1, s2, s3 = (_f32(c) for c in _SIN)
     c1, c2, c3 = (_f32(c) for c in _COS)
     z = r * r
     z2 = z * z
-    ps = r + r * (z * s1 + z2 * (s2 + z * s3))
-    pc = (z2 * (c1 + z * (c2 + z * c3)) - _F(0.5) * z) + _F(1.0)
+    zl = fmaf(r, r, -z)
+    ps = r + (rl + r * (z * s1 + z2 * (s2 + z * s3)))
+    h = _F(0.5) * z
+    t = _F(1.0) - h
+    e = (_F(1.0) - t) - h
+    pc = t + (e + ((z2 * (c1 + z * (c2 + z * c3)) - _F(0.5) * zl) - r * rl))
     a, b = (pc, ps) if q & 1 else (ps, pc)
     return (-a if q & 2 else a), (-b if (q + 1) & 2 else b)
 
@@ -130,38 +143,60 @@ def sincos_c(name: str) -> str:
     p1, p2, p3 = (_c_float(p) for p in _PIO2)
     s1, s2, s3 = (_c_float(c) for c in _SIN)
     c1, c2, c3 = (_c_float(c) for c in _COS)
-    lim = f"{PSI_LIMIT:.1e}f"
-    rmax = f"{R_MAX}f"
+    lim, tiny = f"{PSI_LIMIT:.1e}f", _c_float(_TINY)
+    rmax, rlmax = f"{R_MAX}f", f"{RL_MAX}f"
     return f"""\
 /* {name}: sin x and cos x in one pass, in float32 (codegen/sincos.py; the double C calls libm):
- * k = nearest integer to x/(pi/2), r = x - k pi/2 by three fmaf (pi/2 = P1 + P2 + P3 to 2^-96),
- * Cephes' minimax polynomials on |r| <= pi/4, then the quadrant k mod 4. Within {ULP_BOUND} ulp of the
- * exact values for every float32 |x| <= {PSI_LIMIT:g} (exhaustive sweep); libm beyond, and for +-Inf, NaN. */
+ * k = nearest integer to x/(pi/2), r + rl = x - k pi/2 (pi/2 = P1 + P2 + P3 to 2^-96; fmaf),
+ * Cephes' minimax polynomials on |r| <= pi/4 with rl and r^2's rounding error folded in, then the
+ * quadrant k mod 4. Within {ULP_BOUND} ulp of the exact values for every float32 |x| <= {PSI_LIMIT:g}
+ * (exhaustive sweep); x itself and 1 for |x| < 2^-12; libm beyond PSI_MAX, for +-Inf and NaN. */
+#if defined(__GNUC__) /* always in line: called once per function, and a call would spill the body's registers */
+__attribute__((always_inline))
+#endif
 static inline void {name}(casadi_real x, casadi_real* s, casadi_real* c) {{
-  casadi_real k, r, z, z2, ps, pc, a, b;
+  casadi_real k, r1, ch, cl, r, v, rl, z, z2, zl, h, t, e, ps, pc, a, b;
   int q;
 #ifdef __FRAMAC__ /* range compares, which Frama-C/Eva narrows x by */
-  if (!(x >= -{lim} && x <= {lim})) {{
-#else /* the same test (|x| is exact, NaN fails both): one compare */
-  if (!(fabsf(x) <= {lim})) {{
+  if (!(x >= -{lim} && x <= {lim} && (x <= -{tiny} || x >= {tiny}))) {{
+#else /* the same test (|x| is exact, NaN fails both) */
+  if (!(fabsf(x) <= {lim} && fabsf(x) >= {tiny})) {{
 #endif
-    *s = sinf(x);
-    *c = cosf(x);
+    if (x > -{tiny} && x < {tiny}) {{ /* sin x rounds to x (-0 stays -0), cos x to 1 */
+      *s = x;
+      *c = 1.0f;
+    }} else {{
+      *s = sinf(x);
+      *c = cosf(x);
+    }}
     return;
   }}
   k = (x * {_c_float(_INV_PIO2)} + {_c_float(_ROUNDER)}) - {_c_float(_ROUNDER)}; /* |x 2/pi| < 2^22: rounds to an integer */
   q = (int)k;
-  r = fmaf(-k, {p1}, x); /* exact */
-  r = fmaf(-k, {p2}, r);
-  r = fmaf(-k, {p3}, r);
+  r1 = fmaf(-k, {p1}, x); /* exact */
+  ch = k * {p2};
+  cl = fmaf(k, {p2}, -ch) + k * {p3}; /* k P2 = ch + its exact rounding error */
+  r = r1 - ch; /* 2Sum: r + (r1 - ch - r) = r1 - ch exactly */
+  v = r - r1;
+  rl = ((r1 - (r - v)) + (-ch - v)) - cl;
 #ifdef __FRAMAC__
-  /* Eva does not relate r to x and k; |r| <= {rmax} for every x above (exhaustive sweep), so this is the identity. */
+  /* Eva does not relate r, rl to x and k; for every x above |r| <= {rmax}, |rl| <= {rlmax}
+   * (the exhaustive sweep gives these clamps and the one below the same bits as without them). */
   r = r < -{rmax} ? -{rmax} : (r > {rmax} ? {rmax} : r);
+  rl = rl < -{rlmax} ? -{rlmax} : (rl > {rlmax} ? {rlmax} : rl);
 #endif
   z = r * r;
   z2 = z * z;
-  ps = r + r * (z * {s1} + z2 * ({s2} + z * {s3}));
-  pc = (z2 * ({c1} + z * ({c2} + z * {c3})) - 0.5f * z) + 1.0f;
+  zl = fmaf(r, r, -z); /* r^2 = z + zl exactly */
+  ps = r + (rl + r * (z * {s1} + z2 * ({s2} + z * {s3})));
+  h = 0.5f * z;
+  t = 1.0f - h;
+  e = (1.0f - t) - h; /* t + e = 1 - h exactly */
+  pc = t + (e + ((z2 * ({c1} + z * ({c2} + z * {c3})) - 0.5f * zl) - r * rl));
+#ifdef __FRAMAC__
+  pc = pc < -1.0f ? -1.0f : (pc > 1.0f ? 1.0f : pc);
+  ps = ps < -1.0f ? -1.0f : (ps > 1.0f ? 1.0f : ps);
+#endif
   a = (q & 1) ? pc : ps;
   b = (q & 1) ? ps : pc;
   *s = (q & 2) ? -a : a;

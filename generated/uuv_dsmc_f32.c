@@ -172,34 +172,56 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 }
 
 /* uuv_dsmc_f32_sincos: sin x and cos x in one pass, in float32 (codegen/sincos.py; the double C calls libm):
- * k = nearest integer to x/(pi/2), r = x - k pi/2 by three fmaf (pi/2 = P1 + P2 + P3 to 2^-96),
- * Cephes' minimax polynomials on |r| <= pi/4, then the quadrant k mod 4. Within 1.51 ulp of the
- * exact values for every float32 |x| <= 10000 (exhaustive sweep); libm beyond, and for +-Inf, NaN. */
+ * k = nearest integer to x/(pi/2), r + rl = x - k pi/2 (pi/2 = P1 + P2 + P3 to 2^-96; fmaf),
+ * Cephes' minimax polynomials on |r| <= pi/4 with rl and r^2's rounding error folded in, then the
+ * quadrant k mod 4. Within 1.0 ulp of the exact values for every float32 |x| <= 10000
+ * (exhaustive sweep); x itself and 1 for |x| < 2^-12; libm beyond PSI_MAX, for +-Inf and NaN. */
+#if defined(__GNUC__) /* always in line: called once per function, and a call would spill the body's registers */
+__attribute__((always_inline))
+#endif
 static inline void uuv_dsmc_f32_sincos(casadi_real x, casadi_real* s, casadi_real* c) {
-  casadi_real k, r, z, z2, ps, pc, a, b;
+  casadi_real k, r1, ch, cl, r, v, rl, z, z2, zl, h, t, e, ps, pc, a, b;
   int q;
 #ifdef __FRAMAC__ /* range compares, which Frama-C/Eva narrows x by */
-  if (!(x >= -1.0e+04f && x <= 1.0e+04f)) {
-#else /* the same test (|x| is exact, NaN fails both): one compare */
-  if (!(fabsf(x) <= 1.0e+04f)) {
+  if (!(x >= -1.0e+04f && x <= 1.0e+04f && (x <= -0x1p-12f || x >= 0x1p-12f))) {
+#else /* the same test (|x| is exact, NaN fails both) */
+  if (!(fabsf(x) <= 1.0e+04f && fabsf(x) >= 0x1p-12f)) {
 #endif
-    *s = sinf(x);
-    *c = cosf(x);
+    if (x > -0x1p-12f && x < 0x1p-12f) { /* sin x rounds to x (-0 stays -0), cos x to 1 */
+      *s = x;
+      *c = 1.0f;
+    } else {
+      *s = sinf(x);
+      *c = cosf(x);
+    }
     return;
   }
   k = (x * 0x1.45f306p-1f + 0x1.8p+23f) - 0x1.8p+23f; /* |x 2/pi| < 2^22: rounds to an integer */
   q = (int)k;
-  r = fmaf(-k, 0x1.921fb4p+0f, x); /* exact */
-  r = fmaf(-k, 0x1.4442d0p-24f, r);
-  r = fmaf(-k, 0x1.84698ap-48f, r);
+  r1 = fmaf(-k, 0x1.921fb4p+0f, x); /* exact */
+  ch = k * 0x1.4442d0p-24f;
+  cl = fmaf(k, 0x1.4442d0p-24f, -ch) + k * 0x1.84698ap-48f; /* k P2 = ch + its exact rounding error */
+  r = r1 - ch; /* 2Sum: r + (r1 - ch - r) = r1 - ch exactly */
+  v = r - r1;
+  rl = ((r1 - (r - v)) + (-ch - v)) - cl;
 #ifdef __FRAMAC__
-  /* Eva does not relate r to x and k; |r| <= 0.7862f for every x above (exhaustive sweep), so this is the identity. */
+  /* Eva does not relate r, rl to x and k; for every x above |r| <= 0.7862f, |rl| <= 3e-08f
+   * (the exhaustive sweep gives these clamps and the one below the same bits as without them). */
   r = r < -0.7862f ? -0.7862f : (r > 0.7862f ? 0.7862f : r);
+  rl = rl < -3e-08f ? -3e-08f : (rl > 3e-08f ? 3e-08f : rl);
 #endif
   z = r * r;
   z2 = z * z;
-  ps = r + r * (z * -1.6666654611e-1f + z2 * (8.3321608736e-3f + z * -1.9515295891e-4f));
-  pc = (z2 * (4.166664568298827e-2f + z * (-1.388731625493765e-3f + z * 2.443315711809948e-5f)) - 0.5f * z) + 1.0f;
+  zl = fmaf(r, r, -z); /* r^2 = z + zl exactly */
+  ps = r + (rl + r * (z * -1.6666654611e-1f + z2 * (8.3321608736e-3f + z * -1.9515295891e-4f)));
+  h = 0.5f * z;
+  t = 1.0f - h;
+  e = (1.0f - t) - h; /* t + e = 1 - h exactly */
+  pc = t + (e + ((z2 * (4.166664568298827e-2f + z * (-1.388731625493765e-3f + z * 2.443315711809948e-5f)) - 0.5f * zl) - r * rl));
+#ifdef __FRAMAC__
+  pc = pc < -1.0f ? -1.0f : (pc > 1.0f ? 1.0f : pc);
+  ps = ps < -1.0f ? -1.0f : (ps > 1.0f ? 1.0f : ps);
+#endif
   a = (q & 1) ? pc : ps;
   b = (q & 1) ? ps : pc;
   *s = (q & 2) ? -a : a;
