@@ -41,7 +41,7 @@ instead of leaving stale text behind):
 - float32 only: each function's ``cosf(a)`` and ``sinf(a)`` of one argument
   become one call of a static inline ``NAME_sincos(a, &s, &c)``
   (:mod:`codegen.sincos`: one Cody-Waite reduction, two minimax polynomials;
-  about 200 cycles a call fewer on a Cortex-M4F than newlib's pair);
+  about 150 cycles a call fewer on a Cortex-M4F than newlib's pair);
 - after each sign-kept floor (``aN=copysign(...)``, rd's divisor) an ACSL
   comment ``/*@ split aN < 0; */``: compilers ignore it, and it tells Eva to
   keep the negative and the positive divisor apart for the rest of the body,

@@ -7,23 +7,26 @@ reductions, ``__ieee754_rem_pio2f``). The helper computes both at once:
 
 1. k = the integer nearest to x / (pi/2) (ties to even), by adding and
    subtracting 1.5 * 2^23 to x * fl(2/pi): exact for |x * 2/pi| < 2^22;
-2. Cody-Waite reduction r = x - k (P1 + P2 + P3) with three ``fmaf``
-   (VFMS on the M4F's FPU, 3 cycles each): P1 + P2 + P3 is pi/2 to 2^-96,
-   each part truncated, so all three are positive and -0 stays -0. The first
-   step is exact for every k (|r| < 1, r a multiple of 2^-24: 24 bits); the
-   second is exact whenever |r| < 2^-24, and the third leaves an error of
-   at most half an ulp of r, so r is within about one ulp of x - k pi/2 even
-   next to a multiple of pi/2 (|k| <= 6367 over |x| <= PSI_MAX);
+2. Cody-Waite reduction to a pair r + rl = x - k (P1 + P2 + P3), where
+   P1 + P2 + P3 is pi/2 to 2^-96 (each part truncated to 24 bits, so all are
+   positive and -0 stays -0; |k| <= 6367 over |x| <= PSI_MAX):
+   r1 = fmaf(-k, P1, x) is exact (|r1| < 1 and a multiple of 2^-24); k P2
+   is split exactly into ch + (its rounding error, one fmaf); r1 - ch is a
+   2Sum, so r + rl carries x - k pi/2 to about 2^-48 relative even next to
+   a multiple of pi/2. fmaf is VFMA/VFMS on the M4F's FPU (3 cycles; GCC
+   emits it in line for fmaf), glibc's exact fmaf on the host;
 3. minimax polynomials on |r| <= pi/4 (Cephes' sinf/cosf coefficients,
-   S. L. Moshier, Cephes Math Library 2.x, minimax for |r| <= pi/4); r can
-   exceed pi/4 by rounding in k (at most 7e-4 over the domain), which the
-   exhaustive sweep covers. sin(r) = r + r (z S1 + z^2 (S2 + z S3)), with
-   z = r^2: that order keeps sin(-0) = -0 (a Horner form would round
-   -0 + (+0) to +0);
-4. the quadrant k mod 4 swaps and negates the two.
+   S. L. Moshier, Cephes Math Library 2.x); r exceeds pi/4 by at most 7e-4
+   (the rounding of x fl(2/pi)), which the exhaustive sweep covers. rl and
+   the exact rounding error of r^2 are folded into the small terms, and
+   1 - r^2/2 is summed exactly (Fast2Sum): the polynomials' own rounding is
+   then about half an ulp. sin(r) = r + (rl + r (z S1 + z^2 (S2 + z S3))),
+   z = r^2;
+4. the quadrant k mod 4 swaps and negates the two (IT blocks, no branch).
 
-For |x| > PSI_MAX (the C API refuses such a psi before the step; the bare
-CasADi functions do not), +-Inf and NaN the helper calls libm's sinf/cosf.
+For |x| < 2^-12 it returns x and 1 (the rounded values; sin(-0) = -0);
+for |x| > PSI_MAX (the C API refuses such a psi before the step; the bare
+CasADi functions do not), +-Inf and NaN it calls libm's sinf/cosf.
 
 Accuracy, measured by the exhaustive sweep of every float32 |x| <= PSI_MAX
 (``tests/generated_c/test_sincos.py``, ``-DEXHAUSTIVE=1``): see
@@ -54,9 +57,10 @@ PSI_LIMIT = float(DOMAIN.psi.limit)
 R_MAX = 0.7862
 #: |rl|, the low part of the reduced argument: at most half an ulp of r (2^-25) plus |cl| (< 4e-11).
 RL_MAX = 3.0e-8
-#: Max error of the helper in ulps of float32 against double libm, over every float32 |x| <= PSI_LIMIT
-#: (the exhaustive sweep measured 1.50 for sin and 1.48 for cos; newlib's sinf/cosf: up to 1).
-ULP_BOUND = 1.0
+#: Max error of the helper in ulps of float32 against double libm, over every float32 |x| <= PSI_LIMIT:
+#: the exhaustive sweep measured 0.951 (sin, at x = 0x1.2d9deep+1) and 0.943 (cos, at 0x1.63c93p+8);
+#: below one ulp, so every result is one of the two floats around the exact value, as newlib's are.
+ULP_BOUND = 0.96
 
 # hex literals: exact in C and in Python alike.
 _INV_PIO2 = "0x1.45f306p-1"  # fl32(2/pi)

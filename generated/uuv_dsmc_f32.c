@@ -174,7 +174,7 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 /* uuv_dsmc_f32_sincos: sin x and cos x in one pass, in float32 (codegen/sincos.py; the double C calls libm):
  * k = nearest integer to x/(pi/2), r + rl = x - k pi/2 (pi/2 = P1 + P2 + P3 to 2^-96; fmaf),
  * Cephes' minimax polynomials on |r| <= pi/4 with rl and r^2's rounding error folded in, then the
- * quadrant k mod 4. Within 1.0 ulp of the exact values for every float32 |x| <= 10000
+ * quadrant k mod 4. Within 0.96 ulp of the exact values for every float32 |x| <= 10000
  * (exhaustive sweep); x itself and 1 for |x| < 2^-12; libm beyond PSI_MAX, for +-Inf and NaN. */
 #if defined(__GNUC__) /* always in line: called once per function, and a call would spill the body's registers */
 __attribute__((always_inline))
