@@ -199,7 +199,10 @@ def plot_cycles(path: Path, per_call: np.ndarray, by_kind: dict[str, float], ref
     canvas = FigureCanvasAgg(fig)
     ax, bx = fig.subplots(1, 2, width_ratios=(3, 2))
     per_call = np.asarray(per_call, dtype=float)
-    ax.hist(per_call, bins=40, color="#4c72b0")
+    # Bins of whole cycles (at least 1 wide, about 40 of them): calls that nearly all take one path stay visible.
+    lo, hi = float(per_call.min()), float(per_call.max())
+    width = max(1.0, np.ceil((hi - lo) / 40))
+    ax.hist(per_call, bins=np.arange(lo - width / 2, hi + width, width), color="#4c72b0", label=f"calls ({lo:.0f}-{hi:.0f})")
     ax.axvline(1000, color="#c44e52", ls="--", label="target mean 1,000")
     ax.axvline(per_call.mean(), color="k", label=f"mean {per_call.mean():.0f} ({per_call.mean() * 1e6 / CLOCK_HZ:.1f} us)")
     ax.set_xlabel(f"estimated cycles per call (P = {P_NOMINAL}, zero wait states)")
