@@ -95,6 +95,7 @@ class PilReport:
     host_ctrl: np.ndarray
     flags: tuple[str, ...] = ()
     source_hash: str = ""
+    fused_sincos: bool = False  # the float32 step takes sin/cos from its in-line helper (codegen/sincos.py), not libm
     problems: list[str] = field(default_factory=list)
     seconds: dict[str, float] = field(default_factory=dict)
 
@@ -143,8 +144,9 @@ class PilReport:
             L.append(f"  {prec} libm per call: " + ", ".join(f"{n} {v:.0f}" for n, v in libm.items()))
         f = self.instructions("f32")
         trig = h.mean_instructions("sin", "null_math") + h.mean_instructions("cos", "null_math")
+        trig_part = "sin/cos by the fused helper in line" if self.fused_sincos else f"sinf + cosf {trig:.0f}"
         L.append(
-            f"  f32 ctl_step = step_status {f['step_status'][0]:.0f} (sinf + cosf {trig:.0f}, the rest the generated body) "
+            f"  f32 ctl_step = step_status {f['step_status'][0]:.0f} ({trig_part}, the rest the generated body) "
             f"+ API wrapper {f['ctl_step'][0] - f['step_status'][0]:.0f} (input/output finiteness checks, copies, flags)"
         )
         edge_ctl = h.row_instructions(0)[self.n_recorded :]
@@ -293,6 +295,7 @@ def run_pil(build_dir: Path, generated: Path = GENERATED, cfg: Config | None = N
         host.ctrl,
         img.flags,
         hashlib.sha256((generated / "uuv_dsmc_f32.c").read_bytes()).hexdigest(),
+        fused_sincos="_sincos(" in (generated / "uuv_dsmc_f32.c").read_text(),
         seconds=secs,
     )
     p = report.problems
