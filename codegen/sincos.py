@@ -46,7 +46,7 @@ import numpy as np
 
 from .domain import DOMAIN
 
-__all__ = ["PSI_LIMIT", "R_MAX", "ULP_BOUND", "sincos_c", "sincos_f32", "fmaf", "fuse_sincos"]
+__all__ = ["PSI_LIMIT", "R_MAX", "RL_MAX", "ULP_BOUND", "sincos_c", "sincos_f32", "fmaf", "fuse_sincos"]
 
 _F = np.float32
 
@@ -64,8 +64,8 @@ ULP_BOUND = 0.96
 
 # hex literals: exact in C and in Python alike.
 _INV_PIO2 = "0x1.45f306p-1"  # fl32(2/pi)
-_ROUNDER = "0x1.8p+23"
-_TINY = "0x1p-12"  # below it sin x rounds to x and cos x to 1 (x^2/6 < 2^-25 |x|, x^2/2 < 2^-25)  # 1.5 * 2^23: x + it - it rounds x to an integer for |x| < 2^22
+_ROUNDER = "0x1.8p+23"  # 1.5 * 2^23: x + it - it rounds x to an integer for |x| < 2^22
+_TINY = "0x1p-12"  # below it sin x rounds to x and cos x to 1 (x^2/6 < 2^-25 |x|, x^2/2 < 2^-25)
 _PIO2 = ("0x1.921fb4p+0", "0x1.4442d0p-24", "0x1.84698ap-48")  # pi/2 = P1 + P2 + P3 + 9.5e-23, all > 0
 _SIN = ("-1.6666654611e-1", "8.3321608736e-3", "-1.9515295891e-4")  # S1, S2, S3
 _COS = ("4.166664568298827e-2", "-1.388731625493765e-3", "2.443315711809948e-5")  # C1, C2, C3
@@ -215,6 +215,7 @@ _DECLS = re.compile(r"\A(.*\n  casadi_real a\d+[^\n]*;\n(?:  casadi_real [^\n]*;
 
 
 def _fuse_in_function(body: str, name: str) -> str:
+    """One CasADi function's body with its first sinf/cosf pair of one unchanged argument as one helper call."""
     calls = list(_LIBM_CALL.finditer(body))
     for i, first in enumerate(calls):
         for second in calls[i + 1:]:
@@ -224,19 +225,19 @@ def _fuse_in_function(body: str, name: str) -> str:
             between = body[first.end():second.start()]
             if re.search(rf"^  {arg}=", between, re.M) or first.group(1) == arg:
                 continue  # the argument changes between the two calls: not one value
-            cs = {first.group(2): first.group(1), second.group(2): second.group(1)}
-            head = body[: first.start()]
+            # sinf's result is read from sc_s, cosf's from sc_c, each where libm's call stood.
             fused = f"  {name}({arg}, &sc_s, &sc_c);\n  {first.group(1)}=sc_{first.group(2)[0]};"
-            body = head + fused + between + f"  {cs[second.group(2)]}=sc_{second.group(2)[0]};" + body[second.end():]
+            later = f"  {second.group(1)}=sc_{second.group(2)[0]};"
+            body = body[: first.start()] + fused + between + later + body[second.end():]
             m = _DECLS.match(body)
             if m is None:
-                raise ValueError("no casadi_real declarations in a CasADi function")
+                raise ValueError("no 'casadi_real aNN' declarations in a CasADi function of the emitted C")
             return m.group(1) + "  casadi_real sc_s, sc_c; /* sin and cos of one argument, from one call */\n" + body[m.end():]
     return body
 
 
 def fuse_sincos(c_text: str, name: str) -> tuple[str, int]:
-    """(c_text with each sinf/cosf pair of one argument per function replaced by ``name``'s one call, pairs fused)."""
+    """(c_text with, in each function, a sinf/cosf pair of one argument as one call of ``name``; functions changed)."""
     n = 0
 
     def one(mo: re.Match[str]) -> str:

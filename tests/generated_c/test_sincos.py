@@ -7,8 +7,9 @@ Both must give the same bits; sin and cos must be within
 ``codegen.sincos.ULP_BOUND`` ulps of double libm's (glibc's sin/cos, whose
 own error, below one double ulp, is 2^-29 of a float32 ulp). CI runs a fixed
 slice: every edge (0, -0, subnormals, FLT_MIN, the float32 values next to each
-multiple of pi/4 over the domain, PSI_MAX and its neighbours) and 2^20
-seeded random values. ``-DEXHAUSTIVE=1`` walks every float32 |x| <= PSI_MAX
+multiple of pi/4 over the domain, PSI_MAX and its neighbours, +-Inf, NaN,
+values beyond) and 2^21 seeded values (uniform over the domain, and
+log-uniform magnitudes down to 2^-40 PSI_MAX). ``-DEXHAUSTIVE=1`` walks every float32 |x| <= PSI_MAX
 (about 2.3e9 values, run once by hand; docs/benchmarks-symforce-cycles.md).
 """
 
