@@ -155,7 +155,7 @@ def sincos_c(name: str) -> str:
  * Cephes' minimax polynomials on |r| <= pi/4 with rl and r^2's rounding error folded in, then the
  * quadrant k mod 4. Within {ULP_BOUND} ulp of the exact values for every float32 |x| <= {PSI_LIMIT:g}
  * (exhaustive sweep); x itself and 1 for |x| < 2^-12; libm beyond PSI_MAX, for +-Inf and NaN. */
-#if defined(__GNUC__) /* always in line: called once per function, and a call would spill the body's registers */
+#if defined(__GNUC__) && defined(__OPTIMIZE__) /* in line: one call per function; a real call would spill registers */
 __attribute__((always_inline))
 #endif
 static inline void {name}(casadi_real x, casadi_real* s, casadi_real* c) {{

@@ -176,7 +176,7 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
  * Cephes' minimax polynomials on |r| <= pi/4 with rl and r^2's rounding error folded in, then the
  * quadrant k mod 4. Within 0.96 ulp of the exact values for every float32 |x| <= 10000
  * (exhaustive sweep); x itself and 1 for |x| < 2^-12; libm beyond PSI_MAX, for +-Inf and NaN. */
-#if defined(__GNUC__) /* always in line: called once per function, and a call would spill the body's registers */
+#if defined(__GNUC__) && defined(__OPTIMIZE__) /* in line: one call per function; a real call would spill registers */
 __attribute__((always_inline))
 #endif
 static inline void uuv_dsmc_f32_sincos(casadi_real x, casadi_real* s, casadi_real* c) {

@@ -32,7 +32,7 @@ NAME = "uuv_dsmc_f32_sincos"
 
 def _helper(framac: bool) -> str:
     """The helper's text from the generated float32 C, its __FRAMAC__ branches on or off, renamed sc_fc / sc_cc."""
-    m = re.search(rf"^#if defined\(__GNUC__\).*?^static inline void {NAME}\(.*?^\}}\n", (GEN / "uuv_dsmc_f32.c").read_text(),
+    m = re.search(rf"^#if defined\(__GNUC__\) && defined\(__OPTIMIZE__\).*?^static inline void {NAME}\(.*?^\}}\n", (GEN / "uuv_dsmc_f32.c").read_text(),
                   re.M | re.S)  # fmt: skip
     assert m, f"{NAME} not found in the generated float32 C"
     text = m.group(0).replace("#ifdef __FRAMAC__", "#if 1" if framac else "#if 0")
