@@ -101,7 +101,10 @@ def test_refused_rows_leave_state_untouched_on_m4f(report):
 def test_measured_stack_within_stated_bound(report):
     for prec in ("f32", "f64"):
         measured = report.harness[prec].stack["ctl_step"]
-        assert 200 < measured <= report.stack_stated[prec], (prec, measured, report.stack_stated[prec])
+        # Floor: ctl_step saves at least d8-d15 and its core registers (about 90 B), so a painting that
+        # saw nothing fails. Measured 312 B (float32, fused sin/cos: no libm frame) and 880 B (double);
+        # 136 B for float32 once the step is also compiled into the API's file (lever B).
+        assert 64 < measured <= report.stack_stated[prec], (prec, measured, report.stack_stated[prec])
 
 
 def test_systick_counts_instructions_over_40(report):
