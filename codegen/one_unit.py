@@ -56,6 +56,12 @@ def step_body_copy(c_text: str, entry: str) -> str:
     ]
     for h in used:
         parts.append("static " + _helper(c_text, h))
+    fused = re.search(r"\b(\w+_sincos)\(", text)
+    if fused:  # float32: the fused sin/cos helper (codegen/sincos.py), already static inline
+        helper = re.search(rf"^/\* {fused.group(1)}: .*?^static inline void {fused.group(1)}\(.*?^\}}\n", c_text, re.M | re.S)
+        if not helper:
+            raise OneUnitError(f"{fused.group(1)} is called but not defined in the emitted C")
+        parts.append(helper.group(0))
     parts.append(text)
     out = "\n".join(parts)
     out = re.sub(rf"\b{fn}\b", BODY_NAME, out)

@@ -178,6 +178,63 @@ casadi_real casadi_fmin(casadi_real x, casadi_real y) {
 #endif
 }
 
+/* uuv_dsmc_f32_sincos: sin x and cos x in one pass, in float32 (codegen/sincos.py; the double C calls libm):
+ * k = nearest integer to x/(pi/2), r + rl = x - k pi/2 (pi/2 = P1 + P2 + P3 to 2^-96; fmaf),
+ * Cephes' minimax polynomials on |r| <= pi/4 with rl and r^2's rounding error folded in, then the
+ * quadrant k mod 4. Within 0.96 ulp of the exact values for every float32 |x| <= 10000
+ * (exhaustive sweep); x itself and 1 for |x| < 2^-12; libm beyond PSI_MAX, for +-Inf and NaN. */
+#if defined(__GNUC__) && defined(__OPTIMIZE__) /* in line: one call per function; a real call would spill registers */
+__attribute__((always_inline))
+#endif
+static inline void uuv_dsmc_f32_sincos(casadi_real x, casadi_real* s, casadi_real* c) {
+  casadi_real k, r1, ch, cl, r, v, rl, z, z2, zl, h, t, e, ps, pc, a, b;
+  int q;
+#ifdef __FRAMAC__ /* range compares, which Frama-C/Eva narrows x by */
+  if (!(x >= -1.0e+04f && x <= 1.0e+04f && (x <= -0x1p-12f || x >= 0x1p-12f))) {
+#else /* the same test (|x| is exact, NaN fails both) */
+  if (!(fabsf(x) <= 1.0e+04f && fabsf(x) >= 0x1p-12f)) {
+#endif
+    if (x > -0x1p-12f && x < 0x1p-12f) { /* sin x rounds to x (-0 stays -0), cos x to 1 */
+      *s = x;
+      *c = 1.0f;
+    } else {
+      *s = sinf(x);
+      *c = cosf(x);
+    }
+    return;
+  }
+  k = (x * 0x1.45f306p-1f + 0x1.8p+23f) - 0x1.8p+23f; /* |x 2/pi| < 2^22: rounds to an integer */
+  q = (int)k;
+  r1 = fmaf(-k, 0x1.921fb4p+0f, x); /* exact */
+  ch = k * 0x1.4442d0p-24f;
+  cl = fmaf(k, 0x1.4442d0p-24f, -ch) + k * 0x1.84698ap-48f; /* k P2 = ch + its exact rounding error */
+  r = r1 - ch; /* 2Sum: r + (r1 - ch - r) = r1 - ch exactly */
+  v = r - r1;
+  rl = ((r1 - (r - v)) + (-ch - v)) - cl;
+#ifdef __FRAMAC__
+  /* Eva does not relate r, rl to x and k; for every x above |r| <= 0.7862f, |rl| <= 3e-08f
+   * (the exhaustive sweep gives these clamps and the one below the same bits as without them). */
+  r = r < -0.7862f ? -0.7862f : (r > 0.7862f ? 0.7862f : r);
+  rl = rl < -3e-08f ? -3e-08f : (rl > 3e-08f ? 3e-08f : rl);
+#endif
+  z = r * r;
+  z2 = z * z;
+  zl = fmaf(r, r, -z); /* r^2 = z + zl exactly */
+  ps = r + (rl + r * (z * -1.6666654611e-1f + z2 * (8.3321608736e-3f + z * -1.9515295891e-4f)));
+  h = 0.5f * z;
+  t = 1.0f - h;
+  e = (1.0f - t) - h; /* t + e = 1 - h exactly */
+  pc = t + (e + ((z2 * (4.166664568298827e-2f + z * (-1.388731625493765e-3f + z * 2.443315711809948e-5f)) - 0.5f * zl) - r * rl));
+#ifdef __FRAMAC__
+  pc = pc < -1.0f ? -1.0f : (pc > 1.0f ? 1.0f : pc);
+  ps = ps < -1.0f ? -1.0f : (ps > 1.0f ? 1.0f : ps);
+#endif
+  a = (q & 1) ? pc : ps;
+  b = (q & 1) ? ps : pc;
+  *s = (q & 2) ? -a : a;
+  *c = ((q + 1) & 2) ? -b : b;
+}
+
 /* Configuration this file was compiled with */
 CASADI_SYMBOL_EXPORT int uuv_dsmc_f32_casadi_int_size(void) { return (int) sizeof(casadi_int); }
 CASADI_SYMBOL_EXPORT int uuv_dsmc_f32_casadi_real_size(void) { return (int) sizeof(casadi_real); }
@@ -197,6 +254,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44;
+  casadi_real sc_s, sc_c; /* sin and cos of one argument, from one call */
   a00=-8.0000000000000004e-01f;
   a01=arg[2][2];
   a02=arg[2][0];
@@ -213,11 +271,12 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=((a05<=a07)?a07:a05)+0;
   a07=sqrtf(a07);
   a10=arg[0][2];
-  a05=cosf(a10);
+  uuv_dsmc_f32_sincos(a10, &sc_s, &sc_c);
+  a05=sc_c;
   a11=(1.f/a07);
   a12=(a06*a11);
   a13=(a05*a12);
-  a10=sinf(a10);
+  a10=sc_s;
   a14=(a08*a11);
   a15=(a10*a14);
   a13=(a13+a15);
@@ -548,6 +607,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43;
+  casadi_real sc_s, sc_c; /* sin and cos of one argument, from one call */
   a00=2000.f;
   a01=-2000.f;
   a02=arg[2][0];
@@ -567,11 +627,12 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a10=((a08<=a10)?a10:a08)+0;
   a10=sqrtf(a10);
   a13=arg[0][2];
-  a08=cosf(a13);
+  uuv_dsmc_f32_sincos(a13, &sc_s, &sc_c);
+  a08=sc_c;
   a14=(1.f/a10);
   a15=(a09*a14);
   a16=(a08*a15);
-  a13=sinf(a13);
+  a13=sc_s;
   a17=(a11*a14);
   a18=(a13*a17);
   a16=(a16+a18);
@@ -903,6 +964,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
   casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
   casadi_real a48, a49, a50, a51;
+  casadi_real sc_s, sc_c; /* sin and cos of one argument, from one call */
   a00=2000.f;
   a01=-2000.f;
   a02=arg[2][0];
@@ -922,11 +984,12 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a13=((a08<=a10)?a10:a08)+0;
   a13=sqrtf(a13);
   a14=arg[0][2];
-  a08=cosf(a14);
+  uuv_dsmc_f32_sincos(a14, &sc_s, &sc_c);
+  a08=sc_c;
   a15=(1.f/a13);
   a16=(a09*a15);
   a17=(a08*a16);
-  a14=sinf(a14);
+  a14=sc_s;
   a18=(a11*a15);
   a19=(a14*a18);
   a17=(a17+a19);
@@ -1165,8 +1228,8 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   if (res[0]!=0) res[0][4]=a42;
   if (res[1]!=0) res[1][0]=a02;
   if (res[1]!=0) res[1][1]=a36;
-  a10=sqrtf(a10);
-  a10=((a10<a26)?a24:((a40<a26)?a24:0));
+  a42=2.5000000000000001e-03f;
+  a10=((a10<a42)?a24:((a40<a26)?a24:0));
   if (res[2]!=0) res[2][0]=a10;
   a10=(a23*a14);
   a40=(a21*a08);
