@@ -25,7 +25,10 @@ into its interval, as it clamps the inputs. In V6_dot the projection adds
 
 from __future__ import annotations
 
+import math
 from typing import Any, Sequence
+
+import numpy as np
 
 from .backend import Backend
 from .config import Options
@@ -161,10 +164,6 @@ def vp_sq_threshold(vp_min: float) -> float | None:
     float32's least such q too (true for the default 0.05, whose T is the
     double 0.0025 and not 0.05^2 = 0.0025000000000000005).
     """
-    import math  # here, not at the top: tests/mutation's keys name lines of this file
-
-    import numpy as np
-
     t = vp_min * vp_min
     while math.sqrt(math.nextafter(t, 0.0)) >= vp_min:
         t = math.nextafter(t, 0.0)

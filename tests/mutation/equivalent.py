@@ -32,23 +32,23 @@ EQUIVALENT: dict[str, str] = {
     "symbolic/law.py: line 36: core/ReplaceComparisonOperator_Eq_LtE #1": "switching <= 'sat' instead of == 'sat', "
     "reached only when switching != 'sign': of the two choices left (validated, SWITCHING), 'sat' <= 'sat' and "
     "not 'tanh' <= 'sat', as with ==",
-    "symbolic/guards.py: line 145: core/ReplaceComparisonOperator_GtE_Eq #2": _AT_MOST_LIMIT,
-    "symbolic/guards.py: line 145: core/ReplaceComparisonOperator_GtE_Eq #3": _AT_MOST_LIMIT,
-    "symbolic/guards.py: line 109: core/ReplaceTrueWithFalse #0": "zip(..., strict=False): the three estimates "
+    "symbolic/guards.py: line 148: core/ReplaceComparisonOperator_GtE_Eq #2": _AT_MOST_LIMIT,
+    "symbolic/guards.py: line 148: core/ReplaceComparisonOperator_GtE_Eq #3": _AT_MOST_LIMIT,
+    "symbolic/guards.py: line 112: core/ReplaceTrueWithFalse #0": "zip(..., strict=False): the three estimates "
     "and the three projection bounds always pair up, and strict only adds a check that raises on unequal lengths",
-    "symbolic/guards.py: line 50: core/NumberReplacer #2": "copysign(|x| floored, 1.5) instead of 0.5 for x >= 0: "
+    "symbolic/guards.py: line 53: core/NumberReplacer #2": "copysign(|x| floored, 1.5) instead of 0.5 for x >= 0: "
     "copysign takes only the sign of its second operand, and 1.5 and 0.5 are both positive",
-    "symbolic/guards.py: line 50: core/NumberReplacer #4": "copysign(|x| floored, -1.5) instead of -0.5 for x < 0: "
+    "symbolic/guards.py: line 53: core/NumberReplacer #4": "copysign(|x| floored, -1.5) instead of -0.5 for x < 0: "
     "copysign takes only the sign of its second operand, and both are negative",
     "symbolic/law.py: line 96: core/ReplaceComparisonOperator_Eq_GtE #2": "variant >= 'paper' instead of == 'paper': "
     "of the two validated choices (VARIANTS), 'paper' >= 'paper' and not 'corrected' >= 'paper', as with ==",
-    "symbolic/guards.py: line 119: core/ReplaceComparisonOperator_Gt_GtE #1": "F_hat >= bound -> bound instead of "
+    "symbolic/guards.py: line 122: core/ReplaceComparisonOperator_Gt_GtE #1": "F_hat >= bound -> bound instead of "
     "F_hat > bound: at F_hat == bound both give bound, which is F_hat (NaN: both keep it)",
-    "symbolic/guards.py: line 119: core/ReplaceComparisonOperator_Lt_LtE #1": "F_hat <= -bound -> -bound instead of "
+    "symbolic/guards.py: line 122: core/ReplaceComparisonOperator_Lt_LtE #1": "F_hat <= -bound -> -bound instead of "
     "F_hat < -bound: at F_hat == -bound both give -bound, which is F_hat (NaN: both keep it)",
     "symbolic/law.py: line 140: core/ReplaceTrueWithFalse #0": "LawQuantities not frozen: no code assigns to a "
     "field of it or hashes it (it is built once per law build and only read)",
-    "symbolic/guards.py: line 129: core/ReplaceTrueWithFalse #1": "zip(..., strict=False): ctrl and ctrl_dot "
+    "symbolic/guards.py: line 132: core/ReplaceTrueWithFalse #1": "zip(..., strict=False): ctrl and ctrl_dot "
     "always hold the five controller states (both built from the same 5-vector), and strict only adds a "
     "check that raises on unequal lengths",
 }

@@ -28,13 +28,16 @@ import argparse
 import dataclasses
 import sys
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from symbolic.config import Config
 from validation.campaign.spec import SENSORS, RunSpec
 from validation.sim.references import get_reference
+
+if TYPE_CHECKING:
+    from .settings import TuneSettings
 
 __all__ = ["latency_floor", "by_period_and_delay", "floor_count", "CONDITIONS", "floor_table", "median_evaluator",
            "below_level", "main"]
@@ -123,15 +126,16 @@ def below_level(runs: Sequence[RunSpec], rows: Sequence[Mapping[str, Any]], leve
             "free_below": int(sum(x <= level and f for x, f in zip(e, free)))}
 
 
-def _bound(tuned: Config, runs: Sequence[RunSpec], level: float, budget: int, out: Path, client: Any) -> None:
+def _bound(tuned: Config, runs: Sequence[RunSpec], level: float, budget: int, settings: TuneSettings, out: Path,
+           client: Any) -> None:
     from .search import ResumeError, STATE_FILE, tune
     from .training import evaluate_figures
     from .variables import active_variables, gain_values
 
     variables = active_variables(tuned)
-    # sigma0 and popsize of the default [tune] settings: the start is already a tuned point
+    # the tuner's own population and step (the spec's [tune] table): the start is already a tuned point
     try:
-        res = tune(tuned, variables, median_evaluator(runs, client), budget, 8, 0.05, 0, out,
+        res = tune(tuned, variables, median_evaluator(runs, client), budget, settings.popsize, settings.sigma0, 0, out,
                    resume=(out / STATE_FILE).exists(), tag="held-out median bound")
     except ResumeError as exc:
         print(f"error: --out {out}: {exc}", file=sys.stderr)
@@ -186,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{floor_count(runs, level)} of them have a latency floor above {level:.4f} m (1/3 of the start's median)\n")
         _table(table, level)
         if args.bound:
-            _bound(tuned, runs, level, args.bound, args.out, client)
+            _bound(tuned, runs, level, args.bound, settings, args.out, client)
     return 0
 
 
