@@ -84,11 +84,19 @@ def recorded_rows(impls: list[Impl], c_rec: dict[str, list[float]], n_rows: int,
 
 
 def diagnostic_rows(impls: list[Impl], c_ns: dict[str, list[float]], c_chain: dict[str, list[float]], ref_ns: float) -> list[Row]:
-    """'diagnostics (what limits the step)': variants of our C double, tight loop, with their chained time."""
-    ref_chain = statistics.median(c_chain["c_double"])
+    """'diagnostics (what limits the step)': variants of our C double, tight loop, with their chained time.
+
+    The ``diag_ng_*`` variants are of the guards-off C and compare with its chained time (the SymForce
+    row's reference); they compute other numbers on purpose, which the note says.
+    """
+    refs = {True: (statistics.median(c_chain["c_double_noguards"]), "our chained C double, guards off"),
+            False: (statistics.median(c_chain["c_double"]), "our chained C double")}  # fmt: skip
     rows = []
     for im in impls:
         ch = statistics.median(c_chain[im.key])
-        rows.append(timing_row(im.key, "diagnostics (what limits the step)", im.label, c_ns[im.key], ref_ns,
-                               note=f"chained {ch:.1f} ns ({ch / ref_chain:.2f}x our chained C double)"))  # fmt: skip
+        ref_chain, ref_what = refs[im.key.startswith("diag_ng_")]
+        note = f"chained {ch:.1f} ns ({ch / ref_chain:.2f}x {ref_what})"
+        if im.timing_only:
+            note += f"; timing only, its numbers differ on purpose ({im.timing_only})"
+        rows.append(timing_row(im.key, "diagnostics (what limits the step)", im.label, c_ns[im.key], ref_ns, note=note))
     return rows

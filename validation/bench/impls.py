@@ -44,6 +44,7 @@ class Impl:
     exe: Path | None = None
     cxx: bool = False  # C++ source (the SymForce peer): compiled with BENCH_CXX_FLAGS, linked with the C++ compiler
     unavailable: str = ""  # why it cannot be built here (its rows are n/a); '' when it can
+    timing_only: str = ""  # how its outputs differ from ours on purpose (not checked for agreement); '' when they must agree
 
     @property
     def available(self) -> bool:
@@ -59,8 +60,9 @@ def _casadi_body(c_text: str, entry: str) -> str:
     return p.group(1) + m.group(1)
 
 
-def _write_diagnostic_sources(build: Path, cfg: Config) -> None:
-    """build/uuv_dsmc_nonull.c and build/casadi_raw.c: the variants the diagnostics rows time."""
+def _write_diagnostic_sources(build: Path, cfg: Config, ng_text: str) -> None:
+    """The variants the diagnostics rows time: build/uuv_dsmc_nonull.c, build/casadi_raw.c, and from the
+    guards-off C ``ng_text`` build/bench_ng_cut.c and build/bench_ng_notrig.c."""
     # Diagnostic variant: generated/uuv_dsmc.c without CasADi's null-pointer tests on arg/res.
     gen = (GENERATED / "uuv_dsmc.c").read_text()
     nonull = re.sub(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0", r"arg[\1][\2]", gen)
@@ -71,6 +73,29 @@ def _write_diagnostic_sources(build: Path, cfg: Config) -> None:
     raw = ca.CodeGenerator("casadi_raw.c", {"casadi_int": "int"})
     raw.add(step_function(cfg, "casadi_raw_step"))
     raw.generate(str(build) + "/")
+
+    (build / "bench_ng_cut.c").write_text(_tau_from_dt(ng_text))
+    (build / "bench_ng_notrig.c").write_text(_trig_as_products(ng_text))
+
+
+def _sub_exactly(pattern: str, repl: str, text: str, count: int, what: str) -> str:
+    new, n = re.subn(pattern, repl, text)
+    if n != count:
+        raise BuildError(f"diagnostic variant: expected {count} {what} in the guards-off C, found {n}")
+    return new
+
+
+def _tau_from_dt(ng_text: str) -> str:
+    """The guards-off step with tau (res[1]) written from dt: the same arithmetic, but the driver's chained
+    mode, which feeds tau_r back into the next call's input address, no longer waits for the law's chain."""
+    return _sub_exactly(r"res\[1\]\[(\d)\]=a\d+;", r"res[1][\1]=arg[4][0];", ng_text, 2, "writes of tau")
+
+
+def _trig_as_products(ng_text: str) -> str:
+    """The guards-off step with cos(psi) and sin(psi) replaced by psi/2 and psi/4: no libm sincos call,
+    the same dependency on psi and the same statements after it."""
+    text = _sub_exactly(r"(a\d+)=cos\((a\d+)\);", r"\1=(\2*5.0e-1);", ng_text, 1, "cos calls")
+    return _sub_exactly(r"(a\d+)=sin\((a\d+)\);", r"\1=(\2*2.5e-1);", text, 1, "sin calls")
 
 
 #: The compared implementations' keys, in table order (the rest are diagnostic variants).
@@ -109,6 +134,10 @@ def _impl_list(build: Path, ng: Path, peer_name: str, symforce: Impl) -> list[Im
              GENERATED / "uuv_dsmc.c", "uuv_dsmc_step", "", flags=("-ffinite-math-only", "-fno-math-errno")),
         Impl("diag_nonull", "our C double without CasADi's `arg[i]? arg[i][j] : 0` and `if (res[i]!=0)` tests",
              build / "uuv_dsmc_nonull.c", "uuv_dsmc_step", ""),
+        Impl("diag_ng_cut", "our C double, guards off, with tau written from dt (chained calls no longer wait for the law's arithmetic)",
+             build / "bench_ng_cut.c", "bench_ng_step", "", timing_only="tau = dt"),
+        Impl("diag_ng_notrig", "our C double, guards off, with cos(psi), sin(psi) replaced by psi/2, psi/4 (no libm sincos call)",
+             build / "bench_ng_notrig.c", "bench_ng_step", "", timing_only="no sin/cos"),
     ]  # fmt: skip
 
 
@@ -160,7 +189,7 @@ def prepare_impls(build: Path) -> tuple[list[Impl], dict]:
     symforce, sfp = _symforce_impl(build, cfg_ng)
     extra["symforce"] = sfp
 
-    _write_diagnostic_sources(build, cfg)
+    _write_diagnostic_sources(build, cfg, (ng / "bench_ng.c").read_text())
     impls = _impl_list(build, ng, peer.name, symforce)
     _compile_drivers(impls, build)
     extra["functions"] = {"default": step_function(cfg), "noguards": f_ng}
@@ -182,10 +211,12 @@ def write_random_inputs(path: Path, n: int, seed: int = 6):
 def check_agreement(impls: list[Impl], inputs: Path, n: int, build: Path, inp, tag: str = "") -> dict[str, float]:
     """Every implementation's outputs against our C double; the peer must agree before it is timed.
 
+    The timing-only diagnostic variants (``Impl.timing_only``) compute other numbers on purpose and are skipped.
+
     Returns the largest relative difference per implementation (scaled by max(1, |ours|)).
     """
     outs = {}
-    for im in (im for im in impls if im.available):
+    for im in (im for im in impls if im.available and not im.timing_only):
         dst = build / f"eval{tag}_{im.key}.bin"
         run_checked([str(im.exe), "eval", str(inputs), str(n), str(dst)])
         outs[im.key] = np.fromfile(dst, dtype=np.float64).reshape(n, 7)

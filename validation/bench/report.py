@@ -38,7 +38,7 @@ ROW_KEYS = (
     "c_double", "c_float32", "c_double_noguards", "sympy_peer", "symforce_peer",
     "chain_c_double", "chain_c_float32", "chain_c_double_noguards", "chain_sympy_peer", "chain_symforce_peer",
     "rec_c_double", "rec_c_float32", "rec_c_double_noguards", "rec_sympy_peer", "rec_symforce_peer",
-    "diag_casadi_raw", "diag_recip", "diag_finite", "diag_nonull",
+    "diag_casadi_raw", "diag_recip", "diag_finite", "diag_nonull", "diag_ng_cut", "diag_ng_notrig",
     "numpy_call", "numpy_vector", "casadi_call", "casadi_buffer", "casadi_map",
     "ops_casadi", "ops_casadi_noguards", "ops_sympy_peer", "ops_symforce_peer",
     "ir_c_double", "ir_c_float32", "ir_c_double_noguards", "ir_sympy_peer", "ir_symforce_peer", "ir_m4f", "ir_m4f_double",
