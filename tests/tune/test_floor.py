@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import pytest
 
@@ -66,6 +67,8 @@ def test_a_converging_law_on_a_delayed_run_sits_on_the_floor(tmp_path, monkeypat
     ([], ["--tuned", "required"]),
     (["--tuned", "t.toml", "--seed", "-1"], ["--seed -1", "[0, 2^31)"]),
     (["--tuned", "t.toml", "--workers", "0"], ["--workers 0", "[1, 64]"]),
+    (["--tuned", "t.toml", "--scheduler", "10.0.0.5:8786"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
+    (["--tuned", "t.toml", "--scheduler", "tcp://10.0.0.5:8786", "--workers", "2"], ["--workers", "--scheduler"]),
     (["--tuned", "t.toml", "--bound", "-1"], ["--bound -1", "[0, 100000]"]),
 ])
 def test_floor_command_refuses_bad_arguments(argv, words, capsys, monkeypatch):
@@ -75,6 +78,31 @@ def test_floor_command_refuses_bad_arguments(argv, words, capsys, monkeypatch):
     forbid(monkeypatch, floor, "floor_table")
     err = refused(floor.main, argv, capsys)
     assert all(w in err for w in words) and "Traceback" not in err
+
+
+def test_floor_command_runs_on_the_cluster_it_is_given(monkeypatch):
+    """--scheduler reaches open_client as the address (an existing cluster), --workers as None."""
+    from contextlib import contextmanager
+
+    from validation.campaign import cluster
+    from validation.tune import floor
+
+    asked = []
+
+    class Reached(Exception):
+        pass
+
+    @contextmanager
+    def fake_client(workers, scheduler):
+        asked.append((workers, scheduler))
+        raise Reached
+        yield  # pragma: no cover - a generator, never resumed
+
+    monkeypatch.setattr(cluster, "open_client", fake_client)
+    tuned = Path(__file__).resolve().parents[2] / "docs" / "tune" / "paper" / "tuned.toml"
+    with pytest.raises(Reached):
+        floor.main(["--tuned", str(tuned), "--scheduler", "tcp://10.0.0.5:8786"])
+    assert asked == [(None, "tcp://10.0.0.5:8786")]
 
 
 def test_floor_command_names_a_missing_configuration(tmp_path, capsys):

@@ -21,7 +21,7 @@ import sys
 import time
 from pathlib import Path
 
-from .cluster import SCHEDULER_FORM, open_client, require_dask
+from .cluster import add_cluster_arguments, check_cluster_arguments, open_client, require_dask
 from .spec import SpecError, load_spec
 
 __all__ = ["DEFAULT_OUT", "MAX_RUNS", "MAX_WORKERS", "main"]
@@ -40,9 +40,7 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--spec", type=Path, default=None,
                     help="campaign spec TOML (default: the shipped default.toml; 'basin.toml' names the basin family)")
     ap.add_argument("--runs", type=int, default=None, help=f"number of runs, 1 to {MAX_RUNS:,} (default: the spec's)")
-    ap.add_argument("--workers", type=int, default=None,
-                    help=f"local worker processes, 1 to {MAX_WORKERS} (default: one per core; not with --scheduler)")
-    ap.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler, e.g. tcp://HOST:8786")
+    add_cluster_arguments(ap, MAX_WORKERS)
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     ap.add_argument("--seed", type=int, default=None, help="campaign seed, >= 0 (default: the spec's)")
     ap.add_argument("--replay", type=int, default=None, metavar="RUN_ID",
@@ -62,12 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     # Every argument is checked before any spec is read or any worker started.
     if args.runs is not None and not 1 <= args.runs <= MAX_RUNS:
         ap.error(f"--runs {args.runs}: must be in [1, {MAX_RUNS}]")
-    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
-        ap.error(f"--workers {args.workers}: must be in [1, {MAX_WORKERS}] worker processes")
-    if args.workers is not None and args.scheduler is not None:
-        ap.error("--workers: not with --scheduler (an existing cluster has its own workers)")
-    if args.scheduler is not None and not SCHEDULER_FORM.match(args.scheduler):
-        ap.error(f"--scheduler {args.scheduler!r}: must be an address like tcp://HOST:PORT")
+    check_cluster_arguments(ap, args, MAX_WORKERS)
     if args.seed is not None and args.seed < 0:
         ap.error(f"--seed {args.seed}: must be >= 0")
     if args.replay is not None and args.replay < 0:

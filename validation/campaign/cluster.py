@@ -8,7 +8,9 @@ would only share it), the scheduler's HTTP server on a free port (the fixed
 8787 may be taken by another cluster on the machine), and stops it on
 exit; with ``scheduler`` (``tcp://HOST:PORT``) it connects to that cluster and
 leaves it running. Workers there need the package installed and a C compiler;
-they build their C themselves (:mod:`.build_cache`).
+they build their C themselves (:mod:`.build_cache`). Every command that opens
+a client takes the same ``--workers N`` and ``--scheduler ADDRESS`` pair
+(:func:`add_cluster_arguments`, :func:`check_cluster_arguments`).
 """
 
 from __future__ import annotations
@@ -18,14 +20,36 @@ import os
 import re
 import signal
 import threading
+from argparse import ArgumentParser, Namespace
 from contextlib import contextmanager
 from typing import Iterator
 
-__all__ = ["INSTALL_HINT", "SCHEDULER_FORM", "require_dask", "open_client", "default_workers"]
+__all__ = ["INSTALL_HINT", "SCHEDULER_FORM", "require_dask", "open_client", "default_workers",
+           "add_cluster_arguments", "check_cluster_arguments"]
 
 INSTALL_HINT = "python -m pip install 'uuv-dsmc[campaign]'  (dask[distributed], pandas, pyarrow, tqdm)"
 #: What --scheduler accepts.
 SCHEDULER_FORM = re.compile(r"^(tcp|tls|inproc|ws|wss)://[^\s/:]+(:\d{1,5})?/?$")
+
+
+def add_cluster_arguments(ap: ArgumentParser, max_workers: int) -> None:
+    """``--workers N`` (a local cluster's size, 1 to ``max_workers``) and ``--scheduler ADDRESS`` (an existing cluster)."""
+    ap.add_argument("--workers", type=int, default=None,
+                    help=f"local Dask worker processes, 1 to {max_workers} (default: one per core; not with --scheduler)")
+    ap.add_argument("--scheduler", default=None,
+                    help="address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a local cluster "
+                         "the command starts and stops)")  # fmt: skip
+
+
+def check_cluster_arguments(ap: ArgumentParser, args: Namespace, max_workers: int) -> None:
+    """``ap.error`` (exit 2, one line naming the option and its allowed values) for a bad --workers/--scheduler pair."""
+    if args.workers is not None and not 1 <= args.workers <= max_workers:
+        ap.error(f"--workers {args.workers}: must be in [1, {max_workers}] local worker processes")
+    if args.scheduler is not None:
+        if not SCHEDULER_FORM.match(args.scheduler):
+            ap.error(f"--scheduler {args.scheduler!r}: must be a scheduler address PROTOCOL://HOST:PORT, e.g. tcp://10.0.0.5:8786")
+        if args.workers is not None:
+            ap.error("--workers: not with --scheduler (it sizes a local cluster; an existing cluster has its own workers)")
 
 
 def require_dask() -> None:

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from symbolic.config import ConfigError, load_config
-from validation.campaign.cluster import SCHEDULER_FORM
+from validation.campaign.cluster import add_cluster_arguments, check_cluster_arguments
 
 __all__ = ["DEFAULT_OUT", "MAX_WORKERS", "main"]
 
@@ -36,8 +36,7 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--config", type=Path, default=None, help="vehicle and start gains, TOML (default: the paper's)")
     ap.add_argument("--spec", type=Path, default=None, help="campaign spec, TOML, with an optional [tune] table (default: the default spec)")
     ap.add_argument("--budget", type=int, default=None, help=f"candidate evaluations, 1 to {MAX_BUDGET:,} (default: [tune] budget)")
-    ap.add_argument("--workers", type=int, default=None, help=f"local Dask worker processes, 1 to {MAX_WORKERS} (default: one per core)")
-    ap.add_argument("--scheduler", default=None, help="address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a local cluster)")
+    add_cluster_arguments(ap, MAX_WORKERS)
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     ap.add_argument("--seed", type=int, default=0, help="campaign seed of the training set and of CMA-ES, >= 0 (default 0)")
     ap.add_argument("--resume", action="store_true", help="continue the tuning in --out from its last finished generation")
@@ -47,13 +46,7 @@ def _parser() -> argparse.ArgumentParser:
 def _check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
     if args.budget is not None and not 1 <= args.budget <= MAX_BUDGET:
         ap.error(f"--budget {args.budget}: must be in [1, {MAX_BUDGET:,}] candidate evaluations")
-    if args.workers is not None and not 1 <= args.workers <= MAX_WORKERS:
-        ap.error(f"--workers {args.workers}: must be in [1, {MAX_WORKERS}] local worker processes")
-    if args.scheduler is not None:
-        if not SCHEDULER_FORM.match(args.scheduler):
-            ap.error(f"--scheduler {args.scheduler!r}: must be a scheduler address PROTOCOL://HOST:PORT, e.g. tcp://10.0.0.5:8786")
-        if args.workers is not None:
-            ap.error("--workers: sizes the local cluster only; with --scheduler the cluster has its own workers")
+    check_cluster_arguments(ap, args, MAX_WORKERS)
     if args.seed < 0 or args.seed >= 2**31:
         ap.error(f"--seed {args.seed}: must be in [0, 2^31) (numpy seeds are non-negative integers)")
     state = args.out / "cma_state.pkl"

@@ -33,8 +33,11 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 import numpy as np
 
 from symbolic.config import Config
+from validation.campaign.cluster import add_cluster_arguments, check_cluster_arguments
 from validation.campaign.spec import SENSORS, RunSpec
 from validation.sim.references import get_reference
+
+from .cli import MAX_WORKERS
 
 if TYPE_CHECKING:
     from .settings import TuneSettings
@@ -156,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--config", type=Path, default=None, help="start configuration (default: the paper's)")
     ap.add_argument("--spec", type=Path, default=None, help="campaign spec (default: the default spec)")
     ap.add_argument("--seed", type=int, default=0, help="the tuning's --seed, >= 0: held-out runs at seed + validation_seed_offset")
-    ap.add_argument("--workers", type=int, default=None, help="local Dask worker processes, 1 to 64 (default: one per core)")
+    add_cluster_arguments(ap, MAX_WORKERS)
     ap.add_argument("--bound", type=int, default=0, metavar="N",
                     help="then N evaluations (1 to 100000) of CMA-ES minimising the held-out median itself, from the "
                          "tuned gains: the lowest median a tuning could reach on these runs (default 0: off)")
@@ -167,8 +170,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--bound {args.bound}: must be in [0, 100000] evaluations")
     if args.seed < 0 or args.seed >= 2**31:
         ap.error(f"--seed {args.seed}: must be in [0, 2^31)")
-    if args.workers is not None and not 1 <= args.workers <= 64:
-        ap.error(f"--workers {args.workers}: must be in [1, 64] local worker processes")
+    check_cluster_arguments(ap, args, MAX_WORKERS)
     from symbolic.config import ConfigError, load_config
     from validation.campaign.cluster import open_client
     from validation.campaign.spec import load_spec
@@ -184,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     runs = draw_runs(spec, settings.validation_runs, args.seed + settings.validation_seed_offset)
     print(f"{len(runs)} held-out runs (seed {args.seed + settings.validation_seed_offset}); ", end="", flush=True)
-    with open_client(args.workers, None) as client:
+    with open_client(args.workers, args.scheduler) as client:
         table = floor_table(start, tuned, runs, client)
         level = table[0]["level"]
         print(f"{floor_count(runs, level)} of them have a latency floor above {level:.4f} m (1/3 of the start's median)\n")
