@@ -131,3 +131,16 @@ def test_installed_closed_loop_finds_its_c_sources(venv_python, tmp_path):
                               "--no-crosscheck", "--out", "rep"], tmp_path)  # fmt: skip
     assert "e RMS last 1/4" in proc.stdout, proc.stdout[-2000:]
     assert (tmp_path / "rep" / "circle.png").is_file() and (tmp_path / "rep" / "metrics.md").is_file()
+
+
+def test_installed_bench_runs_without_the_test_suite(venv_python, tmp_path):
+    """The bench, installed: every row but the two numpy ones, which time tests/spec_numpy.py (not in the wheel)."""
+    import json
+
+    _run(venv_python, ["-m", "validation.bench", "--quick", "--no-prove", "--out", "bench"], tmp_path)
+    rows = {r["key"]: r for r in json.loads((tmp_path / "bench" / "bench.json").read_text())["rows"]}
+    for key in ("numpy_call", "numpy_vector"):
+        assert rows[key]["value"] is None and "tests/spec_numpy.py" in rows[key]["note"], rows[key]
+    # The C rows and the peers' agreement do not need the test suite.
+    assert rows["c_double"]["value"] > 0 and rows["chain_c_double_noguards"]["value"] > 0
+    assert "| numpy per call (tests/spec_numpy.py + Euler step), 1-row arrays | n/a" in (tmp_path / "bench" / "bench.md").read_text()

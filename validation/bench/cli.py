@@ -1,9 +1,8 @@
-"""The command `python -m validation.bench`: options, the checkout check, and writing bench.md / bench.json."""
+"""The command `python -m validation.bench`: options, and writing bench.md / bench.json."""
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import sys
 import tempfile
 from pathlib import Path
@@ -17,7 +16,7 @@ DEFAULT_OUT = Path("out/bench")
 
 
 def _parse(argv: list[str] | None) -> tuple[argparse.Namespace, Sizes]:
-    """The options and the sizes they give; refuses --calls/--rounds < 1 and a run outside a checkout."""
+    """The options and the sizes they give; refuses --calls/--rounds < 1."""
     from . import __doc__ as overview  # the package docstring: its first line is the command's description
 
     ap = argparse.ArgumentParser(prog="python -m validation.bench", description=overview.splitlines()[0])
@@ -28,8 +27,6 @@ def _parse(argv: list[str] | None) -> tuple[argparse.Namespace, Sizes]:
     ap.add_argument("--no-prove", action="store_true", help="do not time python -m symbolic.prove")
     ap.add_argument("--build", type=Path, default=None, help="build folder (default: a temporary one)")
     args = ap.parse_args(argv)
-    if importlib.util.find_spec("tests") is None or importlib.util.find_spec("tests.spec_numpy") is None:
-        ap.error("run from a checkout of the repository: the numpy rows time tests/spec_numpy.py")
     sz = Sizes.quick() if args.quick else Sizes()
     for flag in ("calls", "rounds"):
         value = getattr(args, flag)

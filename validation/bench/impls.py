@@ -18,7 +18,7 @@ from validation.host.sampling import random_inputs
 from validation.host.sil import GENERATED
 from .sympy_peer import sympy_peer_source
 from .symforce_peer import SymforcePeer, symforce_missing, symforce_peer_source
-from .python_rows import numpy_step
+from .python_rows import numpy_spec_missing, numpy_step
 from .toolchain import BENCH_CXX_FLAGS, BENCH_FLAGS, eigen_include, find_cxx_compiler, run_checked
 
 DRIVER = Path(__file__).resolve().parent / "csrc" / "bench_driver.c"
@@ -223,9 +223,11 @@ def check_agreement(impls: list[Impl], inputs: Path, n: int, build: Path, inp, t
     ref = outs["c_double"]
     scale = np.maximum(1.0, np.abs(ref))
     diff = {k: float(np.max(np.abs(v - ref) / scale)) for k, v in outs.items()}
-    # Independent check of both C doubles: the spec's numpy law (guards inactive on these inputs).
-    ctrl_next = numpy_step(inp.eta, inp.nu, inp.ctrl, inp.ref, inp.dt)
-    diff["numpy_spec"] = float(np.max(np.abs(ctrl_next - ref[:, :5]) / scale[:, :5]))
+    # Independent check of both C doubles: the spec's numpy law (guards inactive on these inputs), where a
+    # checkout has it; elsewhere the peers are still checked against our C double.
+    if not numpy_spec_missing():
+        ctrl_next = numpy_step(inp.eta, inp.nu, inp.ctrl, inp.ref, inp.dt)
+        diff["numpy_spec"] = float(np.max(np.abs(ctrl_next - ref[:, :5]) / scale[:, :5]))
     limits = {k: v for k, v in AGREEMENT_LIMITS.items() if k in diff}
     for k, lim in limits.items():
         if not diff[k] <= lim:

@@ -65,6 +65,13 @@ def timing_row(key: str, group: str, what: str, xs: list[float], ref_ns: float, 
     return Row(key, group, what, med, unit, lo, hi, med / ref_ns, note)
 
 
+def _at_least(v: float | None, ref_ns: float, goal: float) -> tuple:
+    """(v / ref_ns, '>= goal', met) for a speed-up target; value and met None where v was not measured."""
+    if v is None:
+        return (None, f">= {goal:g}", None)
+    return (v / ref_ns, f">= {goal:g}", v / ref_ns >= goal)
+
+
 def _ratio_target(what: str, per: dict[str, list[float]], peer: str, goal: float) -> tuple:
     """(target, our guards-off C / peer, '<= goal', met) from per-round ns; met None when the peer is absent."""
     if not per.get(peer):
@@ -89,7 +96,7 @@ def targets(rows: list[Row], c_ns: dict[str, list[float]], c_chain: dict[str, li
         ("float32 ctl_step on the M4F <= 1,000 estimated cycles mean (<= 6 us at 168 MHz); stated worst case: "
          + (f"longest call {cyc_max:.0f} cycles = {cyc_max / 168:.2f} us" if cyc_max else "n/a"), cyc, "<= 1000",
          (cyc <= 1000) if cyc is not None else None),
-        ("C double step >= 300x faster than numpy per call", val["numpy_call"] / ref_ns, ">= 300", val["numpy_call"] / ref_ns >= 300),
+        ("C double step >= 300x faster than numpy per call", *_at_least(val["numpy_call"], ref_ns, 300)),
         ("closed loop >= 1000x real time (600 s circle, dt 0.01)", val["loop_single"], ">= 1000", val["loop_single"] >= 1000),
         ("python -m symbolic.prove < 30 s", t_prove, "< 30 s", (t_prove < 30) if t_prove is not None and not n_prove else None),
         ("python -m codegen.export < 10 s", t_exp, "< 10 s", (t_exp < 10) if t_exp is not None and not n_exp else None),
