@@ -42,6 +42,10 @@ from pathlib import Path
 
 #: Module names of the project, dropped before each mutant.
 PROJECT_PACKAGES = ("symbolic", "codegen", "validation", "tests", "tests_before")
+#: The API under MemorySanitizer (clang, seconds): sees an element of the law's input vector left unset,
+#: which held 0 by chance in every other test (the survivors of api.c.in's in[6]/in[7] line). Newer
+#: than --before's revision, so not among BEFORE.
+MSAN_TESTS = ("tests/target/test_fuzz.py::test_fuzz_loop_is_clean_under_memory_sanitizer",)
 #: The behaviour layers run per mutant. Not run: the freshness tests
 #: (tests/codegen/test_export.py, tests/symbolic/test_config_doc.py: they compare
 #: generated files with the generator and pass on any regenerated copy), the
@@ -57,6 +61,7 @@ AFTER = (
     # array that no comparison of outputs can (the value read is overwritten).
     "tests/target/test_fuzz.py::test_fuzz_loop_is_clean_under_sanitizers",
     "tests/target/test_fuzz.py::test_fuzz_loop_reaches_every_outcome",
+    *MSAN_TESTS,
 )
 #: The first, cheap pass of each mutant (the usual killers: the pins, the oracle's
 #: double comparisons, C against CasADi and the NumPy spec); only a mutant it
@@ -67,7 +72,7 @@ FIRST = (
     "tests/generated_c/test_sil.py",
 )
 #: The same layers before the oracle and the pinned values (the test files of ``--before``).
-BEFORE = tuple(p.replace("tests/", "tests_before/", 1) for p in AFTER if not p.startswith("tests/oracle"))
+BEFORE = tuple(p.replace("tests/", "tests_before/", 1) for p in AFTER if not p.startswith("tests/oracle") and p not in MSAN_TESTS)
 #: Order of the test items, cheapest killer first (a stable sort; unlisted items last,
 #: in pytest's order). test_config's pins (pure Python, milliseconds) kill the
 #: config mutants; the oracle's comparison of the default build (two compiles)

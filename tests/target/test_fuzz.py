@@ -1,4 +1,5 @@
-"""The API fuzz loop under AddressSanitizer + UBSan (host gcc): clean on the generated code, loud on broken code."""
+"""The API fuzz loop under AddressSanitizer + UBSan (host gcc) and under MemorySanitizer (clang): clean on the
+generated code, loud on broken code."""
 
 from __future__ import annotations
 
@@ -68,3 +69,37 @@ def test_sanitizers_are_active(fuzz_exe, selftest, report):
     # The fuzz build's own deliberate bugs must abort it: the flags are in effect.
     run = run_fuzzer(fuzz_exe, 1, SEED, selftest=selftest)
     assert run.returncode != 0 and run.sanitizer_report and report in run.stderr, run.stderr[-2000:]
+
+
+@pytest.fixture(scope="module")
+def msan_exe(tmp_path_factory):
+    require_tools("clang")
+    return build_fuzzer(tmp_path_factory.mktemp("fuzz_msan"), memory=True)
+
+
+def test_fuzz_loop_is_clean_under_memory_sanitizer(msan_exe):
+    run = run_fuzzer(msan_exe, STEPS, SEED)
+    assert run.returncode == 0 and not run.sanitizer_report and run.stderr == "", run.stderr[-3000:]
+    assert {c["steps"] for c in run.counts.values()} == {STEPS} and len(run.counts) == 2
+
+
+def test_memory_sanitizer_is_active(msan_exe):
+    run = run_fuzzer(msan_exe, 1, SEED, selftest="selftest-msan")
+    assert run.returncode != 0 and "MemorySanitizer: use-of-uninitialized-value" in run.stderr, run.stderr[-2000:]
+
+
+@pytest.mark.parametrize("api, zero", [("uuv_dsmc_api.c", "0.0"), ("uuv_dsmc_f32_api.c", "0.0f")])
+def test_memory_sanitizer_catches_an_input_element_left_unset(api, zero, tmp_path):
+    # The mutation run's survivor (docs/mutation/survivors.md): ctl_step leaves in[7] (yd of the reference
+    # origin, 0) unset. The law then reads stack garbage that held 0 in every other test; MemorySanitizer
+    # must name it, with its origin in ctl_step.
+    require_tools("clang")
+    src = tmp_path / "src"
+    shutil.copytree(GENERATED, src)
+    path = src / api
+    written = f"in[6] = {zero}; in[7] = {zero};"
+    assert path.read_text().count(written) == 1
+    path.write_text(path.read_text().replace(written, f"in[6] = {zero};"))
+    run = run_fuzzer(build_fuzzer(tmp_path / "build", source_dir=src, memory=True), STEPS, SEED)
+    assert run.returncode != 0 and "MemorySanitizer: use-of-uninitialized-value" in run.stderr, run.stderr[-2000:]
+    assert "ctl_step" in run.stderr, run.stderr[-2000:]

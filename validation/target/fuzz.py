@@ -1,10 +1,15 @@
-"""The API fuzz loop (``csrc/fuzz/api_fuzz.c``) built with AddressSanitizer and UBSan on the host.
+"""The API fuzz loop (``csrc/fuzz/api_fuzz.c``) on the host, under AddressSanitizer + UBSan and under MemorySanitizer.
 
     python -m validation.fuzz [--steps N] [--seed N]
 
 The loop checks the API's contract itself (see the C file's header) and
 exits 1 at the first violation; the sanitizers abort on the first memory
-error or undefined behaviour (``-fno-sanitize-recover=all``).
+error or undefined behaviour (``-fno-sanitize-recover=all``). The second
+build, with clang's MemorySanitizer, reports a read of a value never
+written that decides a branch or reaches the output: the one fault class
+the first build cannot see (an element of the law's input vector left
+unset passed every other test, holding 0 by chance: docs/mutation/survivors.md).
+Without clang the command says so and runs the first build only.
 """
 
 from __future__ import annotations
@@ -13,6 +18,7 @@ import argparse
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -22,15 +28,17 @@ from pathlib import Path
 from validation.host.build import BuildError, find_compiler
 from validation.host.sil import GENERATED
 
-__all__ = ["FUZZ_SOURCE", "SANITIZE", "FuzzRun", "build_fuzzer", "run_fuzzer", "main"]
+__all__ = ["FUZZ_SOURCE", "SANITIZE", "MSAN", "FuzzRun", "build_fuzzer", "run_fuzzer", "main"]
 
 FUZZ_SOURCE = Path(__file__).resolve().parent / "csrc" / "fuzz" / "api_fuzz.c"
 SOURCES = ("uuv_dsmc.c", "uuv_dsmc_api.c", "uuv_dsmc_f32.c", "uuv_dsmc_f32_api.c")
 SANITIZE = ("-fsanitize=address,undefined,float-cast-overflow", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer")
+# Origins: the report names where the unset value came from (the API's input vector, not the law).
+MSAN = ("-fsanitize=memory", "-fsanitize-memory-track-origins=2", "-fno-omit-frame-pointer")
 # -O1 -g: sanitizer reports with lines; -ffp-contract=off as the SIL builds.
 FLAGS = ("-std=c99", "-O1", "-g", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off")
 
-_SANITIZER_REPORT = re.compile(r"runtime error:|AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer")
+_SANITIZER_REPORT = re.compile(r"runtime error:|AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer|MemorySanitizer")
 _SUMMARY = re.compile(r"^(\w+): steps (\d+) accepted (\d+) err_input (\d+) err_numeric (\d+) saturated (\d+) singular_guard (\d+) nulls (\d+)$", re.M)
 
 
@@ -51,12 +59,21 @@ class FuzzRun:
         return {m[0]: dict(zip(keys, map(int, m[1:]))) for m in _SUMMARY.findall(self.stdout)}
 
 
-def build_fuzzer(build_dir: Path, source_dir: Path = GENERATED, sanitize: bool = True) -> Path:
-    """Compile the fuzz loop with the API sources of ``source_dir`` into ``build_dir/api_fuzz``."""
+def build_fuzzer(build_dir: Path, source_dir: Path = GENERATED, sanitize: bool = True, memory: bool = False) -> Path:
+    """Compile the fuzz loop with the API sources of ``source_dir`` into ``build_dir/api_fuzz``.
+
+    ``memory``: with clang's MemorySanitizer instead (``build_dir/api_fuzz_msan``; BuildError without clang).
+    """
     build_dir = Path(build_dir)
     build_dir.mkdir(parents=True, exist_ok=True)
-    exe = build_dir / "api_fuzz"
-    cmd = [find_compiler(), *FLAGS, *(SANITIZE if sanitize else ()), f"-I{source_dir}", str(FUZZ_SOURCE),
+    if memory:
+        cc = shutil.which("clang")
+        if cc is None:
+            raise BuildError("MemorySanitizer needs clang (Debian: apt-get install clang libclang-rt-14-dev)")
+        exe, flags = build_dir / "api_fuzz_msan", MSAN
+    else:
+        cc, exe, flags = find_compiler(), build_dir / "api_fuzz", SANITIZE if sanitize else ()
+    cmd = [cc, *FLAGS, *flags, f"-I{source_dir}", str(FUZZ_SOURCE),
            *(str(Path(source_dir) / s) for s in SOURCES), "-lm", "-o", str(exe)]  # fmt: skip
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -65,10 +82,11 @@ def build_fuzzer(build_dir: Path, source_dir: Path = GENERATED, sanitize: bool =
 
 
 def run_fuzzer(exe: Path, steps: int, seed: int, timeout: float = 120.0, selftest: str | None = None) -> FuzzRun:
-    """Run the loop; ``selftest`` ('selftest-asan' or 'selftest-ubsan') runs a deliberate bug instead."""
+    """Run the loop; ``selftest`` ('selftest-asan', 'selftest-ubsan', 'selftest-msan') runs a deliberate bug instead."""
     # detect_leaks: the loop allocates nothing, so any leak report is real;
     # abort_on_error=0: exit with a status instead of a core dump.
-    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=0", UBSAN_OPTIONS="print_stacktrace=1")
+    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=0", UBSAN_OPTIONS="print_stacktrace=1",
+               MSAN_OPTIONS="abort_on_error=0")  # fmt: skip
     cmd = [str(exe), str(steps), str(seed), *([selftest] if selftest else [])]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     return FuzzRun(proc.returncode, proc.stdout, proc.stderr)
@@ -96,21 +114,29 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--steps {args.steps}: must be in [1, {MAX_STEPS}] (API calls per precision)")
     if not 0 <= args.seed <= MAX_SEED:
         ap.error(f"--seed {args.seed}: must be in [0, 2^64-1]")
+    timeout = _timeout(args.steps)
+    status = 0
     with tempfile.TemporaryDirectory(prefix="uuv_dsmc_fuzz_") as tmp:
-        try:
-            exe = build_fuzzer(Path(tmp))
-        except BuildError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        timeout = _timeout(args.steps)
-        try:
-            run = run_fuzzer(exe, args.steps, args.seed, timeout=timeout)
-        except subprocess.TimeoutExpired:
-            print(f"error: the fuzz loop did not finish {args.steps} steps within {timeout:.0f} s", file=sys.stderr)
-            return 1
-    sys.stdout.write(run.stdout)
-    sys.stderr.write(run.stderr)
-    return run.returncode
+        for memory, what in ((False, "AddressSanitizer + UBSan"), (True, "MemorySanitizer")):
+            try:
+                exe = build_fuzzer(Path(tmp), memory=memory)
+            except BuildError as exc:
+                if memory and shutil.which("clang") is None:
+                    print(f"{what}: skipped ({exc})", file=sys.stderr)
+                    continue
+                print(f"error: {exc}", file=sys.stderr)
+                return 2
+            print(f"{what}:", flush=True)
+            try:
+                run = run_fuzzer(exe, args.steps, args.seed, timeout=timeout)
+            except subprocess.TimeoutExpired:
+                print(f"error: the fuzz loop ({what}) did not finish {args.steps} steps within {timeout:.0f} s", file=sys.stderr)
+                return 1
+            sys.stdout.write(run.stdout)
+            sys.stderr.write(run.stderr)
+            sys.stdout.flush()
+            status = status or run.returncode
+    return status
 
 
 if __name__ == "__main__":

@@ -1,9 +1,10 @@
 /*
  * api_fuzz.c: a seeded fuzz loop over the generated C API (double and
- * float32), for a host build with -fsanitize=address,undefined.
+ * float32), for a host build with -fsanitize=address,undefined and one
+ * with clang's -fsanitize=memory.
  * Hand-written, not generated; built and run by validation/target/fuzz.py.
  *
- *     api_fuzz STEPS SEED [selftest-asan | selftest-ubsan]
+ *     api_fuzz STEPS SEED [selftest-asan | selftest-ubsan | selftest-msan]
  *
  * Every step draws a measurement, a reference and dt from a mix of plain
  * values, extreme finite ones (up to DBL_MAX), NaN/Inf, denormals, signed
@@ -20,8 +21,9 @@
  *   - otherwise: state.ctrl finite, tau = ctrl[0:2] = tau_last within the
  *     actuator limits, SATURATED iff a limit is reached, steps + 1.
  * Prints one summary line per precision; exits 1 at the first violation.
- * selftest-asan / selftest-ubsan commit a deliberate bug (a read past a
- * stack array, a signed overflow) instead: the sanitizers must abort.
+ * selftest-asan / selftest-ubsan / selftest-msan commit a deliberate bug
+ * (a read past a stack array, a signed overflow, a branch on an
+ * uninitialised value) instead: the sanitizer of the build must abort.
  */
 #include <math.h>
 #include <stdint.h>
@@ -168,8 +170,11 @@ static int selftest(const char *kind) {
     volatile int index = 4, big = 2147483647; /* a[4]: one past the end */
     int a[4] = {1, 2, 3, 4};
     int *volatile p = a; /* opaque to the compiler: only AddressSanitizer knows the bounds */
+    double unset[2];
+    double *volatile q = unset; /* keeps the read: the compiler may not assume anything of it */
     if (strcmp(kind, "selftest-asan") == 0) return p[index]; /* past the end: stack-buffer-overflow */
     if (strcmp(kind, "selftest-ubsan") == 0) return big + 1;      /* signed integer overflow */
+    if (strcmp(kind, "selftest-msan") == 0) return q[1] > 0.0;    /* a branch on a value never written */
     fprintf(stderr, "unknown self-test %s\n", kind);
     return 2;
 }
