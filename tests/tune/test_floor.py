@@ -105,6 +105,25 @@ def test_floor_command_runs_on_the_cluster_it_is_given(monkeypatch):
     assert asked == [(None, "tcp://10.0.0.5:8786")]
 
 
+@pytest.mark.parametrize("command", ["floor", "tune"])
+def test_an_unreachable_scheduler_is_exit_2_naming_it(command, tmp_path, capsys):
+    """A --scheduler nobody answers at: one line naming the flag and the address, exit 2, no traceback."""
+    pytest.importorskip("distributed")  # before dask.config.set: its exit would drop the defaults distributed adds
+    import dask
+    from validation.tune import cli, floor
+
+    tuned = Path(__file__).resolve().parents[2] / "docs" / "tune" / "paper" / "tuned.toml"
+    argv = {"floor": (floor.main, ["--tuned", str(tuned)]),
+            "tune": (cli.main, ["--budget", "1", "--out", str(tmp_path / "o")])}[command]  # fmt: skip
+    address = "tcp://127.0.0.1:1"  # port 1 (tcpmux): nothing listens there on a test machine
+    # Dask's connect timeout (30 s by default) shortened: the refusal, not the wait, is under test.
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        code = argv[0]([*argv[1], "--scheduler", address])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert f"--scheduler {address}: cannot connect" in err and "Traceback" not in err
+
+
 def test_floor_command_names_a_missing_configuration(tmp_path, capsys):
     from validation.tune import floor
 

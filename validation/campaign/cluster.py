@@ -24,12 +24,16 @@ from argparse import ArgumentParser, Namespace
 from contextlib import contextmanager
 from typing import Iterator
 
-__all__ = ["INSTALL_HINT", "SCHEDULER_FORM", "require_dask", "open_client", "default_workers",
+__all__ = ["INSTALL_HINT", "SCHEDULER_FORM", "SchedulerUnreachable", "require_dask", "open_client", "default_workers",
            "add_cluster_arguments", "check_cluster_arguments"]
 
 INSTALL_HINT = "python -m pip install 'uuv-dsmc[campaign]'  (dask[distributed], pandas, pyarrow, tqdm)"
 #: What --scheduler accepts.
 SCHEDULER_FORM = re.compile(r"^(tcp|tls|inproc|ws|wss)://[^\s/:]+(:\d{1,5})?/?$")
+
+
+class SchedulerUnreachable(OSError):
+    """``--scheduler ADDRESS`` answered no connection (the commands print it and exit 2)."""
 
 
 def add_cluster_arguments(ap: ArgumentParser, max_workers: int) -> None:
@@ -74,11 +78,18 @@ def default_workers() -> int:
 
 @contextmanager
 def open_client(workers: int | None, scheduler: str | None) -> Iterator["distributed.Client"]:  # noqa: F821
-    """A Client on a fresh LocalCluster (``scheduler`` None) or on the cluster at ``scheduler``."""
+    """A Client on a fresh LocalCluster (``scheduler`` None) or on the cluster at ``scheduler``.
+
+    :class:`SchedulerUnreachable` if ``scheduler`` does not answer (Dask's connect timeout).
+    """
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
-        with Client(scheduler) as client:
+        try:
+            client = Client(scheduler)
+        except OSError as exc:  # distributed raises OSError (a timeout) for an address nobody answers at
+            raise SchedulerUnreachable(f"cannot connect ({exc})") from exc
+        with client:
             yield client
         return
     n = workers if workers is not None else default_workers()

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from symbolic.config import ConfigError, load_config
-from validation.campaign.cluster import add_cluster_arguments, check_cluster_arguments
+from validation.campaign.cluster import SchedulerUnreachable, add_cluster_arguments, check_cluster_arguments
 
 __all__ = ["DEFAULT_OUT", "MAX_WORKERS", "main"]
 
@@ -101,6 +101,9 @@ def main(argv: list[str] | None = None) -> int:
         return run_tuning(cfg, spec, settings, budget, args, _command(argv))
     except ResumeError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except SchedulerUnreachable as exc:
+        print(f"error: --scheduler {args.scheduler}: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"\ninterrupted: every finished generation is kept in {args.out}; continue with "

@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 import numpy as np
 
 from symbolic.config import Config
-from validation.campaign.cluster import add_cluster_arguments, check_cluster_arguments
+from validation.campaign.cluster import SchedulerUnreachable, add_cluster_arguments, check_cluster_arguments
 from validation.campaign.spec import SENSORS, RunSpec
 from validation.sim.references import get_reference
 
@@ -186,13 +186,17 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     runs = draw_runs(spec, settings.validation_runs, args.seed + settings.validation_seed_offset)
     print(f"{len(runs)} held-out runs (seed {args.seed + settings.validation_seed_offset}); ", end="", flush=True)
-    with open_client(args.workers, args.scheduler) as client:
-        table = floor_table(start, tuned, runs, client)
-        level = table[0]["level"]
-        print(f"{floor_count(runs, level)} of them have a latency floor above {level:.4f} m (1/3 of the start's median)\n")
-        _table(table, level)
-        if args.bound:
-            _bound(tuned, runs, level, args.bound, settings, args.out, client)
+    try:
+        with open_client(args.workers, args.scheduler) as client:
+            table = floor_table(start, tuned, runs, client)
+            level = table[0]["level"]
+            print(f"{floor_count(runs, level)} of them have a latency floor above {level:.4f} m (1/3 of the start's median)\n")
+            _table(table, level)
+            if args.bound:
+                _bound(tuned, runs, level, args.bound, settings, args.out, client)
+    except SchedulerUnreachable as exc:
+        print(f"\nerror: --scheduler {args.scheduler}: {exc}", file=sys.stderr)
+        return 2
     return 0
 
 
