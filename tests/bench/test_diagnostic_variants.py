@@ -8,12 +8,15 @@ statement.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from codegen.emit import CodegenOptions, emit_c
 from codegen.functions import step_function
 from symbolic.config import Config
-from validation.bench.impls import _tau_from_dt, _trig_as_products
+from validation.bench.c_timing import diagnostic_rows
+from validation.bench.impls import Impl, _tau_from_dt, _trig_as_products
 from validation.host.build import BuildError
 
 
@@ -41,3 +44,15 @@ def test_trig_as_products_leaves_no_libm_trig(ng_text):
 def test_rewrite_of_unexpected_shape_names_the_pattern(rewrite, what):
     with pytest.raises(BuildError, match=what):
         rewrite("static int casadi_f0(void) { return 0; }\n")
+
+
+def test_diagnostic_rows_compare_each_variant_with_the_chained_row_it_varies():
+    """diag_ng_* against the chained guards-off C (the SymForce row's reference), the others against the default C."""
+    impls = [Impl("diag_nonull", "x", Path("x.c"), "s", ""), Impl("diag_ng_cut", "y", Path("y.c"), "s", "", timing_only="tau = dt")]
+    c_ns = {"diag_nonull": [50.0], "diag_ng_cut": [40.0]}
+    # Chained times chosen so that each ratio (to 60 ns guards on, 40 ns guards off) is distinct: 0.50 and 1.00.
+    c_chain = {"c_double": [60.0], "c_double_noguards": [40.0], "diag_nonull": [30.0], "diag_ng_cut": [40.0]}
+    nonull, cut = diagnostic_rows(impls, c_ns, c_chain, ref_ns=50.0)
+    assert nonull.note == "chained 30.0 ns (0.50x our chained C double)"
+    assert cut.note.startswith("chained 40.0 ns (1.00x our chained C double, guards off); timing only")
+    assert "(tau = dt)" in cut.note and nonull.ratio == 1.0 and cut.ratio == 0.8

@@ -119,7 +119,7 @@ def _symforce_impl(build: Path, cfg_ng: Config) -> tuple[Impl, SymforcePeer | No
 
 
 def _impl_list(build: Path, ng: Path, peer_name: str, symforce: Impl) -> list[Impl]:
-    """The five compared implementations (MAIN_KEYS), then the four diagnostic variants."""
+    """The five compared implementations (MAIN_KEYS), then the six diagnostic variants (two of them timing only)."""
     return [
         Impl("c_double", "our C double, generated/uuv_dsmc.c", GENERATED / "uuv_dsmc.c", "uuv_dsmc_step", ""),
         Impl("c_float32", "our C float32, generated/uuv_dsmc_f32.c", GENERATED / "uuv_dsmc_f32.c", "uuv_dsmc_f32_step", "", "float"),
