@@ -68,6 +68,8 @@ def test_a_converging_law_on_a_delayed_run_sits_on_the_floor(tmp_path, monkeypat
     (["--tuned", "t.toml", "--seed", "-1"], ["--seed -1", "[0, 2^31)"]),
     (["--tuned", "t.toml", "--workers", "0"], ["--workers 0", "[1, 64]"]),
     (["--tuned", "t.toml", "--scheduler", "10.0.0.5:8786"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
+    (["--tuned", "t.toml", "--scheduler", "tcp://10.0.0.5"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
+    (["--tuned", "t.toml", "--scheduler", "tcp://10.0.0.5:99999"], ["--scheduler", "PORT 1 to 65535"]),
     (["--tuned", "t.toml", "--scheduler", "tcp://10.0.0.5:8786", "--workers", "2"], ["--workers", "--scheduler"]),
     (["--tuned", "t.toml", "--bound", "-1"], ["--bound -1", "[0, 100000]"]),
 ])

@@ -28,8 +28,8 @@ __all__ = ["INSTALL_HINT", "SCHEDULER_FORM", "SchedulerUnreachable", "require_da
            "add_cluster_arguments", "check_cluster_arguments"]
 
 INSTALL_HINT = "python -m pip install 'uuv-dsmc[campaign]'  (dask[distributed], pandas, pyarrow, tqdm)"
-#: What --scheduler accepts.
-SCHEDULER_FORM = re.compile(r"^(tcp|tls|inproc|ws|wss)://[^\s/:]+(:\d{1,5})?/?$")
+#: What --scheduler accepts; the port is required (Dask refuses an address without one) and must be <= 65535.
+SCHEDULER_FORM = re.compile(r"^(tcp|tls|inproc|ws|wss)://[^\s/:]+:(\d{1,5})/?$")
 
 
 class SchedulerUnreachable(OSError):
@@ -50,8 +50,10 @@ def check_cluster_arguments(ap: ArgumentParser, args: Namespace, max_workers: in
     if args.workers is not None and not 1 <= args.workers <= max_workers:
         ap.error(f"--workers {args.workers}: must be in [1, {max_workers}] local worker processes")
     if args.scheduler is not None:
-        if not SCHEDULER_FORM.match(args.scheduler):
-            ap.error(f"--scheduler {args.scheduler!r}: must be a scheduler address PROTOCOL://HOST:PORT, e.g. tcp://10.0.0.5:8786")
+        form = SCHEDULER_FORM.match(args.scheduler)
+        if not form or not 1 <= int(form.group(2)) <= 65535:
+            ap.error(f"--scheduler {args.scheduler!r}: must be a scheduler address PROTOCOL://HOST:PORT "
+                     "(PORT 1 to 65535), e.g. tcp://10.0.0.5:8786")
         if args.workers is not None:
             ap.error("--workers: not with --scheduler (it sizes a local cluster; an existing cluster has its own workers)")
 
