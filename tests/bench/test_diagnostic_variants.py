@@ -16,7 +16,7 @@ from codegen.emit import CodegenOptions, emit_c
 from codegen.functions import step_function
 from symbolic.config import Config
 from validation.bench.c_timing import diagnostic_rows
-from validation.bench.impls import Impl, _tau_from_dt, _trig_as_products
+from validation.bench.impls import AGREEMENT_LIMITS, Impl, _impl_list, _tau_from_dt, _trig_as_products
 from validation.host.build import BuildError
 
 
@@ -56,3 +56,12 @@ def test_diagnostic_rows_compare_each_variant_with_the_chained_row_it_varies():
     assert nonull.note == "chained 30.0 ns (0.50x our chained C double)"
     assert cut.note.startswith("chained 40.0 ns (1.00x our chained C double, guards off); timing only")
     assert "(tau = dt)" in cut.note and nonull.ratio == 1.0 and cut.ratio == 0.8
+
+
+def test_every_variant_that_must_agree_has_an_agreement_limit(tmp_path):
+    """check_agreement refuses one without a limit; the timing-only ones are the only variants left out."""
+    symforce = Impl("symforce_peer", "SymForce", tmp_path / "w.cpp", "s", "s", cxx=True)
+    impls = _impl_list(tmp_path, tmp_path / "noguards", "sympy_step", symforce)
+    checked = {im.key for im in impls if not im.timing_only}
+    assert checked - {"c_double"} <= AGREEMENT_LIMITS.keys()
+    assert {im.key for im in impls if im.timing_only} == {"diag_ng_cut", "diag_ng_notrig"}

@@ -226,6 +226,9 @@ def check_agreement(impls: list[Impl], inputs: Path, n: int, build: Path, inp, t
     # Independent check of both C doubles: the spec's numpy law (guards inactive on these inputs).
     ctrl_next = numpy_step(inp.eta, inp.nu, inp.ctrl, inp.ref, inp.dt)
     diff["numpy_spec"] = float(np.max(np.abs(ctrl_next - ref[:, :5]) / scale[:, :5]))
+    unlimited = sorted(set(outs) - set(AGREEMENT_LIMITS) - {"c_double"})
+    if unlimited:  # an implementation that must agree but has no limit would be timed unchecked
+        raise AssertionError(f"no agreement limit for {', '.join(unlimited)}: add one to AGREEMENT_LIMITS or set timing_only")
     limits = {k: v for k, v in AGREEMENT_LIMITS.items() if k in diff}
     for k, lim in limits.items():
         if not diff[k] <= lim:
