@@ -68,6 +68,8 @@ def test_a_converging_law_on_a_delayed_run_sits_on_the_floor(tmp_path, monkeypat
     (["--tuned", "t.toml", "--seed", "-1"], ["--seed -1", "[0, 2^31)"]),
     (["--tuned", "t.toml", "--workers", "0"], ["--workers 0", "[1, 64]"]),
     (["--tuned", "t.toml", "--scheduler", "10.0.0.5:8786"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
+    (["--tuned", "t.toml", "--scheduler", "tcp://10.0.0.5"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
+    (["--tuned", "t.toml", "--scheduler", "tcp://10.0.0.5:99999"], ["--scheduler", "PORT 1 to 65535"]),
     (["--tuned", "t.toml", "--scheduler", "tcp://10.0.0.5:8786", "--workers", "2"], ["--workers", "--scheduler"]),
     (["--tuned", "t.toml", "--bound", "-1"], ["--bound -1", "[0, 100000]"]),
 ])
@@ -103,6 +105,25 @@ def test_floor_command_runs_on_the_cluster_it_is_given(monkeypatch):
     with pytest.raises(Reached):
         floor.main(["--tuned", str(tuned), "--scheduler", "tcp://10.0.0.5:8786"])
     assert asked == [(None, "tcp://10.0.0.5:8786")]
+
+
+@pytest.mark.parametrize("command", ["floor", "tune"])
+def test_an_unreachable_scheduler_is_exit_2_naming_it(command, tmp_path, capsys):
+    """A --scheduler nobody answers at: one line naming the flag and the address, exit 2, no traceback."""
+    pytest.importorskip("distributed")  # before dask.config.set: its exit would drop the defaults distributed adds
+    import dask
+    from validation.tune import cli, floor
+
+    tuned = Path(__file__).resolve().parents[2] / "docs" / "tune" / "paper" / "tuned.toml"
+    argv = {"floor": (floor.main, ["--tuned", str(tuned)]),
+            "tune": (cli.main, ["--budget", "1", "--out", str(tmp_path / "o")])}[command]  # fmt: skip
+    address = "tcp://127.0.0.1:1"  # port 1 (tcpmux): nothing listens there on a test machine
+    # Dask's connect timeout (30 s by default) shortened: the refusal, not the wait, is under test.
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        code = argv[0]([*argv[1], "--scheduler", address])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert f"--scheduler {address}: cannot connect" in err and "Traceback" not in err
 
 
 def test_floor_command_names_a_missing_configuration(tmp_path, capsys):

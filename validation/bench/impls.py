@@ -119,7 +119,7 @@ def _symforce_impl(build: Path, cfg_ng: Config) -> tuple[Impl, SymforcePeer | No
 
 
 def _impl_list(build: Path, ng: Path, peer_name: str, symforce: Impl) -> list[Impl]:
-    """The five compared implementations (MAIN_KEYS), then the four diagnostic variants."""
+    """The five compared implementations (MAIN_KEYS), then the six diagnostic variants (two of them timing only)."""
     return [
         Impl("c_double", "our C double, generated/uuv_dsmc.c", GENERATED / "uuv_dsmc.c", "uuv_dsmc_step", ""),
         Impl("c_float32", "our C float32, generated/uuv_dsmc_f32.c", GENERATED / "uuv_dsmc_f32.c", "uuv_dsmc_f32_step", "", "float"),
@@ -228,6 +228,9 @@ def check_agreement(impls: list[Impl], inputs: Path, n: int, build: Path, inp, t
     if not numpy_spec_missing():
         ctrl_next = numpy_step(inp.eta, inp.nu, inp.ctrl, inp.ref, inp.dt)
         diff["numpy_spec"] = float(np.max(np.abs(ctrl_next - ref[:, :5]) / scale[:, :5]))
+    unlimited = sorted(set(outs) - set(AGREEMENT_LIMITS) - {"c_double"})
+    if unlimited:  # an implementation that must agree but has no limit would be timed unchecked
+        raise AssertionError(f"no agreement limit for {', '.join(unlimited)}: add one to AGREEMENT_LIMITS or set timing_only")
     limits = {k: v for k, v in AGREEMENT_LIMITS.items() if k in diff}
     for k, lim in limits.items():
         if not diff[k] <= lim:
