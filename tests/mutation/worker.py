@@ -42,10 +42,15 @@ from pathlib import Path
 
 #: Module names of the project, dropped before each mutant.
 PROJECT_PACKAGES = ("symbolic", "codegen", "validation", "tests", "tests_before")
-#: The API under MemorySanitizer (clang, seconds): sees an element of the law's input vector left unset,
-#: which held 0 by chance in every other test (the survivors of api.c.in's in[6]/in[7] line). Newer
-#: than --before's revision, so not among BEFORE.
-MSAN_TESTS = ("tests/target/test_fuzz.py::test_fuzz_loop_is_clean_under_memory_sanitizer",)
+#: Behaviour tests newer than --before's revision, so not among BEFORE:
+#: the API under MemorySanitizer (clang, seconds), which sees an element of the law's input vector left
+#: unset that held 0 by chance in every other test (the survivors of api.c.in's in[6]/in[7] line); and the
+#: vp flag's threshold against sqrt(vp^2) < vp_min on every float32 (symbolic.guards.vp_sq_threshold,
+#: 6 s), without which the full run of 2026-12-16 let mutants of vp_sq_threshold survive.
+NEWER_TESTS = (
+    "tests/target/test_fuzz.py::test_fuzz_loop_is_clean_under_memory_sanitizer",
+    "tests/generated_c/test_vp_flag.py",
+)
 #: The behaviour layers run per mutant. Not run: the freshness tests
 #: (tests/codegen/test_export.py, tests/symbolic/test_config_doc.py: they compare
 #: generated files with the generator and pass on any regenerated copy), the
@@ -61,7 +66,7 @@ AFTER = (
     # array that no comparison of outputs can (the value read is overwritten).
     "tests/target/test_fuzz.py::test_fuzz_loop_is_clean_under_sanitizers",
     "tests/target/test_fuzz.py::test_fuzz_loop_reaches_every_outcome",
-    *MSAN_TESTS,
+    *NEWER_TESTS,
 )
 #: The first, cheap pass of each mutant (the usual killers: the pins, the oracle's
 #: double comparisons, C against CasADi and the NumPy spec); only a mutant it
@@ -72,7 +77,7 @@ FIRST = (
     "tests/generated_c/test_sil.py",
 )
 #: The same layers before the oracle and the pinned values (the test files of ``--before``).
-BEFORE = tuple(p.replace("tests/", "tests_before/", 1) for p in AFTER if not p.startswith("tests/oracle") and p not in MSAN_TESTS)
+BEFORE = tuple(p.replace("tests/", "tests_before/", 1) for p in AFTER if not p.startswith("tests/oracle") and p not in NEWER_TESTS)
 #: Order of the test items, cheapest killer first (a stable sort; unlisted items last,
 #: in pytest's order). test_config's pins (pure Python, milliseconds) kill the
 #: config mutants; the oracle's comparison of the default build (two compiles)
