@@ -45,11 +45,13 @@ PROJECT_PACKAGES = ("symbolic", "codegen", "validation", "tests", "tests_before"
 #: Behaviour tests newer than --before's revision, so not among BEFORE:
 #: the API under MemorySanitizer (clang, seconds), which sees an element of the law's input vector left
 #: unset that held 0 by chance in every other test (the survivors of api.c.in's in[6]/in[7] line); and the
-#: vp flag's threshold against sqrt(vp^2) < vp_min on every float32 (symbolic.guards.vp_sq_threshold,
-#: 6 s), without which the full run of 2026-12-16 let mutants of vp_sq_threshold survive.
+#: vp flag's threshold: the compiled spellings on every float32 (6 s) and symbolic.guards.vp_sq_threshold
+#: against its definition for 306 vp_min, with vp_below_min in both branches (1 s), without which the
+#: full run of 2026-12-16 let mutants of vp_sq_threshold and vp_below_min survive.
 NEWER_TESTS = (
     "tests/target/test_fuzz.py::test_fuzz_loop_is_clean_under_memory_sanitizer",
     "tests/generated_c/test_vp_flag.py",
+    "tests/symbolic/test_vp_threshold.py",
 )
 #: The behaviour layers run per mutant. Not run: the freshness tests
 #: (tests/codegen/test_export.py, tests/symbolic/test_config_doc.py: they compare
