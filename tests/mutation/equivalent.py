@@ -20,6 +20,12 @@ _AT_MOST_LIMIT = (
     "so |tau| >= tau_max and |tau| == tau_max are the same test (NaN: both false)"
 )
 
+_ANNOTATION = (
+    "the return annotation 'float | None' of vp_sq_threshold with another operator: symbolic/guards.py has "
+    "'from __future__ import annotations', so annotations are strings that are never evaluated, and no code "
+    "reads them (no typing.get_type_hints in the project)"
+)
+
 EQUIVALENT: dict[str, str] = {
     f"{_T}: line 10: '1' -> '2'": "a compile-time assertion whose true branch only sizes an unused typedef; "
     "any positive size compiles the same code",
@@ -51,4 +57,15 @@ EQUIVALENT: dict[str, str] = {
     "symbolic/guards.py: line 132: core/ReplaceTrueWithFalse #1": "zip(..., strict=False): ctrl and ctrl_dot "
     "always hold the five controller states (both built from the same 5-vector), and strict only adds a "
     "check that raises on unequal lengths",
+    "symbolic/guards.py: line 157: core/ReplaceBinaryOperator_BitOr_Add #0": _ANNOTATION,
+    "symbolic/guards.py: line 157: core/ReplaceBinaryOperator_BitOr_Sub #0": _ANNOTATION,
+    "symbolic/guards.py: line 157: core/ReplaceBinaryOperator_BitOr_Mul #0": _ANNOTATION,
+    "symbolic/guards.py: line 157: core/ReplaceBinaryOperator_BitOr_Div #0": _ANNOTATION,
+    "symbolic/guards.py: line 157: core/ReplaceBinaryOperator_BitOr_FloorDiv #0": _ANNOTATION,
+    "symbolic/guards.py: line 157: core/ReplaceBinaryOperator_BitOr_Mod #0": _ANNOTATION,
+    "symbolic/guards.py: line 157: core/ReplaceBinaryOperator_BitOr_Pow #0": _ANNOTATION,
+    "symbolic/guards.py: line 157: core/ReplaceBinaryOperator_BitOr_LShift #0": _ANNOTATION,
+    "symbolic/guards.py: line 157: core/ReplaceBinaryOperator_BitOr_RShift #0": _ANNOTATION,
+    "symbolic/guards.py: line 157: core/ReplaceBinaryOperator_BitOr_BitAnd #0": _ANNOTATION,
+    "symbolic/guards.py: line 157: core/ReplaceBinaryOperator_BitOr_BitXor #0": _ANNOTATION,
 }
