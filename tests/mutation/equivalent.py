@@ -20,6 +20,11 @@ _AT_MOST_LIMIT = (
     "so |tau| >= tau_max and |tau| == tau_max are the same test (NaN: both false)"
 )
 
+_TOWARD_BELOW = (
+    "nextafter toward -1.0 instead of toward 0.0 in vp_sq_threshold: its argument is positive (vp_min > 0 is "
+    "validated, and the walk never leaves the positive numbers), and from a positive number both directions "
+    "step down to the same neighbour"
+)
 _ANNOTATION = (
     "the return annotation 'float | None' of vp_sq_threshold with another operator: symbolic/guards.py has "
     "'from __future__ import annotations', so annotations are strings that are never evaluated, and no code "
@@ -68,4 +73,11 @@ EQUIVALENT: dict[str, str] = {
     "symbolic/guards.py: line 157: core/ReplaceBinaryOperator_BitOr_RShift #0": _ANNOTATION,
     "symbolic/guards.py: line 157: core/ReplaceBinaryOperator_BitOr_BitAnd #0": _ANNOTATION,
     "symbolic/guards.py: line 157: core/ReplaceBinaryOperator_BitOr_BitXor #0": _ANNOTATION,
+    "symbolic/guards.py: line 168: core/NumberReplacer #25": _TOWARD_BELOW,
+    "symbolic/guards.py: line 169: core/NumberReplacer #27": _TOWARD_BELOW,
+    "symbolic/guards.py: line 173: core/NumberReplacer #29": _TOWARD_BELOW + " (a float32 t32 of 0 gives NaN, "
+    "then None, as the original's 0 < fl32(vp_min) test does for every vp_min whose float32 square is 0)",
+    "symbolic/guards.py: line 168: core/NumberReplacer #24": "vp_sq_threshold's first walk tests the next double "
+    "toward 1.0 instead of toward 0: below 1 it stops two steps lower, and the second walk, which climbs to the "
+    "least q with sqrt(q) >= vp_min from any start below it, ends at the same T; from 1 up both go down",
 }
