@@ -2,14 +2,18 @@
 
 Rendered from the templates in ``codegen/templates/`` once per precision, so
 the double and the float32 API are one text. Sizes (work arrays, the state
-struct, a stack bound) are fixed here, at generation time.
+struct, a stack bound) are fixed here, at generation time, and so is the
+layout of the step's inputs and outputs: taken from the step Function's
+inputs and outputs and symbolic.signals' lists (ETA, NU, CTRL, REF), the
+flag-to-bit map from the status table (codegen/status.py), never written
+into a template as a number.
 """
 
 from __future__ import annotations
 
 import math
-import re
 import textwrap
+from dataclasses import dataclass
 from pathlib import Path
 from string import Template
 
@@ -17,32 +21,21 @@ import casadi as ca
 
 from symbolic import guards
 from symbolic.config import Config
+from symbolic.signals import CTRL, ETA, NU, REF
 
+from . import status
 from .domain import domain_bounds, estimate_box, float32_ulp
 from .one_unit import step_body_copy
+from .precision import PRECISIONS, STATUS_HEADER, Precision
+from .rewrite.read import locals_per_function, work_size
 
 __all__ = [
-    "Precision", "PRECISIONS", "LIBM_STACK_ALLOWANCE", "stack_bound", "render_api", "render_eva_driver", "render_support_files",
+    "LIBM_STACK_ALLOWANCE", "StepLayout", "step_layout", "stack_bound", "render_api", "render_eva_driver",
+    "render_support_files",
 ]  # fmt: skip
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 
-
-class Precision:
-    """One emitted precision: function prefix, C type, its size and its literal suffix."""
-
-    def __init__(self, prefix: str, real: str, size: int, suffix: str, fabs: str, real_max: str):
-        self.prefix, self.real, self.size, self.suffix = prefix, real, size, suffix
-        self.fabs, self.real_max = fabs, real_max
-
-    def literal(self, x: float) -> str:
-        return f"{x!r}{self.suffix}"
-
-
-PRECISIONS = (
-    Precision("uuv_dsmc", "double", 8, "", "fabs", "DBL_MAX"),
-    Precision("uuv_dsmc_f32", "float", 4, "f", "fabsf", "FLT_MAX"),
-)
 
 # Frame allowances on top of the counted locals, in bytes: saved registers,
 # return address and alignment per frame (a Cortex-M4F pushes at most r4-r11,
@@ -53,26 +46,67 @@ PRECISIONS = (
 _FRAME_ALLOWANCE = 112
 LIBM_STACK_ALLOWANCE = 512
 
-
-def _locals_per_function(c_text: str) -> dict[str, int]:
-    """Number of locals declared in each generated casadi_fN: its casadi_real slots and its named conditions."""
-    counts = {}
-    for fn, body in re.findall(r"static int (casadi_f\d+)\(.*?\) \{\n(.*?)\n\}\n", c_text, flags=re.S):
-        decls = re.findall(r"^  casadi_real ([^;]*);", body, flags=re.M)
-        conditions = re.findall(r"^  const int b\d+=", body, flags=re.M)  # codegen.selects; counted at the real's size
-        counts[fn] = sum(len(d.split(",")) for d in decls) + len(conditions)
-    return counts
+#: The step's inputs that ctl_step gathers into one array ``in``, from which struct, in this order.
+_GATHERED = {"eta": ("meas", ETA), "nu": ("meas", NU), "ref": ("ref", REF)}
+#: Units of the controller state st->ctrl, for the header's comment.
+_CTRL_UNITS = {"tau_u": "N", "tau_r": "N m", "F1_hat": "N", "F2_hat": "N", "F3_hat": "N m"}
+#: What ctl_step passes for an input signal instead of the struct field: the reference point is the origin
+#: (the law reads positions only as x - xd, y - yd; see api.c.in).
+_SHIFTED = {"x": "ex", "y": "ey", "xd": None, "yd": None}  # None: the precision's zero
 
 
-def _wrapper_locals_bytes(p: Precision, sz: dict[str, int]) -> int:
-    reals = 12 + 5 + 2 + 4 + sz["w"] + 2  # in, ctrl_next, tau, flags, w, dt, sum
+@dataclass(frozen=True)
+class StepLayout:
+    """How ctl_step calls the step Function: its inputs gathered from the structs and its outputs' sizes."""
+
+    gathered: tuple[tuple[str, str, str], ...]  # (signal, struct, input) in the order of the array ``in``
+    args: tuple[str, ...]  # the C of arg[i]: ``in + k``, ``st->ctrl`` or ``&dt``
+    outputs: tuple[tuple[str, int], ...]  # (name, size) of each output, res[i]
+    n_ctrl: int  # the controller state st->ctrl
+
+    @property
+    def n_in(self) -> int:
+        return len(self.gathered)
+
+    def reals(self) -> int:
+        """casadi_real locals of ctl_step besides the work array: in[], the outputs, dt and the sum."""
+        return self.n_in + sum(n for _, n in self.outputs) + 2
+
+
+def step_layout(f: ca.Function) -> StepLayout:
+    """The layout of ``f`` = step_status(eta, nu, ctrl, ref, dt) -> (ctrl_next, tau, flags) for ctl_step."""
+    gathered, args = [], []
+    for i in range(f.n_in()):
+        name, n = f.name_in(i), f.nnz_in(i)
+        if name in _GATHERED:
+            struct, signals = _GATHERED[name]
+            if n != len(signals):
+                raise ValueError(f"{f.name()}: input {name} has {n} elements, symbolic.signals lists {len(signals)}")
+            args.append(f"in + {len(gathered)}" if gathered else "in")
+            gathered += [(s, struct, name) for s in signals]
+        elif name == "ctrl":
+            if n != len(CTRL):
+                raise ValueError(f"{f.name()}: input ctrl has {n} elements, symbolic.signals.CTRL lists {len(CTRL)}")
+            args.append("st->ctrl")
+        elif name == "dt" and n == 1:
+            args.append("&dt")
+        else:
+            raise ValueError(f"{f.name()}: input {name}[{n}] is not one ctl_step knows how to pass")
+    outputs = tuple((f.name_out(i), f.nnz_out(i)) for i in range(f.n_out()))
+    if dict(outputs).get("ctrl_next") != len(CTRL) or dict(outputs).get("flags") != len(guards.STATUS_FLAGS):
+        raise ValueError(f"{f.name()}: outputs {outputs}, expected ctrl_next[{len(CTRL)}] and flags[{len(guards.STATUS_FLAGS)}]")
+    return StepLayout(tuple(gathered), tuple(args), outputs, len(CTRL))
+
+
+def _wrapper_locals_bytes(p: Precision, layout: StepLayout, sz: dict[str, int]) -> int:
+    reals = layout.reals() + sz["w"]
     return reals * p.size + 8 * (sz["arg"] + sz["res"]) + 4 * sz["iw"] + 16
 
 
-def stack_bound(p: Precision, c_text: str, sz: dict[str, int]) -> int:
+def stack_bound(p: Precision, c_text: str, sz: dict[str, int], layout: StepLayout) -> int:
     """Upper bound of ctl_step's stack, callees included: the wrapper, the larger generated body, libm."""
-    body = max(_locals_per_function(c_text).values()) * p.size + _FRAME_ALLOWANCE
-    total = _wrapper_locals_bytes(p, sz) + _FRAME_ALLOWANCE + body + LIBM_STACK_ALLOWANCE
+    body = max(locals_per_function(c_text).values()) * p.size + _FRAME_ALLOWANCE
+    total = _wrapper_locals_bytes(p, layout, sz) + _FRAME_ALLOWANCE + body + LIBM_STACK_ALLOWANCE
     return int(math.ceil(total / 16) * 16)
 
 
@@ -82,24 +116,56 @@ def _work_sizes(functions: list[ca.Function], h_text: str) -> dict[str, int]:
     The header, not Function.sz_w(): CasADi's C keeps work values in locals and
     needs no w array even where its virtual machine has registers.
     """
-    def size(f: ca.Function, what: str) -> int:
-        m = re.search(rf"#define {f.name()}_SZ_{what} (\d+)", h_text)
-        if not m:
-            raise ValueError(f"{f.name()}_SZ_{what} not in the emitted header")
-        return int(m.group(1))
-
     # Zero-length arrays are not C99: at least one element each.
-    return {k.lower(): max(1, max(size(f, k) for f in functions)) for k in ("ARG", "RES", "IW", "W")}
+    return {k.lower(): max(1, max(work_size(h_text, f.name(), k) for f in functions)) for k in ("ARG", "RES", "IW", "W")}
+
+
+def _joined(items: list[str], sep: str, per_line: int, indent: str) -> str:
+    """``items`` joined by ``sep``, ``per_line`` a line, continuation lines starting with ``indent``."""
+    lines = [sep.join(items[k : k + per_line]) for k in range(0, len(items), per_line)]
+    return f"\n{indent}".join(lines)
+
+
+def _layout_values(p: Precision, layout: StepLayout) -> dict[str, str]:
+    """The template values of the step's layout: array sizes, the gathering of ``in``, the flag bits."""
+    zero = p.literal(0.0)
+    fill = []
+    for k, (signal, struct, _) in enumerate(layout.gathered):
+        value = _SHIFTED.get(signal, f"{struct}->{signal}")
+        fill.append(f"in[{k}] = {zero if value is None else value};")
+    sizes = dict(layout.outputs)
+    flag_lines = []
+    for i, flag in enumerate(guards.STATUS_FLAGS):
+        flag_lines.append(f"    if (flags[{i}] != {zero}) status |= {status.bit_of_flag(flag).macro};")
+    offsets: dict[str, int] = {}
+    for k, (_, _, vec) in enumerate(layout.gathered):
+        offsets.setdefault(vec, k)
+    return {
+        "n_ctrl": str(layout.n_ctrl),
+        "ctrl_doc": ", ".join(f"{c} [{_CTRL_UNITS[c]}]" for c in CTRL),
+        "in_decls": ", ".join([f"in[{layout.n_in}]"] + [f"{n}[{sz}]" for n, sz in layout.outputs]),
+        "in_doc": ", ".join(f"{vec}[{sum(1 for g in layout.gathered if g[2] == vec)}]" for vec in offsets),
+        "in_fill": _joined(fill, " ", 3, "    "),
+        "args": " ".join(f"arg[{i}] = {a};" for i, a in enumerate(layout.args)),
+        "results": " ".join(f"res[{i}] = {n};" for i, (n, _) in enumerate(layout.outputs)),
+        "next_finite": _joined([f"FINITE(ctrl_next[{i}])" for i in range(sizes["ctrl_next"])], " && ", 4, "             && "),
+        "flag_bits": "\n".join(flag_lines),
+        "i_tau_u": str(CTRL.index("tau_u")),
+        "i_tau_r": str(CTRL.index("tau_r")),
+    }
 
 
 def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: str, h_text: str) -> dict[str, str]:
     """{'PREFIX_api.h': ..., 'PREFIX_api.c': ...} for one precision."""
-    sz = _work_sizes([f for f in functions if f.name().endswith("_step_status")], h_text)
+    step = next(f for f in functions if f.name() == p.symbol("step_status"))
+    sz = _work_sizes([step], h_text)
+    layout = step_layout(step)
     o = cfg.options
     values = {
         "prefix": p.prefix,
-        "PREFIX": p.prefix.upper(),
-        "guard": f"{p.prefix.upper()}_API_H",
+        "PREFIX": p.PREFIX,
+        "guard": f"{p.PREFIX}_API_H",
+        "status_header": STATUS_HEADER,
         "real": p.real,
         "fabs": p.fabs,
         "real_max": p.real_max,
@@ -112,11 +178,12 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
         "F3_hat_max": p.literal(o.F3_hat_max),
         "state_boxed": "1" if guards.projects(o) else "0",
         "vp_min": repr(o.vp_min),
-        "state_bytes": str(7 * p.size + 8),
-        "stack_bound": str(stack_bound(p, c_text, sz)),
+        # ctrl[] and tau_last[2] in the real type, then steps and status (uint32_t each).
+        "state_bytes": str((layout.n_ctrl + 2) * p.size + 2 * 4),
+        "stack_bound": str(stack_bound(p, c_text, sz, layout)),
         "domain_doc": _domain_doc(p),
         "domain_defines": "\n".join(
-            f"#define {p.prefix.upper()}_{b.name} {p.literal(b.limit)} /* {b.unit}: |{b.applies_to}| bound */"
+            f"#define {p.PREFIX}_{b.name} {p.literal(b.limit)} /* {b.unit}: |{b.applies_to}| bound */"
             for b in domain_bounds()
         ),
         "precision_note": _precision_note(p),
@@ -124,11 +191,11 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
         "sz_res": str(sz["res"]),
         "sz_iw": str(sz["iw"]),
         "sz_w": str(sz["w"]),
-        "step_body": step_body_copy(c_text, f"{p.prefix}_step_status"),
+        "step_body": step_body_copy(c_text, step.name()),
+        **_layout_values(p, layout),
     }
     out = {}
-    for ext in ("h", "c"):
-        name = f"{p.prefix}_api.{ext}"
+    for ext, name in (("h", p.api_header), ("c", p.api_source)):
         text = Template((TEMPLATES / f"api.{ext}.in").read_text()).substitute(values)
         out[name] = _banner_line(name) + text
     return out
@@ -152,10 +219,10 @@ float fmaf(float x, float y, float z) {
 
 
 def render_eva_driver(p: Precision, cfg: Config) -> dict[str, str]:
-    """{'PREFIX_eva.c': ...}: the Frama-C/Eva driver of one precision's API (validation.formal runs it)."""
+    """{'analysis/PREFIX_eva.c': ...}: the Frama-C/Eva driver of one precision's API (validation.formal runs it)."""
     box, projected = estimate_box(cfg.options)
     double = p.real == "double"
-    P = p.prefix.upper()
+    P = p.PREFIX
     if projected:
         box_assertion = (
             "        /*@ assert state_estimates_in_box: "
@@ -180,15 +247,21 @@ def render_eva_driver(p: Precision, cfg: Config) -> dict[str, str]:
         "f3_hat_max": p.literal(box[2]),
         "box_assertion": box_assertion,
         "fma_stub": "" if double else _FMAF_STUB,
+        # The status masks the assertions test, from the status table (codegen/status.py).
+        "all_bits": f"0x{status.ALL_BITS:X}u",
+        "error_mask": f"0x{status.ERROR_MASK:X}u",
+        "err_input": f"0x{status.bit('ERR_INPUT').value:X}u",
+        "err_numeric": f"0x{status.bit('ERR_NUMERIC').value:X}u",
     }
-    name = f"{p.prefix}_eva.c"
-    return {name: _banner_line(name) + Template((TEMPLATES / "eva.c.in").read_text()).substitute(values)}
+    # The driver's banner line names the file alone (it is analysed from generated/, not built).
+    name = p.eva_driver.rpartition("/")[2]
+    return {p.eva_driver: _banner_line(name) + Template((TEMPLATES / "eva.c.in").read_text()).substitute(values)}
 
 
 def _domain_doc(p: Precision) -> str:
     lines = []
     for b in domain_bounds():
-        lines.append(f" *   |{b.applies_to}| <= {p.prefix.upper()}_{b.name} = {b.limit:g} {b.unit}:")
+        lines.append(f" *   |{b.applies_to}| <= {p.PREFIX}_{b.name} = {b.limit:g} {b.unit}:")
         lines += [" *       " + ln for ln in textwrap.wrap(b.why, 88)]
     return "\n".join(lines)
 
@@ -208,10 +281,15 @@ def _precision_note(p: Precision) -> str:
 
 def render_support_files() -> dict[str, str]:
     """The status header, the Makefile and the example main, precision-independent."""
-    files = {}
-    for name, template in (("uuv_dsmc_status.h", "status.h.in"), ("example_main.c", "example_main.c.in")):
-        files[name] = _banner_line(name) + (TEMPLATES / template).read_text()
-    files["Makefile"] = Template((TEMPLATES / "Makefile.in").read_text()).substitute({})
+    files = {
+        STATUS_HEADER: _banner_line(STATUS_HEADER) + status.status_header(),
+        "example_main.c": _banner_line("example_main.c") + (TEMPLATES / "example_main.c.in").read_text(),
+    }
+    makefile = {
+        "sources": " ".join(name for p in PRECISIONS for name in p.sources),
+        "headers": " ".join([name for p in PRECISIONS for name in (p.header, p.api_header)] + [STATUS_HEADER]),
+    }
+    files["Makefile"] = Template((TEMPLATES / "Makefile.in").read_text()).substitute(makefile)
     return files
 
 

@@ -1,65 +1,20 @@
 """Stage 2 of the export: CasADi Functions -> deterministic, warning-free C source and header text.
 
-CasADi's output is rewritten in these ways, each checking that the text it
-expects is there (so a CasADi release that changes its output fails loudly
-instead of leaving stale text behind):
-
-- its banner names its version, and it emits a function reporting that
-  version: both are replaced or removed, so the files depend only on the law
-  and the configuration;
-- its functions take work arrays and a memory index they may not use, which
-  fails ``-Wextra -Werror``: each such parameter is cast to void;
-- it reads every input as ``arg[i]? arg[i][j] : 0`` (a null input meaning
-  zeros): the test is dropped, so every input pointer must be valid (null
-  *outputs* are still skipped). Our inputs are all required, and the tests
-  cost 430 bytes of the 2.7 KB float32 step on a Cortex-M4F;
-- with ``casadi_real = float`` it only renames the type, still calling
-  sin, cos, sqrt, ... and writing double constants, so on a single-precision
-  FPU every operation would go through software double arithmetic: math calls
-  become their float forms (sinf, ...) and every floating constant gets the
-  ``f`` suffix;
-- its helpers cost more than they need to: fmin/fmax call libm, which
-  compilers keep as calls unless NaN handling is off (-ffinite-math-only):
-  a call into glibc on the host, newlib's fmaxf calling __fpclassifyf twice
-  on the Cortex-M4F (about 30 instructions per use, 7 uses per step); sign,
-  ``x<0 ? -1 : x>0 ? 1 : x``, compiles to a branch on the sign of x, which
-  mispredicts about half the time where S1, S2 chatter around 0. They become
-  inline code (copysign(1, x) for nonzero x and x itself for 0 and NaN, for
-  sign). Measured by ``python -m validation.bench``: the host step faster by
-  about 10 % (fmin/fmax) and, on random inputs, another 10 % (sign);
-- fmin/fmax keep NaN and overflow: for two finite operands they give glibc's
-  result (a tie of +0 and -0 the first operand), but a NaN or infinite
-  operand gives NaN, where C99's fmin/fmax return the other operand. The
-  actuator clamp and the floors are built from them, and with C99's rule
-  they turned a NaN rate into +-limit and an accepted step (issue 12); now
-  every non-finite value reaches the outputs and the API's ERR_NUMERIC test.
-  The finiteness test is written ``-MAX <= x && x <= MAX`` (false for NaN)
-  where ``__FRAMAC__`` is defined: Frama-C/Eva decides it for a finite
-  interval (``x == x`` it cannot: it does not know both sides are one value).
-  Compilers get the same predicate as ``fabs(x) <= MAX`` in double (a branch
-  a host core predicts, off the dependency chain), and in float32, the
-  Cortex-M4F's precision, the same values without a branch:
-  ``(x < y ? y : x) - (x - x) - (y - y)``, where each subtracted term is +0
-  for a finite operand (and ``r - (+0)`` is r, -0 included) and NaN otherwise
-  (tests/codegen/test_helpers.py runs the compiled forms);
-- each if_else (CasADi's ``(c?a:0) + (!c?b:0)``) becomes one select, and the
-  conditions are written into the statements that use them, as nested selects
-  on the comparisons: :mod:`codegen.selects` (bit for bit CasADi's values; GCC
-  then compiles the guards' tests without storing 0/1 values);
-- float32 only: each function's ``cosf(a)`` and ``sinf(a)`` of one argument
-  become one call of a static inline ``NAME_sincos(a, &s, &c)``
-  (:mod:`codegen.sincos`: one Cody-Waite reduction, two minimax polynomials;
-  about 150 cycles a call fewer on a Cortex-M4F than newlib's pair);
-- after each sign-kept floor (``aN=copysign(...)``, rd's divisor) an ACSL
-  comment ``/*@ split aN < 0; */``: compilers ignore it, and it tells Eva to
-  keep the negative and the positive divisor apart for the rest of the body,
-  where an interval joining the two would contain 0 and every later division
-  by it would be an alarm.
+CasADi emits the C; :mod:`codegen.rewrite` then rewrites it in named passes
+(its docstring lists them with the CasADi construct each matches), each
+checking that the text it expects is there, so a CasADi release that changes
+its output fails loudly (:class:`~codegen.rewrite.RewriteError`) instead of
+leaving stale text behind. In short: the files name no CasADi version; unused
+parameters are cast to void (``-Wextra -Werror``); every input pointer must be
+valid (null *outputs* are still skipped); fmin/fmax and sign are inline code
+that keeps NaN and overflow; each if_else is one select with its conditions
+written where they are used; the float32 C is single precision throughout and
+takes sin and cos of one argument from one fused helper (codegen/sincos.py);
+each sign-kept floor carries an ACSL split hint for Frama-C/Eva.
 """
 
 from __future__ import annotations
 
-import re
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -68,42 +23,20 @@ import casadi as ca
 
 from symbolic.config import Config
 
-from .selects import typed_selects
-from .sincos import fuse_sincos, sincos_c
+from .precision import BASE
+from .rewrite import rewrite_header, rewrite_source
 
-__all__ = ["CodegenOptions", "EmitError", "emit_c", "banner"]
-
-
-class EmitError(RuntimeError):
-    """CasADi's output no longer has the shape the post-processing expects."""
+__all__ = ["CodegenOptions", "emit_c", "banner"]
 
 
 @dataclass(frozen=True)
 class CodegenOptions:
     """How the C is emitted, apart from what it computes."""
 
-    name: str = "uuv_dsmc"
+    name: str = BASE
     casadi_real: str = "double"
     # int keeps the integer work arrays small and native on a 32-bit MCU.
     casadi_int: str = "int"
-
-
-_CASADI_BANNER = re.compile(r"\A/\* This file was automatically generated by CasADi [^\n]*\n(?: \*[^\n]*\n)*? \*/\n")
-_VERSION_DEF = re.compile(
-    r"CASADI_SYMBOL_EXPORT void (\w+)_casadi_version\(int\* major, int\* minor, int\* patch\) \{\n(?:  [^\n]*\n)*\}\n"
-)
-_VERSION_DECL = re.compile(r"void \w+_casadi_version\(int\* major, int\* minor, int\* patch\);\n")
-_WORK_SIGNATURE = re.compile(
-    r"^(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, casadi_real\* w, int mem\) \{\n)",
-    re.M,
-)
-_RELEASE_SIGNATURE = re.compile(r"^(CASADI_SYMBOL_EXPORT void \w+_release\(int mem\) \{\n)", re.M)
-_OPTIONAL_INPUT = re.compile(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
-_MATH_CALL = re.compile(
-    r"\b(sin|cos|tan|asin|acos|atan|atan2|sinh|cosh|tanh|exp|log|sqrt|pow|fabs|fmin|fmax|floor|ceil|fmod|erf|copysign)\("
-)
-# A C floating literal: digits with a point and/or an exponent, not part of a name.
-_FLOAT_LITERAL = re.compile(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(?![\w.])")
 
 
 def banner(filename: str, cfg: Config, functions: list[ca.Function], doc: str) -> str:
@@ -134,149 +67,6 @@ def banner(filename: str, cfg: Config, functions: list[ca.Function], doc: str) -
     return "/*\n" + body + "\n */\n"
 
 
-def _sub_once(pattern: re.Pattern[str], repl: str, text: str, what: str) -> str:
-    new, n = pattern.subn(repl, text)
-    if n != 1:
-        raise EmitError(f"expected one {what} in CasADi's output, found {n}")
-    return new
-
-
-def _sub_all(pattern: re.Pattern[str], repl: str, text: str, what: str) -> str:
-    new, n = pattern.subn(repl, text)
-    if n == 0:
-        raise EmitError(f"expected at least one {what} in CasADi's output, found none")
-    return new
-
-
-def _silence_unused_parameters(c_text: str) -> str:
-    """Cast CasADi's possibly unused work-array and memory parameters to void (-Wunused-parameter)."""
-    c_text = _sub_all(_WORK_SIGNATURE, r"\1  (void)iw; (void)w; (void)mem;\n", c_text, "evaluation function")
-    return _sub_all(_RELEASE_SIGNATURE, r"\1  (void)mem;\n", c_text, "release function")
-
-
-def _minmax_helper(fn: str) -> re.Pattern[str]:
-    """CasADi's libm-calling helper casadi_fmin or casadi_fmax, exactly as it emits it."""
-    cmp = "<" if fn == "fmin" else ">"
-    return re.compile(
-        rf"casadi_real casadi_{fn}\(casadi_real x, casadi_real y\) \{{\n"
-        r"/\* Pre-c99 compatibility \*/\n"
-        r"#if __STDC_VERSION__ < 199901L\n"
-        rf"  return x{cmp}y \? x : y;\n"
-        r"#else\n"
-        rf"  return {fn}\(x, y\);\n"
-        r"#endif\n"
-        r"\}\n"
-    )
-
-
-#: Largest finite value per casadi_real, as a literal (float32: suffixed later with the other constants).
-_REAL_MAX = {"double": "1.7976931348623157e+308", "float": "3.4028234663852886e+38"}
-
-
-#: The compiled fmin/fmax per precision: the same values as the __FRAMAC__ spelling for every x, y.
-_MINMAX_COMPILED = {
-    # Host cores predict the finiteness test (always true) and keep it off the step's dependency chain.
-    "double": "#else /* the same test (|x| is exact), one compare each */\n"
-    "  if (fabs(x) <= {big} && fabs(y) <= {big}) {{\n"
-    "    return x {cmp} y ? y : x;\n"
-    "  }}\n"
-    "  return (x + y) * 0.0;\n",
-    # The Cortex-M4F has no branch predictor (GCC also laid the finite case out of line, a taken branch
-    # each way): no branch. x - x is +0 for a finite x and NaN otherwise, and r - (+0) is r bit for bit.
-    "float": "#else /* the same values without a branch: x - x is +0 for a finite x and NaN otherwise, and */\n"
-    "  /* r - (+0) is r bit for bit (-0 included); a constant operand's term folds away. */\n"
-    "  return (x {cmp} y ? y : x) - (x - x) - (y - y);\n",
-}
-
-
-def _inline_min_max(c_text: str, real: str) -> str:
-    """fmin/fmax helpers without the libm call, NaN for a non-finite operand.
-
-    For finite x, y: fmax(x, y) = x < y ? y : x, glibc's value (a tie of +0
-    and -0 yields x); fmin likewise with >. A NaN or infinite operand gives
-    NaN ((x + y) * 0), so no clamp or floor turns an overflow into a number.
-    """
-    big = _REAL_MAX[real]
-    for fn, cmp in (("fmin", ">"), ("fmax", "<")):
-        if f"casadi_real casadi_{fn}(" not in c_text:
-            continue  # the functions do not use it
-        inline = (
-            f"casadi_real casadi_{fn}(casadi_real x, casadi_real y) {{\n"
-            f"  /* {fn} of two finite values (no libm call); NaN if either is NaN or infinite, */\n"
-            "  /* where C99 returns the other operand: no guard may hide an overflow. */\n"
-            "#ifdef __FRAMAC__ /* range compares, which Frama-C/Eva decides for values it knows finite */\n"
-            f"  if (x >= -{big} && x <= {big} && y >= -{big} && y <= {big}) {{ /* false for NaN, +-Inf */\n"
-            f"    return x {cmp} y ? y : x;\n"
-            "  }\n"
-            "  return (x + y) * 0.0;\n"
-            + _MINMAX_COMPILED[real].format(big=big, cmp=cmp) +
-            "#endif\n"
-            "}\n"
-        )
-        c_text = _sub_once(_minmax_helper(fn), inline, c_text, f"casadi_{fn} helper")
-    return c_text
-
-
-_SIGNED_FLOOR = re.compile(r"^(  (a\d+)=copysignf?\(a\d+,a\d+\);)$", re.M)
-
-
-def _eva_split_hints(c_text: str) -> str:
-    """``/*@ split aN < 0; */`` after each copysign assignment (see the module docstring)."""
-    return _SIGNED_FLOOR.sub(r"\1 /*@ split \2 < 0; */", c_text)
-
-
-_SIGN_HELPER = "casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}\n"
-_SIGN_HOST = "  return (x < 0 || x > 0) ? copysign(1.0, x) : x;\n"
-_SIGN_INLINE = {
-    # An out-of-order host core predicts the x == 0 branch (never taken) and keeps the test off the
-    # dependency chain of the step (chained latency); a select would put it on.
-    "double": "casadi_real casadi_sign(casadi_real x) {\n"
-    "  /* -1, 1, or x itself for 0 and NaN, without a branch on the sign of x. */\n" + _SIGN_HOST + "}\n",
-    # The Cortex-M4F (float32) has no branch predictor: a taken branch costs 1 + P cycles, a select
-    # (IT + VMOV) 2, so its compiled form has no branch at all.
-    "float": "casadi_real casadi_sign(casadi_real x) {\n"
-    "  /* -1, 1, or x itself for 0 and NaN, without a branch on the sign of x. */\n"
-    "#ifdef __FRAMAC__ /* the spelling Frama-C/Eva's proofs were made on */\n" + _SIGN_HOST +
-    "#else /* the same bits for every x: copysign(|x|, x) is x (0 and NaN included), and the select */\n"
-    "  /* on |x| > 0 is a conditional move, where the test above is two branches on a Cortex-M4F */\n"
-    "  return copysign(fabs(x) > 0 ? 1.0 : fabs(x), x);\n"
-    "#endif\n"
-    "}\n",
-}
-
-
-def _branch_free_sign(c_text: str, real: str) -> str:
-    """CasADi's sign helper with the sign taken by copysign (same values for every x, incl. -0 and NaN)."""
-    if "casadi_real casadi_sign(" not in c_text:
-        return c_text  # the functions do not use it
-    n = c_text.count(_SIGN_HELPER)
-    if n != 1:
-        raise EmitError(f"expected one casadi_sign helper in CasADi's output, found {n}")
-    return c_text.replace(_SIGN_HELPER, _SIGN_INLINE[real])
-
-
-def _to_float32(c_text: str) -> str:
-    """Float forms of every math call and float constants, so no double operation remains."""
-    head, sep, body = c_text.partition("#include <math.h>\n")
-    if not sep:
-        raise EmitError("expected '#include <math.h>' in CasADi's output")
-    body = _MATH_CALL.sub(lambda mo: mo.group(1) + "f(", body)
-    return head + sep + _FLOAT_LITERAL.sub(lambda mo: mo.group(1) + "f", body)
-
-
-_CONFIG_BLOCK = "\n/* Configuration this file was compiled with */\n"
-
-
-def _fused_sincos(c_text: str, name: str) -> str:
-    """Each function's sinf/cosf pair of one argument as one call of the helper NAME (codegen/sincos.py)."""
-    c_text, n = fuse_sincos(c_text, name)
-    if n == 0:
-        return c_text  # the functions take no sine and cosine of one value
-    if c_text.count(_CONFIG_BLOCK) != 1:
-        raise EmitError("expected one 'Configuration this file was compiled with' block in CasADi's output")
-    return c_text.replace(_CONFIG_BLOCK, "\n" + sincos_c(name) + _CONFIG_BLOCK)
-
-
 def emit_c(
     functions: list[ca.Function], cfg: Config, opts: CodegenOptions, doc: str
 ) -> dict[str, str]:
@@ -290,23 +80,8 @@ def emit_c(
     with tempfile.TemporaryDirectory() as tmp:
         cg.generate(tmp + "/")
         raw = {ext: (Path(tmp) / f"{opts.name}.{ext}").read_text() for ext in ("c", "h")}
-    out = {}
-    for ext, text in raw.items():
-        fname = f"{opts.name}.{ext}"
-        if ext == "c":
-            text = _sub_once(_VERSION_DEF, "", text, "casadi_version definition")
-            text = _silence_unused_parameters(text)
-            text = _sub_all(_OPTIONAL_INPUT, r"arg[\1][\2]", text, "optional input read")
-            text = _inline_min_max(text, opts.casadi_real)
-            text = _branch_free_sign(text, opts.casadi_real)
-            text, _ = typed_selects(text)
-            if opts.casadi_real == "float":
-                text = _to_float32(text)
-                text = _fused_sincos(text, f"{opts.name}_sincos")
-            text = _eva_split_hints(text)
-        # The banner goes in last: its numbers are documentation, not C constants.
-        text = _sub_once(_CASADI_BANNER, banner(fname, cfg, functions, doc).replace("\\", "\\\\"), text, "CasADi banner")
-        if ext == "h":
-            text = _sub_once(_VERSION_DECL, "", text, "casadi_version declaration")
-        out[fname] = text
-    return out
+    c_name, h_name = f"{opts.name}.c", f"{opts.name}.h"
+    return {
+        c_name: rewrite_source(raw["c"], opts.casadi_real, opts.name, banner(c_name, cfg, functions, doc)),
+        h_name: rewrite_header(raw["h"], banner(h_name, cfg, functions, doc)),
+    }

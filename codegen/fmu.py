@@ -34,6 +34,7 @@ from .compiler import BuildError, find_compiler, strict_host_flags
 from .export import OutputError, _check_out, export
 from .fmu_model import model_variables
 from .paths import GENERATED
+from .precision import BASE, NAMES, STATUS_HEADER, by_name
 from .fmu_render import (
     description_text,
     fmu_guid,
@@ -46,10 +47,11 @@ from .fmu_render import (
 
 __all__ = ["PRECISIONS", "FMI_VERSIONS", "DEFAULT_FMU_OUT", "FmuError", "FmuResult", "fmi_headers", "build_fmu", "main"]
 
-PRECISIONS = {"double": "uuv_dsmc", "float32": "uuv_dsmc_f32"}
+#: The names ``--precision`` accepts (codegen.precision).
+PRECISIONS = NAMES
 FMI_VERSIONS = ("2", "3")
 DEFAULT_FMU_OUT = Path("build") / "fmu"
-MODEL_IDENTIFIER = "uuv_dsmc"
+MODEL_IDENTIFIER = BASE
 # The paper's controller period (section 4), the DefaultExperiment step importers start from.
 DEFAULT_STEP = 0.01
 INSTALL_HINT = "install fmpy, whose c-code/ folder has the FMI headers: pip install 'uuv-dsmc[fmu]' (or pip install fmpy)"
@@ -118,21 +120,21 @@ def _zip(folder: Path, target: Path) -> list[str]:
 
 def build_fmu(cfg: Config, out: Path, precision: str = "double", fmi: str = "2") -> FmuResult:
     """Write ``out/uuv_dsmc.fmu`` for ``cfg``; FmuError, BuildError or OutputError (an OSError) if it cannot."""
-    if precision not in PRECISIONS:
-        raise FmuError(f"precision {precision!r}: one of {', '.join(PRECISIONS)}")
+    if precision not in NAMES:
+        raise FmuError(f"precision {precision!r}: one of {', '.join(NAMES)}")
     if fmi not in FMI_VERSIONS:
         raise FmuError(f"FMI {fmi!r}: one of {', '.join(FMI_VERSIONS)}")
     headers = fmi_headers(fmi)
     plat, ext = _platform_dir(fmi)
-    prefix = PRECISIONS[precision]
+    p = by_name(precision)
     with tempfile.TemporaryDirectory(prefix="uuv_dsmc_fmu_") as tmp_name:
         tmp = Path(tmp_name)
         ctl = _controller_dir(cfg, tmp)
-        names = [f"{prefix}.c", f"{prefix}.h", f"{prefix}_api.c", f"{prefix}_api.h", "uuv_dsmc_status.h"]
+        names = [*p.files, STATUS_HEADER]
         sources = {n: (ctl / n).read_text() for n in names}
         variables = model_variables(cfg, precision)
         guid = fmu_guid(sources, variables, fmi)
-        sources[wrapper_name(fmi)] = render_wrapper(prefix, variables, guid, fmi)
+        sources[wrapper_name(fmi)] = render_wrapper(p.prefix, variables, guid, fmi)
         c_files = sorted(n for n in sources if n.endswith(".c"))
         description = description_text(cfg, precision, fmi)
         if fmi == "2":

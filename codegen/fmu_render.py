@@ -12,6 +12,7 @@ from symbolic.config import Config
 
 from .functions import DIAG
 from .fmu_model import MEASUREMENT, REFERENCE, UNITS, Var, value_references
+from .precision import BASE
 
 __all__ = [
     "fmu_guid", "render_model_description", "render_model_description3", "render_build_description",
@@ -212,7 +213,7 @@ def render_build_description(c_files: list[str]) -> str:
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
         '<fmiBuildDescription fmiVersion="3.0">\n'
-        '  <BuildConfiguration modelIdentifier="uuv_dsmc" description="C99; link with the math library (-lm)">\n'
+        f'  <BuildConfiguration modelIdentifier="{BASE}" description="C99; link with the math library (-lm)">\n'
         '    <SourceFileSet language="C99">\n'
         f"{files}\n"
         "    </SourceFileSet>\n"

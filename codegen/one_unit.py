@@ -16,9 +16,11 @@ users link the same files as before (``PREFIX.c`` and ``PREFIX_api.c``).
 
 from __future__ import annotations
 
-import re
+from .rewrite.frame import rename_functions
+from .rewrite.read import called_helpers, forwarded_body, function_definition, fused_helper_called, helper_definition
+from .rewrite.read import inline_helper_definition
 
-__all__ = ["BODY_NAME", "OneUnitError", "step_body_copy"]
+__all__ = ["BODY_NAME", "step_body_copy"]
 
 #: The name of the copied body in PREFIX_api.c.
 BODY_NAME = "step_status_body"
@@ -26,44 +28,23 @@ BODY_NAME = "step_status_body"
 _HELPERS = ("sq", "sign", "fabs", "fmax", "fmin")
 
 
-class OneUnitError(RuntimeError):
-    """The emitted C does not have the shape the copy expects."""
-
-
-def _helper(c_text: str, name: str) -> str:
-    """The definition of ``casadi_NAME`` as emitted (one line, or up to the closing brace at column 0)."""
-    m = re.search(rf"^casadi_real casadi_{name}\(casadi_real x(?:, casadi_real y)?\) \{{(?: [^\n]*\}}\n|\n.*?\n\}}\n)", c_text, re.M | re.S)
-    if not m:
-        raise OneUnitError(f"casadi_{name} is called but not defined in the emitted C")
-    return m.group(0)
-
-
 def step_body_copy(c_text: str, entry: str) -> str:
-    """``static`` copies of ``entry``'s body (as :data:`BODY_NAME`) and of the helpers it calls, for PREFIX_api.c."""
-    fwd = re.search(rf"int {entry}\(const casadi_real\*\* arg[^)]*\)\{{\n  return (casadi_f\d+)\(arg, res, iw, w, mem\);\n\}}", c_text)
-    if not fwd:
-        raise OneUnitError(f"{entry} does not forward to a casadi_fN body in the emitted C")
-    fn = fwd.group(1)
-    body = re.search(rf"^static int {fn}\(const casadi_real\*\* arg, .*?\n\}}\n", c_text, re.M | re.S)
-    if not body:
-        raise OneUnitError(f"the body {fn} of {entry} is not in the emitted C")
-    text = body.group(0)
-    used = [h for h in _HELPERS if re.search(rf"\bcasadi_{h}\(", text)]
+    """``static`` copies of ``entry``'s body (as :data:`BODY_NAME`) and of the helpers it calls, for PREFIX_api.c.
+
+    A :class:`~codegen.rewrite.RewriteError` if the emitted C lacks the body, a helper it calls or the fused
+    sin/cos helper.
+    """
+    fn = forwarded_body(c_text, entry)
+    text = function_definition(c_text, fn)
     parts = [
         f"\n/* {entry} of the generated step's file, copied here by codegen.export (codegen/one_unit.py) as static\n"
         " * functions, so that the compiler inlines the step into ctl_step: the argument and result pointer\n"
         " * arrays and the res[i] != 0 tests fold away. The statements are those of the step's file. */\n"
     ]
-    for h in used:
-        parts.append("static " + _helper(c_text, h))
-    fused = re.search(r"\b(\w+_sincos)\(", text)
+    for h in called_helpers(text, _HELPERS):
+        parts.append("static " + helper_definition(c_text, h))
+    fused = fused_helper_called(text)
     if fused:  # float32: the fused sin/cos helper (codegen/sincos.py), already static inline
-        helper = re.search(rf"^/\* {fused.group(1)}: .*?^static inline void {fused.group(1)}\(.*?^\}}\n", c_text, re.M | re.S)
-        if not helper:
-            raise OneUnitError(f"{fused.group(1)} is called but not defined in the emitted C")
-        parts.append(helper.group(0))
+        parts.append(inline_helper_definition(c_text, fused))
     parts.append(text)
-    out = "\n".join(parts)
-    out = re.sub(rf"\b{fn}\b", BODY_NAME, out)
-    out = re.sub(rf"\bcasadi_({'|'.join(_HELPERS)})\(", rf"{BODY_NAME}_\1(", out)
-    return out
+    return rename_functions("\n".join(parts), {fn: BODY_NAME}, _HELPERS, BODY_NAME)

@@ -1,4 +1,7 @@
-"""One fused float32 sin/cos for the generated float32 C: the helper's C text, its NumPy model, the rewrite.
+"""One fused float32 sin/cos for the generated float32 C: the helper's C text and its NumPy model.
+
+The pass that calls it in place of each sinf/cosf pair is
+:func:`codegen.rewrite.float32.fused_sincos`.
 
 The float32 step calls ``cosf(a)`` and ``sinf(a)`` of the same argument (psi)
 in each of its functions. On a Cortex-M4F newlib's pair costs about 224
@@ -39,14 +42,13 @@ the C. The double C keeps libm's sin/cos (it must agree with CasADi bit for bit)
 from __future__ import annotations
 
 import math
-import re
 from fractions import Fraction
 
 import numpy as np
 
 from .domain import DOMAIN
 
-__all__ = ["PSI_LIMIT", "R_MAX", "RL_MAX", "ULP_BOUND", "sincos_c", "sincos_f32", "fmaf", "fuse_sincos"]
+__all__ = ["PSI_LIMIT", "R_MAX", "RL_MAX", "ULP_BOUND", "sincos_c", "sincos_f32", "fmaf"]
 
 _F = np.float32
 
@@ -208,42 +210,3 @@ static inline void {name}(casadi_real x, casadi_real* s, casadi_real* c) {{
 }}
 """
 
-
-_FUNCTION = re.compile(r"^static int casadi_f\d+\(.*?^\}\n", re.M | re.S)
-_LIBM_CALL = re.compile(r"^  (a\d+)=(sinf|cosf)\((a\d+)\);$", re.M)
-_DECLS = re.compile(r"\A(.*\n  casadi_real a\d+[^\n]*;\n(?:  casadi_real [^\n]*;\n)*)", re.S)
-
-
-def _fuse_in_function(body: str, name: str) -> str:
-    """One CasADi function's body with its first sinf/cosf pair of one unchanged argument as one helper call."""
-    calls = list(_LIBM_CALL.finditer(body))
-    for i, first in enumerate(calls):
-        for second in calls[i + 1:]:
-            if first.group(2) == second.group(2) or first.group(3) != second.group(3):
-                continue
-            arg = first.group(3)
-            between = body[first.end():second.start()]
-            if re.search(rf"^  {arg}=", between, re.M) or first.group(1) == arg:
-                continue  # the argument changes between the two calls: not one value
-            # sinf's result is read from sc_s, cosf's from sc_c, each where libm's call stood.
-            fused = f"  {name}({arg}, &sc_s, &sc_c);\n  {first.group(1)}=sc_{first.group(2)[0]};"
-            later = f"  {second.group(1)}=sc_{second.group(2)[0]};"
-            body = body[: first.start()] + fused + between + later + body[second.end():]
-            m = _DECLS.match(body)
-            if m is None:
-                raise ValueError("no 'casadi_real aNN' declarations in a CasADi function of the emitted C")
-            return m.group(1) + "  casadi_real sc_s, sc_c; /* sin and cos of one argument, from one call */\n" + body[m.end():]
-    return body
-
-
-def fuse_sincos(c_text: str, name: str) -> tuple[str, int]:
-    """(c_text with, in each function, a sinf/cosf pair of one argument as one call of ``name``; functions changed)."""
-    n = 0
-
-    def one(mo: re.Match[str]) -> str:
-        nonlocal n
-        new = _fuse_in_function(mo.group(0), name)
-        n += new != mo.group(0)
-        return new
-
-    return _FUNCTION.sub(one, c_text), n

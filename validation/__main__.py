@@ -24,6 +24,7 @@ import numpy as np
 
 from codegen.export import DEFAULT_OUT, export
 from codegen.functions import controller_functions
+from codegen.precision import FLOAT32
 from symbolic.config import Config, ConfigError, load_config
 
 from validation.host.build import HOST_FLAGS, BuildError
@@ -115,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         except ToolchainMissing as exc:
             print(f"PIL      skipped: {exc}")
         else:
-            ctl = pil.instructions("f32")["ctl_step"]
+            ctl = pil.instructions(FLOAT32)["ctl_step"]
             ok &= not pil.problems
             print(
                 f"PIL      Cortex-M4F (QEMU), float32 vs host double on {pil.n_recorded} recorded inputs: "

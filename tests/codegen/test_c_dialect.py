@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import re
+import shlex
 import subprocess
 from pathlib import Path
 
 import pytest
 
 from codegen.api import LIBM_STACK_ALLOWANCE
-from codegen.emit import _FLOAT_LITERAL, _MATH_CALL
+from codegen.compiler import find_compiler, strict_host_flags
+from codegen.rewrite.float32 import FLOAT_LITERAL, MATH_CALL
 from codegen.paths import GENERATED as GEN
 from tests.toolchains import require_tools
 from validation.target.m4f import double_routines, find_toolchain, makefile_flags
@@ -29,8 +31,8 @@ def _code_of(path: Path) -> str:
 
 def test_float32_source_has_only_float_math_and_constants():
     code = _code_of(GEN / "uuv_dsmc_f32.c")
-    assert not _MATH_CALL.findall(code), "double math call left in the float32 source"
-    unsuffixed = [m.group(0) for m in _FLOAT_LITERAL.finditer(code) if code[m.end() : m.end() + 1] != "f"]
+    assert not MATH_CALL.findall(code), "double math call left in the float32 source"
+    unsuffixed = [m.group(0) for m in FLOAT_LITERAL.finditer(code) if code[m.end() : m.end() + 1] != "f"]
     assert not unsuffixed, f"double constants left: {unsuffixed[:5]}"
     assert "sinf(" in code and "cosf(" in code and "sqrtf(" in code
     # sinf/cosf only in the fused helper's fallback beyond PSI_MAX (codegen/sincos.py): one call each.
@@ -53,6 +55,23 @@ def test_warning_free_on_host(tmp_path, src):
     require_tools("gcc")
     proc = subprocess.run(["gcc", *WARN, "-c", str(GEN / src), "-o", str(tmp_path / "x.o")], capture_output=True, text=True)
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+
+
+def test_every_c_file_of_the_folder_compiles_as_a_users_glob(tmp_path):
+    """What a firmware engineer does first: ``cc <the Makefile's strict flags> -c generated/*.c``, the shell's glob.
+
+    Only firmware lies at the top of generated/ (the Frama-C/Eva drivers, which include Frama-C's own headers,
+    are in analysis/); the flags are the Makefile's WARN and HOST_FLAGS, read from its template.
+    """
+    require_tools("gcc")
+    flags = " ".join(shlex.quote(f) for f in strict_host_flags())
+    sources = sorted(p.name for p in GEN.glob("*.c"))
+    assert set(SOURCES) <= set(sources)  # the glob covers the controller and the example
+    cmd = f"{shlex.quote(find_compiler())} {flags} -c {shlex.quote(str(GEN))}/*.c"
+    proc = subprocess.run(["sh", "-c", cmd], cwd=tmp_path, capture_output=True, text=True)
+    assert proc.returncode == 0 and proc.stderr == "", f"{cmd}:\n{proc.stderr}"
+    assert sorted(p.name for p in tmp_path.glob("*.o")) == sorted(n.replace(".c", ".o") for n in sources)
+    assert {"-std=c99", "-Wall", "-Wextra", "-Werror"} <= set(strict_host_flags())
 
 
 def test_makefile_target_flags_are_the_strict_ones():

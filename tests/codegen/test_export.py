@@ -18,10 +18,15 @@ pytestmark = pytest.mark.codegen
 REFRESH = "python -m codegen.export"
 
 
+def _files(folder: Path) -> list[str]:
+    """Every file under ``folder``, as a path relative to it (analysis/ included)."""
+    return sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file())
+
+
 def test_generated_is_fresh(tmp_path):
     export(Config(), tmp_path)
-    fresh = sorted(p.name for p in tmp_path.iterdir())
-    committed = sorted(p.name for p in GENERATED.iterdir())
+    fresh = _files(tmp_path)
+    committed = _files(GENERATED)
     # Everything in generated/ comes from the generator: no file missing, none extra.
     assert committed == fresh, f"generated/ holds {committed}, the generator writes {fresh}; run `{REFRESH}`"
     problems = []

@@ -12,8 +12,9 @@ import re
 
 import pytest
 
-from codegen.one_unit import BODY_NAME, OneUnitError, step_body_copy
+from codegen.one_unit import BODY_NAME, step_body_copy
 from codegen.paths import GENERATED as GEN
+from codegen.rewrite import RewriteError
 
 pytestmark = pytest.mark.codegen
 
@@ -32,5 +33,5 @@ def test_api_copy_is_the_step_status_body(prefix):
 
 
 def test_missing_body_is_refused():
-    with pytest.raises(OneUnitError, match="does not forward"):
+    with pytest.raises(RewriteError, match="forwarded_body: expected uuv_dsmc_step_status to forward"):
         step_body_copy("int unrelated(void) { return 0; }\n", "uuv_dsmc_step_status")

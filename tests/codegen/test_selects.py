@@ -1,4 +1,4 @@
-"""codegen.selects: CasADi's if_else as one select and its conditions as int, bit for bit CasADi's values.
+"""codegen.rewrite.selects: CasADi's if_else as one select and its conditions as int, bit for bit CasADi's values.
 
 Two kinds of check. On CasADi-shaped text: what is folded, and what must not be
 (an operand overwritten before the addition, a half read elsewhere). On
@@ -21,7 +21,8 @@ import numpy as np
 import pytest
 
 from codegen.emit import CodegenOptions, emit_c
-from codegen.selects import SelectError, typed_selects
+from codegen.rewrite import RewriteError
+from codegen.rewrite.selects import typed_selects
 from symbolic.config import Config
 from validation.host.build import build_shared
 from validation.host.sil import CompiledFunction
@@ -89,7 +90,7 @@ def test_a_select_on_and_or_not_becomes_nested_selects():
 
 
 def test_an_unknown_line_is_refused():
-    with pytest.raises(SelectError, match="unexpected line"):
+    with pytest.raises(RewriteError, match="typed_selects: unexpected line"):
         typed_selects(_body("  a0=arg[0][0];", "  for (;;) {}"))
 
 

@@ -1,11 +1,12 @@
-"""codegen.sincos in Python: the sinf/cosf pair rewrite of the emitted text, and the model's exact fmaf."""
+"""The float32 sinf/cosf pair rewrite of the emitted text (codegen.rewrite.float32), and codegen.sincos's exact fmaf."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from codegen.sincos import fmaf, fuse_sincos
+from codegen.rewrite.float32 import fuse_sincos
+from codegen.sincos import fmaf
 
 pytestmark = pytest.mark.codegen
 

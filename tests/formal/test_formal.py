@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from codegen.paths import DEFAULT_OUT as GENERATED
+from codegen.precision import FLOAT32, PRECISIONS
 from tests.cli import forbid, refused
 from tests.toolchains import require_tools
 from validation.formal import __main__ as cli
@@ -23,7 +24,7 @@ from validation.formal.libfuzzer import branch_coverage, build_target, run_targe
 
 pytestmark = pytest.mark.formal
 
-PREFIXES = ("uuv_dsmc", "uuv_dsmc_f32")
+PREFIXES = tuple(p.prefix for p in PRECISIONS)
 RUNS = 1_000_000  # the CI minimum per precision
 SEED = 20150622
 
@@ -44,13 +45,13 @@ def test_eva_reports_a_planted_division_by_zero(tmp_path):
     # Not vacuous: a copy of the driver that divides by the low status bits
     # (0 for every accepted step) must give an alarm at that line.
     require_tools("frama-c")
-    text = (GENERATED / "uuv_dsmc_f32_eva.c").read_text()
+    text = (GENERATED / FLOAT32.eva_driver).read_text()
     anchor = "    ret = uuv_dsmc_f32_ctl_step(pst, pm, pr, dt, po);\n"
     assert text.count(anchor) == 1
     planted = tmp_path / "planted_eva.c"
     planted.write_text(text.replace(anchor, anchor + "    ret = 100u / (ret & 3u); /* planted */\n"))
     # Precision 0: the planted alarm does not need the partitioning, and the run is short.
-    r = run_eva("uuv_dsmc_f32", "any", GENERATED, driver=planted, extra=("-eva-precision", "0"))
+    r = run_eva(FLOAT32.prefix, "any", GENERATED, driver=planted, extra=("-eva-precision", "0"))
     assert r.alarms >= 1
     assert any("planted_eva.c" in a and "division by zero" in a for a in r.alarm_lines()), r.alarm_lines()
 

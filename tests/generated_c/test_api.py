@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from codegen.functions import FLAGS
+from codegen.precision import DOUBLE, PRECISIONS
 from symbolic.config import Config
 from validation.host.api import ERROR_MASK, STATUS, CompiledApi, compile_api
 from validation.host.sampling import random_inputs
@@ -25,7 +26,7 @@ def lib(tmp_path_factory):
     return compile_api(build_dir=tmp_path_factory.mktemp("api"))
 
 
-@pytest.fixture(params=["uuv_dsmc", "uuv_dsmc_f32"])
+@pytest.fixture(params=PRECISIONS, ids=lambda p: p.name)
 def api(lib, request):
     return CompiledApi(lib, request.param)
 
@@ -37,7 +38,7 @@ def _expected_bits(flags: np.ndarray) -> int:
 def test_double_api_is_the_step_status_function(lib, casadi_functions):
     # Bit-exact: the API copies inputs, runs uuv_dsmc_step_status (its body, copied into the API file) and copies
     # the results; the status bits are its flags.
-    api = CompiledApi(lib, "uuv_dsmc")
+    api = CompiledApi(lib, DOUBLE)
     fn = casadi_functions["step_status"]
     x = random_inputs(300, np.random.default_rng(3))
     for i in range(len(x)):

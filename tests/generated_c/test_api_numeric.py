@@ -19,6 +19,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from codegen.precision import FLOAT32, PRECISIONS, by_prefix
 from codegen.functions import step_status_function
 from symbolic.config import Config
 from validation.host.api import ERROR_MASK, STATUS, CompiledApi, compile_api
@@ -44,7 +45,7 @@ def step_fn():
     return step_status_function(CFG)
 
 
-@pytest.fixture(scope="module", params=["uuv_dsmc", "uuv_dsmc_f32"])
+@pytest.fixture(scope="module", params=PRECISIONS, ids=lambda p: p.name)
 def api(lib, request):
     return CompiledApi(lib, request.param)
 
@@ -56,7 +57,7 @@ def _real(api: CompiledApi, values) -> list[float]:
 def test_issue_example_is_refused(lib):
     # Issue 12, verbatim: float32, after one good step, x = 1e20 used to give
     # status SATURATED, tau = (2000, 1000) and estimates near 1e15.
-    api = CompiledApi(lib, "uuv_dsmc_f32")
+    api = CompiledApi(lib, FLOAT32)
     good = api.step(GOOD["eta"], GOOD["nu"], GOOD["ref"], GOOD["dt"])
     assert good.status & ERROR_MASK == 0
     res = api.step([1e20, 2.0, 0.3], GOOD["nu"], GOOD["ref"], GOOD["dt"])
@@ -121,7 +122,7 @@ def _check(api: CompiledApi, step_fn, ctrl, eta, nu, ref, dt) -> tuple[bool, int
 
 @pytest.mark.parametrize("prefix", ["uuv_dsmc", "uuv_dsmc_f32"])
 def test_nonfinite_inside_the_step_is_err_numeric(lib, step_fn, prefix):
-    api = CompiledApi(lib, prefix)
+    api = CompiledApi(lib, by_prefix(prefix))
     seen = {"nonfinite": 0, "finite": 0}
 
     @SETTINGS
@@ -146,7 +147,7 @@ def test_nonfinite_inside_the_step_is_err_numeric(lib, step_fn, prefix):
     ],
 )
 def test_nan_hidden_by_the_clamp_is_caught(lib, step_fn, prefix, ctrl):
-    api = CompiledApi(lib, prefix)
+    api = CompiledApi(lib, by_prefix(prefix))
     eta, nu = [23.008591447430234, -6.930421321372705, -1.7697379637548067], [0.9113186827035245, 0.8919743150212613, 0.6086157618103931]
     ref = [-21.479822562798255, -27.189424363846282, 1.6298727671296023, 1.2307708766207401, 0.36360174625480024, -0.35363838904110567]
     bad, status = _check(api, step_fn, ctrl, eta, nu, ref, 0.0017833562429684093)

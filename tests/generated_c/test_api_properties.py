@@ -17,6 +17,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from codegen.precision import FLOAT32, PRECISIONS, by_prefix
 from symbolic.config import Config
 from validation.host.api import ERROR_MASK, STATUS, CompiledApi, compile_api, in_domain
 
@@ -59,7 +60,7 @@ def lib(tmp_path_factory):
     return compile_api(build_dir=tmp_path_factory.mktemp("api_props"))
 
 
-@pytest.fixture(scope="module", params=["uuv_dsmc", "uuv_dsmc_f32"])
+@pytest.fixture(scope="module", params=PRECISIONS, ids=lambda p: p.name)
 def api(lib, request):
     return CompiledApi(lib, request.param)
 
@@ -147,7 +148,7 @@ def test_finite_inputs_beyond_the_domain_give_err_input(lib, prefix, far):
     # (likewise 1e200 in double): refused as outside the stated domain
     # (POS_MAX = 1e7 m) before any arithmetic, state untouched, last valid output.
     # Before issue 12 the float32 step was accepted with tau clamped to the limits.
-    api = CompiledApi(lib, prefix)
+    api = CompiledApi(lib, by_prefix(prefix))
     good = api.step([1.0, 2.0, 0.3], [1.0, 0.1, 0.05], [0, 0, 1, 0.2, 0.01, 0.02], 0.01)
     assert good.status & ERROR_MASK == 0
     res = api.step([far, -far, 0.3], [1.0, 0.1, 0.05], [0, 0, 1, 0.2, 0.01, 0.02], 0.01)
@@ -160,7 +161,7 @@ def test_strategies_reach_every_outcome(lib):
     # accepted steps, refused inputs, saturation and the guard. (ERR_NUMERIC
     # needs a state outside the box now that the domain refuses overflowing
     # inputs: tests/generated_c/test_api_numeric.py.)
-    api = CompiledApi(lib, "uuv_dsmc_f32")
+    api = CompiledApi(lib, FLOAT32)
     seen = 0
 
     @settings(max_examples=400, deadline=None, derandomize=True)
@@ -205,7 +206,7 @@ def test_dt_at_dt_max_is_accepted_and_just_above_refused(api, state, plain, at_l
 def test_smallest_positive_dt_is_accepted(lib, dt):
     # (0, DT_MAX] is open at 0 only: the smallest positive period of each precision is a step.
     for prefix in ("uuv_dsmc", "uuv_dsmc_f32"):
-        api = CompiledApi(lib, prefix)
+        api = CompiledApi(lib, by_prefix(prefix))
         if prefix == "uuv_dsmc_f32" and dt < 1e-45:
             continue  # rounds to 0 in float: refused, as test_one_step_from_any_finite_state checks
         res = api.step([1.0, 2.0, 0.3], [1.0, 0.1, 0.05], [0, 0, 1, 0.2, 0.01, 0.02], dt)

@@ -18,6 +18,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from codegen.precision import DOUBLE, PRECISIONS
 from symbolic.config import Config
 from validation.host.api import ERROR_MASK, CompiledApi, compile_api
 from validation.host.sil import GENERATED
@@ -44,7 +45,7 @@ def lib(tmp_path_factory):
     return compile_api(build_dir=tmp_path_factory.mktemp("state_box"))
 
 
-@pytest.fixture(scope="module", params=["uuv_dsmc", "uuv_dsmc_f32"])
+@pytest.fixture(scope="module", params=PRECISIONS, ids=lambda p: p.name)
 def api(lib, request):
     return CompiledApi(lib, request.param)
 
@@ -99,7 +100,7 @@ def test_without_projection_steps_leave_the_box(tmp_path):
     from codegen.export import export
 
     export(Config().with_options(projection=False), tmp_path / "off")
-    api = CompiledApi(compile_api(tmp_path / "off", tmp_path / "build"), "uuv_dsmc")
+    api = CompiledApi(compile_api(tmp_path / "off", tmp_path / "build"), DOUBLE)
     rng = np.random.default_rng(1)
     left = 0
     for _ in range(200):

@@ -78,6 +78,16 @@ def venv_python(tmp_path_factory, wheel) -> Path:
     return python
 
 
+def _tree_differences(a: Path, b: Path) -> list[str]:
+    """Files only in ``a``, only in ``b``, or different, in every subfolder too (analysis/ included)."""
+    cmp = filecmp.dircmp(a, b)
+    out = [f"only in {a}: {n}" for n in cmp.left_only] + [f"only in {b}: {n}" for n in cmp.right_only]
+    out += [f"differs: {a / n}" for n in cmp.diff_files]
+    for sub in cmp.common_dirs:
+        out += _tree_differences(a / sub, b / sub)
+    return out
+
+
 def _run(python: Path, args: list[str], cwd: Path) -> subprocess.CompletedProcess:
     proc = subprocess.run([str(python), *args], cwd=cwd, env=_clean_env(), capture_output=True, text=True)
     assert proc.returncode == 0, f"{' '.join(args)} exited {proc.returncode}:\n{proc.stderr[-3000:]}"
@@ -107,16 +117,15 @@ def test_installed_modules_come_from_the_venv(venv_python, tmp_path):
     assert lines[3] == "None"  # installed: not a checkout
     installed_c = Path(lines[4])
     assert installed_c == Path(purelib) / "codegen" / "generated"
-    cmp = filecmp.dircmp(GENERATED, installed_c)
-    assert not (cmp.left_only or cmp.right_only or cmp.diff_files), "the installed C is not the committed C"
+    assert not _tree_differences(GENERATED, installed_c), "the installed C is not the committed C"
 
 
 def test_installed_commands_run_from_a_temporary_folder(venv_python, tmp_path):
     out = tmp_path / "export"
     _run(venv_python, ["-m", "codegen.export", "--out", str(out)], tmp_path)
     # The installed generator writes exactly the committed C (same law, same CasADi as the checkout).
-    cmp = filecmp.dircmp(GENERATED, out)
-    assert not (cmp.left_only or cmp.right_only or cmp.diff_files), (cmp.left_only, cmp.right_only, cmp.diff_files)
+    diff = _tree_differences(GENERATED, out)
+    assert not diff, diff
     # Outside a checkout the default output is ./generated of the current folder.
     _run(venv_python, ["-m", "codegen.export"], tmp_path)
     assert (tmp_path / "generated" / "uuv_dsmc_f32_api.h").is_file()

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from codegen.precision import by_prefix
 from validation.host.api import STATUS, CompiledApi
 
 from . import cases, spec
@@ -60,7 +61,7 @@ def test_api_equals_the_oracle(build, prefix):
     if f32:  # what the float32 C receives
         arrays = tuple(a.astype(np.float32).astype(float) for a in arrays)
     eta, nu, ctrl, ref, dt = arrays
-    api = CompiledApi(build.api_lib, prefix)
+    api = CompiledApi(build.api_lib, by_prefix(prefix))
     got, status = [], []
     for i in range(len(labels)):
         api.reset(ctrl[i])
@@ -114,7 +115,7 @@ def test_api_input_domain_edges(build, prefix):
     # Each bound of the stated domain itself is accepted, 1e-6 beyond it (1e-3 in
     # float32, whose spacing at 1e7 is 1 m) refused with ERR_INPUT and the state untouched.
     f32 = prefix.endswith("_f32")
-    api = CompiledApi(build.api_lib, prefix)
+    api = CompiledApi(build.api_lib, by_prefix(prefix))
     rows_ = _domain_edges(build.law, 1e-3 if f32 else 1e-6)
     wrong = []
     for label, eta, nu, ref, dt in rows_:

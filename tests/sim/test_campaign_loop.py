@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from codegen.precision import by_name
 from validation.host.api import STATUS, CompiledApi, compile_api
 from validation.host.sil import GENERATED
 from validation.sim.campaign_loop import build_campaign_loop
@@ -78,7 +79,7 @@ def test_controller_reads_the_delayed_noisy_measurement(precision, delay, noisy,
     setup, (t, ref, lam, x0, p) = circle
     noise = np.random.default_rng(5).standard_normal((len(t), 6)) * [0.1, 0.1, 0.01, 0.02, 0.02, 0.005] if noisy else None
     run = campaign_loop.run(precision, setup.dt, t, ref, lam, x0, p, noise=noise, delay=delay)
-    api = CompiledApi(api_lib, "uuv_dsmc_f32" if precision == "float32" else "uuv_dsmc")
+    api = CompiledApi(api_lib, by_name(precision))
     for k in range(200):
         y = run.X[max(k - delay, 0)] + (noise[k] if noisy else 0.0)
         step = api.step(y[:3], y[3:], ref[k], setup.dt)

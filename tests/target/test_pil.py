@@ -14,6 +14,7 @@ import subprocess
 import numpy as np
 import pytest
 
+from codegen.precision import DOUBLE, FLOAT32, PRECISIONS
 from symbolic.config import Config
 from tests.toolchains import require_tools
 from validation.host.api import STATUS
@@ -95,11 +96,11 @@ def test_refused_rows_leave_state_untouched_on_m4f(report):
     n = report.n_recorded
     _, kinds = edge_inputs()
     err = np.array([k == ERROR for k in kinds])
-    assert np.all(report.harness["f32"].api_status[n:][err] == 1)
+    assert np.all(report.harness[FLOAT32].api_status[n:][err] == 1)
 
 
 def test_measured_stack_within_stated_bound(report):
-    for prec in ("f32", "f64"):
+    for prec in PRECISIONS:
         measured = report.harness[prec].stack["ctl_step"]
         # Floor: ctl_step saves at least d8-d15 and its core registers (about 90 B), so a painting that
         # saw nothing fails. Measured 312 B (float32, fused sin/cos: no libm frame) and 880 B (double);
@@ -124,9 +125,9 @@ def test_instruction_counts_are_measured(report):
     # run (python -m validation.pil prints them against the targets), not
     # test assertions. Checked here: the counting itself is sane, since double
     # on this single-precision FPU is software and must cost > 10x float32.
-    inst = report.instructions("f32")
+    inst = report.instructions(FLOAT32)
     assert 0 < inst["step"][0] < inst["ctl_step"][0]
-    assert report.instructions("f64")["step"][0] > 10 * inst["step"][0]
+    assert report.instructions(DOUBLE)["step"][0] > 10 * inst["step"][0]
 
 
 # --- the pieces, without QEMU -----------------------------------------------------------------
@@ -177,7 +178,7 @@ def test_input_rows_reach_c_bit_exactly(tmp_path):
 def test_incomplete_harness_output_is_an_error():
     text = "K 100000 5000\nA 0 0 3f800000 00000000 00000000 00000000 00000000 00000000 00000000\n"
     with pytest.raises(M4fError, match="incomplete"):
-        parse_output(text, "f32", 1)
+        parse_output(text, FLOAT32, 1)
 
 
 def test_error_model_flags_an_error_beyond_the_bound():
@@ -208,5 +209,5 @@ def test_the_cycle_trace_counts_the_instructions_the_pil_counts(report, tmp_path
 
     cyc = cycle_report(tmp_path)
     assert len(cyc.recorded) == report.n_recorded
-    pil_mean, _ = report.instructions("f32")["ctl_step"]
+    pil_mean, _ = report.instructions(FLOAT32)["ctl_step"]
     assert abs(cyc.instructions_mean - pil_mean) <= 3, (cyc.instructions_mean, pil_mean)

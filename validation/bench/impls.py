@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,6 +10,11 @@ import numpy as np
 
 from codegen.emit import CodegenOptions, emit_c
 from codegen.functions import step_function
+from codegen.precision import DOUBLE, FLOAT32
+from codegen.rewrite import RewriteError
+from codegen.rewrite.diagnostic import tau_from_dt, trig_as_products
+from codegen.rewrite.frame import unchecked_outputs
+from codegen.rewrite.read import body_symbol
 from symbolic.config import Config
 
 from validation.host.build import BuildError, find_compiler
@@ -53,20 +57,22 @@ class Impl:
 
 def _casadi_body(c_text: str, entry: str) -> str:
     """The static casadi_fN that ``entry`` forwards to, as its object-file symbol (PREFIX_fN)."""
-    m = re.search(rf"int {entry}\(const casadi_real\*\* arg[^)]*\)\{{\n  return casadi_(f\d+)\(", c_text)
-    p = re.search(r"#define CASADI_PREFIX\(ID\) (\w+) ## ID", c_text)
-    if not (m and p):
-        raise BuildError(f"cannot find the body of {entry} in the generated C")
-    return p.group(1) + m.group(1)
+    try:
+        return body_symbol(c_text, entry)
+    except RewriteError as exc:
+        raise BuildError(f"cannot find the body of {entry} in the generated C: {exc}") from exc
 
 
 def _write_diagnostic_sources(build: Path, cfg: Config, ng_text: str) -> None:
     """The variants the diagnostics rows time: build/uuv_dsmc_nonull.c, build/casadi_raw.c, and from the
     guards-off C ``ng_text`` build/bench_ng_cut.c and build/bench_ng_notrig.c."""
-    # Diagnostic variant: generated/uuv_dsmc.c without CasADi's null-pointer tests on arg/res.
-    gen = (GENERATED / "uuv_dsmc.c").read_text()
-    nonull = re.sub(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0", r"arg[\1][\2]", gen)
-    nonull = re.sub(r"if \(res\[(\d+)\]!=0\) ", "", nonull)
+    # Diagnostic variant: generated/uuv_dsmc.c without CasADi's null-pointer tests on res (those on arg the
+    # export already removed, codegen.rewrite.frame.required_inputs).
+    try:
+        nonull = unchecked_outputs((GENERATED / DOUBLE.source).read_text())
+        ng_cut, ng_notrig = tau_from_dt(ng_text), trig_as_products(ng_text)
+    except RewriteError as exc:
+        raise BuildError(f"diagnostic variant: {exc}") from exc
     (build / "uuv_dsmc_nonull.c").write_text(nonull)
 
     # Diagnostic variant: the default step as CasADi emits it, before codegen.emit's rewrites.
@@ -74,28 +80,8 @@ def _write_diagnostic_sources(build: Path, cfg: Config, ng_text: str) -> None:
     raw.add(step_function(cfg, "casadi_raw_step"))
     raw.generate(str(build) + "/")
 
-    (build / "bench_ng_cut.c").write_text(_tau_from_dt(ng_text))
-    (build / "bench_ng_notrig.c").write_text(_trig_as_products(ng_text))
-
-
-def _sub_exactly(pattern: str, repl: str, text: str, count: int, what: str) -> str:
-    new, n = re.subn(pattern, repl, text)
-    if n != count:
-        raise BuildError(f"diagnostic variant: expected {count} {what} in the guards-off C, found {n}")
-    return new
-
-
-def _tau_from_dt(ng_text: str) -> str:
-    """The guards-off step with tau (res[1]) written from dt: the same arithmetic, but the driver's chained
-    mode, which feeds tau_r back into the next call's input address, no longer waits for the law's chain."""
-    return _sub_exactly(r"res\[1\]\[(\d)\]=a\d+;", r"res[1][\1]=arg[4][0];", ng_text, 2, "writes of tau")
-
-
-def _trig_as_products(ng_text: str) -> str:
-    """The guards-off step with cos(psi) and sin(psi) replaced by psi/2 and psi/4: no libm sincos call,
-    the same dependency on psi and the same statements after it."""
-    text = _sub_exactly(r"(a\d+)=cos\((a\d+)\);", r"\1=(\2*5.0e-1);", ng_text, 1, "cos calls")
-    return _sub_exactly(r"(a\d+)=sin\((a\d+)\);", r"\1=(\2*2.5e-1);", text, 1, "sin calls")
+    (build / "bench_ng_cut.c").write_text(ng_cut)
+    (build / "bench_ng_notrig.c").write_text(ng_notrig)
 
 
 #: The compared implementations' keys, in table order (the rest are diagnostic variants).
@@ -121,19 +107,20 @@ def _symforce_impl(build: Path, cfg_ng: Config) -> tuple[Impl, SymforcePeer | No
 def _impl_list(build: Path, ng: Path, peer_name: str, symforce: Impl) -> list[Impl]:
     """The five compared implementations (MAIN_KEYS), then the six diagnostic variants (two of them timing only)."""
     return [
-        Impl("c_double", "our C double, generated/uuv_dsmc.c", GENERATED / "uuv_dsmc.c", "uuv_dsmc_step", ""),
-        Impl("c_float32", "our C float32, generated/uuv_dsmc_f32.c", GENERATED / "uuv_dsmc_f32.c", "uuv_dsmc_f32_step", "", "float"),
+        Impl("c_double", f"our C double, generated/{DOUBLE.source}", GENERATED / DOUBLE.source, DOUBLE.symbol("step"), ""),
+        Impl("c_float32", f"our C float32, generated/{FLOAT32.source}", GENERATED / FLOAT32.source, FLOAT32.symbol("step"), "",
+             FLOAT32.real),
         Impl("c_double_noguards", "our C double, guards off (build folder)", ng / "bench_ng.c", "bench_ng_step", ""),
         Impl("sympy_peer", "SymPy cse + C99CodePrinter, guards off", build / "sympy_peer.c", peer_name, peer_name),
         symforce,
         Impl("diag_casadi_raw", "the default step as CasADi emits it, without codegen.emit's rewrites (libm fmin/fmax, branchy sign)",
              build / "casadi_raw.c", "casadi_raw_step", ""),
         Impl("diag_recip", "our C double + -freciprocal-math (divisions by a constant or a shared divisor become multiplications)",
-             GENERATED / "uuv_dsmc.c", "uuv_dsmc_step", "", flags=("-freciprocal-math",)),
+             GENERATED / DOUBLE.source, DOUBLE.symbol("step"), "", flags=("-freciprocal-math",)),
         Impl("diag_finite", "our C double + -ffinite-math-only -fno-math-errno (no NaN or errno handling left anywhere)",
-             GENERATED / "uuv_dsmc.c", "uuv_dsmc_step", "", flags=("-ffinite-math-only", "-fno-math-errno")),
+             GENERATED / DOUBLE.source, DOUBLE.symbol("step"), "", flags=("-ffinite-math-only", "-fno-math-errno")),
         Impl("diag_nonull", "our C double without CasADi's `arg[i]? arg[i][j] : 0` and `if (res[i]!=0)` tests",
-             build / "uuv_dsmc_nonull.c", "uuv_dsmc_step", ""),
+             build / "uuv_dsmc_nonull.c", DOUBLE.symbol("step"), ""),
         Impl("diag_ng_cut", "our C double, guards off, with tau written from dt (chained calls no longer wait for the law's arithmetic)",
              build / "bench_ng_cut.c", "bench_ng_step", "", timing_only="tau = dt"),
         Impl("diag_ng_notrig", "our C double, guards off, with cos(psi), sin(psi) replaced by psi/2, psi/4 (no libm sincos call)",

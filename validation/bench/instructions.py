@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from codegen.precision import DOUBLE, FLOAT32, PRECISIONS
+
 from .impls import Impl
 from .report import Row, optional_ratio
 from .sizes import Sizes
@@ -49,11 +51,11 @@ def _grind_note(shares: dict[str, float], entry: str) -> str:
 def m4f_instructions(build: Path) -> dict[str, tuple[float | None, str]]:
     """Instructions per step on the Cortex-M4F from the PIL run (validation.pil), float32 and double.
 
-    {'f32': (mean, note), 'f64': (mean, note)}: the mean over the PIL's
+    {'float32': (mean, note), 'double': (mean, note)}: the mean over the PIL's
     recorded closed-loop inputs of ``uuv_dsmc*_step`` (SysTick under QEMU
     -icount, null-call baseline subtracted, as validation.pil measures it).
     """
-    na = lambda why: {"f32": (None, why), "f64": (None, why)}  # noqa: E731
+    na = lambda why: {p.name: (None, why) for p in PRECISIONS}  # noqa: E731
     if importlib.util.find_spec("validation.pil") is None:
         return na("n/a (PIL not available)")
     try:
@@ -61,9 +63,9 @@ def m4f_instructions(build: Path) -> dict[str, tuple[float | None, str]]:
 
         rep = pil.run_pil(build / "pil")
         out = {}
-        for prec in ("f32", "f64"):
+        for prec in PRECISIONS:
             mean, longest = rep.instructions(prec)["step"]
-            out[prec] = (float(mean), f"validation.target.pil.run_pil: mean over {rep.n_recorded} recorded inputs, longest {longest:.0f}")
+            out[prec.name] = (float(mean), f"validation.target.pil.run_pil: mean over {rep.n_recorded} recorded inputs, longest {longest:.0f}")
         return out
     except Exception as exc:  # another module's harness (or a missing QEMU): report it, do not fail the bench
         return na(f"n/a (validation.pil: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})")
@@ -82,8 +84,8 @@ def host_instruction_rows(impls: list[Impl], grind: dict[str, float | None], sha
 def m4f_instruction_rows(m4: dict[str, tuple[float | None, str]], g_ref: float | None) -> list[Row]:
     """'instructions per call' on the Cortex-M4F (m4f_instructions), as ratios to our C double on the host."""
     rows = []
-    for prec, key, what in (("f32", "ir_m4f", "our C float32 on the Cortex-M4F (PIL, QEMU)"),
-                            ("f64", "ir_m4f_double", "our C double on the Cortex-M4F (PIL; soft-float double)")):  # fmt: skip
+    for prec, key, what in ((FLOAT32.name, "ir_m4f", "our C float32 on the Cortex-M4F (PIL, QEMU)"),
+                            (DOUBLE.name, "ir_m4f_double", "our C double on the Cortex-M4F (PIL; soft-float double)")):  # fmt: skip
         v, note = m4[prec]
         rows.append(Row(key, "instructions per call", what, v, "instr", ratio=optional_ratio(v, g_ref), note=note))
     return rows

@@ -20,13 +20,13 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from codegen.paths import DEFAULT_OUT
+from codegen.precision import NAMES, by_name, by_prefix
 
 from .eva import ANALYSES, EVA_OPTIONS, EvaError, EvaResult, frama_c_version, run_eva
 from .libfuzzer import branch_coverage, build_target, run_target
 
 __all__ = ["main"]
 
-PRECISIONS = {"double": "uuv_dsmc", "float32": "uuv_dsmc_f32"}
 DEFAULT_RUNS = 1_000_000
 MAX_RUNS = 10**12
 
@@ -63,7 +63,7 @@ def _seed(text: str) -> int:
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m validation.formal", description=__doc__.splitlines()[0])
-    ap.add_argument("--precision", choices=("both", *PRECISIONS), default="both")
+    ap.add_argument("--precision", choices=("both", *NAMES), default="both")
     ap.add_argument("--analysis", choices=("both", *ANALYSES, "none"), default="both",
                     help="any: every input bit pattern and NULLs; domain: inputs in the stated domain, no NaN/Inf; "
                          "none: libFuzzer only")
@@ -77,8 +77,9 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _check_source(ap: argparse.ArgumentParser, source: Path, prefixes: list[str]) -> None:
-    for p in prefixes:
-        for name in (f"{p}_api.c", f"{p}.c", f"{p}_eva.c"):
+    for prefix in prefixes:
+        p = by_prefix(prefix)
+        for name in (p.api_source, p.source, p.eva_driver):
             if not (source / name).is_file():
                 ap.error(f"--source {source}: {name} not found (run `python -m codegen.export`)")
 
@@ -92,7 +93,7 @@ def _eva_line(r: EvaResult) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = _parser()
     args = ap.parse_args(argv)
-    prefixes = list(PRECISIONS.values()) if args.precision == "both" else [PRECISIONS[args.precision]]
+    prefixes = [by_name(n).prefix for n in (NAMES if args.precision == "both" else [args.precision])]
     analyses = {"both": list(ANALYSES), "none": []}.get(args.analysis, [args.analysis])
     _check_source(ap, args.source, prefixes)
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="uuv_dsmc_formal_"))

@@ -1,4 +1,4 @@
-"""Frama-C/Eva on one precision's C API: the generated driver (generated/PREFIX_eva.c), one analysis, its summary.
+"""Frama-C/Eva on one precision's C API: the generated driver (generated/analysis/PREFIX_eva.c), one analysis, its summary.
 
 Two analyses per precision (the driver's EVA_INPUTS):
 
@@ -22,6 +22,8 @@ import subprocess
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
+from codegen.precision import by_prefix
 
 __all__ = ["ANALYSES", "EVA_OPTIONS", "EvaError", "EvaResult", "frama_c_version", "run_eva"]
 
@@ -72,18 +74,19 @@ def frama_c_version() -> str:
 
 def run_eva(prefix: str, analysis: str, source_dir: Path, driver: Path | None = None,
             extra: tuple[str, ...] = (), timeout: float = 1800.0) -> EvaResult:  # fmt: skip
-    """Analyse PREFIX_api.c + PREFIX.c + the driver (default: source_dir/PREFIX_eva.c)."""
+    """Analyse PREFIX_api.c + PREFIX.c + the driver (default: source_dir/analysis/PREFIX_eva.c)."""
     if analysis not in ANALYSES:
         raise ValueError(f"analysis {analysis!r}: one of {', '.join(ANALYSES)}")
     exe = shutil.which("frama-c")
     if exe is None:
         raise EvaError("frama-c not found (Debian: apt-get install frama-c-base)")
     source_dir = Path(source_dir)
-    driver = Path(driver) if driver is not None else source_dir / f"{prefix}_eva.c"
+    p = by_prefix(prefix)
+    driver = Path(driver) if driver is not None else source_dir / p.eva_driver
     macros, special = ANALYSES[analysis]
     cmd = [exe, *EVA_OPTIONS, "-warn-special-float", special, *extra,
            f"-cpp-extra-args={macros} -I{source_dir}",
-           str(source_dir / f"{prefix}_api.c"), str(source_dir / f"{prefix}.c"), str(driver)]  # fmt: skip
+           str(source_dir / p.api_source), str(source_dir / p.source), str(driver)]  # fmt: skip
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     seconds = time.perf_counter() - t0

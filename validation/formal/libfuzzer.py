@@ -16,6 +16,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from codegen.precision import FLOAT32, by_prefix
 from validation.host.build import BuildError
 
 __all__ = ["TARGET", "FuzzResult", "Coverage", "build_target", "run_target", "branch_coverage"]
@@ -28,11 +29,12 @@ MAX_LEN = 200  # 20 values of 9 bytes and a flags byte, with room to spare
 
 
 def _sources(source_dir: Path, prefix: str) -> list[str]:
-    return [str(Path(source_dir) / f"{prefix}_api.c"), str(Path(source_dir) / f"{prefix}.c")]
+    p = by_prefix(prefix)
+    return [str(Path(source_dir) / p.api_source), str(Path(source_dir) / p.source)]
 
 
 def _define(prefix: str) -> list[str]:
-    return ["-DFUZZ_F32"] if prefix.endswith("_f32") else []
+    return ["-DFUZZ_F32"] if by_prefix(prefix) == FLOAT32 else []
 
 
 def build_target(prefix: str, source_dir: Path, build_dir: Path) -> Path:
@@ -128,7 +130,7 @@ def branch_coverage(prefix: str, source_dir: Path, corpus: Path, build_dir: Path
     for i in range(0, len(files), 500):  # a bounded command line
         subprocess.run([str(exe), *files[i : i + 500]], cwd=work, capture_output=True, check=True)
     out = []
-    for name in (f"{prefix}_api.c", f"{prefix}.c"):
+    for name in (by_prefix(prefix).api_source, by_prefix(prefix).source):
         subprocess.run([gcov, "-b", "-c", name], cwd=work, capture_output=True, text=True, check=True)
         text = (work / f"{name}.gcov").read_text()
         total = taken = 0

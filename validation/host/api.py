@@ -14,38 +14,38 @@ from pathlib import Path
 
 import numpy as np
 
+from codegen import status
 from codegen.domain import DOMAIN
+from codegen.precision import DOUBLE, PRECISIONS, Precision
 from symbolic.config import Config
+from symbolic.signals import CTRL, ETA, NU, REF
 
 from .build import build_shared
 from .sil import GENERATED
 
 __all__ = ["STATUS", "ERROR_MASK", "StepResult", "CompiledApi", "compile_api", "in_domain"]
 
-# uuv_dsmc_status.h
-STATUS = {
-    "ERR_INPUT": 1 << 0,
-    "ERR_NUMERIC": 1 << 1,
-    "SINGULAR_GUARD": 1 << 2,
-    "YAW_GAIN_LOW": 1 << 3,
-    "REVERSE": 1 << 4,
-    "SATURATED": 1 << 5,
-}
-ERROR_MASK = STATUS["ERR_INPUT"] | STATUS["ERR_NUMERIC"]
+#: uuv_dsmc_status.h's bits by name (after UUV_DSMC_), from the table it is rendered from.
+STATUS = {b.name: b.value for b in status.STATUS_BITS}
+ERROR_MASK = status.ERROR_MASK
+
+
+#: The ctypes type of each C real type.
+_CTYPE = {"double": ctypes.c_double, "float": ctypes.c_float}
 
 
 def _structs(real: type[ctypes._SimpleCData]):
     class Measurement(ctypes.Structure):
-        _fields_ = [(n, real) for n in ("x", "y", "psi", "u", "v", "r")]
+        _fields_ = [(n, real) for n in ETA + NU]
 
     class Reference(ctypes.Structure):
-        _fields_ = [(n, real) for n in ("xd", "yd", "xd_dot", "yd_dot", "xd_ddot", "yd_ddot")]
+        _fields_ = [(n, real) for n in REF]
 
     class Output(ctypes.Structure):
         _fields_ = [("tau_u", real), ("tau_r", real), ("status", ctypes.c_uint32)]
 
     class State(ctypes.Structure):
-        _fields_ = [("ctrl", real * 5), ("tau_last", real * 2), ("steps", ctypes.c_uint32), ("status", ctypes.c_uint32)]
+        _fields_ = [("ctrl", real * len(CTRL)), ("tau_last", real * 2), ("steps", ctypes.c_uint32), ("status", ctypes.c_uint32)]
 
     return Measurement, Reference, Output, State
 
@@ -59,16 +59,19 @@ class StepResult:
 
 
 class CompiledApi:
-    """One precision of the API: ``prefix`` is 'uuv_dsmc' (double) or 'uuv_dsmc_f32' (float)."""
+    """One precision of the API in a library built by :func:`compile_api`."""
 
-    def __init__(self, library: Path, prefix: str = "uuv_dsmc"):
-        self.prefix = prefix
-        self.real = ctypes.c_float if prefix.endswith("_f32") else ctypes.c_double
+    def __init__(self, library: Path, precision: Precision = DOUBLE):
+        if not isinstance(precision, Precision):
+            raise TypeError(f"precision: a codegen.precision.Precision, got {precision!r}")
+        self.precision = precision
+        self.prefix = precision.prefix
+        self.real = _CTYPE[precision.real]
         self.Measurement, self.Reference, self.Output, self.State = _structs(self.real)
         lib = ctypes.CDLL(str(library))
-        self._init = getattr(lib, f"{prefix}_ctl_init")
+        self._init = getattr(lib, precision.symbol("ctl_init"))
         self._init.restype = None
-        self._step = getattr(lib, f"{prefix}_ctl_step")
+        self._step = getattr(lib, precision.symbol("ctl_step"))
         self._step.restype = ctypes.c_uint32
         self._step.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, self.real, ctypes.c_void_p]
         self.state = self.State()
@@ -134,5 +137,4 @@ def in_domain(real: type[ctypes._SimpleCData], eta, nu, ref, dt: float, cfg: Con
 def compile_api(source_dir: Path = GENERATED, build_dir: Path | None = None) -> Path:
     """Shared library with both precisions of the controller and the API; returns its path."""
     build_dir = Path(build_dir) if build_dir is not None else Path(tempfile.mkdtemp(prefix="uuv_dsmc_api_"))
-    names = ("uuv_dsmc", "uuv_dsmc_api", "uuv_dsmc_f32", "uuv_dsmc_f32_api")
-    return build_shared([Path(source_dir) / f"{n}.c" for n in names], build_dir / "libuuv_dsmc_api.so")
+    return build_shared([Path(source_dir) / n for p in PRECISIONS for n in p.sources], build_dir / "libuuv_dsmc_api.so")

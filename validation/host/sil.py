@@ -15,6 +15,10 @@ import numpy as np
 
 # The committed C: the checkout's generated/, or codegen/generated/ when installed (one rule, codegen/paths.py).
 from codegen.paths import GENERATED
+from codegen.functions import DIAG
+from codegen.precision import DOUBLE
+from symbolic.guards import STATUS_FLAGS
+from symbolic.signals import CTRL, ETA, NU, REF
 
 from .build import build_shared
 
@@ -56,15 +60,16 @@ class CompiledController:
     """rhs(eta, nu, ctrl, ref) -> (ctrl_dot, diag); step(eta, nu, ctrl, ref, dt) -> (ctrl_next, tau);
     step_status(eta, nu, ctrl, ref, dt) -> (ctrl_next, tau, flags)."""
 
-    def __init__(self, library: Path, prefix: str = "uuv_dsmc"):
+    def __init__(self, library: Path, prefix: str = DOUBLE.prefix):
         self.library = Path(library)
         self._lib = ctypes.CDLL(str(self.library))
-        self.rhs = CompiledFunction(self._lib, f"{prefix}_rhs", (3, 3, 5, 6), (5, 15))
-        self.step = CompiledFunction(self._lib, f"{prefix}_step", (3, 3, 5, 6, 1), (5, 2))
-        self.step_status = CompiledFunction(self._lib, f"{prefix}_step_status", (3, 3, 5, 6, 1), (5, 2, 4))
+        ins = (len(ETA), len(NU), len(CTRL), len(REF))
+        self.rhs = CompiledFunction(self._lib, f"{prefix}_rhs", ins, (len(CTRL), len(DIAG)))
+        self.step = CompiledFunction(self._lib, f"{prefix}_step", (*ins, 1), (len(CTRL), 2))
+        self.step_status = CompiledFunction(self._lib, f"{prefix}_step_status", (*ins, 1), (len(CTRL), 2, len(STATUS_FLAGS)))
 
 
-def compile_generated(source_dir: Path = GENERATED, build_dir: Path | None = None, name: str = "uuv_dsmc") -> CompiledController:
+def compile_generated(source_dir: Path = GENERATED, build_dir: Path | None = None, name: str = DOUBLE.prefix) -> CompiledController:
     """Compile ``source_dir/NAME.c`` into a shared library and load it."""
     build_dir = Path(build_dir) if build_dir is not None else Path(tempfile.mkdtemp(prefix="uuv_dsmc_sil_"))
     lib = build_shared([Path(source_dir) / f"{name}.c"], build_dir / f"lib{name}.so")

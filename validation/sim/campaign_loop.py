@@ -22,17 +22,23 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from codegen.precision import NAMES, PRECISIONS as _CONTROLLERS, by_name
 from validation.host.build import build_shared
 
 from .closed_loop import CSRC
 from .plant import PLANT_PARAMS, lagged_plant_step_function, param_plant_step_function
 
-__all__ = ["PRECISIONS", "CONTROLLER_SOURCES", "ACCUMULATORS", "Draws", "Windows", "LoopResult", "CampaignLoop", "emit_campaign_plant", "loop_sources", "build_campaign_loop"]
+__all__ = ["PRECISIONS", "loop_function", "CONTROLLER_SOURCES", "ACCUMULATORS", "Draws", "Windows", "LoopResult", "CampaignLoop", "emit_campaign_plant", "loop_sources", "build_campaign_loop"]
 
-#: Controller precision -> the loop's C function.
-PRECISIONS = {"double": "uuv_campaign_loop", "float32": "uuv_campaign_loop_f32"}
+#: The precisions the loop runs the controller in, by name (codegen.precision).
+PRECISIONS = NAMES
 #: The controller files the loop links, both precisions.
-CONTROLLER_SOURCES = ("uuv_dsmc.c", "uuv_dsmc_api.c", "uuv_dsmc_f32.c", "uuv_dsmc_f32_api.c")
+CONTROLLER_SOURCES = tuple(name for p in _CONTROLLERS for name in p.sources)
+
+
+def loop_function(precision: str) -> str:
+    """The loop's C function for the controller precision called ``precision`` (campaign_loop.c)."""
+    return "uuv_campaign_loop" + by_name(precision).tag
 #: Largest measurement delay the loop accepts [control periods].
 MAX_DELAY = 2
 
@@ -132,8 +138,8 @@ class CampaignLoop:
         if n_acc != len(ACCUMULATORS):  # the C enum and the Python names must agree
             raise RuntimeError(f"{self.library}: {n_acc} metric accumulators in C, {len(ACCUMULATORS)} named in Python")
         self._fns = {}
-        for precision, name in PRECISIONS.items():
-            fn = getattr(self._lib, name)
+        for precision in PRECISIONS:
+            fn = getattr(self._lib, loop_function(precision))
             fn.argtypes = [ctypes.POINTER(_In), ctypes.POINTER(_Out)]
             fn.restype = ctypes.c_int
             self._fns[precision] = fn

@@ -25,13 +25,14 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from codegen.precision import PRECISIONS
 from validation.host.build import BuildError, find_compiler
 from validation.host.sil import GENERATED
 
 __all__ = ["FUZZ_SOURCE", "SANITIZE", "MSAN", "FuzzRun", "build_fuzzer", "run_fuzzer", "main"]
 
 FUZZ_SOURCE = Path(__file__).resolve().parent / "csrc" / "fuzz" / "api_fuzz.c"
-SOURCES = ("uuv_dsmc.c", "uuv_dsmc_api.c", "uuv_dsmc_f32.c", "uuv_dsmc_f32_api.c")
+SOURCES = tuple(name for p in PRECISIONS for name in p.sources)
 SANITIZE = ("-fsanitize=address,undefined,float-cast-overflow", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer")
 # Origins: the report names where the unset value came from (the API's input vector, not the law).
 MSAN = ("-fsanitize=memory", "-fsanitize-memory-track-origins=2", "-fno-omit-frame-pointer")

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import hashlib
-import re
 import shutil
 import subprocess
 import sys
@@ -31,6 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
+from codegen.precision import DOUBLE, FLOAT32, PRECISIONS, STATUS_HEADER, Precision
+from codegen.rewrite import RewriteError
+from codegen.rewrite.read import define_value
 from symbolic.config import Config
 
 from validation.host.api import CompiledApi, compile_api
@@ -45,18 +47,13 @@ __all__ = ["TARGET_INSTRUCTIONS", "TARGET_TEXT", "PilReport", "run_pil", "main"]
 TARGET_INSTRUCTIONS = 800  # float32 step on the M4F, per call (issue 5)
 TARGET_TEXT = 3 * 1024  # bytes of controller text (issue 5)
 
-CONTROLLER_OBJECTS = ("uuv_dsmc_f32.o", "uuv_dsmc_f32_api.o")
+CONTROLLER_OBJECTS = tuple(src.replace(".c", ".o") for src in FLOAT32.sources)
 
 
 #: What run_pil reads from a --generated folder: the Makefile (M4F_FLAGS), both
 #: precisions' functions and API (sources, headers; the API headers state the
 #: stack bound) and the shared status header.
-REQUIRED_SOURCES = (
-    "Makefile",
-    "uuv_dsmc.c", "uuv_dsmc.h", "uuv_dsmc_api.c", "uuv_dsmc_api.h",
-    "uuv_dsmc_f32.c", "uuv_dsmc_f32.h", "uuv_dsmc_f32_api.c", "uuv_dsmc_f32_api.h",
-    "uuv_dsmc_status.h",
-)  # fmt: skip
+REQUIRED_SOURCES = ("Makefile", *(name for p in PRECISIONS for name in p.files), STATUS_HEADER)
 
 
 def missing_sources(generated: Path) -> list[str]:
@@ -67,11 +64,12 @@ def missing_sources(generated: Path) -> list[str]:
     return [n for n in REQUIRED_SOURCES if not (generated / n).is_file()]
 
 
-def stated_stack_bytes(prefix: str, generated: Path = GENERATED) -> int:
-    m = re.search(rf"#define {prefix.upper()}_STACK_BYTES (\d+)", (Path(generated) / f"{prefix}_api.h").read_text())
-    if not m:
-        raise M4fError(f"{prefix}_api.h states no {prefix.upper()}_STACK_BYTES")
-    return int(m.group(1))
+def stated_stack_bytes(p: Precision, generated: Path = GENERATED) -> int:
+    """The stack bound PREFIX_STACK_BYTES the API header states."""
+    try:
+        return define_value((Path(generated) / p.api_header).read_text(), f"{p.PREFIX}_STACK_BYTES")
+    except RewriteError as exc:
+        raise M4fError(f"{p.api_header} states no {p.PREFIX}_STACK_BYTES ({exc})") from exc
 
 
 @dataclass
@@ -85,8 +83,8 @@ class PilReport:
     ctl_only_symbols: list[tuple[str, int]]  # biggest text symbols of the controller-only image
     doubles_in_ctl_only: list[str]
     doubles_in_f64_harness: list[str]
-    harness: dict[str, HarnessOutput]
-    stack_stated: dict[str, int]
+    harness: dict[Precision, HarnessOutput]
+    stack_stated: dict[Precision, int]
     f32: Comparison
     f32_raw: Comparison
     f64: Comparison
@@ -103,7 +101,7 @@ class PilReport:
     def controller_text(self) -> int:
         return self.ctl_only_parts["controller"].text
 
-    def instructions(self, prec: str) -> dict[str, tuple[float, float]]:
+    def instructions(self, prec: Precision) -> dict[str, tuple[float, float]]:
         """name -> (mean over the recorded rows, longest call over them)."""
         h = self.harness[prec]
         rec = slice(0, self.n_recorded)
@@ -115,11 +113,11 @@ class PilReport:
     def lines(self) -> list[str]:
         L: list[str] = []
         rec = slice(0, self.n_recorded)
-        L.append(f"uuv_dsmc_f32.c sha256 {self.source_hash[:16]}, M4F flags: {' '.join(self.flags)}")
+        L.append(f"{FLOAT32.source} sha256 {self.source_hash[:16]}, M4F flags: {' '.join(self.flags)}")
         L.append("== sizes (bytes; arm-none-eabi-size) ==")
         for name, s in self.sizes.items():
             L.append(f"  {name:34s} {s}")
-        L.append("  controller-only image (init + uuv_dsmc_f32_ctl_step, --gc-sections), by origin:")
+        L.append(f"  controller-only image (init + {FLOAT32.symbol('ctl_step')}, --gc-sections), by origin:")
         for name, s in self.ctl_only_parts.items():
             L.append(f"    {name:32s} {s}")
         L.append("    largest text symbols: " + ", ".join(f"{n} {b}" for n, b in self.ctl_only_symbols[:12]))
@@ -131,33 +129,33 @@ class PilReport:
         )
         L.append(f"  double-precision routines in the controller-only image: {self.doubles_in_ctl_only or 'none'}")
         L.append("== instructions per call on the Cortex-M4F (QEMU -icount shift=0, SysTick = instructions/40) ==")
-        h = self.harness["f32"]
+        h = self.harness[FLOAT32]
         L.append(f"  calibration: {h.instructions_per_tick:.3f} instructions per SysTick tick")
-        for prec in ("f32", "f64"):
+        for prec in (FLOAT32, DOUBLE):
             for name, (mean, worst) in self.instructions(prec).items():
                 tag = ""
-                if prec == "f32" and name in ("ctl_step", "step"):
+                if prec == FLOAT32 and name in ("ctl_step", "step"):
                     tag = "  target <= 800: " + ("met" if mean <= TARGET_INSTRUCTIONS else f"MISSED by {mean - TARGET_INSTRUCTIONS:.0f}")
-                L.append(f"  {prec} {name:12s} mean {mean:9.1f}  longest {worst:8.0f} (+-40){tag}")
+                L.append(f"  {prec.name:7s} {name:12s} mean {mean:9.1f}  longest {worst:8.0f} (+-40){tag}")
             hh = self.harness[prec]
             libm = {n: hh.mean_instructions(n, "null_math") for n in ("sin", "cos", "sqrt", "fmax", "fmin")}
-            L.append(f"  {prec} libm per call: " + ", ".join(f"{n} {v:.0f}" for n, v in libm.items()))
-        f = self.instructions("f32")
+            L.append(f"  {prec.name} libm per call: " + ", ".join(f"{n} {v:.0f}" for n, v in libm.items()))
+        f = self.instructions(FLOAT32)
         trig = h.mean_instructions("sin", "null_math") + h.mean_instructions("cos", "null_math")
         trig_part = "sin/cos by the fused helper in line" if self.fused_sincos else f"sinf + cosf {trig:.0f}"
         L.append(
-            f"  f32 ctl_step = step_status {f['step_status'][0]:.0f} ({trig_part}, the rest the generated body) "
+            f"  float32 ctl_step = step_status {f['step_status'][0]:.0f} ({trig_part}, the rest the generated body) "
             f"+ API wrapper {f['ctl_step'][0] - f['step_status'][0]:.0f} (input/output finiteness checks, copies, flags)"
         )
         edge_ctl = h.row_instructions(0)[self.n_recorded :]
         worst = int(np.argmax(edge_ctl))
-        L.append(f"  f32 ctl_step on edge rows: longest {edge_ctl[worst]:.0f} ({self.edge_labels[worst]})")
+        L.append(f"  float32 ctl_step on edge rows: longest {edge_ctl[worst]:.0f} ({self.edge_labels[worst]})")
         L.append("== stack of ctl_step (painted in QEMU) ==")
-        for prec, prefix in (("f32", "uuv_dsmc_f32"), ("f64", "uuv_dsmc")):
+        for prec in (FLOAT32, DOUBLE):
             st = self.harness[prec].stack
             L.append(
-                f"  {prefix}: measured {st['ctl_step']} B (recorded rows {st['ctl_step_recorded']} B), "
-                f"stated {prefix.upper()}_STACK_BYTES = {self.stack_stated[prec]} B"
+                f"  {prec.prefix}: measured {st['ctl_step']} B (recorded rows {st['ctl_step_recorded']} B), "
+                f"stated {prec.PREFIX}_STACK_BYTES = {self.stack_stated[prec]} B"
             )
         L.append(f"== float32 on the M4F vs double on the host ({self.n_recorded} recorded + {len(self.edge_labels)} edge rows) ==")
         L.append(f"  bound: |y32 - y64| <= {MARGIN:g} u (sum|dy/dx| |x| + |y|), u = 2^-24, + 2 ks dt on tau rows with S inside its band")
@@ -251,7 +249,7 @@ def run_pil(build_dir: Path, generated: Path = GENERATED, cfg: Config | None = N
 
     t0 = time.perf_counter()
     lib = compile_api(source_dir=generated, build_dir=build_dir / "host")
-    api64 = CompiledApi(lib, "uuv_dsmc")
+    api64 = CompiledApi(lib, DOUBLE)
     host = host_api(api64, rows)
     rows32 = rows.astype(np.float32).astype(np.float64)
     host_r = host_api(api64, rows32)
@@ -261,7 +259,7 @@ def run_pil(build_dir: Path, generated: Path = GENERATED, cfg: Config | None = N
     sens = sensitivity(cfg, rows)
     cmp_mask = kind == COMPARE
     err_mask = kind == ERROR
-    o32, o64 = harness["f32"], harness["f64"]
+    o32, o64 = harness[FLOAT32], harness[DOUBLE]
     f32 = compare(o32.api_ctrl, o32.api_status, host, sens, rows, cmp_mask, U32, cfg)
     # The raw step has no status: its comparison is on values alone.
     f32_raw = compare(o32.raw_ctrl, host.status, HostRun(host.status, host.tau, raw), sens, rows, cmp_mask, U32, cfg)
@@ -273,7 +271,7 @@ def run_pil(build_dir: Path, generated: Path = GENERATED, cfg: Config | None = N
     sizes: dict[str, Sizes] = {}
     for src, obj in img.objects.items():
         sizes[obj.name] = section_sizes(tc, obj)
-    sizes["ctl_only.elf (f32 init + ctl_step)"] = section_sizes(tc, img.ctl_only)
+    sizes["ctl_only.elf (float32 init + ctl_step)"] = section_sizes(tc, img.ctl_only)
     for p, elf in img.harness.items():
         sizes[f"{elf.name} (harness, printf)"] = section_sizes(tc, elf)
 
@@ -284,9 +282,9 @@ def run_pil(build_dir: Path, generated: Path = GENERATED, cfg: Config | None = N
         _ctl_only_parts(img),
         _symbols(tc, img.ctl_only),
         double_routines(tc, img.ctl_only),
-        double_routines(tc, img.harness["f64"]),
+        double_routines(tc, img.harness[DOUBLE]),
         harness,
-        {"f32": stated_stack_bytes("uuv_dsmc_f32", generated), "f64": stated_stack_bytes("uuv_dsmc", generated)},
+        {p: stated_stack_bytes(p, generated) for p in (FLOAT32, DOUBLE)},
         f32,
         f32_raw,
         f64,
@@ -294,20 +292,20 @@ def run_pil(build_dir: Path, generated: Path = GENERATED, cfg: Config | None = N
         f32_ar,
         host.ctrl,
         img.flags,
-        hashlib.sha256((generated / "uuv_dsmc_f32.c").read_bytes()).hexdigest(),
-        fused_sincos="_sincos(" in (generated / "uuv_dsmc_f32.c").read_text(),
+        hashlib.sha256((generated / FLOAT32.source).read_bytes()).hexdigest(),
+        fused_sincos=f"{FLOAT32.symbol('sincos')}(" in (generated / FLOAT32.source).read_text(),
         seconds=secs,
     )
     p = report.problems
     p += f32.problems("float32 API on the M4F vs host double")
     p += f32_raw.problems("float32 raw step on the M4F vs host double")
     p += f64.problems("double API on the M4F vs host double")
-    for prec, o, dtype in (("f32", o32, np.float32), ("f64", o64, np.float64)):
-        p += error_row_problems(f"{prec} refused rows on the M4F", o.api_status, o.api_tau, o.api_ctrl, rows, err_mask, dtype)
+    for prec, o, dtype in ((FLOAT32, o32, np.float32), (DOUBLE, o64, np.float64)):
+        p += error_row_problems(f"{prec.name} refused rows on the M4F", o.api_status, o.api_tau, o.api_ctrl, rows, err_mask, dtype)
         if o.stack["ctl_step"] > report.stack_stated[prec]:
-            p.append(f"{prec}: measured stack {o.stack['ctl_step']} B exceeds the stated {report.stack_stated[prec]} B")
+            p.append(f"{prec.name}: measured stack {o.stack['ctl_step']} B exceeds the stated {report.stack_stated[prec]} B")
         if abs(o.instructions_per_tick - 40.0) > 0.01:
-            p.append(f"{prec}: SysTick calibration {o.instructions_per_tick:.3f} instructions per tick, expected 40 (-icount shift=0)")
+            p.append(f"{prec.name}: SysTick calibration {o.instructions_per_tick:.3f} instructions per tick, expected 40 (-icount shift=0)")
     if report.doubles_in_ctl_only:
         p.append(f"double-precision routines in the float32 controller-only image: {report.doubles_in_ctl_only}")
     return report

@@ -2,11 +2,11 @@
 
 Images (all in one build folder, never in generated/):
 
-* ``pil_f32.elf`` / ``pil_f64.elf``: ``csrc/pil/harness.c`` over the float32
+* ``pil_float32.elf`` / ``pil_double.elf``: ``csrc/pil/harness.c`` over the float32
   or double controller and API, with the input rows as a C array; prints
   results as bit patterns, SysTick counts and the stack high-water mark
   (see the harness's header for the record format).
-* ``ctl_only.elf``: ``csrc/pil/ctl_only.c``, init + ``uuv_dsmc_f32_ctl_step``
+* ``ctl_only.elf``: ``csrc/pil/ctl_only.c``, init + the float32 ``ctl_step``
   only, ``--gc-sections``, no C library start-up: what the controller costs
   in flash and RAM, and the image checked for double-precision routines.
 
@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from codegen.precision import DOUBLE, FLOAT32, Precision
+
 from .m4f import M4fError, QemuRun, Toolchain, makefile_flags
 from .pil_inputs import write_inputs_c
 from validation.host.sil import GENERATED
@@ -29,11 +31,8 @@ __all__ = ["CSRC_PIL", "PRECISIONS", "Images", "HarnessOutput", "build_images", 
 
 CSRC_PIL = Path(__file__).resolve().parent / "csrc" / "pil"
 
-#: precision -> (C real type, controller sources, harness define)
-PRECISIONS = {
-    "f32": ("float", ("uuv_dsmc_f32.c", "uuv_dsmc_f32_api.c"), ("-DPIL_F32",)),
-    "f64": ("double", ("uuv_dsmc.c", "uuv_dsmc_api.c"), ()),
-}
+#: precision -> the harness's define for it (csrc/pil/harness.c), in the order the images are built
+PRECISIONS = {FLOAT32: ("-DPIL_F32",), DOUBLE: ()}
 
 LINK_FLAGS = ("-nostartfiles", "-Wl,--gc-sections")
 # The harness times a batch over the recorded rows with the 24-bit SysTick
@@ -47,7 +46,7 @@ class Images:
     build_dir: Path
     flags: tuple[str, ...]
     objects: dict[str, Path] = field(default_factory=dict)  # controller objects by source name
-    harness: dict[str, Path] = field(default_factory=dict)  # precision -> elf
+    harness: dict[Precision, Path] = field(default_factory=dict)  # precision -> elf
     ctl_only: Path | None = None
     ctl_only_map: Path | None = None
 
@@ -62,25 +61,25 @@ def build_images(tc: Toolchain, rows: np.ndarray, n_recorded: int, build_dir: Pa
     inc = (f"-I{generated}", f"-I{CSRC_PIL}")
     startup = tc.compile(CSRC_PIL / "startup.c", build_dir / "startup.o", flags + inc)
     ld = (*flags, *LINK_FLAGS, f"-T{CSRC_PIL / 'm4f.ld'}")
-    for prec, (real, sources, defs) in PRECISIONS.items():
+    for prec, defs in PRECISIONS.items():
         objs = []
-        for src in sources:
+        for src in prec.sources:
             obj = tc.compile(Path(generated) / src, build_dir / "controller" / src.replace(".c", ".o"), flags + inc)
             img.objects[src] = obj
             objs.append(obj)
-        pdir = build_dir / prec
-        c_inputs, _ = write_inputs_c(rows, n_recorded, pdir, real)
+        pdir = build_dir / prec.name
+        c_inputs, _ = write_inputs_c(rows, n_recorded, pdir, prec.real)
         hflags = flags + defs + inc + (f"-I{pdir}",)
         own = [tc.compile(CSRC_PIL / n, pdir / n.replace(".c", ".o"), hflags) for n in ("harness.c", "null_step.c")]
         own.append(tc.compile(c_inputs, pdir / "pil_inputs.o", hflags))
-        elf = pdir / f"pil_{prec}.elf"
+        elf = pdir / f"pil_{prec.name}.elf"
         img.harness[prec] = tc.link(
             [*own, startup, *objs], elf, (*ld, "--specs=rdimon.specs", f"-Wl,-Map={elf.with_suffix('.map')}"), ("-lm",)
         )
     co = tc.compile(CSRC_PIL / "ctl_only.c", build_dir / "ctl_only" / "ctl_only.o", flags + inc)
     img.ctl_only_map = build_dir / "ctl_only" / "ctl_only.map"
     img.ctl_only = tc.link(
-        [co, startup, img.objects["uuv_dsmc_f32.c"], img.objects["uuv_dsmc_f32_api.c"]],
+        [co, startup, *(img.objects[src] for src in FLOAT32.sources)],
         build_dir / "ctl_only" / "ctl_only.elf",
         (*ld, "-nostdlib", f"-Wl,-Map={img.ctl_only_map}"),
         ("-lm", "-lc", "-lgcc"),
@@ -92,7 +91,7 @@ def build_images(tc: Toolchain, rows: np.ndarray, n_recorded: int, build_dir: Pa
 class HarnessOutput:
     """One harness run, decoded. Arrays are in the controller's own precision."""
 
-    precision: str
+    precision: Precision
     api_status: np.ndarray  # (n,) ctl_step return value
     api_tau: np.ndarray  # (n, 2) output struct
     api_ctrl: np.ndarray  # (n, 5) state.ctrl after the call
@@ -121,13 +120,13 @@ class HarnessOutput:
         return self.row_ticks[:, column] * self.instructions_per_tick
 
 
-def _decode(words: list[str], precision: str) -> np.ndarray:
-    if precision == "f32":
+def _decode(words: list[str], precision: Precision) -> np.ndarray:
+    if precision == FLOAT32:
         return np.array([int(w, 16) for w in words], dtype=np.uint32).view(np.float32)
     return np.array([int(w, 16) for w in words], dtype=np.uint64).view(np.float64)
 
 
-def parse_output(text: str, precision: str, n_rows: int, qemu_seconds: float = 0.0) -> HarnessOutput:
+def parse_output(text: str, precision: Precision, n_rows: int, qemu_seconds: float = 0.0) -> HarnessOutput:
     """Decode the harness's records; M4fError if any record is missing or malformed."""
     api: dict[int, list[str]] = {}
     raw: dict[int, list[str]] = {}
@@ -176,7 +175,7 @@ def parse_output(text: str, precision: str, n_rows: int, qemu_seconds: float = 0
     )
 
 
-def run_harness(tc: Toolchain, elf: Path, precision: str, n_rows: int, timeout: float = 300.0) -> HarnessOutput:
+def run_harness(tc: Toolchain, elf: Path, precision: Precision, n_rows: int, timeout: float = 300.0) -> HarnessOutput:
     """Run one harness image in QEMU and decode it; M4fError on a fault, a non-zero exit or missing records."""
     run = QemuRun.of(tc, elf, timeout)
     if run.returncode != 0:

@@ -30,6 +30,7 @@ from typing import Callable
 
 import numpy as np
 
+from codegen.precision import FLOAT32
 from validation.host.sil import GENERATED
 from .cycles import ASSUMPTIONS, P_NOMINAL, P_RANGE, CallCycles, Insn, parse_objdump, stream_cost
 from .m4f import M4fError, Toolchain, ToolchainMissing, find_toolchain, makefile_flags
@@ -40,8 +41,8 @@ __all__ = ["CLOCK_HZ", "ENTRY", "TraceImage", "CycleReport", "build_trace_image"
 
 #: The clock the issue sizes the part at (an STM32F4-class Cortex-M4F).
 CLOCK_HZ = 168e6
-ENTRY = "uuv_dsmc_f32_ctl_step"
-_SOURCES = ("uuv_dsmc_f32.c", "uuv_dsmc_f32_api.c")
+ENTRY = FLOAT32.symbol("ctl_step")
+_SOURCES = FLOAT32.sources
 
 
 @dataclass(frozen=True)

@@ -35,8 +35,8 @@ The other statements keep CasADi's order and its ``casadi_real`` slots, so the
 C computes the same IEEE operations on the same values as the CasADi
 Function's own evaluation: the SIL comparison stays bit for bit
 (tests/codegen/test_selects.py checks special values against CasADi). A line of
-any other shape inside a body raises :class:`SelectError` instead of being
-passed through unexamined.
+any other shape inside a body raises :class:`~codegen.rewrite.base.RewriteError`
+instead of being passed through unexamined.
 """
 
 from __future__ import annotations
@@ -44,12 +44,9 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
-__all__ = ["SelectError", "SelectStats", "typed_selects"]
+from .base import Mismatch, excerpt, named_pass
 
-
-class SelectError(RuntimeError):
-    """A generated body has a line this pass does not know."""
-
+__all__ = ["SelectStats", "typed_selects"]
 
 _BODY = re.compile(
     r"(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, casadi_real\* w, int mem\) \{\n)"
@@ -111,7 +108,7 @@ def _parse(body: str) -> list[_Stmt]:
             continue
         m = _ASSIGN.match(line)
         if not m:
-            raise SelectError(f"unexpected line in a generated body: {line!r}")
+            raise Mismatch("unexpected line in a generated body", line)
         dest, expr = m.groups()
         reads = [cur(t) for t in _SLOT.findall(expr)]
         kind, parts = "other", (expr,)
@@ -129,6 +126,7 @@ def _is_slot(tok: str) -> bool:
     return _SLOT.fullmatch(tok) is not None
 
 
+@named_pass
 def typed_selects(c_text: str, real: str = "casadi_real") -> tuple[str, SelectStats]:
     """The C text with every ``casadi_fN`` body rewritten (see the module docstring) and what was done."""
     stats = SelectStats()
@@ -138,7 +136,7 @@ def typed_selects(c_text: str, real: str = "casadi_real") -> tuple[str, SelectSt
 
     new, n = _BODY.subn(one, c_text)
     if n == 0:
-        raise SelectError("no casadi_fN body found in CasADi's output")
+        raise Mismatch("expected at least one casadi_fN body", excerpt(c_text, "static int casadi_f"))
     return new, stats
 
 
