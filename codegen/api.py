@@ -137,6 +137,9 @@ def _layout_values(p: Precision, layout: StepLayout) -> dict[str, str]:
     flag_lines = []
     for i, flag in enumerate(guards.STATUS_FLAGS):
         flag_lines.append(f"    if (flags[{i}] != {zero}) status |= {status.bit_of_flag(flag).macro};")
+    missing = [c for c in CTRL if c not in _CTRL_UNITS]
+    if missing:
+        raise ValueError(f"codegen.api._CTRL_UNITS lacks the unit of the controller state {missing} (symbolic.signals.CTRL)")
     offsets: dict[str, int] = {}
     for k, (_, _, vec) in enumerate(layout.gathered):
         offsets.setdefault(vec, k)
