@@ -94,7 +94,8 @@ def step_layout(f: ca.Function) -> StepLayout:
             raise ValueError(f"{f.name()}: input {name}[{n}] is not one ctl_step knows how to pass")
     outputs = tuple((f.name_out(i), f.nnz_out(i)) for i in range(f.n_out()))
     if dict(outputs).get("ctrl_next") != len(CTRL) or dict(outputs).get("flags") != len(guards.STATUS_FLAGS):
-        raise ValueError(f"{f.name()}: outputs {outputs}, expected ctrl_next[{len(CTRL)}] and flags[{len(guards.STATUS_FLAGS)}]")
+        expected = f"ctrl_next[{len(CTRL)}] and flags[{len(guards.STATUS_FLAGS)}]"
+        raise ValueError(f"{f.name()}: outputs {outputs}, expected {expected}")
     return StepLayout(tuple(gathered), tuple(args), outputs, len(CTRL))
 
 
@@ -117,7 +118,10 @@ def _work_sizes(functions: list[ca.Function], h_text: str) -> dict[str, int]:
     needs no w array even where its virtual machine has registers.
     """
     # Zero-length arrays are not C99: at least one element each.
-    return {k.lower(): max(1, max(work_size(h_text, f.name(), k) for f in functions)) for k in ("ARG", "RES", "IW", "W")}
+    sizes = {}
+    for k in ("ARG", "RES", "IW", "W"):
+        sizes[k.lower()] = max(1, *(work_size(h_text, f.name(), k) for f in functions))
+    return sizes
 
 
 def _joined(items: list[str], sep: str, per_line: int, indent: str) -> str:
@@ -139,10 +143,11 @@ def _layout_values(p: Precision, layout: StepLayout) -> dict[str, str]:
         flag_lines.append(f"    if (flags[{i}] != {zero}) status |= {status.bit_of_flag(flag).macro};")
     missing = [c for c in CTRL if c not in _CTRL_UNITS]
     if missing:
-        raise ValueError(f"codegen.api._CTRL_UNITS lacks the unit of the controller state {missing} (symbolic.signals.CTRL)")
+        raise ValueError(f"codegen.api._CTRL_UNITS lacks the unit of {missing} (symbolic.signals.CTRL)")
     offsets: dict[str, int] = {}
     for k, (_, _, vec) in enumerate(layout.gathered):
         offsets.setdefault(vec, k)
+    finite = [f"FINITE(ctrl_next[{i}])" for i in range(sizes["ctrl_next"])]
     return {
         "n_ctrl": str(layout.n_ctrl),
         "ctrl_doc": ", ".join(f"{c} [{_CTRL_UNITS[c]}]" for c in CTRL),
@@ -151,7 +156,7 @@ def _layout_values(p: Precision, layout: StepLayout) -> dict[str, str]:
         "in_fill": _joined(fill, " ", 3, "    "),
         "args": " ".join(f"arg[{i}] = {a};" for i, a in enumerate(layout.args)),
         "results": " ".join(f"res[{i}] = {n};" for i, (n, _) in enumerate(layout.outputs)),
-        "next_finite": _joined([f"FINITE(ctrl_next[{i}])" for i in range(sizes["ctrl_next"])], " && ", 4, "             && "),
+        "next_finite": _joined(finite, " && ", 4, " " * 13 + "&& "),
         "flag_bits": "\n".join(flag_lines),
         "i_tau_u": str(CTRL.index("tau_u")),
         "i_tau_r": str(CTRL.index("tau_r")),

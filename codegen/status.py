@@ -17,7 +17,9 @@ from symbolic.guards import STATUS_FLAGS
 
 from .precision import BASE
 
-__all__ = ["StatusBit", "ERRORS", "CONDITIONS", "STATUS_BITS", "ERROR_MASK", "ALL_BITS", "bit", "bit_of_flag", "status_header"]
+__all__ = [
+    "StatusBit", "ERRORS", "CONDITIONS", "STATUS_BITS", "ERROR_MASK", "ALL_BITS", "bit", "bit_of_flag", "status_header",
+]
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 
@@ -41,8 +43,10 @@ class StatusBit:
 
 
 ERRORS = (
-    StatusBit("ERR_INPUT", 0, "null pointer, or an input outside the header's domain (NaN, Inf included; dt outside (0, DT_MAX])"),
-    StatusBit("ERR_NUMERIC", 1, "a NaN or overflow inside the step (unreachable for inputs in the domain and a state in the box)"),
+    StatusBit("ERR_INPUT", 0, "null pointer, or an input outside the header's domain "
+              "(NaN, Inf included; dt outside (0, DT_MAX])"),
+    StatusBit("ERR_NUMERIC", 1, "a NaN or overflow inside the step "
+              "(unreachable for inputs in the domain and a state in the box)"),
 )
 
 #: The header's comment of each status flag's bit (what the flag means in terms of the law).

@@ -22,7 +22,8 @@ __all__ = ["MATH_CALL", "FLOAT_LITERAL", "float32_math", "fuse_sincos", "fused_s
 
 #: A call of a <math.h> function CasADi emits, by its double name.
 MATH_CALL = re.compile(
-    r"\b(sin|cos|tan|asin|acos|atan|atan2|sinh|cosh|tanh|exp|log|sqrt|pow|fabs|fmin|fmax|floor|ceil|fmod|erf|copysign)\("
+    r"\b(sin|cos|tan|asin|acos|atan|atan2|sinh|cosh|tanh|exp|log|sqrt|pow|fabs|fmin|fmax|floor|ceil|fmod|erf"
+    r"|copysign)\("
 )
 #: A C floating literal: digits with a point and/or an exponent, not part of a name.
 FLOAT_LITERAL = re.compile(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(?![\w.])")
@@ -67,7 +68,8 @@ def _fuse_in_function(body: str, name: str) -> str:
             m = _DECLS.match(body)
             if m is None:
                 raise Mismatch("expected 'casadi_real aN' declarations at the head of the function", excerpt(body))
-            return m.group(1) + "  casadi_real sc_s, sc_c; /* sin and cos of one argument, from one call */\n" + body[m.end():]
+            decl = "  casadi_real sc_s, sc_c; /* sin and cos of one argument, from one call */\n"
+            return m.group(1) + decl + body[m.end():]
     return body
 
 
@@ -97,5 +99,6 @@ def fused_sincos(c_text: str, name: str) -> str:
     if n == 0:
         return c_text  # the functions take no sine and cosine of one value
     if c_text.count(_CONFIG_BLOCK) != 1:
-        raise Mismatch("expected 1 'Configuration this file was compiled with' block", excerpt(c_text, "/* Configuration"))
+        what = "expected 1 'Configuration this file was compiled with' block"
+        raise Mismatch(what, excerpt(c_text, "/* Configuration"))
     return c_text.replace(_CONFIG_BLOCK, "\n" + sincos_c(name) + _CONFIG_BLOCK)

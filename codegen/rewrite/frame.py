@@ -21,7 +21,8 @@ _VERSION_DEF = re.compile(
 _VERSION_DECL = re.compile(r"void \w+_casadi_version\(int\* major, int\* minor, int\* patch\);\n")
 #: The first line of each evaluation function, ``static int casadi_fN(const casadi_real** arg, ...) {``.
 _WORK_SIGNATURE = re.compile(
-    r"^(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, casadi_real\* w, int mem\) \{\n)",
+    r"^(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, casadi_real\* w,"
+    r" int mem\) \{\n)",
     re.M,
 )
 _RELEASE_SIGNATURE = re.compile(r"^(CASADI_SYMBOL_EXPORT void \w+_release\(int mem\) \{\n)", re.M)
@@ -56,7 +57,8 @@ def silence_unused_parameters(c_text: str) -> str:
     """``(void)`` casts of the work arrays and memory index CasADi's functions take and may not use
     (``static int casadi_fN(..., casadi_int* iw, casadi_real* w, int mem) {``, ``NAME_release(int mem) {``),
     which ``-Wextra -Werror`` refuses as unused parameters."""
-    c_text = sub_all(_WORK_SIGNATURE, r"\1  (void)iw; (void)w; (void)mem;\n", c_text, "evaluation function", "static int casadi_f")
+    voids = r"\1  (void)iw; (void)w; (void)mem;\n"
+    c_text = sub_all(_WORK_SIGNATURE, voids, c_text, "evaluation function", "static int casadi_f")
     return sub_all(_RELEASE_SIGNATURE, r"\1  (void)mem;\n", c_text, "release function", "_release(")
 
 

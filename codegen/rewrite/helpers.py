@@ -97,7 +97,8 @@ def inline_min_max(c_text: str, real: str) -> str:
             "#endif\n"
             "}\n"
         )
-        c_text = sub_once(_minmax_helper(fn), lambda _: inline, c_text, f"casadi_{fn} helper", f"casadi_real casadi_{fn}(")
+        anchor = f"casadi_real casadi_{fn}("
+        c_text = sub_once(_minmax_helper(fn), lambda _: inline, c_text, f"casadi_{fn} helper", anchor)
     return c_text
 
 

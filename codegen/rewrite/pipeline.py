@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from .analysis import eva_split_hints
 from .float32 import float32_math, fused_sincos
-from .frame import drop_version_declaration, drop_version_function, replace_banner, required_inputs, silence_unused_parameters
+from .frame import (
+    drop_version_declaration, drop_version_function, replace_banner, required_inputs, silence_unused_parameters,
+)
 from .helpers import branch_free_sign, inline_min_max
 from .selects import typed_selects
 

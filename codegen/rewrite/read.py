@@ -54,7 +54,8 @@ def locals_per_function(c_text: str) -> dict[str, int]:
 @named_pass
 def forwarded_body(c_text: str, entry: str) -> str:
     """The ``casadi_fN`` that CasADi's exported ``int ENTRY(const casadi_real** arg, ...){`` forwards to."""
-    m = re.search(rf"int {entry}\(const casadi_real\*\* arg[^)]*\)\{{\n  return (casadi_f\d+)\(arg, res, iw, w, mem\);\n\}}", c_text)
+    head = rf"int {entry}\(const casadi_real\*\* arg[^)]*\)\{{\n"
+    m = re.search(head + r"  return (casadi_f\d+)\(arg, res, iw, w, mem\);\n\}", c_text)
     if not m:
         raise Mismatch(f"expected {entry} to forward to a casadi_fN body", excerpt(c_text, f"int {entry}("))
     return m.group(1)
@@ -81,7 +82,8 @@ def function_definition(c_text: str, fn: str) -> str:
 @named_pass
 def helper_definition(c_text: str, name: str) -> str:
     """The definition of CasADi's helper ``casadi_NAME`` (one line, or up to its closing brace at column 0)."""
-    m = re.search(rf"^casadi_real casadi_{name}\(casadi_real x(?:, casadi_real y)?\) \{{(?: [^\n]*\}}\n|\n.*?\n\}}\n)", c_text, re.M | re.S)
+    head = rf"^casadi_real casadi_{name}\(casadi_real x(?:, casadi_real y)?\) \{{"
+    m = re.search(head + r"(?: [^\n]*\}\n|\n.*?\n\}\n)", c_text, re.M | re.S)
     if not m:
         raise Mismatch(f"casadi_{name} is called but not defined", excerpt(c_text, f"casadi_{name}("))
     return m.group(0)

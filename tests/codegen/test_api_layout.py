@@ -61,7 +61,7 @@ def test_a_larger_controller_state_renders_a_consistent_api(monkeypatch, tmp_pat
     c, h = files[p.api_source], files[p.api_header]
     assert f"{p.prefix}_real ctrl[6];" in h and "F3_hat [N m], mode [1]" in h
     assert f"#define {p.PREFIX}_STATE_BYTES {8 * p.size + 8}" in h  # ctrl[6] + tau_last[2] reals, two uint32
-    assert c.count(f"for (i = 0; i < 6; ++i)") == 2 and "FINITE(ctrl_next[5])" in c
+    assert c.count("for (i = 0; i < 6; ++i)") == 2 and "FINITE(ctrl_next[5])" in c
     assert "ctrl_next[6], tau[2], flags[4]" in c
     for name, text in files.items():
         (tmp_path / name).write_text(text)

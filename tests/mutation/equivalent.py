@@ -11,10 +11,6 @@ from __future__ import annotations
 __all__ = ["EQUIVALENT"]
 
 _T = "codegen/templates/api.c.in"
-_LARGER = (
-    "a larger local work array in ctl_step: every index written and read stays below the original size "
-    "(step_status writes 2 taus, 4 flags, 5 states; in[] holds 12 inputs), so the code reads and writes the same elements"
-)
 _AT_MOST_LIMIT = (
     "the saturated flag is computed at ctrl_next, after the actuator clamp: |tau| <= tau_max always, "
     "so |tau| >= tau_max and |tau| == tau_max are the same test (NaN: both false)"
@@ -34,11 +30,7 @@ _ANNOTATION = (
 EQUIVALENT: dict[str, str] = {
     f"{_T}: line 10: '1' -> '2'": "a compile-time assertion whose true branch only sizes an unused typedef; "
     "any positive size compiles the same code",
-    f"{_T}: line 58: '12' -> '13'": _LARGER,
-    f"{_T}: line 58: '5' -> '6'": _LARGER,
-    f"{_T}: line 58: '2' -> '3'": _LARGER,
-    f"{_T}: line 58: '4' -> '5'": _LARGER,
-    f"{_T}: line 97: '0' -> '1'": "the mem argument of the CasADi body (step_status_body(arg, res, iw, w, 1)): "
+    f"{_T}: line 94: '0' -> '1'": "the mem argument of the CasADi body (step_status_body(arg, res, iw, w, 1)): "
     "a function of SX expressions ignores it ((void)mem in the generated body)",
     "symbolic/law.py: line 36: core/ReplaceComparisonOperator_Eq_LtE #1": "switching <= 'sat' instead of == 'sat', "
     "reached only when switching != 'sign': of the two choices left (validated, SWITCHING), 'sat' <= 'sat' and "
