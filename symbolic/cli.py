@@ -1,31 +1,302 @@
-"""The ``--config``/``--variant`` pair every command that builds the controller takes, and its one error rule.
+"""The one shape of every command: exit codes, argument errors, --config/--variant, --generated, Ctrl-C, whole files.
 
-A bad configuration file is a user's mistake, not a bug: the command prints one
-line naming the file, the key, the value and the allowed range (the message of
-:class:`~symbolic.config.ConfigError`) and exits with status 2, never a traceback.
+Every entry point (``python -m codegen.export``, ..., and ``uuv-dsmc SUBCOMMAND``)
+is built from these pieces, so that they all answer alike:
+
+- :class:`Exit`, the exit-code table (below), defined here and nowhere else;
+- :func:`parser`, an ``argparse.ArgumentParser`` whose usage errors are one
+  line on stderr and exit 2 (argparse's own print the usage first);
+- :func:`command`, the decorator of a command's ``main(argv) -> int``: a
+  :class:`UsageError` raised anywhere below it is ``error: <message>`` and
+  exit 2, Ctrl-C (``KeyboardInterrupt``) is exit 130, never a traceback;
+- :func:`add_config_arguments` with :func:`configuration` /
+  :func:`configurations`: ``--config FILE.toml`` (repeatable where a command
+  compares configurations) and ``--variant paper|corrected``;
+- :func:`add_generated_argument` with :func:`generated_folder`:
+  ``--generated DIR``, the folder of exported C a command reads (a folder a
+  command *writes* is ``--out``, as for ``python -m codegen.export``);
+- :func:`write_text`, :func:`write_bytes`, :func:`replacing` and
+  :func:`write_files`: an output file is whole or absent, even under Ctrl-C
+  (written next to its place and renamed into it).
+
+Exit status of every command:
+
+====  ============================================================================
+0     ok: the work is done and every check passed
+1     a check failed (the output says which)
+2     bad usage or input: a flag, a file, a configuration, a missing tool (one line)
+130   interrupted (Ctrl-C): what finished is kept whole, nothing is half-written
+====  ============================================================================
+
+A command looks like::
+
+    from symbolic import cli
+
+    @cli.command
+    def main(argv: list[str] | None = None) -> int:
+        ap = cli.parser("python -m pkg.mod", __doc__.splitlines()[0])
+        cli.add_config_arguments(ap)
+        args = ap.parse_args(argv)
+        cfg = cli.configuration(args)          # a bad file: UsageError, exit 2
+        ...
+        cli.write_text(out / "table.md", text)  # whole or absent
+        return cli.Exit.OK if ok else cli.Exit.FAILED
+
+In the symbolic layer because every layer's commands use it; it imports
+nothing but :mod:`symbolic.config`.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import contextvars
+import enum
+import errno
+import functools
+import os
+import signal
 import sys
+import threading
 from pathlib import Path
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 from .config import VARIANTS, Config, ConfigError, load_config
 
-__all__ = ["add_config_arguments", "config_from_args"]
+__all__ = [
+    "Exit", "UsageError", "parser", "command", "invoked_as",
+    "add_config_arguments", "configuration", "configurations", "config_from_args", "load_config_argument",
+    "GENERATED_FLAG", "add_generated_argument", "generated_folder",
+    "replacing", "write_text", "write_bytes", "write_files", "interrupts_deferred",
+]  # fmt: skip
 
 
-def add_config_arguments(ap: argparse.ArgumentParser) -> None:
-    """``--config FILE.toml`` and ``--variant paper|corrected`` (the variant overrides the file's)."""
-    ap.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's values)")
-    ap.add_argument("--variant", choices=VARIANTS, default=None, help="F2 adaptive law (overrides the config)")
+class Exit(enum.IntEnum):
+    """The exit status of every command (the table in the module docstring)."""
+
+    OK = 0
+    FAILED = 1
+    USAGE = 2
+    INTERRUPTED = 130
+
+
+class UsageError(Exception):
+    """Bad usage or input, found anywhere below a command's ``main``: ``error: <message>`` on stderr, exit 2.
+
+    The message names the flag or the file and what is allowed, in one line.
+    """
+
+
+# --- the parser and the decorator -------------------------------------------------------------------------------
+
+_invoked_as: contextvars.ContextVar[str | None] = contextvars.ContextVar("uuv_dsmc_invoked_as", default=None)
+
+
+@contextlib.contextmanager
+def invoked_as(prog: str) -> Iterator[None]:
+    """Within the block, :func:`parser` names the command ``prog`` (``uuv-dsmc export``) in usage and errors."""
+    token = _invoked_as.set(prog)
+    try:
+        yield
+    finally:
+        _invoked_as.reset(token)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a usage error in one line (argparse prints the whole usage first)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        line = " ".join(message.split())
+        self.exit(Exit.USAGE, f"{self.prog}: error: {line} (see {self.prog} --help)\n")
+
+
+def parser(prog: str, description: str | None = None, **kwargs: Any) -> argparse.ArgumentParser:
+    """The argument parser of a command called ``prog`` (``python -m pkg.mod``); errors are one line and exit 2."""
+    return _Parser(prog=_invoked_as.get() or prog, description=description, **kwargs)
+
+
+def command(main: Callable[..., int]) -> Callable[..., int]:
+    """Decorate a command's ``main(argv) -> int``: UsageError -> exit 2 with one line, Ctrl-C -> exit 130.
+
+    argparse's own exit (``SystemExit``, 2 for a bad flag, 0 for --help) passes
+    through. A command with more to say on Ctrl-C (what it kept, how to resume)
+    catches ``KeyboardInterrupt`` itself and returns ``Exit.INTERRUPTED``.
+    """
+
+    @functools.wraps(main)
+    def run(*args: Any, **kwargs: Any) -> int:
+        try:
+            return int(main(*args, **kwargs))
+        except UsageError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return Exit.USAGE
+        except KeyboardInterrupt:
+            sys.stdout.flush()
+            print("\ninterrupted", file=sys.stderr)
+            return Exit.INTERRUPTED
+
+    return run
+
+
+# --- --config / --variant -----------------------------------------------------------------------------------------
+
+
+def add_config_arguments(ap: argparse.ArgumentParser, *, repeatable: bool = False, variant: bool = True,
+                         help: str = "TOML configuration (default: the paper's values)") -> None:  # fmt: skip
+    """``--config FILE.toml`` (``repeatable``: given once per configuration) and ``--variant paper|corrected``.
+
+    The variant, where given, overrides every file's ``options.variant``;
+    ``variant=False`` leaves it out (a command that runs both variants anyway).
+    """
+    if repeatable:
+        ap.add_argument("--config", type=Path, action="append", default=None, metavar="FILE",
+                        help=help + "; repeat it for several configurations, in order")  # fmt: skip
+    else:
+        ap.add_argument("--config", type=Path, default=None, metavar="FILE", help=help)
+    if variant:
+        ap.add_argument("--variant", choices=VARIANTS, default=None, help="F2 adaptive law (overrides the config)")
+
+
+def load_config_argument(flag: str, path: Path | None, variant: str | None = None) -> Config:
+    """``load_config(path, variant)``; a bad file is a :class:`UsageError` naming ``flag`` and the file's problem."""
+    try:
+        return load_config(path, variant=variant)
+    except ConfigError as exc:
+        raise UsageError(f"{flag} {path}: {exc}") from None
+
+
+def configurations(args: argparse.Namespace) -> list[Config]:
+    """The configurations ``--config`` names (the paper's one without it), ``--variant`` applied; UsageError if bad."""
+    paths = args.config if isinstance(args.config, list) else [args.config]
+    variant = getattr(args, "variant", None)
+    return [load_config_argument("--config", p, variant) for p in paths]
+
+
+def configuration(args: argparse.Namespace) -> Config:
+    """The one configuration ``--config``/``--variant`` name; UsageError for a bad file or more than one --config."""
+    cfgs = configurations(args)
+    if len(cfgs) != 1:
+        raise UsageError(f"--config: given {len(cfgs)} times; this command takes one configuration")
+    return cfgs[0]
 
 
 def config_from_args(args: argparse.Namespace) -> Config | None:
-    """The configuration ``args.config``/``args.variant`` name; None (after one line on stderr) if it is refused."""
+    """:func:`configuration`, for a caller that returns the status itself: None after one line on stderr."""
     try:
-        return load_config(args.config, variant=args.variant)
-    except ConfigError as exc:
+        return configuration(args)
+    except UsageError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return None
+
+
+# --- --generated ---------------------------------------------------------------------------------------------------
+
+#: The one name of the flag for the folder of exported C a command reads.
+GENERATED_FLAG = "--generated"
+
+
+def add_generated_argument(ap: argparse.ArgumentParser, default: Path, what: str = "the exported C to read") -> None:
+    """``--generated DIR``: the folder of C written by ``python -m codegen.export`` (default: ``default``)."""
+    ap.add_argument(GENERATED_FLAG, type=Path, default=default, metavar="DIR",
+                    help=f"folder of {what} (default: {default}; write one with python -m codegen.export --out DIR)")
+
+
+def generated_folder(folder: Path, required: Sequence[str]) -> Path:
+    """``folder`` if it holds every file of ``required``, else a UsageError naming what is missing."""
+    hint = "write them with `python -m codegen.export --out DIR`"
+    if not Path(folder).is_dir():
+        raise UsageError(f"{GENERATED_FLAG} {folder}: no such folder; it must hold the exported C sources "
+                         f"({', '.join(required)}); {hint}")  # fmt: skip
+    missing = [name for name in required if not (Path(folder) / name).is_file()]
+    if missing:
+        raise UsageError(f"{GENERATED_FLAG} {folder}: lacks {', '.join(missing)} (of the exported C sources this "
+                         f"command reads); {hint}")  # fmt: skip
+    return Path(folder)
+
+
+# --- whole files ----------------------------------------------------------------------------------------------------
+
+
+def _part(path: Path) -> Path:
+    """Where ``path`` is written before it is renamed into place: same folder, hidden, the suffix kept (savefig reads it)."""
+    return path.with_name(f".{path.stem}.{os.getpid()}.part{path.suffix}")
+
+
+@contextlib.contextmanager
+def replacing(path: str | Path) -> Iterator[Path]:
+    """Yield a path to write ``path``'s new content to; renamed onto ``path`` when the block ends without exception.
+
+    On an exception (Ctrl-C included) the partial file is removed and
+    ``path`` is left as it was: whole (old or new) or absent, never half-written.
+    """
+    path = Path(path)
+    tmp = _part(path)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+
+
+def write_text(path: str | Path, text: str, newline: str | None = None) -> Path:
+    """``Path(path).write_text(text)``, whole or not at all (see :func:`replacing`)."""
+    with replacing(path) as tmp:
+        with open(tmp, "w", newline=newline) as fh:
+            fh.write(text)
+    return Path(path)
+
+
+def write_bytes(path: str | Path, data: bytes) -> Path:
+    """``Path(path).write_bytes(data)``, whole or not at all (see :func:`replacing`)."""
+    with replacing(path) as tmp:
+        tmp.write_bytes(data)
+    return Path(path)
+
+
+@contextlib.contextmanager
+def interrupts_deferred() -> Iterator[None]:
+    """Hold Ctrl-C (SIGINT) until the block ends, then raise the KeyboardInterrupt (main thread; elsewhere a no-op)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught:
+        raise KeyboardInterrupt
+
+
+def write_files(folder: str | Path, files: Mapping[str, str], newline: str | None = None) -> list[Path]:
+    """Write ``files`` (name -> text) into ``folder``, all or none: every file is written beside its place first,
+    then all are renamed with Ctrl-C held, so the folder never mixes old and new files.
+
+    An OSError names the file it concerns; the files written beside their place are removed.
+    """
+    folder = Path(folder)
+    parts: dict[Path, Path] = {}
+    try:
+        for name, text in files.items():
+            path = folder / name
+            parts[path] = _part(path)
+            with open(parts[path], "w", newline=newline) as fh:
+                fh.write(text)
+        for path in parts:  # what would stop a rename half-way, found before the first
+            if path.is_dir():
+                raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
+        with interrupts_deferred():
+            for path, tmp in parts.items():
+                try:
+                    os.replace(tmp, path)
+                except OSError as exc:
+                    raise OSError(exc.errno, exc.strerror, str(path)) from exc
+    except BaseException:
+        for tmp in parts.values():
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+        raise
+    return list(parts)
