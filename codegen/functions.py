@@ -22,20 +22,14 @@ from symbolic import guards
 from symbolic.backend import CASADI
 from symbolic.config import Config
 from symbolic.law import law_quantities
-from symbolic.signals import Signals
+from symbolic.signals import CTRL_DOT, DIAG, FLAGS, INPUTS, Signals
 
 from .reciprocals import reciprocal_divisions
 
+# CTRL_DOT, DIAG and FLAGS are the law's vocabulary (symbolic.signals), named here too for this module's callers.
 __all__ = ["CTRL_DOT", "DIAG", "FLAGS", "rhs_function", "step_function", "step_status_function", "controller_functions"]
 
-CTRL_DOT = ("T1", "T2", "F1_hat_dot", "F2_hat_dot", "F3_hat_dot")
-DIAG = (
-    "xe", "ye", "psi_e", "ue", "alpha_ve", "re", "S1", "S2",
-    "ud", "alpha_vd", "rd", "E", "Q1", "Q2", "Q2_dot",
-)  # fmt: skip
-FLAGS = guards.STATUS_FLAGS
-
-IN_NAMES = ["eta", "nu", "ctrl", "ref"]
+IN_NAMES = list(INPUTS)
 
 
 def _law(cfg: Config):

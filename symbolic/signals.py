@@ -1,4 +1,4 @@
-"""The signals the controller reads and holds, and the rates it knows of them.
+"""The signals the controller reads and holds, the rates it knows of them, and the names of what it puts out.
 
 ``Signals`` names every input of the law: measured pose and velocities, the
 reference with two derivatives, and the controller's own state. ``measured_rates``
@@ -6,6 +6,12 @@ says how each signal moves in time *as far as the controller can know*: the
 kinematics and the reference are known exactly; accelerations, input rates and
 the third reference derivative are not (rate ``None``), so any law quantity
 whose derivative would need them is refused by ``Backend.time_derivative``.
+
+The law's vocabulary, shared by every layer: the input vectors (``INPUTS``:
+``ETA``, ``NU``, ``CTRL``, ``REF``), the state rate (``CTRL_DOT``), the 15
+diagnostics (``DIAG``) and the status flags (``FLAGS``), each a tuple of
+:func:`symbolic.law.law_quantities` field names in the order of the generated
+C's vectors.
 """
 
 from __future__ import annotations
@@ -18,14 +24,27 @@ import casadi as ca
 import sympy as sp
 
 from .backend import Backend
+from .guards import STATUS_FLAGS
 from .model import kinematics
 
-__all__ = ["Signals", "measured_rates", "ETA", "NU", "CTRL", "REF"]
+__all__ = ["Signals", "measured_rates", "ETA", "NU", "CTRL", "REF", "INPUTS", "CTRL_DOT", "DIAG", "FLAGS"]
 
 ETA = ("x", "y", "psi")
 NU = ("u", "v", "r")
 CTRL = ("tau_u", "tau_r", "F1_hat", "F2_hat", "F3_hat")
 REF = ("xd", "yd", "xd_dot", "yd_dot", "xd_ddot", "yd_ddot")
+#: The law's input vectors, in the order of its functions' arguments.
+INPUTS = ("eta", "nu", "ctrl", "ref")
+
+#: The controller state's rate: (T1, T2) of (21), (41) and the adaptive laws (23), (31), (43).
+CTRL_DOT = ("T1", "T2", "F1_hat_dot", "F2_hat_dot", "F3_hat_dot")
+#: The diagnostics the rhs reports: errors (3), surfaces, virtual controls and (41)'s terms.
+DIAG = (
+    "xe", "ye", "psi_e", "ue", "alpha_ve", "re", "S1", "S2",
+    "ud", "alpha_vd", "rd", "E", "Q1", "Q2", "Q2_dot",
+)  # fmt: skip
+#: The status flags of a step, 1 or 0 (:data:`symbolic.guards.STATUS_FLAGS`, where they are computed).
+FLAGS = STATUS_FLAGS
 
 
 @dataclass(frozen=True)

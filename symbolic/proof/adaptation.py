@@ -28,13 +28,14 @@ import sympy as sp
 
 from symbolic import guards
 from symbolic.config import Config
+from symbolic.signals import DIAG
 
 from . import sign as SG
 from .assumptions import Configuration
 from .checks import Check, reduce_rho, timed
 from .coords import Coords, rho_law
 from .lemmas import ChainResult, coordinate_rates, lyapunov_functions
-from .numeric import CIRCLE_T0
+from .numeric import CIRCLE_T0, RhsOf, law_rhs_function, rhs_name
 from .rates import ErrorDynamics
 from .setting import GENERIC_RATES, PROOF, ProofConfig, law_build
 
@@ -52,7 +53,7 @@ COORDS = ("xe", "ye", "ue", "alpha_ve", "re", "S1", "S2")
 
 @dataclass
 class ReversedEquilibrium:
-    """The raw state of the reversed motion, its coordinates (exact), its rates, the emitted law's numbers."""
+    """The raw state of the reversed motion, its coordinates (exact), its rates, the law's rhs Function's numbers."""
 
     state: dict[str, Any]
     coords: dict[str, Any]
@@ -60,6 +61,7 @@ class ReversedEquilibrium:
     V6: Any
     numeric: dict[str, float]
     checks: list[Check]
+    function: str = rhs_name(law_rhs_function)  # the rhs Function ``numeric`` comes from
 
 
 @dataclass
@@ -169,7 +171,8 @@ def projection_sign(pcfg: ProofConfig) -> list[SG.SmtResult]:
     return out
 
 
-def reversed_equilibrium(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, cfg: Config) -> ReversedEquilibrium:
+def reversed_equilibrium(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, cfg: Config,
+                         rhs_of: RhsOf = law_rhs_function) -> ReversedEquilibrium:  # fmt: skip
     """psi = psi_d + pi, x = xd, y = yd, u = -vp, v = 0, r = rd, tau_u = -F1_hat, tau_r = -F3_hat: every coordinate 0."""
     q = law_build(pcfg, s)
     p = pcfg.vehicle
@@ -208,7 +211,7 @@ def reversed_equilibrium(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics
                             "rates = 0", not bad, bad or 0, True, 0.0, conf.name, "proved error dynamics at rho = 0"))  # fmt: skip
     # For reading: the same state with psi_d, vp, psi_d_dot as names.
     shown = {str(k): v for k, v in _reversed_state(s, p.m22, _sym("psi_d", real=True), c.vp, c.psi_d_dot).items()}
-    return ReversedEquilibrium(shown, coords, rates_at, V6_at, _numeric_reversed(cfg), checks)
+    return ReversedEquilibrium(shown, coords, rates_at, V6_at, _numeric_reversed(cfg, rhs_of), checks, rhs_name(rhs_of))
 
 
 def _reversed_state(s: Any, m22: Any, psi_d: Any, vp: Any, psi_d_dot: Any) -> dict[Any, Any]:
@@ -222,10 +225,8 @@ def _sgn_at_zero(expr: Any) -> Any:
     return expr.replace(lambda e: e.func.__name__ == "sgn" and e.args[0] == 0, lambda e: sp.Integer(0))
 
 
-def _numeric_reversed(cfg: Config) -> dict[str, float]:
-    """The emitted law (codegen's rhs, guards on) at the reversed state on the circle at t = 0."""
-    from codegen.functions import DIAG, rhs_function
-
+def _numeric_reversed(cfg: Config, rhs_of: RhsOf) -> dict[str, float]:
+    """The law's rhs Function ``rhs_of(cfg)`` (guards on) at the reversed state on the circle at t = 0."""
     ref = np.array(CIRCLE_T0["ref"])
     F_hat = (40.0, 5.0, -3.0)
     vp = float(np.hypot(ref[2], ref[3]))
@@ -235,7 +236,7 @@ def _numeric_reversed(cfg: Config) -> dict[str, float]:
     eta = [ref[0], ref[1], psi_d + np.pi]
     nu = [-vp, 0.0, r]
     ctrl = [-F_hat[0], -F_hat[2], *F_hat]
-    ctrl_dot, diag = rhs_function(cfg)(eta, nu, ctrl, ref)
+    ctrl_dot, diag = rhs_of(cfg)(eta, nu, ctrl, ref)
     d = dict(zip(DIAG, np.asarray(ca.DM(diag)).ravel()))
     out = {k: float(d[k]) for k in COORDS}
     out["psi_e [rad]"] = float(d["psi_e"])
@@ -247,7 +248,7 @@ def _numeric_reversed(cfg: Config) -> dict[str, float]:
 
 
 def run_adaptation(cfg: Config, pcfgs: dict[str, ProofConfig], c: Coords, s: Any, ed: ErrorDynamics,
-                   chains: dict[Configuration, ChainResult]) -> AdaptationResult:  # fmt: skip
+                   chains: dict[Configuration, ChainResult], rhs_of: RhsOf = law_rhs_function) -> AdaptationResult:  # fmt: skip
     """Every check of this module, on the paper and corrected builds."""
     out = AdaptationResult()
     out.checks += gain_checks(pcfgs["paper"], c, s, chains)
@@ -256,6 +257,6 @@ def run_adaptation(cfg: Config, pcfgs: dict[str, ProofConfig], c: Coords, s: Any
     paper = Configuration("paper", True, True)
     out.checks.append(raw_rate_in_T(pcfgs["paper"], c, s, ed, chains[paper]))
     out.smt += projection_sign(pcfgs["paper"])
-    out.reversed = reversed_equilibrium(pcfgs["paper"], c, s, ed, cfg)
+    out.reversed = reversed_equilibrium(pcfgs["paper"], c, s, ed, cfg, rhs_of)
     out.checks += out.reversed.checks
     return out

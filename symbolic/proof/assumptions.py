@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from symbolic.config import VARIANTS
+
 __all__ = ["Assumption", "ASSUMPTIONS", "LUMPED_CONSTANT", "Q2_TRUE_F2", "KNOWN_INERTIA", "DOMAIN", "ESTIMATE_BOUNDS",
            "Configuration", "CONFIGURATIONS"]
 
@@ -106,7 +108,7 @@ LYAPUNOV_STEPS = ("(12)", "(17)", "(22)", "(24)", "(30)", "(32)", "(37)", "(40)"
 
 CONFIGURATIONS = tuple(
     Configuration(variant, fc, q2)
-    for variant in ("paper", "corrected")
+    for variant in VARIANTS
     for q2 in (True, False)
     for fc in (True, False)
 )

@@ -17,7 +17,7 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import casadi as ca
 import numpy as np
@@ -25,17 +25,18 @@ import sympy as sp
 
 from symbolic import guards, model
 from symbolic.backend import CASADI
-from symbolic.config import Config
+from symbolic.config import VARIANTS, Config
 from symbolic.law import law_quantities
 from symbolic.sampling import random_inputs
-from symbolic.signals import Signals
+from symbolic.signals import CTRL_DOT, DIAG, INPUTS, Signals
 
 from .coords import Coords
 from .setting import law_build, lumped_F1, lumped_F2, lumped_F3, numeric_values, proof_config, proof_options
 
 __all__ = ["NumericLoop", "numeric_loop", "CrossCheck", "cross_check", "sample_states", "LAMBDIFY_MODULES",
            "to_casadi", "compile_function", "FD_STEP", "LoopInputs",
-           "CIRCLE_T0", "realize", "evaluate"]  # fmt: skip
+           "CIRCLE_T0", "realize", "evaluate", "RhsOf", "law_rhs_function", "rhs_name", "CasadiAnchor", "casadi_anchor",
+           "RTOL_ANCHOR"]  # fmt: skip
 
 LAMBDIFY_MODULES = [{"Min": ca.fmin, "Max": ca.fmax, "Abs": ca.fabs, "sqrt": ca.sqrt, "tanh": ca.tanh}]
 
@@ -311,38 +312,56 @@ def evaluate(nl: NumericLoop, X: dict[str, np.ndarray], exprs: dict[str, Any]) -
     return {k: float(np.asarray(v).ravel()[0]) for k, v in zip(exprs, vals)}
 
 
+#: A builder of the law's rhs as a CasADi Function of (eta, nu, ctrl, ref) -> (ctrl_dot, diag), for a configuration:
+#: :func:`law_rhs_function` here, ``codegen.functions.rhs_function`` (the Function the C is emitted from) in its test.
+RhsOf = Callable[[Config], ca.Function]
+
+
+def law_rhs_function(cfg: Config) -> ca.Function:
+    """(ctrl_dot, diag) of law_quantities over CasADi as one Function: the expressions codegen compiles, before its
+    common-subexpression elimination and reciprocal rewrites (codegen's own Function is checked in tests/codegen)."""
+    s, vecs = Signals.casadi()
+    q = law_quantities(CASADI, cfg, s).as_dict()
+    outs = [ca.vertcat(*[q[n] for n in CTRL_DOT]), ca.vertcat(*[q[n] for n in DIAG])]
+    return ca.Function("law_rhs", [vecs[n] for n in INPUTS], outs, list(INPUTS), ["ctrl_dot", "diag"])
+
+
+def rhs_name(rhs_of: RhsOf) -> str:
+    """The dotted name of a builder, as the report shows it (``codegen.functions.rhs_function``)."""
+    return f"{rhs_of.__module__}.{rhs_of.__qualname__}"
+
+
 @dataclass
-class CodegenAnchor:
-    """The proof's SymPy law (symbolic gains at the configured values) against the Function codegen emits."""
+class CasadiAnchor:
+    """The proof's SymPy law (symbolic gains at the configured values) against a CasADi rhs Function of the law."""
 
     variant: str
     n: int
-    n_compared: int  # rows where no guard of the emitted law is active
+    n_compared: int  # rows where no guard of the law is active
     worst: float
     rtol: float
     passed: bool
+    function: str = "symbolic.proof.numeric.law_rhs_function"  # the builder compared (rhs_name)
 
 
-#: Same formulas, two evaluation orders (SymPy lambdified vs CasADi after CSE):
+#: Same formulas, two evaluation orders (SymPy lambdified vs CasADi, after CSE in codegen's Function):
 #: measured <= 1.3e-15 relative to the outputs' RMS on 2x10^4 states; 1e-11
 #: leaves 4 orders of margin and still catches any differing term (>= 1e-3).
-RTOL_CODEGEN = 1e-11
+RTOL_ANCHOR = 1e-11
 
 
-def codegen_anchor(cfg: Config, n: int = 20000, seed: int = 1) -> list[CodegenAnchor]:
-    """codegen.functions.rhs_function(cfg) (guards as configured) == the proof's law where no guard acts."""
-    from codegen.functions import CTRL_DOT, rhs_function
-
+def casadi_anchor(cfg: Config, rhs_of: RhsOf = law_rhs_function, n: int = 20000, seed: int = 1) -> list[CasadiAnchor]:
+    """``rhs_of(cfg)``'s ctrl_dot (guards as configured) == the proof's law where no guard acts, for both variants."""
     out = []
     rng = np.random.default_rng(seed)
     x = random_inputs(n, rng)
-    for variant in ("paper", "corrected"):
+    for variant in VARIANTS:
         cfg_v = cfg.with_options(variant=variant)
-        rhs = rhs_function(cfg_v)
+        rhs = rhs_of(cfg_v)
         emitted = np.asarray(rhs.map(n)(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T)[0]).T
         s, vecs = Signals.casadi()
         flags = law_quantities(CASADI, cfg_v, s).flags
-        fl = ca.Function("fl", [vecs[k] for k in ("eta", "nu", "ctrl", "ref")], [ca.vertcat(*flags)])
+        fl = ca.Function("fl", [vecs[k] for k in INPUTS], [ca.vertcat(*flags)])
         active = np.asarray(fl.map(n)(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T)).T
         # singular_guard and saturated change the law; yaw_gain_low and reverse only report.
         idx = [i for i, name in enumerate(_flag_names()) if name in ("singular_guard", "saturated")]
@@ -361,7 +380,8 @@ def codegen_anchor(cfg: Config, n: int = 20000, seed: int = 1) -> list[CodegenAn
         a, b = emitted[keep], proof[keep]
         scale = np.sqrt(np.mean(b**2, axis=0))
         worst = float(np.max(np.abs(a - b) / (np.abs(b) + scale))) if len(a) else float("nan")
-        out.append(CodegenAnchor(variant, n, int(keep.sum()), worst, RTOL_CODEGEN, bool(len(a)) and worst <= RTOL_CODEGEN))
+        out.append(CasadiAnchor(variant, n, int(keep.sum()), worst, RTOL_ANCHOR, bool(len(a)) and worst <= RTOL_ANCHOR,
+                                rhs_name(rhs_of)))  # fmt: skip
     return out
 
 

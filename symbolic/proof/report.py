@@ -8,6 +8,8 @@ from typing import Any
 
 import sympy as sp
 
+from symbolic.config import VARIANTS
+
 from .assumptions import ASSUMPTIONS, CONFIGURATIONS, LYAPUNOV_STEPS, Configuration
 from .coords import LATEX_NAMES, Coords
 from .runner import ProofRun
@@ -108,7 +110,7 @@ def _verdict(run: ProofRun) -> list[str]:
         dep = sorted({k[1] for k, c in w2.items() if not c.holds})
         out.append(f"- Input-free as the paper assumes: {', '.join(free_) or 'none'}; NOT input-free: "
                    f"{', '.join(dep) or 'none'} (it contains -m33 rd_dot; rd depends on r through Q1, and on u).")  # fmt: skip
-        for v in ("paper", "corrected"):
+        for v in VARIANTS:
             f = run.wellposed.findings.get(v)
             if f:
                 out.append(f"  Real tau_r coefficient of re_dot times m33 [{v}]: {f['yaw_gain_ratio']}; "
@@ -212,8 +214,8 @@ def summary(run: ProofRun, seconds: float | None = None) -> str:
                      f"(worst AD {max(v for k, v in x.worst.items() if k.startswith('AD')):.1e}, "
                      f"FD {max(v for k, v in x.worst.items() if k.startswith('FD')):.1e}; printed (44) alone off by {x.printed_gap:.1e})"
                      + "".join(f"; {n}" for n in x.notes))  # fmt: skip
-    for x in run.codegen:
-        lines.append(f"codegen anchor {x.variant}: emitted rhs == proof law on {x.n_compared}/{x.n} states "
+    for x in run.rhs_anchor:
+        lines.append(f"CasADi anchor {x.variant}: {x.function} == proof law on {x.n_compared}/{x.n} states "
                      f"(worst {x.worst:.1e}) {'pass' if x.passed else 'FAIL'}")
     for x in run.counterexamples:
         v = next((val for k, val in x.values.items() if k.startswith("V6_dot (AD")), float("nan"))
@@ -270,7 +272,7 @@ def _adaptation_section(run: ProofRun) -> list[str]:
         for ch in rv.checks:
             md.append(f"| {ch.title} | {ch.config.split(' |')[0]} | {_status(ch.holds, ch.must_hold)} |")
         md.append("")
-        md.append("The emitted law (`codegen.functions.rhs_function`, guards on) at this state on the circle at t = 0 "
+        md.append(f"The law's rhs Function (`{rv.function}`, guards on) at this state on the circle at t = 0 "
                   "(F_hat = 40 N, 5 N, -3 N m): " + ", ".join(f"{k} = {v:.2g}" for k, v in rv.numeric.items())
                   + " (T1, T2 = -ks sgn(S) of a rounding residual of S; sgn(0) = 0 in the proof and in C).\n")
     return md
@@ -362,7 +364,7 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
             status = "holds" if ch.holds else ("**FAILS**" if ch.must_hold else "does not hold (finding)")
             md.append(f"| {ch.eq} | {ch.config} | {ch.title} | {status} | {note} |")
         md.append("")
-        for v in ("paper", "corrected"):
+        for v in VARIANTS:
             f = run.wellposed.findings.get(v)
             if f:
                 md.append(f"**Effective input gains ({v}).** Real coefficient of tau_r in re_dot, times m33 "
@@ -431,10 +433,12 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
             md.append(f"| {x.label} | " + " | ".join(f"{v:.1e}" for v in x.worst.values()) +
                       f" | {'yes' if x.passed else '**no**'} | {x.printed_gap:.1e} |")  # fmt: skip
         md.append("")
-    if run.codegen:
-        md.append("**Codegen anchor:** the proof's SymPy law, gains at the configured values, against "
-                  "`codegen.functions.rhs_function(cfg)` (guards as configured) on random states where no guard acts:\n")
-        for x in run.codegen:
+    if run.rhs_anchor:
+        md.append("**CasADi anchor:** the proof's SymPy law, gains at the configured values, against "
+                  f"`{run.rhs_anchor[0].function}(cfg)` (guards as configured) on random states where no guard "
+                  "acts (codegen's own Function, `codegen.functions.rhs_function`, is anchored the same way by "
+                  "tests/codegen/test_anchor.py):\n")  # fmt: skip
+        for x in run.rhs_anchor:
             md.append(f"- {x.variant}: {x.n_compared}/{x.n} states compared, worst relative difference {x.worst:.1e} "
                       f"(tolerance {x.rtol:g}): {'pass' if x.passed else '**FAIL**'}")
         md.append("")

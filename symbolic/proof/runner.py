@@ -14,7 +14,7 @@ import sympy as sp
 from symbolic import law as L
 from symbolic import wellposed as W
 from symbolic.backend import CASADI
-from symbolic.config import Config
+from symbolic.config import VARIANTS, Config
 from symbolic.signals import Signals
 
 from . import numeric as N
@@ -30,8 +30,6 @@ from .setting import PROOF, law_build, numeric_values, proof_config, proof_optio
 from .wellposed import WellPosedness, well_posedness, yaw_gain_closed_form
 
 __all__ = ["ProofRun", "run_symbolic", "run_proof", "Counterexample"]
-
-VARIANTS = ("paper", "corrected")
 
 
 @dataclass
@@ -58,7 +56,7 @@ class ProofRun:
     smt: list[SG.SmtResult] = field(default_factory=list)
     counterexamples: list[Counterexample] = field(default_factory=list)
     cross: list[N.CrossCheck] = field(default_factory=list)
-    codegen: list[N.CodegenAnchor] = field(default_factory=list)
+    rhs_anchor: list[N.CasadiAnchor] = field(default_factory=list)
     gain_points: list[dict[str, Any]] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=dict)
     coords: Coords = field(default_factory=Coords)
@@ -79,7 +77,7 @@ class ProofRun:
         bad = [f"{c.eq} {c.title} [{c.config}]" for c in self.all_checks() if c.failed]
         bad += [f"SMT: {r.claim}: {r.status}" for r in self.smt if r.must_prove and not r.proved]
         bad += [f"numeric cross-check {x.label}: {'; '.join(x.notes) or x.worst}" for x in self.cross if not x.passed]
-        bad += [f"codegen anchor {x.variant}: {x.worst:.1e} on {x.n_compared} rows" for x in self.codegen if not x.passed]
+        bad += [f"CasADi anchor {x.variant}: {x.worst:.1e} on {x.n_compared} rows" for x in self.rhs_anchor if not x.passed]
         bad += [f"counterexample not verified: {x.config}" for x in self.counterexamples if not x.verified]
         return bad
 
@@ -92,8 +90,11 @@ class ProofRun:
         return seen
 
 
-def run_symbolic(cfg: Config | None = None) -> ProofRun:
-    """Error dynamics, anchors and the Lyapunov chain for every configuration (the exact part)."""
+def run_symbolic(cfg: Config | None = None, rhs_of: N.RhsOf = N.law_rhs_function) -> ProofRun:
+    """Error dynamics, anchors and the Lyapunov chain for every configuration (the exact part).
+
+    ``rhs_of``: the builder of the law's rhs CasADi Function the numeric checks evaluate (see :func:`run_proof`).
+    """
     cfg = cfg or Config()
     t = {}
     t0 = time.perf_counter()
@@ -114,7 +115,7 @@ def run_symbolic(cfg: Config | None = None) -> ProofRun:
     chains = {conf: lyapunov_chain(pcfgs[conf.variant], c, s, ed, conf) for conf in CONFIGURATIONS}
     t["Lyapunov chain (12)-(44), 8 configurations"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    adaptation = run_adaptation(cfg, pcfgs, c, s, ed, chains)
+    adaptation = run_adaptation(cfg, pcfgs, c, s, ed, chains, rhs_of)
     t["gains, projection (with z3), zero set of V6"] = time.perf_counter() - t0
     run = ProofRun(cfg, pcfgs["paper"].options.switching, ed, anchors, chains, timings=t, coords=c, adaptation=adaptation)
     run.smt += adaptation.smt
@@ -146,9 +147,15 @@ def _smt(run: ProofRun) -> None:
             f"yaw gain ratio > 0 wherever vp |cos psi_e| (1 + delta) >= k2 [{v}]", must=True))  # fmt: skip
 
 
-def run_proof(cfg: Config | None = None, samples: int = 100_000, seed: int = 20150622) -> ProofRun:
-    """Everything: the exact chain, well-posedness, SMT, counterexamples, numeric cross-check."""
-    run = run_symbolic(cfg)
+def run_proof(cfg: Config | None = None, samples: int = 100_000, seed: int = 20150622,
+              rhs_of: N.RhsOf = N.law_rhs_function) -> ProofRun:  # fmt: skip
+    """Everything: the exact chain, well-posedness, SMT, counterexamples, numeric cross-check.
+
+    ``rhs_of(cfg)`` is the CasADi rhs Function the SymPy law is anchored to (and the reversed equilibrium evaluated
+    on): by default law_quantities over CasADi; a caller above symbolic/ passes codegen's own
+    (``codegen.functions.rhs_function``), which the proof does not import.
+    """
+    run = run_symbolic(cfg, rhs_of)
     cfg, c, t = run.cfg, run.coords, run.timings
     t0 = time.perf_counter()
     run.wellposed = well_posedness({v: proof_config(cfg, v) for v in VARIANTS}, c)
@@ -172,8 +179,8 @@ def run_proof(cfg: Config | None = None, samples: int = 100_000, seed: int = 201
     t[f"numeric cross-check ({samples} states x 4 laws)"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    run.codegen = N.codegen_anchor(cfg)
-    t["codegen anchor (emitted rhs == proof law)"] = time.perf_counter() - t0
+    run.rhs_anchor = N.casadi_anchor(cfg, rhs_of)
+    t["CasADi anchor (rhs Function == proof law)"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     if not run.failures():
         # Counterexamples refute the printed claim where an assumption is dropped; for a law whose

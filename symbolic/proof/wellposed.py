@@ -19,7 +19,7 @@ from typing import Any
 import sympy as sp
 
 from symbolic import wellposed as W
-from symbolic.signals import CTRL, ETA, NU, REF, Signals
+from symbolic.signals import CTRL, CTRL_DOT, DIAG, ETA, NU, REF, Signals
 
 from .checks import Check, reduce_raw, timed
 from .coords import Coords
@@ -61,8 +61,6 @@ def _check(eq: str, title: str, ok: bool, residual: Any = 0, sec: float = 0.0, c
 
 def well_posedness(pcfgs: dict[str, ProofConfig], c: Coords) -> WellPosedness:
     """Run the checks for each variant's proof configuration (``{"paper": ..., "corrected": ...}``)."""
-    from codegen.functions import CTRL_DOT, DIAG
-
     s = Signals.sympy()
     measured = {getattr(s, n) for n in ETA + NU + CTRL + REF}
     params = set()

@@ -126,7 +126,7 @@ def test_numeric_cross_check_covers_1e5_states_and_discriminates(proof_run):
     assert cross["paper, true F2 in Q2_dot"].printed_gap < 1e-12
     assert cross["corrected, F2_hat in Q2_dot"].printed_gap < 1e-12
     assert cross["paper, F2_hat in Q2_dot"].printed_gap > 1e-2
-    assert all(a.passed and a.n_compared > 0.9 * a.n for a in proof_run.codegen)
+    assert all(a.passed and a.n_compared > 0.9 * a.n for a in proof_run.rhs_anchor)
 
 
 def test_report_names_every_lemma_assumption_and_finding(proof_run):
