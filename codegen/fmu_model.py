@@ -13,9 +13,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from symbolic.config import Config
+from symbolic.signals import DIAG
 
 from .domain import DOMAIN
-from .functions import DIAG
 
 __all__ = [
     "UNITS",
@@ -100,7 +100,7 @@ REFERENCE = (
     ("xd_ddot", "m/s2", "reference x acceleration"),
     ("yd_ddot", "m/s2", "reference y acceleration"),
 )
-# Units and meaning of the law's diagnostics (codegen.functions.DIAG order), nominal SI units of the paper's symbols.
+# Units and meaning of the law's diagnostics (symbolic.signals.DIAG order), nominal SI units of the paper's symbols.
 _DIAG = {
     "xe": ("m", "body-frame along-track error, eq. (6)"),
     "ye": ("m", "body-frame cross-track error, eq. (6)"),

@@ -9,8 +9,8 @@ from string import Template
 from xml.sax.saxutils import quoteattr
 
 from symbolic.config import Config
+from symbolic.signals import DIAG
 
-from .functions import DIAG
 from .fmu_model import MEASUREMENT, REFERENCE, UNITS, Var, value_references
 
 __all__ = [

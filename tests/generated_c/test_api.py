@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from codegen.functions import FLAGS
 from symbolic.config import Config
+from symbolic.signals import FLAGS
 from validation.host.api import ERROR_MASK, STATUS, CompiledApi, compile_api
 from validation.host.sampling import random_inputs
 

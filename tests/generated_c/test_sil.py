@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from codegen.functions import CTRL_DOT, DIAG
+from symbolic.signals import CTRL_DOT, DIAG
 from tests import spec_numpy
 from tests.tolerance import assert_close_columns
 from validation.host.build import BuildError, build_shared

@@ -7,10 +7,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from codegen.functions import CTRL_DOT, DIAG
 from symbolic.backend import CASADI, SYMPY, UnavailableRate
 from symbolic.law import law_quantities
-from symbolic.signals import CTRL, ETA, NU, REF, Signals, measured_rates
+from symbolic.signals import CTRL, CTRL_DOT, DIAG, ETA, NU, REF, Signals, measured_rates
 from tests.tolerance import assert_close_columns
 from validation.host.sampling import random_inputs
 

@@ -158,7 +158,7 @@ def _generate(cfg: Config, out: Path) -> None:
     from symforce import codegen
     from symforce.values import Values
 
-    from codegen.functions import CTRL_DOT
+    from symbolic.signals import CTRL_DOT
     from symbolic import guards
     from symbolic.law import law_quantities
     from symbolic.signals import CTRL, REF, Signals

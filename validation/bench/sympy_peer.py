@@ -22,12 +22,11 @@ from dataclasses import dataclass
 import sympy as sp
 from sympy.printing.c import C99CodePrinter
 
-from codegen.functions import CTRL_DOT
 from symbolic import guards
 from symbolic.backend import SYMPY
 from symbolic.config import Config
 from symbolic.law import law_quantities
-from symbolic.signals import CTRL, ETA, NU, REF, Signals
+from symbolic.signals import CTRL, CTRL_DOT, ETA, NU, REF, Signals
 
 __all__ = ["PeerSource", "sympy_peer_source"]
 

@@ -3,7 +3,7 @@
 Everything is evaluated at the controller's samples t_k, k = 0..n-1, from the
 recorded plant state, controller state and reference, through the controller's
 *public* function ``uuv_dsmc_rhs`` (its ``diag`` output, in the order of
-:data:`codegen.functions.DIAG`): nothing here depends on how the law computes
+:data:`symbolic.signals.DIAG`): nothing here depends on how the law computes
 them, so guards added to the law later keep this working.
 
 The lumped terms F_i (what the estimates F_i_hat should track) are
@@ -37,10 +37,10 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from codegen.functions import DIAG
 from symbolic.backend import NUMPY
 from symbolic.config import Config
 from symbolic.model import dynamics, kinematics
+from symbolic.signals import DIAG
 
 from .disturbances import tau_w
 from .simulate import Trajectory

@@ -35,8 +35,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from codegen.functions import DIAG, controller_functions
+from codegen.functions import controller_functions
 from symbolic.config import Config
+from symbolic.signals import DIAG
 
 from validation.host.api import STATUS, CompiledApi
 from validation.host.compare import column_scaled_error
