@@ -11,7 +11,7 @@ import pytest
 from symbolic.config import Config, Gains
 from validation.campaign.engine import evaluate
 from validation.campaign.spec import load_spec
-from validation.tune.floor import below_level, by_period_and_delay, floor_count, latency_floor, median_evaluator
+from validation.tune.limits import below_level, by_period_and_delay, floor_count, latency_floor, median_evaluator
 from validation.tune.training import paper_runs, with_controller
 
 pytestmark = pytest.mark.tune

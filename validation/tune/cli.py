@@ -1,7 +1,7 @@
 """`python -m validation.tune`: tune the gains with CMA-ES on the campaign engine, check them on held-out runs.
 
-    python -m validation.tune [--config VEHICLE.toml] [--spec CAMPAIGN.toml] [--budget N] [--workers N]
-                              [--scheduler ADDRESS] [--out DIR] [--seed N] [--resume]
+    python -m validation.tune [--config VEHICLE.toml] [--variant paper|corrected] [--spec CAMPAIGN.toml]
+                              [--budget N] [--workers N] [--scheduler ADDRESS] [--out DIR] [--seed N] [--resume]
 
 Writes into --out: tuned.toml (load it with --config anywhere, e.g.
 ``python -m codegen.export --config tuned.toml``), tune.md, convergence.png,
@@ -15,25 +15,23 @@ from __future__ import annotations
 import argparse
 import shlex
 import sys
-import time
 from pathlib import Path
 
-from symbolic.config import ConfigError, load_config
+from symbolic import cli
 from validation.campaign.cluster import SchedulerUnreachable, add_cluster_arguments, check_cluster_arguments
+
+from .job import MAX_WORKERS
 
 __all__ = ["DEFAULT_OUT", "MAX_WORKERS", "main"]
 
 DEFAULT_OUT = Path("out/tune")
-#: More local worker processes than this would only contend for the cores of one machine; a bigger
-#: cluster is reached with --scheduler.
-MAX_WORKERS = 64
 MAX_BUDGET = 1_000_000
 _INSTALL = "python -m pip install 'uuv-dsmc[tune]' (cma, dask[distributed], pandas)"
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="python -m validation.tune", description=__doc__.splitlines()[0])
-    ap.add_argument("--config", type=Path, default=None, help="vehicle and start gains, TOML (default: the paper's)")
+    ap = cli.parser("python -m validation.tune", __doc__.splitlines()[0])
+    cli.add_config_arguments(ap, help="vehicle and start gains, TOML (default: the paper's)")
     ap.add_argument("--spec", type=Path, default=None, help="campaign spec, TOML, with an optional [tune] table (default: the default spec)")
     ap.add_argument("--budget", type=int, default=None, help=f"candidate evaluations, 1 to {MAX_BUDGET:,} (default: [tune] budget)")
     add_cluster_arguments(ap, MAX_WORKERS)
@@ -62,50 +60,49 @@ def _command(argv: list[str]) -> str:
     return shlex.join(["python", "-m", "validation.tune", *argv])
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     ap = _parser()
     args = ap.parse_args(argv)
     _check_args(ap, args)
+    from .settings import SettingsError, load_settings
+
     try:
-        from .settings import SettingsError, load_settings
         settings = load_settings(args.spec)
-        cfg = load_config(args.config)
-    except (ConfigError, SettingsError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    except SettingsError as exc:
+        raise cli.UsageError(str(exc)) from None
+    cfg = cli.configuration(args)
     try:
         import cma  # noqa: F401
         import distributed  # noqa: F401
         import pandas  # noqa: F401
     except ImportError as exc:
-        print(f"error: the tuner needs {exc.name}: {_INSTALL}", file=sys.stderr)
-        return 2
+        raise cli.UsageError(f"the tuner needs {exc.name}: {_INSTALL}") from None
     from validation.campaign.spec import load_spec
 
     try:
         spec = load_spec(args.spec)
     except (ValueError, OSError) as exc:
-        print(f"error: --spec: {exc}", file=sys.stderr)
-        return 2
+        raise cli.UsageError(f"--spec: {exc}") from None
     try:
         args.out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        print(f"error: --out {args.out}: cannot write ({exc.strerror or exc})", file=sys.stderr)
-        return 2
+        raise cli.UsageError(f"--out {args.out}: cannot write ({exc.strerror or exc})") from None
+    from .job import TuneJob
     from .run import run_tuning
     from .search import ResumeError
 
-    budget = settings.budget if args.budget is None else args.budget
+    job = TuneJob(config=cfg, spec=spec, settings=settings, budget=settings.budget if args.budget is None else args.budget,
+                  out=args.out, seed=args.seed, resume=args.resume, workers=args.workers, scheduler=args.scheduler,
+                  config_path=args.config, spec_path=args.spec, command=_command(argv))  # fmt: skip
     try:
-        return run_tuning(cfg, spec, settings, budget, args, _command(argv))
+        return run_tuning(job)
     except ResumeError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        raise cli.UsageError(str(exc)) from None
     except SchedulerUnreachable as exc:
-        print(f"error: --scheduler {args.scheduler}: {exc}", file=sys.stderr)
-        return 2
+        raise cli.UsageError(f"--scheduler {args.scheduler}: {exc}") from None
     except KeyboardInterrupt:
         print(f"\ninterrupted: every finished generation is kept in {args.out}; continue with "
               f"{_command([*argv, '--resume']) if not args.resume else _command(argv)}", file=sys.stderr)
-        return 130
+        return cli.Exit.INTERRUPTED

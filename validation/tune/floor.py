@@ -1,203 +1,88 @@
-"""What limits the held-out median: the latency floor of each run, and e RMS by control period and delay.
+"""`python -m validation.tune.floor`: what limits the held-out median, measured (docs/tuning.md).
 
-The controller of a run with ``delay`` periods of measurement delay sees the
-vehicle where it was ``delay * dt`` seconds ago and compares it with the
-reference *now* (``validation/sim/csrc/campaign_loop.c``: measurement
-X[k - delay], reference at t_k). A law that drives its measured error to
-zero therefore leaves the true vehicle ahead of the reference by the
-distance the reference covers in ``delay * dt``: vp delay dt, 0.1 m at 1 m/s
-with one period of 0.1 s. No gain can remove it, since the gains are the
-same for every delay (the law has no delay compensation); this module
-measures that distance per run, as the RMS over the last quarter of
-``|p_d(t) - p_d(t - delay dt)|`` (the metric's window), from the reference alone.
+    python -m validation.tune.floor --tuned TOML [--config START.toml] [--variant paper|corrected] [--spec CAMPAIGN.toml]
+                                    [--seed N] [--workers N] [--scheduler ADDRESS] [--bound N] [--out DIR]
 
-``python -m validation.tune.floor --tuned TOML`` measures the other limits:
-the held-out runs again with the noise off, without delay and lag, at dt
-0.01 s, ... (:data:`CONDITIONS`), for the start and the tuned gains.
-
-``--bound N`` measures how low the held-out median can go at all: CMA-ES from
-the tuned gains, minimising the median of the held-out runs themselves
-(:func:`median_evaluator`). A search that sees the test set is no tuning; it
-gives the figure that a tuning could at best reach on that set, as far as
-CMA-ES finds it.
+The held-out runs of a tuning (seed + validation_seed_offset), again with one
+limit removed at a time (:data:`~.limits.CONDITIONS`), for the start and the
+tuned gains: a table of medians and of the runs below 1/3 of the start's
+median. ``--bound N``: then N evaluations of CMA-ES minimising the held-out
+median itself, from the tuned gains (:func:`~.limits.bound_search`), its
+state in --out (resumed if it holds one). The measurements are
+:mod:`validation.tune.limits`'.
 """
 
 from __future__ import annotations
 
-import argparse
-import dataclasses
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 
-import numpy as np
-
-from symbolic.config import Config
+from symbolic import cli
 from validation.campaign.cluster import SchedulerUnreachable, add_cluster_arguments, check_cluster_arguments
-from validation.campaign.spec import SENSORS, RunSpec
-from validation.sim.references import get_reference
 
-from .cli import MAX_WORKERS
+from .job import MAX_WORKERS
+from .limits import bound_search, floor_count, floor_table
 
-if TYPE_CHECKING:
-    from .settings import TuneSettings
+__all__ = ["DEFAULT_OUT", "main"]
 
-__all__ = ["latency_floor", "by_period_and_delay", "floor_count", "CONDITIONS", "floor_table", "median_evaluator",
-           "below_level", "main"]
+DEFAULT_OUT = Path("out/tune_bound")
+MAX_BOUND = 100_000
 
 
-def latency_floor(run: RunSpec) -> float:
-    """RMS over the last quarter of |p_d(t) - p_d(t - delay dt)| [m]: the e RMS left by tracking the delayed
-    measurement exactly (0 without delay)."""
-    if run.delay == 0:
-        return 0.0
-    ref = get_reference(run.scenario)
-    t = np.arange(round(run.duration / run.dt) + 1) * run.dt
-    t = t[t >= 0.75 * run.duration]  # the samples of e_rms_last_quarter (validation.campaign.metrics)
-    now, before = ref.ref(t), ref.ref(t - run.delay * run.dt)
-    return float(np.sqrt(np.mean((now[:, 0] - before[:, 0]) ** 2 + (now[:, 1] - before[:, 1]) ** 2)))
-
-
-def floor_count(runs: Sequence[RunSpec], level: float) -> int:
-    """How many ``runs`` have a latency floor above ``level`` [m]."""
-    return sum(latency_floor(r) > level for r in runs)
-
-
-def by_period_and_delay(runs: Sequence[RunSpec], start: Sequence[Mapping[str, Any]],
-                        tuned: Sequence[Mapping[str, Any]]) -> list[dict[str, float]]:
-    """Per (dt, delay) group of ``runs``: count, median latency floor, median e RMS last 1/4 of start and tuned [m]."""
-    if not len(runs) == len(start) == len(tuned):
-        raise ValueError(f"{len(runs)} runs with {len(start)} and {len(tuned)} rows of figures")
-    groups: dict[tuple[float, int], list[int]] = {}
-    for i, r in enumerate(runs):
-        groups.setdefault((r.dt, r.delay), []).append(i)
-    e = lambda rows, idx: float(np.median([float(rows[i]["e_rms_last_quarter"]) for i in idx]))  # noqa: E731
-    return [{"dt": dt, "delay": delay, "runs": len(idx), "floor": float(np.median([latency_floor(runs[i]) for i in idx])),
-             "start": e(start, idx), "tuned": e(tuned, idx)} for (dt, delay), idx in sorted(groups.items())]
-
-
-# --- the floor measurement: the held-out runs again with one limit removed at a time -------------------------
-
-def _quiet(r: RunSpec) -> RunSpec:
-    return dataclasses.replace(r, noise_scale=0.0, **{f"noise_{s}": 0.0 for s in SENSORS})
-
-
-#: name -> the held-out run with that limit removed (everything else, seeds included, as drawn)
-CONDITIONS: dict[str, Callable[[RunSpec], RunSpec]] = {
-    "as drawn": lambda r: r,
-    "noise off": _quiet,
-    "no delay, no lag": lambda r: dataclasses.replace(r, delay=0, lag=0.0),
-    "dt 0.01 s": lambda r: dataclasses.replace(r, dt=0.01),
-    "noise off, no delay, no lag": lambda r: dataclasses.replace(_quiet(r), delay=0, lag=0.0),
-}
-
-
-def floor_table(start: Config, tuned: Config, runs: Sequence[RunSpec], client: Any = None) -> list[dict[str, float | str]]:
-    """Per condition of :data:`CONDITIONS`: median e RMS last 1/4 of both gain sets on the held-out ``runs`` and how
-    many runs each has below 1/3 of the start gains' median as drawn (the target's level)."""
-    from .training import evaluate_figures  # the engine batch: imported here so the floor functions stay light
-
-    rows, level = [], None
-    for name, change in CONDITIONS.items():
-        a, b = evaluate_figures([start, tuned], [change(r) for r in runs], client, chunk_size=25)
-        ea, eb = (np.array([float(x["e_rms_last_quarter"]) for x in rows_]) for rows_ in (a, b))
-        level = float(np.median(ea)) / 3 if level is None else level
-        rows.append({"condition": name, "start": float(np.median(ea)), "tuned": float(np.median(eb)),
-                     "start_below": int(np.sum(ea <= level)), "tuned_below": int(np.sum(eb <= level)), "level": level})
-    return rows
-
-
-# --- the bound: the lowest held-out median a search that sees the held-out runs finds ----------------------------
-
-def median_evaluator(runs: Sequence[RunSpec], client: Any = None) -> Callable[[list[Config]], list[float]]:
-    """``configs -> median e RMS last 1/4 over runs`` [m] (the target's figure, nothing else: no constraint on
-    convergence or effort, so the bound is the most favourable to the target)."""
-    from .training import evaluate_figures
-
-    def evaluate_batch(configs: list[Config]) -> list[float]:
-        per = evaluate_figures(configs, runs, client)
-        return [float(np.median([float(x["e_rms_last_quarter"]) for x in rows])) for rows in per]
-
-    return evaluate_batch
-
-
-def below_level(runs: Sequence[RunSpec], rows: Sequence[Mapping[str, Any]], level: float) -> dict[str, int]:
-    """How many ``runs`` end at or below ``level`` [m], in all and among those whose latency floor is not above it."""
-    e = [float(x["e_rms_last_quarter"]) for x in rows]
-    free = [latency_floor(r) <= level for r in runs]
-    return {"below": int(sum(x <= level for x in e)), "free": int(sum(free)),
-            "free_below": int(sum(x <= level and f for x, f in zip(e, free)))}
-
-
-def _bound(tuned: Config, runs: Sequence[RunSpec], level: float, budget: int, settings: TuneSettings, out: Path,
-           client: Any) -> None:
-    from .search import ResumeError, STATE_FILE, tune
-    from .training import evaluate_figures
-    from .variables import active_variables, gain_values
-
-    variables = active_variables(tuned)
-    # the tuner's own population and step (the spec's [tune] table): the start is already a tuned point
-    try:
-        res = tune(tuned, variables, median_evaluator(runs, client), budget, settings.popsize, settings.sigma0, 0, out,
-                   resume=(out / STATE_FILE).exists(), tag="held-out median bound")
-    except ResumeError as exc:
-        print(f"error: --out {out}: {exc}", file=sys.stderr)
-        raise SystemExit(2) from None
-    counts = below_level(runs, evaluate_figures([res.best], runs, client)[0], level)
-    print(f"\nbound ({res.history[-1].evaluations} evaluations on the held-out runs themselves, state in {out}): "
-          f"median {res.start_value:.4f} -> {res.best_value:.4f} m, {res.best_value / (3 * level):.3f} of the start "
-          f"gains' median (target <= 1/3); {counts['below']} runs <= {level:.4f} m, of them {counts['free_below']} of "
-          f"the {counts['free']} runs whose latency floor is not above it (a median at or below it needs at least "
-          f"{(len(runs) + 1) // 2} of the {len(runs)})")
-    print("gains: " + ", ".join(f"{k} {v:.4g}" for k, v in gain_values(res.best, variables).items()))
-
-
+@cli.command
 def main(argv: list[str] | None = None) -> int:
     """``python -m validation.tune.floor --tuned TOML``: the floor measurement of docs/tuning.md, as a table."""
-    ap = argparse.ArgumentParser(prog="python -m validation.tune.floor", description=main.__doc__)
+    ap = cli.parser("python -m validation.tune.floor", __doc__.splitlines()[0])
     ap.add_argument("--tuned", type=Path, required=True, help="tuned configuration (a tuned.toml)")
-    ap.add_argument("--config", type=Path, default=None, help="start configuration (default: the paper's)")
+    cli.add_config_arguments(ap, help="start configuration (default: the paper's)")
     ap.add_argument("--spec", type=Path, default=None, help="campaign spec (default: the default spec)")
     ap.add_argument("--seed", type=int, default=0, help="the tuning's --seed, >= 0: held-out runs at seed + validation_seed_offset")
     add_cluster_arguments(ap, MAX_WORKERS)
     ap.add_argument("--bound", type=int, default=0, metavar="N",
-                    help="then N evaluations (1 to 100000) of CMA-ES minimising the held-out median itself, from the "
-                         "tuned gains: the lowest median a tuning could reach on these runs (default 0: off)")
-    ap.add_argument("--out", type=Path, default=Path("out/tune_bound"),
-                    help="folder of the --bound search's state and tables; resumed if it holds one (default out/tune_bound)")
+                    help=f"then N evaluations (1 to {MAX_BOUND}) of CMA-ES minimising the held-out median itself, from "
+                         "the tuned gains: the lowest median a tuning could reach on these runs (default 0: off)")
+    ap.add_argument("--out", type=Path, default=DEFAULT_OUT,
+                    help=f"folder of the --bound search's state and tables; resumed if it holds one (default {DEFAULT_OUT})")
     args = ap.parse_args(argv)
-    if not 0 <= args.bound <= 100_000:
-        ap.error(f"--bound {args.bound}: must be in [0, 100000] evaluations")
+    if not 0 <= args.bound <= MAX_BOUND:
+        ap.error(f"--bound {args.bound}: must be in [0, {MAX_BOUND}] evaluations")
     if args.seed < 0 or args.seed >= 2**31:
         ap.error(f"--seed {args.seed}: must be in [0, 2^31)")
     check_cluster_arguments(ap, args, MAX_WORKERS)
-    from symbolic.config import ConfigError, load_config
-    from validation.campaign.cluster import open_client
+    from validation.campaign import cluster
     from validation.campaign.spec import load_spec
 
+    from .search import ResumeError
     from .settings import SettingsError, load_settings
     from .training import draw_runs
 
     try:
         settings, spec = load_settings(args.spec), load_spec(args.spec)
-        start, tuned = load_config(args.config), load_config(args.tuned)
-    except (ConfigError, SettingsError, ValueError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    except (SettingsError, ValueError, OSError) as exc:
+        raise cli.UsageError(f"--spec: {exc}") from None
+    start = cli.configuration(args)
+    tuned = cli.load_config_argument("--tuned", args.tuned, args.variant)
     runs = draw_runs(spec, settings.validation_runs, args.seed + settings.validation_seed_offset)
     print(f"{len(runs)} held-out runs (seed {args.seed + settings.validation_seed_offset}); ", end="", flush=True)
     try:
-        with open_client(args.workers, args.scheduler) as client:
+        with cluster.open_client(args.workers, args.scheduler) as client:
             table = floor_table(start, tuned, runs, client)
             level = table[0]["level"]
             print(f"{floor_count(runs, level)} of them have a latency floor above {level:.4f} m (1/3 of the start's median)\n")
             _table(table, level)
             if args.bound:
-                _bound(tuned, runs, level, args.bound, settings, args.out, client)
+                try:
+                    args.out.mkdir(parents=True, exist_ok=True)
+                except OSError as exc:
+                    raise cli.UsageError(f"--out {args.out}: cannot write ({exc.strerror or exc})") from None
+                try:
+                    bound = bound_search(tuned, runs, level, args.bound, settings, args.out, client)
+                except ResumeError as exc:
+                    raise cli.UsageError(f"--out {args.out}: {exc}") from None
+                _print_bound(bound, runs, level, args.out)
     except SchedulerUnreachable as exc:
-        print(f"\nerror: --scheduler {args.scheduler}: {exc}", file=sys.stderr)
-        return 2
-    return 0
+        raise cli.UsageError(f"--scheduler {args.scheduler}: {exc}") from None
+    return cli.Exit.OK
 
 
 def _table(table: list[dict[str, float | str]], level: float) -> None:
@@ -206,6 +91,18 @@ def _table(table: list[dict[str, float | str]], level: float) -> None:
     for row in table:
         print(f"| {row['condition']} | {row['start']:.4f} | {row['tuned']:.4f} | {row['tuned'] / row['start']:.2f} | "
               f"{row['start_below']} | {row['tuned_below']} |")
+
+
+def _print_bound(bound, runs, level: float, out: Path) -> None:
+    from .variables import active_variables, gain_values
+
+    res, counts = bound.result, bound.counts
+    print(f"\nbound ({res.history[-1].evaluations} evaluations on the held-out runs themselves, state in {out}): "
+          f"median {res.start_value:.4f} -> {res.best_value:.4f} m, {res.best_value / (3 * level):.3f} of the start "
+          f"gains' median (target <= 1/3); {counts['below']} runs <= {level:.4f} m, of them {counts['free_below']} of "
+          f"the {counts['free']} runs whose latency floor is not above it (a median at or below it needs at least "
+          f"{(len(runs) + 1) // 2} of the {len(runs)})")
+    print("gains: " + ", ".join(f"{k} {v:.4g}" for k, v in gain_values(res.best, active_variables(res.best)).items()))
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from symbolic import cli
 from symbolic.config import Config, load_config
 
 from .holdout import Summary, Target
@@ -54,8 +55,7 @@ def config_toml(cfg: Config, header: str) -> str:
 
 def write_tuned(cfg: Config, path: Path, header: str) -> Path:
     """tuned.toml, checked to load back into exactly ``cfg``."""
-    path = Path(path)
-    path.write_text(config_toml(cfg, header))
+    path = cli.write_text(path, config_toml(cfg, header))
     back = load_config(path)
     if back != cfg:  # the writer must not round or drop anything
         raise RuntimeError(f"{path} does not load back into the tuned configuration")
@@ -84,7 +84,8 @@ def plot_convergence(history: Sequence[Generation], path: Path, title: str) -> P
     ax.grid(True, which="both", lw=0.3, alpha=0.6)
     ax.legend(fontsize=8)
     ax.set_title(title, fontsize=9)
-    fig.savefig(path, dpi=100)
+    with cli.replacing(path) as tmp:
+        fig.savefig(tmp, dpi=100)
     return Path(path)
 
 
@@ -148,7 +149,8 @@ def plot_circle(start: RunArrays, tuned: RunArrays, path: Path, title: str) -> P
     for axis in ax.flat:
         axis.grid(True, lw=0.3, alpha=0.6)
         axis.legend(fontsize=7, loc="best")
-    fig.savefig(path, dpi=100)
+    with cli.replacing(path) as tmp:
+        fig.savefig(tmp, dpi=100)
     return Path(path)
 
 
@@ -176,7 +178,7 @@ class Report:
     targets: Sequence[Target]
     scenarios_start: Sequence[Mapping[str, Any]]
     scenarios_tuned: Sequence[Mapping[str, Any]]
-    by_delay: Sequence[Mapping[str, float]] = ()  # validation.tune.floor.by_period_and_delay of the held-out runs
+    by_delay: Sequence[Mapping[str, float]] = ()  # validation.tune.limits.by_period_and_delay of the held-out runs
     floor_above_target: int | None = None  # held-out runs whose latency floor exceeds 1/3 of the start's median
 
 
@@ -270,6 +272,4 @@ def write_report(r: Report, out: Path) -> Path:
               f"+ {w.saturation:g} max(0, time saturated - {w.saturation_allowed:g}); a non-finite run costs "
               f"{w.nonfinite + w.nonconvergence:g}.", ""]
     lines += _table(["gain", "low", "high", "why"], [[v.name, f"{v.low:g}", f"{v.high:g}", v.why] for v in r.variables])
-    path = Path(out) / TUNE_MD
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    return cli.write_text(Path(out) / TUNE_MD, "\n".join(lines) + "\n")

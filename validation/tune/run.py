@@ -2,21 +2,17 @@
 
 from __future__ import annotations
 
-import argparse
 import time
-from pathlib import Path
-from typing import Any
 
-from symbolic.config import Config
 from validation.campaign.cluster import open_client
 from validation.campaign.engine import simulate
 
-from .floor import by_period_and_delay, floor_count
 from .holdout import paired, summarise, targets
+from .job import TuneJob
+from .limits import by_period_and_delay, floor_count
 from .report import (CIRCLE_PNG, CONVERGENCE_PNG, TUNED_TOML, Report, RunArrays, plot_circle, plot_convergence,
                      write_report, write_tuned)
 from .search import tune
-from .settings import TuneSettings
 from .training import PAPER_SCENARIOS, draw_runs, evaluate_figures, paper_runs, training_evaluator, with_controller
 from .variables import active_variables
 
@@ -27,16 +23,17 @@ __all__ = ["HOLDOUT_CHUNK", "run_tuning"]
 HOLDOUT_CHUNK = 25
 
 
-def run_tuning(cfg: Config, spec: Any, settings: TuneSettings, budget: int, args: argparse.Namespace, command: str) -> int:
-    out: Path = args.out
+def run_tuning(job: TuneJob) -> int:
+    """Run ``job`` (exit status 0); Ctrl-C propagates as KeyboardInterrupt, every finished generation kept in its out."""
+    cfg, spec, settings, out, command = job.config, job.spec, job.settings, job.out, job.command
     variables = active_variables(cfg)
-    tag = f"spec={args.spec or 'default'}; training_runs={settings.training_runs}; weights={settings.weights}"
-    workers = args.scheduler or f"{args.workers or 'one per core'} local"
-    print(f"tuning {', '.join(v.name for v in variables)} with CMA-ES: budget {budget} evaluations, "
+    tag = f"spec={job.spec_path or 'default'}; training_runs={settings.training_runs}; weights={settings.weights}"
+    workers = job.scheduler or f"{job.workers or 'one per core'} local"
+    print(f"tuning {', '.join(v.name for v in variables)} with CMA-ES: budget {job.budget} evaluations, "
           f"{settings.training_runs} training runs each, population {settings.popsize}; workers {workers}", flush=True)
-    with open_client(args.workers, args.scheduler) as client:
-        result = tune(cfg, variables, training_evaluator(spec, settings, args.seed, client), budget, settings.popsize,
-                      settings.sigma0, args.seed, out, resume=args.resume, tag=tag,
+    with open_client(job.workers, job.scheduler) as client:
+        result = tune(cfg, variables, training_evaluator(spec, settings, job.seed, client), job.budget,
+                      settings.popsize, settings.sigma0, job.seed, out, resume=job.resume, tag=tag,
                       progress=lambda line: print(line, flush=True))
         tune_s = sum(g.wall_time for g in result.history)
         toml = write_tuned(result.best, out / TUNED_TOML,
@@ -45,7 +42,7 @@ def run_tuning(cfg: Config, spec: Any, settings: TuneSettings, budget: int, args
         print(f"wrote {toml} (J {result.best_value:.4g}, start {result.start_value:.4g}); held-out check ...", flush=True)
 
         t0 = time.perf_counter()
-        runs = draw_runs(spec, settings.validation_runs, args.seed + settings.validation_seed_offset)
+        runs = draw_runs(spec, settings.validation_runs, job.seed + settings.validation_seed_offset)
         paper = paper_runs(spec)
         start_all, tuned_all = evaluate_figures([cfg, result.best], runs + paper, client, progress=True,
                                                 chunk_size=HOLDOUT_CHUNK)
@@ -62,8 +59,8 @@ def run_tuning(cfg: Config, spec: Any, settings: TuneSettings, budget: int, args
     plot_circle(circle[0], circle[1], out / CIRCLE_PNG,
                 "circle (scenario 1) from the paper's start: paper gains vs tuned gains, plant +10 %, disturbances (45)")
     md = write_report(Report(
-        command=command, config_path=str(args.config or "paper (defaults)"), spec_path=str(args.spec or "default"),
-        seed=args.seed, settings=settings, variables=variables, start=cfg, tuned=result.best,
+        command=command, config_path=str(job.config_path or "paper (defaults)"), spec_path=str(job.spec_path or "default"),
+        seed=job.seed, settings=settings, variables=variables, start=cfg, tuned=result.best,
         start_value=result.start_value, tuned_value=result.best_value, history=result.history, tune_seconds=tune_s,
         holdout_seconds=holdout_s, workers=workers, validation_start=a, validation_tuned=b,
         validation_paired=paired(start_rows, tuned_rows), targets=tg,

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import csv
 import math
-import os
 import pickle
 import time
 from dataclasses import dataclass, field
@@ -28,6 +27,7 @@ from typing import Callable, Sequence
 import cma
 import numpy as np
 
+from symbolic import cli
 from symbolic.config import Config
 
 from .variables import Variable, decode, encode, gain_values
@@ -89,9 +89,7 @@ def generations_for(budget: int, popsize: int) -> int:
 
 
 def _atomic_write(path: Path, data: bytes) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
+    cli.write_bytes(path, data)
 
 
 def _write_tables(out: Path, state: dict, variables: tuple[Variable, ...]) -> None:
@@ -104,12 +102,10 @@ def _write_tables(out: Path, state: dict, variables: tuple[Variable, ...]) -> No
 
 
 def _write_csv(path: Path, head: list[str], rows: list[list]) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with tmp.open("w", newline="") as fh:
+    with cli.replacing(path) as tmp, tmp.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(head)
         w.writerows(rows)
-    os.replace(tmp, path)
 
 
 def _fingerprint(base: Config, variables: tuple[Variable, ...], popsize: int, sigma0: float, seed: int, tag: str) -> dict:
