@@ -14,13 +14,12 @@ when uuv-dsmc is installed (the rule is codegen/paths.py's).
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from symbolic.cli import add_config_arguments, config_from_args
+from symbolic import cli
 from symbolic.config import Config
 
 from .api import PRECISIONS, render_api, render_eva_driver, render_support_files
@@ -93,14 +92,11 @@ def export(cfg: Config, out: Path) -> ExportResult:
         files.update(render_eva_driver(p, cfg))
         counts.update({f.name(): f.n_instructions() for f in functions})
     files.update(render_support_files())
-    written = []
     try:
         out.mkdir(parents=True, exist_ok=True)
-        for fname, text in sorted(files.items()):
-            path = out / fname
-            # newline="\n" so the committed bytes are the same on every platform.
-            path.write_text(text, newline="\n")
-            written.append(path)
+        # All files or none (an interrupted export never mixes old and new C); newline="\n" so the committed
+        # bytes are the same on every platform.
+        written = cli.write_files(out, dict(sorted(files.items())), newline="\n")
     except OSError as exc:
         raise OutputError(out, exc) from exc
     return ExportResult(written, counts)
@@ -117,14 +113,13 @@ def _check_out(out: Path) -> str | None:
     return None
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m codegen.export", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m codegen.export", __doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT}; see codegen/paths.py)")
-    add_config_arguments(ap)
+    cli.add_config_arguments(ap)
     args = ap.parse_args(argv)
-    cfg = config_from_args(args)
-    if cfg is None:
-        return 2
+    cfg = cli.configuration(args)
     # The folder is checked before the emission, and the writing itself is guarded too.
     why = _check_out(args.out)
     if why is None:
@@ -133,13 +128,12 @@ def main(argv: list[str] | None = None) -> int:
         except OutputError as exc:
             why = exc.reason
     if why is not None:
-        print(f"error: --out {args.out}: cannot write ({why})", file=sys.stderr)
-        return 2
+        raise cli.UsageError(f"--out {args.out}: cannot write ({why})")
     for path in result.files:
         print(f"wrote {path}")
     for fname, n in result.instructions.items():
         print(f"  {fname}: {n} CasADi instructions")
-    return 0
+    return cli.Exit.OK
 
 
 if __name__ == "__main__":

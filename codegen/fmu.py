@@ -15,9 +15,7 @@ modelDescription.xml; FMI 3: sources/buildDescription.xml).
 
 from __future__ import annotations
 
-import argparse
 import importlib.util
-import os
 import platform
 import shlex
 import subprocess
@@ -27,7 +25,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from symbolic.cli import add_config_arguments, config_from_args
+from symbolic import cli
 from symbolic.config import Config
 
 from .compiler import BuildError, find_compiler, strict_host_flags
@@ -105,14 +103,12 @@ def _controller_dir(cfg: Config, tmp: Path) -> Path:
 def _zip(folder: Path, target: Path) -> list[str]:
     """Zip ``folder``'s files into ``target`` with fixed timestamps and order (same content, same bytes)."""
     names = sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file())
-    tmp = target.with_suffix(".fmu.part")
-    with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+    with cli.replacing(target) as tmp, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
         for name in names:
             info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
             info.compress_type = zipfile.ZIP_DEFLATED
             info.external_attr = (0o755 if name.startswith("binaries/") else 0o644) << 16
             zf.writestr(info, (folder / name).read_bytes())
-    os.replace(tmp, target)
     return names
 
 
@@ -170,38 +166,34 @@ def _version() -> str:
         return "0.1.0"
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m codegen.fmu", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m codegen.fmu", __doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=DEFAULT_FMU_OUT, help=f"output folder (default: {DEFAULT_FMU_OUT})")
-    add_config_arguments(ap)
+    cli.add_config_arguments(ap)
     ap.add_argument("--precision", choices=tuple(PRECISIONS), default="double", help="real type of the embedded C (default: double)")
     ap.add_argument("--fmi", choices=FMI_VERSIONS, default="2", help="FMI version (default: 2)")
     args = ap.parse_args(argv)
-    cfg = config_from_args(args)
-    if cfg is None:
-        return 2
+    cfg = cli.configuration(args)
     try:
         fmi_headers(args.fmi)
         _platform_dir(args.fmi)
     except FmuError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        raise cli.UsageError(str(exc)) from None
     why = _check_out(args.out)
     if why is not None:
-        print(f"error: --out {args.out}: cannot write ({why})", file=sys.stderr)
-        return 2
+        raise cli.UsageError(f"--out {args.out}: cannot write ({why})")
     try:
         result = build_fmu(cfg, args.out, args.precision, args.fmi)
     except OutputError as exc:
-        print(f"error: --out {args.out}: cannot write ({exc.reason})", file=sys.stderr)
-        return 2
+        raise cli.UsageError(f"--out {args.out}: cannot write ({exc.reason})") from None
     except (BuildError, FmuError) as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 1
+        return cli.Exit.FAILED
     print(f"wrote {result.path} (FMI {args.fmi}.0 Co-Simulation, {args.precision}, {result.n_variables} variables, GUID {result.guid})")
     for name in result.members:
         print(f"  {name}")
-    return 0
+    return cli.Exit.OK
 
 
 if __name__ == "__main__":

@@ -201,17 +201,19 @@ def add_generated_argument(ap: argparse.ArgumentParser, default: Path, what: str
                     help=f"folder of {what} (default: {default}; write one with python -m codegen.export --out DIR)")
 
 
-def generated_folder(folder: Path, required: Sequence[str]) -> Path:
-    """``folder`` if it holds every file of ``required``, else a UsageError naming what is missing."""
+def generated_folder(folder: Path, required: Sequence[str], ap: argparse.ArgumentParser | None = None) -> Path:
+    """``folder`` if it holds every file of ``required``; else one line naming what is missing, through ``ap.error``
+    (checked with the other arguments) or, without ``ap``, as a :class:`UsageError`."""
     hint = "write them with `python -m codegen.export --out DIR`"
     if not Path(folder).is_dir():
-        raise UsageError(f"{GENERATED_FLAG} {folder}: no such folder; it must hold the exported C sources "
-                         f"({', '.join(required)}); {hint}")  # fmt: skip
-    missing = [name for name in required if not (Path(folder) / name).is_file()]
-    if missing:
-        raise UsageError(f"{GENERATED_FLAG} {folder}: lacks {', '.join(missing)} (of the exported C sources this "
-                         f"command reads); {hint}")  # fmt: skip
-    return Path(folder)
+        why = f"no such folder; it must hold the exported C sources ({', '.join(required)}); {hint}"
+    elif missing := [name for name in required if not (Path(folder) / name).is_file()]:
+        why = f"lacks {', '.join(missing)} (of the exported C sources this command reads); {hint}"
+    else:
+        return Path(folder)
+    if ap is not None:
+        ap.error(f"{GENERATED_FLAG} {folder}: {why}")
+    raise UsageError(f"{GENERATED_FLAG} {folder}: {why}")
 
 
 # --- whole files ----------------------------------------------------------------------------------------------------

@@ -11,12 +11,12 @@ the committed docs/configuration.md. Refresh from the checkout's root with
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import sys
 from pathlib import Path
 from typing import Any
 
+from . import cli
 from .config import _RANGES, ConfigError, Gains, Options, VehicleParams
 
 __all__ = ["REFRESH", "SECTIONS", "configuration_markdown", "main"]
@@ -122,23 +122,23 @@ def configuration_markdown() -> str:
     return "\n".join(lines)
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m symbolic.config_doc", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m symbolic.config_doc", __doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=None, help="write the page here (default: print it)")
     args = ap.parse_args(argv)
     text = configuration_markdown()
     if args.out is None:
         sys.stdout.write(text)
-        return 0
+        return cli.Exit.OK
     if not args.out.parent.is_dir():
         ap.error(f"--out {args.out}: folder {args.out.parent} does not exist")
     try:
-        args.out.write_text(text, newline="\n")
+        cli.write_text(args.out, text, newline="\n")
     except OSError as exc:
-        print(f"error: --out {args.out}: cannot write ({exc.strerror or exc})", file=sys.stderr)
-        return 2
+        raise cli.UsageError(f"--out {args.out}: cannot write ({exc.strerror or exc})") from None
     print(f"wrote {args.out}")
-    return 0
+    return cli.Exit.OK
 
 
 if __name__ == "__main__":

@@ -11,10 +11,11 @@ cross-check), 1 otherwise, naming the first failing lemma.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
+
+from . import cli
 
 
 #: Bounds of --samples: one state already exercises every comparison of the
@@ -24,10 +25,12 @@ MIN_SAMPLES = 1
 MAX_SAMPLES = 10_000_000
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m symbolic.prove", description=__doc__.split("\n")[0])
+    ap = cli.parser("python -m symbolic.prove", __doc__.split("\n")[0])
     ap.add_argument("--report", type=Path, help="write the Markdown report here")
-    ap.add_argument("--config", type=Path, help="TOML configuration (default: the paper's values)")
+    # no --variant: the proof checks both variants of the law whatever the configuration's
+    cli.add_config_arguments(ap, variant=False)
     ap.add_argument("--samples", type=int, default=100_000,
                     help=f"random states of the numeric cross-check, {MIN_SAMPLES} to {MAX_SAMPLES:,} "
                     "(default 100,000; >= 1e5 in CI)")  # fmt: skip
@@ -41,13 +44,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--report {args.report}: folder {args.report.parent} does not exist")
 
     t0 = time.perf_counter()
-    from symbolic.config import ConfigError, load_config
-
-    try:
-        cfg = load_config(args.config)
-    except ConfigError as exc:
-        print(f"error: --config {args.config}: {exc}", file=sys.stderr)
-        return 2
+    cfg = cli.configuration(args)
 
     from .proof.report import markdown, summary
     from .proof.runner import run_proof
@@ -57,12 +54,11 @@ def main(argv: list[str] | None = None) -> int:
     print(summary(run, seconds))
     if args.report:
         try:
-            args.report.write_text(markdown(run, seconds))
+            cli.write_text(args.report, markdown(run, seconds))
         except OSError as exc:
-            print(f"error: --report {args.report}: cannot write ({exc.strerror or exc})", file=sys.stderr)
-            return 2
+            raise cli.UsageError(f"--report {args.report}: cannot write ({exc.strerror or exc})") from None
         print(f"report: {args.report}")
-    return 1 if run.failures() else 0
+    return cli.Exit.FAILED if run.failures() else cli.Exit.OK
 
 
 if __name__ == "__main__":

@@ -8,13 +8,12 @@ CasADi controller as cross-check; (5) where the Cortex-M4F toolchain and QEMU
 are installed, run the float32 controller on the emulated target (PIL) and
 check it against the host double build; (6) print a short summary. Exit
 status 1 if any comparison is off or a run fails, 2 on a configuration or
-build error. Figures: `python -m validation.reproduce`; full PIL printout:
+build error or an --out it cannot write, 130 on Ctrl-C. Figures: `python -m validation.reproduce`; full PIL printout:
 `python -m validation.pil`.
 """
 
 from __future__ import annotations
 
-import argparse
 import sys
 import tempfile
 import time
@@ -22,9 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from codegen.export import DEFAULT_OUT, export
+from codegen.export import DEFAULT_OUT, OutputError, export
 from codegen.functions import controller_functions
-from symbolic.config import Config, ConfigError, load_config
+from symbolic import cli
+from symbolic.config import Config
 
 from validation.host.build import HOST_FLAGS, BuildError
 from validation.sim.closed_loop import build_closed_loop
@@ -46,25 +46,27 @@ def _max_rel(a: np.ndarray, b: np.ndarray) -> float:
     return float(column_scaled_error(a, b).max())
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation", description=__doc__.splitlines()[0])
-    ap.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's)")
+    ap = cli.parser("python -m validation", __doc__.splitlines()[0])
+    cli.add_config_arguments(ap)
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"where to export the C (default: {DEFAULT_OUT}; see codegen/paths.py)")
     ap.add_argument("--samples", type=int, default=10_000, help="random inputs for the SIL check (>= 1)")
     args = ap.parse_args(argv)
     if args.samples < 1:
         ap.error(f"--samples = {args.samples}: must be >= 1")
+    cfg = cli.configuration(args)
     try:
-        cfg = load_config(args.config)
         t0 = time.perf_counter()
         written = export(cfg, args.out)
         t_export = time.perf_counter() - t0
         t0 = time.perf_counter()
         ctl = compile_generated(args.out)
         t_build = time.perf_counter() - t0
-    except (ConfigError, BuildError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    except OutputError as exc:
+        raise cli.UsageError(f"--out {args.out}: cannot write ({exc.reason})") from None
+    except BuildError as exc:
+        raise cli.UsageError(str(exc)) from None
 
     fns = {f.name(): f for f in controller_functions(cfg)}
     rhs, step = fns["uuv_dsmc_rhs"], fns["uuv_dsmc_step"]
@@ -124,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"({time.perf_counter() - t0:.1f} s; full printout: python -m validation.pil)"
             )
     print("result   " + ("all checks passed" if ok else "FAILED"))
-    return 0 if ok else 1
+    return cli.Exit.OK if ok else cli.Exit.FAILED
 
 
 if __name__ == "__main__":

@@ -83,7 +83,7 @@ def test_libfuzzer_finds_no_broken_promise(fuzz_dir, prefix):
     (["--seed", "0"], "--seed"),
     (["--precision", "half"], "--precision"),
     (["--analysis", "all"], "--analysis"),
-    (["--source", "/nonexistent"], "--source"),
+    (["--generated", "/nonexistent"], "--generated"),
 ])  # fmt: skip
 def test_bad_arguments_are_refused_before_any_work(monkeypatch, capsys, argv, flag):
     forbid(monkeypatch, cli, "run_eva", "build_target", "run_target")

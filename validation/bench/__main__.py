@@ -1,7 +1,8 @@
-"""`python -m validation.bench` (see the package docstring)."""
+"""`python -m validation.bench` (see :mod:`validation.bench.cli`)."""
 
 import sys
 
 from .cli import main
 
-sys.exit(main())
+if __name__ == "__main__":
+    sys.exit(main())

@@ -75,6 +75,7 @@ def _parse(argv: list[str] | None) -> tuple[argparse.Namespace, Sizes]:
     return args, sz
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
     args, sz = _parse(argv)
     command = "python -m validation.bench" + "".join(f" {a}" for a in (argv if argv is not None else sys.argv[1:]))
@@ -85,11 +86,13 @@ def main(argv: list[str] | None = None) -> int:
             with tempfile.TemporaryDirectory(prefix="uuv_bench_") as tmp:
                 result = run_bench(sz, Path(tmp))
     except BuildError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        raise cli.UsageError(str(exc)) from None
     md = markdown(result, command)
     print()
     print(md)
-    write_report(args.out, md, result, command)
+    try:
+        write_report(args.out, md, result, command)
+    except OSError as exc:
+        raise cli.UsageError(f"--out {args.out}: cannot write ({exc.strerror or exc})") from None
     print(f"wrote {args.out / 'bench.md'}, {args.out / 'bench.json'}")
-    return 0
+    return cli.Exit.OK

@@ -14,6 +14,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from symbolic import cli
 from validation.host.build import find_compiler
 from .toolchain import BENCH_FLAGS
 
@@ -178,5 +179,5 @@ def write_report(out: Path, md: str, result: dict, command: str) -> None:
 
         plot_cycles(out / "m4f_cycles.png", cyc["per_call"], cyc["by_kind"], cyc["by_kind"].get("branch refills", 0.0))
         md += "\n![estimated cycles per call of the float32 ctl_step on the Cortex-M4F](m4f_cycles.png)\n"
-    (out / "bench.md").write_text(md)
-    (out / "bench.json").write_text(json.dumps(_jsonable(result, command), indent=2, default=str) + "\n")
+    # the pair whole or not at all, even under Ctrl-C
+    cli.write_files(out, {"bench.md": md, "bench.json": json.dumps(_jsonable(result, command), indent=2, default=str) + "\n"})

@@ -16,11 +16,12 @@ overheads are visible.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import sys
 import time
 from typing import Any, Sequence
+
+from symbolic import cli
 
 from .cluster import default_workers, open_client, require_dask
 from .spec import RunSpec, load_spec
@@ -98,8 +99,9 @@ def _row(r: dict[str, Any]) -> str:
             f"{r['c_loop_ms']:.1f} | {r['in_worker_ms']:.1f} | {r['in_worker_cpu_ms']:.1f} | {r['cluster_ms']:.1f} |")  # fmt: skip
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation.campaign.bench", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m validation.campaign.bench", __doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=10_000, help="runs of the end-to-end target row, >= 1 (default 10000)")
     ap.add_argument("--scaling-runs", type=int, default=1_000, help="runs of the 1- vs 2-worker rows, >= 1 (default 1000)")
     ap.add_argument("--skip-scaling", action="store_true", help="only the end-to-end row")

@@ -21,6 +21,8 @@ import sys
 import time
 from pathlib import Path
 
+from symbolic import cli
+
 from .cluster import add_cluster_arguments, check_cluster_arguments, open_client, require_dask
 from .spec import SpecError, load_spec
 
@@ -36,7 +38,7 @@ TABLE = "runs.parquet"
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="python -m validation.campaign", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m validation.campaign", __doc__.splitlines()[0])
     ap.add_argument("--spec", type=Path, default=None,
                     help="campaign spec TOML (default: the shipped default.toml; 'basin.toml' names the basin family)")
     ap.add_argument("--runs", type=int, default=None, help=f"number of runs, 1 to {MAX_RUNS:,} (default: the spec's)")
@@ -54,6 +56,7 @@ def _campaign_key(spec_text: str, runs: int, seed: int, chunk: int) -> str:
     return hashlib.sha256(json.dumps([spec_text, runs, seed, chunk]).encode()).hexdigest()[:16]
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
     ap = _parser()
     args = ap.parse_args(argv)
@@ -118,9 +121,8 @@ def _campaign(spec, args) -> int:
         meta.write_text(json.dumps({"key": key, "runs": spec.runs, "seed": spec.seed, "chunk_size": chunk}))
 
     def write_part(i: int, frame: pd.DataFrame) -> None:
-        tmp = parts / f".chunk-{i:06d}.parquet"
-        frame.to_parquet(tmp, index=False)
-        tmp.replace(parts / f"chunk-{i:06d}.parquet")  # whole or absent, even under Ctrl-C
+        with cli.replacing(parts / f"chunk-{i:06d}.parquet") as tmp:  # whole or absent, even under Ctrl-C
+            frame.to_parquet(tmp, index=False)
 
     t0 = time.perf_counter()
     where = args.scheduler or f"a local cluster of {args.workers or 'one worker per core'}"

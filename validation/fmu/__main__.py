@@ -20,7 +20,6 @@ fails, 2 on bad arguments, a bad configuration or fmpy missing.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import tempfile
 from pathlib import Path
@@ -29,7 +28,7 @@ import numpy as np
 
 from codegen.compiler import BuildError
 from codegen.fmu import FMI_VERSIONS, PRECISIONS, FmuError, build_fmu, fmi_headers
-from symbolic.cli import add_config_arguments, config_from_args
+from symbolic import cli
 from symbolic.config import Config
 
 from validation.sim.closed_loop import build_closed_loop
@@ -72,36 +71,32 @@ def _check_fmu_matches(fmu: Path, cfg: Config) -> str | None:
     return None
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation.fmu", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m validation.fmu", __doc__.splitlines()[0])
     ap.add_argument("--fmu", type=Path, default=None, help="an FMU to check (default: build one with codegen.fmu)")
-    add_config_arguments(ap)
+    cli.add_config_arguments(ap)
     ap.add_argument("--precision", choices=tuple(PRECISIONS), default=None, help="of the FMU built (default: double)")
     ap.add_argument("--fmi", choices=FMI_VERSIONS, default=None, help="FMI version of the FMU built (default: 2)")
     ap.add_argument("--plot", type=Path, default=None, metavar="DIR", help="write DIR/fmu_circle.png")
     args = ap.parse_args(argv)
-    cfg = config_from_args(args)
-    if cfg is None:
-        return 2
+    cfg = cli.configuration(args)
     try:
         fmi_headers(args.fmi or "2")  # fmpy: the headers for the build and the importer for the checks
     except FmuError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        raise cli.UsageError(str(exc)) from None
     if args.fmu is not None and not args.fmu.is_file():
-        print(f"error: --fmu {args.fmu}: no such file", file=sys.stderr)
-        return 2
+        raise cli.UsageError(f"--fmu {args.fmu}: no such file")
+    if args.fmu is not None and (args.precision is not None or args.fmi is not None):
+        raise cli.UsageError("--precision and --fmi choose the FMU to build; with --fmu they come from the file")
     with tempfile.TemporaryDirectory(prefix="uuv_dsmc_fmu_check_") as tmp_name:
         tmp = Path(tmp_name)
-        if args.fmu is not None and (args.precision is not None or args.fmi is not None):
-            print("error: --precision and --fmi choose the FMU to build; with --fmu they come from the file", file=sys.stderr)
-            return 2
         if args.fmu is None:
             try:
                 fmu = build_fmu(cfg, tmp / "fmu", args.precision or "double", args.fmi or "2").path
             except (BuildError, FmuError) as exc:
                 print(f"error: {exc}", file=sys.stderr)
-                return 1
+                return cli.Exit.FAILED
             precision = args.precision or "double"
         else:
             fmu = args.fmu
@@ -109,11 +104,9 @@ def main(argv: list[str] | None = None) -> int:
                 why = _check_fmu_matches(fmu, cfg)
                 precision = str(_config_of_fmu(fmu)[1])
             except Exception as exc:  # fmpy's reader raises plain exceptions for a file that is no FMU
-                print(f"error: --fmu {fmu}: not a readable FMU ({exc})", file=sys.stderr)
-                return 2
+                raise cli.UsageError(f"--fmu {fmu}: not a readable FMU ({exc})") from None
             if why is not None:
-                print(f"error: --fmu {fmu} was built from another configuration: {why}", file=sys.stderr)
-                return 2
+                raise cli.UsageError(f"--fmu {fmu} was built from another configuration: {why}")
         return _run_checks(cfg, fmu, precision, tmp, args.plot)
 
 
@@ -138,7 +131,7 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
         loop = build_closed_loop(cfg, setup.plant, setup.substeps, tmp / "loop")
     except BuildError as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 1
+        return cli.Exit.FAILED
     exact = precision == "double"  # the C loop runs the double controller
 
     short = run_c(setup.with_(duration=TABLE_SECONDS), loop)
@@ -194,7 +187,7 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
     ok &= same
     if plot_dir is not None:
         print(f"wrote {plot_comparison(cmp, plot_dir / 'fmu_circle.png')}")
-    return 0 if ok else 1
+    return cli.Exit.OK if ok else cli.Exit.FAILED
 
 
 if __name__ == "__main__":

@@ -8,6 +8,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from symbolic import cli
+
 from .checks import LoopComparison
 
 __all__ = ["plot_comparison"]
@@ -53,5 +55,6 @@ def plot_comparison(cmp: LoopComparison, path: Path, dpi: int = 100) -> Path:
         a.tick_params(labelsize=7)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
+    with cli.replacing(path) as tmp:  # whole or absent, even under Ctrl-C
+        fig.savefig(tmp, dpi=dpi)
     return path

@@ -1,14 +1,14 @@
 """`python -m validation.formal`: Frama-C/Eva proofs of the C API (both precisions), then libFuzzer with gcov coverage.
 
     python -m validation.formal [--precision both|double|float32] [--analysis both|any|domain|none]
-                                [--libfuzzer-runs N] [--seed S] [--source DIR] [--out DIR] [--jobs J]
+                                [--libfuzzer-runs N] [--seed S] [--generated DIR] [--out DIR] [--jobs J]
 
 Prints, per precision and analysis, the alarm count, the ACSL assertions
 proven and the time; then libFuzzer's executions, rate and the branch
 coverage of the API and of the step. Exit 0 if every analysis has no alarm
 and every assertion proven, and libFuzzer found nothing; 1 otherwise; 2 on
-bad arguments. --libfuzzer-runs 0 skips libFuzzer. Ctrl-C stops, reporting
-what finished.
+bad arguments; 130 on Ctrl-C, which stops, reporting what finished.
+--libfuzzer-runs 0 skips libFuzzer.
 """
 
 from __future__ import annotations
@@ -17,9 +17,12 @@ import argparse
 import sys
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Iterator
 
 from codegen.paths import DEFAULT_OUT
+from symbolic import cli
 
 from .eva import ANALYSES, EVA_OPTIONS, EvaError, EvaResult, frama_c_version, run_eva
 from .libfuzzer import branch_coverage, build_target, run_target
@@ -62,7 +65,7 @@ def _seed(text: str) -> int:
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="python -m validation.formal", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m validation.formal", __doc__.splitlines()[0])
     ap.add_argument("--precision", choices=("both", *PRECISIONS), default="both")
     ap.add_argument("--analysis", choices=("both", *ANALYSES, "none"), default="both",
                     help="any: every input bit pattern and NULLs; domain: inputs in the stated domain, no NaN/Inf; "
@@ -70,17 +73,24 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--libfuzzer-runs", type=_runs, default=DEFAULT_RUNS, metavar="N",
                     help=f"libFuzzer executions per precision (default {DEFAULT_RUNS:,}; 0 skips libFuzzer)")
     ap.add_argument("--seed", type=_seed, default=20150622, help="libFuzzer seed")
-    ap.add_argument("--source", type=Path, default=DEFAULT_OUT, help="folder of the generated C (default: generated/)")
+    cli.add_generated_argument(ap, DEFAULT_OUT, "the generated C to analyse")
     ap.add_argument("--out", type=Path, default=None, help="keep logs, corpus and coverage here (default: a temp folder)")
     ap.add_argument("--jobs", type=_jobs, default=2, help="Frama-C analyses run at once (default 2)")
     return ap
 
 
 def _check_source(ap: argparse.ArgumentParser, source: Path, prefixes: list[str]) -> None:
-    for p in prefixes:
-        for name in (f"{p}_api.c", f"{p}.c", f"{p}_eva.c"):
-            if not (source / name).is_file():
-                ap.error(f"--source {source}: {name} not found (run `python -m codegen.export`)")
+    cli.generated_folder(source, [name for p in prefixes for name in (f"{p}_api.c", f"{p}.c", f"{p}_eva.c")], ap)
+
+
+@contextmanager
+def _cancelled_on_exit(ex: ThreadPoolExecutor) -> Iterator[None]:
+    """On Ctrl-C or an error, the analyses not started yet are dropped (the executor's exit would start them)."""
+    try:
+        yield
+    except BaseException:
+        ex.shutdown(wait=False, cancel_futures=True)
+        raise
 
 
 def _eva_line(r: EvaResult) -> str:
@@ -89,24 +99,28 @@ def _eva_line(r: EvaResult) -> str:
     return f"  {r.prefix:13s} {r.analysis:6s}  {r.alarms:3d} alarms  assertions {v} valid {u} unknown {i} invalid  {r.seconds:6.1f} s  {verdict}"
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
     ap = _parser()
     args = ap.parse_args(argv)
     prefixes = list(PRECISIONS.values()) if args.precision == "both" else [PRECISIONS[args.precision]]
     analyses = {"both": list(ANALYSES), "none": []}.get(args.analysis, [args.analysis])
-    _check_source(ap, args.source, prefixes)
+    _check_source(ap, args.generated, prefixes)
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="uuv_dsmc_formal_"))
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise cli.UsageError(f"--out {out}: cannot write ({exc.strerror or exc})") from None
     ok = True
     try:
         jobs = [(p, a) for p in prefixes for a in analyses]
         if jobs:
             print(f"== Frama-C/Eva: {frama_c_version()}; options {' '.join(EVA_OPTIONS)} ==")
-        with ThreadPoolExecutor(args.jobs) as ex:
-            futures = [ex.submit(run_eva, p, a, args.source) for p, a in jobs]
+        with ThreadPoolExecutor(args.jobs) as ex, _cancelled_on_exit(ex):
+            futures = [ex.submit(run_eva, p, a, args.generated) for p, a in jobs]
             for k, fut in enumerate(futures, 1):
                 r = fut.result()
-                (out / f"eva_{r.prefix}_{r.analysis}.log").write_text(r.log)
+                cli.write_text(out / f"eva_{r.prefix}_{r.analysis}.log", r.log)
                 print(f"[{k}/{len(jobs)}]" + _eva_line(r), flush=True)
                 for line in r.alarm_lines()[:20]:
                     print(f"      {line}")
@@ -114,26 +128,26 @@ def main(argv: list[str] | None = None) -> int:
         if args.libfuzzer_runs:
             print(f"== libFuzzer: {args.libfuzzer_runs:,} executions per precision, seed {args.seed} ==")
             for p in prefixes:
-                exe = build_target(p, args.source, out / "build")
+                exe = build_target(p, args.generated, out / "build")
                 res = run_target(exe, p, args.libfuzzer_runs, args.seed, out / f"corpus_{p}")
                 state = "clean" if res.clean else f"FAILED: {res.problem()}"
                 print(f"  {p:13s} {res.runs:,} runs in {res.seconds:.1f} s ({res.rate:,.0f}/s)  {state}", flush=True)
-                (out / f"libfuzzer_{p}.log").write_text(res.log)
+                cli.write_text(out / f"libfuzzer_{p}.log", res.log)
                 ok &= res.clean and res.runs >= args.libfuzzer_runs
-                for cov in branch_coverage(p, args.source, res.corpus, out / "build"):
+                for cov in branch_coverage(p, args.generated, res.corpus, out / "build"):
                     print(f"    gcov {cov.file:20s} branches {cov.taken}/{cov.branches} taken ({cov.percent:.1f} %);"
                           f" never taken on lines {cov.never_taken_lines}")  # fmt: skip
     except KeyboardInterrupt:
-        print("interrupted: the lines above are what finished", file=sys.stderr)
-        return 1
+        print("\ninterrupted: the lines above are what finished", file=sys.stderr)
+        return cli.Exit.INTERRUPTED
     except (EvaError, OSError, RuntimeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 1
+        return cli.Exit.FAILED
     print(f"logs in {out}")
     done = [f"{len(jobs)} Eva analyses proven" if jobs else "no Eva analysis run"]
     done += ["libFuzzer clean"] if args.libfuzzer_runs else []
     print("RESULT: " + (", ".join(done) if ok else "FAILED (see above)"))
-    return 0 if ok else 1
+    return cli.Exit.OK if ok else cli.Exit.FAILED
 
 
 if __name__ == "__main__":

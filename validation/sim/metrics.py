@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from symbolic import cli
+
 from .simulate import Trajectory
 
 __all__ = [
@@ -122,7 +124,7 @@ def write_csv(rows: list[Metrics], path: Path, extra: list[dict] | None = None) 
     """All fields (plus ``extra`` columns per row, e.g. engine agreement) as CSV."""
     extra = extra or [{} for _ in rows]
     names = [f.name for f in fields(Metrics)] + ["reverse"] + list(extra[0].keys() if extra else [])
-    with Path(path).open("w", newline="") as fh:
+    with cli.replacing(path) as tmp, tmp.open("w", newline="") as fh:  # whole or absent, even under Ctrl-C
         w = csv.DictWriter(fh, fieldnames=names)
         w.writeheader()
         for m, x in zip(rows, extra):

@@ -14,6 +14,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from symbolic import cli
+
 from .analysis import RunSignals
 
 __all__ = ["plot_run"]
@@ -109,5 +111,6 @@ def plot_run(sig: RunSignals, path: Path, title: str, dpi: int = 100) -> Path:
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
+    with cli.replacing(path) as tmp:  # whole or absent, even under Ctrl-C
+        fig.savefig(tmp, dpi=dpi)
     return path

@@ -12,7 +12,6 @@ table (metrics.md, metrics.csv) into --out; prints one progress line per run.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import tempfile
@@ -23,7 +22,7 @@ from pathlib import Path
 import casadi as ca
 
 from codegen.functions import controller_functions
-from symbolic.cli import add_config_arguments, config_from_args
+from symbolic import cli
 from symbolic.config import Config
 
 from .analysis import RunSignals, analyse
@@ -104,11 +103,12 @@ def _title(run: ScenarioRun, cfg: Config) -> str:
     )
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation.reproduce", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m validation.reproduce", __doc__.splitlines()[0])
     ap.add_argument("--scenario", action="append", choices=list(REFERENCES), help="scenario (repeatable; default: all)")
     ap.add_argument("--dt", type=float, default=0.01, help=f"control period [s], {DT_MIN:g} to options.dt_max (1 s by default; default 0.01)")
-    add_config_arguments(ap)
+    cli.add_config_arguments(ap)
     ap.add_argument(
         "--heading", type=float, action="append", default=None,
         help="initial heading offset psi(0) - psi_d(0) [rad] (repeatable; default: -0.3 and +0.3; "
@@ -133,9 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     names = args.scenario or list(REFERENCES)
     headings = args.heading or list(DEFAULT_HEADINGS)
 
-    cfg = config_from_args(args)
-    if cfg is None:
-        return 2
+    cfg = cli.configuration(args)
     dt_max = cfg.options.dt_max
     if not (math.isfinite(args.dt) and DT_MIN <= args.dt <= dt_max):
         horizon = max(get_reference(n).duration for n in names)
@@ -146,8 +144,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        print(f"error: --out {out}: cannot write ({exc.strerror or exc})", file=sys.stderr)
-        return 2
+        raise cli.UsageError(f"--out {out}: cannot write ({exc.strerror or exc})") from None
     # by name: the list may grow (e.g. a status function) without changing these two
     fns = {f.name(): f for f in controller_functions(cfg)}
     rhs, step = fns["uuv_dsmc_rhs"], fns["uuv_dsmc_step"]
@@ -161,8 +158,7 @@ def main(argv: list[str] | None = None) -> int:
             loop = build_closed_loop(cfg, probe.plant, args.substeps, Path(build))
             print(f"built the C closed loop in {time.perf_counter() - t0:.2f} s")
         except BuildError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
+            raise cli.UsageError(str(exc)) from None
         i = 0
         for name in names:
             for j, h in enumerate(headings):
@@ -193,17 +189,17 @@ def main(argv: list[str] | None = None) -> int:
         }
         for r in runs
     ]
-    md = out / "metrics.md"
-    md.write_text(
+    md = cli.write_text(
+        out / "metrics.md",
         f"Control period dt = {args.dt:g} s, variant '{cfg.options.variant}', seed {args.seed}; "
-        "metrics of the C closed loop (engine (a)).\n\n" + markdown_table([r.metrics for r in runs], extra)
+        "metrics of the C closed loop (engine (a)).\n\n" + markdown_table([r.metrics for r in runs], extra),
     )
     write_csv([r.metrics for r in runs], out / "metrics.csv", extra)
     print(f"wrote {md} and {out / 'metrics.csv'}")
     stopped = [r.name for r in runs if not r.c.finished]
     if stopped:
         print(f"warning: runs stopped early at a non-finite value: {', '.join(stopped)}", file=sys.stderr)
-    return 0
+    return cli.Exit.OK
 
 
 if __name__ == "__main__":

@@ -14,7 +14,6 @@ Without clang the command says so and runs the first build only.
 
 from __future__ import annotations
 
-import argparse
 import os
 import re
 import shlex
@@ -25,6 +24,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from symbolic import cli
 from validation.host.build import BuildError, find_compiler
 from validation.host.sil import GENERATED
 
@@ -104,8 +104,9 @@ def _timeout(steps: int) -> float:
     return max(120.0, 2e-5 * steps)
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation.fuzz", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m validation.fuzz", __doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=200_000,
                     help=f"random API calls per precision, 1 to {MAX_STEPS:,} (default 200,000)")  # fmt: skip
     ap.add_argument("--seed", type=int, default=20150622, help="seed of the loop's generator, 0 to 2^64-1 (default 20150622)")
@@ -115,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     if not 0 <= args.seed <= MAX_SEED:
         ap.error(f"--seed {args.seed}: must be in [0, 2^64-1]")
     timeout = _timeout(args.steps)
-    status = 0
+    status = cli.Exit.OK
     with tempfile.TemporaryDirectory(prefix="uuv_dsmc_fuzz_") as tmp:
         for memory, what in ((False, "AddressSanitizer + UBSan"), (True, "MemorySanitizer")):
             try:
@@ -124,18 +125,18 @@ def main(argv: list[str] | None = None) -> int:
                 if memory and shutil.which("clang") is None:
                     print(f"{what}: skipped ({exc})", file=sys.stderr)
                     continue
-                print(f"error: {exc}", file=sys.stderr)
-                return 2
+                raise cli.UsageError(str(exc)) from None
             print(f"{what}:", flush=True)
             try:
                 run = run_fuzzer(exe, args.steps, args.seed, timeout=timeout)
             except subprocess.TimeoutExpired:
                 print(f"error: the fuzz loop ({what}) did not finish {args.steps} steps within {timeout:.0f} s", file=sys.stderr)
-                return 1
+                return cli.Exit.FAILED
             sys.stdout.write(run.stdout)
             sys.stderr.write(run.stderr)
             sys.stdout.flush()
-            status = status or run.returncode
+            # the loop exits 1 at a contract violation, a sanitizer with its own status: a check failed either way
+            status = status or (cli.Exit.FAILED if run.returncode else cli.Exit.OK)
     return status
 
 

@@ -18,7 +18,6 @@ toolchain or QEMU is missing (the message names the apt packages).
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import re
 import shutil
@@ -31,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from symbolic import cli
 from symbolic.config import Config
 
 from validation.host.api import CompiledApi, compile_api
@@ -313,19 +313,14 @@ def run_pil(build_dir: Path, generated: Path = GENERATED, cfg: Config | None = N
     return report
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation.pil", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m validation.pil", __doc__.splitlines()[0])
     ap.add_argument("--build", type=Path, default=None, help="build folder (default: a temporary one, removed unless --keep)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary build folder and print its path")
-    ap.add_argument("--generated", type=Path, default=GENERATED, help="C sources to measure (default: generated/)")
+    cli.add_generated_argument(ap, GENERATED, "the C sources to measure")
     args = ap.parse_args(argv)
-    missing = missing_sources(args.generated)
-    if missing:
-        if not args.generated.is_dir():
-            what = f"no such folder; it must hold the exported C sources ({', '.join(REQUIRED_SOURCES)})"
-        else:
-            what = f"lacks {', '.join(missing)} (of the exported C sources the PIL builds)"
-        ap.error(f"--generated {args.generated}: {what}; write them with `python -m codegen.export --out DIR`")
+    cli.generated_folder(args.generated, REQUIRED_SOURCES, ap)
     if args.build is not None:
         try:
             args.build.mkdir(parents=True, exist_ok=True)
@@ -336,11 +331,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         report = run_pil(build, args.generated)
     except ToolchainMissing as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        raise cli.UsageError(str(exc)) from None
     except M4fError as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 1
+        return cli.Exit.FAILED
     finally:
         if args.build is None and not args.keep:
             shutil.rmtree(build, ignore_errors=True)
@@ -348,7 +342,7 @@ def main(argv: list[str] | None = None) -> int:
     print("\n".join(report.lines()))
     if args.keep or args.build is not None:
         print(f"build folder: {build}")
-    return 1 if report.problems else 0
+    return cli.Exit.FAILED if report.problems else cli.Exit.OK
 
 
 if __name__ == "__main__":

@@ -17,7 +17,6 @@ as in the PIL.
 
 from __future__ import annotations
 
-import argparse
 import re
 import shutil
 import subprocess
@@ -30,6 +29,7 @@ from typing import Callable
 
 import numpy as np
 
+from symbolic import cli
 from validation.host.sil import GENERATED
 from .cycles import ASSUMPTIONS, P_NOMINAL, P_RANGE, CallCycles, Insn, parse_objdump, stream_cost
 from .m4f import M4fError, Toolchain, ToolchainMissing, find_toolchain, makefile_flags
@@ -217,7 +217,8 @@ def plot_cycles(path: Path, per_call: np.ndarray, by_kind: dict[str, float], ref
     bx.tick_params(axis="y", labelsize=8)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    canvas.print_png(str(path))
+    with cli.replacing(path) as tmp:  # whole or absent, even under Ctrl-C
+        canvas.print_png(str(tmp))
     return path
 
 
@@ -237,8 +238,9 @@ def cycle_report(build_dir: Path, n_rows: int | None = None, generated: Path = G
     return CycleReport(calls[: len(rec)], calls[len(rec) :], edge.labels, time.perf_counter() - t0)
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation.target.trace", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m validation.target.trace", __doc__.splitlines()[0])
     ap.add_argument("--rows", type=int, default=None, help="recorded rows to trace, evenly spread (default: all 1,500)")
     ap.add_argument("--build", type=Path, default=None, help="build folder (default: a temporary one)")
     ap.add_argument("--plot", type=Path, default=None, help="write the histogram of cycles per call to this PNG")
@@ -256,17 +258,16 @@ def main(argv: list[str] | None = None) -> int:
             with tempfile.TemporaryDirectory(prefix="uuv_dsmc_trace_") as tmp:
                 rep = cycle_report(Path(tmp), args.rows)
     except ToolchainMissing as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        raise cli.UsageError(str(exc)) from None
     except M4fError as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 1
+        return cli.Exit.FAILED
     print("\n".join(rep.lines()))
     if args.plot is not None:
         kinds = rep.by_kind()
         print(f"  wrote {plot_cycles(args.plot, rep.cycles(), kinds, kinds.get('branch refills', 0.0))}")
     print(f"  ({rep.seconds:.1f} s)")
-    return 0
+    return cli.Exit.OK
 
 
 if __name__ == "__main__":

@@ -1,3 +1,5 @@
+"""`python -m validation.tune`: see :mod:`validation.tune.cli`."""
+
 import sys
 
 from .cli import main
