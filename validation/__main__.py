@@ -14,6 +14,7 @@ build error or an --out it cannot write, 130 on Ctrl-C. Figures: `python -m vali
 
 from __future__ import annotations
 
+import argparse
 import sys
 import tempfile
 import time
@@ -56,12 +57,18 @@ def main(argv: list[str] | None = None) -> int:
     if args.samples < 1:
         ap.error(f"--samples = {args.samples}: must be >= 1")
     cfg = cli.configuration(args)
+    # every build (SIL library, closed loop, PIL) in one temporary folder, removed at the end or on Ctrl-C
+    with tempfile.TemporaryDirectory(prefix="uuv_dsmc_validation_") as build:
+        return _run(cfg, args, Path(build))
+
+
+def _run(cfg: Config, args: argparse.Namespace, build: Path) -> int:
     try:
         t0 = time.perf_counter()
         written = export(cfg, args.out)
         t_export = time.perf_counter() - t0
         t0 = time.perf_counter()
-        ctl = compile_generated(args.out)
+        ctl = compile_generated(args.out, build / "sil")
         t_build = time.perf_counter() - t0
     except OutputError as exc:
         raise cli.UsageError(f"--out {args.out}: cannot write ({exc.reason})") from None
@@ -94,7 +101,8 @@ def main(argv: list[str] | None = None) -> int:
 
     t0 = time.perf_counter()
     # The loop and the PIL run the C just exported into --out, not the committed copy.
-    loop = build_closed_loop(cfg, Setup.paper(get_reference("circle"), cfg).plant, controller_dir=args.out)
+    loop = build_closed_loop(cfg, Setup.paper(get_reference("circle"), cfg).plant, build_dir=build / "loop",
+                             controller_dir=args.out)
     print(f"closed loop, paper's setup (sec. 4), compiled C vs CasADi in the loop (bound {ENGINE_AGREEMENT['position']:g} m):")
     for name in REFERENCES:
         run = run_scenario(name, cfg, loop, rhs, step)
@@ -112,8 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         print("PIL      skipped: its edge cases and error model are those of the default configuration")
     else:
         try:
-            with tempfile.TemporaryDirectory(prefix="uuv_dsmc_pil_") as build:
-                pil = run_pil(Path(build), generated=args.out)
+            pil = run_pil(build / "pil", generated=args.out)
         except ToolchainMissing as exc:
             print(f"PIL      skipped: {exc}")
         else:

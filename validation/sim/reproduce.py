@@ -201,6 +201,3 @@ def main(argv: list[str] | None = None) -> int:
         print(f"warning: runs stopped early at a non-finite value: {', '.join(stopped)}", file=sys.stderr)
     return cli.Exit.OK
 
-
-if __name__ == "__main__":
-    sys.exit(main())

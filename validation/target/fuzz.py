@@ -139,6 +139,3 @@ def main(argv: list[str] | None = None) -> int:
             status = status or (cli.Exit.FAILED if run.returncode else cli.Exit.OK)
     return status
 
-
-if __name__ == "__main__":
-    sys.exit(main())

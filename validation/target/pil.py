@@ -344,6 +344,3 @@ def main(argv: list[str] | None = None) -> int:
         print(f"build folder: {build}")
     return cli.Exit.FAILED if report.problems else cli.Exit.OK
 
-
-if __name__ == "__main__":
-    sys.exit(main())
