@@ -26,8 +26,9 @@ REFRESH = "python -m symbolic.config_doc --out docs/configuration.md"
 #: TOML section -> the dataclass it fills, in the order of the page.
 SECTIONS: tuple[tuple[str, type], ...] = (("vehicle", VehicleParams), ("gains", Gains), ("options", Options))
 
-_COMMANDS = ("python -m codegen.export", "python -m symbolic.prove", "python -m validation",
-             "python -m validation.reproduce")  # fmt: skip
+_COMMANDS = ("python -m codegen.export", "python -m codegen.fmu", "python -m symbolic.prove", "python -m validation",
+             "python -m validation.reproduce", "python -m validation.fmu", "python -m validation.tune",
+             "python -m validation.tune.floor --tuned TUNED.toml")  # fmt: skip
 
 
 def _toml_value(value: Any) -> str:
@@ -91,7 +92,9 @@ def configuration_markdown() -> str:
         "frozen, validated configuration, `symbolic.config.Config`, with three sections:",
         "the vehicle model the controller assumes, its gains and its options. The paper's",
         "values (Xu, Wang & Qiao 2015, section 4) are the defaults. A TOML file overrides",
-        "any of them; a key left out keeps its default. The commands that take one:",
+        "any of them; a key left out keeps its default. The commands that take one (all but the",
+        "proof, which checks both law variants, also take `--variant paper|corrected`, overriding",
+        "the file's `options.variant`):",
         "",
         "```sh",
         *(f"{c} --config FILE.toml" for c in _COMMANDS),

@@ -144,3 +144,20 @@ def test_installed_bench_runs_without_the_test_suite(venv_python, tmp_path):
     # The C rows and the peers' agreement do not need the test suite.
     assert rows["c_double"]["value"] > 0 and rows["chain_c_double_noguards"]["value"] > 0
     assert "| numpy per call (tests/spec_numpy.py + Euler step), 1-row arrays | n/a" in (tmp_path / "bench" / "bench.md").read_text()
+
+
+def test_the_console_script_lists_and_runs_the_commands(venv_python, tmp_path):
+    """`uuv-dsmc`, installed by the wheel next to the venv's python: --help lists every command, one runs."""
+    from validation.console import COMMANDS
+
+    script = venv_python.parent / "uuv-dsmc"
+    assert script.is_file(), "the wheel installs no uuv-dsmc script ([project.scripts] in pyproject.toml)"
+    proc = subprocess.run([str(script), "--help"], cwd=tmp_path, env=_clean_env(), capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    for c in COMMANDS:
+        assert f"  {c.name} " in proc.stdout and f"python -m {c.module}" in proc.stdout, c.name
+    proc = subprocess.run([str(script), "config-doc"], cwd=tmp_path, env=_clean_env(), capture_output=True, text=True)
+    assert proc.returncode == 0 and proc.stdout.startswith("<!-- GENERATED"), proc.stderr[-3000:]
+    proc = subprocess.run([str(script), "export", "--no-such-flag"], cwd=tmp_path, env=_clean_env(), capture_output=True,
+                          text=True)  # fmt: skip
+    assert proc.returncode == 2 and proc.stderr.startswith("uuv-dsmc export: error: unrecognized arguments")
