@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 
+from symbolic import cli
 from validation.campaign.cluster import open_client
 from validation.campaign.engine import simulate
 
@@ -70,4 +71,4 @@ def run_tuning(job: TuneJob) -> int:
     for t in tg:
         print(f"  {t.name:32s} start {t.start:10.4g}  tuned {t.tuned:10.4g}  goal {t.goal:18s} {'met' if t.met else 'NOT MET'}")
     print(f"wrote {md}, {out / CONVERGENCE_PNG}, {out / CIRCLE_PNG}; tuning {tune_s:.0f} s, held-out {holdout_s:.0f} s")
-    return 0
+    return cli.Exit.OK
