@@ -114,6 +114,9 @@ def test_a_file_is_whole_or_untouched(tmp_path):
         assert tmp.suffix == ".png" and tmp.parent == tmp_path
         tmp.write_bytes(b"png")
     assert (tmp_path / "p.png").read_bytes() == b"png"
+    with pytest.raises(OSError) as exc:  # an error names the file asked for, not the partial one
+        cli.write_text(tmp_path / "no" / "t.md", "x")
+    assert exc.value.filename == str(tmp_path / "no" / "t.md")
 
 
 def test_write_files_holds_a_real_ctrl_c_until_every_file_is_in_place(tmp_path, monkeypatch):
