@@ -11,12 +11,12 @@ the committed docs/configuration.md. Refresh from the checkout's root with
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import sys
 from pathlib import Path
 from typing import Any
 
+from . import cli
 from .config import _RANGES, ConfigError, Gains, Options, VehicleParams
 
 __all__ = ["REFRESH", "SECTIONS", "configuration_markdown", "main"]
@@ -26,8 +26,9 @@ REFRESH = "python -m symbolic.config_doc --out docs/configuration.md"
 #: TOML section -> the dataclass it fills, in the order of the page.
 SECTIONS: tuple[tuple[str, type], ...] = (("vehicle", VehicleParams), ("gains", Gains), ("options", Options))
 
-_COMMANDS = ("python -m codegen.export", "python -m symbolic.prove", "python -m validation",
-             "python -m validation.reproduce")  # fmt: skip
+_COMMANDS = ("python -m codegen.export", "python -m codegen.fmu", "python -m symbolic.prove", "python -m validation",
+             "python -m validation.reproduce", "python -m validation.fmu", "python -m validation.tune",
+             "python -m validation.tune.floor --tuned TUNED.toml")  # fmt: skip
 
 
 def _toml_value(value: Any) -> str:
@@ -91,7 +92,9 @@ def configuration_markdown() -> str:
         "frozen, validated configuration, `symbolic.config.Config`, with three sections:",
         "the vehicle model the controller assumes, its gains and its options. The paper's",
         "values (Xu, Wang & Qiao 2015, section 4) are the defaults. A TOML file overrides",
-        "any of them; a key left out keeps its default. The commands that take one:",
+        "any of them; a key left out keeps its default. The commands that take one (all but the",
+        "proof, which checks both law variants, also take `--variant paper|corrected`, overriding",
+        "the file's `options.variant`):",
         "",
         "```sh",
         *(f"{c} --config FILE.toml" for c in _COMMANDS),
@@ -122,23 +125,23 @@ def configuration_markdown() -> str:
     return "\n".join(lines)
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m symbolic.config_doc", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m symbolic.config_doc", __doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=None, help="write the page here (default: print it)")
     args = ap.parse_args(argv)
     text = configuration_markdown()
     if args.out is None:
         sys.stdout.write(text)
-        return 0
+        return cli.Exit.OK
     if not args.out.parent.is_dir():
         ap.error(f"--out {args.out}: folder {args.out.parent} does not exist")
     try:
-        args.out.write_text(text, newline="\n")
+        cli.write_text(args.out, text, newline="\n")
     except OSError as exc:
-        print(f"error: --out {args.out}: cannot write ({exc.strerror or exc})", file=sys.stderr)
-        return 2
+        raise cli.UsageError(f"--out {args.out}: cannot write ({exc.strerror or exc})") from None
     print(f"wrote {args.out}")
-    return 0
+    return cli.Exit.OK
 
 
 if __name__ == "__main__":
