@@ -1,16 +1,19 @@
-"""`python -m validation.campaign`: argument errors exit 2 before any work; a small campaign end to end; Ctrl-C and resume."""
+"""`python -m validation.campaign`: argument errors exit 2 before any work; a small campaign end to end with replay.
+
+Faults and Ctrl-C on real processes: test_cluster_faults.py; resumption rules: test_resume.py."""
 
 from __future__ import annotations
 
-import contextlib
+import argparse
 import json
 
 import pandas as pd
 import pytest
 
 from tests.cli import forbid, refused
-from validation.campaign import cli, engine, report
+from validation.campaign import cli
 from validation.campaign.cli import main
+from validation.campaign.cluster import add_cluster_arguments, check_cluster_arguments
 
 pytestmark = pytest.mark.campaign
 
@@ -26,12 +29,42 @@ pytestmark = pytest.mark.campaign
         (["--seed", "-1"], "--seed -1"),
         (["--replay", "-2"], "--replay -2"),
         (["--chunk-size", "0"], "--chunk-size 0"),
+        (["--worker-wait", "0"], "--worker-wait 0: must be in (0, 3600]"),
+        (["--worker-wait", "nan"], "--worker-wait nan"),
+        (["--variant", "other"], "--variant"),
+        (["--config", "a.toml"] * 9, "at most 8 controllers"),
+        (["--config", "default", "--config", "b.toml", "--replay", "1"], "--replay: replays one controller's run"),
+        (["--out", "/dev/null/campaign"], "--out /dev/null/campaign: cannot write (/dev/null is not a folder)"),
         (["--bogus"], "unrecognized arguments"),
     ],
 )
 def test_bad_arguments_exit_2_before_any_work(argv, needle, monkeypatch, capsys):
     forbid(monkeypatch, cli, "load_spec", "_campaign", "open_client")
     assert needle in refused(main, argv, capsys)
+
+
+@pytest.mark.parametrize("address", ["tcp://[::1]:8786", "tcp://10.0.0.5:8786", "tls://sched.example:1", "tcp://[fe80::1%eth0]:9"])
+def test_scheduler_addresses_dask_accepts_pass_the_check(address):
+    ap = argparse.ArgumentParser()
+    add_cluster_arguments(ap, 4)
+    check_cluster_arguments(ap, ap.parse_args(["--scheduler", address]), 4)  # would exit 2 if refused
+
+
+@pytest.mark.parametrize("address", ["tcp://[::1]", "tcp://::1:8786", "tcp://[::1]:70000", "tcp://host:0"])
+def test_scheduler_addresses_without_a_valid_port_are_refused(address, monkeypatch, capsys):
+    forbid(monkeypatch, cli, "load_spec", "_campaign", "open_client")
+    assert "--scheduler" in refused(main, ["--scheduler", address], capsys)
+
+
+def test_a_bad_config_exits_2_naming_the_key(tmp_path, monkeypatch, capsys):
+    forbid(monkeypatch, cli, "_campaign", "open_client")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[gains]\nk1 = -1.0\n")
+    assert main(["--config", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "error: --config:" in err and "gains.k1 = -1.0: must be > 0" in err and "Traceback" not in err
+    assert main(["--config", "default", "--config", "default"]) == 2
+    assert "the same controller" in capsys.readouterr().err
 
 
 def test_replay_outside_the_campaign_exits_2(monkeypatch, capsys):
@@ -68,38 +101,3 @@ def test_small_campaign_end_to_end_then_replay(small_spec_path, tmp_path, capsys
     for k in ("e_rms_last_quarter", "t_reach", "n_reverse", "peak_tau_u", "reversed", "converged"):
         assert row[k] == (None if pd.isna(expected[k]) else expected[k]), k
     assert (out / "replay_4.png").stat().st_size > 10_000
-
-
-def test_ctrl_c_keeps_finished_chunks_and_the_same_command_resumes(small_spec_path, tmp_path, monkeypatch, capsys):
-    """An interrupt after two chunks: exit 130, those chunks on disk; rerun: only the rest runs, same table."""
-
-    @contextlib.contextmanager
-    def in_process(workers, scheduler):
-        yield None  # evaluate() runs in-process, so the interrupt can be injected here
-
-    monkeypatch.setattr(cli, "open_client", in_process)
-    monkeypatch.setattr(report, "write_plots", lambda df, out: [])  # plots are the end-to-end test's; saves ~5 s
-    argv = ["--spec", str(small_spec_path), "--runs", "12", "--chunk-size", "3", "--no-progress"]
-    fresh = tmp_path / "fresh"
-    assert main([*argv, "--out", str(fresh)]) == 0
-
-    real, calls = engine.evaluate_chunk, []
-
-    def interrupted(runs):
-        calls.append(len(runs))
-        if len(calls) == 3:
-            raise KeyboardInterrupt
-        return real(runs)
-
-    out = tmp_path / "out"
-    monkeypatch.setattr(engine, "evaluate_chunk", interrupted)
-    assert main([*argv, "--out", str(out)]) == 130
-    assert len(list((out / "parts").glob("chunk-*.parquet"))) == 2
-    assert "run the same command again to resume" in capsys.readouterr().err
-
-    calls.clear()
-    monkeypatch.setattr(engine, "evaluate_chunk", lambda runs: (calls.append(len(runs)), real(runs))[1])
-    assert main([*argv, "--out", str(out)]) == 0
-    assert calls == [3, 3]  # only the two chunks not on disk
-    assert "resuming: 2 finished chunk(s)" in capsys.readouterr().err
-    pd.testing.assert_frame_equal(pd.read_parquet(out / "runs.parquet"), pd.read_parquet(fresh / "runs.parquet"), check_exact=True)

@@ -116,3 +116,16 @@ def test_all_runs_is_the_lazy_sequence_of_draws():
     assert runs[10:13] == [s.draw(i, s.seed) for i in (10, 11, 12)]
     with pytest.raises(IndexError):
         runs[1_000_000]
+
+
+def test_runspec_fields_are_derived_from_the_vehicle_and_the_sensors():
+    """One f_<coefficient> per VehicleParams field, one noise_<sensor> per sensor: a new vehicle field is drawn as is."""
+    from symbolic.config import VehicleParams
+    from validation.campaign.spec import SENSORS, RunSpec
+
+    names = [f.name for f in dataclasses.fields(RunSpec)]
+    assert [n for n in names if n.startswith("f_")] == [f"f_{f.name}" for f in dataclasses.fields(VehicleParams)]
+    assert [n for n in names if n.startswith("noise_") and n not in ("noise_scale", "noise_seed")] == [
+        f"noise_{s}" for s in SENSORS]  # fmt: skip
+    run = load_spec(None).draw(3, 2015)
+    assert set(run.plant_params(VehicleParams()).__dict__) == {f.name for f in dataclasses.fields(VehicleParams)}

@@ -26,7 +26,7 @@ from validation.host.build import HOST_FLAGS
 from validation.host.sil import GENERATED
 from validation.sim.campaign_loop import CampaignLoop, build_campaign_loop, emit_campaign_plant, loop_sources
 
-__all__ = ["cache_root", "controller_dir", "loop_for"]
+__all__ = ["cache_root", "controller_dir", "loop_for", "row_code_digest"]
 
 _LOOPS: dict[tuple[str, Config], CampaignLoop] = {}
 
@@ -92,6 +92,24 @@ def _generator_sources() -> list[bytes]:
     pkgs = [SOURCE_ROOT / name for name in ("symbolic", "codegen")]
     files = sorted(p for d in pkgs for p in d.rglob("*") if p.suffix in (".py", ".in"))
     return [casadi.__version__.encode(), *(p.read_bytes() for p in files)]
+
+
+#: What computes a campaign row besides its RunSpec, relative to the source root: the committed controller C, the
+#: loop's C, and the Python that draws, builds, steps and measures (the law and the generator for exported configs).
+_ROW_CODE = ("symbolic", "codegen", "validation/host", "validation/sim", "validation/campaign/spec.py",
+             "validation/campaign/engine.py", "validation/campaign/metrics.py", "validation/campaign/build_cache.py")
+
+
+def row_code_digest() -> str:
+    """A hash of the code that computes a row (:data:`_ROW_CODE` and generated/): two tables of the same spec and
+    seed hold the same rows only if it is equal, so a resumed campaign checks it."""
+    import validation
+
+    roots = [Path(validation.__file__).parent.parent / p for p in _ROW_CODE]
+    files = sorted({f for r in roots for f in ([r] if r.is_file() else r.rglob("*"))
+                    if f.suffix in (".py", ".c", ".h", ".in") and "__pycache__" not in f.parts})  # fmt: skip
+    files += sorted(p for p in GENERATED.iterdir() if p.suffix in (".c", ".h"))
+    return _digest(*(p.read_bytes() for p in files))
 
 
 def loop_for(cfg: Config, cache_dir: Path | None = None) -> CampaignLoop:

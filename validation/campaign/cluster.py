@@ -1,4 +1,4 @@
-"""Dask for the campaign: a LocalCluster started and stopped around a command, or an existing scheduler.
+"""Dask for the campaign: a LocalCluster started and stopped around a command, or an existing scheduler; its faults.
 
 Public interface: ``open_client(workers: int | None, scheduler: str | None)``,
 a context manager yielding a ``distributed.Client``. With ``scheduler`` None
@@ -11,6 +11,15 @@ leaves it running. Workers there need the package installed and a C compiler;
 they build their C themselves (:mod:`.build_cache`). Every command that opens
 a client takes the same ``--workers N`` and ``--scheduler ADDRESS`` pair
 (:func:`add_cluster_arguments`, :func:`check_cluster_arguments`).
+
+Connecting says ``connecting to ADDRESS`` first and fails at once on a
+refused connection or an unknown host (a plain TCP connect tells, before
+Dask's retries would wait out their whole timeout), else within Dask's
+connect timeout (``distributed.comm.timeouts.connect``, 30 s by default).
+
+:class:`ClusterWatch` is what a running batch checks about once a second: a
+worker lost (reported once), no worker left (a bounded wait for one to come
+back, then :class:`AllWorkersLost`), the scheduler gone (:class:`SchedulerLost`).
 """
 
 from __future__ import annotations
@@ -19,21 +28,50 @@ import logging
 import os
 import re
 import signal
+import socket
+import sys
 import threading
+import time
 from argparse import ArgumentParser, Namespace
 from contextlib import contextmanager
-from typing import Iterator
+from typing import Any, Callable, Iterator
 
-__all__ = ["INSTALL_HINT", "SCHEDULER_FORM", "SchedulerUnreachable", "require_dask", "open_client", "default_workers",
-           "add_cluster_arguments", "check_cluster_arguments"]
+__all__ = ["INSTALL_HINT", "SCHEDULER_FORM", "WORKER_WAIT", "SchedulerUnreachable", "ClusterFault", "AllWorkersLost",
+           "SchedulerLost", "ChunkKilledWorkers", "ClusterWatch", "require_dask", "open_client", "default_workers",
+           "add_cluster_arguments", "check_cluster_arguments", "connect_timeout"]  # fmt: skip
 
 INSTALL_HINT = "python -m pip install 'uuv-dsmc[campaign]'  (dask[distributed], pandas, pyarrow, tqdm)"
-#: What --scheduler accepts; the port is required (Dask refuses an address without one) and must be <= 65535.
-SCHEDULER_FORM = re.compile(r"^(tcp|tls|inproc|ws|wss)://[^\s/:]+:(\d{1,5})/?$")
+#: What --scheduler accepts: PROTOCOL://HOST:PORT, HOST a name, an IPv4 address or a bracketed IPv6 address
+#: (tcp://[::1]:8786); the port is required (Dask refuses an address without one) and must be <= 65535.
+SCHEDULER_FORM = re.compile(r"^(tcp|tls|inproc|ws|wss)://(\[[0-9A-Fa-f:.]+(?:%[\w.-]+)?\]|[^\s/:\[\]]+):(\d{1,5})/?$")
+#: Seconds a batch waits for a worker when it has none (all lost, or none joined yet) before it gives up.
+#: A nanny restarts a killed worker in 1-3 s here; a worker restarted by a supervisor on another machine
+#: takes longer. An upper bound, not a timeout on the work: while one worker lives the batch goes on.
+WORKER_WAIT = 60.0
+#: Seconds between the watch's checks of the workers (and the progress bar's refreshes).
+WATCH_PERIOD = 1.0
+#: Seconds the scheduler may take to answer the watch before it counts as gone.
+SCHEDULER_ANSWER = 10.0
 
 
 class SchedulerUnreachable(OSError):
     """``--scheduler ADDRESS`` answered no connection (the commands print it and exit 2)."""
+
+
+class ClusterFault(RuntimeError):
+    """The cluster failed a batch: the message says what happened (the commands print it and exit 1)."""
+
+
+class AllWorkersLost(ClusterFault):
+    """No worker for longer than the wait: every one was lost (or none joined) and none came back."""
+
+
+class SchedulerLost(ClusterFault):
+    """The scheduler stopped answering in the middle of a batch."""
+
+
+class ChunkKilledWorkers(ClusterFault):
+    """One task killed every worker that ran it, until Dask gave up on it (``KilledWorker``)."""
 
 
 def add_cluster_arguments(ap: ArgumentParser, max_workers: int) -> None:
@@ -51,9 +89,9 @@ def check_cluster_arguments(ap: ArgumentParser, args: Namespace, max_workers: in
         ap.error(f"--workers {args.workers}: must be in [1, {max_workers}] local worker processes")
     if args.scheduler is not None:
         form = SCHEDULER_FORM.match(args.scheduler)
-        if not form or not 1 <= int(form.group(2)) <= 65535:
+        if not form or not 1 <= int(form.group(3)) <= 65535:
             ap.error(f"--scheduler {args.scheduler!r}: must be a scheduler address PROTOCOL://HOST:PORT "
-                     "(PORT 1 to 65535), e.g. tcp://10.0.0.5:8786")
+                     "(PORT 1 to 65535; an IPv6 HOST in brackets), e.g. tcp://10.0.0.5:8786 or tcp://[::1]:8786")
         if args.workers is not None:
             ap.error("--workers: not with --scheduler (it sizes a local cluster; an existing cluster has its own workers)")
 
@@ -78,19 +116,89 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+def connect_timeout() -> float:
+    """Dask's connect timeout [s] (``distributed.comm.timeouts.connect``)."""
+    import dask
+    from dask.utils import parse_timedelta
+
+    return float(parse_timedelta(dask.config.get("distributed.comm.timeouts.connect"), default="s"))
+
+
+def _say(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
+def _probe(address: str, timeout: float) -> None:
+    """SchedulerUnreachable at once if nothing listens at ``address`` (refused) or its host is unknown.
+
+    Dask retries a refused connection with backoff until its timeout; a plain
+    TCP connect tells in milliseconds. Anything else (a host that does not
+    answer, a TLS handshake) is left to Dask's own connect and its timeout.
+    """
+    form = SCHEDULER_FORM.match(address)
+    if form is None or form.group(1) == "inproc":
+        return
+    host, port = form.group(2).strip("[]"), int(form.group(3))
+    try:
+        socket.create_connection((host, port), timeout=timeout).close()
+    except ConnectionRefusedError:
+        raise SchedulerUnreachable(f"connection refused: nothing listens at {host}:{port}") from None
+    except socket.gaierror as exc:
+        raise SchedulerUnreachable(f"unknown host {host!r} ({exc.strerror or exc})") from None
+    except TimeoutError:
+        raise SchedulerUnreachable(f"no answer from {host}:{port} within {timeout:g} s") from None
+    except OSError as exc:  # unreachable network, ...
+        raise SchedulerUnreachable(f"cannot connect to {host}:{port} ({exc.strerror or exc})") from None
+
+
+def _handshake(address: str, timeout: float) -> None:
+    """SchedulerUnreachable unless a Dask scheduler at ``address`` answers within ``timeout`` seconds.
+
+    ``Client(address, timeout=...)`` waits for ever on a port that accepts TCP
+    but never speaks (measured with distributed 2026.11: a listening socket that
+    never reads); one identity request under ``asyncio.wait_for`` is bounded.
+    """
+    import asyncio
+
+    from distributed.core import rpc
+    from distributed.security import Security
+
+    async def identity() -> dict:
+        r = rpc(address, connection_args=Security().get_connection_args("client"))
+        try:
+            return await r.identity()
+        finally:
+            await r.close_rpc()
+
+    try:
+        asyncio.run(asyncio.wait_for(identity(), timeout))
+    except TimeoutError:
+        raise SchedulerUnreachable(f"{address} accepts connections but no Dask scheduler answered within {timeout:g} s") from None
+    except OSError as exc:
+        raise SchedulerUnreachable(f"no Dask scheduler answered at {address} ({exc})") from None
+
+
 @contextmanager
-def open_client(workers: int | None, scheduler: str | None) -> Iterator["distributed.Client"]:  # noqa: F821
+def open_client(workers: int | None, scheduler: str | None,
+                say: Callable[[str], None] = _say) -> Iterator["distributed.Client"]:  # noqa: F821
     """A Client on a fresh LocalCluster (``scheduler`` None) or on the cluster at ``scheduler``.
 
-    :class:`SchedulerUnreachable` if ``scheduler`` does not answer (Dask's connect timeout).
+    :class:`SchedulerUnreachable` if ``scheduler`` does not answer: at once when the
+    connection is refused or the host unknown, else after :func:`connect_timeout`
+    (a port that accepts TCP but is no scheduler included); ``say`` gets the line
+    "connecting to ..." first.
     """
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
+        timeout = connect_timeout()
+        say(f"connecting to {scheduler} (up to {timeout:g} s) ...")
+        _probe(scheduler, timeout)
+        _handshake(scheduler, timeout)
         try:
-            client = Client(scheduler)
+            client = Client(scheduler, timeout=timeout)
         except OSError as exc:  # distributed raises OSError (a timeout) for an address nobody answers at
-            raise SchedulerUnreachable(f"cannot connect ({exc})") from exc
+            raise SchedulerUnreachable(f"no Dask scheduler answered within {timeout:g} s ({exc})") from exc
         with client:
             yield client
         return
@@ -101,6 +209,69 @@ def open_client(workers: int | None, scheduler: str | None) -> Iterator["distrib
         )  # fmt: skip
     with cluster, Client(cluster) as client:
         yield client
+
+
+class ClusterWatch:
+    """What a batch checks about its cluster while it waits for results (:meth:`check`, about once a second).
+
+    ``say`` gets each event once (the campaign prints it above its progress
+    bar): a worker lost; no worker left and how long it waits for one; a
+    worker back. :meth:`check` raises :class:`AllWorkersLost` after
+    ``worker_wait`` seconds without any worker and :class:`SchedulerLost` if
+    the scheduler does not answer within :data:`SCHEDULER_ANSWER` seconds.
+    ``threads`` is the cluster's thread count at the last check.
+    """
+
+    def __init__(self, client: Any, worker_wait: float = WORKER_WAIT, say: Callable[[str], None] = _say,
+                 refresh: Callable[[], None] | None = None):  # fmt: skip
+        self.client, self.worker_wait, self.say, self.refresh = client, worker_wait, say, refresh
+        self.known: set[str] = set()
+        self.lost: set[str] = set()
+        self.alone_since: float | None = None
+        self.ever = False
+        self.threads = 0
+        self._last = -1e9
+        self.check(force=True)
+
+    def _workers(self) -> dict[str, int]:
+        try:
+            return self.client.nthreads(callback_timeout=SCHEDULER_ANSWER)
+        except (OSError, TimeoutError) as exc:
+            raise SchedulerLost(f"the Dask scheduler {self._address()} stopped answering ({exc or type(exc).__name__})") from None
+
+    def _address(self) -> str:
+        try:
+            return str(self.client.scheduler.address)
+        except AttributeError:  # pragma: no cover - a client without a scheduler comm
+            return "(unknown)"
+
+    def check(self, force: bool = False) -> None:
+        now = time.monotonic()
+        if not force and now - self._last < WATCH_PERIOD:
+            return
+        self._last = now
+        if self.refresh is not None:
+            self.refresh()  # the progress bar's clock moves even when nothing finishes
+        workers = self._workers()
+        for w in sorted(self.known - set(workers)):
+            if w not in self.lost:
+                self.lost.add(w)
+                self.say(f"lost Dask worker {w}: Dask reruns its unfinished chunks on the others")
+        self.known = set(workers)
+        self.threads = sum(workers.values())
+        if workers:
+            if self.alone_since is not None:
+                self.say(f"{len(workers)} Dask worker(s) connected after {now - self.alone_since:.0f} s without one: going on")
+            self.alone_since = None
+            self.ever = True
+            return
+        if self.alone_since is None:
+            self.alone_since = now
+            what = "every Dask worker is lost" if self.ever else f"no Dask worker is connected to {self._address()}"
+            self.say(f"{what}: waiting up to {self.worker_wait:g} s for one (--worker-wait)")
+        elif now - self.alone_since > self.worker_wait:
+            what = "every Dask worker was lost" if self.ever else "no Dask worker connected"
+            raise AllWorkersLost(f"{what} and none came back within {self.worker_wait:g} s")
 
 
 @contextmanager

@@ -10,8 +10,19 @@ Public interface (the tuner, ``validation.tune``, relies on it):
   in-process (tests); otherwise chunks of ``chunk_size`` runs are Dask tasks,
   retried by Dask on a lost worker. Results do not depend on the client, the
   number of workers or the chunking: every run is computed from its RunSpec alone.
+* ``evaluate_chunks(chunks, total, client, on_chunk, progress, worker_wait)``: the
+  batch underneath, over any :class:`Chunk` s (the campaign command's: run ranges
+  of several controllers), handing each chunk's frame to ``on_chunk`` as it finishes.
 * :func:`simulate` runs one RunSpec and returns its metrics and, unless
   ``traces=False``, its arrays (replay, the tuner's plots, tests).
+
+On a cluster a batch never hangs: a lost worker is reported once (Dask reruns
+its chunks), a batch left without workers waits ``worker_wait`` seconds
+(:data:`~validation.campaign.cluster.WORKER_WAIT`) for one and then raises
+:class:`~validation.campaign.cluster.AllWorkersLost`, a chunk that kills its
+workers raises :class:`~validation.campaign.cluster.ChunkKilledWorkers`, a
+scheduler gone :class:`~validation.campaign.cluster.SchedulerLost` (all
+:class:`~validation.campaign.cluster.ClusterFault`).
 
 Everything per step happens in the C loop (``validation/sim/csrc/campaign_loop.c``):
 the disturbance and sensor noise are drawn there from a counter-based
@@ -24,6 +35,7 @@ without a shared filesystem works.
 
 from __future__ import annotations
 
+import queue
 import signal
 import sys
 import threading
@@ -33,7 +45,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Callable, Iterator, Sequence
+from typing import Any, Callable, Iterable, Iterator, Sequence
 
 import numpy as np
 import pandas as pd
@@ -45,10 +57,12 @@ from validation.sim.references import get_reference
 from validation.sim.simulate import InitialOffset, Setup
 
 from .build_cache import loop_for
+from .cluster import WORKER_WAIT, ChunkKilledWorkers, ClusterWatch, SchedulerLost
 from .metrics import fallback_windows, row_metrics, windows_of
 from .spec import RunSpec
 
-__all__ = ["CHUNK_SIZE", "Simulated", "setup_of", "draws_of", "simulate", "run_row", "evaluate_chunk", "evaluate"]
+__all__ = ["CHUNK_SIZE", "Simulated", "Chunk", "setup_of", "draws_of", "simulate", "run_row", "evaluate_chunk",
+           "evaluate_chunks", "evaluate", "interruptible"]  # fmt: skip
 
 #: Runs per Dask task: ~50 runs of 600 s at dt 0.01 take ~1 s, so the
 #: scheduler's ~2 ms a task is far below 1 % and a lost worker loses little.
@@ -141,12 +155,82 @@ def _frame(rows: list[dict[str, Any]]) -> pd.DataFrame:
     return pd.DataFrame(rows).reset_index(drop=True)
 
 
-def _progress_bar(total: int, enabled: bool):
-    if not enabled:
-        return None
-    from tqdm import tqdm
+@dataclass(frozen=True)
+class Chunk:
+    """One Dask task: ``size`` runs that ``draw()`` returns (drawn on the client when submitted), named ``label``
+    in messages and ``name`` in Dask's task keys (unique within a batch)."""
 
-    return tqdm(total=total, unit="run", file=sys.stderr, smoothing=0.1, dynamic_ncols=True)
+    name: str
+    label: str
+    size: int
+    draw: Callable[[], list[RunSpec]]
+
+
+class Progress:
+    """The batch's progress bar (tqdm on stderr) or nothing; :meth:`say` prints a line above it."""
+
+    def __init__(self, total: int, enabled: bool):
+        self.bar = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="run", file=sys.stderr, smoothing=0.1, dynamic_ncols=True)
+
+    def update(self, n: int) -> None:
+        if self.bar is not None:
+            self.bar.update(n)
+
+    def refresh(self) -> None:
+        if self.bar is not None:
+            self.bar.refresh()
+
+    def say(self, line: str) -> None:
+        if self.bar is not None:
+            self.bar.write(line, file=sys.stderr)
+        else:
+            print(line, file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def evaluate_chunks(
+    chunks: Iterable[Chunk],
+    total: int,
+    client: Any | None,
+    on_chunk: Callable[[Chunk, pd.DataFrame], None],
+    progress: bool = True,
+    worker_wait: float = WORKER_WAIT,
+) -> None:
+    """Run ``chunks`` (``total`` runs in all) and hand each one's frame to ``on_chunk`` on the client as it finishes.
+
+    ``chunks`` may be lazy: they are taken as they are submitted, at most
+    :data:`IN_FLIGHT` per worker thread pending at a time. ``client`` None runs
+    them in this process, in order. On a cluster the batch watches it
+    (:class:`~validation.campaign.cluster.ClusterWatch`): a lost worker is
+    reported once, a batch without any worker waits ``worker_wait`` seconds for
+    one, then raises AllWorkersLost; a chunk that killed its workers until
+    Dask gave up raises ChunkKilledWorkers; a scheduler gone, SchedulerLost.
+    On any exception (KeyboardInterrupt included) the pending tasks are
+    cancelled and it propagates; every chunk handed to ``on_chunk`` is complete.
+    """
+    bar = Progress(total, progress)
+
+    def finished(c: Chunk, rows: list[dict[str, Any]]) -> None:
+        on_chunk(c, _frame(rows))
+        bar.update(len(rows))
+
+    try:
+        if client is None:
+            for c in chunks:
+                finished(c, evaluate_chunk(c.draw()))
+                if INTERRUPTED.is_set():
+                    raise KeyboardInterrupt
+        else:
+            _on_cluster(client, iter(chunks), finished, ClusterWatch(client, worker_wait, bar.say, bar.refresh))
+    finally:
+        bar.close()
 
 
 def evaluate(
@@ -158,49 +242,45 @@ def evaluate(
     on_chunk: Callable[[int, pd.DataFrame], None] | None = None,
     skip_chunks: Sequence[int] = (),
     collect: bool = True,
+    worker_wait: float = WORKER_WAIT,
 ) -> pd.DataFrame:
     """Rows of ``runs`` in their order (see the module docstring).
 
-    ``runs`` may be lazy (:meth:`CampaignSpec.all_runs`): chunks are taken
-    from it as they are submitted, and at most :data:`IN_FLIGHT` chunks per
-    worker are pending at a time, so the client holds a bounded number of
-    runs. ``on_chunk(index, frame)`` is called on the client as each chunk
-    finishes (the CLI writes it to disk, so an interrupted campaign keeps it);
-    ``skip_chunks`` are chunk indices not to run (already on disk);
+    ``runs`` may be lazy (:meth:`CampaignSpec.all_runs`): chunks are drawn as
+    they are submitted (:func:`evaluate_chunks`, which also says what happens
+    on a cluster fault). ``on_chunk(index, frame)`` is called on the client as
+    each chunk finishes; ``skip_chunks`` are chunk indices not to run;
     ``collect`` False returns an empty frame (the rows went to ``on_chunk``).
-    On KeyboardInterrupt the pending Dask tasks are cancelled and the
-    interrupt propagates; every chunk reported through ``on_chunk`` is complete.
     """
     if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
         raise ValueError(f"chunk_size {chunk_size!r}: must be an integer >= 1")
     n = len(runs)
     skip = set(skip_chunks)
     todo = [i for i in range(-(-n // chunk_size)) if i not in skip]
+    token = uuid.uuid4().hex[:12]  # task keys unique per call: a client may evaluate many batches
 
-    def chunk(i: int) -> list[RunSpec]:
-        return [runs[j] for j in range(i * chunk_size, min((i + 1) * chunk_size, n))]
+    def chunk(i: int) -> Chunk:
+        first, stop = i * chunk_size, min((i + 1) * chunk_size, n)
+        return Chunk(f"{token}-{i}", f"runs {first}-{stop - 1}", stop - first, lambda: [runs[j] for j in range(first, stop)])
 
     frames: dict[int, pd.DataFrame] = {}
-    bar = _progress_bar(sum(min(chunk_size, n - i * chunk_size) for i in todo), progress)
+    index = {}
 
-    def finished(i: int, rows: list[dict[str, Any]]) -> None:
-        frame = _frame(rows)
+    def finished(c: Chunk, frame: pd.DataFrame) -> None:
+        i = index[c.name]
         if collect:
             frames[i] = frame
         if on_chunk is not None:
             on_chunk(i, frame)
-        if bar is not None:
-            bar.update(len(rows))
 
-    try:
-        if client is None:
-            for i in todo:
-                finished(i, evaluate_chunk(chunk(i)))
-        else:
-            _on_cluster(client, todo, chunk, finished)
-    finally:
-        if bar is not None:
-            bar.close()
+    def chunks() -> Iterator[Chunk]:
+        for i in todo:
+            c = chunk(i)
+            index[c.name] = i
+            yield c
+
+    total = sum(min(chunk_size, n - i * chunk_size) for i in todo)
+    evaluate_chunks(chunks(), total, client, finished, progress, worker_wait)
     if not frames:
         return pd.DataFrame()
     return pd.concat([frames[i] for i in sorted(frames)], ignore_index=True)
@@ -212,11 +292,11 @@ INTERRUPTED = threading.Event()
 
 @contextmanager
 def interruptible() -> Iterator[None]:
-    """Ctrl-C raises KeyboardInterrupt *and* sets :data:`INTERRUPTED`, which the cluster loop checks per chunk.
+    """Ctrl-C raises KeyboardInterrupt *and* sets :data:`INTERRUPTED`, which the batch loop checks as it waits.
 
     An interrupt that lands while the interpreter runs a callback (Dask's gc
     callback, for one) is printed and swallowed there; the flag makes the
-    campaign stop at the next finished chunk anyway.
+    campaign stop within a poll period anyway.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -237,34 +317,63 @@ def interruptible() -> Iterator[None]:
 
 #: Pending chunks per worker thread: enough to keep every worker busy while results travel back.
 IN_FLIGHT = 4
+#: Seconds the batch loop waits for a finished task before it checks the cluster and the interrupt flag.
+POLL = 0.25
+#: Seconds to fetch a finished task's rows; longer means its worker died meanwhile (Dask reruns the task).
+FETCH = 5.0
 
 
-def _on_cluster(client: Any, todo: list[int], chunk: Callable[[int], list[RunSpec]], finished: Callable) -> None:
-    """Submit ``todo`` chunks with a bounded window; report each as it completes; cancel the rest on any exception."""
-    from distributed import as_completed
+def _on_cluster(client: Any, todo: Iterator[Chunk], finished: Callable[[Chunk, list], None], watch: ClusterWatch) -> None:
+    """Submit ``todo`` with a bounded window; report each chunk as it completes; cancel the rest on any exception."""
+    from distributed.scheduler import KilledWorker
 
-    token = uuid.uuid4().hex[:12]  # keys unique per call: a client may evaluate many campaigns
-    window = IN_FLIGHT * max(1, sum(client.nthreads().values()))
-    pending = iter(todo)
-    futures: dict[Any, int] = {}
-    done = as_completed()
+    ready: queue.Queue = queue.Queue()  # filled by the futures' done callbacks (Dask's callback thread)
+    futures: dict[Any, Chunk] = {}
 
-    def submit_next() -> None:
-        i = next(pending, None)
-        if i is not None:
-            # pure=False: a chunk is identified by its index, not by hashing its arguments
-            fut = client.submit(evaluate_chunk, chunk(i), pure=False, key=f"campaign-chunk-{token}-{i}")
-            futures[fut] = i
-            done.add(fut)
+    def window() -> int:
+        return IN_FLIGHT * max(1, watch.threads)
+
+    def fill() -> None:
+        while len(futures) < window():
+            c = next(todo, None)
+            if c is None:
+                return
+            # pure=False: a chunk is identified by its name, not by hashing its arguments
+            fut = client.submit(evaluate_chunk, c.draw(), pure=False, key=f"campaign-chunk-{c.name}")
+            futures[fut] = c
+            fut.add_done_callback(ready.put)
 
     try:
-        for _ in range(window):
-            submit_next()
-        for fut in done:
-            finished(futures.pop(fut), fut.result())
+        fill()
+        while futures:
+            try:
+                fut = ready.get(timeout=POLL)
+            except queue.Empty:
+                fut = None
             if INTERRUPTED.is_set():  # a Ctrl-C whose KeyboardInterrupt was swallowed (see interruptible)
                 raise KeyboardInterrupt
-            submit_next()
+            watch.check()
+            if fut is None or fut not in futures:
+                fill()  # a worker may have joined: the window grows with the cluster
+                continue
+            if fut.status == "error":
+                exc = fut.exception(timeout=FETCH)
+                if isinstance(exc, KilledWorker):
+                    raise ChunkKilledWorkers(f"chunk {futures[fut].label} killed the worker that ran it, every time "
+                                             f"Dask tried (KilledWorker: {exc})") from None  # fmt: skip
+                fut.result()  # a run raised: its exception, with the worker's traceback
+            if fut.status == "cancelled":
+                raise SchedulerLost(f"the Dask scheduler cancelled chunk {futures[fut].label} (was it restarted?)")
+            if fut.status != "finished":  # lost with its worker after finishing: Dask reruns it, wait again
+                fut.add_done_callback(ready.put)
+                continue
+            try:
+                rows = fut.result(timeout=FETCH)
+            except TimeoutError:  # its worker died while the rows travelled: rerun by Dask, wait again
+                fut.add_done_callback(ready.put)
+                continue
+            finished(futures.pop(fut), rows)
+            fill()
     except BaseException:
         client.cancel(list(futures))
         raise

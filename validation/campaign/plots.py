@@ -65,7 +65,7 @@ def basin_heatmap(df: pd.DataFrame, path: Path, title: str) -> Path:
 
 def factor_plot(df: pd.DataFrame, path: Path) -> Path | None:
     """Converged and reversed fraction (95 % Wilson bars) against each factor that varies."""
-    factors = [f for f in ("scenario", "variant", "precision", "dt", "noise_scale", "delay") if df[f].nunique() > 1]
+    factors = [f for f in ("scenario", "controller_variant", "precision", "dt", "noise_scale", "delay") if df[f].nunique() > 1]
     factors += [f for f in _NUMERIC if f in df and df[f].nunique() > 8 and f not in factors]
     if not factors:
         return None
@@ -90,7 +90,7 @@ def factor_plot(df: pd.DataFrame, path: Path) -> Path | None:
             ax.errorbar(x, ci[:, 0], yerr=np.clip([ci[:, 0] - ci[:, 1], ci[:, 2] - ci[:, 0]], 0, 1), fmt="o-", ms=3, lw=1,
                         color=colour, label=metric, capsize=2)  # fmt: skip
         ax.set_ylim(-0.03, 1.03)
-        ax.set_title(f, fontsize=8)
+        ax.set_title("variant (that ran)" if f == "controller_variant" else f, fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(True, lw=0.3)
     axes[0].legend(fontsize=7)
@@ -107,30 +107,33 @@ def e_rms_plot(df: pd.DataFrame, path: Path) -> Path:
     e = df["e_rms_last_quarter"].where(df["finite"])
     pos = e[e > 0].dropna()
     bins = np.logspace(np.log10(max(pos.min(), 1e-4)), np.log10(max(pos.max(), 1e-3)), 50) if len(pos) else 10
-    for ax, by in zip(axes, ("scenario", "variant")):
+    for ax, by in zip(axes, ("scenario", "controller_variant")):
         for v in sorted(df[by].unique()):
             sel = e[(df[by] == v)].dropna()
             ax.hist(sel, bins=bins, histtype="step", label=f"{v} ({len(sel)})")
         ax.set_xscale("log")
         ax.set_xlabel("e RMS over the last quarter (m)", fontsize=8)
         ax.set_ylabel("runs", fontsize=8)
-        ax.legend(fontsize=7, title=f"by {by}; {int((~df['finite']).sum())} blew up", title_fontsize=7)
+        name = "law" if by == "controller_variant" else by
+        ax.legend(fontsize=7, title=f"by {name}; {int((~df['finite']).sum())} blew up", title_fontsize=7)
         ax.grid(True, lw=0.3)
     fig.tight_layout()
     return _save(fig, path)
 
 
-def write_plots(df: pd.DataFrame, out: Path) -> list[Path]:
-    """Every plot of the campaign into ``out``; returns the paths."""
+def write_plots(df: pd.DataFrame, out: Path, prefix: str = "") -> list[Path]:
+    """Every plot of one controller's runs into ``out``, file names starting with ``prefix``; returns the paths.
+    The law of a run is the one that ran (``controller_variant``)."""
     out = Path(out)
     paths = []
+    law = df["controller_variant"]
     if df["along"].nunique() > 1 and df["cross"].nunique() > 1:
-        for v in sorted(df["variant"].unique()):
-            paths.append(basin_heatmap(df[df["variant"] == v], out / f"basin_{v}.png",
-                                       f"{v} law: fraction of runs converged / reversed by start, per heading slice "
-                                       f"({(df['variant'] == v).sum()} runs)"))  # fmt: skip
-    p = factor_plot(df, out / "factors.png")
+        for v in sorted(law.unique()):
+            paths.append(basin_heatmap(df[law == v], out / f"{prefix}basin_{v}.png",
+                                       f"{prefix.rstrip('_') + ': ' if prefix else ''}{v} law: fraction of runs "
+                                       f"converged / reversed by start, per heading slice ({(law == v).sum()} runs)"))  # fmt: skip
+    p = factor_plot(df, out / f"{prefix}factors.png")
     if p is not None:
         paths.append(p)
-    paths.append(e_rms_plot(df, out / "e_rms.png"))
+    paths.append(e_rms_plot(df, out / f"{prefix}e_rms.png"))
     return paths

@@ -22,6 +22,7 @@ from validation.sim.analysis import analyse
 from validation.sim.plots import plot_run
 from validation.sim.simulate import Trajectory
 
+from .controllers import Controller
 from .engine import Simulated, simulate
 from .spec import CampaignSpec, RunSpec
 
@@ -43,7 +44,7 @@ def replay_row(run: RunSpec) -> tuple[dict[str, Any], Simulated]:
 
 def _title(run: RunSpec, row: dict[str, Any]) -> str:
     return (
-        f"campaign run {run.run_id} (seed {run.seed}): {run.scenario}, {run.variant} law, {run.precision} C, dt = {run.dt:g} s, "
+        f"campaign run {run.run_id} (seed {run.seed}): {run.scenario}, {run.controller.options.variant} law, {run.precision} C, dt = {run.dt:g} s, "
         f"start {run.along:+.1f} m along, {run.cross:+.1f} m cross, {run.heading:+.2f} rad\n"
         f"disturbance x{run.disturbance_scale:.2f}, noise x{run.noise_scale:g}, delay {run.delay}, lag {run.lag:.3f} s; "
         f"e RMS last 1/4 {row['e_rms_last_quarter']:.3g} m, converged {row['converged']}, reversed {row['reversed']}"
@@ -51,10 +52,18 @@ def _title(run: RunSpec, row: dict[str, Any]) -> str:
     )
 
 
-def replay(spec: CampaignSpec, run_id: int, out: Path) -> int:
-    """Write ``replay_<id>.png`` and ``replay_<id>.json`` (the row) into ``out``; prints the row's headline."""
-    run = spec.draw(run_id, spec.seed)
+def replay(spec: CampaignSpec, run_id: int, out: Path, controller: Controller | None = None) -> int:
+    """Write ``replay_<id>.png`` and ``replay_<id>.json`` (the row) into ``out``; prints the row's headline.
+
+    ``controller`` (a --config): the run with that controller, as the campaign runs it; None: the default one.
+    """
+    from .controllers import DEFAULT_NAME, load_controller
+
+    controller = controller or load_controller(DEFAULT_NAME)
+    run = controller.apply(spec.draw(run_id, spec.seed))
     row, sim = replay_row(run)
+    cols = controller.columns()
+    row = {"controller": cols.pop("controller"), **row, **cols}  # the table's row: its columns in its order
     traj = trajectory_of(sim)
     json_path = Path(out) / f"replay_{run_id}.json"
     json_path.write_text(json.dumps({k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()}, indent=1))

@@ -2,26 +2,46 @@
 
 Also writes ``false_alarms.md`` (every run where the REVERSE bit was raised
 without a true reversal, each with its cause read off the run's metrics) and
-the PNG plots of :mod:`.plots`.
+the PNG plots of :mod:`.plots`, per controller; with several controllers, the
+paired comparison of each against the first (:mod:`.paired`) and its PNG.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable, Sequence
 
 import numpy as np
 import pandas as pd
 
+from .controllers import Controller, config_differences
+from .paired import compare, comparison_headline, comparison_markdown, comparison_plot
 from .plots import write_plots
 from .spec import CampaignSpec
+from .starts import START_CLASS_DEFINITION, start_masks, starts_vary
 from .stats import wilson
 
-__all__ = ["GROUPS", "fraction_row", "summary_rows", "confusion", "false_alarm_cause", "replay_command", "write_report"]
+__all__ = ["GROUPS", "COMPARISON_PNG", "Timing", "fraction_row", "summary_rows", "confusion", "false_alarm_cause",
+           "replay_command", "start_rows", "write_report"]  # fmt: skip
 
-#: Factors the summary breaks the fractions down by (discrete draws).
-GROUPS = ("scenario", "variant", "dt", "precision", "noise_scale", "delay")
+#: Factors the summary breaks the fractions down by (discrete draws): (column, label). The law is the one that
+#: ran (``controller_variant``: the drawn variant, or the one the controller pins).
+GROUPS = (("scenario", "scenario"), ("controller_variant", "variant"), ("dt", "dt"), ("precision", "precision"),
+          ("noise_scale", "noise_scale"), ("delay", "delay"))  # fmt: skip
+#: The paired comparison's PNG.
+COMPARISON_PNG = "comparison.png"
+
+
+@dataclass(frozen=True)
+class Timing:
+    """What this invocation did: rows computed and reused, and the wall time of each step [s]."""
+
+    computed: int
+    reused: int
+    compute_s: float  # cluster start, the workers' C builds and the runs; 0 when nothing was computed
+    merge_s: float  # reading the parts and writing runs.parquet
 
 
 def _ci(k: int, n: int) -> str:
@@ -44,10 +64,11 @@ def fraction_row(label: str, df: pd.DataFrame) -> dict[str, Any]:
 def summary_rows(df: pd.DataFrame) -> list[dict[str, Any]]:
     """Overall, then per level of each factor in :data:`GROUPS` that varies, then ahead/behind the reference."""
     rows = [fraction_row("all runs", df)]
-    for g in GROUPS:
+    for g, label in GROUPS:
         levels = sorted(df[g].unique())
         if len(levels) > 1:
-            rows += [fraction_row(f"{g} = {v:g}" if isinstance(v, float) else f"{g} = {v}", df[df[g] == v]) for v in levels]
+            rows += [fraction_row(f"{label} = {v:g}" if isinstance(v, float) else f"{label} = {v}", df[df[g] == v])
+                     for v in levels]  # fmt: skip
     if df["along"].nunique() > 1:
         rows.append(fraction_row("start ahead (along > 0)", df[df["along"] > 0]))
         rows.append(fraction_row("start behind (along <= 0)", df[df["along"] <= 0]))
@@ -97,43 +118,42 @@ def false_alarm_cause(row: pd.Series) -> tuple[str, str]:
             f"{row['delay']} period(s) of delay put the measured heading past it; {last}")  # fmt: skip
 
 
-def replay_command(spec: CampaignSpec, spec_arg: Path | None, run_id: int) -> str:
+def replay_command(spec: CampaignSpec, spec_arg: Path | None, run_id: int, controller_args: Sequence[str] = ()) -> str:
     s = f" --spec {spec_arg}" if spec_arg is not None else ""
-    return f"python -m validation.campaign{s} --runs {spec.runs} --seed {spec.seed} --replay {run_id}"
+    c = "".join(f" {a}" for a in controller_args)
+    return f"python -m validation.campaign{s}{c} --runs {spec.runs} --seed {spec.seed} --replay {run_id}"
 
 
-def _worst(df: pd.DataFrame, spec: CampaignSpec, spec_arg: Path | None, k: int = 10) -> list[dict[str, Any]]:
+def _worst(df: pd.DataFrame, replay: Callable[[int], str], k: int = 10) -> list[dict[str, Any]]:
     order = df.assign(_bad=~df["finite"], _e=df["e_rms_last_quarter"].fillna(np.inf))
     order = order.sort_values(["_bad", "_e"], ascending=[False, False]).head(k)
     return [
         {
-            "run": int(r.run_id), "scenario": r.scenario, "variant": r.variant, "precision": r.precision,
+            "run": int(r.run_id), "scenario": r.scenario, "variant": r.controller_variant, "precision": r.precision,
             "dt [s]": f"{r.dt:g}", "start (along, cross, heading)": f"{r.along:+.1f} m, {r.cross:+.1f} m, {r.heading:+.2f} rad",
             "e RMS [m]": f"{r.e_rms_last_quarter:.3g}", "finite": bool(r.finite), "reversed": bool(r.reversed),
-            "replay": f"`{replay_command(spec, spec_arg, int(r.run_id))}`",
+            "replay": f"`{replay(int(r.run_id))}`",
         }
         for r in order.itertuples()
     ]  # fmt: skip
 
 
 def start_rows(df: pd.DataFrame) -> list[dict[str, Any]]:
-    """Reversed fraction per law by start class: facing along the path or away (|psi_e(0)| vs pi/2), ahead or behind."""
+    """Reversed and converged fraction per law (the one that ran) by start class."""
     rows = []
-    facing = df["heading"].abs() <= math.pi / 2
-    for v in sorted(df["variant"].unique()):
-        for face_label, f in (("facing along (|psi_e(0)| <= pi/2)", facing), ("facing away (|psi_e(0)| > pi/2)", ~facing)):
-            for pos_label, a in (("ahead (along > 0)", df["along"] > 0), ("behind (along <= 0)", df["along"] <= 0)):
-                d = df[(df["variant"] == v) & f & a]
-                rows.append({"law": v, "start heading": face_label, "start position": pos_label, "runs": len(d),
-                             "reversed": _ci(int(d["reversed"].sum()), len(d)),
-                             "converged": _ci(int(d["converged"].sum()), len(d))})  # fmt: skip
+    for v in sorted(df["controller_variant"].unique()):
+        d_law = df[df["controller_variant"] == v]
+        for label, mask in start_masks(d_law):
+            d = d_law[mask]
+            rows.append({"law": v, "start": label, "runs": len(d), "reversed": _ci(int(d["reversed"].sum()), len(d)),
+                         "converged": _ci(int(d["converged"].sum()), len(d))})  # fmt: skip
     return rows
 
 
 def _law_headline(df: pd.DataFrame) -> str:
     lines = []
-    for v in sorted(df["variant"].unique()):
-        d = df[df["variant"] == v]
+    for v in sorted(df["controller_variant"].unique()):
+        d = df[df["controller_variant"] == v]
         ahead = d[d["along"] > 0]
         lines.append(
             f"- **{v} law**: converged {_ci(int(d['converged'].sum()), len(d))}, reversed {_ci(int(d['reversed'].sum()), len(d))}"
@@ -142,9 +162,34 @@ def _law_headline(df: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_report(df: pd.DataFrame, spec: CampaignSpec, out: Path, wall: float, spec_arg: Path | None) -> list[Path]:
-    """campaign.md, false_alarms.md and the plots into ``out``; returns the paths written."""
-    out = Path(out)
+def _timing_text(t: Timing, rows: int) -> str:
+    if t.computed == 0:
+        done = f"This invocation computed no run: all {rows:,} rows were on disk from earlier invocations of this campaign"
+    else:
+        reused = f" ({t.reused:,} reused from earlier invocations of this campaign)" if t.reused else ""
+        done = (f"This invocation computed {t.computed:,} of the {rows:,} rows{reused} in {t.compute_s:.1f} s of wall time "
+                f"({t.computed / t.compute_s:,.0f} runs/s), cluster start and the workers' C builds included")  # fmt: skip
+    return f"{done}; merging the table took {t.merge_s:.1f} s (the report's own time is printed by the command)."
+
+
+def _controllers_table(controllers: Sequence[Controller]) -> str:
+    rows = [{"controller": f"`{c.label}`", "config": f"`{c.source}`", "config_hash": f"`{c.key}`",
+             "variant": c.variant_rule, "differs from the default": f"{len(config_differences(c.config))} field(s), below"
+             if config_differences(c.config) else "nothing"} for c in controllers]  # fmt: skip
+    out = _md_table(rows)
+    for c in controllers:
+        diffs = config_differences(c.config)
+        if diffs:
+            out += (f"\n`{c.label}` against the default configuration:\n\n"
+                    + _md_table([{"field": n, "value": f"{v:.6g}" if isinstance(v, float) else str(v),
+                                  "default": f"{d:.6g}" if isinstance(d, float) else str(d), "unit": u}
+                                 for n, v, d, u in diffs]))  # fmt: skip
+    return out
+
+
+def _controller_sections(df: pd.DataFrame, out: Path, prefix: str, level: str, replay: Callable[[int], str],
+                         title: str) -> tuple[list[str], list[Path]]:  # fmt: skip
+    """The sections of one controller's runs (headings at ``level``) and the files they refer to."""
     conf = confusion(df)
     fa = df[(df["n_reverse"] > 0) & ~df["reversed"]]
     causes = [false_alarm_cause(r) for _, r in fa.iterrows()]
@@ -153,33 +198,77 @@ def write_report(df: pd.DataFrame, spec: CampaignSpec, out: Path, wall: float, s
         by_cause[c] = by_cause.get(c, 0) + 1
     n_rev = conf["detected"] + conf["missed"]
     flagged_pct = f"{100 * conf['detected'] / n_rev:.1f} %" if n_rev else "n/a (no reversed run)"
-    plots = write_plots(df, out)
+    plots = write_plots(df, out, prefix)
+    fa_path = out / f"{prefix}false_alarms.md"
+    fa_rows = [{"run": int(r.run_id), "cause": c, "explanation": s} for r, (c, s) in zip(fa.itertuples(), causes)]
+    fa_path.write_text(f"# REVERSE false alarms{title}: {len(fa_rows)}\n\n" + _md_table(fa_rows))
     md = [
-        f"# Campaign: {len(df):,} runs of `{spec.source}`, seed {spec.seed}\n",
-        f"Wall time {wall:.1f} s ({len(df) / wall:,.0f} runs/s) end to end. Converged: e RMS over the last quarter < "
-        f"{spec.converged_e_rms:g} m; reversed: cos(psi_e) < 0 over the whole last quarter. Fractions with 95 % Wilson "
-        "intervals. Table: `runs.parquet`.\n",
-        "## Headline\n",
+        f"{level} Headline{title}\n",
         _law_headline(df),
-        "\n## Reversal by start\n",
-        _md_table(start_rows(df)) if df["along"].nunique() > 1 and df["heading"].nunique() > 1 else "(starts not varied)\n",
-        "\n## Fractions\n",
+        f"\n{level} Reversal by start{title}\n",
+        (f"Start classes: {START_CLASS_DEFINITION}.\n\n" + _md_table(start_rows(df))) if starts_vary(df) else "(starts not varied)\n",
+        f"\n{level} Fractions{title}\n",
         _md_table(summary_rows(df)),
-        "\n## REVERSE status bit against true reversal\n",
+        f"\n{level} REVERSE status bit against true reversal{title}\n",
         "The C API's REVERSE bit (|psi_e| > pi/2 on the measured state, any step) against the truth (reversed over "
         f"the last quarter). Reversed runs flagged: **{flagged_pct}**.\n",
         _md_table([{"": "REVERSE raised", "reversed": conf["detected"], "not reversed": conf["false alarms"]},
                    {"": "never raised", "reversed": conf["missed"], "not reversed": conf["quiet, not reversed"]}]),
-        "\nEvery false alarm has a cause (all listed in `false_alarms.md`):\n",
+        f"\nEvery false alarm has a cause (all listed in `{fa_path.name}`):\n",
         _md_table([{"cause": c, "runs": n} for c, n in sorted(by_cause.items(), key=lambda x: -x[1])]),
-        "\n## Worst runs\n",
-        _md_table(_worst(df, spec, spec_arg)),
-        "\n## Plots\n",
+        f"\n{level} Worst runs{title}\n",
+        _md_table(_worst(df, replay)),
+        f"\n{level} Plots{title}\n",
         "".join(f"- ![{p.stem}]({p.name})\n" for p in plots),
     ]  # fmt: skip
+    return md, [fa_path, *plots]
+
+
+def write_report(table: pd.DataFrame, spec: CampaignSpec, out: Path, controllers: Sequence[Controller], timing: Timing,
+                 spec_arg: Path | None, extra_args: Sequence[str] = ()) -> list[Path]:  # fmt: skip
+    """campaign.md, the false alarms and the plots of every controller into ``out``; with several controllers the
+    paired comparison of each against the first and its PNG. ``extra_args`` (e.g. --variant) go into the replay
+    commands. Returns the paths written."""
+    out = Path(out)
+    multi = len(controllers) > 1
+    n_runs = int(table["run_id"].nunique())
+    who = f"{len(controllers)} controllers" if multi else f"controller `{controllers[0].label}`"
+    md = [
+        f"# Campaign: {n_runs:,} runs of `{spec.source}`, seed {spec.seed}, {who}\n",
+        _timing_text(timing, len(table)),
+        f"\nConverged: e RMS over the last quarter < {spec.converged_e_rms:g} m; reversed: cos(psi_e) < 0 over the "
+        "whole last quarter. Fractions with 95 % Wilson intervals. Table: `runs.parquet` (one row per run and "
+        "controller; `controller`, `config_hash`, `config_diff` name the controller, `controller_variant` the law "
+        "that ran, `variant` the drawn one).\n",
+        "## Controllers\n",
+        _controllers_table(controllers),
+    ]  # fmt: skip
+    paths: list[Path] = []
+    if multi:
+        base = controllers[0]
+        a = table[table["controller"] == base.label]
+        results = {c.label: compare(a, table[table["controller"] == c.label]) for c in controllers[1:]}
+        png = comparison_plot(results, base.label, out / COMPARISON_PNG,
+                              f"paired comparison against `{base.label}` on the same {n_runs:,} runs "
+                              f"({spec.source}, seed {spec.seed}): change and 95 % interval")  # fmt: skip
+        paths.append(png)
+        md += ["\n## Paired comparison\n",
+               f"Every controller against `{base.label}` (the first --config) on the very same draws.\n",
+               "".join(f"- {comparison_headline(f, name)}\n" for name, f in results.items()),
+               f"\n![paired comparison]({png.name})\n"]  # fmt: skip
+        md += [comparison_markdown(f, base.label, name) for name, f in results.items()]
+    for c in controllers:
+        df = table[table["controller"] == c.label]
+
+        def replay(run_id: int, c: Controller = c) -> str:
+            return replay_command(spec, spec_arg, run_id, [*c.args(), *extra_args])
+
+        sections, files = _controller_sections(df, out, f"{c.label}_" if multi else "", "###" if multi else "##", replay,
+                                               f" (`{c.label}`)" if multi else "")  # fmt: skip
+        if multi:
+            md.append(f"\n## Controller `{c.label}`\n")
+        md += sections
+        paths += files
     path = out / "campaign.md"
     path.write_text("\n".join(md))
-    fa_path = out / "false_alarms.md"
-    fa_rows = [{"run": int(r.run_id), "cause": c, "explanation": s} for r, (c, s) in zip(fa.itertuples(), causes)]
-    fa_path.write_text(f"# REVERSE false alarms: {len(fa_rows)}\n\n" + _md_table(fa_rows))
-    return [path, fa_path, *plots]
+    return [path, *paths]

@@ -45,7 +45,7 @@ import hashlib
 import math
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields, make_dataclass, replace
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -54,6 +54,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from symbolic.config import VARIANTS, Config, VehicleParams
+from symbolic.signals import ETA, NU
 from validation.sim.campaign_loop import MAX_DELAY, PRECISIONS
 from validation.sim.references import REFERENCES
 
@@ -71,6 +72,7 @@ __all__ = [
     "FACTORS",
     "PLANT_FACTORS",
     "SENSORS",
+    "SENSOR_UNITS",
     "DEFAULT_SPEC",
     "BASIN_SPEC",
     "DT_MIN",
@@ -83,9 +85,10 @@ BASIN_SPEC = "basin.toml"
 DT_MIN = 1e-3
 #: The plant coefficients a run scales, VehicleParams order.
 PLANT_FACTORS = tuple(f.name for f in fields(VehicleParams))
-#: Sensors of the measurement noise, in the controller's measurement order.
-SENSORS = ("x", "y", "psi", "u", "v", "r")
-_SENSOR_UNITS = ("m", "m", "rad", "m/s", "m/s", "rad/s")
+#: Sensors of the measurement noise, in the controller's measurement order (eta, then nu).
+SENSORS = ETA + NU
+#: Unit of each sensor's noise standard deviation.
+SENSOR_UNITS = {"x": "m", "y": "m", "psi": "rad", "u": "m/s", "v": "m/s", "r": "rad/s"}
 _DT_MAX = Config().options.dt_max
 
 
@@ -200,55 +203,10 @@ def _parse_distribution(key: str, raw: Any, factor: _Factor) -> Distribution:
     return Distribution(kind, values)
 
 
-@dataclass(frozen=True)
-class RunSpec:
-    """One closed-loop run: every drawn parameter, the seeds of its random sequences, the controller.
+class _RunSpecMethods:
+    """The behaviour of :data:`RunSpec` (its fields are derived, see :func:`_run_fields`)."""
 
-    Initial pose relative to the reference at t = 0 (its tangent frame):
-    ``along`` ahead, ``cross`` left, heading psi_d(0) + ``heading``; zero
-    velocities and controller state. Plant coefficients are ``f_<name>`` x
-    nominal, the controller keeps the nominal model. Measurement noise
-    standard deviations ``noise_<sensor>`` already include ``noise_scale``.
-    """
-
-    run_id: int
-    seed: int  # campaign seed
-    scenario: str
-    variant: str
-    precision: str
-    dt: float  # [s]
-    duration: float  # [s]
-    disturbance_scale: float  # x (45)
-    noise_scale: float
-    delay: int  # [control periods]
-    lag: float  # [s]
-    along: float  # [m]
-    cross: float  # [m]
-    heading: float  # [rad]
-    f_m: float
-    f_Iz: float
-    f_X_udot: float
-    f_Y_vdot: float
-    f_N_rdot: float
-    f_X_u: float
-    f_X_uu: float
-    f_Y_v: float
-    f_Y_vv: float
-    f_N_r: float
-    f_N_rr: float
-    noise_x: float  # [m]
-    noise_y: float  # [m]
-    noise_psi: float  # [rad]
-    noise_u: float  # [m/s]
-    noise_v: float  # [m/s]
-    noise_r: float  # [rad/s]
-    disturbance_seed: int  # key of the disturbance noise of (45) in the C loop's generator
-    noise_seed: int  # key of the sensor noise
-    converged_e_rms: float  # [m] threshold of the metric 'converged'
-    controller: Config = field(default_factory=Config, compare=True)
-    #: True: (45)'s noise is validation.reproduce's NumPy draw from disturbance_seed (the paper's runs of the
-    #: tuner, seed 2015), passed to the loop as an array; False (every drawn run): drawn in the C loop.
-    reproduce_disturbance: bool = False
+    __slots__ = ()
 
     def plant_params(self, nominal: VehicleParams) -> VehicleParams:
         """The drawn plant: each coefficient of ``nominal`` times its factor."""
@@ -260,10 +218,46 @@ class RunSpec:
 
     def columns(self) -> dict[str, Any]:
         """The run as table columns: every field but the controller, plus its variant and a hash of it."""
-        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "controller"}
-        out["controller_variant"] = self.controller.options.variant
-        out["controller_hash"] = config_hash(self.controller)
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "controller"}  # type: ignore[arg-type]
+        out["controller_variant"] = self.controller.options.variant  # type: ignore[attr-defined]
+        out["controller_hash"] = config_hash(self.controller)  # type: ignore[attr-defined]
         return out
+
+
+def _run_fields() -> list[tuple[Any, ...]]:
+    """RunSpec's fields: the drawn factors, one ``f_<coefficient>`` per VehicleParams field, one
+    ``noise_<sensor>`` per sensor, the seeds and the controller (a new vehicle field or sensor is drawn as is)."""
+    return [
+        ("run_id", int), ("seed", int),  # campaign seed
+        ("scenario", str), ("variant", str), ("precision", str),
+        ("dt", float), ("duration", float),  # [s]
+        ("disturbance_scale", float), ("noise_scale", float),  # x (45), x [noise]
+        ("delay", int), ("lag", float),  # [control periods], [s]
+        ("along", float), ("cross", float), ("heading", float),  # [m], [m], [rad]
+        *((f"f_{n}", float) for n in PLANT_FACTORS),
+        *((f"noise_{s}", float) for s in SENSORS),  # [SENSOR_UNITS]
+        ("disturbance_seed", int),  # key of the disturbance noise of (45) in the C loop's generator
+        ("noise_seed", int),  # key of the sensor noise
+        ("converged_e_rms", float),  # [m] threshold of the metric 'converged'
+        ("controller", Config, field(default_factory=Config)),
+        # True: (45)'s noise is validation.reproduce's NumPy draw from disturbance_seed (the paper's runs of the
+        # tuner, seed 2015), passed to the loop as an array; False (every drawn run): drawn in the C loop.
+        ("reproduce_disturbance", bool, field(default=False)),
+    ]  # fmt: skip
+
+
+#: One closed-loop run: every drawn parameter, the seeds of its random sequences, the controller.
+RunSpec = make_dataclass("RunSpec", _run_fields(), bases=(_RunSpecMethods,), frozen=True,
+                         namespace={"__module__": __name__})  # fmt: skip
+RunSpec.__doc__ = """One closed-loop run: every drawn parameter, the seeds of its random sequences, the controller.
+
+Initial pose relative to the reference at t = 0 (its tangent frame):
+``along`` ahead, ``cross`` left, heading psi_d(0) + ``heading``; zero
+velocities and controller state. Plant coefficients are ``f_<name>`` x
+nominal (one per :class:`VehicleParams` field), the controller keeps the
+nominal model. Measurement noise standard deviations ``noise_<sensor>`` (one
+per :data:`SENSORS`) already include ``noise_scale``.
+"""
 
 
 def _key(ss: np.random.SeedSequence) -> int:
@@ -413,7 +407,8 @@ def parse_spec(data: Mapping[str, Any], defaults: Mapping[str, Any] | None = Non
         draws[f"plant.{n}"] = _parse_distribution(f"draw.plant.{n}", raw, _PLANT_FACTOR)
     noise = {**d.get("noise", {}), **noise_in}
     stds = []
-    for s, unit in zip(SENSORS, _SENSOR_UNITS):
+    for s in SENSORS:
+        unit = SENSOR_UNITS[s]
         if s not in noise:
             raise SpecError(f"[noise] {s} is missing; a standard deviation >= 0 {unit}")
         stds.append(_number(f"noise.{s}", noise[s], lambda x: x >= 0, f">= 0 {unit} (a standard deviation)"))
