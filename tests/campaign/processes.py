@@ -1,4 +1,4 @@
-"""Real Dask processes for the campaign's fault tests: a `dask scheduler` and `dask worker` subprocesses on 127.0.0.1."""
+"""Real Dask processes for the campaign's fault tests: `dask scheduler` and `dask worker` subprocesses on 127.0.0.1."""
 
 from __future__ import annotations
 

@@ -40,8 +40,10 @@ SLACK = 10.0
 @pytest.fixture(scope="module")
 def cluster():
     """One scheduler for the module; allowed-failures 1 (Dask's default is 3) so a chunk that kills its worker
-    is given up after 2 deaths instead of 4: the same path, ~6 s less of worker restarts."""
-    c = Cluster({"DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1"})
+    is given up after 2 deaths instead of 4: the same path, ~6 s less of worker restarts; worker-saturation 1
+    (default 1.1) so a one-thread worker holds one task at a time and Dask blames the chunk that kills."""
+    c = Cluster({"DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1",
+                 "DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION": "1.0"})
     yield c
     c.close()
 
@@ -151,7 +153,8 @@ def test_every_worker_lost_ends_after_the_wait_keeping_chunks_and_the_resume_giv
     rc, err = cmd.wait()
     assert rc == 1, err
     took = cmd.when("error:") - killed  # the command's own bound; its interpreter's exit comes after (< START_TIMEOUT)
-    print(f"all workers lost: error line {took:.1f} s after the kill, --worker-wait {SHORT_WAIT:g}")  # pytest -s
+    with capsys.disabled():  # the report's figure (pytest -s)
+        print(f"all workers lost: error line {took:.1f} s after the kill, --worker-wait {SHORT_WAIT:g}")
     assert took <= SHORT_WAIT + SLACK, f"ended {took:.1f} s after the last worker died (wait {SHORT_WAIT} s)"
     assert "Traceback" not in err
     errors = [line for line in err.splitlines() if line.startswith("error:")]
@@ -202,9 +205,11 @@ def test_a_chunk_that_kills_its_worker_every_time_ends_with_one_line(workers, sm
     assert "Traceback" not in err
     errors = [line for line in err.splitlines() if line.startswith("error:")]
     assert len(errors) == 1, err
-    assert "chunk runs 4-5 of `default` killed the worker" in errors[0] and "KilledWorker" in errors[0], errors[0]
+    assert "chunk runs 4-5 of `default`: the worker running it died every time" in errors[0], errors[0]
+    assert "KilledWorker" in errors[0]
     assert "resume with: python -m validation.campaign" in errors[0]
-    print(f"KilledWorker: error line {cmd.when('error:') - t0:.1f} s after the start")  # pytest -s
+    with capsys.disabled():  # the report's figure (pytest -s)
+        print(f"KilledWorker: error line {cmd.when('error:') - t0:.1f} s after the start")
 
     workers.kill_workers()
     workers.start_worker()
@@ -225,7 +230,8 @@ def test_a_real_sigint_to_the_command_keeps_chunks_and_stops_its_local_cluster(s
     rc, err = cmd.wait()
     assert rc == 130, err
     took = cmd.when("interrupted:") - t0
-    print(f"SIGINT: 'interrupted' line {took:.1f} s after the signal, exit {time.monotonic() - t0:.1f} s")  # pytest -s
+    with capsys.disabled():  # the report's figure (pytest -s)
+        print(f"SIGINT: 'interrupted' line {took:.1f} s after the signal, exit {time.monotonic() - t0:.1f} s")
     assert took < SLACK
     assert "Traceback" not in err and "interrupted:" in err and "kept in" in err, err
     deadline = time.monotonic() + SLACK  # the local cluster's processes end with it

@@ -1,4 +1,4 @@
-"""--config: any controller configuration runs on the spec's draws; its variant rule, hash and digest; bad files exit 2."""
+"""--config: any controller configuration runs on the spec's draws; its variant rule, hash, digest; bad files exit 2."""
 
 from __future__ import annotations
 

@@ -37,8 +37,9 @@ def test_figures_equal_the_counts_and_medians_of_the_pairs():
     groups = [ALL_RUNS, "facing along, ahead", "facing along, behind", "facing away, ahead", "facing away, behind"]
     assert [(f.metric.name, f.group) for f in figures] == [(m.name, g) for m in PAIRED_METRICS for g in groups]
     facing, ahead = a["heading"].abs() <= math.pi / 2, a["along"] > 0
-    masks = {ALL_RUNS: np.ones(400, bool), "facing along, ahead": facing & ahead, "facing along, behind": facing & ~ahead,
-             "facing away, ahead": ~facing & ahead, "facing away, behind": ~facing & ~ahead}  # fmt: skip
+    masks = {ALL_RUNS: np.ones(400, bool), "facing along, ahead": facing & ahead,
+             "facing along, behind": facing & ~ahead, "facing away, ahead": ~facing & ahead,
+             "facing away, behind": ~facing & ~ahead}  # fmt: skip
     for f in figures:
         m = masks[f.group]
         assert f.runs == m.sum()
@@ -70,8 +71,8 @@ def test_two_configs_run_on_the_same_draws_end_to_end(small_spec_path, tmp_path,
     monkeypatch.setattr(cli, "open_client", in_process)
     monkeypatch.setattr(report, "write_plots", lambda df, out, prefix="": [])  # the comparison PNG stays
     out = tmp_path / "out"
-    assert main(["--spec", str(small_spec_path), "--runs", "16", "--chunk-size", "5", "--out", str(out), "--no-progress",
-                 "--config", "default", "--config", TUNED, "--variant", "paper"]) == 0  # fmt: skip
+    assert main(["--spec", str(small_spec_path), "--runs", "16", "--chunk-size", "5", "--out", str(out),
+                 "--no-progress", "--config", "default", "--config", TUNED, "--variant", "paper"]) == 0  # fmt: skip
     table = pd.read_parquet(out / "runs.parquet")
     assert list(table["controller"]) == ["default"] * 16 + ["tuned"] * 16
     a, b = (table[table["controller"] == c].reset_index(drop=True) for c in ("default", "tuned"))

@@ -119,7 +119,7 @@ def test_all_runs_is_the_lazy_sequence_of_draws():
 
 
 def test_runspec_fields_are_derived_from_the_vehicle_and_the_sensors():
-    """One f_<coefficient> per VehicleParams field, one noise_<sensor> per sensor: a new vehicle field is drawn as is."""
+    """One f_<coefficient> per VehicleParams field, one noise_<sensor> per sensor: a new vehicle field is drawn."""
     from symbolic.config import VehicleParams
     from validation.campaign.spec import SENSORS, RunSpec
 

@@ -1,4 +1,5 @@
-"""The campaign's intervals: Wilson against its closed form by hand, the paired ones against a published example and by Monte Carlo coverage."""
+"""The campaign's intervals: Wilson against its closed form by hand; the paired ones against a published example
+and by Monte Carlo coverage."""
 
 from __future__ import annotations
 

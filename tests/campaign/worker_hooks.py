@@ -1,6 +1,7 @@
 """Test-only Dask worker preload: faults and delays on demand, set by environment variables of the worker process.
 
-    dask worker ADDRESS --preload tests/campaign/worker_hooks.py   (LocalCluster workers: DASK_DISTRIBUTED__WORKER__PRELOAD)
+    dask worker ADDRESS --preload tests/campaign/worker_hooks.py
+    (a LocalCluster's workers: DASK_DISTRIBUTED__WORKER__PRELOAD="['.../worker_hooks.py']")
 
 * ``UUV_DSMC_TEST_CHUNK_SLEEP=S``: every chunk sleeps S seconds before it runs,
   so a test can kill a worker (or interrupt the command) while chunks are in

@@ -223,11 +223,16 @@ def _campaign(spec, controllers: list[Controller], args: argparse.Namespace, arg
             return 2
     compute_s = time.perf_counter() - t0 if to_compute else 0.0
     t1 = time.perf_counter()
-    table, kept = store.merge(identity, controllers, spec.runs)
-    merge_s = time.perf_counter() - t1
-    timing = Timing(computed=to_compute, reused=reused, compute_s=compute_s, merge_s=merge_s)
-    extra = ["--variant", args.variant] if args.variant else []
-    paths = write_report(table, spec, args.out, controllers, timing, args.spec, extra)
+    try:
+        table, kept = store.merge(identity, controllers, spec.runs)
+        merge_s = time.perf_counter() - t1
+        timing = Timing(computed=to_compute, reused=reused, compute_s=compute_s, merge_s=merge_s)
+        extra = ["--variant", args.variant] if args.variant else []
+        paths = write_report(table, spec, args.out, controllers, timing, args.spec, extra)
+    except KeyboardInterrupt:  # rows are only ever renamed into place: all on disk; a rerun redoes the report
+        print(f"\ninterrupted while merging or writing the report: {_kept(store)}; finish with: "
+              f"{_resume_command(argv)}", file=sys.stderr)  # fmt: skip
+        return 130
     report_s = time.perf_counter() - t1
     if to_compute:
         print(f"computed {to_compute:,} runs in {compute_s:.1f} s ({to_compute / compute_s:,.0f} runs/s; cluster start "

@@ -71,7 +71,9 @@ class SchedulerLost(ClusterFault):
 
 
 class ChunkKilledWorkers(ClusterFault):
-    """One task killed every worker that ran it, until Dask gave up on it (``KilledWorker``)."""
+    """The worker running a task died every time Dask tried it, until Dask gave up (``KilledWorker``, after
+    ``distributed.scheduler.allowed-failures`` + 1 deaths). Dask counts a death against every task its worker
+    held, so the task named may be one that ran next to the one that kills."""
 
 
 def add_cluster_arguments(ap: ArgumentParser, max_workers: int) -> None:
@@ -142,11 +144,11 @@ def _probe(address: str, timeout: float) -> None:
     try:
         socket.create_connection((host, port), timeout=timeout).close()
     except ConnectionRefusedError:
-        raise SchedulerUnreachable(f"connection refused: nothing listens at {host}:{port}") from None
+        raise SchedulerUnreachable(f"cannot connect: connection refused, nothing listens at {host}:{port}") from None
     except socket.gaierror as exc:
-        raise SchedulerUnreachable(f"unknown host {host!r} ({exc.strerror or exc})") from None
+        raise SchedulerUnreachable(f"cannot connect: unknown host {host!r} ({exc.strerror or exc})") from None
     except TimeoutError:
-        raise SchedulerUnreachable(f"no answer from {host}:{port} within {timeout:g} s") from None
+        raise SchedulerUnreachable(f"cannot connect: no answer from {host}:{port} within {timeout:g} s") from None
     except OSError as exc:  # unreachable network, ...
         raise SchedulerUnreachable(f"cannot connect to {host}:{port} ({exc.strerror or exc})") from None
 
@@ -173,9 +175,10 @@ def _handshake(address: str, timeout: float) -> None:
     try:
         asyncio.run(asyncio.wait_for(identity(), timeout))
     except TimeoutError:
-        raise SchedulerUnreachable(f"{address} accepts connections but no Dask scheduler answered within {timeout:g} s") from None
+        raise SchedulerUnreachable(f"cannot connect: {address} accepts connections but no Dask scheduler answered "
+                                   f"within {timeout:g} s") from None  # fmt: skip
     except OSError as exc:
-        raise SchedulerUnreachable(f"no Dask scheduler answered at {address} ({exc})") from None
+        raise SchedulerUnreachable(f"cannot connect: no Dask scheduler answered at {address} ({exc})") from None
 
 
 @contextmanager
@@ -188,6 +191,30 @@ def open_client(workers: int | None, scheduler: str | None,
     (a port that accepts TCP but is no scheduler included); ``say`` gets the line
     "connecting to ..." first.
     """
+    with _quiet_dask_client(), _client(workers, scheduler, say) as client:
+        yield client
+
+
+@contextmanager
+def _quiet_dask_client() -> Iterator[None]:
+    """Dask's own log lines on the client side off: a lost worker, a fetch it retries, a scheduler gone (whose
+    reconnection Dask logs as a traceback when the client closes) are reported once by the command
+    (:class:`ClusterWatch`, the exceptions it raises), not as Dask's lines in the middle of the progress bar."""
+    names = ["distributed", *(n for n in logging.root.manager.loggerDict if n.startswith("distributed."))]
+    logs = [logging.getLogger(n) for n in names]
+    levels = [log.level for log in logs]
+    for log in logs:
+        if log.level < logging.CRITICAL:  # Dask's config sets some children's levels (distributed.client: warning)
+            log.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for log, level in zip(logs, levels):
+            log.setLevel(level)
+
+
+@contextmanager
+def _client(workers: int | None, scheduler: str | None, say: Callable[[str], None]) -> Iterator[Any]:
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
@@ -198,7 +225,8 @@ def open_client(workers: int | None, scheduler: str | None,
         try:
             client = Client(scheduler, timeout=timeout)
         except OSError as exc:  # distributed raises OSError (a timeout) for an address nobody answers at
-            raise SchedulerUnreachable(f"no Dask scheduler answered within {timeout:g} s ({exc})") from exc
+            raise SchedulerUnreachable(f"cannot connect: no Dask scheduler answered within {timeout:g} s "
+                                       f"({exc})") from exc  # fmt: skip
         with client:
             yield client
         return
@@ -236,8 +264,9 @@ class ClusterWatch:
     def _workers(self) -> dict[str, int]:
         try:
             return self.client.nthreads(callback_timeout=SCHEDULER_ANSWER)
-        except (OSError, TimeoutError) as exc:
-            raise SchedulerLost(f"the Dask scheduler {self._address()} stopped answering ({exc or type(exc).__name__})") from None
+        except (OSError, TimeoutError):
+            raise SchedulerLost(f"the Dask scheduler {self._address()} stopped answering (no answer within "
+                                f"{SCHEDULER_ANSWER:g} s)") from None  # fmt: skip
 
     def _address(self) -> str:
         try:
@@ -261,7 +290,8 @@ class ClusterWatch:
         self.threads = sum(workers.values())
         if workers:
             if self.alone_since is not None:
-                self.say(f"{len(workers)} Dask worker(s) connected after {now - self.alone_since:.0f} s without one: going on")
+                alone = now - self.alone_since
+                self.say(f"{len(workers)} Dask worker(s) connected after {alone:.0f} s without one: going on")
             self.alone_since = None
             self.ever = True
             return

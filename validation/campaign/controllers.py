@@ -98,8 +98,9 @@ def config_differences(cfg: Config) -> list[tuple[str, object, object, str]]:
         for f in dataclasses.fields(mine):
             if section == "options" and f.name == "variant":
                 continue
-            if getattr(mine, f.name) != getattr(theirs, f.name):
-                out.append((f"{section}.{f.name}", getattr(mine, f.name), getattr(theirs, f.name), f.metadata.get("unit", "")))
+            value, default_value = getattr(mine, f.name), getattr(theirs, f.name)
+            if value != default_value:
+                out.append((f"{section}.{f.name}", value, default_value, f.metadata.get("unit", "")))
     return out
 
 

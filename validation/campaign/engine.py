@@ -35,12 +35,14 @@ without a shared filesystem works.
 
 from __future__ import annotations
 
+import asyncio
 import queue
 import signal
 import sys
 import threading
 import time
 import uuid
+from concurrent.futures import CancelledError
 from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
@@ -261,7 +263,8 @@ def evaluate(
 
     def chunk(i: int) -> Chunk:
         first, stop = i * chunk_size, min((i + 1) * chunk_size, n)
-        return Chunk(f"{token}-{i}", f"runs {first}-{stop - 1}", stop - first, lambda: [runs[j] for j in range(first, stop)])
+        return Chunk(f"{token}-{i}", f"runs {first}-{stop - 1}", stop - first,
+                     lambda: [runs[j] for j in range(first, stop)])  # fmt: skip
 
     frames: dict[int, pd.DataFrame] = {}
     index = {}
@@ -319,35 +322,41 @@ def interruptible() -> Iterator[None]:
 IN_FLIGHT = 4
 #: Seconds the batch loop waits for a finished task before it checks the cluster and the interrupt flag.
 POLL = 0.25
-#: Seconds to fetch a finished task's rows; longer means its worker died meanwhile (Dask reruns the task).
-FETCH = 5.0
 
 
-def _on_cluster(client: Any, todo: Iterator[Chunk], finished: Callable[[Chunk, list], None], watch: ClusterWatch) -> None:
-    """Submit ``todo`` with a bounded window; report each chunk as it completes; cancel the rest on any exception."""
+def _on_cluster(client: Any, todo: Iterator[Chunk], finished: Callable[[Chunk, list], None],
+                watch: ClusterWatch) -> None:  # fmt: skip
+    """Submit ``todo`` with a bounded window; report each chunk as it completes; cancel the rest on any exception.
+
+    The rows are fetched in Dask's callback thread, not here: a task whose worker dies after it finished is
+    recomputed and its fetch waits for that, which must not keep this loop from watching the cluster.
+    """
     from distributed.scheduler import KilledWorker
 
-    ready: queue.Queue = queue.Queue()  # filled by the futures' done callbacks (Dask's callback thread)
+    ready: queue.Queue = queue.Queue()  # (future, rows, exception) from the done callbacks
     futures: dict[Any, Chunk] = {}
 
-    def window() -> int:
-        return IN_FLIGHT * max(1, watch.threads)
+    def fetch(fut: Any) -> None:
+        try:
+            ready.put((fut, fut.result(), None))
+        except BaseException as exc:  # the task's error, KilledWorker, a cancellation: judged by the batch loop
+            ready.put((fut, None, exc))
 
     def fill() -> None:
-        while len(futures) < window():
+        while len(futures) < IN_FLIGHT * max(1, watch.threads):
             c = next(todo, None)
             if c is None:
                 return
             # pure=False: a chunk is identified by its name, not by hashing its arguments
             fut = client.submit(evaluate_chunk, c.draw(), pure=False, key=f"campaign-chunk-{c.name}")
             futures[fut] = c
-            fut.add_done_callback(ready.put)
+            fut.add_done_callback(fetch)
 
     try:
         fill()
         while futures:
             try:
-                fut = ready.get(timeout=POLL)
+                fut, rows, exc = ready.get(timeout=POLL)
             except queue.Empty:
                 fut = None
             if INTERRUPTED.is_set():  # a Ctrl-C whose KeyboardInterrupt was swallowed (see interruptible)
@@ -356,22 +365,14 @@ def _on_cluster(client: Any, todo: Iterator[Chunk], finished: Callable[[Chunk, l
             if fut is None or fut not in futures:
                 fill()  # a worker may have joined: the window grows with the cluster
                 continue
-            if fut.status == "error":
-                exc = fut.exception(timeout=FETCH)
-                if isinstance(exc, KilledWorker):
-                    raise ChunkKilledWorkers(f"chunk {futures[fut].label} killed the worker that ran it, every time "
-                                             f"Dask tried (KilledWorker: {exc})") from None  # fmt: skip
-                fut.result()  # a run raised: its exception, with the worker's traceback
-            if fut.status == "cancelled":
-                raise SchedulerLost(f"the Dask scheduler cancelled chunk {futures[fut].label} (was it restarted?)")
-            if fut.status != "finished":  # lost with its worker after finishing: Dask reruns it, wait again
-                fut.add_done_callback(ready.put)
-                continue
-            try:
-                rows = fut.result(timeout=FETCH)
-            except TimeoutError:  # its worker died while the rows travelled: rerun by Dask, wait again
-                fut.add_done_callback(ready.put)
-                continue
+            if isinstance(exc, KilledWorker):
+                raise ChunkKilledWorkers(f"chunk {futures[fut].label}: the worker running it died every time Dask "
+                                         f"tried, and Dask gave up on it (KilledWorker: {exc})") from None  # fmt: skip
+            if isinstance(exc, (CancelledError, asyncio.CancelledError)):
+                raise SchedulerLost("lost the Dask scheduler (or it was restarted): it cancelled chunk "
+                                    f"{futures[fut].label}")  # fmt: skip
+            if exc is not None:
+                raise exc  # a run raised: its exception, with the worker's traceback
             finished(futures.pop(fut), rows)
             fill()
     except BaseException:

@@ -126,7 +126,8 @@ def _figure(group: str, m: PairedMetric, a: pd.DataFrame, b: pd.DataFrame, seed:
                         r, lo, hi)  # fmt: skip
 
 
-def compare(a: pd.DataFrame, b: pd.DataFrame, seed: int = PAIRED_SEED, resamples: int = RESAMPLES) -> list[PairedFigure]:
+def compare(a: pd.DataFrame, b: pd.DataFrame, seed: int = PAIRED_SEED,
+            resamples: int = RESAMPLES) -> list[PairedFigure]:  # fmt: skip
     """B against A (the baseline) on their common runs: every :data:`PAIRED_METRICS` figure, for all runs
     and, where the starts vary, per start class; in that order (metric-major)."""
     a, b = pair_runs(a, b)
@@ -172,8 +173,8 @@ def comparison_markdown(figures: list[PairedFigure], a_name: str, b_name: str) -
         f"{PAIRED_SEED}; a run that blew up counts as infinite). Start classes: "
         f"{START_CLASS_DEFINITION}.\n"
     )
-    lines = [f"| figure | runs | {a_name} | {b_name} | {b_name} vs {a_name} [95 % CI] | {a_name} only / {b_name} only |",
-             "|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [f"| figure | runs | {a_name} | {b_name} | {b_name} vs {a_name} [95 % CI] "
+             f"| {a_name} only / {b_name} only |", "|---|---|---|---|---|---|"]  # fmt: skip
     last = None
     for f in figures:
         title = f"**{f.metric.title}**" + (f" [{f.metric.unit}]" if f.metric.unit else "")

@@ -26,7 +26,6 @@ controllers it does not run) are never dropped: the merge keeps them in
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
 from dataclasses import dataclass
@@ -183,7 +182,8 @@ class Store:
             return {}
         cols = pd.read_parquet(self.table, columns=["controller", "run_id"])
         keys = {c["label"]: c["key"] for c in meta["controllers"]}
-        return {keys[label]: ranges_of(g["run_id"]) for label, g in cols.groupby("controller", sort=False) if label in keys}
+        groups = cols.groupby("controller", sort=False)
+        return {keys[label]: ranges_of(g["run_id"]) for label, g in groups if label in keys}
 
     def rows_held(self) -> int:
         """Finished rows in the folder: the table's and the parts' (an overlap counted once)."""
@@ -209,9 +209,11 @@ class Store:
     def check(self, identity: dict[str, str]) -> None:
         """:class:`CampaignMismatch` if the folder holds rows of another campaign than ``identity``'s."""
         way_out = "rerun with --fresh to discard them, or choose another --out"
-        if self._legacy_parts() or (self.parts.is_dir() and any(self.parts.iterdir()) and self._parts_meta() is None):
+        undescribed = self.parts.is_dir() and any(self.parts.iterdir()) and self._parts_meta() is None
+        if self._legacy_parts() or undescribed:
             raise CampaignMismatch(f"--out {self.out}: {self.parts} holds chunks of an unfinished campaign that an "
-                                   f"earlier version of this command wrote (their campaign cannot be compared); {way_out}")  # fmt: skip
+                                   f"earlier version of this command wrote (their campaign cannot be compared); "
+                                   f"{way_out}")  # fmt: skip
         meta = self._parts_meta()
         if meta is not None and meta.get("identity") != identity:
             n = _count(_union((p.first, p.stop) for p in self._part_files()))
@@ -223,8 +225,10 @@ class Store:
                 raise CampaignMismatch(f"--out {self.out}: {self.table} does not say which campaign it holds (an "
                                        f"earlier version wrote it); {way_out}")  # fmt: skip
             if tmeta.get("identity") != identity:
-                raise CampaignMismatch(f"--out {self.out}: {self.table} holds {tmeta.get('rows', 0):,} finished runs of "
-                                       f"another campaign ({_difference(tmeta.get('identity', {}), identity)}); {way_out}")  # fmt: skip
+                diff = _difference(tmeta.get("identity", {}), identity)
+                rows = tmeta.get("rows", 0)
+                raise CampaignMismatch(f"--out {self.out}: {self.table} holds {rows:,} finished runs of another "
+                                       f"campaign ({diff}); {way_out}")  # fmt: skip
 
     def done(self, key: str) -> list[tuple[int, int]]:
         """Run-id ranges of controller ``key`` already on disk (parts and finished table)."""
@@ -246,9 +250,13 @@ class Store:
         self.parts.mkdir(parents=True, exist_ok=True)
         for stale in self.parts.rglob(".*.tmp"):  # a write a kill interrupted: never renamed, so never read
             stale.unlink(missing_ok=True)
-        _write_atomic(self.parts / _META, lambda p: p.write_text(json.dumps({"format": _FORMAT, "identity": identity}, indent=1)))
+        self._write_identity(identity)
         for c in controllers:
             self._describe(c.key, {"label": c.label, "source": c.source, "digest": c.digest()})
+
+    def _write_identity(self, identity: dict[str, str]) -> None:
+        text = json.dumps({"format": _FORMAT, "identity": identity}, indent=1)
+        _write_atomic(self.parts / _META, lambda p: p.write_text(text))
 
     def _describe(self, key: str, desc: dict[str, str]) -> None:
         d = self.parts / key
@@ -294,8 +302,7 @@ class Store:
                 if len(rows):
                     self.parts.mkdir(parents=True, exist_ok=True)
                     if not (self.parts / _META).is_file():
-                        _write_atomic(self.parts / _META,
-                                      lambda p: p.write_text(json.dumps({"format": _FORMAT, "identity": identity}, indent=1)))  # fmt: skip
+                        self._write_identity(identity)
                     self._write_kept(d["key"], {k: d[k] for k in ("label", "source", "digest")}, rows)
         merged = []
         for p in parts:
@@ -314,7 +321,8 @@ class Store:
         for p_key, p_ranges in self._left_in_parts().items():
             label = self._label_of(p_key)
             lines.append(f"{_count(p_ranges):,} finished runs outside this campaign kept in {self.parts / p_key} "
-                         f"(runs {_say_ranges(p_ranges)} of `{label}`): a rerun that includes them reuses them")  # fmt: skip
+                         f"(runs {_say_ranges(p_ranges)} of `{label}`): a rerun that includes them reuses "
+                         "them")  # fmt: skip
         if not lines:
             shutil.rmtree(self.parts, ignore_errors=True)
         return table, lines
