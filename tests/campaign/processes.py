@@ -51,11 +51,11 @@ class Cluster:
                     raise RuntimeError("the dask scheduler did not start") from None
                 time.sleep(0.1)
 
-    def start_worker(self, nanny: bool = False, hooks: dict[str, str] | None = None) -> subprocess.Popen:
-        """A one-thread worker (its own process: its pid is the worker's without a nanny); ``hooks``: the
-        environment of :mod:`tests.campaign.worker_hooks`, preloaded when given."""
+    def start_worker(self, hooks: dict[str, str] | None = None) -> subprocess.Popen:
+        """A one-thread worker without a nanny (the process is the worker: killing its pid kills it for good);
+        ``hooks``: the environment of :mod:`tests.campaign.worker_hooks`, preloaded when given."""
         cmd = [sys.executable, "-m", "distributed.cli.dask_worker", self.address, "--nthreads", "1", "--no-dashboard",
-               "--nanny" if nanny else "--no-nanny"]  # fmt: skip
+               "--no-nanny"]  # fmt: skip
         if hooks is not None:
             cmd += ["--preload", str(HOOKS)]
         p = subprocess.Popen(cmd, env=_env(hooks), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -195,8 +195,11 @@ def test_every_worker_lost_then_one_back_within_the_wait_finishes(workers, small
 
 
 def test_a_chunk_that_kills_its_worker_every_time_ends_with_one_line(workers, small_spec_path, tmp_path, clean, capsys):
-    workers.start_worker(nanny=True, hooks={"UUV_DSMC_TEST_KILL_RUN": "5"})  # chunk 4-5 of 0-23
-    workers.wait_for_workers(1)
+    # two workers, each killed by chunk 4-5 when it runs it: Dask gives up after the second death (allowed-failures
+    # 1); without a nanny nothing restarts them, so both start at once (a nanny's restarts cost ~3 s each)
+    for _ in range(2):
+        workers.start_worker(hooks={"UUV_DSMC_TEST_KILL_RUN": "5"})
+    workers.wait_for_workers(2)
     out = tmp_path / "out"
     t0 = time.monotonic()
     cmd = _Command(_argv(small_spec_path, out, "--scheduler", workers.address))
@@ -211,6 +214,7 @@ def test_a_chunk_that_kills_its_worker_every_time_ends_with_one_line(workers, sm
     with capsys.disabled():  # the report's figure (pytest -s)
         print(f"KilledWorker: error line {cmd.when('error:') - t0:.1f} s after the start")
 
+    assert all(w.poll() is not None for w in workers.workers)  # both killed by the chunk
     workers.kill_workers()
     workers.start_worker()
     workers.wait_for_workers(1)

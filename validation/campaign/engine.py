@@ -328,12 +328,14 @@ def _on_cluster(client: Any, todo: Iterator[Chunk], finished: Callable[[Chunk, l
                 watch: ClusterWatch) -> None:  # fmt: skip
     """Submit ``todo`` with a bounded window; report each chunk as it completes; cancel the rest on any exception.
 
-    The rows are fetched in Dask's callback thread, not here: a task whose worker dies after it finished is
-    recomputed and its fetch waits for that, which must not keep this loop from watching the cluster.
+    A finished task's rows are fetched in a thread of their own, neither here nor in Dask's one callback
+    thread: a task whose worker dies after it finished is recomputed and its fetch waits for that, which
+    must keep neither this loop from watching the cluster nor the other tasks' results (a KilledWorker
+    among them) from arriving.
     """
     from distributed.scheduler import KilledWorker
 
-    ready: queue.Queue = queue.Queue()  # (future, rows, exception) from the done callbacks
+    ready: queue.Queue = queue.Queue()  # (future, rows, exception)
     futures: dict[Any, Chunk] = {}
 
     def fetch(fut: Any) -> None:
@@ -341,6 +343,12 @@ def _on_cluster(client: Any, todo: Iterator[Chunk], finished: Callable[[Chunk, l
             ready.put((fut, fut.result(), None))
         except BaseException as exc:  # the task's error, KilledWorker, a cancellation: judged by the batch loop
             ready.put((fut, None, exc))
+
+    def done(fut: Any) -> None:  # in Dask's callback thread: never block it
+        if fut.status in ("error", "cancelled"):
+            fetch(fut)  # result() raises at once
+        else:
+            threading.Thread(target=fetch, args=(fut,), daemon=True, name="campaign-fetch").start()
 
     def fill() -> None:
         while len(futures) < IN_FLIGHT * max(1, watch.threads):
@@ -350,7 +358,7 @@ def _on_cluster(client: Any, todo: Iterator[Chunk], finished: Callable[[Chunk, l
             # pure=False: a chunk is identified by its name, not by hashing its arguments
             fut = client.submit(evaluate_chunk, c.draw(), pure=False, key=f"campaign-chunk-{c.name}")
             futures[fut] = c
-            fut.add_done_callback(fetch)
+            fut.add_done_callback(done)
 
     try:
         fill()
