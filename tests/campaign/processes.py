@@ -12,6 +12,9 @@ from pathlib import Path
 HOOKS = Path(__file__).with_name("worker_hooks.py")
 #: Seconds a scheduler or worker may take to come up on the loaded 2-core CI machine (~1-3 s when quiet).
 START_TIMEOUT = 60.0
+#: Seconds a first chunk may take: a worker with its own cache builds its loops first (~5 s quiet; over 60 s
+#: measured at load average 11). A guard against a hang only: a passing test waits what the chunk takes.
+FIRST_CHUNK_TIMEOUT = 240.0
 
 
 def free_port() -> int:
@@ -82,7 +85,7 @@ class Cluster:
             self.scheduler.wait()
 
 
-def wait_for_parts(out: Path, n: int = 1, timeout: float = START_TIMEOUT) -> None:
+def wait_for_parts(out: Path, n: int = 1, timeout: float = FIRST_CHUNK_TIMEOUT) -> None:
     """Until ``out``/parts holds ``n`` finished chunk files (AssertionError after ``timeout`` seconds)."""
     deadline = time.monotonic() + timeout
     while len(list((out / "parts").glob("*/runs-*.parquet"))) < n:

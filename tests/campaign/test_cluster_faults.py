@@ -119,8 +119,10 @@ def _resume(err: str) -> list[str]:
 
 def test_a_worker_killed_by_pid_is_reported_once_and_the_table_is_clean(workers, small_spec_path, tmp_path, clean,
                                                                         capsys):  # fmt: skip
-    victim = workers.start_worker(hooks={"UUV_DSMC_TEST_CHUNK_SLEEP": CHUNK_SLEEP})
-    workers.start_worker(hooks={"UUV_DSMC_TEST_CHUNK_SLEEP": CHUNK_SLEEP})
+    # each worker its own build cache: no shared filesystem, so each builds its loops and exports the corrected
+    # variant's C (a configuration other than the default) itself
+    victim, _ = (workers.start_worker(hooks={"UUV_DSMC_TEST_CHUNK_SLEEP": CHUNK_SLEEP,
+                                             "UUV_DSMC_CACHE": str(tmp_path / f"cache{i}")}) for i in (1, 2))
     workers.wait_for_workers(2)
     out = tmp_path / "out"
 
@@ -134,6 +136,7 @@ def test_a_worker_killed_by_pid_is_reported_once_and_the_table_is_clean(workers,
     err = capsys.readouterr().err
     assert victim.poll() is not None
     assert len(re.findall(r"^lost Dask worker tcp://127\.0\.0\.1:\d+", err, re.M)) == 1, err
+    assert list((tmp_path / "cache2").glob("controller-*"))  # the survivor exported the corrected law's C
     _same(out, clean)
 
 

@@ -211,7 +211,10 @@ def comparison_plot(comparisons: dict[str, list[PairedFigure]], a_name: str, pat
         else:
             ax.axvline(1.0, color="0.4", lw=0.8)
             ax.set_xscale("log")
-            ax.xaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+            lo_all, hi_all = ax.get_xlim()
+            # ticks at 1, 2, 5 x 10^k over a wide span; at every digit over less than a decade
+            subs = (1.0, 2.0, 5.0) if hi_all / lo_all > 10 else tuple(float(d) for d in range(1, 10))
+            ax.xaxis.set_major_locator(LogLocator(base=10, subs=subs))
             ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
             ax.xaxis.set_minor_formatter(NullFormatter())
             ax.set_xlabel(f"{m.title}: B / A", fontsize=8)
