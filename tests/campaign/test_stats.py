@@ -65,7 +65,7 @@ def test_paired_bootstrap_ratio_is_exact_for_a_scaled_copy_and_reproducible():
 def test_paired_bootstrap_ratio_covers_the_true_median_ratio_and_is_not_too_wide():
     """Monte Carlo: a ~ lognormal(0, 1), b = a x lognormal(ln 1.2, 0.3), so median(b) / median(a) = 1.2 exactly;
     200 samples of 300 pairs, 400 resamples each. The bootstrap overstates a median's spread at this size (measured:
-    its standard deviation 16 % above the estimates' true one, coverage 0.99; 6 % and ~0.97 at 3,000 pairs), so the
+    its standard deviation 16 % above the estimates' true one, coverage 0.99; 6 % and 0.99 at 3,000 pairs), so the
     interval is conservative: coverage must be >= 0.90 (5 standard errors of 200 trials below 0.97) and its
     half-width between 1.6 and 2.8 true standard deviations (1.96 nominal, ~2.3 with the 16 %)."""
     rng = np.random.default_rng(21)
