@@ -164,18 +164,21 @@ def _law_headline(df: pd.DataFrame) -> str:
 
 def _timing_text(t: Timing, rows: int) -> str:
     if t.computed == 0:
-        done = f"This invocation computed no run: all {rows:,} rows were on disk from earlier invocations of this campaign"
+        done = f"This invocation computed no run: all {rows:,} rows were on disk from earlier invocations of it"
     else:
         reused = f" ({t.reused:,} reused from earlier invocations of this campaign)" if t.reused else ""
-        done = (f"This invocation computed {t.computed:,} of the {rows:,} rows{reused} in {t.compute_s:.1f} s of wall time "
-                f"({t.computed / t.compute_s:,.0f} runs/s), cluster start and the workers' C builds included")  # fmt: skip
+        done = (f"This invocation computed {t.computed:,} of the {rows:,} rows{reused} in {t.compute_s:.1f} s of wall "
+                f"time ({t.computed / t.compute_s:,.0f} runs/s), cluster start and the workers' C builds included")
     return f"{done}; merging the table took {t.merge_s:.1f} s (the report's own time is printed by the command)."
 
 
 def _controllers_table(controllers: Sequence[Controller]) -> str:
+    def differs(c: Controller) -> str:
+        n = len(config_differences(c.config))
+        return f"{n} field(s), below" if n else "nothing"
+
     rows = [{"controller": f"`{c.label}`", "config": f"`{c.source}`", "config_hash": f"`{c.key}`",
-             "variant": c.variant_rule, "differs from the default": f"{len(config_differences(c.config))} field(s), below"
-             if config_differences(c.config) else "nothing"} for c in controllers]  # fmt: skip
+             "variant": c.variant_rule, "differs from the default": differs(c)} for c in controllers]  # fmt: skip
     out = _md_table(rows)
     for c in controllers:
         diffs = config_differences(c.config)
@@ -206,7 +209,8 @@ def _controller_sections(df: pd.DataFrame, out: Path, prefix: str, level: str, r
         f"{level} Headline{title}\n",
         _law_headline(df),
         f"\n{level} Reversal by start{title}\n",
-        (f"Start classes: {START_CLASS_DEFINITION}.\n\n" + _md_table(start_rows(df))) if starts_vary(df) else "(starts not varied)\n",
+        (f"Start classes: {START_CLASS_DEFINITION}.\n\n" + _md_table(start_rows(df))) if starts_vary(df)
+        else "(starts not varied)\n",
         f"\n{level} Fractions{title}\n",
         _md_table(summary_rows(df)),
         f"\n{level} REVERSE status bit against true reversal{title}\n",
@@ -263,8 +267,8 @@ def write_report(table: pd.DataFrame, spec: CampaignSpec, out: Path, controllers
         def replay(run_id: int, c: Controller = c) -> str:
             return replay_command(spec, spec_arg, run_id, [*c.args(), *extra_args])
 
-        sections, files = _controller_sections(df, out, f"{c.label}_" if multi else "", "###" if multi else "##", replay,
-                                               f" (`{c.label}`)" if multi else "")  # fmt: skip
+        prefix, level, title = (f"{c.label}_", "###", f" (`{c.label}`)") if multi else ("", "##", "")
+        sections, files = _controller_sections(df, out, prefix, level, replay, title)
         if multi:
             md.append(f"\n## Controller `{c.label}`\n")
         md += sections
