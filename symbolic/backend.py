@@ -8,7 +8,7 @@ the law; nothing is differentiated by hand or by finite differences.
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Protocol
+from typing import Any, Mapping, Protocol, Sequence
 
 import casadi as ca
 import numpy as np
@@ -52,6 +52,14 @@ class Backend(Protocol):
         """
         ...
 
+    def substitute(self, exprs: Sequence[Any], values: Mapping[Any, Any]) -> list[Any]:
+        """``exprs`` with each signal symbol in ``values`` replaced by its value (symbolic backends only).
+
+        How a quantity built (and differentiated) on signal symbols is evaluated
+        at other signals, e.g. the law at a predicted state (symbolic.predictor).
+        """
+        ...
+
 
 class _Sympy:
     name = "sympy"
@@ -84,6 +92,10 @@ class _Sympy:
             total += sp.diff(expr, sig) * rate
         return total
 
+    @staticmethod
+    def substitute(exprs: Sequence[Any], values: Mapping[Any, Any]) -> list[Any]:
+        return [sp.sympify(e).xreplace(dict(values)) for e in exprs]
+
 
 class _Casadi:
     name = "casadi"
@@ -111,6 +123,13 @@ class _Casadi:
             return ca.SX(0)
         return ca.jtimes(expr, ca.vertcat(*used_sigs), ca.vertcat(*used_rates))
 
+    @staticmethod
+    def substitute(exprs: Sequence[Any], values: Mapping[Any, Any]) -> list[Any]:
+        if not values:
+            return list(exprs)
+        syms, vals = ca.vertcat(*values.keys()), ca.vertcat(*values.values())
+        return ca.substitute([ca.SX(e) for e in exprs], [syms], [vals])
+
 
 class _Numpy:
     name = "numpy"
@@ -126,6 +145,9 @@ class _Numpy:
 
     def time_derivative(self, expr: Any, rates: Mapping[Any, Any]) -> Any:
         raise TypeError("the numpy backend evaluates numbers; derivatives need the sympy or casadi backend")
+
+    def substitute(self, exprs: Sequence[Any], values: Mapping[Any, Any]) -> list[Any]:
+        raise TypeError("the numpy backend evaluates numbers; substitution needs the sympy or casadi backend")
 
 
 SYMPY: Backend = _Sympy()

@@ -31,6 +31,8 @@ __all__ = [
     "load_config",
     "VARIANTS",
     "SWITCHING",
+    "DELAY_STEPS_MAX",
+    "integer_statement",
 ]
 
 PAPER = "Xu, Wang & Qiao (2015), sec. 4"
@@ -41,6 +43,10 @@ GAMMA = "uuv-dsmc; 1 is the paper's (23), (31), (43), cf. Ioannou & Sun (1996) s
 F_BOUND = "uuv-dsmc projection; measured peak over the paper's six runs {peak}; physical: {why}"
 
 VARIANTS = ("paper", "corrected")
+#: Largest options.delay_steps (docs/delay.md, "The maximum"): the predictor costs about one
+#: step of the law per period of delay (N = 10: 4.3x the N = 0 step on the Cortex-M4F estimate)
+#: and its state 3 reals per period.
+DELAY_STEPS_MAX = 10
 SWITCHING = ("sign", "sat", "tanh")
 
 
@@ -68,6 +74,31 @@ def _choice(default: str, choices: tuple[str, ...], doc: str) -> Any:
     return field(default=default, metadata={"choices": choices, "doc": doc, "source": "uuv-dsmc option"})
 
 
+def _int(default: int, counts: str, source: str, lo: int, hi: int, doc: str) -> Any:
+    """An integer field in [lo, hi] counting ``counts`` (range "integer"; unit "1": a count is dimensionless)."""
+    meta = {"unit": "1", "counts": counts, "source": source, "range": "integer", "bounds": (lo, hi), "doc": doc}
+    return field(default=default, metadata=meta)
+
+
+def integer_statement(f: Any) -> str:
+    """'an integer in [lo, hi] (what it counts)': an integer field's allowed values as its error message states them."""
+    lo, hi = f.metadata["bounds"]
+    return f"an integer in [{lo}, {hi}] ({f.metadata['counts']})"
+
+
+def _checked_integer(where: str, value: Any, f: Any) -> int:
+    """``value`` as an int in the field's bounds; an integral float (2.0, as a TOML writer of floats gives) counts."""
+    lo, hi = f.metadata["bounds"]
+    statement = integer_statement(f)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{where} = {value!r}: must be {statement}, got {type(value).__name__}")
+    if isinstance(value, float) and not (math.isfinite(value) and value.is_integer()):
+        raise ConfigError(f"{where} = {value!r}: must be {statement}, got a non-integer number")
+    if not lo <= value <= hi:
+        raise ConfigError(f"{where} = {value!r}: must be {statement}")
+    return int(value)
+
+
 class _Validated:
     """Checks every field on construction; a frozen dataclass mixin."""
 
@@ -88,6 +119,9 @@ class _Validated:
                     )
                 continue
             unit = f.metadata["unit"]
+            if "bounds" in f.metadata:
+                object.__setattr__(self, f.name, _checked_integer(where, value, f))
+                continue
             pred, statement = _RANGES[f.metadata["range"]]
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ConfigError(
@@ -113,11 +147,17 @@ class _Validated:
         return cls(**data)
 
     def describe(self) -> list[tuple[str, Any, str, str]]:
-        """(name, value, unit, source) per field, for reports and generated headers."""
+        """(name, value, unit, source) per real-valued field, for reports and generated headers.
+
+        Integer fields (options.delay_steps) are not listed: the generated
+        headers and the FMU's description list the real numbers baked into
+        the law, and a header naming delay_steps belongs with the code that
+        emits the predictor.
+        """
         return [
             (f.name, getattr(self, f.name), f.metadata.get("unit", ""), f.metadata["source"])
             for f in dataclasses.fields(self)  # type: ignore[arg-type]
-            if "unit" in f.metadata
+            if "unit" in f.metadata and "bounds" not in f.metadata
         ]
 
 
@@ -246,6 +286,12 @@ class Options(_Validated):
     yaw_gain_min: float = _num(
         0.1, "1", "uuv-dsmc status", "positive",
         "status threshold: effective yaw input gain (1 - d rd/d r) below this is reported as low",
+    )  # fmt: skip
+    delay_steps: int = _int(
+        0, "control periods", "uuv-dsmc delay compensation (issue 23)", 0, DELAY_STEPS_MAX,
+        "measurement delay to compensate, in control periods (a count): the controller keeps the last N "
+        "(tau_u, tau_r, dt) it applied and predicts the measured eta, nu over them with model (1) before "
+        "the law (symbolic.predictor); 0 = off",
     )  # fmt: skip
 
 

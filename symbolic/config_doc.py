@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .config import _RANGES, ConfigError, Gains, Options, VehicleParams
+from .config import _RANGES, ConfigError, Gains, Options, VehicleParams, integer_statement
 
 __all__ = ["REFRESH", "SECTIONS", "configuration_markdown", "main"]
 
@@ -35,6 +35,8 @@ def _toml_value(value: Any) -> str:
         return "true" if value else "false"
     if isinstance(value, str):
         return f'"{value}"'
+    if isinstance(value, int):
+        return str(value)
     return repr(float(value))
 
 
@@ -44,6 +46,8 @@ def _allowed(f: dataclasses.Field) -> str:
         return "true or false"
     if "choices" in f.metadata:
         return "one of " + ", ".join(f'`"{c}"`' for c in f.metadata["choices"])
+    if "bounds" in f.metadata:
+        return integer_statement(f)
     return _RANGES[f.metadata["range"]][1].split(" (", 1)[0]
 
 

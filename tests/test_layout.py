@@ -30,6 +30,9 @@ ALLOWED: dict[str, set[str]] = {
     "validation.fmu": {"symbolic", "codegen", "validation.host", "validation.sim"},
     "validation.bench": {"symbolic", "codegen", "validation.host", "validation.sim", "validation.target",
                          "validation.campaign"},
+    # Issue 23's phase-1 evidence: its own closed loop, campaign draws, the M4F cost estimate.
+    "validation.delay": {"symbolic", "codegen", "validation.host", "validation.sim", "validation.target",
+                         "validation.campaign"},
 }
 TOP_LEVEL = ("symbolic", "codegen", "validation")
 

@@ -47,6 +47,7 @@ OPTIONS = {
     "F3_hat_max": (1000.0, "N m", "uuv-dsmc projection"),  # testing
     "dt_max": (1.0, "s", "uuv-dsmc C API"),  # testing (UUV_DSMC_DT_MAX)
     "yaw_gain_min": (0.1, "1", "uuv-dsmc status"),  # testing
+    "delay_steps": (0, "1", "uuv-dsmc delay compensation"),  # issue 23: "0 = off and the default"; a count
 }
 
 
@@ -172,6 +173,13 @@ def test_options_read_from_a_file_give_the_same_law_as_the_same_options_in_code(
         ('[options]\nvariant = "fixed"\n', ["options.variant", "'fixed'", "'paper'", "'corrected'"]),
         ('[options]\nswitching = "sat"\nboundary_layer = -0.1\n', ["options.boundary_layer", "> 0"]),
         ("gains = 3\n", ["[gains]", "table"]),
+        # issue 23: an integer, 0 = off, at most the justified maximum (10, docs/delay.md)
+        ("[options]\ndelay_steps = 11\n", ["options.delay_steps", "11", "an integer in [0, 10]", "control periods"]),
+        ("[options]\ndelay_steps = -1\n", ["options.delay_steps", "-1", "an integer in [0, 10]"]),
+        ("[options]\ndelay_steps = 2.5\n", ["options.delay_steps", "2.5", "non-integer"]),
+        ("[options]\ndelay_steps = true\n", ["options.delay_steps", "True", "bool"]),
+        ('[options]\ndelay_steps = "2"\n', ["options.delay_steps", "'2'", "str"]),
+        ("[options]\ndelay_steps = nan\n", ["options.delay_steps", "nan", "non-integer"]),
     ],
 )
 def test_bad_values_named_with_range(tmp_path, toml, words):
@@ -183,6 +191,21 @@ def test_bad_values_named_with_range(tmp_path, toml, words):
     assert str(f) in msg
     for w in words:
         assert w in msg, (w, msg)
+
+
+@pytest.mark.parametrize("text, value", [("2", 2), ("10", 10), ("0", 0), ("2.0", 2)])
+def test_delay_steps_is_stored_as_an_int(tmp_path, text, value):
+    # 2.0 counts: a writer of floats (validation.tune's tuned.toml) must load back into the same Config.
+    f = tmp_path / "c.toml"
+    f.write_text(f"[options]\ndelay_steps = {text}\n")
+    got = load_config(f).options.delay_steps
+    assert got == value and type(got) is int
+
+
+def test_integer_fields_stay_out_of_describe():
+    # describe() feeds the generated headers and the FMU's description: the default config's
+    # C must stay byte-identical (tests/codegen), so the integer option is not listed there.
+    assert "delay_steps" not in {name for name, *_ in Options(delay_steps=3).describe()}
 
 
 def test_direct_construction_is_validated_too():
