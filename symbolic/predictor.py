@@ -14,14 +14,21 @@ step; so period j of the history is (tau_j, dt_j) as step j returned and
 received them. After ``ctl_init`` every entry is zero: a period of dt = 0 is
 the identity, so the first N steps predict over the periods applied so far.
 
-Scheme (:func:`predict_period`), per stored period of length h, input held:
-classical RK4 on (psi, u, v, r) (the body dynamics do not depend on the pose,
-so this is exactly the RK4 of the full state in these four components, and it
-needs no sin/cos), and the position by the corrected trapezoid (Hermite)
-quadrature of p_dot = R(psi)(u, v): dp = h/2 (g0 + g1) + h^2/12 (g0_dot -
-g1_dot), local error h^5/720 g'''' (order 4, like RK4). It needs sin/cos of
-psi at the period's ends only: N + 1 evaluations for N periods, the last
-shared with the law (CSE), where RK4 of the full state needs 4N.
+Scheme (:func:`predict_state`), per stored period of length h, input held:
+classical RK4 on (psi, u, v, r): the body dynamics do not depend on the pose,
+so these are exactly the four components of the RK4 of the full state (the
+simulated plant's scheme, validation/sim/plant.py), with no sin/cos; and the
+position by the corrected trapezoid (Hermite) quadrature of p_dot = R(psi)(u,
+v): dp = h/2 (g0 + g1) + h^2/12 (g0_dot - g1_dot), local error h^5/720 g''''
+(order 4, like RK4's). The position enters nothing else, so each period's two
+shares are summed in the body frame per heading and rotated once.
+
+Headings: the law takes sin/cos of the predicted psi anyway; the N earlier
+headings' rotations are that one turned back by each period's increment,
+with cos/sin of the increment from their Taylor polynomials (exact to float32
+rounding for |r| dt <= 0.5 rad a period, where the RK4 of the yaw dynamics
+is still accurate; see :func:`_small_rotation`). So the predictor calls no
+sin/cos of its own (RK4 of the full state needs 4N pairs).
 
 Box: every period ends with |u|, |v| <= vel_max and |r| <= yaw_rate_max
 (:class:`PredictionBox`, the C API's input domain), and the prediction moves
@@ -41,13 +48,13 @@ from . import guards
 from .backend import Backend
 from .config import Config, VehicleParams
 from .law import LawQuantities, law_quantities
-from .model import dynamics, kinematics
+from .model import dynamics
 from .signals import Signals
 
 __all__ = [
     "HISTORY_FIELDS", "AppliedPeriod", "PredictionBox", "history_state_names", "history_size",
     "history_from_vector", "history_vector", "initial_history", "shifted_history", "horizon",
-    "predict_period", "predict_state", "predicted_signals", "controller_signals",
+    "predict_state", "predicted_signals", "controller_signals",
     "law_at", "CompensatedStep", "compensated_step", "ZERO_DISTURBANCE",
 ]  # fmt: skip
 
@@ -128,26 +135,54 @@ def _drift(m: Backend, p: VehicleParams, nu: Sequence[Any], tau_w: Sequence[Any]
     return dynamics(m, p, nu[0], nu[1], nu[2], 0, 0, tuple(tau_w))
 
 
-def _position_rate(m: Backend, psi: Any, nu: Sequence[Any], nu_dot: Sequence[Any]) -> tuple[Any, Any, Any, Any]:
-    """(x_dot, y_dot, x_ddot, y_ddot) of model (1): g = R(psi)(u, v) by the kinematics, and g_dot = R(psi)(u_dot - r v, v_dot + r u)."""
-    u, v, r = nu
-    x_dot, y_dot, _ = kinematics(m, psi, u, v, r)
-    x_ddot, y_ddot, _ = kinematics(m, psi, nu_dot[0] - r * v, nu_dot[1] + r * u, 0)
-    return (x_dot, y_dot, x_ddot, y_ddot)
+#: Largest heading increment of one period the rotation polynomials take [rad] (module docstring, "Headings").
+DELTA_MAX = 1.0
 
 
-def predict_period(
-    m: Backend, p: VehicleParams, box: PredictionBox, eta: Sequence[Any], nu: Sequence[Any], period: AppliedPeriod,
-    tau_w: Sequence[Any] = ZERO_DISTURBANCE, drift: Sequence[Any] | None = None,
-) -> tuple[tuple, tuple, tuple]:  # fmt: skip
-    """(eta, nu) after one stored period of model (1) with (tau_u, tau_r) and tau_w held, and the drift there.
+def _rotate(c: Any, s: Any, a: Any, b: Any) -> tuple[Any, Any]:
+    """R(psi)(a, b) for (cos psi, sin psi) = (c, s): model (1)'s kinematics x_dot = c u - s v, y_dot = s u + c v."""
+    return (c * a - s * b, s * a + c * b)
 
-    RK4 on (psi, u, v, r), the corrected trapezoid on (x, y) (module docstring);
-    nu_next clamped into ``box``. ``drift``: the input-free body rates at
-    ``nu`` where known (the previous period's end: its rates held the previous
-    tau, so only the drift carries over). Returns (eta_next, nu_next, drift_next).
+
+def _small_rotation(m: Backend, delta: Any) -> tuple[Any, Any]:
+    """(cos d, sin d) of d = delta clamped to +-DELTA_MAX by their Taylor polynomials (degree 8 and 7).
+
+    Truncation below d^10/10! and d^9/9!: 5e-9 at |d| = 0.5 rad (float32's rounding), 2.8e-6 at DELTA_MAX;
+    at |d| = |r| dt >= 0.5 rad the RK4 of the yaw dynamics itself is off by percents (docs/delay.md).
     """
-    h, x, y, psi = period.dt, *eta
+    d = _clamp(m, delta, DELTA_MAX)
+    z = d * d
+    cos_d = 1 + z * (-1 / 2 + z * (1 / 24 + z * (-1 / 720 + z * (1 / 40320))))
+    sin_d = d * (1 + z * (-1 / 6 + z * (1 / 120 + z * (-1 / 5040))))
+    return cos_d, sin_d
+
+
+def _body_increment(
+    h: Any, nu: Sequence[Any], nu_dot: Sequence[Any], sign: int
+) -> tuple[Any, Any]:  # fmt: skip
+    """One end's share of a period's displacement, in the body frame at that end: h/2 (u, v) +- h^2/12 a.
+
+    a = (u_dot - r v, v_dot + r u) is the body-frame rate of (u, v) seen from the earth frame, so
+    R(psi) a = d/dt R(psi)(u, v): the corrected trapezoid dp = h/2 (g0 + g1) + h^2/12 (g0_dot - g1_dot)
+    with g = R(psi)(u, v) is R(psi0) (share at the start, +) + R(psi1) (share at the end, -).
+    """
+    u, v, r = nu
+    c = sign * h * h / 12
+    return (h / 2 * u + c * (nu_dot[0] - r * v), h / 2 * v + c * (nu_dot[1] + r * u))
+
+
+def _period(
+    m: Backend, p: VehicleParams, box: PredictionBox, nu: Sequence[Any], drift: Sequence[Any],
+    period: AppliedPeriod, tau_w: Sequence[Any], last: bool,
+) -> tuple[Any, tuple, tuple | None, tuple, tuple]:  # fmt: skip
+    """One stored period: (psi increment, nu_next, drift at nu_next or None, start share, end share of the displacement).
+
+    RK4 on (psi, u, v, r) with (tau_u, tau_r) and tau_w held; nu_next clamped into ``box``. ``drift``: the
+    input-free body rates at ``nu`` (the previous period's end drift: only the inputs changed). The end
+    share takes the body rates at nu_next, or for the last period RK4's fourth stage rates k4 (= the rates
+    at the end to O(h^3), so the h^2/12 term keeps the local O(h^5)), saving the drift no period needs.
+    """
+    h = period.dt
     b_u, b_r = period.tau_u / p.m11, period.tau_r / p.m33
 
     def rates(d: Sequence[Any]) -> tuple:
@@ -156,7 +191,7 @@ def predict_period(
     def f(n: Sequence[Any]) -> tuple:
         return rates(_drift(m, p, n, tau_w))
 
-    k1 = rates(_drift(m, p, nu, tau_w) if drift is None else drift)
+    k1 = rates(drift)
     n2 = [a + h / 2 * k for a, k in zip(nu, k1)]
     k2 = f(n2)
     n3 = [a + h / 2 * k for a, k in zip(nu, k2)]
@@ -165,31 +200,48 @@ def predict_period(
     k4 = f(n4)
     raw = [a + h / 6 * (q1 + 2 * q2 + 2 * q3 + q4) for a, q1, q2, q3, q4 in zip(nu, k1, k2, k3, k4)]
     nu_next = (_clamp(m, raw[0], box.vel_max), _clamp(m, raw[1], box.vel_max), _clamp(m, raw[2], box.yaw_rate_max))
-    # psi_dot = r: RK4's psi uses the r of its four stages.
-    psi_next = psi + h / 6 * (nu[2] + 2 * n2[2] + 2 * n3[2] + n4[2])
-    drift_next = _drift(m, p, nu_next, tau_w)
-    nu_dot_next = rates(drift_next)
-    g0 = _position_rate(m, psi, nu, k1)
-    g1 = _position_rate(m, psi_next, nu_next, nu_dot_next)
-    x_next = x + h / 2 * (g0[0] + g1[0]) + h * h / 12 * (g0[2] - g1[2])
-    y_next = y + h / 2 * (g0[1] + g1[1]) + h * h / 12 * (g0[3] - g1[3])
-    return (x_next, y_next, psi_next), nu_next, drift_next
+    dpsi = h / 6 * (nu[2] + 2 * n2[2] + 2 * n3[2] + n4[2])  # psi_dot = r at RK4's four stages
+    drift_next = None if last else _drift(m, p, nu_next, tau_w)
+    end_rates = k4 if last else rates(drift_next)
+    return dpsi, nu_next, drift_next, _body_increment(h, nu, k1, +1), _body_increment(h, nu_next, end_rates, -1)
 
 
 def predict_state(
     m: Backend, p: VehicleParams, box: PredictionBox, eta: Sequence[Any], nu: Sequence[Any],
     history: Sequence[AppliedPeriod], tau_w: Sequence[Any] = ZERO_DISTURBANCE,
 ) -> tuple[tuple, tuple]:  # fmt: skip
-    """(eta, nu) predicted from the measured ones over ``history`` (oldest first), bounded as the module says."""
-    e, n, d = tuple(eta), tuple(nu), None
-    for period in history:
-        e, n, d = predict_period(m, p, box, e, n, period, tau_w, d)
+    """(eta, nu) predicted from the measured ones over ``history`` (oldest first), bounded as the module says.
+
+    The position is only needed at the end (model (1)'s dynamics do not depend on it), so the period
+    shares meeting at a heading psi_j are summed in the body frame and rotated once: N + 1 rotations.
+    """
     if not history:
-        return e, n
+        return tuple(eta), tuple(nu)
+    n, d = tuple(nu), _drift(m, p, nu, tau_w)
+    dpsis: list[Any] = []
+    shares: list[list[Any]] = [[0, 0] for _ in range(len(history) + 1)]
+    for j, period in enumerate(history):
+        dpsi, n, d, start, end = _period(m, p, box, n, d, period, tau_w, j == len(history) - 1)
+        dpsis.append(dpsi)
+        shares[j] = [shares[j][0] + start[0], shares[j][1] + start[1]]
+        shares[j + 1] = [end[0], end[1]]
     T = horizon(history)
     reach = (box.speed_max * T, box.speed_max * T, box.yaw_rate_max * T)
-    e = tuple(a + _clamp(m, b - a, lim) for a, b, lim in zip(eta, e, reach))
-    return e, n
+    turned: Any = 0
+    for dpsi in dpsis:  # the heading's increments, summed apart from psi (whose ulp may be far coarser)
+        turned = turned + dpsi
+    psi_hat = eta[2] + _clamp(m, turned, reach[2])
+    # Headings from the end backwards: cos/sin of psi_hat (the law's own, shared), then each period's
+    # rotation by its increment (_small_rotation): no sin/cos call for the N earlier headings.
+    c, s_ = m.cos(psi_hat), m.sin(psi_hat)
+    dx, dy = _rotate(c, s_, *shares[-1])
+    for j in range(len(history) - 1, -1, -1):
+        cd, sd = _small_rotation(m, dpsis[j])
+        c, s_ = c * cd + s_ * sd, s_ * cd - c * sd  # R(psi_j) = R(psi_{j+1}) R(-delta_j)
+        x_dot, y_dot = _rotate(c, s_, *shares[j])
+        dx, dy = dx + x_dot, dy + y_dot
+    moved = (_clamp(m, dx, reach[0]), _clamp(m, dy, reach[1]))
+    return (eta[0] + moved[0], eta[1] + moved[1], psi_hat), n
 
 
 def predicted_signals(
