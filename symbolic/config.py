@@ -43,9 +43,9 @@ GAMMA = "uuv-dsmc; 1 is the paper's (23), (31), (43), cf. Ioannou & Sun (1996) s
 F_BOUND = "uuv-dsmc projection; measured peak over the paper's six runs {peak}; physical: {why}"
 
 VARIANTS = ("paper", "corrected")
-#: Largest options.delay_steps (docs/delay.md, "The maximum"): the predictor costs about one
-#: step of the law per period of delay (N = 10: 4.3x the N = 0 step on the Cortex-M4F estimate)
-#: and its state 3 reals per period.
+#: Largest options.delay_steps (docs/delay.md, "The maximum"): 1 s of latency at dt 0.1 s; each
+#: period costs ~380 Cortex-M4F cycles (N = 10: ctl_step 5.0x N = 0's) and ~1.3 KB of unrolled
+#: code, and beyond 1 s the nominal model's prediction error nears the latency it removes.
 DELAY_STEPS_MAX = 10
 SWITCHING = ("sign", "sat", "tanh")
 

@@ -201,6 +201,10 @@ def summary(run: ProofRun, seconds: float | None = None) -> str:
                          ("V6=0", "reversed equilibrium psi_e = pi in the zero set of V6")):
             chk = [c for c in run.adaptation.checks if c.eq == eq and c.must_hold]
             lines.append(f"{what}: {sum(c.holds for c in chk)}/{len(chk)} hold")
+    if run.delay:
+        d1 = [c for c in run.delay.checks if c.eq == "D1"]
+        lines.append(f"measurement delay: V6_dot's coefficients in the controller-state rates {sum(c.holds for c in d1)}/{len(d1)} "
+                     f"hold; predictor order 4 (Taylor h^0..h^4) {'holds' if run.delay.order_holds else 'FAILS'}")  # fmt: skip
     if run.wellposed:
         for c in run.wellposed.checks:
             if c.eq in ("W2", "W4") and not c.holds:
@@ -273,6 +277,73 @@ def _adaptation_section(run: ProofRun) -> list[str]:
         md.append("The emitted law (`codegen.functions.rhs_function`, guards on) at this state on the circle at t = 0 "
                   "(F_hat = 40 N, 5 N, -3 N m): " + ", ".join(f"{k} = {v:.2g}" for k, v in rv.numeric.items())
                   + " (T1, T2 = -ks sgn(S) of a rounding residual of S; sgn(0) = 0 in the proof and in C).\n")
+    return md
+
+
+def _delay_section(run: ProofRun) -> list[str]:
+    d = run.delay
+    if d is None:
+        return []
+    md = ["## Measurement delay and prediction error (issue 23)\n"]
+    md.append(
+        "Setting: the plant is at X = (eta, nu), the law reads X_hat = X + delta (the predictor's error, "
+        "`symbolic.predictor`; without compensation delta = X(t - tau) - X(t)); the controller state c = "
+        "(tau_u, tau_r, F1_hat, F2_hat, F3_hat) and the reference are the same. V6 is a function of the true "
+        "state and c, so only c_dot = f(X_hat) changes, and V6_dot = (V6_dot with the law at X) + "
+        "sum_j g_j (f_j(X_hat) - f_j(X)), g_j the coefficient of c_j's rate:\n"
+    )
+    md.append("| id | statement | status | residual |")
+    md.append("|---|---|---|---|")
+    for ch in d.checks:
+        res = "" if ch.holds else f"${latex(ch.residual)}$"
+        md.append(f"| {ch.eq} | {ch.title} | {_status(ch.holds, ch.must_hold)} | {res} |")
+    md.append("")
+    md.append(
+        "So, with F3 expanded (its rd_dot holds F2_hat_dot): **the extra term is** S1 Delta T1 + S2 Delta T2 + "
+        "(S1 - F~1/gamma1) Delta F1_hat_dot + (m33 (re + c2 S2)/(m22 vp cos psi_e) - F~2/gamma2) Delta F2_hat_dot + "
+        "(S2 - F~3/gamma3) Delta F3_hat_dot (F~i = Fi - Fi_hat, Delta f = f(X_hat) - f(X)): linear in the errors and "
+        "the estimation errors, computed above."
+    )
+    if d.order is not None:
+        o = d.order
+        md.append(
+            f"\n**Exactness (D2, computed in double precision).** On {o.n} random states and inputs, the Taylor "
+            "coefficients in the period h of the predictor's one-period map (Taylor-mode arithmetic over "
+            "`predict_state` itself) and of the exact flow of model (1) (Picard iteration) agree through h^4 "
+            f"(largest relative difference {max(o.rel_diff[:5]):.1e}, rounding) and differ at h^5 "
+            f"({o.rel_diff[5]:.2f}): for the nominal undisturbed model the prediction is exact up to a local "
+            f"error O(h^5) per stored period (position: median |coefficient| {o.local_constant:.3g} m/s^5), "
+            "i.e. delta = the integration error. N periods compose N such maps (global O(h^4)); where a velocity "
+            "changes sign inside a period, |u| is not smooth and the order there is lower."
+        )
+    if d.lipschitz is not None:
+        L = d.lipschitz
+        md.append(
+            f"\n**Size (D3, measured).** The law's Lipschitz constants in the measured state, |df/dX| (2-norm over "
+            f"x, y, psi, u, v, r in SI units), on {L.n} sampled states of the non-singular domain "
+            "(`symbolic.sampling`), configured gains:\n"
+        )
+        md.append("| quantity | median | 95th percentile | max |")
+        md.append("|---|---|---|---|")
+        for k, (a, b, cmax) in L.rows.items():
+            md.append(f"| {k} | {a:.4g} | {b:.4g} | {cmax:.4g} |")
+        md.append("")
+        md.append(
+            "The sgn terms of T1, T2 jump only where S_i changes sign between X and X_hat, i.e. where "
+            "|S_i(X)| <= L_Si |delta|, and there S_i ks_i (sgn S_i(X_hat) - sgn S_i(X)) <= 2 ks_i L_Si |delta|. "
+            "Hence |extra term| <= K |delta|, K = sum_j |g_j| L_j + 2 ks1 L_S1 + 2 ks2 L_S2, and V6_dot <= "
+            "RHS(44) + (the configuration's residual) + K |delta|. **What is proven and what is not:** D1 is exact; "
+            "D2 is a computation in double precision of the scheme's order; the bound by K and the sgn argument "
+            "are derived by hand from D1, not machine-checked; L_j are measured on samples, not bounded over a "
+            "region. Consequence (hand-derived): RHS(44) is negative definite in rho = (xe, ye, ue, alpha_ve, re, "
+            "S1, S2) (z3 above) but not in the estimation errors F~, which enter K through g; with F~ bounded (the "
+            "projection keeps |F_i_hat| <= F_i_max, proved above, and |F_i| <= F_i_max is assumed) K|delta| is "
+            "at most linear in rho, so rho is ultimately bounded in a set that shrinks with |delta|. Uncompensated, "
+            "|delta| ~ tau vp in the position even at zero tracking error (the reference moves), so the bound does "
+            "not vanish: the latency floor vp delay dt (measured 0.2000 m at vp 1 m/s, dt 0.1 s, delay 2). "
+            "Compensated on the nominal model, delta is the integration error of D2 (tests/delay: 1.4e-6 m at "
+            "N = 10, dt 0.1 s); on a mismatched plant it adds the model's error over the horizon (docs/delay.md).\n"
+        )
     return md
 
 
@@ -392,6 +463,7 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
         if div:
             md.append("Divisors of the emitted law: " + "; ".join(f"{v}: {', '.join(d)}" for v, d in div.items()) + ".\n")
     md += _adaptation_section(run)
+    md += _delay_section(run)
     md.append("## Sign of (44) (z3)\n")
     md.append("| claim | result | time [s] | model |")
     md.append("|---|---|---|---|")

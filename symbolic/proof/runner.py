@@ -24,6 +24,7 @@ from .anchors import anchor_checks
 from .assumptions import CONFIGURATIONS, Configuration
 from .checks import Check
 from .coords import Coords
+from .delay import DelayResult, run_delay
 from .lemmas import ChainResult, lyapunov_chain, lyapunov_functions
 from .rates import ErrorDynamics, error_dynamics
 from .setting import PROOF, law_build, numeric_values, proof_config, proof_options, raw_loop
@@ -63,6 +64,7 @@ class ProofRun:
     timings: dict[str, float] = field(default_factory=dict)
     coords: Coords = field(default_factory=Coords)
     adaptation: AdaptationResult | None = None
+    delay: DelayResult | None = None
 
     def all_checks(self) -> list[Check]:
         out = list(self.rates.checks) + list(self.anchors)
@@ -72,6 +74,8 @@ class ProofRun:
             out += self.wellposed.checks
         if self.adaptation:
             out += self.adaptation.checks
+        if self.delay:
+            out += self.delay.checks
         return out
 
     def failures(self) -> list[str]:
@@ -116,7 +120,11 @@ def run_symbolic(cfg: Config | None = None) -> ProofRun:
     t0 = time.perf_counter()
     adaptation = run_adaptation(cfg, pcfgs, c, s, ed, chains)
     t["gains, projection (with z3), zero set of V6"] = time.perf_counter() - t0
-    run = ProofRun(cfg, pcfgs["paper"].options.switching, ed, anchors, chains, timings=t, coords=c, adaptation=adaptation)
+    t0 = time.perf_counter()
+    delay = run_delay(cfg, pcfgs, c, s, ed)
+    t["measurement delay: V6_dot's controller-state coefficients, predictor order, law Lipschitz"] = time.perf_counter() - t0
+    run = ProofRun(cfg, pcfgs["paper"].options.switching, ed, anchors, chains, timings=t, coords=c, adaptation=adaptation,
+                   delay=delay)  # fmt: skip
     run.smt += adaptation.smt
     return run
 

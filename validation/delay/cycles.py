@@ -1,5 +1,7 @@
 """What the predictor costs on the Cortex-M4F: the float32 step with and without it, traced in QEMU, priced by the TRM.
 
+    python -m validation.delay.cycles [--rows N] [--n N ...] [--build DIR]
+
 Both functions go through the shipped pipeline's stages (CasADi CSE, then
 :func:`codegen.reciprocals.reciprocal_divisions`, then
 :func:`codegen.emit.emit_c` in float32: inline fmin/fmax, selects, fused
@@ -18,9 +20,13 @@ ctl_step(0) + (stepN - step0).
 
 from __future__ import annotations
 
+import argparse
 import re
 import shutil
 import subprocess
+import sys
+import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -37,13 +43,18 @@ from symbolic.predictor import compensated_step, history_from_vector, history_si
 from symbolic.signals import Signals
 from validation.host.sil import GENERATED
 from validation.target.cycles import P_NOMINAL, CallCycles, parse_objdump
-from validation.target.m4f import Toolchain, ToolchainMissing, find_toolchain, makefile_flags
+from validation.target.m4f import M4fError, Toolchain, ToolchainMissing, find_toolchain, makefile_flags
+from validation.target.pil_inputs import recorded_inputs
 from validation.target.pil_harness import CSRC_PIL, LINK_FLAGS
 from validation.target.trace import TraceImage, trace_calls
 
 from .loop import BOX
 
-__all__ = ["step_status_with_history", "StepCycles", "step_cycles"]
+__all__ = ["step_status_with_history", "StepCycles", "step_cycles", "CTL_STEP_N0", "main"]
+
+#: The float32 ctl_step at N = 0 on this model, mean over the PIL's recorded rows (docs/benchmarks-symforce-cycles.md,
+#: `python -m validation.target.trace`): the base the estimate ctl_step(N) = CTL_STEP_N0 + (stepN - step0) adds to.
+CTL_STEP_N0 = 940
 
 #: Words per input row: eta[3] nu[3] ctrl[5] ref[6] dt.
 _WORDS = 18
@@ -154,3 +165,48 @@ def step_cycles(n: int, rows: np.ndarray, build: Path, cfg: Config | None = None
         if len(parts) == 4:
             sizes[parts[3]] = int(parts[1], 16)
     return StepCycles(n, out["dly_step0"], out["dly_stepN"], sizes)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m validation.delay.cycles", description=__doc__.splitlines()[0])
+    ap.add_argument("--rows", type=int, default=100, help="recorded closed-loop rows to trace, evenly spread (default 100)")
+    ap.add_argument("--n", type=int, nargs="+", default=[1, 2, 10], help="delay_steps values (default 1 2 10)")
+    ap.add_argument("--build", type=Path, default=None, help="build folder (default: a temporary one)")
+    args = ap.parse_args(argv)
+    from symbolic.config import DELAY_STEPS_MAX
+
+    if not 1 <= args.rows <= 1500:
+        ap.error(f"--rows {args.rows}: must be 1 to 1500 (the PIL's recorded rows)")
+    bad = [n for n in args.n if not 1 <= n <= DELAY_STEPS_MAX]
+    if bad:
+        ap.error(f"--n {bad[0]}: must be 1 to {DELAY_STEPS_MAX} (options.delay_steps)")
+    t0 = time.perf_counter()
+    try:
+        with tempfile.TemporaryDirectory(prefix="uuv_delay_cycles_") as tmp:
+            build = args.build or Path(tmp)
+            rows = recorded_inputs(None, build / "closed_loop").rows()
+            rows = rows[np.linspace(0, len(rows) - 1, args.rows).astype(int)]
+            print(f"float32 step on the Cortex-M4F, {args.rows} recorded rows, P = {P_NOMINAL} (TRM timings over the QEMU trace)")
+            print("| delay_steps | step0 [cycles] | stepN [cycles] | added | ctl_step(N) estimate | x ctl_step(0) | stepN code [bytes] |")
+            print("|---|---|---|---|---|---|---|")
+            for n in args.n:
+                r = step_cycles(n, rows, build / f"n{n}")
+                add = r.mean("stepN") - r.mean("step0")
+                est = CTL_STEP_N0 + add
+                print(f"| {n} | {r.mean('step0'):.0f} | {r.mean('stepN'):.0f} | {add:.0f} | {est:.0f} | "
+                      f"{est / CTL_STEP_N0:.2f} | {r.code_bytes.get('dly_stepN', 0)} |", flush=True)  # fmt: skip
+    except ToolchainMissing as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except (M4fError, RuntimeError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    print(f"({time.perf_counter() - t0:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
