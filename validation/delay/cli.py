@@ -1,6 +1,7 @@
 """`python -m validation.delay`: issue 23's phase-1 measurements, the tables of docs/delay.md.
 
     python -m validation.delay [--runs N] [--seed S] [--config FILE.toml] [--out DIR]
+    python -m validation.delay --limits [--runs N] [--seed S] [--config FILE.toml]
 
 Runs ``--runs`` draws of the default campaign spec (seed ``--seed``, the
 spec's 2015 by default) in every cell of :data:`validation.delay.study.CELLS`
@@ -9,7 +10,10 @@ disturbance model) with the controller of ``--config`` (default: the paper's
 gains), and issue 23's circle with the stiff gains. Prints and, with
 ``--out``, writes delay.md, cells.csv (one row per run and cell) and
 mismatch.png. Progress (runs done, rate, ETA) on stderr; Ctrl-C stops after
-the run in progress and reports the finished runs (exit 130).
+the run in progress and reports the finished runs (exit 130). ``--limits``
+instead prints what limits matched compensation: the paired medians with one
+factor of the spec set nominal at a time, and delay = compensation N = 1, 2, 5,
+10 at dt 0.1 s (use 40 runs or so: 6 and 9 runs of each draw).
 """
 
 from __future__ import annotations
@@ -122,12 +126,33 @@ def _write_csv(path: Path, results, drawn_delay: dict[int, int]) -> None:
             w.writerow([*(getattr(r, k) for k in names), drawn_delay[r.run_id]])
 
 
+def _limits(runs, controller, label: str) -> int:
+    from .study import breakdown, horizon_growth
+
+    try:
+        print(f"## What limits matched compensation: {len(runs)} draws, {label}\n")
+        print("| factor set nominal | delay 0, comp 0 [m] | delay 2, comp 2 [m] | ratio | delay 2, comp 0 [m] |")
+        print("|---|---|---|---|---|")
+        for name, a, b, c in breakdown(runs, controller):
+            print(f"| {name} | {a:.4f} | {b:.4f} | {b / a:.3f} | {c:.4f} |", flush=True)
+        print(f"\n## Horizon: delay = compensation N at dt 0.1 s, {len(runs)} draws, {label}\n")
+        print("| N (latency) | undelayed [m] | compensated [m] | uncompensated [m] | predicted position's error [m] |")
+        print("|---|---|---|---|---|")
+        for n, a, b, c, d in horizon_growth(runs, controller):
+            print(f"| {n} ({0.1 * n:.1f} s) | {a:.4f} | {b:.4f} | {c:.4f} | {d:.4f} |", flush=True)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m validation.delay", description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=300, help=f"draws of the default spec, 1 to {MAX_RUNS} (default 300)")
     ap.add_argument("--seed", type=int, default=None, help="campaign seed, >= 0 (default: the spec's, 2015)")
     ap.add_argument("--config", type=Path, default=None, help="controller configuration TOML (default: the paper's)")
     ap.add_argument("--out", type=Path, default=None, help="folder for delay.md, cells.csv, mismatch.png")
+    ap.add_argument("--limits", action="store_true", help="what limits matched compensation (factor by factor, horizon)")
     args = ap.parse_args(argv)
     if not 1 <= args.runs <= MAX_RUNS:
         ap.error(f"--runs {args.runs}: must be 1 to {MAX_RUNS}")
@@ -155,6 +180,8 @@ def main(argv: list[str] | None = None) -> int:
     runs = [dataclasses.replace(r, controller=controller.with_options(variant=r.variant)) for r in runs]
     drawn = {r.run_id: r.delay for r in runs}
     label = f"{'paper gains' if args.config is None else args.config}, seed {seed}"
+    if args.limits:
+        return _limits(runs, controller, label)
     stiff = {m: circle_stiff(disturbance=m) for m in ("none", "F_hat")}
     results: list = []
     t0, last = time.perf_counter(), [0.0]

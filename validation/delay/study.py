@@ -30,14 +30,14 @@ from symbolic.config import Config, Gains
 from validation.campaign.build_cache import loop_for
 from validation.campaign.engine import setup_of
 from validation.campaign.metrics import windows_of
-from validation.campaign.spec import RunSpec
+from validation.campaign.spec import PLANT_FACTORS, SENSORS, RunSpec
 from validation.sim.plant import plant_parameters
 from validation.sim.references import circle
 from validation.sim.simulate import Setup
 
 from .loop import LoopRun, delay_loop
 
-__all__ = ["STIFF", "CELLS", "RunInputs", "run_inputs", "e_rms", "CellResult", "run_cell", "circle_stiff", "mismatch",
+__all__ = ["STIFF", "CELLS", "REMOVALS", "breakdown", "horizon_growth", "RunInputs", "run_inputs", "e_rms", "CellResult", "run_cell", "circle_stiff", "mismatch",
            "progress_line"]
 
 #: The issue's hand-picked stiff gains: k1 4, k2 2, c1 2, ws1 20, the rest the paper's.
@@ -164,6 +164,47 @@ def mismatch(
         out += res
         if on_run is not None:
             on_run(i, res)
+    return out
+
+
+#: One factor of the default spec set to its nominal value at a time (what limits matched compensation).
+REMOVALS: dict[str, dict[str, float]] = {
+    "as drawn": {},
+    "plant nominal (all f_* = 1)": {f"f_{n}": 1.0 for n in PLANT_FACTORS},
+    "no actuator lag": {"lag": 0.0},
+    "no measurement noise": {"noise_scale": 0.0, **{f"noise_{x}": 0.0 for x in SENSORS}},
+    "no disturbance": {"disturbance_scale": 0.0},
+}
+REMOVALS["all four"] = {k: v for d in list(REMOVALS.values())[1:] for k, v in d.items()}
+
+
+def breakdown(runs: Sequence[RunSpec], controller: Config) -> list[tuple[str, float, float, float]]:
+    """Per :data:`REMOVALS` row: median e RMS of (delay 0, comp 0), (delay 2, comp 2), (delay 2, comp 0) on ``runs``."""
+    out = []
+    for label, change in REMOVALS.items():
+        cells = {k: [] for k in ("00", "22", "20")}
+        for run in runs:
+            r = dataclasses.replace(run, **change)
+            inputs = run_inputs(r)
+            for key, (d, c) in (("00", (0, 0)), ("22", (2, 2)), ("20", (2, 0))):
+                cells[key].append(run_cell(r, inputs, d, c, controller).e_rms)
+        out.append((label, *(float(np.median(cells[k])) for k in ("00", "22", "20"))))
+    return out
+
+
+def horizon_growth(runs: Sequence[RunSpec], controller: Config, ns: Sequence[int] = (1, 2, 5, 10), dt: float = 0.1
+                   ) -> list[tuple[int, float, float, float, float]]:  # fmt: skip
+    """Per N, ``runs`` at ``dt``: median e RMS undelayed, delay N compensated, delay N uncompensated, and the
+    median RMS error of the predicted position (the sensor's own noise taken out)."""
+    out = []
+    runs = [dataclasses.replace(r, dt=dt) for r in runs]
+    inputs = [run_inputs(r) for r in runs]
+    base = float(np.median([run_cell(r, i, 0, 0, controller).e_rms for r, i in zip(runs, inputs)]))
+    for n in ns:
+        comp = [run_cell(r, i, n, n, controller) for r, i in zip(runs, inputs)]
+        unc = [run_cell(r, i, n, 0, controller).e_rms for r, i in zip(runs, inputs)]
+        out.append((n, base, float(np.median([c.e_rms for c in comp])), float(np.median(unc)),
+                    float(np.median([c.pred_pos_rms for c in comp]))))  # fmt: skip
     return out
 
 
