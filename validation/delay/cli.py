@@ -49,11 +49,13 @@ def report_lines(results, drawn_delay: dict[int, int], stiff: dict[str, dict[str
     """The Markdown of the study: circle case, mismatch table, the target preview, the F_hat comparison."""
     n = len({r.run_id for r in results})
     L = [f"# Delay compensation, phase 1: {label}", ""]
-    L += ["## Issue 23's circle (dt 0.1 s, stiff gains k1 4, k2 2, c1 2, ws1 20), e RMS last quarter [m]", "",
-          "| predictor | " + " | ".join(stiff["none"]) + " |", "|---|" + "---|" * len(stiff["none"])]  # fmt: skip
-    for model, row in stiff.items():
-        L.append(f"| {model} | " + " | ".join(f"{v:.4f}" for v in row.values()) + " |")
-    L += ["", f"## Mismatch: true delay x compensation, {n} draws of the default spec (paired)", "",
+    if stiff:
+        L += ["## Issue 23's circle (dt 0.1 s, stiff gains k1 4, k2 2, c1 2, ws1 20), e RMS last quarter [m]", "",
+              "| predictor | " + " | ".join(stiff["none"]) + " |", "|---|" + "---|" * len(stiff["none"])]  # fmt: skip
+        for model, row in stiff.items():
+            L.append(f"| {model} | " + " | ".join(f"{v:.4f}" for v in row.values()) + " |")
+        L.append("")
+    L += [f"## Mismatch: true delay x compensation, {n} draws of the default spec (paired)", "",
           "Median e RMS over the last quarter [m] (90th percentile); non-finite runs counted in the cell.", "",
           "| true delay \\ compensation | 0 | 1 | 2 |", "|---|---|---|---|"]  # fmt: skip
     for d in (0, 1, 2):
@@ -182,7 +184,6 @@ def main(argv: list[str] | None = None) -> int:
     label = f"{'paper gains' if args.config is None else args.config}, seed {seed}"
     if args.limits:
         return _limits(runs, controller, label)
-    stiff = {m: circle_stiff(disturbance=m) for m in ("none", "F_hat")}
     results: list = []
     t0, last = time.perf_counter(), [0.0]
 
@@ -193,8 +194,9 @@ def main(argv: list[str] | None = None) -> int:
             last[0] = now
             print(progress_line(i + 1, len(runs), t0), file=sys.stderr, flush=True)
 
-    interrupted = False
+    interrupted, stiff = False, {}
     try:
+        stiff = {m: circle_stiff(disturbance=m) for m in ("none", "F_hat")}
         mismatch(runs, controller, CELLS, on_run)
     except KeyboardInterrupt:
         interrupted = True
