@@ -35,6 +35,9 @@ LAYERS: dict[str, set[str]] = {
     "validation.fmu": {"symbolic", "codegen", "validation.host", "validation.sim"},
     "validation.bench": {"symbolic", "codegen", "validation.host", "validation.sim", "validation.target",
                          "validation.campaign"},
+    # Issue 23's phase-1 evidence: its own closed loop, campaign draws, the M4F cost estimate.
+    "validation.delay": {"symbolic", "codegen", "validation.host", "validation.sim", "validation.target",
+                         "validation.campaign"},
 }  # fmt: skip
 TOP = "validation"  # validation/*.py: the main job, the dispatcher, the entry points
 TOP_LEVEL = ("symbolic", "codegen", "validation")
