@@ -28,6 +28,7 @@ from typing import Sequence
 
 import numpy as np
 
+from symbolic import cli
 from symbolic.config import ConfigError, load_config
 
 __all__ = ["main", "report_lines", "plot_mismatch"]
@@ -148,8 +149,9 @@ def _limits(runs, controller, label: str) -> int:
     return 0
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation.delay", description=__doc__.split("\n")[0])
+    ap = cli.parser("python -m validation.delay", __doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=300, help=f"draws of the default spec, 1 to {MAX_RUNS} (default 300)")
     ap.add_argument("--seed", type=int, default=None, help="campaign seed, >= 0 (default: the spec's, 2015)")
     ap.add_argument("--config", type=Path, default=None, help="controller configuration TOML (default: the paper's)")

@@ -36,6 +36,7 @@ import numpy as np
 from codegen.emit import CodegenOptions, emit_c
 from codegen.functions import step_status_function
 from codegen.reciprocals import reciprocal_divisions
+from symbolic import cli
 from symbolic import guards
 from symbolic.backend import CASADI
 from symbolic.config import Config
@@ -167,8 +168,9 @@ def step_cycles(n: int, rows: np.ndarray, build: Path, cfg: Config | None = None
     return StepCycles(n, out["dly_step0"], out["dly_stepN"], sizes)
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation.delay.cycles", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m validation.delay.cycles", __doc__.splitlines()[0])
     ap.add_argument("--rows", type=int, default=100, help="recorded closed-loop rows to trace, evenly spread (default 100)")
     ap.add_argument("--n", type=int, nargs="+", default=[1, 2, 10], help="delay_steps values (default 1 2 10)")
     ap.add_argument("--build", type=Path, default=None, help="build folder (default: a temporary one)")
