@@ -4,8 +4,8 @@ Every number the model, the law, the generated C and the simulation use comes
 from a :class:`Config`. Defaults are the values of section 4 of Xu, Wang & Qiao
 (2015); each field carries its unit, its source and its allowed range, and a
 bad value is rejected with an error naming all three. ``load_config`` reads the
-same structure from a TOML file with the sections ``[vehicle]``, ``[gains]`` and
-``[options]``.
+same structure from a TOML file with the sections ``[vehicle]``, ``[gains]``,
+``[options]`` and ``[forward]`` (the supervisor of ``options.forward``).
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ __all__ = [
     "VehicleParams",
     "Gains",
     "Options",
+    "ForwardParams",
     "Config",
     "load_config",
     "VARIANTS",
@@ -53,6 +54,8 @@ _RANGES = {
     "positive": (lambda x: x > 0, "> 0"),
     "nonpositive": (lambda x: x <= 0, "<= 0 (hydrodynamic derivatives are negative by convention)"),
     "nonnegative": (lambda x: x >= 0, ">= 0"),
+    "unit_open": (lambda x: 0 < x < 1, "in (0, 1)"),
+    "acute": (lambda x: 0 < x < math.pi / 2, "in (0, pi/2)"),
 }
 
 
@@ -247,24 +250,100 @@ class Options(_Validated):
         0.1, "1", "uuv-dsmc status", "positive",
         "status threshold: effective yaw input gain (1 - d rd/d r) below this is reported as low",
     )  # fmt: skip
+    forward: bool = _flag(
+        False,
+        "forward tracking (docs/forward.md): a supervisor approaches the trajectory bow first by line-of-sight "
+        "guidance and hands over to the paper's law inside the region of [forward]; false: the paper's law exactly",
+    )
+
+
+FORWARD = "uuv-dsmc forward supervisor, docs/forward.md"
+LOS = "Breivik & Fossen (2005); Fossen (2021) sec. 12.4; uuv-dsmc, docs/forward.md"
+
+
+@dataclass(frozen=True)
+class ForwardParams(_Validated):
+    """Supervisor of options.forward: the approach law and the regions where the paper's law takes over.
+
+    Used only where ``options.forward`` is true. The handover region (approach ->
+    track) lies strictly inside the region the law may keep (track -> approach
+    when left): psi_on < psi_off and e_on < e_off, the hysteresis. psi_off < pi/2
+    keeps the paper's law away from its singular divisor vp cos(psi_e) of (26).
+    """
+
+    _section = "forward"
+    psi_on: float = _num(
+        0.35, "rad", FORWARD, "acute", "handover to the paper's law needs |psi_e| <= psi_on (heading off the course)"
+    )
+    psi_off: float = _num(
+        1.2, "rad", FORWARD, "acute",
+        "back to approach where |psi_e| > psi_off; > psi_on, and < pi/2 so (26) is never used near its singularity",
+    )  # fmt: skip
+    e_on: float = _num(2.0, "m", FORWARD, "positive", "handover needs e = |(x - xd, y - yd)| <= e_on")
+    e_off: float = _num(8.0, "m", FORWARD, "positive", "back to approach where e > e_off (> e_on)")
+    lead_on: float = _num(
+        0.5, "m", FORWARD, "nonnegative",
+        "handover needs the vehicle at most lead_on ahead of the reference point along its course "
+        "(further ahead, (8) would command reverse surge)",
+    )  # fmt: skip
+    lookahead: float = _num(
+        10.0, "m", LOS, "positive", "line-of-sight lookahead Delta: desired course psi_d + atan(-cross/Delta)"
+    )
+    turn_rate: float = _num(
+        0.3, "rad/s", FORWARD, "positive",
+        "approach yaw rate gain: commanded rate = feedforward - turn_rate sin(chi), -turn_rate sgn(sin chi) beyond "
+        "+-pi/2 (chi: heading minus line-of-sight course)",
+    )  # fmt: skip
+    speed_margin: float = _num(
+        0.5, "1", FORWARD, "unit_open",
+        "approach surge speed vp (1 - speed_margin along/sqrt(speed_scale^2 + along^2)): between "
+        "(1 -+ speed_margin) vp, forward always",
+    )  # fmt: skip
+    speed_scale: float = _num(10.0, "m", FORWARD, "positive", "along-track distance over which the approach speed adapts")
+    k_u: float = _num(0.5, "1/s", FORWARD, "positive", "approach speed loop gain: tau_u -> m11 k_u (u_a - U) - F1_hat, U = sgn(u) |(u, v)|")
+    k_r: float = _num(1.0, "1/s", FORWARD, "positive", "approach yaw rate loop gain: tau_r -> m33 k_r (r_a - r) - F3_hat")
+    ki_u: float = _num(
+        0.1, "1/s^2", FORWARD, "positive",
+        "approach speed integral gain: F1_hat_dot = -ki_u m11 (u_a - U), so F1_hat estimates the lumped F1 of (13) "
+        "(s^2 + k_u s + ki_u: damping k_u/(2 sqrt(ki_u)))",
+    )  # fmt: skip
+    ki_r: float = _num(
+        0.25, "1/s^2", FORWARD, "positive",
+        "approach yaw integral gain: F3_hat_dot = -ki_r m33 (r_a - r), F3_hat estimates the lumped F3 of (33)",
+    )  # fmt: skip
+    input_lag: float = _num(
+        0.3, "s", FORWARD, "positive",
+        "in approach, tau_u and tau_r follow their commands with this time constant (integrated like T1, T2, "
+        "so tau is continuous across a switch)",
+    )  # fmt: skip
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for lo, hi in (("psi_on", "psi_off"), ("e_on", "e_off")):
+            if not getattr(self, lo) < getattr(self, hi):
+                raise ConfigError(
+                    f"forward.{lo} = {getattr(self, lo)!r} must be below forward.{hi} = {getattr(self, hi)!r} "
+                    "(the hysteresis between handover and return)"
+                )
 
 
 @dataclass(frozen=True)
 class Config:
-    """Vehicle model the controller assumes, its gains and its options."""
+    """Vehicle model the controller assumes, its gains, its options and the forward supervisor's parameters."""
 
     vehicle: VehicleParams = field(default_factory=VehicleParams)
     gains: Gains = field(default_factory=Gains)
     options: Options = field(default_factory=Options)
+    forward: ForwardParams = field(default_factory=ForwardParams)
 
     def __post_init__(self) -> None:
-        for name, cls in (("vehicle", VehicleParams), ("gains", Gains), ("options", Options)):
+        for name, cls in (("vehicle", VehicleParams), ("gains", Gains), ("options", Options), ("forward", ForwardParams)):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(f"{name} must be a {cls.__name__}, got {type(getattr(self, name)).__name__}")
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any]) -> "Config":
-        sections = {"vehicle": VehicleParams, "gains": Gains, "options": Options}
+        sections = {"vehicle": VehicleParams, "gains": Gains, "options": Options, "forward": ForwardParams}
         unknown = sorted(set(data) - set(sections))
         if unknown:
             raise ConfigError(

@@ -35,10 +35,18 @@ from .config import Options
 
 __all__ = [
     "signed_floor", "pushes_out", "held", "anti_windup_rates", "projects", "estimate_bounds", "project_rate",
-    "clamp_inputs", "clamp_estimates", "clamp_estimate", "euler_step", "STATUS_FLAGS", "status_flags", "vp_below_min",
+    "clamp_inputs", "clamp_estimates", "clamp_estimate", "euler_step", "STATUS_FLAGS", "FORWARD_FLAGS",
+    "status_flag_names", "status_flags", "supervised_flags", "vp_below_min",
 ]  # fmt: skip
 
 STATUS_FLAGS = ("singular_guard", "yaw_gain_low", "reverse", "saturated")
+#: The flag options.forward adds after STATUS_FLAGS: the supervisor is in its approach mode.
+FORWARD_FLAGS = ("approach",)
+
+
+def status_flag_names(o: Options) -> tuple[str, ...]:
+    """The status flags of the step for options ``o``: STATUS_FLAGS, then FORWARD_FLAGS where options.forward."""
+    return STATUS_FLAGS + (FORWARD_FLAGS if o.forward else ())
 
 
 def signed_floor(m: Backend, x: Any, eps: float) -> Any:
@@ -152,6 +160,17 @@ def status_flags(
         m.if_else(cos_e < 0, one, zero),
         m.if_else(sat, one, zero),
     )
+
+
+def supervised_flags(m: Backend, flags: tuple[Any, Any, Any, Any], tracking: Any) -> tuple[Any, ...]:
+    """The flags of :func:`status_flags` under the forward supervisor, in the order of :func:`status_flag_names`.
+
+    singular_guard and yaw_gain_low describe the paper's law, so they are
+    raised only where it tracks (``tracking`` true); reverse and saturated
+    describe the vehicle and the inputs in either mode; approach: not tracking.
+    """
+    singular, yaw_low, reverse, sat = flags
+    return (m.if_else(tracking, singular, 0), m.if_else(tracking, yaw_low, 0), reverse, sat, m.if_else(tracking, 0, 1))
 
 
 def vp_sq_threshold(vp_min: float) -> float | None:

@@ -15,18 +15,21 @@ contains the unknown lumped term F2, and the controller uses its estimate.
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, Callable, Sequence
 
-from . import guards, reference
+from . import forward, guards, reference
 from .backend import Backend
 from .config import Config, Gains, Options
-from .signals import Signals, measured_rates
+from .signals import CTRL, Signals, extra_state, measured_rates
 
 __all__ = [
     "alpha_v", "E", "ud", "alpha_vd", "S1", "F1_hat_dot", "T1", "rd", "F2_hat_dot",
     "Q2", "S2", "F3_hat_dot", "T2", "switch", "certainty_equivalent_rates",
-    "LawQuantities", "law_quantities",
+    "LawQuantities", "law_quantities", "ControllerStep", "controller_step",
 ]  # fmt: skip
+
+#: An additive term of alpha_vd (9) as a function of (m, vp, sin_e, cos_e): docs/forward.md's candidate (b).
+AlphaVdTerm = Callable[[Backend, Any, Any, Any], Any]
 
 
 def switch(m: Backend, opts: Options, S: Any) -> Any:
@@ -191,8 +194,14 @@ def _projected(m: Backend, o: Options, F_hat: Any, rate: Any, bound: float) -> A
     return guards.project_rate(m, F_hat, rate, bound) if guards.projects(o) else rate
 
 
-def law_quantities(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> LawQuantities:
+def law_quantities(
+    m: Backend, cfg: Config, s: Signals, v_dot: Any = None, alpha_vd_term: AlphaVdTerm | None = None
+) -> LawQuantities:
     """Compose the law (7)-(43) at signals ``s``; ``v_dot`` as in :func:`certainty_equivalent_rates`.
+
+    ``alpha_vd_term`` (None: the paper's law) adds a term h to alpha_vd (9),
+    whose rate joins Q1 (the rate of the part of -alpha_vd beyond v): the
+    heading term of candidate (b) in docs/forward.md, measured and not kept.
 
     With ``cfg.options.guards`` the floors of :mod:`symbolic.guards` apply to
     vp and to rd's divisor, the controller-state rates stop at the actuator
@@ -220,6 +229,9 @@ def law_quantities(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> La
     av = alpha_v(vp, sin_e)
     ud_ = ud(g, vp, cos_e, xe, E_)
     avd = alpha_vd(g, s.v, ye, E_)
+    h = None if alpha_vd_term is None else alpha_vd_term(m, vp, sin_e, cos_e)
+    if h is not None:
+        avd = avd + h
     ue = s.u - ud_
     ave = av - avd
 
@@ -229,7 +241,7 @@ def law_quantities(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> La
     T1_ = T1(m, g, o, p.m11, s.F1_hat, s.tau_u, F1d, xe_dot, ue, S1_)
 
     # Step 3, (25)-(27): Q1 is the rate of the k2 ye/E part of -alpha_vd.
-    Q1 = dt(g.k2 * ye / E_, known)
+    Q1 = dt(g.k2 * ye / E_ if h is None else g.k2 * ye / E_ - h, known)
     den_raw = vp * cos_e
     den = guards.signed_floor(m, den_raw, o.rd_den_min) if o.guards else den_raw
     rd_ = rd(g, p.m22, psi_d_dot, vp_dot, sin_e, den, s.F2_hat, Q1, ave, ye)
@@ -259,3 +271,57 @@ def law_quantities(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> La
         T1=T1_, Q1=Q1, rd=rd_, re=re, Q2=Q2_, Q2_dot=Q2_dot, S2=S2_, F2_hat_dot=F2d,
         F3_hat_dot=F3d, T2=T2_, vp_raw=vp_raw, vp_sq=vp_sq, rd_den_raw=den_raw, yaw_gain=yaw_gain, flags=flags,
     )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ControllerStep:
+    """One controller period: the state after it, the status flags, the rates applied, the quantities behind them."""
+
+    #: The whole controller state after the step, in the order of symbolic.signals.controller_state(options).
+    ctrl_next: tuple[Any, ...]
+    #: 1/0 indicators in the order of symbolic.guards.status_flag_names(options), for the inputs about to be applied.
+    flags: tuple[Any, ...]
+    #: (T1, T2, F1_hat_dot, F2_hat_dot, F3_hat_dot) of the mode applied (the paper's law's without options.forward).
+    rates: tuple[Any, Any, Any, Any, Any]
+    law: LawQuantities
+    #: The approach law and the supervisor's predicates (None without options.forward).
+    approach: forward.ApproachQuantities | None
+
+    @property
+    def tau(self) -> tuple[Any, Any]:
+        """(tau_u, tau_r) to apply until the next step: the integrated inputs after it."""
+        return (self.ctrl_next[0], self.ctrl_next[1])
+
+
+def controller_step(
+    m: Backend, cfg: Config, s: Signals, extra: Sequence[Any], dt: Any, *, alpha_vd_term: AlphaVdTerm | None = None
+) -> ControllerStep:
+    """ctrl_next = ctrl + dt ctrl_dot (explicit Euler, clamped into the state's box), with the status flags.
+
+    ``extra``: the controller state beyond CTRL (symbolic.signals.extra_state:
+    empty for the paper's law; (tracking,) with options.forward). Without
+    options.forward this is the paper's law's step exactly. With it, the
+    supervisor (symbolic.forward) picks this period's mode from the stored one
+    and the measurement, then integrates that mode's rates: tau_u, tau_r and
+    the estimates are states of both modes, so a switch changes their rates,
+    never their values, and tau stays continuous. ``alpha_vd_term``: as in
+    :func:`law_quantities` (None: the paper's law).
+    """
+    o = cfg.options
+    names = extra_state(o)
+    if len(extra) != len(names):
+        raise ValueError(f"extra controller state: need {len(names)} value(s) {names}, got {len(extra)}")
+    q = law_quantities(m, cfg, s, alpha_vd_term=alpha_vd_term)
+    ctrl = [getattr(s, n) for n in CTRL]
+    track = (q.T1, q.T2, q.F1_hat_dot, q.F2_hat_dot, q.F3_hat_dot)
+    if not o.forward:
+        nxt = guards.euler_step(m, o, ctrl, track, dt)
+        flags = guards.status_flags(m, o, q.vp_sq, q.rd_den_raw, q.yaw_gain, q.cos_e, nxt[0], nxt[1])
+        return ControllerStep(tuple(nxt), tuple(flags), track, q, None)
+    aq = forward.approach_quantities(m, cfg, s, q)
+    mode = forward.next_mode(m, extra[0], aq.enters, aq.leaves)
+    tracking = forward.in_track(mode)
+    rates = tuple(m.if_else(tracking, a, b) for a, b in zip(track, aq.rates, strict=True))
+    nxt = guards.euler_step(m, o, ctrl, rates, dt)
+    flags = guards.status_flags(m, o, q.vp_sq, q.rd_den_raw, q.yaw_gain, q.cos_e, nxt[0], nxt[1])
+    return ControllerStep((*nxt, mode), guards.supervised_flags(m, flags, tracking), rates, q, aq)  # type: ignore[arg-type]

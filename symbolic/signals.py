@@ -18,14 +18,39 @@ import casadi as ca
 import sympy as sp
 
 from .backend import Backend
+from .config import Options
 from .model import kinematics
 
-__all__ = ["Signals", "measured_rates", "ETA", "NU", "CTRL", "REF"]
+__all__ = [
+    "Signals", "measured_rates", "ETA", "NU", "CTRL", "REF", "FORWARD_STATE", "EXTRA_STATE_DOC",
+    "extra_state", "controller_state",
+]  # fmt: skip
 
 ETA = ("x", "y", "psi")
 NU = ("u", "v", "r")
 CTRL = ("tau_u", "tau_r", "F1_hat", "F2_hat", "F3_hat")
 REF = ("xd", "yd", "xd_dot", "yd_dot", "xd_ddot", "yd_ddot")
+#: Controller state options.forward adds: the supervisor's mode (symbolic.forward).
+FORWARD_STATE = ("tracking",)
+#: Extra controller state -> (unit, meaning, value at ctl_init), for headers and docs.
+EXTRA_STATE_DOC = {
+    "tracking": ("1", "forward supervisor's mode: 1 the paper's law tracks, 0 approach (line of sight); "
+                 "a real, exactly 0 or 1 after every step; >= 0.5 reads as 1", 0.0),
+}  # fmt: skip
+
+
+def extra_state(o: Options) -> tuple[str, ...]:
+    """Controller state the options add after CTRL, in a fixed order: options.forward's FORWARD_STATE first.
+
+    An option that needs more state (a delay compensation's ring of past
+    inputs, say) appends its names here, after those of the options before it.
+    """
+    return FORWARD_STATE if o.forward else ()
+
+
+def controller_state(o: Options) -> tuple[str, ...]:
+    """The whole controller state for options ``o``: CTRL, then :func:`extra_state`."""
+    return CTRL + extra_state(o)
 
 
 @dataclass(frozen=True)

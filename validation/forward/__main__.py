@@ -1,0 +1,80 @@
+"""`python -m validation.forward`: the forward-tracking candidates on the same draws of a campaign spec.
+
+    python -m validation.forward [--spec FILE.toml] [--seed N] (--per-class N | --runs N)
+                                 [--candidate SPEC ...] [--out DIR] [--workers N] [--no-progress]
+
+SPEC is ``KIND``, ``NAME=KIND`` or ``NAME=KIND:key=value,...`` with KIND one
+of paper, supervisor ([forward] overrides as keys) and heading (beta); the
+default compares paper, supervisor and heading:beta=1. ``--per-class N``
+takes the first N run ids of each of the four start classes, ``--runs N``
+the run ids 0..N-1. Writes DIR/rows.parquet and DIR/summary.md and prints
+the summary. Exit 0; 2 on bad arguments; 130 on Ctrl-C (finished chunks kept).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+DEFAULT_CANDIDATES = ("paper", "supervisor", "heading:beta=1")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m validation.forward", description=__doc__.splitlines()[0])
+    ap.add_argument("--spec", type=Path, default=None, help="campaign spec (default: the default campaign)")
+    ap.add_argument("--seed", type=int, default=None, help="campaign seed (default: the spec's)")
+    size = ap.add_mutually_exclusive_group()
+    size.add_argument("--per-class", type=int, default=None, help="first N run ids of each start class")
+    size.add_argument("--runs", type=int, default=None, help="run ids 0..N-1 (default 400)")
+    ap.add_argument("--candidate", action="append", default=None, help="candidate SPEC (repeatable)")
+    ap.add_argument("--out", type=Path, default=Path("out/forward"), help="output folder (default out/forward)")
+    ap.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    ap.add_argument("--cache", type=Path, default=None, help="build folder (default DIR/build)")
+    ap.add_argument("--no-progress", action="store_true")
+    args = ap.parse_args(argv)
+    for flag, value, lo in (("--per-class", args.per_class, 1), ("--runs", args.runs, 1), ("--workers", args.workers, 1),
+                            ("--seed", args.seed, 0)):  # fmt: skip
+        if value is not None and value < lo:
+            ap.error(f"{flag} {value}: must be an integer >= {lo}")
+
+    from validation.campaign.spec import SpecError, load_spec
+
+    from .candidates import parse_candidate
+    from .compare import evaluate, stratified_ids, summary_markdown
+
+    try:
+        spec = load_spec(args.spec)
+    except SpecError as exc:
+        ap.error(f"--spec: {exc}")
+    try:
+        cands = [parse_candidate(c) for c in (args.candidate or DEFAULT_CANDIDATES)]
+    except ValueError as exc:
+        ap.error(f"--candidate: {exc}")
+    if len({c.name for c in cands}) != len(cands):
+        ap.error("--candidate: two candidates share a name; name them NAME=KIND:...")
+    seed = spec.seed if args.seed is None else args.seed
+    ids = stratified_ids(spec, args.per_class, seed) if args.per_class else list(range(args.runs or 400))
+    args.out.mkdir(parents=True, exist_ok=True)
+    cache = args.cache or args.out / "build"
+    df, complete = evaluate(cands, spec, ids, seed, cache, workers=args.workers, progress=not args.no_progress)
+    if df.empty:
+        print("interrupted before any run finished", file=sys.stderr)
+        return 130
+    df.to_parquet(args.out / "rows.parquet")
+    baseline = "paper" if any(c.kind == "paper" for c in cands) else None
+    if baseline is not None:
+        baseline = next(c.name for c in cands if c.kind == "paper")
+    text = (f"Spec {spec.source}, seed {seed}, {len(ids)} run ids, candidates: "
+            + "; ".join(f"{c.name} = {c.kind} {dict(c.params) or ''}".strip() for c in cands) + "\n\n"
+            + summary_markdown(df, baseline))  # fmt: skip
+    (args.out / "summary.md").write_text(text)
+    print(text)
+    if not complete:
+        print(f"interrupted: {len(df)} rows kept in {args.out / 'rows.parquet'}", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
