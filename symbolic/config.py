@@ -286,6 +286,11 @@ class ForwardParams(_Validated):
         "handover needs the vehicle at most lead_on ahead of the reference point along its course "
         "(further ahead, (8) would command reverse surge)",
     )  # fmt: skip
+    speed_on: float = _num(
+        0.1, "m/s", FORWARD, "positive",
+        "handover needs the speed U = sgn(u) |(u, v)| within speed_on of vp (the approach's integral action then "
+        "holds the lumped F1 at the speed the paper's law will track with)",
+    )  # fmt: skip
     lookahead: float = _num(
         10.0, "m", LOS, "positive", "line-of-sight lookahead Delta: desired course psi_d + atan(-cross/Delta)"
     )

@@ -153,9 +153,10 @@ def approach_rates(
     )
 
 
-def handover(m: Backend, fp: ForwardParams, cos_e: Any, e2: Any, along: Any) -> Any:
-    """Approach -> track: |psi_e| <= psi_on, e <= e_on and at most lead_on ahead of the reference point."""
-    return m.logic_and(m.logic_and(cos_e >= math.cos(fp.psi_on), e2 <= fp.e_on**2), along <= fp.lead_on)
+def handover(m: Backend, fp: ForwardParams, cos_e: Any, e2: Any, along: Any, U: Any, vp: Any) -> Any:
+    """Approach -> track: |psi_e| <= psi_on, e <= e_on, at most lead_on ahead of the reference point, |U - vp| <= speed_on."""
+    near = m.logic_and(m.logic_and(cos_e >= math.cos(fp.psi_on), e2 <= fp.e_on**2), along <= fp.lead_on)
+    return m.logic_and(near, m.abs(U - vp) <= fp.speed_on)
 
 
 def leaves_track(m: Backend, fp: ForwardParams, cos_e: Any, e2: Any) -> Any:
@@ -222,5 +223,5 @@ def approach_quantities(m: Backend, cfg: Config, s: Signals, q: Any) -> Approach
         along=along, cross=cross, e2=e2, cos_phi=cos_phi, sin_phi=sin_phi, phi_dot=phi_dot,
         sin_chi=sin_chi, cos_chi=cos_chi, sigma=sigma, u_a=u_a, r_a=r_a, tau_u_cmd=tau_u_cmd, tau_r_cmd=tau_r_cmd,
         rates=rates,
-        enters=handover(m, fp, q.cos_e, e2, along), leaves=leaves_track(m, fp, q.cos_e, e2),
+        enters=handover(m, fp, q.cos_e, e2, along, U, q.vp), leaves=leaves_track(m, fp, q.cos_e, e2),
     )  # fmt: skip
