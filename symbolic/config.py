@@ -273,7 +273,7 @@ class ForwardParams(_Validated):
 
     _section = "forward"
     psi_on: float = _num(
-        0.35, "rad", FORWARD, "acute", "handover to the paper's law needs |psi_e| <= psi_on (heading off the course)"
+        0.6, "rad", FORWARD, "acute", "handover to the paper's law needs |psi_e| <= psi_on (heading off the course)"
     )
     psi_off: float = _num(
         1.2, "rad", FORWARD, "acute",
@@ -287,7 +287,7 @@ class ForwardParams(_Validated):
         "(further ahead, (8) would command reverse surge)",
     )  # fmt: skip
     speed_on: float = _num(
-        0.1, "m/s", FORWARD, "positive",
+        0.03, "m/s", FORWARD, "positive",
         "handover needs the speed U = sgn(u) |(u, v)| within speed_on of vp (the approach's integral action then "
         "holds the lumped F1 at the speed the paper's law will track with)",
     )  # fmt: skip
@@ -295,32 +295,41 @@ class ForwardParams(_Validated):
         10.0, "m", LOS, "positive", "line-of-sight lookahead Delta: desired course psi_d + atan(-cross/Delta)"
     )
     turn_rate: float = _num(
-        0.3, "rad/s", FORWARD, "positive",
+        0.5, "rad/s", FORWARD, "positive",
         "approach yaw rate gain: commanded rate = feedforward - turn_rate sin(chi), -turn_rate sgn(sin chi) beyond "
         "+-pi/2 (chi: heading minus line-of-sight course)",
     )  # fmt: skip
     speed_margin: float = _num(
-        0.5, "1", FORWARD, "unit_open",
+        0.7, "1", FORWARD, "unit_open",
         "approach surge speed vp (1 - speed_margin along/sqrt(speed_scale^2 + along^2)): between "
         "(1 -+ speed_margin) vp, forward always",
     )  # fmt: skip
-    speed_scale: float = _num(10.0, "m", FORWARD, "positive", "along-track distance over which the approach speed adapts")
-    k_u: float = _num(0.5, "1/s", FORWARD, "positive", "approach speed loop gain: tau_u -> m11 k_u (u_a - U) - F1_hat, U = sgn(u) |(u, v)|")
-    k_r: float = _num(1.0, "1/s", FORWARD, "positive", "approach yaw rate loop gain: tau_r -> m33 k_r (r_a - r) - F3_hat")
+    speed_scale: float = _num(5.0, "m", FORWARD, "positive", "along-track distance over which the approach speed adapts")
+    k_u: float = _num(
+        0.5, "1/s", FORWARD, "positive", "approach speed loop gain: tau_u -> m11 k_u (u_a - U) - F1_approach, U = sgn(u) |(u, v)|"
+    )
+    k_r: float = _num(
+        1.0, "1/s", FORWARD, "positive", "approach yaw rate loop gain: tau_r -> m33 k_r (r_a - r) - (m11 - m22) u v - F3_approach"
+    )
     ki_u: float = _num(
         0.1, "1/s^2", FORWARD, "positive",
-        "approach speed integral gain: F1_hat_dot = -ki_u m11 (u_a - U), so F1_hat estimates the lumped F1 of (13) "
+        "approach speed integral gain: F1_approach_dot = -ki_u m11 (u_a - U), so F1_approach estimates the lumped F1 of (13) "
         "(s^2 + k_u s + ki_u: damping k_u/(2 sqrt(ki_u)))",
     )  # fmt: skip
     ki_r: float = _num(
         0.25, "1/s^2", FORWARD, "positive",
-        "approach yaw integral gain: F3_hat_dot = -ki_r m33 (r_a - r), F3_hat estimates the lumped F3 of (33)",
+        "approach yaw integral gain: F3_approach_dot = -ki_r m33 (r_a - r), F3_approach estimates the lumped F3 of (33)",
     )  # fmt: skip
     input_lag: float = _num(
         0.3, "s", FORWARD, "positive",
         "in approach, tau_u and tau_r follow their commands with this time constant (integrated like T1, T2, "
         "so tau is continuous across a switch)",
     )  # fmt: skip
+
+    warm_start: bool = field(default=False, metadata={"flag": True, "source": FORWARD, "doc": (
+        "true: the approach's integral action is F1_hat, F3_hat themselves (no F1_approach, F3_approach state), so the "
+        "paper's law starts from the lumped terms measured in approach; false: the F_i_hat are held in approach"
+    )})  # fmt: skip
 
     def __post_init__(self) -> None:
         super().__post_init__()

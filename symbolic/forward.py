@@ -16,11 +16,14 @@ state ``tracking`` (a real 0/1, :data:`symbolic.signals.FORWARD_STATE`):
 Handover (approach -> track) inside a region near the reference point, facing
 along its course and not ahead of it; back to approach outside a larger
 region (hysteresis), which lies inside |psi_e| < pi/2, so the paper's law is
-never used where its divisor vp cos(psi_e) of (26) vanishes. tau_u, tau_r and
-the estimates are controller states integrated in both modes, so tau is
-continuous across a switch; in approach F1_hat, F3_hat are the integral
-action of the speed and yaw rate loops (the lumped terms of (13), (33) at
-constant velocity), F2_hat is held.
+never used where its divisor vp cos(psi_e) of (26) vanishes. tau_u, tau_r are
+controller states integrated in both modes, so tau is continuous across a
+switch. The approach's integral action (the lumped terms F1 of (13), F3 of
+(33) at constant velocity) lives in two states of its own,
+F1_approach and F3_approach, held while the paper's law tracks; the
+estimates F_i_hat are held in approach, so the paper's law continues from
+them (``[forward] warm_start``: the approach integrates into F1_hat, F3_hat
+instead, and the paper's law starts from the lumped terms it measured).
 
 Every quantity is a function over a backend ``m`` like the law's
 (:mod:`symbolic.law` composes them into the step, :func:`symbolic.law.controller_step`).
@@ -120,35 +123,37 @@ def signed_speed(m: Backend, u: Any, v: Any) -> Any:
     return m.copysign(m.sqrt(u**2 + v**2), u)
 
 
-def approach_commands(p: VehicleParams, fp: ForwardParams, s: Signals, U: Any, u_a: Any, r_a: Any) -> tuple[Any, Any]:
-    """(tau_u, tau_r) in approach: m11 k_u (u_a - U) - F1_hat and m33 k_r (r_a - r) - (m11 - m22) u v - F3_hat.
+def approach_commands(
+    p: VehicleParams, fp: ForwardParams, s: Signals, U: Any, u_a: Any, r_a: Any, F1_int: Any, F3_int: Any
+) -> tuple[Any, Any]:
+    """(tau_u, tau_r) in approach: m11 k_u (u_a - U) - F1_int and m33 k_r (r_a - r) - (m11 - m22) u v - F3_int.
 
-    The Munk moment (m11 - m22) u v of model (1), which destabilises yaw at
-    speed (m11 < m22), is cancelled with the nominal masses from the measured
-    u, v; F1_hat and F3_hat are the integral action (approach_rates). With
-    them, model (1) becomes U_dot ~ k_u (u_a - U), r_dot = k_r (r_a - r) at rest.
+    F1_int, F3_int are the approach's integral action (:func:`approach_rates`),
+    estimates of the lumped terms F1 of (13) and F3 of (33) at constant
+    velocity. The Munk moment (m11 - m22) u v of model (1), which destabilises
+    yaw at speed (m11 < m22), is cancelled with the nominal masses from the
+    measured u, v. Model (1) then becomes U_dot ~ k_u (u_a - U), r_dot = k_r (r_a - r)
+    where the integrals have settled.
     """
-    tau_u = p.m11 * fp.k_u * (u_a - U) - s.F1_hat
-    tau_r = p.m33 * fp.k_r * (r_a - s.r) - (p.m11 - p.m22) * s.u * s.v - s.F3_hat
+    tau_u = p.m11 * fp.k_u * (u_a - U) - F1_int
+    tau_r = p.m33 * fp.k_r * (r_a - s.r) - (p.m11 - p.m22) * s.u * s.v - F3_int
     return (tau_u, tau_r)
 
 
 def approach_rates(
     p: VehicleParams, fp: ForwardParams, s: Signals, U: Any, u_a: Any, r_a: Any, tau_u_cmd: Any, tau_r_cmd: Any
-) -> tuple[Any, Any, Any, Any, Any]:
-    """(tau_u_dot, tau_r_dot, F1_hat_dot, F2_hat_dot, F3_hat_dot) in approach, before anti-windup and projection.
+) -> tuple[Any, Any, Any, Any]:
+    """(tau_u_dot, tau_r_dot, F1_int_dot, F3_int_dot) in approach, before anti-windup and projection.
 
-    The inputs follow their commands as first-order lags (input_lag); F1_hat
-    and F3_hat integrate the speed and yaw rate errors (integral action:
-    at rest in the loop, F1_hat = -tau_u and F3_hat = -tau_r, the lumped
-    terms of (13), (33) at constant velocity, so the paper's law starts warm);
-    F2_hat is held.
+    The inputs follow their commands as first-order lags (input_lag); the
+    integrals integrate the speed and yaw rate errors. At rest in the loop
+    F1_int = -tau_u and F3_int = -tau_r: the lumped terms of (13), (33) at
+    constant velocity.
     """
     return (
         (tau_u_cmd - s.tau_u) / fp.input_lag,
         (tau_r_cmd - s.tau_r) / fp.input_lag,
         -fp.ki_u * p.m11 * (u_a - U),
-        0,
         -fp.ki_r * p.m33 * (r_a - s.r),
     )
 
@@ -184,14 +189,18 @@ class ApproachQuantities:
     cos_phi: Any
     sin_phi: Any
     phi_dot: Any
+    sin_b: Any
+    cos_b: Any
     sin_chi: Any
     cos_chi: Any
     sigma: Any
+    U: Any
     u_a: Any
     r_a: Any
     tau_u_cmd: Any
     tau_r_cmd: Any
-    rates: tuple[Any, Any, Any, Any, Any]
+    #: (tau_u_dot, tau_r_dot, F1_int_dot, F3_int_dot) applied in approach: anti-windup and projection included.
+    rates: tuple[Any, Any, Any, Any]
     enters: Any
     leaves: Any
 
@@ -199,8 +208,15 @@ class ApproachQuantities:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
-def approach_quantities(m: Backend, cfg: Config, s: Signals, q: Any) -> ApproachQuantities:
-    """The approach law and the predicates, from the signals and the paper law's quantities ``q`` (LawQuantities)."""
+def approach_quantities(m: Backend, cfg: Config, s: Signals, q: Any, F1_int: Any, F3_int: Any) -> ApproachQuantities:
+    """The approach law and the predicates at signals ``s``, from the paper law's quantities ``q`` (LawQuantities).
+
+    ``F1_int``, ``F3_int``: the approach's integral states (F1_hat, F3_hat
+    themselves with forward.warm_start; FORWARD_INTEGRALS otherwise). Their
+    rates stop where the input they act through is saturated and pushes out
+    (as the paper law's F1_hat, F3_hat: :func:`symbolic.guards.anti_windup_rates`)
+    and, with options.projection, at the estimates' bounds.
+    """
     p, o, fp = cfg.vehicle, cfg.options, cfg.forward
     along, cross = path_errors(q.xe, q.ye, q.sin_e, q.cos_e)
     cos_phi, sin_phi = los_direction(m, fp, cross)
@@ -212,16 +228,15 @@ def approach_quantities(m: Backend, cfg: Config, s: Signals, q: Any) -> Approach
     sigma = turn_direction(m, sin_chi, cos_chi)
     r_a = approach_yaw_rate(fp, q.psi_d_dot, phi_dot, sigma)
     U = signed_speed(m, s.u, s.v)
-    tau_u_cmd, tau_r_cmd = guards.clamp_inputs(m, o, *approach_commands(p, fp, s, U, u_a, r_a))
-    raw = approach_rates(p, fp, s, U, u_a, r_a, tau_u_cmd, tau_r_cmd)
-    T1, T2, F1d, F2d, F3d = raw
+    tau_u_cmd, tau_r_cmd = guards.clamp_inputs(m, o, *approach_commands(p, fp, s, U, u_a, r_a, F1_int, F3_int))
+    T1, T2, I1, I3 = approach_rates(p, fp, s, U, u_a, r_a, tau_u_cmd, tau_r_cmd)
     if guards.projects(o):
-        F1d, F3d = (guards.project_rate(m, F, d, b) for F, d, b in ((s.F1_hat, F1d, o.F1_hat_max), (s.F3_hat, F3d, o.F3_hat_max)))
-    rates = guards.anti_windup_rates(m, o, s.tau_u, s.tau_r, (T1, T2, F1d, F2d, F3d))
+        I1, I3 = guards.project_rate(m, F1_int, I1, o.F1_hat_max), guards.project_rate(m, F3_int, I3, o.F3_hat_max)
+    T1, T2, I1, _, I3 = guards.anti_windup_rates(m, o, s.tau_u, s.tau_r, (T1, T2, I1, 0, I3))
     e2 = q.xe**2 + q.ye**2
     return ApproachQuantities(
-        along=along, cross=cross, e2=e2, cos_phi=cos_phi, sin_phi=sin_phi, phi_dot=phi_dot,
-        sin_chi=sin_chi, cos_chi=cos_chi, sigma=sigma, u_a=u_a, r_a=r_a, tau_u_cmd=tau_u_cmd, tau_r_cmd=tau_r_cmd,
-        rates=rates,
+        along=along, cross=cross, e2=e2, cos_phi=cos_phi, sin_phi=sin_phi, phi_dot=phi_dot, sin_b=sin_b, cos_b=cos_b,
+        sin_chi=sin_chi, cos_chi=cos_chi, sigma=sigma, U=U, u_a=u_a, r_a=r_a, tau_u_cmd=tau_u_cmd,
+        tau_r_cmd=tau_r_cmd, rates=(T1, T2, I1, I3),
         enters=handover(m, fp, q.cos_e, e2, along, U, q.vp), leaves=leaves_track(m, fp, q.cos_e, e2),
     )  # fmt: skip

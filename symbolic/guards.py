@@ -35,7 +35,7 @@ from .config import Options
 
 __all__ = [
     "signed_floor", "pushes_out", "held", "anti_windup_rates", "projects", "estimate_bounds", "project_rate",
-    "clamp_inputs", "clamp_estimates", "clamp_estimate", "euler_step", "STATUS_FLAGS", "FORWARD_FLAGS",
+    "clamp_inputs", "clamp_estimates", "clamp_estimate", "euler_step", "euler_step_estimates", "STATUS_FLAGS", "FORWARD_FLAGS",
     "status_flag_names", "status_flags", "supervised_flags", "vp_below_min",
 ]  # fmt: skip
 
@@ -139,6 +139,16 @@ def euler_step(m: Backend, o: Options, ctrl: Sequence[Any], ctrl_dot: Sequence[A
     """
     raw = [c + dt * d for c, d in zip(ctrl, ctrl_dot, strict=True)]
     return (*clamp_inputs(m, o, raw[0], raw[1]), *clamp_estimates(m, o, raw[2:]))
+
+
+def euler_step_estimates(
+    m: Backend, o: Options, values: Sequence[Any], rates: Sequence[Any], dt: Any, bounds: Sequence[float]
+) -> tuple[Any, ...]:
+    """value + dt rate for estimates other than the F_i_hat, clamped into [-bound, bound] as they are (projection)."""
+    raw = [v + dt * r for v, r in zip(values, rates, strict=True)]
+    if not projects(o):
+        return tuple(raw)
+    return tuple(clamp_estimate(m, x, b) for x, b in zip(raw, bounds, strict=True))
 
 
 def status_flags(

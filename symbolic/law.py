@@ -298,17 +298,17 @@ def controller_step(
 ) -> ControllerStep:
     """ctrl_next = ctrl + dt ctrl_dot (explicit Euler, clamped into the state's box), with the status flags.
 
-    ``extra``: the controller state beyond CTRL (symbolic.signals.extra_state:
-    empty for the paper's law; (tracking,) with options.forward). Without
+    ``extra``: the controller state beyond CTRL, in the order of
+    symbolic.signals.extra_state(cfg) (empty for the paper's law). Without
     options.forward this is the paper's law's step exactly. With it, the
     supervisor (symbolic.forward) picks this period's mode from the stored one
-    and the measurement, then integrates that mode's rates: tau_u, tau_r and
-    the estimates are states of both modes, so a switch changes their rates,
-    never their values, and tau stays continuous. ``alpha_vd_term``: as in
-    :func:`law_quantities` (None: the paper's law).
+    and the measurement, then integrates that mode's rates: tau_u, tau_r are
+    states of both modes, so a switch changes their rates, never their
+    values, and tau stays continuous; the states of the mode not applied are
+    held. ``alpha_vd_term``: as in :func:`law_quantities` (None: the paper's law).
     """
     o = cfg.options
-    names = extra_state(o)
+    names = extra_state(cfg)
     if len(extra) != len(names):
         raise ValueError(f"extra controller state: need {len(names)} value(s) {names}, got {len(extra)}")
     q = law_quantities(m, cfg, s, alpha_vd_term=alpha_vd_term)
@@ -318,10 +318,20 @@ def controller_step(
         nxt = guards.euler_step(m, o, ctrl, track, dt)
         flags = guards.status_flags(m, o, q.vp_sq, q.rd_den_raw, q.yaw_gain, q.cos_e, nxt[0], nxt[1])
         return ControllerStep(tuple(nxt), tuple(flags), track, q, None)
-    aq = forward.approach_quantities(m, cfg, s, q)
+    warm = cfg.forward.warm_start
+    F1_int, F3_int = (s.F1_hat, s.F3_hat) if warm else (extra[1], extra[2])
+    aq = forward.approach_quantities(m, cfg, s, q, F1_int, F3_int)
     mode = forward.next_mode(m, extra[0], aq.enters, aq.leaves)
     tracking = forward.in_track(mode)
-    rates = tuple(m.if_else(tracking, a, b) for a, b in zip(track, aq.rates, strict=True))
+    T1a, T2a, I1, I3 = aq.rates
+    approach = (T1a, T2a, I1, 0, I3) if warm else (T1a, T2a, 0, 0, 0)
+    rates = tuple(m.if_else(tracking, a, b) for a, b in zip(track, approach, strict=True))
     nxt = guards.euler_step(m, o, ctrl, rates, dt)
-    flags = guards.status_flags(m, o, q.vp_sq, q.rd_den_raw, q.yaw_gain, q.cos_e, nxt[0], nxt[1])
-    return ControllerStep((*nxt, mode), guards.supervised_flags(m, flags, tracking), rates, q, aq)  # type: ignore[arg-type]
+    flags = guards.supervised_flags(
+        m, guards.status_flags(m, o, q.vp_sq, q.rd_den_raw, q.yaw_gain, q.cos_e, nxt[0], nxt[1]), tracking
+    )
+    if warm:
+        return ControllerStep((*nxt, mode), flags, rates, q, aq)  # type: ignore[arg-type]
+    held = (m.if_else(tracking, 0, I1), m.if_else(tracking, 0, I3))
+    integrals = guards.euler_step_estimates(m, o, (F1_int, F3_int), held, dt, (o.F1_hat_max, o.F3_hat_max))
+    return ControllerStep((*nxt, mode, *integrals), flags, rates, q, aq)  # type: ignore[arg-type]

@@ -18,11 +18,11 @@ import casadi as ca
 import sympy as sp
 
 from .backend import Backend
-from .config import Options
+from .config import Config
 from .model import kinematics
 
 __all__ = [
-    "Signals", "measured_rates", "ETA", "NU", "CTRL", "REF", "FORWARD_STATE", "EXTRA_STATE_DOC",
+    "Signals", "measured_rates", "ETA", "NU", "CTRL", "REF", "FORWARD_STATE", "FORWARD_INTEGRALS", "EXTRA_STATE_DOC",
     "extra_state", "controller_state",
 ]  # fmt: skip
 
@@ -32,25 +32,35 @@ CTRL = ("tau_u", "tau_r", "F1_hat", "F2_hat", "F3_hat")
 REF = ("xd", "yd", "xd_dot", "yd_dot", "xd_ddot", "yd_ddot")
 #: Controller state options.forward adds: the supervisor's mode (symbolic.forward).
 FORWARD_STATE = ("tracking",)
+#: ... and, unless forward.warm_start, the approach's integral action (symbolic.forward.approach_rates).
+FORWARD_INTEGRALS = ("F1_approach", "F3_approach")
 #: Extra controller state -> (unit, meaning, value at ctl_init), for headers and docs.
 EXTRA_STATE_DOC = {
     "tracking": ("1", "forward supervisor's mode: 1 the paper's law tracks, 0 approach (line of sight); "
                  "a real, exactly 0 or 1 after every step; >= 0.5 reads as 1", 0.0),
+    "F1_approach": ("N", "approach's integral action, estimate of the lumped surge term F1 of (13); "
+                    "|.| <= F1_hat_max with projection; held while tracking", 0.0),
+    "F3_approach": ("N m", "approach's integral action, estimate of the lumped yaw term F3 of (33); "
+                    "|.| <= F3_hat_max with projection; held while tracking", 0.0),
 }  # fmt: skip
 
 
-def extra_state(o: Options) -> tuple[str, ...]:
-    """Controller state the options add after CTRL, in a fixed order: options.forward's FORWARD_STATE first.
+def extra_state(cfg: Config) -> tuple[str, ...]:
+    """Controller state the configuration adds after CTRL, in a fixed order: options.forward's first.
 
-    An option that needs more state (a delay compensation's ring of past
-    inputs, say) appends its names here, after those of the options before it.
+    options.forward: FORWARD_STATE, then FORWARD_INTEGRALS unless
+    forward.warm_start. An option that needs more state (a delay
+    compensation's ring of past inputs, say) appends its names here, after
+    those of the options before it.
     """
-    return FORWARD_STATE if o.forward else ()
+    if not cfg.options.forward:
+        return ()
+    return FORWARD_STATE + (() if cfg.forward.warm_start else FORWARD_INTEGRALS)
 
 
-def controller_state(o: Options) -> tuple[str, ...]:
-    """The whole controller state for options ``o``: CTRL, then :func:`extra_state`."""
-    return CTRL + extra_state(o)
+def controller_state(cfg: Config) -> tuple[str, ...]:
+    """The whole controller state of ``cfg``: CTRL, then :func:`extra_state`."""
+    return CTRL + extra_state(cfg)
 
 
 @dataclass(frozen=True)

@@ -54,7 +54,7 @@ class Candidate:
 
     name: str
     kind: str
-    params: tuple[tuple[str, float], ...] = field(default=())
+    params: tuple[tuple[str, float | bool], ...] = field(default=())
 
     def config(self, cfg: Config) -> Config:
         """The controller configuration of this candidate on a run's ``cfg`` (its variant kept)."""
@@ -64,18 +64,18 @@ class Candidate:
         return replace(cfg.with_options(forward=True), forward=fw)
 
     def extra(self, cfg: Config) -> tuple[str, ...]:
-        return extra_state(self.config(cfg).options)
+        return extra_state(self.config(cfg))
 
     def mode_index(self, cfg: Config) -> int:
         """Index of the supervisor's mode in the controller state (-1: no mode)."""
-        names = controller_state(self.config(cfg).options)
+        names = controller_state(self.config(cfg))
         return names.index(FORWARD_STATE[0]) if FORWARD_STATE[0] in names else -1
 
     def step_function(self, cfg: Config, name: str) -> ca.Function:
         """``name(eta, nu, ctrl, ref, dt) -> (ctrl_next, tau, flags)`` for this candidate on ``cfg``."""
         c = self.config(cfg)
         s, vecs = Signals.casadi()
-        n_extra = len(extra_state(c.options))
+        n_extra = len(extra_state(c))
         ctrl = ca.SX.sym("ctrl", len(CTRL) + n_extra)
         s = Signals.from_vectors(vecs["eta"], vecs["nu"], ctrl, vecs["ref"])
         dt = ca.SX.sym("dt")
@@ -91,7 +91,8 @@ class Candidate:
 def parse_candidate(text: str) -> Candidate:
     """``NAME=KIND[:key=value,...]`` or ``KIND[:...]`` -> Candidate; ValueError naming what is wrong.
 
-    Examples: ``paper``, ``supervisor``, ``wide=supervisor:e_on=4,psi_on=0.5``, ``heading:beta=1``.
+    Examples: ``paper``, ``supervisor``, ``wide=supervisor:e_on=4,psi_on=0.5``, ``warm=supervisor:warm_start=true``,
+    ``heading:beta=1``.
     """
     name, _, rest = text.partition("=") if "=" in text.split(":", 1)[0] else ("", "", text)
     kind, _, params = rest.partition(":")
@@ -102,10 +103,13 @@ def parse_candidate(text: str) -> Candidate:
         key, eq, value = item.partition("=")
         if not eq:
             raise ValueError(f"candidate {text!r}: parameter {item!r} needs the form key=value")
+        if value in ("true", "false"):
+            pairs.append((key, value == "true"))
+            continue
         try:
             pairs.append((key, float(value)))
         except ValueError:
-            raise ValueError(f"candidate {text!r}: {key} = {value!r} is not a number") from None
+            raise ValueError(f"candidate {text!r}: {key} = {value!r} is neither a number nor true/false") from None
     if kind == "heading" and [k for k, _ in pairs] != ["beta"]:
         raise ValueError(f"candidate {text!r}: heading takes exactly one parameter, beta (e.g. heading:beta=1)")
     if kind == "paper" and pairs:
