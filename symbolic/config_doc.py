@@ -17,14 +17,16 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .config import _RANGES, ConfigError, Gains, Options, VehicleParams
+from .config import _RANGES, ConfigError, ForwardParams, Gains, Options, VehicleParams
 
 __all__ = ["REFRESH", "SECTIONS", "configuration_markdown", "main"]
 
 REFRESH = "python -m symbolic.config_doc --out docs/configuration.md"
 
 #: TOML section -> the dataclass it fills, in the order of the page.
-SECTIONS: tuple[tuple[str, type], ...] = (("vehicle", VehicleParams), ("gains", Gains), ("options", Options))
+SECTIONS: tuple[tuple[str, type], ...] = (
+    ("vehicle", VehicleParams), ("gains", Gains), ("options", Options), ("forward", ForwardParams),
+)  # fmt: skip
 
 _COMMANDS = ("python -m codegen.export", "python -m symbolic.prove", "python -m validation",
              "python -m validation.reproduce")  # fmt: skip
@@ -88,8 +90,9 @@ def configuration_markdown() -> str:
         "# Configuration",
         "",
         "All numbers the model, the law, the generated C and the simulation use live in one",
-        "frozen, validated configuration, `symbolic.config.Config`, with three sections:",
-        "the vehicle model the controller assumes, its gains and its options. The paper's",
+        "frozen, validated configuration, `symbolic.config.Config`, with four sections:",
+        "the vehicle model the controller assumes, its gains, its options and the parameters of",
+        "the forward supervisor (used only with `[options] forward = true`). The paper's",
         "values (Xu, Wang & Qiao 2015, section 4) are the defaults. A TOML file overrides",
         "any of them; a key left out keeps its default. The commands that take one:",
         "",

@@ -28,6 +28,8 @@ ALLOWED: dict[str, set[str]] = {
     "validation.tune": {"symbolic", "codegen", "validation.host", "validation.sim", "validation.campaign"},
     "validation.formal": {"symbolic", "codegen", "validation.host"},
     "validation.fmu": {"symbolic", "codegen", "validation.host", "validation.sim"},
+    # The forward-tracking experiment: the campaign's loop, draws and metrics over candidate controllers.
+    "validation.forward": {"symbolic", "codegen", "validation.host", "validation.sim", "validation.campaign"},
     "validation.bench": {"symbolic", "codegen", "validation.host", "validation.sim", "validation.target",
                          "validation.campaign"},
 }

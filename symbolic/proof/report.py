@@ -126,7 +126,28 @@ def _verdict(run: ProofRun) -> list[str]:
         for c in w4:
             out.append(f"- law_quantities' `yaw_gain` (status bit) [{c.config}]: " + "; ".join(c.notes))
     out += _adaptation_verdict(run)
+    out += _forward_verdict(run)
     return out
+
+
+def _forward_verdict(run: ProofRun) -> list[str]:
+    f = run.forward
+    if f is None:
+        return []
+    bad = [c.title for c in f.checks if not c.holds] + [r.claim for r in f.smt if not r.proved]
+    return [
+        "- **Forward supervisor (`[options] forward = true`).** "
+        + ("Proven on its expressions: a switch never moves tau or an estimate (at dt = 0 every continuous state "
+           "is itself, whatever the mode); the handover region and track's exit region are disjoint, and no switch "
+           f"back happens within a period in which |psi_e| moves less than {f.margins['psi_off - psi_on [rad]']:g} rad "
+           f"and e less than {f.margins['e_off - e_on [m]']:g} m; the approach's heading function 1 - cos(chi) "
+           "decreases at -turn_rate sin(chi) sigma(chi) <= 0, zero only at chi = 0; on a straight reference its "
+           "cross- and along-track errors decrease; the reversed motion psi_e = pi is no equilibrium of the "
+           "supervised loop (track leaves it, approach turns away from it). Measured only: the inner loops, "
+           "forward-safety of the handover region, convergence and switch counts of the switched loop "
+           "(docs/forward.md)."
+           if not bad else "FAILS: " + "; ".join(bad))
+    ]
 
 
 def _adaptation_verdict(run: ProofRun) -> list[str]:
@@ -201,6 +222,9 @@ def summary(run: ProofRun, seconds: float | None = None) -> str:
                          ("V6=0", "reversed equilibrium psi_e = pi in the zero set of V6")):
             chk = [c for c in run.adaptation.checks if c.eq == eq and c.must_hold]
             lines.append(f"{what}: {sum(c.holds for c in chk)}/{len(chk)} hold")
+    if run.forward:
+        fc = run.forward.checks
+        lines.append(f"forward supervisor (options.forward): {sum(c.holds for c in fc)}/{len(fc)} hold")
     if run.wellposed:
         for c in run.wellposed.checks:
             if c.eq in ("W2", "W4") and not c.holds:
@@ -273,6 +297,44 @@ def _adaptation_section(run: ProofRun) -> list[str]:
         md.append("The emitted law (`codegen.functions.rhs_function`, guards on) at this state on the circle at t = 0 "
                   "(F_hat = 40 N, 5 N, -3 N m): " + ", ".join(f"{k} = {v:.2g}" for k, v in rv.numeric.items())
                   + " (T1, T2 = -ks sgn(S) of a rounding residual of S; sgn(0) = 0 in the proof and in C).\n")
+    return md
+
+
+def _forward_section(run: ProofRun) -> list[str]:
+    f = run.forward
+    if f is None:
+        return []
+    fp = run.cfg.with_options(forward=True).forward
+    md = ["## Forward supervisor (options.forward)\n"]
+    md.append(
+        "`symbolic/forward.py` and `symbolic.law.controller_step`, with the configuration's `[forward]` parameters "
+        f"(psi_on = {fp.psi_on:g} rad, psi_off = {fp.psi_off:g} rad, e_on = {fp.e_on:g} m, e_off = {fp.e_off:g} m, "
+        f"lookahead = {fp.lookahead:g} m, turn_rate = {fp.turn_rate:g} rad/s, speed_margin = {fp.speed_margin:g}, "
+        f"speed_scale = {fp.speed_scale:g} m). Proven below: no jump of tau or of any estimate at a switch, the "
+        "hysteresis, the approach law's own Lyapunov functions under ideal inner loops (r = r_a, u and v constant), "
+        "and that the reversed motion leaves the zero set of the supervised loop. **Only measured** "
+        "(docs/forward.md, on the campaign's draws): that the inner loops reach u_a, r_a under model error, "
+        "disturbances, noise, delay and lag; that the paper's law keeps the vehicle forward once handed over inside "
+        "the region; convergence of the switched closed loop; the number of switches.\n"
+    )
+    md.append("| id | statement | configuration | method | status |")
+    md.append("|---|---|---|---|---|")
+    for ch in f.checks:
+        md.append(f"| {ch.eq} | {ch.title} | {ch.config} | {ch.method} | {_status(ch.holds, ch.must_hold)} |")
+    md.append("")
+    md.append("| claim (z3) | result | time [s] |")
+    md.append("|---|---|---|")
+    for r in f.smt:
+        md.append(f"| {r.claim} | {r.status} | {r.seconds:.2f} |")
+    md.append("")
+    for a in sorted({a for r in f.smt for a in r.axioms}):
+        md.append(f"- Assumed in SMT, not proved by z3: {a}.")
+    md.append("")
+    md.append("One-period bounds under which no switch is undone in the next period (psi_e and e as measured, so "
+              "the change of the measurement noise between two samples counts too): "
+              + "; ".join(f"{k} = {v:g}" for k, v in f.margins.items()) + ".\n")
+    md.append("The emitted step (CasADi, guards on) at the reversed motion on the circle at t = 0, stored mode track: "
+              + ", ".join(f"{k} = {v:g}" for k, v in f.numeric.items()) + ".\n")
     return md
 
 
@@ -392,15 +454,17 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
         if div:
             md.append("Divisors of the emitted law: " + "; ".join(f"{v}: {', '.join(d)}" for v, d in div.items()) + ".\n")
     md += _adaptation_section(run)
+    md += _forward_section(run)
     md.append("## Sign of (44) (z3)\n")
     md.append("| claim | result | time [s] | model |")
     md.append("|---|---|---|---|")
     shown = {id(r) for r in run.adaptation.smt} if run.adaptation else set()
-    for r in (r for r in run.smt if id(r) not in shown):
+    own = {id(r) for r in run.forward.smt} if run.forward else set()
+    for r in (r for r in run.smt if id(r) not in shown | own):
         model = "" if not r.model else ", ".join(f"{k}={v:.4g}" for k, v in r.model.items() if not k.startswith(("sqrt_", "abs_")))
         md.append(f"| {r.claim} | {r.status}{' (' + r.reason + ')' if r.reason else ''} | {r.seconds:.2f} | {model} |")
     md.append("")
-    axioms = sorted({a for r in run.smt for a in r.axioms})
+    axioms = sorted({a for r in run.smt if id(r) not in own for a in r.axioms})
     for a in axioms:
         md.append(f"- Assumed in SMT, not proved by z3: {a}.")
     md.append("")

@@ -23,6 +23,7 @@ from .adaptation import AdaptationResult, run_adaptation
 from .anchors import anchor_checks
 from .assumptions import CONFIGURATIONS, Configuration
 from .checks import Check
+from .forward import ForwardResult, run_forward
 from .coords import Coords
 from .lemmas import ChainResult, lyapunov_chain, lyapunov_functions
 from .rates import ErrorDynamics, error_dynamics
@@ -63,6 +64,7 @@ class ProofRun:
     timings: dict[str, float] = field(default_factory=dict)
     coords: Coords = field(default_factory=Coords)
     adaptation: AdaptationResult | None = None
+    forward: ForwardResult | None = None
 
     def all_checks(self) -> list[Check]:
         out = list(self.rates.checks) + list(self.anchors)
@@ -72,6 +74,8 @@ class ProofRun:
             out += self.wellposed.checks
         if self.adaptation:
             out += self.adaptation.checks
+        if self.forward:
+            out += self.forward.checks
         return out
 
     def failures(self) -> list[str]:
@@ -118,6 +122,10 @@ def run_symbolic(cfg: Config | None = None) -> ProofRun:
     t["gains, projection (with z3), zero set of V6"] = time.perf_counter() - t0
     run = ProofRun(cfg, pcfgs["paper"].options.switching, ed, anchors, chains, timings=t, coords=c, adaptation=adaptation)
     run.smt += adaptation.smt
+    t0 = time.perf_counter()
+    run.forward = run_forward(cfg)
+    run.smt += run.forward.smt
+    t["forward supervisor (options.forward)"] = time.perf_counter() - t0
     return run
 
 

@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from symbolic.config import Config, ConfigError, Gains, Options, VehicleParams, load_config
+from symbolic.config import Config, ConfigError, ForwardParams, Gains, Options, VehicleParams, load_config
 
 pytestmark = pytest.mark.symbolic
 
@@ -47,7 +47,15 @@ OPTIONS = {
     "F3_hat_max": (1000.0, "N m", "uuv-dsmc projection"),  # testing
     "dt_max": (1.0, "s", "uuv-dsmc C API"),  # testing (UUV_DSMC_DT_MAX)
     "yaw_gain_min": (0.1, "1", "uuv-dsmc status"),  # testing
+    "forward": (False, None, "uuv-dsmc option"),  # issue 22: default false, the paper's law exactly
 }
+# docs/forward.md, "Parameters" (the values chosen on the campaign's draws): (value, unit).
+FORWARD = {
+    "psi_on": (0.6, "rad"), "psi_off": (1.2, "rad"), "e_on": (2.0, "m"), "e_off": (8.0, "m"), "lead_on": (0.5, "m"),
+    "speed_on": (0.03, "m/s"), "lookahead": (10.0, "m"), "turn_rate": (0.5, "rad/s"), "speed_margin": (0.7, "1"),
+    "speed_scale": (5.0, "m"), "k_u": (0.5, "1/s"), "k_r": (1.0, "1/s"), "ki_u": (0.1, "1/s^2"), "ki_r": (0.25, "1/s^2"),
+    "input_lag": (0.3, "s"), "warm_start": (False, None),
+}  # fmt: skip
 
 
 def _meta(cls):
@@ -85,11 +93,42 @@ def test_option_default_is_the_documented_value(name):
     assert f.metadata.get("unit") == unit and f.metadata["source"].startswith(source)  # F bounds: + the measured peaks
 
 
+@pytest.mark.parametrize("name", list(FORWARD))
+def test_forward_default_is_the_documented_value(name):
+    value, unit = FORWARD[name]
+    f = _meta(ForwardParams)[name]
+    assert getattr(ForwardParams(), name) == value and type(getattr(ForwardParams(), name)) is type(value)
+    assert f.metadata.get("unit") == unit and "docs/forward.md" in f.metadata["source"]
+
+
 def test_every_field_is_pinned():
     # A new field must be added to the tables above with its documented value.
     assert set(_meta(VehicleParams)) == set(VEHICLE)
     assert set(_meta(Gains)) == set(GAINS)
     assert set(_meta(Options)) == set(OPTIONS)
+    assert set(_meta(ForwardParams)) == set(FORWARD)
+
+
+@pytest.mark.parametrize("bad, says", [
+    ({"psi_on": 1.3}, "forward.psi_on = 1.3 must be below forward.psi_off = 1.2"),
+    ({"e_off": 1.0}, "forward.e_on = 2.0 must be below forward.e_off = 1.0"),
+    ({"psi_off": 2.0}, "forward.psi_off = 2.0: must be in (0, pi/2) [rad]"),
+    ({"speed_margin": 1.0}, "forward.speed_margin = 1.0: must be in (0, 1) [1]"),
+])  # fmt: skip
+def test_forward_parameters_are_refused_naming_field_and_range(bad, says):
+    with pytest.raises(ConfigError) as exc:
+        ForwardParams(**bad)
+    assert str(exc.value).startswith(says)
+
+
+def test_forward_section_from_toml(tmp_path):
+    f = tmp_path / "c.toml"
+    f.write_text("[options]\nforward = true\n[forward]\ne_on = 3\nwarm_start = true\n")
+    c = load_config(f)
+    assert c.options.forward and c.forward.e_on == 3.0 and c.forward.warm_start and c.forward.e_off == 8.0
+    f.write_text("[forward]\ne_onn = 3\n")
+    with pytest.raises(ConfigError, match=r"\[forward\] has unknown key\(s\) e_onn"):
+        load_config(f)
 
 
 def _metadata_problems(cls) -> list[str]:
@@ -102,7 +141,7 @@ def _metadata_problems(cls) -> list[str]:
     return problems
 
 
-@pytest.mark.parametrize("cls", [VehicleParams, Gains, Options])
+@pytest.mark.parametrize("cls", [VehicleParams, Gains, Options, ForwardParams])
 def test_every_field_has_unit_source_and_doc(cls):
     assert _metadata_problems(cls) == []
 

@@ -8,7 +8,9 @@ of paper, supervisor ([forward] overrides as keys) and heading (beta); the
 default compares paper, supervisor and heading:beta=1. ``--per-class N``
 takes the first N run ids of each of the four start classes, ``--runs N``
 the run ids 0..N-1. Writes DIR/rows.parquet and DIR/summary.md and prints
-the summary. Exit 0; 2 on bad arguments; 130 on Ctrl-C (finished chunks kept).
+the summary, and DIR/basin.png (reversed and converged by start) for the
+first paper and the first supervisor candidate. Exit 0; 2 on bad arguments;
+130 on Ctrl-C (finished chunks kept).
 """
 
 from __future__ import annotations
@@ -70,6 +72,11 @@ def main(argv: list[str] | None = None) -> int:
             + summary_markdown(df, baseline))  # fmt: skip
     (args.out / "summary.md").write_text(text)
     print(text)
+    sup = next((c.name for c in cands if c.kind == "supervisor"), None)
+    if baseline is not None and sup is not None:
+        from .plots import basin_pair
+
+        print(f"wrote {basin_pair(df, baseline, sup, args.out / 'basin.png')}")
     if not complete:
         print(f"interrupted: {len(df)} rows kept in {args.out / 'rows.parquet'}", file=sys.stderr)
         return 130
