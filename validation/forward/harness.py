@@ -48,7 +48,7 @@ SHIM = Path(__file__).resolve().parent / "csrc"
 STATS = ("switches", "approach_steps", "final_tracking", "last_switch_step", "first_track_step")
 
 _F32_CALLS = re.compile(r"\b(sin|cos|tan|atan2|sqrt|fabs|copysign|fmin|fmax|tanh|exp|log|floor|fmod)\(")
-_DOUBLE_LITERAL = re.compile(r"(?<![\w.])(\d+\.\d+(?:e[+-]?\d+)?)(?![\w.])")
+_DOUBLE_LITERAL = re.compile(r"(?<![\w.])(\d+\.\d*(?:e[+-]?\d+)?)(?![\w.])")  # 1.5, 1.5e-01 and CasADi's "1."
 
 
 def _single_precision(text: str) -> str:
