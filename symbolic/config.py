@@ -309,7 +309,7 @@ class ForwardParams(_Validated):
         0.5, "1/s", FORWARD, "positive", "approach speed loop gain: tau_u -> m11 k_u (u_a - U) - F1_approach, U = sgn(u) |(u, v)|"
     )
     k_r: float = _num(
-        1.0, "1/s", FORWARD, "positive", "approach yaw rate loop gain: tau_r -> m33 k_r (r_a - r) - (m11 - m22) u v - F3_approach"
+        2.0, "1/s", FORWARD, "positive", "approach yaw rate loop gain: tau_r -> m33 k_r (r_a - r) - (m11 - m22) u v - F3_approach"
     )
     ki_u: float = _num(
         0.1, "1/s^2", FORWARD, "positive",

@@ -53,7 +53,7 @@ OPTIONS = {
 FORWARD = {
     "psi_on": (0.6, "rad"), "psi_off": (1.2, "rad"), "e_on": (2.0, "m"), "e_off": (8.0, "m"), "lead_on": (0.5, "m"),
     "speed_on": (0.03, "m/s"), "lookahead": (10.0, "m"), "turn_rate": (0.5, "rad/s"), "speed_margin": (0.7, "1"),
-    "speed_scale": (5.0, "m"), "k_u": (0.5, "1/s"), "k_r": (1.0, "1/s"), "ki_u": (0.1, "1/s^2"), "ki_r": (0.25, "1/s^2"),
+    "speed_scale": (5.0, "m"), "k_u": (0.5, "1/s"), "k_r": (2.0, "1/s"), "ki_u": (0.1, "1/s^2"), "ki_r": (0.25, "1/s^2"),
     "input_lag": (0.3, "s"), "warm_start": (False, None),
 }  # fmt: skip
 

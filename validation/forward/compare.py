@@ -9,6 +9,7 @@ quarter, t_reach = first time e < 1 m), plus the supervisor's mode switches.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -51,11 +52,13 @@ def stratified_ids(spec: CampaignSpec, per_class: int, seed: int) -> list[int]:
     return ids
 
 
-def _rows(args: tuple[Candidate, CampaignSpec, Sequence[int], int, str]) -> list[dict[str, Any]]:
-    cand, spec, ids, seed, cache = args
+def _rows(args: tuple[Candidate, CampaignSpec, Sequence[int], int, str, float | None]) -> list[dict[str, Any]]:
+    cand, spec, ids, seed, cache, duration = args
     out = []
     for i in ids:
         run = spec.draw(i, seed)
+        if duration is not None:
+            run = dataclasses.replace(run, duration=duration)
         row, _ = run_row(cand, run, Path(cache))
         out.append({"run_id": i, "scenario": run.scenario, "variant": run.variant, "precision": run.precision,
                     "dt": run.dt, "delay": run.delay, "lag": run.lag, "along": run.along, "cross": run.cross,
@@ -65,10 +68,13 @@ def _rows(args: tuple[Candidate, CampaignSpec, Sequence[int], int, str]) -> list
 
 def evaluate(
     candidates: Sequence[Candidate], spec: CampaignSpec, ids: Sequence[int], seed: int, cache: Path,
-    workers: int = 1, progress: bool = True, chunk: int = 25,
+    workers: int = 1, progress: bool = True, chunk: int = 25, duration: float | None = None,
 ) -> tuple[pd.DataFrame, bool]:
-    """Rows of every candidate on runs ``ids``; (frame, complete). Ctrl-C stops, keeping the finished chunks."""
-    tasks = [(c, spec, ids[k:k + chunk], seed, str(cache)) for c in candidates for k in range(0, len(ids), chunk)]
+    """Rows of every candidate on runs ``ids``; (frame, complete). Ctrl-C stops, keeping the finished chunks.
+
+    ``duration`` [s] replaces every run's (None: each scenario's own).
+    """
+    tasks = [(c, spec, ids[k:k + chunk], seed, str(cache), duration) for c in candidates for k in range(0, len(ids), chunk)]
     total, done, rows = len(candidates) * len(ids), 0, []
     t0 = time.perf_counter()
     complete = True
