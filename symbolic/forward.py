@@ -8,13 +8,13 @@ state ``tracking`` (a real 0/1, :data:`symbolic.signals.FORWARD_STATE`):
 
 * **approach** (tracking = 0): line-of-sight guidance (Breivik & Fossen 2005;
   Fossen 2021, sec. 12.4) towards the reference's course line at a forward
-  surge speed that lets a vehicle ahead of the reference point wait for it
-  and one behind catch up; surge speed and yaw rate loops with integral
-  action, tau_u, tau_r following their commands as first-order lags;
+  speed that lets a vehicle ahead of the reference point wait for it and
+  one behind catch up; speed and yaw rate loops with integral action,
+  tau_u, tau_r following their commands as first-order lags;
 * **track** (tracking = 1): the paper's law, unchanged.
 
 Handover (approach -> track) inside a region near the reference point, facing
-along its course and not ahead of it; back to approach outside a larger
+along its course, not ahead of it and at its speed; back to approach outside a larger
 region (hysteresis), which lies inside |psi_e| < pi/2, so the paper's law is
 never used where its divisor vp cos(psi_e) of (26) vanishes. tau_u, tau_r are
 controller states integrated in both modes, so tau is continuous across a
@@ -43,8 +43,8 @@ from .signals import Signals, measured_rates
 
 __all__ = [
     "path_errors", "los_direction", "sideslip", "los_heading_error", "turn_direction", "approach_speed",
-    "approach_yaw_rate", "signed_speed", "approach_commands", "approach_rates", "handover", "leaves_track", "in_track", "next_mode",
-    "ApproachQuantities", "approach_quantities", "TRACKING_MIN",
+    "approach_yaw_rate", "signed_speed", "approach_commands", "approach_rates", "handover", "leaves_track",
+    "in_track", "next_mode", "ApproachQuantities", "approach_quantities", "TRACKING_MIN",
 ]  # fmt: skip
 
 #: A stored ``tracking`` at or above this is the track mode (the step writes exactly 0 or 1).

@@ -44,7 +44,12 @@ from symbolic import guards, reference
 from symbolic.backend import CASADI, SYMPY
 from symbolic.config import Config
 from symbolic.law import controller_step, law_quantities
-from symbolic.signals import CTRL, Signals, controller_state, extra_state, measured_rates
+from symbolic.signals import (
+    CTRL,
+    Signals,
+    controller_state,
+    measured_rates,
+)
 
 from . import sign as SG
 from .adaptation import _reversed_state
@@ -201,12 +206,13 @@ def lyapunov_checks(cfg: Config) -> tuple[list[Check], list[SG.SmtResult]]:
                       res, sec, "forward", "exact"))  # fmt: skip
     sigma = FW.turn_direction(SYMPY, S, Cc)
     unit = sp.Eq(S**2 + Cc**2, 1)
+    nonneg = "approach heading: sin(chi) sigma(chi) >= 0 (forward.turn_direction)"
+    only0 = "approach heading: sigma(chi) = 0 only at chi = 0 (sin chi = 0, cos chi = 1)"
     smt = [
-        SG.prove_nonpositive_given(-S * sigma, [unit], "approach heading: sin(chi) sigma(chi) >= 0 (forward.turn_direction)",
-                                   must=True),  # fmt: skip
-        SG._run_smt("approach heading: sigma(chi) = 0 only at chi = 0 (sin chi = 0, cos chi = 1)",
-                    lambda tr: [tr(sigma) == 0, tr.boolean(unit), z3.Not(z3.And(tr(S) == 0, tr(Cc) == 1))], 10000, must=True),
-    ]  # fmt: skip
+        SG.prove_nonpositive_given(-S * sigma, [unit], nonneg, must=True),
+        SG._run_smt(only0, lambda tr: [tr(sigma) == 0, tr.boolean(unit), z3.Not(z3.And(tr(S) == 0, tr(Cc) == 1))], 10000,
+                    must=True),
+    ]
     return out, smt
 
 

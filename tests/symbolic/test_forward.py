@@ -20,7 +20,14 @@ from symbolic.config import Config
 from symbolic.forward import TRACKING_MIN
 from symbolic.guards import status_flag_names
 from symbolic.law import controller_step
-from symbolic.signals import CTRL, FORWARD_INTEGRALS, FORWARD_STATE, Signals, controller_state, extra_state
+from symbolic.signals import (
+    CTRL,
+    FORWARD_INTEGRALS,
+    FORWARD_STATE,
+    Signals,
+    controller_state,
+    extra_state,
+)
 from validation.sim.plant import PlantSpec, plant_step
 from validation.sim.references import circle
 
@@ -201,7 +208,7 @@ class Roll:
 
     @property
     def switches(self) -> int:
-        return int(np.count_nonzero(np.diff(np.concatenate([[0.0], self.mode]))))
+        return np.count_nonzero(np.diff(np.concatenate([[0.0], self.mode])))
 
 
 def roll(cfg: Config, pose: tuple[float, float, float], ref, duration: float) -> Roll:
