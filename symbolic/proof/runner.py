@@ -23,6 +23,7 @@ from .adaptation import AdaptationResult, run_adaptation
 from .anchors import anchor_checks
 from .assumptions import CONFIGURATIONS, Configuration
 from .checks import Check
+from .forward import ForwardResult, run_forward
 from .coords import Coords
 from .delay import DelayResult, run_delay
 from .lemmas import ChainResult, lyapunov_chain, lyapunov_functions
@@ -63,6 +64,7 @@ class ProofRun:
     coords: Coords = field(default_factory=Coords)
     adaptation: AdaptationResult | None = None
     delay: DelayResult | None = None
+    forward: ForwardResult | None = None
 
     def all_checks(self) -> list[Check]:
         out = list(self.rates.checks) + list(self.anchors)
@@ -74,6 +76,8 @@ class ProofRun:
             out += self.adaptation.checks
         if self.delay:
             out += self.delay.checks
+        if self.forward:
+            out += self.forward.checks
         return out
 
     def failures(self) -> list[str]:
@@ -127,6 +131,10 @@ def run_symbolic(cfg: Config | None = None, rhs_of: N.RhsOf = N.law_rhs_function
     run = ProofRun(cfg, pcfgs["paper"].options.switching, ed, anchors, chains, timings=t, coords=c, adaptation=adaptation,
                    delay=delay)  # fmt: skip
     run.smt += adaptation.smt
+    t0 = time.perf_counter()
+    run.forward = run_forward(cfg)
+    run.smt += run.forward.smt
+    t["forward supervisor (options.forward)"] = time.perf_counter() - t0
     return run
 
 
