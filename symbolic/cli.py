@@ -64,7 +64,7 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 from .config import VARIANTS, Config, ConfigError, load_config
 
 __all__ = [
-    "Exit", "UsageError", "parser", "command", "invoked_as",
+    "Exit", "UsageError", "parser", "command", "invoked_as", "INTERRUPTED", "interrupt_handler",
     "add_config_arguments", "configuration", "configurations", "config_from_args", "load_config_argument",
     "GENERATED_FLAG", "add_generated_argument", "generated_folder",
     "replacing", "write_text", "write_bytes", "write_files", "interrupts_deferred",
@@ -125,6 +125,10 @@ def command(main: Callable[..., int]) -> Callable[..., int]:
 
     @functools.wraps(main)
     def run(*args: Any, **kwargs: Any) -> int:
+        INTERRUPTED.clear()
+        ours = threading.current_thread() is threading.main_thread() and (
+            signal.getsignal(signal.SIGINT) is signal.default_int_handler)
+        previous = signal.signal(signal.SIGINT, interrupt_handler) if ours else None
         try:
             return int(main(*args, **kwargs))
         except UsageError as exc:
@@ -134,8 +138,23 @@ def command(main: Callable[..., int]) -> Callable[..., int]:
             sys.stdout.flush()
             print("\ninterrupted", file=sys.stderr)
             return Exit.INTERRUPTED
+        finally:
+            if ours:
+                signal.signal(signal.SIGINT, previous)
 
     return run
+
+
+#: Set by every Ctrl-C a command receives (:func:`command`'s handler, :func:`interrupts_deferred`). Python swallows
+#: a KeyboardInterrupt raised while it runs a ``__del__``, a weakref or a gc callback (it prints "Exception ignored"):
+#: a long loop that checks this flag stops all the same (validation.campaign.engine's batch loop does).
+INTERRUPTED = threading.Event()
+
+
+def interrupt_handler(signum: int, frame: Any) -> None:
+    """Python's own Ctrl-C handler, which also sets :data:`INTERRUPTED`."""
+    INTERRUPTED.set()
+    raise KeyboardInterrupt
 
 
 # --- --config / --variant -----------------------------------------------------------------------------------------
@@ -270,7 +289,11 @@ def interrupts_deferred() -> Iterator[None]:
         yield
         return
     caught: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    def hold(signum: int, frame: Any) -> None:
+        caught.append(signum)
+        INTERRUPTED.set()
+
+    previous = signal.signal(signal.SIGINT, hold)
     try:
         yield
     finally:

@@ -166,6 +166,7 @@ INTERRUPTED = (
     Interrupted("validation.tune.floor", ("--tuned", str(ROOT / "docs" / "tune" / "paper" / "tuned.toml"),
                                           "--workers", "1")),  # held-out runs  # fmt: skip
     Interrupted("validation.bench", ("--quick", "--no-prove", "--out", "OUT")),  # builds and timings
+    Interrupted("validation.forward", ("--runs", "40", "--out", "OUT", "--no-progress")),  # builds, then the runs
     Interrupted("validation.delay", ("--runs", "20", "--out", "OUT")),  # builds, then the cells' runs
     Interrupted("validation.delay.cycles", ("--rows", "20", "--n", "1")),  # builds and QEMU's trace
 )

@@ -47,6 +47,8 @@ COMMANDS: tuple[Command, ...] = (
     Command("campaign-bench", "validation.campaign.bench", "validation.campaign.bench:main", "campaign throughput"),
     Command("tune", "validation.tune", "validation.tune.cli:main", "tune the gains with CMA-ES"),
     Command("tune-floor", "validation.tune.floor", "validation.tune.floor:main", "what limits a tuning's median"),
+    Command("forward-study", "validation.forward", "validation.forward.__main__:main",
+            "forward-tracking candidates on campaign draws"),
     Command("delay-study", "validation.delay", "validation.delay.cli:main", "delay compensation on campaign draws"),
     Command("delay-cycles", "validation.delay.cycles", "validation.delay.cycles:main", "M4F cycles of the predictor"),
     Command("bench", "validation.bench", "validation.bench.cli:main", "speed and size of the step, and its peers"),

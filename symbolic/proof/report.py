@@ -370,6 +370,7 @@ def _delay_section(run: ProofRun) -> list[str]:
             "Compensated on the nominal model, delta is the integration error of D2 (tests/delay: 1.4e-6 m at "
             "N = 10, dt 0.1 s); on a mismatched plant it adds the model's error over the horizon (docs/delay.md).\n"
         )
+    return md
 
 
 def _forward_section(run: ProofRun) -> list[str]:

@@ -27,14 +27,17 @@ from __future__ import annotations
 import logging
 import os
 import re
-import signal
+import shlex
 import socket
 import sys
-import threading
+import tempfile
 import time
 from argparse import ArgumentParser, Namespace
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any, Callable, Iterator
+
+from symbolic import cli
 
 __all__ = ["INSTALL_HINT", "SCHEDULER_FORM", "WORKER_WAIT", "SchedulerUnreachable", "ClusterFault", "AllWorkersLost",
            "SchedulerLost", "ChunkKilledWorkers", "ClusterWatch", "require_dask", "open_client", "default_workers",
@@ -231,12 +234,21 @@ def _client(workers: int | None, scheduler: str | None, say: Callable[[str], Non
             yield client
         return
     n = workers if workers is not None else default_workers()
-    with _sigint_ignored_by_children():
-        cluster = LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0", silence_logs=logging.ERROR,
-        )  # fmt: skip
-    with cluster, Client(cluster) as client:
-        yield client
+    with _workers_ignore_sigint():
+        cluster = None
+        try:
+            # A Ctrl-C while the cluster starts is held, not lost: the cluster is closed once up, then it stops us.
+            with cli.interrupts_deferred():
+                cluster = LocalCluster(
+                    n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                    silence_logs=logging.ERROR,
+                )  # fmt: skip
+        except KeyboardInterrupt:
+            if cluster is not None:
+                cluster.close()
+            raise
+        with cluster, Client(cluster) as client:
+            yield client
 
 
 class ClusterWatch:
@@ -305,20 +317,27 @@ class ClusterWatch:
 
 
 @contextmanager
-def _sigint_ignored_by_children() -> Iterator[None]:
-    """Start processes with SIGINT ignored (inherited, and kept by Python at their start).
+def _workers_ignore_sigint() -> Iterator[None]:
+    """Worker processes spawned in the block (restarted ones too) start with SIGINT ignored; this process keeps its own.
 
-    Ctrl-C reaches the whole foreground process group: the workers would
-    each die with a KeyboardInterrupt traceback while the command is still
-    cancelling. Ignoring it there leaves the interrupt to the command, which
+    Ctrl-C reaches the whole foreground process group: the workers would each
+    die with a KeyboardInterrupt traceback while the command is still
+    cancelling. Ignored there, the interrupt is left to the command, which
     cancels the pending tasks and closes the cluster (its nannies stop the
-    workers); restarted workers inherit the nannies' disposition.
+    workers). Only SIG_IGN survives an exec, and this process must not ignore
+    it itself (a Ctrl-C while the cluster starts would be lost), so the
+    workers' interpreter is started through a two-line shell wrapper that
+    ignores SIGINT before it execs Python, which keeps an inherited SIG_IGN.
     """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
+    import multiprocessing.spawn as spawn
+
+    exe = spawn.get_executable()
+    with tempfile.TemporaryDirectory(prefix="uuv_dsmc_spawn_") as folder:
+        wrapper = Path(folder) / "python"
+        wrapper.write_text(f"#!/bin/sh\ntrap '' INT\nexec {shlex.quote(os.fsdecode(exe))} \"$@\"\n")
+        wrapper.chmod(0o700)
+        spawn.set_executable(str(wrapper))
+        try:
+            yield
+        finally:
+            spawn.set_executable(exe)

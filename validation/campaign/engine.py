@@ -52,6 +52,7 @@ from typing import Any, Callable, Iterable, Iterator, Sequence
 import numpy as np
 import pandas as pd
 
+from symbolic import cli
 from validation.sim.campaign_loop import Draws, LoopResult
 from validation.sim.disturbances import bias
 from validation.sim.plant import PlantSpec, plant_parameters
@@ -289,8 +290,8 @@ def evaluate(
     return pd.concat([frames[i] for i in sorted(frames)], ignore_index=True)
 
 
-#: Set by the SIGINT handler of :func:`interruptible`.
-INTERRUPTED = threading.Event()
+#: The flag every Ctrl-C of a command sets (:data:`symbolic.cli.INTERRUPTED`); the batch loop checks it as it waits.
+INTERRUPTED = cli.INTERRUPTED
 
 
 @contextmanager
@@ -299,18 +300,15 @@ def interruptible() -> Iterator[None]:
 
     An interrupt that lands while the interpreter runs a callback (Dask's gc
     callback, for one) is printed and swallowed there; the flag makes the
-    campaign stop within a poll period anyway.
+    campaign stop within a poll period anyway, and a block entered after such
+    an interrupt (the command's own handler set the flag) stops at once.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    INTERRUPTED.clear()
-
-    def handler(signum: int, frame: Any) -> None:
-        INTERRUPTED.set()
+    if INTERRUPTED.is_set():
         raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGINT, handler)
+    previous = signal.signal(signal.SIGINT, cli.interrupt_handler)
     try:
         yield
     finally:

@@ -16,15 +16,17 @@ first paper and the first supervisor candidate. Exit 0; 2 on bad arguments;
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
+
+from symbolic import cli
 
 DEFAULT_CANDIDATES = ("paper", "supervisor", "heading:beta=1")
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation.forward", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m validation.forward", __doc__.splitlines()[0])
     ap.add_argument("--spec", type=Path, default=None, help="campaign spec (default: the default campaign)")
     ap.add_argument("--seed", type=int, default=None, help="campaign seed (default: the spec's)")
     size = ap.add_mutually_exclusive_group()
