@@ -21,7 +21,8 @@ import casadi as ca
 
 from symbolic import guards
 from symbolic.config import Config
-from symbolic.signals import CTRL, ETA, NU, REF
+from symbolic.signals import CTRL, ETA, NU, REF, StateEntry, controller_state, forward_state, history_state_names
+from symbolic.signals import kept_in_box, state_entries
 
 from . import status
 from .domain import domain_bounds, estimate_box, float32_ulp
@@ -48,8 +49,6 @@ LIBM_STACK_ALLOWANCE = 512
 
 #: The step's inputs that ctl_step gathers into one array ``in``, from which struct, in this order.
 _GATHERED = {"eta": ("meas", ETA), "nu": ("meas", NU), "ref": ("ref", REF)}
-#: Units of the controller state st->ctrl, for the header's comment.
-_CTRL_UNITS = {"tau_u": "N", "tau_r": "N m", "F1_hat": "N", "F2_hat": "N", "F3_hat": "N m"}
 #: What ctl_step passes for an input signal instead of the struct field: the reference point is the origin
 #: (the law reads positions only as x - xd, y - yd; see api.c.in).
 _SHIFTED = {"x": "ex", "y": "ey", "xd": None, "yd": None}  # None: the precision's zero
@@ -73,8 +72,15 @@ class StepLayout:
         return self.n_in + sum(n for _, n in self.outputs) + 2
 
 
-def step_layout(f: ca.Function) -> StepLayout:
-    """The layout of ``f`` = step_status(eta, nu, ctrl, ref, dt) -> (ctrl_next, tau, flags) for ctl_step."""
+def step_layout(f: ca.Function, cfg: Config | None = None) -> StepLayout:
+    """The layout of ``f`` = step_status(eta, nu, ctrl, ref, dt) -> (ctrl_next, tau, flags) of ``cfg`` for ctl_step.
+
+    ctrl is the whole controller state (symbolic.signals.controller_state(cfg)), flags the configuration's
+    (symbolic.guards.status_flag_names(cfg.options)); a Function that disagrees is refused.
+    """
+    cfg = cfg or Config()
+    n_ctrl = len(controller_state(cfg))
+    n_flags = len(guards.status_flag_names(cfg.options))
     gathered, args = [], []
     for i in range(f.n_in()):
         name, n = f.name_in(i), f.nnz_in(i)
@@ -85,18 +91,19 @@ def step_layout(f: ca.Function) -> StepLayout:
             args.append(f"in + {len(gathered)}" if gathered else "in")
             gathered += [(s, struct, name) for s in signals]
         elif name == "ctrl":
-            if n != len(CTRL):
-                raise ValueError(f"{f.name()}: input ctrl has {n} elements, symbolic.signals.CTRL lists {len(CTRL)}")
+            if n != n_ctrl:
+                raise ValueError(f"{f.name()}: input ctrl has {n} elements, "
+                                 f"symbolic.signals.controller_state lists {n_ctrl}")  # fmt: skip
             args.append("st->ctrl")
         elif name == "dt" and n == 1:
             args.append("&dt")
         else:
             raise ValueError(f"{f.name()}: input {name}[{n}] is not one ctl_step knows how to pass")
     outputs = tuple((f.name_out(i), f.nnz_out(i)) for i in range(f.n_out()))
-    if dict(outputs).get("ctrl_next") != len(CTRL) or dict(outputs).get("flags") != len(guards.STATUS_FLAGS):
-        expected = f"ctrl_next[{len(CTRL)}] and flags[{len(guards.STATUS_FLAGS)}]"
+    if dict(outputs).get("ctrl_next") != n_ctrl or dict(outputs).get("flags") != n_flags:
+        expected = f"ctrl_next[{n_ctrl}] and flags[{n_flags}]"
         raise ValueError(f"{f.name()}: outputs {outputs}, expected {expected}")
-    return StepLayout(tuple(gathered), tuple(args), outputs, len(CTRL))
+    return StepLayout(tuple(gathered), tuple(args), outputs, n_ctrl)
 
 
 def _wrapper_locals_bytes(p: Precision, layout: StepLayout, sz: dict[str, int]) -> int:
@@ -130,7 +137,96 @@ def _joined(items: list[str], sep: str, per_line: int, indent: str) -> str:
     return f"\n{indent}".join(lines)
 
 
-def _layout_values(p: Precision, layout: StepLayout) -> dict[str, str]:
+def bound_macro(p: Precision, b: float | str, eva: bool = False) -> str:
+    """A state box bound (symbolic.signals.StateEntry.box) in C: a literal, or the header's macro of the option.
+
+    ``eva``: the Frama-C driver's name for the estimates' bounds (``PREFIX_EVA_F<i>_HAT_MAX``, which the
+    analysis may set apart from the configuration's while it has no projection).
+    """
+    if not isinstance(b, str):
+        return p.literal(float(b))
+    sign, name = ("-", b[1:]) if b.startswith("-") else ("", b)
+    macro = name.upper()
+    if eva and macro.endswith("_HAT_MAX"):
+        macro = "EVA_" + macro
+    return f"{sign}{p.PREFIX}_{macro}"
+
+
+def _box_doc(p: Precision, e: StateEntry) -> str:
+    lo, hi = (bound_macro(p, b) for b in e.box)
+    if lo == f"-{hi}":
+        return f"|.| <= {hi}"
+    return f"{lo} <= . <= {hi}"
+
+
+def _state_doc(p: Precision, cfg: Config) -> str:
+    """The header's table of the controller state beyond ctrl's first five (empty for the paper's law)."""
+    entries = state_entries(cfg)[len(CTRL):]
+    if not entries:
+        return ""
+    n = cfg.options.delay_steps
+    lines = ["", " *", f" * Controller state st->ctrl[{len(CTRL)}..{len(CTRL) + len(entries) - 1}] beyond the law's five "
+             "(unit, meaning, box; every entry 0 at ctl_init):"]  # fmt: skip
+    hist = set(history_state_names(cfg))
+    for i, e in enumerate(entries, len(CTRL)):
+        if e.name in hist and not e.name.startswith(("hist0_", f"hist{n - 1}_")):
+            continue  # the middle periods are laid out as the first and the last
+        lines += textwrap.wrap(f"[{i}] {e.name} [{e.unit}]: {e.meaning}; {_box_doc(p, e)}", 100,
+                               initial_indent=" *   ", subsequent_indent=" *       ")  # fmt: skip
+    if n > 2:
+        lines.append(f" *   [...] hist1_* .. hist{n - 2}_*, the periods between, in the same layout")
+    if n:
+        lines += [" * The history is a ring in time order, oldest first: each step (ERR_INPUT and ERR_NUMERIC",
+                  " * ones too, when st and dt are valid) drops period 0 and appends (tau_u, tau_r, dt) as the",
+                  f" * newest; the law runs on the measurement predicted over these {n} periods with model (1)."]  # fmt: skip
+    return "\n".join(lines)
+
+
+def _state_defines(p: Precision, cfg: Config) -> str:
+    """Index macros of the state beyond ctrl's first five and the history's size (empty for the paper's law)."""
+    names = controller_state(cfg)
+    out = [f"#define {p.PREFIX}_STATE_{n.upper()} {names.index(n)} /* index in st->ctrl */" for n in forward_state(cfg)]
+    hist = history_state_names(cfg)
+    if hist:
+        out.append(f"#define {p.PREFIX}_DELAY_STEPS {cfg.options.delay_steps} /* periods of the history */")
+        out.append(f"#define {p.PREFIX}_STATE_HIST {names.index(hist[0])} /* index of hist0_tau_u in st->ctrl */")
+    return "".join("\n" + line for line in out)
+
+
+def _history_values(p: Precision, cfg: Config) -> dict[str, str]:
+    """The error path's recording of the period (options.delay_steps > 0; empty otherwise): see api.h.in."""
+    hist = history_state_names(cfg)
+    if not hist:
+        return {"fail_state": "const ", "fail_dt": "", "fail_dt_arg": "", "fail_record": "", "record_period": "",
+                "error_note": ""}  # fmt: skip
+    first, n = controller_state(cfg).index(hist[0]), len(hist)
+    P = p.PREFIX
+    record = f"""/* The period about to be applied, (tau_last, dt), into the history: the ring drops its oldest period. The
+ * accepted step's ctrl_next holds the same shift, computed by the step itself. */
+static void record_period({p.prefix}_state *st, {p.prefix}_real dt) {{
+    int j;
+    for (j = {first}; j < {first + n - 3}; ++j) st->ctrl[j] = st->ctrl[j + 3];
+    st->ctrl[{first + n - 3}] = st->tau_last[0];
+    st->ctrl[{first + n - 2}] = st->tau_last[1];
+    st->ctrl[{first + n - 1}] = dt;
+}}
+
+"""
+    return {
+        "fail_state": "",
+        "fail_dt": f"{p.prefix}_real dt, ",
+        "fail_dt_arg": "dt, ",
+        "fail_record": ("    /* an error step still lasts dt, with tau_last applied: the history records it */\n"
+                        f"    if (st != NULL && dt == dt && dt > {p.literal(0.0)} && dt <= {P}_DT_MAX) record_period(st, dt);\n"),
+        "record_period": record,
+        "error_note": ("\n * With the delay compensation (DELAY_STEPS > 0) the history is the exception: an error step with\n"
+                       " * st valid and dt in (0, DT_MAX] lasts dt too, with tau_last applied, so the history records\n"
+                       " * (tau_last, dt) as the newest period (the prediction stays aligned with the sensor's delay);\n"
+                       " * everything else in st is unchanged."),
+    }  # fmt: skip
+
+
+def _layout_values(p: Precision, layout: StepLayout, cfg: Config) -> dict[str, str]:
     """The template values of the step's layout: array sizes, the gathering of ``in``, the flag bits."""
     zero = p.literal(0.0)
     fill = []
@@ -139,18 +235,21 @@ def _layout_values(p: Precision, layout: StepLayout) -> dict[str, str]:
         fill.append(f"in[{k}] = {zero if value is None else value};")
     sizes = dict(layout.outputs)
     flag_lines = []
-    for i, flag in enumerate(guards.STATUS_FLAGS):
+    for i, flag in enumerate(guards.status_flag_names(cfg.options)):
         flag_lines.append(f"    if (flags[{i}] != {zero}) status |= {status.bit_of_flag(flag).macro};")
-    missing = [c for c in CTRL if c not in _CTRL_UNITS]
-    if missing:
-        raise ValueError(f"codegen.api._CTRL_UNITS lacks the unit of {missing} (symbolic.signals.CTRL)")
     offsets: dict[str, int] = {}
     for k, (_, _, vec) in enumerate(layout.gathered):
         offsets.setdefault(vec, k)
     finite = [f"FINITE(ctrl_next[{i}])" for i in range(sizes["ctrl_next"])]
+    entries = state_entries(cfg)
+    ctrl_doc = ", ".join(f"{e.name} [{e.unit}]" for e in entries[: len(CTRL)])
+    if len(entries) > len(CTRL):
+        ctrl_doc += f", then [{len(CTRL)}..{len(entries) - 1}] as listed above"
+    init = [f"    st->ctrl[{i}] = {p.literal(e.init)};" for i, e in enumerate(entries) if e.init != 0.0]
     return {
         "n_ctrl": str(layout.n_ctrl),
-        "ctrl_doc": ", ".join(f"{c} [{_CTRL_UNITS[c]}]" for c in CTRL),
+        "ctrl_doc": ctrl_doc,
+        "init_values": "".join("\n" + line for line in init),
         "in_decls": ", ".join([f"in[{layout.n_in}]"] + [f"{n}[{sz}]" for n, sz in layout.outputs]),
         "in_doc": ", ".join(f"{vec}[{sum(1 for g in layout.gathered if g[2] == vec)}]" for vec in offsets),
         "in_fill": _joined(fill, " ", 3, "    "),
@@ -160,6 +259,9 @@ def _layout_values(p: Precision, layout: StepLayout) -> dict[str, str]:
         "flag_bits": "\n".join(flag_lines),
         "i_tau_u": str(CTRL.index("tau_u")),
         "i_tau_r": str(CTRL.index("tau_r")),
+        "state_doc": _state_doc(p, cfg),
+        "state_defines": _state_defines(p, cfg),
+        **_history_values(p, cfg),
     }
 
 
@@ -167,7 +269,7 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
     """{'PREFIX_api.h': ..., 'PREFIX_api.c': ...} for one precision."""
     step = next(f for f in functions if f.name() == p.symbol("step_status"))
     sz = _work_sizes([step], h_text)
-    layout = step_layout(step)
+    layout = step_layout(step, cfg)
     o = cfg.options
     values = {
         "prefix": p.prefix,
@@ -200,7 +302,7 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
         "sz_iw": str(sz["iw"]),
         "sz_w": str(sz["w"]),
         "step_body": step_body_copy(c_text, step.name()),
-        **_layout_values(p, layout),
+        **_layout_values(p, layout, cfg),
     }
     out = {}
     for ext, name in (("h", p.api_header), ("c", p.api_source)):
@@ -226,20 +328,55 @@ float fmaf(float x, float y, float z) {
 """
 
 
-def render_eva_driver(p: Precision, cfg: Config) -> dict[str, str]:
-    """{'analysis/PREFIX_eva.c': ...}: the Frama-C/Eva driver of one precision's API (validation.formal runs it)."""
-    box, projected = estimate_box(cfg.options)
-    double = p.real == "double"
+def _eva_state_values(p: Precision, cfg: Config) -> dict[str, str]:
+    """The driver's state box (EVA_STATE 1) and the assertions on the state after a step, from the state table."""
     P = p.PREFIX
+    entries = state_entries(cfg)
+    o = cfg.options
+    between = [f"    st.ctrl[{i}] = between({bound_macro(p, e.box[0], True)}, {bound_macro(p, e.box[1], True)});"
+               for i, e in enumerate(entries)]  # fmt: skip
+    finite = [f"\\is_finite(st.ctrl[{i}])" for i in range(len(entries))]
+    finite_lines = [" && ".join(finite[k : k + 3]) for k in range(0, len(finite), 3)]
+    box, projected = estimate_box(o)
     if projected:
-        box_assertion = (
+        est = (
             "        /*@ assert state_estimates_in_box: "
             f"-{P}_EVA_F1_HAT_MAX <= st.ctrl[2] <= {P}_EVA_F1_HAT_MAX\n"
             f"                 && -{P}_EVA_F2_HAT_MAX <= st.ctrl[3] <= {P}_EVA_F2_HAT_MAX\n"
             f"                 && -{P}_EVA_F3_HAT_MAX <= st.ctrl[4] <= {P}_EVA_F3_HAT_MAX; */"
         )
     else:
-        box_assertion = "        /* no projection in this law: the estimates may leave the box (state_finite above holds) */"
+        est = "        /* no projection in this law: the estimates may leave the box (state_finite above holds) */"
+    kept = [(i, e) for i, e in enumerate(entries) if i >= len(CTRL) and kept_in_box(cfg, e)]
+    extra = ""
+    if kept:
+        terms = [f"{bound_macro(p, e.box[0], True)} <= st.ctrl[{i}] <= {bound_macro(p, e.box[1], True)}" for i, e in kept]
+        extra = ("\n        /*@ assert state_extra_in_box: " + "\n                 && ".join(terms) + "; */")
+    after_error = ""
+    if history_state_names(cfg):
+        hist = [i for i, e in enumerate(entries) if e.name in set(history_state_names(cfg)) and kept_in_box(cfg, e)]
+        terms = [f"{bound_macro(p, entries[i].box[0], True)} <= st.ctrl[{i}] <= {bound_macro(p, entries[i].box[1], True)}"
+                 for i in hist]  # fmt: skip
+        after_error = (
+            "\n    if ((ret & UUV_DSMC_ERROR_MASK) != 0u) {\n"
+            "        /* an error step records the period in the history (the API header): still in its box */\n"
+            "        /*@ assert history_in_box_after_error: " + "\n                 && ".join(terms) + "; */\n    }"
+        )
+    return {
+        "state_box": "\n".join(between),
+        "state_finite": "\n                 && ".join(finite_lines),
+        "box_assertion": est + extra,
+        "after_error": after_error,
+        "f1_hat_max": p.literal(box[0]),
+        "f2_hat_max": p.literal(box[1]),
+        "f3_hat_max": p.literal(box[2]),
+    }
+
+
+def render_eva_driver(p: Precision, cfg: Config) -> dict[str, str]:
+    """{'analysis/PREFIX_eva.c': ...}: the Frama-C/Eva driver of one precision's API (validation.formal runs it)."""
+    double = p.real == "double"
+    P = p.PREFIX
     values = {
         "prefix": p.prefix,
         "PREFIX": P,
@@ -250,16 +387,13 @@ def render_eva_driver(p: Precision, cfg: Config) -> dict[str, str]:
         "sign_shift": "63" if double else "31",
         "interval": "Frama_C_double_interval" if double else "Frama_C_float_interval",
         "zero": p.literal(0.0),
-        "f1_hat_max": p.literal(box[0]),
-        "f2_hat_max": p.literal(box[1]),
-        "f3_hat_max": p.literal(box[2]),
-        "box_assertion": box_assertion,
         "fma_stub": "" if double else _FMAF_STUB,
         # The status masks the assertions test, from the status table (codegen/status.py).
-        "all_bits": f"0x{status.ALL_BITS:X}u",
+        "all_bits": f"0x{status.all_bits(cfg.options):X}u",
         "error_mask": f"0x{status.ERROR_MASK:X}u",
         "err_input": f"0x{status.bit('ERR_INPUT').value:X}u",
         "err_numeric": f"0x{status.bit('ERR_NUMERIC').value:X}u",
+        **_eva_state_values(p, cfg),
     }
     # The driver's banner line names the file alone (it is analysed from generated/, not built).
     name = p.eva_driver.rpartition("/")[2]
@@ -287,10 +421,10 @@ def _precision_note(p: Precision) -> str:
     )
 
 
-def render_support_files() -> dict[str, str]:
-    """The status header, the Makefile and the example main, precision-independent."""
+def render_support_files(cfg: Config | None = None) -> dict[str, str]:
+    """The status header (``cfg``'s bits), the Makefile and the example main, precision-independent."""
     files = {
-        STATUS_HEADER: _banner_line(STATUS_HEADER) + status.status_header(),
+        STATUS_HEADER: _banner_line(STATUS_HEADER) + status.status_header((cfg or Config()).options),
         "example_main.c": _banner_line("example_main.c") + (TEMPLATES / "example_main.c.in").read_text(),
     }
     makefile = {

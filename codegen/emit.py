@@ -58,11 +58,18 @@ def banner(filename: str, cfg: Config, functions: list[ca.Function], doc: str) -
         lines.append(f"  {f.name()}({ins}) -> ({outs})")
     lines.append("")
     o = cfg.options
-    lines.append(f"Options: variant = {o.variant}, switching = {o.switching}, guards = {'on' if o.guards else 'off'}")
+    extras = (", forward = on" if o.forward else "") + (f", delay_steps = {o.delay_steps}" if o.delay_steps else "")
+    lines.append(f"Options: variant = {o.variant}, switching = {o.switching}, guards = {'on' if o.guards else 'off'}{extras}")
     lines.append("Baked-in configuration (value, unit, source):")
     for section in (cfg.vehicle, cfg.gains, o):
         for name, value, unit, source in section.describe():
             lines.append(f"  {section._section}.{name} = {value!r} {unit} ({source})")
+    if o.delay_steps:
+        lines.append(f"  options.delay_steps = {o.delay_steps} control periods (measurement delay compensated)")
+    if o.forward:  # the supervisor's parameters, only where it runs (forward = false: the paper's law)
+        for name, value, unit, source in cfg.forward.describe():
+            lines.append(f"  {cfg.forward._section}.{name} = {value!r} {unit} ({source})")
+        lines.append(f"  forward.warm_start = {'true' if cfg.forward.warm_start else 'false'}")
     body = "\n".join((" * " + ln).rstrip() for ln in lines)
     return "/*\n" + body + "\n */\n"
 

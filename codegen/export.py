@@ -23,6 +23,8 @@ from pathlib import Path
 
 from symbolic import cli
 from symbolic.config import Config
+from symbolic.guards import status_flag_names
+from symbolic.signals import CTRL, continuous_state, state_entries
 
 from .api import render_api, render_eva_driver, render_support_files
 from .emit import CodegenOptions, emit_c
@@ -30,7 +32,7 @@ from .functions import controller_functions
 from .paths import DEFAULT_OUT
 from .precision import PRECISIONS
 
-__all__ = ["DEFAULT_OUT", "ExportResult", "OutputError", "export", "main"]
+__all__ = ["DEFAULT_OUT", "ExportResult", "OutputError", "export_doc", "export", "main"]
 
 _DOC = """
 Signals (SI units, angles in rad):
@@ -62,6 +64,28 @@ a null output res[i] is skipped.
 """
 
 
+def export_doc(cfg: Config) -> str:
+    """The files' description of the signals: _DOC, then what the configuration adds to the state (none by default)."""
+    entries = state_entries(cfg)[len(CTRL):]
+    if not entries:
+        return _DOC
+    names = [e.name for e in entries]
+    if cfg.options.delay_steps:
+        names = [n for n in names if not n.startswith("hist")] + [f"hist0_* .. hist{cfg.options.delay_steps - 1}_*"]
+    lines = [
+        "",
+        f"This configuration's controller state ctrl[{len(CTRL) + len(entries)}]: the five above, then",
+        "  " + ", ".join(names) + " (NAME_api.h lists each with its unit, meaning and box).",
+        f"  ctrl_dot: the rates of {', '.join(continuous_state(cfg))};",
+        f"  flags = ({', '.join(status_flag_names(cfg.options))}).",
+    ]
+    if cfg.options.forward:
+        lines.append("  rhs's mode: the forward supervisor's mode the step stores (1 track, 0 approach).")
+    if cfg.options.delay_steps:
+        lines.append(f"  rhs's pred: eta, nu predicted over the {cfg.options.delay_steps} stored periods (the law's input).")
+    return _DOC + "\n".join(lines) + "\n"
+
+
 @dataclass(frozen=True)
 class ExportResult:
     files: list[Path]
@@ -89,12 +113,12 @@ def export(cfg: Config, out: Path) -> ExportResult:
     counts: dict[str, int] = {}
     for p in PRECISIONS:
         functions = controller_functions(cfg, p.prefix)
-        c_files = emit_c(functions, cfg, CodegenOptions(name=p.prefix, casadi_real=p.real), _DOC)
+        c_files = emit_c(functions, cfg, CodegenOptions(name=p.prefix, casadi_real=p.real), export_doc(cfg))
         files.update(c_files)
         files.update(render_api(p, cfg, functions, c_files[p.source], c_files[p.header]))
         files.update(render_eva_driver(p, cfg))
         counts.update({f.name(): f.n_instructions() for f in functions})
-    files.update(render_support_files())
+    files.update(render_support_files(cfg))
     try:
         out.mkdir(parents=True, exist_ok=True)
         (out / "analysis").mkdir(exist_ok=True)

@@ -1,12 +1,24 @@
 """Stage 1 of the export: the controller as CasADi Functions with fixed names and signatures.
 
-uuv_dsmc_rhs(eta[3], nu[3], ctrl[5], ref[6]) -> (ctrl_dot[5], diag[15])
-uuv_dsmc_step(eta[3], nu[3], ctrl[5], ref[6], dt[1]) -> (ctrl_next[5], tau[2])
-uuv_dsmc_step_status(eta[3], nu[3], ctrl[5], ref[6], dt[1]) -> (ctrl_next[5], tau[2], flags[4])
+With ctrl the whole controller state (``symbolic.signals.controller_state(cfg)``,
+5 entries for the paper's law; options.forward and options.delay_steps append
+theirs, docs/embedded.md):
+
+uuv_dsmc_rhs(eta[3], nu[3], ctrl[n], ref[6]) -> (ctrl_dot[k], diag[15] [, mode[1]] [, pred[6]])
+uuv_dsmc_step(eta[3], nu[3], ctrl[n], ref[6], dt[1]) -> (ctrl_next[n], tau[2])
+uuv_dsmc_step_status(eta[3], nu[3], ctrl[n], ref[6], dt[1]) -> (ctrl_next[n], tau[2], flags[f])
     (the step and its status flags in one body, for the C API: one pass, shared subexpressions)
 
-Parameters and gains are numbers baked into the expressions, taken from the
-configuration; the law itself comes from :func:`symbolic.law.law_quantities`.
+ctrl_dot: the rate of each continuous state entry (``continuous_state(cfg)``:
+the five of the paper's law, plus the approach's integrals with
+options.forward); mode (options.forward): the supervisor's mode the step
+would store, 1 track / 0 approach (a discrete state has no rate); pred
+(options.delay_steps > 0): the predicted (eta, nu) the law runs on; diag: the
+law's diagnostics there. flags: ``symbolic.guards.status_flag_names(options)``.
+
+Everything comes from the one step :func:`symbolic.law.controller_step`
+(prediction, supervisor, law, Euler step, history shift); parameters and
+gains are numbers baked into the expressions, from the configuration.
 Outputs go through CasADi's common-subexpression elimination, since SX
 graphs built term by term repeat sin/cos and products, and then through
 :func:`codegen.reciprocals.reciprocal_divisions` (divisions by constants and
@@ -18,24 +30,35 @@ from __future__ import annotations
 
 import casadi as ca
 
-from symbolic import guards
 from symbolic.backend import CASADI
 from symbolic.config import Config
-from symbolic.law import law_quantities
-from symbolic.signals import CTRL_DOT, DIAG, FLAGS, INPUTS, Signals
+from symbolic.law import ControllerStep, controller_step
+from symbolic.predictor import PredictionBox
+from symbolic.signals import CTRL, DIAG, ETA, FLAGS, INPUTS, NU, REF, Signals, controller_state
+from symbolic.signals import CTRL_DOT  # noqa: F401 (the law's vocabulary, named here for this module's callers)
 
+from .domain import DOMAIN
 from .reciprocals import reciprocal_divisions
 
 # CTRL_DOT, DIAG and FLAGS are the law's vocabulary (symbolic.signals), named here too for this module's callers.
-__all__ = ["CTRL_DOT", "DIAG", "FLAGS", "rhs_function", "step_function", "step_status_function", "controller_functions"]
+__all__ = ["CTRL_DOT", "DIAG", "FLAGS", "PREDICTION_BOX", "rhs_outputs", "rhs_function", "step_function",
+           "step_status_function", "controller_functions"]  # fmt: skip
 
 IN_NAMES = list(INPUTS)
+#: Where the delay compensation's prediction stays: the C API's input domain (codegen/domain.py).
+PREDICTION_BOX = PredictionBox(DOMAIN.vel.limit, DOMAIN.yaw_rate.limit)
 
 
-def _law(cfg: Config):
+def _step(cfg: Config) -> tuple[list[ca.SX], ca.SX, ControllerStep]:
+    """The inputs [eta, nu, ctrl, ref], dt and the step of ``cfg`` over CasADi symbols."""
     s, vecs = Signals.casadi()
-    q = law_quantities(CASADI, cfg, s).as_dict()
-    return q, [vecs[n] for n in IN_NAMES]
+    n = len(controller_state(cfg))
+    ctrl = vecs["ctrl"] if n == len(CTRL) else ca.SX.sym("ctrl", n)
+    if ctrl is not vecs["ctrl"]:
+        s = Signals.from_vectors(vecs["eta"], vecs["nu"], ctrl, vecs["ref"])
+    dt = ca.SX.sym("dt")
+    step = controller_step(CASADI, cfg, s, [ctrl[i] for i in range(len(CTRL), n)], dt, box=PREDICTION_BOX)
+    return [vecs["eta"], vecs["nu"], ctrl, vecs["ref"]], dt, step
 
 
 def _function(name: str, inputs: list, outputs: list, in_names: list[str], out_names: list[str]) -> ca.Function:
@@ -45,36 +68,36 @@ def _function(name: str, inputs: list, outputs: list, in_names: list[str], out_n
     return ca.Function(name, inputs, outs, in_names, out_names)
 
 
+def rhs_outputs(cfg: Config) -> tuple[str, ...]:
+    """The rhs's output names for ``cfg``: ctrl_dot, diag, then mode (options.forward), pred (options.delay_steps)."""
+    return ("ctrl_dot", "diag") + (("mode",) if cfg.options.forward else ()) + (("pred",) if cfg.options.delay_steps else ())
+
+
 def rhs_function(cfg: Config, name: str = "uuv_dsmc_rhs") -> ca.Function:
-    """Controller state rate (T1, T2, F1_hat_dot, F2_hat_dot, F3_hat_dot) and 15 diagnostics."""
-    q, inputs = _law(cfg)
-    return _function(name, inputs, [[q[n] for n in CTRL_DOT], [q[n] for n in DIAG]], IN_NAMES, ["ctrl_dot", "diag"])
-
-
-def _euler_step(cfg: Config):
-    """ctrl_next = ctrl + dt ctrl_dot with the inputs clamped, and the status flags at ctrl_next."""
-    q, inputs = _law(cfg)
-    dt = ca.SX.sym("dt")
-    ctrl = inputs[2]
-    nxt = guards.euler_step(CASADI, cfg.options, [ctrl[i] for i in range(ctrl.numel())], [q[n] for n in CTRL_DOT], dt)
-    tau_u, tau_r = nxt[0], nxt[1]
-    ctrl_next = ca.vertcat(*nxt)
-    # Saturation is reported for the inputs about to be applied; the other
-    # flags do not depend on ctrl.
-    flags = guards.status_flags(CASADI, cfg.options, q["vp_sq"], q["rd_den_raw"], q["yaw_gain"], q["cos_e"], tau_u, tau_r)
-    return inputs + [dt], ctrl_next, list(flags)
+    """The rates of the continuous controller state and the law's 15 diagnostics (and mode, pred: module docstring)."""
+    inputs, _, st = _step(cfg)
+    q = st.law.as_dict()
+    outs: list = [list(st.state_rates), [q[n] for n in DIAG]]
+    if cfg.options.forward:
+        outs.append([st.mode])
+    if cfg.options.delay_steps:
+        outs.append([getattr(st.signals, n) for n in ETA + NU])
+    return _function(name, inputs, outs, IN_NAMES, list(rhs_outputs(cfg)))
 
 
 def step_function(cfg: Config, name: str = "uuv_dsmc_step") -> ca.Function:
     """One explicit-Euler step of the controller state, inputs clamped to their limits; tau = ctrl_next[0:2]."""
-    inputs, ctrl_next, _ = _euler_step(cfg)
-    return _function(name, inputs, [ctrl_next, ctrl_next[0:2]], IN_NAMES + ["dt"], ["ctrl_next", "tau"])
+    inputs, dt, st = _step(cfg)
+    nxt = ca.vertcat(*st.ctrl_next)
+    return _function(name, inputs + [dt], [nxt, nxt[0:2]], IN_NAMES + ["dt"], ["ctrl_next", "tau"])
 
 
 def step_status_function(cfg: Config, name: str = "uuv_dsmc_step_status") -> ca.Function:
-    """The step and its status flags (1/0, in the order of FLAGS) from one expression graph."""
-    inputs, ctrl_next, flags = _euler_step(cfg)
-    return _function(name, inputs, [ctrl_next, ctrl_next[0:2], flags], IN_NAMES + ["dt"], ["ctrl_next", "tau", "flags"])
+    """The step and its status flags (1/0, in the order of status_flag_names(options)) from one expression graph."""
+    inputs, dt, st = _step(cfg)
+    nxt = ca.vertcat(*st.ctrl_next)
+    return _function(name, inputs + [dt], [nxt, nxt[0:2], list(st.flags)], IN_NAMES + ["dt"],
+                     ["ctrl_next", "tau", "flags"])  # fmt: skip
 
 
 def controller_functions(cfg: Config, prefix: str = "uuv_dsmc") -> list[ca.Function]:

@@ -14,13 +14,15 @@ contains the unknown lumped term F2, and the controller uses its estimate.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, fields
 from typing import Any, Callable, Sequence
 
-from . import forward, guards, reference
+from . import forward, guards, predictor, reference
 from .backend import Backend
 from .config import Config, Gains, Options
-from .signals import CTRL, Signals, extra_state, measured_rates
+from .predictor import PredictionBox
+from .signals import CTRL, Signals, extra_state, forward_state, measured_rates
 
 __all__ = [
     "alpha_v", "E", "ud", "alpha_vd", "S1", "F1_hat_dot", "T1", "rd", "F2_hat_dot",
@@ -277,15 +279,22 @@ def law_quantities(
 class ControllerStep:
     """One controller period: the state after it, the status flags, the rates applied, the quantities behind them."""
 
-    #: The whole controller state after the step, in the order of symbolic.signals.controller_state(options).
+    #: The whole controller state after the step, in the order of symbolic.signals.controller_state(cfg).
     ctrl_next: tuple[Any, ...]
     #: 1/0 indicators in the order of symbolic.guards.status_flag_names(options), for the inputs about to be applied.
     flags: tuple[Any, ...]
     #: (T1, T2, F1_hat_dot, F2_hat_dot, F3_hat_dot) of the mode applied (the paper's law's without options.forward).
     rates: tuple[Any, Any, Any, Any, Any]
+    #: The rate of every continuous state entry (symbolic.signals.continuous_state(cfg), its order): ``rates``, then
+    #: those of the approach's integrals (held while tracking); the rhs's ctrl_dot.
+    state_rates: tuple[Any, ...]
     law: LawQuantities
     #: The approach law and the supervisor's predicates (None without options.forward).
     approach: forward.ApproachQuantities | None
+    #: The supervisor's mode of this step, 1 track / 0 approach, as stored in ctrl_next (None without options.forward).
+    mode: Any
+    #: What the law and the supervisor ran on: the signals given, or their prediction (options.delay_steps > 0).
+    signals: Signals
 
     @property
     def tau(self) -> tuple[Any, Any]:
@@ -294,34 +303,104 @@ class ControllerStep:
 
 
 def controller_step(
-    m: Backend, cfg: Config, s: Signals, extra: Sequence[Any], dt: Any, *, alpha_vd_term: AlphaVdTerm | None = None
-) -> ControllerStep:
-    """ctrl_next = ctrl + dt ctrl_dot (explicit Euler, clamped into the state's box), with the status flags.
+    m: Backend, cfg: Config, s: Signals, extra: Sequence[Any], dt: Any, *, box: PredictionBox | None = None,
+    alpha_vd_term: AlphaVdTerm | None = None, tau_w: Sequence[Any] = predictor.ZERO_DISTURBANCE,
+) -> ControllerStep:  # fmt: skip
+    """One period of the controller: predict, supervise and run the law, take the Euler step, shift the history.
 
     ``extra``: the controller state beyond CTRL, in the order of
-    symbolic.signals.extra_state(cfg) (empty for the paper's law). Without
-    options.forward this is the paper's law's step exactly. With it, the
-    supervisor (symbolic.forward) picks this period's mode from the stored one
-    and the measurement, then integrates that mode's rates: tau_u, tau_r are
-    states of both modes, so a switch changes their rates, never their
-    values, and tau stays continuous; the states of the mode not applied are
-    held. ``alpha_vd_term``: as in :func:`law_quantities` (None: the paper's law).
+    symbolic.signals.extra_state(cfg) (empty for the paper's law). The one
+    composition of every option:
+
+    1. options.delay_steps = N > 0: the measured eta, nu of ``s`` are
+       predicted over the N periods of the history in ``extra``
+       (symbolic.predictor.controller_signals, within ``box``, the C API's
+       input domain); everything below runs on that prediction;
+    2. options.forward: the supervisor (symbolic.forward) picks this period's
+       mode from the stored one and the signals, and the mode's rates are
+       applied (:func:`_supervised_step`); else the paper's law's;
+    3. ctrl_next = ctrl + dt rates (explicit Euler, clamped into the state's box);
+    4. the history drops its oldest period and appends (tau_u, tau_r) of
+       ctrl_next with ``dt``: what the vehicle applies until the next step.
+
+    With forward = false and delay_steps = 0 this is the paper's law's
+    step exactly, the graph codegen has always emitted.
+    ``alpha_vd_term``: as in :func:`law_quantities` (None: the paper's law);
+    ``tau_w``: disturbances the prediction holds over the horizon (none: the
+    nominal model (1), what the generated C runs; docs/delay.md measured others).
     """
-    o = cfg.options
     names = extra_state(cfg)
     if len(extra) != len(names):
         raise ValueError(f"extra controller state: need {len(names)} value(s) {names}, got {len(extra)}")
+    n_fwd = len(forward_state(cfg))
+    history = predictor.history_from_vector(list(extra[n_fwd:]), cfg.options.delay_steps)
+    core = _supervised_step(m, cfg, s, tuple(extra[:n_fwd]), dt, alpha_vd_term)
+    if not history:
+        return core
+    if box is None:
+        raise ValueError("options.delay_steps > 0: controller_step needs the prediction's box (the C API's input domain)")
+    sig = predictor.controller_signals(m, cfg, box, s, history, tau_w)
+    core = _evaluated_at(m, s, sig, core)
+    nxt = predictor.shifted_history(history, core.ctrl_next[0], core.ctrl_next[1], dt)
+    return dataclasses.replace(core, ctrl_next=(*core.ctrl_next, *predictor.history_vector(nxt)), signals=sig)
+
+
+def _evaluated_at(m: Backend, s: Signals, sig: Signals, step: ControllerStep) -> ControllerStep:
+    """``step``, built and differentiated on the symbols of ``s``, evaluated at the signals ``sig``.
+
+    The law's derivatives are taken with respect to its input symbols
+    (Backend.time_derivative), so a predicted state, an expression, enters by
+    substitution, once for every quantity of the step.
+    """
+    values = {getattr(s, f.name): getattr(sig, f.name) for f in fields(Signals)
+              if getattr(sig, f.name) is not getattr(s, f.name)}  # fmt: skip
+    parts: dict[str, Any] = {
+        "ctrl_next": step.ctrl_next, "flags": step.flags, "rates": step.rates, "state_rates": step.state_rates,
+        "mode": () if step.mode is None else (step.mode,),
+        **{f"law.{k}": v for k, v in step.law.as_dict().items()},
+        **({} if step.approach is None else {f"approach.{k}": v for k, v in step.approach.as_dict().items()}),
+    }  # fmt: skip
+    flat, where = [], []
+    for key, value in parts.items():
+        items = tuple(value) if isinstance(value, tuple) else (value,)
+        where.append((key, isinstance(value, tuple), len(items)))
+        flat += items
+    out = iter(m.substitute(flat, values))
+    got = {}
+    for key, is_tuple, n in where:
+        vals = tuple(next(out) for _ in range(n))
+        got[key] = vals if is_tuple else vals[0]
+    sub = lambda prefix: {k.split(".", 1)[1]: v for k, v in got.items() if k.startswith(prefix)}  # noqa: E731
+    approach = None if step.approach is None else forward.ApproachQuantities(**sub("approach."))
+    mode = got["mode"][0] if got["mode"] else None
+    return ControllerStep(got["ctrl_next"], got["flags"], got["rates"], got["state_rates"], LawQuantities(**sub("law.")),
+                          approach, mode, sig)  # fmt: skip
+
+
+def _supervised_step(
+    m: Backend, cfg: Config, s: Signals, fwd: tuple[Any, ...], dt: Any, alpha_vd_term: AlphaVdTerm | None
+) -> ControllerStep:  # fmt: skip
+    """ctrl_next = ctrl + dt ctrl_dot at signals ``s`` (explicit Euler, clamped into the state's box), with the flags.
+
+    ``fwd``: the supervisor's state (symbolic.signals.forward_state(cfg)).
+    Without options.forward this is the paper's law's step exactly. With it,
+    the supervisor picks this period's mode from the stored one and the
+    signals, then integrates that mode's rates: tau_u, tau_r are states of
+    both modes, so a switch changes their rates, never their values, and tau
+    stays continuous; the states of the mode not applied are held.
+    """
+    o = cfg.options
     q = law_quantities(m, cfg, s, alpha_vd_term=alpha_vd_term)
     ctrl = [getattr(s, n) for n in CTRL]
     track = (q.T1, q.T2, q.F1_hat_dot, q.F2_hat_dot, q.F3_hat_dot)
     if not o.forward:
         nxt = guards.euler_step(m, o, ctrl, track, dt)
         flags = guards.status_flags(m, o, q.vp_sq, q.rd_den_raw, q.yaw_gain, q.cos_e, nxt[0], nxt[1])
-        return ControllerStep(tuple(nxt), tuple(flags), track, q, None)
+        return ControllerStep(tuple(nxt), tuple(flags), track, track, q, None, None, s)
     warm = cfg.forward.warm_start
-    F1_int, F3_int = (s.F1_hat, s.F3_hat) if warm else (extra[1], extra[2])
+    F1_int, F3_int = (s.F1_hat, s.F3_hat) if warm else (fwd[1], fwd[2])
     aq = forward.approach_quantities(m, cfg, s, q, F1_int, F3_int)
-    mode = forward.next_mode(m, extra[0], aq.enters, aq.leaves)
+    mode = forward.next_mode(m, fwd[0], aq.enters, aq.leaves)
     tracking = forward.in_track(mode)
     T1a, T2a, I1, I3 = aq.rates
     approach = (T1a, T2a, I1, 0, I3) if warm else (T1a, T2a, 0, 0, 0)
@@ -331,7 +410,7 @@ def controller_step(
         m, guards.status_flags(m, o, q.vp_sq, q.rd_den_raw, q.yaw_gain, q.cos_e, nxt[0], nxt[1]), tracking
     )
     if warm:
-        return ControllerStep((*nxt, mode), flags, rates, q, aq)  # type: ignore[arg-type]
+        return ControllerStep((*nxt, mode), flags, rates, rates, q, aq, mode, s)  # type: ignore[arg-type]
     held = (m.if_else(tracking, 0, I1), m.if_else(tracking, 0, I3))
     integrals = guards.euler_step_estimates(m, o, (F1_int, F3_int), held, dt, (o.F1_hat_max, o.F3_hat_max))
-    return ControllerStep((*nxt, mode, *integrals), flags, rates, q, aq)  # type: ignore[arg-type]
+    return ControllerStep((*nxt, mode, *integrals), flags, rates, (*rates, *held), q, aq, mode, s)  # type: ignore[arg-type]

@@ -5,8 +5,9 @@ step k is the vehicle's state of step k - N. The controller knows what it
 applied since: it keeps the last N periods (tau_u, tau_r, dt) in its own state
 (:func:`history_state_names`, oldest first) and integrates the nominal model
 (1) (:mod:`symbolic.model`) over them from the measurement, so the law runs on
-a prediction of the state of now (:func:`compensated_step`, the one place
-where prediction, law, Euler step and history update are composed).
+a prediction of the state of now (:func:`controller_signals`; the one place
+where prediction, supervisor and law, Euler step and history update are
+composed is :func:`symbolic.law.controller_step`).
 
 Timing (the C API's contract, and the campaign loop's): the tau a step
 returns is held over [t_k, t_k + dt_k], dt_k being the dt passed to that
@@ -41,25 +42,20 @@ domain, and they bound the law's inputs for any history.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from typing import Any, Sequence
 
-from . import guards
 from .backend import Backend
 from .config import Config, VehicleParams
-from .law import LawQuantities, law_quantities
 from .model import dynamics
-from .signals import Signals
+from .signals import HISTORY_FIELDS, Signals, history_state_names
 
 __all__ = [
     "HISTORY_FIELDS", "AppliedPeriod", "PredictionBox", "history_state_names", "history_size",
     "history_from_vector", "history_vector", "initial_history", "shifted_history", "horizon",
-    "predict_state", "predicted_signals", "controller_signals",
-    "law_at", "CompensatedStep", "compensated_step", "ZERO_DISTURBANCE",
+    "predict_state", "predicted_signals", "controller_signals", "ZERO_DISTURBANCE",
 ]  # fmt: skip
 
-#: What one stored period holds, in the order of the controller state.
-HISTORY_FIELDS = ("tau_u", "tau_r", "dt")
 ZERO_DISTURBANCE = (0, 0, 0)
 
 
@@ -88,11 +84,6 @@ class PredictionBox:
 def history_size(cfg: Config) -> int:
     """Number of reals the history adds to the controller state: 3 per period of delay."""
     return len(HISTORY_FIELDS) * cfg.options.delay_steps
-
-
-def history_state_names(cfg: Config) -> tuple[str, ...]:
-    """``hist{j}_{tau_u,tau_r,dt}``, j = 0 (oldest) .. N-1 (newest): the history in the C state's order; () for N = 0."""
-    return tuple(f"hist{j}_{f}" for j in range(cfg.options.delay_steps) for f in HISTORY_FIELDS)
 
 
 def history_from_vector(vec: Any, n: int) -> tuple[AppliedPeriod, ...]:
@@ -265,49 +256,3 @@ def controller_signals(
     if len(history) != cfg.options.delay_steps:
         raise ValueError(f"history of {len(history)} periods for options.delay_steps = {cfg.options.delay_steps}")
     return predicted_signals(m, cfg, box, s, history, tau_w)
-
-
-def law_at(m: Backend, cfg: Config, s: Signals, sig: Signals) -> LawQuantities:
-    """The law (7)-(43) at signals ``sig``: built, and differentiated, on the symbols ``s``, then evaluated at ``sig``.
-
-    The law's derivatives are taken with respect to its input symbols
-    (Backend.time_derivative), so a predicted state, an expression, enters by
-    substitution; ``sig is s`` (delay_steps = 0) is law_quantities itself.
-    """
-    q = law_quantities(m, cfg, s)
-    if sig is s:
-        return q
-    values = {getattr(s, f.name): getattr(sig, f.name) for f in fields(Signals)
-              if getattr(sig, f.name) is not getattr(s, f.name)}  # fmt: skip
-    d = q.as_dict()
-    flags = d.pop("flags")
-    keys = list(d)
-    out = m.substitute([d[k] for k in keys] + list(flags), values)
-    return LawQuantities(**dict(zip(keys, out[: len(keys)])), flags=tuple(out[len(keys):]))
-
-
-@dataclass(frozen=True)
-class CompensatedStep:
-    """One controller step with delay compensation: the next state, the history after it, what the law saw."""
-
-    ctrl_next: tuple[Any, ...]  # (tau_u, tau_r, F1_hat, F2_hat, F3_hat), clamped into the state box
-    history_next: tuple[AppliedPeriod, ...]
-    signals: Signals  # the law's input (the prediction where delay_steps > 0)
-    q: LawQuantities  # the law at ``signals``
-
-
-def compensated_step(
-    m: Backend, cfg: Config, box: PredictionBox, s: Signals, history: Sequence[AppliedPeriod], dt: Any,
-    tau_w: Sequence[Any] = ZERO_DISTURBANCE,
-) -> CompensatedStep:  # fmt: skip
-    """Predict (:func:`controller_signals`), run the law, take the Euler step, append (tau_next, dt) to the history.
-
-    For delay_steps = 0 this is law_quantities and guards.euler_step at ``s`` exactly (history stays empty).
-    """
-    sig = controller_signals(m, cfg, box, s, history, tau_w)
-    q = law_at(m, cfg, s, sig)
-    ctrl = (s.tau_u, s.tau_r, s.F1_hat, s.F2_hat, s.F3_hat)
-    rates = (q.T1, q.T2, q.F1_hat_dot, q.F2_hat_dot, q.F3_hat_dot)
-    nxt = guards.euler_step(m, cfg.options, ctrl, rates, dt)
-    return CompensatedStep(nxt, shifted_history(history, nxt[0], nxt[1], dt), sig, q)
-

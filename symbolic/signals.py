@@ -30,7 +30,9 @@ from .model import kinematics
 
 __all__ = [
     "Signals", "measured_rates", "ETA", "NU", "CTRL", "REF", "INPUTS", "CTRL_DOT", "DIAG", "FLAGS",
-    "FORWARD_STATE", "FORWARD_INTEGRALS", "EXTRA_STATE_DOC", "extra_state", "controller_state",
+    "FORWARD_STATE", "FORWARD_INTEGRALS", "HISTORY_FIELDS", "StateEntry", "STATE_ENTRIES", "history_state_names",
+    "history_entries", "forward_state", "extra_state", "controller_state", "state_entries", "continuous_state",
+    "state_box", "kept_in_box",
 ]  # fmt: skip
 
 ETA = ("x", "y", "psi")
@@ -53,33 +55,129 @@ FLAGS = STATUS_FLAGS
 FORWARD_STATE = ("tracking",)
 #: ... and, unless forward.warm_start, the approach's integral action (symbolic.forward.approach_rates).
 FORWARD_INTEGRALS = ("F1_approach", "F3_approach")
-#: Extra controller state -> (unit, meaning, value at ctl_init), for headers and docs.
-EXTRA_STATE_DOC = {
-    "tracking": ("1", "forward supervisor's mode: 1 the paper's law tracks, 0 approach (line of sight); "
-                 "a real, exactly 0 or 1 after every step; >= 0.5 reads as 1", 0.0),
-    "F1_approach": ("N", "approach's integral action, estimate of the lumped surge term F1 of (13); "
-                    "|.| <= F1_hat_max with projection; held while tracking", 0.0),
-    "F3_approach": ("N m", "approach's integral action, estimate of the lumped yaw term F3 of (33); "
-                    "|.| <= F3_hat_max with projection; held while tracking", 0.0),
-}  # fmt: skip
+#: What one period of the delay compensation's history holds (options.delay_steps, symbolic.predictor).
+HISTORY_FIELDS = ("tau_u", "tau_r", "dt")
 
 
-def extra_state(cfg: Config) -> tuple[str, ...]:
-    """Controller state the configuration adds after CTRL, in a fixed order: options.forward's first.
+@dataclass(frozen=True)
+class StateEntry:
+    """One real of the controller state: its unit, meaning, value at ctl_init, and its box.
 
-    options.forward: FORWARD_STATE, then FORWARD_INTEGRALS unless
-    forward.warm_start. An option that needs more state (a delay
-    compensation's ring of past inputs, say) appends its names here, after
-    those of the options before it.
+    ``box`` = (lo, hi), each a number or the name of an ``[options]`` field
+    (``"-tau_u_max"``: its negative); :func:`state_box` evaluates it for a
+    configuration. ``kept_by`` says what keeps a step's result inside the box
+    for every state inside it: ``None`` the step itself (always), ``"guards"``
+    the clamps of options.guards, ``"projection"`` options.projection (with the
+    guards). Outside that condition the box is the proof's assumption only.
+    ``continuous``: integrated with a rate (the rhs reports it); False for a
+    discrete entry (a mode, a stored period).
     """
+
+    name: str
+    unit: str
+    meaning: str
+    init: float
+    box: tuple[float | str, float | str]
+    kept_by: str | None
+    continuous: bool = True
+
+
+def _entries(*rows: StateEntry) -> dict[str, StateEntry]:
+    return {e.name: e for e in rows}
+
+
+#: Every controller state entry a configuration can have except the history's (:func:`history_entries`).
+STATE_ENTRIES = _entries(
+    StateEntry("tau_u", "N", "integrated surge force, the output tau_u (21)", 0.0, ("-tau_u_max", "tau_u_max"), "guards"),
+    StateEntry("tau_r", "N m", "integrated yaw torque, the output tau_r (41)", 0.0, ("-tau_r_max", "tau_r_max"), "guards"),
+    StateEntry("F1_hat", "N", "estimate of the lumped surge term F1 of (13), adaptive law (23)", 0.0,
+               ("-F1_hat_max", "F1_hat_max"), "projection"),
+    StateEntry("F2_hat", "N", "estimate of the lumped sway term F2 of (25), adaptive law (31)", 0.0,
+               ("-F2_hat_max", "F2_hat_max"), "projection"),
+    StateEntry("F3_hat", "N m", "estimate of the lumped yaw term F3 of (33), adaptive law (43)", 0.0,
+               ("-F3_hat_max", "F3_hat_max"), "projection"),
+    StateEntry("tracking", "1", "forward supervisor's mode: 1 the paper's law tracks, 0 approach (line of sight); "
+               "exactly 0 or 1 after every step, >= 0.5 reads as 1", 0.0, (0.0, 1.0), None, continuous=False),
+    StateEntry("F1_approach", "N", "approach's integral action, estimate of the lumped surge term F1 of (13); "
+               "held while tracking", 0.0, ("-F1_hat_max", "F1_hat_max"), "projection"),
+    StateEntry("F3_approach", "N m", "approach's integral action, estimate of the lumped yaw term F3 of (33); "
+               "held while tracking", 0.0, ("-F3_hat_max", "F3_hat_max"), "projection"),
+)  # fmt: skip
+#: A history period's fields: (unit, what it holds, box, kept_by).
+_HISTORY_ENTRY = {
+    "tau_u": ("N", "surge force applied", ("-tau_u_max", "tau_u_max"), "guards"),
+    "tau_r": ("N m", "yaw torque applied", ("-tau_r_max", "tau_r_max"), "guards"),
+    "dt": ("s", "its length (0: not yet applied, after ctl_init)", (0.0, "dt_max"), None),
+}
+
+
+def history_state_names(cfg: Config) -> tuple[str, ...]:
+    """``hist{j}_{tau_u,tau_r,dt}``, j = 0 (oldest) .. N-1 (newest): the history in the C state's order; () for N = 0."""
+    return tuple(f"hist{j}_{f}" for j in range(cfg.options.delay_steps) for f in HISTORY_FIELDS)
+
+
+def history_entries(cfg: Config) -> tuple[StateEntry, ...]:
+    """The delay compensation's history (options.delay_steps periods, oldest first) as state entries."""
+    out = []
+    for j in range(cfg.options.delay_steps):
+        for f in HISTORY_FIELDS:
+            unit, what, box, kept = _HISTORY_ENTRY[f]
+            age = "oldest" if j == 0 else ("newest" if j == cfg.options.delay_steps - 1 else f"{j + 1}th oldest")
+            out.append(StateEntry(f"hist{j}_{f}", unit, f"delay compensation, period {j} of the history ({age}): {what}",
+                                  0.0, box, kept, continuous=False))  # fmt: skip
+    return tuple(out)
+
+
+def forward_state(cfg: Config) -> tuple[str, ...]:
+    """The supervisor's state options.forward adds: FORWARD_STATE, then FORWARD_INTEGRALS unless forward.warm_start."""
     if not cfg.options.forward:
         return ()
     return FORWARD_STATE + (() if cfg.forward.warm_start else FORWARD_INTEGRALS)
 
 
+def extra_state(cfg: Config) -> tuple[str, ...]:
+    """Controller state the configuration adds after CTRL, in a fixed order: options.forward's, then the history.
+
+    options.forward: :func:`forward_state`; options.delay_steps = N: the N
+    periods of :func:`history_state_names`. The history goes last, so the
+    supervisor's entries keep their indices whatever N is.
+    """
+    return forward_state(cfg) + history_state_names(cfg)
+
+
 def controller_state(cfg: Config) -> tuple[str, ...]:
     """The whole controller state of ``cfg``: CTRL, then :func:`extra_state`."""
     return CTRL + extra_state(cfg)
+
+
+def state_entries(cfg: Config) -> tuple[StateEntry, ...]:
+    """The :class:`StateEntry` of every element of :func:`controller_state`, in its order."""
+    hist = {e.name: e for e in history_entries(cfg)}
+    return tuple(hist[n] if n in hist else STATE_ENTRIES[n] for n in controller_state(cfg))
+
+
+def continuous_state(cfg: Config) -> tuple[str, ...]:
+    """The entries of :func:`controller_state` integrated with a rate, in its order (the rhs's ctrl_dot)."""
+    return tuple(e.name for e in state_entries(cfg) if e.continuous)
+
+
+def _bound(cfg: Config, b: float | str) -> float:
+    if isinstance(b, str):
+        neg = b.startswith("-")
+        v = float(getattr(cfg.options, b.lstrip("-")))
+        return -v if neg else v
+    return float(b)
+
+
+def state_box(cfg: Config) -> tuple[tuple[float, float], ...]:
+    """(lo, hi) of every entry of :func:`controller_state`, the configuration's numbers."""
+    return tuple((_bound(cfg, e.box[0]), _bound(cfg, e.box[1])) for e in state_entries(cfg))
+
+
+def kept_in_box(cfg: Config, e: StateEntry) -> bool:
+    """Whether a step of ``cfg`` from a state in the box keeps entry ``e`` in its box (StateEntry.kept_by)."""
+    o = cfg.options
+    return e.kept_by is None or (o.guards and (e.kept_by == "guards" or o.projection))
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,9 @@
 """The C API's sizes and wiring come from the step Function and symbolic.signals, not from the template.
 
-A controller with one more state entry (what a mode or a delay buffer adds)
-renders an API that declares, initialises, copies and checks six entries, and
-compiles with its state-size assertion: nothing in the template counted five.
+A controller with more state entries (what the forward mode and the delay
+history add) renders an API that declares, initialises, copies and checks
+them all, and compiles with its state-size assertion: nothing in the template
+counts five.
 """
 
 from __future__ import annotations
@@ -18,19 +19,19 @@ from codegen.emit import CodegenOptions, emit_c
 from codegen.precision import PRECISIONS, STATUS_HEADER
 from codegen.status import status_header
 from symbolic.config import Config
-from symbolic.guards import STATUS_FLAGS
-from symbolic.signals import CTRL, ETA, NU, REF
+from symbolic.guards import STATUS_FLAGS, status_flag_names
+from symbolic.signals import CTRL, ETA, NU, REF, controller_state
 from tests.toolchains import require_tools
 
 pytestmark = pytest.mark.codegen
 
 
-def _step_status(name: str, n_ctrl: int) -> ca.Function:
+def _step_status(name: str, n_ctrl: int, n_flags: int = len(STATUS_FLAGS)) -> ca.Function:
     """A stand-in step_status(eta, nu, ctrl, ref, dt) -> (ctrl_next, tau, flags) with ``n_ctrl`` state entries."""
     eta, nu, ref = ca.SX.sym("eta", len(ETA)), ca.SX.sym("nu", len(NU)), ca.SX.sym("ref", len(REF))
     ctrl, dt = ca.SX.sym("ctrl", n_ctrl), ca.SX.sym("dt")
     nxt = ctrl + dt * (eta[0] - ref[0] + nu[1])
-    flags = ca.vertcat(*[ca.if_else(nxt[0] > k, 1, 0) for k in range(len(STATUS_FLAGS))])
+    flags = ca.vertcat(*[ca.if_else(nxt[0] > k, 1, 0) for k in range(n_flags)])
     return ca.Function(name, [eta, nu, ctrl, ref, dt], [nxt, nxt[0:2], flags],
                        ["eta", "nu", "ctrl", "ref", "dt"], ["ctrl_next", "tau", "flags"])  # fmt: skip
 
@@ -45,27 +46,35 @@ def test_layout_of_the_law():
 
 
 def test_a_function_that_does_not_match_the_signals_is_refused():
-    with pytest.raises(ValueError, match="input ctrl has 6 elements, symbolic.signals.CTRL lists 5"):
+    with pytest.raises(ValueError, match="input ctrl has 6 elements, symbolic.signals.controller_state lists 5"):
         api.step_layout(_step_status("s", 6))
+    # the configuration's state decides: forward adds three entries, the flags one more
+    with pytest.raises(ValueError, match="input ctrl has 6 elements, symbolic.signals.controller_state lists 8"):
+        api.step_layout(_step_status("s", 6), Config().with_options(forward=True))
 
 
 @pytest.mark.parametrize("p", PRECISIONS, ids=lambda p: p.name)
-def test_a_larger_controller_state_renders_a_consistent_api(monkeypatch, tmp_path, p):
+def test_a_larger_controller_state_renders_a_consistent_api(tmp_path, p):
+    # delay_steps = 1 and forward: 5 + 3 + 3 = 11 entries, 5 flags; a stand-in step of that shape renders an
+    # API that declares, initialises, copies and checks eleven entries and compiles with its size assertion.
     require_tools("gcc")
-    ctrl6 = (*CTRL, "mode")
-    monkeypatch.setattr(api, "CTRL", ctrl6)
-    monkeypatch.setattr(api, "_CTRL_UNITS", {**api._CTRL_UNITS, "mode": "1"})
-    f = _step_status(p.symbol("step_status"), len(ctrl6))
-    files = emit_c([f], Config(), CodegenOptions(name=p.prefix, casadi_real=p.real), "layout test")
-    files.update(api.render_api(p, Config(), [f], files[p.source], files[p.header]))
+    cfg = Config().with_options(forward=True, delay_steps=1)
+    n = len(controller_state(cfg))
+    assert n == 11
+    f = _step_status(p.symbol("step_status"), n, len(status_flag_names(cfg.options)))
+    files = emit_c([f], cfg, CodegenOptions(name=p.prefix, casadi_real=p.real), "layout test")
+    files.update(api.render_api(p, cfg, [f], files[p.source], files[p.header]))
     c, h = files[p.api_source], files[p.api_header]
-    assert f"{p.prefix}_real ctrl[6];" in h and "F3_hat [N m], mode [1]" in h
-    assert f"#define {p.PREFIX}_STATE_BYTES {8 * p.size + 8}" in h  # ctrl[6] + tau_last[2] reals, two uint32
-    assert c.count("for (i = 0; i < 6; ++i)") == 2 and "FINITE(ctrl_next[5])" in c
-    assert "ctrl_next[6], tau[2], flags[4]" in c
+    assert f"{p.prefix}_real ctrl[11];" in h and "F3_hat [N m], then [5..10] as listed above" in h
+    assert f"#define {p.PREFIX}_STATE_BYTES {13 * p.size + 8}" in h  # ctrl[11] + tau_last[2] reals, two uint32
+    assert f"#define {p.PREFIX}_STATE_TRACKING 5" in h and f"#define {p.PREFIX}_STATE_HIST 8" in h
+    assert "[8] hist0_tau_u [N]" in h and "[10] hist0_dt [s]" in h
+    assert c.count("for (i = 0; i < 11; ++i)") == 2 and "FINITE(ctrl_next[10])" in c
+    assert "ctrl_next[11], tau[2], flags[5]" in c and "status |= UUV_DSMC_APPROACH;" in c
+    assert "record_period(st, dt)" in c and c.count("return fail(st, dt, out, ") == 4
     for name, text in files.items():
         (tmp_path / name).write_text(text)
-    (tmp_path / STATUS_HEADER).write_text(status_header())
+    (tmp_path / STATUS_HEADER).write_text(status_header(cfg.options))
     # The API's own check: typedef char ..._state_bytes_check[sizeof(state) == STATE_BYTES ? 1 : -1].
     cmd = [find_compiler(), *strict_host_flags(), "-c", str(tmp_path / p.api_source), "-o", str(tmp_path / "api.o")]
     proc = subprocess.run(cmd, capture_output=True, text=True)

@@ -29,8 +29,10 @@ def _divides(f: ca.Function) -> int:
 
 def _step_status_graphs(cfg):
     """(as CasADi's CSE leaves it, rewritten): the step_status outputs over the same input symbols."""
-    inputs, ctrl_next, flags = functions._euler_step(cfg)
-    outs = ca.cse([ctrl_next, ctrl_next[0:2], ca.vertcat(*flags)])
+    inputs, dt, step = functions._step(cfg)
+    inputs = inputs + [dt]
+    ctrl_next = ca.vertcat(*step.ctrl_next)
+    outs = ca.cse([ctrl_next, ctrl_next[0:2], ca.vertcat(*step.flags)])
     plain = ca.Function("plain", inputs, outs)
     return plain, ca.Function("rewritten", inputs, reciprocal_divisions(inputs, outs))
 

@@ -14,11 +14,11 @@ from codegen.functions import step_function
 from symbolic import guards
 from symbolic.backend import CASADI, NUMPY
 from symbolic.config import DELAY_STEPS_MAX, Config
-from symbolic.law import law_quantities
+from symbolic.law import controller_step, law_quantities
 from symbolic.model import dynamics, kinematics
 from symbolic.predictor import (
-    DELTA_MAX, AppliedPeriod, PredictionBox, _rotate, _small_rotation, compensated_step, controller_signals,
-    history_from_vector, history_size, history_state_names, history_vector, horizon, initial_history, law_at,
+    DELTA_MAX, AppliedPeriod, PredictionBox, _rotate, _small_rotation, controller_signals,
+    history_from_vector, history_size, history_state_names, history_vector, horizon, initial_history,
     predict_state, shifted_history,
 )  # fmt: skip
 from symbolic.sampling import random_inputs
@@ -71,8 +71,8 @@ def test_delay_off_is_the_law_and_step_of_codegen_bit_for_bit():
     s, vecs = Signals.casadi()
     assert controller_signals(CASADI, cfg, BOX, s, ()) is s
     dt = ca.SX.sym("dt")
-    step = compensated_step(CASADI, cfg, BOX, s, (), dt)
-    assert step.history_next == ()
+    step = controller_step(CASADI, cfg, s, (), dt, box=BOX)
+    assert step.signals is s and len(step.ctrl_next) == 5
     mine = ca.Function("mine", [vecs["eta"], vecs["nu"], vecs["ctrl"], vecs["ref"], dt], [ca.vertcat(*step.ctrl_next)])
     x = random_inputs(200, np.random.default_rng(23))
     args = (x.eta.T, x.nu.T, x.ctrl.T, x.ref.T, x.dt.T)
@@ -219,15 +219,18 @@ def test_any_history_in_the_state_box_gives_a_prediction_in_the_stated_bounds(n)
     assert np.all(np.abs(e[2] - eta[2]) <= BOX.yaw_rate_max * T + 1e-11)
 
 
-def test_law_at_a_prediction_is_the_law_evaluated_there():
-    # The law differentiates with respect to its input symbols, so a prediction (an expression) enters by
-    # substitution; it must equal law_quantities evaluated at the predicted numbers. Tolerance: the two
-    # graphs are one law evaluated in two orders, values of order 1e3: 1e-9 relative.
-    cfg = Config().with_options(delay_steps=2)
+@pytest.mark.parametrize("forward", [False, True])
+def test_the_step_at_a_prediction_is_the_step_evaluated_there(forward):
+    # The law (and the supervisor) differentiate with respect to their input symbols, so a prediction (an
+    # expression) enters by substitution; it must equal law_quantities evaluated at the predicted numbers.
+    # Tolerance: the two graphs are one law evaluated in two orders, values of order 1e3: 1e-9 relative.
+    cfg = Config().with_options(delay_steps=2, forward=forward)
     s, vecs = Signals.casadi()
     hv = ca.SX.sym("h", 6)
-    sig = controller_signals(CASADI, cfg, BOX, s, history_from_vector(hv, 2))
-    q = law_at(CASADI, cfg, s, sig)
+    fwd = [0.0, 0.0, 0.0] if forward else []  # approach mode, integrals at 0 (the law's quantities do not read them)
+    step = controller_step(CASADI, cfg, s, [*fwd, *(hv[i] for i in range(6))], ca.SX.sym("dt"), box=BOX)
+    sig, q = step.signals, step.law
+    assert sig is not s
     ins = [vecs["eta"], vecs["nu"], vecs["ctrl"], vecs["ref"], hv]
     at_pred = ca.Function("a", ins, [ca.vertcat(q.T1, q.T2, q.F2_hat_dot, q.S2, q.flags[2])])
     pred = ca.Function("p", ins, [ca.vertcat(sig.x, sig.y, sig.psi), ca.vertcat(sig.u, sig.v, sig.r)])
@@ -248,9 +251,9 @@ def test_the_maximum_delay_builds_and_steps():
     cfg = Config().with_options(delay_steps=DELAY_STEPS_MAX)
     s, vecs = Signals.casadi()
     hv, dt = ca.SX.sym("h", history_size(cfg)), ca.SX.sym("dt")
-    step = compensated_step(CASADI, cfg, BOX, s, history_from_vector(hv, DELAY_STEPS_MAX), dt)
+    step = controller_step(CASADI, cfg, s, [hv[i] for i in range(history_size(cfg))], dt, box=BOX)
     f = ca.Function("f", [vecs["eta"], vecs["nu"], vecs["ctrl"], vecs["ref"], hv, dt],
-                    [ca.vertcat(*step.ctrl_next), ca.vertcat(*history_vector(step.history_next))])  # fmt: skip
+                    [ca.vertcat(*step.ctrl_next[:5]), ca.vertcat(*step.ctrl_next[5:])])  # fmt: skip
     x = random_inputs(10, np.random.default_rng(10))
     hist = np.tile(np.column_stack([x.ctrl[:, 0], x.ctrl[:, 1], x.dt[:, 0]]), DELAY_STEPS_MAX).T
     ctrl_next, hist_next = f.map(10)(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T, hist, x.dt.T)

@@ -8,7 +8,7 @@ Both functions go through the shipped pipeline's stages (CasADi CSE, then
 sin/cos) and are compiled with ``M4F_FLAGS`` of ``generated/Makefile``:
 
 * ``dly_step0``: ``codegen.functions.step_status_function`` (the law and its Euler step, what ctl_step inlines);
-* ``dly_stepN``: the same outputs from :func:`symbolic.predictor.compensated_step` with delay_steps N, plus the history.
+* ``dly_stepN``: the same outputs from :func:`symbolic.law.controller_step` with delay_steps N, plus the history.
 
 Each is called once per row of the PIL's recorded closed-loop inputs (the
 history filled with the row's (tau_u, tau_r, dt)), from one call site, and
@@ -37,10 +37,11 @@ from codegen.emit import CodegenOptions, emit_c
 from codegen.functions import step_status_function
 from codegen.reciprocals import reciprocal_divisions
 from symbolic import cli
-from symbolic import guards
 from symbolic.backend import CASADI
 from symbolic.config import Config
-from symbolic.predictor import compensated_step, history_from_vector, history_size, history_vector
+from symbolic.law import controller_step
+from symbolic.predictor import history_size
+from symbolic.signals import CTRL
 from symbolic.signals import Signals
 from validation.host.sil import GENERATED
 from validation.target.cycles import P_NOMINAL, CallCycles, parse_objdump
@@ -66,11 +67,10 @@ def step_status_with_history(cfg: Config, name: str) -> ca.Function:
     s, vecs = Signals.casadi()
     n = cfg.options.delay_steps
     hv, dt = ca.SX.sym("hist", history_size(cfg)), ca.SX.sym("dt")
-    step = compensated_step(CASADI, cfg, BOX, s, history_from_vector(hv, n), dt)
-    q, nxt = step.q, step.ctrl_next
-    flags = guards.status_flags(CASADI, cfg.options, q.vp_sq, q.rd_den_raw, q.yaw_gain, q.cos_e, nxt[0], nxt[1])
+    step = controller_step(CASADI, cfg, s, [hv[i] for i in range(history_size(cfg))], dt, box=BOX)
+    nxt, k = step.ctrl_next, len(CTRL)
     inputs = [vecs["eta"], vecs["nu"], vecs["ctrl"], hv, vecs["ref"], dt]
-    outs = ca.cse([ca.vertcat(*nxt), ca.vertcat(nxt[0], nxt[1]), ca.vertcat(*flags), ca.vertcat(*history_vector(step.history_next))])
+    outs = ca.cse([ca.vertcat(*nxt[:k]), ca.vertcat(nxt[0], nxt[1]), ca.vertcat(*step.flags), ca.vertcat(*nxt[k:])])
     outs = reciprocal_divisions(inputs, outs)
     return ca.Function(name, inputs, outs, ["eta", "nu", "ctrl", "hist", "ref", "dt"], ["ctrl_next", "tau", "flags", "hist_next"])
 

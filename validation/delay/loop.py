@@ -1,6 +1,6 @@
 """The closed loop with the delay-compensating controller: ``csrc/delay_loop.c``, one C call a run.
 
-The controller step is :func:`symbolic.predictor.compensated_step` over CasADi
+The controller step is :func:`symbolic.law.controller_step` over CasADi
 (:func:`controller_function`), emitted by CasADi's own code generator (double,
 no post-processing: this is the law's arithmetic, not the shipped C); the
 plant is the campaign's (:func:`validation.sim.campaign_loop.emit_campaign_plant`:
@@ -25,12 +25,10 @@ import numpy as np
 from codegen.domain import DOMAIN
 from symbolic.backend import CASADI, Backend
 from symbolic.config import Config
-from symbolic.law import law_quantities
+from symbolic.law import controller_step, law_quantities
 from symbolic.model import d11, d22, d33
-from symbolic.predictor import (
-    PredictionBox, ZERO_DISTURBANCE, compensated_step, history_from_vector, history_size, history_vector,
-)  # fmt: skip
-from symbolic.signals import Signals, measured_rates
+from symbolic.predictor import PredictionBox, ZERO_DISTURBANCE, history_size
+from symbolic.signals import CTRL, Signals, measured_rates
 from validation.host.build import build_shared
 from validation.sim.campaign_loop import emit_campaign_plant
 from validation.sim.plant import PLANT_PARAMS
@@ -77,9 +75,9 @@ def controller_function(cfg: Config, disturbance: str = "none", name: str = "del
     n = cfg.options.delay_steps
     hv, dt = ca.SX.sym("hist", history_size(cfg)), ca.SX.sym("dt")
     tau_w = lumped_disturbance_estimate(CASADI, cfg, s) if disturbance == "F_hat" else ZERO_DISTURBANCE
-    step = compensated_step(CASADI, cfg, BOX, s, history_from_vector(hv, n), dt, tau_w)
-    sig = step.signals
-    outs = [ca.vertcat(*step.ctrl_next), ca.vertcat(*history_vector(step.history_next)) if n else ca.SX(0, 1),
+    step = controller_step(CASADI, cfg, s, [hv[i] for i in range(history_size(cfg))], dt, box=BOX, tau_w=tau_w)
+    sig, k = step.signals, len(CTRL)
+    outs = [ca.vertcat(*step.ctrl_next[:k]), ca.vertcat(*step.ctrl_next[k:]) if n else ca.SX(0, 1),
             ca.vertcat(sig.x, sig.y, sig.psi, sig.u, sig.v, sig.r)]  # fmt: skip
     return ca.Function(name, [vecs["eta"], vecs["nu"], vecs["ctrl"], hv, vecs["ref"], dt], ca.cse(outs),
                        ["eta", "nu", "ctrl", "hist", "ref", "dt"], ["ctrl_next", "hist_next", "pred"])  # fmt: skip
