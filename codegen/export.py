@@ -32,7 +32,7 @@ from .functions import controller_functions
 from .paths import DEFAULT_OUT
 from .precision import PRECISIONS
 
-__all__ = ["DEFAULT_OUT", "ExportResult", "OutputError", "export_doc", "export", "main"]
+__all__ = ["DEFAULT_OUT", "ExportResult", "OutputError", "export_doc", "export", "source_folder", "main"]
 
 _DOC = """
 Signals (SI units, angles in rad):
@@ -130,6 +130,20 @@ def export(cfg: Config, out: Path) -> ExportResult:
     except OSError as exc:
         raise OutputError(out, exc) from exc
     return ExportResult(written, counts)
+
+
+def source_folder(cfg: Config, generated: Path, default: Path, into: Path) -> Path:
+    """The folder of C a command reads: ``generated`` (its --generated), or for a --config other than the default
+    configuration a fresh export of it into ``into``; UsageError when both name a non-default source."""
+    if cfg == Config():
+        return Path(generated)
+    if Path(generated) != Path(default):
+        raise cli.UsageError(f"--config and {cli.GENERATED_FLAG} {generated}: give one (--config exports its own C)")
+    try:
+        export(cfg, Path(into))
+    except OutputError as exc:
+        raise cli.UsageError(f"cannot export the configuration into {into} ({exc.reason})") from None
+    return Path(into)
 
 
 def _moved_away(out: Path) -> list[Path]:

@@ -78,4 +78,13 @@ def oracle_metrics(sim: Any) -> dict[str, Any]:
     out["reverse_bit_last_quarter"] = (
         float(np.count_nonzero(status[last_steps] & STATUS["REVERSE"]) / np.count_nonzero(last_steps)) if np.any(last_steps) else 0.0
     )
+    # the forward supervisor's mode, step by step from ctl_init's approach; an error step has no mode of its own
+    out.update(n_approach=0, mode_switches=0, t_handover=math.nan)  # without options.forward: no mode
+    if run.controller.options.forward:
+        ok = (status & (STATUS["ERR_INPUT"] | STATUS["ERR_NUMERIC"])) == 0
+        approach = (status[ok] & STATUS["APPROACH"]) != 0
+        track = np.flatnonzero(~approach)
+        out.update(n_approach=int(np.count_nonzero(approach)),
+                   mode_switches=int(np.count_nonzero(np.diff(np.concatenate([[True], approach])))),
+                   t_handover=float(t[: len(status)][ok][track[0]]) if track.size else math.nan)  # fmt: skip
     return out

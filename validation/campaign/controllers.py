@@ -12,6 +12,14 @@ controller runs it, whatever was drawn. One that does not leaves the variant
 to the draw. Either way the draw consumes its number, so the other factors are
 drawn alike (common random numbers), the table's ``variant`` column keeps the
 drawn value and ``controller_variant`` says what ran.
+
+The delay compensation, the same way: the spec's ``compensation`` factor sets
+each run's ``[options] delay_steps`` ('matched': the run's drawn delay; a fixed
+N; 'config': the controller's own), unless the controller's configuration
+file sets ``delay_steps``, which pins it. So ``--config default --config
+nocomp.toml`` (``[options] delay_steps = 0``) with ``compensation = {value =
+"matched"}`` compares compensated against uncompensated on the same draws;
+``controller_delay_steps`` says what ran.
 """
 
 from __future__ import annotations
@@ -49,25 +57,37 @@ class Controller:
     config: Config
     pins_variant: bool
     source: str  # "default" or the file as given on the command line
+    pins_delay_steps: bool = False  # the file sets [options] delay_steps: the spec's compensation does not apply
 
     @property
     def key(self) -> str:
-        """Hash of what decides the controller's runs: the whole configuration and whether it pins the variant."""
-        text = json.dumps([repr(self.config), self.pins_variant])
+        """Hash of what decides the controller's runs: the whole configuration and what it pins."""
+        pins = [self.pins_variant] + ([True] if self.pins_delay_steps else [])  # the former key where nothing new is pinned
+        text = json.dumps([repr(self.config), *pins])
         return hashlib.sha256(text.encode()).hexdigest()[:12]
 
     @property
     def variant_rule(self) -> str:
         return f"pinned: {self.config.options.variant}" if self.pins_variant else "drawn per run"
 
+    @property
+    def compensation_rule(self) -> str:
+        if self.pins_delay_steps:
+            return f"pinned: {self.config.options.delay_steps}"
+        return "the spec's compensation"
+
     def digest(self) -> str:
         """What differs from the default configuration, one line (the table's ``config_diff``)."""
         diffs = [f"{name}={_fmt(value)}" for name, value, _, _ in config_differences(self.config)]
-        return "; ".join([*diffs, f"variant {self.variant_rule}"])
+        pinned = [f"delay_steps {self.compensation_rule}"] if self.pins_delay_steps else []
+        return "; ".join([*diffs, f"variant {self.variant_rule}", *pinned])
 
     def apply(self, run: RunSpec) -> RunSpec:
-        """``run`` with this controller: its configuration, with the run's drawn variant unless it pins one."""
+        """``run`` with this controller: its configuration, with the run's drawn variant unless it pins one and
+        the run's compensation (delay_steps) unless it pins that."""
         cfg = self.config if self.pins_variant else _with_variant(self.config, run.variant)
+        if not self.pins_delay_steps:
+            cfg = run.compensated(cfg)
         return dataclasses.replace(run, controller=cfg)
 
     def columns(self) -> dict[str, str]:
@@ -104,11 +124,11 @@ def config_differences(cfg: Config) -> list[tuple[str, object, object, str]]:
     return out
 
 
-def _sets_variant(path: Path) -> bool:
+def _sets_option(path: Path, name: str) -> bool:
     with path.open("rb") as fh:  # load_config has read and validated it: this re-read cannot fail differently
         data = tomllib.load(fh)
     options = data.get("options", {})
-    return isinstance(options, dict) and "variant" in options
+    return isinstance(options, dict) and name in options
 
 
 def load_controller(arg: str, variant: str | None = None) -> Controller:
@@ -121,7 +141,8 @@ def load_controller(arg: str, variant: str | None = None) -> Controller:
         return Controller(DEFAULT_NAME, cfg, variant is not None, DEFAULT_NAME)
     path = Path(arg)
     cfg = load_config(path, variant)
-    return Controller(_label(path.stem), cfg, variant is not None or _sets_variant(path), arg)
+    return Controller(_label(path.stem), cfg, variant is not None or _sets_option(path, "variant"), arg,
+                      _sets_option(path, "delay_steps"))
 
 
 def _label(stem: str) -> str:

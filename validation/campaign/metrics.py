@@ -21,12 +21,14 @@ from typing import Any
 from validation.host.api import STATUS
 from validation.sim.campaign_loop import ACCUMULATORS, Windows
 
-__all__ = ["REACH_BAND", "STATUS_COUNTS", "METRICS", "ACCUMULATORS", "windows_of", "fallback_windows", "row_metrics"]
+__all__ = ["REACH_BAND", "STATUS_COUNTS", "FORWARD_METRICS", "METRICS", "ACCUMULATORS", "windows_of", "fallback_windows", "row_metrics"]
 
 #: e below this counts as having reached the path [m] (the issue's "time to e < 1 m").
 REACH_BAND = 1.0
 #: Status bit -> column counting the steps it was raised in.
 STATUS_COUNTS = {name: f"n_{name.lower()}" for name in ("REVERSE", "YAW_GAIN_LOW", "SINGULAR_GUARD", "SATURATED", "ERR_INPUT", "ERR_NUMERIC")}
+#: The forward supervisor's metrics (options.forward; 0 switches, 0 steps in approach, t_handover nan without it).
+FORWARD_METRICS = ("n_approach", "mode_switches", "t_handover")
 
 #: Metric columns, with their unit and meaning (docs/campaign.md lists them).
 METRICS = {
@@ -51,6 +53,10 @@ METRICS = {
     "reverse_first_t": "s, first step with the REVERSE bit (nan: never)",
     "reverse_last_t": "s, last step with the REVERSE bit (nan: never)",
     "reverse_bit_last_quarter": "fraction of last-quarter steps with the REVERSE bit",
+    "n_approach": "steps with the APPROACH status bit: the forward supervisor in approach (0 without options.forward)",
+    "mode_switches": "forward supervisor's mode changes over the run, from ctl_init's approach (error steps skipped)",
+    "t_handover": "s, first step in track: the supervisor's first handover to the paper's law (nan: never, or no "
+                  "options.forward)",
 }
 
 
@@ -108,4 +114,7 @@ def row_metrics(acc: dict[str, float], dt: float, n_steps: int, converged_e_rms:
     out["reverse_last_t"] = acc["reverse_last_t"]
     steps = acc["n_last_steps"]
     out["reverse_bit_last_quarter"] = float(acc["reverse_last_steps"] / steps) if steps else 0.0
+    out["n_approach"] = int(acc["bit6"])
+    out["mode_switches"] = int(acc["mode_switches"])
+    out["t_handover"] = acc["first_track_t"]
     return out

@@ -24,12 +24,12 @@ from .starts import START_CLASS_DEFINITION, start_masks, starts_vary
 from .stats import wilson
 
 __all__ = ["GROUPS", "COMPARISON_PNG", "Timing", "fraction_row", "summary_rows", "confusion", "false_alarm_cause",
-           "replay_command", "start_rows", "write_report"]  # fmt: skip
+           "replay_command", "start_rows", "forward_rows", "compensation_rows", "write_report"]  # fmt: skip
 
 #: Factors the summary breaks the fractions down by (discrete draws): (column, label). The law is the one that
 #: ran (``controller_variant``: the drawn variant, or the one the controller pins).
 GROUPS = (("scenario", "scenario"), ("controller_variant", "variant"), ("dt", "dt"), ("precision", "precision"),
-          ("noise_scale", "noise_scale"), ("delay", "delay"))  # fmt: skip
+          ("noise_scale", "noise_scale"), ("delay", "delay"), ("controller_delay_steps", "compensation"))  # fmt: skip
 #: The paired comparison's PNG.
 COMPARISON_PNG = "comparison.png"
 
@@ -178,7 +178,8 @@ def _controllers_table(controllers: Sequence[Controller]) -> str:
         return f"{n} field(s), below" if n else "nothing"
 
     rows = [{"controller": f"`{c.label}`", "config": f"`{c.source}`", "config_hash": f"`{c.key}`",
-             "variant": c.variant_rule, "differs from the default": differs(c)} for c in controllers]  # fmt: skip
+             "variant": c.variant_rule, "delay_steps": c.compensation_rule,
+             "differs from the default": differs(c)} for c in controllers]  # fmt: skip
     out = _md_table(rows)
     for c in controllers:
         diffs = config_differences(c.config)
@@ -190,8 +191,48 @@ def _controllers_table(controllers: Sequence[Controller]) -> str:
     return out
 
 
+def _quantiles(v: pd.Series, digits: int = 1) -> str:
+    """'median / p99 / max' of ``v`` (NaN left out), or '-' without a value."""
+    v = v.dropna()
+    if v.empty:
+        return "-"
+    return " / ".join(f"{x:.{digits}f}" for x in (v.median(), v.quantile(0.99), v.max()))
+
+
+def forward_rows(df: pd.DataFrame) -> list[dict[str, Any]]:
+    """The forward supervisor's figures (options.forward): mode switches, handover, time in approach, per law."""
+    rows = []
+    for label, d in [("all runs", df)] + [(f"variant = {v}", df[df["controller_variant"] == v])
+                                          for v in sorted(df["controller_variant"].unique())]:  # fmt: skip
+        rows.append({
+            "group": label, "runs": len(d),
+            "switches median / p99 / max": _quantiles(d["mode_switches"], 0),
+            "never handed over": int(d["t_handover"].isna().sum()),
+            "handover t [s] median / p99 / max": _quantiles(d["t_handover"]),
+            "time in approach [s] median / p99 / max": _quantiles(d["n_approach"] * d["dt"]),
+            "t_reach [s] median": f"{d['t_reach'].median():.1f}" if d["t_reach"].notna().any() else "-",
+        })  # fmt: skip
+    return rows
+
+
+def compensation_rows(table: pd.DataFrame) -> list[dict[str, Any]]:
+    """Median e RMS over the last quarter (90th percentile) per true delay and per controller and delay_steps
+    that ran: the mismatch table (docs/campaign.md, "Delay compensation")."""
+    cols = sorted({(c, int(n)) for c, n in zip(table["controller"], table["controller_delay_steps"])},
+                  key=lambda x: (x[1], x[0]))  # fmt: skip
+    rows = []
+    for d in sorted(table["delay"].unique()):
+        row: dict[str, Any] = {"true delay": int(d)}
+        for c, n in cols:
+            e = table[(table["delay"] == d) & (table["controller"] == c) & (table["controller_delay_steps"] == n)]
+            e = e["e_rms_last_quarter"].where(e["finite"], np.inf)
+            row[f"`{c}`, compensation {n}"] = (f"{e.median():.4f} ({e.quantile(0.9):.4f}), {len(e)}" if len(e) else "-")
+        rows.append(row)
+    return rows
+
+
 def _controller_sections(df: pd.DataFrame, out: Path, prefix: str, level: str, replay: Callable[[int], str],
-                         title: str) -> tuple[list[str], list[Path]]:  # fmt: skip
+                         title: str, forward: bool = False) -> tuple[list[str], list[Path]]:  # fmt: skip
     """The sections of one controller's runs (headings at ``level``) and the files they refer to."""
     conf = confusion(df)
     fa = df[(df["n_reverse"] > 0) & ~df["reversed"]]
@@ -220,6 +261,10 @@ def _controller_sections(df: pd.DataFrame, out: Path, prefix: str, level: str, r
                    {"": "never raised", "reversed": conf["missed"], "not reversed": conf["quiet, not reversed"]}]),
         f"\nEvery false alarm has a cause (all listed in `{fa_path.name}`):\n",
         _md_table([{"cause": c, "runs": n} for c, n in sorted(by_cause.items(), key=lambda x: -x[1])]),
+        *([f"\n{level} Forward supervisor{title}\n",
+           "Mode switches per run (from ctl_init's approach), the first handover to the paper's law, the time in "
+           "approach (steps with the APPROACH bit), the time to e < 1 m (t_reach):\n",
+           _md_table(forward_rows(df))] if forward else []),
         f"\n{level} Worst runs{title}\n",
         _md_table(_worst(df, replay)),
         f"\n{level} Plots{title}\n",
@@ -261,6 +306,12 @@ def write_report(table: pd.DataFrame, spec: CampaignSpec, out: Path, controllers
                "".join(f"- {comparison_headline(f, name)}\n" for name, f in results.items()),
                f"\n![paired comparison]({png.name})\n"]  # fmt: skip
         md += [comparison_markdown(f, base.label, name) for name, f in results.items()]
+    if table["controller_delay_steps"].max() > 0:
+        md += ["\n## Delay compensation\n",
+               "Median e RMS over the last quarter [m] (90th percentile), runs: per true (drawn) delay, per "
+               "controller and the delay_steps it ran with (the spec's compensation, or its own). Columns of different "
+               "controllers hold the same draws (paired); a blown-up run counts as infinite.\n",
+               _md_table(compensation_rows(table))]  # fmt: skip
     for c in controllers:
         df = table[table["controller"] == c.label]
 
@@ -268,7 +319,7 @@ def write_report(table: pd.DataFrame, spec: CampaignSpec, out: Path, controllers
             return replay_command(spec, spec_arg, run_id, [*c.args(), *extra_args])
 
         prefix, level, title = (f"{c.label}_", "###", f" (`{c.label}`)") if multi else ("", "##", "")
-        sections, files = _controller_sections(df, out, prefix, level, replay, title)
+        sections, files = _controller_sections(df, out, prefix, level, replay, title, c.config.options.forward)
         if multi:
             md.append(f"\n## Controller `{c.label}`\n")
         md += sections

@@ -34,9 +34,15 @@ holds the factor on each nominal plant coefficient (:data:`PLANT_FACTORS`;
 size, budget, objective weights), read and checked by
 :mod:`validation.tune.settings`; the campaign itself ignores it.
 
-Every factor draws exactly one uniform number, in :data:`FACTORS` order, fixed
-or not: changing one factor's distribution leaves the others' draws alone
-(common random numbers, e.g. paper vs corrected law on the same starts).
+Every factor draws exactly one uniform number, in :data:`FACTORS` order (then the plant's,
+then :data:`LATE_FACTORS`), fixed or not: changing one factor's distribution leaves the
+others' draws alone (common random numbers, e.g. paper vs corrected law on the same starts).
+
+``compensation`` (a late factor, drawn after the plant's so that adding it moved no
+earlier draw) sets each run's ``[options] delay_steps``: ``"config"`` (the default)
+keeps the controller's own, ``"matched"`` is the run's drawn ``delay``, an integer N
+(``"off"`` = 0) fixes it. A controller whose configuration file sets ``delay_steps``
+pins it, as one that sets ``variant`` pins the law (:mod:`.controllers`).
 """
 
 from __future__ import annotations
@@ -53,7 +59,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from symbolic.config import VARIANTS, Config, VehicleParams
+from symbolic.config import DELAY_STEPS_MAX, VARIANTS, Config, VehicleParams
 from symbolic.signals import ETA, NU
 from validation.sim.campaign_loop import MAX_DELAY, PRECISIONS
 from validation.sim.references import REFERENCES
@@ -70,6 +76,9 @@ __all__ = [
     "RunSpec",
     "DrawnRuns",
     "FACTORS",
+    "LATE_FACTORS",
+    "COMPENSATION_RULES",
+    "compensation_steps",
     "PLANT_FACTORS",
     "SENSORS",
     "SENSOR_UNITS",
@@ -138,6 +147,32 @@ FACTORS: dict[str, _Factor] = {
     "heading": _Factor("rad", "start heading psi(0) - psi_d(0)", lo=-2 * math.pi, hi=2 * math.pi),
 }
 _PLANT_FACTOR = _Factor("x nominal", "factor on a nominal plant coefficient", lo=0.01, hi=100.0)
+#: The compensation factor's words: the controller's own delay_steps, the run's drawn delay, none.
+COMPENSATION_RULES = ("config", "matched", "off")
+#: Factors drawn after the plant's, in draw order (a factor added later goes last: no earlier draw moves).
+LATE_FACTORS: dict[str, _Factor] = {
+    "compensation": _Factor(
+        "periods", "controller's delay compensation, options.delay_steps: 'config' (its own), 'matched' (= delay) "
+        f"or an integer 0..{DELAY_STEPS_MAX} ('off' = 0)",
+        options=(*COMPENSATION_RULES, *range(DELAY_STEPS_MAX + 1))),
+}
+
+
+def _compensation_word(v: Any) -> str:
+    """A compensation value as the run's column holds it: 'config', 'matched' or the integer N as text."""
+    if v == "off":
+        return "0"
+    return v if isinstance(v, str) else str(int(v))
+
+
+def compensation_steps(compensation: str, delay: int) -> int | None:
+    """The delay_steps a run's ``compensation`` asks for: None ('config': the controller's own), ``delay``
+    ('matched'), or the integer it names."""
+    if compensation == "config":
+        return None
+    if compensation == "matched":
+        return int(delay)
+    return int(compensation)
 _KINDS = ("value", "uniform", "choice", "grid", "linspace")
 
 
@@ -216,10 +251,16 @@ class _RunSpecMethods:
     def noise_std(self) -> tuple[float, ...]:
         return tuple(getattr(self, f"noise_{s}") for s in SENSORS)
 
+    def compensated(self, cfg: Config) -> Config:
+        """``cfg`` with the delay_steps this run's compensation asks for (``cfg`` itself for 'config')."""
+        n = compensation_steps(self.compensation, self.delay)  # type: ignore[attr-defined]
+        return cfg if n is None or n == cfg.options.delay_steps else _with_delay_steps(cfg, n)
+
     def columns(self) -> dict[str, Any]:
-        """The run as table columns: every field but the controller, plus its variant and a hash of it."""
+        """The run as table columns: every field but the controller, plus its variant, delay_steps and a hash of it."""
         out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "controller"}  # type: ignore[arg-type]
         out["controller_variant"] = self.controller.options.variant  # type: ignore[attr-defined]
+        out["controller_delay_steps"] = self.controller.options.delay_steps  # type: ignore[attr-defined]
         out["controller_hash"] = config_hash(self.controller)  # type: ignore[attr-defined]
         return out
 
@@ -233,6 +274,7 @@ def _run_fields() -> list[tuple[Any, ...]]:
         ("dt", float), ("duration", float),  # [s]
         ("disturbance_scale", float), ("noise_scale", float),  # x (45), x [noise]
         ("delay", int), ("lag", float),  # [control periods], [s]
+        ("compensation", str),  # 'config', 'matched' or N: the controller's delay_steps (compensation_steps)
         ("along", float), ("cross", float), ("heading", float),  # [m], [m], [rad]
         *((f"f_{n}", float) for n in PLANT_FACTORS),
         *((f"noise_{s}", float) for s in SENSORS),  # [SENSOR_UNITS]
@@ -310,17 +352,21 @@ class CampaignSpec:
         grid = self._grid_indices(int(run_id))
         v = {k: d.pick(float(u[i]), grid.get(k)) for i, (k, d) in enumerate(self.draws.items())}
         duration = self.duration if self.duration is not None else _scenario_duration(v["scenario"])
+        comp = _compensation_word(v["compensation"])
+        base = _with_variant(self.base, v["variant"])
+        n = compensation_steps(comp, int(v["delay"]))
         return RunSpec(
             run_id=int(run_id), seed=int(seed), scenario=v["scenario"], variant=v["variant"], precision=v["precision"],
             dt=float(v["dt"]), duration=float(duration), disturbance_scale=float(v["disturbance_scale"]),
-            noise_scale=float(v["noise_scale"]), delay=int(v["delay"]), lag=float(v["lag"]), along=float(v["along"]),
+            noise_scale=float(v["noise_scale"]), delay=int(v["delay"]), lag=float(v["lag"]), compensation=comp,
+            along=float(v["along"]),
             cross=float(v["cross"]), heading=float(v["heading"]),
             **{f"f_{n}": float(v[f"plant.{n}"]) for n in PLANT_FACTORS},
             **{f"noise_{s}": float(v["noise_scale"]) * sd for s, sd in zip(SENSORS, self.noise)},
             disturbance_seed=_key(dist_ss),
             noise_seed=_key(noise_ss),
             converged_e_rms=self.converged_e_rms,
-            controller=_with_variant(self.base, v["variant"]),
+            controller=base if n is None else _with_delay_steps(base, n),
         )  # fmt: skip
 
     def with_(self, **changes: Any) -> "CampaignSpec":
@@ -360,6 +406,11 @@ def _with_variant(base: Config, variant: str) -> Config:
     return base.with_options(variant=variant)  # one frozen Config per (base, variant): drawing stays cheap
 
 
+@lru_cache(maxsize=64)
+def _with_delay_steps(base: Config, n: int) -> Config:
+    return base if base.options.delay_steps == n else base.with_options(delay_steps=n)
+
+
 def _check_keys(where: str, data: Mapping[str, Any], allowed: tuple[str, ...]) -> None:
     unknown = sorted(set(data) - set(allowed))
     if unknown:
@@ -383,7 +434,7 @@ def parse_spec(data: Mapping[str, Any], defaults: Mapping[str, Any] | None = Non
     camp = {**d.get("campaign", {}), **data.get("campaign", {})}
     _check_keys("[campaign]", data.get("campaign", {}), ("runs", "seed", "converged_e_rms", "duration"))
     draw_in = data.get("draw", {})
-    _check_keys("[draw]", draw_in, (*FACTORS, "plant"))
+    _check_keys("[draw]", draw_in, (*FACTORS, *LATE_FACTORS, "plant"))
     plant_in = draw_in.get("plant", {})
     if not isinstance(plant_in, Mapping):
         raise SpecError("[draw.plant] must be a table")
@@ -405,6 +456,10 @@ def parse_spec(data: Mapping[str, Any], defaults: Mapping[str, Any] | None = Non
         if raw is None:
             raise SpecError(f"[draw.plant] {n} is missing (and no 'all'); it takes {_PLANT_FACTOR.allowed()}")
         draws[f"plant.{n}"] = _parse_distribution(f"draw.plant.{n}", raw, _PLANT_FACTOR)
+    for k, factor in LATE_FACTORS.items():
+        if k not in draw:
+            raise SpecError(f"[draw] {k} is missing; it takes {factor.allowed()}")
+        draws[k] = _parse_distribution(f"draw.{k}", draw[k], factor)
     noise = {**d.get("noise", {}), **noise_in}
     stds = []
     for s in SENSORS:

@@ -1,14 +1,17 @@
 """`python -m validation.formal`: Frama-C/Eva proofs of the C API (both precisions), then libFuzzer with gcov coverage.
 
     python -m validation.formal [--precision both|double|float32] [--analysis both|any|domain|none]
-                                [--libfuzzer-runs N] [--seed S] [--generated DIR] [--out DIR] [--jobs J]
+                                [--libfuzzer-runs N] [--seed S] [--generated DIR | --config FILE.toml]
+                                [--out DIR] [--jobs J]
 
 Prints, per precision and analysis, the alarm count, the ACSL assertions
 proven and the time; then libFuzzer's executions, rate and the branch
 coverage of the API and of the step. Exit 0 if every analysis has no alarm
 and every assertion proven, and libFuzzer found nothing; 1 otherwise; 2 on
 bad arguments; 130 on Ctrl-C, which stops, reporting what finished.
---libfuzzer-runs 0 skips libFuzzer.
+--libfuzzer-runs 0 skips libFuzzer. ``--config FILE.toml`` exports that
+configuration (e.g. ``[options] forward = true``, ``delay_steps = 2``) into
+``--out``/generated and analyses it; the drivers are rendered from its state.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
+from codegen.export import source_folder
 from codegen.paths import DEFAULT_OUT
 from codegen.precision import NAMES, by_name, by_prefix
 from symbolic import cli
@@ -74,6 +78,7 @@ def _parser() -> argparse.ArgumentParser:
                     help=f"libFuzzer executions per precision (default {DEFAULT_RUNS:,}; 0 skips libFuzzer)")
     ap.add_argument("--seed", type=_seed, default=20150622, help="libFuzzer seed")
     cli.add_generated_argument(ap, DEFAULT_OUT, "the generated C to analyse")
+    cli.add_config_arguments(ap, help="configuration to export and analyse instead of --generated (default: the paper's)")
     ap.add_argument("--out", type=Path, default=None, help="keep logs, corpus and coverage here (default: a temp folder)")
     ap.add_argument("--jobs", type=_jobs, default=2, help="Frama-C analyses run at once (default 2)")
     return ap
@@ -105,12 +110,14 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     prefixes = [by_name(n).prefix for n in (NAMES if args.precision == "both" else [args.precision])]
     analyses = {"both": list(ANALYSES), "none": []}.get(args.analysis, [args.analysis])
-    _check_source(ap, args.generated, prefixes)
+    cfg = cli.configuration(args)
     out = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="uuv_dsmc_formal_"))
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise cli.UsageError(f"--out {out}: cannot write ({exc.strerror or exc})") from None
+    args.generated = source_folder(cfg, args.generated, DEFAULT_OUT, out / "generated")
+    _check_source(ap, args.generated, prefixes)
     ok = True
     try:
         jobs = [(p, a) for p in prefixes for a in analyses]

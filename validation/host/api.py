@@ -18,15 +18,16 @@ from codegen import status
 from codegen.domain import DOMAIN
 from codegen.precision import DOUBLE, PRECISIONS, Precision
 from symbolic.config import Config
-from symbolic.signals import CTRL, ETA, NU, REF
+from symbolic.signals import ETA, NU, REF, controller_state
 
 from .build import build_shared
 from .sil import GENERATED
 
 __all__ = ["STATUS", "ERROR_MASK", "StepResult", "CompiledApi", "compile_api", "in_domain"]
 
-#: uuv_dsmc_status.h's bits by name (after UUV_DSMC_), from the table it is rendered from.
-STATUS = {b.name: b.value for b in status.STATUS_BITS}
+#: The status bits by name (after UUV_DSMC_), from the table uuv_dsmc_status.h is rendered from: every bit of any
+#: configuration (APPROACH only where options.forward; each has one position in all of them).
+STATUS = {b.name: b.value for b in status.EVERY_BIT}
 ERROR_MASK = status.ERROR_MASK
 
 
@@ -34,7 +35,7 @@ ERROR_MASK = status.ERROR_MASK
 _CTYPE = {"double": ctypes.c_double, "float": ctypes.c_float}
 
 
-def _structs(real: type[ctypes._SimpleCData]):
+def _structs(real: type[ctypes._SimpleCData], n_ctrl: int):
     class Measurement(ctypes.Structure):
         _fields_ = [(n, real) for n in ETA + NU]
 
@@ -45,7 +46,7 @@ def _structs(real: type[ctypes._SimpleCData]):
         _fields_ = [("tau_u", real), ("tau_r", real), ("status", ctypes.c_uint32)]
 
     class State(ctypes.Structure):
-        _fields_ = [("ctrl", real * len(CTRL)), ("tau_last", real * 2), ("steps", ctypes.c_uint32), ("status", ctypes.c_uint32)]
+        _fields_ = [("ctrl", real * n_ctrl), ("tau_last", real * 2), ("steps", ctypes.c_uint32), ("status", ctypes.c_uint32)]
 
     return Measurement, Reference, Output, State
 
@@ -59,15 +60,17 @@ class StepResult:
 
 
 class CompiledApi:
-    """One precision of the API in a library built by :func:`compile_api`."""
+    """One precision of the API in a library built by :func:`compile_api` from the export of ``cfg``
+    (default: the default configuration); the state struct holds ``controller_state(cfg)``."""
 
-    def __init__(self, library: Path, precision: Precision = DOUBLE):
+    def __init__(self, library: Path, precision: Precision = DOUBLE, cfg: Config | None = None):
         if not isinstance(precision, Precision):
             raise TypeError(f"precision: a codegen.precision.Precision, got {precision!r}")
         self.precision = precision
         self.prefix = precision.prefix
+        self.cfg = cfg or Config()
         self.real = _CTYPE[precision.real]
-        self.Measurement, self.Reference, self.Output, self.State = _structs(self.real)
+        self.Measurement, self.Reference, self.Output, self.State = _structs(self.real, len(controller_state(self.cfg)))
         lib = ctypes.CDLL(str(library))
         self._init = getattr(lib, precision.symbol("ctl_init"))
         self._init.restype = None

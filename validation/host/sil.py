@@ -15,10 +15,11 @@ import numpy as np
 
 # The committed C: the checkout's generated/, or codegen/generated/ when installed (one rule, codegen/paths.py).
 from codegen.paths import GENERATED
-from codegen.functions import DIAG
+from codegen.functions import DIAG, rhs_outputs
 from codegen.precision import DOUBLE
-from symbolic.guards import STATUS_FLAGS
-from symbolic.signals import CTRL, ETA, NU, REF
+from symbolic.config import Config
+from symbolic.guards import status_flag_names
+from symbolic.signals import ETA, NU, REF, continuous_state, controller_state
 
 from .build import build_shared
 
@@ -57,20 +58,25 @@ class CompiledFunction:
 
 
 class CompiledController:
-    """rhs(eta, nu, ctrl, ref) -> (ctrl_dot, diag); step(eta, nu, ctrl, ref, dt) -> (ctrl_next, tau);
-    step_status(eta, nu, ctrl, ref, dt) -> (ctrl_next, tau, flags)."""
+    """rhs(eta, nu, ctrl, ref) -> (ctrl_dot, diag[, mode][, pred]); step(eta, nu, ctrl, ref, dt) -> (ctrl_next, tau);
+    step_status(eta, nu, ctrl, ref, dt) -> (ctrl_next, tau, flags): the export of ``cfg`` (default configuration)."""
 
-    def __init__(self, library: Path, prefix: str = DOUBLE.prefix):
+    def __init__(self, library: Path, prefix: str = DOUBLE.prefix, cfg: Config | None = None):
         self.library = Path(library)
+        self.cfg = cfg = cfg or Config()
         self._lib = ctypes.CDLL(str(self.library))
-        ins = (len(ETA), len(NU), len(CTRL), len(REF))
-        self.rhs = CompiledFunction(self._lib, f"{prefix}_rhs", ins, (len(CTRL), len(DIAG)))
-        self.step = CompiledFunction(self._lib, f"{prefix}_step", (*ins, 1), (len(CTRL), 2))
-        self.step_status = CompiledFunction(self._lib, f"{prefix}_step_status", (*ins, 1), (len(CTRL), 2, len(STATUS_FLAGS)))
+        n = len(controller_state(cfg))
+        ins = (len(ETA), len(NU), n, len(REF))
+        sizes = {"ctrl_dot": len(continuous_state(cfg)), "diag": len(DIAG), "mode": 1, "pred": len(ETA) + len(NU)}
+        self.rhs = CompiledFunction(self._lib, f"{prefix}_rhs", ins, tuple(sizes[o] for o in rhs_outputs(cfg)))
+        self.step = CompiledFunction(self._lib, f"{prefix}_step", (*ins, 1), (n, 2))
+        self.step_status = CompiledFunction(self._lib, f"{prefix}_step_status", (*ins, 1),
+                                            (n, 2, len(status_flag_names(cfg.options))))  # fmt: skip
 
 
-def compile_generated(source_dir: Path = GENERATED, build_dir: Path | None = None, name: str = DOUBLE.prefix) -> CompiledController:
-    """Compile ``source_dir/NAME.c`` into a shared library and load it."""
+def compile_generated(source_dir: Path = GENERATED, build_dir: Path | None = None, name: str = DOUBLE.prefix,
+                      cfg: Config | None = None) -> CompiledController:  # fmt: skip
+    """Compile ``source_dir/NAME.c`` (the export of ``cfg``, default configuration) into a shared library and load it."""
     build_dir = Path(build_dir) if build_dir is not None else Path(tempfile.mkdtemp(prefix="uuv_dsmc_sil_"))
     lib = build_shared([Path(source_dir) / f"{name}.c"], build_dir / f"lib{name}.so")
-    return CompiledController(lib, name)
+    return CompiledController(lib, name, cfg)

@@ -60,12 +60,13 @@ def loop_sources(ctl_dir: Path, plant_c: Path) -> list[Path]:
 
 
 #: The loop's metric accumulators, in the order of ``enum uuv_campaign_metric`` in campaign_loop.c
-#: (``validation.campaign.metrics`` turns them into a table row). ``bit0``..``bit5``: steps with status bit i.
+#: (``validation.campaign.metrics`` turns them into a table row). ``bit0``..``bit6``: steps with status bit i;
+#: ``mode_switches``, ``first_track_t``: the forward supervisor's (0 and NaN without options.forward).
 ACCUMULATORS = (
     "completed", "n_last", "sum_e2_last", "n_half", "sum_e2_half", "t_reach", "max_e2_after", "ahead_last",
     "n_behind", "psi_e_abs_final", "peak_tau_u", "peak_tau_r", "tv_tau_u", "tv_tau_r", "sum_abs_tau_u",
     "sum_abs_tau_r", "bit0", "bit1", "bit2", "bit3", "bit4", "bit5", "reverse_first_t", "reverse_last_t",
-    "n_last_steps", "reverse_last_steps",
+    "n_last_steps", "reverse_last_steps", "bit6", "mode_switches", "first_track_t",
 )  # fmt: skip
 #: Sensors in the measurement order of the loop (its noise streams 0..5).
 N_SENSORS = 6
@@ -104,7 +105,7 @@ class LoopResult:
     X: np.ndarray | None = None  # (completed + 1, 6) true plant state
     tau: np.ndarray | None = None  # (completed, 2) controller output held over each period
     status: np.ndarray | None = None  # (completed,) API status bits per step (uint32)
-    ctrl: np.ndarray | None = None  # (completed + 1, 5) controller state, if asked for
+    ctrl: np.ndarray | None = None  # (completed + 1, n_ctrl) the whole controller state, if asked for
     lam: np.ndarray | None = None  # (completed, 3) disturbance noise applied
 
 
@@ -143,6 +144,7 @@ class CampaignLoop:
             fn.argtypes = [ctypes.POINTER(_In), ctypes.POINTER(_Out)]
             fn.restype = ctypes.c_int
             self._fns[precision] = fn
+        self.n_ctrl = self._lib.uuv_campaign_n_ctrl()  # entries of the controller state (controller_state(cfg))
         g = self._lib.uuv_campaign_gaussian
         g.argtypes = [ctypes.c_uint64, ctypes.c_int, ctypes.c_int64, ctypes.c_int64, _dp]
         g.restype = None
@@ -206,7 +208,7 @@ class CampaignLoop:
         tau = np.empty((n, 2)) if traces else None
         status = np.empty(n, dtype=np.uint32) if traces else None
         lam_out = np.empty((n, 3)) if traces else None
-        ctrl = np.empty((n + 1, 5)) if record_ctrl else None
+        ctrl = np.empty((n + 1, self.n_ctrl)) if record_ctrl else None
         out = _Out(_ptr(X), _ptr(tau), _ptr(ctrl), None if status is None else status.ctypes.data_as(ctypes.POINTER(ctypes.c_uint32)),
                    _ptr(lam_out), _ptr(acc))  # fmt: skip
         done = self._fns[precision](ctypes.byref(inp), ctypes.byref(out))

@@ -194,7 +194,8 @@ typedef struct {
 typedef struct { /* every pointer may be NULL */
     double *X;        /* [(n+1)*6] true plant state */
     double *tau;      /* [n*2] controller outputs */
-    double *ctrl;     /* [(n+1)*5] controller state, ctrl[0] = the API's initial state */
+    double *ctrl;     /* [(n+1)*N_CTRL] the whole controller state (uuv_campaign_n_ctrl()), row 0 = the API's
+                       * initial state */
     uint32_t *status; /* [n] API status bits */
     double *lam;      /* [n*3] the disturbance noise applied */
     double *metrics;  /* [UUV_CAMPAIGN_N_METRICS] accumulators, below */
@@ -225,15 +226,25 @@ enum uuv_campaign_metric {
     M_REV_LAST,      /* s, t of the last one */
     M_N_LAST_STEPS,  /* steps with t >= t_last */
     M_REV_LAST_STEPS, /* of those, with REVERSE */
+    /* The forward supervisor (options.forward; 0 / NaN for a controller without it), counted as the
+     * phase-1 harness's shim counted them (validation/forward/csrc/shim_step.inc), error steps skipped: */
+    M_BIT6,          /* steps with status bit 6 (APPROACH): steps in approach */
+    M_MODE_SWITCHES, /* steps whose mode differs from the one before (ctl_init's mode: approach) */
+    M_FIRST_TRACK_T, /* s, t of the first step in track (NaN: never handed over) */
     UUV_CAMPAIGN_N_METRICS
 };
 
 int uuv_campaign_n_metrics(void) { return UUV_CAMPAIGN_N_METRICS; }
 
+/* Entries of the controller state the API holds (st.ctrl): 5 for the paper's law, more with forward or
+ * delay compensation. out->ctrl holds that many reals a sample. */
+#define N_CTRL ((int)(sizeof(((uuv_dsmc_state *)0)->ctrl) / sizeof(((uuv_dsmc_state *)0)->ctrl[0])))
+int uuv_campaign_n_ctrl(void) { return N_CTRL; }
+
 static void metrics_start(double *m)
 {
     for (int i = 0; i < UUV_CAMPAIGN_N_METRICS; ++i) m[i] = 0.0;
-    m[M_T_REACH] = m[M_MAX_E2_AFTER] = m[M_REV_FIRST] = m[M_REV_LAST] = NAN;
+    m[M_T_REACH] = m[M_MAX_E2_AFTER] = m[M_REV_FIRST] = m[M_REV_LAST] = m[M_FIRST_TRACK_T] = NAN;
     m[M_PEAK_TAU_U] = m[M_PEAK_TAU_R] = NAN;
 }
 
@@ -265,7 +276,7 @@ static void metrics_sample(double *m, const uuv_campaign_in *in, int k, const do
 }
 
 static void metrics_step(double *m, const uuv_campaign_in *in, int k, const double *tau, const double *tau_prev,
-                         uint32_t status)
+                         uint32_t status, int *approach)
 {
     const double au = fabs(tau[0]), ar = fabs(tau[1]);
     const double t = in->t[k];
@@ -290,6 +301,17 @@ static void metrics_step(double *m, const uuv_campaign_in *in, int k, const doub
         m[M_N_LAST_STEPS] += 1;
         m[M_REV_LAST_STEPS] += rev;
     }
+#ifdef UUV_DSMC_APPROACH
+    if ((status & UUV_DSMC_ERROR_MASK) == 0u) { /* an error step holds the state: no mode of its own */
+        const int now = (status & UUV_DSMC_APPROACH) != 0;
+        m[M_BIT6] += now;
+        m[M_MODE_SWITCHES] += now != *approach;
+        if (!now && isnan(m[M_FIRST_TRACK_T])) m[M_FIRST_TRACK_T] = t;
+        *approach = now;
+    }
+#else
+    (void)approach;
+#endif
 }
 
 static void metrics_end(double *m, const uuv_campaign_in *in, int K, const double *x)
@@ -400,6 +422,7 @@ static void step_noise(const uuv_campaign_in *in, const run_streams *s, int k, c
         double ring[MAX_RING][6], acc[UUV_CAMPAIGN_N_METRICS];                                           \
         double *met = out->metrics != NULL ? out->metrics : acc;                                          \
         double tau[2], tau_prev[2] = {0.0, 0.0};                                                          \
+        int approach = 1; /* ctl_init's mode */                                                          \
         const int depth = in->delay + 2;                                                                  \
         const REAL h = (REAL)in->dt;                                                                      \
         const run_streams s = streams_of(in);                                                             \
@@ -412,7 +435,7 @@ static void step_noise(const uuv_campaign_in *in, const run_streams *s, int k, c
         metrics_sample(met, in, 0, ring[0]);                                                              \
         P##_ctl_init(&st);                                                                                \
         if (out->ctrl != NULL)                                                                            \
-            for (int i = 0; i < 5; ++i) out->ctrl[i] = (double)st.ctrl[i];                                \
+            for (int i = 0; i < N_CTRL; ++i) out->ctrl[i] = (double)st.ctrl[i];                           \
         for (k = 0; k < in->n; ++k) {                                                                     \
             const double *x = ring[k % depth];                                                            \
             const double *xm = ring[(k >= in->delay ? k - in->delay : 0) % depth];                        \
@@ -438,11 +461,11 @@ static void step_noise(const uuv_campaign_in *in, const run_streams *s, int k, c
                 out->tau[2 * k + 1] = tau[1];                                                             \
             }                                                                                             \
             if (out->ctrl != NULL)                                                                        \
-                for (int i = 0; i < 5; ++i) out->ctrl[5 * (k + 1) + i] = (double)st.ctrl[i];              \
+                for (int i = 0; i < N_CTRL; ++i) out->ctrl[N_CTRL * (k + 1) + i] = (double)st.ctrl[i];    \
             if (out->status != NULL) out->status[k] = status;                                             \
             if (out->lam != NULL)                                                                         \
                 for (int i = 0; i < 3; ++i) out->lam[3 * k + i] = lam[i];                                 \
-            metrics_step(met, in, k, tau, tau_prev, status);                                              \
+            metrics_step(met, in, k, tau, tau_prev, status, &approach);                                   \
             metrics_sample(met, in, k + 1, x_next);                                                       \
             tau_prev[0] = tau[0];                                                                         \
             tau_prev[1] = tau[1];                                                                         \
