@@ -130,7 +130,7 @@ def build_fmu(cfg: Config, out: Path, precision: str = "double", fmi: str = "2")
         sources = {n: (ctl / n).read_text() for n in names}
         variables = model_variables(cfg, precision)
         guid = fmu_guid(sources, variables, fmi)
-        sources[wrapper_name(fmi)] = render_wrapper(p.prefix, variables, guid, fmi)
+        sources[wrapper_name(fmi)] = render_wrapper(p.prefix, variables, guid, fmi, cfg)
         c_files = sorted(n for n in sources if n.endswith(".c"))
         description = description_text(cfg, precision, fmi)
         if fmi == "2":

@@ -12,8 +12,9 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+from . import status
 from symbolic.config import Config
-from symbolic.signals import DIAG
+from symbolic.signals import DIAG, state_entries
 
 from .domain import DOMAIN
 
@@ -51,6 +52,7 @@ UNITS: dict[str, dict[str, int]] = {
     "kg.m2/s2": {"kg": 1, "m": 2, "s": -2},
     "N/m": {"kg": 1, "s": -2},
     "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
+    "1/s2": {"s": -2},
 }
 
 # symbolic/config.py's unit strings -> FMI unit names ("same as S": phi has the unit of S1 or S2, so none).
@@ -58,7 +60,7 @@ _CONFIG_UNITS = {
     "kg": "kg", "kg m^2": "kg.m2", "kg/s": "kg/s", "kg/m": "kg/m", "kg m^2/s": "kg.m2/s",
     "1/s": "1/s", "N/s": "N/s", "N m/s": "N.m/s", "kg/s^2": "kg/s2", "kg m^2/s^2": "kg.m2/s2",
     "m/s": "m/s", "N": "N", "N m": "N.m", "s": "s", "1": "1", "same as S": None,
-    "N/m": "N/m", "N m/rad": "N.m/rad",
+    "N/m": "N/m", "N m/rad": "N.m/rad", "rad": "rad", "m": "m", "rad/s": "rad/s", "1/s^2": "1/s2",
 }  # fmt: skip
 
 
@@ -127,6 +129,20 @@ _STATE = (
 )
 
 
+def _state(cfg: Config) -> list[tuple[str, str, str]]:
+    """(name, FMI unit, description) of every controller state entry: the law's five, then the options' (forward
+    supervisor, delay history), from symbolic.signals.state_entries."""
+    extra = [(e.name, config_unit(e.unit, f"state.ctrl.{e.name}"), f"{e.meaning} (controller state ctrl[{i}])")
+             for i, e in enumerate(state_entries(cfg)) if i >= len(_STATE)]  # fmt: skip
+    return [*_STATE, *extra]
+
+
+def status_description(cfg: Config) -> str:
+    """The status variable's description: the configuration's bits (uuv_dsmc_status.h)."""
+    bits = ", ".join(f"{b.value} {b.name}" for b in status.status_bits(cfg.options))
+    return f"UUV_DSMC_* status bits of the last step (uuv_dsmc_status.h): {bits}"
+
+
 # Each input's bound of the C API's domain (codegen/domain.py, printed in PREFIX_api.h).
 _INPUT_BOUND = {
     **dict.fromkeys(("x", "y", "xd", "yd"), DOMAIN.pos),
@@ -147,7 +163,8 @@ def config_unit(unit: str, where: str) -> str | None:
 def _config_vars(cfg: Config) -> list[Var]:
     """Every configuration field baked into the C, as a constant (listed, not settable)."""
     out = []
-    for section in (cfg.vehicle, cfg.gains, cfg.options):
+    sections = (cfg.vehicle, cfg.gains, cfg.options) + ((cfg.forward,) if cfg.options.forward else ())
+    for section in sections:
         for f in dataclasses.fields(section):
             value, doc = getattr(section, f.name), f.metadata["doc"]
             name = f"config.{section._section}.{f.name}"
@@ -156,6 +173,8 @@ def _config_vars(cfg: Config) -> list[Var]:
                 out.append(Var(name, "Boolean", "local", "constant", f"{doc} ({source})", value))
             elif "choices" in f.metadata:
                 out.append(Var(name, "String", "local", "constant", f"{doc} ({source})", value))
+            elif "bounds" in f.metadata:  # an integer field (options.delay_steps): a count, unit "1"
+                out.append(Var(name, "Integer", "local", "constant", f"{doc} ({source})", int(value)))
             else:
                 unit = config_unit(f.metadata["unit"], name)
                 out.append(Var(name, "Real", "local", "constant", f"{doc} ({source})", value, unit))
@@ -174,9 +193,7 @@ def model_variables(cfg: Config, precision: str) -> list[Var]:
         v.append(Var(name, "Real", "input", "continuous", doc, 0.0, unit, name.upper(), b.limit))
     v.append(Var("tau_u", "Real", "output", "discrete", "surge force to apply until the next step, |tau_u| <= tau_u_max", 0.0, "N", "TAU_U"))
     v.append(Var("tau_r", "Real", "output", "discrete", "yaw torque to apply until the next step, |tau_r| <= tau_r_max", 0.0, "N.m", "TAU_R"))
-    v.append(Var("status", "Integer", "output", "discrete",
-                 "UUV_DSMC_* status bits of the last step (uuv_dsmc_status.h): 1 ERR_INPUT, 2 ERR_NUMERIC, "
-                 "4 SINGULAR_GUARD, 8 YAW_GAIN_LOW, 16 REVERSE, 32 SATURATED", 0, None, "STATUS"))  # fmt: skip
+    v.append(Var("status", "Integer", "output", "discrete", status_description(cfg), 0, None, "STATUS"))
     for i, name in enumerate(DIAG):
         unit, doc = _DIAG[name]
         v.append(Var(name, "Real", "output", "discrete", f"{doc}; at the last valid step's inputs", 0.0, unit,
@@ -184,7 +201,7 @@ def model_variables(cfg: Config, precision: str) -> list[Var]:
     for i, (name, unit, doc) in enumerate(_STATE[2:]):
         v.append(Var(name, "Real", "output", "discrete", f"{doc} after the last step", 0.0, unit,
                      "EST0" if i == 0 else None))  # fmt: skip
-    for i, (name, unit, doc) in enumerate(_STATE):
+    for i, (name, unit, doc) in enumerate(_state(cfg)):
         v.append(Var(f"state.ctrl.{name}", "Real", "local", "discrete", doc, 0.0, unit, "CTRL0" if i == 0 else None))
     v.append(Var("state.tau_last_u", "Real", "local", "discrete", "last valid tau_u, output on an error step", 0.0, "N", "TAU_LAST_U"))
     v.append(Var("state.tau_last_r", "Real", "local", "discrete", "last valid tau_r, output on an error step", 0.0, "N.m", "TAU_LAST_R"))

@@ -61,7 +61,8 @@ def _config_of_fmu(fmu: Path) -> tuple[dict[str, object], str]:
 def _check_fmu_matches(fmu: Path, cfg: Config) -> str | None:
     """Why ``fmu`` was not built from ``cfg`` (None if it was)."""
     consts, _ = _config_of_fmu(fmu)
-    for section in (cfg.vehicle, cfg.gains, cfg.options):
+    sections = (cfg.vehicle, cfg.gains, cfg.options) + ((cfg.forward,) if cfg.options.forward else ())
+    for section in sections:
         for name in section.__dataclass_fields__:
             key, want = f"config.{section._section}.{name}", getattr(section, name)
             got = consts.get(key)
@@ -142,7 +143,7 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
           f"({short.completed} steps): max |tau - tau_C| = {d:.3g} (tolerance {TABLE_TOL:g}{'' if exact else ', not applied to float32'})")  # fmt: skip
     ok &= good
 
-    cmp = compare_closed_loop(setup, fmu, loop)
+    cmp = compare_closed_loop(setup, fmu, loop, cfg=cfg)
     n_entries = sum(getattr(cmp.c, a).size for a in ("X", "ctrl", "tau"))
     good = cmp.identical or not exact
     print(f"[{_tag(cmp.identical, exact)}] closed loop, circle, {cmp.fmu.completed} of {cmp.c.completed} steps: FMU vs C loop "
@@ -157,7 +158,7 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
     else:
         from importlib.metadata import version
 
-        e = compare_closed_loop(setup, fmu, loop, "ecos")
+        e = compare_closed_loop(setup, fmu, loop, "ecos", cfg)
         good = e.identical or not exact
         print(f"[{_tag(e.identical, exact)}] closed loop through Ecos (ecospy {version('ecospy')}), circle, {e.fmu.completed} steps: "
               f"{'bit-identical' if e.identical else 'differs'} ({sum(e.differing.values())} entries differ, "
@@ -174,14 +175,14 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
             print(f"[FAIL] binary rebuilt from sources/ by fmpy's CMake project: {exc}")
             ok = False
         else:
-            r = compare_closed_loop(setup, rebuilt, loop)
+            r = compare_closed_loop(setup, rebuilt, loop, cfg=cfg)
             good = not warnings and (r.identical or not exact)
             print(f"[{_tag(not warnings and r.identical, exact)}] binary rebuilt from sources/ by fmpy's CMake project "
                   f"(all warnings on: {'none' if not warnings else warnings}): closed loop {r.fmu.completed} steps "
                   f"{'bit-identical' if r.identical else 'differs'}")  # fmt: skip
             ok &= good
 
-    same = rollback_reproduces(fmu, cmp.c, ROLLBACK_AT, ROLLBACK_STEPS)
+    same = rollback_reproduces(fmu, cmp.c, ROLLBACK_AT, ROLLBACK_STEPS, cfg)
     print(f"[{'ok' if same else 'FAIL'}] FMU state saved at step {ROLLBACK_AT}, restored (set and deserialized): "
           f"the next {ROLLBACK_STEPS} steps {'repeat exactly' if same else 'differ'}")  # fmt: skip
     ok &= same

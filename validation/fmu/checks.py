@@ -11,10 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
+from symbolic.config import Config
 from validation.sim.closed_loop import ClosedLoop
 from validation.sim.simulate import Setup, Trajectory, run_c
 
-from .loop import CTRL_NAMES, run_fmu
+from .loop import ctrl_names, run_fmu
 from .slave import INPUTS, FMI_OK, FmuController
 
 __all__ = [
@@ -78,7 +79,8 @@ def _bits_differ(a: np.ndarray, b: np.ndarray) -> int:
 IMPORTERS = ("fmpy", "ecos")
 
 
-def compare_closed_loop(setup: Setup, fmu: Path, loop: ClosedLoop, importer: str = "fmpy") -> LoopComparison:
+def compare_closed_loop(setup: Setup, fmu: Path, loop: ClosedLoop, importer: str = "fmpy",
+                        cfg: Config | None = None) -> LoopComparison:  # fmt: skip
     """Run the C loop and the FMU loop (driven by ``importer``) on ``setup``; compare them sample by sample, bit by bit."""
     c = run_c(setup, loop)
     if importer == "fmpy":
@@ -90,7 +92,7 @@ def compare_closed_loop(setup: Setup, fmu: Path, loop: ClosedLoop, importer: str
     else:
         raise ValueError(f"importer {importer!r}: one of {', '.join(IMPORTERS)}")
     try:
-        f = run_fmu(setup, ctl, loop, f"fmu via {importer}")
+        f = run_fmu(setup, ctl, loop, f"fmu via {importer}", cfg)
     finally:
         ctl.close()
     n = min(c.completed, f.completed)
@@ -103,10 +105,11 @@ def compare_closed_loop(setup: Setup, fmu: Path, loop: ClosedLoop, importer: str
     return LoopComparison(c, f, diff, differing)
 
 
-def rollback_reproduces(fmu: Path, traj: Trajectory, k_save: int, n_after: int) -> bool:
+def rollback_reproduces(fmu: Path, traj: Trajectory, k_save: int, n_after: int, cfg: Config | None = None) -> bool:
     """Save the FMU state at sample ``k_save`` of ``traj``'s inputs, step ``n_after`` times, roll back
     (fmi2SetFMUstate, and again from a serialized copy), step again: True if outputs and state repeat exactly."""
     ctl = FmuController(fmu)
+    names = ctrl_names(cfg or Config())
     try:
         ctl.initialize(float(traj.t[0]))
         dt = traj.setup.dt
@@ -115,7 +118,7 @@ def rollback_reproduces(fmu: Path, traj: Trajectory, k_save: int, n_after: int) 
             ctl.set_inputs(traj.X[k], traj.ref[k])
             if ctl.do_step(float(traj.t[k]), dt) != FMI_OK:
                 raise RuntimeError(f"doStep at sample {k} was not fmi2OK")
-            return ctl.tau() + ctl.real(*CTRL_NAMES) + [float(s) for s in ctl.integer("status", "state.steps")]
+            return ctl.tau() + ctl.real(*names) + [float(s) for s in ctl.integer("status", "state.steps")]
 
         for k in range(k_save):
             step(k)

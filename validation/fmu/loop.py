@@ -16,15 +16,22 @@ import time
 
 import numpy as np
 
+from symbolic.config import Config
+from symbolic.signals import controller_state
 from validation.host.sil import CompiledFunction
 from validation.sim.closed_loop import ClosedLoop
 from validation.sim.simulate import Setup, Trajectory
 
 from .slave import FMI_OK
 
-__all__ = ["CTRL_NAMES", "plant_function", "run_fmu"]
+__all__ = ["CTRL_NAMES", "ctrl_names", "plant_function", "run_fmu"]
 
 CTRL_NAMES = ("state.ctrl.tau_u", "state.ctrl.tau_r", "state.ctrl.F1_hat", "state.ctrl.F2_hat", "state.ctrl.F3_hat")
+
+
+def ctrl_names(cfg: Config) -> tuple[str, ...]:
+    """The FMU's variables of the whole controller state of ``cfg`` (``state.ctrl.<entry>``), in its order."""
+    return tuple(f"state.ctrl.{n}" for n in controller_state(cfg))
 
 
 def plant_function(loop: ClosedLoop) -> CompiledFunction:
@@ -32,7 +39,7 @@ def plant_function(loop: ClosedLoop) -> CompiledFunction:
     return CompiledFunction(ctypes.CDLL(str(loop.library)), "uuv_plant_step", (6, 2, 3, 1, 1), (6,))
 
 
-def run_fmu(setup: Setup, ctl, loop: ClosedLoop, engine: str = "fmu") -> Trajectory:
+def run_fmu(setup: Setup, ctl, loop: ClosedLoop, engine: str = "fmu", cfg: Config | None = None) -> Trajectory:
     """The closed loop with ``ctl`` (instantiated, not initialised) as the controller.
 
     ``ctl``: an importer's handle on the FMU with initialize, set_inputs,
@@ -49,10 +56,13 @@ def run_fmu(setup: Setup, ctl, loop: ClosedLoop, engine: str = "fmu") -> Traject
     ref = setup.reference.ref(t)
     lam = setup.noise()
     n = setup.n_steps
-    X, ctrl, tau = np.full((n + 1, 6), np.nan), np.full((n + 1, 5), np.nan), np.full((n, 2), np.nan)
+    names = ctrl_names(cfg or Config())
+    if len(names) != loop.n_ctrl:
+        raise ValueError(f"the C loop holds {loop.n_ctrl} controller state entries, the configuration {len(names)}")
+    X, ctrl, tau = np.full((n + 1, 6), np.nan), np.full((n + 1, len(names)), np.nan), np.full((n, 2), np.nan)
     X[0] = setup.offset.plant_state(setup.reference)
     ctl.initialize(float(t[0]))
-    ctrl[0] = ctl.real(*CTRL_NAMES)
+    ctrl[0] = ctl.real(*names)
     dt = np.array([setup.dt])
     done = n
     t0 = time.perf_counter()
@@ -61,7 +71,7 @@ def run_fmu(setup: Setup, ctl, loop: ClosedLoop, engine: str = "fmu") -> Traject
         if ctl.do_step(float(t[k]), setup.dt) != FMI_OK:
             done = k
             break
-        ctrl[k + 1] = ctl.real(*CTRL_NAMES)
+        ctrl[k + 1] = ctl.real(*names)
         tau[k] = ctl.tau()
         if not np.all(np.isfinite(ctrl[k + 1])):
             done = k

@@ -135,13 +135,13 @@ def main(argv: list[str] | None = None) -> int:
         if args.libfuzzer_runs:
             print(f"== libFuzzer: {args.libfuzzer_runs:,} executions per precision, seed {args.seed} ==")
             for p in prefixes:
-                exe = build_target(p, args.generated, out / "build")
-                res = run_target(exe, p, args.libfuzzer_runs, args.seed, out / f"corpus_{p}")
+                exe = build_target(p, args.generated, out / "build", cfg)
+                res = run_target(exe, p, args.libfuzzer_runs, args.seed, out / f"corpus_{p}", cfg=cfg)
                 state = "clean" if res.clean else f"FAILED: {res.problem()}"
                 print(f"  {p:13s} {res.runs:,} runs in {res.seconds:.1f} s ({res.rate:,.0f}/s)  {state}", flush=True)
                 cli.write_text(out / f"libfuzzer_{p}.log", res.log)
                 ok &= res.clean and res.runs >= args.libfuzzer_runs
-                for cov in branch_coverage(p, args.generated, res.corpus, out / "build"):
+                for cov in branch_coverage(p, args.generated, res.corpus, out / "build", cfg):
                     print(f"    gcov {cov.file:20s} branches {cov.taken}/{cov.branches} taken ({cov.percent:.1f} %);"
                           f" never taken on lines {cov.never_taken_lines}")  # fmt: skip
     except KeyboardInterrupt:

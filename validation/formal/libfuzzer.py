@@ -17,15 +17,24 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from codegen.precision import FLOAT32, by_prefix
+from symbolic.config import Config
+from symbolic.signals import controller_state
 from validation.host.build import BuildError
+from validation.host.state_header import write_state_header
 
-__all__ = ["TARGET", "FuzzResult", "Coverage", "build_target", "run_target", "branch_coverage"]
+__all__ = ["TARGET", "FuzzResult", "Coverage", "max_len", "build_target", "run_target", "branch_coverage"]
 
 TARGET = Path(__file__).resolve().parent / "csrc" / "libfuzzer.c"
 # -ffp-contract=off as for every host build (validation.host.build.HOST_FLAGS): the roundings of CasADi's VM.
 _FLAGS = ("-std=c99", "-g", "-ffp-contract=off")
 _SANITIZE = ("-O1", "-fsanitize=fuzzer,address,undefined", "-fno-sanitize-recover=undefined")
-MAX_LEN = 200  # 20 values of 9 bytes and a flags byte, with room to spare
+MAX_LEN = 200  # 20 values of 9 bytes and a flags byte, with room to spare (the paper's law: 5 state entries)
+
+
+def max_len(cfg: Config | None = None) -> int:
+    """libFuzzer's -max_len for ``cfg``: 13 inputs, the state's entries and tau_last, 9 bytes each, a flags byte,
+    and the 19 bytes of room the paper law's 200 had."""
+    return max(MAX_LEN, 9 * (13 + len(controller_state(cfg or Config())) + 2) + 1 + 19)
 
 
 def _sources(source_dir: Path, prefix: str) -> list[str]:
@@ -37,15 +46,17 @@ def _define(prefix: str) -> list[str]:
     return ["-DFUZZ_F32"] if by_prefix(prefix) == FLOAT32 else []
 
 
-def build_target(prefix: str, source_dir: Path, build_dir: Path) -> Path:
-    """The libFuzzer executable of one precision (BuildError without clang or libclang-rt)."""
+def build_target(prefix: str, source_dir: Path, build_dir: Path, cfg: Config | None = None) -> Path:
+    """The libFuzzer executable of one precision of the export of ``cfg`` (default configuration) in ``source_dir``
+    (BuildError without clang or libclang-rt, or when the export's state is not ``cfg``'s)."""
     clang = shutil.which("clang")
     if clang is None:
         raise BuildError("clang not found (Debian: apt-get install clang libclang-rt-14-dev)")
     build_dir.mkdir(parents=True, exist_ok=True)
+    write_state_header(cfg or Config(), build_dir)
     exe = build_dir / f"libfuzzer_{prefix}"
-    cmd = [clang, *_FLAGS, *_SANITIZE, *_define(prefix), f"-I{source_dir}", str(TARGET), *_sources(source_dir, prefix),
-           "-lm", "-o", str(exe)]  # fmt: skip
+    cmd = [clang, *_FLAGS, *_SANITIZE, *_define(prefix), f"-I{build_dir}", f"-I{source_dir}", str(TARGET),
+           *_sources(source_dir, prefix), "-lm", "-o", str(exe)]  # fmt: skip
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise BuildError(f"libFuzzer build failed ({' '.join(cmd)}):\n{proc.stderr[-2000:]}")
@@ -74,10 +85,11 @@ class FuzzResult:
         return "; ".join(lines[:3]) or self.log[-500:]
 
 
-def run_target(exe: Path, prefix: str, runs: int, seed: int, corpus: Path, timeout: float = 3600.0) -> FuzzResult:
+def run_target(exe: Path, prefix: str, runs: int, seed: int, corpus: Path, timeout: float = 3600.0,
+               cfg: Config | None = None) -> FuzzResult:  # fmt: skip
     """``runs`` executions from ``seed``, growing the corpus folder; crash inputs land next to it."""
     corpus.mkdir(parents=True, exist_ok=True)
-    cmd = [str(exe), f"-runs={runs}", f"-seed={seed}", f"-max_len={MAX_LEN}", "-print_final_stats=1",
+    cmd = [str(exe), f"-runs={runs}", f"-seed={seed}", f"-max_len={max_len(cfg)}", "-print_final_stats=1",
            f"-artifact_prefix={corpus.parent}/crash-{prefix}-", str(corpus)]  # fmt: skip
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
@@ -100,7 +112,8 @@ class Coverage:
         return 100.0 * self.taken / self.branches if self.branches else 100.0
 
 
-def branch_coverage(prefix: str, source_dir: Path, corpus: Path, build_dir: Path) -> list[Coverage]:
+def branch_coverage(prefix: str, source_dir: Path, corpus: Path, build_dir: Path,
+                    cfg: Config | None = None) -> list[Coverage]:  # fmt: skip
     """gcov branch coverage of PREFIX_api.c and PREFIX.c over the corpus (gcc --coverage replay build)."""
     gcc, gcov = shutil.which("gcc"), shutil.which("gcov")
     if gcc is None or gcov is None:
@@ -116,6 +129,7 @@ def branch_coverage(prefix: str, source_dir: Path, corpus: Path, build_dir: Path
         srcs.append(dst.name)
     for h in Path(source_dir).glob("*.h"):
         shutil.copy(h, work / h.name)
+    write_state_header(cfg or Config(), work)
     exe = work / "replay"
     # One object per source, so that the notes are NAME.gcno whatever gcc names a linked build's.
     for src in srcs:

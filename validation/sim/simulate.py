@@ -175,13 +175,13 @@ def casadi_step(step: ca.Function) -> StepFn:
     return call
 
 
-def _initial_arrays(setup: Setup, ctrl0: np.ndarray | None):
+def _initial_arrays(setup: Setup, ctrl0: np.ndarray | None, n_ctrl: int = 5):
     n = setup.n_steps
     X = np.full((n + 1, 6), np.nan)
-    ctrl = np.full((n + 1, 5), np.nan)
+    ctrl = np.full((n + 1, n_ctrl), np.nan)
     tau = np.full((n, 2), np.nan)
     X[0] = setup.offset.plant_state(setup.reference)
-    ctrl[0] = np.zeros(5) if ctrl0 is None else np.asarray(ctrl0, dtype=float)
+    ctrl[0] = np.zeros(n_ctrl) if ctrl0 is None else np.asarray(ctrl0, dtype=float)
     return X, ctrl, tau
 
 
@@ -224,7 +224,7 @@ def run_c(setup: Setup, loop, ctrl0: np.ndarray | None = None, ref: np.ndarray |
     t = setup.times()
     ref = setup.reference.ref(t) if ref is None else ref
     lam = setup.noise()
-    X, ctrl, tau = _initial_arrays(setup, ctrl0)
+    X, ctrl, tau = _initial_arrays(setup, ctrl0, loop.n_ctrl)
     t0 = time.perf_counter()
     done = loop.run(setup.dt, t, ref, lam, X, ctrl, tau)
     wall = time.perf_counter() - t0
