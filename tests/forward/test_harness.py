@@ -1,8 +1,9 @@
 """validation.forward: the campaign's loop over a candidate controller (the evidence of docs/forward.md).
 
-The harness must be the campaign with another controller: the paper law
-through the shim gives the campaign engine's row (double: bit for bit), and
-the supervisor's mode counters count what the step does.
+The harness must be the campaign with another controller: the paper law and
+the supervisor through the shim give the campaign engine's rows (double: bit
+for bit; the supervisor now runs through the campaign itself, its exported C
+API), and the mode counters count what the step does.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from validation.campaign.spec import load_spec
 from validation.forward.__main__ import main
 from validation.forward.candidates import parse_candidate
 from validation.forward.compare import START_CLASSES, start_class, stratified_ids
-from validation.forward.harness import run_row
+from validation.forward.harness import run_row, shim_row
 
 pytestmark = pytest.mark.closedloop
 
@@ -39,7 +40,7 @@ def test_paper_law_through_the_shim_is_the_campaign_row(tmp_path, precision):
     cand = parse_candidate("paper")
     for run_id in (0, 1, 2):
         run = _short(run_id, precision=precision)
-        ours, _ = run_row(cand, run, tmp_path)
+        ours, _ = shim_row(cand, run, tmp_path)
         ref = simulate(run, traces=False, cache_dir=tmp_path / "campaign").metrics
         assert (ours["reversed"], ours["converged"], ours["finite"]) == (ref["reversed"], ref["converged"], ref["finite"])
         if precision == "double":
@@ -51,14 +52,20 @@ def test_paper_law_through_the_shim_is_the_campaign_row(tmp_path, precision):
 def test_supervisor_counts_its_handover(tmp_path):
     # A start facing away from the reference: approach first (APPROACH for the first periods), then one
     # handover; never stern first at the end.
-    run = _short(4, along=-5.0, cross=0.0, heading=math.pi, delay=0, lag=0.0, noise_scale=0.0, duration=300.0,
+    run = _short(4, along=-5.0, cross=0.0, heading=math.pi, delay=0, lag=0.0, noise_scale=0.0, duration=300.0, precision="double",
                  noise_x=0.0, noise_y=0.0, noise_psi=0.0, noise_u=0.0, noise_v=0.0, noise_r=0.0)  # fmt: skip
-    row, tr = run_row(parse_candidate("supervisor"), run, tmp_path, traces=True)
+    cand = parse_candidate("supervisor")
+    row, tr = run_row(cand, run, tmp_path, traces=True)  # the campaign: the exported C API, the loop's counters
     approach = (tr.status >> 6) & 1
     assert approach[0] == 1 and approach[-1] == 0
-    assert row["switches"] == 1 and row["final_tracking"] and not row["reversed"]
+    assert row["switches"] == 1 and not row["reversed"]
     assert row["first_track_t"] == pytest.approx(run.dt * int(approach.argmin()), abs=1e-9)
     assert row["approach_time"] == pytest.approx(run.dt * int(approach.sum()), abs=1e-9)
+    # the phase-1 shim over CasADi's plain emission of the same step counts the same, double to the last bit
+    shim, _ = shim_row(cand, run, tmp_path)
+    assert (shim["switches"], shim["first_track_t"], shim["approach_time"]) == (row["switches"], row["first_track_t"],
+                                                                                 row["approach_time"])
+    assert shim["e_rms_last_quarter"] == row["e_rms_last_quarter"]
 
 
 def test_stratified_ids_take_each_class_equally():

@@ -1,7 +1,8 @@
 """Forward tracking experiment (docs/forward.md): candidate controllers on the same draws of a campaign spec.
 
 - :mod:`.candidates`: the candidates, each a CasADi step from symbolic.law.controller_step;
-- :mod:`.harness`: validation/sim/csrc/campaign_loop.c compiled against a shim API over a candidate;
+- :mod:`.harness`: a configuration candidate through the campaign (the exported C, the campaign loop), the
+  others (candidate (b)) through validation/sim/csrc/campaign_loop.c compiled against a shim API;
 - :mod:`.compare`: the paired runs and the tables; :mod:`.plots`: the basin figure;
 - ``python -m validation.forward``: the command (see its ``--help``).
 """

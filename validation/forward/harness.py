@@ -1,4 +1,10 @@
-"""The campaign's closed loop with a candidate controller: campaign_loop.c compiled against a shim API.
+"""The campaign's closed loop with a candidate controller: the campaign itself, or campaign_loop.c over a shim API.
+
+A candidate that is a configuration of the shipped controller (the paper's
+law, the supervisor with ``[forward]`` overrides) runs through the campaign
+(:func:`run_row`: the exported C API, the loop's own mode counters); what
+follows is the shim, for the candidates the configuration cannot express
+(candidate (b), ``heading``).
 
 ``validation/sim/csrc/campaign_loop.c`` calls the controller only through
 ``uuv_dsmc_ctl_step`` / ``uuv_dsmc_f32_ctl_step``; here those come from
@@ -14,6 +20,7 @@ with another controller. The supervisor's mode is counted per run by the shim
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import hashlib
 import os
 import re
@@ -41,7 +48,8 @@ from validation.sim.references import get_reference
 
 from .candidates import Candidate
 
-__all__ = ["SHIM", "STATS", "ShimLoop", "emit_candidate", "build_shim_loop", "loop_of", "run_row"]
+__all__ = ["SHIM", "STATS", "CONFIG_KINDS", "ShimLoop", "emit_candidate", "build_shim_loop", "loop_of", "run_row",
+           "shim_row"]
 
 SHIM = Path(__file__).resolve().parent / "csrc"
 #: The shim's per-run counters of the supervisor's mode (csrc/shim_api.h, FWD_N_STATS).
@@ -159,6 +167,46 @@ class Traces:
 def run_row(cand: Candidate, run: RunSpec, cache: Path, traces: bool = False) -> tuple[dict[str, Any], Traces | None]:
     """The campaign row of ``run`` with ``cand`` as controller, plus the mode counters; with ``traces``, the arrays.
 
+    A candidate that is a configuration (``paper``, ``supervisor`` with its
+    ``[forward]`` overrides) runs through the campaign itself
+    (:func:`validation.campaign.engine.simulate`: the exported C API in the
+    campaign loop, whose accumulators count the supervisor's mode); one that is
+    not (``heading``: a term the configuration cannot express) through the
+    shim (:func:`shim_row`). Either way: the campaign's setup, draws, windows
+    and metrics.
+    """
+    if cand.kind in CONFIG_KINDS:
+        return _campaign_row(cand, run, cache, traces)
+    return shim_row(cand, run, cache, traces)
+
+
+#: Candidate kinds that are a configuration of the shipped controller: the campaign runs them.
+CONFIG_KINDS = ("paper", "supervisor")
+
+
+def _mode_columns(switches: float, approach_steps: float, first_track_step: float, dt: float) -> dict[str, Any]:
+    return {"switches": int(switches), "approach_time": approach_steps * dt,
+            "first_track_t": first_track_step * dt if first_track_step >= 0 else np.nan}  # fmt: skip
+
+
+def _campaign_row(cand: Candidate, run: RunSpec, cache: Path, traces: bool) -> tuple[dict[str, Any], Traces | None]:
+    from validation.campaign.engine import simulate
+
+    sim = simulate(dataclasses.replace(run, controller=cand.config(run.controller)), record_ctrl=traces,
+                   cache_dir=Path(cache) / "campaign", traces=traces)  # fmt: skip
+    m = sim.metrics
+    first = m["t_handover"] / run.dt if not np.isnan(m["t_handover"]) else -1.0
+    row: dict[str, Any] = {"candidate": cand.name, **m, **_mode_columns(m["mode_switches"], m["n_approach"], first, run.dt)}
+    tr = None
+    if traces:
+        res, k = sim.result, sim.result.completed
+        tr = Traces(sim.t[: k + 1], res.X, res.tau, res.status, res.ctrl, sim.ref[: k + 1])
+    return row, tr
+
+
+def shim_row(cand: Candidate, run: RunSpec, cache: Path, traces: bool = False) -> tuple[dict[str, Any], Traces | None]:
+    """:func:`run_row` through the shim (csrc/shim_api.h) over ``cand``'s CasADi step, for any candidate.
+
     As :func:`validation.campaign.engine.simulate`: the same setup, draws,
     windows and metrics, and the same second pass over shorter windows for a
     run that stopped before them.
@@ -181,11 +229,7 @@ def run_row(cand: Candidate, run: RunSpec, cache: Path, traces: bool = False) ->
         res = once(again)
     row: dict[str, Any] = {"candidate": cand.name, **row_metrics(res.acc, run.dt, n, run.converged_e_rms)}
     st = loop.stats(run.precision)
-    row.update(
-        switches=int(st["switches"]), approach_time=st["approach_steps"] * run.dt, final_tracking=bool(st["final_tracking"]),
-        last_switch_t=st["last_switch_step"] * run.dt if st["last_switch_step"] >= 0 else np.nan,
-        first_track_t=st["first_track_step"] * run.dt if st["first_track_step"] >= 0 else np.nan,
-    )  # fmt: skip
+    row.update(_mode_columns(st["switches"], st["approach_steps"], st["first_track_step"], run.dt))
     tr = None
     if traces:
         k = res.completed

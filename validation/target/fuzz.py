@@ -1,6 +1,6 @@
 """The API fuzz loop (``csrc/fuzz/api_fuzz.c``) on the host, under AddressSanitizer + UBSan and under MemorySanitizer.
 
-    python -m validation.fuzz [--steps N] [--seed N]
+    python -m validation.fuzz [--steps N] [--seed N] [--config FILE.toml]
 
 The loop checks the API's contract itself (see the C file's header) and
 exits 1 at the first violation; the sanitizers abort on the first memory
@@ -10,6 +10,9 @@ written that decides a branch or reaches the output: the one fault class
 the first build cannot see (an element of the law's input vector left
 unset passed every other test, holding 0 by chance: docs/mutation/survivors.md).
 Without clang the command says so and runs the first build only.
+``--config FILE.toml`` exports that configuration (its controller state,
+status bits and error-path contract; e.g. ``[options] forward = true``,
+``delay_steps = 2``) and fuzzes it instead of the committed C.
 """
 
 from __future__ import annotations
@@ -24,10 +27,13 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from codegen.export import source_folder
 from codegen.precision import PRECISIONS
 from symbolic import cli
+from symbolic.config import Config
 from validation.host.build import BuildError, find_compiler
 from validation.host.sil import GENERATED
+from validation.host.state_header import write_state_header
 
 __all__ = ["FUZZ_SOURCE", "SANITIZE", "MSAN", "FuzzRun", "build_fuzzer", "run_fuzzer", "main"]
 
@@ -60,13 +66,16 @@ class FuzzRun:
         return {m[0]: dict(zip(keys, map(int, m[1:]))) for m in _SUMMARY.findall(self.stdout)}
 
 
-def build_fuzzer(build_dir: Path, source_dir: Path = GENERATED, sanitize: bool = True, memory: bool = False) -> Path:
-    """Compile the fuzz loop with the API sources of ``source_dir`` into ``build_dir/api_fuzz``.
+def build_fuzzer(build_dir: Path, source_dir: Path = GENERATED, sanitize: bool = True, memory: bool = False,
+                 cfg: Config | None = None) -> Path:  # fmt: skip
+    """Compile the fuzz loop with the API sources of ``source_dir`` (the export of ``cfg``, default configuration)
+    into ``build_dir/api_fuzz``.
 
     ``memory``: with clang's MemorySanitizer instead (``build_dir/api_fuzz_msan``; BuildError without clang).
     """
     build_dir = Path(build_dir)
     build_dir.mkdir(parents=True, exist_ok=True)
+    write_state_header(cfg or Config(), build_dir)
     if memory:
         cc = shutil.which("clang")
         if cc is None:
@@ -74,7 +83,7 @@ def build_fuzzer(build_dir: Path, source_dir: Path = GENERATED, sanitize: bool =
         exe, flags = build_dir / "api_fuzz_msan", MSAN
     else:
         cc, exe, flags = find_compiler(), build_dir / "api_fuzz", SANITIZE if sanitize else ()
-    cmd = [cc, *FLAGS, *flags, f"-I{source_dir}", str(FUZZ_SOURCE),
+    cmd = [cc, *FLAGS, *flags, f"-I{build_dir}", f"-I{source_dir}", str(FUZZ_SOURCE),
            *(str(Path(source_dir) / s) for s in SOURCES), "-lm", "-o", str(exe)]  # fmt: skip
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -111,17 +120,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--steps", type=int, default=200_000,
                     help=f"random API calls per precision, 1 to {MAX_STEPS:,} (default 200,000)")  # fmt: skip
     ap.add_argument("--seed", type=int, default=20150622, help="seed of the loop's generator, 0 to 2^64-1 (default 20150622)")
+    cli.add_config_arguments(ap, help="configuration to export and fuzz (default: the committed C of the paper's)")
     args = ap.parse_args(argv)
     if not 1 <= args.steps <= MAX_STEPS:
         ap.error(f"--steps {args.steps}: must be in [1, {MAX_STEPS}] (API calls per precision)")
     if not 0 <= args.seed <= MAX_SEED:
         ap.error(f"--seed {args.seed}: must be in [0, 2^64-1]")
     timeout = _timeout(args.steps)
+    cfg = cli.configuration(args)
     status = cli.Exit.OK
     with tempfile.TemporaryDirectory(prefix="uuv_dsmc_fuzz_") as tmp:
+        source = source_folder(cfg, GENERATED, GENERATED, Path(tmp) / "generated")
         for memory, what in ((False, "AddressSanitizer + UBSan"), (True, "MemorySanitizer")):
             try:
-                exe = build_fuzzer(Path(tmp), memory=memory)
+                exe = build_fuzzer(Path(tmp), source, memory=memory, cfg=cfg)
             except BuildError as exc:
                 if memory and shutil.which("clang") is None:
                     print(f"{what}: skipped ({exc})", file=sys.stderr)

@@ -10,7 +10,12 @@ controller contributes to a --gc-sections image, instructions per call
 (SysTick under ``-icount shift=0``), the stack high-water mark against the
 header's bound, and the float-vs-double error.
 
-    python -m validation.pil [--build DIR] [--keep] [--generated DIR]
+    python -m validation.pil [--build DIR] [--keep] [--generated DIR | --config FILE.toml]
+
+``--config FILE.toml`` exports that configuration (e.g. ``[options] forward =
+true``, ``delay_steps = 2``) into the build folder and measures it: the rows
+then carry its whole controller state (recorded from its own closed loop,
+edge rows at its ctl_init values plus rows of its own).
 
 Exit status 0 when every check passes, 1 when one fails, 2 when the
 toolchain or QEMU is missing (the message names the apt packages).
@@ -29,11 +34,14 @@ from pathlib import Path
 
 import numpy as np
 
+from codegen.export import source_folder
 from codegen.precision import DOUBLE, FLOAT32, PRECISIONS, STATUS_HEADER, Precision
 from codegen.rewrite import RewriteError
 from codegen.rewrite.read import define_value
 from symbolic import cli
 from symbolic.config import Config
+from symbolic.guards import status_flag_names
+from symbolic.signals import controller_state
 
 from validation.host.api import CompiledApi, compile_api
 from .m4f import M4fError, Sizes, Toolchain, ToolchainMissing, double_routines, find_toolchain, map_contributions, section_sizes
@@ -164,12 +172,12 @@ class PilReport:
         cont = np.ones_like(r, dtype=bool)
         cont[:, :2] = ~sw
         L.append("  error in units of u (sum|J x| + |y|), recorded rows off the switching band (max; input rounding alone; arithmetic alone):")
-        for k, n in enumerate(CTRL_NAMES):
+        for k, n in enumerate(self.f32.names):
             c = cont[:, k]
             L.append(f"    {n:7s} {r[c, k].max():6.3f}  {ri[c, k].max():6.3f}  {ra[c, k].max():6.3f}")
         colerr = self.f32.column_scale_error(self.host_ctrl, np.arange(len(self.f32.mask)) < self.n_recorded)
         L.append("  relative to |y| + column RMS (tests/tolerance.py metric), recorded rows off the band: "
-                 + ", ".join(f"{n} {e:.1e}" for n, e in zip(CTRL_NAMES, colerr)))  # fmt: skip
+                 + ", ".join(f"{n} {e:.1e}" for n, e in zip(self.f32.names, colerr)))  # fmt: skip
         fl = self.f32.flipped[rec]
         L.append(
             f"  rows with S1/S2 inside the switching band: {int(sw[:, 0].sum())}/{int(sw[:, 1].sum())}; "
@@ -222,40 +230,40 @@ def run_pil(build_dir: Path, generated: Path = GENERATED, cfg: Config | None = N
     """Build, run and check everything; ToolchainMissing or M4fError if it cannot.
 
     ``generated`` is the folder of C sources (default: the committed
-    generated/; any export of the default configuration works, e.g. one
-    written by ``python -m codegen.export --out DIR`` to try a generator change).
+    generated/; any export of ``cfg``, the default configuration by default,
+    e.g. one written by ``python -m codegen.export --out DIR`` to try a
+    generator change).
     """
     generated = Path(generated)
     cfg = cfg or Config()
-    if cfg != Config():
-        raise ValueError("the PIL runs the committed generated/ code, i.e. the default configuration")
+    nc = len(controller_state(cfg))
     build_dir = Path(build_dir)
     secs: dict[str, float] = {}
     t0 = time.perf_counter()
     tc = find_toolchain()
     rec = recorded_inputs(cfg, build_dir / "closed_loop")
-    edge, kinds = edge_inputs()
+    edge, kinds = edge_inputs(cfg)
     rows = np.vstack([rec.rows(), edge.rows()])
     n, nrec = len(rows), len(rec)
     kind = np.array([COMPARE] * nrec + list(kinds))
     secs["record inputs"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    img = build_images(tc, rows, nrec, build_dir, generated)
+    img = build_images(tc, rows, nrec, build_dir, generated, len(status_flag_names(cfg.options)))
     secs["cross-compile"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    harness = {p: run_harness(tc, elf, p, n) for p, elf in img.harness.items()}
+    harness = {p: run_harness(tc, elf, p, n, n_ctrl=nc) for p, elf in img.harness.items()}
     secs["QEMU"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     lib = compile_api(source_dir=generated, build_dir=build_dir / "host")
-    api64 = CompiledApi(lib, DOUBLE)
+    api64 = CompiledApi(lib, DOUBLE, cfg)
     host = host_api(api64, rows)
     rows32 = rows.astype(np.float32).astype(np.float64)
     host_r = host_api(api64, rows32)
-    raw64 = compile_generated(source_dir=generated, build_dir=build_dir / "host")
-    raw = np.array([raw64.step(*(r[0:3], r[3:6], r[6:11], r[11:17], r[17:18]))[0] if m else np.full(5, np.nan)
-                    for r, m in zip(rows, kind == COMPARE)])  # fmt: skip
+    raw64 = compile_generated(source_dir=generated, build_dir=build_dir / "host", cfg=cfg)
+    raw = np.array([raw64.step(*(r[0:3], r[3:6], r[6 : 6 + nc], r[6 + nc : 12 + nc], r[12 + nc :]))[0] if m
+                    else np.full(nc, np.nan) for r, m in zip(rows, kind == COMPARE)])  # fmt: skip
     sens = sensitivity(cfg, rows)
     cmp_mask = kind == COMPARE
     err_mask = kind == ERROR
@@ -301,7 +309,8 @@ def run_pil(build_dir: Path, generated: Path = GENERATED, cfg: Config | None = N
     p += f32_raw.problems("float32 raw step on the M4F vs host double")
     p += f64.problems("double API on the M4F vs host double")
     for prec, o, dtype in ((FLOAT32, o32, np.float32), (DOUBLE, o64, np.float64)):
-        p += error_row_problems(f"{prec.name} refused rows on the M4F", o.api_status, o.api_tau, o.api_ctrl, rows, err_mask, dtype)
+        p += error_row_problems(f"{prec.name} refused rows on the M4F", o.api_status, o.api_tau, o.api_ctrl, rows, err_mask,
+                                dtype, cfg)  # fmt: skip
         if o.stack["ctl_step"] > report.stack_stated[prec]:
             p.append(f"{prec.name}: measured stack {o.stack['ctl_step']} B exceeds the stated {report.stack_stated[prec]} B")
         if abs(o.instructions_per_tick - 40.0) > 0.01:
@@ -317,8 +326,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--build", type=Path, default=None, help="build folder (default: a temporary one, removed unless --keep)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary build folder and print its path")
     cli.add_generated_argument(ap, GENERATED, "the C sources to measure")
+    cli.add_config_arguments(ap, help="configuration to export and measure instead of --generated (default: the paper's)")
     args = ap.parse_args(argv)
-    cli.generated_folder(args.generated, REQUIRED_SOURCES, ap)
+    cfg = cli.configuration(args)
+    if cfg == Config():
+        cli.generated_folder(args.generated, REQUIRED_SOURCES, ap)
+    elif args.generated != GENERATED:
+        ap.error(f"--config and --generated {args.generated}: give one (--config exports its own C)")
     if args.build is not None:
         try:
             args.build.mkdir(parents=True, exist_ok=True)
@@ -327,7 +341,8 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     build = args.build if args.build is not None else Path(tempfile.mkdtemp(prefix="uuv_dsmc_pil_"))
     try:
-        report = run_pil(build, args.generated)
+        generated = source_folder(cfg, args.generated, GENERATED, build / "generated")
+        report = run_pil(build, generated, cfg)
     except ToolchainMissing as exc:
         raise cli.UsageError(str(exc)) from None
     except M4fError as exc:

@@ -1,6 +1,6 @@
 """How far the float32 controller on the target may be from the host's double build, and the check.
 
-Error model, per row (input vector x, 18 numbers) and output k (ctrl_next):
+Error model, per row (input vector x: eta, nu, the controller state, ref, dt) and output k (ctrl_next):
 
 * Rounding the inputs to float32 moves each x_j by at most u |x_j|
   (u = 2^-24), so to first order the output moves by at most
@@ -37,25 +37,26 @@ import numpy as np
 
 from codegen.functions import controller_functions
 from symbolic.config import Config
-from symbolic.signals import DIAG
+from symbolic.signals import DIAG, controller_state, history_state_names
 
 from validation.host.api import STATUS, CompiledApi
 from validation.host.compare import column_scaled_error
 
-__all__ = ["U32", "U64", "MARGIN", "Sensitivity", "HostRun", "Comparison", "sensitivity", "host_api", "compare", "error_row_problems"]
+__all__ = ["U32", "U64", "MARGIN", "Sensitivity", "HostRun", "Comparison", "sensitivity", "host_api", "compare", "after_refusal",
+           "error_row_problems"]
 
 U32 = 2.0**-24  # unit roundoff of float32
 U64 = 2.0**-53  # unit roundoff of double
 MARGIN = 4.0  # see the module docstring for why this size
-CTRL_NAMES = ("tau_u", "tau_r", "F1_hat", "F2_hat", "F3_hat")
+CTRL_NAMES = ("tau_u", "tau_r", "F1_hat", "F2_hat", "F3_hat")  # the paper's law's state; any: controller_state(cfg)
 
 
 @dataclass(frozen=True)
 class Sensitivity:
     """Per row: double step output y, sum_j |dy/dx_j| |x_j|, switching functions S1, S2 and the same sum for them."""
 
-    y: np.ndarray  # (n, 5)
-    mag: np.ndarray  # (n, 5)
+    y: np.ndarray  # (n, n_ctrl)
+    mag: np.ndarray  # (n, n_ctrl)
     s: np.ndarray  # (n, 2)
     mag_s: np.ndarray  # (n, 2)
 
@@ -63,10 +64,12 @@ class Sensitivity:
 def sensitivity(cfg: Config, rows: np.ndarray) -> Sensitivity:
     """Exact first-order sensitivities of ctrl_next and (S1, S2) to each input, from CasADi."""
     fns = {f.name(): f for f in controller_functions(cfg)}
-    x = ca.SX.sym("x", 18)
-    args = (x[0:3], x[3:6], x[6:11], x[11:17])
-    ctrl_next, _ = fns["uuv_dsmc_step"](*args, x[17])
-    _, diag = fns["uuv_dsmc_rhs"](*args)
+    nc = len(controller_state(cfg))
+    w = 13 + nc
+    x = ca.SX.sym("x", w)
+    args = (x[0:3], x[3:6], x[6 : 6 + nc], x[6 + nc : 12 + nc])
+    ctrl_next, _ = fns["uuv_dsmc_step"](*args, x[12 + nc])
+    diag = fns["uuv_dsmc_rhs"](*args)[1]
     s = ca.vertcat(diag[DIAG.index("S1")], diag[DIAG.index("S2")])
     f = ca.Function("sens", [x], [ctrl_next, ca.jacobian(ctrl_next, x), s, ca.jacobian(s, x)])
     rows = np.asarray(rows, dtype=float)
@@ -74,10 +77,13 @@ def sensitivity(cfg: Config, rows: np.ndarray) -> Sensitivity:
     y, jac, sv, jac_s = (np.asarray(v) for v in f.map(n)(rows.T))
     absx = np.abs(rows)
 
-    def weighted(j: np.ndarray, m: int) -> np.ndarray:  # (m, 18 n) blocks -> (n, m) of sum |J| |x|
-        return np.einsum("knj,nj->nk", np.abs(j.reshape(m, n, 18)), absx)
+    def weighted(j: np.ndarray, m: int) -> np.ndarray:  # (m, w n) blocks -> (n, m) of sum |J| |x|
+        # An input that is exactly 0 is exact in both precisions and contributes nothing, also where the step
+        # is not differentiable there (the forward supervisor's speed sqrt(u^2 + v^2) at rest: 0/0 in J).
+        jx = np.abs(j.reshape(m, n, w)) * absx[None]
+        return np.where(absx[None] == 0, 0.0, jx).sum(axis=2).T
 
-    return Sensitivity(y.T, weighted(jac, 5), sv.T, weighted(jac_s, 2))
+    return Sensitivity(y.T, weighted(jac, nc), sv.T, weighted(jac_s, 2))
 
 
 @dataclass(frozen=True)
@@ -92,10 +98,11 @@ class HostRun:
 def host_api(api: CompiledApi, rows: np.ndarray) -> HostRun:
     """``ctl_step`` per row, state set as the harness sets it: ctrl from the row, tau_last = ctrl[0:2]."""
     st, tau, ctrl = [], [], []
+    nc = len(controller_state(api.cfg))
     for r in np.asarray(rows, dtype=float):
-        api.reset(r[6:11])
+        api.reset(r[6 : 6 + nc])
         api.state.tau_last[0], api.state.tau_last[1] = r[6], r[7]
-        res = api.step(r[0:3], r[3:6], r[11:17], float(r[17]))
+        res = api.step(r[0:3], r[3:6], r[6 + nc : 12 + nc], float(r[12 + nc]))
         st.append(res.status)
         tau.append(res.tau)
         ctrl.append(api.ctrl)
@@ -107,12 +114,13 @@ class Comparison:
     """Target results against the host double over the rows selected by ``mask``."""
 
     mask: np.ndarray  # (n,) rows compared
-    err: np.ndarray  # (n, 5) |target - host|
-    continuous: np.ndarray  # (n, 5) MARGIN u (sum |J x| + |y|)
-    allowed: np.ndarray  # (n, 5) continuous + switching jumps
+    err: np.ndarray  # (n, n_ctrl) |target - host|
+    continuous: np.ndarray  # (n, n_ctrl) MARGIN u (sum |J x| + |y|)
+    allowed: np.ndarray  # (n, n_ctrl) continuous + switching jumps
     switching: np.ndarray  # (n, 2) |S_i| inside its error band
     status_target: np.ndarray
     status_host: np.ndarray
+    names: tuple[str, ...] = CTRL_NAMES  # of the state's entries, for the messages
 
     @property
     def ratio(self) -> np.ndarray:
@@ -130,7 +138,7 @@ class Comparison:
         out = []
         bad = self.mask[:, None] & ~(self.err <= self.allowed)
         for i, k in zip(*np.nonzero(bad)):
-            out.append(f"{what}: row {i} {CTRL_NAMES[k]} off by {self.err[i, k]:.3e} > allowed {self.allowed[i, k]:.3e}")
+            out.append(f"{what}: row {i} {self.names[k]} off by {self.err[i, k]:.3e} > allowed {self.allowed[i, k]:.3e}")
         for i in np.nonzero(self.mask & (self.status_target != self.status_host))[0]:
             out.append(f"{what}: row {i} status {self.status_target[i]:#x} on the target, {self.status_host[i]:#x} on the host")
         return out
@@ -160,26 +168,47 @@ def compare(
     """The error model's check of ``target_ctrl`` (state.ctrl after ctl_step, or raw ctrl_next) against ``host``."""
     y = host.ctrl
     err = np.abs(np.asarray(target_ctrl, dtype=float) - y)
+    # below the normal range a result rounds to the precision's subnormal grid: absolute, not relative to |y|
+    tiny = float(np.finfo(np.float32 if u == U32 else np.float64).smallest_subnormal)
     with np.errstate(invalid="ignore"):
-        continuous = MARGIN * u * (sens.mag + np.abs(y))
+        continuous = MARGIN * (u * (sens.mag + np.abs(y)) + tiny)
         switching = np.abs(sens.s) <= MARGIN * u * (sens.mag_s + np.abs(sens.s))
     switching &= mask[:, None]
-    dt = np.asarray(rows, dtype=float)[:, 17]
+    dt = np.asarray(rows, dtype=float)[:, -1]
     jumps = np.column_stack([2 * cfg.gains.ks1 * dt, 2 * cfg.gains.ks2 * dt])
     allowed = continuous.copy()
     allowed[:, :2] += np.where(switching, jumps, 0.0)
-    return Comparison(mask, err, continuous, allowed, switching, np.asarray(target_status, dtype=np.uint32), host.status)
+    return Comparison(mask, err, continuous, allowed, switching, np.asarray(target_status, dtype=np.uint32), host.status,
+                      controller_state(cfg))  # fmt: skip
 
 
-def error_row_problems(what: str, status: np.ndarray, tau: np.ndarray, ctrl: np.ndarray, rows: np.ndarray, mask: np.ndarray, dtype) -> list[str]:
-    """Rows with a non-finite input or dt out of range: ERR_INPUT, tau = last valid, state untouched (bit for bit)."""
+def after_refusal(cfg: Config, ctrl: np.ndarray, tau_last: np.ndarray, dt: float, dtype) -> np.ndarray:
+    """The state a refused step leaves (the API header's contract): unchanged, but with a delay history the
+    period (tau_last, dt) recorded as its newest when dt is valid in the precision ``dtype``."""
+    out = np.array(ctrl, dtype=dtype, copy=True)
+    names, hist = controller_state(cfg), history_state_names(cfg)
+    d = dtype(dt)
+    if hist and d == d and dtype(0) < d <= dtype(cfg.options.dt_max):
+        first, n = names.index(hist[0]), len(hist)
+        out[first : first + n - 3] = out[first + 3 : first + n].copy()
+        out[first + n - 3 : first + n] = (dtype(tau_last[0]), dtype(tau_last[1]), d)
+    return out
+
+
+def error_row_problems(what: str, status: np.ndarray, tau: np.ndarray, ctrl: np.ndarray, rows: np.ndarray, mask: np.ndarray, dtype,
+                       cfg: Config | None = None) -> list[str]:  # fmt: skip
+    """Rows with a non-finite input or dt out of range: ERR_INPUT, tau = last valid, state untouched (bit for bit,
+    but for the delay history's record of the period: :func:`after_refusal`)."""
+    cfg = cfg or Config()
     out = []
     expect = np.asarray(rows, dtype=dtype)
+    nc = expect.shape[1] - 13
     for i in np.nonzero(mask)[0]:
         if status[i] != STATUS["ERR_INPUT"]:
             out.append(f"{what}: row {i} status {status[i]:#x}, expected ERR_INPUT")
         if not np.array_equal(np.asarray(tau[i], dtype=dtype), expect[i, 6:8]):
             out.append(f"{what}: row {i} output {tau[i]} is not the last valid tau {expect[i, 6:8]}")
-        if not np.array_equal(np.asarray(ctrl[i], dtype=dtype), expect[i, 6:11]):
-            out.append(f"{what}: row {i} state.ctrl changed on a refused step")
+        before = expect[i, 6 : 6 + nc]
+        if not np.array_equal(np.asarray(ctrl[i], dtype=dtype), after_refusal(cfg, before, expect[i, 6:8], expect[i, -1], dtype)):
+            out.append(f"{what}: row {i} state.ctrl changed on a refused step (beyond the history's record)")
     return out

@@ -51,7 +51,8 @@ class Images:
     ctl_only_map: Path | None = None
 
 
-def build_images(tc: Toolchain, rows: np.ndarray, n_recorded: int, build_dir: Path, generated: Path = GENERATED) -> Images:
+def build_images(tc: Toolchain, rows: np.ndarray, n_recorded: int, build_dir: Path, generated: Path = GENERATED,
+                 n_flags: int = 4) -> Images:  # fmt: skip
     """Cross-compile the controller objects, both harness images and the controller-only image."""
     if n_recorded > MAX_RECORDED:
         raise ValueError(f"{n_recorded} recorded rows: at most {MAX_RECORDED} (24-bit SysTick batch totals)")
@@ -68,7 +69,7 @@ def build_images(tc: Toolchain, rows: np.ndarray, n_recorded: int, build_dir: Pa
             img.objects[src] = obj
             objs.append(obj)
         pdir = build_dir / prec.name
-        c_inputs, _ = write_inputs_c(rows, n_recorded, pdir, prec.real)
+        c_inputs, _ = write_inputs_c(rows, n_recorded, pdir, prec.real, n_flags)
         hflags = flags + defs + inc + (f"-I{pdir}",)
         own = [tc.compile(CSRC_PIL / n, pdir / n.replace(".c", ".o"), hflags) for n in ("harness.c", "null_step.c")]
         own.append(tc.compile(c_inputs, pdir / "pil_inputs.o", hflags))
@@ -94,9 +95,9 @@ class HarnessOutput:
     precision: Precision
     api_status: np.ndarray  # (n,) ctl_step return value
     api_tau: np.ndarray  # (n, 2) output struct
-    api_ctrl: np.ndarray  # (n, 5) state.ctrl after the call
+    api_ctrl: np.ndarray  # (n, n_ctrl) state.ctrl after the call
     raw_ret: np.ndarray  # (n,) NAME_step return value
-    raw_ctrl: np.ndarray  # (n, 5)
+    raw_ctrl: np.ndarray  # (n, n_ctrl)
     raw_tau: np.ndarray  # (n, 2)
     ticks: dict[str, tuple[int, int, int]]  # name -> (calls, total ticks, max ticks of one call)
     row_ticks: np.ndarray  # (n, 3) ticks of one call of ctl_step, step, step_status per row
@@ -126,8 +127,8 @@ def _decode(words: list[str], precision: Precision) -> np.ndarray:
     return np.array([int(w, 16) for w in words], dtype=np.uint64).view(np.float64)
 
 
-def parse_output(text: str, precision: Precision, n_rows: int, qemu_seconds: float = 0.0) -> HarnessOutput:
-    """Decode the harness's records; M4fError if any record is missing or malformed."""
+def parse_output(text: str, precision: Precision, n_rows: int, qemu_seconds: float = 0.0, n_ctrl: int = 5) -> HarnessOutput:
+    """Decode the harness's records (``n_ctrl`` state entries a row); M4fError if any record is missing or malformed."""
     api: dict[int, list[str]] = {}
     raw: dict[int, list[str]] = {}
     ticks, stack, calib, ended = {}, {}, None, False
@@ -137,9 +138,9 @@ def parse_output(text: str, precision: Precision, n_rows: int, qemu_seconds: flo
         if not p:
             continue
         tag = p[0]
-        if tag == "A" and len(p) == 10:
+        if tag == "A" and len(p) == 5 + n_ctrl:
             api[int(p[1])] = p[2:]
-        elif tag == "S" and len(p) == 10:
+        elif tag == "S" and len(p) == 5 + n_ctrl:
             raw[int(p[1])] = p[2:]
         elif tag == "T" and len(p) == 5:
             ticks[p[1]] = (int(p[2]), int(p[3]), int(p[4]))
@@ -163,10 +164,10 @@ def parse_output(text: str, precision: Precision, n_rows: int, qemu_seconds: flo
         precision,
         np.array([int(r[0], 16) for r in a], dtype=np.uint32),
         api_vals[:, 0:2],
-        api_vals[:, 2:7],
+        api_vals[:, 2 : 2 + n_ctrl],
         np.array([int(r[0]) for r in s]),
-        raw_vals[:, 0:5],
-        raw_vals[:, 5:7],
+        raw_vals[:, 0:n_ctrl],
+        raw_vals[:, n_ctrl : n_ctrl + 2],
         ticks,
         np.array([per_row[i] for i in range(n_rows)]),
         calib,
@@ -175,9 +176,10 @@ def parse_output(text: str, precision: Precision, n_rows: int, qemu_seconds: flo
     )
 
 
-def run_harness(tc: Toolchain, elf: Path, precision: Precision, n_rows: int, timeout: float = 300.0) -> HarnessOutput:
+def run_harness(tc: Toolchain, elf: Path, precision: Precision, n_rows: int, timeout: float = 300.0,
+                n_ctrl: int = 5) -> HarnessOutput:  # fmt: skip
     """Run one harness image in QEMU and decode it; M4fError on a fault, a non-zero exit or missing records."""
     run = QemuRun.of(tc, elf, timeout)
     if run.returncode != 0:
         raise M4fError(f"{elf.name} exited with status {run.returncode} (70: a fault)\n{run.stdout[-2000:]}")
-    return parse_output(run.stdout, precision, n_rows, run.seconds)
+    return parse_output(run.stdout, precision, n_rows, run.seconds, n_ctrl)

@@ -19,16 +19,45 @@ from pathlib import Path
 import numpy as np
 
 from symbolic.config import Config
+from symbolic.signals import CTRL, controller_state, history_state_names, state_entries
 
 from validation.sim.closed_loop import build_closed_loop
 from validation.sim.references import get_reference
 from validation.host.sampling import ControllerInputs
 from validation.sim.simulate import InitialOffset, Setup, run_c
 
-__all__ = ["WORDS", "COLUMN", "COMPARE", "ERROR", "LabelledInputs", "recorded_inputs", "edge_inputs", "as_rows", "write_inputs_c"]
+__all__ = ["WORDS", "COLUMN", "COMPARE", "ERROR", "RowLayout", "LabelledInputs", "recorded_inputs", "edge_inputs",
+           "as_rows", "write_inputs_c"]
 
-#: Words per row in the harness: eta[3] nu[3] ctrl[5] ref[6] dt.
+#: Words per row in the harness for the paper's law: eta[3] nu[3] ctrl[5] ref[6] dt.
 WORDS = 18
+
+
+@dataclass(frozen=True)
+class RowLayout:
+    """A row of controller inputs: eta[3] nu[3] ctrl[n_ctrl] ref[6] dt, n_ctrl the configuration's state."""
+
+    n_ctrl: int = len(CTRL)
+
+    @classmethod
+    def of(cls, cfg: Config | None) -> "RowLayout":
+        return cls(len(controller_state(cfg or Config())))
+
+    @property
+    def words(self) -> int:
+        return 12 + self.n_ctrl + 1
+
+    @property
+    def ctrl(self) -> slice:
+        return slice(6, 6 + self.n_ctrl)
+
+    @property
+    def ref(self) -> slice:
+        return slice(6 + self.n_ctrl, 12 + self.n_ctrl)
+
+    @property
+    def dt(self) -> int:
+        return 12 + self.n_ctrl
 
 
 @dataclass(frozen=True)
@@ -46,13 +75,14 @@ class LabelledInputs:
 
 
 def as_rows(x: ControllerInputs) -> np.ndarray:
-    """(n, 18) array, columns eta, nu, ctrl, ref, dt (the harness's row layout)."""
+    """(n, 12 + n_ctrl + 1) array, columns eta, nu, ctrl, ref, dt (the harness's row layout)."""
     return np.hstack([x.eta, x.nu, x.ctrl, x.ref, x.dt])
 
 
 def _from_rows(rows: np.ndarray) -> ControllerInputs:
     rows = np.asarray(rows, dtype=float)
-    return ControllerInputs(rows[:, 0:3], rows[:, 3:6], rows[:, 6:11], rows[:, 11:17], rows[:, 17:18])
+    lay = RowLayout(rows.shape[1] - 13)
+    return ControllerInputs(rows[:, 0:3], rows[:, 3:6], rows[:, lay.ctrl], rows[:, lay.ref], rows[:, lay.dt : lay.dt + 1])
 
 
 def _run_rows(setup: Setup, loop, steps: np.ndarray) -> np.ndarray:
@@ -64,7 +94,7 @@ def _run_rows(setup: Setup, loop, steps: np.ndarray) -> np.ndarray:
 
 
 def recorded_inputs(cfg: Config | None = None, build_dir: Path | None = None, dt: float = 0.01) -> LabelledInputs:
-    """1,500 input vectors from two closed-loop runs of the default configuration.
+    """1,500 input vectors from two closed-loop runs of ``cfg`` (default: the default configuration; its whole state).
 
     circle, start turned toward the path (the figures' start): steps 0-799
     (the first 8 s), then 400 steps evenly over the remaining 592 s;
@@ -116,8 +146,13 @@ def _edit(row: np.ndarray | None = None, **changes: float) -> np.ndarray:
     return row
 
 
-def edge_inputs() -> tuple[LabelledInputs, tuple[str, ...]]:
-    """Edge rows (float32-exact values) and, per row, its kind (:data:`COMPARE` or :data:`ERROR`)."""
+def edge_inputs(cfg: Config | None = None) -> tuple[LabelledInputs, tuple[str, ...]]:
+    """Edge rows (float32-exact values) and, per row, its kind (:data:`COMPARE` or :data:`ERROR`).
+
+    For a configuration with more state than the law's five (options.forward, delay_steps) every row carries
+    that state at its ctl_init values (approach, an empty history), and rows of its own follow: the paper's
+    law tracking under the supervisor, and a full history (plain, and at its box's corner: the longest,
+    strongest periods, where the prediction moves the state furthest)."""
     nan, inf = math.nan, math.inf
     cases: list[tuple[str, str, np.ndarray]] = [
         ("base", COMPARE, _edit()),
@@ -155,17 +190,43 @@ def edge_inputs() -> tuple[LabelledInputs, tuple[str, ...]]:
         ("dt = NaN", ERROR, _edit(dt=nan)),
         ("dt = +Inf", ERROR, _edit(dt=inf)),
     ]
+    cfg = cfg or Config()
+    entries = state_entries(cfg)[len(CTRL):]
+    if entries:
+        init = np.array([e.init for e in entries])
+        cases = [(label, kind, np.concatenate([row[:11], init, row[11:]])) for label, kind, row in cases]
+        names = [e.name for e in entries]
+        base = cases[0][2]
+
+        def extra(**values: float) -> np.ndarray:
+            row = base.copy()
+            for key, v in values.items():
+                row[11 + names.index(key)] = v
+            return row
+
+        if cfg.options.forward:
+            cases.append(("forward: the paper's law tracking (tracking = 1)", COMPARE, extra(tracking=1.0)))
+        hist = history_state_names(cfg)
+        if hist:
+            full = {n: (120.0 if n.endswith("tau_u") else 4.0 if n.endswith("tau_r") else 0.01) for n in hist}
+            cases.append(("delay: a full history of plain periods", COMPARE, extra(**full)))
+            o = cfg.options
+            corner = {n: (o.tau_u_max if n.endswith("tau_u") else -o.tau_r_max if n.endswith("tau_r") else o.dt_max)
+                      for n in hist}  # fmt: skip
+            cases.append(("delay: the history's box corner (tau at the limits, dt = dt_max)", COMPARE, extra(**corner)))
     rows = np.array([c[2] for c in cases]).astype(np.float32).astype(np.float64)  # float32-exact
     labels = tuple(c[0] for c in cases)
     kinds = tuple(c[1] for c in cases)
     return LabelledInputs(_from_rows(rows), labels), kinds
 
 
-def write_inputs_c(rows: np.ndarray, n_recorded: int, build_dir: Path, real: str) -> tuple[Path, Path]:
+def write_inputs_c(rows: np.ndarray, n_recorded: int, build_dir: Path, real: str, n_flags: int = 4) -> tuple[Path, Path]:
     """``pil_inputs.c``/``.h``: ``pil_in[PIL_N][PIL_WORDS]`` as bit patterns of ``real`` ('float' or 'double').
 
     The first ``n_recorded`` rows are the recorded ones (``PIL_N_RECORDED``):
-    the harness averages its timings over them.
+    the harness averages its timings over them. The header also states the
+    row layout (``PIL_N_CTRL`` state entries, ``PIL_CTRL``, ``PIL_REF``,
+    ``PIL_DT`` offsets) and the step's ``PIL_N_FLAGS`` status flags.
     """
     if real == "float":
         bits, word, fmt = np.asarray(rows, dtype=np.float32).view(np.uint32), "uint32_t", "0x{:08x}u"
@@ -174,8 +235,9 @@ def write_inputs_c(rows: np.ndarray, n_recorded: int, build_dir: Path, real: str
     else:
         raise ValueError(f"real = {real!r}: 'float' or 'double'")
     n, w = bits.shape
-    if w != WORDS:
-        raise ValueError(f"rows have {w} columns, the harness expects {WORDS}")
+    if w < WORDS:
+        raise ValueError(f"rows have {w} columns, the harness expects at least {WORDS}")
+    lay = RowLayout(w - 13)
     if not 0 < n_recorded <= n:
         raise ValueError(f"n_recorded = {n_recorded}: need 1..{n}")
     build_dir = Path(build_dir)
@@ -185,8 +247,10 @@ def write_inputs_c(rows: np.ndarray, n_recorded: int, build_dir: Path, real: str
     h.write_text(
         "/* pil_inputs.h: written by validation/target/pil_inputs.py for one PIL build (not generated/). */\n"
         "#ifndef PIL_INPUTS_H\n#define PIL_INPUTS_H\n#include <stdint.h>\n"
-        f"#define PIL_N {n}u\n#define PIL_N_RECORDED {n_recorded}u\n#define PIL_WORDS {WORDS}\n"
-        f"/* Rows: eta[3] nu[3] ctrl[5] ref[6] dt, bit patterns of {real}. */\n"
+        f"#define PIL_N {n}u\n#define PIL_N_RECORDED {n_recorded}u\n#define PIL_WORDS {w}\n"
+        f"#define PIL_N_CTRL {lay.n_ctrl}\n#define PIL_CTRL 6\n#define PIL_REF {lay.ref.start}\n#define PIL_DT {lay.dt}\n"
+        f"#define PIL_N_FLAGS {n_flags}\n"
+        f"/* Rows: eta[3] nu[3] ctrl[{lay.n_ctrl}] ref[6] dt, bit patterns of {real}. */\n"
         f"extern const {word} pil_in[PIL_N][PIL_WORDS];\n#endif\n"
     )
     body = ",\n".join("    {" + ", ".join(fmt.format(int(v)) for v in row) + "}" for row in bits)

@@ -1,6 +1,6 @@
 """The executed instruction stream of the float32 ``ctl_step`` on the Cortex-M4F (QEMU), and its cycle estimate.
 
-    python -m validation.target.trace [--rows N] [--build DIR] [--plot FILE.png]
+    python -m validation.target.trace [--rows N] [--build DIR] [--plot FILE.png] [--config FILE.toml]
 
 This QEMU (7.2, Debian) has no TCG plugins, so the stream comes from its
 debug log: ``-singlestep -d exec,nochain`` makes every translation block one
@@ -12,7 +12,9 @@ decodes them, and :mod:`validation.target.cycles` prices them with the
 Cortex-M4 TRM's timings. Inputs are the PIL's (``pil_inputs``): the recorded
 closed-loop rows (mean and longest) and the edge rows (longest, stated apart).
 The controller objects are built with ``M4F_FLAGS`` of ``generated/Makefile``,
-as in the PIL.
+as in the PIL. ``--config FILE.toml`` exports that configuration (e.g.
+``[options] forward = true``, ``delay_steps = 2``) into the build folder and
+traces its ctl_step over rows of its own whole state (:mod:`.pil_inputs`).
 """
 
 from __future__ import annotations
@@ -29,8 +31,11 @@ from typing import Callable
 
 import numpy as np
 
+from codegen.export import source_folder
 from codegen.precision import FLOAT32
 from symbolic import cli
+from symbolic.config import Config
+from symbolic.guards import status_flag_names
 from validation.host.sil import GENERATED
 from .cycles import ASSUMPTIONS, P_NOMINAL, P_RANGE, CallCycles, Insn, parse_objdump, stream_cost
 from .m4f import M4fError, Toolchain, ToolchainMissing, find_toolchain, makefile_flags
@@ -60,12 +65,13 @@ def _objdump() -> str:
     return tool
 
 
-def build_trace_image(tc: Toolchain, rows: np.ndarray, build_dir: Path, generated: Path = GENERATED) -> TraceImage:
+def build_trace_image(tc: Toolchain, rows: np.ndarray, build_dir: Path, generated: Path = GENERATED,
+                      n_flags: int = 4) -> TraceImage:  # fmt: skip
     """trace.elf: csrc/pil/trace.c over ``rows`` (float32), the controller, startup.c; decoded with objdump."""
     build_dir = Path(build_dir)
     flags = makefile_flags(Path(generated) / "Makefile")
     inc = (f"-I{generated}", f"-I{CSRC_PIL}", f"-I{build_dir}")
-    c_inputs, _ = write_inputs_c(rows, len(rows), build_dir, "float")
+    c_inputs, _ = write_inputs_c(rows, len(rows), build_dir, "float", n_flags)
     objs = [tc.compile(CSRC_PIL / n, build_dir / n.replace(".c", ".o"), flags + inc) for n in ("trace.c", "startup.c")]
     objs.append(tc.compile(c_inputs, build_dir / "pil_inputs.o", flags + inc))
     objs += [tc.compile(Path(generated) / n, build_dir / n.replace(".c", ".o"), flags + inc) for n in _SOURCES]
@@ -232,9 +238,10 @@ def cycle_report(build_dir: Path, n_rows: int | None = None, generated: Path = G
     rec = recorded_inputs(cfg, build_dir / "closed_loop").rows()
     if n_rows is not None and n_rows < len(rec):
         rec = rec[np.linspace(0, len(rec) - 1, n_rows).astype(int)]
-    edge, _ = edge_inputs()
+    edge, _ = edge_inputs(cfg)
     rows = np.vstack([rec, edge.rows()])
-    img = build_trace_image(tc, rows, build_dir / "trace", generated)
+    n_flags = len(status_flag_names((cfg or Config()).options))
+    img = build_trace_image(tc, rows, build_dir / "trace", generated, n_flags)
     calls = trace_calls(tc, img, len(rows))
     return CycleReport(calls[: len(rec)], calls[len(rec) :], edge.labels, time.perf_counter() - t0)
 
@@ -245,7 +252,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rows", type=int, default=None, help="recorded rows to trace, evenly spread (default: all 1,500)")
     ap.add_argument("--build", type=Path, default=None, help="build folder (default: a temporary one)")
     ap.add_argument("--plot", type=Path, default=None, help="write the histogram of cycles per call to this PNG")
+    cli.add_config_arguments(ap, help="configuration to export and trace (default: the committed C of the paper's)")
     args = ap.parse_args(argv)
+    cfg = cli.configuration(args)
     if args.rows is not None and args.rows < 1:
         ap.error(f"--rows = {args.rows}: must be >= 1")
     if args.plot is not None and args.plot.suffix.lower() != ".png":
@@ -254,10 +263,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"tracing ctl_step in QEMU over {n} recorded rows and the edge rows ...", file=sys.stderr)
     try:
         if args.build is not None:
-            rep = cycle_report(args.build, args.rows)
+            gen = source_folder(cfg, GENERATED, GENERATED, args.build / "generated")
+            rep = cycle_report(args.build, args.rows, gen, cfg)
         else:
             with tempfile.TemporaryDirectory(prefix="uuv_dsmc_trace_") as tmp:
-                rep = cycle_report(Path(tmp), args.rows)
+                gen = source_folder(cfg, GENERATED, GENERATED, Path(tmp) / "generated")
+                rep = cycle_report(Path(tmp), args.rows, gen, cfg)
     except ToolchainMissing as exc:
         raise cli.UsageError(str(exc)) from None
     except M4fError as exc:

@@ -17,9 +17,14 @@
  *     (0, DT_MAX]); states with huge estimates (a state written from outside,
  *     never reached by steps) make ERR_NUMERIC reachable;
  *   - on an error bit: no condition bit, the state is bit for bit what it
- *     was, the output is the last valid tau;
+ *     was but for the delay history, which records (tau_last, dt) when st and
+ *     dt are valid (the API header's contract), the output is the last valid tau;
  *   - otherwise: state.ctrl finite, tau = ctrl[0:2] = tau_last within the
- *     actuator limits, SATURATED iff a limit is reached, steps + 1.
+ *     actuator limits, SATURATED iff a limit is reached, steps + 1, no status
+ *     bit beyond the configuration's; the supervisor's mode exactly 0 or 1, the
+ *     history shifted with (tau, dt) as its newest period.
+ * The configuration's state layout and status bits come from fuzz_state.h
+ * (validation/host/state_header.py, written next to the build).
  * Prints one summary line per precision; exits 1 at the first violation.
  * selftest-asan / selftest-ubsan / selftest-msan commit a deliberate bug
  * (a read past a stack array, a signed overflow, a branch on an
@@ -31,8 +36,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fuzz_state.h"
 #include "uuv_dsmc_api.h"
 #include "uuv_dsmc_f32_api.h"
+
+typedef char state_size_check[(FUZZ_N_STATE == (int)(sizeof(((uuv_dsmc_state *)0)->ctrl) / sizeof(double))) ? 1 : -1];
 
 static uint64_t rng_state;
 
@@ -90,7 +98,7 @@ static int violations;
 #define WITHIN(x, lim) ((x) >= -(lim) && (x) <= (lim)) /* false for NaN */
 #define DEFINE_FUZZ(NAME, P, PP, REAL, LOG10_MAX_, DT_MAX_, TAU_U_MAX_, TAU_R_MAX_)                                     \
     static int NAME(unsigned long steps) {                                                                              \
-        P##_state st, before;                                                                                           \
+        P##_state st, before, expected;                                                                                 \
         P##_measurement m;                                                                                              \
         P##_reference r;                                                                                                \
         P##_output o;                                                                                                   \
@@ -102,7 +110,7 @@ static int violations;
             uint32_t ret;                                                                                               \
             if (next_u64() % 29u == 0u) P##_ctl_init(&st);                                                              \
             if (next_u64() % 89u == 0u) /* a state far from the origin, still finite */                                \
-                for (i = 0; i < 5; ++i) st.ctrl[i] = (REAL)uniform(-5e3, 5e3);                                           \
+                for (i = 0; i < FUZZ_N_STATE; ++i) st.ctrl[i] = (REAL)uniform(-5e3, 5e3);                                \
             if (next_u64() % 97u == 0u) /* estimates near the type's largest value: overflow inside the step */         \
                 for (i = 2; i < 5; ++i)                                                                                 \
                     st.ctrl[i] = (REAL)((next_u64() & 1u ? 1.0 : -1.0) * pow(10.0, uniform(LOG10_MAX_ - 2.0, LOG10_MAX_))); \
@@ -121,6 +129,13 @@ static int violations;
             r.xd = in[6]; r.yd = in[7]; r.xd_dot = in[8]; r.yd_dot = in[9]; r.xd_ddot = in[10]; r.yd_ddot = in[11];     \
             which_null = next_u64() % 211u == 0u ? (int)(next_u64() % 3u) : -1;                                         \
             memcpy(&before, &st, sizeof st);                                                                            \
+            memcpy(&expected, &st, sizeof st); /* an error step: st unchanged but for the history's record */          \
+            if (FUZZ_DELAY_STEPS > 0 && which_null != 0 && dt == dt && dt > 0 && dt <= DT_MAX_) {                      \
+                for (i = FUZZ_HIST; i < FUZZ_HIST + 3 * (FUZZ_DELAY_STEPS - 1); ++i) expected.ctrl[i] = st.ctrl[i + 3];  \
+                expected.ctrl[FUZZ_HIST + 3 * FUZZ_DELAY_STEPS - 3] = st.tau_last[0];                                  \
+                expected.ctrl[FUZZ_HIST + 3 * FUZZ_DELAY_STEPS - 2] = st.tau_last[1];                                  \
+                expected.ctrl[FUZZ_HIST + 3 * FUZZ_DELAY_STEPS - 1] = dt;                                              \
+            }                                                                                                           \
             memset(&o, 0xA5, sizeof o);                                                                                 \
             ret = P##_ctl_step(which_null == 0 ? NULL : &st, which_null == 1 ? NULL : &m, which_null == 2 ? NULL : &r,  \
                                dt, &o);                                                                                 \
@@ -132,8 +147,9 @@ static int violations;
                 CHECK(((ret & UUV_DSMC_ERR_INPUT) != 0) == bad_input, "status %#x, bad input %d, dt %g", (unsigned)ret, \
                       bad_input, (double)dt);                                                                           \
             }                                                                                                           \
-            CHECK(memcmp(&before, &st, sizeof st) == 0 || !(ret & UUV_DSMC_ERROR_MASK), "state changed on error %#x",   \
-                  (unsigned)ret);                                                                                       \
+            CHECK(memcmp(&expected, &st, sizeof st) == 0 || !(ret & UUV_DSMC_ERROR_MASK),                                \
+                  "state changed on error %#x (beyond the history's record)", (unsigned)ret);                         \
+            CHECK((ret & ~FUZZ_ALL_BITS) == 0u, "undefined status bit: %#x", (unsigned)ret);                             \
             if (ret & UUV_DSMC_ERROR_MASK) {                                                                            \
                 CHECK((ret & ~UUV_DSMC_ERROR_MASK) == 0u, "condition bits with an error: %#x", (unsigned)ret);          \
                 if (which_null != 0) /* with a null state the output is zero */                                         \
@@ -145,7 +161,19 @@ static int violations;
                 continue;                                                                                               \
             }                                                                                                           \
             accepted++;                                                                                                 \
-            for (i = 0; i < 5; ++i) CHECK(isfinite(st.ctrl[i]), "ctrl[%d] = %g after an accepted step", i, (double)st.ctrl[i]); \
+            for (i = 0; i < FUZZ_N_STATE; ++i)                                                                           \
+                CHECK(isfinite(st.ctrl[i]), "ctrl[%d] = %g after an accepted step", i, (double)st.ctrl[i]);            \
+            if (FUZZ_TRACKING >= 0)                                                                                     \
+                CHECK(st.ctrl[FUZZ_TRACKING] == 0 || st.ctrl[FUZZ_TRACKING] == 1, "mode %g after an accepted step",    \
+                      (double)st.ctrl[FUZZ_TRACKING]);                                                                  \
+            if (FUZZ_DELAY_STEPS > 0) {                                                                                 \
+                for (i = FUZZ_HIST; i < FUZZ_HIST + 3 * (FUZZ_DELAY_STEPS - 1); ++i)                                    \
+                    CHECK(memcmp(&st.ctrl[i], &before.ctrl[i + 3], sizeof(REAL)) == 0, "history not shifted at %d", i);  \
+                CHECK(st.ctrl[FUZZ_HIST + 3 * FUZZ_DELAY_STEPS - 3] == o.tau_u &&                                      \
+                          st.ctrl[FUZZ_HIST + 3 * FUZZ_DELAY_STEPS - 2] == o.tau_r &&                                  \
+                          st.ctrl[FUZZ_HIST + 3 * FUZZ_DELAY_STEPS - 1] == dt,                                         \
+                      "the newest period of the history is not (tau, dt)");                                             \
+            }                                                                                                           \
             CHECK(o.tau_u == st.ctrl[0] && o.tau_r == st.ctrl[1], "tau is not ctrl[0:2]");                              \
             CHECK(st.tau_last[0] == o.tau_u && st.tau_last[1] == o.tau_r, "tau_last not updated");                      \
             CHECK(fabs((double)o.tau_u) <= TAU_U_MAX_ && fabs((double)o.tau_r) <= TAU_R_MAX_, "tau (%g, %g) beyond the limits", \

@@ -5,16 +5,17 @@
  * Built once per precision: -DPIL_F32 for uuv_dsmc_f32 (float), else
  * uuv_dsmc (double, software floating point on this FPU). The input vectors
  * come from pil_inputs.c, written into the build folder by validation/target/pil_inputs.py:
- * PIL_N rows of 18 words (the first PIL_N_RECORDED from a closed-loop run,
- * then edge cases), the bit patterns of
- *     eta[3] nu[3] ctrl[5] ref[6] dt
- * in the controller's own type, so NaN, Inf and denormals arrive exactly.
+ * PIL_N rows of PIL_WORDS words (the first PIL_N_RECORDED from a closed-loop
+ * run, then edge cases), the bit patterns of
+ *     eta[3] nu[3] ctrl[PIL_N_CTRL] ref[6] dt
+ * in the controller's own type, so NaN, Inf and denormals arrive exactly
+ * (PIL_N_CTRL: the configuration's whole controller state, 5 for the paper's law).
  *
  * Output on the semihosting console, one record a line, numbers in hex
  * (the bit patterns of the results, so parsing is exact; floats never go
  * through printf):
- *   A i status tau_u tau_r ctrl[5]   ctl_step(state = row's ctrl) -> out, state
- *   S i ret ctrl_next[5] tau[2]       raw NAME_step
+ *   A i status tau_u tau_r ctrl[N]   ctl_step(state = row's ctrl) -> out, state
+ *   S i ret ctrl_next[N] tau[2]       raw NAME_step
  *   K iterations ticks                SysTick ticks of a 2-instruction loop
  *   T name calls total_ticks max_ticks over the first PIL_N_RECORDED rows (API
  *                                    and raw step, libm calls, null stand-ins);
@@ -74,12 +75,12 @@ static void to_api(const real_t v[PIL_WORDS], meas_t *m, ref_t *r, state_t *st) 
     int k;
     m->x = v[0]; m->y = v[1]; m->psi = v[2];
     m->u = v[3]; m->v = v[4]; m->r = v[5];
-    r->xd = v[11]; r->yd = v[12]; r->xd_dot = v[13];
-    r->yd_dot = v[14]; r->xd_ddot = v[15]; r->yd_ddot = v[16];
+    r->xd = v[PIL_REF]; r->yd = v[PIL_REF + 1]; r->xd_dot = v[PIL_REF + 2];
+    r->yd_dot = v[PIL_REF + 3]; r->xd_ddot = v[PIL_REF + 4]; r->yd_ddot = v[PIL_REF + 5];
     P(ctl_init)(st);
-    for (k = 0; k < 5; ++k) st->ctrl[k] = v[6 + k];
-    st->tau_last[0] = v[6];
-    st->tau_last[1] = v[7];
+    for (k = 0; k < PIL_N_CTRL; ++k) st->ctrl[k] = v[PIL_CTRL + k];
+    st->tau_last[0] = v[PIL_CTRL];
+    st->tau_last[1] = v[PIL_CTRL + 1];
 }
 
 static void print_real(real_t x) {
@@ -98,7 +99,7 @@ static void results(void) {
     uint32_t i;
     int k;
     for (i = 0; i < PIL_N; ++i) {
-        real_t v[PIL_WORDS], ctrl_next[5], tau[2];
+        real_t v[PIL_WORDS], ctrl_next[PIL_N_CTRL], tau[2];
         const casadi_real *arg[P(step_SZ_ARG)];
         casadi_real *res[P(step_SZ_RES)];
         casadi_int iw[1];
@@ -112,18 +113,18 @@ static void results(void) {
 
         load_row(i, v);
         to_api(v, &m, &r, &st);
-        status = P(ctl_step)(&st, &m, &r, v[17], &o);
+        status = P(ctl_step)(&st, &m, &r, v[PIL_DT], &o);
         printf("A %lu %lx", (unsigned long)i, (unsigned long)status);
         print_real(o.tau_u);
         print_real(o.tau_r);
-        for (k = 0; k < 5; ++k) print_real(st.ctrl[k]);
+        for (k = 0; k < PIL_N_CTRL; ++k) print_real(st.ctrl[k]);
         printf("\n");
 
-        arg[0] = v; arg[1] = v + 3; arg[2] = v + 6; arg[3] = v + 11; arg[4] = v + 17;
+        arg[0] = v; arg[1] = v + 3; arg[2] = v + PIL_CTRL; arg[3] = v + PIL_REF; arg[4] = v + PIL_DT;
         res[0] = ctrl_next; res[1] = tau;
         ret = P(step)(arg, res, iw, w, 0);
         printf("S %lu %d", (unsigned long)i, ret);
-        for (k = 0; k < 5; ++k) print_real(ctrl_next[k]);
+        for (k = 0; k < PIL_N_CTRL; ++k) print_real(ctrl_next[k]);
         print_real(tau[0]);
         print_real(tau[1]);
         printf("\n");
@@ -155,7 +156,7 @@ static __attribute__((noinline)) uint32_t time_ctl(const char *name, ctl_fn f, u
         to_api(v, &m, &r, &st);
         BARRIER();
         a = SYST_CVR;
-        (void)f(&st, &m, &r, v[17], &o);
+        (void)f(&st, &m, &r, v[PIL_DT], &o);
         b = SYST_CVR;
         BARRIER();
         d = TICKS(a, b);
@@ -172,13 +173,13 @@ static __attribute__((noinline)) uint32_t time_step(const char *name, step_fn f,
     BARRIER();
     t0 = SYST_CVR;
     for (i = lo; i < hi; ++i) {
-        real_t v[PIL_WORDS], ctrl_next[5], tau[2], flags[4];
+        real_t v[PIL_WORDS], ctrl_next[PIL_N_CTRL], tau[2], flags[PIL_N_FLAGS];
         const casadi_real *arg[P(step_status_SZ_ARG)];
         casadi_real *res[P(step_status_SZ_RES)];
         casadi_int iw[1];
         casadi_real w[1];
         load_row(i, v);
-        arg[0] = v; arg[1] = v + 3; arg[2] = v + 6; arg[3] = v + 11; arg[4] = v + 17;
+        arg[0] = v; arg[1] = v + 3; arg[2] = v + PIL_CTRL; arg[3] = v + PIL_REF; arg[4] = v + PIL_DT;
         res[0] = ctrl_next; res[1] = tau; res[2] = flags;
         BARRIER();
         a = SYST_CVR;
@@ -221,7 +222,7 @@ static __attribute__((noinline)) void time_unary(const char *name, real_t (*f)(r
     for (i = 0; i < PIL_N_RECORDED; ++i) {
         real_t v[PIL_WORDS];
         load_row(i, v);
-        sink = f(col >= 0 ? v[col] : v[13] * v[13] + v[14] * v[14]);
+        sink = f(col >= 0 ? v[col] : v[PIL_REF + 2] * v[PIL_REF + 2] + v[PIL_REF + 3] * v[PIL_REF + 3]);
     }
     t1 = SYST_CVR;
     (void)sink;
@@ -261,7 +262,7 @@ static __attribute__((noinline)) uint32_t stack_depth_ctl(uint32_t i) {
     lo = (volatile uint32_t *)sp - STACK_PAINT_WORDS;
     for (p = lo; p < (volatile uint32_t *)sp; ++p) *p = STACK_PATTERN;
     BARRIER();
-    (void)P(ctl_step)(&st, &m, &r, v[17], &o);
+    (void)P(ctl_step)(&st, &m, &r, v[PIL_DT], &o);
     BARRIER();
     for (p = lo; p < (volatile uint32_t *)sp && *p == STACK_PATTERN; ++p) {
     }
