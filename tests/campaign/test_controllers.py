@@ -61,3 +61,28 @@ def test_a_bad_config_is_refused_naming_the_key(tmp_path):
     with pytest.raises(ConfigError, match="does not exist"):
         load_controller(str(tmp_path / "missing.toml"))
     assert Config() == load_controller(DEFAULT_NAME).config
+
+
+def test_the_spec_s_compensation_sets_delay_steps_unless_the_config_pins_it(tmp_path):
+    # compensation 'matched': each run's controller compensates its own drawn delay; a config that sets
+    # delay_steps pins it (compensated against uncompensated on the same draws, one campaign); 'config' (the
+    # default spec's) leaves every controller as configured. The drawn columns are the same for all (paired).
+    from validation.campaign.spec import load_spec
+
+    spec_file = _write(tmp_path, "matched.toml", '[draw]\ncompensation = { value = "matched" }\n')
+    spec = load_spec(spec_file)
+    runs = [spec.draw(i, spec.seed) for i in range(30)]
+    assert {r.delay for r in runs} == {0, 1, 2} and all(r.compensation == "matched" for r in runs)
+    default = load_controller(DEFAULT_NAME)
+    nocomp = load_controller(str(_write(tmp_path, "nocomp.toml", "[options]\ndelay_steps = 0\n")))
+    assert nocomp.pins_delay_steps and not default.pins_delay_steps
+    assert "delay_steps pinned: 0" in nocomp.digest() and nocomp.key != default.key
+    for r in runs:
+        assert default.apply(r).controller.options.delay_steps == r.delay
+        assert nocomp.apply(r).controller.options.delay_steps == 0
+        assert default.apply(r).columns()["controller_delay_steps"] == r.delay
+        drawn = {k: v for k, v in r.columns().items() if not k.startswith("controller")}
+        assert {k: v for k, v in nocomp.apply(r).columns().items() if not k.startswith("controller")} == drawn
+    plain = load_spec(None).draw(3, 2015)
+    assert plain.compensation == "config" and default.apply(plain).controller == Config().with_options(
+        variant=plain.variant)

@@ -104,3 +104,38 @@ def report_metrics() -> set[str]:
     from validation.campaign.metrics import METRICS
 
     return set(METRICS)
+
+
+def test_compensation_and_forward_end_to_end(small_spec_path, tmp_path, monkeypatch):
+    # One campaign, the same draws: the default controller compensating each run's drawn delay (the spec's
+    # compensation = matched), one pinned uncompensated, the forward supervisor (pinned uncompensated too);
+    # the table says what ran, campaign.md holds the delay-compensation table and the forward section.
+    @contextlib.contextmanager
+    def in_process(workers, scheduler, say=None):
+        yield None
+
+    monkeypatch.setattr(cli, "open_client", in_process)
+    monkeypatch.setattr(report, "write_plots", lambda df, out, prefix="": [])
+    spec = tmp_path / "matched.toml"
+    spec.write_text(small_spec_path.read_text().replace("[draw]\n", '[draw]\ncompensation = { value = "matched" }\n'))
+    nocomp, fwd = tmp_path / "nocomp.toml", tmp_path / "forward.toml"
+    nocomp.write_text("[options]\ndelay_steps = 0\n")
+    fwd.write_text("[options]\nforward = true\ndelay_steps = 0\n")
+    out = tmp_path / "out"
+    assert main(["--spec", str(spec), "--runs", "12", "--out", str(out), "--no-progress", "--config", "default",
+                 "--config", str(nocomp), "--config", str(fwd)]) == 0  # fmt: skip
+    table = pd.read_parquet(out / "runs.parquet")
+    a, b, f = (table[table["controller"] == c].reset_index(drop=True) for c in ("default", "nocomp", "forward"))
+    assert (a["controller_delay_steps"] == a["delay"]).all() and set(a["delay"]) == {0, 1, 2}
+    assert (b["controller_delay_steps"] == 0).all() and (f["controller_delay_steps"] == 0).all()
+    undelayed = a["delay"] == 0  # compensating 0 periods is the uncompensated controller itself: the same rows
+    assert (a["e_rms_last_quarter"][undelayed] == b["e_rms_last_quarter"][undelayed]).all()
+    assert (a["e_rms_last_quarter"][~undelayed] != b["e_rms_last_quarter"][~undelayed]).all()
+    # every run starts in approach (ctl_init); in these 60 s runs most have not handed over yet (median 88 s)
+    assert (f["n_approach"] > 0).all() and ((f["mode_switches"] == 0) == f["t_handover"].isna()).all()
+    assert (a["mode_switches"] == 0).all() and a["t_handover"].isna().all()
+    md = (out / "campaign.md").read_text()
+    for needle in ("## Delay compensation", "| true delay | `default`, compensation 0 | `default`, compensation 1 | `default`, compensation 2 | "
+                   "`nocomp`, compensation 0 |", "### Forward supervisor (`forward`)", "switches median / p99 / max",
+                   "| pinned: 0 |", "| the spec's compensation |"):
+        assert needle in md, needle

@@ -39,6 +39,8 @@ def _load(tmp_path, text: str):
         ("[draw]\nscenario = { value = 'spiral' }\n", ["draw.scenario", "spiral", "'circle', 'dubins', 'sinusoid'"]),
         ("[draw]\nvariant = { uniform = [0, 1] }\n", ["draw.variant", "discrete", "'paper', 'corrected'"]),
         ("[draw]\nprecision = { value = 'half' }\n", ["draw.precision", "'double', 'float32'"]),
+        ("[draw]\ncompensation = { value = 11 }\n", ["draw.compensation", "'config', 'matched', 'off', 0, 1"]),
+        ("[draw]\ncompensation = { value = 'always' }\n", ["draw.compensation", "always", "'matched'"]),
         ("[draw]\nlag = 0.3\n", ["draw.lag", "value", "uniform"]),
         ("[draw.plant]\nall = { uniform = [0.0, 1.3] }\n", ["draw.plant.", "[0.01, 100]"]),
         ("[campaign]\nruns = 0\n", ["campaign.runs", ">= 1"]),
@@ -96,6 +98,20 @@ def test_fixing_one_factor_leaves_the_others_draws_alone(tmp_path):
     a, b = s.draw(3, 5), fixed.draw(3, 5)
     assert b.variant == "corrected"
     assert dataclasses.replace(a, variant="corrected", controller=Config().with_options(variant="corrected")) == b
+
+
+def test_the_compensation_factor_is_drawn_last_and_moves_no_other_draw(tmp_path):
+    # Drawn after the plant's factors: a spec that compensates draws every other factor as one that does not
+    # (common random numbers: compensated against uncompensated on the same draws); each value's meaning.
+    plain = load_spec(None)
+    for text, want in (("'matched'", lambda r: r.delay), ("2", lambda r: 2), ("'off'", lambda r: 0)):
+        comp = _load(tmp_path, f"[draw]\ncompensation = {{ value = {text} }}\n")
+        for i in range(8):
+            a, b = plain.draw(i, 7), comp.draw(i, 7)
+            assert b.controller.options.delay_steps == want(b) and a.controller.options.delay_steps == 0
+            assert dataclasses.replace(b, compensation="config", controller=a.controller) == a
+    grid = _load(tmp_path, "[draw]\ncompensation = { grid = [0, 1, 'matched'] }\n")
+    assert [grid.draw(i, 7).compensation for i in range(3)] == ["0", "1", "matched"]
 
 
 def test_basin_family_is_a_grid_of_starts():

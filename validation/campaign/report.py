@@ -218,8 +218,9 @@ def forward_rows(df: pd.DataFrame) -> list[dict[str, Any]]:
 def compensation_rows(table: pd.DataFrame) -> list[dict[str, Any]]:
     """Median e RMS over the last quarter (90th percentile) per true delay and per controller and delay_steps
     that ran: the mismatch table (docs/campaign.md, "Delay compensation")."""
+    order = {c: i for i, c in enumerate(dict.fromkeys(table["controller"]))}  # the campaign's --config order
     cols = sorted({(c, int(n)) for c, n in zip(table["controller"], table["controller_delay_steps"])},
-                  key=lambda x: (x[1], x[0]))  # fmt: skip
+                  key=lambda x: (order[x[0]], x[1]))  # fmt: skip
     rows = []
     for d in sorted(table["delay"].unique()):
         row: dict[str, Any] = {"true delay": int(d)}

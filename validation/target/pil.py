@@ -169,8 +169,7 @@ class PilReport:
         L.append(f"  bound: |y32 - y64| <= {MARGIN:g} u (sum|dy/dx| |x| + |y|), u = 2^-24, + 2 ks dt on tau rows with S inside its band")
         r, ri, ra = self.f32.ratio[rec], self.f32_input_only.ratio[rec], self.f32_arith_only.ratio[rec]
         sw = self.f32.switching[rec]
-        cont = np.ones_like(r, dtype=bool)
-        cont[:, :2] = ~sw
+        cont = self.f32.off_band()[rec]
         L.append("  error in units of u (sum|J x| + |y|), recorded rows off the switching band (max; input rounding alone; arithmetic alone):")
         for k, n in enumerate(self.f32.names):
             c = cont[:, k]

@@ -121,6 +121,9 @@ class Comparison:
     status_target: np.ndarray
     status_host: np.ndarray
     names: tuple[str, ...] = CTRL_NAMES  # of the state's entries, for the messages
+    #: The columns holding tau_u, tau_r (the switching jump applies to them): ctrl_next[0:2] and, with a delay
+    #: history, its newest period's copy of them.
+    tau_cols: tuple[tuple[int, int], ...] = ((0, 1),)
 
     @property
     def ratio(self) -> np.ndarray:
@@ -133,6 +136,13 @@ class Comparison:
     def flipped(self) -> np.ndarray:
         """(n, 2): switching rows where tau_u / tau_r did take the other sign of S (error beyond the continuous part)."""
         return self.switching & (self.err[:, :2] > self.continuous[:, :2])
+
+    def off_band(self) -> np.ndarray:
+        """(n, n_ctrl): entries not on a switching row of the tau they hold (the continuous model applies)."""
+        keep = np.ones_like(self.err, dtype=bool)
+        for cols in self.tau_cols:
+            keep[:, list(cols)] = ~self.switching
+        return keep
 
     def problems(self, what: str) -> list[str]:
         out = []
@@ -148,8 +158,7 @@ class Comparison:
         (the metric of tests/tolerance.py)."""
         sel = self.mask if rows is None else rows
         y = host_ctrl[sel]
-        keep = np.ones_like(self.err[sel], dtype=bool)
-        keep[:, :2] = ~self.switching[sel]
+        keep = self.off_band()[sel]
         # err is |target - host| already: compare it against 0 with host's column scale.
         rel = np.where(keep, column_scaled_error(y + self.err[sel], y), 0.0)
         return rel.max(axis=0)
@@ -177,9 +186,12 @@ def compare(
     dt = np.asarray(rows, dtype=float)[:, -1]
     jumps = np.column_stack([2 * cfg.gains.ks1 * dt, 2 * cfg.gains.ks2 * dt])
     allowed = continuous.copy()
-    allowed[:, :2] += np.where(switching, jumps, 0.0)
+    names, hist = controller_state(cfg), history_state_names(cfg)
+    cols = ((0, 1),) + (((names.index(hist[-3]), names.index(hist[-2])),) if hist else ())
+    for c in cols:
+        allowed[:, list(c)] += np.where(switching, jumps, 0.0)
     return Comparison(mask, err, continuous, allowed, switching, np.asarray(target_status, dtype=np.uint32), host.status,
-                      controller_state(cfg))  # fmt: skip
+                      names, cols)  # fmt: skip
 
 
 def after_refusal(cfg: Config, ctrl: np.ndarray, tau_last: np.ndarray, dt: float, dtype) -> np.ndarray:
