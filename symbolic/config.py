@@ -31,6 +31,16 @@ __all__ = [
     "load_config",
     "VARIANTS",
     "SWITCHING",
+    "Kind",
+    "KINDS",
+    "MAGNITUDE",
+    "FLT32_MIN",
+    "FLT32_MAX",
+    "MAX_FILE_BYTES",
+    "field_kind",
+    "kind_needs",
+    "allowed_range",
+    "float32_problem",
 ]
 
 PAPER = "Xu, Wang & Qiao (2015), sec. 4"
@@ -48,16 +58,81 @@ class ConfigError(ValueError):
     """A configuration value is missing, unknown, of the wrong type or out of range."""
 
 
-# Allowed ranges, by name: (predicate, human-readable statement).
+# Signs, by name: (predicate, human-readable statement). The predicates compare exactly, also
+# for Python integers beyond the range of a double (a 400-digit TOML integer).
 _RANGES = {
     "positive": (lambda x: x > 0, "> 0"),
     "nonpositive": (lambda x: x <= 0, "<= 0 (hydrodynamic derivatives are negative by convention)"),
     "nonnegative": (lambda x: x >= 0, ">= 0"),
 }
 
+#: float32's least positive normal number and its largest finite one.
+FLT32_MIN = 2.0**-126
+FLT32_MAX = float.fromhex("0x1.fffffep+127")
 
-def _num(default: float, unit: str, source: str, allowed: str, doc: str) -> Any:
-    return field(default=default, metadata={"unit": unit, "source": source, "range": allowed, "doc": doc})
+#: Magnitudes a nonzero real baked into the float32 C may have. The C holds each such value as a
+#: float32 constant and, folded by CasADi, constants made of at most two of them: m11 = m - X_udot
+#: (m22, m33 alike), their reciprocals, vp_min^2 (the vp flag's threshold), 1/boundary_layer,
+#: gamma2/m33 and m33/m22. With every value's magnitude in [1e-18, 1e18] each of those lies in
+#: [5e-37, 2e36] (m33/m22 at 1e-18/2e18 and 2e18/1e-18), inside float32's normal range
+#: [1.2e-38, 3.4e38] with a factor 20 to spare at both ends: none rounds to 0 or to a subnormal, none overflows (GCC's "floating constant exceeds
+#: range of 'float'" under the Makefile's -Werror). tests/codegen/test_config_builds.py exports
+#: configurations drawn over these ranges, reads every constant of the float32 C and builds both
+#: precisions with the Makefile.
+MAGNITUDE = (1e-18, 1e18)
+
+
+@dataclass(frozen=True)
+class Kind:
+    """What a number field is, and so what it must be beyond its sign: a real the float32 C holds, or an integer.
+
+    A field declares its kind in its metadata (``kind``); the validation and
+    docs/configuration.md read what follows from it here, so a new field of a
+    known kind is checked for what the float32 build needs by its declaration alone.
+    """
+
+    name: str
+    doc: str
+    integer: bool = False
+    #: A real the float32 C bakes in as a constant: finite, and 0 (where the sign allows) or of a
+    #: magnitude in MAGNITUDE, checked by Config (a VehicleParams alone also describes the simulated
+    #: plant, in double, whose campaign factors may take it beyond).
+    float32: bool = True
+
+
+KINDS = {
+    "coefficient": Kind("coefficient", "a parameter of the vehicle model (1)"),
+    "gain": Kind("gain", "a gain or rate of the law"),
+    "limit": Kind("limit", "a bound, floor, threshold or width the law clamps to, compares with or divides by"),
+    "count": Kind("count", "a whole number (of steps, of items) within the field's bounds", integer=True, float32=False),
+}
+
+
+def _sci(x: float) -> str:
+    """1e-18, 1e18: a power of ten as the messages and the docs write it."""
+    return f"{x:.0e}".replace("e+", "e")
+
+
+def kind_needs(kind: Kind) -> str:
+    """What the float32 build needs of a field of this kind, in words (docs/configuration.md)."""
+    if kind.integer:
+        return "an integer within the field's bounds (not a float32 constant)"
+    if not kind.float32:
+        return "finite (not baked into the float32 C)"
+    lo, hi = _sci(MAGNITUDE[0]), _sci(MAGNITUDE[1])
+    return (f"finite; 0 (where its sign allows) or a magnitude in [{lo}, {hi}], so that it and the constants "
+            "made of it are normal floats")
+
+
+def _num(default: float, unit: str, source: str, allowed: str, doc: str, kind: str = "coefficient") -> Any:
+    """A real field: its sign (a key of _RANGES) and its kind (a key of KINDS) give its allowed range."""
+    return field(default=default, metadata={"unit": unit, "source": source, "range": allowed, "doc": doc, "kind": kind})
+
+
+def _int(default: int, unit: str, source: str, low: int, high: int, doc: str, kind: str = "count") -> Any:
+    """An integer field in [low, high]."""
+    meta = {"unit": unit, "source": source, "bounds": (low, high), "doc": doc, "kind": kind}
+    return field(default=default, metadata=meta)
 
 
 def _flag(default: bool, doc: str) -> Any:
@@ -66,6 +141,85 @@ def _flag(default: bool, doc: str) -> Any:
 
 def _choice(default: str, choices: tuple[str, ...], doc: str) -> Any:
     return field(default=default, metadata={"choices": choices, "doc": doc, "source": "uuv-dsmc option"})
+
+
+def field_kind(f: dataclasses.Field) -> Kind | None:
+    """The kind of a number field (None for a flag or a choice)."""
+    if "flag" in f.metadata or "choices" in f.metadata:
+        return None
+    return KINDS[f.metadata.get("kind", "coefficient")]
+
+
+def allowed_range(f: dataclasses.Field) -> str:
+    """A number field's allowed values in words: its sign and, for a float32 real, its magnitudes."""
+    kind = field_kind(f)
+    if kind is None:
+        raise ValueError(f"{f.name} is not a number field")
+    if kind.integer:
+        low, high = f.metadata["bounds"]
+        return f"an integer in [{low}, {high}]"
+    sign = f.metadata["range"]
+    statement, _, note = _RANGES[sign][1].partition(" (")
+    note = f" ({note}" if note else ""
+    if not kind.float32:
+        return statement + note
+    lo, hi = _sci(MAGNITUDE[0]), _sci(MAGNITUDE[1])
+    window = {"positive": f"in [{lo}, {hi}]", "nonpositive": f"0 or in [-{hi}, -{lo}]",
+              "nonnegative": f"0 or in [{lo}, {hi}]"}[sign]  # fmt: skip
+    return f"{statement}, {window}{note}"
+
+
+def _shown(value: Any) -> str:
+    """A value as a message shows it: its repr, a long integer by its digits, a table or an array by its kind."""
+    if isinstance(value, dict):
+        return "a table"
+    if isinstance(value, list):
+        return "an array"
+    if isinstance(value, int) and not isinstance(value, bool) and len(str(abs(value))) > 20:
+        text = str(value)
+        return f"{text[:6]}...{text[-3:]} (an integer of {len(text.lstrip('-'))} digits)"
+    return repr(value)
+
+
+def _type_name(value: Any) -> str:
+    return {dict: "a table", list: "an array"}.get(type(value), type(value).__name__)
+
+
+def _checked_number(where: str, value: Any, f: dataclasses.Field) -> int | float:
+    """The value of number field ``f`` as stored (int or float), or ConfigError with the allowed range and unit.
+
+    What the sign and the type ask; the float32 magnitudes are Config's check (:func:`float32_problem`).
+    """
+    kind, unit, allowed = field_kind(f), f.metadata["unit"], allowed_range(f)
+    shown = f"{where} = {_shown(value)}"
+    if kind.integer:
+        low, high = f.metadata["bounds"]
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{shown}: must be {allowed} [{unit}], got {_type_name(value)}")
+        if not low <= value <= high:
+            raise ConfigError(f"{shown}: must be {allowed} [{unit}]")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{shown}: must be a real number {allowed} [{unit}], got {_type_name(value)}")
+    if isinstance(value, float) and not math.isfinite(value):  # TOML's nan, inf, or a literal beyond 1.8e308
+        raise ConfigError(f"{shown}: must be a finite number {allowed} [{unit}]")
+    if not -sys.float_info.max <= value <= sys.float_info.max:  # an integer beyond a double (exact comparison)
+        raise ConfigError(f"{shown}: must be {allowed} [{unit}]; it is beyond the range of a double")
+    if not _RANGES[f.metadata["range"]][0](value):
+        raise ConfigError(f"{shown}: must be {allowed} [{unit}]")
+    return float(value)
+
+
+def float32_problem(where: str, value: float, f: dataclasses.Field) -> str | None:
+    """Why a number field's value cannot go into the float32 C (None if it can): a magnitude outside MAGNITUDE."""
+    kind = field_kind(f)
+    if kind is None or kind.integer or not kind.float32 or value == 0:
+        return None
+    lo, hi = MAGNITUDE
+    if lo <= abs(value) <= hi:
+        return None
+    return (f"{where} = {value!r}: must be {allowed_range(f)} [{f.metadata['unit']}] (the float32 C holds it and "
+            "constants made of it, normal floats only within these magnitudes)")  # fmt: skip
 
 
 class _Validated:
@@ -79,31 +233,30 @@ class _Validated:
             where = f"{self._section}.{f.name}"
             if "flag" in f.metadata:
                 if not isinstance(value, bool):
-                    raise ConfigError(f"{where} = {value!r}: must be true or false, got {type(value).__name__}")
+                    raise ConfigError(f"{where} = {_shown(value)}: must be true or false, got {_type_name(value)}")
                 continue
             if "choices" in f.metadata:
                 if not isinstance(value, str) or value not in f.metadata["choices"]:
                     raise ConfigError(
-                        f"{where} = {value!r}: must be one of {', '.join(map(repr, f.metadata['choices']))}"
+                        f"{where} = {_shown(value)}: must be one of {', '.join(map(repr, f.metadata['choices']))}"
                     )
                 continue
-            unit = f.metadata["unit"]
-            pred, statement = _RANGES[f.metadata["range"]]
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ConfigError(
-                    f"{where} = {value!r}: must be a real number {statement} [{unit}], got {type(value).__name__}"
-                )
-            if not math.isfinite(value):
-                raise ConfigError(f"{where} = {value!r}: must be a finite number {statement} [{unit}]")
-            if not pred(value):
-                raise ConfigError(f"{where} = {value!r}: must be {statement} [{unit}]")
-            # Store floats only, so that equal configurations print and hash alike.
-            object.__setattr__(self, f.name, float(value))
+            # Store reals as floats, so that equal configurations print and hash alike.
+            object.__setattr__(self, f.name, _checked_number(where, value, f))
+
+    def float32_problems(self) -> list[str]:
+        """Every field whose value the float32 C cannot hold (:func:`float32_problem`), one line each."""
+        out = []
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            problem = float32_problem(f"{self._section}.{f.name}", getattr(self, f.name), f)
+            if problem is not None:
+                out.append(problem)
+        return out
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any]) -> Any:
         if not isinstance(data, Mapping):
-            raise ConfigError(f"[{cls._section}] must be a table, got {type(data).__name__}")
+            raise ConfigError(f"[{cls._section}] must be a table, got {_type_name(data)}")
         names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
         unknown = sorted(set(data) - names)
         if unknown:
@@ -126,17 +279,17 @@ class VehicleParams(_Validated):
     """Rigid-body and hydrodynamic parameters of model (1), horizontal plane."""
 
     _section = "vehicle"
-    m: float = _num(185.0, "kg", PETTERSEN, "positive", "vehicle mass")
-    Iz: float = _num(50.0, "kg m^2", PETTERSEN, "positive", "yaw moment of inertia")
-    X_udot: float = _num(-30.0, "kg", PETTERSEN, "nonpositive", "surge added mass derivative")
-    Y_vdot: float = _num(-80.0, "kg", PETTERSEN, "nonpositive", "sway added mass derivative")
-    N_rdot: float = _num(-30.0, "kg m^2", PETTERSEN, "nonpositive", "yaw added inertia derivative")
-    X_u: float = _num(-70.0, "kg/s", PETTERSEN, "nonpositive", "linear surge damping")
-    X_uu: float = _num(-100.0, "kg/m", PETTERSEN, "nonpositive", "quadratic surge damping X_u|u|")
-    Y_v: float = _num(-100.0, "kg/s", PETTERSEN, "nonpositive", "linear sway damping")
-    Y_vv: float = _num(-200.0, "kg/m", PETTERSEN, "nonpositive", "quadratic sway damping Y_v|v|")
-    N_r: float = _num(-50.0, "kg m^2/s", PETTERSEN, "nonpositive", "linear yaw damping")
-    N_rr: float = _num(-100.0, "kg m^2", PETTERSEN, "nonpositive", "quadratic yaw damping N_r|r|")
+    m: float = _num(185.0, "kg", PETTERSEN, "positive", "vehicle mass", kind="coefficient")
+    Iz: float = _num(50.0, "kg m^2", PETTERSEN, "positive", "yaw moment of inertia", kind="coefficient")
+    X_udot: float = _num(-30.0, "kg", PETTERSEN, "nonpositive", "surge added mass derivative", kind="coefficient")
+    Y_vdot: float = _num(-80.0, "kg", PETTERSEN, "nonpositive", "sway added mass derivative", kind="coefficient")
+    N_rdot: float = _num(-30.0, "kg m^2", PETTERSEN, "nonpositive", "yaw added inertia derivative", kind="coefficient")
+    X_u: float = _num(-70.0, "kg/s", PETTERSEN, "nonpositive", "linear surge damping", kind="coefficient")
+    X_uu: float = _num(-100.0, "kg/m", PETTERSEN, "nonpositive", "quadratic surge damping X_u|u|", kind="coefficient")
+    Y_v: float = _num(-100.0, "kg/s", PETTERSEN, "nonpositive", "linear sway damping", kind="coefficient")
+    Y_vv: float = _num(-200.0, "kg/m", PETTERSEN, "nonpositive", "quadratic sway damping Y_v|v|", kind="coefficient")
+    N_r: float = _num(-50.0, "kg m^2/s", PETTERSEN, "nonpositive", "linear yaw damping", kind="coefficient")
+    N_rr: float = _num(-100.0, "kg m^2", PETTERSEN, "nonpositive", "quadratic yaw damping N_r|r|", kind="coefficient")
 
     @property
     def m11(self) -> float:
@@ -163,26 +316,28 @@ class Gains(_Validated):
     """Controller gains of laws (8), (9), (15), (21), (26), (35), (41)."""
 
     _section = "gains"
-    k1: float = _num(1.7, "1/s", PAPER, "positive", "surge virtual-control gain, eq. (8)")
-    k2: float = _num(1.0, "1/s", PAPER, "positive", "sway virtual-control gain, eq. (9)")
-    k3: float = _num(0.1, "1/s", PAPER, "positive", "virtual-velocity error gain, eq. (26)")
-    c1: float = _num(0.8, "1/s", PAPER, "positive", "surge sliding surface slope, eq. (15)")
-    c2: float = _num(1.3, "1/s", PAPER, "positive", "yaw sliding surface slope, eq. (35)")
-    ks1: float = _num(0.5, "N/s", PAPER, "positive", "surge switching gain, eq. (21)")
-    ks2: float = _num(0.5, "N m/s", PAPER, "positive", "yaw switching gain, eq. (41)")
-    ws1: float = _num(1.0, "kg/s^2", PAPER, "positive", "surge proportional reaching gain, eq. (21)")
-    ws2: float = _num(1.0, "kg m^2/s^2", PAPER, "positive", "yaw proportional reaching gain, eq. (41)")
+    k1: float = _num(1.7, "1/s", PAPER, "positive", "surge virtual-control gain, eq. (8)", kind="gain")
+    k2: float = _num(1.0, "1/s", PAPER, "positive", "sway virtual-control gain, eq. (9)", kind="gain")
+    k3: float = _num(0.1, "1/s", PAPER, "positive", "virtual-velocity error gain, eq. (26)", kind="gain")
+    c1: float = _num(0.8, "1/s", PAPER, "positive", "surge sliding surface slope, eq. (15)", kind="gain")
+    c2: float = _num(1.3, "1/s", PAPER, "positive", "yaw sliding surface slope, eq. (35)", kind="gain")
+    ks1: float = _num(0.5, "N/s", PAPER, "positive", "surge switching gain, eq. (21)", kind="gain")
+    ks2: float = _num(0.5, "N m/s", PAPER, "positive", "yaw switching gain, eq. (41)", kind="gain")
+    ws1: float = _num(1.0, "kg/s^2", PAPER, "positive", "surge proportional reaching gain, eq. (21)", kind="gain")
+    ws2: float = _num(1.0, "kg m^2/s^2", PAPER, "positive", "yaw proportional reaching gain, eq. (41)", kind="gain")
     gamma1: float = _num(
         1.0, "N/m", GAMMA, "positive",
         "adaptation gain of F1: F1_hat_dot = gamma1 (ue + c1 S1), eq. (23); V2 holds (F1 - F1_hat)^2/(2 gamma1)",
+        kind="gain",
     )  # fmt: skip
     gamma2: float = _num(
         1.0, "N/m", GAMMA, "positive",
         "adaptation gain of F2: F2_hat_dot = gamma2 alpha_ve, eq. (31) (+ vp cos(psi_e) S2 'corrected')",
+        kind="gain",
     )  # fmt: skip
     gamma3: float = _num(
         1.0, "N m/rad", GAMMA, "positive",
-        "adaptation gain of F3: F3_hat_dot = gamma3 (re + c2 S2), eq. (43)",
+        "adaptation gain of F3: F3_hat_dot = gamma3 (re + c2 S2), eq. (43)", kind="gain",
     )  # fmt: skip
 
 
@@ -201,7 +356,8 @@ class Options(_Validated):
         "sign", SWITCHING, "switching function in (21), (41): sgn(S), sat(S/phi) or tanh(S/phi)"
     )
     boundary_layer: float = _num(
-        0.1, "same as S", "uuv-dsmc option", "positive", "phi of sat/tanh switching; unused with 'sign'"
+        0.1, "same as S", "uuv-dsmc option", "positive", "phi of sat/tanh switching; unused with 'sign'",
+        kind="limit",
     )
     guards: bool = _flag(
         True,
@@ -211,13 +367,14 @@ class Options(_Validated):
     vp_min: float = _num(
         0.05, "m/s", "uuv-dsmc guard", "positive",
         "floor of the reference speed vp used in divisions (Assumption 1 asks vp >= vp_min > 0)",
+        kind="limit",
     )  # fmt: skip
     rd_den_min: float = _num(
         0.05, "m/s", "uuv-dsmc guard", "positive",
-        "floor of |vp cos(psi_e)|, the divisor of rd (26), keeping its sign",
+        "floor of |vp cos(psi_e)|, the divisor of rd (26), keeping its sign", kind="limit",
     )  # fmt: skip
-    tau_u_max: float = _num(2000.0, "N", "uuv-dsmc guard", "positive", "surge force limit |tau_u| <= tau_u_max")
-    tau_r_max: float = _num(1000.0, "N m", "uuv-dsmc guard", "positive", "yaw torque limit |tau_r| <= tau_r_max")
+    tau_u_max: float = _num(2000.0, "N", "uuv-dsmc guard", "positive", "surge force limit |tau_u| <= tau_u_max", kind="limit")
+    tau_r_max: float = _num(1000.0, "N m", "uuv-dsmc guard", "positive", "yaw torque limit |tau_r| <= tau_r_max", kind="limit")
     projection: bool = _flag(
         True,
         "project each F_i_hat onto [-F_i_hat_max, F_i_hat_max]: its rate is zeroed at a bound where it points "
@@ -227,25 +384,26 @@ class Options(_Validated):
         2000.0, "N",
         F_BOUND.format(peak="236 N (sinusoid, +0.3 rad)",
                        why="tracking holds tau_u = -F1 (13), so |F1| > tau_u_max (2000 N) cannot be tracked"),
-        "positive", "projection bound of F1_hat (assumed |F1| <= F1_hat_max)",
+        "positive", "projection bound of F1_hat (assumed |F1| <= F1_hat_max)", kind="limit",
     )  # fmt: skip
     F2_hat_max: float = _num(
         1000.0, "N",
         F_BOUND.format(peak="7.5 N (circle, +0.3 rad)",
                        why="|F2| <= m11 |u r| + d22 |v| + |tau_w2| = 645 + 300 + 31 N at |u| = 3 m/s, "
                            "|r| = 1 rad/s, |v| = 1 m/s and (45) with |lambda| <= 2"),
-        "positive", "projection bound of F2_hat (assumed |F2| <= F2_hat_max)",
+        "positive", "projection bound of F2_hat (assumed |F2| <= F2_hat_max)", kind="limit",
     )  # fmt: skip
     F3_hat_max: float = _num(
         1000.0, "N m",
         F_BOUND.format(peak="49 N m (sinusoid, +0.3 rad)",
                        why="tracking holds tau_r = -F3 (33), so |F3| > tau_r_max (1000 N m) cannot be tracked"),
-        "positive", "projection bound of F3_hat (assumed |F3| <= F3_hat_max)",
+        "positive", "projection bound of F3_hat (assumed |F3| <= F3_hat_max)", kind="limit",
     )  # fmt: skip
-    dt_max: float = _num(1.0, "s", "uuv-dsmc C API", "positive", "largest controller period the C API accepts")
+    dt_max: float = _num(1.0, "s", "uuv-dsmc C API", "positive", "largest controller period the C API accepts", kind="limit")
     yaw_gain_min: float = _num(
         0.1, "1", "uuv-dsmc status", "positive",
         "status threshold: effective yaw input gain (1 - d rd/d r) below this is reported as low",
+        kind="limit",
     )  # fmt: skip
 
 
@@ -261,6 +419,11 @@ class Config:
         for name, cls in (("vehicle", VehicleParams), ("gains", Gains), ("options", Options)):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(f"{name} must be a {cls.__name__}, got {type(getattr(self, name)).__name__}")
+        # What the float32 build needs of every field a Config bakes into the C (Kind.float32).
+        problems = [p for name in ("vehicle", "gains", "options") for p in getattr(self, name).float32_problems()]
+        if problems:
+            more = f" (and {len(problems) - 1} more field(s) outside their range)" if len(problems) > 1 else ""
+            raise ConfigError(problems[0] + more)
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any]) -> "Config":
@@ -277,23 +440,59 @@ class Config:
         return dataclasses.replace(self, options=dataclasses.replace(self.options, **changes))
 
 
-def load_config(path: str | Path | None = None, variant: str | None = None) -> Config:
-    """Config from a TOML file; the paper's defaults where ``path`` is None or a key is absent.
+#: Largest configuration file read: 20 times the largest one the project writes (a tuned.toml, 3.3 KB);
+#: a device (/dev/zero) or a file of gigabytes is refused without reading it whole.
+MAX_FILE_BYTES = 64 * 1024
+#: Most '.' characters on one line. A configuration line needs a few (one key part and a decimal
+#: point); tomllib's time and memory grow with the square of a dotted key's depth (measured here:
+#: a key of 16,000 parts took 3.5 s, one of 32,000 parts 11 s and 3 GB).
+MAX_DOTS_PER_LINE = 128
 
-    ``variant``, where given (a command line's --variant), replaces the file's options.variant.
-    """
-    if path is None:
-        return Config() if variant is None else Config().with_options(variant=variant)
-    p = Path(path)
+
+def _read_toml(p: Path) -> dict[str, Any]:
+    """The TOML table of file ``p``, or ConfigError with one line naming the file and what is wrong with it."""
     try:
         with p.open("rb") as fh:
-            data = tomllib.load(fh)
+            raw = fh.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise ConfigError(f"configuration file {p} does not exist") from None
     except OSError as exc:  # a folder, no permission, ...
         raise ConfigError(f"configuration file {p} cannot be read: {exc.strerror or exc}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ConfigError(f"configuration file {p} is larger than {MAX_FILE_BYTES // 1024} KiB: not a configuration")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise ConfigError(
+            f"configuration file {p} is not UTF-8 text (byte 0x{raw[exc.start]:02x} on line {line}): "
+            "a TOML file is UTF-8"
+        ) from None
+    for n, line in enumerate(text.splitlines(), 1):
+        if line.count(".") > MAX_DOTS_PER_LINE:
+            raise ConfigError(f"configuration file {p}, line {n}: more than {MAX_DOTS_PER_LINE} '.' on one line; "
+                              "a configuration key has two parts (section.key)")  # fmt: skip
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"configuration file {p} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"configuration file {p} is not a configuration: arrays or tables nested too deeply") from None
+    except ValueError as exc:  # an integer literal beyond Python's 4300 digits
+        raise ConfigError(f"configuration file {p} is not usable TOML: {str(exc).split(';')[0]}") from None
+
+
+def load_config(path: str | Path | None = None, variant: str | None = None) -> Config:
+    """Config from a TOML file; the paper's defaults where ``path`` is None or a key is absent.
+
+    ``variant``, where given (a command line's --variant), replaces the file's options.variant.
+    Every problem, with the file or with a value in it, is a ConfigError of one line naming
+    the file and, where there is one, the field with its allowed range.
+    """
+    if path is None:
+        return Config() if variant is None else Config().with_options(variant=variant)
+    p = Path(path)
+    data = _read_toml(p)
     try:
         cfg = Config.from_mapping(data)
     except ConfigError as exc:

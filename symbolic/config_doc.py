@@ -17,7 +17,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .config import _RANGES, ConfigError, Gains, Options, VehicleParams
+from .config import (KINDS, MAGNITUDE, MAX_FILE_BYTES, Config, ConfigError, Gains, Options, VehicleParams, _sci,
+                     allowed_range, field_kind, kind_needs)  # fmt: skip
 
 __all__ = ["REFRESH", "SECTIONS", "configuration_markdown", "main"]
 
@@ -27,7 +28,8 @@ REFRESH = "python -m symbolic.config_doc --out docs/configuration.md"
 SECTIONS: tuple[tuple[str, type], ...] = (("vehicle", VehicleParams), ("gains", Gains), ("options", Options))
 
 _COMMANDS = ("python -m codegen.export", "python -m symbolic.prove", "python -m validation",
-             "python -m validation.reproduce")  # fmt: skip
+             "python -m validation.reproduce", "python -m validation.tune", "python -m codegen.fmu",
+             "python -m validation.fmu")  # fmt: skip
 
 
 def _toml_value(value: Any) -> str:
@@ -35,6 +37,8 @@ def _toml_value(value: Any) -> str:
         return "true" if value else "false"
     if isinstance(value, str):
         return f'"{value}"'
+    if isinstance(value, int):
+        return str(value)
     return repr(float(value))
 
 
@@ -44,7 +48,12 @@ def _allowed(f: dataclasses.Field) -> str:
         return "true or false"
     if "choices" in f.metadata:
         return "one of " + ", ".join(f'`"{c}"`' for c in f.metadata["choices"])
-    return _RANGES[f.metadata["range"]][1].split(" (", 1)[0]
+    return allowed_range(f).replace(" (hydrodynamic derivatives are negative by convention)", "")
+
+
+def _kind(f: dataclasses.Field) -> str:
+    kind = field_kind(f)
+    return "" if kind is None else kind.name
 
 
 def _cell(text: str) -> str:
@@ -53,10 +62,11 @@ def _cell(text: str) -> str:
 
 def _section_table(name: str, cls: type) -> list[str]:
     lines = [f"## `[{name}]`: {cls.__doc__.strip().splitlines()[0]}", "",
-             "| field | default | unit | allowed | source | meaning |", "|---|---|---|---|---|---|"]  # fmt: skip
+             "| field | default | unit | allowed | kind | source | meaning |", "|---|---|---|---|---|---|---|"]  # fmt: skip
     for f in dataclasses.fields(cls):
         unit = f.metadata.get("unit", "")
-        row = (f"`{f.name}`", f"`{_toml_value(f.default)}`", unit, _allowed(f), f.metadata["source"], f.metadata["doc"])
+        row = (f"`{f.name}`", f"`{_toml_value(f.default)}`", unit, _allowed(f), _kind(f), f.metadata["source"],
+               f.metadata["doc"])  # fmt: skip
         lines.append("| " + " | ".join(_cell(c) for c in row) + " |")
     return lines + [""]
 
@@ -70,13 +80,21 @@ def _defaults_toml() -> list[str]:
     return lines[:-1]
 
 
-def _example_error() -> str:
+def _example_error(**options: float) -> str:
     """The message a bad value gets, produced by the validation itself."""
     try:
-        Gains(k1=-1.0)
+        if options:
+            Config(options=Options(**options))
+        else:
+            Gains(k1=-1.0)
     except ConfigError as exc:
         return str(exc)
-    raise AssertionError("gains.k1 = -1.0 was accepted")  # pragma: no cover - the range check is broken
+    raise AssertionError(f"{options or 'gains.k1 = -1.0'} was accepted")  # pragma: no cover - the range check is broken
+
+
+def _kinds_table() -> list[str]:
+    lines = ["| kind | what it is | what the float32 C needs of it |", "|---|---|---|"]
+    return lines + [f"| {k.name} | {_cell(k.doc)} | {_cell(kind_needs(k))} |" for k in KINDS.values()]
 
 
 def configuration_markdown() -> str:
@@ -109,9 +127,36 @@ def configuration_markdown() -> str:
         _example_error(),
         "```",
         "",
+        "A file that cannot be a configuration is refused the same way, with its name: one that",
+        f"does not exist or cannot be read, is larger than {MAX_FILE_BYTES // 1024} KiB, is not UTF-8 text, is not",
+        "valid TOML, or has a table or an array where a number goes (or a number where a table goes).",
+        "",
         "The vehicle parameters are those of model (1), the plant's true ones are these times",
         "1.1 (see [validation.md](validation.md)); hydrodynamic derivatives are negative by",
         "convention, so a positive one is refused.",
+        "",
+        "## Kinds of number, and what the float32 C needs",
+        "",
+        "Each number field declares its kind (`kind` in its metadata, column *kind* below); what the",
+        "kind asks beyond the field's sign is checked for every field of that kind:",
+        "",
+        *_kinds_table(),
+        "",
+        "Every real of the kinds coefficient, gain and limit is baked into the generated C as a constant,",
+        "in the float32 file as a float. So is what CasADi folds from two of them: m11 = m - X_udot",
+        "(m22, m33 alike), their reciprocals, vp_min^2, 1/boundary_layer, gamma2/m33, m33/m22. With",
+        f"every magnitude in [{_sci(MAGNITUDE[0])}, {_sci(MAGNITUDE[1])}] each of those is a normal float (within [5e-37, 2e36];",
+        "float32's normal range is [1.2e-38, 3.4e38]): none is flushed to 0 or to a subnormal, none",
+        "overflows, which the Makefile's -Werror refuses (`floating constant exceeds range of 'float'`).",
+        "A value outside is refused, e.g. `[options] tau_u_max = 1e39`:",
+        "",
+        "```text",
+        _example_error(tau_u_max=1e39),
+        "```",
+        "",
+        "`tests/codegen/test_config_builds.py` draws configurations over these ranges, exports them and",
+        "builds both precisions with the generated Makefile. The window is what the build needs, not a",
+        "statement about vehicles: a configuration inside it builds, which does not make it a good one.",
         "",
     ]
     for name, cls in SECTIONS:

@@ -40,8 +40,8 @@ def test_defaults_are_the_papers_unit_gains_and_projection_on():
 
 
 @pytest.mark.parametrize("field, value, message", [
-    ("gamma1", 0.0, "gains.gamma1 = 0.0: must be > 0 [N/m]"),
-    ("gamma3", -2.0, "gains.gamma3 = -2.0: must be > 0 [N m/rad]"),
+    ("gamma1", 0.0, "gains.gamma1 = 0.0: must be > 0, in [1e-18, 1e18] [N/m]"),
+    ("gamma3", -2.0, "gains.gamma3 = -2.0: must be > 0, in [1e-18, 1e18] [N m/rad]"),
 ])  # fmt: skip
 def test_gains_must_be_positive(field, value, message):
     with pytest.raises(ConfigError) as exc:
@@ -55,7 +55,7 @@ def test_bounds_and_flag_are_validated_from_toml(tmp_path):
     c = load_config(f)
     assert c.gains.gamma1 == 5.0 and c.options.projection is False and c.options.F2_hat_max == 50.0
     f.write_text("[options]\nF1_hat_max = -1\n")
-    with pytest.raises(ConfigError, match=r"options.F1_hat_max = -1: must be > 0 \[N\]"):
+    with pytest.raises(ConfigError, match=r"options.F1_hat_max = -1: must be > 0, in \[1e-18, 1e18\] \[N\]"):
         load_config(f)
     f.write_text('[options]\nprojection = "yes"\n')
     with pytest.raises(ConfigError, match="options.projection = 'yes': must be true or false"):

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import pytest
 
-from symbolic.config import Config, ConfigError, Gains, Options, VehicleParams, load_config
+from symbolic.config import KINDS, MAGNITUDE, Config, ConfigError, Gains, Options, VehicleParams, load_config
 
 pytestmark = pytest.mark.symbolic
 
@@ -93,12 +94,17 @@ def test_every_field_is_pinned():
 
 
 def _metadata_problems(cls) -> list[str]:
-    """Fields of a config section without source or doc, or (numbers) without unit or range."""
+    """Fields of a config section without source or doc, or (numbers) without unit, kind or range."""
     problems = []
     for f in dataclasses.fields(cls):
         m = f.metadata
-        needed = ("source", "doc") if ("flag" in m or "choices" in m) else ("unit", "source", "range", "doc")
+        if "flag" in m or "choices" in m:
+            needed: tuple[str, ...] = ("source", "doc")
+        else:
+            needed = ("unit", "source", "kind", "bounds" if KINDS.get(m.get("kind")) and KINDS[m["kind"]].integer else "range", "doc")
         problems += [f"{f.name}: no {k}" for k in needed if not m.get(k)]
+        if m.get("kind") is not None and m["kind"] not in KINDS:
+            problems.append(f"{f.name}: unknown kind {m['kind']!r}")
     return problems
 
 
@@ -112,11 +118,16 @@ def test_metadata_check_sees_a_field_without_unit_or_source():
     # unit, which is why the former test (over describe()) could not.
     @dataclasses.dataclass(frozen=True)
     class Bad:
-        a: float = dataclasses.field(default=1.0, metadata={"source": "x", "range": "positive", "doc": "d"})
-        b: float = dataclasses.field(default=1.0, metadata={"unit": "m", "range": "positive", "doc": "d"})
+        a: float = dataclasses.field(default=1.0, metadata={"source": "x", "range": "positive", "doc": "d", "kind": "gain"})
+        b: float = dataclasses.field(default=1.0, metadata={"unit": "m", "range": "positive", "doc": "d", "kind": "gain"})
         c: bool = dataclasses.field(default=True, metadata={"flag": True, "doc": "d"})
+        d: float = dataclasses.field(default=1.0, metadata={"unit": "m", "source": "x", "range": "positive", "doc": "d"})
+        e: int = dataclasses.field(default=1, metadata={"unit": "1", "source": "x", "doc": "d", "kind": "count"})
+        f: float = dataclasses.field(default=1.0, metadata={"unit": "m", "source": "x", "range": "positive", "doc": "d",
+                                                            "kind": "speed"})  # fmt: skip
 
-    assert _metadata_problems(Bad) == ["a: no unit", "b: no source", "c: no source"]
+    assert _metadata_problems(Bad) == ["a: no unit", "b: no source", "c: no source", "d: no kind", "e: no bounds",
+                                       "f: unknown kind 'speed'"]  # fmt: skip
 
 
 def test_plant_scaling_scales_derived_masses():
@@ -203,3 +214,125 @@ def test_missing_and_broken_files(tmp_path):
     f.write_text("[gains\n")
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_config(f)
+
+
+# --- what the float32 build needs (issue 27) -------------------------------------------------------
+
+FLT32_MIN, FLT32_MAX = 2.0**-126, 3.4028234663852886e38  # float32's least normal and largest finite value
+
+
+def _number_fields():
+    for name, cls in (("vehicle", VehicleParams), ("gains", Gains), ("options", Options)):
+        for f in dataclasses.fields(cls):
+            if "flag" not in f.metadata and "choices" not in f.metadata:
+                yield name, cls, f
+
+
+def test_every_number_declares_a_float32_kind():
+    # Every number of today's sections is baked into the C as a constant (the FMU lists the damping too).
+    kinds = {f.name: f.metadata.get("kind") for _, _, f in _number_fields()}
+    assert all(k in ("coefficient", "gain", "limit") for k in kinds.values()), kinds
+    assert all(KINDS[k].float32 and not KINDS[k].integer for k in kinds.values())
+
+
+def test_magnitude_window_keeps_every_two_value_constant_normal_in_float32():
+    # The constants the C folds from two values (m22 = m - Y_vdot, then m33/m22, gamma2/m33, vp_min^2, 1/x):
+    # their extremes over the window must be float32 normals, so that no precision flushes or overflows them.
+    lo, hi = MAGNITUDE
+    extremes = [lo / (2 * hi), 2 * hi / lo, lo * lo, hi * hi, 1 / (2 * hi), 1 / lo]
+    assert all(FLT32_MIN < x < FLT32_MAX for x in extremes), extremes
+
+
+@pytest.mark.parametrize("section, name, value", [
+    ("options", "tau_u_max", 1e39),  # the issue's: 13 files exported, the float32 build failed
+    ("vehicle", "m", 1e300),
+    ("vehicle", "Iz", 1e19),
+    ("gains", "k1", 1e-40),  # a float32 subnormal: k1 would lose its digits
+    ("gains", "gamma2", 1e-50),  # flushed to 0 in float32: no adaptation at all
+    ("vehicle", "X_udot", -1e-30),  # nonzero, but its products are not float32 normals
+])  # fmt: skip
+def test_config_refuses_what_the_float32_c_cannot_hold(tmp_path, section, name, value):
+    f = tmp_path / "f32.toml"
+    f.write_text(f"[{section}]\n{name} = {value!r}\n")
+    with pytest.raises(ConfigError) as exc:
+        load_config(f)
+    msg = str(exc.value)
+    assert msg.startswith(f"{f}: {section}.{name} = {value!r}: must be ") and "1e-18" in msg and "1e18" in msg, msg
+    assert "float32" in msg and "\n" not in msg
+
+
+def test_window_edges_are_accepted_and_zero_where_the_sign_allows():
+    lo, hi = MAGNITUDE
+    cfg = Config(VehicleParams(m=hi, X_udot=-hi, Y_vdot=0.0, N_rdot=-0.0, Iz=lo), Gains(k1=lo, k2=hi))
+    assert cfg.vehicle.m11 == 2 * hi and cfg.gains.k1 == lo
+    with pytest.raises(ConfigError, match=r"vehicle\.m = 1\.0000000000000001e\+18: .*\(and 1 more field"):
+        Config(VehicleParams(m=math.nextafter(hi, math.inf), Iz=math.nextafter(lo, 0.0)))
+
+
+def test_a_plant_may_leave_the_window_a_controller_config_may_not():
+    # VehicleParams also describes the simulated plant (double; campaign factors up to 100): its sign and
+    # finiteness are checked, the float32 window only where a Config, which the C is built from, holds it.
+    plant = VehicleParams(m=1e17).scaled(100.0)
+    assert plant.m == 1e19
+    with pytest.raises(ConfigError, match=r"vehicle\.m = 1e\+19"):
+        Config(vehicle=plant)
+    with pytest.raises(ConfigError, match=r"options\.dt_max = 1e-20"):
+        Config().with_options(dt_max=1e-20)
+
+
+def test_integer_fields_by_declaration():
+    # The generic mechanism a count option (e.g. a delay in steps) gets by declaring kind "count" and bounds.
+    from symbolic.config import _int, _Validated
+
+    @dataclasses.dataclass(frozen=True)
+    class Section(_Validated):
+        _section = "test"
+        n: int = _int(3, "steps", "test", 0, 50, "a count")
+
+    assert Section().n == 3 and type(Section(n=50).n) is int
+    for bad, words in [(51, "must be an integer in [0, 50] [steps]"), (-1, "must be an integer in [0, 50]"),
+                       (2.0, "got float"), (True, "got bool"), ("3", "got str"), (10**400, "(an integer of 401 digits)")]:  # fmt: skip
+        with pytest.raises(ConfigError) as exc:
+            Section(n=bad)
+        assert str(exc.value).startswith("test.n = ") and words in str(exc.value), str(exc.value)
+    assert Section(n=7).float32_problems() == []  # an integer is no float32 constant
+
+
+@pytest.mark.parametrize("content, words", [
+    (b"\x93\xfe\x00\x81binary", ["not UTF-8 text", "byte 0x93 on line 1"]),
+    (b"[vehicle]\n# masse\xe9\nm = 185\n", ["not UTF-8 text", "byte 0xe9 on line 2"]),
+    ("[gains]\nk1 = 1.0\n".encode("utf-16"), ["not UTF-8 text", "byte 0xff on line 1"]),
+    (b"[gains]\nk1 = 1.0\x00\n", ["not valid TOML"]),
+    (b"[gains]\nk1 = " + b"9" * 400 + b"\n", ["gains.k1 = 999999...999 (an integer of 400 digits)", "beyond the range of a double"]),
+    (b"[gains]\nk1 = " + b"9" * 5000 + b"\n", ["not usable TOML", "4300 digits"]),
+    (b"[gains]\nk1 = 1e400\n", ["gains.k1 = inf: must be a finite number > 0, in [1e-18, 1e18] [1/s]"]),
+    (b"[gains]\nk2 = -nan\n", ["gains.k2 = nan: must be a finite number"]),
+    (b"[options]\ntau_u_max = -inf\n", ["options.tau_u_max = -inf: must be a finite number"]),
+    (b"[gains]\nk1 = {value = 1.7}\n", ["gains.k1 = a table: must be a real number", "got a table"]),
+    (b"[gains]\nk1 = [1.7]\n", ["gains.k1 = an array: must be a real number", "got an array"]),
+    (b"[gains]\nks1 = 1979-05-27\n", ["gains.ks1 = datetime.date(1979, 5, 27): must be a real number", "got date"]),
+    (b"[options]\nguards = {a = 1}\n", ["options.guards = a table: must be true or false, got a table"]),
+    (b"[options]\nvariant = 3\n", ["options.variant = 3: must be one of 'paper', 'corrected'"]),
+    (b"[[gains]]\nk1 = 1.0\n", ["[gains] must be a table, got an array"]),
+    (b"vehicle = 185.0\n", ["[vehicle] must be a table, got float"]),
+    (b"x = " + b"[" * 3000 + b"]" * 3000 + b"\n", ["nested too deeply"]),
+    (b"a." * 200 + b"b = 1\n", ["line 1: more than 128 '.'"]),
+    (b"# comment\n" * 7000, ["larger than 64 KiB"]),
+])  # fmt: skip
+def test_malformed_files_are_one_line_naming_the_file(tmp_path, content, words):
+    f = tmp_path / "bad.toml"
+    f.write_bytes(content)
+    with pytest.raises(ConfigError) as exc:
+        load_config(f)
+    msg = str(exc.value)
+    assert str(f) in msg and "\n" not in msg, msg
+    for w in words:
+        assert w in msg, (w, msg)
+
+
+def test_a_device_is_not_read_whole(tmp_path):
+    # /dev/zero would never end: the loader reads at most MAX_FILE_BYTES + 1 bytes.
+    if not Path("/dev/zero").exists():
+        pytest.skip("no /dev/zero")
+    with pytest.raises(ConfigError, match="larger than 64 KiB"):
+        load_config("/dev/zero")
