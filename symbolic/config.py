@@ -11,6 +11,7 @@ same structure from a TOML file with the sections ``[vehicle]``, ``[gains]`` and
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import math
 import sys
 from dataclasses import dataclass, field
@@ -175,6 +176,8 @@ def _shown(value: Any) -> str:
         return "a table"
     if isinstance(value, list):
         return "an array"
+    if isinstance(value, (datetime.date, datetime.time)):  # TOML dates and times (datetime is a date)
+        return value.isoformat()
     if isinstance(value, int) and not isinstance(value, bool) and len(str(abs(value))) > 20:
         text = str(value)
         return f"{text[:6]}...{text[-3:]} (an integer of {len(text.lstrip('-'))} digits)"

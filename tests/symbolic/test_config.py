@@ -310,7 +310,7 @@ def test_integer_fields_by_declaration():
     (b"[options]\ntau_u_max = -inf\n", ["options.tau_u_max = -inf: must be a finite number"]),
     (b"[gains]\nk1 = {value = 1.7}\n", ["gains.k1 = a table: must be a real number", "got a table"]),
     (b"[gains]\nk1 = [1.7]\n", ["gains.k1 = an array: must be a real number", "got an array"]),
-    (b"[gains]\nks1 = 1979-05-27\n", ["gains.ks1 = datetime.date(1979, 5, 27): must be a real number", "got date"]),
+    (b"[gains]\nks1 = 1979-05-27\n", ["gains.ks1 = 1979-05-27: must be a real number", "got date"]),
     (b"[options]\nguards = {a = 1}\n", ["options.guards = a table: must be true or false, got a table"]),
     (b"[options]\nvariant = 3\n", ["options.variant = 3: must be one of 'paper', 'corrected'"]),
     (b"[[gains]]\nk1 = 1.0\n", ["[gains] must be a table, got an array"]),
