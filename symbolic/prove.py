@@ -12,6 +12,7 @@ cross-check), 1 otherwise, naming the first failing lemma.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -22,6 +23,29 @@ from pathlib import Path
 #: so the cap keeps a run within memory.
 MIN_SAMPLES = 1
 MAX_SAMPLES = 10_000_000
+
+
+def report_problem(path: Path) -> str | None:
+    """Why the report cannot be written to ``path`` (None if it can), found before the proof runs.
+
+    The file is opened for appending as the report will be (nothing is written; a file
+    the check creates is removed again), so an unwritable place is found even where
+    permission bits say nothing (root, read-only mounts).
+    """
+    if path.is_dir():
+        return "is a folder, not a file"
+    if not path.parent.is_dir():
+        what = "is not a folder" if path.parent.exists() else "does not exist"
+        return f"folder {path.parent} {what}"
+    existed = path.exists()
+    try:
+        # O_NONBLOCK: a FIFO without a reader is refused, not waited for.
+        os.close(os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NONBLOCK, 0o644))
+    except OSError as exc:
+        return f"cannot write ({exc.strerror or exc})"
+    if not existed:
+        path.unlink(missing_ok=True)
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,8 +61,9 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--samples {args.samples}: must be in [{MIN_SAMPLES}, {MAX_SAMPLES}] (states of the numeric cross-check)")
     if args.seed < 0:
         ap.error(f"--seed {args.seed}: must be >= 0 (numpy seeds are non-negative integers)")
-    if args.report is not None and not args.report.parent.is_dir():
-        ap.error(f"--report {args.report}: folder {args.report.parent} does not exist")
+    why = None if args.report is None else report_problem(args.report)
+    if why is not None:
+        ap.error(f"--report {args.report}: {why}")
 
     t0 = time.perf_counter()
     from symbolic.config import ConfigError, load_config
