@@ -1,8 +1,10 @@
 """Bad input, hard: property-based tests of the compiled C API (both precisions) on the host.
 
-Hypothesis drives ``*_ctl_step`` with plain values in which up to three of
-the 13 inputs (measurement, reference, dt) are replaced by extreme finite
-numbers, NaN, Inf, denormals or signed zeros, from random finite states.
+Hypothesis drives ``*_ctl_step`` with plain values (dt over (0, DT_MAX]), in
+half of the draws as they are (inside the domain: accepted steps), in the
+other half with one to three of the 13 inputs (measurement, reference, dt)
+replaced by extreme finite numbers, NaN, Inf, denormals or signed zeros, from
+random finite states.
 Derandomized (the same examples every run) and without deadlines; 400
 examples per precision and property keep the file at a few seconds.
 """
@@ -40,7 +42,9 @@ hard_value = st.one_of(
     st.floats(min_value=-1e-30, max_value=1e-30, allow_subnormal=True),  # tiny and denormal
     st.tuples(st.floats(min_value=1e6, max_value=DBL_MAX), st.booleans()).map(lambda t: t[0] if t[1] else -t[0]),  # huge
 )
-plain_inputs = st.tuples(*[st.floats(-p, p) for p in PLAIN], st.floats(1e-4, 0.1))
+# dt over the whole accepted interval (0, DT_MAX], as float32 values (width=32): the same period in both
+# precisions; a double below float32's least subnormal would reach the float32 API as 0, outside.
+plain_inputs = st.tuples(*[st.floats(-p, p) for p in PLAIN], st.floats(0.0, DT_MAX, exclude_min=True, width=32))
 # Finite positions whose squares overflow inside the law (E = sqrt(1 + xe^2 + ye^2)):
 # 1e30 for float32, 1e200 for double, outside the stated domain (ERR_INPUT).
 # Drawn as their own family (a quarter of the corruptions) so that these
@@ -48,7 +52,11 @@ plain_inputs = st.tuples(*[st.floats(-p, p) for p in PLAIN], st.floats(1e-4, 0.1
 beyond_range = st.sampled_from([1e30, 1e200]).flatmap(
     lambda far: st.tuples(st.integers(0, 1), st.booleans()).map(lambda t: [(t[0], far if t[1] else -far)])
 )
-corruptions = st.one_of(*[st.lists(st.tuples(st.integers(0, 12), hard_value), max_size=3)] * 3, beyond_range)
+# Half of the draws leave the plain inputs alone (inside the domain, so the step is accepted and the
+# law runs: the accepted path is fuzzed at least as much as the refusals); test_strategies_reach_every_outcome
+# counts and prints the accepted steps.
+corrupted = st.one_of(*[st.lists(st.tuples(st.integers(0, 12), hard_value), min_size=1, max_size=3)] * 3, beyond_range)
+corruptions = st.one_of(st.just([]), corrupted)
 finite_state = st.lists(st.floats(-3000.0, 3000.0), min_size=7, max_size=7)  # ctrl[5], tau_last[2]
 
 SETTINGS = settings(max_examples=400, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
@@ -160,22 +168,29 @@ def test_strategies_reach_every_outcome(lib):
     # accepted steps, refused inputs, saturation and the guard. (ERR_NUMERIC
     # needs a state outside the box now that the domain refuses overflowing
     # inputs: tests/generated_c/test_api_numeric.py.)
-    api = CompiledApi(lib, "uuv_dsmc_f32")
-    seen = 0
+    for prefix in ("uuv_dsmc", "uuv_dsmc_f32"):
+        api = CompiledApi(lib, prefix)
+        seen, calls, inside, accepted = 0, 0, 0, 0
 
-    @settings(max_examples=400, deadline=None, derandomize=True)
-    @given(state=finite_state, plain=plain_inputs, corrupt=corruptions)
-    def collect(state, plain, corrupt):
-        nonlocal seen
-        _set_state(api, state)
-        s = api.step(*_inputs(plain, corrupt)).status
-        seen |= (1 << 8) if s & ERROR_MASK == 0 else 0
-        seen |= s
+        @SETTINGS  # the settings of the properties above: the same 400 draws
+        @given(state=finite_state, plain=plain_inputs, corrupt=corruptions)
+        def collect(state, plain, corrupt):
+            nonlocal seen, calls, inside, accepted
+            _set_state(api, state)
+            args = _inputs(plain, corrupt)
+            s = api.step(*args).status
+            calls += 1
+            inside += in_domain(api.real, *args)
+            accepted += s & ERROR_MASK == 0
+            seen |= s
 
-    collect()
-    for name in ("ERR_INPUT", "SATURATED", "SINGULAR_GUARD"):
-        assert seen & STATUS[name], name
-    assert seen & (1 << 8), "no accepted step"
+        collect()
+        print(f"{prefix}: {calls} calls, {inside} inside the domain, {accepted} accepted steps")
+        for name in ("ERR_INPUT", "SATURATED", "SINGULAR_GUARD"):
+            assert seen & STATUS[name], (prefix, name)
+        # The issue's weighting: at least half the calls inside the domain, and accepted (states of
+        # |ctrl| <= 3000 can leave the box, where ERR_NUMERIC is legal: hence accepted <= inside).
+        assert inside >= calls / 2 and accepted >= calls / 2, (prefix, calls, inside, accepted)
 
 
 

@@ -25,6 +25,8 @@ TARGET = Path(__file__).resolve().parent / "csrc" / "libfuzzer.c"
 _FLAGS = ("-std=c99", "-g", "-ffp-contract=off")
 _SANITIZE = ("-O1", "-fsanitize=fuzzer,address,undefined", "-fno-sanitize-recover=undefined")
 MAX_LEN = 200  # 20 values of 9 bytes and a flags byte, with room to spare
+#: What the target prints at exit: calls of ctl_step, those inside the domain, accepted steps.
+_COUNTS = re.compile(r"fuzz counts: calls (\d+) inside (\d+) accepted (\d+)")
 
 
 def _sources(source_dir: Path, prefix: str) -> list[str]:
@@ -66,6 +68,12 @@ class FuzzResult:
     @property
     def rate(self) -> float:
         return self.runs / self.seconds if self.seconds > 0 else float("nan")
+
+    @property
+    def counts(self) -> tuple[int, int, int]:
+        """(calls of ctl_step, calls inside the domain, accepted steps), from the target's last report."""
+        found = _COUNTS.findall(self.log)
+        return tuple(map(int, found[-1])) if found else (0, 0, 0)  # type: ignore[return-value]
 
     def problem(self) -> str:
         lines = [ln for ln in self.log.splitlines() if "promise broken" in ln or "ERROR" in ln or "runtime error" in ln]

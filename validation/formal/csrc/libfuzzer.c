@@ -8,11 +8,19 @@
  * An input is up to 20 values of 9 bytes each: a tag byte, then 8 bytes. The
  * tag's low bits choose how the 8 bytes become a value: the raw bit pattern
  * (NaN, Inf, denormals, anything), a value scaled into the input's domain
- * bound, or scaled to 1.01 times it (the boundary and just beyond). Values 0-12
- * are the measurement, the reference and dt; 13-19, when present, a controller
- * state (tau, estimates, tau_last) scaled into the state box, which makes
- * in-domain steps from any state of a running controller reachable. A last
- * byte (if any) passes some pointers as NULL.
+ * bound, or scaled to 1.01 times it (the boundary and just beyond), or a small
+ * one (where the guards act); dt, when scaled or small, over (0, DT_MAX] or
+ * (0, 0.1 DT_MAX]. Values 0-12 are the measurement, the reference and dt;
+ * 13-19, when present, a controller state (tau, estimates, tau_last) scaled
+ * into the state box, which makes in-domain steps from any state of a running
+ * controller reachable. A last byte (if any) passes some pointers as NULL.
+ *
+ * Each input makes two calls of ctl_step, so that at least half of them take
+ * the accepted path: first the same bytes read inside the domain (each tag
+ * choosing only between small and scaled into the bound, x - xd and y - yd
+ * within POS_ERR_MAX, the state in its box, no NULL), a step the API must
+ * accept; then the bytes as above. The target counts the calls, those inside
+ * the domain and the accepted steps, and prints them at exit ("fuzz counts: ...").
  *
  * Oracle (any violation aborts, which libFuzzer reports with the input):
  *   - the return value equals out->status; no bit outside the six defined;
@@ -56,14 +64,33 @@ static const real bound[20] = {
     M(TAU_U_MAX), M(TAU_R_MAX), M(F1_HAT_MAX), M(F2_HAT_MAX), M(F3_HAT_MAX), M(TAU_U_MAX), M(TAU_R_MAX),
 };
 
-/* One value from 9 bytes; ``inside`` is cleared when a scaled value may lie beyond the bound. */
-static real value(const uint8_t *p, int k, int *inside) {
+#define DT 12 /* index of dt among the values */
+
+static unsigned long long n_calls, n_inside, n_accepted;
+
+static void print_counts(void) {
+    fprintf(stderr, "fuzz counts: calls %llu inside %llu accepted %llu\n", n_calls, n_inside, n_accepted);
+}
+
+int LLVMFuzzerInitialize(int *argc, char ***argv) {
+    (void)argc;
+    (void)argv;
+    atexit(print_counts);
+    return 0;
+}
+
+/* One value from 9 bytes; ``inside`` is cleared when a scaled value may lie beyond the bound.
+ * ``domain``: the tag chooses only among the values inside the domain (small or scaled into it). */
+static real value(const uint8_t *p, int k, int *inside, int domain) {
     uint64_t bits;
-    double unit;
+    double unit, u01;
     real raw;
     memcpy(&bits, p + 1, sizeof bits);
-    unit = (double)(bits >> 11) * 0x1.0p-53 * 2.0 - 1.0; /* [-1, 1) */
-    switch (p[0] % 4u) {
+    u01 = (double)(bits >> 11) * 0x1.0p-53; /* [0, 1) */
+    unit = u01 * 2.0 - 1.0;                 /* [-1, 1) */
+    if (k == DT && (domain || p[0] % 4u >= 2u)) /* dt over (0, DT_MAX], or (0, 0.1 DT_MAX] (small) */
+        return (real)((1.0 - u01) * (double)bound[DT] * (p[0] % 2u ? 1.0 : 0.1));
+    switch (domain ? 2u + p[0] % 2u : p[0] % 4u) {
     case 0: /* the raw bit pattern of the real type */
         memcpy(&raw, &bits, sizeof raw);
         *inside = 0;
@@ -78,21 +105,28 @@ static real value(const uint8_t *p, int k, int *inside) {
     }
 }
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+/* One call of ctl_step from the input's bytes, read inside the domain or as they are; every promise checked. */
+static void one_call(const uint8_t *data, size_t size, int domain) {
     P(state) st, before;
     P(measurement) m;
     P(reference) r;
     P(output) o;
     real in[20];
     int i, n = (int)(size / 9u), state_in_box = 1, dummy;
-    uint8_t nulls = size % 9u ? data[size - 1] : 0u;
+    uint8_t nulls = size % 9u && !domain ? data[size - 1] : 0u;
     uint32_t ret = 0;
 
-    if (n < 13) return 0;
-    for (i = 0; i < 13; ++i) in[i] = value(data + 9 * i, i, &dummy);
+    if (n < 13) return;
+    for (i = 0; i < 13; ++i) in[i] = value(data + 9 * i, i, &dummy, domain);
+    if (domain) {
+        /* the reference within POS_ERR_MAX of the vehicle (0.999: x - xd rounds within it) */
+        in[6] = (real)((double)in[0] + 0.999 * (double)M(POS_ERR_MAX) * ((double)in[6] / (double)M(POS_MAX)));
+        in[7] = (real)((double)in[1] + 0.999 * (double)M(POS_ERR_MAX) * ((double)in[7] / (double)M(POS_MAX)));
+        for (i = 6; i < 8; ++i) in[i] = in[i] > M(POS_MAX) ? M(POS_MAX) : (in[i] < -M(POS_MAX) ? -M(POS_MAX) : in[i]);
+    }
     P(ctl_init)(&st);
     if (n >= 20) {
-        for (i = 13; i < 20; ++i) in[i] = value(data + 9 * i, i, &state_in_box);
+        for (i = 13; i < 20; ++i) in[i] = value(data + 9 * i, i, &state_in_box, domain);
         for (i = 0; i < 5; ++i) st.ctrl[i] = in[13 + i];
         st.tau_last[0] = in[18];
         st.tau_last[1] = in[19];
@@ -110,12 +144,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         for (i = 0; i < 12; ++i) in_domain = in_domain && WITHIN(in[i], bound[i]);
         in_domain = in_domain && WITHIN((real)(in[0] - in[6]), M(POS_ERR_MAX)) && WITHIN((real)(in[1] - in[7]), M(POS_ERR_MAX));
         in_domain = in_domain && in[12] > 0 && in[12] <= M(DT_MAX);
+        if (domain && !(in_domain && state_in_box)) FAIL("the target's own in-domain draw left the domain");
+        n_calls += 1;
+        n_inside += in_domain && !(null && (nulls & 0x0Fu));
         ret = P(ctl_step)(null && (nulls & 1u) ? NULL : &st, null && (nulls & 2u) ? NULL : &m,
                           null && (nulls & 4u) ? NULL : &r, in[12], null && (nulls & 8u) ? NULL : &o);
         if (null && (nulls & 0x0Fu)) {
             if (ret != UUV_DSMC_ERR_INPUT) FAIL("a NULL pointer not refused");
             if (memcmp(&before, &st, sizeof st) != 0) FAIL("state changed with a NULL pointer");
-            return 0;
+            return;
         }
         if (ret != o.status) FAIL("return value differs from out->status");
         if (ret & ~0x3Fu) FAIL("undefined status bit");
@@ -133,7 +170,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         if (memcmp(&before, &st, sizeof st) != 0) FAIL("state changed on error");
         if (memcmp(&o.tau_u, &before.tau_last[0], sizeof(real)) || memcmp(&o.tau_r, &before.tau_last[1], sizeof(real)))
             FAIL("output is not the last valid tau");
-        return 0;
+        return;
     }
     for (i = 0; i < 5; ++i) if (!isfinite(st.ctrl[i])) FAIL("non-finite state after an accepted step");
     if (!WITHIN(st.ctrl[0], M(TAU_U_MAX)) || !WITHIN(st.ctrl[1], M(TAU_R_MAX)) || !WITHIN(st.ctrl[2], M(F1_HAT_MAX))
@@ -144,6 +181,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     if (((ret & UUV_DSMC_SATURATED) != 0) != (fabs((double)o.tau_u) >= M(TAU_U_MAX) || fabs((double)o.tau_r) >= M(TAU_R_MAX)))
         FAIL("SATURATED is not 'at a limit'");
     if (st.steps != before.steps + 1u || st.status != ret) FAIL("steps/status bookkeeping");
+    n_accepted += 1;
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+    one_call(data, size, 1);
+    one_call(data, size, 0);
     return 0;
 }
 
@@ -152,6 +195,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
 int main(int argc, char **argv) {
     static uint8_t buf[4096];
     int k;
+    LLVMFuzzerInitialize(&argc, &argv);
     for (k = 1; k < argc; ++k) {
         FILE *f = fopen(argv[k], "rb");
         size_t len;
