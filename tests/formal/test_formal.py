@@ -18,7 +18,7 @@ from codegen.paths import DEFAULT_OUT as GENERATED
 from tests.cli import forbid, refused
 from tests.toolchains import require_tools
 from validation.formal import __main__ as cli
-from validation.formal.eva import ANALYSES, run_eva
+from validation.formal.eva import ANALYSES, EXPECTED, EvaResult, run_eva
 from validation.formal.libfuzzer import branch_coverage, build_target, run_target
 
 pytestmark = pytest.mark.formal
@@ -34,10 +34,10 @@ def test_eva_proves_the_api(prefix, analysis):
     require_tools("frama-c")
     r = run_eva(prefix, analysis, GENERATED)
     assert r.alarms == 0, "\n".join(r.alarm_lines())
-    valid, unknown, invalid = r.assertions
-    # Measured: 'any' reaches 8 assertions, 'domain' 9 (err_numeric_unreachable added): all must be proven.
-    assert unknown == 0 and invalid == 0 and valid >= (9 if analysis == "domain" else 8), r.assertions
-    assert r.proven
+    # The verdict's own table (validation.formal.eva.EXPECTED): every property valid and as many as
+    # measured ('any' 8 assertions, 'domain' 9 with err_numeric_unreachable), ctl_step's and the law's
+    # statement coverage at their floors.
+    assert r.proven, r.shortfalls()
 
 
 def test_eva_reports_a_planted_division_by_zero(tmp_path):
@@ -55,6 +55,27 @@ def test_eva_reports_a_planted_division_by_zero(tmp_path):
     assert any("planted_eva.c" in a and "division by zero" in a for a in r.alarm_lines()), r.alarm_lines()
 
 
+def test_dead_code_in_the_accepted_branch_is_not_proven(tmp_path, capsys):
+    # The hole: Eva neither proves nor counts what it finds unreachable, so a step whose
+    # accepted branch holds dead code had no alarm, nothing unknown, and was PROVEN. A copy of the
+    # float32 API with one planted statement that no accepted step reaches (dt > 0 there) must now
+    # be exit 1, named by ctl_step's coverage alone (its properties are all still proven).
+    require_tools("frama-c")
+    src = tmp_path / "generated"
+    shutil.copytree(GENERATED, src)
+    api = src / "uuv_dsmc_f32_api.c"
+    anchor = "    for (i = 0; i < 5; ++i) st->ctrl[i] = ctrl_next[i];\n"
+    text = api.read_text()
+    assert text.count(anchor) == 1
+    api.write_text(text.replace(anchor, "    if (dt < 0.0f) st->steps = 0u; /* planted: dead */\n" + anchor))
+    argv = ["--precision", "float32", "--analysis", "any", "--libfuzzer-runs", "0", "--source", str(src),
+            "--out", str(tmp_path / "out")]  # fmt: skip
+    assert cli.main(argv) == 1
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if "uuv_dsmc_f32" in ln and " any " in ln)
+    verdict = line.split("NOT PROVEN: ", 1)[1]
+    assert verdict.startswith("uuv_dsmc_f32_ctl_step: ") and "floor 91.7 %" in verdict and ";" not in verdict, line
+
+
 @pytest.fixture(scope="module")
 def fuzz_dir(tmp_path_factory):
     require_tools("clang", "gcc", "gcov")
@@ -67,13 +88,20 @@ def test_libfuzzer_finds_no_broken_promise(fuzz_dir, prefix):
     res = run_target(exe, prefix, RUNS, SEED, fuzz_dir / f"corpus_{prefix}")
     assert res.clean, res.problem()
     assert res.runs >= RUNS
-    api, step = branch_coverage(prefix, GENERATED, res.corpus, fuzz_dir / "build")
-    # Measured 88.5 % (API) and 90-92 % (step) at this seed; the untaken ones are
-    # unreachable from these inputs (docs/formal.md lists them: ctl_init(NULL),
-    # a NaN position error, CasADi's null-output tests, ERR_NUMERIC, which needs
-    # a state outside the box). 85 % leaves room for libFuzzer's corpus choice
-    # while a target that stopped reaching the step (about 30 %) fails.
-    assert api.percent >= 85.0 and step.percent >= 85.0, (api, step)
+    calls, inside, accepted = res.counts
+    print(f"{prefix}: {res.runs:,} inputs, {calls:,} calls of ctl_step, {inside:,} inside the domain, {accepted:,} accepted")
+    # Each input makes an in-domain call from a state in the box (which the API must accept) and a
+    # free one: at least half inside, and all of those accepted.
+    assert calls > RUNS // 2 and inside >= calls / 2 and accepted >= calls / 2, res.counts
+    covered = [c for c in branch_coverage(prefix, GENERATED, res.corpus, fuzz_dir / "build") if c.branches]
+    # The API file holds the step's body (codegen/one_unit.py), so it is the one with branches
+    # (the generated step file's own functions are not called). Measured 85-93 % at this seed; the
+    # untaken ones are unreachable from these inputs (docs/formal.md lists them: ctl_init(NULL),
+    # a NaN position error, CasADi's null-output tests, ERR_NUMERIC, which needs a state outside
+    # the box). 85 % leaves room for libFuzzer's corpus choice while a target that stopped
+    # reaching the step (about 30 %) fails.
+    assert [c.file for c in covered] == [f"{prefix}_api.c"], covered
+    assert covered[0].percent >= 85.0, covered
 
 
 @pytest.mark.parametrize("argv, flag", [
@@ -89,3 +117,56 @@ def test_bad_arguments_are_refused_before_any_work(monkeypatch, capsys, argv, fl
     forbid(monkeypatch, cli, "run_eva", "build_target", "run_target")
     err = refused(cli.main, argv, capsys)
     assert flag in err and "Traceback" not in err
+
+
+def _result(prefix="uuv_dsmc_f32", analysis="any", alarms=0, props=None, cover=None):
+    exp = EXPECTED[(prefix, analysis)]
+    props = {c: (n, 0, 0) for c, n in exp.valid} if props is None else props
+    if cover is None:
+        cover = {fn: (int(floor * 10), 1000) for fn, floor in exp.coverage}  # exactly at the floors
+    return EvaResult(prefix, analysis, alarms, props.get("Assertions", (0, 0, 0)), 1.0, [], "", props, cover)
+
+
+def test_the_verdict_holds_at_the_expectations_and_names_every_shortfall():
+    # The verdict's table logic on results built by hand (no Frama-C): at the expectations it is
+    # PROVEN; each way of falling short is named, the first (a dead accepted branch: the
+    # state assertions vanish from the count, the law is never analysed) included.
+    assert _result().proven and _result().shortfalls() == []
+    exp = EXPECTED[("uuv_dsmc_f32", "any")]
+    ctl, law = (fn for fn, _ in exp.coverage)
+    want = dict(exp.valid)
+    dead = _result(props={**{c: (n, 0, 0) for c, n in want.items()}, "Assertions": (want["Assertions"] - 3, 0, 0)},
+                   cover={ctl: (120, 182)})  # fmt: skip
+    why = dead.shortfalls()
+    assert not dead.proven
+    assert f"assertions: {want['Assertions'] - 3} valid, expected {want['Assertions']}" in why, why
+    assert any(w.startswith(f"{ctl}: 120 of 182 statements reached") for w in why), why
+    assert any(w.startswith(f"{law}: 0 of 0 statements reached (0.0 %)") for w in why), why
+    unknown = _result(props={**{c: (n, 0, 0) for c, n in want.items()}, "Preconditions": (3, 2, 0)})
+    assert "preconditions: 2 unknown, 0 invalid" in unknown.shortfalls()
+    assert _result(alarms=4).shortfalls() == ["4 alarm(s)"]
+    more = _result(props={**{c: (n, 0, 0) for c, n in want.items()}, "Assertions": (want["Assertions"] + 1, 0, 0)})
+    assert f"assertions: {want['Assertions'] + 1} valid, expected {want['Assertions']}" in more.shortfalls()
+
+
+def test_every_analysis_has_expectations_with_a_floor_for_the_step_and_the_law():
+    for prefix in PREFIXES:
+        for analysis in ANALYSES:
+            exp = EXPECTED[(prefix, analysis)]
+            assert [fn for fn, _ in exp.coverage] == [f"{prefix}_ctl_step", "step_status_body"]
+            assert all(floor > 50.0 for _, floor in exp.coverage) and dict(exp.valid)["Assertions"] > 0
+
+
+def test_the_verdict_table_of_docs_formal_md_is_the_expectations():
+    # docs/formal.md shows the measured run next to EXPECTED: its expected columns cannot drift from the code.
+    text = (Path(__file__).resolve().parents[2] / "docs" / "formal.md").read_text()
+    table = text.split("<!-- verdict table:", 1)[1].split("\n\n", 1)[0]
+    rows = [ln for ln in table.splitlines() if ln.startswith(("| double", "| float32"))]
+    assert len(rows) == len(EXPECTED)
+    for row in rows:
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        prefix = {"double": "uuv_dsmc", "float32": "uuv_dsmc_f32"}[cells[0]]
+        exp = EXPECTED[(prefix, cells[1])]
+        valid = dict(exp.valid)
+        assert cells[3].endswith(f"({valid['Assertions']})") and cells[4].endswith(f"({valid['Preconditions']})"), row
+        assert [c.rsplit("(", 1)[1] for c in cells[5:7]] == [f"{floor:.1f} %)" for _, floor in exp.coverage], row

@@ -4,11 +4,17 @@
                                 [--libfuzzer-runs N] [--seed S] [--source DIR] [--out DIR] [--jobs J]
 
 Prints, per precision and analysis, the alarm count, the ACSL assertions
-proven and the time; then libFuzzer's executions, rate and the branch
-coverage of the API and of the step. Exit 0 if every analysis has no alarm
-and every assertion proven, and libFuzzer found nothing; 1 otherwise; 2 on
-bad arguments. --libfuzzer-runs 0 skips libFuzzer. Ctrl-C stops, reporting
-what finished.
+proven, the statements Eva reached in ctl_step and in the law, the time and
+the verdict; then libFuzzer's executions, rate, calls of ctl_step (inside the
+domain, accepted) and the branch coverage of the API. An analysis is PROVEN
+when it meets its line of ``validation.formal.eva.EXPECTED``: no alarm, every
+property valid and as many as expected (Eva does not count a property in
+code it finds dead), ctl_step's and the law's statement coverage at or above
+their floors; otherwise the line names what fell short. Exit 0 if every
+analysis is proven and libFuzzer found nothing; 1 otherwise; 2 on bad
+arguments. --libfuzzer-runs 0 skips libFuzzer. Ctrl-C stops, reporting what
+finished. The sweep of the float32 sin/cos helper the float32 proof rests on
+is its own command, ``python -m validation.formal.sweep``.
 """
 
 from __future__ import annotations
@@ -21,7 +27,7 @@ from pathlib import Path
 
 from codegen.paths import DEFAULT_OUT
 
-from .eva import ANALYSES, EVA_OPTIONS, EvaError, EvaResult, frama_c_version, run_eva
+from .eva import ANALYSES, EVA_OPTIONS, EXPECTED, EvaError, EvaResult, Expected, frama_c_version, run_eva
 from .libfuzzer import branch_coverage, build_target, run_target
 
 __all__ = ["main"]
@@ -85,8 +91,10 @@ def _check_source(ap: argparse.ArgumentParser, source: Path, prefixes: list[str]
 
 def _eva_line(r: EvaResult) -> str:
     v, u, i = r.assertions
-    verdict = "PROVEN" if r.proven else "NOT PROVEN"
-    return f"  {r.prefix:13s} {r.analysis:6s}  {r.alarms:3d} alarms  assertions {v} valid {u} unknown {i} invalid  {r.seconds:6.1f} s  {verdict}"
+    verdict = "PROVEN" if r.proven else "NOT PROVEN: " + "; ".join(r.shortfalls())
+    cover = ", ".join(f"{fn} {r.percent(fn):.1f} %" for fn, _ in EXPECTED.get((r.prefix, r.analysis), Expected((), ())).coverage)
+    return (f"  {r.prefix:13s} {r.analysis:6s}  {r.alarms:3d} alarms  assertions {v} valid {u} unknown {i} invalid  "
+            f"statements reached: {cover}  {r.seconds:6.1f} s  {verdict}")  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -117,7 +125,9 @@ def main(argv: list[str] | None = None) -> int:
                 exe = build_target(p, args.source, out / "build")
                 res = run_target(exe, p, args.libfuzzer_runs, args.seed, out / f"corpus_{p}")
                 state = "clean" if res.clean else f"FAILED: {res.problem()}"
-                print(f"  {p:13s} {res.runs:,} runs in {res.seconds:.1f} s ({res.rate:,.0f}/s)  {state}", flush=True)
+                calls, inside, accepted = res.counts
+                print(f"  {p:13s} {res.runs:,} runs in {res.seconds:.1f} s ({res.rate:,.0f}/s): {calls:,} calls of "
+                      f"ctl_step, {inside:,} inside the domain, {accepted:,} accepted steps  {state}", flush=True)  # fmt: skip
                 (out / f"libfuzzer_{p}.log").write_text(res.log)
                 ok &= res.clean and res.runs >= args.libfuzzer_runs
                 for cov in branch_coverage(p, args.source, res.corpus, out / "build"):

@@ -20,10 +20,11 @@ import re
 import shutil
 import subprocess
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["ANALYSES", "EVA_OPTIONS", "EvaError", "EvaResult", "frama_c_version", "run_eva"]
+__all__ = ["ANALYSES", "EVA_OPTIONS", "COVERAGE_OPTIONS", "EXPECTED", "Expected", "EvaError", "EvaResult",
+           "frama_c_version", "run_eva"]  # fmt: skip
 
 #: analysis -> (driver macros, -warn-special-float)
 ANALYSES = {"any": ("-DEVA_INPUTS=1 -DEVA_STATE=1", "none"), "domain": ("-DEVA_INPUTS=2 -DEVA_STATE=1", "non-finite")}
@@ -32,6 +33,41 @@ ANALYSES = {"any": ("-DEVA_INPUTS=1 -DEVA_STATE=1", "none"), "domain": ("-DEVA_I
 #: partitioning) is what separates the branches of the generated
 #: conditionals; below it Eva merges them and loses the guards' bounds.
 EVA_OPTIONS = ("-machdep", "x86_64", "-eva", "-eva-precision", "11", "-eva-no-show-progress")
+
+
+#: After the analysis, in the same run: the Metrics plugin's statements reached by Eva, per function
+#: ("NAME: R stmts out of T (P%)"); the Eva summary gives only the total over all functions.
+COVERAGE_OPTIONS = ("-then", "-metrics-eva-cover")
+
+
+@dataclass(frozen=True)
+class Expected:
+    """What one analysis must show to count as a proof: its properties, all valid, and its coverage.
+
+    Eva neither proves nor counts a property in code it finds unreachable, so "no alarm, nothing
+    unknown" also holds for a step whose accepted branch became dead. The counts and floors below
+    are those of a run of the generated C (docs/formal.md); a change that makes any of the law dead,
+    or adds properties, shows as a shortfall here, to be understood before the table is updated.
+    """
+
+    valid: tuple[tuple[str, int], ...]  # (property category of Eva's summary, how many must be valid)
+    coverage: tuple[tuple[str, float], ...]  # (function, least % of its statements Eva must reach)
+
+
+#: (prefix, analysis) -> Expected, from the run of docs/formal.md ("The verdict"). Floors: the measured
+#: percentages truncated to 0.1 %, so that one statement more that Eva cannot reach, in ctl_step (182
+#: statements) or in the law (516-517), falls below them. In 'domain' every input is inside the domain:
+#: ctl_step's refusals (ERR_INPUT, ERR_NUMERIC) are dead by design, hence its lower floor there.
+EXPECTED: dict[tuple[str, str], Expected] = {
+    ("uuv_dsmc", "any"): Expected((("Assertions", 8), ("Preconditions", 3)),
+                                  (("uuv_dsmc_ctl_step", 91.7), ("step_status_body", 94.1))),  # 167/182, 486/516
+    ("uuv_dsmc", "domain"): Expected((("Assertions", 9), ("Preconditions", 8)),
+                                     (("uuv_dsmc_ctl_step", 74.1), ("step_status_body", 94.1))),  # 135/182, 486/516
+    ("uuv_dsmc_f32", "any"): Expected((("Assertions", 8), ("Preconditions", 5)),
+                                      (("uuv_dsmc_f32_ctl_step", 91.7), ("step_status_body", 94.1))),  # 167/182, 487/517
+    ("uuv_dsmc_f32", "domain"): Expected((("Assertions", 9), ("Preconditions", 8)),
+                                         (("uuv_dsmc_f32_ctl_step", 74.1), ("step_status_body", 94.1))),  # 135/182, 487/517
+}  # fmt: skip
 
 
 class EvaError(RuntimeError):
@@ -47,10 +83,37 @@ class EvaResult:
     seconds: float
     command: list[str]
     log: str
+    properties: dict[str, tuple[int, int, int]] = field(default_factory=dict)  # category -> valid, unknown, invalid
+    coverage: dict[str, tuple[int, int]] = field(default_factory=dict)  # function -> statements reached, total
+
+    def percent(self, function: str) -> float:
+        """% of ``function``'s statements Eva reached (0 for a function it never analysed)."""
+        reached, total = self.coverage.get(function, (0, 0))
+        return 100.0 * reached / total if total else 0.0
+
+    def shortfalls(self, expected: Expected | None = None) -> list[str]:
+        """What falls short of the analysis' expectations (EXPECTED), one phrase each; empty if proven."""
+        exp = expected if expected is not None else EXPECTED.get((self.prefix, self.analysis))
+        out = [f"{self.alarms} alarm(s)"] if self.alarms else []
+        if exp is None:
+            return out + [f"no expectations for {self.prefix} {self.analysis} in validation/formal/eva.py EXPECTED"]
+        for category, (valid, unknown, invalid) in self.properties.items():
+            if unknown or invalid:
+                out.append(f"{category.lower()}: {unknown} unknown, {invalid} invalid")
+        for category, want in exp.valid:
+            got = self.properties.get(category, (0, 0, 0))[0]
+            if got != want:
+                out.append(f"{category.lower()}: {got} valid, expected {want}")
+        for function, floor in exp.coverage:
+            reached, total = self.coverage.get(function, (0, 0))
+            if self.percent(function) < floor:
+                out.append(f"{function}: {reached} of {total} statements reached ({self.percent(function):.1f} %), "
+                           f"floor {floor:.1f} %")  # fmt: skip
+        return out
 
     @property
     def proven(self) -> bool:
-        return self.alarms == 0 and self.assertions[1] == 0 and self.assertions[2] == 0 and self.assertions[0] > 0
+        return not self.shortfalls()
 
     def alarm_lines(self) -> list[str]:
         """The alarm messages, one line each (file:line: what)."""
@@ -83,14 +146,21 @@ def run_eva(prefix: str, analysis: str, source_dir: Path, driver: Path | None = 
     macros, special = ANALYSES[analysis]
     cmd = [exe, *EVA_OPTIONS, "-warn-special-float", special, *extra,
            f"-cpp-extra-args={macros} -I{source_dir}",
-           str(source_dir / f"{prefix}_api.c"), str(source_dir / f"{prefix}.c"), str(driver)]  # fmt: skip
+           str(source_dir / f"{prefix}_api.c"), str(source_dir / f"{prefix}.c"), str(driver), *COVERAGE_OPTIONS]  # fmt: skip
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     seconds = time.perf_counter() - t0
     log = proc.stdout + proc.stderr
     m = re.search(r"(\d+) alarms? generated by the analysis", log)
-    a = re.search(r"Assertions\s+(\d+) valid\s+(\d+) unknown\s+(\d+) invalid", log)
-    if proc.returncode != 0 or m is None or a is None or "done for function main" not in log:
+    props = {c: (int(v), int(u), int(i)) for c, v, u, i in _PROPERTY_LINE.findall(log)}
+    cover = {f: (int(r), int(t)) for f, r, t in _COVERAGE_LINE.findall(log.partition("Statements analyzed by Eva")[2])}
+    if (proc.returncode != 0 or m is None or "Assertions" not in props or not cover
+            or "done for function main" not in log):  # fmt: skip
         raise EvaError(f"frama-c failed on {prefix} ({analysis}), exit {proc.returncode}:\n{log[-3000:]}")
-    return EvaResult(prefix, analysis, int(m.group(1)), (int(a.group(1)), int(a.group(2)), int(a.group(3))),
-                     seconds, cmd, log)  # fmt: skip
+    return EvaResult(prefix, analysis, int(m.group(1)), props["Assertions"], seconds, cmd, log, props, cover)
+
+
+#: "    Assertions        8 valid     0 unknown     0 invalid      8 total" (Eva's summary, one per category)
+_PROPERTY_LINE = re.compile(r"^\s+([A-Z][\w ]*?)\s+(\d+) valid\s+(\d+) unknown\s+(\d+) invalid\s+\d+ total", re.M)
+#: "  uuv_dsmc_f32_ctl_step: 175 stmts out of 182 (96.2%)" (the Metrics plugin's -metrics-eva-cover)
+_COVERAGE_LINE = re.compile(r"^\s+(\w+): (\d+) stmts out of (\d+) \(", re.M)

@@ -71,8 +71,13 @@ class SweepResult:
 
     def summary(self) -> str:
         return (f"{self.n:,} values: {self.differ} where the __FRAMAC__ spelling differs, {self.libm_bad} beyond "
-                f"PSI_MAX not libm's; max error sin {self.max_s:.3f} ulp (x = {self.worst_s.hex()}), "
-                f"cos {self.max_c:.3f} ulp (x = {self.worst_c.hex()}), bound {ULP_BOUND}")  # fmt: skip
+                f"PSI_MAX not libm's; max error sin {self.max_s:.3f} ulp (x = {_hex(self.worst_s)}), "
+                f"cos {self.max_c:.3f} ulp (x = {_hex(self.worst_c)}), bound {ULP_BOUND}")  # fmt: skip
+
+
+def _hex(x: float) -> str:
+    """A float32 value in C's hex notation, without the double's trailing zeros (0x1.2d9deep+1)."""
+    return re.sub(r"\.?0+p", "p", x.hex())
 
 
 def helper_text(c_text: str, framac: bool) -> str:
