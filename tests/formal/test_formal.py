@@ -95,7 +95,7 @@ def test_libfuzzer_finds_no_broken_promise(fuzz_dir, prefix):
     assert calls > RUNS // 2 and inside >= calls / 2 and accepted >= calls / 2, res.counts
     covered = [c for c in branch_coverage(prefix, GENERATED, res.corpus, fuzz_dir / "build") if c.branches]
     # The API file holds the step's body (codegen/one_unit.py), so it is the one with branches
-    # (the generated step file's own functions are not called). Measured 85-93 % at this seed; the
+    # (the generated step file's own functions are not called). Measured 85.6-85.7 % at this seed; the
     # untaken ones are unreachable from these inputs (docs/formal.md lists them: ctl_init(NULL),
     # a NaN position error, CasADi's null-output tests, ERR_NUMERIC, which needs a state outside
     # the box). 85 % leaves room for libFuzzer's corpus choice while a target that stopped

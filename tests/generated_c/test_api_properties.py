@@ -163,28 +163,33 @@ def test_finite_inputs_beyond_the_domain_give_err_input(lib, prefix, far):
     assert res.state_after == res.state_before and np.array_equal(res.tau, good.tau)
 
 
+def _outcomes(api: CompiledApi) -> tuple[int, int, int, int]:
+    """(status bits seen, calls, calls inside the domain, accepted steps) over the properties' 400 draws."""
+    seen, calls, inside, accepted = 0, 0, 0, 0
+
+    @SETTINGS  # the settings of the properties above: the same 400 draws
+    @given(state=finite_state, plain=plain_inputs, corrupt=corruptions)
+    def collect(state, plain, corrupt):
+        nonlocal seen, calls, inside, accepted
+        _set_state(api, state)
+        args = _inputs(plain, corrupt)
+        s = api.step(*args).status
+        calls += 1
+        inside += in_domain(api.real, *args)
+        accepted += s & ERROR_MASK == 0
+        seen |= s
+
+    collect()
+    return seen, calls, inside, accepted
+
+
 def test_strategies_reach_every_outcome(lib):
     # The generators are not vacuous: over a fixed sample they produce
     # accepted steps, refused inputs, saturation and the guard. (ERR_NUMERIC
     # needs a state outside the box now that the domain refuses overflowing
     # inputs: tests/generated_c/test_api_numeric.py.)
     for prefix in ("uuv_dsmc", "uuv_dsmc_f32"):
-        api = CompiledApi(lib, prefix)
-        seen, calls, inside, accepted = 0, 0, 0, 0
-
-        @SETTINGS  # the settings of the properties above: the same 400 draws
-        @given(state=finite_state, plain=plain_inputs, corrupt=corruptions)
-        def collect(state, plain, corrupt):
-            nonlocal seen, calls, inside, accepted
-            _set_state(api, state)
-            args = _inputs(plain, corrupt)
-            s = api.step(*args).status
-            calls += 1
-            inside += in_domain(api.real, *args)
-            accepted += s & ERROR_MASK == 0
-            seen |= s
-
-        collect()
+        seen, calls, inside, accepted = _outcomes(CompiledApi(lib, prefix))
         print(f"{prefix}: {calls} calls, {inside} inside the domain, {accepted} accepted steps")
         for name in ("ERR_INPUT", "SATURATED", "SINGULAR_GUARD"):
             assert seen & STATUS[name], (prefix, name)

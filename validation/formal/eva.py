@@ -97,7 +97,7 @@ class EvaResult:
         out = [f"{self.alarms} alarm(s)"] if self.alarms else []
         if exp is None:
             return out + [f"no expectations for {self.prefix} {self.analysis} in validation/formal/eva.py EXPECTED"]
-        for category, (valid, unknown, invalid) in self.properties.items():
+        for category, (_valid, unknown, invalid) in self.properties.items():
             if unknown or invalid:
                 out.append(f"{category.lower()}: {unknown} unknown, {invalid} invalid")
         for category, want in exp.valid:

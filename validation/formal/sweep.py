@@ -113,7 +113,7 @@ def run_slice(exe: Path, dump: Path | None = None) -> SweepResult:
 
 def _chunks(n: int) -> list[tuple[int, int]]:
     edges = np.linspace(0, TOP + 1, n + 1).astype(np.int64)
-    return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+    return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a]
 
 
 def run_sweep(exe: Path, jobs: int = 2, chunks: int = 32, progress=print) -> tuple[SweepResult, int]:
