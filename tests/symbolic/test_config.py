@@ -183,15 +183,36 @@ def test_options_read_from_a_file_give_the_same_law_as_the_same_options_in_code(
         ('[options]\nvariant = "fixed"\n', ["options.variant", "'fixed'", "'paper'", "'corrected'"]),
         ('[options]\nswitching = "sat"\nboundary_layer = -0.1\n', ["options.boundary_layer", "> 0"]),
         ("gains = 3\n", ["[gains]", "table"]),
+        # Malformed files (issue 27), as bytes:
+        (b"\x93\xfe\x00\x81binary", ["not UTF-8 text", "byte 0x93 on line 1"]),
+        (b"[vehicle]\n# masse\xe9\nm = 185\n", ["not UTF-8 text", "byte 0xe9 on line 2"]),
+        ("[gains]\nk1 = 1.0\n".encode("utf-16"), ["not UTF-8 text", "byte 0xff on line 1"]),
+        (b"[gains]\nk1 = 1.0\x00\n", ["not valid TOML"]),
+        (b"[gains]\nk1 = " + b"9" * 400 + b"\n", ["gains.k1 = 999999...999 (an integer of 400 digits)", "beyond the range of a double"]),
+        (b"[gains]\nk1 = " + b"9" * 5000 + b"\n", ["not usable TOML", "4300 digits"]),
+        (b"[gains]\nk1 = 1e400\n", ["gains.k1 = inf: must be a finite number > 0, in [1e-18, 1e18] [1/s]"]),
+        (b"[gains]\nk2 = -nan\n", ["gains.k2 = nan: must be a finite number"]),
+        (b"[options]\ntau_u_max = -inf\n", ["options.tau_u_max = -inf: must be a finite number"]),
+        (b"[gains]\nk1 = {value = 1.7}\n", ["gains.k1 = a table: must be a real number", "got a table"]),
+        (b"[gains]\nk1 = [1.7]\n", ["gains.k1 = an array: must be a real number", "got an array"]),
+        (b"[gains]\nks1 = 1979-05-27\n", ["gains.ks1 = 1979-05-27: must be a real number", "got date"]),
+        (b"[options]\nguards = {a = 1}\n", ["options.guards = a table: must be true or false, got a table"]),
+        (b"[options]\nvariant = 3\n", ["options.variant = 3: must be one of 'paper', 'corrected'"]),
+        (b"[[gains]]\nk1 = 1.0\n", ["[gains] must be a table, got an array"]),
+        (b"vehicle = 185.0\n", ["[vehicle] must be a table, got float"]),
+        (b"x = " + b"[" * 3000 + b"]" * 3000 + b"\n", ["nested too deeply"]),
+        (b"a." * 200 + b"b = 1\n", ["line 1: more than 128 '.'"]),
+        (b"# comment\n" * 7000, ["larger than 64 KiB"]),
     ],
-)
+    ids=lambda v: repr(v)[:40] if isinstance(v, (str, bytes)) else "",  # a 5000-digit file is no test id
+)  # fmt: skip
 def test_bad_values_named_with_range(tmp_path, toml, words):
     f = tmp_path / "bad.toml"
-    f.write_text(toml)
+    f.write_bytes(toml if isinstance(toml, bytes) else toml.encode())
     with pytest.raises(ConfigError) as exc:
         load_config(f)
     msg = str(exc.value)
-    assert str(f) in msg
+    assert str(f) in msg and "\n" not in msg, msg
     for w in words:
         assert w in msg, (w, msg)
 
@@ -296,38 +317,6 @@ def test_integer_fields_by_declaration():
             Section(n=bad)
         assert str(exc.value).startswith("test.n = ") and words in str(exc.value), str(exc.value)
     assert Section(n=7).float32_problems() == []  # an integer is no float32 constant
-
-
-@pytest.mark.parametrize("content, words", [
-    (b"\x93\xfe\x00\x81binary", ["not UTF-8 text", "byte 0x93 on line 1"]),
-    (b"[vehicle]\n# masse\xe9\nm = 185\n", ["not UTF-8 text", "byte 0xe9 on line 2"]),
-    ("[gains]\nk1 = 1.0\n".encode("utf-16"), ["not UTF-8 text", "byte 0xff on line 1"]),
-    (b"[gains]\nk1 = 1.0\x00\n", ["not valid TOML"]),
-    (b"[gains]\nk1 = " + b"9" * 400 + b"\n", ["gains.k1 = 999999...999 (an integer of 400 digits)", "beyond the range of a double"]),
-    (b"[gains]\nk1 = " + b"9" * 5000 + b"\n", ["not usable TOML", "4300 digits"]),
-    (b"[gains]\nk1 = 1e400\n", ["gains.k1 = inf: must be a finite number > 0, in [1e-18, 1e18] [1/s]"]),
-    (b"[gains]\nk2 = -nan\n", ["gains.k2 = nan: must be a finite number"]),
-    (b"[options]\ntau_u_max = -inf\n", ["options.tau_u_max = -inf: must be a finite number"]),
-    (b"[gains]\nk1 = {value = 1.7}\n", ["gains.k1 = a table: must be a real number", "got a table"]),
-    (b"[gains]\nk1 = [1.7]\n", ["gains.k1 = an array: must be a real number", "got an array"]),
-    (b"[gains]\nks1 = 1979-05-27\n", ["gains.ks1 = 1979-05-27: must be a real number", "got date"]),
-    (b"[options]\nguards = {a = 1}\n", ["options.guards = a table: must be true or false, got a table"]),
-    (b"[options]\nvariant = 3\n", ["options.variant = 3: must be one of 'paper', 'corrected'"]),
-    (b"[[gains]]\nk1 = 1.0\n", ["[gains] must be a table, got an array"]),
-    (b"vehicle = 185.0\n", ["[vehicle] must be a table, got float"]),
-    (b"x = " + b"[" * 3000 + b"]" * 3000 + b"\n", ["nested too deeply"]),
-    (b"a." * 200 + b"b = 1\n", ["line 1: more than 128 '.'"]),
-    (b"# comment\n" * 7000, ["larger than 64 KiB"]),
-])  # fmt: skip
-def test_malformed_files_are_one_line_naming_the_file(tmp_path, content, words):
-    f = tmp_path / "bad.toml"
-    f.write_bytes(content)
-    with pytest.raises(ConfigError) as exc:
-        load_config(f)
-    msg = str(exc.value)
-    assert str(f) in msg and "\n" not in msg, msg
-    for w in words:
-        assert w in msg, (w, msg)
 
 
 def test_a_device_is_not_read_whole(tmp_path):
