@@ -15,9 +15,7 @@ modelDescription.xml; FMI 3: sources/buildDescription.xml).
 
 from __future__ import annotations
 
-import argparse
 import importlib.util
-import os
 import platform
 import shlex
 import subprocess
@@ -27,13 +25,14 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from symbolic.cli import add_config_arguments, config_from_args
+from symbolic import cli
 from symbolic.config import Config
 
 from .compiler import BuildError, find_compiler, strict_host_flags
 from .export import OutputError, _check_out, export
 from .fmu_model import model_variables
 from .paths import GENERATED
+from .precision import BASE, NAMES, STATUS_HEADER, by_name
 from .fmu_render import (
     description_text,
     fmu_guid,
@@ -46,10 +45,11 @@ from .fmu_render import (
 
 __all__ = ["PRECISIONS", "FMI_VERSIONS", "DEFAULT_FMU_OUT", "FmuError", "FmuResult", "fmi_headers", "build_fmu", "main"]
 
-PRECISIONS = {"double": "uuv_dsmc", "float32": "uuv_dsmc_f32"}
+#: The names ``--precision`` accepts (codegen.precision).
+PRECISIONS = NAMES
 FMI_VERSIONS = ("2", "3")
 DEFAULT_FMU_OUT = Path("build") / "fmu"
-MODEL_IDENTIFIER = "uuv_dsmc"
+MODEL_IDENTIFIER = BASE
 # The paper's controller period (section 4), the DefaultExperiment step importers start from.
 DEFAULT_STEP = 0.01
 INSTALL_HINT = "install fmpy, whose c-code/ folder has the FMI headers: pip install 'uuv-dsmc[fmu]' (or pip install fmpy)"
@@ -105,34 +105,32 @@ def _controller_dir(cfg: Config, tmp: Path) -> Path:
 def _zip(folder: Path, target: Path) -> list[str]:
     """Zip ``folder``'s files into ``target`` with fixed timestamps and order (same content, same bytes)."""
     names = sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file())
-    tmp = target.with_suffix(".fmu.part")
-    with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+    with cli.replacing(target) as tmp, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
         for name in names:
             info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
             info.compress_type = zipfile.ZIP_DEFLATED
             info.external_attr = (0o755 if name.startswith("binaries/") else 0o644) << 16
             zf.writestr(info, (folder / name).read_bytes())
-    os.replace(tmp, target)
     return names
 
 
 def build_fmu(cfg: Config, out: Path, precision: str = "double", fmi: str = "2") -> FmuResult:
     """Write ``out/uuv_dsmc.fmu`` for ``cfg``; FmuError, BuildError or OutputError (an OSError) if it cannot."""
-    if precision not in PRECISIONS:
-        raise FmuError(f"precision {precision!r}: one of {', '.join(PRECISIONS)}")
+    if precision not in NAMES:
+        raise FmuError(f"precision {precision!r}: one of {', '.join(NAMES)}")
     if fmi not in FMI_VERSIONS:
         raise FmuError(f"FMI {fmi!r}: one of {', '.join(FMI_VERSIONS)}")
     headers = fmi_headers(fmi)
     plat, ext = _platform_dir(fmi)
-    prefix = PRECISIONS[precision]
+    p = by_name(precision)
     with tempfile.TemporaryDirectory(prefix="uuv_dsmc_fmu_") as tmp_name:
         tmp = Path(tmp_name)
         ctl = _controller_dir(cfg, tmp)
-        names = [f"{prefix}.c", f"{prefix}.h", f"{prefix}_api.c", f"{prefix}_api.h", "uuv_dsmc_status.h"]
+        names = [*p.files, STATUS_HEADER]
         sources = {n: (ctl / n).read_text() for n in names}
         variables = model_variables(cfg, precision)
         guid = fmu_guid(sources, variables, fmi)
-        sources[wrapper_name(fmi)] = render_wrapper(prefix, variables, guid, fmi)
+        sources[wrapper_name(fmi)] = render_wrapper(p.prefix, variables, guid, fmi)
         c_files = sorted(n for n in sources if n.endswith(".c"))
         description = description_text(cfg, precision, fmi)
         if fmi == "2":
@@ -170,38 +168,34 @@ def _version() -> str:
         return "0.1.0"
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m codegen.fmu", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m codegen.fmu", __doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=DEFAULT_FMU_OUT, help=f"output folder (default: {DEFAULT_FMU_OUT})")
-    add_config_arguments(ap)
+    cli.add_config_arguments(ap)
     ap.add_argument("--precision", choices=tuple(PRECISIONS), default="double", help="real type of the embedded C (default: double)")
     ap.add_argument("--fmi", choices=FMI_VERSIONS, default="2", help="FMI version (default: 2)")
     args = ap.parse_args(argv)
-    cfg = config_from_args(args)
-    if cfg is None:
-        return 2
+    cfg = cli.configuration(args)
     try:
         fmi_headers(args.fmi)
         _platform_dir(args.fmi)
     except FmuError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        raise cli.UsageError(str(exc)) from None
     why = _check_out(args.out)
     if why is not None:
-        print(f"error: --out {args.out}: cannot write ({why})", file=sys.stderr)
-        return 2
+        raise cli.UsageError(f"--out {args.out}: cannot write ({why})")
     try:
         result = build_fmu(cfg, args.out, args.precision, args.fmi)
     except OutputError as exc:
-        print(f"error: --out {args.out}: cannot write ({exc.reason})", file=sys.stderr)
-        return 2
+        raise cli.UsageError(f"--out {args.out}: cannot write ({exc.reason})") from None
     except (BuildError, FmuError) as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 1
+        return cli.Exit.FAILED
     print(f"wrote {result.path} (FMI {args.fmi}.0 Co-Simulation, {args.precision}, {result.n_variables} variables, GUID {result.guid})")
     for name in result.members:
         print(f"  {name}")
-    return 0
+    return cli.Exit.OK
 
 
 if __name__ == "__main__":

@@ -42,6 +42,8 @@ __all__ = [
     "kind_needs",
     "allowed_range",
     "float32_problem",
+    "DELAY_STEPS_MAX",
+    "integer_statement",
 ]
 
 PAPER = "Xu, Wang & Qiao (2015), sec. 4"
@@ -52,6 +54,10 @@ GAMMA = "uuv-dsmc; 1 is the paper's (23), (31), (43), cf. Ioannou & Sun (1996) s
 F_BOUND = "uuv-dsmc projection; measured peak over the paper's six runs {peak}; physical: {why}"
 
 VARIANTS = ("paper", "corrected")
+#: Largest options.delay_steps (docs/delay.md, "The maximum"): 1 s of latency at dt 0.1 s; each
+#: period costs ~380 Cortex-M4F cycles (N = 10: ctl_step 5.0x N = 0's) and ~1.3 KB of unrolled
+#: code, and beyond 1 s the nominal model's prediction error nears the latency it removes.
+DELAY_STEPS_MAX = 10
 SWITCHING = ("sign", "sat", "tanh")
 
 
@@ -76,8 +82,8 @@ FLT32_MAX = float.fromhex("0x1.fffffep+127")
 #: (m22, m33 alike), their reciprocals, vp_min^2 (the vp flag's threshold), 1/boundary_layer,
 #: gamma2/m33 and m33/m22. With every value's magnitude in [1e-18, 1e18] each of those lies in
 #: [5e-37, 2e36] (m33/m22 at 1e-18/2e18 and 2e18/1e-18), inside float32's normal range
-#: [1.2e-38, 3.4e38] with a factor 20 to spare at both ends: none rounds to 0 or to a subnormal, none overflows (GCC's "floating constant exceeds
-#: range of 'float'" under the Makefile's -Werror). tests/codegen/test_config_builds.py exports
+#: [1.2e-38, 3.4e38] with a factor 20 to spare at both ends: none rounds to 0 or to a subnormal,
+#: none overflows (GCC's "floating constant exceeds range of 'float'" under the Makefile's -Werror). tests/codegen/test_config_builds.py exports
 #: configurations drawn over these ranges, reads every constant of the float32 C and builds both
 #: precisions with the Makefile.
 MAGNITUDE = (1e-18, 1e18)
@@ -130,9 +136,10 @@ def _num(default: float, unit: str, source: str, allowed: str, doc: str, kind: s
     return field(default=default, metadata={"unit": unit, "source": source, "range": allowed, "doc": doc, "kind": kind})
 
 
-def _int(default: int, unit: str, source: str, low: int, high: int, doc: str, kind: str = "count") -> Any:
-    """An integer field in [low, high]."""
-    meta = {"unit": unit, "source": source, "bounds": (low, high), "doc": doc, "kind": kind}
+def _int(default: int, counts: str, source: str, lo: int, hi: int, doc: str, kind: str = "count") -> Any:
+    """An integer field in [lo, hi] counting ``counts`` (range "integer"; unit "1": a count is dimensionless)."""
+    meta = {"unit": "1", "counts": counts, "source": source, "range": "integer", "bounds": (lo, hi), "doc": doc,
+            "kind": kind}  # fmt: skip
     return field(default=default, metadata=meta)
 
 
@@ -142,6 +149,26 @@ def _flag(default: bool, doc: str) -> Any:
 
 def _choice(default: str, choices: tuple[str, ...], doc: str) -> Any:
     return field(default=default, metadata={"choices": choices, "doc": doc, "source": "uuv-dsmc option"})
+
+
+def integer_statement(f: Any) -> str:
+    """'an integer in [lo, hi] (what it counts)': an integer field's allowed values as its error message states them."""
+    lo, hi = f.metadata["bounds"]
+    return f"an integer in [{lo}, {hi}] ({f.metadata['counts']})"
+
+
+def _checked_integer(where: str, value: Any, f: Any) -> int:
+    """``value`` as an int in the field's bounds; an integral float (2.0, as a TOML writer of floats gives) counts."""
+    lo, hi = f.metadata["bounds"]
+    statement = integer_statement(f)
+    shown = f"{where} = {_shown(value)}"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{shown}: must be {statement}, got {_type_name(value)}")
+    if isinstance(value, float) and not (math.isfinite(value) and value.is_integer()):
+        raise ConfigError(f"{shown}: must be {statement}, got a non-integer number")
+    if not lo <= value <= hi:
+        raise ConfigError(f"{shown}: must be {statement}")
+    return int(value)
 
 
 def field_kind(f: dataclasses.Field) -> Kind | None:
@@ -157,8 +184,7 @@ def allowed_range(f: dataclasses.Field) -> str:
     if kind is None:
         raise ValueError(f"{f.name} is not a number field")
     if kind.integer:
-        low, high = f.metadata["bounds"]
-        return f"an integer in [{low}, {high}]"
+        return integer_statement(f)
     sign = f.metadata["range"]
     statement, _, note = _RANGES[sign][1].partition(" (")
     note = f" ({note}" if note else ""
@@ -193,15 +219,10 @@ def _checked_number(where: str, value: Any, f: dataclasses.Field) -> int | float
 
     What the sign and the type ask; the float32 magnitudes are Config's check (:func:`float32_problem`).
     """
-    kind, unit, allowed = field_kind(f), f.metadata["unit"], allowed_range(f)
+    if field_kind(f).integer:
+        return _checked_integer(where, value, f)
+    unit, allowed = f.metadata["unit"], allowed_range(f)
     shown = f"{where} = {_shown(value)}"
-    if kind.integer:
-        low, high = f.metadata["bounds"]
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{shown}: must be {allowed} [{unit}], got {_type_name(value)}")
-        if not low <= value <= high:
-            raise ConfigError(f"{shown}: must be {allowed} [{unit}]")
-        return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(f"{shown}: must be a real number {allowed} [{unit}], got {_type_name(value)}")
     if isinstance(value, float) and not math.isfinite(value):  # TOML's nan, inf, or a literal beyond 1.8e308
@@ -269,11 +290,17 @@ class _Validated:
         return cls(**data)
 
     def describe(self) -> list[tuple[str, Any, str, str]]:
-        """(name, value, unit, source) per field, for reports and generated headers."""
+        """(name, value, unit, source) per real-valued field, for reports and generated headers.
+
+        Integer fields (options.delay_steps) are not listed: the generated
+        headers and the FMU's description list the real numbers baked into
+        the law, and a header naming delay_steps belongs with the code that
+        emits the predictor.
+        """
         return [
             (f.name, getattr(self, f.name), f.metadata.get("unit", ""), f.metadata["source"])
             for f in dataclasses.fields(self)  # type: ignore[arg-type]
-            if "unit" in f.metadata
+            if "unit" in f.metadata and "bounds" not in f.metadata
         ]
 
 
@@ -407,6 +434,12 @@ class Options(_Validated):
         0.1, "1", "uuv-dsmc status", "positive",
         "status threshold: effective yaw input gain (1 - d rd/d r) below this is reported as low",
         kind="limit",
+    )  # fmt: skip
+    delay_steps: int = _int(
+        0, "control periods", "uuv-dsmc delay compensation (issue 23)", 0, DELAY_STEPS_MAX,
+        "measurement delay to compensate, in control periods (a count): the controller keeps the last N "
+        "(tau_u, tau_r, dt) it applied and predicts the measured eta, nu over them with model (1) before "
+        "the law (symbolic.predictor); 0 = off",
     )  # fmt: skip
 
 

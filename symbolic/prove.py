@@ -11,11 +11,12 @@ cross-check), 1 otherwise, naming the first failing lemma.
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time
 from pathlib import Path
+
+from . import cli
 
 
 #: Bounds of --samples: one state already exercises every comparison of the
@@ -48,10 +49,12 @@ def report_problem(path: Path) -> str | None:
     return None
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m symbolic.prove", description=__doc__.split("\n")[0])
+    ap = cli.parser("python -m symbolic.prove", __doc__.split("\n")[0])
     ap.add_argument("--report", type=Path, help="write the Markdown report here")
-    ap.add_argument("--config", type=Path, help="TOML configuration (default: the paper's values)")
+    # no --variant: the proof checks both variants of the law whatever the configuration's
+    cli.add_config_arguments(ap, variant=False)
     ap.add_argument("--samples", type=int, default=100_000,
                     help=f"random states of the numeric cross-check, {MIN_SAMPLES} to {MAX_SAMPLES:,} "
                     "(default 100,000; >= 1e5 in CI)")  # fmt: skip
@@ -66,13 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--report {args.report}: {why}")
 
     t0 = time.perf_counter()
-    from symbolic.config import ConfigError, load_config
-
-    try:
-        cfg = load_config(args.config)
-    except ConfigError as exc:
-        print(f"error: --config {args.config}: {exc}", file=sys.stderr)
-        return 2
+    cfg = cli.configuration(args)
 
     from .proof.report import markdown, summary
     from .proof.runner import run_proof
@@ -82,12 +79,11 @@ def main(argv: list[str] | None = None) -> int:
     print(summary(run, seconds))
     if args.report:
         try:
-            args.report.write_text(markdown(run, seconds))
+            cli.write_text(args.report, markdown(run, seconds))
         except OSError as exc:
-            print(f"error: --report {args.report}: cannot write ({exc.strerror or exc})", file=sys.stderr)
-            return 2
+            raise cli.UsageError(f"--report {args.report}: cannot write ({exc.strerror or exc})") from None
         print(f"report: {args.report}")
-    return 1 if run.failures() else 0
+    return cli.Exit.FAILED if run.failures() else cli.Exit.OK
 
 
 if __name__ == "__main__":

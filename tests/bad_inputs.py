@@ -92,6 +92,8 @@ COMMANDS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
     ("validation.tune.floor", "validation.tune.floor", ("--tuned", "{config}")),
     ("codegen.fmu", "codegen.fmu", ("--out", "fmu")),
     ("validation.fmu", "validation.fmu.__main__", ()),
+    ("validation.campaign", "validation.campaign.cli", ("--out", "campaign")),
+    ("validation.delay", "validation.delay.cli", ()),
 )
 
 

@@ -48,6 +48,7 @@ OPTIONS = {
     "F3_hat_max": (1000.0, "N m", "uuv-dsmc projection"),  # testing
     "dt_max": (1.0, "s", "uuv-dsmc C API"),  # testing (UUV_DSMC_DT_MAX)
     "yaw_gain_min": (0.1, "1", "uuv-dsmc status"),  # testing
+    "delay_steps": (0, "1", "uuv-dsmc delay compensation"),  # issue 23: "0 = off and the default"; a count
 }
 
 
@@ -183,6 +184,13 @@ def test_options_read_from_a_file_give_the_same_law_as_the_same_options_in_code(
         ('[options]\nvariant = "fixed"\n', ["options.variant", "'fixed'", "'paper'", "'corrected'"]),
         ('[options]\nswitching = "sat"\nboundary_layer = -0.1\n', ["options.boundary_layer", "> 0"]),
         ("gains = 3\n", ["[gains]", "table"]),
+        # issue 23: an integer, 0 = off, at most the justified maximum (10, docs/delay.md)
+        ("[options]\ndelay_steps = 11\n", ["options.delay_steps", "11", "an integer in [0, 10]", "control periods"]),
+        ("[options]\ndelay_steps = -1\n", ["options.delay_steps", "-1", "an integer in [0, 10]"]),
+        ("[options]\ndelay_steps = 2.5\n", ["options.delay_steps", "2.5", "non-integer"]),
+        ("[options]\ndelay_steps = true\n", ["options.delay_steps", "True", "bool"]),
+        ('[options]\ndelay_steps = "2"\n', ["options.delay_steps", "'2'", "str"]),
+        ("[options]\ndelay_steps = nan\n", ["options.delay_steps", "nan", "non-integer"]),
         # Malformed files (issue 27), as bytes:
         (b"\x93\xfe\x00\x81binary", ["not UTF-8 text", "byte 0x93 on line 1"]),
         (b"[vehicle]\n# masse\xe9\nm = 185\n", ["not UTF-8 text", "byte 0xe9 on line 2"]),
@@ -217,6 +225,21 @@ def test_bad_values_named_with_range(tmp_path, toml, words):
         assert w in msg, (w, msg)
 
 
+@pytest.mark.parametrize("text, value", [("2", 2), ("10", 10), ("0", 0), ("2.0", 2)])
+def test_delay_steps_is_stored_as_an_int(tmp_path, text, value):
+    # 2.0 counts: a writer of floats (validation.tune's tuned.toml) must load back into the same Config.
+    f = tmp_path / "c.toml"
+    f.write_text(f"[options]\ndelay_steps = {text}\n")
+    got = load_config(f).options.delay_steps
+    assert got == value and type(got) is int
+
+
+def test_integer_fields_stay_out_of_describe():
+    # describe() feeds the generated headers and the FMU's description: the default config's
+    # C must stay byte-identical (tests/codegen), so the integer option is not listed there.
+    assert "delay_steps" not in {name for name, *_ in Options(delay_steps=3).describe()}
+
+
 def test_direct_construction_is_validated_too():
     with pytest.raises(ConfigError, match=r"gains\.ks1 = -0\.5"):
         Gains(ks1=-0.5)
@@ -242,6 +265,10 @@ def test_missing_and_broken_files(tmp_path):
 FLT32_MIN, FLT32_MAX = 2.0**-126, 3.4028234663852886e38  # float32's least normal and largest finite value
 
 
+def _meta_of(name):
+    return next(f.metadata for _, _, f in _number_fields() if f.name == name)
+
+
 def _number_fields():
     for name, cls in (("vehicle", VehicleParams), ("gains", Gains), ("options", Options)):
         for f in dataclasses.fields(cls):
@@ -250,10 +277,13 @@ def _number_fields():
 
 
 def test_every_number_declares_a_float32_kind():
-    # Every number of today's sections is baked into the C as a constant (the FMU lists the damping too).
+    # Every real of today's sections is baked into the C as a constant (the FMU lists the damping too);
+    # the one integer (options.delay_steps) is a count.
     kinds = {f.name: f.metadata.get("kind") for _, _, f in _number_fields()}
-    assert all(k in ("coefficient", "gain", "limit") for k in kinds.values()), kinds
-    assert all(KINDS[k].float32 and not KINDS[k].integer for k in kinds.values())
+    reals = {n: k for n, k in kinds.items() if "bounds" not in dict(_meta_of(n))}
+    assert all(k in ("coefficient", "gain", "limit") for k in reals.values()), kinds
+    assert all(KINDS[k].float32 and not KINDS[k].integer for k in reals.values())
+    assert {n: k for n, k in kinds.items() if n not in reals} == {"delay_steps": "count"}
 
 
 def test_magnitude_window_keeps_every_two_value_constant_normal_in_float32():
@@ -302,7 +332,7 @@ def test_a_plant_may_leave_the_window_a_controller_config_may_not():
 
 
 def test_integer_fields_by_declaration():
-    # The generic mechanism a count option (e.g. a delay in steps) gets by declaring kind "count" and bounds.
+    # The generic mechanism (options.delay_steps uses it): kind "count", bounds, no float32 window.
     from symbolic.config import _int, _Validated
 
     @dataclasses.dataclass(frozen=True)
@@ -310,13 +340,15 @@ def test_integer_fields_by_declaration():
         _section = "test"
         n: int = _int(3, "steps", "test", 0, 50, "a count")
 
-    assert Section().n == 3 and type(Section(n=50).n) is int
-    for bad, words in [(51, "must be an integer in [0, 50] [steps]"), (-1, "must be an integer in [0, 50]"),
-                       (2.0, "got float"), (True, "got bool"), ("3", "got str"), (10**400, "(an integer of 401 digits)")]:  # fmt: skip
+    assert Section().n == 3 and type(Section(n=50).n) is int and Section(n=2.0).n == 2  # an integral float counts
+    for bad, words in [(51, "must be an integer in [0, 50] (steps)"), (-1, "must be an integer in [0, 50]"),
+                       (2.5, "non-integer"), (True, "got bool"), ("3", "got str"),
+                       (10**400, "(an integer of 401 digits)")]:  # fmt: skip
         with pytest.raises(ConfigError) as exc:
             Section(n=bad)
         assert str(exc.value).startswith("test.n = ") and words in str(exc.value), str(exc.value)
     assert Section(n=7).float32_problems() == []  # an integer is no float32 constant
+    assert KINDS[dataclasses.fields(Options)[-1].metadata["kind"]].integer  # options.delay_steps: a count
 
 
 def test_a_device_is_not_read_whole(tmp_path):

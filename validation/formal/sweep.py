@@ -1,6 +1,6 @@
 """`python -m validation.formal.sweep`: every float32 |psi| <= PSI_MAX through the sin/cos helper, both spellings.
 
-    python -m validation.formal.sweep [--source DIR] [--jobs J] [--chunks N] [--slice]
+    python -m validation.formal.sweep [--generated DIR] [--jobs J] [--chunks N] [--slice]
 
 The float32 Eva proof reads the helper of ``codegen/sincos.py`` with its
 ``__FRAMAC__`` branches: range compares, and clamps of the reduced argument
@@ -29,7 +29,9 @@ from pathlib import Path
 import numpy as np
 
 from codegen.paths import DEFAULT_OUT
+from codegen.precision import FLOAT32
 from codegen.sincos import PSI_LIMIT, ULP_BOUND
+from symbolic import cli
 
 __all__ = ["DRIVER", "SweepResult", "helper_text", "build_sweep", "run_slice", "run_sweep", "main"]
 
@@ -91,9 +93,9 @@ def helper_text(c_text: str, framac: bool) -> str:
 
 
 def build_sweep(source_dir: Path, build_dir: Path) -> Path:
-    """The sweep executable for the helper in ``source_dir``/uuv_dsmc_f32.c (RuntimeError if it does not build)."""
+    """The sweep executable for the helper in the float32 C of ``source_dir`` (RuntimeError if it does not build)."""
     build_dir.mkdir(parents=True, exist_ok=True)
-    c_text = (Path(source_dir) / "uuv_dsmc_f32.c").read_text()
+    c_text = (Path(source_dir) / FLOAT32.source).read_text()
     header = build_dir / "sincos_helpers.h"
     header.write_text(f"#define LIM {PSI_LIMIT!r}f\n" + helper_text(c_text, False) + helper_text(c_text, True))
     exe = build_dir / "sincos_sweep"
@@ -163,38 +165,37 @@ def _positive(lo: int, hi: int):
     return parse
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m validation.formal.sweep", description=__doc__.splitlines()[0])
-    ap.add_argument("--source", type=Path, default=DEFAULT_OUT, help="folder of the generated C (default: generated/)")
+    ap = cli.parser("python -m validation.formal.sweep", __doc__.splitlines()[0])
+    cli.add_generated_argument(ap, DEFAULT_OUT, "the generated C whose float32 sin/cos helper is swept")
     ap.add_argument("--jobs", type=_positive(1, 64), default=2, help="processes at once, 1 to 64 (default 2)")
     ap.add_argument("--chunks", type=_positive(1, 4096), default=32, help="bit ranges the sweep is cut into (default 32)")
     ap.add_argument("--slice", action="store_true", help="CI's fixed slice (edges, 2^21 seeded values) instead")
     args = ap.parse_args(argv)
-    if not (args.source / "uuv_dsmc_f32.c").is_file():
-        ap.error(f"--source {args.source}: uuv_dsmc_f32.c not found (run `python -m codegen.export`)")
+    source = cli.generated_folder(args.generated, [FLOAT32.source], ap)
     with tempfile.TemporaryDirectory(prefix="uuv_dsmc_sweep_") as tmp:
         try:
-            exe = build_sweep(args.source, Path(tmp))
+            exe = build_sweep(source, Path(tmp))
         except (RuntimeError, ValueError, OSError) as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
+            raise cli.UsageError(str(exc)) from None
         what = "the slice" if args.slice else f"every float32 |x| <= {PSI_LIMIT:g} (both signs), {args.jobs} jobs"
-        print(f"== sin/cos helper of {args.source / 'uuv_dsmc_f32.c'}: {what} ==", flush=True)
+        print(f"== sin/cos helper of {source / FLOAT32.source}: {what} ==", flush=True)
         t0 = time.perf_counter()
         try:
             if args.slice:
-                res, done = run_slice(exe), 1
+                res = run_slice(exe)
             else:
-                res, done = run_sweep(exe, args.jobs, args.chunks, progress=lambda s: print(s, flush=True))
+                res, _ = run_sweep(exe, args.jobs, args.chunks, progress=lambda s: print(s, flush=True))
         except KeyboardInterrupt:
-            print("interrupted: no result (the chunks above finished)", file=sys.stderr)
-            return 130
+            print("\ninterrupted: no result (the chunks above finished)", file=sys.stderr)
+            return cli.Exit.INTERRUPTED
         except (RuntimeError, OSError, subprocess.CalledProcessError) as exc:
             print(f"error: {exc}", file=sys.stderr)
-            return 1
+            return cli.Exit.FAILED
     print(f"{res.summary()}; {time.perf_counter() - t0:.1f} s wall")
     print("RESULT: " + ("the __FRAMAC__ clamps change nothing and the bound holds" if res.ok else "FAILED"))
-    return 0 if res.ok else 1
+    return cli.Exit.OK if res.ok else cli.Exit.FAILED
 
 
 if __name__ == "__main__":
