@@ -30,7 +30,7 @@ from hypothesis import strategies as st
 
 from codegen.export import export
 from codegen.paths import GENERATED
-from symbolic.config import KINDS, MAGNITUDE, Config, Gains, Options, VehicleParams
+from symbolic.config import DELAY_STEPS_MAX, KINDS, MAGNITUDE, Config, Gains, Options, VehicleParams
 from tests.toolchains import require_tools
 
 pytestmark = pytest.mark.codegen
@@ -77,17 +77,18 @@ configs = st.builds(Config, *(section_values(cls) for _, cls in SECTIONS))
 def _corner(vehicle: dict, gains: float, limits: float, **options) -> Config:
     """Every vehicle field as given (others at +-HI), every gain and every real option at one magnitude."""
     v = {f.name: (HI if f.metadata["range"] == "positive" else -HI) for f in dataclasses.fields(VehicleParams)}
-    real = {f.name for f in dataclasses.fields(Options) if "range" in f.metadata}
+    real = {f.name for f in dataclasses.fields(Options) if "range" in f.metadata and "bounds" not in f.metadata}
     return Config(VehicleParams(**{**v, **vehicle}), Gains(**{f.name: gains for f in dataclasses.fields(Gains)}),
                   Options(**{n: limits for n in real}, **options))  # fmt: skip
 
 
 # The corners of the window where the folded constants are extreme: m22 = 2e18 with m33 = 1e-18 (m33/m22
-# = 5e-37), gamma2/m33 = 1e36, vp_min^2 = 1e-36 and 1/boundary_layer = 1e18 ('corrected' folds gamma2/m33).
+# = 5e-37), gamma2/m33 = 1e36, vp_min^2 = 1e-36 and 1/boundary_layer = 1e18 ('corrected' folds gamma2/m33);
+# the second with the longest delay compensation (the predictor's model (1) holds m, the damping, 1/m_ii).
 SMALL_YAW = {"Iz": LO, "N_rdot": 0.0}
 CORNERS = [
     _corner(SMALL_YAW, HI, LO, variant="corrected", switching="sat"),
-    _corner({}, LO, HI, variant="corrected", switching="tanh", guards=False),
+    _corner({}, LO, HI, variant="corrected", switching="tanh", guards=False, delay_steps=DELAY_STEPS_MAX),
     _corner({"m": LO, "X_udot": 0.0, "Y_vdot": 0.0, **SMALL_YAW}, LO, LO, variant="paper", projection=False),
 ]
 
