@@ -106,7 +106,7 @@ class Outcome:
     @property
     def message(self) -> str:
         """The error line without its command-specific prefix ('error: ', 'error: --config FILE: ')."""
-        return re.sub(r"^error: (--config \S+: )?", "", self.stderr.strip())
+        return re.sub(r"^error: (--config( \S+)?: )?", "", self.stderr.strip())
 
 
 def write_case(case: Case, folder: Path) -> str:

@@ -158,6 +158,7 @@ INTERRUPTED = (
     Interrupted("validation.fuzz", ("--steps", "100000000")),  # builds, then a minute of fuzzing
     Interrupted("validation.formal", ("--precision", "double", "--analysis", "domain", "--libfuzzer-runs", "0",
                                       "--out", "OUT")),  # Frama-C/Eva (~1 min)  # fmt: skip
+    Interrupted("validation.formal.sweep", ()),  # builds, then a minute of the sweep's processes
     Interrupted("validation.fmu", ("--plot", "OUT")),  # the FMU's build and checks (~30 s)
     Interrupted("validation.campaign", ("--runs", "100000", "--workers", "1", "--chunk-size", "5", "--out", "OUT",
                                         "--no-progress"), after=5.0),  # cluster start, then chunks  # fmt: skip

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import signal
 import subprocess
 import sys
 import tempfile
@@ -135,6 +136,8 @@ def run_sweep(exe: Path, jobs: int = 2, chunks: int = 32, progress=print) -> tup
                                 time.perf_counter()))  # fmt: skip
             proc, started = running.pop(0)
             out, _ = proc.communicate()
+            if proc.returncode == -signal.SIGINT:  # a terminal's Ctrl-C reached the chunk's process first
+                raise KeyboardInterrupt
             if proc.returncode != 0:
                 raise RuntimeError(f"sweep chunk failed (exit {proc.returncode})")
             part = SweepResult.parse(out, time.perf_counter() - started)
