@@ -24,10 +24,14 @@ import casadi as ca
 import sympy as sp
 
 from .backend import Backend
+from .config import Config
 from .guards import STATUS_FLAGS
 from .model import kinematics
 
-__all__ = ["Signals", "measured_rates", "ETA", "NU", "CTRL", "REF", "INPUTS", "CTRL_DOT", "DIAG", "FLAGS"]
+__all__ = [
+    "Signals", "measured_rates", "ETA", "NU", "CTRL", "REF", "INPUTS", "CTRL_DOT", "DIAG", "FLAGS",
+    "FORWARD_STATE", "FORWARD_INTEGRALS", "EXTRA_STATE_DOC", "extra_state", "controller_state",
+]  # fmt: skip
 
 ETA = ("x", "y", "psi")
 NU = ("u", "v", "r")
@@ -45,6 +49,37 @@ DIAG = (
 )  # fmt: skip
 #: The status flags of a step, 1 or 0 (:data:`symbolic.guards.STATUS_FLAGS`, where they are computed).
 FLAGS = STATUS_FLAGS
+#: Controller state options.forward adds: the supervisor's mode (symbolic.forward).
+FORWARD_STATE = ("tracking",)
+#: ... and, unless forward.warm_start, the approach's integral action (symbolic.forward.approach_rates).
+FORWARD_INTEGRALS = ("F1_approach", "F3_approach")
+#: Extra controller state -> (unit, meaning, value at ctl_init), for headers and docs.
+EXTRA_STATE_DOC = {
+    "tracking": ("1", "forward supervisor's mode: 1 the paper's law tracks, 0 approach (line of sight); "
+                 "a real, exactly 0 or 1 after every step; >= 0.5 reads as 1", 0.0),
+    "F1_approach": ("N", "approach's integral action, estimate of the lumped surge term F1 of (13); "
+                    "|.| <= F1_hat_max with projection; held while tracking", 0.0),
+    "F3_approach": ("N m", "approach's integral action, estimate of the lumped yaw term F3 of (33); "
+                    "|.| <= F3_hat_max with projection; held while tracking", 0.0),
+}  # fmt: skip
+
+
+def extra_state(cfg: Config) -> tuple[str, ...]:
+    """Controller state the configuration adds after CTRL, in a fixed order: options.forward's first.
+
+    options.forward: FORWARD_STATE, then FORWARD_INTEGRALS unless
+    forward.warm_start. An option that needs more state (a delay
+    compensation's ring of past inputs, say) appends its names here, after
+    those of the options before it.
+    """
+    if not cfg.options.forward:
+        return ()
+    return FORWARD_STATE + (() if cfg.forward.warm_start else FORWARD_INTEGRALS)
+
+
+def controller_state(cfg: Config) -> tuple[str, ...]:
+    """The whole controller state of ``cfg``: CTRL, then :func:`extra_state`."""
+    return CTRL + extra_state(cfg)
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,8 @@ LAYERS: dict[str, set[str]] = {
     "validation.tune": {"symbolic", "codegen", "validation.host", "validation.sim", "validation.campaign"},
     "validation.formal": {"symbolic", "codegen", "validation.host"},
     "validation.fmu": {"symbolic", "codegen", "validation.host", "validation.sim"},
+    # The forward-tracking experiment: the campaign's loop, draws and metrics over candidate controllers.
+    "validation.forward": {"symbolic", "codegen", "validation.host", "validation.sim", "validation.campaign"},
     "validation.bench": {"symbolic", "codegen", "validation.host", "validation.sim", "validation.target",
                          "validation.campaign"},
     # Issue 23's phase-1 evidence: its own closed loop, campaign draws, the M4F cost estimate.

@@ -30,14 +30,16 @@ from hypothesis import strategies as st
 
 from codegen.export import export
 from codegen.paths import GENERATED
-from symbolic.config import DELAY_STEPS_MAX, KINDS, MAGNITUDE, Config, Gains, Options, VehicleParams
+from symbolic.config import (_RANGES, DELAY_STEPS_MAX, KINDS, MAGNITUDE, Config, ConfigError, ForwardParams, Gains, Options,
+                             VehicleParams)  # fmt: skip
 from tests.toolchains import require_tools
 
 pytestmark = pytest.mark.codegen
 
 #: Drawn configurations per CI run (plus the 3 explicit corners): 9 builds, about 30 s.
 EXAMPLES = int(os.environ.get("UUV_DSMC_CONFIG_EXAMPLES", "6"))
-SECTIONS = (("vehicle", VehicleParams), ("gains", Gains), ("options", Options))
+#: Every section of a Config (the class of each field's default), so that a new section is drawn too.
+SECTIONS = tuple((f.name, f.default_factory) for f in dataclasses.fields(Config))
 FLT32_MIN, FLT32_MAX = 2.0**-126, 3.4028234663852886e38
 # A C floating literal as the float32 files spell them (codegen.emit adds the f): decimal, suffix optional.
 FLOAT_LITERAL = re.compile(r"(?<![\w.])((?:\d+\.\d*|\.\d+)(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)[fF]?(?![\w.])")
@@ -64,33 +66,63 @@ def field_values(f: dataclasses.Field) -> st.SearchStrategy:
         return magnitude
     if sign == "nonnegative":
         return st.one_of(st.just(0.0), magnitude)
-    return st.one_of(st.just(0.0), magnitude.map(lambda x: -x))
+    if sign == "nonpositive":
+        return st.one_of(st.just(0.0), magnitude.map(lambda x: -x))
+    # An interval within (0, HI] ("in (0, 1)", "in (0, pi/2)"): its upper end from the range's own predicate.
+    inside = _RANGES[sign][0]
+    top = _upper_end(inside)
+    return st.one_of(st.just(LO), st.floats(math.log10(LO), math.log10(top)).map(lambda e: min(max(10.0**e, LO), top)),
+                     st.just(math.nextafter(top, 0.0))).filter(inside)  # fmt: skip
+
+
+def _upper_end(inside) -> float:
+    """The supremum of {x in [LO, HI]: inside(x)} for a predicate true on an interval starting at or below LO."""
+    lo, hi = LO, HI
+    for _ in range(200):  # bisection to the last bit
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if inside(mid) else (lo, mid)
+    return hi
+
+
+def _section(cls: type, kw: dict) -> object | None:
+    """The section, or None where a rule across its fields refuses the draw (forward: psi_on < psi_off)."""
+    try:
+        return cls(**kw)
+    except ConfigError:
+        return None
 
 
 def section_values(cls: type) -> st.SearchStrategy:
-    return st.fixed_dictionaries({f.name: field_values(f) for f in dataclasses.fields(cls)}).map(lambda kw: cls(**kw))
+    fields = st.fixed_dictionaries({f.name: field_values(f) for f in dataclasses.fields(cls)})
+    return fields.map(lambda kw: _section(cls, kw)).filter(lambda sec: sec is not None)
 
 
 configs = st.builds(Config, *(section_values(cls) for _, cls in SECTIONS))
 
 
-def _corner(vehicle: dict, gains: float, limits: float, **options) -> Config:
-    """Every vehicle field as given (others at +-HI), every gain and every real option at one magnitude."""
+def _corner(vehicle: dict, gains: float, limits: float, supervisor: dict, **options) -> Config:
+    """Every vehicle field as given (others at +-HI), every gain and every real option at one magnitude, the
+    forward supervisor's reals at ``limits`` where their range allows (its bounded ones and ``supervisor`` as given)."""
     v = {f.name: (HI if f.metadata["range"] == "positive" else -HI) for f in dataclasses.fields(VehicleParams)}
     real = {f.name for f in dataclasses.fields(Options) if "range" in f.metadata and "bounds" not in f.metadata}
+    fw = {f.name: limits for f in dataclasses.fields(ForwardParams) if f.metadata.get("range") == "positive"}
     return Config(VehicleParams(**{**v, **vehicle}), Gains(**{f.name: gains for f in dataclasses.fields(Gains)}),
-                  Options(**{n: limits for n in real}, **options))  # fmt: skip
+                  Options(**{n: limits for n in real}, **options), ForwardParams(**{**fw, **supervisor}))  # fmt: skip
 
 
 # The corners of the window where the folded constants are extreme: m22 = 2e18 with m33 = 1e-18 (m33/m22
 # = 5e-37), gamma2/m33 = 1e36, vp_min^2 = 1e-36 and 1/boundary_layer = 1e18 ('corrected' folds gamma2/m33);
-# the second with the longest delay compensation (the predictor's model (1) holds m, the damping, 1/m_ii).
+# the second with the longest delay compensation (the predictor's model (1) holds m, the damping, 1/m_ii),
+# the first and the third with the forward supervisor (m11 k_u, m33 k_r, m11 - m22, 1/lookahead).
 SMALL_YAW = {"Iz": LO, "N_rdot": 0.0}
 CORNERS = [
-    _corner(SMALL_YAW, HI, LO, variant="corrected", switching="sat"),
-    _corner({}, LO, HI, variant="corrected", switching="tanh", guards=False, delay_steps=DELAY_STEPS_MAX),
-    _corner({"m": LO, "X_udot": 0.0, "Y_vdot": 0.0, **SMALL_YAW}, LO, LO, variant="paper", projection=False),
-]
+    _corner(SMALL_YAW, HI, LO, {"e_off": HI, "psi_on": LO, "psi_off": 1.5, "speed_margin": LO},
+            variant="corrected", switching="sat", forward=True),
+    _corner({}, LO, HI, {"e_on": LO, "psi_on": 1.5, "psi_off": 1.57, "speed_margin": 0.999999},
+            variant="corrected", switching="tanh", guards=False, delay_steps=DELAY_STEPS_MAX),
+    _corner({"m": LO, "X_udot": 0.0, "Y_vdot": 0.0, **SMALL_YAW}, LO, LO, {"e_off": 1.0}, variant="paper",
+            projection=False, forward=True),
+]  # fmt: skip
 
 
 def float32_constant_problems(text: str) -> list[str]:
@@ -117,7 +149,8 @@ def toolchain():
 
 
 @settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])  # fmt: skip
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
+                                 HealthCheck.filter_too_much])  # fmt: skip
 @example(cfg=CORNERS[0])
 @example(cfg=CORNERS[1])
 @example(cfg=CORNERS[2])
