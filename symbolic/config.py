@@ -11,6 +11,7 @@ same structure from a TOML file with the sections ``[vehicle]``, ``[gains]``,
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import math
 import sys
 from dataclasses import dataclass, field
@@ -32,6 +33,16 @@ __all__ = [
     "load_config",
     "VARIANTS",
     "SWITCHING",
+    "Kind",
+    "KINDS",
+    "MAGNITUDE",
+    "FLT32_MIN",
+    "FLT32_MAX",
+    "MAX_FILE_BYTES",
+    "field_kind",
+    "kind_needs",
+    "allowed_range",
+    "float32_problem",
     "DELAY_STEPS_MAX",
     "integer_statement",
 ]
@@ -55,7 +66,8 @@ class ConfigError(ValueError):
     """A configuration value is missing, unknown, of the wrong type or out of range."""
 
 
-# Allowed ranges, by name: (predicate, human-readable statement).
+# Signs, by name: (predicate, human-readable statement). The predicates compare exactly, also
+# for Python integers beyond the range of a double (a 400-digit TOML integer).
 _RANGES = {
     "positive": (lambda x: x > 0, "> 0"),
     "nonpositive": (lambda x: x <= 0, "<= 0 (hydrodynamic derivatives are negative by convention)"),
@@ -64,9 +76,75 @@ _RANGES = {
     "acute": (lambda x: 0 < x < math.pi / 2, "in (0, pi/2)"),
 }
 
+#: float32's least positive normal number and its largest finite one.
+FLT32_MIN = 2.0**-126
+FLT32_MAX = float.fromhex("0x1.fffffep+127")
 
-def _num(default: float, unit: str, source: str, allowed: str, doc: str) -> Any:
-    return field(default=default, metadata={"unit": unit, "source": source, "range": allowed, "doc": doc})
+#: Magnitudes a nonzero real baked into the float32 C may have. The C holds each such value as a
+#: float32 constant and, folded by CasADi, constants made of at most two of them: m11 = m - X_udot
+#: (m22, m33 alike), their reciprocals, vp_min^2 (the vp flag's threshold), 1/boundary_layer,
+#: gamma2/m33 and m33/m22. With every value's magnitude in [1e-18, 1e18] each of those lies in
+#: [5e-37, 2e36] (m33/m22 at 1e-18/2e18 and 2e18/1e-18), inside float32's normal range
+#: [1.2e-38, 3.4e38] with a factor 20 to spare at both ends: none rounds to 0 or to a subnormal,
+#: none overflows (GCC's "floating constant exceeds range of 'float'" under the Makefile's -Werror).
+#: tests/codegen/test_config_builds.py exports configurations drawn over these ranges, reads every
+#: constant of the float32 C and builds both precisions with the Makefile.
+MAGNITUDE = (1e-18, 1e18)
+
+
+@dataclass(frozen=True)
+class Kind:
+    """What a number field is, and so what it must be beyond its sign: a real the float32 C holds, or an integer.
+
+    A field declares its kind in its metadata (``kind``); the validation and
+    docs/configuration.md read what follows from it here, so a new field of a
+    known kind is checked for what the float32 build needs by its declaration alone.
+    """
+
+    name: str
+    doc: str
+    integer: bool = False
+    #: A real the float32 C bakes in as a constant: finite, and 0 (where the sign allows) or of a
+    #: magnitude in MAGNITUDE, checked by Config (a VehicleParams alone also describes the simulated
+    #: plant, in double, whose campaign factors may take it beyond).
+    float32: bool = True
+
+
+KINDS = {
+    "coefficient": Kind("coefficient", "a parameter of the vehicle model (1)"),
+    "gain": Kind("gain", "a gain or rate of the law"),
+    "limit": Kind("limit", "a bound, floor, threshold, width or time constant the law clamps to, compares with or "
+                  "divides by"),
+    "count": Kind("count", "a whole number (of steps, of items) within the field's bounds", integer=True, float32=False),
+}
+
+
+def _sci(x: float) -> str:
+    """1e-18, 1e18: a power of ten as the messages and the docs write it."""
+    return f"{x:.0e}".replace("e+", "e")
+
+
+def kind_needs(kind: Kind) -> str:
+    """What the float32 build needs of a field of this kind, in words (docs/configuration.md)."""
+    if kind.integer:
+        return "an integer within the field's bounds (not a float32 constant)"
+    if not kind.float32:
+        return "finite (not baked into the float32 C)"
+    lo, hi = _sci(MAGNITUDE[0]), _sci(MAGNITUDE[1])
+    return (f"finite; 0 (where its sign allows) or a magnitude in [{lo}, {hi}], so that it and the constants "
+            "made of it are normal floats")
+
+
+def _num(default: float, unit: str, source: str, allowed: str, doc: str, kind: str = "coefficient") -> Any:
+    """A real field: its sign (a key of _RANGES) and its kind (a key of KINDS) give its allowed range."""
+    return field(default=default, metadata={"unit": unit, "source": source, "range": allowed, "doc": doc, "kind": kind})
+
+
+def _int(default: int, counts: str, source: str, lo: int, hi: int, doc: str, kind: str = "count") -> Any:
+    """An integer field in [lo, hi] counting ``counts`` (range "integer"; unit "1": a count is dimensionless)."""
+    meta = {"unit": "1", "counts": counts, "source": source, "range": "integer", "bounds": (lo, hi), "doc": doc,
+            "kind": kind}  # fmt: skip
+    return field(default=default, metadata=meta)
 
 
 def _flag(default: bool, doc: str) -> Any:
@@ -75,12 +153,6 @@ def _flag(default: bool, doc: str) -> Any:
 
 def _choice(default: str, choices: tuple[str, ...], doc: str) -> Any:
     return field(default=default, metadata={"choices": choices, "doc": doc, "source": "uuv-dsmc option"})
-
-
-def _int(default: int, counts: str, source: str, lo: int, hi: int, doc: str) -> Any:
-    """An integer field in [lo, hi] counting ``counts`` (range "integer"; unit "1": a count is dimensionless)."""
-    meta = {"unit": "1", "counts": counts, "source": source, "range": "integer", "bounds": (lo, hi), "doc": doc}
-    return field(default=default, metadata=meta)
 
 
 def integer_statement(f: Any) -> str:
@@ -93,13 +165,90 @@ def _checked_integer(where: str, value: Any, f: Any) -> int:
     """``value`` as an int in the field's bounds; an integral float (2.0, as a TOML writer of floats gives) counts."""
     lo, hi = f.metadata["bounds"]
     statement = integer_statement(f)
+    shown = f"{where} = {_shown(value)}"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{where} = {value!r}: must be {statement}, got {type(value).__name__}")
+        raise ConfigError(f"{shown}: must be {statement}, got {_type_name(value)}")
     if isinstance(value, float) and not (math.isfinite(value) and value.is_integer()):
-        raise ConfigError(f"{where} = {value!r}: must be {statement}, got a non-integer number")
+        raise ConfigError(f"{shown}: must be {statement}, got a non-integer number")
     if not lo <= value <= hi:
-        raise ConfigError(f"{where} = {value!r}: must be {statement}")
+        raise ConfigError(f"{shown}: must be {statement}")
     return int(value)
+
+
+def field_kind(f: dataclasses.Field) -> Kind | None:
+    """The kind of a number field (None for a flag or a choice)."""
+    if "flag" in f.metadata or "choices" in f.metadata:
+        return None
+    return KINDS[f.metadata.get("kind", "coefficient")]
+
+
+def allowed_range(f: dataclasses.Field) -> str:
+    """A number field's allowed values in words: its sign and, for a float32 real, its magnitudes."""
+    kind = field_kind(f)
+    if kind is None:
+        raise ValueError(f"{f.name} is not a number field")
+    if kind.integer:
+        return integer_statement(f)
+    sign = f.metadata["range"]
+    statement, note = _RANGES[sign][1], ""
+    if (cut := statement.find(" (")) >= 0 and statement[cut + 2 : cut + 3].isalpha():  # an explanation, not "(0, 1)"
+        statement, note = statement[:cut], statement[cut:]
+    if not kind.float32:
+        return statement + note
+    lo, hi = _sci(MAGNITUDE[0]), _sci(MAGNITUDE[1])
+    window = {"positive": f"in [{lo}, {hi}]", "nonpositive": f"0 or in [-{hi}, -{lo}]",
+              "nonnegative": f"0 or in [{lo}, {hi}]"}.get(sign, f"at least {lo}")  # an interval within (0, 1e18]
+    return f"{statement}, {window}{note}"
+
+
+def _shown(value: Any) -> str:
+    """A value as a message shows it: its repr, a long integer by its digits, a table or an array by its kind."""
+    if isinstance(value, dict):
+        return "a table"
+    if isinstance(value, list):
+        return "an array"
+    if isinstance(value, (datetime.date, datetime.time)):  # TOML dates and times (datetime is a date)
+        return value.isoformat()
+    if isinstance(value, int) and not isinstance(value, bool) and len(str(abs(value))) > 20:
+        text = str(value)
+        return f"{text[:6]}...{text[-3:]} (an integer of {len(text.lstrip('-'))} digits)"
+    return repr(value)
+
+
+def _type_name(value: Any) -> str:
+    return {dict: "a table", list: "an array"}.get(type(value), type(value).__name__)
+
+
+def _checked_number(where: str, value: Any, f: dataclasses.Field) -> int | float:
+    """The value of number field ``f`` as stored (int or float), or ConfigError with the allowed range and unit.
+
+    What the sign and the type ask; the float32 magnitudes are Config's check (:func:`float32_problem`).
+    """
+    if field_kind(f).integer:
+        return _checked_integer(where, value, f)
+    unit, allowed = f.metadata["unit"], allowed_range(f)
+    shown = f"{where} = {_shown(value)}"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{shown}: must be a real number {allowed} [{unit}], got {_type_name(value)}")
+    if isinstance(value, float) and not math.isfinite(value):  # TOML's nan, inf, or a literal beyond 1.8e308
+        raise ConfigError(f"{shown}: must be a finite number {allowed} [{unit}]")
+    if not -sys.float_info.max <= value <= sys.float_info.max:  # an integer beyond a double (exact comparison)
+        raise ConfigError(f"{shown}: must be {allowed} [{unit}]; it is beyond the range of a double")
+    if not _RANGES[f.metadata["range"]][0](value):
+        raise ConfigError(f"{shown}: must be {allowed} [{unit}]")
+    return float(value)
+
+
+def float32_problem(where: str, value: float, f: dataclasses.Field) -> str | None:
+    """Why a number field's value cannot go into the float32 C (None if it can): a magnitude outside MAGNITUDE."""
+    kind = field_kind(f)
+    if kind is None or kind.integer or not kind.float32 or value == 0:
+        return None
+    lo, hi = MAGNITUDE
+    if lo <= abs(value) <= hi:
+        return None
+    return (f"{where} = {value!r}: must be {allowed_range(f)} [{f.metadata['unit']}] (the float32 C holds it and "
+            "constants made of it, normal floats only within these magnitudes)")  # fmt: skip
 
 
 class _Validated:
@@ -113,34 +262,30 @@ class _Validated:
             where = f"{self._section}.{f.name}"
             if "flag" in f.metadata:
                 if not isinstance(value, bool):
-                    raise ConfigError(f"{where} = {value!r}: must be true or false, got {type(value).__name__}")
+                    raise ConfigError(f"{where} = {_shown(value)}: must be true or false, got {_type_name(value)}")
                 continue
             if "choices" in f.metadata:
                 if not isinstance(value, str) or value not in f.metadata["choices"]:
                     raise ConfigError(
-                        f"{where} = {value!r}: must be one of {', '.join(map(repr, f.metadata['choices']))}"
+                        f"{where} = {_shown(value)}: must be one of {', '.join(map(repr, f.metadata['choices']))}"
                     )
                 continue
-            unit = f.metadata["unit"]
-            if "bounds" in f.metadata:
-                object.__setattr__(self, f.name, _checked_integer(where, value, f))
-                continue
-            pred, statement = _RANGES[f.metadata["range"]]
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ConfigError(
-                    f"{where} = {value!r}: must be a real number {statement} [{unit}], got {type(value).__name__}"
-                )
-            if not math.isfinite(value):
-                raise ConfigError(f"{where} = {value!r}: must be a finite number {statement} [{unit}]")
-            if not pred(value):
-                raise ConfigError(f"{where} = {value!r}: must be {statement} [{unit}]")
-            # Store floats only, so that equal configurations print and hash alike.
-            object.__setattr__(self, f.name, float(value))
+            # Store reals as floats, so that equal configurations print and hash alike.
+            object.__setattr__(self, f.name, _checked_number(where, value, f))
+
+    def float32_problems(self) -> list[str]:
+        """Every field whose value the float32 C cannot hold (:func:`float32_problem`), one line each."""
+        out = []
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            problem = float32_problem(f"{self._section}.{f.name}", getattr(self, f.name), f)
+            if problem is not None:
+                out.append(problem)
+        return out
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any]) -> Any:
         if not isinstance(data, Mapping):
-            raise ConfigError(f"[{cls._section}] must be a table, got {type(data).__name__}")
+            raise ConfigError(f"[{cls._section}] must be a table, got {_type_name(data)}")
         names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
         unknown = sorted(set(data) - names)
         if unknown:
@@ -169,17 +314,17 @@ class VehicleParams(_Validated):
     """Rigid-body and hydrodynamic parameters of model (1), horizontal plane."""
 
     _section = "vehicle"
-    m: float = _num(185.0, "kg", PETTERSEN, "positive", "vehicle mass")
-    Iz: float = _num(50.0, "kg m^2", PETTERSEN, "positive", "yaw moment of inertia")
-    X_udot: float = _num(-30.0, "kg", PETTERSEN, "nonpositive", "surge added mass derivative")
-    Y_vdot: float = _num(-80.0, "kg", PETTERSEN, "nonpositive", "sway added mass derivative")
-    N_rdot: float = _num(-30.0, "kg m^2", PETTERSEN, "nonpositive", "yaw added inertia derivative")
-    X_u: float = _num(-70.0, "kg/s", PETTERSEN, "nonpositive", "linear surge damping")
-    X_uu: float = _num(-100.0, "kg/m", PETTERSEN, "nonpositive", "quadratic surge damping X_u|u|")
-    Y_v: float = _num(-100.0, "kg/s", PETTERSEN, "nonpositive", "linear sway damping")
-    Y_vv: float = _num(-200.0, "kg/m", PETTERSEN, "nonpositive", "quadratic sway damping Y_v|v|")
-    N_r: float = _num(-50.0, "kg m^2/s", PETTERSEN, "nonpositive", "linear yaw damping")
-    N_rr: float = _num(-100.0, "kg m^2", PETTERSEN, "nonpositive", "quadratic yaw damping N_r|r|")
+    m: float = _num(185.0, "kg", PETTERSEN, "positive", "vehicle mass", kind="coefficient")
+    Iz: float = _num(50.0, "kg m^2", PETTERSEN, "positive", "yaw moment of inertia", kind="coefficient")
+    X_udot: float = _num(-30.0, "kg", PETTERSEN, "nonpositive", "surge added mass derivative", kind="coefficient")
+    Y_vdot: float = _num(-80.0, "kg", PETTERSEN, "nonpositive", "sway added mass derivative", kind="coefficient")
+    N_rdot: float = _num(-30.0, "kg m^2", PETTERSEN, "nonpositive", "yaw added inertia derivative", kind="coefficient")
+    X_u: float = _num(-70.0, "kg/s", PETTERSEN, "nonpositive", "linear surge damping", kind="coefficient")
+    X_uu: float = _num(-100.0, "kg/m", PETTERSEN, "nonpositive", "quadratic surge damping X_u|u|", kind="coefficient")
+    Y_v: float = _num(-100.0, "kg/s", PETTERSEN, "nonpositive", "linear sway damping", kind="coefficient")
+    Y_vv: float = _num(-200.0, "kg/m", PETTERSEN, "nonpositive", "quadratic sway damping Y_v|v|", kind="coefficient")
+    N_r: float = _num(-50.0, "kg m^2/s", PETTERSEN, "nonpositive", "linear yaw damping", kind="coefficient")
+    N_rr: float = _num(-100.0, "kg m^2", PETTERSEN, "nonpositive", "quadratic yaw damping N_r|r|", kind="coefficient")
 
     @property
     def m11(self) -> float:
@@ -206,26 +351,28 @@ class Gains(_Validated):
     """Controller gains of laws (8), (9), (15), (21), (26), (35), (41)."""
 
     _section = "gains"
-    k1: float = _num(1.7, "1/s", PAPER, "positive", "surge virtual-control gain, eq. (8)")
-    k2: float = _num(1.0, "1/s", PAPER, "positive", "sway virtual-control gain, eq. (9)")
-    k3: float = _num(0.1, "1/s", PAPER, "positive", "virtual-velocity error gain, eq. (26)")
-    c1: float = _num(0.8, "1/s", PAPER, "positive", "surge sliding surface slope, eq. (15)")
-    c2: float = _num(1.3, "1/s", PAPER, "positive", "yaw sliding surface slope, eq. (35)")
-    ks1: float = _num(0.5, "N/s", PAPER, "positive", "surge switching gain, eq. (21)")
-    ks2: float = _num(0.5, "N m/s", PAPER, "positive", "yaw switching gain, eq. (41)")
-    ws1: float = _num(1.0, "kg/s^2", PAPER, "positive", "surge proportional reaching gain, eq. (21)")
-    ws2: float = _num(1.0, "kg m^2/s^2", PAPER, "positive", "yaw proportional reaching gain, eq. (41)")
+    k1: float = _num(1.7, "1/s", PAPER, "positive", "surge virtual-control gain, eq. (8)", kind="gain")
+    k2: float = _num(1.0, "1/s", PAPER, "positive", "sway virtual-control gain, eq. (9)", kind="gain")
+    k3: float = _num(0.1, "1/s", PAPER, "positive", "virtual-velocity error gain, eq. (26)", kind="gain")
+    c1: float = _num(0.8, "1/s", PAPER, "positive", "surge sliding surface slope, eq. (15)", kind="gain")
+    c2: float = _num(1.3, "1/s", PAPER, "positive", "yaw sliding surface slope, eq. (35)", kind="gain")
+    ks1: float = _num(0.5, "N/s", PAPER, "positive", "surge switching gain, eq. (21)", kind="gain")
+    ks2: float = _num(0.5, "N m/s", PAPER, "positive", "yaw switching gain, eq. (41)", kind="gain")
+    ws1: float = _num(1.0, "kg/s^2", PAPER, "positive", "surge proportional reaching gain, eq. (21)", kind="gain")
+    ws2: float = _num(1.0, "kg m^2/s^2", PAPER, "positive", "yaw proportional reaching gain, eq. (41)", kind="gain")
     gamma1: float = _num(
         1.0, "N/m", GAMMA, "positive",
         "adaptation gain of F1: F1_hat_dot = gamma1 (ue + c1 S1), eq. (23); V2 holds (F1 - F1_hat)^2/(2 gamma1)",
+        kind="gain",
     )  # fmt: skip
     gamma2: float = _num(
         1.0, "N/m", GAMMA, "positive",
         "adaptation gain of F2: F2_hat_dot = gamma2 alpha_ve, eq. (31) (+ vp cos(psi_e) S2 'corrected')",
+        kind="gain",
     )  # fmt: skip
     gamma3: float = _num(
         1.0, "N m/rad", GAMMA, "positive",
-        "adaptation gain of F3: F3_hat_dot = gamma3 (re + c2 S2), eq. (43)",
+        "adaptation gain of F3: F3_hat_dot = gamma3 (re + c2 S2), eq. (43)", kind="gain",
     )  # fmt: skip
 
 
@@ -244,7 +391,8 @@ class Options(_Validated):
         "sign", SWITCHING, "switching function in (21), (41): sgn(S), sat(S/phi) or tanh(S/phi)"
     )
     boundary_layer: float = _num(
-        0.1, "same as S", "uuv-dsmc option", "positive", "phi of sat/tanh switching; unused with 'sign'"
+        0.1, "same as S", "uuv-dsmc option", "positive", "phi of sat/tanh switching; unused with 'sign'",
+        kind="limit",
     )
     guards: bool = _flag(
         True,
@@ -254,13 +402,14 @@ class Options(_Validated):
     vp_min: float = _num(
         0.05, "m/s", "uuv-dsmc guard", "positive",
         "floor of the reference speed vp used in divisions (Assumption 1 asks vp >= vp_min > 0)",
+        kind="limit",
     )  # fmt: skip
     rd_den_min: float = _num(
         0.05, "m/s", "uuv-dsmc guard", "positive",
-        "floor of |vp cos(psi_e)|, the divisor of rd (26), keeping its sign",
+        "floor of |vp cos(psi_e)|, the divisor of rd (26), keeping its sign", kind="limit",
     )  # fmt: skip
-    tau_u_max: float = _num(2000.0, "N", "uuv-dsmc guard", "positive", "surge force limit |tau_u| <= tau_u_max")
-    tau_r_max: float = _num(1000.0, "N m", "uuv-dsmc guard", "positive", "yaw torque limit |tau_r| <= tau_r_max")
+    tau_u_max: float = _num(2000.0, "N", "uuv-dsmc guard", "positive", "surge force limit |tau_u| <= tau_u_max", kind="limit")
+    tau_r_max: float = _num(1000.0, "N m", "uuv-dsmc guard", "positive", "yaw torque limit |tau_r| <= tau_r_max", kind="limit")
     projection: bool = _flag(
         True,
         "project each F_i_hat onto [-F_i_hat_max, F_i_hat_max]: its rate is zeroed at a bound where it points "
@@ -270,25 +419,26 @@ class Options(_Validated):
         2000.0, "N",
         F_BOUND.format(peak="236 N (sinusoid, +0.3 rad)",
                        why="tracking holds tau_u = -F1 (13), so |F1| > tau_u_max (2000 N) cannot be tracked"),
-        "positive", "projection bound of F1_hat (assumed |F1| <= F1_hat_max)",
+        "positive", "projection bound of F1_hat (assumed |F1| <= F1_hat_max)", kind="limit",
     )  # fmt: skip
     F2_hat_max: float = _num(
         1000.0, "N",
         F_BOUND.format(peak="7.5 N (circle, +0.3 rad)",
                        why="|F2| <= m11 |u r| + d22 |v| + |tau_w2| = 645 + 300 + 31 N at |u| = 3 m/s, "
                            "|r| = 1 rad/s, |v| = 1 m/s and (45) with |lambda| <= 2"),
-        "positive", "projection bound of F2_hat (assumed |F2| <= F2_hat_max)",
+        "positive", "projection bound of F2_hat (assumed |F2| <= F2_hat_max)", kind="limit",
     )  # fmt: skip
     F3_hat_max: float = _num(
         1000.0, "N m",
         F_BOUND.format(peak="49 N m (sinusoid, +0.3 rad)",
                        why="tracking holds tau_r = -F3 (33), so |F3| > tau_r_max (1000 N m) cannot be tracked"),
-        "positive", "projection bound of F3_hat (assumed |F3| <= F3_hat_max)",
+        "positive", "projection bound of F3_hat (assumed |F3| <= F3_hat_max)", kind="limit",
     )  # fmt: skip
-    dt_max: float = _num(1.0, "s", "uuv-dsmc C API", "positive", "largest controller period the C API accepts")
+    dt_max: float = _num(1.0, "s", "uuv-dsmc C API", "positive", "largest controller period the C API accepts", kind="limit")
     yaw_gain_min: float = _num(
         0.1, "1", "uuv-dsmc status", "positive",
         "status threshold: effective yaw input gain (1 - d rd/d r) below this is reported as low",
+        kind="limit",
     )  # fmt: skip
     delay_steps: int = _int(
         0, "control periods", "uuv-dsmc delay compensation (issue 23)", 0, DELAY_STEPS_MAX,
@@ -319,57 +469,65 @@ class ForwardParams(_Validated):
 
     _section = "forward"
     psi_on: float = _num(
-        0.6, "rad", FORWARD, "acute", "handover to the paper's law needs |psi_e| <= psi_on (heading off the course)"
+        0.6, "rad", FORWARD, "acute", "handover to the paper's law needs |psi_e| <= psi_on (heading off the course)", kind="limit"
     )
     psi_off: float = _num(
         1.2, "rad", FORWARD, "acute",
         "back to approach where |psi_e| > psi_off; > psi_on, and < pi/2 so (26) is never used near its singularity",
+        kind="limit",
     )  # fmt: skip
-    e_on: float = _num(2.0, "m", FORWARD, "positive", "handover needs e = |(x - xd, y - yd)| <= e_on")
-    e_off: float = _num(8.0, "m", FORWARD, "positive", "back to approach where e > e_off (> e_on)")
+    e_on: float = _num(2.0, "m", FORWARD, "positive", "handover needs e = |(x - xd, y - yd)| <= e_on", kind="limit")
+    e_off: float = _num(8.0, "m", FORWARD, "positive", "back to approach where e > e_off (> e_on)", kind="limit")
     lead_on: float = _num(
         0.5, "m", FORWARD, "nonnegative",
         "handover needs the vehicle at most lead_on ahead of the reference point along its course "
         "(further ahead, (8) would command reverse surge)",
+        kind="limit",
     )  # fmt: skip
     speed_on: float = _num(
         0.03, "m/s", FORWARD, "positive",
         "handover needs the speed U = sgn(u) |(u, v)| within speed_on of vp (the approach's integral action then "
         "holds the lumped F1 at the speed the paper's law will track with)",
+        kind="limit",
     )  # fmt: skip
     lookahead: float = _num(
-        10.0, "m", LOS, "positive", "line-of-sight lookahead Delta: desired course psi_d + atan(-cross/Delta)"
+        10.0, "m", LOS, "positive", "line-of-sight lookahead Delta: desired course psi_d + atan(-cross/Delta)", kind="limit"
     )
     turn_rate: float = _num(
         0.5, "rad/s", FORWARD, "positive",
         "approach yaw rate gain: commanded rate = feedforward - turn_rate sin(chi), -turn_rate sgn(sin chi) beyond "
         "+-pi/2 (chi: heading minus line-of-sight course)",
+        kind="gain",
     )  # fmt: skip
     speed_margin: float = _num(
         0.7, "1", FORWARD, "unit_open",
         "approach surge speed vp (1 - speed_margin along/sqrt(speed_scale^2 + along^2)): between "
         "(1 -+ speed_margin) vp, forward always",
+        kind="gain",
     )  # fmt: skip
-    speed_scale: float = _num(5.0, "m", FORWARD, "positive", "along-track distance over which the approach speed adapts")
+    speed_scale: float = _num(5.0, "m", FORWARD, "positive", "along-track distance over which the approach speed adapts", kind="limit")
     k_u: float = _num(
-        0.5, "1/s", FORWARD, "positive", "approach speed loop gain: tau_u -> m11 k_u (u_a - U) - F1_approach, U = sgn(u) |(u, v)|"
+        0.5, "1/s", FORWARD, "positive", "approach speed loop gain: tau_u -> m11 k_u (u_a - U) - F1_approach, U = sgn(u) |(u, v)|", kind="gain"
     )
     k_r: float = _num(
-        2.0, "1/s", FORWARD, "positive", "approach yaw rate loop gain: tau_r -> m33 k_r (r_a - r) - (m11 - m22) u v - F3_approach"
+        2.0, "1/s", FORWARD, "positive", "approach yaw rate loop gain: tau_r -> m33 k_r (r_a - r) - (m11 - m22) u v - F3_approach", kind="gain"
     )
     ki_u: float = _num(
         0.1, "1/s^2", FORWARD, "positive",
         "approach speed integral gain: F1_approach_dot = -ki_u m11 (u_a - U), so F1_approach estimates the lumped F1 of (13) "
         "(s^2 + k_u s + ki_u: damping k_u/(2 sqrt(ki_u)))",
+        kind="gain",
     )  # fmt: skip
     ki_r: float = _num(
         0.25, "1/s^2", FORWARD, "positive",
         "approach yaw integral gain: F3_approach_dot = -ki_r m33 (r_a - r), F3_approach estimates the lumped F3 of (33)",
+        kind="gain",
     )  # fmt: skip
     input_lag: float = _num(
         0.3, "s", FORWARD, "positive",
         "in approach, tau_u and tau_r follow their commands with this time constant (integrated like T1, T2, "
         "so tau is continuous across a switch)",
+        kind="limit",
     )  # fmt: skip
 
     warm_start: bool = field(default=False, metadata={"flag": True, "source": FORWARD, "doc": (
@@ -400,6 +558,11 @@ class Config:
         for name, cls in (("vehicle", VehicleParams), ("gains", Gains), ("options", Options), ("forward", ForwardParams)):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(f"{name} must be a {cls.__name__}, got {type(getattr(self, name)).__name__}")
+        # What the float32 build needs of every field a Config bakes into the C (Kind.float32).
+        problems = [p for f in dataclasses.fields(self) for p in getattr(self, f.name).float32_problems()]
+        if problems:
+            more = f" (and {len(problems) - 1} more field(s) outside their range)" if len(problems) > 1 else ""
+            raise ConfigError(problems[0] + more)
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any]) -> "Config":
@@ -416,23 +579,59 @@ class Config:
         return dataclasses.replace(self, options=dataclasses.replace(self.options, **changes))
 
 
-def load_config(path: str | Path | None = None, variant: str | None = None) -> Config:
-    """Config from a TOML file; the paper's defaults where ``path`` is None or a key is absent.
+#: Largest configuration file read: 20 times the largest one the project writes (a tuned.toml, 3.3 KB);
+#: a device (/dev/zero) or a file of gigabytes is refused without reading it whole.
+MAX_FILE_BYTES = 64 * 1024
+#: Most '.' characters on one line. A configuration line needs a few (one key part and a decimal
+#: point); tomllib's time and memory grow with the square of a dotted key's depth (measured here:
+#: a key of 16,000 parts took 3.5 s, one of 32,000 parts 11 s and 3 GB).
+MAX_DOTS_PER_LINE = 128
 
-    ``variant``, where given (a command line's --variant), replaces the file's options.variant.
-    """
-    if path is None:
-        return Config() if variant is None else Config().with_options(variant=variant)
-    p = Path(path)
+
+def _read_toml(p: Path) -> dict[str, Any]:
+    """The TOML table of file ``p``, or ConfigError with one line naming the file and what is wrong with it."""
     try:
         with p.open("rb") as fh:
-            data = tomllib.load(fh)
+            raw = fh.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise ConfigError(f"configuration file {p} does not exist") from None
     except OSError as exc:  # a folder, no permission, ...
         raise ConfigError(f"configuration file {p} cannot be read: {exc.strerror or exc}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ConfigError(f"configuration file {p} is larger than {MAX_FILE_BYTES // 1024} KiB: not a configuration")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise ConfigError(
+            f"configuration file {p} is not UTF-8 text (byte 0x{raw[exc.start]:02x} on line {line}): "
+            "a TOML file is UTF-8"
+        ) from None
+    for n, line in enumerate(text.splitlines(), 1):
+        if line.count(".") > MAX_DOTS_PER_LINE:
+            raise ConfigError(f"configuration file {p}, line {n}: more than {MAX_DOTS_PER_LINE} '.' on one line; "
+                              "a configuration key has two parts (section.key)")  # fmt: skip
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"configuration file {p} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"configuration file {p} is not a configuration: arrays or tables nested too deeply") from None
+    except ValueError as exc:  # an integer literal beyond Python's 4300 digits
+        raise ConfigError(f"configuration file {p} is not usable TOML: {str(exc).split(';')[0]}") from None
+
+
+def load_config(path: str | Path | None = None, variant: str | None = None) -> Config:
+    """Config from a TOML file; the paper's defaults where ``path`` is None or a key is absent.
+
+    ``variant``, where given (a command line's --variant), replaces the file's options.variant.
+    Every problem, with the file or with a value in it, is a ConfigError of one line naming
+    the file and, where there is one, the field with its allowed range.
+    """
+    if path is None:
+        return Config() if variant is None else Config().with_options(variant=variant)
+    p = Path(path)
+    data = _read_toml(p)
     try:
         cfg = Config.from_mapping(data)
     except ConfigError as exc:

@@ -41,6 +41,8 @@ COMMANDS: tuple[Command, ...] = (
     Command("trace", "validation.target.trace", "validation.target.trace:main", "M4F cycles of ctl_step from QEMU"),
     Command("fuzz", "validation.fuzz", "validation.target.fuzz:main", "the C API's fuzz loop under sanitizers"),
     Command("formal", "validation.formal", "validation.formal.__main__:main", "Frama-C/Eva proofs, then libFuzzer"),
+    Command("sincos-sweep", "validation.formal.sweep", "validation.formal.sweep:main",
+            "every float32 psi through the sin/cos helper"),
     Command("fmu", "codegen.fmu", "codegen.fmu:main", "the controller as an FMI Co-Simulation FMU"),
     Command("fmu-check", "validation.fmu", "validation.fmu.__main__:main", "check the FMU with fmpy"),
     Command("campaign", "validation.campaign", "validation.campaign.cli:main", "a robustness campaign on Dask"),

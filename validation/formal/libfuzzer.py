@@ -37,6 +37,10 @@ def max_len(cfg: Config | None = None) -> int:
     return max(MAX_LEN, 9 * (13 + len(controller_state(cfg or Config())) + 2) + 1 + 19)
 
 
+#: What the target prints at exit: calls of ctl_step, those inside the domain, accepted steps.
+_COUNTS = re.compile(r"fuzz counts: calls (\d+) inside (\d+) accepted (\d+)")
+
+
 def _sources(source_dir: Path, prefix: str) -> list[str]:
     p = by_prefix(prefix)
     return [str(Path(source_dir) / p.api_source), str(Path(source_dir) / p.source)]
@@ -79,6 +83,12 @@ class FuzzResult:
     @property
     def rate(self) -> float:
         return self.runs / self.seconds if self.seconds > 0 else float("nan")
+
+    @property
+    def counts(self) -> tuple[int, int, int]:
+        """(calls of ctl_step, calls inside the domain, accepted steps), from the target's last report."""
+        found = _COUNTS.findall(self.log)
+        return tuple(map(int, found[-1])) if found else (0, 0, 0)  # type: ignore[return-value]
 
     def problem(self) -> str:
         lines = [ln for ln in self.log.splitlines() if "promise broken" in ln or "ERROR" in ln or "runtime error" in ln]

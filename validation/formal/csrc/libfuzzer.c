@@ -14,7 +14,15 @@
  * into the state box, which makes in-domain steps from any state of a running
  * controller reachable. A last byte (if any) passes some pointers as NULL. The
  * configuration's state layout, box and status bits come from fuzz_state.h
- * (validation/host/state_header.py, written next to the build).
+ * (validation/host/state_header.py, written next to the build). dt, when scaled or
+ * small, is drawn over (0, DT_MAX] or (0, 0.1 DT_MAX].
+ *
+ * Each input makes two calls of ctl_step, so that at least half of them take
+ * the accepted path: first the same bytes read inside the domain (each tag
+ * choosing only between small and scaled into the bound, x - xd and y - yd
+ * within POS_ERR_MAX, the state in its box, no NULL), a step the API must
+ * accept; then the bytes as above. The target counts the calls, those inside
+ * the domain and the accepted steps, and prints them at exit ("fuzz counts: ...").
  *
  * Oracle (any violation aborts, which libFuzzer reports with the input):
  *   - the return value equals out->status; no bit outside the configuration's defined ones;
@@ -71,16 +79,36 @@ static const int kept[FUZZ_N_STATE] = FUZZ_KEPT;
 static real lo_of(int k) { return k < N_IN ? -bound[k] : k < N_IN + FUZZ_N_STATE ? state_lo[k - N_IN] : -(k == N_VALUES - 2 ? M(TAU_U_MAX) : M(TAU_R_MAX)); }
 static real hi_of(int k) { return k < N_IN ? bound[k] : k < N_IN + FUZZ_N_STATE ? state_hi[k - N_IN] : (k == N_VALUES - 2 ? M(TAU_U_MAX) : M(TAU_R_MAX)); }
 
-/* One value from 9 bytes; ``inside`` is cleared when a scaled value may lie beyond the box [lo, hi]. */
-static real value(const uint8_t *p, int k, int *inside) {
+#define DT 12 /* index of dt among the values */
+
+static unsigned long long n_calls, n_inside, n_accepted;
+
+static void print_counts(void) {
+    fprintf(stderr, "fuzz counts: calls %llu inside %llu accepted %llu\n", n_calls, n_inside, n_accepted);
+}
+
+int LLVMFuzzerInitialize(int *argc, char ***argv) {
+    (void)argc;
+    (void)argv;
+    atexit(print_counts);
+    return 0;
+}
+
+/* One value from 9 bytes; ``inside`` is cleared when a scaled value may lie beyond the box [lo, hi].
+ * ``domain``: the tag chooses only among the values inside the domain (small or scaled into it; a state
+ * entry only scaled into its box, which need not hold the small values). */
+static real value(const uint8_t *p, int k, int *inside, int domain) {
     uint64_t bits;
-    double unit, mid, half;
+    double unit, u01, mid, half;
     real raw;
     memcpy(&bits, p + 1, sizeof bits);
-    unit = (double)(bits >> 11) * 0x1.0p-53 * 2.0 - 1.0; /* [-1, 1) */
+    u01 = (double)(bits >> 11) * 0x1.0p-53; /* [0, 1) */
+    unit = u01 * 2.0 - 1.0;                 /* [-1, 1) */
     mid = 0.5 * ((double)lo_of(k) + (double)hi_of(k));
     half = 0.5 * ((double)hi_of(k) - (double)lo_of(k));
-    switch (p[0] % 4u) {
+    if (k == DT && (domain || p[0] % 4u >= 2u)) /* dt over (0, DT_MAX], or (0, 0.1 DT_MAX] (small) */
+        return (real)((1.0 - u01) * (double)bound[DT] * (p[0] % 2u ? 1.0 : 0.1));
+    switch (domain ? (k < N_IN ? 2u + p[0] % 2u : 3u) : p[0] % 4u) {
     case 0: /* the raw bit pattern of the real type */
         memcpy(&raw, &bits, sizeof raw);
         *inside = 0;
@@ -96,21 +124,28 @@ static real value(const uint8_t *p, int k, int *inside) {
     }
 }
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+/* One call of ctl_step from the input's bytes, read inside the domain or as they are; every promise checked. */
+static void one_call(const uint8_t *data, size_t size, int domain) {
     P(state) st, before, expected;
     P(measurement) m;
     P(reference) r;
     P(output) o;
     real in[N_VALUES];
     int i, n = (int)(size / 9u), state_in_box = 1, dummy = 1, dt_valid;
-    uint8_t nulls = size % 9u ? data[size - 1] : 0u;
+    uint8_t nulls = size % 9u && !domain ? data[size - 1] : 0u;
     uint32_t ret = 0;
 
-    if (n < N_IN) return 0;
-    for (i = 0; i < N_IN; ++i) in[i] = value(data + 9 * i, i, &dummy);
+    if (n < N_IN) return;
+    for (i = 0; i < N_IN; ++i) in[i] = value(data + 9 * i, i, &dummy, domain);
+    if (domain) {
+        /* the reference within POS_ERR_MAX of the vehicle (0.999: x - xd rounds within it) */
+        in[6] = (real)((double)in[0] + 0.999 * (double)M(POS_ERR_MAX) * ((double)in[6] / (double)M(POS_MAX)));
+        in[7] = (real)((double)in[1] + 0.999 * (double)M(POS_ERR_MAX) * ((double)in[7] / (double)M(POS_MAX)));
+        for (i = 6; i < 8; ++i) in[i] = in[i] > M(POS_MAX) ? M(POS_MAX) : (in[i] < -M(POS_MAX) ? -M(POS_MAX) : in[i]);
+    }
     P(ctl_init)(&st);
     if (n >= N_VALUES) {
-        for (i = N_IN; i < N_VALUES; ++i) in[i] = value(data + 9 * i, i, &state_in_box);
+        for (i = N_IN; i < N_VALUES; ++i) in[i] = value(data + 9 * i, i, &state_in_box, domain);
         for (i = 0; i < FUZZ_N_STATE; ++i) st.ctrl[i] = in[N_IN + i];
         st.tau_last[0] = in[N_VALUES - 2];
         st.tau_last[1] = in[N_VALUES - 1];
@@ -129,6 +164,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         for (i = 0; i < 12; ++i) in_domain = in_domain && WITHIN(in[i], bound[i]);
         in_domain = in_domain && WITHIN((real)(in[0] - in[6]), M(POS_ERR_MAX)) && WITHIN((real)(in[1] - in[7]), M(POS_ERR_MAX));
         in_domain = in_domain && in[12] > 0 && in[12] <= M(DT_MAX);
+        if (domain && !(in_domain && state_in_box)) FAIL("the target's own in-domain draw left the domain");
+        n_calls += 1;
+        n_inside += in_domain && !(null && (nulls & 0x0Fu));
         ret = P(ctl_step)(null && (nulls & 1u) ? NULL : &st, null && (nulls & 2u) ? NULL : &m,
                           null && (nulls & 4u) ? NULL : &r, in[12], null && (nulls & 8u) ? NULL : &o);
         /* what an error step leaves: st unchanged, but for the history's record of (tau_last, dt) */
@@ -143,7 +181,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
             if (ret != UUV_DSMC_ERR_INPUT) FAIL("a NULL pointer not refused");
             if (memcmp((nulls & 1u) ? &before : &expected, &st, sizeof st) != 0)
                 FAIL("state changed with a NULL pointer (beyond the history's record)");
-            return 0;
+            return;
         }
         if (ret != o.status) FAIL("return value differs from out->status");
         if (ret & ~FUZZ_ALL_BITS) FAIL("undefined status bit");
@@ -161,7 +199,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         if (memcmp(&expected, &st, sizeof st) != 0) FAIL("state changed on error (beyond the history's record)");
         if (memcmp(&o.tau_u, &before.tau_last[0], sizeof(real)) || memcmp(&o.tau_r, &before.tau_last[1], sizeof(real)))
             FAIL("output is not the last valid tau");
-        return 0;
+        return;
     }
     for (i = 0; i < FUZZ_N_STATE; ++i) if (!isfinite(st.ctrl[i])) FAIL("non-finite state after an accepted step");
     /* a step clamps every entry it integrates into its box from any finite state; the history only
@@ -184,6 +222,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     if (((ret & UUV_DSMC_SATURATED) != 0) != (fabs((double)o.tau_u) >= M(TAU_U_MAX) || fabs((double)o.tau_r) >= M(TAU_R_MAX)))
         FAIL("SATURATED is not 'at a limit'");
     if (st.steps != before.steps + 1u || st.status != ret) FAIL("steps/status bookkeeping");
+    n_accepted += 1;
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+    one_call(data, size, 1);
+    one_call(data, size, 0);
     return 0;
 }
 
@@ -192,6 +236,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
 int main(int argc, char **argv) {
     static uint8_t buf[4096];
     int k;
+    LLVMFuzzerInitialize(&argc, &argv);
     for (k = 1; k < argc; ++k) {
         FILE *f = fopen(argv[k], "rb");
         size_t len;
