@@ -54,7 +54,7 @@ import pandas as pd
 
 from validation.sim.campaign_loop import Draws, LoopResult
 from validation.sim.disturbances import bias
-from validation.sim.plant import PlantSpec, plant_parameters
+from validation.sim.plant import MATH, PlantSpec, current_velocity, plant_parameters
 from validation.sim.references import get_reference
 from validation.sim.simulate import InitialOffset, Setup
 
@@ -90,10 +90,11 @@ class Simulated:
 
 
 def setup_of(run: RunSpec) -> Setup:
-    """The :class:`Setup` of ``run``: drawn plant, (45) scaled by disturbance_scale, its start and seed."""
+    """The :class:`Setup` of ``run``: drawn plant, (45) scaled by disturbance_scale, the current, its start and seed."""
     nominal = run.controller.vehicle
     b = tuple(run.disturbance_scale * x for x in bias(nominal))
-    plant = PlantSpec(run.plant_params(nominal), b)  # type: ignore[arg-type]
+    current = current_velocity(MATH, run.current_speed, run.current_direction)
+    plant = PlantSpec(run.plant_params(nominal), b, current)  # type: ignore[arg-type]
     offset = InitialOffset(behind=-run.along, left=run.cross, heading=run.heading)
     return Setup(
         get_reference(run.scenario), plant, dt=run.dt, duration=run.duration, offset=offset,

@@ -25,7 +25,10 @@ where absent):
 Cartesian product indexed by the run id (mixed radix, first factor slowest),
 so ``runs`` defaults to the grid's size; the others are drawn. ``[draw.plant]``
 holds the factor on each nominal plant coefficient (:data:`PLANT_FACTORS`;
-``all`` sets every one, a named coefficient overrides it).
+``all`` sets every one, a named coefficient overrides it). The ocean current
+(:data:`ENVIRONMENT`: ``current_speed`` [m/s], ``current_direction`` [rad]) is
+drawn last, after the plant factors, so a spec that draws it leaves every
+other factor's number as it was (the default spec draws no current).
 
 ``[noise]``: Gaussian measurement noise standard deviation per sensor at
 ``noise_scale = 1`` (``x``, ``y`` [m], ``psi`` [rad], ``u``, ``v`` [m/s], ``r`` [rad/s], >= 0).
@@ -70,17 +73,21 @@ __all__ = [
     "RunSpec",
     "DrawnRuns",
     "FACTORS",
+    "ENVIRONMENT",
     "PLANT_FACTORS",
     "SENSORS",
     "SENSOR_UNITS",
     "DEFAULT_SPEC",
     "BASIN_SPEC",
+    "CURRENT_SPEC",
     "DT_MIN",
     "load_spec",
 ]
 
 DEFAULT_SPEC = "default.toml"
 BASIN_SPEC = "basin.toml"
+#: The default campaign in a current of 0-0.5 m/s (docs/campaign.md, "Ocean current").
+CURRENT_SPEC = "current.toml"
 #: Shortest control period a spec may draw [s] (a 800 s run then has 800,000 periods).
 DT_MIN = 1e-3
 #: The plant coefficients a run scales, VehicleParams order.
@@ -138,6 +145,13 @@ FACTORS: dict[str, _Factor] = {
     "heading": _Factor("rad", "start heading psi(0) - psi_d(0)", lo=-2 * math.pi, hi=2 * math.pi),
 }
 _PLANT_FACTOR = _Factor("x nominal", "factor on a nominal plant coefficient", lo=0.01, hi=100.0)
+#: The environment's factors, drawn after the plant's (appended to the draw order: adding them changed no other
+#: factor's number). The current is constant and uniform over a run (validation/sim/plant.py).
+ENVIRONMENT: dict[str, _Factor] = {
+    "current_speed": _Factor("m/s", "ocean current speed, earth frame (0: still water)", lo=0.0, hi=5.0),
+    "current_direction": _Factor("rad", "direction the current flows toward, from +x toward +y as psi", lo=-2 * math.pi,
+                                 hi=2 * math.pi),
+}  # fmt: skip
 _KINDS = ("value", "uniform", "choice", "grid", "linspace")
 
 
@@ -239,6 +253,9 @@ def _run_fields() -> list[tuple[Any, ...]]:
         ("disturbance_seed", int),  # key of the disturbance noise of (45) in the C loop's generator
         ("noise_seed", int),  # key of the sensor noise
         ("converged_e_rms", float),  # [m] threshold of the metric 'converged'
+        # the ocean current, earth frame: speed [m/s] and the direction it flows toward [rad] (ENVIRONMENT)
+        ("current_speed", float, field(default=0.0)),
+        ("current_direction", float, field(default=0.0)),
         ("controller", Config, field(default_factory=Config)),
         # True: (45)'s noise is validation.reproduce's NumPy draw from disturbance_seed (the paper's runs of the
         # tuner, seed 2015), passed to the loop as an array; False (every drawn run): drawn in the C loop.
@@ -279,7 +296,7 @@ class CampaignSpec:
     seed: int
     converged_e_rms: float
     duration: float | None
-    draws: dict[str, Distribution]  # FACTORS and plant.<coefficient>
+    draws: dict[str, Distribution]  # FACTORS, plant.<coefficient>, ENVIRONMENT, in draw order
     noise: tuple[float, ...]  # std per sensor at noise_scale 1, SENSORS order
     source: str = "default.toml"
     base: Config = field(default_factory=Config)
@@ -320,6 +337,8 @@ class CampaignSpec:
             disturbance_seed=_key(dist_ss),
             noise_seed=_key(noise_ss),
             converged_e_rms=self.converged_e_rms,
+            current_speed=float(v["current_speed"]),
+            current_direction=float(v["current_direction"]),
             controller=_with_variant(self.base, v["variant"]),
         )  # fmt: skip
 
@@ -383,7 +402,7 @@ def parse_spec(data: Mapping[str, Any], defaults: Mapping[str, Any] | None = Non
     camp = {**d.get("campaign", {}), **data.get("campaign", {})}
     _check_keys("[campaign]", data.get("campaign", {}), ("runs", "seed", "converged_e_rms", "duration"))
     draw_in = data.get("draw", {})
-    _check_keys("[draw]", draw_in, (*FACTORS, "plant"))
+    _check_keys("[draw]", draw_in, (*FACTORS, *ENVIRONMENT, "plant"))
     plant_in = draw_in.get("plant", {})
     if not isinstance(plant_in, Mapping):
         raise SpecError("[draw.plant] must be a table")
@@ -405,6 +424,10 @@ def parse_spec(data: Mapping[str, Any], defaults: Mapping[str, Any] | None = Non
         if raw is None:
             raise SpecError(f"[draw.plant] {n} is missing (and no 'all'); it takes {_PLANT_FACTOR.allowed()}")
         draws[f"plant.{n}"] = _parse_distribution(f"draw.plant.{n}", raw, _PLANT_FACTOR)
+    for k, factor in ENVIRONMENT.items():  # after the plant's: the draw order of every earlier factor is kept
+        if k not in draw:
+            raise SpecError(f"[draw] {k} is missing; it takes {factor.allowed()}")
+        draws[k] = _parse_distribution(f"draw.{k}", draw[k], factor)
     noise = {**d.get("noise", {}), **noise_in}
     stds = []
     for s in SENSORS:
@@ -449,7 +472,7 @@ def load_spec(path: Path | None) -> CampaignSpec:
     if path is None:
         return parse_spec(defaults, None, DEFAULT_SPEC)
     p = Path(path)
-    if p.name == p.as_posix() and not p.exists() and p.name in (DEFAULT_SPEC, BASIN_SPEC):
+    if p.name == p.as_posix() and not p.exists() and p.name in (DEFAULT_SPEC, BASIN_SPEC, CURRENT_SPEC):
         text = packaged_spec_text(p.name)  # the shipped families by name: --spec basin.toml
     else:
         try:

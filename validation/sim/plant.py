@@ -1,4 +1,4 @@
-"""The simulated vehicle: model (1) with the paper's 10 % heavier parameters and disturbances (45), RK4.
+"""The simulated vehicle: model (1) with the paper's 10 % heavier parameters and disturbances (45), RK4; a current.
 
 The model's lines are :func:`symbolic.model.kinematics` and
 :func:`symbolic.model.dynamics`, used here over a backend: :data:`MATH`
@@ -11,6 +11,16 @@ Integration: classical RK4 with the input held over the control period
 (zero-order hold, as a sampled controller applies it), optionally split into
 ``substeps``; the disturbance's noise is held over the period, its slow
 sin(0.01 t) part is evaluated at every RK4 stage time.
+
+Ocean current (``PlantSpec.current``, a constant, irrotational earth-frame
+velocity V_c): model (1) then acts on the velocity relative to the water,
+nu_r = nu - R(psi)^T V_c (damping and Coriolis of the relative motion, the
+formulation Fossen (2011, sec. 10.3) shows exact for such a current), and
+eta_dot = R(psi) nu_r + V_c. The plant's state stays (x, y, psi, u, v, r)
+with (u, v) the body velocity over the *ground*, what a bottom-locked DVL
+measures and the controller reads: each period converts it to nu_r, runs RK4
+on (eta, nu_r) and converts back. With V_c = 0 every conversion adds an
+exact zero, so the results are those of the plant without current bit for bit.
 """
 
 from __future__ import annotations
@@ -41,6 +51,9 @@ __all__ = [
     "lagged_plant_step",
     "param_plant_step_function",
     "lagged_plant_step_function",
+    "current_velocity",
+    "relative_velocity",
+    "ground_velocity",
 ]
 
 #: Section 4: "the system parameters will simultaneously increase 10 %".
@@ -71,10 +84,15 @@ MATH: Backend = _Math()
 
 @dataclass(frozen=True)
 class PlantSpec:
-    """What the simulated vehicle is: its parameters and the disturbance bias of (45)."""
+    """What the simulated vehicle is: its parameters, the disturbance bias of (45), the ocean current.
+
+    ``current`` = (V_cx, V_cy) [m/s], the water's earth-frame velocity (constant
+    and uniform); (0, 0), the default, is the paper's still water.
+    """
 
     params: VehicleParams
     disturbance_bias: tuple[float, float, float]
+    current: tuple[float, float] = (0.0, 0.0)
 
     @classmethod
     def paper(cls, nominal: VehicleParams, factor: float = PLANT_FACTOR) -> "PlantSpec":
@@ -82,18 +100,66 @@ class PlantSpec:
         return cls(nominal.scaled(factor), bias(nominal))
 
 
-def state_derivative(m: Backend, p: VehicleParams, X: Sequence[Any], tau: Sequence[Any], tw: Sequence[Any]) -> tuple:
-    """d/dt (x, y, psi, u, v, r) of model (1) at state ``X`` under ``tau`` = (tau_u, tau_r) and ``tw``."""
+def current_velocity(m: Backend, speed: Any, direction: Any) -> tuple[Any, Any]:
+    """(V_cx, V_cy) [m/s] of a current of ``speed`` [m/s] flowing toward ``direction`` [rad] (from +x toward +y, as psi)."""
+    return (speed * m.cos(direction), speed * m.sin(direction))
+
+
+def relative_velocity(m: Backend, psi: Any, u: Any, v: Any, current: Sequence[Any]) -> tuple[Any, Any]:
+    """(u_r, v_r) = (u, v) - R(psi)^T V_c: the body velocity relative to the water from the one over ground."""
+    return (u - (m.cos(psi) * current[0] + m.sin(psi) * current[1]),
+            v - (-m.sin(psi) * current[0] + m.cos(psi) * current[1]))  # fmt: skip
+
+
+def ground_velocity(m: Backend, psi: Any, u_r: Any, v_r: Any, current: Sequence[Any]) -> tuple[Any, Any]:
+    """(u, v) = (u_r, v_r) + R(psi)^T V_c: the inverse of :func:`relative_velocity`."""
+    return (u_r + (m.cos(psi) * current[0] + m.sin(psi) * current[1]),
+            v_r + (-m.sin(psi) * current[0] + m.cos(psi) * current[1]))  # fmt: skip
+
+
+def state_derivative(
+    m: Backend, p: VehicleParams, X: Sequence[Any], tau: Sequence[Any], tw: Sequence[Any],
+    current: Sequence[Any] | None = None,
+) -> tuple:  # fmt: skip
+    """d/dt (x, y, psi, u, v, r) of model (1) at state ``X`` under ``tau`` = (tau_u, tau_r) and ``tw``.
+
+    With ``current`` (V_cx, V_cy), ``X``'s velocities are relative to the water (u_r, v_r, r) and the
+    kinematics add the current: eta_dot = R(psi) nu_r + V_c.
+    """
     _, _, psi, u, v, r = X
-    return kinematics(m, psi, u, v, r) + dynamics(m, p, u, v, r, tau[0], tau[1], tuple(tw))
+    eta_dot = kinematics(m, psi, u, v, r)
+    if current is not None:
+        eta_dot = (eta_dot[0] + current[0], eta_dot[1] + current[1], eta_dot[2])
+    return eta_dot + dynamics(m, p, u, v, r, tau[0], tau[1], tuple(tw))
+
+
+def _has_current(plant: "PlantSpec") -> bool:
+    """Whether the plant's current enters its lines: symbols always, numbers unless both are zero."""
+    return not all(isinstance(c, (int, float)) and c == 0 for c in plant.current)
+
+
+def _to_water(m: Backend, plant: "PlantSpec", X: Sequence[Any]) -> tuple:
+    if not _has_current(plant):
+        return tuple(X)
+    return (X[0], X[1], X[2], *relative_velocity(m, X[2], X[3], X[4], plant.current), *X[5:])
+
+
+def _to_ground(m: Backend, plant: "PlantSpec", X: Sequence[Any]) -> tuple:
+    if not _has_current(plant):
+        return tuple(X)
+    return (X[0], X[1], X[2], *ground_velocity(m, X[2], X[3], X[4], plant.current), *X[5:])
 
 
 def rk4_step(m: Backend, plant: PlantSpec, X: Sequence[Any], tau: Sequence[Any], lam: Sequence[Any], t: Any, h: Any) -> tuple:
-    """One classical RK4 step of length ``h`` from time ``t``; ``tau`` and ``lam`` held over it."""
+    """One classical RK4 step of length ``h`` from time ``t``; ``tau`` and ``lam`` held over it.
+
+    With a current, ``X``'s velocities are relative to the water (:func:`plant_step` converts).
+    """
     p, b = plant.params, plant.disturbance_bias
+    current = plant.current if _has_current(plant) else None
 
     def f(ts: Any, Xs: Sequence[Any]) -> tuple:
-        return state_derivative(m, p, Xs, tau, tau_w(m, b, lam, ts))
+        return state_derivative(m, p, Xs, tau, tau_w(m, b, lam, ts), current)
 
     return _rk4(f, X, t, h)
 
@@ -110,12 +176,16 @@ def _rk4(f: Any, X: Sequence[Any], t: Any, h: Any) -> tuple:
 def plant_step(
     m: Backend, plant: PlantSpec, X: Sequence[Any], tau: Sequence[Any], lam: Sequence[Any], t: Any, dt: Any, substeps: int = 1
 ) -> tuple:
-    """The plant over one control period ``dt``: ``substeps`` RK4 steps with the input held."""
+    """The plant over one control period ``dt``: ``substeps`` RK4 steps with the input held.
+
+    ``X`` and the result are (x, y, psi, u, v, r) with ground velocities; with a current the
+    RK4 steps run on the velocities relative to the water (the module docstring).
+    """
     h = dt / substeps
-    X = tuple(X)
+    X = _to_water(m, plant, X)
     for i in range(substeps):
         X = rk4_step(m, plant, X, tau, lam, t + i * h, h)
-    return X
+    return _to_ground(m, plant, X)
 
 
 def plant_step_function(plant: PlantSpec, substeps: int = 1, name: str = "uuv_plant_step") -> ca.Function:
@@ -130,13 +200,14 @@ def plant_step_function(plant: PlantSpec, substeps: int = 1, name: str = "uuv_pl
 
 #: Layout of the run-time parameter vector ``p`` of the parameterised plant steps:
 #: the model's eleven coefficients (:class:`symbolic.config.VehicleParams` order),
-#: then the constant parts (b1, b2, b3) of disturbance (45).
-PLANT_PARAMS = tuple(f.name for f in fields(VehicleParams)) + ("bias1", "bias2", "bias3")
+#: then the constant parts (b1, b2, b3) of disturbance (45), then the current (V_cx, V_cy) [m/s].
+PLANT_PARAMS = tuple(f.name for f in fields(VehicleParams)) + ("bias1", "bias2", "bias3", "current_x", "current_y")
 
 
 def plant_parameters(plant: PlantSpec) -> list[float]:
     """``plant`` as the run-time parameter vector, in :data:`PLANT_PARAMS` order."""
-    return [float(getattr(plant.params, f.name)) for f in fields(VehicleParams)] + [float(b) for b in plant.disturbance_bias]
+    return ([float(getattr(plant.params, f.name)) for f in fields(VehicleParams)] + [float(b) for b in plant.disturbance_bias]
+            + [float(c) for c in plant.current])  # fmt: skip
 
 
 class _SymbolicParams:
@@ -153,7 +224,8 @@ class _SymbolicParams:
 
 def _symbolic_plant(p: Any) -> PlantSpec:
     n = len(fields(VehicleParams))
-    return PlantSpec(_SymbolicParams([p[i] for i in range(n)]), (p[n], p[n + 1], p[n + 2]))  # type: ignore[arg-type]
+    return PlantSpec(_SymbolicParams([p[i] for i in range(n)]), (p[n], p[n + 1], p[n + 2]),  # type: ignore[arg-type]
+                     (p[n + 3], p[n + 4]))  # fmt: skip
 
 
 def lagged_plant_step(
@@ -166,8 +238,10 @@ def lagged_plant_step(
     tau_cmd held over the period the lag has the closed form tau_a(s) =
     tau_cmd + (tau_a(t) - tau_cmd) exp(-(s - t)/T), evaluated at every RK4
     stage: exact for any T, so no stiffness when T is much shorter than dt.
+    Velocities over ground in and out, as :func:`plant_step`.
     """
     p, b = plant.params, plant.disturbance_bias
+    current = plant.current if _has_current(plant) else None
     a0 = (X[6], X[7])
 
     def applied(s: Any) -> tuple:
@@ -175,17 +249,17 @@ def lagged_plant_step(
         return tuple(c + (a - c) * decay for a, c in zip(a0, tau_cmd))
 
     def f(ts: Any, Xs: Sequence[Any]) -> tuple:
-        return state_derivative(m, p, Xs, applied(ts), tau_w(m, b, lam, ts))
+        return state_derivative(m, p, Xs, applied(ts), tau_w(m, b, lam, ts), current)
 
     h = dt / substeps
-    Y = tuple(X[:6])
+    Y = _to_water(m, plant, X[:6])
     for i in range(substeps):
         Y = _rk4(f, Y, t + i * h, h)
-    return Y + applied(t + dt)
+    return _to_ground(m, plant, Y) + applied(t + dt)
 
 
 def param_plant_step_function(substeps: int = 1, name: str = "uuv_plant_p_step") -> ca.Function:
-    """``name(x[6], tau[2], lam[3], t, dt, p[14]) -> x_next[6]``: :func:`plant_step` with the plant as input ``p``.
+    """``name(x[6], tau[2], lam[3], t, dt, p[16]) -> x_next[6]``: :func:`plant_step` with the plant as input ``p``.
 
     The same lines as :func:`plant_step_function` with the coefficients as
     symbols instead of numbers: with ``p = plant_parameters(plant)`` the C
@@ -198,7 +272,7 @@ def param_plant_step_function(substeps: int = 1, name: str = "uuv_plant_p_step")
 
 
 def lagged_plant_step_function(substeps: int = 1, name: str = "uuv_plant_lag_step") -> ca.Function:
-    """``name(x[8], tau_cmd[2], lam[3], t, dt, p[14], inv_lag) -> x_next[8]``: :func:`lagged_plant_step` for C."""
+    """``name(x[8], tau_cmd[2], lam[3], t, dt, p[16], inv_lag) -> x_next[8]``: :func:`lagged_plant_step` for C."""
     x, tau, lam = ca.SX.sym("x", 8), ca.SX.sym("tau", 2), ca.SX.sym("lam", 3)
     t, dt, p, a = ca.SX.sym("t"), ca.SX.sym("dt"), ca.SX.sym("p", len(PLANT_PARAMS)), ca.SX.sym("inv_lag")
     X = lagged_plant_step(CASADI, _symbolic_plant(p), [x[i] for i in range(8)], [tau[0], tau[1]], [lam[i] for i in range(3)], t, dt, a, substeps)

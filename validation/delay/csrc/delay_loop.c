@@ -61,7 +61,7 @@ static int plant_period(const double *x, double *xa, const double *tau, const do
     }
 }
 
-/* ref [(n+1)*6], t [n+1], lam [n*3], noise [(n+1)*6] or NULL, x0 [6], p [14]; X [(n+1)*6], tau [n*2],
+/* ref [(n+1)*6], t [n+1], lam [n*3], noise [(n+1)*6] or NULL, x0 [6], p [16]; X [(n+1)*6], tau [n*2],
  * pred [n*6] (the controller's prediction of X[k], or NULL), hist0 [3N] or NULL (zeros: ctl_init). */
 int delay_loop(int n, double dt, int delay, int n_hist, double inv_lag, const double *t, const double *ref,
                const double *p, const double *x0, const double *lam, const double *noise, const double *hist0,

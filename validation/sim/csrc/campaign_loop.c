@@ -178,7 +178,7 @@ typedef struct {
     double inv_lag;      /* 1/s, 1 / actuator time constant (0: no lag) */
     const double *t;     /* [n+1] sample times */
     const double *ref;   /* [(n+1)*6] reference samples */
-    const double *p;     /* [14] plant coefficients and disturbance bias */
+    const double *p;     /* [16] plant coefficients, disturbance bias, current (validation/sim/plant.py PLANT_PARAMS) */
     const double *x0;    /* [6] initial plant state */
     const double *lam;   /* [n*3] disturbance noise, or NULL: drawn, lam_std x N(0, 1) */
     uint64_t lam_key;
