@@ -47,6 +47,8 @@ UNITS: dict[str, dict[str, int]] = {
     "kg/s": {"kg": 1, "s": -1},
     "kg/m": {"kg": 1, "m": -1},
     "kg.m2/s": {"kg": 1, "m": 2, "s": -1},
+    "kg.m": {"kg": 1, "m": 1},
+    "kg.m/s": {"kg": 1, "m": 1, "s": -1},
     "kg/s2": {"kg": 1, "s": -2},
     "kg.m2/s2": {"kg": 1, "m": 2, "s": -2},
     "N/m": {"kg": 1, "s": -2},
@@ -75,10 +77,14 @@ class Var:
     unit: str | None = None
     macro: str | None = None  # VR_<macro> in the wrapper; None: reached through a table only
     bound: float | None = None  # |value| <= bound: the C API's input domain (min = -bound, max = bound)
+    init: str | None = None  # 'initial' where it is not the default below (a plant's outputs: 'calculated')
 
     @property
     def initial(self) -> str | None:
-        """FMI 2 'initial': none for inputs (start is required, initial not allowed), 'exact' otherwise."""
+        """FMI 'initial': ``init`` if given; else none for inputs (start is required, initial not allowed),
+        'exact' otherwise. A 'calculated' variable has no start attribute (the FMU computes it)."""
+        if self.init is not None:
+            return self.init
         return None if self.causality == "input" else "exact"
 
 

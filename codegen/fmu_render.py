@@ -1,9 +1,18 @@
-"""modelDescription.xml and the FMI 2 wrapper's C, rendered from the variable table of :mod:`codegen.fmu_model`."""
+"""modelDescription.xml and the FMI 2 / FMI 3 wrappers' C, rendered from a variable table (:mod:`codegen.fmu_model`).
+
+One core (``templates/fmu_core.c.in``: variables, state machine, logging, FMU
+states) under one thin API layer per FMI version, around a *model part*: the
+controller's (``fmu_controller.c.in``: one ctl_step per doStep) or a plant's
+(``fmu_plant.c.in``, :mod:`codegen.fmu_plant`: CasADi-emitted steps). What
+the model description says of the model (its name, the generating tool, what
+its warnings mean) is an :class:`FmuIdentity`.
+"""
 
 from __future__ import annotations
 
 import hashlib
 import uuid
+from dataclasses import dataclass
 from pathlib import Path
 from string import Template
 from xml.sax.saxutils import quoteattr
@@ -15,11 +24,27 @@ from .fmu_model import MEASUREMENT, REFERENCE, UNITS, Var, value_references
 from .precision import BASE
 
 __all__ = [
-    "fmu_guid", "render_model_description", "render_model_description3", "render_build_description",
-    "render_wrapper", "wrapper_name", "description_text", "value_references3",
+    "FmuIdentity", "CONTROLLER", "fmu_guid", "render_model_description", "render_model_description3",
+    "render_build_description", "render_wrapper", "render_model_wrapper", "wrapper_name", "description_text",
+    "value_references3",
 ]  # fmt: skip
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
+
+
+@dataclass(frozen=True)
+class FmuIdentity:
+    """What modelDescription.xml says of the model: its name (= model identifier), the tool that generated it, what
+    its logStatusWarning category reports."""
+
+    model_name: str
+    generation_tool: str
+    warning_category: str
+
+
+#: The controller FMU of ``python -m codegen.fmu``.
+CONTROLLER = FmuIdentity(BASE, "uuv-dsmc python -m codegen.fmu",
+                         "steps the C API refused (ERR_INPUT, ERR_NUMERIC status bits); tau held")
 # Arbitrary fixed namespace: the GUID is a function of the FMU's content only, so rebuilding changes nothing.
 _GUID_NAMESPACE = uuid.UUID("5b0f3d0e-6c55-4d43-9a39-8d3c1e0c2015")
 
@@ -64,7 +89,7 @@ def _scalar_variable(var: Var, vr: int) -> str:
              f'causality="{var.causality}"', f'variability="{var.variability}"']  # fmt: skip
     if var.initial is not None:
         attrs.append(f'initial="{var.initial}"')
-    type_attrs = [f"start={quoteattr(_xml_value(var))}"]
+    type_attrs = [] if var.initial == "calculated" else [f"start={quoteattr(_xml_value(var))}"]
     if var.bound is not None:
         type_attrs[:0] = [f'min="{-var.bound!r}"', f'max="{var.bound!r}"']
     if var.unit is not None:
@@ -77,13 +102,23 @@ def _unit_definition(name: str) -> str:
     return f'    <Unit name="{name}"><BaseUnit {base}/></Unit>' if base else f'    <Unit name="{name}"/>'
 
 
+def _identity_values(identity: FmuIdentity) -> dict[str, str]:
+    return {"model_name": identity.model_name, "model_identifier": identity.model_name,
+            "generation_tool": identity.generation_tool, "warning_category": quoteattr(identity.warning_category)[1:-1]}
+
+
 def render_model_description(variables: list[Var], guid: str, description: str, source_files: list[str],
-                             step_size: float, version: str) -> str:  # fmt: skip
+                             step_size: float, version: str, identity: FmuIdentity = CONTROLLER) -> str:  # fmt: skip
     """FMI 2.0 modelDescription.xml text."""
     refs = value_references(variables)
     used = sorted({v.unit for v in variables if v.unit is not None})
     outputs = [i + 1 for i, v in enumerate(variables) if v.causality == "output"]  # 1-based ScalarVariable index
+    calculated = [i + 1 for i, v in enumerate(variables) if v.causality == "output" and v.initial in ("calculated", "approx")]
+    initial = ("    <InitialUnknowns>\n" + "".join(f'      <Unknown index="{i}"/>\n' for i in calculated)
+               + "    </InitialUnknowns>\n") if calculated else ""  # fmt: skip
     values = {
+        **_identity_values(identity),
+        "initial_unknowns": initial,
         "guid": guid,
         "description": quoteattr(description)[1:-1],
         "version": version,
@@ -130,28 +165,44 @@ def _vr3_tables(variables: list[Var]) -> str:
     ])  # fmt: skip
 
 
-def _core(prefix: str, variables: list[Var], guid: str, fmi: str) -> str:
+@dataclass(frozen=True)
+class ModelPart:
+    """The model part of a wrapper: its includes, its members of the FMU's state (the Snapshot), its code (model_start,
+    model_initialized, core_settable, core_do_step), where it comes from, and the banner's words for the wrappers."""
+
+    includes: str
+    state: str
+    code: str
+    source: str  # the template the code came from, for the banner
+    about: str  # "<what> as an FMI x.0 Co-Simulation FMU"
+    behaviour: str  # the FMI 2 wrapper's paragraph on what a step does (comment lines " * ...")
+    summary: str  # the FMI 3 wrapper's one-clause version of it
+
+
+def _core(part: ModelPart, variables: list[Var], guid: str, fmi: str) -> str:
     refs = value_references(variables)
-    inputs = [v.name for v in variables if v.causality == "input"]
-    expected = [n for n, _, _ in MEASUREMENT + REFERENCE]
-    if inputs != expected or any(r != i for i, r in enumerate(refs[: len(inputs)])):
-        raise ValueError("the inputs must be the first Real variables, in the C API's struct order")
+    inputs = [v for v in variables if v.causality == "input"]
+    if any(v.type != "Real" for v in inputs) or any(r != i for i, r in enumerate(refs[: len(inputs)])) \
+            or [v.causality for v in variables[: len(inputs)]] != ["input"] * len(inputs):
+        raise ValueError("the inputs must be the first Real variables")
     counts = {t: sum(v.type == t for v in variables) for t in ("Real", "Integer", "Boolean", "String")}
     defines = [f"#define N_{t.upper()} {n}" for t, n in counts.items()]
-    defines += [f"#define N_INPUT {len(inputs)}", f"#define N_DIAG {len(DIAG)}"]
+    defines += [f"#define N_INPUT {len(inputs)}"]
     defines += [f"#define VR_{v.macro} {r}" for v, r in zip(variables, refs) if v.macro is not None]
     tables = {}
     for t in counts:
         rows = [f"    {_c_literal(v)}, /* {r}: {v.name} */" for v, r in zip(variables, refs) if v.type == t]
-        tables[t.lower() + "_start"] = "\n".join(rows)
+        tables[t.lower() + "_start"] = "\n".join(rows) or "    0 /* no variable of this type (C99 has no empty array) */"
     values = {
-        "prefix": prefix,
-        "PREFIX": prefix.upper(),
         "guid": guid,
         "state_magic": _state_magic(guid),
         "vr_defines": "\n".join(defines),
         "fmi_name": f"FMI {fmi}.0",
         "step_mode_name": "step complete" if fmi == "2" else "step mode",
+        "model_part": part.source,
+        "model_includes": part.includes,
+        "model_state": part.state,
+        "model_code": part.code,
         **tables,
     }
     return Template((TEMPLATES / "fmu_core.c.in").read_text()).substitute(values)
@@ -161,16 +212,50 @@ def wrapper_name(fmi: str) -> str:
     return f"fmi{fmi}_wrapper.c"
 
 
+def render_model_wrapper(part: ModelPart, variables: list[Var], guid: str, fmi: str, tool: str) -> str:
+    """fmi2_wrapper.c or fmi3_wrapper.c: the FMI version's API layer around the core and ``part``; ``tool`` is the
+    command the banner names as the generator."""
+    name = wrapper_name(fmi)
+    values = {"core": _core(part, variables, guid, fmi), "about": part.about, "behaviour": part.behaviour,
+              "summary": part.summary}  # fmt: skip
+    if fmi == "3":
+        values["vr3_tables"] = _vr3_tables(variables)
+    banner = (f"/* {name}: GENERATED by `{tool}` from codegen/templates/{name}.in, fmu_core.c.in and {part.source}."
+              " Do not edit by hand. */\n")  # fmt: skip
+    return banner + Template((TEMPLATES / f"{name}.in").read_text()).substitute(values)
+
+
+_CONTROLLER_BEHAVIOUR = """ * A fixed-step discrete controller: each fmi2DoStep(t, h) is one
+ * ${prefix}_ctl_step with dt = h on the inputs set before it (the measurement
+ * and the reference at t); the outputs after it (tau_u, tau_r, status, the
+ * law's diagnostics and estimates) are what to apply over [t, t + h], the C
+ * API's contract. h outside (0, ${PREFIX}_DT_MAX] is refused with fmi2Error.
+ * A step the C API refuses (an input outside its domain, NaN and Inf
+ * included: ERR_INPUT; a non-finite result: ERR_NUMERIC) returns fmi2Warning, holds the last valid tau and
+ * reports the bits in `status`, as ctl_step does."""
+_CONTROLLER_SUMMARY = """one ${prefix}_ctl_step per
+ * fmi3DoStep with dt = the communication step, refused outside
+ * (0, ${PREFIX}_DT_MAX]; inputs outside the C API's domain give its status bits and
+ * fmi3Warning"""
+
+
 def render_wrapper(prefix: str, variables: list[Var], guid: str, fmi: str = "2") -> str:
     """fmi2_wrapper.c or fmi3_wrapper.c for the controller ``prefix`` ('uuv_dsmc' or 'uuv_dsmc_f32'):
     the FMI version's API layer around the shared core (codegen/templates/fmu_core.c.in)."""
-    name = wrapper_name(fmi)
-    values = {"prefix": prefix, "PREFIX": prefix.upper(), "core": _core(prefix, variables, guid, fmi)}
-    if fmi == "3":
-        values["vr3_tables"] = _vr3_tables(variables)
-    banner = (f"/* {name}: GENERATED by `python -m codegen.fmu` from codegen/templates/{name}.in and fmu_core.c.in."
-              " Do not edit by hand. */\n")  # fmt: skip
-    return banner + Template((TEMPLATES / f"{name}.in").read_text()).substitute(values)
+    inputs = [v.name for v in variables if v.causality == "input"]
+    if inputs != [n for n, _, _ in MEASUREMENT + REFERENCE]:
+        raise ValueError("the inputs must be the first Real variables, in the C API's struct order")
+    sub = {"prefix": prefix, "PREFIX": prefix.upper(), "n_diag": str(len(DIAG))}
+    part = ModelPart(
+        includes=f'#include "{prefix}.h"\n#include "{prefix}_api.h"',
+        state=f"    {prefix}_state st;",
+        code=Template((TEMPLATES / "fmu_controller.c.in").read_text()).substitute(sub),
+        source="fmu_controller.c.in",
+        about=f"The uuv-dsmc controller ({prefix}_api.h)",
+        behaviour=Template(_CONTROLLER_BEHAVIOUR).substitute(sub),
+        summary=Template(_CONTROLLER_SUMMARY).substitute(sub),
+    )  # fmt: skip
+    return render_model_wrapper(part, variables, guid, fmi, "python -m codegen.fmu")
 
 
 def _scalar_variable3(var: Var, vr: int) -> str:
@@ -183,19 +268,25 @@ def _scalar_variable3(var: Var, vr: int) -> str:
         attrs.append(f'unit="{var.unit}"')
     if var.bound is not None:
         attrs += [f'min="{-var.bound!r}"', f'max="{var.bound!r}"']
+    if var.initial == "calculated":  # computed by the FMU: no start value (FMI 3.0 sec. 2.4.7.5)
+        return f"    <{tag} {' '.join(attrs)}/>"
     if var.type == "String":
         return f"    <String {' '.join(attrs)}>\n      <Start value={quoteattr(str(var.start))}/>\n    </String>"
     return f"    <{tag} {' '.join(attrs)} start={quoteattr(_xml_value(var))}/>"
 
 
 def render_model_description3(variables: list[Var], token: str, description: str, step_size: float,
-                              version: str) -> str:  # fmt: skip
+                              version: str, identity: FmuIdentity = CONTROLLER) -> str:  # fmt: skip
     """FMI 3.0 modelDescription.xml text."""
     refs = value_references3(variables)
+    initial = "".join(f'    <InitialUnknown valueReference="{r}"/>\n' for v, r in zip(variables, refs)
+                      if v.causality == "output" and v.initial in ("calculated", "approx"))  # fmt: skip
     used = sorted({v.unit for v in variables if v.unit is not None} | {"s"})
     time = ('    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" unit="s"'
             ' description="simulation time"/>')  # fmt: skip
     values = {
+        **_identity_values(identity),
+        "initial_unknowns": initial,
         "token": token,
         "description": quoteattr(description)[1:-1],
         "version": version,
@@ -207,13 +298,13 @@ def render_model_description3(variables: list[Var], token: str, description: str
     return Template((TEMPLATES / "modelDescription3.xml.in").read_text()).substitute(values)
 
 
-def render_build_description(c_files: list[str]) -> str:
+def render_build_description(c_files: list[str], model_identifier: str = BASE) -> str:
     """sources/buildDescription.xml (FMI 3.0 sec. 2.5.1): the C files of the one build configuration."""
     files = "\n".join(f'      <SourceFile name="{f}"/>' for f in c_files)
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
         '<fmiBuildDescription fmiVersion="3.0">\n'
-        f'  <BuildConfiguration modelIdentifier="{BASE}" description="C99; link with the math library (-lm)">\n'
+        f'  <BuildConfiguration modelIdentifier="{model_identifier}" description="C99; link with the math library (-lm)">\n'
         '    <SourceFileSet language="C99">\n'
         f"{files}\n"
         "    </SourceFileSet>\n"

@@ -43,6 +43,7 @@ COMMANDS: tuple[Command, ...] = (
     Command("formal", "validation.formal", "validation.formal.__main__:main", "Frama-C/Eva proofs, then libFuzzer"),
     Command("fmu", "codegen.fmu", "codegen.fmu:main", "the controller as an FMI Co-Simulation FMU"),
     Command("fmu-check", "validation.fmu", "validation.fmu.__main__:main", "check the FMU with fmpy"),
+    Command("vehicle-fmu", "validation.vehicle_fmu", "validation.sim.vehicles.build:main", "the test vehicle as a plant FMU"),
     Command("campaign", "validation.campaign", "validation.campaign.cli:main", "a robustness campaign on Dask"),
     Command("campaign-bench", "validation.campaign.bench", "validation.campaign.bench:main", "campaign throughput"),
     Command("tune", "validation.tune", "validation.tune.cli:main", "tune the gains with CMA-ES"),

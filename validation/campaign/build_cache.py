@@ -14,8 +14,6 @@ loaded library is kept per configuration.
 from __future__ import annotations
 
 import atexit
-import hashlib
-import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -24,43 +22,14 @@ from codegen.paths import SOURCE_ROOT
 from symbolic.config import Config
 from validation.host.build import HOST_FLAGS
 from validation.host.sil import GENERATED
+from validation.sim.cache import atomic_dir as _atomic_dir
+from validation.sim.cache import cache_root
+from validation.sim.cache import digest as _digest
 from validation.sim.campaign_loop import CampaignLoop, build_campaign_loop, emit_campaign_plant, loop_sources
 
 __all__ = ["cache_root", "controller_dir", "loop_for", "row_code_digest"]
 
 _LOOPS: dict[tuple[str, Config], CampaignLoop] = {}
-
-
-def cache_root(cache_dir: Path | None = None) -> Path:
-    if cache_dir is not None:
-        return Path(cache_dir)
-    env = os.environ.get("UUV_DSMC_CACHE")
-    return Path(env) if env else Path.home() / ".cache" / "uuv-dsmc" / "campaign"
-
-
-def _atomic_dir(final: Path, fill) -> Path:
-    """``final`` filled by ``fill(tmp_dir)`` once: built under a temporary name, then renamed."""
-    if final.is_dir():
-        return final
-    final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{final.name}.", dir=final.parent))
-    try:
-        fill(tmp)
-        try:
-            os.rename(tmp, final)
-        except OSError:  # another process finished first: its copy is as good
-            if not final.is_dir():
-                raise
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return final
-
-
-def _digest(*parts: bytes) -> str:
-    h = hashlib.sha256()
-    for p in parts:
-        h.update(hashlib.sha256(p).digest())
-    return h.hexdigest()[:16]
 
 
 _PLANT_DIR: list[Path] = []

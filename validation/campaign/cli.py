@@ -1,8 +1,9 @@
 """`python -m validation.campaign`: a robustness campaign of the compiled controller(s) on Dask, or one run replayed.
 
     python -m validation.campaign [--spec FILE.toml] [--config FILE.toml|default ...] [--variant paper|corrected]
-                                  [--runs N] [--seed N] [--workers N | --scheduler ADDRESS] [--worker-wait S]
-                                  [--out DIR] [--fresh] [--chunk-size N] [--replay RUN_ID] [--no-progress]
+                                  [--plant builtin|MODULE:FACTORY|FILE.fmu] [--runs N] [--seed N]
+                                  [--workers N | --scheduler ADDRESS] [--worker-wait S] [--out DIR] [--fresh]
+                                  [--chunk-size N] [--replay RUN_ID] [--no-progress]
 
 Writes into --out: runs.parquet (one row per run and controller: every drawn
 parameter, the controller, every metric), campaign.md (summary with 95 %
@@ -11,6 +12,8 @@ paired comparison of each against the first) and PNG plots. Finished chunks
 are written to --out/parts/ as they complete; Ctrl-C or a cluster fault keeps
 them, and the same command resumes from them. ``--replay RUN_ID`` re-runs one
 run in-process and writes the Figs. 4-6 panels of ``validation.reproduce`` for it.
+``--plant`` simulates an external plant instead of the built-in model (1): a
+Python plant (``module:factory``) or a plant FMU (docs/plants.md).
 
 Exit status: 0 done; 1 the cluster failed the campaign (finished chunks kept, a
 resume command printed); 2 bad arguments, spec, configuration or --out (nothing
@@ -31,6 +34,8 @@ from typing import Any
 
 from symbolic import cli
 from symbolic.config import VARIANTS, ConfigError
+from validation.sim.plants.protocol import PlantError
+from validation.sim.plants.ref import parse_plant
 
 from .cluster import (WORKER_WAIT, ClusterFault, SchedulerUnreachable, add_cluster_arguments, check_cluster_arguments,
                       open_client, require_dask)  # fmt: skip
@@ -62,6 +67,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--variant", choices=VARIANTS, default=None,
                     help="run this law variant in every run of every controller (default: a configuration that sets "
                          "[options] variant runs it, one that does not runs the variant each run draws)")
+    ap.add_argument("--plant", default=None, metavar="builtin|MODULE:FACTORY|FILE.fmu",
+                    help="the simulated vehicle: the built-in model (1) (default), a Python plant (module:factory, "
+                         "importable on every worker) or a plant FMU (FMI 2 or 3 Co-Simulation); docs/plants.md")
     ap.add_argument("--runs", type=int, default=None, help=f"number of runs, 1 to {MAX_RUNS:,} (default: the spec's)")
     add_cluster_arguments(ap, MAX_WORKERS)
     ap.add_argument("--worker-wait", type=float, default=WORKER_WAIT, metavar="SECONDS",
@@ -134,6 +142,11 @@ def main(argv: list[str] | None = None) -> int:
         spec = load_spec(args.spec)
     except SpecError as exc:
         print(f"error: --spec: {exc}", file=sys.stderr)
+        return cli.Exit.USAGE
+    try:
+        spec = spec.with_(plant=parse_plant(args.plant))
+    except PlantError as exc:
+        print(f"error: {exc}", file=sys.stderr)
         return cli.Exit.USAGE
     runs = args.runs if args.runs is not None else spec.runs
     seed = args.seed if args.seed is not None else spec.seed
@@ -229,7 +242,7 @@ def _campaign(spec, controllers: list[Controller], args: argparse.Namespace, arg
         table, kept = store.merge(identity, controllers, spec.runs)
         merge_s = time.perf_counter() - t1
         timing = Timing(computed=to_compute, reused=reused, compute_s=compute_s, merge_s=merge_s)
-        extra = ["--variant", args.variant] if args.variant else []
+        extra = (["--variant", args.variant] if args.variant else []) + (["--plant", args.plant] if args.plant else [])
         paths = write_report(table, spec, args.out, controllers, timing, args.spec, extra)
     except KeyboardInterrupt:  # rows are only ever renamed into place: all on disk; a rerun redoes the report
         print(f"\ninterrupted while merging or writing the report: {_kept(store)}; finish with: "

@@ -55,6 +55,9 @@ import pandas as pd
 from validation.sim.campaign_loop import Draws, LoopResult
 from validation.sim.disturbances import bias
 from validation.sim.plant import MATH, PlantSpec, current_velocity, plant_parameters
+from validation.sim.plants.bind import bind_plant
+from validation.sim.plants.protocol import COEFFICIENTS
+from validation.sim.plants.ref import parameter_values
 from validation.sim.references import get_reference
 from validation.sim.simulate import InitialOffset, Setup
 
@@ -63,7 +66,7 @@ from .cluster import WORKER_WAIT, ChunkKilledWorkers, ClusterWatch, SchedulerLos
 from .metrics import fallback_windows, row_metrics, windows_of
 from .spec import RunSpec
 
-__all__ = ["CHUNK_SIZE", "Simulated", "Chunk", "setup_of", "draws_of", "simulate", "run_row", "evaluate_chunk",
+__all__ = ["CHUNK_SIZE", "Simulated", "Chunk", "setup_of", "draws_of", "external_plant", "simulate", "run_row", "evaluate_chunk",
            "evaluate_chunks", "evaluate", "interruptible"]  # fmt: skip
 
 #: Runs per Dask task: ~50 runs of 600 s at dt 0.01 take ~1 s, so the
@@ -114,9 +117,23 @@ def draws_of(run: RunSpec) -> Draws:
     """What the C loop draws for ``run``: (45)'s noise from key disturbance_seed, the sensors' from noise_seed.
 
     Both keys come from SeedSequence([campaign seed, run id]) alone (:meth:`CampaignSpec.draw`), and every
-    number is a function of (key, stream, step), so a run is the same on any worker, in any chunk.
+    number is a function of (key, stream, step), so a run is the same on any worker, in any chunk. An external
+    plant receives no (45) (it is a force inside model (1)), so none is drawn for it.
     """
-    return Draws(run.disturbance_seed, run.disturbance_scale, run.noise_seed, run.noise_std)
+    lam_std = run.disturbance_scale if run.plant.builtin else 0.0
+    return Draws(run.disturbance_seed, lam_std, run.noise_seed, run.noise_std)
+
+
+def external_plant(run: RunSpec, cache_dir: Path | None = None):
+    """This thread's bound external plant of ``run`` with the run's values of its exposed parameters (None: the
+    built-in plant): coefficients x the drawn factors, the drawn current, every other one nominal."""
+    if run.plant.builtin:
+        return None
+    plant = bind_plant(run.plant, cache_dir)
+    factors = {n: getattr(run, f"f_{n}") for n in COEFFICIENTS}
+    current = {"current_speed": run.current_speed, "current_direction": run.current_direction}
+    plant.configure(parameter_values(run.plant, factors, current))
+    return plant
 
 
 def simulate(run: RunSpec, record_ctrl: bool = False, cache_dir: Path | None = None, traces: bool = True) -> Simulated:
@@ -132,13 +149,23 @@ def simulate(run: RunSpec, record_ctrl: bool = False, cache_dir: Path | None = N
     p = np.array(plant_parameters(setup.plant))
     x0 = np.array(setup.offset.plant_state(setup.reference), dtype=float)
     windows = windows_of(run.duration)
+    plant = external_plant(run, cache_dir)
+
+    def one_pass(w):
+        try:
+            return loop.run(run.precision, run.dt, t, ref, lam, x0, p, delay=run.delay, lag=run.lag,
+                            record_ctrl=record_ctrl, draws=draws_of(run), windows=w, traces=traces or record_ctrl,
+                            plant=None if plant is None else plant.interface)  # fmt: skip
+        except RuntimeError:
+            if plant is None:
+                raise
+            raise plant.failure() from None
+
     t0 = time.perf_counter()
-    res = loop.run(run.precision, run.dt, t, ref, lam, x0, p, delay=run.delay, lag=run.lag, record_ctrl=record_ctrl,
-                   draws=draws_of(run), windows=windows, traces=traces or record_ctrl)  # fmt: skip
+    res = one_pass(windows)
     again = fallback_windows(res.acc, windows, res.completed * run.dt)
     if again is not None:  # stopped before a window: its figures over what it reached, from a second pass
-        res = loop.run(run.precision, run.dt, t, ref, lam, x0, p, delay=run.delay, lag=run.lag, record_ctrl=record_ctrl,
-                       draws=draws_of(run), windows=again, traces=traces or record_ctrl)  # fmt: skip
+        res = one_pass(again)
     wall = time.perf_counter() - t0
     metrics = row_metrics(res.acc, run.dt, n, run.converged_e_rms)
     return Simulated(run, setup, t, ref, lam if lam is not None else res.lam, res, metrics, wall)

@@ -16,6 +16,8 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import pandas as pd
 
+from validation.sim.plants.ref import PlantRef, applied_draws
+
 from .controllers import Controller, config_differences
 from .paired import compare, comparison_headline, comparison_markdown, comparison_plot
 from .plots import write_plots
@@ -190,6 +192,22 @@ def _controllers_table(controllers: Sequence[Controller]) -> str:
     return out
 
 
+def plant_text(plant: PlantRef) -> str:
+    """The campaign.md section on the simulated plant: what it is, its hash, which of the drawn factors act on it."""
+    if plant.builtin:
+        return ("`builtin`: model (1) in the compiled loop (validation/sim/plant.py), every plant draw applied: the "
+                "coefficient factors `f_*`, the disturbance (45) and the current (table column `plant_applied`: `all`).\n")
+    kind = "plant FMU" if plant.kind == "fmu" else "Python plant"
+    hashed = f"SHA-256 `{plant.digest}`" if plant.digest else "no source file to hash"
+    applied = applied_draws(plant)
+    exposed = ", ".join(f"{n} = {v:g}" for n, v in plant.parameters) or "none"
+    return (f"`{plant.label}`: {kind} `{plant.name}` ({hashed}), through the compiled loop's plant interface. Noise, "
+            "delay, actuator lag and the start act on it as on the built-in plant. Of the plant draws, "
+            f"**{applied}** act on it (column `plant_applied`): each sets the exposed parameter of its name; every "
+            "other one (and the disturbance (45), a force inside model (1)) is drawn, so the runs stay those of the "
+            f"spec, but acts on nothing. Exposed parameters (nominal): {exposed}.\n")
+
+
 def _controller_sections(df: pd.DataFrame, out: Path, prefix: str, level: str, replay: Callable[[int], str],
                          title: str) -> tuple[list[str], list[Path]]:  # fmt: skip
     """The sections of one controller's runs (headings at ``level``) and the files they refer to."""
@@ -246,6 +264,8 @@ def write_report(table: pd.DataFrame, spec: CampaignSpec, out: Path, controllers
         "that ran, `variant` the drawn one).\n",
         "## Controllers\n",
         _controllers_table(controllers),
+        "\n## Plant\n",
+        plant_text(spec.plant),
     ]  # fmt: skip
     paths: list[Path] = []
     if multi:

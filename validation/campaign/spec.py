@@ -59,6 +59,7 @@ import numpy as np
 from symbolic.config import VARIANTS, Config, VehicleParams
 from symbolic.signals import ETA, NU
 from validation.sim.campaign_loop import MAX_DELAY, PRECISIONS
+from validation.sim.plants.ref import BUILTIN, PlantRef, applied_draws
 from validation.sim.references import REFERENCES
 
 if sys.version_info >= (3, 11):
@@ -231,10 +232,13 @@ class _RunSpecMethods:
         return tuple(getattr(self, f"noise_{s}") for s in SENSORS)
 
     def columns(self) -> dict[str, Any]:
-        """The run as table columns: every field but the controller, plus its variant and a hash of it."""
-        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "controller"}  # type: ignore[arg-type]
+        """The run as table columns: every field but the controller and the plant, plus the controller's variant and
+        hash, the plant's label and which of the run's plant draws act on it (``plant_applied``)."""
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("controller", "plant")}  # type: ignore[arg-type]
         out["controller_variant"] = self.controller.options.variant  # type: ignore[attr-defined]
         out["controller_hash"] = config_hash(self.controller)  # type: ignore[attr-defined]
+        out["plant"] = self.plant.label  # type: ignore[attr-defined]
+        out["plant_applied"] = applied_draws(self.plant)  # type: ignore[attr-defined]
         return out
 
 
@@ -260,6 +264,8 @@ def _run_fields() -> list[tuple[Any, ...]]:
         # True: (45)'s noise is validation.reproduce's NumPy draw from disturbance_seed (the paper's runs of the
         # tuner, seed 2015), passed to the loop as an array; False (every drawn run): drawn in the C loop.
         ("reproduce_disturbance", bool, field(default=False)),
+        # the plant simulated: the built-in model (1), or an external one (--plant: validation.sim.plants)
+        ("plant", PlantRef, field(default=BUILTIN)),
     ]  # fmt: skip
 
 
@@ -273,7 +279,9 @@ Initial pose relative to the reference at t = 0 (its tangent frame):
 velocities and controller state. Plant coefficients are ``f_<name>`` x
 nominal (one per :class:`VehicleParams` field), the controller keeps the
 nominal model. Measurement noise standard deviations ``noise_<sensor>`` (one
-per :data:`SENSORS`) already include ``noise_scale``.
+per :data:`SENSORS`) already include ``noise_scale``. ``plant`` is the
+simulated plant (:data:`~validation.sim.plants.ref.BUILTIN` unless the command
+was given ``--plant``); replace it as the controller, ``dataclasses.replace(run, plant=ref)``.
 """
 
 
@@ -300,6 +308,7 @@ class CampaignSpec:
     noise: tuple[float, ...]  # std per sensor at noise_scale 1, SENSORS order
     source: str = "default.toml"
     base: Config = field(default_factory=Config)
+    plant: PlantRef = BUILTIN  # what every run simulates (the commands' --plant)
 
     @property
     def grid_factors(self) -> list[str]:
@@ -340,6 +349,7 @@ class CampaignSpec:
             current_speed=float(v["current_speed"]),
             current_direction=float(v["current_direction"]),
             controller=_with_variant(self.base, v["variant"]),
+            plant=self.plant,
         )  # fmt: skip
 
     def with_(self, **changes: Any) -> "CampaignSpec":

@@ -12,7 +12,8 @@ Layout of ``--out``:
 
 A campaign's *identity* is what decides a row besides the run id and the
 controller: the spec's draws, noise levels, threshold and duration, the seed,
-and the code that computes a row (:func:`~validation.campaign.build_cache.row_code_digest`).
+the plant (``--plant``: the built-in one, a Python plant's module:factory and
+source hash, or a plant FMU's SHA-256), and the code that computes a row (:func:`~validation.campaign.build_cache.row_code_digest`).
 Every run is drawn from (seed, run id) alone, so rows of the same identity
 and controller are the same whatever the run count, chunking or workers
 were: a rerun reuses them (a prefix or an extension of the runs, more or
@@ -56,6 +57,7 @@ def campaign_identity(spec: CampaignSpec, code: str) -> dict[str, str]:
     ident = {"seed": str(spec.seed), "converged_e_rms": repr(spec.converged_e_rms), "duration": repr(spec.duration)}
     ident.update({f"draw.{k}": f"{d.kind} {list(d.values)}" for k, d in spec.draws.items()})
     ident.update({f"noise.{s}": repr(v) for s, v in zip(SENSORS, spec.noise)})
+    ident["plant"] = spec.plant.identity
     ident["code"] = code
     return ident
 

@@ -11,6 +11,11 @@ steps of :func:`~validation.sim.plant.param_plant_step_function` and
 :func:`~validation.sim.plant.lagged_plant_step_function`, emitted by CasADi)
 and the shared library; the controller sources come from ``ctl_dir`` (the
 committed ``generated/`` or an export of another configuration).
+
+An external plant (a plant FMU, a Python plant: :mod:`validation.sim.plants`)
+runs in the same loop through :class:`PlantInterface`, two C function
+pointers the run passes in (``plant=``); the built-in plant stays the default
+and its lines are untouched by it.
 """
 
 from __future__ import annotations
@@ -28,7 +33,9 @@ from validation.host.build import build_shared
 from .closed_loop import CSRC
 from .plant import PLANT_PARAMS, lagged_plant_step_function, param_plant_step_function
 
-__all__ = ["PRECISIONS", "loop_function", "CONTROLLER_SOURCES", "ACCUMULATORS", "Draws", "Windows", "LoopResult", "CampaignLoop", "emit_campaign_plant", "loop_sources", "build_campaign_loop"]
+__all__ = ["PRECISIONS", "loop_function", "CONTROLLER_SOURCES", "ACCUMULATORS", "Draws", "Windows", "LoopResult",
+           "PLANT_RESET", "PLANT_STEP", "PlantInterface", "CampaignLoop", "emit_campaign_plant", "loop_sources",
+           "build_campaign_loop"]  # fmt: skip
 
 #: The precisions the loop runs the controller in, by name (codegen.precision).
 PRECISIONS = NAMES
@@ -106,9 +113,21 @@ class LoopResult:
     status: np.ndarray | None = None  # (completed,) API status bits per step (uint32)
     ctrl: np.ndarray | None = None  # (completed + 1, 5) controller state, if asked for
     lam: np.ndarray | None = None  # (completed, 3) disturbance noise applied
+    thrust: np.ndarray | None = None  # (completed, 2) what the actuators delivered (an external plant's report)
 
 
 _dp = ctypes.POINTER(ctypes.c_double)
+
+#: ``int reset(void *ctx, const double x0[6], double t0, double dt)`` (campaign_loop.c's uuv_campaign_plant).
+PLANT_RESET = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, _dp, ctypes.c_double, ctypes.c_double)
+#: ``int step(void *ctx, double t, double dt, const double tau[2], double x_next[6], double thrust[2])``.
+PLANT_STEP = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, _dp, _dp, _dp)
+
+
+class PlantInterface(ctypes.Structure):
+    """``struct uuv_campaign_plant``: an external plant's context and its reset and step (0: ok)."""
+
+    _fields_ = [("ctx", ctypes.c_void_p), ("reset", PLANT_RESET), ("step", PLANT_STEP)]
 
 
 class _In(ctypes.Structure):
@@ -116,12 +135,12 @@ class _In(ctypes.Structure):
                 ("t", _dp), ("ref", _dp), ("p", _dp), ("x0", _dp), ("lam", _dp), ("lam_key", ctypes.c_uint64),
                 ("lam_std", ctypes.c_double), ("noise", _dp), ("noise_key", ctypes.c_uint64),
                 ("noise_std", ctypes.c_double * N_SENSORS), ("t_last", ctypes.c_double), ("t_half", ctypes.c_double),
-                ("reach2", ctypes.c_double)]  # fmt: skip
+                ("reach2", ctypes.c_double), ("plant", ctypes.POINTER(PlantInterface))]  # fmt: skip
 
 
 class _Out(ctypes.Structure):
     _fields_ = [("X", _dp), ("tau", _dp), ("ctrl", _dp), ("status", ctypes.POINTER(ctypes.c_uint32)), ("lam", _dp),
-                ("metrics", _dp)]  # fmt: skip
+                ("metrics", _dp), ("thrust", _dp)]  # fmt: skip
 
 
 def _ptr(a: np.ndarray | None):
@@ -170,11 +189,14 @@ class CampaignLoop:
         draws: Draws | None = None,
         windows: Windows | None = None,
         traces: bool = True,
+        plant: "PlantInterface | None" = None,
     ) -> LoopResult:
         """One run from plant state ``X0``; ``lag`` = actuator time constant T [s] (0: none).
 
         ``lam``/``noise`` None: drawn by the loop as ``draws`` says (no ``draws``: none).
         ``windows`` default: the last quarter and half of t. ``traces`` False: metrics only (a campaign run).
+        ``plant``: an external plant in place of the built-in one (``p`` and ``lam`` then act on nothing);
+        a failure of its step is a RuntimeError.
         """
         if precision not in self._fns:
             raise ValueError(f"precision {precision!r}: must be one of {', '.join(self._fns)}")
@@ -199,7 +221,7 @@ class CampaignLoop:
             raise ValueError(f"draws.noise_std: need {N_SENSORS} standard deviations, got {len(d.noise_std)}")
         inp = _In(n, float(dt), int(delay), 1.0 / lag if lag > 0 else 0.0, _ptr(t), _ptr(ref), _ptr(p), _ptr(x0),
                   _ptr(lam), d.lam_key, d.lam_std, _ptr(noise), d.noise_key, (ctypes.c_double * N_SENSORS)(*d.noise_std),
-                  w.last, w.half, w.reach2)  # fmt: skip
+                  w.last, w.half, w.reach2, None if plant is None else ctypes.pointer(plant))  # fmt: skip
         acc = np.empty(len(ACCUMULATORS))
         # empty, not NaN-filled: the C writes every sample up to the one returned, and the rest is cut off
         X = np.empty((n + 1, 6)) if traces else None
@@ -207,17 +229,19 @@ class CampaignLoop:
         status = np.empty(n, dtype=np.uint32) if traces else None
         lam_out = np.empty((n, 3)) if traces else None
         ctrl = np.empty((n + 1, 5)) if record_ctrl else None
+        thrust = np.empty((n, 2)) if traces else None
         out = _Out(_ptr(X), _ptr(tau), _ptr(ctrl), None if status is None else status.ctypes.data_as(ctypes.POINTER(ctypes.c_uint32)),
-                   _ptr(lam_out), _ptr(acc))  # fmt: skip
+                   _ptr(lam_out), _ptr(acc), _ptr(thrust))  # fmt: skip
         done = self._fns[precision](ctypes.byref(inp), ctypes.byref(out))
         if done < 0:
-            raise RuntimeError("a generated plant function in the campaign loop reported an error")
+            what = "the external plant's reset or step" if plant is not None else "a generated plant function"
+            raise RuntimeError(f"{what} in the campaign loop reported an error")
 
         def cut(a: np.ndarray | None, k: int) -> np.ndarray | None:
             return None if a is None else a[:k]
 
         return LoopResult(done, dict(zip(ACCUMULATORS, acc.tolist())), cut(X, done + 1), cut(tau, done),
-                          cut(status, done), cut(ctrl, done + 1), cut(lam_out, done))  # fmt: skip
+                          cut(status, done), cut(ctrl, done + 1), cut(lam_out, done), cut(thrust, done))  # fmt: skip
 
 
 def build_campaign_loop(ctl_dir: Path, build_dir: Path, plant_c: Path | None = None) -> CampaignLoop:

@@ -10,7 +10,13 @@
  *   - uuv_plant_p_step and uuv_plant_lag_step, model (1) over one control
  *     period with the plant's coefficients as a run-time vector p (emitted by
  *     validation/sim/campaign_loop.py from symbolic/model.py), the second
- *     behind a first-order actuator lag.
+ *     behind a first-order actuator lag;
+ *   - or, where the run gives one (in->plant), an external plant through the
+ *     two calls of uuv_campaign_plant below: a plant FMU's step (fmu_plant.c,
+ *     which dlopens the FMU's binary) or a Python plant's (ctypes callbacks).
+ *     Noise, delay, metrics and the controller are the same code either way;
+ *     the actuator lag is applied here, as its exact mean over the period
+ *     (the plant's step holds its input, as an FMU's doStep does).
  * Timing as closed_loop.c: at sample k the controller reads the measurement
  * of X[k - delay] (X[0] before the start) plus noise[k], returns tau[k], held
  * on the plant (or on the actuator lag's input) over [t[k], t[k] + dt] with
@@ -171,6 +177,16 @@ void uuv_campaign_gaussian(uint64_t key, int stream, int64_t k0, int64_t n, doub
 
 /* ---- the run's inputs and outputs --------------------------------------------------------- */
 
+/* An external plant: reset to state x0 (x, y, psi, u, v, r; velocities over ground) at time t0
+ * for a run of period dt, then one step per period: tau held over [t, t + dt], x_next the state
+ * at t + dt, thrust the force and moment the plant's actuators delivered (NaN if it cannot say).
+ * Either returns 0, or nonzero for a failure that stops the run (the loop then returns -1). */
+typedef struct uuv_campaign_plant {
+    void *ctx;
+    int (*reset)(void *ctx, const double *x0, double t0, double dt);
+    int (*step)(void *ctx, double t, double dt, const double *tau, double *x_next, double *thrust);
+} uuv_campaign_plant;
+
 typedef struct {
     int n;               /* control periods */
     double dt;           /* s */
@@ -189,6 +205,7 @@ typedef struct {
     double t_last;       /* s: samples with t >= t_last form the "last quarter" window */
     double t_half;       /* s: samples with t >= t_half form the "last half" window */
     double reach2;       /* m^2: e^2 below this counts as having reached the path */
+    const struct uuv_campaign_plant *plant; /* an external plant, or NULL: the built-in one (p) */
 } uuv_campaign_in;
 
 typedef struct { /* every pointer may be NULL */
@@ -198,6 +215,7 @@ typedef struct { /* every pointer may be NULL */
     uint32_t *status; /* [n] API status bits */
     double *lam;      /* [n*3] the disturbance noise applied */
     double *metrics;  /* [UUV_CAMPAIGN_N_METRICS] accumulators, below */
+    double *thrust;   /* [n*2] what the actuators delivered over each period (external plant: its report) */
 } uuv_campaign_out;
 
 /* Accumulators over the completed samples 0..K (true state; e^2 = (x-xd)^2 + (y-yd)^2; "ahead":
@@ -338,6 +356,37 @@ static int plant_period(const double *x, double *xa, const double *tau, const do
     }
 }
 
+/* One period of an external plant. With the actuator lag (inv_lag > 0) it receives the lag's mean over the
+ * period, tau_cmd + (tau_a - tau_cmd) (1 - e^(-dt/T)) T/dt: the same impulse as the lag's closed form, which
+ * the built-in plant evaluates at every RK4 stage, held as the step's contract asks; xa[6..7] is tau_a. */
+static int external_period(const uuv_campaign_plant *pl, double *xa, const double *tau, double t, double dt,
+                           double inv_lag, double *x_next, double *thrust)
+{
+    double applied[2];
+    if (inv_lag == 0.0) {
+        applied[0] = tau[0];
+        applied[1] = tau[1];
+    } else {
+        const double decay = exp(-dt * inv_lag), mean = (1.0 - decay) / (dt * inv_lag);
+        for (int i = 0; i < 2; ++i) {
+            applied[i] = tau[i] + (xa[6 + i] - tau[i]) * mean;
+            xa[6 + i] = tau[i] + (xa[6 + i] - tau[i]) * decay;
+        }
+    }
+    return pl->step(pl->ctx, t, dt, applied, x_next, thrust);
+}
+
+/* Period k on the run's plant: the built-in one (plant_period, the lines above) or in->plant. */
+static int run_period(const uuv_campaign_in *in, const double *x, double *xa, const double *tau, const double *lam,
+                      int k, double *x_next, double *thrust)
+{
+    if (in->plant != NULL) return external_period(in->plant, xa, tau, in->t[k], in->dt, in->inv_lag, x_next, thrust);
+    const int rc = plant_period(x, xa, tau, lam, in->t + k, in->dt, in->p, in->inv_lag, x_next);
+    thrust[0] = in->inv_lag == 0.0 ? tau[0] : xa[6];
+    thrust[1] = in->inv_lag == 0.0 ? tau[1] : xa[7];
+    return rc;
+}
+
 /* Noise drawn by the loop: the stream keys of what is drawn (lambda_1..3 first, then the
  * sensors with a standard deviation), their scales, and where each goes. */
 typedef struct {
@@ -410,6 +459,8 @@ static void step_noise(const uuv_campaign_in *in, const run_streams *s, int k, c
             for (int i = 0; i < 6; ++i) out->X[i] = in->x0[i];                                            \
         metrics_start(met);                                                                               \
         metrics_sample(met, in, 0, ring[0]);                                                              \
+        if (in->plant != NULL && in->plant->reset(in->plant->ctx, in->x0, in->t[0], in->dt) != 0)         \
+            return -1;                                                                                    \
         P##_ctl_init(&st);                                                                                \
         if (out->ctrl != NULL)                                                                            \
             for (int i = 0; i < 5; ++i) out->ctrl[i] = (double)st.ctrl[i];                                \
@@ -418,7 +469,7 @@ static void step_noise(const uuv_campaign_in *in, const run_streams *s, int k, c
             const double *xm = ring[(k >= in->delay ? k - in->delay : 0) % depth];                        \
             double *x_next = ring[(k + 1) % depth];                                                       \
             const double *rk = in->ref + 6 * k;                                                           \
-            double y[6], lam[3];                                                                          \
+            double y[6], lam[3], thrust[2];                                                               \
             uint32_t status;                                                                              \
             step_noise(in, &s, k, xm, lam, y);                                                            \
             m.x = (REAL)y[0]; m.y = (REAL)y[1]; m.psi = (REAL)y[2];                                       \
@@ -428,8 +479,7 @@ static void step_noise(const uuv_campaign_in *in, const run_streams *s, int k, c
             status = P##_ctl_step(&st, &m, &r, h, &o);                                                    \
             tau[0] = (double)o.tau_u;                                                                     \
             tau[1] = (double)o.tau_r;                                                                     \
-            if (plant_period(x, xa, tau, lam, in->t + k, in->dt, in->p, in->inv_lag, x_next) != 0)       \
-                return -1;                                                                                \
+            if (run_period(in, x, xa, tau, lam, k, x_next, thrust) != 0) return -1;                       \
             if (!all_finite(x_next, 6)) break;                                                            \
             if (out->X != NULL)                                                                           \
                 for (int i = 0; i < 6; ++i) out->X[6 * (k + 1) + i] = x_next[i];                          \
@@ -442,6 +492,10 @@ static void step_noise(const uuv_campaign_in *in, const run_streams *s, int k, c
             if (out->status != NULL) out->status[k] = status;                                             \
             if (out->lam != NULL)                                                                         \
                 for (int i = 0; i < 3; ++i) out->lam[3 * k + i] = lam[i];                                 \
+            if (out->thrust != NULL) {                                                                    \
+                out->thrust[2 * k] = thrust[0];                                                           \
+                out->thrust[2 * k + 1] = thrust[1];                                                       \
+            }                                                                                             \
             metrics_step(met, in, k, tau, tau_prev, status);                                              \
             metrics_sample(met, in, k + 1, x_next);                                                       \
             tau_prev[0] = tau[0];                                                                         \
