@@ -1,6 +1,7 @@
 """`python -m validation.campaign.bench`: campaign throughput on a local Dask cluster, and where the time goes.
 
-    python -m validation.campaign.bench [--runs N] [--scaling-runs N] [--workers N ...]
+    python -m validation.campaign.bench [--runs N] [--scaling-runs N] [--skip-scaling]
+                                        [--plant-runs N] [--python-runs N] [--fmu FILE] [--skip-plants]
 
 The issue's targets, printed as figures (never asserted in a test):
 10,000 runs of 600 s at dt = 0.01 s on the default local cluster in <= 120 s
@@ -11,6 +12,13 @@ run inside a worker (that plus the run's setup and its table row in Python)
 and the cluster's wall time per run per worker, so the Python and Dask
 overheads are visible.
 
+External plants (issue 25), on the very same draws as the built-in plant: the
+test vehicle as a plant FMU (built, or ``--fmu FILE``) and as a Python plant,
+against the built-in plant on those runs. Target: the FMU plant at >= 1/5 of
+the built-in plant's runs per second (its doStep is called from the compiled
+loop); the Python plant's rate is reported (its step is a ctypes callback into
+Python every control period).
+
 :func:`campaign_throughput` is the function ``validation.bench`` calls for its rows.
 """
 
@@ -18,7 +26,9 @@ from __future__ import annotations
 
 import dataclasses
 import sys
+import tempfile
 import time
+from pathlib import Path
 from typing import Any, Sequence
 
 from symbolic import cli
@@ -26,7 +36,11 @@ from symbolic import cli
 from .cluster import default_workers, open_client, require_dask
 from .spec import RunSpec, load_spec
 
-__all__ = ["BENCH_DT", "BENCH_DURATION", "bench_runs", "timed_chunk", "campaign_throughput", "main"]
+__all__ = ["BENCH_DT", "BENCH_DURATION", "PYTHON_PLANT", "bench_runs", "timed_chunk", "campaign_throughput",
+           "plant_rows", "main"]  # fmt: skip
+
+#: The test vehicle as a Python plant (validation.sim.vehicles.twin_plant).
+PYTHON_PLANT = "validation.sim.vehicles.twin_plant:TwinPlant"
 
 #: The target's runs: 600 s at dt = 0.01 s (60,000 control periods each), all else as the default spec draws it.
 BENCH_DT, BENCH_DURATION = 0.01, 600.0
@@ -34,9 +48,12 @@ BENCH_DT, BENCH_DURATION = 0.01, 600.0
 SPLIT_RUNS = 100
 
 
-def bench_runs(runs: int, seed: int = 2015) -> list[RunSpec]:
-    """The default campaign's first ``runs`` draws with dt = 0.01 s and 600 s runs."""
+def bench_runs(runs: int, seed: int = 2015, plant: Any = None) -> list[RunSpec]:
+    """The default campaign's first ``runs`` draws with dt = 0.01 s and 600 s runs (on ``plant``, a PlantRef:
+    the built-in one by default)."""
     spec = load_spec(None)
+    if plant is not None:
+        spec = spec.with_(plant=plant)
     return [dataclasses.replace(spec.draw(i, seed), dt=BENCH_DT, duration=BENCH_DURATION) for i in range(runs)]
 
 
@@ -56,7 +73,7 @@ def timed_chunk(runs: Sequence[RunSpec]) -> tuple[int, float, float, float]:
     return len(runs), total, c_loop, cpu
 
 
-def campaign_throughput(workers: int, runs: int, chunk_size: int | None = None) -> dict[str, Any]:
+def campaign_throughput(workers: int, runs: int, chunk_size: int | None = None, plant: Any = None) -> dict[str, Any]:
     """``runs`` bench runs through :func:`~validation.campaign.engine.evaluate` on a fresh local cluster of ``workers``.
 
     Returns wall [s] end to end (cluster start and C builds included), the
@@ -66,11 +83,11 @@ def campaign_throughput(workers: int, runs: int, chunk_size: int | None = None) 
     scheduling and idle time included); ``in_worker_cpu_ms`` is the CPU time
     of the whole run inside a worker: on a shared machine the wall times
     above grow with the other processes' load, the CPU time far less, so it
-    tells what a quiet core would take.
+    tells what a quiet core would take. ``plant``: the runs on that plant (a PlantRef; None: the built-in one).
     """
     from .engine import CHUNK_SIZE, evaluate
 
-    todo = bench_runs(runs)
+    todo = bench_runs(runs, plant=plant)
     t0 = time.perf_counter()
     with open_client(workers, None) as client:
         started = time.perf_counter() - t0
@@ -94,6 +111,24 @@ def campaign_throughput(workers: int, runs: int, chunk_size: int | None = None) 
     }
 
 
+def plant_rows(workers: int, runs: int, python_runs: int, fmu: Path | None = None) -> list[dict[str, Any]]:
+    """Throughput of the built-in plant, the test vehicle's plant FMU (``fmu``, or built here) and its Python plant
+    on the same draws (the first ``runs`` bench runs; the Python plant on the first ``python_runs`` of them)."""
+    from validation.sim.plants.ref import parse_plant
+
+    with tempfile.TemporaryDirectory(prefix="uuv_bench_fmu_") as tmp:
+        if fmu is None:
+            from validation.sim.vehicles.build import build_twin_fmu
+
+            fmu = build_twin_fmu(Path(tmp)).path
+        rows = [dict(campaign_throughput(workers, runs), plant="built-in model (1)"),
+                dict(campaign_throughput(workers, runs, plant=parse_plant(str(fmu))), plant=f"plant FMU {Path(fmu).name}")]
+    if python_runs:
+        rows.append(dict(campaign_throughput(workers, python_runs, plant=parse_plant(PYTHON_PLANT)),
+                         plant=f"Python plant {PYTHON_PLANT}"))  # fmt: skip
+    return rows
+
+
 def _row(r: dict[str, Any]) -> str:
     return (f"| {r['workers']} | {r['runs']:,} | {r['wall_s']:.1f} | {r['cluster_start_s']:.1f} | {r['runs_per_s']:.1f} | "
             f"{r['c_loop_ms']:.1f} | {r['in_worker_ms']:.1f} | {r['in_worker_cpu_ms']:.1f} | {r['cluster_ms']:.1f} |")  # fmt: skip
@@ -105,10 +140,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", type=int, default=10_000, help="runs of the end-to-end target row, >= 1 (default 10000)")
     ap.add_argument("--scaling-runs", type=int, default=1_000, help="runs of the 1- vs 2-worker rows, >= 1 (default 1000)")
     ap.add_argument("--skip-scaling", action="store_true", help="only the end-to-end row")
+    ap.add_argument("--plant-runs", type=int, default=1_000,
+                    help="runs of the built-in vs plant FMU rows (the same draws), >= 1 (default 1000)")
+    ap.add_argument("--python-runs", type=int, default=20,
+                    help="runs of the Python plant row (the first of those draws), >= 0 (default 20: ~1.5 s a run)")
+    ap.add_argument("--fmu", type=Path, default=None,
+                    help="plant FMU of the FMU row (default: the test vehicle, built by python -m validation.vehicle_fmu)")
+    ap.add_argument("--skip-plants", action="store_true", help="no external-plant rows")
     args = ap.parse_args(argv)
-    for flag, v in (("--runs", args.runs), ("--scaling-runs", args.scaling_runs)):
+    for flag, v in (("--runs", args.runs), ("--scaling-runs", args.scaling_runs), ("--plant-runs", args.plant_runs)):
         if not 1 <= v <= 1_000_000:
             ap.error(f"{flag} {v}: must be in [1, 1000000]")
+    if not 0 <= args.python_runs <= args.plant_runs:
+        ap.error(f"--python-runs {args.python_runs}: must be in [0, --plant-runs = {args.plant_runs}]")
+    if args.fmu is not None and not args.fmu.is_file():
+        ap.error(f"--fmu {args.fmu}: no such file")
     try:
         require_dask()
     except ImportError as exc:
@@ -139,7 +185,34 @@ def main(argv: list[str] | None = None) -> int:
           f"(+{r['in_worker_ms'] - r['c_loop_ms']:.1f} ms Python: setup, table row), cluster "
           f"{r['cluster_ms']:.1f} ms per worker-slot (+{r['cluster_ms'] - r['in_worker_ms']:.1f} ms Dask, start, idle); "
           f"CPU time of a run in a worker {r['in_worker_cpu_ms']:.1f} ms")  # fmt: skip
+    if not args.skip_plants:
+        _plants(cores, args)
     return 0
+
+
+def _plants(workers: int, args: Any) -> None:
+    from validation.sim.plants.protocol import PlantError
+
+    print(f"\nexternal plants on the same draws ({args.plant_runs:,} runs; the Python plant on the first "
+          f"{args.python_runs:,} of them), {workers} workers:\n")  # fmt: skip
+    try:
+        rows = plant_rows(workers, args.plant_runs, args.python_runs, args.fmu)
+    except PlantError as exc:
+        raise cli.UsageError(str(exc)) from None
+    print("| plant | runs | wall [s] | runs/s | C loop [ms/run] | in worker [ms/run] | in worker CPU [ms/run] | "
+          "runs/s of the built-in plant's |")
+    print("|---|---|---|---|---|---|---|---|")
+    base = rows[0]
+    for r in rows:
+        print(f"| {r['plant']} | {r['runs']:,} | {r['wall_s']:.1f} | {r['runs_per_s']:.1f} | {r['c_loop_ms']:.1f} | "
+              f"{r['in_worker_ms']:.1f} | {r['in_worker_cpu_ms']:.1f} | {r['runs_per_s'] / base['runs_per_s']:.3f} |")
+    fmu = rows[1]["runs_per_s"] / base["runs_per_s"]
+    print(f"\ntarget: plant FMU >= 1/5 of the built-in plant's runs/s: {fmu:.2f} ({'met' if fmu >= 0.2 else 'MISSED'}); "
+          f"per run in the C loop {rows[1]['c_loop_ms'] / base['c_loop_ms']:.2f} x the built-in plant's")  # fmt: skip
+    if len(rows) > 2:
+        py = rows[2]
+        print(f"Python plant: {py['runs_per_s']:.2f} runs/s, {py['c_loop_ms'] / base['c_loop_ms']:.0f} x the built-in "
+              f"plant's time per run in the loop ({1e3 * py['c_loop_ms'] / 60_000:.1f} us a control period)")
 
 
 if __name__ == "__main__":

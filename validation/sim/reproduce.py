@@ -8,6 +8,13 @@ table (metrics.md, metrics.csv) into --out; prints one progress line per run.
 
     python -m validation.reproduce [--scenario NAME ...] [--dt S] [--variant paper|corrected]
                                    [--heading RAD ...] [--seed N] [--out DIR] [--no-crosscheck]
+                                   [--plant builtin|MODULE:FACTORY|FILE.fmu]
+
+``--plant`` runs the scenarios on an external plant (docs/plants.md) in the
+campaign's C loop (the controller through its C API, double precision): the
+plant as given (its nominal parameters and its own environment; the
+disturbance (45) and the 10 % heavier plant are the built-in model's), with
+no cross-check (engine (b) integrates model (1)).
 """
 
 from __future__ import annotations
@@ -27,13 +34,17 @@ from symbolic.config import Config
 
 from .analysis import RunSignals, analyse
 from validation.host.build import BuildError
-from .closed_loop import ClosedLoop, build_closed_loop
+from .campaign_loop import CampaignLoop, build_campaign_loop
+from .closed_loop import ClosedLoop, build_closed_loop, controller_source_dir
 from .metrics import EngineDifference, Metrics, compute_metrics, engine_difference, markdown_table, write_csv
 from .plots import plot_run
 from .references import REFERENCES, get_reference
+from .plants.bind import bind_plant
+from .plants.protocol import PlantError
+from .plants.ref import PlantRef, parse_plant, parameter_values
 from .simulate import InitialOffset, Setup, Trajectory, casadi_step, run_c, run_python
 
-__all__ = ["DEFAULT_OUT", "DEFAULT_HEADINGS", "ScenarioRun", "run_scenario", "main"]
+__all__ = ["DEFAULT_OUT", "DEFAULT_HEADINGS", "ScenarioRun", "run_scenario", "run_scenario_on", "main"]
 
 DEFAULT_OUT = Path("out/reproduce")
 #: Initial heading offsets psi(0) - psi_d(0) [rad]. The first, -0.3 (turned
@@ -89,17 +100,43 @@ def run_scenario(
     return ScenarioRun(name, setup, c, py, sig, m, diff)
 
 
+def run_scenario_on(name: str, cfg: Config, loop: CampaignLoop, plant: PlantRef, rhs: ca.Function, **setup_kw) -> ScenarioRun:
+    """Run reference ``name`` on the external ``plant`` (nominal parameters) in the campaign's C loop: the double C
+    API, no noise, delay or lag; analyse it like :func:`run_scenario` (no cross-check)."""
+    import numpy as np
+
+    setup = Setup.paper(get_reference(name), cfg, **setup_kw)
+    bound = bind_plant(plant)
+    bound.configure(parameter_values(plant, {}, {}))
+    t = setup.times()
+    ref = setup.reference.ref(t)
+    x0 = np.array(setup.offset.plant_state(setup.reference), dtype=float)
+    p = np.zeros(16)  # the built-in plant's vector: unused by an external plant
+    t0 = time.perf_counter()
+    try:
+        res = loop.run("double", setup.dt, t, ref, None, x0, p, record_ctrl=True, plant=bound.interface)
+    except RuntimeError:
+        raise bound.failure() from None
+    wall = time.perf_counter() - t0
+    k = res.completed
+    traj = Trajectory(setup, "c-external", t[: k + 1], res.X, res.ctrl, res.tau, ref[: k + 1], np.zeros((k, 3)), wall, k)
+    return ScenarioRun(name, setup, traj, None, analyse(traj, rhs, cfg), compute_metrics(traj, name, start_label(setup.offset)),
+                       None)  # fmt: skip
+
+
 def _figure_name(name: str, heading: float, primary: bool) -> str:
     return f"{name}.png" if primary else f"{name}_heading{heading:+.2f}.png"
 
 
-def _title(run: ScenarioRun, cfg: Config) -> str:
+def _title(run: ScenarioRun, cfg: Config, plant: PlantRef | None = None) -> str:
     s = run.setup
     status = "" if run.c.finished else f"  STOPPED at t = {run.c.t[-1]:.2f} s (non-finite value)"
+    where = ("plant +10 %, " f"disturbances (45) seed {s.seed}" if plant is None or plant.builtin
+             else f"plant {plant.label} (as given)")  # fmt: skip
     return (
         f"{s.reference.description}\nstart {start_label(s.offset)} from the reference, dt = {s.dt:g} s, "
-        f"variant '{cfg.options.variant}', switching '{cfg.options.switching}', plant +10 %, "
-        f"disturbances (45) seed {s.seed}; compiled C controller in the loop{status}"
+        f"variant '{cfg.options.variant}', switching '{cfg.options.switching}', {where}; "
+        f"compiled C controller in the loop{status}"
     )
 
 
@@ -120,6 +157,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--substeps", type=int, default=1, help=f"RK4 steps per control period, 1 to {MAX_SUBSTEPS} (default 1)")
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     ap.add_argument("--no-crosscheck", action="store_true", help="skip the Python/CasADi engine")
+    ap.add_argument("--plant", default=None, metavar="builtin|MODULE:FACTORY|FILE.fmu",
+                    help="run on an external plant instead of the built-in model (1) (a Python plant or a plant FMU, "
+                         "docs/plants.md); no cross-check then")  # fmt: skip
     args = ap.parse_args(argv)
     # Arguments are checked before anything is built; --dt after the configuration, which holds dt_max.
     if not 1 <= args.substeps <= MAX_SUBSTEPS:
@@ -134,6 +174,10 @@ def main(argv: list[str] | None = None) -> int:
     headings = args.heading or list(DEFAULT_HEADINGS)
 
     cfg = cli.configuration(args)
+    try:
+        plant = parse_plant(args.plant)
+    except PlantError as exc:
+        raise cli.UsageError(str(exc)) from None
     dt_max = cfg.options.dt_max
     if not (math.isfinite(args.dt) and DT_MIN <= args.dt <= dt_max):
         horizon = max(get_reference(n).duration for n in names)
@@ -154,9 +198,13 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="uuv_reproduce_") as build:
         try:
             t0 = time.perf_counter()
-            probe = Setup.paper(get_reference(names[0]), cfg, substeps=args.substeps)
-            loop = build_closed_loop(cfg, probe.plant, args.substeps, Path(build))
-            print(f"built the C closed loop in {time.perf_counter() - t0:.2f} s")
+            if plant.builtin:
+                probe = Setup.paper(get_reference(names[0]), cfg, substeps=args.substeps)
+                loop = build_closed_loop(cfg, probe.plant, args.substeps, Path(build))
+                print(f"built the C closed loop in {time.perf_counter() - t0:.2f} s")
+            else:
+                ext_loop = build_campaign_loop(controller_source_dir(cfg, Path(build)), Path(build) / "campaign")
+                print(f"built the C loop for the external plant {plant.label} in {time.perf_counter() - t0:.2f} s")
         except BuildError as exc:
             raise cli.UsageError(str(exc)) from None
         i = 0
@@ -164,11 +212,14 @@ def main(argv: list[str] | None = None) -> int:
             for j, h in enumerate(headings):
                 i += 1
                 offset = InitialOffset(args.behind, args.left, h)
-                run = run_scenario(
-                    name, cfg, loop, rhs, None if args.no_crosscheck else step,
-                    dt=args.dt, offset=offset, seed=args.seed, substeps=args.substeps,
-                )  # fmt: skip
-                png = plot_run(run.signals, out / _figure_name(name, h, j == 0), _title(run, cfg))
+                if plant.builtin:
+                    run = run_scenario(
+                        name, cfg, loop, rhs, None if args.no_crosscheck else step,
+                        dt=args.dt, offset=offset, seed=args.seed, substeps=args.substeps,
+                    )  # fmt: skip
+                else:
+                    run = run_scenario_on(name, cfg, ext_loop, plant, rhs, dt=args.dt, offset=offset, seed=args.seed)
+                png = plot_run(run.signals, out / _figure_name(name, h, j == 0), _title(run, cfg, plant))
                 runs.append(run)
                 m, c = run.metrics, run.c
                 line = (
@@ -192,7 +243,9 @@ def main(argv: list[str] | None = None) -> int:
     md = cli.write_text(
         out / "metrics.md",
         f"Control period dt = {args.dt:g} s, variant '{cfg.options.variant}', seed {args.seed}; "
-        "metrics of the C closed loop (engine (a)).\n\n" + markdown_table([r.metrics for r in runs], extra),
+        + ("metrics of the C closed loop (engine (a)).\n\n" if plant.builtin else
+           f"plant `{plant.label}` ({plant.identity}), as given, in the campaign's C loop (no cross-check).\n\n")
+        + markdown_table([r.metrics for r in runs], extra),
     )
     write_csv([r.metrics for r in runs], out / "metrics.csv", extra)
     print(f"wrote {md} and {out / 'metrics.csv'}")

@@ -1,13 +1,16 @@
 """`python -m validation.tune`: tune the gains with CMA-ES on the campaign engine, check them on held-out runs.
 
     python -m validation.tune [--config VEHICLE.toml] [--variant paper|corrected] [--spec CAMPAIGN.toml]
-                              [--budget N] [--workers N] [--scheduler ADDRESS] [--out DIR] [--seed N] [--resume]
+                              [--plant builtin|MODULE:FACTORY|FILE.fmu] [--budget N] [--workers N]
+                              [--scheduler ADDRESS] [--out DIR] [--seed N] [--resume]
 
 Writes into --out: tuned.toml (load it with --config anywhere, e.g.
 ``python -m codegen.export --config tuned.toml``), tune.md, convergence.png,
 circle_paper_vs_tuned.png, history.csv, evaluations.csv and the search state
 (cma_state.pkl) after every generation; Ctrl-C keeps every finished
-generation, and --resume continues from the last one.
+generation, and --resume continues from the last one. ``--plant`` tunes on an
+external plant (a Python plant or a plant FMU, docs/plants.md) instead of the
+built-in model (1): every training and held-out run simulates it.
 """
 
 from __future__ import annotations
@@ -19,10 +22,12 @@ from pathlib import Path
 
 from symbolic import cli
 from validation.campaign.cluster import SchedulerUnreachable, add_cluster_arguments, check_cluster_arguments
+from validation.sim.plants.protocol import PlantError
+from validation.sim.plants.ref import parse_plant
 
 from .job import MAX_WORKERS
 
-__all__ = ["DEFAULT_OUT", "MAX_WORKERS", "main"]
+__all__ = ["DEFAULT_OUT", "MAX_WORKERS", "add_plant_argument", "plant_spec", "main"]
 
 DEFAULT_OUT = Path("out/tune")
 MAX_BUDGET = 1_000_000
@@ -33,12 +38,28 @@ def _parser() -> argparse.ArgumentParser:
     ap = cli.parser("python -m validation.tune", __doc__.splitlines()[0])
     cli.add_config_arguments(ap, help="vehicle and start gains, TOML (default: the paper's)")
     ap.add_argument("--spec", type=Path, default=None, help="campaign spec, TOML, with an optional [tune] table (default: the default spec)")
+    add_plant_argument(ap)
     ap.add_argument("--budget", type=int, default=None, help=f"candidate evaluations, 1 to {MAX_BUDGET:,} (default: [tune] budget)")
     add_cluster_arguments(ap, MAX_WORKERS)
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     ap.add_argument("--seed", type=int, default=0, help="campaign seed of the training set and of CMA-ES, >= 0 (default 0)")
     ap.add_argument("--resume", action="store_true", help="continue the tuning in --out from its last finished generation")
     return ap
+
+
+def add_plant_argument(ap: argparse.ArgumentParser) -> None:
+    """``--plant``: the vehicle the runs simulate (the tuner and validation.tune.floor)."""
+    ap.add_argument("--plant", default=None, metavar="builtin|MODULE:FACTORY|FILE.fmu",
+                    help="the simulated vehicle: the built-in model (1) (default), a Python plant (module:factory) "
+                         "or a plant FMU; docs/plants.md")  # fmt: skip
+
+
+def plant_spec(spec, arg: str | None):
+    """``spec`` simulating the plant ``--plant arg`` names; UsageError (one line) if it is unusable."""
+    try:
+        return spec.with_(plant=parse_plant(arg))
+    except PlantError as exc:
+        raise cli.UsageError(str(exc)) from None
 
 
 def _check_args(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
@@ -85,6 +106,7 @@ def main(argv: list[str] | None = None) -> int:
         spec = load_spec(args.spec)
     except (ValueError, OSError) as exc:
         raise cli.UsageError(f"--spec: {exc}") from None
+    spec = plant_spec(spec, args.plant)
     try:
         args.out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -1,7 +1,8 @@
 """`python -m validation.tune.floor`: what limits the held-out median, measured (docs/tuning.md).
 
     python -m validation.tune.floor --tuned TOML [--config START.toml] [--variant paper|corrected] [--spec CAMPAIGN.toml]
-                                    [--seed N] [--workers N] [--scheduler ADDRESS] [--bound N] [--out DIR]
+                                    [--plant builtin|MODULE:FACTORY|FILE.fmu] [--seed N] [--workers N]
+                                    [--scheduler ADDRESS] [--bound N] [--out DIR]
 
 The held-out runs of a tuning (seed + validation_seed_offset), again with one
 limit removed at a time (:data:`~.limits.CONDITIONS`), for the start and the
@@ -20,6 +21,7 @@ from pathlib import Path
 from symbolic import cli
 from validation.campaign.cluster import SchedulerUnreachable, add_cluster_arguments, check_cluster_arguments
 
+from .cli import add_plant_argument, plant_spec
 from .job import MAX_WORKERS
 from .limits import bound_search, floor_count, floor_table
 
@@ -36,6 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tuned", type=Path, required=True, help="tuned configuration (a tuned.toml)")
     cli.add_config_arguments(ap, help="start configuration (default: the paper's)")
     ap.add_argument("--spec", type=Path, default=None, help="campaign spec (default: the default spec)")
+    add_plant_argument(ap)
     ap.add_argument("--seed", type=int, default=0, help="the tuning's --seed, >= 0: held-out runs at seed + validation_seed_offset")
     add_cluster_arguments(ap, MAX_WORKERS)
     ap.add_argument("--bound", type=int, default=0, metavar="N",
@@ -60,6 +63,7 @@ def main(argv: list[str] | None = None) -> int:
         settings, spec = load_settings(args.spec), load_spec(args.spec)
     except (SettingsError, ValueError, OSError) as exc:
         raise cli.UsageError(f"--spec: {exc}") from None
+    spec = plant_spec(spec, args.plant)
     start = cli.configuration(args)
     tuned = cli.load_config_argument("--tuned", args.tuned, args.variant)
     runs = draw_runs(spec, settings.validation_runs, args.seed + settings.validation_seed_offset)

@@ -14,7 +14,10 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["Summary", "summarise", "paired", "Target", "targets"]
+__all__ = ["Summary", "summarise", "paired", "Target", "targets", "PLANT_MEDIAN_FRACTION"]
+
+#: Issue 25's target on an external plant (--plant): the tuned held-out median at most this fraction of the start's.
+PLANT_MEDIAN_FRACTION = 0.6
 
 Rows = Sequence[Mapping[str, Any]]
 
@@ -88,11 +91,14 @@ class Target:
     met: bool
 
 
-def targets(start: Summary, tuned: Summary, tau_u_max: float, tau_r_max: float) -> list[Target]:
-    """The issue's held-out targets, each with both values and whether tuned meets it."""
+def targets(start: Summary, tuned: Summary, tau_u_max: float, tau_r_max: float,
+            median_fraction: float = 1 / 3) -> list[Target]:  # fmt: skip
+    """The issue's held-out targets, each with both values and whether tuned meets it (the median at most
+    ``median_fraction`` of the start's: issue 11's 1/3, or issue 25's 0.6 on an external plant)."""
+    goal = "<= 1/3 of start" if abs(median_fraction - 1 / 3) < 1e-12 else f"<= {median_fraction:g} x start"
     return [
-        Target("median e RMS last 1/4 [m]", start.e_median, tuned.e_median, "<= 1/3 of start",
-               tuned.e_median <= start.e_median / 3),
+        Target("median e RMS last 1/4 [m]", start.e_median, tuned.e_median, goal,
+               tuned.e_median <= start.e_median * median_fraction),
         Target("p95 e RMS last 1/4 [m]", start.e_p95, tuned.e_p95, "<= start", tuned.e_p95 <= start.e_p95),
         Target("converged fraction", start.converged, tuned.converged, ">= start", tuned.converged >= start.converged),
         Target("median TV tau_r per s [N m/s]", start.tv_tau_r_per_s, tuned.tv_tau_r_per_s, "<= start",

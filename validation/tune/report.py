@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 
 from symbolic import cli
 from symbolic.config import Config, load_config
+from validation.sim.plants.ref import applied_draws
 
 from .holdout import Summary, Target
 from .search import Generation
@@ -180,6 +181,7 @@ class Report:
     scenarios_tuned: Sequence[Mapping[str, Any]]
     by_delay: Sequence[Mapping[str, float]] = ()  # validation.tune.limits.by_period_and_delay of the held-out runs
     floor_above_target: int | None = None  # held-out runs whose latency floor exceeds 1/3 of the start's median
+    plant: Any = None  # the simulated plant (a validation.sim.plants.ref.PlantRef; None: the built-in one)
 
 
 def _g(x: float, spec: str = ".4g") -> str:
@@ -202,12 +204,19 @@ def _summary_rows(a: Summary, b: Summary) -> list[list[str]]:
     return [[label, _g(getattr(a, key), spec), _g(getattr(b, key), spec)] for label, key, spec in fields]
 
 
+def _plant(plant: Any) -> str:
+    if plant is None or plant.builtin:
+        return "the built-in model (1)"
+    return f"`{plant.label}` ({'plant FMU' if plant.kind == 'fmu' else 'Python plant'}, draws applied: {applied_draws(plant)})"
+
+
 def write_report(r: Report, out: Path) -> Path:
     """tune.md in ``out``."""
     lines = [
         "# Gain tuning report", "",
         f"Command: `{r.command}`", "",
-        f"Vehicle configuration: {r.config_path}; campaign spec: {r.spec_path}; seed {r.seed}; "
+        f"Vehicle configuration: {r.config_path}; simulated plant: {_plant(r.plant)}; campaign spec: {r.spec_path}; "
+        f"seed {r.seed}; "
         f"{r.settings.training_runs} training runs per candidate, {r.validation_start.runs} held-out runs "
         f"(seed {r.seed + r.settings.validation_seed_offset}); CMA-ES population {r.settings.popsize}, "
         f"sigma0 {r.settings.sigma0:g}, {r.history[-1].evaluations} evaluations in {len(r.history) - 1} generations; "
@@ -247,8 +256,12 @@ def write_report(r: Report, out: Path) -> Path:
                          "tuned e RMS last 1/4 [m] (median)"],
                         [[f"{g['dt']:g}", str(g["delay"]), str(g["runs"]), _g(g["floor"], ".4f"), _g(g["start"], ".4f"),
                           _g(g["tuned"], ".4f")] for g in r.by_delay])
+    external = r.plant is not None and not r.plant.builtin
+    what = ("the external plant, its exposed coefficients of model (1) x 1.1 as the built-in plant's, still water, no "
+            "disturbance (45) (a force inside model (1))" if external
+            else "plant 10 % heavier than the configuration's vehicle; disturbances (45), seed 2015")
     lines += ["", "## The paper's three scenarios from the paper's start", "",
-              "15 m behind, 10 m left, -0.3 rad; plant 10 % heavier than the configuration's vehicle; disturbances (45), seed 2015.", ""]
+              f"15 m behind, 10 m left, -0.3 rad; {what}.", ""]
     srows = []
     for a, b in zip(r.scenarios_start, r.scenarios_tuned):
         for label, x in (("paper", a), ("tuned", b)):

@@ -8,7 +8,7 @@ from symbolic import cli
 from validation.campaign.cluster import open_client
 from validation.campaign.engine import simulate
 
-from .holdout import paired, summarise, targets
+from .holdout import PLANT_MEDIAN_FRACTION, paired, summarise, targets
 from .job import TuneJob
 from .limits import by_period_and_delay, floor_count
 from .report import (CIRCLE_PNG, CONVERGENCE_PNG, TUNED_TOML, Report, RunArrays, plot_circle, plot_convergence,
@@ -29,6 +29,8 @@ def run_tuning(job: TuneJob) -> int:
     cfg, spec, settings, out, command = job.config, job.spec, job.settings, job.out, job.command
     variables = active_variables(cfg)
     tag = f"spec={job.spec_path or 'default'}; training_runs={settings.training_runs}; weights={settings.weights}"
+    if not spec.plant.builtin:  # a resume on another plant is refused (the tag is part of the search's fingerprint)
+        tag += f"; plant={spec.plant.identity}"
     workers = job.scheduler or f"{job.workers or 'one per core'} local"
     print(f"tuning {', '.join(v.name for v in variables)} with CMA-ES: budget {job.budget} evaluations, "
           f"{settings.training_runs} training runs each, population {settings.popsize}; workers {workers}", flush=True)
@@ -55,7 +57,9 @@ def run_tuning(job: TuneJob) -> int:
     holdout_s = time.perf_counter() - t0
 
     a, b = summarise(start_rows), summarise(tuned_rows)
-    tg = targets(a, b, result.best.options.tau_u_max, result.best.options.tau_r_max)
+    # issue 25's target for a vehicle of your own (--plant): median <= 0.6 of the start gains'; issue 11's 1/3 otherwise
+    tg = targets(a, b, result.best.options.tau_u_max, result.best.options.tau_r_max,
+                 median_fraction=1 / 3 if spec.plant.builtin else PLANT_MEDIAN_FRACTION)
     plot_convergence(result.history, out / CONVERGENCE_PNG, f"CMA-ES objective, {command}")
     plot_circle(circle[0], circle[1], out / CIRCLE_PNG,
                 "circle (scenario 1) from the paper's start: paper gains vs tuned gains, plant +10 %, disturbances (45)")
@@ -65,7 +69,7 @@ def run_tuning(job: TuneJob) -> int:
         start_value=result.start_value, tuned_value=result.best_value, history=result.history, tune_seconds=tune_s,
         holdout_seconds=holdout_s, workers=workers, validation_start=a, validation_tuned=b,
         validation_paired=paired(start_rows, tuned_rows), targets=tg,
-        scenarios_start=scen_start, scenarios_tuned=scen_tuned,
+        scenarios_start=scen_start, scenarios_tuned=scen_tuned, plant=spec.plant,
         by_delay=by_period_and_delay(runs, start_rows, tuned_rows), floor_above_target=floor_count(runs, a.e_median / 3),
     ), out)  # fmt: skip
     for t in tg:

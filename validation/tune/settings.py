@@ -21,7 +21,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from validation.campaign.spec import DEFAULT_SPEC, packaged_spec_text
+from validation.campaign.spec import BASIN_SPEC, CURRENT_SPEC, DEFAULT_SPEC, packaged_spec_text
 
 __all__ = ["SettingsError", "Weights", "TuneSettings", "load_settings"]
 
@@ -118,8 +118,8 @@ class TuneSettings(_Checked):
 
 def _read(path: Path) -> dict:
     p = Path(path)
-    if p.name == p.as_posix() and not p.exists() and p.name == DEFAULT_SPEC:  # the shipped spec by name, as load_spec
-        return tomllib.loads(packaged_spec_text(DEFAULT_SPEC))
+    if p.name == p.as_posix() and not p.exists() and p.name in (DEFAULT_SPEC, BASIN_SPEC, CURRENT_SPEC):
+        return tomllib.loads(packaged_spec_text(p.name))  # the shipped specs by name, as load_spec
     try:
         with p.open("rb") as fh:
             return tomllib.load(fh)

@@ -41,13 +41,14 @@ def draw_runs(spec: CampaignSpec, count: int, seed: int) -> list[RunSpec]:
 
 def paper_runs(spec: CampaignSpec) -> list[RunSpec]:
     """Section 4's three runs as RunSpecs: the paper's start, plant +10 %, disturbances (45) seed 2015, dt 0.01,
-    no measurement noise, delay or lag, double precision."""
+    no measurement noise, delay, lag or current, double precision (on an external plant: its own parameters, no (45))."""
     start = InitialOffset()  # 15 m behind, 10 m left, -0.3 rad: the start of the paper's figures in reproduce
     template = spec.draw(0, 0)
     return [dataclasses.replace(
         template, run_id=i, scenario=name, precision="double", dt=0.01, duration=get_reference(name).duration,
         disturbance_scale=1.0, noise_scale=0.0, delay=0, lag=0.0, along=-start.behind, cross=start.left,
-        heading=start.heading, disturbance_seed=PAPER_SEED, reproduce_disturbance=True,
+        heading=start.heading, disturbance_seed=PAPER_SEED, reproduce_disturbance=True, current_speed=0.0,
+        current_direction=0.0,
         **{f"f_{n}": PLANT_FACTOR for n in PLANT_FACTORS}, **{f"noise_{s}": 0.0 for s in SENSORS},
     ) for i, name in enumerate(PAPER_SCENARIOS)]  # fmt: skip
 

@@ -39,7 +39,7 @@ _OUTPUTS = (("x", "m", "earth-frame x position"), ("y", "m", "earth-frame y posi
             ("thrust_r", "N.m", "yaw moment the two thrusters deliver"))  # fmt: skip
 DESCRIPTION = ("Twin-thruster AUV test vehicle of uuv-dsmc (issue 25), 3-DOF horizontal plane: full mass matrix with "
                "sway-yaw coupling and its Coriolis forces, linear and quadratic damping with cross terms, two "
-               "thrusters saturated at +120/-65 N each behind a 0.3 s time constant, a constant ocean current. Not "
+               "thrusters saturated at +120/-65 N each behind a 0.1 s time constant, a constant ocean current. Not "
                "the controller's model (1). Constants: validation/sim/vehicles/twin.py, docs/plants.md.")  # fmt: skip
 
 

@@ -84,7 +84,8 @@ class TwinParams:
     thrust_ahead: float = _c(120.0, "N", "largest thrust of one thruster ahead: the pair gives +240 N (the issue's +239 N)")
     thrust_astern: float = _c(65.0, "N", "largest thrust of one thruster astern: the pair gives -130 N (the issue's -133 N)")
     arm: float = _c(0.28, "m", "each thruster's distance from the centreline: at most 0.28 (120 + 65) = 51.8 N m of yaw")
-    thruster_time: float = _c(0.3, "s", "thruster first-order time constant (propeller spin-up, 0.1-0.5 s for this size)")
+    thruster_time: float = _c(0.1, "s", "thruster first-order time constant: a small brushless thruster's spin-up "
+                              "(0.3 s made the paper gains limit-cycle at 0.4-0.7 m on the paper's start)")
     # environment (names the campaign sets to its drawn current)
     current_speed: float = _c(0.2, "m/s", "the vehicle's own current, used where no campaign draw sets it (reproduce)")
     current_direction: float = _c(math.pi / 2, "rad", "where the current flows toward, from +x toward +y (as psi): +y")
@@ -96,7 +97,7 @@ PARAMETERS = tuple(f.name for f in fields(TwinParams)) + STARTS
 #: The state: pose, body velocity over ground, the port and starboard thrust [N].
 STATE = ("x", "y", "psi", "u", "v", "r", "T_p", "T_s")
 #: Longest internal RK4 step [s]: a period dt is ceil(dt / H_MAX) steps. The fastest rigid-body time constant is
-#: (Iz - N_rdot) / -N_r = 1.7 s, so one RK4 step of 0.05 s is far inside RK4's stability; the thrusters' 0.3 s is
+#: (Iz - N_rdot) / -N_r = 1.7 s, so one RK4 step of 0.05 s is far inside RK4's stability; the thrusters' 0.1 s is
 #: integrated in closed form at every stage.
 H_MAX = 0.05
 
