@@ -228,3 +228,21 @@ def test_no_current_is_the_plant_without_current_bit_for_bit():
     assert np.array_equal(a.result.X, b.result.X)
     c = simulate(dataclasses.replace(r, current_speed=0.3))
     assert not np.array_equal(a.result.X, c.result.X)
+
+
+def test_reproduce_runs_the_scenarios_on_an_external_plant(tmp_path, capsys):
+    """`python -m validation.reproduce --plant`: the campaign's loop on the plant as given. On model (1) written as a
+    Python plant without (45) the C loop's trajectory differs from the built-in one only by the missing disturbance:
+    with it the dubins path at dt 0.1 s from the paper's start is tracked to a few centimetres either way."""
+    from validation.sim import reproduce
+
+    out = tmp_path / "rep"
+    assert reproduce.main(["--plant", f"{TINY}:Paper", "--scenario", "dubins", "--dt", "0.1", "--heading", "-0.3",
+                           "--out", str(out)]) == 0  # fmt: skip
+    printed = capsys.readouterr().out
+    assert "external plant tests.sim.tiny_plant:Paper" in printed and "CasADi" not in printed
+    assert (out / "dubins.png").stat().st_size > 10_000
+    md = (out / "metrics.md").read_text()
+    assert "plant `tests.sim.tiny_plant:Paper`" in md and "no cross-check" in md
+    e_rms = float(next(line for line in md.splitlines() if line.startswith("| dubins")).split("|")[3])
+    assert e_rms < 0.1

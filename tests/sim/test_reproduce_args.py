@@ -47,3 +47,13 @@ def test_reproduce_dt_bound_follows_the_configuration(tmp_path, capsys, no_build
 def test_reproduce_reports_an_unwritable_out_folder(capsys, no_build):
     assert reproduce.main(["--out", "/proc/x"]) == 2
     assert capsys.readouterr().err.startswith("error: --out /proc/x: cannot write (")
+
+
+@pytest.mark.parametrize("plant, needle", [
+    ("nosuch.module:Plant", "--plant nosuch.module:Plant: cannot import nosuch"),
+    ("missing.fmu", "--plant missing.fmu: no such file"),
+])  # fmt: skip
+def test_reproduce_refuses_an_unusable_plant_in_one_line(plant, needle, tmp_path, capsys, no_build):
+    assert reproduce.main(["--plant", plant, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1 and needle in err and not (tmp_path / "out").exists()
