@@ -257,8 +257,9 @@ def _whole(path: Path) -> bool:
 
 
 def test_the_interrupted_list_is_the_long_running_commands():
-    """Every entry point is stopped here but the three that finish within about a second of their imports."""
-    assert set(BY_MODULE) - {c.module for c in INTERRUPTED} == {"codegen.export", "codegen.fmu", "symbolic.config_doc"}
+    """Every entry point is stopped here but the four that finish within about a second of their imports."""
+    assert set(BY_MODULE) - {c.module for c in INTERRUPTED} == {"codegen.export", "codegen.fmu", "symbolic.config_doc",
+                                                                 "validation.vehicle_fmu"}  # fmt: skip
 
 
 @pytest.mark.parametrize("case", INTERRUPTED, ids=lambda c: c.module)

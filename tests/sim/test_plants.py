@@ -246,3 +246,11 @@ def test_reproduce_runs_the_scenarios_on_an_external_plant(tmp_path, capsys):
     assert "plant `tests.sim.tiny_plant:Paper`" in md and "no cross-check" in md
     e_rms = float(next(line for line in md.splitlines() if line.startswith("| dubins")).split("|")[3])
     assert e_rms < 0.1
+
+
+def test_docs_list_every_constant_of_the_test_vehicle_as_it_is():
+    """docs/plants.md's table of the test vehicle's constants is the code's (name, value, unit)."""
+    text = (Path(__file__).resolve().parents[2] / "docs" / "plants.md").read_text()
+    for f in dataclasses.fields(TwinParams):
+        row = f"| `{f.name}` | {getattr(TwinParams(), f.name):g} | {f.metadata['unit']} | "
+        assert row in text, row

@@ -72,9 +72,7 @@ _ROW_CODE = ("symbolic", "codegen", "validation/host", "validation/sim", "valida
 def row_code_digest() -> str:
     """A hash of the code that computes a row (:data:`_ROW_CODE` and generated/): two tables of the same spec and
     seed hold the same rows only if it is equal, so a resumed campaign checks it."""
-    import validation
-
-    roots = [Path(validation.__file__).parent.parent / p for p in _ROW_CODE]
+    roots = [SOURCE_ROOT / p for p in _ROW_CODE]
     files = sorted({f for r in roots for f in ([r] if r.is_file() else r.rglob("*"))
                     if f.suffix in (".py", ".c", ".h", ".in") and "__pycache__" not in f.parts})  # fmt: skip
     files += sorted(p for p in GENERATED.iterdir() if p.suffix in (".c", ".h"))

@@ -27,12 +27,13 @@ CasADi functions of :func:`model_functions` are both what the Python plant
 (:mod:`.twin_plant`) evaluates and what the plant FMU (:mod:`.build`, through
 :mod:`codegen.fmu_plant`) compiles, so the two agree to rounding.
 
-The constants (:class:`TwinParams`) are chosen, not measured: a vehicle of the
-paper's size (its 185 kg, 2000 N-class model (1) of Pettersen & Egeland),
-different in every number, with cross terms at 10-20 % of the diagonal ones
-(the order Fossen (2011) ch. 6 reports for slender bodies) and thrust limits
-of the issue's twin-propeller example (+239 N ahead, -133 N astern). Each
-field's metadata gives its unit and its rationale (docs/plants.md lists them).
+The constants (:class:`TwinParams`) are chosen, not measured (no vehicle was
+identified for them): a vehicle of the paper's size (its 185 kg model (1)
+after Pettersen & Egeland), different in every number, with cross terms at
+10-20 % of the diagonal ones (an assumed, plausible order for a slender hull)
+and the thrust limits of the issue's twin-propeller example (+239 N ahead,
+-133 N astern). Each field's metadata gives its unit and why it has its value
+(docs/plants.md lists them).
 """
 
 from __future__ import annotations
@@ -84,8 +85,8 @@ class TwinParams:
     thrust_ahead: float = _c(120.0, "N", "largest thrust of one thruster ahead: the pair gives +240 N (the issue's +239 N)")
     thrust_astern: float = _c(65.0, "N", "largest thrust of one thruster astern: the pair gives -130 N (the issue's -133 N)")
     arm: float = _c(0.28, "m", "each thruster's distance from the centreline: at most 0.28 (120 + 65) = 51.8 N m of yaw")
-    thruster_time: float = _c(0.1, "s", "thruster first-order time constant: a small brushless thruster's spin-up "
-                              "(0.3 s made the paper gains limit-cycle at 0.4-0.7 m on the paper's start)")
+    thruster_time: float = _c(0.1, "s", "thruster first-order time constant, a small brushless thruster's spin-up "
+                              "(with 0.3 s the paper gains limit-cycled at 0.4-0.7 m from the paper's start)")
     # environment (names the campaign sets to its drawn current)
     current_speed: float = _c(0.2, "m/s", "the vehicle's own current, used where no campaign draw sets it (reproduce)")
     current_direction: float = _c(math.pi / 2, "rad", "where the current flows toward, from +x toward +y (as psi): +y")
