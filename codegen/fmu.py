@@ -43,7 +43,8 @@ from .fmu_render import (
     wrapper_name,
 )
 
-__all__ = ["PRECISIONS", "FMI_VERSIONS", "DEFAULT_FMU_OUT", "FmuError", "FmuResult", "fmi_headers", "build_fmu", "main"]
+__all__ = ["PRECISIONS", "FMI_VERSIONS", "DEFAULT_FMU_OUT", "FmuError", "FmuResult", "fmi_headers", "package_fmu",
+           "build_fmu", "main"]  # fmt: skip
 
 #: The names ``--precision`` accepts (codegen.precision).
 PRECISIONS = NAMES
@@ -120,8 +121,8 @@ def build_fmu(cfg: Config, out: Path, precision: str = "double", fmi: str = "2")
         raise FmuError(f"precision {precision!r}: one of {', '.join(NAMES)}")
     if fmi not in FMI_VERSIONS:
         raise FmuError(f"FMI {fmi!r}: one of {', '.join(FMI_VERSIONS)}")
-    headers = fmi_headers(fmi)
-    plat, ext = _platform_dir(fmi)
+    fmi_headers(fmi)  # what is missing, before any work
+    _platform_dir(fmi)
     p = by_name(precision)
     with tempfile.TemporaryDirectory(prefix="uuv_dsmc_fmu_") as tmp_name:
         tmp = Path(tmp_name)
@@ -138,25 +139,38 @@ def build_fmu(cfg: Config, out: Path, precision: str = "double", fmi: str = "2")
         else:
             xml = render_model_description3(variables, guid, description, DEFAULT_STEP, _version())
             sources["buildDescription.xml"] = render_build_description(c_files)
-        stage = tmp / "fmu"
-        (stage / "sources").mkdir(parents=True)
-        for name, text in sources.items():
-            (stage / "sources" / name).write_text(text, newline="\n")
-        (stage / "modelDescription.xml").write_text(xml, newline="\n")
-        binary = stage / "binaries" / plat / f"{MODEL_IDENTIFIER}{ext}"
-        binary.parent.mkdir(parents=True)
-        cmd = [find_compiler(), *strict_host_flags(), "-fPIC", "-shared", "-fvisibility=hidden",
-               f"-I{headers}", f"-I{stage / 'sources'}", *(str(stage / "sources" / n) for n in c_files),
-               "-o", str(binary), "-lm"]  # fmt: skip
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise BuildError(f"FMU compile failed ({shlex.join(cmd)}):\n{proc.stderr.strip()}")
-        try:
-            out.mkdir(parents=True, exist_ok=True)
-            members = _zip(stage, out / f"{MODEL_IDENTIFIER}.fmu")
-        except OSError as exc:
-            raise OutputError(out, exc) from exc
+        members, cmd = package_fmu(sources, xml, MODEL_IDENTIFIER, fmi, tmp, out)
     return FmuResult(out / f"{MODEL_IDENTIFIER}.fmu", guid, members, cmd, len(variables))
+
+
+def package_fmu(sources: dict[str, str], xml: str, model_identifier: str, fmi: str, tmp: Path,
+                out: Path) -> tuple[list[str], list[str]]:  # fmt: skip
+    """Lay ``sources`` and the model description ``xml`` out under ``tmp/fmu`` as the standard does, compile the
+    C files into ``binaries/<platform>/<model_identifier>`` with the generated Makefile's strict flags against
+    fmpy's FMI headers, and zip it all into ``out/<model_identifier>.fmu``. Returns (zip members, compile
+    command); BuildError if the compile fails, OutputError if ``out`` cannot be written."""
+    headers = fmi_headers(fmi)
+    plat, ext = _platform_dir(fmi)
+    c_files = sorted(n for n in sources if n.endswith(".c"))
+    stage = tmp / "fmu"
+    (stage / "sources").mkdir(parents=True)
+    for name, text in sources.items():
+        (stage / "sources" / name).write_text(text, newline="\n")
+    (stage / "modelDescription.xml").write_text(xml, newline="\n")
+    binary = stage / "binaries" / plat / f"{model_identifier}{ext}"
+    binary.parent.mkdir(parents=True)
+    cmd = [find_compiler(), *strict_host_flags(), "-fPIC", "-shared", "-fvisibility=hidden",
+           f"-I{headers}", f"-I{stage / 'sources'}", *(str(stage / "sources" / n) for n in c_files),
+           "-o", str(binary), "-lm"]  # fmt: skip
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise BuildError(f"FMU compile failed ({shlex.join(cmd)}):\n{proc.stderr.strip()}")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        members = _zip(stage, out / f"{model_identifier}.fmu")
+    except OSError as exc:
+        raise OutputError(out, exc) from exc
+    return members, cmd
 
 
 def _version() -> str:

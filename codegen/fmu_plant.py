@@ -17,8 +17,6 @@ version's layer), and the binary is compiled with the generated Makefile's stric
 
 from __future__ import annotations
 
-import shlex
-import subprocess
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,8 +24,7 @@ from string import Template
 
 import casadi as ca
 
-from .compiler import BuildError, find_compiler, strict_host_flags
-from .fmu import DEFAULT_STEP, FMI_VERSIONS, FmuError, FmuResult, _platform_dir, _version, _zip, fmi_headers
+from .fmu import DEFAULT_STEP, FMI_VERSIONS, FmuError, FmuResult, _platform_dir, _version, fmi_headers, package_fmu
 from .fmu_model import UNITS, Var
 from .rewrite.frame import drop_version_declaration, drop_version_function, replace_banner, silence_unused_parameters
 from .fmu_render import (TEMPLATES, FmuIdentity, ModelPart, fmu_guid, render_build_description,
@@ -139,11 +136,11 @@ def _model_c(model: PlantModel, folder: Path) -> dict[str, str]:
 
 
 def build_plant_fmu(model: PlantModel, out: Path, fmi: str = "2") -> FmuResult:
-    """Write ``out/<name>.fmu``; FmuError (no headers, platform), BuildError (compile) or OSError (out)."""
+    """Write ``out/<name>.fmu``; FmuError (no headers, platform), BuildError (compile) or OutputError, an OSError (out)."""
     if fmi not in FMI_VERSIONS:
         raise FmuError(f"FMI {fmi!r}: one of {', '.join(FMI_VERSIONS)}")
-    headers = fmi_headers(fmi)
-    plat, ext = _platform_dir(fmi)
+    fmi_headers(fmi)  # what is missing, before any work
+    _platform_dir(fmi)
     identity = _identity(model)
     with tempfile.TemporaryDirectory(prefix=f"{model.name}_fmu_") as tmp_name:
         tmp = Path(tmp_name)
@@ -159,19 +156,5 @@ def build_plant_fmu(model: PlantModel, out: Path, fmi: str = "2") -> FmuResult:
         else:
             xml = render_model_description3(variables, guid, model.description, model.default_step, _version(), identity)
             sources["buildDescription.xml"] = render_build_description(c_files, model.name)
-        stage = tmp / "fmu"
-        (stage / "sources").mkdir(parents=True)
-        for name, text in sources.items():
-            (stage / "sources" / name).write_text(text, newline="\n")
-        (stage / "modelDescription.xml").write_text(xml, newline="\n")
-        binary = stage / "binaries" / plat / f"{model.name}{ext}"
-        binary.parent.mkdir(parents=True)
-        cmd = [find_compiler(), *strict_host_flags(), "-fPIC", "-shared", "-fvisibility=hidden",
-               f"-I{headers}", f"-I{stage / 'sources'}", *(str(stage / "sources" / n) for n in c_files),
-               "-o", str(binary), "-lm"]  # fmt: skip
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise BuildError(f"plant FMU compile failed ({shlex.join(cmd)}):\n{proc.stderr.strip()}")
-        out.mkdir(parents=True, exist_ok=True)
-        members = _zip(stage, out / f"{model.name}.fmu")
+        members, cmd = package_fmu(sources, xml, model.name, fmi, tmp, Path(out))
     return FmuResult(out / f"{model.name}.fmu", guid, members, cmd, len(variables))

@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 from tests.cli import forbid
+from tests.tune.test_command import SPEC  # 60 s circles at dt 0.05, two training and two held-out runs, one generation
 from validation.tune import cli, floor, run
 
 pytestmark = pytest.mark.tune
@@ -26,21 +27,6 @@ def test_an_unusable_plant_exits_2_with_one_line(main, plant, needle, tmp_path, 
     assert main([*extra, "--plant", plant, "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: --plant") and err.count("\n") == 1 and needle in err and "Traceback" not in err
-
-
-#: As tests/tune/test_command.py: 60 s circles at dt 0.05, two training and two held-out runs, one generation of two.
-SPEC = """
-[campaign]
-duration = 60.0
-[draw]
-scenario = { value = "circle" }
-dt = { value = 0.05 }
-[tune]
-training_runs = 2
-validation_runs = 2
-popsize = 2
-budget = 2
-"""
 
 
 def test_a_tuning_through_a_python_plant(tmp_path, monkeypatch, capsys):
