@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from codegen.functions import controller_functions
 from symbolic import cli
@@ -66,6 +67,7 @@ class ScenarioRun:
     signals: RunSignals
     metrics: Metrics
     difference: EngineDifference | None
+    thrust: "np.ndarray | None" = None  # (k, 2) what an external plant's actuators delivered (None: not reported)
 
 
 #: Shortest control period --dt accepts [s]: the longest scenario (the
@@ -103,8 +105,6 @@ def run_scenario(
 def run_scenario_on(name: str, cfg: Config, loop: CampaignLoop, plant: PlantRef, rhs: ca.Function, **setup_kw) -> ScenarioRun:
     """Run reference ``name`` on the external ``plant`` (nominal parameters) in the campaign's C loop: the double C
     API, no noise, delay or lag; analyse it like :func:`run_scenario` (no cross-check)."""
-    import numpy as np
-
     setup = Setup.paper(get_reference(name), cfg, **setup_kw)
     bound = bind_plant(plant)
     bound.configure(parameter_values(plant, {}, {}))
@@ -120,8 +120,9 @@ def run_scenario_on(name: str, cfg: Config, loop: CampaignLoop, plant: PlantRef,
     wall = time.perf_counter() - t0
     k = res.completed
     traj = Trajectory(setup, "c-external", t[: k + 1], res.X, res.ctrl, res.tau, ref[: k + 1], np.zeros((k, 3)), wall, k)
+    thrust = res.thrust if plant.thrust else None
     return ScenarioRun(name, setup, traj, None, analyse(traj, rhs, cfg), compute_metrics(traj, name, start_label(setup.offset)),
-                       None)  # fmt: skip
+                       None, thrust)  # fmt: skip
 
 
 def _figure_name(name: str, heading: float, primary: bool) -> str:
@@ -237,6 +238,8 @@ def main(argv: list[str] | None = None) -> int:
             "C wall [s]": f"{r.c.wall_time:.3f}",
             "CasADi wall [s]": f"{r.casadi.wall_time:.2f}" if r.casadi else "-",
             "max dp C-CasADi [m]": f"{r.difference.position:.1e}" if r.difference else "-",
+            **({"peak thrust delivered [N, N m]": f"{np.max(np.abs(r.thrust[:, 0])):.1f}, {np.max(np.abs(r.thrust[:, 1])):.1f}"}
+               if r.thrust is not None and len(r.thrust) else {}),
         }
         for r in runs
     ]
