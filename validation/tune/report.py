@@ -180,8 +180,9 @@ class Report:
     scenarios_start: Sequence[Mapping[str, Any]]
     scenarios_tuned: Sequence[Mapping[str, Any]]
     by_delay: Sequence[Mapping[str, float]] = ()  # validation.tune.limits.by_period_and_delay of the held-out runs
-    floor_above_target: int | None = None  # held-out runs whose latency floor exceeds 1/3 of the start's median
+    floor_above_target: int | None = None  # held-out runs whose latency floor exceeds the target's level
     plant: Any = None  # the simulated plant (a validation.sim.plants.ref.PlantRef; None: the built-in one)
+    median_fraction: float = 1 / 3  # the median target's fraction of the start's (issue 25's 0.6 on an external plant)
 
 
 def _g(x: float, spec: str = ".4g") -> str:
@@ -242,7 +243,8 @@ def write_report(r: Report, out: Path) -> Path:
     lines += _table(["target", "start", "tuned", "goal", "met"],
                     [[t.name, _g(t.start), _g(t.tuned), t.goal, "yes" if t.met else "**no**"] for t in r.targets])
     if r.by_delay:
-        third = r.validation_start.e_median / 3
+        third = r.validation_start.e_median * r.median_fraction
+        level = "1/3 of" if abs(r.median_fraction - 1 / 3) < 1e-12 else f"{r.median_fraction:g} x"
         lines += ["", "### What limits the median: measurement delay", "",
                   "The controller sees the vehicle delay x dt seconds late and compares it with the reference now; a law "
                   "that drives its measured error to zero leaves the true vehicle ahead by the distance the reference "
@@ -250,7 +252,7 @@ def write_report(r: Report, out: Path) -> Path:
                   "`validation.tune.floor`). No gain set removes it for every delay at once.", ""]
         if r.floor_above_target is not None:
             lines += [f"{r.floor_above_target} of the {r.validation_start.runs} held-out runs have a latency floor above "
-                      f"1/3 of the start gains' median ({third:.4f} m): the median can reach that only if at least half "
+                      f"{level} the start gains' median ({third:.4f} m, the target): the median can reach that only if at least half "
                       "of all runs are below it, i.e. almost all of the others.", ""]
         lines += _table(["dt [s]", "delay [periods]", "runs", "latency floor [m] (median)", "start e RMS last 1/4 [m] (median)",
                          "tuned e RMS last 1/4 [m] (median)"],

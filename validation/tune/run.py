@@ -58,8 +58,8 @@ def run_tuning(job: TuneJob) -> int:
 
     a, b = summarise(start_rows), summarise(tuned_rows)
     # issue 25's target for a vehicle of your own (--plant): median <= 0.6 of the start gains'; issue 11's 1/3 otherwise
-    tg = targets(a, b, result.best.options.tau_u_max, result.best.options.tau_r_max,
-                 median_fraction=1 / 3 if spec.plant.builtin else PLANT_MEDIAN_FRACTION)
+    fraction = 1 / 3 if spec.plant.builtin else PLANT_MEDIAN_FRACTION
+    tg = targets(a, b, result.best.options.tau_u_max, result.best.options.tau_r_max, median_fraction=fraction)
     plot_convergence(result.history, out / CONVERGENCE_PNG, f"CMA-ES objective, {command}")
     plot_circle(circle[0], circle[1], out / CIRCLE_PNG,
                 "circle (scenario 1) from the paper's start: paper gains vs tuned gains, plant +10 %, disturbances (45)")
@@ -70,7 +70,8 @@ def run_tuning(job: TuneJob) -> int:
         holdout_seconds=holdout_s, workers=workers, validation_start=a, validation_tuned=b,
         validation_paired=paired(start_rows, tuned_rows), targets=tg,
         scenarios_start=scen_start, scenarios_tuned=scen_tuned, plant=spec.plant,
-        by_delay=by_period_and_delay(runs, start_rows, tuned_rows), floor_above_target=floor_count(runs, a.e_median / 3),
+        by_delay=by_period_and_delay(runs, start_rows, tuned_rows), floor_above_target=floor_count(runs, a.e_median * fraction),
+        median_fraction=fraction,
     ), out)  # fmt: skip
     for t in tg:
         print(f"  {t.name:32s} start {t.start:10.4g}  tuned {t.tuned:10.4g}  goal {t.goal:18s} {'met' if t.met else 'NOT MET'}")

@@ -58,10 +58,6 @@ class PlantRef:
         """What a worker caches a bound plant by."""
         return (self.kind, self.name, self.digest)
 
-    def argument(self) -> str | None:
-        """The --plant argument naming this plant again (None: the built-in one, no flag)."""
-        return None if self.builtin else self.name if self.kind == "python" else self.name
-
 
 #: The default plant: model (1) with the drawn coefficients, disturbance (45) and current, in the compiled loop.
 BUILTIN = PlantRef(BUILTIN_NAME, thrust=True)
