@@ -55,7 +55,10 @@ import pandas as pd
 from symbolic import cli
 from validation.sim.campaign_loop import Draws, LoopResult
 from validation.sim.disturbances import bias
-from validation.sim.plant import PlantSpec, plant_parameters
+from validation.sim.plant import MATH, PlantSpec, current_velocity, plant_parameters
+from validation.sim.plants.bind import bind_plant
+from validation.sim.plants.protocol import COEFFICIENTS
+from validation.sim.plants.ref import parameter_values
 from validation.sim.references import get_reference
 from validation.sim.simulate import InitialOffset, Setup
 
@@ -64,7 +67,7 @@ from .cluster import WORKER_WAIT, ChunkKilledWorkers, ClusterWatch, SchedulerLos
 from .metrics import fallback_windows, row_metrics, windows_of
 from .spec import RunSpec
 
-__all__ = ["CHUNK_SIZE", "Simulated", "Chunk", "setup_of", "draws_of", "simulate", "run_row", "evaluate_chunk",
+__all__ = ["CHUNK_SIZE", "Simulated", "Chunk", "setup_of", "draws_of", "external_plant", "simulate", "run_row", "evaluate_chunk",
            "evaluate_chunks", "evaluate", "interruptible"]  # fmt: skip
 
 #: Runs per Dask task: ~50 runs of 600 s at dt 0.01 take ~1 s, so the
@@ -91,10 +94,11 @@ class Simulated:
 
 
 def setup_of(run: RunSpec) -> Setup:
-    """The :class:`Setup` of ``run``: drawn plant, (45) scaled by disturbance_scale, its start and seed."""
+    """The :class:`Setup` of ``run``: drawn plant, (45) scaled by disturbance_scale, the current, its start and seed."""
     nominal = run.controller.vehicle
     b = tuple(run.disturbance_scale * x for x in bias(nominal))
-    plant = PlantSpec(run.plant_params(nominal), b)  # type: ignore[arg-type]
+    current = current_velocity(MATH, run.current_speed, run.current_direction)
+    plant = PlantSpec(run.plant_params(nominal), b, current)  # type: ignore[arg-type]
     offset = InitialOffset(behind=-run.along, left=run.cross, heading=run.heading)
     return Setup(
         get_reference(run.scenario), plant, dt=run.dt, duration=run.duration, offset=offset,
@@ -114,9 +118,23 @@ def draws_of(run: RunSpec) -> Draws:
     """What the C loop draws for ``run``: (45)'s noise from key disturbance_seed, the sensors' from noise_seed.
 
     Both keys come from SeedSequence([campaign seed, run id]) alone (:meth:`CampaignSpec.draw`), and every
-    number is a function of (key, stream, step), so a run is the same on any worker, in any chunk.
+    number is a function of (key, stream, step), so a run is the same on any worker, in any chunk. An external
+    plant receives no (45) (it is a force inside model (1)), so none is drawn for it.
     """
-    return Draws(run.disturbance_seed, run.disturbance_scale, run.noise_seed, run.noise_std)
+    lam_std = run.disturbance_scale if run.plant.builtin else 0.0
+    return Draws(run.disturbance_seed, lam_std, run.noise_seed, run.noise_std)
+
+
+def external_plant(run: RunSpec, cache_dir: Path | None = None):
+    """This thread's bound external plant of ``run`` with the run's values of its exposed parameters (None: the
+    built-in plant): coefficients x the drawn factors, the drawn current, every other one nominal."""
+    if run.plant.builtin:
+        return None
+    plant = bind_plant(run.plant, cache_dir)
+    factors = {n: getattr(run, f"f_{n}") for n in COEFFICIENTS}
+    current = {"current_speed": run.current_speed, "current_direction": run.current_direction}
+    plant.configure(parameter_values(run.plant, factors, current))
+    return plant
 
 
 def simulate(run: RunSpec, record_ctrl: bool = False, cache_dir: Path | None = None, traces: bool = True) -> Simulated:
@@ -132,13 +150,23 @@ def simulate(run: RunSpec, record_ctrl: bool = False, cache_dir: Path | None = N
     p = np.array(plant_parameters(setup.plant))
     x0 = np.array(setup.offset.plant_state(setup.reference), dtype=float)
     windows = windows_of(run.duration)
+    plant = external_plant(run, cache_dir)
+
+    def one_pass(w):
+        try:
+            return loop.run(run.precision, run.dt, t, ref, lam, x0, p, delay=run.delay, lag=run.lag,
+                            record_ctrl=record_ctrl, draws=draws_of(run), windows=w, traces=traces or record_ctrl,
+                            plant=None if plant is None else plant.interface)  # fmt: skip
+        except RuntimeError:
+            if plant is None:
+                raise
+            raise plant.failure() from None
+
     t0 = time.perf_counter()
-    res = loop.run(run.precision, run.dt, t, ref, lam, x0, p, delay=run.delay, lag=run.lag, record_ctrl=record_ctrl,
-                   draws=draws_of(run), windows=windows, traces=traces or record_ctrl)  # fmt: skip
+    res = one_pass(windows)
     again = fallback_windows(res.acc, windows, res.completed * run.dt)
     if again is not None:  # stopped before a window: its figures over what it reached, from a second pass
-        res = loop.run(run.precision, run.dt, t, ref, lam, x0, p, delay=run.delay, lag=run.lag, record_ctrl=record_ctrl,
-                       draws=draws_of(run), windows=again, traces=traces or record_ctrl)  # fmt: skip
+        res = one_pass(again)
     wall = time.perf_counter() - t0
     metrics = row_metrics(res.acc, run.dt, n, run.converged_e_rms)
     return Simulated(run, setup, t, ref, lam if lam is not None else res.lam, res, metrics, wall)

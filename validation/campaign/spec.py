@@ -25,7 +25,10 @@ where absent):
 Cartesian product indexed by the run id (mixed radix, first factor slowest),
 so ``runs`` defaults to the grid's size; the others are drawn. ``[draw.plant]``
 holds the factor on each nominal plant coefficient (:data:`PLANT_FACTORS`;
-``all`` sets every one, a named coefficient overrides it).
+``all`` sets every one, a named coefficient overrides it). The ocean current
+(:data:`ENVIRONMENT`: ``current_speed`` [m/s], ``current_direction`` [rad]) is
+drawn last, after the plant factors, so a spec that draws it leaves every
+other factor's number as it was (the default spec draws no current).
 
 ``[noise]``: Gaussian measurement noise standard deviation per sensor at
 ``noise_scale = 1`` (``x``, ``y`` [m], ``psi`` [rad], ``u``, ``v`` [m/s], ``r`` [rad/s], >= 0).
@@ -62,6 +65,7 @@ import numpy as np
 from symbolic.config import DELAY_STEPS_MAX, VARIANTS, Config, VehicleParams
 from symbolic.signals import ETA, NU
 from validation.sim.campaign_loop import MAX_DELAY, PRECISIONS
+from validation.sim.plants.ref import BUILTIN, PlantRef, applied_draws
 from validation.sim.references import REFERENCES
 
 if sys.version_info >= (3, 11):
@@ -76,6 +80,7 @@ __all__ = [
     "RunSpec",
     "DrawnRuns",
     "FACTORS",
+    "ENVIRONMENT",
     "LATE_FACTORS",
     "COMPENSATION_RULES",
     "compensation_steps",
@@ -84,12 +89,15 @@ __all__ = [
     "SENSOR_UNITS",
     "DEFAULT_SPEC",
     "BASIN_SPEC",
+    "CURRENT_SPEC",
     "DT_MIN",
     "load_spec",
 ]
 
 DEFAULT_SPEC = "default.toml"
 BASIN_SPEC = "basin.toml"
+#: The default campaign in a current of 0-0.5 m/s (docs/campaign.md, "Ocean current").
+CURRENT_SPEC = "current.toml"
 #: Shortest control period a spec may draw [s] (a 800 s run then has 800,000 periods).
 DT_MIN = 1e-3
 #: The plant coefficients a run scales, VehicleParams order.
@@ -147,6 +155,15 @@ FACTORS: dict[str, _Factor] = {
     "heading": _Factor("rad", "start heading psi(0) - psi_d(0)", lo=-2 * math.pi, hi=2 * math.pi),
 }
 _PLANT_FACTOR = _Factor("x nominal", "factor on a nominal plant coefficient", lo=0.01, hi=100.0)
+#: The environment's factors, drawn after the plant's (appended to the draw order: adding them changed no other
+#: factor's number). The current is constant and uniform over a run (validation/sim/plant.py).
+ENVIRONMENT: dict[str, _Factor] = {
+    "current_speed": _Factor("m/s", "ocean current speed, earth frame (0: still water)", lo=0.0, hi=5.0),
+    "current_direction": _Factor("rad", "direction the current flows toward, from +x toward +y as psi", lo=-2 * math.pi,
+                                 hi=2 * math.pi),
+}  # fmt: skip
+
+
 #: The compensation factor's words: the controller's own delay_steps, the run's drawn delay, none.
 COMPENSATION_RULES = ("config", "matched", "off")
 #: Factors drawn after the plant's, in draw order (a factor added later goes last: no earlier draw moves).
@@ -257,11 +274,14 @@ class _RunSpecMethods:
         return cfg if n is None or n == cfg.options.delay_steps else _with_delay_steps(cfg, n)
 
     def columns(self) -> dict[str, Any]:
-        """The run as table columns: every field but the controller, plus its variant, delay_steps and a hash of it."""
-        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "controller"}  # type: ignore[arg-type]
+        """The run as table columns: every field but the controller and the plant, plus the controller's variant and
+        hash, the plant's label and which of the run's plant draws act on it (``plant_applied``)."""
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("controller", "plant")}  # type: ignore[arg-type]
         out["controller_variant"] = self.controller.options.variant  # type: ignore[attr-defined]
         out["controller_delay_steps"] = self.controller.options.delay_steps  # type: ignore[attr-defined]
         out["controller_hash"] = config_hash(self.controller)  # type: ignore[attr-defined]
+        out["plant"] = self.plant.label  # type: ignore[attr-defined]
+        out["plant_applied"] = applied_draws(self.plant)  # type: ignore[attr-defined]
         return out
 
 
@@ -281,10 +301,15 @@ def _run_fields() -> list[tuple[Any, ...]]:
         ("disturbance_seed", int),  # key of the disturbance noise of (45) in the C loop's generator
         ("noise_seed", int),  # key of the sensor noise
         ("converged_e_rms", float),  # [m] threshold of the metric 'converged'
+        # the ocean current, earth frame: speed [m/s] and the direction it flows toward [rad] (ENVIRONMENT)
+        ("current_speed", float, field(default=0.0)),
+        ("current_direction", float, field(default=0.0)),
         ("controller", Config, field(default_factory=Config)),
         # True: (45)'s noise is validation.reproduce's NumPy draw from disturbance_seed (the paper's runs of the
         # tuner, seed 2015), passed to the loop as an array; False (every drawn run): drawn in the C loop.
         ("reproduce_disturbance", bool, field(default=False)),
+        # the plant simulated: the built-in model (1), or an external one (--plant: validation.sim.plants)
+        ("plant", PlantRef, field(default=BUILTIN)),
     ]  # fmt: skip
 
 
@@ -298,7 +323,9 @@ Initial pose relative to the reference at t = 0 (its tangent frame):
 velocities and controller state. Plant coefficients are ``f_<name>`` x
 nominal (one per :class:`VehicleParams` field), the controller keeps the
 nominal model. Measurement noise standard deviations ``noise_<sensor>`` (one
-per :data:`SENSORS`) already include ``noise_scale``.
+per :data:`SENSORS`) already include ``noise_scale``. ``plant`` is the
+simulated plant (:data:`~validation.sim.plants.ref.BUILTIN` unless the command
+was given ``--plant``); replace it as the controller, ``dataclasses.replace(run, plant=ref)``.
 """
 
 
@@ -321,10 +348,11 @@ class CampaignSpec:
     seed: int
     converged_e_rms: float
     duration: float | None
-    draws: dict[str, Distribution]  # FACTORS and plant.<coefficient>
+    draws: dict[str, Distribution]  # FACTORS, plant.<coefficient>, ENVIRONMENT, in draw order
     noise: tuple[float, ...]  # std per sensor at noise_scale 1, SENSORS order
     source: str = "default.toml"
     base: Config = field(default_factory=Config)
+    plant: PlantRef = BUILTIN  # what every run simulates (the commands' --plant)
 
     @property
     def grid_factors(self) -> list[str]:
@@ -366,7 +394,10 @@ class CampaignSpec:
             disturbance_seed=_key(dist_ss),
             noise_seed=_key(noise_ss),
             converged_e_rms=self.converged_e_rms,
+            current_speed=float(v["current_speed"]),
+            current_direction=float(v["current_direction"]),
             controller=base if n is None else _with_delay_steps(base, n),
+            plant=self.plant,
         )  # fmt: skip
 
     def with_(self, **changes: Any) -> "CampaignSpec":
@@ -434,7 +465,7 @@ def parse_spec(data: Mapping[str, Any], defaults: Mapping[str, Any] | None = Non
     camp = {**d.get("campaign", {}), **data.get("campaign", {})}
     _check_keys("[campaign]", data.get("campaign", {}), ("runs", "seed", "converged_e_rms", "duration"))
     draw_in = data.get("draw", {})
-    _check_keys("[draw]", draw_in, (*FACTORS, *LATE_FACTORS, "plant"))
+    _check_keys("[draw]", draw_in, (*FACTORS, *ENVIRONMENT, *LATE_FACTORS, "plant"))
     plant_in = draw_in.get("plant", {})
     if not isinstance(plant_in, Mapping):
         raise SpecError("[draw.plant] must be a table")
@@ -456,7 +487,7 @@ def parse_spec(data: Mapping[str, Any], defaults: Mapping[str, Any] | None = Non
         if raw is None:
             raise SpecError(f"[draw.plant] {n} is missing (and no 'all'); it takes {_PLANT_FACTOR.allowed()}")
         draws[f"plant.{n}"] = _parse_distribution(f"draw.plant.{n}", raw, _PLANT_FACTOR)
-    for k, factor in LATE_FACTORS.items():
+    for k, factor in {**ENVIRONMENT, **LATE_FACTORS}.items():  # after the plant's: every earlier factor's draw is kept
         if k not in draw:
             raise SpecError(f"[draw] {k} is missing; it takes {factor.allowed()}")
         draws[k] = _parse_distribution(f"draw.{k}", draw[k], factor)
@@ -504,7 +535,7 @@ def load_spec(path: Path | None) -> CampaignSpec:
     if path is None:
         return parse_spec(defaults, None, DEFAULT_SPEC)
     p = Path(path)
-    if p.name == p.as_posix() and not p.exists() and p.name in (DEFAULT_SPEC, BASIN_SPEC):
+    if p.name == p.as_posix() and not p.exists() and p.name in (DEFAULT_SPEC, BASIN_SPEC, CURRENT_SPEC):
         text = packaged_spec_text(p.name)  # the shipped families by name: --spec basin.toml
     else:
         try:
