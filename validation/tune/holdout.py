@@ -14,7 +14,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["Summary", "summarise", "paired", "Target", "targets", "PLANT_MEDIAN_FRACTION"]
+__all__ = ["Summary", "summarise", "paired", "Target", "targets", "enforced_limit", "PLANT_MEDIAN_FRACTION"]
 
 #: Issue 25's target on an external plant (--plant): the tuned held-out median at most this fraction of the start's.
 PLANT_MEDIAN_FRACTION = 0.6
@@ -91,6 +91,12 @@ class Target:
     met: bool
 
 
+def enforced_limit(limit: float) -> float:
+    """The largest |tau| the C of either precision may output at ``limit``: the double limit, or its float32
+    rounding where that is larger (the float32 C clamps at the float nearest 52.7, 52.700000763)."""
+    return max(float(limit), float(np.float32(limit)))
+
+
 def targets(start: Summary, tuned: Summary, tau_u_max: float, tau_r_max: float,
             median_fraction: float = 1 / 3) -> list[Target]:  # fmt: skip
     """The issue's held-out targets, each with both values and whether tuned meets it (the median at most
@@ -103,6 +109,9 @@ def targets(start: Summary, tuned: Summary, tau_u_max: float, tau_r_max: float,
         Target("converged fraction", start.converged, tuned.converged, ">= start", tuned.converged >= start.converged),
         Target("median TV tau_r per s [N m/s]", start.tv_tau_r_per_s, tuned.tv_tau_r_per_s, "<= start",
                tuned.tv_tau_r_per_s <= start.tv_tau_r_per_s),
-        Target("peak abs(tau_u) [N]", start.peak_tau_u, tuned.peak_tau_u, f"<= {tau_u_max:g}", tuned.peak_tau_u <= tau_u_max),
-        Target("peak abs(tau_r) [N m]", start.peak_tau_r, tuned.peak_tau_r, f"<= {tau_r_max:g}", tuned.peak_tau_r <= tau_r_max),
+        # a run's peak is compared with the limit its precision's C holds, not the double value
+        Target("peak abs(tau_u) [N]", start.peak_tau_u, tuned.peak_tau_u, f"<= {tau_u_max:g}",
+               tuned.peak_tau_u <= enforced_limit(tau_u_max)),
+        Target("peak abs(tau_r) [N m]", start.peak_tau_r, tuned.peak_tau_r, f"<= {tau_r_max:g}",
+               tuned.peak_tau_r <= enforced_limit(tau_r_max)),
     ]
