@@ -430,6 +430,8 @@ def render_support_files(cfg: Config | None = None) -> dict[str, str]:
     makefile = {
         "sources": " ".join(name for p in PRECISIONS for name in p.sources),
         "headers": " ".join([name for p in PRECISIONS for name in (p.header, p.api_header)] + [STATUS_HEADER]),
+        "shared_libs": " ".join(f"$(BUILD)/shared/{p.shared_library}" for p in PRECISIONS),
+        "shared_list": ", ".join(f"build/shared/{p.shared_library}" for p in PRECISIONS),
     }
     files["Makefile"] = Template((TEMPLATES / "Makefile.in").read_text()).substitute(makefile)
     return files

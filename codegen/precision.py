@@ -78,6 +78,11 @@ class Precision:
         return (self.source, self.header, self.api_source, self.api_header)
 
     @property
+    def shared_library(self) -> str:
+        """The shared library ``make shared`` builds of this precision's sources (generated/Makefile)."""
+        return f"lib{self.prefix}.so"
+
+    @property
     def eva_driver(self) -> str:
         """The Frama-C/Eva driver of the API, relative to generated/."""
         return f"{ANALYSIS_DIR}/{self.prefix}_eva.c"

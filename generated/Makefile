@@ -5,6 +5,9 @@
 #   make            host + m4f
 #   make host       build/host/libuuv_dsmc.a, build/host/example
 #   make m4f        build/m4f/libuuv_dsmc.a, build/m4f/example.elf (needs arm-none-eabi-gcc)
+#   make shared     build/shared/libuuv_dsmc.so, build/shared/libuuv_dsmc_f32.so
+#                   (a precision each, -fPIC, the host flags): for a simulator or
+#                   Python's ctypes (validation.controller builds its own, cached)
 # Warning-free under the flags below; no per-file switches.
 
 CC      ?= cc
@@ -29,14 +32,19 @@ M4F_FLAGS  = $(WARN) -O2 -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-
 SOURCES = uuv_dsmc.c uuv_dsmc_api.c uuv_dsmc_f32.c uuv_dsmc_f32_api.c
 HEADERS = uuv_dsmc.h uuv_dsmc_api.h uuv_dsmc_f32.h uuv_dsmc_f32_api.h uuv_dsmc_status.h
 
-.PHONY: all host m4f clean
+.PHONY: all host m4f shared clean
 all: host m4f
 host: $(BUILD)/host/libuuv_dsmc.a $(BUILD)/host/example
 m4f: $(BUILD)/m4f/libuuv_dsmc.a $(BUILD)/m4f/example.elf
+shared: $(BUILD)/shared/libuuv_dsmc.so $(BUILD)/shared/libuuv_dsmc_f32.so
 
 $(BUILD)/host/%.o: %.c $(HEADERS)
 	@mkdir -p $(@D)
 	$(CC) $(HOST_FLAGS) -c $< -o $@
+
+$(BUILD)/shared/%.o: %.c $(HEADERS)
+	@mkdir -p $(@D)
+	$(CC) $(HOST_FLAGS) -fPIC -c $< -o $@
 
 $(BUILD)/m4f/%.o: %.c $(HEADERS)
 	@mkdir -p $(@D)
@@ -47,6 +55,12 @@ $(BUILD)/host/libuuv_dsmc.a: $(SOURCES:%.c=$(BUILD)/host/%.o)
 
 $(BUILD)/m4f/libuuv_dsmc.a: $(SOURCES:%.c=$(BUILD)/m4f/%.o)
 	$(ARM_AR) rcs $@ $^
+
+# A precision's library: its CasADi functions (PREFIX.c) and its API (PREFIX_api.c); the objects are kept, so
+# a second `make shared` rebuilds nothing.
+.SECONDARY: $(SOURCES:%.c=$(BUILD)/shared/%.o)
+$(BUILD)/shared/lib%.so: $(BUILD)/shared/%.o $(BUILD)/shared/%_api.o
+	$(CC) -shared $^ -o $@ -lm
 
 $(BUILD)/host/example: $(BUILD)/host/example_main.o $(BUILD)/host/libuuv_dsmc.a
 	$(CC) $^ -o $@ -lm
