@@ -28,7 +28,7 @@ from typing import Any, NamedTuple
 
 from codegen.export import source_folder
 from codegen.paths import GENERATED
-from codegen.precision import NAMES, PRECISIONS, by_name
+from codegen.precision import NAMES, PRECISIONS, STATUS_HEADER, by_name
 from codegen.status import ERROR_MASK, EVERY_BIT
 from symbolic import cli
 from symbolic.config import Config, ConfigError, load_config
@@ -92,7 +92,7 @@ def _compiler_identity() -> bytes:
     """The compiler's path and its ``--version`` line: a new compiler is a new library."""
     cc = find_compiler()
     try:
-        version = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30).stdout
+        version = subprocess.run([cc, "--version"], check=False, capture_output=True, text=True, timeout=30).stdout
     except (OSError, subprocess.SubprocessError):
         version = ""
     return f"{cc}\n{version.splitlines()[0] if version else ''}".encode()
@@ -105,7 +105,7 @@ def _library(cfg: Config, cache_dir: Path) -> Path:
             src = source_folder(cfg, GENERATED, GENERATED, Path(tmp))
         except cli.UsageError as exc:
             raise OSError(str(exc)) from None
-        files = sorted({name for p in PRECISIONS for name in p.files} | {"uuv_dsmc_status.h"})
+        files = sorted({name for p in PRECISIONS for name in p.files} | {STATUS_HEADER})
         key = digest(" ".join(HOST_FLAGS).encode(), _compiler_identity(),
                      *(name.encode() + b"\0" + (src / name).read_bytes() for name in files))  # fmt: skip
         folder = atomic_dir(cache_dir / f"controller-{key}", lambda d: compile_api(src, d))
