@@ -5,8 +5,9 @@
 Writes, for the double and the float32 precision, the CasADi functions
 (uuv_dsmc.c/.h, uuv_dsmc_f32.c/.h) and the friendly API over them
 (uuv_dsmc_api.c/.h, uuv_dsmc_f32_api.c/.h), plus uuv_dsmc_status.h, a
-Makefile for host and Cortex-M4F static libraries and an example main: the
-firmware, every ``*.c`` of the folder compiling on its own. The Frama-C/Eva
+Makefile for host and Cortex-M4F static libraries (``make shared``: a host
+shared library per precision) and an example main: the firmware, every
+``*.c`` of the folder compiling on its own. The Frama-C/Eva
 drivers of the APIs go into its subfolder ``analysis/`` (uuv_dsmc_eva.c,
 uuv_dsmc_f32_eva.c, read by ``python -m validation.formal``, never compiled
 into the controller: they include Frama-C's own headers).
