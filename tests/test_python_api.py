@@ -15,7 +15,7 @@ import validation.host.api as host_api
 from codegen.precision import NAMES, by_name
 from symbolic.config import Config, ConfigError
 from symbolic.signals import controller_state
-from validation.controller import MEASUREMENT, REFERENCE, Controller, default_cache_dir
+from validation.controller import MEASUREMENT, REFERENCE, BuildError, Controller, default_cache_dir
 from validation.host.api import ERROR_MASK, STATUS, CompiledApi
 from validation.host.sampling import random_inputs
 
@@ -166,3 +166,10 @@ def test_the_worked_example_runs_as_written(monkeypatch, tmp_path, capsys):
     assert re.fullmatch(r"e RMS over the last quarter 0\.0\d+ m; saturated \d+ of 12000 steps; F1_hat -?\d+\.\d N\n",
                         capsys.readouterr().out)  # fmt: skip
     assert os.listdir(tmp_path / "uuv-dsmc" / "controller")  # built into the user's cache, here the tmp one
+
+
+def test_no_compiler_is_a_build_error_that_says_so(monkeypatch, tmp_path):
+    monkeypatch.setenv("CC", "/nonexistent/cc")
+    with pytest.raises(BuildError, match=r"^no C compiler found \(tried /nonexistent/cc\)"):
+        Controller.build(cache_dir=tmp_path)
+    assert not list(tmp_path.iterdir())  # nothing half-built left in the cache

@@ -34,10 +34,10 @@ from symbolic import cli
 from symbolic.config import Config, ConfigError, load_config
 from symbolic.signals import ETA, NU, REF, controller_state
 from validation.host.api import CompiledApi, compile_api
-from validation.host.build import HOST_FLAGS, find_compiler
+from validation.host.build import HOST_FLAGS, BuildError, find_compiler
 from validation.sim.cache import atomic_dir, digest
 
-__all__ = ["Controller", "Tau", "Status", "MEASUREMENT", "REFERENCE", "default_cache_dir", "ConfigError"]
+__all__ = ["Controller", "Tau", "Status", "MEASUREMENT", "REFERENCE", "default_cache_dir", "ConfigError", "BuildError"]
 
 #: The measurement's fields, in the order of a sequence: eta = (x, y, psi) [m, m, rad], nu = (u, v, r) [m/s, m/s, rad/s].
 MEASUREMENT = ETA + NU
