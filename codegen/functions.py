@@ -34,7 +34,7 @@ from symbolic.backend import CASADI
 from symbolic.config import Config
 from symbolic.law import ControllerStep, controller_step
 from symbolic.predictor import PredictionBox
-from symbolic.signals import CTRL, DIAG, ETA, FLAGS, INPUTS, NU, REF, Signals, controller_state
+from symbolic.signals import CTRL, DIAG, ETA, FLAGS, INPUTS, NU, Signals, controller_state
 from symbolic.signals import CTRL_DOT  # noqa: F401 (the law's vocabulary, named here for this module's callers)
 
 from .domain import DOMAIN

@@ -167,10 +167,10 @@ def _rewrite(body: str, stats: SelectStats, real: str) -> str:
     # Fold if_else_zero(c, A) + if_else_zero(!c, B) into one select.
     folds: dict[int, tuple[int, str, str]] = {}  # add index -> (condition stmt, A token, B token)
     halves: dict[int, tuple[int, int]] = {}  # add index -> its two if_else_zero statements
-    for l, s in enumerate(stmts):
+    for add, s in enumerate(stmts):
         if s.kind != "add":
             continue
-        i, k = value_def(l, 0), value_def(l, 1)
+        i, k = value_def(add, 0), value_def(add, 1)
         if i is None or k is None or stmts[i].kind != "sel0" or stmts[k].kind != "sel0":
             continue
         if len(readers[s.reads[0]]) != 1 or len(readers[s.reads[1]]) != 1 or s.reads[0] == s.reads[1]:
@@ -181,13 +181,13 @@ def _rewrite(body: str, stats: SelectStats, real: str) -> str:
         a_tok, b_tok = stmts[i].parts[1], stmts[k].parts[1]
         ok = True
         for stmt_idx, tok, pos in ((i, a_tok, 1), (k, b_tok, 1)):
-            if _is_slot(tok) and not holds_at(stmts[stmt_idx].reads[pos], l, {i, k}):
+            if _is_slot(tok) and not holds_at(stmts[stmt_idx].reads[pos], add, {i, k}):
                 ok = False
         if not ok:
             continue
         stmts[i].deleted = stmts[k].deleted = True
-        folds[l] = (ci, stmts[i].reads[1] if _is_slot(a_tok) else a_tok, stmts[k].reads[1] if _is_slot(b_tok) else b_tok)
-        halves[l] = (i, k)
+        folds[add] = (ci, stmts[i].reads[1] if _is_slot(a_tok) else a_tok, stmts[k].reads[1] if _is_slot(b_tok) else b_tok)
+        halves[add] = (i, k)
         stats.folded += 1
 
     # Where the +0 can go: it only maps -0 to +0 (and quiets a signalling NaN), so it is not needed when
@@ -203,17 +203,17 @@ def _rewrite(body: str, stats: SelectStats, real: str) -> str:
             tok = stmts[d].parts[0]
         return float(tok.rstrip("fF")) != 0.0
 
-    plus0 = {l: not (nonzero_constant(a) and nonzero_constant(b)) for l, (_, a, b) in folds.items()}
-    operand_of = {}  # (slot, version) read as an operand of the select folded at l -> l
-    for l, (i, k) in halves.items():
+    plus0 = {add: not (nonzero_constant(a) and nonzero_constant(b)) for add, (_, a, b) in folds.items()}
+    operand_of = {}  # (slot, version) read as an operand of the select folded at add -> add
+    for add, (i, k) in halves.items():
         for st in (stmts[i], stmts[k]):
             if len(st.reads) == 2:
-                operand_of[st.reads[1]] = l
-    for l in folds:
-        ref = (stmts[l].dest, stmts[l].version)
+                operand_of[st.reads[1]] = add
+    for add in folds:
+        ref = (stmts[add].dest, stmts[add].version)
         outer = operand_of.get(ref)
         if outer is not None and plus0[outer] and len(readers.get(ref, ())) == 1:
-            plus0[l] = False
+            plus0[add] = False
             stats.bare += 1
 
     uses: dict[int, int] = {i: 0 for i in boolean}

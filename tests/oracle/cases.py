@@ -103,7 +103,9 @@ def rd_divisor_floor(law: spec.Law, rows: Rows, offsets) -> None:
 def yaw_gain(law: spec.Law, rows: Rows, offsets) -> None:
     """Effective yaw gain 1 - k2 xe/(E vp cos psi_e) across yaw_gain_min, moving xe."""
     ref, psi, ye = _ref(1.0), 0.3 + 0.5, -2.0
-    gain = lambda xe: float(spec.evaluate(law, [_pose(xe, ye, psi, ref)], [NU], [CTRL], [ref]).yaw_gain[0])
+    def gain(xe: float) -> float:
+        return float(spec.evaluate(law, [_pose(xe, ye, psi, ref)], [NU], [CTRL], [ref]).yaw_gain[0])
+
     # gain(xe) is monotone in xe here; bisection for the crossing.
     lo, hi = 0.0, 50.0
     for _ in range(200):

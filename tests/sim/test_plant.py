@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from symbolic.backend import CASADI, NUMPY
+from symbolic.backend import NUMPY
 from validation.sim.closed_loop import build_closed_loop
 from validation.sim.disturbances import draw_lambda, tau_w
 from validation.sim.metrics import engine_difference

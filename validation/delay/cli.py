@@ -18,7 +18,6 @@ factor of the spec set nominal at a time, and delay = compensation N = 1, 2, 5,
 
 from __future__ import annotations
 
-import argparse
 import csv
 import dataclasses
 import sys

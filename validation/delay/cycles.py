@@ -20,7 +20,6 @@ ctl_step(0) + (stepN - step0).
 
 from __future__ import annotations
 
-import argparse
 import re
 import shutil
 import subprocess
@@ -65,7 +64,6 @@ _WORDS = 18
 def step_status_with_history(cfg: Config, name: str) -> ca.Function:
     """``name(eta, nu, ctrl, hist[3N], ref, dt) -> (ctrl_next[5], tau[2], flags[4], hist_next[3N])``, as codegen builds a step."""
     s, vecs = Signals.casadi()
-    n = cfg.options.delay_steps
     hv, dt = ca.SX.sym("hist", history_size(cfg)), ca.SX.sym("dt")
     step = controller_step(CASADI, cfg, s, [hv[i] for i in range(history_size(cfg))], dt, box=BOX)
     nxt, k = step.ctrl_next, len(CTRL)

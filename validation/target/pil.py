@@ -45,7 +45,7 @@ from symbolic.signals import controller_state
 
 from validation.host.api import CompiledApi, compile_api
 from .m4f import M4fError, Sizes, Toolchain, ToolchainMissing, double_routines, find_toolchain, map_contributions, section_sizes
-from .pil_error import CTRL_NAMES, MARGIN, U32, U64, Comparison, HostRun, compare, error_row_problems, host_api, sensitivity
+from .pil_error import MARGIN, U32, U64, Comparison, HostRun, compare, error_row_problems, host_api, sensitivity
 from .pil_harness import HarnessOutput, Images, build_images, run_harness
 from .pil_inputs import COMPARE, ERROR, edge_inputs, recorded_inputs
 from validation.host.sil import GENERATED, compile_generated

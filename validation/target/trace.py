@@ -179,7 +179,7 @@ class CycleReport:
         w = int(np.argmax(e)) if len(e) else 0
         us = 1e6 / CLOCK_HZ
         L = [
-            f"== float32 ctl_step on the Cortex-M4F: cycle estimate (TRM timings over the QEMU instruction trace) ==",
+            "== float32 ctl_step on the Cortex-M4F: cycle estimate (TRM timings over the QEMU instruction trace) ==",
             f"  {len(self.recorded)} recorded closed-loop rows: mean {self.mean:.0f} cycles ({self.mean * us:.2f} us at "
             f"{CLOCK_HZ / 1e6:.0f} MHz), longest {self.longest:.0f} ({self.longest * us:.2f} us); "
             f"{self.instructions_mean:.0f} instructions a call",
@@ -187,7 +187,7 @@ class CycleReport:
             f"  if VLDR/VSTR pipelined as LDR/STR do (not assumed): mean {self.mean_fp_pipelined:.0f}",
             f"  if every literal-pool load (LDR/VLDR [pc, #imm]) lost a cycle to fetch contention (not assumed): "
             f"mean {self.mean + self.literal_loads_mean:.0f} ({self.literal_loads_mean:.0f} such loads a call)",
-            f"  target mean <= 1,000 cycles (<= 6 us at 168 MHz): " + ("met" if self.mean <= 1000 else f"MISSED by {self.mean - 1000:.0f}"),
+            "  target mean <= 1,000 cycles (<= 6 us at 168 MHz): " + ("met" if self.mean <= 1000 else f"MISSED by {self.mean - 1000:.0f}"),
         ]
         if len(e):
             L.append(f"  {len(e)} edge rows: longest {e[w]:.0f} cycles ({e[w] * us:.2f} us; {self.edge_labels[w]})")
