@@ -16,7 +16,7 @@ from codegen.precision import NAMES, by_name
 from symbolic.config import Config, ConfigError
 from symbolic.signals import controller_state
 from validation.controller import MEASUREMENT, REFERENCE, BuildError, Controller, default_cache_dir
-from validation.host.api import ERROR_MASK, STATUS, CompiledApi
+from validation.host.api import STATUS, CompiledApi
 from validation.host.sampling import random_inputs
 
 pytestmark = pytest.mark.sil
