@@ -22,7 +22,7 @@ import casadi as ca
 from symbolic import guards
 from symbolic.config import Config
 from symbolic.signals import CTRL, ETA, NU, REF, StateEntry, controller_state, forward_state, history_state_names
-from symbolic.signals import kept_in_box, state_entries
+from symbolic.signals import kept_in_box, state_entries, surge_box
 
 from . import status
 from .domain import domain_bounds, estimate_box, float32_ulp
@@ -282,6 +282,7 @@ def render_api(p: Precision, cfg: Config, functions: list[ca.Function], c_text: 
         "zero": p.literal(0.0),
         "dt_max": p.literal(o.dt_max),
         "tau_u_max": p.literal(o.tau_u_max),
+        **_surge_limit_values(p, cfg),
         "tau_r_max": p.literal(o.tau_r_max),
         "F1_hat_max": p.literal(o.F1_hat_max),
         "F2_hat_max": p.literal(o.F2_hat_max),
@@ -373,6 +374,19 @@ def _eva_state_values(p: Precision, cfg: Config) -> dict[str, str]:
     }
 
 
+def _surge_limit_values(p: Precision, cfg: Config) -> dict[str, str]:
+    """The lower surge limit in the header and the driver: -TAU_U_MAX, or the TAU_U_MIN define of options.tau_u_min.
+
+    Left out (symmetric limits), the header has no TAU_U_MIN and reads as it always did.
+    """
+    lo, hi = (bound_macro(p, b) for b in surge_box(cfg))
+    define = "" if cfg.options.tau_u_symmetric else (
+        f"\n#define {p.PREFIX}_TAU_U_MIN ({p.literal(cfg.options.tau_u_min)}) /* N: astern surge force limit, <= 0 */")
+    doc = "|tau_u| <= TAU_U_MAX" if cfg.options.tau_u_symmetric else "TAU_U_MIN <= tau_u <= TAU_U_MAX"
+    out_doc = f"|tau_u| <= {hi}" if cfg.options.tau_u_symmetric else f"{lo} <= tau_u <= {hi}"
+    return {"tau_u_lo": lo, "tau_u_min_define": define, "tau_u_box_doc": doc, "tau_u_out_doc": out_doc}
+
+
 def render_eva_driver(p: Precision, cfg: Config) -> dict[str, str]:
     """{'analysis/PREFIX_eva.c': ...}: the Frama-C/Eva driver of one precision's API (validation.formal runs it)."""
     double = p.real == "double"
@@ -394,6 +408,7 @@ def render_eva_driver(p: Precision, cfg: Config) -> dict[str, str]:
         "err_input": f"0x{status.bit('ERR_INPUT').value:X}u",
         "err_numeric": f"0x{status.bit('ERR_NUMERIC').value:X}u",
         **_eva_state_values(p, cfg),
+        **_surge_limit_values(p, cfg),
     }
     # The driver's banner line names the file alone (it is analysed from generated/, not built).
     name = p.eva_driver.rpartition("/")[2]

@@ -173,6 +173,8 @@ def _config_vars(cfg: Config) -> list[Var]:
     for section in sections:
         for f in dataclasses.fields(section):
             value, doc = getattr(section, f.name), f.metadata["doc"]
+            if value is None:  # left out (options.tau_u_min): what it stands for is another field's value
+                continue
             name = f"config.{section._section}.{f.name}"
             source = f.metadata["source"]
             if "flag" in f.metadata:

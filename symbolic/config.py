@@ -72,6 +72,8 @@ _RANGES = {
     "positive": (lambda x: x > 0, "> 0"),
     "nonpositive": (lambda x: x <= 0, "<= 0 (hydrodynamic derivatives are negative by convention)"),
     "nonnegative": (lambda x: x >= 0, ">= 0"),
+    # A lower actuator limit: ctl_init's 0 must lie in [lower, upper] (the upper one is > 0), so lower < upper too.
+    "lower_limit": (lambda x: x <= 0, "<= 0 (so that [options.tau_u_min, options.tau_u_max] holds ctl_init's tau_u = 0)"),
     "unit_open": (lambda x: 0 < x < 1, "in (0, 1)"),
     "acute": (lambda x: 0 < x < math.pi / 2, "in (0, pi/2)"),
 }
@@ -135,9 +137,17 @@ def kind_needs(kind: Kind) -> str:
             "made of it are normal floats")
 
 
-def _num(default: float, unit: str, source: str, allowed: str, doc: str, kind: str = "coefficient") -> Any:
-    """A real field: its sign (a key of _RANGES) and its kind (a key of KINDS) give its allowed range."""
-    return field(default=default, metadata={"unit": unit, "source": source, "range": allowed, "doc": doc, "kind": kind})
+def _num(default: float | None, unit: str, source: str, allowed: str, doc: str, kind: str = "coefficient",
+         unset: str | None = None) -> Any:
+    """A real field: its sign (a key of _RANGES) and its kind (a key of KINDS) give its allowed range.
+
+    ``unset``: the field may be left out (default None), and this says, as a TOML expression over the
+    section's fields (``"-tau_u_max"``), what it then stands for; the section resolves it (Options.tau_u_lo).
+    """
+    meta = {"unit": unit, "source": source, "range": allowed, "doc": doc, "kind": kind}
+    if unset is not None:
+        meta["unset"] = unset
+    return field(default=default, metadata=meta)
 
 
 def _int(default: int, counts: str, source: str, lo: int, hi: int, doc: str, kind: str = "count") -> Any:
@@ -197,7 +207,7 @@ def allowed_range(f: dataclasses.Field) -> str:
         return statement + note
     lo, hi = _sci(MAGNITUDE[0]), _sci(MAGNITUDE[1])
     window = {"positive": f"in [{lo}, {hi}]", "nonpositive": f"0 or in [-{hi}, -{lo}]",
-              "nonnegative": f"0 or in [{lo}, {hi}]"}.get(sign, f"at least {lo}")  # an interval within (0, 1e18]
+              "nonnegative": f"0 or in [{lo}, {hi}]", "lower_limit": f"0 or in [-{hi}, -{lo}]"}.get(sign, f"at least {lo}")  # an interval within (0, 1e18]
     return f"{statement}, {window}{note}"
 
 
@@ -270,6 +280,8 @@ class _Validated:
                         f"{where} = {_shown(value)}: must be one of {', '.join(map(repr, f.metadata['choices']))}"
                     )
                 continue
+            if value is None and "unset" in f.metadata:  # left out: stands for its "unset" expression
+                continue
             # Store reals as floats, so that equal configurations print and hash alike.
             object.__setattr__(self, f.name, _checked_number(where, value, f))
 
@@ -277,7 +289,8 @@ class _Validated:
         """Every field whose value the float32 C cannot hold (:func:`float32_problem`), one line each."""
         out = []
         for f in dataclasses.fields(self):  # type: ignore[arg-type]
-            problem = float32_problem(f"{self._section}.{f.name}", getattr(self, f.name), f)
+            value = getattr(self, f.name)
+            problem = None if value is None else float32_problem(f"{self._section}.{f.name}", value, f)
             if problem is not None:
                 out.append(problem)
         return out
@@ -300,12 +313,13 @@ class _Validated:
         Integer fields (options.delay_steps) are not listed: the generated
         headers and the FMU's description list the real numbers baked into
         the law, and a header naming delay_steps belongs with the code that
-        emits the predictor.
+        emits the predictor. A field left out that may be (options.tau_u_min)
+        is not listed either: its value is that of the fields it stands for.
         """
         return [
             (f.name, getattr(self, f.name), f.metadata.get("unit", ""), f.metadata["source"])
             for f in dataclasses.fields(self)  # type: ignore[arg-type]
-            if "unit" in f.metadata and "bounds" not in f.metadata
+            if "unit" in f.metadata and "bounds" not in f.metadata and getattr(self, f.name) is not None
         ]
 
 
@@ -409,6 +423,14 @@ class Options(_Validated):
         "floor of |vp cos(psi_e)|, the divisor of rd (26), keeping its sign", kind="limit",
     )  # fmt: skip
     tau_u_max: float = _num(2000.0, "N", "uuv-dsmc guard", "positive", "surge force limit |tau_u| <= tau_u_max", kind="limit")
+    tau_u_min: float | None = _num(
+        None, "N", "uuv-dsmc guard", "lower_limit",
+        "astern surge force limit, tau_u_min <= tau_u <= tau_u_max; left out: -tau_u_max (symmetric). For thrusters "
+        "weaker astern (+239 N ahead, -133 N astern). At most 0, as the box of the controller state must hold "
+        "ctl_init's tau_u = 0; 0 itself is allowed, for a vehicle that cannot reverse (the clamp, the anti-windup "
+        "and SATURATED then act at tau_u = 0: where the law asks to brake, SATURATED reports the shortfall)",
+        kind="limit", unset="-tau_u_max",
+    )  # fmt: skip
     tau_r_max: float = _num(1000.0, "N m", "uuv-dsmc guard", "positive", "yaw torque limit |tau_r| <= tau_r_max", kind="limit")
     projection: bool = _flag(
         True,
@@ -451,6 +473,16 @@ class Options(_Validated):
         "forward tracking (docs/forward.md): a supervisor approaches the trajectory bow first by line-of-sight "
         "guidance and hands over to the paper's law inside the region of [forward]; false: the paper's law exactly",
     )
+
+    @property
+    def tau_u_lo(self) -> float:
+        """The lower surge force limit [N]: tau_u_min, or -tau_u_max where it is left out."""
+        return -self.tau_u_max if self.tau_u_min is None else self.tau_u_min
+
+    @property
+    def tau_u_symmetric(self) -> bool:
+        """True where the surge limits are +-tau_u_max (tau_u_min left out): the law's lines of a symmetric clamp."""
+        return self.tau_u_min is None
 
 
 FORWARD = "uuv-dsmc forward supervisor, docs/forward.md"

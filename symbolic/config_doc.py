@@ -68,7 +68,9 @@ def _section_table(name: str, cls: type) -> list[str]:
              "| field | default | unit | allowed | kind | source | meaning |", "|---|---|---|---|---|---|---|"]  # fmt: skip
     for f in dataclasses.fields(cls):
         unit = f.metadata.get("unit", "")
-        row = (f"`{f.name}`", f"`{_toml_value(f.default)}`", unit, _allowed(f), _kind(f), f.metadata["source"],
+        # A field that may be left out: the expression it then stands for, in the section's fields.
+        default = f"`{f.metadata['unset']}`" if "unset" in f.metadata else f"`{_toml_value(f.default)}`"
+        row = (f"`{f.name}`", default, unit, _allowed(f), _kind(f), f.metadata["source"],
                f.metadata["doc"])  # fmt: skip
         lines.append("| " + " | ".join(_cell(c) for c in row) + " |")
     return lines + [""]
@@ -78,7 +80,8 @@ def _defaults_toml() -> list[str]:
     lines = []
     for name, cls in SECTIONS:
         lines.append(f"[{name}]")
-        lines += [f"{f.name} = {_toml_value(f.default)}" for f in dataclasses.fields(cls)]
+        lines += [f"# {f.name} = ...  (left out: {f.metadata['unset']})" if "unset" in f.metadata
+                  else f"{f.name} = {_toml_value(f.default)}" for f in dataclasses.fields(cls)]  # fmt: skip
         lines.append("")
     return lines[:-1]
 

@@ -61,9 +61,10 @@ def signed_floor(m: Backend, x: Any, eps: float) -> Any:
     return m.copysign(m.fmax(m.abs(x), eps), m.if_else(x >= 0, 0.5, -0.5))
 
 
-def pushes_out(m: Backend, tau: Any, rate: Any, limit: float) -> Any:
-    """True where tau is at or beyond +-limit and rate drives it further out."""
-    return m.logic_or(m.logic_and(tau >= limit, rate > 0), m.logic_and(tau <= -limit, rate < 0))
+def pushes_out(m: Backend, tau: Any, rate: Any, limit: float, lower: float | None = None) -> Any:
+    """True where tau is at or beyond a limit and rate drives it further out: [-limit, limit], or [lower, limit]."""
+    lo = -limit if lower is None else lower
+    return m.logic_or(m.logic_and(tau >= limit, rate > 0), m.logic_and(tau <= lo, rate < 0))
 
 
 def anti_windup_rates(
@@ -73,7 +74,7 @@ def anti_windup_rates(
     T1, T2, F1d, F2d, F3d = ctrl_dot
     if not o.guards:
         return ctrl_dot
-    hold_u = pushes_out(m, tau_u, T1, o.tau_u_max)
+    hold_u = pushes_out(m, tau_u, T1, o.tau_u_max, o.tau_u_lo)
     hold_r = pushes_out(m, tau_r, T2, o.tau_r_max)
     return (held(m, hold_u, T1), held(m, hold_r, T2), held(m, hold_u, F1d), F2d, held(m, hold_r, F3d))
 
@@ -104,11 +105,11 @@ def project_rate(m: Backend, F_hat: Any, rate: Any, bound: Any) -> Any:
 
 
 def clamp_inputs(m: Backend, o: Options, tau_u: Any, tau_r: Any) -> tuple[Any, Any]:
-    """(tau_u, tau_r) clamped to the actuator limits."""
+    """(tau_u, tau_r) clamped to the actuator limits: [tau_u_min, tau_u_max] (tau_u_min = -tau_u_max unless set)."""
     if not o.guards:
         return (tau_u, tau_r)
     return (
-        m.fmin(o.tau_u_max, m.fmax(-o.tau_u_max, tau_u)),
+        m.fmin(o.tau_u_max, m.fmax(o.tau_u_lo, tau_u)),
         m.fmin(o.tau_r_max, m.fmax(-o.tau_r_max, tau_r)),
     )
 
@@ -159,11 +160,13 @@ def status_flags(
     singular_guard: vp < vp_min (from vp_sq = vp^2, vp_below_min) or |vp cos(psi_e)| < rd_den_min;
     yaw_gain_low:   effective yaw input gain 1 - d rd/d r below yaw_gain_min (or negative);
     reverse:        cos(psi_e) < 0, i.e. |psi_e| > pi/2: the vehicle tracks backwards;
-    saturated:      tau_u or tau_r at its limit.
+    saturated:      tau_u or tau_r at a limit (tau_u at tau_u_max or at tau_u_min, where that is set).
     """
     one, zero = 1, 0
     singular = m.logic_or(vp_below_min(m, vp_sq, o.vp_min), m.abs(rd_den_raw) < o.rd_den_min)
-    sat = m.logic_or(m.abs(tau_u) >= o.tau_u_max, m.abs(tau_r) >= o.tau_r_max)
+    sat_u = (m.abs(tau_u) >= o.tau_u_max if o.tau_u_symmetric
+             else m.logic_or(tau_u >= o.tau_u_max, tau_u <= o.tau_u_lo))  # fmt: skip
+    sat = m.logic_or(sat_u, m.abs(tau_r) >= o.tau_r_max)
     return (
         m.if_else(singular, one, zero),
         m.if_else(yaw_gain < o.yaw_gain_min, one, zero),

@@ -32,7 +32,7 @@ __all__ = [
     "Signals", "measured_rates", "ETA", "NU", "CTRL", "REF", "INPUTS", "CTRL_DOT", "DIAG", "FLAGS",
     "FORWARD_STATE", "FORWARD_INTEGRALS", "HISTORY_FIELDS", "StateEntry", "STATE_ENTRIES", "history_state_names",
     "history_entries", "forward_state", "extra_state", "controller_state", "state_entries", "continuous_state",
-    "state_box", "kept_in_box",
+    "state_box", "kept_in_box", "surge_box",
 ]  # fmt: skip
 
 ETA = ("x", "y", "psi")
@@ -65,7 +65,8 @@ class StateEntry:
 
     ``box`` = (lo, hi), each a number or the name of an ``[options]`` field
     (``"-tau_u_max"``: its negative); :func:`state_box` evaluates it for a
-    configuration. ``kept_by`` says what keeps a step's result inside the box
+    configuration. The tables hold the symmetric surge box; :func:`state_entries`
+    gives tau_u's entries the box (``"tau_u_min"``, ``"tau_u_max"``) where options.tau_u_min is set. ``kept_by`` says what keeps a step's result inside the box
     for every state inside it: ``None`` the step itself (always), ``"guards"``
     the clamps of options.guards, ``"projection"`` options.projection (with the
     guards). Outside that condition the box is the proof's assumption only.
@@ -151,9 +152,19 @@ def controller_state(cfg: Config) -> tuple[str, ...]:
 
 
 def state_entries(cfg: Config) -> tuple[StateEntry, ...]:
-    """The :class:`StateEntry` of every element of :func:`controller_state`, in its order."""
+    """The :class:`StateEntry` of every element of :func:`controller_state`, in its order (surge box: :func:`surge_box`)."""
     hist = {e.name: e for e in history_entries(cfg)}
-    return tuple(hist[n] if n in hist else STATE_ENTRIES[n] for n in controller_state(cfg))
+    entries = (hist[n] if n in hist else STATE_ENTRIES[n] for n in controller_state(cfg))
+    return tuple(_with_surge_box(cfg, e) for e in entries)
+
+
+def surge_box(cfg: Config) -> tuple[str, str]:
+    """The box of tau_u as option names: (-tau_u_max, tau_u_max), or (tau_u_min, tau_u_max) where tau_u_min is set."""
+    return ("-tau_u_max" if cfg.options.tau_u_symmetric else "tau_u_min", "tau_u_max")
+
+
+def _with_surge_box(cfg: Config, e: StateEntry) -> StateEntry:
+    return dataclasses.replace(e, box=surge_box(cfg)) if e.box == ("-tau_u_max", "tau_u_max") else e
 
 
 def continuous_state(cfg: Config) -> tuple[str, ...]:

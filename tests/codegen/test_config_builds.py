@@ -23,6 +23,7 @@ import math
 import os
 import re
 import subprocess
+from typing import Any, Mapping
 
 import pytest
 from hypothesis import HealthCheck, example, given, settings
@@ -52,8 +53,14 @@ magnitude = st.one_of(
 
 
 def field_values(f: dataclasses.Field) -> st.SearchStrategy:
-    """Every value field ``f`` allows, from its metadata."""
-    m = f.metadata
+    """Every value field ``f`` allows, from its metadata; a field that may be left out (options.tau_u_min) left out too."""
+    if "unset" in f.metadata:
+        return st.one_of(st.none(), _values(f.metadata))
+    return _values(f.metadata)
+
+
+def _values(m: Mapping[str, Any]) -> st.SearchStrategy:
+    """Every value a field of metadata ``m`` allows."""
     if "flag" in m:
         return st.booleans()
     if "choices" in m:
@@ -66,7 +73,7 @@ def field_values(f: dataclasses.Field) -> st.SearchStrategy:
         return magnitude
     if sign == "nonnegative":
         return st.one_of(st.just(0.0), magnitude)
-    if sign == "nonpositive":
+    if sign in ("nonpositive", "lower_limit"):
         return st.one_of(st.just(0.0), magnitude.map(lambda x: -x))
     # An interval within (0, HI] ("in (0, 1)", "in (0, pi/2)"): its upper end from the range's own predicate.
     inside = _RANGES[sign][0]
@@ -104,7 +111,8 @@ def _corner(vehicle: dict, gains: float, limits: float, supervisor: dict, **opti
     """Every vehicle field as given (others at +-HI), every gain and every real option at one magnitude, the
     forward supervisor's reals at ``limits`` where their range allows (its bounded ones and ``supervisor`` as given)."""
     v = {f.name: (HI if f.metadata["range"] == "positive" else -HI) for f in dataclasses.fields(VehicleParams)}
-    real = {f.name for f in dataclasses.fields(Options) if "range" in f.metadata and "bounds" not in f.metadata}
+    real = {f.name for f in dataclasses.fields(Options)
+            if "range" in f.metadata and "bounds" not in f.metadata and "unset" not in f.metadata}  # fmt: skip
     fw = {f.name: limits for f in dataclasses.fields(ForwardParams) if f.metadata.get("range") == "positive"}
     return Config(VehicleParams(**{**v, **vehicle}), Gains(**{f.name: gains for f in dataclasses.fields(Gains)}),
                   Options(**{n: limits for n in real}, **options), ForwardParams(**{**fw, **supervisor}))  # fmt: skip

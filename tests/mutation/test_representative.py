@@ -61,7 +61,7 @@ def _windup_forgets_F3(m, o, tau_u, tau_r, ctrl_dot):
     return (*held[:4], ctrl_dot[4])  # F3_hat keeps adapting while tau_r is held
 
 
-def _windup_only_at_plus(m, tau, rate, limit):
+def _windup_only_at_plus(m, tau, rate, limit, lower=None):
     return m.logic_and(tau >= limit, rate > 0)  # the -limit side forgotten
 
 

@@ -41,6 +41,7 @@ OPTIONS = {
     "vp_min": (0.05, "m/s", "uuv-dsmc guard"),  # embedded
     "rd_den_min": (0.05, "m/s", "uuv-dsmc guard"),  # embedded
     "tau_u_max": (2000.0, "N", "uuv-dsmc guard"),  # embedded
+    "tau_u_min": (None, "N", "uuv-dsmc guard"),  # issue 25: left out, the symmetric -tau_u_max
     "tau_r_max": (1000.0, "N m", "uuv-dsmc guard"),  # embedded
     "projection": (True, None, "uuv-dsmc option"),  # issue 10: default true
     "F1_hat_max": (2000.0, "N", "uuv-dsmc projection"),  # testing
@@ -397,3 +398,34 @@ def test_a_device_is_not_read_whole(tmp_path):
         pytest.skip("no /dev/zero")
     with pytest.raises(ConfigError, match="larger than 64 KiB"):
         load_config("/dev/zero")
+
+
+def test_tau_u_min_left_out_is_the_symmetric_limit():
+    o = Options(tau_u_max=1500.0)
+    assert o.tau_u_min is None and o.tau_u_lo == -1500.0 and o.tau_u_symmetric
+    # A copy with another upper limit stays symmetric: the lower limit is not frozen at construction.
+    assert dataclasses.replace(o, tau_u_max=700.0).tau_u_lo == -700.0
+    assert "tau_u_min" not in [d[0] for d in o.describe()]  # the headers' listing names it only when set
+
+
+def test_tau_u_min_from_toml(tmp_path):
+    p = tmp_path / "twin.toml"
+    p.write_text("[options]\ntau_u_max = 239\ntau_u_min = -133\n")
+    o = load_config(p).options
+    assert (o.tau_u_min, o.tau_u_lo, o.tau_u_symmetric) == (-133.0, -133.0, False)
+    assert isinstance(o.tau_u_min, float)
+    assert ("tau_u_min", -133.0, "N", "uuv-dsmc guard") in o.describe()
+    assert Options(tau_u_min=0).tau_u_lo == 0.0  # a vehicle that cannot reverse
+
+
+@pytest.mark.parametrize("value", [300.0, 239.0, 1e-3])
+def test_tau_u_min_at_or_above_the_upper_limit_is_refused_naming_both(tmp_path, value):
+    # Above 0 is refused by its range, which states the interval with both fields: ctl_init's tau_u = 0 must
+    # lie in it, and with tau_u_max > 0 that makes tau_u_min < tau_u_max too.
+    p = tmp_path / "bad.toml"
+    p.write_text(f"[options]\ntau_u_max = 239\ntau_u_min = {value!r}\n")
+    with pytest.raises(ConfigError) as exc:
+        load_config(p)
+    msg = str(exc.value)
+    assert f"options.tau_u_min = {value!r}: must be <= 0" in msg
+    assert "[options.tau_u_min, options.tau_u_max]" in msg and "\n" not in msg

@@ -40,6 +40,9 @@ def test_the_page_covers_every_section_and_field():
         assert [r[0] for r in rows] == [f.name for f in fields]
         for (_, default, unit), f in zip(rows, fields):
             assert unit.strip() == f.metadata.get("unit", ""), f.name
+            if "unset" in f.metadata:  # left out by default (options.tau_u_min): what it then stands for
+                assert f.default is None and default == f.metadata["unset"], f.name
+                continue
             assert tomllib.loads(f"x = {default}")["x"] == f.default, f.name
 
 

@@ -10,6 +10,7 @@ state table (:func:`symbolic.signals.state_entries`) and the status table
   their box as array initialisers over the API header's macros (``M(TAU_U_MAX)``,
   ``M`` the target's precision prefix); ``FUZZ_KEPT``: 1 where a step from a
   state in the box keeps the entry in it (symbolic.signals.kept_in_box);
+* ``FUZZ_TAU_U_LO(M)``: the lower surge limit, ``-M(TAU_U_MAX)`` or ``M(TAU_U_MIN)`` (options.tau_u_min);
 * ``FUZZ_ALL_BITS``: every status bit the configuration's ctl_step may set;
 * ``FUZZ_HIST``, ``FUZZ_DELAY_STEPS``: where the delay compensation's history
   starts in ``st.ctrl`` and its periods (-1 and 0 without it);
@@ -22,7 +23,7 @@ from pathlib import Path
 
 from codegen import status
 from symbolic.config import Config
-from symbolic.signals import controller_state, history_state_names, kept_in_box, state_entries
+from symbolic.signals import controller_state, history_state_names, kept_in_box, state_entries, surge_box
 
 __all__ = ["STATE_HEADER", "state_header_text", "write_state_header"]
 
@@ -48,6 +49,7 @@ def state_header_text(cfg: Config) -> str:
         f"#define FUZZ_N_STATE {len(entries)} /* {', '.join(names)} */",
         "#define FUZZ_STATE_LO(M) {" + ", ".join(_c(e.box[0]) for e in entries) + "}",
         "#define FUZZ_STATE_HI(M) {" + ", ".join(_c(e.box[1]) for e in entries) + "}",
+        f"#define FUZZ_TAU_U_LO(M) ({_c(surge_box(cfg)[0])})",
         "#define FUZZ_KEPT {" + ", ".join("1" if kept_in_box(cfg, e) else "0" for e in entries) + "}",
         f"#define FUZZ_ALL_BITS 0x{status.all_bits(cfg.options):X}u",
         f"#define FUZZ_HIST {names.index(hist[0]) if hist else -1}",

@@ -48,6 +48,8 @@ def config_toml(cfg: Config, header: str) -> str:
         part = getattr(cfg, section)
         lines += ["", f"[{section}]"]
         for f in dataclasses.fields(part):
+            if getattr(part, f.name) is None:  # left out (options.tau_u_min): it stands for f.metadata["unset"]
+                continue
             unit = f.metadata.get("unit")
             note = f"  # [{unit}] {f.metadata.get('doc', '')}" if unit else f"  # {f.metadata.get('doc', '')}"
             lines.append(f"{f.name} = {_toml_value(getattr(part, f.name))}{note.rstrip()}")

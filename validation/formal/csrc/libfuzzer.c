@@ -64,6 +64,7 @@ typedef double real;
     } while (0)
 
 #define WITHIN(x, lim) ((x) >= -(lim) && (x) <= (lim)) /* false for NaN */
+#define TAU_U_LO FUZZ_TAU_U_LO(M) /* -TAU_U_MAX, or TAU_U_MIN where options.tau_u_min is set */
 
 /* the measurement, the reference, dt; then the state entries (their box), then tau_last */
 #define N_IN 13
@@ -76,7 +77,7 @@ static const real bound[N_IN] = {
 static const real state_lo[FUZZ_N_STATE] = FUZZ_STATE_LO(M), state_hi[FUZZ_N_STATE] = FUZZ_STATE_HI(M);
 static const int kept[FUZZ_N_STATE] = FUZZ_KEPT;
 
-static real lo_of(int k) { return k < N_IN ? -bound[k] : k < N_IN + FUZZ_N_STATE ? state_lo[k - N_IN] : -(k == N_VALUES - 2 ? M(TAU_U_MAX) : M(TAU_R_MAX)); }
+static real lo_of(int k) { return k < N_IN ? -bound[k] : k < N_IN + FUZZ_N_STATE ? state_lo[k - N_IN] : (k == N_VALUES - 2 ? TAU_U_LO : -M(TAU_R_MAX)); }
 static real hi_of(int k) { return k < N_IN ? bound[k] : k < N_IN + FUZZ_N_STATE ? state_hi[k - N_IN] : (k == N_VALUES - 2 ? M(TAU_U_MAX) : M(TAU_R_MAX)); }
 
 #define DT 12 /* index of dt among the values */
@@ -192,7 +193,7 @@ static void one_call(const uint8_t *data, size_t size, int domain) {
      * written from outside the API (not in the box) may hold beyond them (then it is checked to be that tau). */
     if (!(ret & UUV_DSMC_ERROR_MASK) || state_in_box) {
         if (!isfinite(o.tau_u) || !isfinite(o.tau_r)) FAIL("non-finite output");
-        if (!WITHIN(o.tau_u, M(TAU_U_MAX)) || !WITHIN(o.tau_r, M(TAU_R_MAX))) FAIL("output beyond the actuator limits");
+        if (!(o.tau_u >= TAU_U_LO && o.tau_u <= M(TAU_U_MAX)) || !WITHIN(o.tau_r, M(TAU_R_MAX))) FAIL("output beyond the actuator limits");
     }
     if (ret & UUV_DSMC_ERROR_MASK) {
         if (ret & ~UUV_DSMC_ERROR_MASK) FAIL("condition bit with an error");
@@ -219,7 +220,7 @@ static void one_call(const uint8_t *data, size_t size, int domain) {
     }
     if (o.tau_u != st.ctrl[0] || o.tau_r != st.ctrl[1] || st.tau_last[0] != o.tau_u || st.tau_last[1] != o.tau_r)
         FAIL("tau is not ctrl[0:2] and tau_last");
-    if (((ret & UUV_DSMC_SATURATED) != 0) != (fabs((double)o.tau_u) >= M(TAU_U_MAX) || fabs((double)o.tau_r) >= M(TAU_R_MAX)))
+    if (((ret & UUV_DSMC_SATURATED) != 0) != (o.tau_u >= M(TAU_U_MAX) || o.tau_u <= TAU_U_LO || fabs((double)o.tau_r) >= M(TAU_R_MAX)))
         FAIL("SATURATED is not 'at a limit'");
     if (st.steps != before.steps + 1u || st.status != ret) FAIL("steps/status bookkeeping");
     n_accepted += 1;

@@ -96,7 +96,7 @@ static int violations;
 
 /* One fuzz loop per precision, written once. */
 #define WITHIN(x, lim) ((x) >= -(lim) && (x) <= (lim)) /* false for NaN */
-#define DEFINE_FUZZ(NAME, P, PP, REAL, LOG10_MAX_, DT_MAX_, TAU_U_MAX_, TAU_R_MAX_)                                     \
+#define DEFINE_FUZZ(NAME, P, PP, REAL, LOG10_MAX_, DT_MAX_, TAU_U_LO_, TAU_U_MAX_, TAU_R_MAX_)                         \
     static int NAME(unsigned long steps) {                                                                              \
         P##_state st, before, expected;                                                                                 \
         P##_measurement m;                                                                                              \
@@ -176,10 +176,11 @@ static int violations;
             }                                                                                                           \
             CHECK(o.tau_u == st.ctrl[0] && o.tau_r == st.ctrl[1], "tau is not ctrl[0:2]");                              \
             CHECK(st.tau_last[0] == o.tau_u && st.tau_last[1] == o.tau_r, "tau_last not updated");                      \
-            CHECK(fabs((double)o.tau_u) <= TAU_U_MAX_ && fabs((double)o.tau_r) <= TAU_R_MAX_, "tau (%g, %g) beyond the limits", \
+            CHECK(o.tau_u >= TAU_U_LO_ && o.tau_u <= TAU_U_MAX_ && fabs((double)o.tau_r) <= TAU_R_MAX_,                  \
+                  "tau (%g, %g) beyond the limits",                                                                     \
                   (double)o.tau_u, (double)o.tau_r);                                                                    \
             CHECK(((ret & UUV_DSMC_SATURATED) != 0) ==                                                                  \
-                      (fabs((double)o.tau_u) >= TAU_U_MAX_ || fabs((double)o.tau_r) >= TAU_R_MAX_),                     \
+                      (o.tau_u >= TAU_U_MAX_ || o.tau_u <= TAU_U_LO_ || fabs((double)o.tau_r) >= TAU_R_MAX_),           \
                   "SATURATED %d with tau (%g, %g)", (ret & UUV_DSMC_SATURATED) != 0, (double)o.tau_u, (double)o.tau_r); \
             CHECK(st.steps == before.steps + 1u && st.status == ret, "steps/status bookkeeping");                       \
             saturated += (ret & UUV_DSMC_SATURATED) != 0;                                                               \
@@ -190,8 +191,12 @@ static int violations;
         return 0;                                                                                                       \
     }
 
-DEFINE_FUZZ(fuzz_f64, uuv_dsmc, UUV_DSMC, double, 308.25, UUV_DSMC_DT_MAX, UUV_DSMC_TAU_U_MAX, UUV_DSMC_TAU_R_MAX)
-DEFINE_FUZZ(fuzz_f32, uuv_dsmc_f32, UUV_DSMC_F32, float, 38.5, UUV_DSMC_F32_DT_MAX, UUV_DSMC_F32_TAU_U_MAX, UUV_DSMC_F32_TAU_R_MAX)
+#define M64(name) UUV_DSMC_##name
+#define M32(name) UUV_DSMC_F32_##name
+DEFINE_FUZZ(fuzz_f64, uuv_dsmc, UUV_DSMC, double, 308.25, UUV_DSMC_DT_MAX, FUZZ_TAU_U_LO(M64), UUV_DSMC_TAU_U_MAX,
+            UUV_DSMC_TAU_R_MAX)
+DEFINE_FUZZ(fuzz_f32, uuv_dsmc_f32, UUV_DSMC_F32, float, 38.5, UUV_DSMC_F32_DT_MAX, FUZZ_TAU_U_LO(M32),
+            UUV_DSMC_F32_TAU_U_MAX, UUV_DSMC_F32_TAU_R_MAX)
 
 /* Deliberate bugs, to show that the sanitizers are on in this build. */
 static int selftest(const char *kind) {
