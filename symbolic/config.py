@@ -359,6 +359,56 @@ class VehicleParams(_Validated):
         """Every mass and damping coefficient times ``factor`` (the paper's plant uses 1.1)."""
         return VehicleParams(**{f.name: getattr(self, f.name) * factor for f in dataclasses.fields(self)})
 
+    @classmethod
+    def from_diagonal(cls, m11: Any, m22: Any, m33: Any, **damping: Any) -> "VehicleParams":
+        """Model (1)'s parameters from its diagonal masses m11, m22 [kg], m33 [kg m^2] (rigid body + added mass).
+
+        Model (1) uses the masses only as m11 = m - X_udot, m22 = m - Y_vdot,
+        m33 = Iz - N_rdot, so any split with the signs of the fields is the same
+        model; this one is m = min(m11, m22), X_udot = m - m11, Y_vdot = m - m22
+        (one of them 0), Iz = m33, N_rdot = 0. The three are given back exactly
+        (m - X_udot is m11 itself where the difference is exact, i.e. for m22, m11
+        within a factor 2 of each other; else within one rounding of a double).
+        ``damping``: the other fields (X_u, ..., N_rr), defaults where left out.
+        """
+        vals = {n: _checked_number(f"{cls._section}.{n}", v, _DIAGONAL[n]) for n, v in (("m11", m11), ("m22", m22),
+                                                                                          ("m33", m33))}  # fmt: skip
+        m = min(vals["m11"], vals["m22"])
+        return cls(m=m, X_udot=m - vals["m11"], Y_vdot=m - vals["m22"], Iz=vals["m33"], N_rdot=0.0, **damping)
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any]) -> "VehicleParams":
+        """[vehicle] as model (1)'s fields, or with m11, m22, m33 in place of m, Iz, X_udot, Y_vdot, N_rdot."""
+        if not isinstance(data, Mapping) or not set(_DIAGONAL) & set(data):
+            return super().from_mapping(data)
+        split = [n for n in _SPLIT if n in data]
+        if split:
+            raise ConfigError(
+                f"[vehicle] gives {', '.join(n for n in _DIAGONAL if n in data)} and {', '.join(split)}: give either the "
+                f"diagonal masses {', '.join(_DIAGONAL)} or the mass and added masses {', '.join(_SPLIT)}, not both"
+            )
+        missing = [n for n in _DIAGONAL if n not in data]
+        if missing:
+            raise ConfigError(f"[vehicle] gives {', '.join(n for n in _DIAGONAL if n in data)} without "
+                              f"{', '.join(missing)}: the diagonal masses m11, m22, m33 go together")  # fmt: skip
+        rest = {k: v for k, v in data.items() if k not in _DIAGONAL}
+        names = {f.name for f in dataclasses.fields(cls)} - set(_SPLIT)
+        unknown = sorted(set(rest) - names)
+        if unknown:
+            raise ConfigError(f"[vehicle] has unknown key(s) {', '.join(unknown)}; allowed with m11, m22, m33: "
+                              f"{', '.join(sorted(names))}")  # fmt: skip
+        return cls.from_diagonal(data["m11"], data["m22"], data["m33"], **rest)
+
+
+#: [vehicle]'s alternative to m, Iz and the added masses: model (1)'s diagonal masses (VehicleParams.from_diagonal).
+_DIAGONAL = {
+    "m11": field(metadata={"unit": "kg", "range": "positive", "kind": "coefficient"}),
+    "m22": field(metadata={"unit": "kg", "range": "positive", "kind": "coefficient"}),
+    "m33": field(metadata={"unit": "kg m^2", "range": "positive", "kind": "coefficient"}),
+}
+#: The fields m11, m22, m33 replace.
+_SPLIT = ("m", "Iz", "X_udot", "Y_vdot", "N_rdot")
+
 
 @dataclass(frozen=True)
 class Gains(_Validated):

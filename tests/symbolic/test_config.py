@@ -429,3 +429,33 @@ def test_tau_u_min_at_or_above_the_upper_limit_is_refused_naming_both(tmp_path, 
     msg = str(exc.value)
     assert f"options.tau_u_min = {value!r}: must be <= 0" in msg
     assert "[options.tau_u_min, options.tau_u_max]" in msg and "\n" not in msg
+
+
+def test_diagonal_masses_give_the_same_model(tmp_path):
+    d = VehicleParams()
+    p = tmp_path / "diag.toml"
+    p.write_text(f"[vehicle]\nm11 = {d.m11!r}\nm22 = {d.m22!r}\nm33 = {d.m33!r}\nX_u = -35.0\n")
+    v = load_config(p).vehicle
+    assert (v.m11, v.m22, v.m33) == (d.m11, d.m22, d.m33)  # exact: 215 and 265 lie within a factor 2
+    assert v.X_u == -35.0 and v.N_rr == d.N_rr  # the damping as given, else the defaults
+    assert min(v.X_udot, v.Y_vdot) < 0 and max(v.X_udot, v.Y_vdot) == 0 and v.N_rdot == 0  # the split's signs
+    w = VehicleParams.from_diagonal(300.0, 120.0, 40.0)  # sway lighter than surge: the split the other way
+    assert (w.m11, w.m22, w.m33, w.m, w.Y_vdot) == (300.0, 120.0, 40.0, 120.0, 0.0)
+
+
+@pytest.mark.parametrize("text, says", [
+    ("m11 = 205.0\nm22 = 270.0\nm33 = 95.0\nm = 180.0\nN_rdot = -35.0\n",
+     "[vehicle] gives m11, m22, m33 and m, N_rdot: give either the diagonal masses m11, m22, m33 or the mass and "
+     "added masses m, Iz, X_udot, Y_vdot, N_rdot, not both"),
+    ("m22 = 270.0\n", "[vehicle] gives m22 without m11, m33: the diagonal masses m11, m22, m33 go together"),
+    ("m11 = 205.0\nm22 = 0.0\nm33 = 95.0\n", "vehicle.m22 = 0.0: must be > 0, in [1e-18, 1e18] [kg]"),
+    ("m11 = 205.0\nm22 = 270.0\nm33 = \"95\"\n", "vehicle.m33 = '95': must be a real number > 0"),
+    ("m11 = 205.0\nm22 = 270.0\nm33 = 95.0\nX_uu = 1.0\n", "vehicle.X_uu = 1.0: must be <= 0"),
+    ("m11 = 205.0\nm22 = 270.0\nm33 = 95.0\nm23 = 19.0\n", "[vehicle] has unknown key(s) m23; allowed with m11"),
+])  # fmt: skip
+def test_diagonal_masses_refused_with_one_line(tmp_path, text, says):
+    p = tmp_path / "bad.toml"
+    p.write_text("[vehicle]\n" + text)
+    with pytest.raises(ConfigError) as exc:
+        load_config(p)
+    assert str(exc.value).startswith(f"{p}: {says}") and "\n" not in str(exc.value)
