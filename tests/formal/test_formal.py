@@ -14,8 +14,10 @@ from pathlib import Path
 
 import pytest
 
+from codegen.export import export
 from codegen.paths import DEFAULT_OUT as GENERATED
 from codegen.precision import FLOAT32, PRECISIONS
+from symbolic.config import Config, Options
 from tests.cli import forbid, refused
 from tests.toolchains import require_tools
 from validation.formal import __main__ as cli
@@ -103,6 +105,21 @@ def test_libfuzzer_finds_no_broken_promise(fuzz_dir, prefix):
     # reaching the step (about 30 %) fails.
     assert [c.file for c in covered] == [f"{prefix}_api.c"], covered
     assert covered[0].percent >= 85.0, covered
+
+
+def test_libfuzzer_target_holds_asymmetric_surge_limits(fuzz_dir):
+    # The export of +239 N ahead, -133 N astern (issue 25), float32 (the precision whose constants round):
+    # no promise broken with the target's limits read from the configuration (fuzz_state.h's FUZZ_TAU_U_LO).
+    # 10^5 executions, a tenth of the default configuration's run: the target's code is the same, only the
+    # limits' bounds differ, and every execution makes an in-domain call from a state in the box.
+    twin = Config(options=Options(tau_u_max=239.0, tau_u_min=-133.0))
+    export(twin, fuzz_dir / "twin")
+    prefix = FLOAT32.prefix
+    exe = build_target(prefix, fuzz_dir / "twin", fuzz_dir / "build_twin", twin)
+    res = run_target(exe, prefix, RUNS // 10, SEED, fuzz_dir / "corpus_twin", cfg=twin)
+    assert res.clean, res.problem()
+    calls, inside, accepted = res.counts
+    assert accepted >= calls / 2, res.counts
 
 
 @pytest.mark.parametrize("argv, flag", [

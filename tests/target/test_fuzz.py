@@ -7,6 +7,8 @@ import shutil
 
 import pytest
 
+from codegen.export import export
+from symbolic.config import Config, Options
 from tests.toolchains import require_tools
 from validation.target.fuzz import build_fuzzer, run_fuzzer
 from validation.host.sil import GENERATED
@@ -59,6 +61,21 @@ def test_fuzz_loop_catches_a_state_changed_on_error(tmp_path):
     api.write_text(api.read_text().replace(refuse, "{ st->steps += 1u; " + refuse + " }"))
     run = run_fuzzer(build_fuzzer(tmp_path / "build", source_dir=src), STEPS, SEED)
     assert run.returncode == 1 and "state changed on error" in run.stderr, run.stderr[-2000:]
+
+
+def test_fuzz_loop_checks_asymmetric_surge_limits(tmp_path):
+    # The export of +239 N ahead, -133 N astern (issue 25): clean, saturating often (at -133 N too). The same
+    # export checked against the symmetric limits of tau_u_max = 239 alone must fail: the loop reads the lower
+    # limit from the configuration (fuzz_state.h), not from -TAU_U_MAX.
+    require_tools("gcc")
+    twin = Config(options=Options(tau_u_max=239.0, tau_u_min=-133.0))
+    export(twin, tmp_path / "c")
+    run = run_fuzzer(build_fuzzer(tmp_path / "build", source_dir=tmp_path / "c", cfg=twin), STEPS // 4, SEED)
+    assert run.returncode == 0 and not run.sanitizer_report, run.stderr[-3000:]
+    assert all(c["saturated"] > 1000 for c in run.counts.values()), run.counts
+    wrong = Config(options=Options(tau_u_max=239.0))
+    run = run_fuzzer(build_fuzzer(tmp_path / "wrong", source_dir=tmp_path / "c", cfg=wrong), STEPS // 4, SEED)
+    assert run.returncode == 1 and "SATURATED 1 with tau (-133," in run.stderr, run.stderr[-2000:]
 
 
 @pytest.mark.parametrize("selftest, report", [
