@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from symbolic.config import VARIANTS
 
 __all__ = ["Assumption", "ASSUMPTIONS", "LUMPED_CONSTANT", "Q2_TRUE_F2", "KNOWN_INERTIA", "DOMAIN", "ESTIMATE_BOUNDS",
-           "Configuration", "CONFIGURATIONS"]
+           "INPUTS_INSIDE_LIMITS", "Configuration", "CONFIGURATIONS"]
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,17 @@ ESTIMATE_BOUNDS = Assumption(
     True,
     "uuv-dsmc projection ([options] F1_hat_max, F2_hat_max, F3_hat_max); standard in Ioannou & Sun (1996) sec. 8.5",
 )
-ASSUMPTIONS = (LUMPED_CONSTANT, Q2_TRUE_F2, KNOWN_INERTIA, DOMAIN, ESTIMATE_BOUNDS)
+INPUTS_INSIDE_LIMITS = Assumption(
+    "inputs_inside_limits",
+    "the actuator guards are inactive: tau_u_min < tau_u < tau_u_max and |tau_r| < tau_r_max (tau_u_min = "
+    "-tau_u_max where [options] tau_u_min is left out; the surge interval need not be symmetric), so neither the "
+    "clamp nor the anti-windup acts and the law is the paper's (the proof builds it with guards off). Tracking "
+    "holds tau_u = -F1 (13) and tau_r = -F3 (33): at the target it asks -tau_u_max < F1 < -tau_u_min, |F3| < tau_r_max",
+    r"\tau_{u,\min} < \tau_u < \tau_{u,\max},\ |\tau_r| < \tau_{r,\max}",
+    False,
+    "uuv-dsmc guards ([options] tau_u_min, tau_u_max, tau_r_max; symbolic/guards.py); the proof's setting.proof_options",
+)
+ASSUMPTIONS = (LUMPED_CONSTANT, Q2_TRUE_F2, KNOWN_INERTIA, DOMAIN, ESTIMATE_BOUNDS, INPUTS_INSIDE_LIMITS)
 
 
 @dataclass(frozen=True)
