@@ -177,11 +177,19 @@ def add_config_arguments(ap: argparse.ArgumentParser, *, repeatable: bool = Fals
 
 
 def load_config_argument(flag: str, path: Path | None, variant: str | None = None) -> Config:
-    """``load_config(path, variant)``; a bad file is a :class:`UsageError` naming ``flag`` and the file's problem."""
+    """``load_config(path, variant)``; a bad file is a :class:`UsageError` naming ``flag`` and the file's problem.
+
+    What the file says that model (1) neglects (the off-diagonal terms of [vehicle] M, D) is printed on
+    stderr, one ``warning:`` line each: the configuration is used, the user told what it leaves out.
+    """
+    notes: list[str] = []
     try:
-        return load_config(path, variant=variant)
+        cfg = load_config(path, variant=variant, notes=notes)
     except ConfigError as exc:
         raise UsageError(f"{flag} {path}: {exc}") from None
+    for note in notes:
+        print(f"warning: {flag} {note}", file=sys.stderr)
+    return cfg
 
 
 def configurations(args: argparse.Namespace) -> list[Config]:

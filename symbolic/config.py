@@ -45,6 +45,8 @@ __all__ = [
     "float32_problem",
     "DELAY_STEPS_MAX",
     "integer_statement",
+    "MATRICES",
+    "matrix_fields",
 ]
 
 PAPER = "Xu, Wang & Qiao (2015), sec. 4"
@@ -378,7 +380,10 @@ class VehicleParams(_Validated):
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any]) -> "VehicleParams":
-        """[vehicle] as model (1)'s fields, or with m11, m22, m33 in place of m, Iz, X_udot, Y_vdot, N_rdot."""
+        """[vehicle] as model (1)'s fields, or with m11, m22, m33 in place of m, Iz, X_udot, Y_vdot, N_rdot,
+        or with the 3x3 matrices M and D (:func:`matrix_fields`) in place of the masses and the linear damping."""
+        if isinstance(data, Mapping) and set(MATRICES) & set(data):
+            data = matrix_fields(data)[0]
         if not isinstance(data, Mapping) or not set(_DIAGONAL) & set(data):
             return super().from_mapping(data)
         split = [n for n in _SPLIT if n in data]
@@ -408,6 +413,67 @@ _DIAGONAL = {
 }
 #: The fields m11, m22, m33 replace.
 _SPLIT = ("m", "Iz", "X_udot", "Y_vdot", "N_rdot")
+#: [vehicle]'s 3x3 horizontal-plane matrices (surge, sway, yaw): name -> (what, the fields its diagonal gives, their
+#: signs from the diagonal, the fields it replaces, the units of its rows/columns' entries).
+MATRICES = {
+    "M": ("mass matrix, rigid body + added mass", ("m11", "m22", "m33"), 1.0, _SPLIT + ("m11", "m22", "m33")),
+    "D": ("linear damping matrix (M nu_dot + C(nu) nu + D nu = tau)", ("X_u", "Y_v", "N_r"), -1.0, ("X_u", "Y_v", "N_r")),
+}
+_MATRIX_UNITS = {"M": (("kg", "kg", "kg m"), ("kg", "kg", "kg m"), ("kg m", "kg m", "kg m^2")),
+                 "D": (("kg/s", "kg/s", "kg m/s"), ("kg/s", "kg/s", "kg m/s"), ("kg m/s", "kg m/s", "kg m^2/s"))}  # fmt: skip
+_AXES = ("surge", "sway", "yaw")
+
+
+def _matrix(name: str, value: Any) -> list[list[float]]:
+    """[vehicle] M or D as a 3x3 list of floats, or ConfigError naming the entry."""
+    shape = f"a 3x3 array of numbers, rows and columns {', '.join(_AXES)}"
+    if not (isinstance(value, list) and len(value) == 3 and all(isinstance(r, list) and len(r) == 3 for r in value)):
+        raise ConfigError(f"vehicle.{name} = {_shown(value)}: must be {shape}")
+    out = []
+    for i, row in enumerate(value):
+        cells = []
+        for j, x in enumerate(row):
+            where, unit = f"vehicle.{name}[{i}][{j}]", _MATRIX_UNITS[name][i][j]
+            if i == j:  # what model (1) keeps: its sign checked here, its magnitude as the field it gives
+                sign = "positive" if name == "M" else "nonnegative"
+                cells.append(_checked_number(where, x, field(metadata={"unit": unit, "range": sign, "kind": "coefficient"})))
+            elif isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) \
+                    or abs(x) > sys.float_info.max:
+                raise ConfigError(f"{where} = {_shown(x)}: must be a finite real number [{unit}] (neglected, but read)")
+            else:
+                cells.append(float(x))
+        out.append(cells)
+    return out
+
+
+def matrix_fields(data: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
+    """[vehicle] with its matrices M, D replaced by the fields of model (1) their diagonals give; and the notes.
+
+    Model (1) is diagonal: M gives m11, m22, m33 (VehicleParams.from_diagonal), D the linear damping X_u = -D[0][0],
+    Y_v = -D[1][1], N_r = -D[2][2] (the quadratic terms stay X_uu, Y_vv, N_rr). The off-diagonal entries the model
+    neglects come back as notes, one per nonzero entry, with its size relative to the diagonal,
+    |A_ij| / sqrt(A_ii A_jj) (dimensionless; 1 would make the matrix singular for a symmetric A).
+    """
+    out, notes = dict(data), []
+    for name in MATRICES:
+        if name not in data:
+            continue
+        what, gives, sign, replaces = MATRICES[name]
+        clash = [k for k in replaces if k in data]
+        if clash:
+            raise ConfigError(f"[vehicle] gives {name} and {', '.join(clash)}: {name} (the {what}) gives "
+                              f"{', '.join(gives)}; give one or the other, not both")  # fmt: skip
+        a = _matrix(name, out.pop(name))
+        for k, key in enumerate(gives):
+            out[key] = sign * a[k][k] if a[k][k] != 0 else 0.0
+        for i in range(3):
+            for j in range(3):
+                if i != j and a[i][j] != 0:
+                    scale = math.sqrt(a[i][i] * a[j][j])
+                    rel = f"{abs(a[i][j]) / scale:.3g}" if scale > 0 else "inf"
+                    notes.append(f"vehicle.{name}[{i}][{j}] = {a[i][j]!r} {_MATRIX_UNITS[name][i][j]} ({_AXES[i]}-"
+                                 f"{_AXES[j]}) neglected by model (1): {rel} of sqrt({name}[{i}][{i}] {name}[{j}][{j}])")
+    return out, notes
 
 
 @dataclass(frozen=True)
@@ -703,12 +769,14 @@ def _read_toml(p: Path) -> dict[str, Any]:
         raise ConfigError(f"configuration file {p} is not usable TOML: {str(exc).split(';')[0]}") from None
 
 
-def load_config(path: str | Path | None = None, variant: str | None = None) -> Config:
+def load_config(path: str | Path | None = None, variant: str | None = None, notes: list[str] | None = None) -> Config:
     """Config from a TOML file; the paper's defaults where ``path`` is None or a key is absent.
 
     ``variant``, where given (a command line's --variant), replaces the file's options.variant.
     Every problem, with the file or with a value in it, is a ConfigError of one line naming
-    the file and, where there is one, the field with its allowed range.
+    the file and, where there is one, the field with its allowed range. ``notes``, where given,
+    receives what the file says that model (1) cannot (the off-diagonal terms of [vehicle] M, D),
+    one line each (the commands print them as warnings).
     """
     if path is None:
         return Config() if variant is None else Config().with_options(variant=variant)
@@ -716,6 +784,9 @@ def load_config(path: str | Path | None = None, variant: str | None = None) -> C
     data = _read_toml(p)
     try:
         cfg = Config.from_mapping(data)
+        vehicle = data.get("vehicle")
+        if notes is not None and isinstance(vehicle, Mapping):
+            notes += [f"{p}: {n}" for n in matrix_fields(vehicle)[1]]
     except ConfigError as exc:
         raise ConfigError(f"{p}: {exc}") from None
     return cfg if variant is None else cfg.with_options(variant=variant)

@@ -19,7 +19,7 @@ from typing import Any
 from . import cli
 from .config import (KINDS, MAGNITUDE, MAX_FILE_BYTES, Config, ConfigError, ForwardParams, Gains, Options,
                      VehicleParams, _sci,
-                     allowed_range, field_kind, kind_needs)  # fmt: skip
+                     allowed_range, field_kind, kind_needs, matrix_fields)  # fmt: skip
 
 __all__ = ["REFRESH", "SECTIONS", "configuration_markdown", "main"]
 
@@ -98,6 +98,65 @@ def _example_error(**options: float) -> str:
     raise AssertionError(f"{options or 'gains.k1 = -1.0'} was accepted")  # pragma: no cover - the range check is broken
 
 
+#: The example of the page's section on M and D: the shipped test vehicle's (docs/plants.md; D = -[[X_u, 0, 0], [0, Y_v, Y_r],
+#: [0, N_v, N_r]] of validation/sim/vehicles/twin.py, its linear damping).
+_MATRICES_EXAMPLE = {"M": [[205.0, 0.0, 0.0], [0.0, 270.0, 19.0], [0.0, 19.0, 95.0]],
+                     "D": [[35.0, 0.0, 0.0], [0.0, 110.0, 15.0], [0.0, 12.0, 55.0]]}  # fmt: skip
+
+
+def _vehicle_model_terms() -> list[str]:
+    """The section on [vehicle] m11, m22, m33 and the matrices M, D, its examples produced by the validation."""
+    fields, notes = matrix_fields(_MATRICES_EXAMPLE)
+    v = VehicleParams.from_mapping(fields)
+    try:
+        VehicleParams.from_mapping({"m11": 205.0, "m22": 270.0, "m33": 95.0, "m": 180.0})
+        clash = ""  # pragma: no cover - the exclusion is broken
+    except ConfigError as exc:
+        clash = str(exc)
+    rows = ", ".join(f"[{', '.join(repr(x) for x in r)}]" for r in _MATRICES_EXAMPLE["M"])
+    drows = ", ".join(f"[{', '.join(repr(x) for x in r)}]" for r in _MATRICES_EXAMPLE["D"])
+    return [
+        "## `[vehicle]` in a vehicle model's terms: m11, m22, m33, or the matrices M and D",
+        "",
+        "Model (1) uses the masses only as m11 = m - X_udot, m22 = m - Y_vdot, m33 = Iz - N_rdot. A vehicle",
+        "model that comes as mass and damping matrices can say so directly, in place of the fields above:",
+        "",
+        "- `m11`, `m22` [kg], `m33` [kg m^2] (each > 0, all three together), in place of `m`, `Iz`, `X_udot`,",
+        "  `Y_vdot`, `N_rdot`; giving both is refused with one line naming both sets:",
+        "",
+        "  ```text",
+        f"  {clash}",
+        "  ```",
+        "",
+        "  They are stored as m = min(m11, m22), X_udot = m - m11, Y_vdot = m - m22, Iz = m33, N_rdot = 0 (the",
+        "  same model (1): the default's diagonal 215, 265, 80 exports the very C of `generated/`, a test checks it;",
+        "  the generated files' header lists the fields of that split).",
+        "- `M` and `D`: 3x3 arrays, rows and columns surge, sway, yaw, M the mass matrix (rigid body + added",
+        "  mass, diagonal > 0), D the linear damping matrix of M nu_dot + C(nu) nu + D nu = tau (diagonal >= 0).",
+        "  M's diagonal gives m11, m22, m33 (so M excludes them and m, Iz, X_udot, Y_vdot, N_rdot), D's gives",
+        "  X_u = -D[0][0], Y_v = -D[1][1], N_r = -D[2][2] (excluding those three); the quadratic damping stays",
+        "  `X_uu`, `Y_vv`, `N_rr`. Model (1) neglects the off-diagonal terms: every command that reads the file",
+        "  prints each nonzero one as a `warning:` line with its size relative to the diagonal,",
+        "  |A_ij| / sqrt(A_ii A_jj), and goes on. For the shipped test vehicle ([plants.md](plants.md)):",
+        "",
+        "  ```toml",
+        "  [vehicle]",
+        f"  M = [{rows}]",
+        f"  D = [{drows}]",
+        "  ```",
+        "",
+        f"  gives m11, m22, m33 = {v.m11:g}, {v.m22:g}, {v.m33:g} and X_u, Y_v, N_r = {v.X_u:g}, {v.Y_v:g}, {v.N_r:g}, with",
+        "",
+        "  ```text",
+        *(f"  warning: --config FILE.toml: FILE.toml: {n}" for n in notes),
+        "  ```",
+        "",
+        "  Whether the neglected terms matter is a question for the closed loop, not the configuration: run the",
+        "  campaign or the tuner against your own model with `--plant` ([plants.md](plants.md)).",
+        "",
+    ]
+
+
 def _kinds_table() -> list[str]:
     lines = ["| kind | what it is | what the float32 C needs of it |", "|---|---|---|"]
     return lines + [f"| {k.name} | {_cell(k.doc)} | {_cell(kind_needs(k))} |" for k in KINDS.values()]
@@ -173,6 +232,7 @@ def configuration_markdown() -> str:
     lines += ["## Every default, as a TOML file", "",
               "A complete configuration file with the defaults above, to copy and edit:", "", "```toml",
               *_defaults_toml(), "```", ""]  # fmt: skip
+    lines += _vehicle_model_terms()  # after the defaults' file, the page's first TOML block
     return "\n".join(lines)
 
 

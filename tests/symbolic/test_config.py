@@ -459,3 +459,65 @@ def test_diagonal_masses_refused_with_one_line(tmp_path, text, says):
     with pytest.raises(ConfigError) as exc:
         load_config(p)
     assert str(exc.value).startswith(f"{p}: {says}") and "\n" not in str(exc.value)
+
+
+# The shipped test vehicle's matrices (validation/sim/vehicles/twin.py: M with m23 = 19 kg m; D = -[[X_u, 0, 0],
+# [0, Y_v, Y_r], [0, N_v, N_r]], its linear damping with the cross terms Y_r = -15, N_v = -12).
+MATRICES_TOML = """[vehicle]
+M = [[205.0, 0.0, 0.0], [0.0, 270.0, 19.0], [0.0, 19.0, 95.0]]
+D = [[35, 0, 0], [0, 110, 15], [0, 12, 55]]
+X_uu = -45.0
+"""
+
+
+def test_mass_and_damping_matrices_give_their_diagonal(tmp_path):
+    p = tmp_path / "md.toml"
+    p.write_text(MATRICES_TOML)
+    notes: list[str] = []
+    v = load_config(p, notes=notes).vehicle
+    assert (v.m11, v.m22, v.m33, v.X_u, v.Y_v, v.N_r, v.X_uu) == (205.0, 270.0, 95.0, -35.0, -110.0, -55.0, -45.0)
+    assert v.Y_vv == VehicleParams().Y_vv  # quadratic damping: not in D, the field's default
+    # Every neglected (nonzero off-diagonal) entry, once, with its size relative to the diagonal:
+    # 19 / sqrt(270 * 95) = 0.1187, 15 / sqrt(110 * 55) = 0.1929, 12 / sqrt(55 * 110) = 0.1543.
+    assert [n.split(": ", 1)[1] for n in notes] == [
+        "vehicle.M[1][2] = 19.0 kg m (sway-yaw) neglected by model (1): 0.119 of sqrt(M[1][1] M[2][2])",
+        "vehicle.M[2][1] = 19.0 kg m (yaw-sway) neglected by model (1): 0.119 of sqrt(M[2][2] M[1][1])",
+        "vehicle.D[1][2] = 15.0 kg m/s (sway-yaw) neglected by model (1): 0.193 of sqrt(D[1][1] D[2][2])",
+        "vehicle.D[2][1] = 12.0 kg m/s (yaw-sway) neglected by model (1): 0.154 of sqrt(D[2][2] D[1][1])",
+    ]
+    assert all(n.startswith(f"{p}: ") for n in notes)
+    diagonal = tmp_path / "diag.toml"
+    diagonal.write_text("[vehicle]\nm11 = 205.0\nm22 = 270.0\nm33 = 95.0\nX_u = -35.0\nY_v = -110.0\nN_r = -55.0\n"
+                        "X_uu = -45.0\n")  # fmt: skip
+    assert load_config(diagonal) == load_config(p)  # the same model (1)
+
+
+def test_the_commands_print_the_neglected_terms_as_warnings(tmp_path, capsys):
+    from symbolic import cli
+
+    p = tmp_path / "md.toml"
+    p.write_text(MATRICES_TOML)
+    cli.load_config_argument("--config", p)
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 4 and all(ln.startswith(f"warning: --config {p}: vehicle.") for ln in err), err
+    cli.load_config_argument("--config", None)  # nothing neglected, nothing printed
+    assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize("text, says", [
+    ("M = [[1.0, 0.0], [0.0, 1.0]]", "vehicle.M = an array: must be a 3x3 array of numbers, rows and columns surge, sway, yaw"),
+    ("M = 3.0", "vehicle.M = 3.0: must be a 3x3 array"),
+    ("M = [[205.0, 0, 0], [0, -1.0, 0], [0, 0, 95.0]]", "vehicle.M[1][1] = -1.0: must be > 0"),
+    ("M = [[205.0, 0, 0], [0, 270.0, \"x\"], [0, 0, 95.0]]", "vehicle.M[1][2] = 'x': must be a finite real number [kg m]"),
+    ("D = [[-35.0, 0, 0], [0, 110.0, 0], [0, 0, 55.0]]", "vehicle.D[0][0] = -35.0: must be >= 0"),
+    ("M = [[205.0, 0, 0], [0, 270.0, 0], [0, 0, 95.0]]\nIz = 60.0",
+     "[vehicle] gives M and Iz: M (the mass matrix, rigid body + added mass) gives m11, m22, m33; give one or the other"),
+    ("M = [[205.0, 0, 0], [0, 270.0, 0], [0, 0, 95.0]]\nm11 = 205.0", "[vehicle] gives M and m11: "),
+    ("D = [[35.0, 0, 0], [0, 110.0, 0], [0, 0, 55.0]]\nN_r = -50.0", "[vehicle] gives D and N_r: D (the linear damping"),
+])  # fmt: skip
+def test_bad_matrices_are_refused_naming_the_entry(tmp_path, text, says):
+    p = tmp_path / "bad.toml"
+    p.write_text("[vehicle]\n" + text + "\n")
+    with pytest.raises(ConfigError) as exc:
+        load_config(p)
+    assert str(exc.value).startswith(f"{p}: {says}") and "\n" not in str(exc.value), str(exc.value)
