@@ -199,7 +199,8 @@ def model_variables(cfg: Config, precision: str) -> list[Var]:
             pe = DOMAIN.pos_err
             doc += f", and |{pe.applies_to}| <= {pe.limit:g} {pe.unit}"
         v.append(Var(name, "Real", "input", "continuous", doc, 0.0, unit, name.upper(), b.limit))
-    v.append(Var("tau_u", "Real", "output", "discrete", "surge force to apply until the next step, |tau_u| <= tau_u_max", 0.0, "N", "TAU_U"))
+    limits = "|tau_u| <= tau_u_max" if cfg.options.tau_u_symmetric else "tau_u_min <= tau_u <= tau_u_max"
+    v.append(Var("tau_u", "Real", "output", "discrete", f"surge force to apply until the next step, {limits}", 0.0, "N", "TAU_U"))
     v.append(Var("tau_r", "Real", "output", "discrete", "yaw torque to apply until the next step, |tau_r| <= tau_r_max", 0.0, "N.m", "TAU_R"))
     v.append(Var("status", "Integer", "output", "discrete", status_description(cfg), 0, None, "STATUS"))
     for i, name in enumerate(DIAG):
