@@ -123,20 +123,26 @@ def reverse(law: spec.Law, rows: Rows, offsets) -> None:
 
 
 def actuator_clamp(law: spec.Law, rows: Rows, offsets) -> None:
-    """The Euler step landing across +-tau_max, per axis: dt solved so tau + dt T = limit (1 + d)."""
+    """The Euler step landing across each limit (tau_u_min where set), per axis: dt solved so tau + dt T = limit (1 + d)."""
     ref = _ref(1.0)
     eta = _pose(3.0, -2.0, 0.3 + 0.2, ref)
-    for axis, limit in ((0, law.tau_u_max), (1, law.tau_r_max)):
-        for sign in (1.0, -1.0):
+    for axis, sign, limit in _limits(law):
+        if limit > 0:  # the offsets are relative: none around tau_u_min = 0 (a vehicle that cannot reverse)
             ctrl = list(CTRL)
             ctrl[axis] = sign * (limit - 10.0)
             # The estimate of the axis pushes its input outward: T of the sign of the limit.
             ctrl[2 + 2 * axis] = -sign * 3 * limit
             rate = _T(law, [eta], [NU], [ctrl], [ref], axis)
-            assert np.sign(rate) == sign and abs(rate) > 100, rate
+            # Outward, and fast enough that the dt crossing the 10 N to the limit lies well inside (0, DT_MAX].
+            assert np.sign(rate) == sign and 10.0 / abs(rate) < 0.5 * law.dt_max, rate
             for d in (d for d in offsets if abs(d) < 0.01):  # beyond 1 %, dt would leave (0, DT_MAX]
                 dt = (sign * limit * (1 + d) - ctrl[axis]) / rate
                 rows.add(f"clamp axis {axis} {sign:+g}x{d:+g}", eta, NU, ctrl, ref, dt)
+
+
+def _limits(law: spec.Law) -> list[tuple[int, float, float]]:
+    """(axis, sign, |limit|) of each end of each input's interval: tau_u's lower end is -tau_u_lo (tau_u_min)."""
+    return [(0, 1.0, law.tau_u_max), (0, -1.0, -law.tau_u_lo), (1, 1.0, law.tau_r_max), (1, -1.0, law.tau_r_max)]
 
 
 def anti_windup(law: spec.Law, rows: Rows, offsets) -> None:
@@ -146,9 +152,9 @@ def anti_windup(law: spec.Law, rows: Rows, offsets) -> None:
     # A small rate, yet one whose step dt T the precision resolves at the limit
     # (float32's spacing at 2000 is 1.2e-4): 1e-3 for double, 1 for float32.
     small = 1e3 * min(abs(d) for d in offsets)
-    for axis, limit in ((0, law.tau_u_max), (1, law.tau_r_max)):
+    for axis, sign, limit in _limits(law):
         est = 2 + 2 * axis  # F1_hat for surge, F3_hat for yaw
-        for sign in (1.0, -1.0):
+        if limit > 0:  # relative offsets, as above
             for where, tau in (("at", limit), ("beyond", limit * 1.001), ("inside", limit * (1 - 1e-6))):
                 for rate_target in (5.0, small, -small, -5.0):
                     ctrl = list(CTRL)

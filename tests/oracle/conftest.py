@@ -40,6 +40,8 @@ BUILDS = {
         {"gamma1": 2.0, "gamma2": 0.5, "gamma3": 3.0, "k2": 1.5},
     ),
     "paper-tanh": ({"switching": "tanh"}, {}),
+    # Issue 25: asymmetric surge limits, the twin thrusters' +239 N ahead and -133 N astern.
+    "asymmetric-surge": ({"tau_u_max": 239.0, "tau_u_min": -133.0}, {}),
 }
 
 

@@ -74,6 +74,7 @@ class Law:
     vp_min: float = 0.05  # m/s
     rd_den_min: float = 0.05  # m/s
     tau_u_max: float = 2000.0  # N
+    tau_u_min: float | None = None  # N; issue 25: astern limit, None = -tau_u_max (docs/configuration.md)
     tau_r_max: float = 1000.0  # N m
     yaw_gain_min: float = 0.1
     projection: bool = True  # issue 10: default on
@@ -91,6 +92,11 @@ class Law:
 
     def with_(self, **kw) -> "Law":
         return replace(self, **kw)
+
+    @property
+    def tau_u_lo(self) -> float:
+        """The surge input's lower limit: tau_u_min, or -tau_u_max where it is not set."""
+        return -self.tau_u_max if self.tau_u_min is None else self.tau_u_min
 
 
 LAW = Law()
@@ -196,7 +202,7 @@ def evaluate(law: Law, eta, nu, ctrl, ref) -> Result:
 
     # Anti-windup (README, Guards): the axis' input rate and its estimate's rate stop.
     if law.guards:
-        hold_u = ((tau_u >= law.tau_u_max) & (T1 > 0)) | ((tau_u <= -law.tau_u_max) & (T1 < 0))
+        hold_u = ((tau_u >= law.tau_u_max) & (T1 > 0)) | ((tau_u <= law.tau_u_lo) & (T1 < 0))
         hold_r = ((tau_r >= law.tau_r_max) & (T2 > 0)) | ((tau_r <= -law.tau_r_max) & (T2 < 0))
         T1, F1_dot = np.where(hold_u, 0.0, T1), np.where(hold_u, 0.0, F1_dot)
         T2, F3_dot = np.where(hold_r, 0.0, T2), np.where(hold_r, 0.0, F3_dot)
@@ -217,7 +223,8 @@ def evaluate(law: Law, eta, nu, ctrl, ref) -> Result:
 def flags(law: Law, res: Result, tau_next: np.ndarray) -> np.ndarray:
     """(n, 4) 1/0 status flags in the order singular_guard, yaw_gain_low, reverse, saturated."""
     singular = (res.vp_raw < law.vp_min) | (np.abs(res.den_raw) < law.rd_den_min)
-    sat = (np.abs(tau_next[:, 0]) >= law.tau_u_max) | (np.abs(tau_next[:, 1]) >= law.tau_r_max)
+    sat_u = (tau_next[:, 0] >= law.tau_u_max) | (tau_next[:, 0] <= law.tau_u_lo)
+    sat = sat_u | (np.abs(tau_next[:, 1]) >= law.tau_r_max)
     return np.column_stack([singular, res.yaw_gain < law.yaw_gain_min, res.cos_e < 0, sat]).astype(float)
 
 
@@ -226,7 +233,7 @@ def step(law: Law, eta, nu, ctrl, ref, dt) -> tuple[np.ndarray, np.ndarray, Resu
     res = evaluate(law, eta, nu, ctrl, ref)
     nxt = np.atleast_2d(np.asarray(ctrl, dtype=float)) + np.reshape(np.asarray(dt, dtype=float), (-1, 1)) * res.ctrl_dot
     if law.guards:
-        nxt[:, 0] = np.clip(nxt[:, 0], -law.tau_u_max, law.tau_u_max)
+        nxt[:, 0] = np.clip(nxt[:, 0], law.tau_u_lo, law.tau_u_max)
         nxt[:, 1] = np.clip(nxt[:, 1], -law.tau_r_max, law.tau_r_max)
     if law.guards and law.projection:
         for k, bound in ((2, law.F1_hat_max), (3, law.F2_hat_max), (4, law.F3_hat_max)):

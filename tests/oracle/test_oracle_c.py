@@ -45,10 +45,13 @@ def test_double_rhs_and_step_equal_the_oracle(build):
     got_next = np.array([s[0] for s in st])
     assert not problems(labels, nxt, flags, got_next, np.array([s[2] for s in st]), RTOL_F64, got_rhs, res)
     # Clamps and holds are exact operations: clamped values are exactly the bound, held rates exactly 0.
-    bounds = (build.law.tau_u_max, build.law.tau_r_max, build.law.F1_hat_max, build.law.F2_hat_max, build.law.F3_hat_max)
-    for k, bound in enumerate(bounds):
-        at = np.abs(nxt[:, k]) == bound
-        assert np.array_equal(np.abs(got_next[at, k]), np.full(at.sum(), bound)), k
+    law = build.law
+    boxes = ((law.tau_u_lo, law.tau_u_max), (-law.tau_r_max, law.tau_r_max), (-law.F1_hat_max, law.F1_hat_max),
+             (-law.F2_hat_max, law.F2_hat_max), (-law.F3_hat_max, law.F3_hat_max))  # fmt: skip
+    for k, (lo, hi) in enumerate(boxes):
+        at = (nxt[:, k] == lo) | (nxt[:, k] == hi)
+        assert at.any() or k >= 2, f"no row clamped on axis {k}"
+        assert np.array_equal(got_next[at, k], nxt[at, k]), k
     held = res.ctrl_dot == 0
     assert np.array_equal(got_rhs[0][held], np.zeros(held.sum()))
 
