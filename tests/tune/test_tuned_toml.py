@@ -28,7 +28,14 @@ def test_every_field_is_written_and_loads_back_exactly(tmp_path):
     assert text.startswith("# Tuned by: a test\n# second line\n")
     for section in ("vehicle", "gains", "options"):
         for f in dataclasses.fields(getattr(cfg, section)):
-            assert f"\n{f.name} = " in text, f"{section}.{f.name} missing"
+            left_out = getattr(getattr(cfg, section), f.name) is None  # options.tau_u_min: a comment says so
+            assert (f"\n# {f.name} left out: " if left_out else f"\n{f.name} = ") in text, f"{section}.{f.name} missing"
+
+
+def test_asymmetric_surge_limits_are_kept(tmp_path):
+    cfg = tuned_like().with_options(tau_u_max=239.0, tau_u_min=-133.0)
+    path = write_tuned(cfg, tmp_path / "t.toml", "x")
+    assert load_config(path) == cfg and "\ntau_u_min = -133.0" in path.read_text()
 
 
 def test_a_heavier_vehicle_is_kept(tmp_path):

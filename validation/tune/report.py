@@ -48,7 +48,8 @@ def config_toml(cfg: Config, header: str) -> str:
         part = getattr(cfg, section)
         lines += ["", f"[{section}]"]
         for f in dataclasses.fields(part):
-            if getattr(part, f.name) is None:  # left out (options.tau_u_min): it stands for f.metadata["unset"]
+            if getattr(part, f.name) is None:  # left out (options.tau_u_min): TOML has no None, say what it stands for
+                lines.append(f"# {f.name} left out: {f.metadata['unset']}")
                 continue
             unit = f.metadata.get("unit")
             note = f"  # [{unit}] {f.metadata.get('doc', '')}" if unit else f"  # {f.metadata.get('doc', '')}"
