@@ -362,7 +362,7 @@ class VehicleParams(_Validated):
         return VehicleParams(**{f.name: getattr(self, f.name) * factor for f in dataclasses.fields(self)})
 
     @classmethod
-    def from_diagonal(cls, m11: Any, m22: Any, m33: Any, **damping: Any) -> "VehicleParams":
+    def from_diagonal(cls, m11: Any, m22: Any, m33: Any, **damping: Any) -> VehicleParams:
         """Model (1)'s parameters from its diagonal masses m11, m22 [kg], m33 [kg m^2] (rigid body + added mass).
 
         Model (1) uses the masses only as m11 = m - X_udot, m22 = m - Y_vdot,
@@ -379,7 +379,7 @@ class VehicleParams(_Validated):
         return cls(m=m, X_udot=m - vals["m11"], Y_vdot=m - vals["m22"], Iz=vals["m33"], N_rdot=0.0, **damping)
 
     @classmethod
-    def from_mapping(cls, data: Mapping[str, Any]) -> "VehicleParams":
+    def from_mapping(cls, data: Mapping[str, Any]) -> VehicleParams:
         """[vehicle] as model (1)'s fields, or with m11, m22, m33 in place of m, Iz, X_udot, Y_vdot, N_rdot,
         or with the 3x3 matrices M and D (:func:`matrix_fields`) in place of the masses and the linear damping."""
         if isinstance(data, Mapping) and set(MATRICES) & set(data):
@@ -417,7 +417,7 @@ _SPLIT = ("m", "Iz", "X_udot", "Y_vdot", "N_rdot")
 #: signs from the diagonal, the fields it replaces, the units of its rows/columns' entries).
 MATRICES = {
     "M": ("mass matrix, rigid body + added mass", ("m11", "m22", "m33"), 1.0, _SPLIT + ("m11", "m22", "m33")),
-    "D": ("linear damping matrix (M nu_dot + C(nu) nu + D nu = tau)", ("X_u", "Y_v", "N_r"), -1.0, ("X_u", "Y_v", "N_r")),
+    "D": ("linear damping matrix of M nu_dot + C(nu) nu + D nu = tau", ("X_u", "Y_v", "N_r"), -1.0, ("X_u", "Y_v", "N_r")),
 }
 _MATRIX_UNITS = {"M": (("kg", "kg", "kg m"), ("kg", "kg", "kg m"), ("kg m", "kg m", "kg m^2")),
                  "D": (("kg/s", "kg/s", "kg m/s"), ("kg/s", "kg/s", "kg m/s"), ("kg m/s", "kg m/s", "kg m^2/s"))}  # fmt: skip
@@ -455,10 +455,9 @@ def matrix_fields(data: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
     |A_ij| / sqrt(A_ii A_jj) (dimensionless; 1 would make the matrix singular for a symmetric A).
     """
     out, notes = dict(data), []
-    for name in MATRICES:
+    for name, (what, gives, sign, replaces) in MATRICES.items():
         if name not in data:
             continue
-        what, gives, sign, replaces = MATRICES[name]
         clash = [k for k in replaces if k in data]
         if clash:
             raise ConfigError(f"[vehicle] gives {name} and {', '.join(clash)}: {name} (the {what}) gives "

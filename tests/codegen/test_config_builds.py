@@ -23,7 +23,8 @@ import math
 import os
 import re
 import subprocess
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 import pytest
 from hypothesis import HealthCheck, example, given, settings

@@ -118,7 +118,7 @@ def test_libfuzzer_target_holds_asymmetric_surge_limits(fuzz_dir):
     exe = build_target(prefix, fuzz_dir / "twin", fuzz_dir / "build_twin", twin)
     res = run_target(exe, prefix, RUNS // 10, SEED, fuzz_dir / "corpus_twin", cfg=twin)
     assert res.clean, res.problem()
-    calls, inside, accepted = res.counts
+    calls, _, accepted = res.counts
     assert accepted >= calls / 2, res.counts
 
 

@@ -26,9 +26,9 @@ TWIN = Config(options=Options(tau_u_max=239.0, tau_u_min=-133.0))
 CONFIGS = {"twin": TWIN, "no_reverse": Config(options=Options(tau_u_max=239.0, tau_u_min=0.0)),
            "twin_forward": Config(options=Options(tau_u_max=239.0, tau_u_min=-133.0, forward=True))}  # fmt: skip
 # A vehicle 50 m ahead of a reference moving at 1 m/s, itself at 3 m/s: the surge law brakes, tau_u falls.
-BRAKE = dict(eta=[50.0, 0.0, 0.0], nu=[3.0, 0.0, 0.0], ref=[0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+BRAKE = {"eta": [50.0, 0.0, 0.0], "nu": [3.0, 0.0, 0.0], "ref": [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]}
 # 500 m behind it at rest: the surge law pushes ahead.
-PUSH = dict(eta=[-500.0, 5.0, 0.0], nu=[0.0, 0.0, 0.0], ref=[0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+PUSH = {"eta": [-500.0, 5.0, 0.0], "nu": [0.0, 0.0, 0.0], "ref": [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]}
 
 
 @pytest.fixture(scope="module")

@@ -445,8 +445,8 @@ def test_diagonal_masses_give_the_same_model(tmp_path):
 
 @pytest.mark.parametrize("text, says", [
     ("m11 = 205.0\nm22 = 270.0\nm33 = 95.0\nm = 180.0\nN_rdot = -35.0\n",
-     "[vehicle] gives m11, m22, m33 and m, N_rdot: give either the diagonal masses m11, m22, m33 or the mass and "
-     "added masses m, Iz, X_udot, Y_vdot, N_rdot, not both"),
+     ("[vehicle] gives m11, m22, m33 and m, N_rdot: give either the diagonal masses m11, m22, m33 or the mass and "
+      "added masses m, Iz, X_udot, Y_vdot, N_rdot, not both")),
     ("m22 = 270.0\n", "[vehicle] gives m22 without m11, m33: the diagonal masses m11, m22, m33 go together"),
     ("m11 = 205.0\nm22 = 0.0\nm33 = 95.0\n", "vehicle.m22 = 0.0: must be > 0, in [1e-18, 1e18] [kg]"),
     ("m11 = 205.0\nm22 = 270.0\nm33 = \"95\"\n", "vehicle.m33 = '95': must be a real number > 0"),
