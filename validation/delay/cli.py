@@ -164,11 +164,14 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--seed {args.seed}: must be >= 0")
     if args.out is not None and not args.out.is_dir():
         ap.error(f"--out {args.out}: not a folder (create it first)")
+    notes: list[str] = []
     try:
-        controller = load_config(args.config)
+        controller = load_config(args.config, notes=notes)
     except ConfigError as exc:
         print(f"error: --config {args.config}: {exc}", file=sys.stderr)
         return 2
+    for note in notes:  # what model (1) neglects of [vehicle] M, D (symbolic.cli prints the same)
+        print(f"warning: --config {note}", file=sys.stderr)
     if controller.options.delay_steps != 0:
         print(f"error: --config {args.config}: options.delay_steps = {controller.options.delay_steps}; the study sets "
               "the compensation per cell, leave it 0", file=sys.stderr)  # fmt: skip
