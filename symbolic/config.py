@@ -45,6 +45,8 @@ __all__ = [
     "float32_problem",
     "DELAY_STEPS_MAX",
     "integer_statement",
+    "MATRICES",
+    "matrix_fields",
 ]
 
 PAPER = "Xu, Wang & Qiao (2015), sec. 4"
@@ -72,6 +74,8 @@ _RANGES = {
     "positive": (lambda x: x > 0, "> 0"),
     "nonpositive": (lambda x: x <= 0, "<= 0 (hydrodynamic derivatives are negative by convention)"),
     "nonnegative": (lambda x: x >= 0, ">= 0"),
+    # A lower actuator limit: ctl_init's 0 must lie in [lower, upper] (the upper one is > 0), so lower < upper too.
+    "lower_limit": (lambda x: x <= 0, "<= 0 (so that [options.tau_u_min, options.tau_u_max] holds ctl_init's tau_u = 0)"),
     "unit_open": (lambda x: 0 < x < 1, "in (0, 1)"),
     "acute": (lambda x: 0 < x < math.pi / 2, "in (0, pi/2)"),
 }
@@ -135,9 +139,17 @@ def kind_needs(kind: Kind) -> str:
             "made of it are normal floats")
 
 
-def _num(default: float, unit: str, source: str, allowed: str, doc: str, kind: str = "coefficient") -> Any:
-    """A real field: its sign (a key of _RANGES) and its kind (a key of KINDS) give its allowed range."""
-    return field(default=default, metadata={"unit": unit, "source": source, "range": allowed, "doc": doc, "kind": kind})
+def _num(default: float | None, unit: str, source: str, allowed: str, doc: str, kind: str = "coefficient",
+         unset: str | None = None) -> Any:
+    """A real field: its sign (a key of _RANGES) and its kind (a key of KINDS) give its allowed range.
+
+    ``unset``: the field may be left out (default None), and this says, as a TOML expression over the
+    section's fields (``"-tau_u_max"``), what it then stands for; the section resolves it (Options.tau_u_lo).
+    """
+    meta = {"unit": unit, "source": source, "range": allowed, "doc": doc, "kind": kind}
+    if unset is not None:
+        meta["unset"] = unset
+    return field(default=default, metadata=meta)
 
 
 def _int(default: int, counts: str, source: str, lo: int, hi: int, doc: str, kind: str = "count") -> Any:
@@ -197,7 +209,7 @@ def allowed_range(f: dataclasses.Field) -> str:
         return statement + note
     lo, hi = _sci(MAGNITUDE[0]), _sci(MAGNITUDE[1])
     window = {"positive": f"in [{lo}, {hi}]", "nonpositive": f"0 or in [-{hi}, -{lo}]",
-              "nonnegative": f"0 or in [{lo}, {hi}]"}.get(sign, f"at least {lo}")  # an interval within (0, 1e18]
+              "nonnegative": f"0 or in [{lo}, {hi}]", "lower_limit": f"0 or in [-{hi}, -{lo}]"}.get(sign, f"at least {lo}")  # an interval within (0, 1e18]
     return f"{statement}, {window}{note}"
 
 
@@ -270,6 +282,8 @@ class _Validated:
                         f"{where} = {_shown(value)}: must be one of {', '.join(map(repr, f.metadata['choices']))}"
                     )
                 continue
+            if value is None and "unset" in f.metadata:  # left out: stands for its "unset" expression
+                continue
             # Store reals as floats, so that equal configurations print and hash alike.
             object.__setattr__(self, f.name, _checked_number(where, value, f))
 
@@ -277,7 +291,8 @@ class _Validated:
         """Every field whose value the float32 C cannot hold (:func:`float32_problem`), one line each."""
         out = []
         for f in dataclasses.fields(self):  # type: ignore[arg-type]
-            problem = float32_problem(f"{self._section}.{f.name}", getattr(self, f.name), f)
+            value = getattr(self, f.name)
+            problem = None if value is None else float32_problem(f"{self._section}.{f.name}", value, f)
             if problem is not None:
                 out.append(problem)
         return out
@@ -300,12 +315,13 @@ class _Validated:
         Integer fields (options.delay_steps) are not listed: the generated
         headers and the FMU's description list the real numbers baked into
         the law, and a header naming delay_steps belongs with the code that
-        emits the predictor.
+        emits the predictor. A field left out that may be (options.tau_u_min)
+        is not listed either: its value is that of the fields it stands for.
         """
         return [
             (f.name, getattr(self, f.name), f.metadata.get("unit", ""), f.metadata["source"])
             for f in dataclasses.fields(self)  # type: ignore[arg-type]
-            if "unit" in f.metadata and "bounds" not in f.metadata
+            if "unit" in f.metadata and "bounds" not in f.metadata and getattr(self, f.name) is not None
         ]
 
 
@@ -344,6 +360,119 @@ class VehicleParams(_Validated):
     def scaled(self, factor: float) -> "VehicleParams":
         """Every mass and damping coefficient times ``factor`` (the paper's plant uses 1.1)."""
         return VehicleParams(**{f.name: getattr(self, f.name) * factor for f in dataclasses.fields(self)})
+
+    @classmethod
+    def from_diagonal(cls, m11: Any, m22: Any, m33: Any, **damping: Any) -> VehicleParams:
+        """Model (1)'s parameters from its diagonal masses m11, m22 [kg], m33 [kg m^2] (rigid body + added mass).
+
+        Model (1) uses the masses only as m11 = m - X_udot, m22 = m - Y_vdot,
+        m33 = Iz - N_rdot, so any split with the signs of the fields is the same
+        model; this one is m = min(m11, m22), X_udot = m - m11, Y_vdot = m - m22
+        (one of them 0), Iz = m33, N_rdot = 0. The three are given back exactly
+        (m - X_udot is m11 itself where the difference is exact, i.e. for m22, m11
+        within a factor 2 of each other; else within one rounding of a double).
+        ``damping``: the other fields (X_u, ..., N_rr), defaults where left out.
+        """
+        vals = {n: _checked_number(f"{cls._section}.{n}", v, _DIAGONAL[n]) for n, v in (("m11", m11), ("m22", m22),
+                                                                                          ("m33", m33))}  # fmt: skip
+        m = min(vals["m11"], vals["m22"])
+        return cls(m=m, X_udot=m - vals["m11"], Y_vdot=m - vals["m22"], Iz=vals["m33"], N_rdot=0.0, **damping)
+
+    @classmethod
+    def from_mapping(cls, data: Mapping[str, Any]) -> VehicleParams:
+        """[vehicle] as model (1)'s fields, or with m11, m22, m33 in place of m, Iz, X_udot, Y_vdot, N_rdot,
+        or with the 3x3 matrices M and D (:func:`matrix_fields`) in place of the masses and the linear damping."""
+        if isinstance(data, Mapping) and set(MATRICES) & set(data):
+            data = matrix_fields(data)[0]
+        if not isinstance(data, Mapping) or not set(_DIAGONAL) & set(data):
+            return super().from_mapping(data)
+        split = [n for n in _SPLIT if n in data]
+        if split:
+            raise ConfigError(
+                f"[vehicle] gives {', '.join(n for n in _DIAGONAL if n in data)} and {', '.join(split)}: give either the "
+                f"diagonal masses {', '.join(_DIAGONAL)} or the mass and added masses {', '.join(_SPLIT)}, not both"
+            )
+        missing = [n for n in _DIAGONAL if n not in data]
+        if missing:
+            raise ConfigError(f"[vehicle] gives {', '.join(n for n in _DIAGONAL if n in data)} without "
+                              f"{', '.join(missing)}: the diagonal masses m11, m22, m33 go together")  # fmt: skip
+        rest = {k: v for k, v in data.items() if k not in _DIAGONAL}
+        names = {f.name for f in dataclasses.fields(cls)} - set(_SPLIT)
+        unknown = sorted(set(rest) - names)
+        if unknown:
+            raise ConfigError(f"[vehicle] has unknown key(s) {', '.join(unknown)}; allowed with m11, m22, m33: "
+                              f"{', '.join(sorted(names))}")  # fmt: skip
+        return cls.from_diagonal(data["m11"], data["m22"], data["m33"], **rest)
+
+
+#: [vehicle]'s alternative to m, Iz and the added masses: model (1)'s diagonal masses (VehicleParams.from_diagonal).
+_DIAGONAL = {
+    "m11": field(metadata={"unit": "kg", "range": "positive", "kind": "coefficient"}),
+    "m22": field(metadata={"unit": "kg", "range": "positive", "kind": "coefficient"}),
+    "m33": field(metadata={"unit": "kg m^2", "range": "positive", "kind": "coefficient"}),
+}
+#: The fields m11, m22, m33 replace.
+_SPLIT = ("m", "Iz", "X_udot", "Y_vdot", "N_rdot")
+#: [vehicle]'s 3x3 horizontal-plane matrices (surge, sway, yaw): name -> (what, the fields its diagonal gives, their
+#: signs from the diagonal, the fields it replaces, the units of its rows/columns' entries).
+MATRICES = {
+    "M": ("mass matrix, rigid body + added mass", ("m11", "m22", "m33"), 1.0, _SPLIT + ("m11", "m22", "m33")),
+    "D": ("linear damping matrix of M nu_dot + C(nu) nu + D nu = tau", ("X_u", "Y_v", "N_r"), -1.0, ("X_u", "Y_v", "N_r")),
+}
+_MATRIX_UNITS = {"M": (("kg", "kg", "kg m"), ("kg", "kg", "kg m"), ("kg m", "kg m", "kg m^2")),
+                 "D": (("kg/s", "kg/s", "kg m/s"), ("kg/s", "kg/s", "kg m/s"), ("kg m/s", "kg m/s", "kg m^2/s"))}  # fmt: skip
+_AXES = ("surge", "sway", "yaw")
+
+
+def _matrix(name: str, value: Any) -> list[list[float]]:
+    """[vehicle] M or D as a 3x3 list of floats, or ConfigError naming the entry."""
+    shape = f"a 3x3 array of numbers, rows and columns {', '.join(_AXES)}"
+    if not (isinstance(value, list) and len(value) == 3 and all(isinstance(r, list) and len(r) == 3 for r in value)):
+        raise ConfigError(f"vehicle.{name} = {_shown(value)}: must be {shape}")
+    out = []
+    for i, row in enumerate(value):
+        cells = []
+        for j, x in enumerate(row):
+            where, unit = f"vehicle.{name}[{i}][{j}]", _MATRIX_UNITS[name][i][j]
+            if i == j:  # what model (1) keeps: its sign checked here, its magnitude as the field it gives
+                sign = "positive" if name == "M" else "nonnegative"
+                cells.append(_checked_number(where, x, field(metadata={"unit": unit, "range": sign, "kind": "coefficient"})))
+            elif isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) \
+                    or abs(x) > sys.float_info.max:
+                raise ConfigError(f"{where} = {_shown(x)}: must be a finite real number [{unit}] (neglected, but read)")
+            else:
+                cells.append(float(x))
+        out.append(cells)
+    return out
+
+
+def matrix_fields(data: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
+    """[vehicle] with its matrices M, D replaced by the fields of model (1) their diagonals give; and the notes.
+
+    Model (1) is diagonal: M gives m11, m22, m33 (VehicleParams.from_diagonal), D the linear damping X_u = -D[0][0],
+    Y_v = -D[1][1], N_r = -D[2][2] (the quadratic terms stay X_uu, Y_vv, N_rr). The off-diagonal entries the model
+    neglects come back as notes, one per nonzero entry, with its size relative to the diagonal,
+    |A_ij| / sqrt(A_ii A_jj) (dimensionless; 1 would make the matrix singular for a symmetric A).
+    """
+    out, notes = dict(data), []
+    for name, (what, gives, sign, replaces) in MATRICES.items():
+        if name not in data:
+            continue
+        clash = [k for k in replaces if k in data]
+        if clash:
+            raise ConfigError(f"[vehicle] gives {name} and {', '.join(clash)}: {name} (the {what}) gives "
+                              f"{', '.join(gives)}; give one or the other, not both")  # fmt: skip
+        a = _matrix(name, out.pop(name))
+        for k, key in enumerate(gives):
+            out[key] = sign * a[k][k] if a[k][k] != 0 else 0.0
+        for i in range(3):
+            for j in range(3):
+                if i != j and a[i][j] != 0:
+                    scale = math.sqrt(a[i][i] * a[j][j])
+                    rel = f"{abs(a[i][j]) / scale:.3g}" if scale > 0 else "inf"
+                    notes.append(f"vehicle.{name}[{i}][{j}] = {a[i][j]!r} {_MATRIX_UNITS[name][i][j]} ({_AXES[i]}-"
+                                 f"{_AXES[j]}) neglected by model (1): {rel} of sqrt({name}[{i}][{i}] {name}[{j}][{j}])")
+    return out, notes
 
 
 @dataclass(frozen=True)
@@ -409,6 +538,14 @@ class Options(_Validated):
         "floor of |vp cos(psi_e)|, the divisor of rd (26), keeping its sign", kind="limit",
     )  # fmt: skip
     tau_u_max: float = _num(2000.0, "N", "uuv-dsmc guard", "positive", "surge force limit |tau_u| <= tau_u_max", kind="limit")
+    tau_u_min: float | None = _num(
+        None, "N", "uuv-dsmc guard", "lower_limit",
+        "astern surge force limit, tau_u_min <= tau_u <= tau_u_max; left out: -tau_u_max (symmetric). For thrusters "
+        "weaker astern (+239 N ahead, -133 N astern). At most 0, as the box of the controller state must hold "
+        "ctl_init's tau_u = 0; 0 itself is allowed, for a vehicle that cannot reverse (the clamp, the anti-windup "
+        "and SATURATED then act at tau_u = 0: where the law asks to brake, SATURATED reports the shortfall)",
+        kind="limit", unset="-tau_u_max",
+    )  # fmt: skip
     tau_r_max: float = _num(1000.0, "N m", "uuv-dsmc guard", "positive", "yaw torque limit |tau_r| <= tau_r_max", kind="limit")
     projection: bool = _flag(
         True,
@@ -451,6 +588,16 @@ class Options(_Validated):
         "forward tracking (docs/forward.md): a supervisor approaches the trajectory bow first by line-of-sight "
         "guidance and hands over to the paper's law inside the region of [forward]; false: the paper's law exactly",
     )
+
+    @property
+    def tau_u_lo(self) -> float:
+        """The lower surge force limit [N]: tau_u_min, or -tau_u_max where it is left out."""
+        return -self.tau_u_max if self.tau_u_min is None else self.tau_u_min
+
+    @property
+    def tau_u_symmetric(self) -> bool:
+        """True where the surge limits are +-tau_u_max (tau_u_min left out): the law's lines of a symmetric clamp."""
+        return self.tau_u_min is None
 
 
 FORWARD = "uuv-dsmc forward supervisor, docs/forward.md"
@@ -621,12 +768,14 @@ def _read_toml(p: Path) -> dict[str, Any]:
         raise ConfigError(f"configuration file {p} is not usable TOML: {str(exc).split(';')[0]}") from None
 
 
-def load_config(path: str | Path | None = None, variant: str | None = None) -> Config:
+def load_config(path: str | Path | None = None, variant: str | None = None, notes: list[str] | None = None) -> Config:
     """Config from a TOML file; the paper's defaults where ``path`` is None or a key is absent.
 
     ``variant``, where given (a command line's --variant), replaces the file's options.variant.
     Every problem, with the file or with a value in it, is a ConfigError of one line naming
-    the file and, where there is one, the field with its allowed range.
+    the file and, where there is one, the field with its allowed range. ``notes``, where given,
+    receives what the file says that model (1) cannot (the off-diagonal terms of [vehicle] M, D),
+    one line each (the commands print them as warnings).
     """
     if path is None:
         return Config() if variant is None else Config().with_options(variant=variant)
@@ -634,6 +783,9 @@ def load_config(path: str | Path | None = None, variant: str | None = None) -> C
     data = _read_toml(p)
     try:
         cfg = Config.from_mapping(data)
+        vehicle = data.get("vehicle")
+        if notes is not None and isinstance(vehicle, Mapping):
+            notes += [f"{p}: {n}" for n in matrix_fields(vehicle)[1]]
     except ConfigError as exc:
         raise ConfigError(f"{p}: {exc}") from None
     return cfg if variant is None else cfg.with_options(variant=variant)

@@ -41,6 +41,7 @@ OPTIONS = {
     "vp_min": (0.05, "m/s", "uuv-dsmc guard"),  # embedded
     "rd_den_min": (0.05, "m/s", "uuv-dsmc guard"),  # embedded
     "tau_u_max": (2000.0, "N", "uuv-dsmc guard"),  # embedded
+    "tau_u_min": (None, "N", "uuv-dsmc guard"),  # issue 25: left out, the symmetric -tau_u_max
     "tau_r_max": (1000.0, "N m", "uuv-dsmc guard"),  # embedded
     "projection": (True, None, "uuv-dsmc option"),  # issue 10: default true
     "F1_hat_max": (2000.0, "N", "uuv-dsmc projection"),  # testing
@@ -397,3 +398,126 @@ def test_a_device_is_not_read_whole(tmp_path):
         pytest.skip("no /dev/zero")
     with pytest.raises(ConfigError, match="larger than 64 KiB"):
         load_config("/dev/zero")
+
+
+def test_tau_u_min_left_out_is_the_symmetric_limit():
+    o = Options(tau_u_max=1500.0)
+    assert o.tau_u_min is None and o.tau_u_lo == -1500.0 and o.tau_u_symmetric
+    # A copy with another upper limit stays symmetric: the lower limit is not frozen at construction.
+    assert dataclasses.replace(o, tau_u_max=700.0).tau_u_lo == -700.0
+    assert "tau_u_min" not in [d[0] for d in o.describe()]  # the headers' listing names it only when set
+
+
+def test_tau_u_min_from_toml(tmp_path):
+    p = tmp_path / "twin.toml"
+    p.write_text("[options]\ntau_u_max = 239\ntau_u_min = -133\n")
+    o = load_config(p).options
+    assert (o.tau_u_min, o.tau_u_lo, o.tau_u_symmetric) == (-133.0, -133.0, False)
+    assert isinstance(o.tau_u_min, float)
+    assert ("tau_u_min", -133.0, "N", "uuv-dsmc guard") in o.describe()
+    assert Options(tau_u_min=0).tau_u_lo == 0.0  # a vehicle that cannot reverse
+
+
+@pytest.mark.parametrize("value", [300.0, 239.0, 1e-3])
+def test_tau_u_min_at_or_above_the_upper_limit_is_refused_naming_both(tmp_path, value):
+    # Above 0 is refused by its range, which states the interval with both fields: ctl_init's tau_u = 0 must
+    # lie in it, and with tau_u_max > 0 that makes tau_u_min < tau_u_max too.
+    p = tmp_path / "bad.toml"
+    p.write_text(f"[options]\ntau_u_max = 239\ntau_u_min = {value!r}\n")
+    with pytest.raises(ConfigError) as exc:
+        load_config(p)
+    msg = str(exc.value)
+    assert f"options.tau_u_min = {value!r}: must be <= 0" in msg
+    assert "[options.tau_u_min, options.tau_u_max]" in msg and "\n" not in msg
+
+
+def test_diagonal_masses_give_the_same_model(tmp_path):
+    d = VehicleParams()
+    p = tmp_path / "diag.toml"
+    p.write_text(f"[vehicle]\nm11 = {d.m11!r}\nm22 = {d.m22!r}\nm33 = {d.m33!r}\nX_u = -35.0\n")
+    v = load_config(p).vehicle
+    assert (v.m11, v.m22, v.m33) == (d.m11, d.m22, d.m33)  # exact: 215 and 265 lie within a factor 2
+    assert v.X_u == -35.0 and v.N_rr == d.N_rr  # the damping as given, else the defaults
+    assert min(v.X_udot, v.Y_vdot) < 0 and max(v.X_udot, v.Y_vdot) == 0 and v.N_rdot == 0  # the split's signs
+    w = VehicleParams.from_diagonal(300.0, 120.0, 40.0)  # sway lighter than surge: the split the other way
+    assert (w.m11, w.m22, w.m33, w.m, w.Y_vdot) == (300.0, 120.0, 40.0, 120.0, 0.0)
+
+
+@pytest.mark.parametrize("text, says", [
+    ("m11 = 205.0\nm22 = 270.0\nm33 = 95.0\nm = 180.0\nN_rdot = -35.0\n",
+     ("[vehicle] gives m11, m22, m33 and m, N_rdot: give either the diagonal masses m11, m22, m33 or the mass and "
+      "added masses m, Iz, X_udot, Y_vdot, N_rdot, not both")),
+    ("m22 = 270.0\n", "[vehicle] gives m22 without m11, m33: the diagonal masses m11, m22, m33 go together"),
+    ("m11 = 205.0\nm22 = 0.0\nm33 = 95.0\n", "vehicle.m22 = 0.0: must be > 0, in [1e-18, 1e18] [kg]"),
+    ("m11 = 205.0\nm22 = 270.0\nm33 = \"95\"\n", "vehicle.m33 = '95': must be a real number > 0"),
+    ("m11 = 205.0\nm22 = 270.0\nm33 = 95.0\nX_uu = 1.0\n", "vehicle.X_uu = 1.0: must be <= 0"),
+    ("m11 = 205.0\nm22 = 270.0\nm33 = 95.0\nm23 = 19.0\n", "[vehicle] has unknown key(s) m23; allowed with m11"),
+])  # fmt: skip
+def test_diagonal_masses_refused_with_one_line(tmp_path, text, says):
+    p = tmp_path / "bad.toml"
+    p.write_text("[vehicle]\n" + text)
+    with pytest.raises(ConfigError) as exc:
+        load_config(p)
+    assert str(exc.value).startswith(f"{p}: {says}") and "\n" not in str(exc.value)
+
+
+# The shipped test vehicle's matrices (validation/sim/vehicles/twin.py: M with m23 = 19 kg m; D = -[[X_u, 0, 0],
+# [0, Y_v, Y_r], [0, N_v, N_r]], its linear damping with the cross terms Y_r = -15, N_v = -12).
+MATRICES_TOML = """[vehicle]
+M = [[205.0, 0.0, 0.0], [0.0, 270.0, 19.0], [0.0, 19.0, 95.0]]
+D = [[35, 0, 0], [0, 110, 15], [0, 12, 55]]
+X_uu = -45.0
+"""
+
+
+def test_mass_and_damping_matrices_give_their_diagonal(tmp_path):
+    p = tmp_path / "md.toml"
+    p.write_text(MATRICES_TOML)
+    notes: list[str] = []
+    v = load_config(p, notes=notes).vehicle
+    assert (v.m11, v.m22, v.m33, v.X_u, v.Y_v, v.N_r, v.X_uu) == (205.0, 270.0, 95.0, -35.0, -110.0, -55.0, -45.0)
+    assert v.Y_vv == VehicleParams().Y_vv  # quadratic damping: not in D, the field's default
+    # Every neglected (nonzero off-diagonal) entry, once, with its size relative to the diagonal:
+    # 19 / sqrt(270 * 95) = 0.1187, 15 / sqrt(110 * 55) = 0.1929, 12 / sqrt(55 * 110) = 0.1543.
+    assert [n.split(": ", 1)[1] for n in notes] == [
+        "vehicle.M[1][2] = 19.0 kg m (sway-yaw) neglected by model (1): 0.119 of sqrt(M[1][1] M[2][2])",
+        "vehicle.M[2][1] = 19.0 kg m (yaw-sway) neglected by model (1): 0.119 of sqrt(M[2][2] M[1][1])",
+        "vehicle.D[1][2] = 15.0 kg m/s (sway-yaw) neglected by model (1): 0.193 of sqrt(D[1][1] D[2][2])",
+        "vehicle.D[2][1] = 12.0 kg m/s (yaw-sway) neglected by model (1): 0.154 of sqrt(D[2][2] D[1][1])",
+    ]
+    assert all(n.startswith(f"{p}: ") for n in notes)
+    diagonal = tmp_path / "diag.toml"
+    diagonal.write_text("[vehicle]\nm11 = 205.0\nm22 = 270.0\nm33 = 95.0\nX_u = -35.0\nY_v = -110.0\nN_r = -55.0\n"
+                        "X_uu = -45.0\n")  # fmt: skip
+    assert load_config(diagonal) == load_config(p)  # the same model (1)
+
+
+def test_the_commands_print_the_neglected_terms_as_warnings(tmp_path, capsys):
+    from symbolic import cli
+
+    p = tmp_path / "md.toml"
+    p.write_text(MATRICES_TOML)
+    cli.load_config_argument("--config", p)
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 4 and all(ln.startswith(f"warning: --config {p}: vehicle.") for ln in err), err
+    cli.load_config_argument("--config", None)  # nothing neglected, nothing printed
+    assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize("text, says", [
+    ("M = [[1.0, 0.0], [0.0, 1.0]]", "vehicle.M = an array: must be a 3x3 array of numbers, rows and columns surge, sway, yaw"),
+    ("M = 3.0", "vehicle.M = 3.0: must be a 3x3 array"),
+    ("M = [[205.0, 0, 0], [0, -1.0, 0], [0, 0, 95.0]]", "vehicle.M[1][1] = -1.0: must be > 0"),
+    ("M = [[205.0, 0, 0], [0, 270.0, \"x\"], [0, 0, 95.0]]", "vehicle.M[1][2] = 'x': must be a finite real number [kg m]"),
+    ("D = [[-35.0, 0, 0], [0, 110.0, 0], [0, 0, 55.0]]", "vehicle.D[0][0] = -35.0: must be >= 0"),
+    ("M = [[205.0, 0, 0], [0, 270.0, 0], [0, 0, 95.0]]\nIz = 60.0",
+     "[vehicle] gives M and Iz: M (the mass matrix, rigid body + added mass) gives m11, m22, m33; give one or the other"),
+    ("M = [[205.0, 0, 0], [0, 270.0, 0], [0, 0, 95.0]]\nm11 = 205.0", "[vehicle] gives M and m11: "),
+    ("D = [[35.0, 0, 0], [0, 110.0, 0], [0, 0, 55.0]]\nN_r = -50.0", "[vehicle] gives D and N_r: D (the linear damping"),
+])  # fmt: skip
+def test_bad_matrices_are_refused_naming_the_entry(tmp_path, text, says):
+    p = tmp_path / "bad.toml"
+    p.write_text("[vehicle]\n" + text + "\n")
+    with pytest.raises(ConfigError) as exc:
+        load_config(p)
+    assert str(exc.value).startswith(f"{p}: {says}") and "\n" not in str(exc.value), str(exc.value)
