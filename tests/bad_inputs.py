@@ -99,6 +99,10 @@ COMMANDS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
     ("validation.fmu", "validation.fmu.__main__", ()),
     ("validation.campaign", "validation.campaign.cli", ("--out", "campaign")),
     ("validation.delay", "validation.delay.cli", ()),
+    ("validation.formal", "validation.formal.__main__", ("--out", "formal")),
+    ("validation.pil", "validation.target.pil", ()),
+    ("validation.fuzz", "validation.target.fuzz", ()),
+    ("validation.target.trace", "validation.target.trace", ()),
 )
 
 

@@ -80,3 +80,9 @@ def test_the_stale_path_rule_can_fail():
     assert OLD_PATH.search("see validation.sil.GENERATED") and OLD_PATH.search("validation/csrc/closed_loop.c")
     assert not OLD_PATH.search("validation.host.sil") and not OLD_PATH.search("validation/sim/csrc/closed_loop.c")
     assert not OLD_PATH.search("validation.reproduce") and not OLD_PATH.search("validation.pil")
+
+
+def test_readme_stays_a_front_page():
+    # Issue 26: README is a front page, <= 12 KB; the manual's pages hold the rest.
+    size = len((ROOT / "README.md").read_bytes())
+    assert size <= 12 * 1024, f"README.md is {size:,} bytes, more than 12 KB"
