@@ -21,7 +21,7 @@ from symbolic.config import Config, Options
 from tests.cli import forbid, refused
 from tests.toolchains import require_tools
 from validation.formal import __main__ as cli
-from validation.formal.eva import ANALYSES, EXPECTED, EvaResult, run_eva
+from validation.formal.eva import ANALYSES, DEFAULT_SHAPE, EXPECTED, EXPECTED_BY_SHAPE, EvaResult, code_shape, run_eva
 from validation.formal.libfuzzer import branch_coverage, build_target, run_target
 
 pytestmark = pytest.mark.formal
@@ -137,12 +137,12 @@ def test_bad_arguments_are_refused_before_any_work(monkeypatch, capsys, argv, fl
     assert flag in err and "Traceback" not in err
 
 
-def _result(prefix="uuv_dsmc_f32", analysis="any", alarms=0, props=None, cover=None):
-    exp = EXPECTED[(prefix, analysis)]
+def _result(prefix="uuv_dsmc_f32", analysis="any", alarms=0, props=None, cover=None, shape=DEFAULT_SHAPE):
+    exp = EXPECTED_BY_SHAPE[shape][(prefix, analysis)] if shape in EXPECTED_BY_SHAPE else EXPECTED[(prefix, analysis)]
     props = {c: (n, 0, 0) for c, n in exp.valid} if props is None else props
     if cover is None:
         cover = {fn: (int(floor * 10), 1000) for fn, floor in exp.coverage}  # exactly at the floors
-    return EvaResult(prefix, analysis, alarms, props.get("Assertions", (0, 0, 0)), 1.0, [], "", props, cover)
+    return EvaResult(prefix, analysis, alarms, props.get("Assertions", (0, 0, 0)), 1.0, [], "", props, cover, shape)
 
 
 def test_the_verdict_holds_at_the_expectations_and_names_every_shortfall():
@@ -165,6 +165,22 @@ def test_the_verdict_holds_at_the_expectations_and_names_every_shortfall():
     assert _result(alarms=4).shortfalls() == ["4 alarm(s)"]
     more = _result(props={**{c: (n, 0, 0) for c, n in want.items()}, "Assertions": (want["Assertions"] + 1, 0, 0)})
     assert f"assertions: {want['Assertions'] + 1} valid, expected {want['Assertions']}" in more.shortfalls()
+
+
+def test_the_verdict_reads_the_expectations_of_the_configurations_code_shape():
+    # The export of another structure (forward: more statements, more properties) has its own line;
+    # the default's line would call its run short, and a shape never measured is never PROVEN.
+    fwd = _result(shape="forward")
+    assert fwd.proven, fwd.shortfalls()
+    as_default = EvaResult(fwd.prefix, fwd.analysis, 0, fwd.assertions, 1.0, [], "", fwd.properties, fwd.coverage)
+    assert not as_default.proven and any("expected" in w for w in as_default.shortfalls())
+    unmeasured = EvaResult(fwd.prefix, fwd.analysis, 0, fwd.assertions, 1.0, [], "", fwd.properties, fwd.coverage,
+                           "switching=tanh")  # fmt: skip
+    assert not unmeasured.proven and "shaped 'switching=tanh'" in unmeasured.shortfalls()[-1]
+    assert code_shape(Config()) == DEFAULT_SHAPE
+    assert code_shape(Config().with_options(forward=True, delay_steps=2)) == "forward, delay_steps=2"
+    stiff = Config.from_mapping({"gains": {"k1": 4.0}, "options": {"tau_u_max": 500.0}})
+    assert code_shape(stiff) == DEFAULT_SHAPE  # numbers only: the same statements
 
 
 def test_every_analysis_has_expectations_with_a_floor_for_the_step_and_the_law():

@@ -36,7 +36,7 @@ from codegen.paths import DEFAULT_OUT
 from codegen.precision import NAMES, by_name, by_prefix
 from symbolic import cli
 
-from .eva import ANALYSES, EVA_OPTIONS, EXPECTED, EvaError, EvaResult, Expected, frama_c_version, run_eva
+from .eva import ANALYSES, EVA_OPTIONS, EvaError, EvaResult, Expected, code_shape, frama_c_version, run_eva
 from .libfuzzer import branch_coverage, build_target, run_target
 
 __all__ = ["main"]
@@ -108,7 +108,7 @@ def _cancelled_on_exit(ex: ThreadPoolExecutor) -> Iterator[None]:
 def _eva_line(r: EvaResult) -> str:
     v, u, i = r.assertions
     verdict = "PROVEN" if r.proven else "NOT PROVEN: " + "; ".join(r.shortfalls())
-    cover = ", ".join(f"{fn} {r.percent(fn):.1f} %" for fn, _ in EXPECTED.get((r.prefix, r.analysis), Expected((), ())).coverage)
+    cover = ", ".join(f"{fn} {r.percent(fn):.1f} %" for fn, _ in (r.expected or Expected((), ())).coverage)
     return (f"  {r.prefix:13s} {r.analysis:6s}  {r.alarms:3d} alarms  assertions {v} valid {u} unknown {i} invalid  "
             f"statements reached: {cover}  {r.seconds:6.1f} s  {verdict}")  # fmt: skip
 
@@ -131,9 +131,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         jobs = [(p, a) for p in prefixes for a in analyses]
         if jobs:
-            print(f"== Frama-C/Eva: {frama_c_version()}; options {' '.join(EVA_OPTIONS)} ==")
+            print(f"== Frama-C/Eva: {frama_c_version()}; options {' '.join(EVA_OPTIONS)}; C of shape "
+                  f"'{code_shape(cfg)}' ==")
         with ThreadPoolExecutor(args.jobs) as ex, _cancelled_on_exit(ex):
-            futures = [ex.submit(run_eva, p, a, args.generated) for p, a in jobs]
+            futures = [ex.submit(run_eva, p, a, args.generated, shape=code_shape(cfg)) for p, a in jobs]
             for k, fut in enumerate(futures, 1):
                 r = fut.result()
                 cli.write_text(out / f"eva_{r.prefix}_{r.analysis}.log", r.log)

@@ -24,9 +24,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from codegen.precision import by_prefix
+from symbolic.config import Config
 
-__all__ = ["ANALYSES", "EVA_OPTIONS", "COVERAGE_OPTIONS", "EXPECTED", "Expected", "EvaError", "EvaResult",
-           "frama_c_version", "run_eva"]  # fmt: skip
+__all__ = ["ANALYSES", "EVA_OPTIONS", "COVERAGE_OPTIONS", "EXPECTED", "EXPECTED_BY_SHAPE", "DEFAULT_SHAPE",
+           "Expected", "EvaError", "EvaResult", "code_shape", "frama_c_version", "run_eva"]  # fmt: skip
 
 #: analysis -> (driver macros, -warn-special-float)
 ANALYSES = {"any": ("-DEVA_INPUTS=1 -DEVA_STATE=1", "none"), "domain": ("-DEVA_INPUTS=2 -DEVA_STATE=1", "non-finite")}
@@ -72,6 +73,42 @@ EXPECTED: dict[tuple[str, str], Expected] = {
 }  # fmt: skip
 
 
+#: The options that change which code the export emits (not only its constants), as code_shape names them.
+_SHAPE_OPTIONS = ("variant", "switching", "guards", "projection", "forward", "delay_steps")
+DEFAULT_SHAPE = "default"
+
+
+def code_shape(cfg: Config | None = None) -> str:
+    """The shape of the C ``cfg`` exports: 'default', or the structural options it changes ('forward',
+    'delay_steps=2', ...; [forward] warm_start and an asymmetric tau_u_min too). Numbers (gains, vehicle,
+    limits) change constants only, so every configuration of one shape has the same statements and the
+    same properties for Eva."""
+    cfg = cfg or Config()
+    base = Config()
+    changed = [f"{n}={getattr(cfg.options, n)}" for n in _SHAPE_OPTIONS if getattr(cfg.options, n) != getattr(base.options, n)]
+    if cfg.options.forward and cfg.forward.warm_start:
+        changed.append("warm_start=True")
+    if not cfg.options.tau_u_symmetric:
+        changed.append("tau_u_min")
+    return ", ".join(c.replace("forward=True", "forward") for c in changed) or DEFAULT_SHAPE
+
+
+#: code shape -> (prefix, analysis) -> Expected: the default configuration's table and those measured for the
+#: options of issues 22 and 23 (docs/formal.md, "Other configurations"). A shape with no table is NOT PROVEN
+#: until its run has been read and its line added here.
+EXPECTED_BY_SHAPE: dict[str, dict[tuple[str, str], Expected]] = {
+    DEFAULT_SHAPE: EXPECTED,
+    "forward": {
+        ("uuv_dsmc_f32", "any"): Expected((("Assertions", 9), ("Preconditions", 8)),
+                                          (("uuv_dsmc_f32_ctl_step", 89.2), ("step_status_body", 92.7))),  # 175/196, 821/885
+        ("uuv_dsmc_f32", "domain"): Expected((("Assertions", 10), ("Preconditions", 19)),
+                                             (("uuv_dsmc_f32_ctl_step", 72.9), ("step_status_body", 92.7))),  # 143/196, 821/885
+    },
+    # measured on the +239 / -133 N export of docs/formal.md: the default table's counts and floors
+    "tau_u_min": {k: EXPECTED[k] for k in (("uuv_dsmc_f32", "domain"), ("uuv_dsmc", "any"))},
+}  # fmt: skip
+
+
 class EvaError(RuntimeError):
     """Frama-C is missing, failed, or printed no summary."""
 
@@ -87,6 +124,12 @@ class EvaResult:
     log: str
     properties: dict[str, tuple[int, int, int]] = field(default_factory=dict)  # category -> valid, unknown, invalid
     coverage: dict[str, tuple[int, int]] = field(default_factory=dict)  # function -> statements reached, total
+    shape: str = DEFAULT_SHAPE  # code_shape of the configuration the C was exported from
+
+    @property
+    def expected(self) -> Expected | None:
+        """This analysis' line of EXPECTED_BY_SHAPE (None: no expectations for its shape)."""
+        return EXPECTED_BY_SHAPE.get(self.shape, {}).get((self.prefix, self.analysis))
 
     def percent(self, function: str) -> float:
         """% of ``function``'s statements Eva reached (0 for a function it never analysed)."""
@@ -95,10 +138,11 @@ class EvaResult:
 
     def shortfalls(self, expected: Expected | None = None) -> list[str]:
         """What falls short of the analysis' expectations (EXPECTED), one phrase each; empty if proven."""
-        exp = expected if expected is not None else EXPECTED.get((self.prefix, self.analysis))
+        exp = expected if expected is not None else self.expected
         out = [f"{self.alarms} alarm(s)"] if self.alarms else []
         if exp is None:
-            return out + [f"no expectations for {self.prefix} {self.analysis} in validation/formal/eva.py EXPECTED"]
+            return out + [f"no expectations for {self.prefix} {self.analysis} of C shaped '{self.shape}' in "
+                          "validation/formal/eva.py EXPECTED_BY_SHAPE (measure it, read the run, add its line)"]
         for category, (_valid, unknown, invalid) in self.properties.items():
             if unknown or invalid:
                 out.append(f"{category.lower()}: {unknown} unknown, {invalid} invalid")
@@ -136,8 +180,9 @@ def frama_c_version() -> str:
 
 
 def run_eva(prefix: str, analysis: str, source_dir: Path, driver: Path | None = None,
-            extra: tuple[str, ...] = (), timeout: float = 1800.0) -> EvaResult:  # fmt: skip
-    """Analyse PREFIX_api.c + PREFIX.c + the driver (default: source_dir/analysis/PREFIX_eva.c)."""
+            extra: tuple[str, ...] = (), timeout: float = 1800.0, shape: str = DEFAULT_SHAPE) -> EvaResult:  # fmt: skip
+    """Analyse PREFIX_api.c + PREFIX.c + the driver (default: source_dir/analysis/PREFIX_eva.c), the C of a
+    configuration of code shape ``shape`` (:func:`code_shape`), whose expectations the verdict reads."""
     if analysis not in ANALYSES:
         raise ValueError(f"analysis {analysis!r}: one of {', '.join(ANALYSES)}")
     exe = shutil.which("frama-c")
@@ -160,7 +205,7 @@ def run_eva(prefix: str, analysis: str, source_dir: Path, driver: Path | None = 
     if (proc.returncode != 0 or m is None or "Assertions" not in props or not cover
             or "done for function main" not in log):  # fmt: skip
         raise EvaError(f"frama-c failed on {prefix} ({analysis}), exit {proc.returncode}:\n{log[-3000:]}")
-    return EvaResult(prefix, analysis, int(m.group(1)), props["Assertions"], seconds, cmd, log, props, cover)
+    return EvaResult(prefix, analysis, int(m.group(1)), props["Assertions"], seconds, cmd, log, props, cover, shape)
 
 
 #: "    Assertions        8 valid     0 unknown     0 invalid      8 total" (Eva's summary, one per category)
