@@ -16,7 +16,7 @@ from typing import Any, Sequence
 
 from symbolic.config import Config
 from validation.campaign.engine import evaluate
-from validation.campaign.spec import PLANT_FACTORS, SENSORS, CampaignSpec, RunSpec
+from validation.campaign.spec import PLANT_FACTORS, SENSORS, CampaignSpec, RunSpec, compensation_steps
 from validation.sim.plant import PLANT_FACTOR
 from validation.sim.references import get_reference
 from validation.sim.simulate import InitialOffset, Setup
@@ -55,8 +55,15 @@ def paper_runs(spec: CampaignSpec) -> list[RunSpec]:
 
 def with_controller(runs: Sequence[RunSpec], cfg: Config) -> list[RunSpec]:
     """The runs with controller ``cfg``, variant included: the tuned configuration is the whole controller,
-    so a variant drawn by the spec gives way to the configuration's own."""
-    return [dataclasses.replace(r, controller=cfg, variant=cfg.options.variant) for r in runs]
+    so a variant drawn by the spec gives way to the configuration's own. Its delay compensation is what each
+    run's ``compensation`` asks ('matched': the run's delay; 'config': ``cfg``'s own delay_steps), as the
+    campaign's draw applies it, so a tuning with a compensating spec tunes the compensated controller."""
+    out = []
+    for r in runs:
+        n = compensation_steps(r.compensation, r.delay)
+        c = cfg if n is None or n == cfg.options.delay_steps else cfg.with_options(delay_steps=n)
+        out.append(dataclasses.replace(r, controller=c, variant=cfg.options.variant))
+    return out
 
 
 def evaluate_figures(configs: Sequence[Config], runs: Sequence[RunSpec], client: Any = None,
