@@ -183,6 +183,19 @@ def test_the_verdict_reads_the_expectations_of_the_configurations_code_shape():
     assert code_shape(stiff) == DEFAULT_SHAPE  # numbers only: the same statements
 
 
+def test_the_shapes_table_of_docs_formal_md_is_the_expectations():
+    # docs/formal.md's "Other configurations" rows hold the counts EXPECTED_BY_SHAPE expects of each shape.
+    text = (Path(__file__).resolve().parents[2] / "docs" / "formal.md").read_text()
+    table = text.split("<!-- shapes table:", 1)[1].split("\n\n", 1)[0]
+    rows = [[c.strip() for c in ln.strip("|").split("|")] for ln in table.splitlines() if ln.startswith("| `")]
+    assert len(rows) == sum(len(v) for k, v in EXPECTED_BY_SHAPE.items() if k != DEFAULT_SHAPE)
+    for cells in rows:
+        shape = cells[0].rsplit("(`", 1)[1].rstrip("`)")
+        prefix = {"double": "uuv_dsmc", "float32": "uuv_dsmc_f32"}[cells[1]]
+        valid = dict(EXPECTED_BY_SHAPE[shape][(prefix, cells[2])].valid)
+        assert cells[3] == "0" and (int(cells[4]), int(cells[5])) == (valid["Assertions"], valid["Preconditions"]), cells
+
+
 def test_every_analysis_has_expectations_with_a_floor_for_the_step_and_the_law():
     for prefix in PREFIXES:
         for analysis in ANALYSES:

@@ -104,6 +104,12 @@ EXPECTED_BY_SHAPE: dict[str, dict[tuple[str, str], Expected]] = {
         ("uuv_dsmc_f32", "domain"): Expected((("Assertions", 10), ("Preconditions", 19)),
                                              (("uuv_dsmc_f32_ctl_step", 72.9), ("step_status_body", 92.7))),  # 143/196, 821/885
     },
+    "delay_steps=2": {
+        ("uuv_dsmc_f32", "any"): Expected((("Assertions", 10), ("Preconditions", 5)),
+                                          (("uuv_dsmc_f32_ctl_step", 86.8), ("step_status_body", 97.0))),  # 179/206, 972/1002
+        ("uuv_dsmc_f32", "domain"): Expected((("Assertions", 11), ("Preconditions", 10)),
+                                             (("uuv_dsmc_f32_ctl_step", 71.3), ("step_status_body", 97.0))),  # 147/206, 972/1002
+    },
     # measured on the +239 / -133 N export of docs/formal.md: the default table's counts and floors
     "tau_u_min": {k: EXPECTED[k] for k in (("uuv_dsmc_f32", "domain"), ("uuv_dsmc", "any"))},
 }  # fmt: skip
