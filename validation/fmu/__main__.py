@@ -66,6 +66,10 @@ def _check_fmu_matches(fmu: Path, cfg: Config) -> str | None:
         for name in section.__dataclass_fields__:
             key, want = f"config.{section._section}.{name}", getattr(section, name)
             got = consts.get(key)
+            if want is None:  # a field left out (options.tau_u_min) is not listed: the FMU must not list it either
+                if got is not None:
+                    return f"{key} = {got!r} in the FMU, left out in the configuration"
+                continue
             same = (float(got) == want) if isinstance(want, float) else (str(got).lower() == str(want).lower())
             if got is None or not same:
                 return f"{key} = {got!r} in the FMU, {want!r} in the configuration"
