@@ -55,3 +55,15 @@ def test_tuned_toml_exports_to_c_with_the_tuned_gains(tmp_path):
     src = (out / "uuv_dsmc.c").read_text()
     for value in (cfg.gains.k1, cfg.gains.ws1):
         assert f"{value:.16e}" in src
+
+
+def test_the_options_of_a_vehicle_controller_are_kept(tmp_path):
+    # Tuned with the forward supervisor (its own parameters) and delay compensation: both survive, the
+    # count as a TOML integer, as a user writes it.
+    cfg = dataclasses.replace(tuned_like().with_options(forward=True, delay_steps=2),
+                              forward=dataclasses.replace(Config().forward, lookahead=12.5))  # fmt: skip
+    path = write_tuned(cfg, tmp_path / "t.toml", "x")
+    text = path.read_text()
+    assert load_config(path) == cfg
+    assert "\ndelay_steps = 2  #" in text and "\n[forward]\n" in text and "\nlookahead = 12.5  #" in text
+    assert "\n[forward]\n" not in config_toml(tuned_like(), "x")  # the paper's law: no supervisor section

@@ -38,13 +38,17 @@ def _toml_value(v: Any) -> str:
         return "true" if v else "false"
     if isinstance(v, str):
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, int):  # an integer field (options.delay_steps): a TOML integer, as a user writes it
+        return str(v)
     return repr(float(v))  # validated finite: repr is a valid TOML float and round-trips exactly
 
 
 def config_toml(cfg: Config, header: str) -> str:
-    """``cfg`` as a complete TOML configuration (every field of [vehicle], [gains], [options])."""
+    """``cfg`` as a complete TOML configuration (every field of [vehicle], [gains], [options], and [forward]
+    where the supervisor is on or its parameters are not the defaults)."""
     lines = [f"# {line}" if line else "#" for line in header.splitlines()]
-    for section in ("vehicle", "gains", "options"):
+    forward = cfg.options.forward or cfg.forward != Config().forward
+    for section in ("vehicle", "gains", "options") + (("forward",) if forward else ()):
         part = getattr(cfg, section)
         lines += ["", f"[{section}]"]
         for f in dataclasses.fields(part):
