@@ -90,6 +90,7 @@ __all__ = [
     "DEFAULT_SPEC",
     "BASIN_SPEC",
     "CURRENT_SPEC",
+    "MATCHED_SPEC",
     "DT_MIN",
     "load_spec",
 ]
@@ -98,6 +99,7 @@ DEFAULT_SPEC = "default.toml"
 BASIN_SPEC = "basin.toml"
 #: The default campaign in a current of 0-0.5 m/s (docs/campaign.md, "Ocean current").
 CURRENT_SPEC = "current.toml"
+MATCHED_SPEC = "matched.toml"  # the default campaign, each run compensating its drawn delay
 #: Shortest control period a spec may draw [s] (a 800 s run then has 800,000 periods).
 DT_MIN = 1e-3
 #: The plant coefficients a run scales, VehicleParams order.
@@ -535,7 +537,7 @@ def load_spec(path: Path | None) -> CampaignSpec:
     if path is None:
         return parse_spec(defaults, None, DEFAULT_SPEC)
     p = Path(path)
-    if p.name == p.as_posix() and not p.exists() and p.name in (DEFAULT_SPEC, BASIN_SPEC, CURRENT_SPEC):
+    if p.name == p.as_posix() and not p.exists() and p.name in (DEFAULT_SPEC, BASIN_SPEC, CURRENT_SPEC, MATCHED_SPEC):
         text = packaged_spec_text(p.name)  # the shipped families by name: --spec basin.toml
     else:
         try:
