@@ -103,6 +103,10 @@ EXPECTED_BY_SHAPE: dict[str, dict[tuple[str, str], Expected]] = {
                                           (("uuv_dsmc_f32_ctl_step", 89.2), ("step_status_body", 92.7))),  # 175/196, 821/885
         ("uuv_dsmc_f32", "domain"): Expected((("Assertions", 10), ("Preconditions", 19)),
                                              (("uuv_dsmc_f32_ctl_step", 72.9), ("step_status_body", 92.7))),  # 143/196, 821/885
+        ("uuv_dsmc", "any"): Expected((("Assertions", 9), ("Preconditions", 6)),
+                                      (("uuv_dsmc_ctl_step", 89.2), ("step_status_body", 93.0))),  # 175/196, 823/884
+        ("uuv_dsmc", "domain"): Expected((("Assertions", 10), ("Preconditions", 19)),
+                                         (("uuv_dsmc_ctl_step", 72.9), ("step_status_body", 93.0))),  # 143/196, 823/884
     },
     "delay_steps=2": {
         ("uuv_dsmc_f32", "any"): Expected((("Assertions", 10), ("Preconditions", 5)),
