@@ -113,6 +113,10 @@ EXPECTED_BY_SHAPE: dict[str, dict[tuple[str, str], Expected]] = {
                                           (("uuv_dsmc_f32_ctl_step", 86.8), ("step_status_body", 97.0))),  # 179/206, 972/1002
         ("uuv_dsmc_f32", "domain"): Expected((("Assertions", 11), ("Preconditions", 10)),
                                              (("uuv_dsmc_f32_ctl_step", 71.3), ("step_status_body", 97.0))),  # 147/206, 972/1002
+        ("uuv_dsmc", "any"): Expected((("Assertions", 10), ("Preconditions", 3)),
+                                      (("uuv_dsmc_ctl_step", 86.8), ("step_status_body", 97.0))),  # 179/206, 971/1001
+        ("uuv_dsmc", "domain"): Expected((("Assertions", 11), ("Preconditions", 8)),
+                                         (("uuv_dsmc_ctl_step", 71.3), ("step_status_body", 97.0))),  # 147/206, 971/1001
     },
     # measured on the +239 / -133 N export of docs/formal.md: the default table's counts and floors
     "tau_u_min": {k: EXPECTED[k] for k in (("uuv_dsmc_f32", "domain"), ("uuv_dsmc", "any"))},
