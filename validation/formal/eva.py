@@ -118,6 +118,12 @@ EXPECTED_BY_SHAPE: dict[str, dict[tuple[str, str], Expected]] = {
         ("uuv_dsmc", "domain"): Expected((("Assertions", 11), ("Preconditions", 8)),
                                          (("uuv_dsmc_ctl_step", 71.3), ("step_status_body", 97.0))),  # 147/206, 971/1001
     },
+    "forward, delay_steps=2": {
+        ("uuv_dsmc_f32", "any"): Expected((("Assertions", 10), ("Preconditions", 8)),
+                                          (("uuv_dsmc_f32_ctl_step", 85.0), ("step_status_body", 95.5))),  # 187/220, 1305/1366
+        ("uuv_dsmc_f32", "domain"): Expected((("Assertions", 11), ("Preconditions", 21)),
+                                             (("uuv_dsmc_f32_ctl_step", 70.4), ("step_status_body", 95.5))),  # 155/220, 1305/1366
+    },
     # measured on the +239 / -133 N export of docs/formal.md: the default table's counts and floors
     "tau_u_min": {k: EXPECTED[k] for k in (("uuv_dsmc_f32", "domain"), ("uuv_dsmc", "any"))},
 }  # fmt: skip
