@@ -64,7 +64,7 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 from .config import VARIANTS, Config, ConfigError, load_config
 
 __all__ = [
-    "Exit", "UsageError", "parser", "command", "invoked_as", "INTERRUPTED", "interrupt_handler",
+    "Exit", "UsageError", "parser", "command", "invoked_as", "INTERRUPTED", "interrupt_handler", "stop_if_interrupted",
     "add_config_arguments", "configuration", "configurations", "config_from_args", "load_config_argument",
     "GENERATED_FLAG", "add_generated_argument", "generated_folder",
     "replacing", "write_text", "write_bytes", "write_files", "interrupts_deferred",
@@ -130,7 +130,12 @@ def command(main: Callable[..., int]) -> Callable[..., int]:
             signal.getsignal(signal.SIGINT) is signal.default_int_handler)
         previous = signal.signal(signal.SIGINT, interrupt_handler) if ours else None
         try:
-            return int(main(*args, **kwargs))
+            code = int(main(*args, **kwargs))
+            if INTERRUPTED.is_set() and code != Exit.INTERRUPTED:
+                # a Ctrl-C whose KeyboardInterrupt was swallowed on the way (by an extension module's signal
+                # check, a __del__ or a callback) still ends the command as interrupted
+                raise KeyboardInterrupt
+            return code
         except UsageError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return Exit.USAGE
@@ -155,6 +160,12 @@ def interrupt_handler(signum: int, frame: Any) -> None:
     """Python's own Ctrl-C handler, which also sets :data:`INTERRUPTED`."""
     INTERRUPTED.set()
     raise KeyboardInterrupt
+
+
+def stop_if_interrupted() -> None:
+    """Raise KeyboardInterrupt if a Ctrl-C was received (:data:`INTERRUPTED`), for a command between its stages."""
+    if INTERRUPTED.is_set():
+        raise KeyboardInterrupt
 
 
 # --- --config / --variant -----------------------------------------------------------------------------------------

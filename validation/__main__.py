@@ -76,6 +76,7 @@ def _run(cfg: Config, args: argparse.Namespace, build: Path) -> int:
     except BuildError as exc:
         raise cli.UsageError(str(exc)) from None
 
+    cli.stop_if_interrupted()  # between stages: a Ctrl-C swallowed inside one still stops the job
     fns = {f.name(): f for f in controller_functions(cfg)}
     rhs, step = fns["uuv_dsmc_rhs"], fns["uuv_dsmc_step"]
     x = random_inputs(args.samples, np.random.default_rng(0))
@@ -100,6 +101,7 @@ def _run(cfg: Config, args: argparse.Namespace, build: Path) -> int:
     for name, e in errs.items():
         print(f"         {name:9s} {e:.2e}  {'ok' if e <= SIL_RTOL else 'FAIL'}")
 
+    cli.stop_if_interrupted()
     t0 = time.perf_counter()
     # The loop and the PIL run the C just exported into --out, not the committed copy.
     loop = build_closed_loop(cfg, Setup.paper(get_reference("circle"), cfg).plant, build_dir=build / "loop",
@@ -116,6 +118,7 @@ def _run(cfg: Config, args: argparse.Namespace, build: Path) -> int:
         )
     print(f"         ({time.perf_counter() - t0:.1f} s; figures and the full table: python -m validation.reproduce)")
 
+    cli.stop_if_interrupted()
     t0 = time.perf_counter()
     if cfg != Config():
         print("PIL      skipped: its edge cases and error model are those of the default configuration")

@@ -165,3 +165,33 @@ def test_write_files_names_the_file_it_cannot_write_and_writes_none(tmp_path):
         cli.write_files(tmp_path, {"a": "x", "b": "y"})
     assert Path(exc.value.filename) == tmp_path / "b"
     assert os.listdir(tmp_path) == ["b"]
+
+
+def test_a_ctrl_c_swallowed_inside_a_command_still_ends_it_interrupted(capsys):
+    # An extension module's signal check or a __del__ can swallow the KeyboardInterrupt that the handler
+    # raised; the handler's INTERRUPTED flag still makes the command exit 130, between stages or at its end.
+    @cli.command
+    def swallowing(argv=None) -> int:
+        try:
+            cli.interrupt_handler(signal.SIGINT, None)  # what a Ctrl-C does, inside a call that swallows it
+        except KeyboardInterrupt:
+            pass
+        return cli.Exit.OK
+
+    @cli.command
+    def staged(argv=None) -> int:
+        try:
+            cli.interrupt_handler(signal.SIGINT, None)
+        except KeyboardInterrupt:
+            pass
+        cli.stop_if_interrupted()
+        raise AssertionError("the stage after the Ctrl-C ran")
+
+    assert swallowing() == cli.Exit.INTERRUPTED and "interrupted" in capsys.readouterr().err
+    assert staged() == cli.Exit.INTERRUPTED
+
+    @cli.command
+    def plain(argv=None) -> int:
+        return cli.Exit.OK
+
+    assert plain() == cli.Exit.OK  # the flag is cleared at each command's start
