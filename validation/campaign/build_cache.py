@@ -13,9 +13,7 @@ loaded library is kept per configuration.
 
 from __future__ import annotations
 
-import atexit
 import shutil
-import tempfile
 from pathlib import Path
 
 from codegen.paths import SOURCE_ROOT
@@ -36,12 +34,13 @@ _PLANT_DIR: list[Path] = []
 
 
 def _emitted_plant() -> Path:
-    """The plant C emitted by this process (once): emission follows the installed CasADi and model, so not cached on disk."""
+    """The plant C the campaign loop steps, emitted once per cache: named by a hash of the installed CasADi, the
+    model and the code that emits it, written whole or not at all (a worker stopped mid-emission leaves no
+    temporary folder behind, as one in the system's temporary directory with an atexit clean-up did)."""
     if not _PLANT_DIR:
-        d = Path(tempfile.mkdtemp(prefix="uuv_campaign_plant_"))
-        atexit.register(shutil.rmtree, d, True)
-        emit_campaign_plant(d)
-        _PLANT_DIR.append(d)
+        sim = sorted((SOURCE_ROOT / "validation" / "sim").glob("*.py"))
+        key = _digest(*_generator_sources(), *(f.read_bytes() for f in sim))
+        _PLANT_DIR.append(_atomic_dir(cache_root() / f"plant-{key}", emit_campaign_plant))
     return _PLANT_DIR[0]
 
 
