@@ -123,6 +123,10 @@ EXPECTED_BY_SHAPE: dict[str, dict[tuple[str, str], Expected]] = {
                                           (("uuv_dsmc_f32_ctl_step", 85.0), ("step_status_body", 95.5))),  # 187/220, 1305/1366
         ("uuv_dsmc_f32", "domain"): Expected((("Assertions", 11), ("Preconditions", 21)),
                                              (("uuv_dsmc_f32_ctl_step", 70.4), ("step_status_body", 95.5))),  # 155/220, 1305/1366
+        ("uuv_dsmc", "any"): Expected((("Assertions", 10), ("Preconditions", 6)),
+                                      (("uuv_dsmc_ctl_step", 85.0), ("step_status_body", 95.5))),  # 187/220, 1304/1365
+        ("uuv_dsmc", "domain"): Expected((("Assertions", 11), ("Preconditions", 19)),
+                                         (("uuv_dsmc_ctl_step", 70.4), ("step_status_body", 95.5))),  # 155/220, 1304/1365
     },
     # measured on the +239 / -133 N export of docs/formal.md: the default table's counts and floors
     "tau_u_min": {k: EXPECTED[k] for k in (("uuv_dsmc_f32", "domain"), ("uuv_dsmc", "any"))},
