@@ -16,7 +16,7 @@ from typing import Any, Sequence
 
 from symbolic.config import Config
 from validation.campaign.engine import evaluate
-from validation.campaign.spec import PLANT_FACTORS, SENSORS, CampaignSpec, RunSpec, compensation_steps
+from validation.campaign.spec import PLANT_FACTORS, SENSORS, CampaignSpec, RunSpec
 from validation.sim.plant import PLANT_FACTOR
 from validation.sim.references import get_reference
 from validation.sim.simulate import InitialOffset, Setup
@@ -58,12 +58,7 @@ def with_controller(runs: Sequence[RunSpec], cfg: Config) -> list[RunSpec]:
     so a variant drawn by the spec gives way to the configuration's own. Its delay compensation is what each
     run's ``compensation`` asks ('matched': the run's delay; 'config': ``cfg``'s own delay_steps), as the
     campaign's draw applies it, so a tuning with a compensating spec tunes the compensated controller."""
-    out = []
-    for r in runs:
-        n = compensation_steps(r.compensation, r.delay)
-        c = cfg if n is None or n == cfg.options.delay_steps else cfg.with_options(delay_steps=n)
-        out.append(dataclasses.replace(r, controller=c, variant=cfg.options.variant))
-    return out
+    return [dataclasses.replace(r, controller=r.compensated(cfg), variant=cfg.options.variant) for r in runs]
 
 
 def evaluate_figures(configs: Sequence[Config], runs: Sequence[RunSpec], client: Any = None,
