@@ -169,7 +169,8 @@ INTERRUPTED = (
     Interrupted("validation.bench", ("--quick", "--no-prove", "--out", "OUT")),  # builds and timings
     Interrupted("validation.forward", ("--runs", "40", "--out", "OUT", "--no-progress")),  # builds, then the runs
     Interrupted("validation.delay", ("--runs", "20", "--out", "OUT")),  # builds, then the cells' runs
-    Interrupted("validation.delay.cycles", ("--rows", "20", "--n", "1")),  # builds and QEMU's trace
+    # builds and QEMU's traces: ~10 s idle (one --n alone finished within the 2 s on an idle machine)
+    Interrupted("validation.delay.cycles", ("--rows", "50", "--n", "1", "2", "10")),
 )
 
 

@@ -76,3 +76,33 @@ def test_the_controller_field_is_what_runs(small_runs):
     b = evaluate([dataclasses.replace(run, controller=other)], progress=False).iloc[0]
     assert b["controller_variant"] == other.options.variant and a["controller_hash"] != b["controller_hash"]
     assert a["e_rms_last_quarter"] != b["e_rms_last_quarter"]  # another law, another trajectory
+
+
+_LOG_FROM_A_WORKER = """
+import logging, sys
+from validation.campaign.cluster import open_client
+
+def planted():
+    logging.getLogger("distributed.worker").error("planted worker error")
+    return 7
+
+with open_client(1, None, say=lambda line: None) as client:
+    assert client.submit(planted, pure=False).result() == 7
+"""
+
+
+@pytest.mark.parametrize("user_level, shown", [(None, False), ("error", True)])
+def test_a_local_worker_logs_at_error_level_only_when_the_user_asks(user_level, shown, tmp_path):
+    """A LocalCluster worker's error-level Dask line (a heartbeat to a scheduler Ctrl-C closed first is one,
+    printed as a traceback) stays off the command's stderr, unless the user's environment sets the level."""
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "DASK_DISTRIBUTED__LOGGING__DISTRIBUTED"}
+    if user_level is not None:
+        env["DASK_DISTRIBUTED__LOGGING__DISTRIBUTED"] = user_level
+    run = subprocess.run([sys.executable, "-c", _LOG_FROM_A_WORKER], env=env, capture_output=True, text=True,
+                         timeout=120, cwd=tmp_path)  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    assert ("planted worker error" in run.stderr) == shown, run.stderr

@@ -316,6 +316,13 @@ class ClusterWatch:
             raise AllWorkersLost(f"{what} and none came back within {self.worker_wait:g} s")
 
 
+#: The worker processes' own Dask log level, unless the user's environment sets one: critical, because what a
+#: worker logs at error level is a shutdown race (a heartbeat to a scheduler already closed by Ctrl-C, printed
+#: as a traceback) or what the command reports itself (a task's exception reaches the client; a lost worker
+#: is :class:`ClusterWatch`'s line).
+_WORKER_LOGS = 'export DASK_DISTRIBUTED__LOGGING__DISTRIBUTED="${DASK_DISTRIBUTED__LOGGING__DISTRIBUTED:-critical}"'
+
+
 @contextmanager
 def _workers_ignore_sigint() -> Iterator[None]:
     """Worker processes spawned in the block (restarted ones too) start with SIGINT ignored; this process keeps its own.
@@ -326,15 +333,16 @@ def _workers_ignore_sigint() -> Iterator[None]:
     cancels the pending tasks and closes the cluster (its nannies stop the
     workers). Only SIG_IGN survives an exec, and this process must not ignore
     it itself (a Ctrl-C while the cluster starts would be lost), so the
-    workers' interpreter is started through a two-line shell wrapper that
+    workers' interpreter is started through a short shell wrapper that
     ignores SIGINT before it execs Python, which keeps an inherited SIG_IGN.
+    The wrapper also sets the workers' Dask log level (:data:`_WORKER_LOGS`).
     """
     import multiprocessing.spawn as spawn
 
     exe = spawn.get_executable()
     with tempfile.TemporaryDirectory(prefix="uuv_dsmc_spawn_") as folder:
         wrapper = Path(folder) / "python"
-        wrapper.write_text(f"#!/bin/sh\ntrap '' INT\nexec {shlex.quote(os.fsdecode(exe))} \"$@\"\n")
+        wrapper.write_text(f"#!/bin/sh\ntrap '' INT\n{_WORKER_LOGS}\nexec {shlex.quote(os.fsdecode(exe))} \"$@\"\n")
         wrapper.chmod(0o700)
         spawn.set_executable(str(wrapper))
         try:
