@@ -31,9 +31,14 @@ from .precision import PRECISIONS, STATUS_HEADER, Precision
 from .rewrite.read import locals_per_function, work_size
 
 __all__ = [
-    "LIBM_STACK_ALLOWANCE", "StepLayout", "step_layout", "stack_bound", "render_api", "render_eva_driver",
+    "LIBM_STACK_ALLOWANCE",
+    "StepLayout",
+    "step_layout",
+    "stack_bound",
+    "render_api",
+    "render_eva_driver",
     "render_support_files",
-]  # fmt: skip
+]
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 
@@ -92,8 +97,9 @@ def step_layout(f: ca.Function, cfg: Config | None = None) -> StepLayout:
             gathered += [(s, struct, name) for s in signals]
         elif name == "ctrl":
             if n != n_ctrl:
-                raise ValueError(f"{f.name()}: input ctrl has {n} elements, "
-                                 f"symbolic.signals.controller_state lists {n_ctrl}")  # fmt: skip
+                raise ValueError(
+                    f"{f.name()}: input ctrl has {n} elements, symbolic.signals.controller_state lists {n_ctrl}"
+                )
             args.append("st->ctrl")
         elif name == "dt" and n == 1:
             args.append("&dt")
@@ -161,24 +167,34 @@ def _box_doc(p: Precision, e: StateEntry) -> str:
 
 def _state_doc(p: Precision, cfg: Config) -> str:
     """The header's table of the controller state beyond ctrl's first five (empty for the paper's law)."""
-    entries = state_entries(cfg)[len(CTRL):]
+    entries = state_entries(cfg)[len(CTRL) :]
     if not entries:
         return ""
     n = cfg.options.delay_steps
-    lines = ["", " *", f" * Controller state st->ctrl[{len(CTRL)}..{len(CTRL) + len(entries) - 1}] beyond the law's five "
-             "(unit, meaning, box; every entry 0 at ctl_init):"]  # fmt: skip
+    lines = [
+        "",
+        " *",
+        f" * Controller state st->ctrl[{len(CTRL)}..{len(CTRL) + len(entries) - 1}] beyond the law's five "
+        "(unit, meaning, box; every entry 0 at ctl_init):",
+    ]
     hist = set(history_state_names(cfg))
     for i, e in enumerate(entries, len(CTRL)):
         if e.name in hist and not e.name.startswith(("hist0_", f"hist{n - 1}_")):
             continue  # the middle periods are laid out as the first and the last
-        lines += textwrap.wrap(f"[{i}] {e.name} [{e.unit}]: {e.meaning}; {_box_doc(p, e)}", 100,
-                               initial_indent=" *   ", subsequent_indent=" *       ")  # fmt: skip
+        lines += textwrap.wrap(
+            f"[{i}] {e.name} [{e.unit}]: {e.meaning}; {_box_doc(p, e)}",
+            100,
+            initial_indent=" *   ",
+            subsequent_indent=" *       ",
+        )
     if n > 2:
         lines.append(f" *   [...] hist1_* .. hist{n - 2}_*, the periods between, in the same layout")
     if n:
-        lines += [" * The history is a ring in time order, oldest first: each step (ERR_INPUT and ERR_NUMERIC",
-                  " * ones too, when st and dt are valid) drops period 0 and appends (tau_u, tau_r, dt) as the",
-                  f" * newest; the law runs on the measurement predicted over these {n} periods with model (1)."]  # fmt: skip
+        lines += [
+            " * The history is a ring in time order, oldest first: each step (ERR_INPUT and ERR_NUMERIC",
+            " * ones too, when st and dt are valid) drops period 0 and appends (tau_u, tau_r, dt) as the",
+            f" * newest; the law runs on the measurement predicted over these {n} periods with model (1).",
+        ]
     return "\n".join(lines)
 
 
@@ -197,8 +213,14 @@ def _history_values(p: Precision, cfg: Config) -> dict[str, str]:
     """The error path's recording of the period (options.delay_steps > 0; empty otherwise): see api.h.in."""
     hist = history_state_names(cfg)
     if not hist:
-        return {"fail_state": "const ", "fail_dt": "", "fail_dt_arg": "", "fail_record": "", "record_period": "",
-                "error_note": ""}  # fmt: skip
+        return {
+            "fail_state": "const ",
+            "fail_dt": "",
+            "fail_dt_arg": "",
+            "fail_record": "",
+            "record_period": "",
+            "error_note": "",
+        }
     first, n = controller_state(cfg).index(hist[0]), len(hist)
     P = p.PREFIX
     record = f"""/* The period about to be applied, (tau_last, dt), into the history: the ring drops its oldest period. The
@@ -216,14 +238,18 @@ static void record_period({p.prefix}_state *st, {p.prefix}_real dt) {{
         "fail_state": "",
         "fail_dt": f"{p.prefix}_real dt, ",
         "fail_dt_arg": "dt, ",
-        "fail_record": ("    /* an error step still lasts dt, with tau_last applied: the history records it */\n"
-                        f"    if (st != NULL && dt == dt && dt > {p.literal(0.0)} && dt <= {P}_DT_MAX) record_period(st, dt);\n"),
+        "fail_record": (
+            "    /* an error step still lasts dt, with tau_last applied: the history records it */\n"
+            f"    if (st != NULL && dt == dt && dt > {p.literal(0.0)} && dt <= {P}_DT_MAX) record_period(st, dt);\n"
+        ),
         "record_period": record,
-        "error_note": ("\n * With the delay compensation (DELAY_STEPS > 0) the history is the exception: an error step with\n"
-                       " * st valid and dt in (0, DT_MAX] lasts dt too, with tau_last applied, so the history records\n"
-                       " * (tau_last, dt) as the newest period (the prediction stays aligned with the sensor's delay);\n"
-                       " * everything else in st is unchanged."),
-    }  # fmt: skip
+        "error_note": (
+            "\n * With the delay compensation (DELAY_STEPS > 0) the history is the exception: an error step with\n"
+            " * st valid and dt in (0, DT_MAX] lasts dt too, with tau_last applied, so the history records\n"
+            " * (tau_last, dt) as the newest period (the prediction stays aligned with the sensor's delay);\n"
+            " * everything else in st is unchanged."
+        ),
+    }
 
 
 def _layout_values(p: Precision, layout: StepLayout, cfg: Config) -> dict[str, str]:
@@ -334,8 +360,10 @@ def _eva_state_values(p: Precision, cfg: Config) -> dict[str, str]:
     P = p.PREFIX
     entries = state_entries(cfg)
     o = cfg.options
-    between = [f"    st.ctrl[{i}] = between({bound_macro(p, e.box[0], True)}, {bound_macro(p, e.box[1], True)});"
-               for i, e in enumerate(entries)]  # fmt: skip
+    between = [
+        f"    st.ctrl[{i}] = between({bound_macro(p, e.box[0], True)}, {bound_macro(p, e.box[1], True)});"
+        for i, e in enumerate(entries)
+    ]
     finite = [f"\\is_finite(st.ctrl[{i}])" for i in range(len(entries))]
     finite_lines = [" && ".join(finite[k : k + 3]) for k in range(0, len(finite), 3)]
     box, projected = estimate_box(o)
@@ -351,13 +379,17 @@ def _eva_state_values(p: Precision, cfg: Config) -> dict[str, str]:
     kept = [(i, e) for i, e in enumerate(entries) if i >= len(CTRL) and kept_in_box(cfg, e)]
     extra = ""
     if kept:
-        terms = [f"{bound_macro(p, e.box[0], True)} <= st.ctrl[{i}] <= {bound_macro(p, e.box[1], True)}" for i, e in kept]
-        extra = ("\n        /*@ assert state_extra_in_box: " + "\n                 && ".join(terms) + "; */")
+        terms = [
+            f"{bound_macro(p, e.box[0], True)} <= st.ctrl[{i}] <= {bound_macro(p, e.box[1], True)}" for i, e in kept
+        ]
+        extra = "\n        /*@ assert state_extra_in_box: " + "\n                 && ".join(terms) + "; */"
     after_error = ""
     if history_state_names(cfg):
         hist = [i for i, e in enumerate(entries) if e.name in set(history_state_names(cfg)) and kept_in_box(cfg, e)]
-        terms = [f"{bound_macro(p, entries[i].box[0], True)} <= st.ctrl[{i}] <= {bound_macro(p, entries[i].box[1], True)}"
-                 for i in hist]  # fmt: skip
+        terms = [
+            f"{bound_macro(p, entries[i].box[0], True)} <= st.ctrl[{i}] <= {bound_macro(p, entries[i].box[1], True)}"
+            for i in hist
+        ]
         after_error = (
             "\n    if ((ret & UUV_DSMC_ERROR_MASK) != 0u) {\n"
             "        /* an error step records the period in the history (the API header): still in its box */\n"
@@ -380,8 +412,13 @@ def _surge_limit_values(p: Precision, cfg: Config) -> dict[str, str]:
     Left out (symmetric limits), the header has no TAU_U_MIN and reads as it always did.
     """
     lo, hi = (bound_macro(p, b) for b in surge_box(cfg))
-    define = "" if cfg.options.tau_u_symmetric else (
-        f"\n#define {p.PREFIX}_TAU_U_MIN ({p.literal(cfg.options.tau_u_min)}) /* N: astern surge force limit, <= 0 */")
+    define = (
+        ""
+        if cfg.options.tau_u_symmetric
+        else (
+            f"\n#define {p.PREFIX}_TAU_U_MIN ({p.literal(cfg.options.tau_u_min)}) /* N: astern surge force limit, <= 0 */"
+        )
+    )
     doc = "|tau_u| <= TAU_U_MAX" if cfg.options.tau_u_symmetric else "TAU_U_MIN <= tau_u <= TAU_U_MAX"
     out_doc = f"|tau_u| <= {hi}" if cfg.options.tau_u_symmetric else f"{lo} <= tau_u <= {hi}"
     return {"tau_u_lo": lo, "tau_u_min_define": define, "tau_u_box_doc": doc, "tau_u_out_doc": out_doc}

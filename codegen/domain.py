@@ -37,22 +37,42 @@ class InputDomain:
 
 
 DOMAIN = InputDomain(
-    pos=Bound("POS_MAX", 1.0e7, "m", "x, y, xd, yd",
-              "10 000 km from the origin: a quarter of the earth's circumference, beyond which a flat "
-              "earth frame means nothing; every mission fits with margin"),
-    pos_err=Bound("POS_ERR_MAX", 1.0e5, "m", "x - xd, y - yd",
-                  "100 km between vehicle and reference: far beyond any tracking error (a reference that "
-                  "far away is a planning error); keeps xe^2 + ye^2 well inside float32"),
-    psi=Bound("PSI_MAX", 1.0e4, "rad", "psi",
-              "1600 turns of unwrapped yaw (days of circling at 0.1 rad/s); the law uses only sin/cos of "
-              "psi, so wrapping it (any branch) costs nothing and keeps float32 resolution"),
-    vel=Bound("VEL_MAX", 100.0, "m/s", "u, v, xd_dot, yd_dot",
-              "194 knots: twice the fastest torpedo; UUVs move at 0.5-5 m/s"),
-    yaw_rate=Bound("YAW_RATE_MAX", 10.0, "rad/s", "r",
-                   "573 deg/s, ten times the yaw rate of an agile AUV"),
-    acc=Bound("ACC_MAX", 100.0, "m/s^2", "xd_ddot, yd_ddot",
-              "10 g of reference acceleration; a smooth reference for a UUV asks below 1 m/s^2"),
-)  # fmt: skip
+    pos=Bound(
+        "POS_MAX",
+        1.0e7,
+        "m",
+        "x, y, xd, yd",
+        "10 000 km from the origin: a quarter of the earth's circumference, beyond which a flat "
+        "earth frame means nothing; every mission fits with margin",
+    ),
+    pos_err=Bound(
+        "POS_ERR_MAX",
+        1.0e5,
+        "m",
+        "x - xd, y - yd",
+        "100 km between vehicle and reference: far beyond any tracking error (a reference that "
+        "far away is a planning error); keeps xe^2 + ye^2 well inside float32",
+    ),
+    psi=Bound(
+        "PSI_MAX",
+        1.0e4,
+        "rad",
+        "psi",
+        "1600 turns of unwrapped yaw (days of circling at 0.1 rad/s); the law uses only sin/cos of "
+        "psi, so wrapping it (any branch) costs nothing and keeps float32 resolution",
+    ),
+    vel=Bound(
+        "VEL_MAX", 100.0, "m/s", "u, v, xd_dot, yd_dot", "194 knots: twice the fastest torpedo; UUVs move at 0.5-5 m/s"
+    ),
+    yaw_rate=Bound("YAW_RATE_MAX", 10.0, "rad/s", "r", "573 deg/s, ten times the yaw rate of an agile AUV"),
+    acc=Bound(
+        "ACC_MAX",
+        100.0,
+        "m/s^2",
+        "xd_ddot, yd_ddot",
+        "10 g of reference acceleration; a smooth reference for a UUV asks below 1 m/s^2",
+    ),
+)
 
 
 def domain_bounds() -> list[Bound]:

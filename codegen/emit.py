@@ -59,7 +59,9 @@ def banner(filename: str, cfg: Config, functions: list[ca.Function], doc: str) -
     lines.append("")
     o = cfg.options
     extras = (", forward = on" if o.forward else "") + (f", delay_steps = {o.delay_steps}" if o.delay_steps else "")
-    lines.append(f"Options: variant = {o.variant}, switching = {o.switching}, guards = {'on' if o.guards else 'off'}{extras}")
+    lines.append(
+        f"Options: variant = {o.variant}, switching = {o.switching}, guards = {'on' if o.guards else 'off'}{extras}"
+    )
     lines.append("Baked-in configuration (value, unit, source):")
     for section in (cfg.vehicle, cfg.gains, o):
         for name, value, unit, source in section.describe():
@@ -74,9 +76,7 @@ def banner(filename: str, cfg: Config, functions: list[ca.Function], doc: str) -
     return "/*\n" + body + "\n */\n"
 
 
-def emit_c(
-    functions: list[ca.Function], cfg: Config, opts: CodegenOptions, doc: str
-) -> dict[str, str]:
+def emit_c(functions: list[ca.Function], cfg: Config, opts: CodegenOptions, doc: str) -> dict[str, str]:
     """{'NAME.c': text, 'NAME.h': text} for the given Functions, deterministic."""
     cg = ca.CodeGenerator(
         f"{opts.name}.c",

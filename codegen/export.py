@@ -67,7 +67,7 @@ a null output res[i] is skipped.
 
 def export_doc(cfg: Config) -> str:
     """The files' description of the signals: _DOC, then what the configuration adds to the state (none by default)."""
-    entries = state_entries(cfg)[len(CTRL):]
+    entries = state_entries(cfg)[len(CTRL) :]
     if not entries:
         return _DOC
     names = [e.name for e in entries]
@@ -83,7 +83,9 @@ def export_doc(cfg: Config) -> str:
     if cfg.options.forward:
         lines.append("  rhs's mode: the forward supervisor's mode the step stores (1 track, 0 approach).")
     if cfg.options.delay_steps:
-        lines.append(f"  rhs's pred: eta, nu predicted over the {cfg.options.delay_steps} stored periods (the law's input).")
+        lines.append(
+            f"  rhs's pred: eta, nu predicted over the {cfg.options.delay_steps} stored periods (the law's input)."
+        )
     return _DOC + "\n".join(lines) + "\n"
 
 
@@ -177,7 +179,9 @@ def _check_out(out: Path) -> str | None:
 @cli.command
 def main(argv: list[str] | None = None) -> int:
     ap = cli.parser("python -m codegen.export", __doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT}; see codegen/paths.py)")
+    ap.add_argument(
+        "--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default: {DEFAULT_OUT}; see codegen/paths.py)"
+    )
     cli.add_config_arguments(ap)
     args = ap.parse_args(argv)
     cfg = cli.configuration(args)

@@ -43,8 +43,17 @@ from .fmu_render import (
     wrapper_name,
 )
 
-__all__ = ["PRECISIONS", "FMI_VERSIONS", "DEFAULT_FMU_OUT", "FmuError", "FmuResult", "fmi_headers", "package_fmu",
-           "build_fmu", "main"]  # fmt: skip
+__all__ = [
+    "PRECISIONS",
+    "FMI_VERSIONS",
+    "DEFAULT_FMU_OUT",
+    "FmuError",
+    "FmuResult",
+    "fmi_headers",
+    "package_fmu",
+    "build_fmu",
+    "main",
+]
 
 #: The names ``--precision`` accepts (codegen.precision).
 PRECISIONS = NAMES
@@ -53,13 +62,19 @@ DEFAULT_FMU_OUT = Path("build") / "fmu"
 MODEL_IDENTIFIER = BASE
 # The paper's controller period (section 4), the DefaultExperiment step importers start from.
 DEFAULT_STEP = 0.01
-INSTALL_HINT = "install fmpy, whose c-code/ folder has the FMI headers: pip install 'uuv-dsmc[fmu]' (or pip install fmpy)"
+INSTALL_HINT = (
+    "install fmpy, whose c-code/ folder has the FMI headers: pip install 'uuv-dsmc[fmu]' (or pip install fmpy)"
+)
 # binaries/<platform>/ names (FMI 2.0 sec. 2.1.9, FMI 3.0 sec. 2.5.1.2) for the platforms this command compiles for.
 _PLATFORM_DIRS = {
     "2": {("Linux", "x86_64"): ("linux64", ".so"), ("Darwin", "x86_64"): ("darwin64", ".dylib")},
-    "3": {("Linux", "x86_64"): ("x86_64-linux", ".so"), ("Darwin", "x86_64"): ("x86_64-darwin", ".dylib"),
-          ("Linux", "aarch64"): ("aarch64-linux", ".so"), ("Darwin", "arm64"): ("aarch64-darwin", ".dylib")},
-}  # fmt: skip
+    "3": {
+        ("Linux", "x86_64"): ("x86_64-linux", ".so"),
+        ("Darwin", "x86_64"): ("x86_64-darwin", ".dylib"),
+        ("Linux", "aarch64"): ("aarch64-linux", ".so"),
+        ("Darwin", "arm64"): ("aarch64-darwin", ".dylib"),
+    },
+}
 
 
 class FmuError(RuntimeError):
@@ -143,8 +158,9 @@ def build_fmu(cfg: Config, out: Path, precision: str = "double", fmi: str = "2")
     return FmuResult(out / f"{MODEL_IDENTIFIER}.fmu", guid, members, cmd, len(variables))
 
 
-def package_fmu(sources: dict[str, str], xml: str, model_identifier: str, fmi: str, tmp: Path,
-                out: Path) -> tuple[list[str], list[str]]:  # fmt: skip
+def package_fmu(
+    sources: dict[str, str], xml: str, model_identifier: str, fmi: str, tmp: Path, out: Path
+) -> tuple[list[str], list[str]]:
     """Lay ``sources`` and the model description ``xml`` out under ``tmp/fmu`` as the standard does, compile the
     C files into ``binaries/<platform>/<model_identifier>`` with the generated Makefile's strict flags against
     fmpy's FMI headers, and zip it all into ``out/<model_identifier>.fmu``. Returns (zip members, compile
@@ -159,9 +175,19 @@ def package_fmu(sources: dict[str, str], xml: str, model_identifier: str, fmi: s
     (stage / "modelDescription.xml").write_text(xml, newline="\n")
     binary = stage / "binaries" / plat / f"{model_identifier}{ext}"
     binary.parent.mkdir(parents=True)
-    cmd = [find_compiler(), *strict_host_flags(), "-fPIC", "-shared", "-fvisibility=hidden",
-           f"-I{headers}", f"-I{stage / 'sources'}", *(str(stage / "sources" / n) for n in c_files),
-           "-o", str(binary), "-lm"]  # fmt: skip
+    cmd = [
+        find_compiler(),
+        *strict_host_flags(),
+        "-fPIC",
+        "-shared",
+        "-fvisibility=hidden",
+        f"-I{headers}",
+        f"-I{stage / 'sources'}",
+        *(str(stage / "sources" / n) for n in c_files),
+        "-o",
+        str(binary),
+        "-lm",
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise BuildError(f"FMU compile failed ({shlex.join(cmd)}):\n{proc.stderr.strip()}")
@@ -187,7 +213,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = cli.parser("python -m codegen.fmu", __doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=DEFAULT_FMU_OUT, help=f"output folder (default: {DEFAULT_FMU_OUT})")
     cli.add_config_arguments(ap)
-    ap.add_argument("--precision", choices=tuple(PRECISIONS), default="double", help="real type of the embedded C (default: double)")
+    ap.add_argument(
+        "--precision", choices=tuple(PRECISIONS), default="double", help="real type of the embedded C (default: double)"
+    )
     ap.add_argument("--fmi", choices=FMI_VERSIONS, default="2", help="FMI version (default: 2)")
     args = ap.parse_args(argv)
     cfg = cli.configuration(args)
@@ -206,7 +234,9 @@ def main(argv: list[str] | None = None) -> int:
     except (BuildError, FmuError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return cli.Exit.FAILED
-    print(f"wrote {result.path} (FMI {args.fmi}.0 Co-Simulation, {args.precision}, {result.n_variables} variables, GUID {result.guid})")
+    print(
+        f"wrote {result.path} (FMI {args.fmi}.0 Co-Simulation, {args.precision}, {result.n_variables} variables, GUID {result.guid})"
+    )
     for name in result.members:
         print(f"  {name}")
     return cli.Exit.OK

@@ -59,11 +59,29 @@ UNITS: dict[str, dict[str, int]] = {
 
 # symbolic/config.py's unit strings -> FMI unit names ("same as S": phi has the unit of S1 or S2, so none).
 _CONFIG_UNITS = {
-    "kg": "kg", "kg m^2": "kg.m2", "kg/s": "kg/s", "kg/m": "kg/m", "kg m^2/s": "kg.m2/s",
-    "1/s": "1/s", "N/s": "N/s", "N m/s": "N.m/s", "kg/s^2": "kg/s2", "kg m^2/s^2": "kg.m2/s2",
-    "m/s": "m/s", "N": "N", "N m": "N.m", "s": "s", "1": "1", "same as S": None,
-    "N/m": "N/m", "N m/rad": "N.m/rad", "rad": "rad", "m": "m", "rad/s": "rad/s", "1/s^2": "1/s2",
-}  # fmt: skip
+    "kg": "kg",
+    "kg m^2": "kg.m2",
+    "kg/s": "kg/s",
+    "kg/m": "kg/m",
+    "kg m^2/s": "kg.m2/s",
+    "1/s": "1/s",
+    "N/s": "N/s",
+    "N m/s": "N.m/s",
+    "kg/s^2": "kg/s2",
+    "kg m^2/s^2": "kg.m2/s2",
+    "m/s": "m/s",
+    "N": "N",
+    "N m": "N.m",
+    "s": "s",
+    "1": "1",
+    "same as S": None,
+    "N/m": "N/m",
+    "N m/rad": "N.m/rad",
+    "rad": "rad",
+    "m": "m",
+    "rad/s": "rad/s",
+    "1/s^2": "1/s2",
+}
 
 
 @dataclass(frozen=True)
@@ -138,8 +156,11 @@ _STATE = (
 def _state(cfg: Config) -> list[tuple[str, str, str]]:
     """(name, FMI unit, description) of every controller state entry: the law's five, then the options' (forward
     supervisor, delay history), from symbolic.signals.state_entries."""
-    extra = [(e.name, config_unit(e.unit, f"state.ctrl.{e.name}"), f"{e.meaning} (controller state ctrl[{i}])")
-             for i, e in enumerate(state_entries(cfg)) if i >= len(_STATE)]  # fmt: skip
+    extra = [
+        (e.name, config_unit(e.unit, f"state.ctrl.{e.name}"), f"{e.meaning} (controller state ctrl[{i}])")
+        for i, e in enumerate(state_entries(cfg))
+        if i >= len(_STATE)
+    ]
     return [*_STATE, *extra]
 
 
@@ -200,21 +221,78 @@ def model_variables(cfg: Config, precision: str) -> list[Var]:
             doc += f", and |{pe.applies_to}| <= {pe.limit:g} {pe.unit}"
         v.append(Var(name, "Real", "input", "continuous", doc, 0.0, unit, name.upper(), b.limit))
     limits = "|tau_u| <= tau_u_max" if cfg.options.tau_u_symmetric else "tau_u_min <= tau_u <= tau_u_max"
-    v.append(Var("tau_u", "Real", "output", "discrete", f"surge force to apply until the next step, {limits}", 0.0, "N", "TAU_U"))
-    v.append(Var("tau_r", "Real", "output", "discrete", "yaw torque to apply until the next step, |tau_r| <= tau_r_max", 0.0, "N.m", "TAU_R"))
+    v.append(
+        Var(
+            "tau_u",
+            "Real",
+            "output",
+            "discrete",
+            f"surge force to apply until the next step, {limits}",
+            0.0,
+            "N",
+            "TAU_U",
+        )
+    )
+    v.append(
+        Var(
+            "tau_r",
+            "Real",
+            "output",
+            "discrete",
+            "yaw torque to apply until the next step, |tau_r| <= tau_r_max",
+            0.0,
+            "N.m",
+            "TAU_R",
+        )
+    )
     v.append(Var("status", "Integer", "output", "discrete", status_description(cfg), 0, None, "STATUS"))
     for i, name in enumerate(DIAG):
         unit, doc = _DIAG[name]
-        v.append(Var(name, "Real", "output", "discrete", f"{doc}; at the last valid step's inputs", 0.0, unit,
-                     "DIAG0" if i == 0 else None))  # fmt: skip
+        v.append(
+            Var(
+                name,
+                "Real",
+                "output",
+                "discrete",
+                f"{doc}; at the last valid step's inputs",
+                0.0,
+                unit,
+                "DIAG0" if i == 0 else None,
+            )
+        )
     for i, (name, unit, doc) in enumerate(_STATE[2:]):
-        v.append(Var(name, "Real", "output", "discrete", f"{doc} after the last step", 0.0, unit,
-                     "EST0" if i == 0 else None))  # fmt: skip
+        v.append(
+            Var(name, "Real", "output", "discrete", f"{doc} after the last step", 0.0, unit, "EST0" if i == 0 else None)
+        )
     for i, (name, unit, doc) in enumerate(_state(cfg)):
         v.append(Var(f"state.ctrl.{name}", "Real", "local", "discrete", doc, 0.0, unit, "CTRL0" if i == 0 else None))
-    v.append(Var("state.tau_last_u", "Real", "local", "discrete", "last valid tau_u, output on an error step", 0.0, "N", "TAU_LAST_U"))
-    v.append(Var("state.tau_last_r", "Real", "local", "discrete", "last valid tau_r, output on an error step", 0.0, "N.m", "TAU_LAST_R"))
-    v.append(Var("state.steps", "Integer", "local", "discrete", "steps taken (error steps not counted)", 0, None, "STEPS"))
+    v.append(
+        Var(
+            "state.tau_last_u",
+            "Real",
+            "local",
+            "discrete",
+            "last valid tau_u, output on an error step",
+            0.0,
+            "N",
+            "TAU_LAST_U",
+        )
+    )
+    v.append(
+        Var(
+            "state.tau_last_r",
+            "Real",
+            "local",
+            "discrete",
+            "last valid tau_r, output on an error step",
+            0.0,
+            "N.m",
+            "TAU_LAST_R",
+        )
+    )
+    v.append(
+        Var("state.steps", "Integer", "local", "discrete", "steps taken (error steps not counted)", 0, None, "STEPS")
+    )
     v.append(Var("precision", "String", "local", "constant", "real type of the embedded controller C", precision))
     v += _config_vars(cfg)
     return v

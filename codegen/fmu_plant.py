@@ -27,9 +27,18 @@ import casadi as ca
 from .fmu import DEFAULT_STEP, FMI_VERSIONS, FmuError, FmuResult, _platform_dir, _version, fmi_headers, package_fmu
 from .fmu_model import UNITS, Var
 from .rewrite.frame import drop_version_declaration, drop_version_function, replace_banner, silence_unused_parameters
-from .fmu_render import (TEMPLATES, FmuIdentity, ModelPart, fmu_guid, render_build_description,
-                         render_model_description, render_model_description3, render_model_wrapper, value_references,
-                         wrapper_name)  # fmt: skip
+from .fmu_render import (
+    TEMPLATES,
+    FmuIdentity,
+    ModelPart,
+    fmu_guid,
+    render_build_description,
+    render_model_description,
+    render_model_description3,
+    render_model_wrapper,
+    value_references,
+    wrapper_name,
+)
 
 __all__ = ["PlantVariable", "PlantModel", "plant_variables", "build_plant_fmu"]
 
@@ -66,29 +75,54 @@ class PlantModel:
         checks = [
             (self.name.isidentifier(), f"name {self.name!r} must be a C identifier"),
             (self.init.n_in() == 1 and self.init.nnz_in(0) == len(self.parameters), "init(p) takes the parameters"),
-            (self.step.n_in() == 4 and self.step.nnz_in(0) == nx and self.step.nnz_in(1) == len(self.inputs)
-             and self.step.nnz_in(2) == len(self.parameters) and self.step.nnz_in(3) == 1
-             and self.step.nnz_out(0) == nx, "step(x, u, p, h) -> x_next with x of init's size"),
-            (self.output.n_in() == 2 and self.output.nnz_in(0) == nx and self.output.nnz_in(1) == len(self.parameters)
-             and self.output.nnz_out(0) == len(self.outputs), "output(x, p) -> y, one entry per output"),
+            (
+                self.step.n_in() == 4
+                and self.step.nnz_in(0) == nx
+                and self.step.nnz_in(1) == len(self.inputs)
+                and self.step.nnz_in(2) == len(self.parameters)
+                and self.step.nnz_in(3) == 1
+                and self.step.nnz_out(0) == nx,
+                "step(x, u, p, h) -> x_next with x of init's size",
+            ),
+            (
+                self.output.n_in() == 2
+                and self.output.nnz_in(0) == nx
+                and self.output.nnz_in(1) == len(self.parameters)
+                and self.output.nnz_out(0) == len(self.outputs),
+                "output(x, p) -> y, one entry per output",
+            ),
             (self.h_max > 0, "h_max must be positive"),
-        ]  # fmt: skip
+        ]
         for ok, why in checks:
             if not ok:
                 raise ValueError(f"plant model {self.name}: {why}")
         for v in (*self.inputs, *self.outputs, *self.parameters):
             if v.unit is not None and v.unit not in UNITS:
-                raise ValueError(f"plant model {self.name}: {v.name}'s unit {v.unit!r} is not in codegen/fmu_model.py UNITS")
+                raise ValueError(
+                    f"plant model {self.name}: {v.name}'s unit {v.unit!r} is not in codegen/fmu_model.py UNITS"
+                )
 
 
 def plant_variables(model: PlantModel) -> list[Var]:
     """The FMU's variables: inputs, outputs (calculated), parameters (fixed), the internal step count."""
     v = [Var(i.name, "Real", "input", "continuous", i.description, i.start, i.unit) for i in model.inputs]
-    v += [Var(o.name, "Real", "output", "continuous", o.description, 0.0, o.unit, init="calculated")
-          for o in model.outputs]  # fmt: skip
+    v += [
+        Var(o.name, "Real", "output", "continuous", o.description, 0.0, o.unit, init="calculated")
+        for o in model.outputs
+    ]
     v += [Var(p.name, "Real", "parameter", "fixed", p.description, p.start, p.unit) for p in model.parameters]
-    v.append(Var("state.steps", "Integer", "local", "discrete", "internal RK4 steps taken since initialization", 0,
-                 None, "STEPS"))  # fmt: skip
+    v.append(
+        Var(
+            "state.steps",
+            "Integer",
+            "local",
+            "discrete",
+            "internal RK4 steps taken since initialization",
+            0,
+            None,
+            "STEPS",
+        )
+    )
     return v
 
 
@@ -100,16 +134,28 @@ def _part(model: PlantModel, variables: list[Var]) -> ModelPart:
     refs = value_references(variables)
     first = {c: next(r for v, r in zip(variables, refs) if v.causality == c) for c in ("output", "parameter")}
     nx = model.init.nnz_out(0)
-    sub = {"about": f"the plant {model.name}", "init": model.init.name(), "step": model.step.name(),
-           "output": model.output.name(), "n_state": str(nx), "n_param": str(len(model.parameters)),
-           "n_out": str(len(model.outputs)), "vr_out0": str(first["output"]), "vr_par0": str(first["parameter"]),
-           "h_max": repr(float(model.h_max))}  # fmt: skip
-    behaviour = (f" * A plant: each fmi2DoStep(t, h) integrates {model.name} over [t, t + h] with the inputs set before\n"
-                 f" * it held, in ceil(h / {model.h_max:g} s) steps of {model.step.name()} (CasADi-emitted); the outputs are\n"
-                 " * the state at t + h. Parameters are fixed: set them before fmi2ExitInitializationMode, which\n"
-                 f" * computes the state ({model.init.name()}) and the outputs. A non-finite state returns fmi2Warning.")  # fmt: skip
-    summary = (f"ceil(h / {model.h_max:g} s) internal steps of {model.step.name()} per\n"
-               " * fmi3DoStep; parameters fixed, set before fmi3ExitInitializationMode")  # fmt: skip
+    sub = {
+        "about": f"the plant {model.name}",
+        "init": model.init.name(),
+        "step": model.step.name(),
+        "output": model.output.name(),
+        "n_state": str(nx),
+        "n_param": str(len(model.parameters)),
+        "n_out": str(len(model.outputs)),
+        "vr_out0": str(first["output"]),
+        "vr_par0": str(first["parameter"]),
+        "h_max": repr(float(model.h_max)),
+    }
+    behaviour = (
+        f" * A plant: each fmi2DoStep(t, h) integrates {model.name} over [t, t + h] with the inputs set before\n"
+        f" * it held, in ceil(h / {model.h_max:g} s) steps of {model.step.name()} (CasADi-emitted); the outputs are\n"
+        " * the state at t + h. Parameters are fixed: set them before fmi2ExitInitializationMode, which\n"
+        f" * computes the state ({model.init.name()}) and the outputs. A non-finite state returns fmi2Warning."
+    )
+    summary = (
+        f"ceil(h / {model.h_max:g} s) internal steps of {model.step.name()} per\n"
+        " * fmi3DoStep; parameters fixed, set before fmi3ExitInitializationMode"
+    )
     return ModelPart(
         includes=f'#include "{model.name}_model.h"',
         state=f"    double x[{nx}];",
@@ -118,7 +164,7 @@ def _part(model: PlantModel, variables: list[Var]) -> ModelPart:
         about=f"The plant {model.name} ({model.description.split('.')[0]})",
         behaviour=behaviour,
         summary=summary,
-    )  # fmt: skip
+    )
 
 
 def _model_c(model: PlantModel, folder: Path) -> dict[str, str]:
@@ -131,8 +177,10 @@ def _model_c(model: PlantModel, folder: Path) -> dict[str, str]:
     c, h = f"{model.name}_model.c", f"{model.name}_model.h"
     names = ", ".join(fn.name() for fn in (model.init, model.step, model.output))
     banner = lambda n: f"/* {n}: GENERATED by `{model.tool}` (CasADi) from the model's functions {names}. */"  # noqa: E731
-    return {c: replace_banner(silence_unused_parameters(drop_version_function((folder / c).read_text())), banner(c)),
-            h: drop_version_declaration(replace_banner((folder / h).read_text(), banner(h)))}  # fmt: skip
+    return {
+        c: replace_banner(silence_unused_parameters(drop_version_function((folder / c).read_text())), banner(c)),
+        h: drop_version_declaration(replace_banner((folder / h).read_text(), banner(h))),
+    }
 
 
 def build_plant_fmu(model: PlantModel, out: Path, fmi: str = "2") -> FmuResult:
@@ -151,10 +199,13 @@ def build_plant_fmu(model: PlantModel, out: Path, fmi: str = "2") -> FmuResult:
         sources[wrapper_name(fmi)] = render_model_wrapper(_part(model, variables), variables, guid, fmi, model.tool)
         c_files = sorted(n for n in sources if n.endswith(".c"))
         if fmi == "2":
-            xml = render_model_description(variables, guid, model.description, c_files, model.default_step, _version(),
-                                           identity)  # fmt: skip
+            xml = render_model_description(
+                variables, guid, model.description, c_files, model.default_step, _version(), identity
+            )
         else:
-            xml = render_model_description3(variables, guid, model.description, model.default_step, _version(), identity)
+            xml = render_model_description3(
+                variables, guid, model.description, model.default_step, _version(), identity
+            )
             sources["buildDescription.xml"] = render_build_description(c_files, model.name)
         members, cmd = package_fmu(sources, xml, model.name, fmi, tmp, Path(out))
     return FmuResult(out / f"{model.name}.fmu", guid, members, cmd, len(variables))

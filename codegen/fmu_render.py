@@ -26,10 +26,18 @@ from .fmu_model import MEASUREMENT, REFERENCE, UNITS, Var, value_references
 from .precision import BASE
 
 __all__ = [
-    "FmuIdentity", "CONTROLLER", "fmu_guid", "render_model_description", "render_model_description3",
-    "render_build_description", "render_wrapper", "render_model_wrapper", "wrapper_name", "description_text",
+    "FmuIdentity",
+    "CONTROLLER",
+    "fmu_guid",
+    "render_model_description",
+    "render_model_description3",
+    "render_build_description",
+    "render_wrapper",
+    "render_model_wrapper",
+    "wrapper_name",
+    "description_text",
     "value_references3",
-]  # fmt: skip
+]
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 
@@ -45,8 +53,9 @@ class FmuIdentity:
 
 
 #: The controller FMU of ``python -m codegen.fmu``.
-CONTROLLER = FmuIdentity(BASE, "uuv-dsmc python -m codegen.fmu",
-                         "steps the C API refused (ERR_INPUT, ERR_NUMERIC status bits); tau held")
+CONTROLLER = FmuIdentity(
+    BASE, "uuv-dsmc python -m codegen.fmu", "steps the C API refused (ERR_INPUT, ERR_NUMERIC status bits); tau held"
+)
 # Arbitrary fixed namespace: the GUID is a function of the FMU's content only, so rebuilding changes nothing.
 _GUID_NAMESPACE = uuid.UUID("5b0f3d0e-6c55-4d43-9a39-8d3c1e0c2015")
 
@@ -79,8 +88,11 @@ def description_text(cfg: Config, precision: str, fmi: str = "2") -> str:
     if o.delay_steps:
         parts.append(f"options.delay_steps = {o.delay_steps} (measurement delay compensated, control periods);")
     if o.forward:
-        parts.append("forward supervisor: " + ", ".join(f"forward.{n} = {v!r} {u}" for n, v, u, _ in cfg.forward.describe())
-                     + f", forward.warm_start = {'true' if cfg.forward.warm_start else 'false'};")
+        parts.append(
+            "forward supervisor: "
+            + ", ".join(f"forward.{n} = {v!r} {u}" for n, v, u, _ in cfg.forward.describe())
+            + f", forward.warm_start = {'true' if cfg.forward.warm_start else 'false'};"
+        )
     parts.append("every value also as a constant variable config.*.")
     return " ".join(parts)
 
@@ -92,8 +104,13 @@ def _xml_value(var: Var) -> str:
 
 
 def _scalar_variable(var: Var, vr: int) -> str:
-    attrs = [f"name={quoteattr(var.name)}", f'valueReference="{vr}"', f"description={quoteattr(var.description)}",
-             f'causality="{var.causality}"', f'variability="{var.variability}"']  # fmt: skip
+    attrs = [
+        f"name={quoteattr(var.name)}",
+        f'valueReference="{vr}"',
+        f"description={quoteattr(var.description)}",
+        f'causality="{var.causality}"',
+        f'variability="{var.variability}"',
+    ]
     if var.initial is not None:
         attrs.append(f'initial="{var.initial}"')
     type_attrs = [] if var.initial == "calculated" else [f"start={quoteattr(_xml_value(var))}"]
@@ -110,19 +127,39 @@ def _unit_definition(name: str) -> str:
 
 
 def _identity_values(identity: FmuIdentity) -> dict[str, str]:
-    return {"model_name": identity.model_name, "model_identifier": identity.model_name,
-            "generation_tool": identity.generation_tool, "warning_category": quoteattr(identity.warning_category)[1:-1]}
+    return {
+        "model_name": identity.model_name,
+        "model_identifier": identity.model_name,
+        "generation_tool": identity.generation_tool,
+        "warning_category": quoteattr(identity.warning_category)[1:-1],
+    }
 
 
-def render_model_description(variables: list[Var], guid: str, description: str, source_files: list[str],
-                             step_size: float, version: str, identity: FmuIdentity = CONTROLLER) -> str:  # fmt: skip
+def render_model_description(
+    variables: list[Var],
+    guid: str,
+    description: str,
+    source_files: list[str],
+    step_size: float,
+    version: str,
+    identity: FmuIdentity = CONTROLLER,
+) -> str:
     """FMI 2.0 modelDescription.xml text."""
     refs = value_references(variables)
     used = sorted({v.unit for v in variables if v.unit is not None})
     outputs = [i + 1 for i, v in enumerate(variables) if v.causality == "output"]  # 1-based ScalarVariable index
-    calculated = [i + 1 for i, v in enumerate(variables) if v.causality == "output" and v.initial in ("calculated", "approx")]
-    initial = ("    <InitialUnknowns>\n" + "".join(f'      <Unknown index="{i}"/>\n' for i in calculated)
-               + "    </InitialUnknowns>\n") if calculated else ""  # fmt: skip
+    calculated = [
+        i + 1 for i, v in enumerate(variables) if v.causality == "output" and v.initial in ("calculated", "approx")
+    ]
+    initial = (
+        (
+            "    <InitialUnknowns>\n"
+            + "".join(f'      <Unknown index="{i}"/>\n' for i in calculated)
+            + "    </InitialUnknowns>\n"
+        )
+        if calculated
+        else ""
+    )
     values = {
         **_identity_values(identity),
         "initial_unknowns": initial,
@@ -163,13 +200,15 @@ def _vr3_tables(variables: list[Var]) -> str:
     per_type = value_references(variables)
     types = ["T3_TIME"] + [_T3[v.type] for v in variables]
     index = ["0"] + [str(r) for r in per_type]
-    return "\n".join([
-        "/* FMI 3 value reference -> the core's per-type table and index (0 is time). */",
-        "enum { T3_FLOAT64, T3_UINT32, T3_BOOLEAN, T3_STRING, T3_TIME };",
-        f"#define N_VR3 {len(types)}",
-        f"static const unsigned char VR3_TYPE[N_VR3] = {{{', '.join(types)}}};",
-        f"static const unsigned short VR3_INDEX[N_VR3] = {{{', '.join(index)}}};",
-    ])  # fmt: skip
+    return "\n".join(
+        [
+            "/* FMI 3 value reference -> the core's per-type table and index (0 is time). */",
+            "enum { T3_FLOAT64, T3_UINT32, T3_BOOLEAN, T3_STRING, T3_TIME };",
+            f"#define N_VR3 {len(types)}",
+            f"static const unsigned char VR3_TYPE[N_VR3] = {{{', '.join(types)}}};",
+            f"static const unsigned short VR3_INDEX[N_VR3] = {{{', '.join(index)}}};",
+        ]
+    )
 
 
 @dataclass(frozen=True)
@@ -189,8 +228,11 @@ class ModelPart:
 def _core(part: ModelPart, variables: list[Var], guid: str, fmi: str) -> str:
     refs = value_references(variables)
     inputs = [v for v in variables if v.causality == "input"]
-    if any(v.type != "Real" for v in inputs) or any(r != i for i, r in enumerate(refs[: len(inputs)])) \
-            or [v.causality for v in variables[: len(inputs)]] != ["input"] * len(inputs):
+    if (
+        any(v.type != "Real" for v in inputs)
+        or any(r != i for i, r in enumerate(refs[: len(inputs)]))
+        or [v.causality for v in variables[: len(inputs)]] != ["input"] * len(inputs)
+    ):
         raise ValueError("the inputs must be the first Real variables")
     counts = {t: sum(v.type == t for v in variables) for t in ("Real", "Integer", "Boolean", "String")}
     defines = [f"#define N_{t.upper()} {n}" for t, n in counts.items()]
@@ -199,7 +241,9 @@ def _core(part: ModelPart, variables: list[Var], guid: str, fmi: str) -> str:
     tables = {}
     for t in counts:
         rows = [f"    {_c_literal(v)}, /* {r}: {v.name} */" for v, r in zip(variables, refs) if v.type == t]
-        tables[t.lower() + "_start"] = "\n".join(rows) or "    0 /* no variable of this type (C99 has no empty array) */"
+        tables[t.lower() + "_start"] = (
+            "\n".join(rows) or "    0 /* no variable of this type (C99 has no empty array) */"
+        )
     values = {
         "guid": guid,
         "state_magic": _state_magic(guid),
@@ -223,12 +267,18 @@ def render_model_wrapper(part: ModelPart, variables: list[Var], guid: str, fmi: 
     """fmi2_wrapper.c or fmi3_wrapper.c: the FMI version's API layer around the core and ``part``; ``tool`` is the
     command the banner names as the generator."""
     name = wrapper_name(fmi)
-    values = {"core": _core(part, variables, guid, fmi), "about": part.about, "behaviour": part.behaviour,
-              "summary": part.summary}  # fmt: skip
+    values = {
+        "core": _core(part, variables, guid, fmi),
+        "about": part.about,
+        "behaviour": part.behaviour,
+        "summary": part.summary,
+    }
     if fmi == "3":
         values["vr3_tables"] = _vr3_tables(variables)
-    banner = (f"/* {name}: GENERATED by `{tool}` from codegen/templates/{name}.in, fmu_core.c.in and {part.source}."
-              " Do not edit by hand. */\n")  # fmt: skip
+    banner = (
+        f"/* {name}: GENERATED by `{tool}` from codegen/templates/{name}.in, fmu_core.c.in and {part.source}."
+        " Do not edit by hand. */\n"
+    )
     return banner + Template((TEMPLATES / f"{name}.in").read_text()).substitute(values)
 
 
@@ -253,10 +303,15 @@ def render_wrapper(prefix: str, variables: list[Var], guid: str, fmi: str = "2",
     inputs = [v.name for v in variables if v.causality == "input"]
     if inputs != [n for n, _, _ in MEASUREMENT + REFERENCE]:
         raise ValueError("the inputs must be the first Real variables, in the C API's struct order")
-    sub = {"prefix": prefix, "PREFIX": prefix.upper(), "n_diag": str(len(DIAG)),
-           "n_ctrl": str(len(controller_state(cfg))), "n_ctrl_dot": str(len(continuous_state(cfg))),
-           # rhs outputs beyond (ctrl_dot, diag), the forward mode and the prediction: not read, passed as NULL
-           "rhs_more": "".join(f" res[{i}] = NULL;" for i in range(2, len(rhs_outputs(cfg))))}  # fmt: skip
+    sub = {
+        "prefix": prefix,
+        "PREFIX": prefix.upper(),
+        "n_diag": str(len(DIAG)),
+        "n_ctrl": str(len(controller_state(cfg))),
+        "n_ctrl_dot": str(len(continuous_state(cfg))),
+        # rhs outputs beyond (ctrl_dot, diag), the forward mode and the prediction: not read, passed as NULL
+        "rhs_more": "".join(f" res[{i}] = NULL;" for i in range(2, len(rhs_outputs(cfg)))),
+    }
     part = ModelPart(
         includes=f'#include "{prefix}.h"\n#include "{prefix}_api.h"',
         state=f"    {prefix}_state st;",
@@ -265,14 +320,19 @@ def render_wrapper(prefix: str, variables: list[Var], guid: str, fmi: str = "2",
         about=f"The uuv-dsmc controller ({prefix}_api.h)",
         behaviour=Template(_CONTROLLER_BEHAVIOUR).substitute(sub),
         summary=Template(_CONTROLLER_SUMMARY).substitute(sub),
-    )  # fmt: skip
+    )
     return render_model_wrapper(part, variables, guid, fmi, "python -m codegen.fmu")
 
 
 def _scalar_variable3(var: Var, vr: int) -> str:
     tag = FMI3_TYPES[var.type]
-    attrs = [f"name={quoteattr(var.name)}", f'valueReference="{vr}"', f"description={quoteattr(var.description)}",
-             f'causality="{var.causality}"', f'variability="{var.variability}"']  # fmt: skip
+    attrs = [
+        f"name={quoteattr(var.name)}",
+        f'valueReference="{vr}"',
+        f"description={quoteattr(var.description)}",
+        f'causality="{var.causality}"',
+        f'variability="{var.variability}"',
+    ]
     if var.initial is not None:
         attrs.append(f'initial="{var.initial}"')
     if var.unit is not None:
@@ -286,15 +346,26 @@ def _scalar_variable3(var: Var, vr: int) -> str:
     return f"    <{tag} {' '.join(attrs)} start={quoteattr(_xml_value(var))}/>"
 
 
-def render_model_description3(variables: list[Var], token: str, description: str, step_size: float,
-                              version: str, identity: FmuIdentity = CONTROLLER) -> str:  # fmt: skip
+def render_model_description3(
+    variables: list[Var],
+    token: str,
+    description: str,
+    step_size: float,
+    version: str,
+    identity: FmuIdentity = CONTROLLER,
+) -> str:
     """FMI 3.0 modelDescription.xml text."""
     refs = value_references3(variables)
-    initial = "".join(f'    <InitialUnknown valueReference="{r}"/>\n' for v, r in zip(variables, refs)
-                      if v.causality == "output" and v.initial in ("calculated", "approx"))  # fmt: skip
+    initial = "".join(
+        f'    <InitialUnknown valueReference="{r}"/>\n'
+        for v, r in zip(variables, refs)
+        if v.causality == "output" and v.initial in ("calculated", "approx")
+    )
     used = sorted({v.unit for v in variables if v.unit is not None} | {"s"})
-    time = ('    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" unit="s"'
-            ' description="simulation time"/>')  # fmt: skip
+    time = (
+        '    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" unit="s"'
+        ' description="simulation time"/>'
+    )
     values = {
         **_identity_values(identity),
         "initial_unknowns": initial,
@@ -304,7 +375,9 @@ def render_model_description3(variables: list[Var], token: str, description: str
         "unit_definitions": "\n".join(_unit_definition(u) for u in used),
         "step_size": repr(step_size),
         "model_variables": "\n".join([time] + [_scalar_variable3(v, r) for v, r in zip(variables, refs)]),
-        "outputs": "\n".join(f'    <Output valueReference="{r}"/>' for v, r in zip(variables, refs) if v.causality == "output"),
+        "outputs": "\n".join(
+            f'    <Output valueReference="{r}"/>' for v, r in zip(variables, refs) if v.causality == "output"
+        ),
     }
     return Template((TEMPLATES / "modelDescription3.xml.in").read_text()).substitute(values)
 

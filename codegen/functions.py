@@ -41,8 +41,17 @@ from .domain import DOMAIN
 from .reciprocals import reciprocal_divisions
 
 # CTRL_DOT, DIAG and FLAGS are the law's vocabulary (symbolic.signals), named here too for this module's callers.
-__all__ = ["CTRL_DOT", "DIAG", "FLAGS", "PREDICTION_BOX", "rhs_outputs", "rhs_function", "step_function",
-           "step_status_function", "controller_functions"]  # fmt: skip
+__all__ = [
+    "CTRL_DOT",
+    "DIAG",
+    "FLAGS",
+    "PREDICTION_BOX",
+    "rhs_outputs",
+    "rhs_function",
+    "step_function",
+    "step_status_function",
+    "controller_functions",
+]
 
 IN_NAMES = list(INPUTS)
 #: Where the delay compensation's prediction stays: the C API's input domain (codegen/domain.py).
@@ -70,7 +79,11 @@ def _function(name: str, inputs: list, outputs: list, in_names: list[str], out_n
 
 def rhs_outputs(cfg: Config) -> tuple[str, ...]:
     """The rhs's output names for ``cfg``: ctrl_dot, diag, then mode (options.forward), pred (options.delay_steps)."""
-    return ("ctrl_dot", "diag") + (("mode",) if cfg.options.forward else ()) + (("pred",) if cfg.options.delay_steps else ())
+    return (
+        ("ctrl_dot", "diag")
+        + (("mode",) if cfg.options.forward else ())
+        + (("pred",) if cfg.options.delay_steps else ())
+    )
 
 
 def rhs_function(cfg: Config, name: str = "uuv_dsmc_rhs") -> ca.Function:
@@ -96,8 +109,9 @@ def step_status_function(cfg: Config, name: str = "uuv_dsmc_step_status") -> ca.
     """The step and its status flags (1/0, in the order of status_flag_names(options)) from one expression graph."""
     inputs, dt, st = _step(cfg)
     nxt = ca.vertcat(*st.ctrl_next)
-    return _function(name, inputs + [dt], [nxt, nxt[0:2], list(st.flags)], IN_NAMES + ["dt"],
-                     ["ctrl_next", "tau", "flags"])  # fmt: skip
+    return _function(
+        name, inputs + [dt], [nxt, nxt[0:2], list(st.flags)], IN_NAMES + ["dt"], ["ctrl_next", "tau", "flags"]
+    )
 
 
 def controller_functions(cfg: Config, prefix: str = "uuv_dsmc") -> list[ca.Function]:

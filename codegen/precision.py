@@ -12,9 +12,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = [
-    "BASE", "STATUS_HEADER", "ANALYSIS_DIR", "Precision", "DOUBLE", "FLOAT32", "PRECISIONS", "NAMES",
-    "by_name", "by_prefix",
-]  # fmt: skip
+    "BASE",
+    "STATUS_HEADER",
+    "ANALYSIS_DIR",
+    "Precision",
+    "DOUBLE",
+    "FLOAT32",
+    "PRECISIONS",
+    "NAMES",
+    "by_name",
+    "by_prefix",
+]
 
 #: The C prefix of every file and symbol of the controller (the double precision's own prefix).
 BASE = "uuv_dsmc"

@@ -209,4 +209,3 @@ static inline void {name}(casadi_real x, casadi_real* s, casadi_real* c) {{
   *c = ((q + 1) & 2) ? -b : b;
 }}
 """
-

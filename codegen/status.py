@@ -23,8 +23,18 @@ from symbolic.guards import FORWARD_FLAGS, STATUS_FLAGS, status_flag_names
 from .precision import BASE
 
 __all__ = [
-    "StatusBit", "ERRORS", "CONDITIONS", "STATUS_BITS", "ERROR_MASK", "ALL_BITS", "EVERY_BIT", "status_bits",
-    "all_bits", "bit", "bit_of_flag", "status_header",
+    "StatusBit",
+    "ERRORS",
+    "CONDITIONS",
+    "STATUS_BITS",
+    "ERROR_MASK",
+    "ALL_BITS",
+    "EVERY_BIT",
+    "status_bits",
+    "all_bits",
+    "bit",
+    "bit_of_flag",
+    "status_header",
 ]
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
@@ -49,10 +59,16 @@ class StatusBit:
 
 
 ERRORS = (
-    StatusBit("ERR_INPUT", 0, "null pointer, or an input outside the header's domain "
-              "(NaN, Inf included; dt outside (0, DT_MAX])"),
-    StatusBit("ERR_NUMERIC", 1, "a NaN or overflow inside the step "
-              "(unreachable for inputs in the domain and a state in the box)"),
+    StatusBit(
+        "ERR_INPUT",
+        0,
+        "null pointer, or an input outside the header's domain (NaN, Inf included; dt outside (0, DT_MAX])",
+    ),
+    StatusBit(
+        "ERR_NUMERIC",
+        1,
+        "a NaN or overflow inside the step (unreachable for inputs in the domain and a state in the box)",
+    ),
 )
 
 #: The header's comment of each status flag's bit (what the flag means in terms of the law).
@@ -86,7 +102,7 @@ def all_bits(options: Options | None = None) -> int:
 
 
 #: The default configuration's condition bits and status bits (the paper's law: no option's flag).
-CONDITIONS = status_bits()[len(ERRORS):]
+CONDITIONS = status_bits()[len(ERRORS) :]
 STATUS_BITS = ERRORS + CONDITIONS
 ERROR_MASK = sum(b.value for b in ERRORS)
 #: Every bit the default configuration's ctl_step may set.
@@ -112,7 +128,7 @@ def bit_of_flag(flag: str) -> StatusBit:
 def status_header(options: Options | None = None) -> str:
     """The text of uuv_dsmc_status.h (without its generated-file line): the macros of ``options``' bits."""
     bits_here = status_bits(options)
-    errors, conditions = bits_here[: len(ERRORS)], bits_here[len(ERRORS):]
+    errors, conditions = bits_here[: len(ERRORS)], bits_here[len(ERRORS) :]
     ok = f"{BASE.upper()}_OK"
     mask = f"{BASE.upper()}_ERROR_MASK"
     width = max(len(n) for n in (ok, mask, *(b.macro for b in bits_here)))
@@ -128,8 +144,11 @@ def status_header(options: Options | None = None) -> str:
         "error_mask": define(mask, "(" + " | ".join(b.macro for b in errors) + ")"),
         "conditions": bits(conditions),
         "ok": define(ok, "0u"),
-        "history_note": ("" if not (options and options.delay_steps) else
-                         "\n * With delay compensation, the history in the state still records the period\n"
-                         " * (tau_last, dt) when st and dt are valid (the API header)."),
+        "history_note": (
+            ""
+            if not (options and options.delay_steps)
+            else "\n * With delay compensation, the history in the state still records the period\n"
+            " * (tau_last, dt) when st and dt are valid (the API header)."
+        ),
     }
     return Template((TEMPLATES / "status.h.in").read_text()).substitute(values)

@@ -64,11 +64,28 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 from .config import VARIANTS, Config, ConfigError, load_config
 
 __all__ = [
-    "Exit", "UsageError", "parser", "command", "invoked_as", "INTERRUPTED", "interrupt_handler", "stop_if_interrupted",
-    "add_config_arguments", "configuration", "configurations", "config_from_args", "load_config_argument",
-    "GENERATED_FLAG", "add_generated_argument", "generated_folder",
-    "replacing", "write_text", "write_bytes", "write_files", "interrupts_deferred",
-]  # fmt: skip
+    "Exit",
+    "UsageError",
+    "parser",
+    "command",
+    "invoked_as",
+    "INTERRUPTED",
+    "interrupt_handler",
+    "stop_if_interrupted",
+    "add_config_arguments",
+    "configuration",
+    "configurations",
+    "config_from_args",
+    "load_config_argument",
+    "GENERATED_FLAG",
+    "add_generated_argument",
+    "generated_folder",
+    "replacing",
+    "write_text",
+    "write_bytes",
+    "write_files",
+    "interrupts_deferred",
+]
 
 
 class Exit(enum.IntEnum):
@@ -127,7 +144,8 @@ def command(main: Callable[..., int]) -> Callable[..., int]:
     def run(*args: Any, **kwargs: Any) -> int:
         INTERRUPTED.clear()
         ours = threading.current_thread() is threading.main_thread() and (
-            signal.getsignal(signal.SIGINT) is signal.default_int_handler)
+            signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        )
         previous = signal.signal(signal.SIGINT, interrupt_handler) if ours else None
         try:
             code = int(main(*args, **kwargs))
@@ -171,16 +189,27 @@ def stop_if_interrupted() -> None:
 # --- --config / --variant -----------------------------------------------------------------------------------------
 
 
-def add_config_arguments(ap: argparse.ArgumentParser, *, repeatable: bool = False, variant: bool = True,
-                         help: str = "TOML configuration (default: the paper's values)") -> None:  # fmt: skip
+def add_config_arguments(
+    ap: argparse.ArgumentParser,
+    *,
+    repeatable: bool = False,
+    variant: bool = True,
+    help: str = "TOML configuration (default: the paper's values)",
+) -> None:
     """``--config FILE.toml`` (``repeatable``: given once per configuration) and ``--variant paper|corrected``.
 
     The variant, where given, overrides every file's ``options.variant``;
     ``variant=False`` leaves it out (a command that runs both variants anyway).
     """
     if repeatable:
-        ap.add_argument("--config", type=Path, action="append", default=None, metavar="FILE",
-                        help=help + "; repeat it for several configurations, in order")  # fmt: skip
+        ap.add_argument(
+            "--config",
+            type=Path,
+            action="append",
+            default=None,
+            metavar="FILE",
+            help=help + "; repeat it for several configurations, in order",
+        )
     else:
         ap.add_argument("--config", type=Path, default=None, metavar="FILE", help=help)
     if variant:
@@ -235,8 +264,13 @@ GENERATED_FLAG = "--generated"
 
 def add_generated_argument(ap: argparse.ArgumentParser, default: Path, what: str = "the exported C to read") -> None:
     """``--generated DIR``: the folder of C written by ``python -m codegen.export`` (default: ``default``)."""
-    ap.add_argument(GENERATED_FLAG, type=Path, default=default, metavar="DIR",
-                    help=f"folder of {what} (default: {default}; write one with python -m codegen.export --out DIR)")
+    ap.add_argument(
+        GENERATED_FLAG,
+        type=Path,
+        default=default,
+        metavar="DIR",
+        help=f"folder of {what} (default: {default}; write one with python -m codegen.export --out DIR)",
+    )
 
 
 def generated_folder(folder: Path, required: Sequence[str], ap: argparse.ArgumentParser | None = None) -> Path:
@@ -308,6 +342,7 @@ def interrupts_deferred() -> Iterator[None]:
         yield
         return
     caught: list[int] = []
+
     def hold(signum: int, frame: Any) -> None:
         caught.append(signum)
         INTERRUPTED.set()

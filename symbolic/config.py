@@ -75,7 +75,10 @@ _RANGES = {
     "nonpositive": (lambda x: x <= 0, "<= 0 (hydrodynamic derivatives are negative by convention)"),
     "nonnegative": (lambda x: x >= 0, ">= 0"),
     # A lower actuator limit: ctl_init's 0 must lie in [lower, upper] (the upper one is > 0), so lower < upper too.
-    "lower_limit": (lambda x: x <= 0, "<= 0 (so that [options.tau_u_min, options.tau_u_max] holds ctl_init's tau_u = 0)"),
+    "lower_limit": (
+        lambda x: x <= 0,
+        "<= 0 (so that [options.tau_u_min, options.tau_u_max] holds ctl_init's tau_u = 0)",
+    ),
     "unit_open": (lambda x: 0 < x < 1, "in (0, 1)"),
     "acute": (lambda x: 0 < x < math.pi / 2, "in (0, pi/2)"),
 }
@@ -117,9 +120,12 @@ class Kind:
 KINDS = {
     "coefficient": Kind("coefficient", "a parameter of the vehicle model (1)"),
     "gain": Kind("gain", "a gain or rate of the law"),
-    "limit": Kind("limit", "a bound, floor, threshold, width or time constant the law clamps to, compares with or "
-                  "divides by"),
-    "count": Kind("count", "a whole number (of steps, of items) within the field's bounds", integer=True, float32=False),
+    "limit": Kind(
+        "limit", "a bound, floor, threshold, width or time constant the law clamps to, compares with or divides by"
+    ),
+    "count": Kind(
+        "count", "a whole number (of steps, of items) within the field's bounds", integer=True, float32=False
+    ),
 }
 
 
@@ -135,12 +141,21 @@ def kind_needs(kind: Kind) -> str:
     if not kind.float32:
         return "finite (not baked into the float32 C)"
     lo, hi = _sci(MAGNITUDE[0]), _sci(MAGNITUDE[1])
-    return (f"finite; 0 (where its sign allows) or a magnitude in [{lo}, {hi}], so that it and the constants "
-            "made of it are normal floats")
+    return (
+        f"finite; 0 (where its sign allows) or a magnitude in [{lo}, {hi}], so that it and the constants "
+        "made of it are normal floats"
+    )
 
 
-def _num(default: float | None, unit: str, source: str, allowed: str, doc: str, kind: str = "coefficient",
-         unset: str | None = None) -> Any:
+def _num(
+    default: float | None,
+    unit: str,
+    source: str,
+    allowed: str,
+    doc: str,
+    kind: str = "coefficient",
+    unset: str | None = None,
+) -> Any:
     """A real field: its sign (a key of _RANGES) and its kind (a key of KINDS) give its allowed range.
 
     ``unset``: the field may be left out (default None), and this says, as a TOML expression over the
@@ -154,8 +169,15 @@ def _num(default: float | None, unit: str, source: str, allowed: str, doc: str, 
 
 def _int(default: int, counts: str, source: str, lo: int, hi: int, doc: str, kind: str = "count") -> Any:
     """An integer field in [lo, hi] counting ``counts`` (range "integer"; unit "1": a count is dimensionless)."""
-    meta = {"unit": "1", "counts": counts, "source": source, "range": "integer", "bounds": (lo, hi), "doc": doc,
-            "kind": kind}  # fmt: skip
+    meta = {
+        "unit": "1",
+        "counts": counts,
+        "source": source,
+        "range": "integer",
+        "bounds": (lo, hi),
+        "doc": doc,
+        "kind": kind,
+    }
     return field(default=default, metadata=meta)
 
 
@@ -208,8 +230,12 @@ def allowed_range(f: dataclasses.Field) -> str:
     if not kind.float32:
         return statement + note
     lo, hi = _sci(MAGNITUDE[0]), _sci(MAGNITUDE[1])
-    window = {"positive": f"in [{lo}, {hi}]", "nonpositive": f"0 or in [-{hi}, -{lo}]",
-              "nonnegative": f"0 or in [{lo}, {hi}]", "lower_limit": f"0 or in [-{hi}, -{lo}]"}.get(sign, f"at least {lo}")  # an interval within (0, 1e18]
+    window = {
+        "positive": f"in [{lo}, {hi}]",
+        "nonpositive": f"0 or in [-{hi}, -{lo}]",
+        "nonnegative": f"0 or in [{lo}, {hi}]",
+        "lower_limit": f"0 or in [-{hi}, -{lo}]",
+    }.get(sign, f"at least {lo}")  # an interval within (0, 1e18]
     return f"{statement}, {window}{note}"
 
 
@@ -259,8 +285,10 @@ def float32_problem(where: str, value: float, f: dataclasses.Field) -> str | Non
     lo, hi = MAGNITUDE
     if lo <= abs(value) <= hi:
         return None
-    return (f"{where} = {value!r}: must be {allowed_range(f)} [{f.metadata['unit']}] (the float32 C holds it and "
-            "constants made of it, normal floats only within these magnitudes)")  # fmt: skip
+    return (
+        f"{where} = {value!r}: must be {allowed_range(f)} [{f.metadata['unit']}] (the float32 C holds it and "
+        "constants made of it, normal floats only within these magnitudes)"
+    )
 
 
 class _Validated:
@@ -373,8 +401,10 @@ class VehicleParams(_Validated):
         within a factor 2 of each other; else within one rounding of a double).
         ``damping``: the other fields (X_u, ..., N_rr), defaults where left out.
         """
-        vals = {n: _checked_number(f"{cls._section}.{n}", v, _DIAGONAL[n]) for n, v in (("m11", m11), ("m22", m22),
-                                                                                          ("m33", m33))}  # fmt: skip
+        vals = {
+            n: _checked_number(f"{cls._section}.{n}", v, _DIAGONAL[n])
+            for n, v in (("m11", m11), ("m22", m22), ("m33", m33))
+        }
         m = min(vals["m11"], vals["m22"])
         return cls(m=m, X_udot=m - vals["m11"], Y_vdot=m - vals["m22"], Iz=vals["m33"], N_rdot=0.0, **damping)
 
@@ -394,14 +424,18 @@ class VehicleParams(_Validated):
             )
         missing = [n for n in _DIAGONAL if n not in data]
         if missing:
-            raise ConfigError(f"[vehicle] gives {', '.join(n for n in _DIAGONAL if n in data)} without "
-                              f"{', '.join(missing)}: the diagonal masses m11, m22, m33 go together")  # fmt: skip
+            raise ConfigError(
+                f"[vehicle] gives {', '.join(n for n in _DIAGONAL if n in data)} without "
+                f"{', '.join(missing)}: the diagonal masses m11, m22, m33 go together"
+            )
         rest = {k: v for k, v in data.items() if k not in _DIAGONAL}
         names = {f.name for f in dataclasses.fields(cls)} - set(_SPLIT)
         unknown = sorted(set(rest) - names)
         if unknown:
-            raise ConfigError(f"[vehicle] has unknown key(s) {', '.join(unknown)}; allowed with m11, m22, m33: "
-                              f"{', '.join(sorted(names))}")  # fmt: skip
+            raise ConfigError(
+                f"[vehicle] has unknown key(s) {', '.join(unknown)}; allowed with m11, m22, m33: "
+                f"{', '.join(sorted(names))}"
+            )
         return cls.from_diagonal(data["m11"], data["m22"], data["m33"], **rest)
 
 
@@ -417,10 +451,17 @@ _SPLIT = ("m", "Iz", "X_udot", "Y_vdot", "N_rdot")
 #: signs from the diagonal, the fields it replaces, the units of its rows/columns' entries).
 MATRICES = {
     "M": ("mass matrix, rigid body + added mass", ("m11", "m22", "m33"), 1.0, _SPLIT + ("m11", "m22", "m33")),
-    "D": ("linear damping matrix of M nu_dot + C(nu) nu + D nu = tau", ("X_u", "Y_v", "N_r"), -1.0, ("X_u", "Y_v", "N_r")),
+    "D": (
+        "linear damping matrix of M nu_dot + C(nu) nu + D nu = tau",
+        ("X_u", "Y_v", "N_r"),
+        -1.0,
+        ("X_u", "Y_v", "N_r"),
+    ),
 }
-_MATRIX_UNITS = {"M": (("kg", "kg", "kg m"), ("kg", "kg", "kg m"), ("kg m", "kg m", "kg m^2")),
-                 "D": (("kg/s", "kg/s", "kg m/s"), ("kg/s", "kg/s", "kg m/s"), ("kg m/s", "kg m/s", "kg m^2/s"))}  # fmt: skip
+_MATRIX_UNITS = {
+    "M": (("kg", "kg", "kg m"), ("kg", "kg", "kg m"), ("kg m", "kg m", "kg m^2")),
+    "D": (("kg/s", "kg/s", "kg m/s"), ("kg/s", "kg/s", "kg m/s"), ("kg m/s", "kg m/s", "kg m^2/s")),
+}
 _AXES = ("surge", "sway", "yaw")
 
 
@@ -436,9 +477,15 @@ def _matrix(name: str, value: Any) -> list[list[float]]:
             where, unit = f"vehicle.{name}[{i}][{j}]", _MATRIX_UNITS[name][i][j]
             if i == j:  # what model (1) keeps: its sign checked here, its magnitude as the field it gives
                 sign = "positive" if name == "M" else "nonnegative"
-                cells.append(_checked_number(where, x, field(metadata={"unit": unit, "range": sign, "kind": "coefficient"})))
-            elif isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) \
-                    or abs(x) > sys.float_info.max:
+                cells.append(
+                    _checked_number(where, x, field(metadata={"unit": unit, "range": sign, "kind": "coefficient"}))
+                )
+            elif (
+                isinstance(x, bool)
+                or not isinstance(x, (int, float))
+                or not math.isfinite(x)
+                or abs(x) > sys.float_info.max
+            ):
                 raise ConfigError(f"{where} = {_shown(x)}: must be a finite real number [{unit}] (neglected, but read)")
             else:
                 cells.append(float(x))
@@ -460,8 +507,10 @@ def matrix_fields(data: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
             continue
         clash = [k for k in replaces if k in data]
         if clash:
-            raise ConfigError(f"[vehicle] gives {name} and {', '.join(clash)}: {name} (the {what}) gives "
-                              f"{', '.join(gives)}; give one or the other, not both")  # fmt: skip
+            raise ConfigError(
+                f"[vehicle] gives {name} and {', '.join(clash)}: {name} (the {what}) gives "
+                f"{', '.join(gives)}; give one or the other, not both"
+            )
         a = _matrix(name, out.pop(name))
         for k, key in enumerate(gives):
             out[key] = sign * a[k][k] if a[k][k] != 0 else 0.0
@@ -470,8 +519,10 @@ def matrix_fields(data: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
                 if i != j and a[i][j] != 0:
                     scale = math.sqrt(a[i][i] * a[j][j])
                     rel = f"{abs(a[i][j]) / scale:.3g}" if scale > 0 else "inf"
-                    notes.append(f"vehicle.{name}[{i}][{j}] = {a[i][j]!r} {_MATRIX_UNITS[name][i][j]} ({_AXES[i]}-"
-                                 f"{_AXES[j]}) neglected by model (1): {rel} of sqrt({name}[{i}][{i}] {name}[{j}][{j}])")
+                    notes.append(
+                        f"vehicle.{name}[{i}][{j}] = {a[i][j]!r} {_MATRIX_UNITS[name][i][j]} ({_AXES[i]}-"
+                        f"{_AXES[j]}) neglected by model (1): {rel} of sqrt({name}[{i}][{i}] {name}[{j}][{j}])"
+                    )
     return out, notes
 
 
@@ -490,19 +541,29 @@ class Gains(_Validated):
     ws1: float = _num(1.0, "kg/s^2", PAPER, "positive", "surge proportional reaching gain, eq. (21)", kind="gain")
     ws2: float = _num(1.0, "kg m^2/s^2", PAPER, "positive", "yaw proportional reaching gain, eq. (41)", kind="gain")
     gamma1: float = _num(
-        1.0, "N/m", GAMMA, "positive",
+        1.0,
+        "N/m",
+        GAMMA,
+        "positive",
         "adaptation gain of F1: F1_hat_dot = gamma1 (ue + c1 S1), eq. (23); V2 holds (F1 - F1_hat)^2/(2 gamma1)",
         kind="gain",
-    )  # fmt: skip
+    )
     gamma2: float = _num(
-        1.0, "N/m", GAMMA, "positive",
+        1.0,
+        "N/m",
+        GAMMA,
+        "positive",
         "adaptation gain of F2: F2_hat_dot = gamma2 alpha_ve, eq. (31) (+ vp cos(psi_e) S2 'corrected')",
         kind="gain",
-    )  # fmt: skip
+    )
     gamma3: float = _num(
-        1.0, "N m/rad", GAMMA, "positive",
-        "adaptation gain of F3: F3_hat_dot = gamma3 (re + c2 S2), eq. (43)", kind="gain",
-    )  # fmt: skip
+        1.0,
+        "N m/rad",
+        GAMMA,
+        "positive",
+        "adaptation gain of F3: F3_hat_dot = gamma3 (re + c2 S2), eq. (43)",
+        kind="gain",
+    )
 
 
 @dataclass(frozen=True)
@@ -516,11 +577,13 @@ class Options(_Validated):
         "F2 adaptive law: 'paper' F2_hat_dot = alpha_ve (31); "
         "'corrected' adds vp cos(psi_e) S2, cancelling the certainty-equivalence residual of Q2_dot",
     )
-    switching: str = _choice(
-        "sign", SWITCHING, "switching function in (21), (41): sgn(S), sat(S/phi) or tanh(S/phi)"
-    )
+    switching: str = _choice("sign", SWITCHING, "switching function in (21), (41): sgn(S), sat(S/phi) or tanh(S/phi)")
     boundary_layer: float = _num(
-        0.1, "same as S", "uuv-dsmc option", "positive", "phi of sat/tanh switching; unused with 'sign'",
+        0.1,
+        "same as S",
+        "uuv-dsmc option",
+        "positive",
+        "phi of sat/tanh switching; unused with 'sign'",
         kind="limit",
     )
     guards: bool = _flag(
@@ -529,60 +592,99 @@ class Options(_Validated):
         "off only for the proof, which concerns the region where they are inactive",
     )
     vp_min: float = _num(
-        0.05, "m/s", "uuv-dsmc guard", "positive",
+        0.05,
+        "m/s",
+        "uuv-dsmc guard",
+        "positive",
         "floor of the reference speed vp used in divisions (Assumption 1 asks vp >= vp_min > 0)",
         kind="limit",
-    )  # fmt: skip
+    )
     rd_den_min: float = _num(
-        0.05, "m/s", "uuv-dsmc guard", "positive",
-        "floor of |vp cos(psi_e)|, the divisor of rd (26), keeping its sign", kind="limit",
-    )  # fmt: skip
-    tau_u_max: float = _num(2000.0, "N", "uuv-dsmc guard", "positive", "surge force limit |tau_u| <= tau_u_max", kind="limit")
+        0.05,
+        "m/s",
+        "uuv-dsmc guard",
+        "positive",
+        "floor of |vp cos(psi_e)|, the divisor of rd (26), keeping its sign",
+        kind="limit",
+    )
+    tau_u_max: float = _num(
+        2000.0, "N", "uuv-dsmc guard", "positive", "surge force limit |tau_u| <= tau_u_max", kind="limit"
+    )
     tau_u_min: float | None = _num(
-        None, "N", "uuv-dsmc guard", "lower_limit",
+        None,
+        "N",
+        "uuv-dsmc guard",
+        "lower_limit",
         "astern surge force limit, tau_u_min <= tau_u <= tau_u_max; left out: -tau_u_max (symmetric). For thrusters "
         "weaker astern (+239 N ahead, -133 N astern). At most 0, as the box of the controller state must hold "
         "ctl_init's tau_u = 0; 0 itself is allowed, for a vehicle that cannot reverse (the clamp, the anti-windup "
         "and SATURATED then act at tau_u = 0: where the law asks to brake, SATURATED reports the shortfall)",
-        kind="limit", unset="-tau_u_max",
-    )  # fmt: skip
-    tau_r_max: float = _num(1000.0, "N m", "uuv-dsmc guard", "positive", "yaw torque limit |tau_r| <= tau_r_max", kind="limit")
+        kind="limit",
+        unset="-tau_u_max",
+    )
+    tau_r_max: float = _num(
+        1000.0, "N m", "uuv-dsmc guard", "positive", "yaw torque limit |tau_r| <= tau_r_max", kind="limit"
+    )
     projection: bool = _flag(
         True,
         "project each F_i_hat onto [-F_i_hat_max, F_i_hat_max]: its rate is zeroed at a bound where it points "
         "outward, and the Euler step clamps it into the interval (with guards on)",
-    )  # fmt: skip
+    )
     F1_hat_max: float = _num(
-        2000.0, "N",
-        F_BOUND.format(peak="236 N (sinusoid, +0.3 rad)",
-                       why="tracking holds tau_u = -F1 (13), so |F1| > tau_u_max (2000 N) cannot be tracked"),
-        "positive", "projection bound of F1_hat (assumed |F1| <= F1_hat_max)", kind="limit",
-    )  # fmt: skip
+        2000.0,
+        "N",
+        F_BOUND.format(
+            peak="236 N (sinusoid, +0.3 rad)",
+            why="tracking holds tau_u = -F1 (13), so |F1| > tau_u_max (2000 N) cannot be tracked",
+        ),
+        "positive",
+        "projection bound of F1_hat (assumed |F1| <= F1_hat_max)",
+        kind="limit",
+    )
     F2_hat_max: float = _num(
-        1000.0, "N",
-        F_BOUND.format(peak="7.5 N (circle, +0.3 rad)",
-                       why="|F2| <= m11 |u r| + d22 |v| + |tau_w2| = 645 + 300 + 31 N at |u| = 3 m/s, "
-                           "|r| = 1 rad/s, |v| = 1 m/s and (45) with |lambda| <= 2"),
-        "positive", "projection bound of F2_hat (assumed |F2| <= F2_hat_max)", kind="limit",
-    )  # fmt: skip
+        1000.0,
+        "N",
+        F_BOUND.format(
+            peak="7.5 N (circle, +0.3 rad)",
+            why="|F2| <= m11 |u r| + d22 |v| + |tau_w2| = 645 + 300 + 31 N at |u| = 3 m/s, "
+            "|r| = 1 rad/s, |v| = 1 m/s and (45) with |lambda| <= 2",
+        ),
+        "positive",
+        "projection bound of F2_hat (assumed |F2| <= F2_hat_max)",
+        kind="limit",
+    )
     F3_hat_max: float = _num(
-        1000.0, "N m",
-        F_BOUND.format(peak="49 N m (sinusoid, +0.3 rad)",
-                       why="tracking holds tau_r = -F3 (33), so |F3| > tau_r_max (1000 N m) cannot be tracked"),
-        "positive", "projection bound of F3_hat (assumed |F3| <= F3_hat_max)", kind="limit",
-    )  # fmt: skip
-    dt_max: float = _num(1.0, "s", "uuv-dsmc C API", "positive", "largest controller period the C API accepts", kind="limit")
+        1000.0,
+        "N m",
+        F_BOUND.format(
+            peak="49 N m (sinusoid, +0.3 rad)",
+            why="tracking holds tau_r = -F3 (33), so |F3| > tau_r_max (1000 N m) cannot be tracked",
+        ),
+        "positive",
+        "projection bound of F3_hat (assumed |F3| <= F3_hat_max)",
+        kind="limit",
+    )
+    dt_max: float = _num(
+        1.0, "s", "uuv-dsmc C API", "positive", "largest controller period the C API accepts", kind="limit"
+    )
     yaw_gain_min: float = _num(
-        0.1, "1", "uuv-dsmc status", "positive",
+        0.1,
+        "1",
+        "uuv-dsmc status",
+        "positive",
         "status threshold: effective yaw input gain (1 - d rd/d r) below this is reported as low",
         kind="limit",
-    )  # fmt: skip
+    )
     delay_steps: int = _int(
-        0, "control periods", "uuv-dsmc delay compensation (issue 23)", 0, DELAY_STEPS_MAX,
+        0,
+        "control periods",
+        "uuv-dsmc delay compensation (issue 23)",
+        0,
+        DELAY_STEPS_MAX,
         "measurement delay to compensate, in control periods (a count): the controller keeps the last N "
         "(tau_u, tau_r, dt) it applied and predicts the measured eta, nu over them with model (1) before "
         "the law (symbolic.predictor); 0 = off",
-    )  # fmt: skip
+    )
     forward: bool = _flag(
         False,
         "forward tracking (docs/forward.md): a supervisor approaches the trajectory bow first by line-of-sight "
@@ -616,71 +718,124 @@ class ForwardParams(_Validated):
 
     _section = "forward"
     psi_on: float = _num(
-        0.6, "rad", FORWARD, "acute", "handover to the paper's law needs |psi_e| <= psi_on (heading off the course)", kind="limit"
+        0.6,
+        "rad",
+        FORWARD,
+        "acute",
+        "handover to the paper's law needs |psi_e| <= psi_on (heading off the course)",
+        kind="limit",
     )
     psi_off: float = _num(
-        1.2, "rad", FORWARD, "acute",
+        1.2,
+        "rad",
+        FORWARD,
+        "acute",
         "back to approach where |psi_e| > psi_off; > psi_on, and < pi/2 so (26) is never used near its singularity",
         kind="limit",
-    )  # fmt: skip
+    )
     e_on: float = _num(2.0, "m", FORWARD, "positive", "handover needs e = |(x - xd, y - yd)| <= e_on", kind="limit")
     e_off: float = _num(8.0, "m", FORWARD, "positive", "back to approach where e > e_off (> e_on)", kind="limit")
     lead_on: float = _num(
-        0.5, "m", FORWARD, "nonnegative",
+        0.5,
+        "m",
+        FORWARD,
+        "nonnegative",
         "handover needs the vehicle at most lead_on ahead of the reference point along its course "
         "(further ahead, (8) would command reverse surge)",
         kind="limit",
-    )  # fmt: skip
+    )
     speed_on: float = _num(
-        0.03, "m/s", FORWARD, "positive",
+        0.03,
+        "m/s",
+        FORWARD,
+        "positive",
         "handover needs the speed U = sgn(u) |(u, v)| within speed_on of vp (the approach's integral action then "
         "holds the lumped F1 at the speed the paper's law will track with)",
         kind="limit",
-    )  # fmt: skip
+    )
     lookahead: float = _num(
-        10.0, "m", LOS, "positive", "line-of-sight lookahead Delta: desired course psi_d + atan(-cross/Delta)", kind="limit"
+        10.0,
+        "m",
+        LOS,
+        "positive",
+        "line-of-sight lookahead Delta: desired course psi_d + atan(-cross/Delta)",
+        kind="limit",
     )
     turn_rate: float = _num(
-        0.5, "rad/s", FORWARD, "positive",
+        0.5,
+        "rad/s",
+        FORWARD,
+        "positive",
         "approach yaw rate gain: commanded rate = feedforward - turn_rate sin(chi), -turn_rate sgn(sin chi) beyond "
         "+-pi/2 (chi: heading minus line-of-sight course)",
         kind="gain",
-    )  # fmt: skip
+    )
     speed_margin: float = _num(
-        0.7, "1", FORWARD, "unit_open",
+        0.7,
+        "1",
+        FORWARD,
+        "unit_open",
         "approach surge speed vp (1 - speed_margin along/sqrt(speed_scale^2 + along^2)): between "
         "(1 -+ speed_margin) vp, forward always",
         kind="gain",
-    )  # fmt: skip
-    speed_scale: float = _num(5.0, "m", FORWARD, "positive", "along-track distance over which the approach speed adapts", kind="limit")
+    )
+    speed_scale: float = _num(
+        5.0, "m", FORWARD, "positive", "along-track distance over which the approach speed adapts", kind="limit"
+    )
     k_u: float = _num(
-        0.5, "1/s", FORWARD, "positive", "approach speed loop gain: tau_u -> m11 k_u (u_a - U) - F1_approach, U = sgn(u) |(u, v)|", kind="gain"
+        0.5,
+        "1/s",
+        FORWARD,
+        "positive",
+        "approach speed loop gain: tau_u -> m11 k_u (u_a - U) - F1_approach, U = sgn(u) |(u, v)|",
+        kind="gain",
     )
     k_r: float = _num(
-        2.0, "1/s", FORWARD, "positive", "approach yaw rate loop gain: tau_r -> m33 k_r (r_a - r) - (m11 - m22) u v - F3_approach", kind="gain"
+        2.0,
+        "1/s",
+        FORWARD,
+        "positive",
+        "approach yaw rate loop gain: tau_r -> m33 k_r (r_a - r) - (m11 - m22) u v - F3_approach",
+        kind="gain",
     )
     ki_u: float = _num(
-        0.1, "1/s^2", FORWARD, "positive",
+        0.1,
+        "1/s^2",
+        FORWARD,
+        "positive",
         "approach speed integral gain: F1_approach_dot = -ki_u m11 (u_a - U), so F1_approach estimates the lumped F1 of (13) "
         "(s^2 + k_u s + ki_u: damping k_u/(2 sqrt(ki_u)))",
         kind="gain",
-    )  # fmt: skip
+    )
     ki_r: float = _num(
-        0.25, "1/s^2", FORWARD, "positive",
+        0.25,
+        "1/s^2",
+        FORWARD,
+        "positive",
         "approach yaw integral gain: F3_approach_dot = -ki_r m33 (r_a - r), F3_approach estimates the lumped F3 of (33)",
         kind="gain",
-    )  # fmt: skip
+    )
     input_lag: float = _num(
-        0.3, "s", FORWARD, "positive",
+        0.3,
+        "s",
+        FORWARD,
+        "positive",
         "in approach, tau_u and tau_r follow their commands with this time constant (integrated like T1, T2, "
         "so tau is continuous across a switch)",
         kind="limit",
-    )  # fmt: skip
+    )
 
-    warm_start: bool = field(default=False, metadata={"flag": True, "source": FORWARD, "doc": (
-        "true: the approach's integral action is F1_hat, F3_hat themselves (no F1_approach, F3_approach state), so the "
-        "paper's law starts from the lumped terms measured in approach; false: the F_i_hat are held in approach"
-    )})  # fmt: skip
+    warm_start: bool = field(
+        default=False,
+        metadata={
+            "flag": True,
+            "source": FORWARD,
+            "doc": (
+                "true: the approach's integral action is F1_hat, F3_hat themselves (no F1_approach, F3_approach state), so the "
+                "paper's law starts from the lumped terms measured in approach; false: the F_i_hat are held in approach"
+            ),
+        },
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -702,7 +857,12 @@ class Config:
     forward: ForwardParams = field(default_factory=ForwardParams)
 
     def __post_init__(self) -> None:
-        for name, cls in (("vehicle", VehicleParams), ("gains", Gains), ("options", Options), ("forward", ForwardParams)):
+        for name, cls in (
+            ("vehicle", VehicleParams),
+            ("gains", Gains),
+            ("options", Options),
+            ("forward", ForwardParams),
+        ):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(f"{name} must be a {cls.__name__}, got {type(getattr(self, name)).__name__}")
         # What the float32 build needs of every field a Config bakes into the C (Kind.float32).
@@ -716,9 +876,7 @@ class Config:
         sections = {"vehicle": VehicleParams, "gains": Gains, "options": Options, "forward": ForwardParams}
         unknown = sorted(set(data) - set(sections))
         if unknown:
-            raise ConfigError(
-                f"unknown section(s) {', '.join(unknown)}; allowed: {', '.join(sorted(sections))}"
-            )
+            raise ConfigError(f"unknown section(s) {', '.join(unknown)}; allowed: {', '.join(sorted(sections))}")
         return cls(**{k: sec.from_mapping(data.get(k, {})) for k, sec in sections.items()})
 
     def with_options(self, **changes: Any) -> "Config":
@@ -756,14 +914,18 @@ def _read_toml(p: Path) -> dict[str, Any]:
         ) from None
     for n, line in enumerate(text.splitlines(), 1):
         if line.count(".") > MAX_DOTS_PER_LINE:
-            raise ConfigError(f"configuration file {p}, line {n}: more than {MAX_DOTS_PER_LINE} '.' on one line; "
-                              "a configuration key has two parts (section.key)")  # fmt: skip
+            raise ConfigError(
+                f"configuration file {p}, line {n}: more than {MAX_DOTS_PER_LINE} '.' on one line; "
+                "a configuration key has two parts (section.key)"
+            )
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"configuration file {p} is not valid TOML: {exc}") from None
     except RecursionError:
-        raise ConfigError(f"configuration file {p} is not a configuration: arrays or tables nested too deeply") from None
+        raise ConfigError(
+            f"configuration file {p} is not a configuration: arrays or tables nested too deeply"
+        ) from None
     except ValueError as exc:  # an integer literal beyond Python's 4300 digits
         raise ConfigError(f"configuration file {p} is not usable TOML: {str(exc).split(';')[0]}") from None
 

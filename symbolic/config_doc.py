@@ -17,9 +17,22 @@ from pathlib import Path
 from typing import Any
 
 from . import cli
-from .config import (KINDS, MAGNITUDE, MAX_FILE_BYTES, Config, ConfigError, ForwardParams, Gains, Options,
-                     VehicleParams, _sci,
-                     allowed_range, field_kind, kind_needs, matrix_fields)  # fmt: skip
+from .config import (
+    KINDS,
+    MAGNITUDE,
+    MAX_FILE_BYTES,
+    Config,
+    ConfigError,
+    ForwardParams,
+    Gains,
+    Options,
+    VehicleParams,
+    _sci,
+    allowed_range,
+    field_kind,
+    kind_needs,
+    matrix_fields,
+)
 
 __all__ = ["REFRESH", "SECTIONS", "configuration_markdown", "main"]
 
@@ -27,12 +40,22 @@ REFRESH = "python -m symbolic.config_doc --out docs/configuration.md"
 
 #: TOML section -> the dataclass it fills, in the order of the page.
 SECTIONS: tuple[tuple[str, type], ...] = (
-    ("vehicle", VehicleParams), ("gains", Gains), ("options", Options), ("forward", ForwardParams),
-)  # fmt: skip
+    ("vehicle", VehicleParams),
+    ("gains", Gains),
+    ("options", Options),
+    ("forward", ForwardParams),
+)
 
-_COMMANDS = ("python -m codegen.export", "python -m codegen.fmu", "python -m symbolic.prove", "python -m validation",
-             "python -m validation.reproduce", "python -m validation.fmu", "python -m validation.tune",
-             "python -m validation.tune.floor --tuned TUNED.toml")  # fmt: skip
+_COMMANDS = (
+    "python -m codegen.export",
+    "python -m codegen.fmu",
+    "python -m symbolic.prove",
+    "python -m validation",
+    "python -m validation.reproduce",
+    "python -m validation.fmu",
+    "python -m validation.tune",
+    "python -m validation.tune.floor --tuned TUNED.toml",
+)
 
 
 def _toml_value(value: Any) -> str:
@@ -64,14 +87,17 @@ def _cell(text: str) -> str:
 
 
 def _section_table(name: str, cls: type) -> list[str]:
-    lines = [f"## `[{name}]`: {cls.__doc__.strip().splitlines()[0]}", "",
-             "| field | default | unit | allowed | kind | source | meaning |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        f"## `[{name}]`: {cls.__doc__.strip().splitlines()[0]}",
+        "",
+        "| field | default | unit | allowed | kind | source | meaning |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for f in dataclasses.fields(cls):
         unit = f.metadata.get("unit", "")
         # A field that may be left out: the expression it then stands for, in the section's fields.
         default = f"`{f.metadata['unset']}`" if "unset" in f.metadata else f"`{_toml_value(f.default)}`"
-        row = (f"`{f.name}`", default, unit, _allowed(f), _kind(f), f.metadata["source"],
-               f.metadata["doc"])  # fmt: skip
+        row = (f"`{f.name}`", default, unit, _allowed(f), _kind(f), f.metadata["source"], f.metadata["doc"])
         lines.append("| " + " | ".join(_cell(c) for c in row) + " |")
     return lines + [""]
 
@@ -80,8 +106,12 @@ def _defaults_toml() -> list[str]:
     lines = []
     for name, cls in SECTIONS:
         lines.append(f"[{name}]")
-        lines += [f"# {f.name} = ...  (left out: {f.metadata['unset']})" if "unset" in f.metadata
-                  else f"{f.name} = {_toml_value(f.default)}" for f in dataclasses.fields(cls)]  # fmt: skip
+        lines += [
+            f"# {f.name} = ...  (left out: {f.metadata['unset']})"
+            if "unset" in f.metadata
+            else f"{f.name} = {_toml_value(f.default)}"
+            for f in dataclasses.fields(cls)
+        ]
         lines.append("")
     return lines[:-1]
 
@@ -100,8 +130,10 @@ def _example_error(**options: float) -> str:
 
 #: The example of the page's section on M and D: the shipped test vehicle's (docs/plants.md; D = -[[X_u, 0, 0], [0, Y_v, Y_r],
 #: [0, N_v, N_r]] of validation/sim/vehicles/twin.py, its linear damping).
-_MATRICES_EXAMPLE = {"M": [[205.0, 0.0, 0.0], [0.0, 270.0, 19.0], [0.0, 19.0, 95.0]],
-                     "D": [[35.0, 0.0, 0.0], [0.0, 110.0, 15.0], [0.0, 12.0, 55.0]]}  # fmt: skip
+_MATRICES_EXAMPLE = {
+    "M": [[205.0, 0.0, 0.0], [0.0, 270.0, 19.0], [0.0, 19.0, 95.0]],
+    "D": [[35.0, 0.0, 0.0], [0.0, 110.0, 15.0], [0.0, 12.0, 55.0]],
+}
 
 
 def _vehicle_model_terms() -> list[str]:
@@ -230,9 +262,16 @@ def configuration_markdown() -> str:
     ]
     for name, cls in SECTIONS:
         lines += _section_table(name, cls)
-    lines += ["## Every default, as a TOML file", "",
-              "A complete configuration file with the defaults above, to copy and edit:", "", "```toml",
-              *_defaults_toml(), "```", ""]  # fmt: skip
+    lines += [
+        "## Every default, as a TOML file",
+        "",
+        "A complete configuration file with the defaults above, to copy and edit:",
+        "",
+        "```toml",
+        *_defaults_toml(),
+        "```",
+        "",
+    ]
     lines += _vehicle_model_terms()  # after the defaults' file, the page's first TOML block
     return "\n".join(lines)
 

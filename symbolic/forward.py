@@ -42,10 +42,24 @@ from .config import Config, ForwardParams, VehicleParams
 from .signals import Signals, measured_rates
 
 __all__ = [
-    "path_errors", "los_direction", "sideslip", "los_heading_error", "turn_direction", "approach_speed",
-    "approach_yaw_rate", "signed_speed", "approach_commands", "approach_rates", "handover", "leaves_track",
-    "in_track", "next_mode", "ApproachQuantities", "approach_quantities", "TRACKING_MIN",
-]  # fmt: skip
+    "path_errors",
+    "los_direction",
+    "sideslip",
+    "los_heading_error",
+    "turn_direction",
+    "approach_speed",
+    "approach_yaw_rate",
+    "signed_speed",
+    "approach_commands",
+    "approach_rates",
+    "handover",
+    "leaves_track",
+    "in_track",
+    "next_mode",
+    "ApproachQuantities",
+    "approach_quantities",
+    "TRACKING_MIN",
+]
 
 #: A stored ``tracking`` at or above this is the track mode (the step writes exactly 0 or 1).
 TRACKING_MIN = 0.5
@@ -235,8 +249,23 @@ def approach_quantities(m: Backend, cfg: Config, s: Signals, q: Any, F1_int: Any
     T1, T2, I1, _, I3 = guards.anti_windup_rates(m, o, s.tau_u, s.tau_r, (T1, T2, I1, 0, I3))
     e2 = q.xe**2 + q.ye**2
     return ApproachQuantities(
-        along=along, cross=cross, e2=e2, cos_phi=cos_phi, sin_phi=sin_phi, phi_dot=phi_dot, sin_b=sin_b, cos_b=cos_b,
-        sin_chi=sin_chi, cos_chi=cos_chi, sigma=sigma, U=U, u_a=u_a, r_a=r_a, tau_u_cmd=tau_u_cmd,
-        tau_r_cmd=tau_r_cmd, rates=(T1, T2, I1, I3),
-        enters=handover(m, fp, q.cos_e, e2, along, U, q.vp), leaves=leaves_track(m, fp, q.cos_e, e2),
-    )  # fmt: skip
+        along=along,
+        cross=cross,
+        e2=e2,
+        cos_phi=cos_phi,
+        sin_phi=sin_phi,
+        phi_dot=phi_dot,
+        sin_b=sin_b,
+        cos_b=cos_b,
+        sin_chi=sin_chi,
+        cos_chi=cos_chi,
+        sigma=sigma,
+        U=U,
+        u_a=u_a,
+        r_a=r_a,
+        tau_u_cmd=tau_u_cmd,
+        tau_r_cmd=tau_r_cmd,
+        rates=(T1, T2, I1, I3),
+        enters=handover(m, fp, q.cos_e, e2, along, U, q.vp),
+        leaves=leaves_track(m, fp, q.cos_e, e2),
+    )

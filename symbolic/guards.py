@@ -34,10 +34,25 @@ from .backend import Backend
 from .config import Options
 
 __all__ = [
-    "signed_floor", "pushes_out", "held", "anti_windup_rates", "projects", "estimate_bounds", "project_rate",
-    "clamp_inputs", "clamp_estimates", "clamp_estimate", "euler_step", "euler_step_estimates", "STATUS_FLAGS", "FORWARD_FLAGS",
-    "status_flag_names", "status_flags", "supervised_flags", "vp_below_min",
-]  # fmt: skip
+    "signed_floor",
+    "pushes_out",
+    "held",
+    "anti_windup_rates",
+    "projects",
+    "estimate_bounds",
+    "project_rate",
+    "clamp_inputs",
+    "clamp_estimates",
+    "clamp_estimate",
+    "euler_step",
+    "euler_step_estimates",
+    "STATUS_FLAGS",
+    "FORWARD_FLAGS",
+    "status_flag_names",
+    "status_flags",
+    "supervised_flags",
+    "vp_below_min",
+]
 
 STATUS_FLAGS = ("singular_guard", "yaw_gain_low", "reverse", "saturated")
 #: The flag options.forward adds after STATUS_FLAGS: the supervisor is in its approach mode.
@@ -164,8 +179,7 @@ def status_flags(
     """
     one, zero = 1, 0
     singular = m.logic_or(vp_below_min(m, vp_sq, o.vp_min), m.abs(rd_den_raw) < o.rd_den_min)
-    sat_u = (m.abs(tau_u) >= o.tau_u_max if o.tau_u_symmetric
-             else m.logic_or(tau_u >= o.tau_u_max, tau_u <= o.tau_u_lo))  # fmt: skip
+    sat_u = m.abs(tau_u) >= o.tau_u_max if o.tau_u_symmetric else m.logic_or(tau_u >= o.tau_u_max, tau_u <= o.tau_u_lo)
     sat = m.logic_or(sat_u, m.abs(tau_r) >= o.tau_r_max)
     return (
         m.if_else(singular, one, zero),

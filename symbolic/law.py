@@ -25,10 +25,26 @@ from .predictor import PredictionBox
 from .signals import CTRL, Signals, extra_state, forward_state, measured_rates
 
 __all__ = [
-    "alpha_v", "E", "ud", "alpha_vd", "S1", "F1_hat_dot", "T1", "rd", "F2_hat_dot",
-    "Q2", "S2", "F3_hat_dot", "T2", "switch", "certainty_equivalent_rates",
-    "LawQuantities", "law_quantities", "ControllerStep", "controller_step",
-]  # fmt: skip
+    "alpha_v",
+    "E",
+    "ud",
+    "alpha_vd",
+    "S1",
+    "F1_hat_dot",
+    "T1",
+    "rd",
+    "F2_hat_dot",
+    "Q2",
+    "S2",
+    "F3_hat_dot",
+    "T2",
+    "switch",
+    "certainty_equivalent_rates",
+    "LawQuantities",
+    "law_quantities",
+    "ControllerStep",
+    "controller_step",
+]
 
 #: An additive term of alpha_vd (9) as a function of (m, vp, sin_e, cos_e): docs/forward.md's candidate (b).
 AlphaVdTerm = Callable[[Backend, Any, Any, Any], Any]
@@ -74,20 +90,33 @@ def F1_hat_dot(g: Gains, ue: Any, S1_: Any) -> Any:
 
 
 def T1(
-    m: Backend, g: Gains, opts: Options, m11: float,
-    F1_hat: Any, tau_u: Any, F1_hat_dot_: Any, xe_dot: Any, ue: Any, S1_: Any,
-) -> Any:  # fmt: skip
+    m: Backend,
+    g: Gains,
+    opts: Options,
+    m11: float,
+    F1_hat: Any,
+    tau_u: Any,
+    F1_hat_dot_: Any,
+    xe_dot: Any,
+    ue: Any,
+    S1_: Any,
+) -> Any:
     """tau_u_dot = -c1 (F1_hat + tau_u) - F1_hat_dot - xe_dot - m11 ue - ks1 sgn(S1) - ws1 S1, eq. (21)."""
-    return (
-        -g.c1 * (F1_hat + tau_u) - F1_hat_dot_ - xe_dot - m11 * ue
-        - g.ks1 * switch(m, opts, S1_) - g.ws1 * S1_
-    )  # fmt: skip
+    return -g.c1 * (F1_hat + tau_u) - F1_hat_dot_ - xe_dot - m11 * ue - g.ks1 * switch(m, opts, S1_) - g.ws1 * S1_
 
 
 def rd(
-    g: Gains, m22: float, psi_d_dot: Any, vp_dot: Any, sin_e: Any,
-    den: Any, F2_hat: Any, Q1: Any, alpha_ve: Any, ye: Any,
-) -> Any:  # fmt: skip
+    g: Gains,
+    m22: float,
+    psi_d_dot: Any,
+    vp_dot: Any,
+    sin_e: Any,
+    den: Any,
+    F2_hat: Any,
+    Q1: Any,
+    alpha_ve: Any,
+    ye: Any,
+) -> Any:
     """Desired yaw rate, eq. (26), with den = vp cos(psi_e) (singular at 0; guarded by the caller)."""
     return psi_d_dot + (-vp_dot * sin_e - F2_hat / m22 - Q1 - g.k3 * alpha_ve - ye / m22) / den
 
@@ -119,14 +148,19 @@ def F3_hat_dot(g: Gains, re: Any, S2_: Any) -> Any:
 
 
 def T2(
-    m: Backend, g: Gains, opts: Options, m33: float,
-    F3_hat: Any, tau_r: Any, F3_hat_dot_: Any, re: Any, Q2_dot: Any, S2_: Any,
-) -> Any:  # fmt: skip
+    m: Backend,
+    g: Gains,
+    opts: Options,
+    m33: float,
+    F3_hat: Any,
+    tau_r: Any,
+    F3_hat_dot_: Any,
+    re: Any,
+    Q2_dot: Any,
+    S2_: Any,
+) -> Any:
     """tau_r_dot = -c2 (F3_hat + tau_r) - F3_hat_dot - m33 re - m33 Q2_dot - ks2 sgn(S2) - ws2 S2, eq. (41)."""
-    return (
-        -g.c2 * (F3_hat + tau_r) - F3_hat_dot_ - m33 * re - m33 * Q2_dot
-        - g.ks2 * switch(m, opts, S2_) - g.ws2 * S2_
-    )  # fmt: skip
+    return -g.c2 * (F3_hat + tau_r) - F3_hat_dot_ - m33 * re - m33 * Q2_dot - g.ks2 * switch(m, opts, S2_) - g.ws2 * S2_
 
 
 def certainty_equivalent_rates(m: Backend, cfg: Config, s: Signals, v_dot: Any = None) -> dict[Any, Any]:
@@ -267,12 +301,41 @@ def law_quantities(
     flags = guards.status_flags(m, o, vp_sq, den_raw, yaw_gain, cos_e, s.tau_u, s.tau_r)
 
     return LawQuantities(
-        psi_d=psi_d, vp=vp, vp_dot=vp_dot, psi_d_dot=psi_d_dot, sin_e=sin_e, cos_e=cos_e,
-        psi_e=reference.psi_e(m, sin_e, cos_e), xe=xe, ye=ye, xe_dot=xe_dot, ye_dot=ye_dot,
-        E=E_, alpha_v=av, ud=ud_, alpha_vd=avd, ue=ue, alpha_ve=ave, S1=S1_, F1_hat_dot=F1d,
-        T1=T1_, Q1=Q1, rd=rd_, re=re, Q2=Q2_, Q2_dot=Q2_dot, S2=S2_, F2_hat_dot=F2d,
-        F3_hat_dot=F3d, T2=T2_, vp_raw=vp_raw, vp_sq=vp_sq, rd_den_raw=den_raw, yaw_gain=yaw_gain, flags=flags,
-    )  # fmt: skip
+        psi_d=psi_d,
+        vp=vp,
+        vp_dot=vp_dot,
+        psi_d_dot=psi_d_dot,
+        sin_e=sin_e,
+        cos_e=cos_e,
+        psi_e=reference.psi_e(m, sin_e, cos_e),
+        xe=xe,
+        ye=ye,
+        xe_dot=xe_dot,
+        ye_dot=ye_dot,
+        E=E_,
+        alpha_v=av,
+        ud=ud_,
+        alpha_vd=avd,
+        ue=ue,
+        alpha_ve=ave,
+        S1=S1_,
+        F1_hat_dot=F1d,
+        T1=T1_,
+        Q1=Q1,
+        rd=rd_,
+        re=re,
+        Q2=Q2_,
+        Q2_dot=Q2_dot,
+        S2=S2_,
+        F2_hat_dot=F2d,
+        F3_hat_dot=F3d,
+        T2=T2_,
+        vp_raw=vp_raw,
+        vp_sq=vp_sq,
+        rd_den_raw=den_raw,
+        yaw_gain=yaw_gain,
+        flags=flags,
+    )
 
 
 @dataclass(frozen=True)
@@ -303,9 +366,16 @@ class ControllerStep:
 
 
 def controller_step(
-    m: Backend, cfg: Config, s: Signals, extra: Sequence[Any], dt: Any, *, box: PredictionBox | None = None,
-    alpha_vd_term: AlphaVdTerm | None = None, tau_w: Sequence[Any] = predictor.ZERO_DISTURBANCE,
-) -> ControllerStep:  # fmt: skip
+    m: Backend,
+    cfg: Config,
+    s: Signals,
+    extra: Sequence[Any],
+    dt: Any,
+    *,
+    box: PredictionBox | None = None,
+    alpha_vd_term: AlphaVdTerm | None = None,
+    tau_w: Sequence[Any] = predictor.ZERO_DISTURBANCE,
+) -> ControllerStep:
     """One period of the controller: predict, supervise and run the law, take the Euler step, shift the history.
 
     ``extra``: the controller state beyond CTRL, in the order of
@@ -338,7 +408,9 @@ def controller_step(
     if not history:
         return core
     if box is None:
-        raise ValueError("options.delay_steps > 0: controller_step needs the prediction's box (the C API's input domain)")
+        raise ValueError(
+            "options.delay_steps > 0: controller_step needs the prediction's box (the C API's input domain)"
+        )
     sig = predictor.controller_signals(m, cfg, box, s, history, tau_w)
     core = _evaluated_at(m, s, sig, core)
     nxt = predictor.shifted_history(history, core.ctrl_next[0], core.ctrl_next[1], dt)
@@ -352,14 +424,20 @@ def _evaluated_at(m: Backend, s: Signals, sig: Signals, step: ControllerStep) ->
     (Backend.time_derivative), so a predicted state, an expression, enters by
     substitution, once for every quantity of the step.
     """
-    values = {getattr(s, f.name): getattr(sig, f.name) for f in fields(Signals)
-              if getattr(sig, f.name) is not getattr(s, f.name)}  # fmt: skip
+    values = {
+        getattr(s, f.name): getattr(sig, f.name)
+        for f in fields(Signals)
+        if getattr(sig, f.name) is not getattr(s, f.name)
+    }
     parts: dict[str, Any] = {
-        "ctrl_next": step.ctrl_next, "flags": step.flags, "rates": step.rates, "state_rates": step.state_rates,
+        "ctrl_next": step.ctrl_next,
+        "flags": step.flags,
+        "rates": step.rates,
+        "state_rates": step.state_rates,
         "mode": () if step.mode is None else (step.mode,),
         **{f"law.{k}": v for k, v in step.law.as_dict().items()},
         **({} if step.approach is None else {f"approach.{k}": v for k, v in step.approach.as_dict().items()}),
-    }  # fmt: skip
+    }
     flat, where = [], []
     for key, value in parts.items():
         items = tuple(value) if isinstance(value, tuple) else (value,)
@@ -373,13 +451,21 @@ def _evaluated_at(m: Backend, s: Signals, sig: Signals, step: ControllerStep) ->
     sub = lambda prefix: {k.split(".", 1)[1]: v for k, v in got.items() if k.startswith(prefix)}  # noqa: E731
     approach = None if step.approach is None else forward.ApproachQuantities(**sub("approach."))
     mode = got["mode"][0] if got["mode"] else None
-    return ControllerStep(got["ctrl_next"], got["flags"], got["rates"], got["state_rates"], LawQuantities(**sub("law.")),
-                          approach, mode, sig)  # fmt: skip
+    return ControllerStep(
+        got["ctrl_next"],
+        got["flags"],
+        got["rates"],
+        got["state_rates"],
+        LawQuantities(**sub("law.")),
+        approach,
+        mode,
+        sig,
+    )
 
 
 def _supervised_step(
     m: Backend, cfg: Config, s: Signals, fwd: tuple[Any, ...], dt: Any, alpha_vd_term: AlphaVdTerm | None
-) -> ControllerStep:  # fmt: skip
+) -> ControllerStep:
     """ctrl_next = ctrl + dt ctrl_dot at signals ``s`` (explicit Euler, clamped into the state's box), with the flags.
 
     ``fwd``: the supervisor's state (symbolic.signals.forward_state(cfg)).

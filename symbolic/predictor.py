@@ -51,10 +51,21 @@ from .model import dynamics
 from .signals import HISTORY_FIELDS, Signals, history_state_names
 
 __all__ = [
-    "HISTORY_FIELDS", "AppliedPeriod", "PredictionBox", "history_state_names", "history_size",
-    "history_from_vector", "history_vector", "initial_history", "shifted_history", "horizon",
-    "predict_state", "predicted_signals", "controller_signals", "ZERO_DISTURBANCE",
-]  # fmt: skip
+    "HISTORY_FIELDS",
+    "AppliedPeriod",
+    "PredictionBox",
+    "history_state_names",
+    "history_size",
+    "history_from_vector",
+    "history_vector",
+    "initial_history",
+    "shifted_history",
+    "horizon",
+    "predict_state",
+    "predicted_signals",
+    "controller_signals",
+    "ZERO_DISTURBANCE",
+]
 
 ZERO_DISTURBANCE = (0, 0, 0)
 
@@ -148,9 +159,7 @@ def _small_rotation(m: Backend, delta: Any) -> tuple[Any, Any]:
     return cos_d, sin_d
 
 
-def _body_increment(
-    h: Any, nu: Sequence[Any], nu_dot: Sequence[Any], sign: int
-) -> tuple[Any, Any]:  # fmt: skip
+def _body_increment(h: Any, nu: Sequence[Any], nu_dot: Sequence[Any], sign: int) -> tuple[Any, Any]:
     """One end's share of a period's displacement, in the body frame at that end: h/2 (u, v) +- h^2/12 a.
 
     a = (u_dot - r v, v_dot + r u) is the body-frame rate of (u, v) seen from the earth frame, so
@@ -163,9 +172,15 @@ def _body_increment(
 
 
 def _period(
-    m: Backend, p: VehicleParams, box: PredictionBox, nu: Sequence[Any], drift: Sequence[Any],
-    period: AppliedPeriod, tau_w: Sequence[Any], last: bool,
-) -> tuple[Any, tuple, tuple | None, tuple, tuple]:  # fmt: skip
+    m: Backend,
+    p: VehicleParams,
+    box: PredictionBox,
+    nu: Sequence[Any],
+    drift: Sequence[Any],
+    period: AppliedPeriod,
+    tau_w: Sequence[Any],
+    last: bool,
+) -> tuple[Any, tuple, tuple | None, tuple, tuple]:
     """One stored period: (psi increment, nu_next, drift at nu_next or None, start share, end share of the displacement).
 
     RK4 on (psi, u, v, r) with (tau_u, tau_r) and tau_w held; nu_next clamped into ``box``. ``drift``: the
@@ -198,9 +213,14 @@ def _period(
 
 
 def predict_state(
-    m: Backend, p: VehicleParams, box: PredictionBox, eta: Sequence[Any], nu: Sequence[Any],
-    history: Sequence[AppliedPeriod], tau_w: Sequence[Any] = ZERO_DISTURBANCE,
-) -> tuple[tuple, tuple]:  # fmt: skip
+    m: Backend,
+    p: VehicleParams,
+    box: PredictionBox,
+    eta: Sequence[Any],
+    nu: Sequence[Any],
+    history: Sequence[AppliedPeriod],
+    tau_w: Sequence[Any] = ZERO_DISTURBANCE,
+) -> tuple[tuple, tuple]:
     """(eta, nu) predicted from the measured ones over ``history`` (oldest first), bounded as the module says.
 
     The position is only needed at the end (model (1)'s dynamics do not depend on it), so the period
@@ -236,18 +256,26 @@ def predict_state(
 
 
 def predicted_signals(
-    m: Backend, cfg: Config, box: PredictionBox, s: Signals, history: Sequence[AppliedPeriod],
+    m: Backend,
+    cfg: Config,
+    box: PredictionBox,
+    s: Signals,
+    history: Sequence[AppliedPeriod],
     tau_w: Sequence[Any] = ZERO_DISTURBANCE,
-) -> Signals:  # fmt: skip
+) -> Signals:
     """``s`` with its measured eta, nu replaced by their prediction over ``history`` (controller state, reference kept)."""
     eta, nu = predict_state(m, cfg.vehicle, box, (s.x, s.y, s.psi), (s.u, s.v, s.r), history, tau_w)
     return replace(s, x=eta[0], y=eta[1], psi=eta[2], u=nu[0], v=nu[1], r=nu[2])
 
 
 def controller_signals(
-    m: Backend, cfg: Config, box: PredictionBox, s: Signals, history: Sequence[AppliedPeriod],
+    m: Backend,
+    cfg: Config,
+    box: PredictionBox,
+    s: Signals,
+    history: Sequence[AppliedPeriod],
     tau_w: Sequence[Any] = ZERO_DISTURBANCE,
-) -> Signals:  # fmt: skip
+) -> Signals:
     """What the law (and anything else reading the vehicle's state, e.g. a supervisor) runs on: ``s`` itself
     for delay_steps = 0, else the prediction of now (:func:`predicted_signals`; ``tau_w``: lumped
     disturbances held over the horizon, none by default: the nominal model (1))."""

@@ -55,13 +55,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--report", type=Path, help="write the Markdown report here")
     # no --variant: the proof checks both variants of the law whatever the configuration's
     cli.add_config_arguments(ap, variant=False)
-    ap.add_argument("--samples", type=int, default=100_000,
-                    help=f"random states of the numeric cross-check, {MIN_SAMPLES} to {MAX_SAMPLES:,} "
-                    "(default 100,000; >= 1e5 in CI)")  # fmt: skip
-    ap.add_argument("--seed", type=int, default=20150622, help="seed of the cross-check's states, >= 0 (default 20150622)")
+    ap.add_argument(
+        "--samples",
+        type=int,
+        default=100_000,
+        help=f"random states of the numeric cross-check, {MIN_SAMPLES} to {MAX_SAMPLES:,} "
+        "(default 100,000; >= 1e5 in CI)",
+    )
+    ap.add_argument(
+        "--seed", type=int, default=20150622, help="seed of the cross-check's states, >= 0 (default 20150622)"
+    )
     args = ap.parse_args(argv)
     if not MIN_SAMPLES <= args.samples <= MAX_SAMPLES:
-        ap.error(f"--samples {args.samples}: must be in [{MIN_SAMPLES}, {MAX_SAMPLES}] (states of the numeric cross-check)")
+        ap.error(
+            f"--samples {args.samples}: must be in [{MIN_SAMPLES}, {MAX_SAMPLES}] (states of the numeric cross-check)"
+        )
     if args.seed < 0:
         ap.error(f"--seed {args.seed}: must be >= 0 (numpy seeds are non-negative integers)")
     why = None if args.report is None else report_problem(args.report)

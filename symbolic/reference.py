@@ -7,7 +7,16 @@ from typing import Any
 
 from .backend import Backend
 
-__all__ = ["psi_d", "vp_squared", "vp", "course_sincos", "psi_d_dot", "heading_error_sincos", "psi_e", "tracking_errors"]
+__all__ = [
+    "psi_d",
+    "vp_squared",
+    "vp",
+    "course_sincos",
+    "psi_d_dot",
+    "heading_error_sincos",
+    "psi_e",
+    "tracking_errors",
+]
 
 
 def psi_d(m: Backend, xd_dot: Any, yd_dot: Any) -> Any:

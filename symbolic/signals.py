@@ -29,11 +29,32 @@ from .guards import STATUS_FLAGS
 from .model import kinematics
 
 __all__ = [
-    "Signals", "measured_rates", "ETA", "NU", "CTRL", "REF", "INPUTS", "CTRL_DOT", "DIAG", "FLAGS",
-    "FORWARD_STATE", "FORWARD_INTEGRALS", "HISTORY_FIELDS", "StateEntry", "STATE_ENTRIES", "history_state_names",
-    "history_entries", "forward_state", "extra_state", "controller_state", "state_entries", "continuous_state",
-    "state_box", "kept_in_box", "surge_box",
-]  # fmt: skip
+    "Signals",
+    "measured_rates",
+    "ETA",
+    "NU",
+    "CTRL",
+    "REF",
+    "INPUTS",
+    "CTRL_DOT",
+    "DIAG",
+    "FLAGS",
+    "FORWARD_STATE",
+    "FORWARD_INTEGRALS",
+    "HISTORY_FIELDS",
+    "StateEntry",
+    "STATE_ENTRIES",
+    "history_state_names",
+    "history_entries",
+    "forward_state",
+    "extra_state",
+    "controller_state",
+    "state_entries",
+    "continuous_state",
+    "state_box",
+    "kept_in_box",
+    "surge_box",
+]
 
 ETA = ("x", "y", "psi")
 NU = ("u", "v", "r")
@@ -46,9 +67,22 @@ INPUTS = ("eta", "nu", "ctrl", "ref")
 CTRL_DOT = ("T1", "T2", "F1_hat_dot", "F2_hat_dot", "F3_hat_dot")
 #: The diagnostics the rhs reports: errors (3), surfaces, virtual controls and (41)'s terms.
 DIAG = (
-    "xe", "ye", "psi_e", "ue", "alpha_ve", "re", "S1", "S2",
-    "ud", "alpha_vd", "rd", "E", "Q1", "Q2", "Q2_dot",
-)  # fmt: skip
+    "xe",
+    "ye",
+    "psi_e",
+    "ue",
+    "alpha_ve",
+    "re",
+    "S1",
+    "S2",
+    "ud",
+    "alpha_vd",
+    "rd",
+    "E",
+    "Q1",
+    "Q2",
+    "Q2_dot",
+)
 #: The status flags of a step, 1 or 0 (:data:`symbolic.guards.STATUS_FLAGS`, where they are computed).
 FLAGS = STATUS_FLAGS
 #: Controller state options.forward adds: the supervisor's mode (symbolic.forward).
@@ -89,21 +123,63 @@ def _entries(*rows: StateEntry) -> dict[str, StateEntry]:
 
 #: Every controller state entry a configuration can have except the history's (:func:`history_entries`).
 STATE_ENTRIES = _entries(
-    StateEntry("tau_u", "N", "integrated surge force, the output tau_u (21)", 0.0, ("-tau_u_max", "tau_u_max"), "guards"),
-    StateEntry("tau_r", "N m", "integrated yaw torque, the output tau_r (41)", 0.0, ("-tau_r_max", "tau_r_max"), "guards"),
-    StateEntry("F1_hat", "N", "estimate of the lumped surge term F1 of (13), adaptive law (23)", 0.0,
-               ("-F1_hat_max", "F1_hat_max"), "projection"),
-    StateEntry("F2_hat", "N", "estimate of the lumped sway term F2 of (25), adaptive law (31)", 0.0,
-               ("-F2_hat_max", "F2_hat_max"), "projection"),
-    StateEntry("F3_hat", "N m", "estimate of the lumped yaw term F3 of (33), adaptive law (43)", 0.0,
-               ("-F3_hat_max", "F3_hat_max"), "projection"),
-    StateEntry("tracking", "1", "forward supervisor's mode: 1 the paper's law tracks, 0 approach (line of sight); "
-               "exactly 0 or 1 after every step, >= 0.5 reads as 1", 0.0, (0.0, 1.0), None, continuous=False),
-    StateEntry("F1_approach", "N", "approach's integral action, estimate of the lumped surge term F1 of (13); "
-               "held while tracking", 0.0, ("-F1_hat_max", "F1_hat_max"), "projection"),
-    StateEntry("F3_approach", "N m", "approach's integral action, estimate of the lumped yaw term F3 of (33); "
-               "held while tracking", 0.0, ("-F3_hat_max", "F3_hat_max"), "projection"),
-)  # fmt: skip
+    StateEntry(
+        "tau_u", "N", "integrated surge force, the output tau_u (21)", 0.0, ("-tau_u_max", "tau_u_max"), "guards"
+    ),
+    StateEntry(
+        "tau_r", "N m", "integrated yaw torque, the output tau_r (41)", 0.0, ("-tau_r_max", "tau_r_max"), "guards"
+    ),
+    StateEntry(
+        "F1_hat",
+        "N",
+        "estimate of the lumped surge term F1 of (13), adaptive law (23)",
+        0.0,
+        ("-F1_hat_max", "F1_hat_max"),
+        "projection",
+    ),
+    StateEntry(
+        "F2_hat",
+        "N",
+        "estimate of the lumped sway term F2 of (25), adaptive law (31)",
+        0.0,
+        ("-F2_hat_max", "F2_hat_max"),
+        "projection",
+    ),
+    StateEntry(
+        "F3_hat",
+        "N m",
+        "estimate of the lumped yaw term F3 of (33), adaptive law (43)",
+        0.0,
+        ("-F3_hat_max", "F3_hat_max"),
+        "projection",
+    ),
+    StateEntry(
+        "tracking",
+        "1",
+        "forward supervisor's mode: 1 the paper's law tracks, 0 approach (line of sight); "
+        "exactly 0 or 1 after every step, >= 0.5 reads as 1",
+        0.0,
+        (0.0, 1.0),
+        None,
+        continuous=False,
+    ),
+    StateEntry(
+        "F1_approach",
+        "N",
+        "approach's integral action, estimate of the lumped surge term F1 of (13); held while tracking",
+        0.0,
+        ("-F1_hat_max", "F1_hat_max"),
+        "projection",
+    ),
+    StateEntry(
+        "F3_approach",
+        "N m",
+        "approach's integral action, estimate of the lumped yaw term F3 of (33); held while tracking",
+        0.0,
+        ("-F3_hat_max", "F3_hat_max"),
+        "projection",
+    ),
+)
 #: A history period's fields: (unit, what it holds, box, kept_by).
 _HISTORY_ENTRY = {
     "tau_u": ("N", "surge force applied", ("-tau_u_max", "tau_u_max"), "guards"),
@@ -124,8 +200,17 @@ def history_entries(cfg: Config) -> tuple[StateEntry, ...]:
         for f in HISTORY_FIELDS:
             unit, what, box, kept = _HISTORY_ENTRY[f]
             age = "oldest" if j == 0 else ("newest" if j == cfg.options.delay_steps - 1 else f"{j + 1}th oldest")
-            out.append(StateEntry(f"hist{j}_{f}", unit, f"delay compensation, period {j} of the history ({age}): {what}",
-                                  0.0, box, kept, continuous=False))  # fmt: skip
+            out.append(
+                StateEntry(
+                    f"hist{j}_{f}",
+                    unit,
+                    f"delay compensation, period {j} of the history ({age}): {what}",
+                    0.0,
+                    box,
+                    kept,
+                    continuous=False,
+                )
+            )
     return tuple(out)
 
 

@@ -36,9 +36,18 @@ def _closed_loop_rates(m: Backend, cfg: Config, s: Signals, q: Any) -> dict[Any,
     kin = kinematics(m, s.psi, s.u, s.v, s.r)
     dyn = dynamics(m, cfg.vehicle, s.u, s.v, s.r, s.tau_u, s.tau_r)
     return {
-        s.x: kin[0], s.y: kin[1], s.psi: kin[2], s.u: dyn[0], s.v: dyn[1], s.r: dyn[2],
-        s.tau_u: q.T1, s.tau_r: q.T2, s.F1_hat: q.F1_hat_dot, s.F2_hat: q.F2_hat_dot, s.F3_hat: q.F3_hat_dot,
-    }  # fmt: skip
+        s.x: kin[0],
+        s.y: kin[1],
+        s.psi: kin[2],
+        s.u: dyn[0],
+        s.v: dyn[1],
+        s.r: dyn[2],
+        s.tau_u: q.T1,
+        s.tau_r: q.T2,
+        s.F1_hat: q.F1_hat_dot,
+        s.F2_hat: q.F2_hat_dot,
+        s.F3_hat: q.F3_hat_dot,
+    }
 
 
 def input_sensitivities(m: Backend, cfg: Config, s: Signals, tau: Any) -> dict[Any, Any]:

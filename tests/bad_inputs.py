@@ -45,37 +45,91 @@ class Case:
 _BINARY = random.Random(27).randbytes(512)  # the issue's `head -c 512 /dev/urandom`, seeded
 CASES: tuple[Case, ...] = (
     Case("binary.toml", "512 random bytes", _BINARY, ("not UTF-8 text",)),
-    Case("latin1.toml", "Latin-1 text (an é in a comment)", "[vehicle]\n# masse du véhicule\nm = 185\n".encode("latin-1"),
-         ("not UTF-8 text", "line 2")),
-    Case("utf16.toml", "UTF-16 text with its byte order mark", "[gains]\nk1 = 1.7\n".encode("utf-16"), ("not UTF-8 text",)),
+    Case(
+        "latin1.toml",
+        "Latin-1 text (an é in a comment)",
+        "[vehicle]\n# masse du véhicule\nm = 185\n".encode("latin-1"),
+        ("not UTF-8 text", "line 2"),
+    ),
+    Case(
+        "utf16.toml",
+        "UTF-16 text with its byte order mark",
+        "[gains]\nk1 = 1.7\n".encode("utf-16"),
+        ("not UTF-8 text",),
+    ),
     Case("nul.toml", "a NUL byte in UTF-8 text", b"[gains]\nk1 = 1.7\x00\n", ("not valid TOML",)),
     Case("syntax.toml", "an unclosed table header", b"[gains\nk1 = 1.7\n", ("not valid TOML",)),
     Case("duplicate.toml", "a key given twice", b"[gains]\nk1 = 1.7\nk1 = 2.0\n", ("not valid TOML",)),
-    Case("digits400.toml", "a 400-digit integer", b"[gains]\nk1 = " + b"9" * 400 + b"\n", ("400 digits", "[1e-18, 1e18]"), "gains.k1"),
+    Case(
+        "digits400.toml",
+        "a 400-digit integer",
+        b"[gains]\nk1 = " + b"9" * 400 + b"\n",
+        ("400 digits", "[1e-18, 1e18]"),
+        "gains.k1",
+    ),
     Case("digits5000.toml", "a 5000-digit integer", b"[gains]\nk1 = " + b"9" * 5000 + b"\n", ("4300 digits",)),
     Case("nan.toml", "nan", b"[gains]\nk2 = nan\n", ("finite",), "gains.k2"),
     Case("minus_inf.toml", "-inf", b"[options]\ntau_u_max = -inf\n", ("finite",), "options.tau_u_max"),
     Case("e400.toml", "1e400 (reads as inf)", b"[vehicle]\nm = 1e400\n", ("finite",), "vehicle.m"),
-    Case("table.toml", "a table where a number goes", b"[gains]\nk1 = {value = 1.7}\n", ("real number", "table"), "gains.k1"),
+    Case(
+        "table.toml",
+        "a table where a number goes",
+        b"[gains]\nk1 = {value = 1.7}\n",
+        ("real number", "table"),
+        "gains.k1",
+    ),
     Case("array.toml", "an array where a number goes", b"[gains]\nc1 = [0.8]\n", ("real number", "array"), "gains.c1"),
     Case("string.toml", "a string where a number goes", b'[gains]\nc2 = "1.3"\n', ("real number", "str"), "gains.c2"),
     Case("bool.toml", "a boolean where a number goes", b"[gains]\nks1 = true\n", ("real number", "bool"), "gains.ks1"),
-    Case("date.toml", "a date where a number goes", b"[gains]\nks2 = 2015-06-22\n", ("real number", "date"), "gains.ks2"),
+    Case(
+        "date.toml", "a date where a number goes", b"[gains]\nks2 = 2015-06-22\n", ("real number", "date"), "gains.ks2"
+    ),
     Case("number_section.toml", "a number where a table goes", b"gains = 3\n", ("must be a table",), "[gains]"),
-    Case("array_section.toml", "an array of tables where a table goes", b"[[options]]\nguards = true\n",
-         ("must be a table", "array"), "[options]"),
-    Case("flag.toml", "a number where true or false goes", b"[options]\nguards = 1\n", ("true or false",), "options.guards"),
-    Case("tau_1e39.toml", "a limit beyond float32 (the issue's)", b"[options]\ntau_u_max = 1e39\n", ("float32",),
-         "options.tau_u_max"),
-    Case("mass_1e300.toml", "m = Iz = 1e300 (the issue's)", b"[vehicle]\nm = 1e300\nIz = 1e300\n", ("float32", "1 more"),
-         "vehicle.m"),
+    Case(
+        "array_section.toml",
+        "an array of tables where a table goes",
+        b"[[options]]\nguards = true\n",
+        ("must be a table", "array"),
+        "[options]",
+    ),
+    Case(
+        "flag.toml",
+        "a number where true or false goes",
+        b"[options]\nguards = 1\n",
+        ("true or false",),
+        "options.guards",
+    ),
+    Case(
+        "tau_1e39.toml",
+        "a limit beyond float32 (the issue's)",
+        b"[options]\ntau_u_max = 1e39\n",
+        ("float32",),
+        "options.tau_u_max",
+    ),
+    Case(
+        "mass_1e300.toml",
+        "m = Iz = 1e300 (the issue's)",
+        b"[vehicle]\nm = 1e300\nIz = 1e300\n",
+        ("float32", "1 more"),
+        "vehicle.m",
+    ),
     Case("subnormal.toml", "a gain that is a float32 subnormal", b"[gains]\nk1 = 1e-40\n", ("float32",), "gains.k1"),
     Case("tiny.toml", "a tiny nonzero added mass", b"[vehicle]\nX_udot = -1e-30\n", ("float32",), "vehicle.X_udot"),
     Case("sign.toml", "a negative gain", b"[gains]\nk1 = -1.0\n", ("> 0",), "gains.k1"),
-    Case("astern.toml", "tau_u_min above 0 (issue 25)", b"[options]\ntau_u_max = 239\ntau_u_min = 300\n",
-         ("<= 0", "options.tau_u_max"), "options.tau_u_min"),
-    Case("masses_twice.toml", "m11, m22, m33 and m", b"[vehicle]\nm11 = 205\nm22 = 270\nm33 = 95\nm = 180\n",
-         ("not both",), "[vehicle]"),
+    Case(
+        "astern.toml",
+        "tau_u_min above 0 (issue 25)",
+        b"[options]\ntau_u_max = 239\ntau_u_min = 300\n",
+        ("<= 0", "options.tau_u_max"),
+        "options.tau_u_min",
+    ),
+    Case(
+        "masses_twice.toml",
+        "m11, m22, m33 and m",
+        b"[vehicle]\nm11 = 205\nm22 = 270\nm33 = 95\nm = 180\n",
+        ("not both",),
+        "[vehicle]",
+    ),
     Case("matrix.toml", "a 2x2 mass matrix", b"[vehicle]\nM = [[205, 0], [0, 270]]\n", ("3x3",), "vehicle.M"),
     Case("unknown_key.toml", "an unknown key", b"[gains]\nk9 = 1.0\n", ("unknown key",), "[gains]"),
     Case("unknown_section.toml", "an unknown section", b"[controller]\nk1 = 1.0\n", ("unknown section",)),
@@ -85,7 +139,7 @@ CASES: tuple[Case, ...] = (
     Case("/dev/zero", "a device that never ends", None, ("larger than 64 KiB",)),
     Case("folder.toml", "a folder", None, ("cannot be read",)),
     Case("missing.toml", "a file that does not exist", None, ("does not exist",)),
-)  # fmt: skip
+)
 
 #: Every command that takes --config: (its name, its module with main(), the arguments besides --config FILE).
 COMMANDS: tuple[tuple[str, str, tuple[str, ...]], ...] = (
@@ -168,9 +222,12 @@ def _cell(text: str) -> str:
 def table_markdown() -> str:
     """The table of docs/testing.md: each case, its exit status and message from `python -m codegen.export`."""
     results = outcomes(COMMANDS[0])
-    lines = [BEGIN, "",
-             "| input (`--config FILE`) | what it holds | exit | message (`python -m codegen.export --config FILE`) |",
-             "|---|---|---|---|"]  # fmt: skip
+    lines = [
+        BEGIN,
+        "",
+        "| input (`--config FILE`) | what it holds | exit | message (`python -m codegen.export --config FILE`) |",
+        "|---|---|---|---|",
+    ]
     for case in CASES:
         o = results[case.name]
         lines.append(f"| `{case.name}` | {_cell(case.what)} | {o.code} | `{_cell(o.stderr.strip())}` |")

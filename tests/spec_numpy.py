@@ -53,9 +53,7 @@ def controller(eta, nu, ctrl, ref, variant="paper"):
 
     Q2 = M22 * alpha_ve * vp * ce / M33
     alpha_ve_dot = re * vp * ce - K3 * alpha_ve - ye / M22  # (28), F2 -> F2_hat
-    Q2_dot = (M22 / M33) * (
-        alpha_ve_dot * vp * ce + alpha_ve * vp_dot * ce - alpha_ve * vp * se * (r - psi_d_dot)
-    )
+    Q2_dot = (M22 / M33) * (alpha_ve_dot * vp * ce + alpha_ve * vp_dot * ce - alpha_ve * vp * se * (r - psi_d_dot))
     S2 = C2 * re + (F3h + tau_r) / M33 + Q2
     F2_dot = alpha_ve if variant == "paper" else alpha_ve + vp * ce * S2
     F3_dot = re + C2 * S2

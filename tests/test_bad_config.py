@@ -39,7 +39,9 @@ def test_every_command_refuses_every_malformed_file(command, reference):
         if missing:
             problems.append(f"{case.name}: {missing} not in {lines[0]!r}")
         elif o.message != reference[case.name].message:
-            problems.append(f"{case.name}: {o.message!r} differs from codegen.export's {reference[case.name].message!r}")
+            problems.append(
+                f"{case.name}: {o.message!r} differs from codegen.export's {reference[case.name].message!r}"
+            )
     assert not problems, f"{command[0]}:\n" + "\n".join(problems)
 
 
@@ -61,8 +63,13 @@ def test_the_shell_sees_exit_2_and_no_traceback(tmp_path, case):
     # The two tracebacks, through `python -m` itself.
     c = next(c for c in B.CASES if c.name == case)
     B.write_case(c, tmp_path)
-    proc = subprocess.run([sys.executable, "-m", "codegen.export", "--config", case, "--out", "gen"], cwd=tmp_path,
-                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-m", "codegen.export", "--config", case, "--out", "gen"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "gen").exists()
 

@@ -79,8 +79,14 @@ def bad_flag_runs() -> dict[str, subprocess.CompletedProcess]:
     """``python -m MODULE --no-such-flag`` for every entry point, two at a time (importing is most of their cost)."""
 
     def run(module: str) -> subprocess.CompletedProcess:
-        return subprocess.run([sys.executable, "-m", module, *REQUIRED.get(module, []), "--no-such-flag"], cwd=ROOT,
-                              env=_clean_env(), capture_output=True, text=True, timeout=120)  # fmt: skip
+        return subprocess.run(
+            [sys.executable, "-m", module, *REQUIRED.get(module, []), "--no-such-flag"],
+            cwd=ROOT,
+            env=_clean_env(),
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
 
     with ThreadPoolExecutor(2) as ex:
         return dict(zip(BY_MODULE, ex.map(run, BY_MODULE)))
@@ -156,16 +162,21 @@ INTERRUPTED = (
     Interrupted("validation.pil", ()),  # build and QEMU (~20 s)
     Interrupted("validation.target.trace", ("--rows", "50", "--plot", "OUT/cycles.png")),  # QEMU's trace
     Interrupted("validation.fuzz", ("--steps", "100000000")),  # builds, then a minute of fuzzing
-    Interrupted("validation.formal", ("--precision", "double", "--analysis", "domain", "--libfuzzer-runs", "0",
-                                      "--out", "OUT")),  # Frama-C/Eva (~1 min)  # fmt: skip
+    Interrupted(
+        "validation.formal", ("--precision", "double", "--analysis", "domain", "--libfuzzer-runs", "0", "--out", "OUT")
+    ),  # Frama-C/Eva (~1 min)
     Interrupted("validation.formal.sweep", ()),  # builds, then a minute of the sweep's processes
     Interrupted("validation.fmu", ("--plot", "OUT")),  # the FMU's build and checks (~30 s)
-    Interrupted("validation.campaign", ("--runs", "100000", "--workers", "1", "--chunk-size", "5", "--out", "OUT",
-                                        "--no-progress"), after=5.0),  # cluster start, then chunks  # fmt: skip
+    Interrupted(
+        "validation.campaign",
+        ("--runs", "100000", "--workers", "1", "--chunk-size", "5", "--out", "OUT", "--no-progress"),
+        after=5.0,
+    ),  # cluster start, then chunks
     Interrupted("validation.campaign.bench", ("--runs", "20000", "--skip-scaling")),  # cluster, runs
     Interrupted("validation.tune", ("--spec", "OUT/spec.toml", "--workers", "1", "--out", "OUT"), after=4.0),
-    Interrupted("validation.tune.floor", ("--tuned", str(ROOT / "docs" / "tune" / "paper" / "tuned.toml"),
-                                          "--workers", "1")),  # held-out runs  # fmt: skip
+    Interrupted(
+        "validation.tune.floor", ("--tuned", str(ROOT / "docs" / "tune" / "paper" / "tuned.toml"), "--workers", "1")
+    ),  # held-out runs
     Interrupted("validation.bench", ("--quick", "--no-prove", "--out", "OUT")),  # builds and timings
     Interrupted("validation.forward", ("--runs", "40", "--out", "OUT", "--no-progress")),  # builds, then the runs
     Interrupted("validation.delay", ("--runs", "20", "--out", "OUT")),  # builds, then the cells' runs
@@ -206,8 +217,15 @@ def _interrupt(case: Interrupted, base: Path) -> Stopped:
     ready = folder / "ready"
     argv = [a.replace("OUT", str(out)) for a in case.argv]
     env = _clean_env(TMPDIR=str(tmp), UUV_DSMC_CACHE=str(folder / "cache"), MPLBACKEND="Agg")
-    proc = subprocess.Popen([sys.executable, "-c", LAUNCHER, case.module, str(ready), *argv], cwd=folder, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
+    proc = subprocess.Popen(
+        [sys.executable, "-c", LAUNCHER, case.module, str(ready), *argv],
+        cwd=folder,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     left: list[int] = []
     try:
         t0 = time.monotonic()
@@ -261,8 +279,12 @@ def _whole(path: Path) -> bool:
 
 def test_the_interrupted_list_is_the_long_running_commands():
     """Every entry point is stopped here but the four that finish within about a second of their imports."""
-    assert set(BY_MODULE) - {c.module for c in INTERRUPTED} == {"codegen.export", "codegen.fmu", "symbolic.config_doc",
-                                                                 "validation.vehicle_fmu"}  # fmt: skip
+    assert set(BY_MODULE) - {c.module for c in INTERRUPTED} == {
+        "codegen.export",
+        "codegen.fmu",
+        "symbolic.config_doc",
+        "validation.vehicle_fmu",
+    }
 
 
 @pytest.mark.parametrize("case", INTERRUPTED, ids=lambda c: c.module)

@@ -12,9 +12,26 @@ ROOT = Path(__file__).resolve().parent.parent
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
 #: Module paths of validation/ before it was split by concern (issue 15); each now lives in a subpackage.
-OLD_MODULES = ("plant", "simulate", "pil_error", "pil_harness", "pil_inputs", "sil", "build", "api", "metrics",
-               "closed_loop", "references", "disturbances", "analysis", "plots", "sympy_peer", "compare", "sampling",
-               "m4f")  # fmt: skip
+OLD_MODULES = (
+    "plant",
+    "simulate",
+    "pil_error",
+    "pil_harness",
+    "pil_inputs",
+    "sil",
+    "build",
+    "api",
+    "metrics",
+    "closed_loop",
+    "references",
+    "disturbances",
+    "analysis",
+    "plots",
+    "sympy_peer",
+    "compare",
+    "sampling",
+    "m4f",
+)
 OLD_PATH = re.compile(r"validation[./](?:csrc/|(?:%s)\b)" % "|".join(OLD_MODULES))
 
 
@@ -67,12 +84,20 @@ def test_every_command_named_exists(page):
 
 
 def test_no_module_path_from_before_the_split():
-    files = [p for top in ("symbolic", "codegen", "validation", "tests", "docs", ".ci") for p in (ROOT / top).rglob("*")
-             if p.suffix in {".py", ".md", ".c", ".h", ".in", ""} and p.is_file() and "__pycache__" not in p.parts]
+    files = [
+        p
+        for top in ("symbolic", "codegen", "validation", "tests", "docs", ".ci")
+        for p in (ROOT / top).rglob("*")
+        if p.suffix in {".py", ".md", ".c", ".h", ".in", ""} and p.is_file() and "__pycache__" not in p.parts
+    ]
     files += [ROOT / "README.md", ROOT / "pyproject.toml"]
-    stale = [f"{p.relative_to(ROOT)}:{i}: {m.group(0)}" for p in files if p != Path(__file__).resolve()
-             for i, line in enumerate(p.read_text(errors="replace").splitlines(), 1)
-             for m in OLD_PATH.finditer(line)]  # fmt: skip
+    stale = [
+        f"{p.relative_to(ROOT)}:{i}: {m.group(0)}"
+        for p in files
+        if p != Path(__file__).resolve()
+        for i, line in enumerate(p.read_text(errors="replace").splitlines(), 1)
+        for m in OLD_PATH.finditer(line)
+    ]
     assert not stale, "stale module paths (validation/ is host/, sim/, target/, bench/ now):\n" + "\n".join(stale)
 
 

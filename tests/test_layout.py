@@ -35,12 +35,24 @@ LAYERS: dict[str, set[str]] = {
     "validation.fmu": {"symbolic", "codegen", "validation.host", "validation.sim"},
     # The forward-tracking experiment: the campaign's loop, draws and metrics over candidate controllers.
     "validation.forward": {"symbolic", "codegen", "validation.host", "validation.sim", "validation.campaign"},
-    "validation.bench": {"symbolic", "codegen", "validation.host", "validation.sim", "validation.target",
-                         "validation.campaign"},
+    "validation.bench": {
+        "symbolic",
+        "codegen",
+        "validation.host",
+        "validation.sim",
+        "validation.target",
+        "validation.campaign",
+    },
     # Issue 23's phase-1 evidence: its own closed loop, campaign draws, the M4F cost estimate.
-    "validation.delay": {"symbolic", "codegen", "validation.host", "validation.sim", "validation.target",
-                         "validation.campaign"},
-}  # fmt: skip
+    "validation.delay": {
+        "symbolic",
+        "codegen",
+        "validation.host",
+        "validation.sim",
+        "validation.target",
+        "validation.campaign",
+    },
+}
 TOP = "validation"  # validation/*.py: the main job, the dispatcher, the entry points
 TOP_LEVEL = ("symbolic", "codegen", "validation")
 
@@ -107,8 +119,11 @@ def layer_violations(path: Path, root: Path = ROOT) -> set[str]:
         return set()
     if me not in LAYERS:
         return {f"(package {me} has no place in LAYERS)"}
-    return {f"{mod} ({other})" for mod in imported_modules(path, root)
-            if (other := package_of(mod, root)) != me and other not in LAYERS[me]}  # fmt: skip
+    return {
+        f"{mod} ({other})"
+        for mod in imported_modules(path, root)
+        if (other := package_of(mod, root)) != me and other not in LAYERS[me]
+    }
 
 
 def import_graph(root: Path = ROOT) -> dict[str, set[str]]:

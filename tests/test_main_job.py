@@ -12,8 +12,14 @@ pytestmark = pytest.mark.closedloop
 def test_main_job_passes_and_summarises(tmp_path, capsys):
     assert main(["--out", str(tmp_path / "gen"), "--samples", "2000"]) == 0
     out = capsys.readouterr().out
-    for line in ("SIL      2000 random inputs", "circle    e RMS", "dubins    e RMS", "sinusoid  e RMS", "PIL      ",
-                 "result   all checks passed"):  # fmt: skip
+    for line in (
+        "SIL      2000 random inputs",
+        "circle    e RMS",
+        "dubins    e RMS",
+        "sinusoid  e RMS",
+        "PIL      ",
+        "result   all checks passed",
+    ):
         assert line in out, (line, out)
     assert (tmp_path / "gen" / "uuv_dsmc.c").is_file()
 

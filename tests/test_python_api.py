@@ -64,9 +64,12 @@ def test_an_out_of_domain_input_is_err_input_and_holds_everything(ctl):
     tau, status = ctl.step(MEAS, REF, 0.01)
     assert status.names == () and not status.error and tau.tau_u != 0.0
     state = ctl.state
-    for meas, ref, dt in [((*MEAS[:2], math.nan, *MEAS[3:]), REF, 0.01),  # NaN heading
-                          (MEAS, (1e9, *REF[1:]), 0.01),                   # reference beyond POS_MAX
-                          (MEAS, REF, 0.0), (MEAS, REF, 2.0)]:             # dt outside (0, dt_max = 1 s]
+    for meas, ref, dt in [
+        ((*MEAS[:2], math.nan, *MEAS[3:]), REF, 0.01),  # NaN heading
+        (MEAS, (1e9, *REF[1:]), 0.01),  # reference beyond POS_MAX
+        (MEAS, REF, 0.0),
+        (MEAS, REF, 2.0),
+    ]:  # dt outside (0, dt_max = 1 s]
         held, bad = ctl.step(meas, ref, dt)
         assert bad.names == ("ERR_INPUT",) and bad.bits == STATUS["ERR_INPUT"] and bad.error
         assert held == tau and ctl.state == state and ctl.steps == 1
@@ -118,12 +121,15 @@ def test_an_exported_configuration_with_forward_and_a_delay(cache, precision):
     assert (ctl.state["hist0_tau_u"], ctl.state["hist0_tau_r"], ctl.state["hist0_dt"]) == (*tau, dt_stored)
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(precision="f64"), "precision: one of 'double', 'float32', got 'f64'"),
-    (dict(config=3), "config: a symbolic.config.Config, the path of a TOML configuration or None, got int"),
-    (dict(config="nope.toml"), "config: configuration file nope.toml does not exist"),
-    (dict(config=Path(__file__)), f"config: configuration file {Path(__file__)} is not valid TOML"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(precision="f64"), "precision: one of 'double', 'float32', got 'f64'"),
+        (dict(config=3), "config: a symbolic.config.Config, the path of a TOML configuration or None, got int"),
+        (dict(config="nope.toml"), "config: configuration file nope.toml does not exist"),
+        (dict(config=Path(__file__)), f"config: configuration file {Path(__file__)} is not valid TOML"),
+    ],
+)
 def test_a_bad_build_argument_is_one_clear_error(cache, kwargs, message):
     with pytest.raises(ValueError) as err:
         Controller.build(cache_dir=cache, **kwargs)
@@ -131,16 +137,22 @@ def test_a_bad_build_argument_is_one_clear_error(cache, kwargs, message):
     assert isinstance(err.value, ConfigError) == ("config" in kwargs and kwargs["config"] != 3)
 
 
-@pytest.mark.parametrize("args, message", [
-    ((MEAS[:5], REF, 0.01), "measurement: 6 numbers (x, y, psi, u, v, r), got 5 values"),
-    ((dict(x=1.0, y=2.0), REF, 0.01), "measurement: missing psi, u, v, r (a mapping needs exactly"),
-    ((dict(zip(MEASUREMENT, MEAS), z=0.0), REF, 0.01), "measurement: unknown z (a mapping needs exactly"),
-    (("x y psi", REF, 0.01), "measurement: 6 numbers (x, y, psi, u, v, r) as a sequence or a mapping by name, got str"),
-    (((*MEAS[:5], None), REF, 0.01), "measurement: r must be a real number, got None"),
-    ((MEAS, REF + (0.0,), 0.01), "reference: 6 numbers (xd, yd, xd_dot, yd_dot, xd_ddot, yd_ddot), got 7 values"),
-    ((MEAS, 5.0, 0.01), "reference: 6 numbers (xd, yd, xd_dot, yd_dot, xd_ddot, yd_ddot) as a sequence"),
-    ((MEAS, REF, "fast"), "dt: must be a real number [s], got 'fast'"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        ((MEAS[:5], REF, 0.01), "measurement: 6 numbers (x, y, psi, u, v, r), got 5 values"),
+        ((dict(x=1.0, y=2.0), REF, 0.01), "measurement: missing psi, u, v, r (a mapping needs exactly"),
+        ((dict(zip(MEASUREMENT, MEAS), z=0.0), REF, 0.01), "measurement: unknown z (a mapping needs exactly"),
+        (
+            ("x y psi", REF, 0.01),
+            "measurement: 6 numbers (x, y, psi, u, v, r) as a sequence or a mapping by name, got str",
+        ),
+        (((*MEAS[:5], None), REF, 0.01), "measurement: r must be a real number, got None"),
+        ((MEAS, REF + (0.0,), 0.01), "reference: 6 numbers (xd, yd, xd_dot, yd_dot, xd_ddot, yd_ddot), got 7 values"),
+        ((MEAS, 5.0, 0.01), "reference: 6 numbers (xd, yd, xd_dot, yd_dot, xd_ddot, yd_ddot) as a sequence"),
+        ((MEAS, REF, "fast"), "dt: must be a real number [s], got 'fast'"),
+    ],
+)
 def test_a_bad_step_argument_is_one_clear_error_and_no_step(ctl, args, message):
     ctl.reset()
     with pytest.raises(ValueError) as err:
@@ -163,8 +175,10 @@ def test_the_worked_example_runs_as_written(monkeypatch, tmp_path, capsys):
     # what a miswired loop leaves (the start's 18 m, or a limit cycle of decimetres).
     assert ns["e_rms"] < 0.03
     assert 0 < ns["saturated"] < ns["n"] // 10  # the approach saturates, the tracking does not
-    assert re.fullmatch(r"e RMS over the last quarter 0\.0\d+ m; saturated \d+ of 12000 steps; F1_hat -?\d+\.\d N\n",
-                        capsys.readouterr().out)  # fmt: skip
+    assert re.fullmatch(
+        r"e RMS over the last quarter 0\.0\d+ m; saturated \d+ of 12000 steps; F1_hat -?\d+\.\d N\n",
+        capsys.readouterr().out,
+    )
     assert os.listdir(tmp_path / "uuv-dsmc" / "controller")  # built into the user's cache, here the tmp one
 
 

@@ -33,8 +33,9 @@ def test_the_route_runs_as_written(tmp_path):
     require_tools("make")
     env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}"}
     for k, step in enumerate(route_steps(), 1):
-        proc = subprocess.run(["bash", "-euo", "pipefail", "-c", step], cwd=tmp_path, env=env, capture_output=True,
-                              text=True, timeout=900)  # fmt: skip
+        proc = subprocess.run(
+            ["bash", "-euo", "pipefail", "-c", step], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900
+        )
         assert proc.returncode == 0, f"step {k} exited {proc.returncode}:\n{step}\n{proc.stderr[-3000:]}"
         if k == 2:  # the export names the matrices' neglected terms
             assert "vehicle.M[1][2] = 19.0" in proc.stderr and "neglected by model (1)" in proc.stderr

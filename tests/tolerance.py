@@ -16,5 +16,7 @@ def assert_close_columns(actual: np.ndarray, expected: np.ndarray, rtol: float, 
     assert np.all(np.isfinite(expected)), "reference has non-finite values: sample outside the domain"
     err = column_scaled_error(actual, expected)
     worst = err.max(axis=0)
-    bad = [f"{n}: {w:.2e} (row {int(err[:, k].argmax())})" for k, (n, w) in enumerate(zip(names, worst)) if not w <= rtol]
+    bad = [
+        f"{n}: {w:.2e} (row {int(err[:, k].argmax())})" for k, (n, w) in enumerate(zip(names, worst)) if not w <= rtol
+    ]
     assert not bad, f"outputs beyond rtol {rtol:g}: " + "; ".join(bad)

@@ -52,7 +52,12 @@ def _max_rel(a: np.ndarray, b: np.ndarray) -> float:
 def main(argv: list[str] | None = None) -> int:
     ap = cli.parser("python -m validation", __doc__.splitlines()[0])
     cli.add_config_arguments(ap)
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"where to export the C (default: {DEFAULT_OUT}; see codegen/paths.py)")
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=DEFAULT_OUT,
+        help=f"where to export the C (default: {DEFAULT_OUT}; see codegen/paths.py)",
+    )
     ap.add_argument("--samples", type=int, default=10_000, help="random inputs for the SIL check (>= 1)")
     args = ap.parse_args(argv)
     if args.samples < 1:
@@ -104,9 +109,12 @@ def _run(cfg: Config, args: argparse.Namespace, build: Path) -> int:
     cli.stop_if_interrupted()
     t0 = time.perf_counter()
     # The loop and the PIL run the C just exported into --out, not the committed copy.
-    loop = build_closed_loop(cfg, Setup.paper(get_reference("circle"), cfg).plant, build_dir=build / "loop",
-                             controller_dir=args.out)
-    print(f"closed loop, paper's setup (sec. 4), compiled C vs CasADi in the loop (bound {ENGINE_AGREEMENT['position']:g} m):")
+    loop = build_closed_loop(
+        cfg, Setup.paper(get_reference("circle"), cfg).plant, build_dir=build / "loop", controller_dir=args.out
+    )
+    print(
+        f"closed loop, paper's setup (sec. 4), compiled C vs CasADi in the loop (bound {ENGINE_AGREEMENT['position']:g} m):"
+    )
     for name in REFERENCES:
         run = run_scenario(name, cfg, loop, rhs, step)
         agree = run.difference is not None and run.difference.within(**ENGINE_AGREEMENT)

@@ -36,26 +36,38 @@ COMMANDS: tuple[Command, ...] = (
     Command("export", "codegen.export", "codegen.export:main", "write the controller's C (generated/)"),
     Command("prove", "symbolic.prove", "symbolic.prove:main", "check Theorem 1's Lyapunov argument"),
     Command("config-doc", "symbolic.config_doc", "symbolic.config_doc:main", "docs/configuration.md from the config"),
-    Command("reproduce", "validation.reproduce", "validation.sim.reproduce:main", "the paper's Figs. 4-6, C in the loop"),
+    Command(
+        "reproduce", "validation.reproduce", "validation.sim.reproduce:main", "the paper's Figs. 4-6, C in the loop"
+    ),
     Command("pil", "validation.pil", "validation.target.pil:main", "float32 C on an emulated Cortex-M4F"),
     Command("trace", "validation.target.trace", "validation.target.trace:main", "M4F cycles of ctl_step from QEMU"),
     Command("fuzz", "validation.fuzz", "validation.target.fuzz:main", "the C API's fuzz loop under sanitizers"),
     Command("formal", "validation.formal", "validation.formal.__main__:main", "Frama-C/Eva proofs, then libFuzzer"),
-    Command("sincos-sweep", "validation.formal.sweep", "validation.formal.sweep:main",
-            "every float32 psi through the sin/cos helper"),
+    Command(
+        "sincos-sweep",
+        "validation.formal.sweep",
+        "validation.formal.sweep:main",
+        "every float32 psi through the sin/cos helper",
+    ),
     Command("fmu", "codegen.fmu", "codegen.fmu:main", "the controller as an FMI Co-Simulation FMU"),
     Command("fmu-check", "validation.fmu", "validation.fmu.__main__:main", "check the FMU with fmpy"),
-    Command("vehicle-fmu", "validation.vehicle_fmu", "validation.sim.vehicles.build:main", "the test vehicle as a plant FMU"),
+    Command(
+        "vehicle-fmu", "validation.vehicle_fmu", "validation.sim.vehicles.build:main", "the test vehicle as a plant FMU"
+    ),
     Command("campaign", "validation.campaign", "validation.campaign.cli:main", "a robustness campaign on Dask"),
     Command("campaign-bench", "validation.campaign.bench", "validation.campaign.bench:main", "campaign throughput"),
     Command("tune", "validation.tune", "validation.tune.cli:main", "tune the gains with CMA-ES"),
     Command("tune-floor", "validation.tune.floor", "validation.tune.floor:main", "what limits a tuning's median"),
-    Command("forward-study", "validation.forward", "validation.forward.__main__:main",
-            "forward-tracking candidates on campaign draws"),
+    Command(
+        "forward-study",
+        "validation.forward",
+        "validation.forward.__main__:main",
+        "forward-tracking candidates on campaign draws",
+    ),
     Command("delay-study", "validation.delay", "validation.delay.cli:main", "delay compensation on campaign draws"),
     Command("delay-cycles", "validation.delay.cycles", "validation.delay.cycles:main", "M4F cycles of the predictor"),
     Command("bench", "validation.bench", "validation.bench.cli:main", "speed and size of the step, and its peers"),
-)  # fmt: skip
+)
 
 PROG = "uuv-dsmc"
 
@@ -72,12 +84,20 @@ def _version() -> str:
 def _help() -> str:
     name = max(len(c.name) for c in COMMANDS)
     what = max(len(c.summary) for c in COMMANDS)
-    lines = [f"usage: {PROG} [--version] [--help] COMMAND [ARGS ...]", "",
-             "The controller of Xu, Wang & Qiao (2015) as proven, embeddable C.", "",
-             f"  {'COMMAND':{name}s}  {'what it does':{what}s}  the same as", ""]  # fmt: skip
+    lines = [
+        f"usage: {PROG} [--version] [--help] COMMAND [ARGS ...]",
+        "",
+        "The controller of Xu, Wang & Qiao (2015) as proven, embeddable C.",
+        "",
+        f"  {'COMMAND':{name}s}  {'what it does':{what}s}  the same as",
+        "",
+    ]
     lines += [f"  {c.name:{name}s}  {c.summary:{what}s}  python -m {c.module}" for c in COMMANDS]
-    lines += ["", f"{PROG} COMMAND --help: that command's flags. Exit status of every command:",
-              "0 ok, 1 a check failed, 2 bad usage or input, 130 interrupted."]  # fmt: skip
+    lines += [
+        "",
+        f"{PROG} COMMAND --help: that command's flags. Exit status of every command:",
+        "0 ok, 1 a check failed, 2 bad usage or input, 130 interrupted.",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -92,8 +112,10 @@ def main(argv: list[str] | None = None) -> int:
         return cli.Exit.OK
     by_name = {c.name: c for c in COMMANDS}
     if argv[0] not in by_name:
-        print(f"{PROG}: error: unknown command {argv[0]!r}; one of {', '.join(by_name)} (see {PROG} --help)",
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"{PROG}: error: unknown command {argv[0]!r}; one of {', '.join(by_name)} (see {PROG} --help)",
+            file=sys.stderr,
+        )
         return cli.Exit.USAGE
     command = by_name[argv[0]]
     module, _, function = command.main.partition(":")

@@ -84,8 +84,9 @@ def _config(config: Config | Path | str | None) -> Config:
             return load_config(Path(config))
         except ConfigError as exc:
             raise ConfigError(f"config: {exc}") from None
-    raise ValueError(f"config: a symbolic.config.Config, the path of a TOML configuration or None, "
-                     f"got {type(config).__name__}")  # fmt: skip
+    raise ValueError(
+        f"config: a symbolic.config.Config, the path of a TOML configuration or None, got {type(config).__name__}"
+    )
 
 
 def _compiler_identity() -> bytes:
@@ -106,8 +107,11 @@ def _library(cfg: Config, cache_dir: Path) -> Path:
         except cli.UsageError as exc:
             raise OSError(str(exc)) from None
         files = sorted({name for p in PRECISIONS for name in p.files} | {STATUS_HEADER})
-        key = digest(" ".join(HOST_FLAGS).encode(), _compiler_identity(),
-                     *(name.encode() + b"\0" + (src / name).read_bytes() for name in files))  # fmt: skip
+        key = digest(
+            " ".join(HOST_FLAGS).encode(),
+            _compiler_identity(),
+            *(name.encode() + b"\0" + (src / name).read_bytes() for name in files),
+        )
         folder = atomic_dir(cache_dir / f"controller-{key}", lambda d: compile_api(src, d))
     return folder / _LIBRARY
 
@@ -119,8 +123,11 @@ def _values(what: str, names: tuple[str, ...], given: Any) -> list[float]:
         missing = [n for n in names if n not in given]
         unknown = [str(k) for k in given if k not in names]
         if missing or unknown:
-            why = "; ".join(s for s in (missing and f"missing {', '.join(missing)}",
-                                        unknown and f"unknown {', '.join(unknown)}") if s)  # fmt: skip
+            why = "; ".join(
+                s
+                for s in (missing and f"missing {', '.join(missing)}", unknown and f"unknown {', '.join(unknown)}")
+                if s
+            )
             raise ValueError(f"{what}: {why} (a mapping needs exactly {', '.join(names)})")
         seq = [given[n] for n in names]
     elif isinstance(given, (str, bytes)) or not hasattr(given, "__len__") or not hasattr(given, "__getitem__"):
@@ -154,8 +161,9 @@ class Controller:
         self._names = controller_state(config)
 
     @classmethod
-    def build(cls, config: Config | Path | str | None = None, precision: str = "double",
-              cache_dir: Path | str | None = None) -> Controller:  # fmt: skip
+    def build(
+        cls, config: Config | Path | str | None = None, precision: str = "double", cache_dir: Path | str | None = None
+    ) -> Controller:
         """The controller of ``config`` (a Config, a TOML file as ``--config`` reads it, None: the paper's) in
         ``precision`` ('double' or 'float32'), compiled into ``cache_dir`` (default :func:`default_cache_dir`)
         unless the same C was compiled there before. A bad argument is a ValueError (a ConfigError for the
@@ -183,7 +191,9 @@ class Controller:
             raise ValueError(f"dt: must be a real number [s], got {dt!r}") from None
         res = self._api.step(meas[:3], meas[3:], ref, dt)
         bits = res.status
-        return Tau(float(res.tau[0]), float(res.tau[1])), Status(bits, tuple(b.name for b in EVERY_BIT if bits & b.value))
+        return Tau(float(res.tau[0]), float(res.tau[1])), Status(
+            bits, tuple(b.name for b in EVERY_BIT if bits & b.value)
+        )
 
     @property
     def state(self) -> dict[str, float]:
@@ -198,4 +208,3 @@ class Controller:
 
     def __repr__(self) -> str:
         return f"Controller(precision={self.precision!r}, library={str(self.library)!r})"
-

@@ -54,22 +54,22 @@ def _fuse_in_function(body: str, name: str) -> str:
     """One CasADi function's body with its first sinf/cosf pair of one unchanged argument as one helper call."""
     calls = list(_LIBM_CALL.finditer(body))
     for i, first in enumerate(calls):
-        for second in calls[i + 1:]:
+        for second in calls[i + 1 :]:
             if first.group(2) == second.group(2) or first.group(3) != second.group(3):
                 continue
             arg = first.group(3)
-            between = body[first.end():second.start()]
+            between = body[first.end() : second.start()]
             if re.search(rf"^  {arg}=", between, re.M) or first.group(1) == arg:
                 continue  # the argument changes between the two calls: not one value
             # sinf's result is read from sc_s, cosf's from sc_c, each where libm's call stood.
             fused = f"  {name}({arg}, &sc_s, &sc_c);\n  {first.group(1)}=sc_{first.group(2)[0]};"
             later = f"  {second.group(1)}=sc_{second.group(2)[0]};"
-            body = body[: first.start()] + fused + between + later + body[second.end():]
+            body = body[: first.start()] + fused + between + later + body[second.end() :]
             m = _DECLS.match(body)
             if m is None:
                 raise Mismatch("expected 'casadi_real aN' declarations at the head of the function", excerpt(body))
             decl = "  casadi_real sc_s, sc_c; /* sin and cos of one argument, from one call */\n"
-            return m.group(1) + decl + body[m.end():]
+            return m.group(1) + decl + body[m.end() :]
     return body
 
 

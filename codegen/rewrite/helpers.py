@@ -92,9 +92,7 @@ def inline_min_max(c_text: str, real: str) -> str:
             f"  if (x >= -{big} && x <= {big} && y >= -{big} && y <= {big}) {{ /* false for NaN, +-Inf */\n"
             f"    return x {cmp} y ? y : x;\n"
             "  }\n"
-            "  return (x + y) * 0.0;\n"
-            + _MINMAX_COMPILED[real].format(big=big, cmp=cmp) +
-            "#endif\n"
+            "  return (x + y) * 0.0;\n" + _MINMAX_COMPILED[real].format(big=big, cmp=cmp) + "#endif\n"
             "}\n"
         )
         anchor = f"casadi_real casadi_{fn}("
@@ -113,8 +111,9 @@ _SIGN_INLINE = {
     # (IT + VMOV) 2, so its compiled form has no branch at all.
     "float": "casadi_real casadi_sign(casadi_real x) {\n"
     "  /* -1, 1, or x itself for 0 and NaN, without a branch on the sign of x. */\n"
-    "#ifdef __FRAMAC__ /* the spelling Frama-C/Eva's proofs were made on */\n" + _SIGN_HOST +
-    "#else /* the same bits for every x: copysign(|x|, x) is x (0 and NaN included), and the select */\n"
+    "#ifdef __FRAMAC__ /* the spelling Frama-C/Eva's proofs were made on */\n"
+    + _SIGN_HOST
+    + "#else /* the same bits for every x: copysign(|x|, x) is x (0 and NaN included), and the select */\n"
     "  /* on |x| > 0 is a conditional move, where the test above is two branches on a Cortex-M4F */\n"
     "  return copysign(fabs(x) > 0 ? 1.0 : fabs(x), x);\n"
     "#endif\n"

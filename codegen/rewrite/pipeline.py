@@ -5,7 +5,11 @@ from __future__ import annotations
 from .analysis import eva_split_hints
 from .float32 import float32_math, fused_sincos
 from .frame import (
-    drop_version_declaration, drop_version_function, replace_banner, required_inputs, silence_unused_parameters,
+    drop_version_declaration,
+    drop_version_function,
+    replace_banner,
+    required_inputs,
+    silence_unused_parameters,
 )
 from .helpers import branch_free_sign, inline_min_max
 from .selects import typed_selects
@@ -14,9 +18,17 @@ __all__ = ["SOURCE_PASSES", "HEADER_PASSES", "rewrite_source", "rewrite_header"]
 
 #: The source's passes in the order they run (float32_math and fused_sincos for casadi_real = float only).
 SOURCE_PASSES = (
-    drop_version_function, silence_unused_parameters, required_inputs, inline_min_max, branch_free_sign,
-    typed_selects, float32_math, fused_sincos, eva_split_hints, replace_banner,
-)  # fmt: skip
+    drop_version_function,
+    silence_unused_parameters,
+    required_inputs,
+    inline_min_max,
+    branch_free_sign,
+    typed_selects,
+    float32_math,
+    fused_sincos,
+    eva_split_hints,
+    replace_banner,
+)
 HEADER_PASSES = (replace_banner, drop_version_declaration)
 
 

@@ -11,9 +11,17 @@ import re
 from .base import Mismatch, excerpt, named_pass
 
 __all__ = [
-    "define_value", "work_size", "locals_per_function", "forwarded_body", "body_symbol", "function_definition",
-    "helper_definition", "called_helpers", "fused_helper_called", "inline_helper_definition",
-]  # fmt: skip
+    "define_value",
+    "work_size",
+    "locals_per_function",
+    "forwarded_body",
+    "body_symbol",
+    "function_definition",
+    "helper_definition",
+    "called_helpers",
+    "fused_helper_called",
+    "inline_helper_definition",
+]
 
 #: ``static int casadi_fN(...) {`` to its closing ``}`` at column 0: CasADi's evaluation function.
 _EVALUATION = re.compile(r"static int (casadi_f\d+)\(.*?\) \{\n(.*?)\n\}\n", re.S)
@@ -67,7 +75,7 @@ def body_symbol(c_text: str, entry: str) -> str:
     p = _CASADI_PREFIX.search(c_text)
     if not p:
         raise Mismatch("expected '#define CASADI_PREFIX(ID) NAME ## ID'", excerpt(c_text, "CASADI_PREFIX"))
-    return p.group(1) + forwarded_body(c_text, entry)[len("casadi_"):]
+    return p.group(1) + forwarded_body(c_text, entry)[len("casadi_") :]
 
 
 @named_pass

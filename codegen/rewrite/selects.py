@@ -186,7 +186,11 @@ def _rewrite(body: str, stats: SelectStats, real: str) -> str:
         if not ok:
             continue
         stmts[i].deleted = stmts[k].deleted = True
-        folds[add] = (ci, stmts[i].reads[1] if _is_slot(a_tok) else a_tok, stmts[k].reads[1] if _is_slot(b_tok) else b_tok)
+        folds[add] = (
+            ci,
+            stmts[i].reads[1] if _is_slot(a_tok) else a_tok,
+            stmts[k].reads[1] if _is_slot(b_tok) else b_tok,
+        )
         halves[add] = (i, k)
         stats.folded += 1
 
@@ -320,14 +324,16 @@ def _rewrite(body: str, stats: SelectStats, real: str) -> str:
             sel = select_text((stmts[ci].dest, stmts[ci].version), real_text(a, j), real_text(b, j), j)
             text[j] = f"  {s.dest}={sel}{'+0' if plus0[j] else ''};"
         elif s.kind == "output":
-            text[j] = f"  {s.line[2:s.line.rindex('=') + 1]}{real_text(s.reads[0], j)};"
+            text[j] = f"  {s.line[2 : s.line.rindex('=') + 1]}{real_text(s.reads[0], j)};"
         elif s.kind == "sel0":
             rest = s.parts[1]
             val = real_text(s.reads[1], j) if _is_slot(rest) else rest
             text[j] = f"  {s.dest}={select_text(s.reads[0], val, '0', j)};"
         else:
             toks = iter(s.reads)
-            text[j] = f"  {s.dest}=" + _SLOT.sub(lambda mo: real_text(next(toks), j), _ASSIGN.match(s.line).group(2)) + ";"
+            text[j] = (
+                f"  {s.dest}=" + _SLOT.sub(lambda mo: real_text(next(toks), j), _ASSIGN.match(s.line).group(2)) + ";"
+            )
     done: set[int] = set()
     while need - done:
         for d in sorted(need - done):
@@ -339,12 +345,17 @@ def _rewrite(body: str, stats: SelectStats, real: str) -> str:
 
     # The casadi_real slots still written or read (a slot that only held conditions goes).
     slots = {s.dest for j, s in enumerate(stmts) if not s.deleted and s.dest is not None and j not in boolean}
-    slots |= {r[0] for j, s in enumerate(stmts) if not s.deleted and j not in folds and j not in boolean for r in s.reads
-              if defs.get(r) not in boolean}
+    slots |= {
+        r[0]
+        for j, s in enumerate(stmts)
+        if not s.deleted and j not in folds and j not in boolean
+        for r in s.reads
+        if defs.get(r) not in boolean
+    }
     for ci, a, b in folds.values():
         slots |= {ref[0] for ref in (a, b) if not isinstance(ref, str) and defs.get(ref) not in boolean}
     order = sorted(slots, key=lambda t: int(t[1:]))
-    decls = [f"  casadi_real {', '.join(order[n:n + 12])};" for n in range(0, len(order), 12)]
+    decls = [f"  casadi_real {', '.join(order[n : n + 12])};" for n in range(0, len(order), 12)]
 
     out = []
     for j in sorted(text):

@@ -39,9 +39,17 @@ from .numeric import CIRCLE_T0, RhsOf, law_rhs_function, rhs_name
 from .rates import ErrorDynamics
 from .setting import GENERIC_RATES, PROOF, ProofConfig, law_build
 
-__all__ = ["ReversedEquilibrium", "AdaptationResult", "gain_checks", "projection_identity", "raw_rate_in_T",
-           "projection_sign",
-           "reversed_equilibrium", "run_adaptation", "PROJECTION_CONFIGS"]  # fmt: skip
+__all__ = [
+    "ReversedEquilibrium",
+    "AdaptationResult",
+    "gain_checks",
+    "projection_identity",
+    "raw_rate_in_T",
+    "projection_sign",
+    "reversed_equilibrium",
+    "run_adaptation",
+    "PROJECTION_CONFIGS",
+]
 
 F_HAT_DOT = tuple(GENERIC_RATES[f"F{i}_hat"] for i in (1, 2, 3))
 T1, T2 = GENERIC_RATES["tau_u"], GENERIC_RATES["tau_r"]
@@ -81,31 +89,73 @@ def gain_checks(pcfg: ProofConfig, c: Coords, s: Any, chains: dict[Configuration
     one = {x: 1 for x in _gammas(pcfg)}
     V6 = lyapunov_functions(pcfg, c, s)["V6"]
     Ft = [F - Fh for F, Fh in zip(c.F, (s.F1_hat, s.F2_hat, s.F3_hat))]
-    paper_V6 = ((c.xe**2 + c.ye**2) / 2 + p.m11 * c.ue**2 / 2 + Ft[0] ** 2 / 2 + p.m11 * c.S1**2 / 2
-                + p.m22 * c.alpha_ve**2 / 2 + Ft[1] ** 2 / 2 + p.m33 * c.re**2 / 2 + Ft[2] ** 2 / 2
-                + p.m33 * c.S2**2 / 2)  # fmt: skip
+    paper_V6 = (
+        (c.xe**2 + c.ye**2) / 2
+        + p.m11 * c.ue**2 / 2
+        + Ft[0] ** 2 / 2
+        + p.m11 * c.S1**2 / 2
+        + p.m22 * c.alpha_ve**2 / 2
+        + Ft[1] ** 2 / 2
+        + p.m33 * c.re**2 / 2
+        + Ft[2] ** 2 / 2
+        + p.m33 * c.S2**2 / 2
+    )
     rl = rho_law(pcfg, c, s)
     printed_laws = (c.ue + g.c1 * c.S1, c.alpha_ve, c.re + g.c2 * c.S2)  # (23), (31), (43); 'paper' variant
     out = []
     sym = set(_gammas(pcfg)) <= V6.free_symbols
     paper = chains[Configuration("paper", True, True)]
     ok = sym and all(r == 0 for r in paper.residuals.values())
-    out.append(Check("gamma", "(12)-(44) hold with gamma_i positive symbols (V weighted 1/gamma_i): for every gamma_i > 0",
-                     "V6 holds gamma1..3; every residual 0", ok, 0, True, 0.0, paper.config.name, "chain with symbols"))  # fmt: skip
+    out.append(
+        Check(
+            "gamma",
+            "(12)-(44) hold with gamma_i positive symbols (V weighted 1/gamma_i): for every gamma_i > 0",
+            "V6 holds gamma1..3; every residual 0",
+            ok,
+            0,
+            True,
+            0.0,
+            paper.config.name,
+            "chain with symbols",
+        )
+    )
     res = sp.expand(V6.xreplace(one) - paper_V6)
-    out.append(Check("gamma", "V6 at gamma_i = 1 is the paper's (39) with (14), (29), (34) as printed", "V6(gamma=1) = V6 (39)",
-                     res == 0, res, True, 0.0, "all", "exact"))  # fmt: skip
+    out.append(
+        Check(
+            "gamma",
+            "V6 at gamma_i = 1 is the paper's (39) with (14), (29), (34) as printed",
+            "V6(gamma=1) = V6 (39)",
+            res == 0,
+            res,
+            True,
+            0.0,
+            "all",
+            "exact",
+        )
+    )
     if pcfg.options.variant == "paper":
         for i, (law, printed) in enumerate(zip((rl.F1_hat_dot, rl.F2_hat_dot, rl.F3_hat_dot), printed_laws), 1):
             r = sp.expand(law.xreplace(one) - printed)
             eq = ("(23)", "(31)", "(43)")[i - 1]
-            out.append(Check("gamma", f"F{i}_hat_dot at gamma{i} = 1 is {eq} as printed", f"F{i}_hat_dot(gamma=1) = {eq}",
-                             r == 0, r, True, 0.0, "paper", "exact"))  # fmt: skip
+            out.append(
+                Check(
+                    "gamma",
+                    f"F{i}_hat_dot at gamma{i} = 1 is {eq} as printed",
+                    f"F{i}_hat_dot(gamma=1) = {eq}",
+                    r == 0,
+                    r,
+                    True,
+                    0.0,
+                    "paper",
+                    "exact",
+                )
+            )
     return out
 
 
-def _projected_v6_dot_excess(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, chain: ChainResult,
-                             t_hold_raw: bool) -> Any:
+def _projected_v6_dot_excess(
+    pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, chain: ChainResult, t_hold_raw: bool
+) -> Any:
     """V6_dot with F_i_hat_dot = raw_i + delta_i, minus (44), the chain's residual and -sum Ft_i delta_i/gamma_i.
 
     ``t_hold_raw``: T1 (21), T2 (41) hold the unprojected rates raw_i instead of the applied ones.
@@ -128,16 +178,33 @@ def _projected_v6_dot_excess(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDyna
 def projection_identity(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, chain: ChainResult) -> Check:
     """V6_dot with F_i_hat_dot = raw_i + delta_i equals the unprojected V6_dot - sum Ft_i delta_i/gamma_i, exactly."""
     res, sec = timed(lambda: _projected_v6_dot_excess(pcfg, c, s, ed, chain, t_hold_raw=False))
-    return Check("proj", "V6_dot with projected rates = V6_dot unprojected - sum (F_i - F_i_hat)(proj_i - raw_i)/gamma_i",
-                 "identity over the coordinates", res == 0, res, True, sec, chain.config.name,
-                 "chain rule with F_i_hat_dot = raw_i + delta_i, T1/T2 holding them")  # fmt: skip
+    return Check(
+        "proj",
+        "V6_dot with projected rates = V6_dot unprojected - sum (F_i - F_i_hat)(proj_i - raw_i)/gamma_i",
+        "identity over the coordinates",
+        res == 0,
+        res,
+        True,
+        sec,
+        chain.config.name,
+        "chain rule with F_i_hat_dot = raw_i + delta_i, T1/T2 holding them",
+    )
 
 
 def raw_rate_in_T(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, chain: ChainResult) -> Check:
     """Why T1 (21), T2 (41) must hold the projected rate: with the raw one, what V6_dot gains (a finding)."""
     res = _projected_v6_dot_excess(pcfg, c, s, ed, chain, t_hold_raw=True)
-    return Check("proj", "if T1, T2 held the unprojected rate instead: V6_dot gains this term (no sign)",
-                 "finding", res == 0, res, False, 0.0, chain.config.name, "as above, T1/T2 with raw_i")  # fmt: skip
+    return Check(
+        "proj",
+        "if T1, T2 held the unprojected rate instead: V6_dot gains this term (no sign)",
+        "finding",
+        res == 0,
+        res,
+        False,
+        0.0,
+        chain.config.name,
+        "as above, T1/T2 with raw_i",
+    )
 
 
 def _sym(name: str, **kw: Any) -> sp.Symbol:
@@ -159,20 +226,31 @@ def projection_sign(pcfg: ProofConfig) -> list[SG.SmtResult]:
         b = _sym(f"F{i}_max", positive=True)
         proj = guards.project_rate(PROOF, Fh, raw, b)
         term = -(F - Fh) * (proj - raw) / gamma
-        out.append(SG.prove_nonpositive_given(term, [F <= b, F >= -b],
-                                              f"projection of F{i}_hat: -(F{i} - F{i}_hat)(proj - raw)/gamma{i} <= 0 "
-                                              f"given |F{i}| <= F{i}_max", must=True))  # fmt: skip
+        out.append(
+            SG.prove_nonpositive_given(
+                term,
+                [F <= b, F >= -b],
+                f"projection of F{i}_hat: -(F{i} - F{i}_hat)(proj - raw)/gamma{i} <= 0 given |F{i}| <= F{i}_max",
+                must=True,
+            )
+        )
         out.append(SG.prove_nonpositive(term, f"projection of F{i}_hat, estimate_bounds dropped (|F{i}| unbounded)"))
         y = _sym(f"F{i}_hat_next_raw", real=True)
         clamped = guards.clamp_estimate(PROOF, y, b)
-        out.append(SG.prove_nonpositive_given((F - clamped) ** 2 - (F - y) ** 2, [F <= b, F >= -b],
-                                              f"Euler clamp of F{i}_hat: |F{i} - clamp(y)| <= |F{i} - y| given "
-                                              f"|F{i}| <= F{i}_max", must=True))  # fmt: skip
+        out.append(
+            SG.prove_nonpositive_given(
+                (F - clamped) ** 2 - (F - y) ** 2,
+                [F <= b, F >= -b],
+                f"Euler clamp of F{i}_hat: |F{i} - clamp(y)| <= |F{i} - y| given |F{i}| <= F{i}_max",
+                must=True,
+            )
+        )
     return out
 
 
-def reversed_equilibrium(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, cfg: Config,
-                         rhs_of: RhsOf = law_rhs_function) -> ReversedEquilibrium:  # fmt: skip
+def reversed_equilibrium(
+    pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, cfg: Config, rhs_of: RhsOf = law_rhs_function
+) -> ReversedEquilibrium:
     """psi = psi_d + pi, x = xd, y = yd, u = -vp, v = 0, r = rd, tau_u = -F1_hat, tau_r = -F3_hat: every coordinate 0."""
     q = law_build(pcfg, s)
     p = pcfg.vehicle
@@ -183,14 +261,36 @@ def reversed_equilibrium(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics
         (val, sec) = timed(lambda name=name: sp.simplify(getattr(q, name).xreplace(state)))
         coords[name] = val
         want = {"cos_e": -1, "sin_e": 0}.get(name, 0)
-        checks.append(Check("V6=0", f"{name} = {want} on the reversed motion", f"{name} = {want}", sp.simplify(val - want) == 0,
-                            val - want, True, sec, "paper law, guards off", "law_quantities at the raw state, exact"))  # fmt: skip
+        checks.append(
+            Check(
+                "V6=0",
+                f"{name} = {want} on the reversed motion",
+                f"{name} = {want}",
+                sp.simplify(val - want) == 0,
+                val - want,
+                True,
+                sec,
+                "paper law, guards off",
+                "law_quantities at the raw state, exact",
+            )
+        )
     V6 = lyapunov_functions(pcfg, c, s)["V6"]
     at = {getattr(c, n): 0 for n in COORDS}
     at.update({c.cos_e: -1, c.sin_e: 0, c.F1: s.F1_hat, c.F2: s.F2_hat, c.F3: s.F3_hat})
     V6_at = sp.simplify(V6.xreplace(at))
-    checks.append(Check("V6=0", "V6 = 0 there (with F_i = F_i_hat: the disturbances enter F_i additively)", "V6 = 0",
-                        V6_at == 0, V6_at, True, 0.0, "all", "exact"))  # fmt: skip
+    checks.append(
+        Check(
+            "V6=0",
+            "V6 = 0 there (with F_i = F_i_hat: the disturbances enter F_i additively)",
+            "V6 = 0",
+            V6_at == 0,
+            V6_at,
+            True,
+            0.0,
+            "all",
+            "exact",
+        )
+    )
     rl = rho_law(pcfg, c, s)
     rates_at: dict[str, dict[str, Any]] = {}
     for conf in PROJECTION_CONFIGS:
@@ -207,8 +307,19 @@ def reversed_equilibrium(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics
             row[str(h)] = sp.simplify(_sgn_at_zero(law.xreplace(at)))
         rates_at[conf.short] = row
         bad = {k: v for k, v in row.items() if v != 0}
-        checks.append(Check("V6=0", "every coordinate and estimate rate is 0 there: an equilibrium of the error dynamics",
-                            "rates = 0", not bad, bad or 0, True, 0.0, conf.name, "proved error dynamics at rho = 0"))  # fmt: skip
+        checks.append(
+            Check(
+                "V6=0",
+                "every coordinate and estimate rate is 0 there: an equilibrium of the error dynamics",
+                "rates = 0",
+                not bad,
+                bad or 0,
+                True,
+                0.0,
+                conf.name,
+                "proved error dynamics at rho = 0",
+            )
+        )
     # For reading: the same state with psi_d, vp, psi_d_dot as names.
     shown = {str(k): v for k, v in _reversed_state(s, p.m22, _sym("psi_d", real=True), c.vp, c.psi_d_dot).items()}
     return ReversedEquilibrium(shown, coords, rates_at, V6_at, _numeric_reversed(cfg, rhs_of), checks, rhs_name(rhs_of))
@@ -216,8 +327,16 @@ def reversed_equilibrium(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics
 
 def _reversed_state(s: Any, m22: Any, psi_d: Any, vp: Any, psi_d_dot: Any) -> dict[Any, Any]:
     """The reversed motion's raw signals; rd there is psi_d_dot + F2_hat/(m22 vp) (Q1 = 0, divisor vp cos = -vp)."""
-    return {s.x: s.xd, s.y: s.yd, s.psi: psi_d + sp.pi, s.u: -vp, s.v: sp.Integer(0),
-            s.r: psi_d_dot + s.F2_hat / (m22 * vp), s.tau_u: -s.F1_hat, s.tau_r: -s.F3_hat}  # fmt: skip
+    return {
+        s.x: s.xd,
+        s.y: s.yd,
+        s.psi: psi_d + sp.pi,
+        s.u: -vp,
+        s.v: sp.Integer(0),
+        s.r: psi_d_dot + s.F2_hat / (m22 * vp),
+        s.tau_u: -s.F1_hat,
+        s.tau_r: -s.F3_hat,
+    }
 
 
 def _sgn_at_zero(expr: Any) -> Any:
@@ -247,8 +366,15 @@ def _numeric_reversed(cfg: Config, rhs_of: RhsOf) -> dict[str, float]:
     return out
 
 
-def run_adaptation(cfg: Config, pcfgs: dict[str, ProofConfig], c: Coords, s: Any, ed: ErrorDynamics,
-                   chains: dict[Configuration, ChainResult], rhs_of: RhsOf = law_rhs_function) -> AdaptationResult:  # fmt: skip
+def run_adaptation(
+    cfg: Config,
+    pcfgs: dict[str, ProofConfig],
+    c: Coords,
+    s: Any,
+    ed: ErrorDynamics,
+    chains: dict[Configuration, ChainResult],
+    rhs_of: RhsOf = law_rhs_function,
+) -> AdaptationResult:
     """Every check of this module, on the paper and corrected builds."""
     out = AdaptationResult()
     out.checks += gain_checks(pcfgs["paper"], c, s, chains)

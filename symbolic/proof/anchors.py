@@ -31,22 +31,52 @@ def _same(a: Any, b: Any) -> tuple[bool, Any]:
     return res == 0, res
 
 
-def anchor_checks(pcfg: ProofConfig, c: Coords, s: Any, q: L.LawQuantities, q_ref: L.LawQuantities, label: str) -> list[Check]:
+def anchor_checks(
+    pcfg: ProofConfig, c: Coords, s: Any, q: L.LawQuantities, q_ref: L.LawQuantities, label: str
+) -> list[Check]:
     """Re-composed quantities of ``pcfg``'s variant == ``q``; shared coordinates of ``q`` == ``q_ref``'s."""
     rl = rho_law(pcfg, c, s)
     raw = c.to_raw(q)
     pairs = {
-        "E": (rl.E, q.E), "S1 (15)": (rl.S1, q.S1), "S2 (35)": (rl.S2, q.S2), "Q2": (rl.Q2, q.Q2),
-        "F1_hat_dot (23)": (rl.F1_hat_dot, q.F1_hat_dot), "F2_hat_dot (31)": (rl.F2_hat_dot, q.F2_hat_dot),
-        "F3_hat_dot (43)": (rl.F3_hat_dot, q.F3_hat_dot), "T1 (21)": (rl.T1, q.T1), "T2 (41)": (rl.T2, q.T2),
-    }  # fmt: skip
+        "E": (rl.E, q.E),
+        "S1 (15)": (rl.S1, q.S1),
+        "S2 (35)": (rl.S2, q.S2),
+        "Q2": (rl.Q2, q.Q2),
+        "F1_hat_dot (23)": (rl.F1_hat_dot, q.F1_hat_dot),
+        "F2_hat_dot (31)": (rl.F2_hat_dot, q.F2_hat_dot),
+        "F3_hat_dot (43)": (rl.F3_hat_dot, q.F3_hat_dot),
+        "T1 (21)": (rl.T1, q.T1),
+        "T2 (41)": (rl.T2, q.T2),
+    }
     out = []
     for name, (rho_expr, law_expr) in pairs.items():
         (ok, res), sec = timed(lambda: _same(rho_expr.xreplace(raw), law_expr))
-        out.append(Check("anchor", f"{name} re-composed == law_quantities ({label})", name, ok, res, True, sec, label,
-                         "coordinates -> law's raw expressions"))  # fmt: skip
+        out.append(
+            Check(
+                "anchor",
+                f"{name} re-composed == law_quantities ({label})",
+                name,
+                ok,
+                res,
+                True,
+                sec,
+                label,
+                "coordinates -> law's raw expressions",
+            )
+        )
     for name in SHARED:
         (ok, res), sec = timed(lambda: _same(getattr(q, name), getattr(q_ref, name)))
-        out.append(Check("anchor", f"{name} identical to the default build's ({label})", name, ok, res, True, sec,
-                         label, "structural"))  # fmt: skip
+        out.append(
+            Check(
+                "anchor",
+                f"{name} identical to the default build's ({label})",
+                name,
+                ok,
+                res,
+                True,
+                sec,
+                label,
+                "structural",
+            )
+        )
     return out

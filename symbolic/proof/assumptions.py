@@ -12,8 +12,18 @@ from dataclasses import dataclass
 
 from symbolic.config import VARIANTS
 
-__all__ = ["Assumption", "ASSUMPTIONS", "LUMPED_CONSTANT", "Q2_TRUE_F2", "KNOWN_INERTIA", "DOMAIN", "ESTIMATE_BOUNDS",
-           "INPUTS_INSIDE_LIMITS", "Configuration", "CONFIGURATIONS"]
+__all__ = [
+    "Assumption",
+    "ASSUMPTIONS",
+    "LUMPED_CONSTANT",
+    "Q2_TRUE_F2",
+    "KNOWN_INERTIA",
+    "DOMAIN",
+    "ESTIMATE_BOUNDS",
+    "INPUTS_INSIDE_LIMITS",
+    "Configuration",
+    "CONFIGURATIONS",
+]
 
 
 @dataclass(frozen=True)
@@ -117,8 +127,5 @@ class Configuration:
 LYAPUNOV_STEPS = ("(12)", "(17)", "(22)", "(24)", "(30)", "(32)", "(37)", "(40)", "(42)", "(44)")
 
 CONFIGURATIONS = tuple(
-    Configuration(variant, fc, q2)
-    for variant in VARIANTS
-    for q2 in (True, False)
-    for fc in (True, False)
+    Configuration(variant, fc, q2) for variant in VARIANTS for q2 in (True, False) for fc in (True, False)
 )

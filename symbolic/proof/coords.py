@@ -67,11 +67,22 @@ class Coords:
     def to_raw(self, q: L.LawQuantities) -> dict[sp.Symbol, Any]:
         """Coordinate -> the law's expression on the raw signals (lumped terms stay symbols)."""
         return {
-            self.xe: q.xe, self.ye: q.ye, self.ue: q.ue, self.alpha_ve: q.alpha_ve, self.re: q.re,
-            self.S1: q.S1, self.S2: q.S2, self.vp: q.vp, self.sin_e: q.sin_e, self.cos_e: q.cos_e,
-            self.vp_dot: q.vp_dot, self.psi_d_dot: q.psi_d_dot, self.Q1: q.Q1, self.xe_dot: q.xe_dot,
+            self.xe: q.xe,
+            self.ye: q.ye,
+            self.ue: q.ue,
+            self.alpha_ve: q.alpha_ve,
+            self.re: q.re,
+            self.S1: q.S1,
+            self.S2: q.S2,
+            self.vp: q.vp,
+            self.sin_e: q.sin_e,
+            self.cos_e: q.cos_e,
+            self.vp_dot: q.vp_dot,
+            self.psi_d_dot: q.psi_d_dot,
+            self.Q1: q.Q1,
+            self.xe_dot: q.xe_dot,
             self.Q2_dot: q.Q2_dot,
-        }  # fmt: skip
+        }
 
 
 @dataclass(frozen=True)
@@ -110,24 +121,57 @@ def rho_law(pcfg: ProofConfig, c: Coords, s: Signals) -> RhoLaw:
         return L.T2(PROOF, g, o, p.m33, s.F3_hat, s.tau_r, F3_hat_dot, c.re, c.Q2_dot, c.S2)
 
     return RhoLaw(
-        E=E, F1_hat_dot=F1d, F2_hat_dot=F2d, F3_hat_dot=F3d, Q2=Q2,
+        E=E,
+        F1_hat_dot=F1d,
+        F2_hat_dot=F2d,
+        F3_hat_dot=F3d,
+        Q2=Q2,
         S1=L.S1(g, p.m11, c.ue, s.F1_hat, s.tau_u, c.xe),
         S2=L.S2(g, p.m33, c.re, s.F3_hat, s.tau_r, Q2),
-        switch1=L.switch(PROOF, o, c.S1), switch2=L.switch(PROOF, o, c.S2),
-        T1_generic=T1(gen["F1_hat"]), T2_generic=T2(gen["F3_hat"]), T1=T1(F1d), T2=T2(F3d),
-    )  # fmt: skip
+        switch1=L.switch(PROOF, o, c.S1),
+        switch2=L.switch(PROOF, o, c.S2),
+        T1_generic=T1(gen["F1_hat"]),
+        T2_generic=T2(gen["F3_hat"]),
+        T1=T1(F1d),
+        T2=T2(F3d),
+    )
 
 
 #: LaTeX for the symbols of the report.
 LATEX_NAMES = {
-    _r("xe"): "x_e", _r("ye"): "y_e", _r("ue"): "u_e", _r("alpha_ve"): r"\alpha_{ve}", _r("re"): "r_e",
-    _r("S1"): "S_1", _r("S2"): "S_2", sp.Symbol("vp", positive=True): "v_p", _r("sin_e"): r"\sin\psi_e",
-    _r("cos_e"): r"\cos\psi_e", _r("vp_dot"): r"\dot v_p", _r("psi_d_dot"): r"\dot\psi_d", _r("Q1"): "Q_1",
-    _r("xe_dot"): r"\dot x_e", _r("Q2_dot"): r"\dot Q_2", _r("Q2_dot_true"): r"\dot Q_2^{\mathrm{true}}",
-    _r("rd_dot"): r"\dot r_d", _r("F1"): "F_1", _r("F2"): "F_2", _r("F3"): "F_3",
-    _r("F1_dot"): r"\dot F_1", _r("F2_dot"): r"\dot F_2", _r("F3_dot"): r"\dot F_3",
-    _r("F1_hat"): r"\hat F_1", _r("F2_hat"): r"\hat F_2", _r("F3_hat"): r"\hat F_3",
-    _r("F1_hat_dot"): r"\dot{\hat F}_1", _r("F2_hat_dot"): r"\dot{\hat F}_2", _r("F3_hat_dot"): r"\dot{\hat F}_3",
-    _r("tau_u"): r"\tau_u", _r("tau_r"): r"\tau_r", _r("T1"): "T_1", _r("T2"): "T_2",
-    _r("xd_dddot"): r"\dddot x_d", _r("yd_dddot"): r"\dddot y_d",
-}  # fmt: skip
+    _r("xe"): "x_e",
+    _r("ye"): "y_e",
+    _r("ue"): "u_e",
+    _r("alpha_ve"): r"\alpha_{ve}",
+    _r("re"): "r_e",
+    _r("S1"): "S_1",
+    _r("S2"): "S_2",
+    sp.Symbol("vp", positive=True): "v_p",
+    _r("sin_e"): r"\sin\psi_e",
+    _r("cos_e"): r"\cos\psi_e",
+    _r("vp_dot"): r"\dot v_p",
+    _r("psi_d_dot"): r"\dot\psi_d",
+    _r("Q1"): "Q_1",
+    _r("xe_dot"): r"\dot x_e",
+    _r("Q2_dot"): r"\dot Q_2",
+    _r("Q2_dot_true"): r"\dot Q_2^{\mathrm{true}}",
+    _r("rd_dot"): r"\dot r_d",
+    _r("F1"): "F_1",
+    _r("F2"): "F_2",
+    _r("F3"): "F_3",
+    _r("F1_dot"): r"\dot F_1",
+    _r("F2_dot"): r"\dot F_2",
+    _r("F3_dot"): r"\dot F_3",
+    _r("F1_hat"): r"\hat F_1",
+    _r("F2_hat"): r"\hat F_2",
+    _r("F3_hat"): r"\hat F_3",
+    _r("F1_hat_dot"): r"\dot{\hat F}_1",
+    _r("F2_hat_dot"): r"\dot{\hat F}_2",
+    _r("F3_hat_dot"): r"\dot{\hat F}_3",
+    _r("tau_u"): r"\tau_u",
+    _r("tau_r"): r"\tau_r",
+    _r("T1"): "T_1",
+    _r("T2"): "T_2",
+    _r("xd_dddot"): r"\dddot x_d",
+    _r("yd_dddot"): r"\dddot y_d",
+}

@@ -59,8 +59,15 @@ from .lemmas import coordinate_rates, lyapunov_functions
 from .rates import ErrorDynamics
 from .setting import GENERIC_RATES, PROOF, ProofConfig
 
-__all__ = ["Series", "TAYLOR", "DelayResult", "state_rate_coefficients", "predictor_order", "law_lipschitz",
-           "run_delay"]  # fmt: skip
+__all__ = [
+    "Series",
+    "TAYLOR",
+    "DelayResult",
+    "state_rate_coefficients",
+    "predictor_order",
+    "law_lipschitz",
+    "run_delay",
+]
 
 CTRL_RATES = tuple(GENERIC_RATES[k] for k in ("tau_u", "tau_r", "F1_hat", "F2_hat", "F3_hat"))
 #: Taylor order of the series arithmetic: coefficients h^0 .. h^ORDER.
@@ -77,7 +84,9 @@ def claimed_coefficients(pcfg: ProofConfig, c: Coords, s: Signals) -> tuple[Any,
     return (c.S1, c.S2, c.S1 - Ft[0] / g.gamma1, -Ft[1] / g.gamma2, c.S2 - Ft[2] / g.gamma3)
 
 
-def state_rate_coefficients(pcfg: ProofConfig, c: Coords, s: Signals, ed: ErrorDynamics, conf: Configuration) -> list[Check]:
+def state_rate_coefficients(
+    pcfg: ProofConfig, c: Coords, s: Signals, ed: ErrorDynamics, conf: Configuration
+) -> list[Check]:
     """D1: V6_dot (generic controller-state rates) is affine in them, with the coefficients claimed; F2_hat_dot's
     route through rd_dot, which the coordinates keep inside F3: dV6_dot/dF3 and drd/dF2_hat."""
     rates, _, _ = coordinate_rates(pcfg, c, s, ed, conf)
@@ -89,18 +98,50 @@ def state_rate_coefficients(pcfg: ProofConfig, c: Coords, s: Signals, ed: ErrorD
         coef, sec = timed(lambda rate=rate: sp.diff(vd, rate))
         res = reduce_rho(coef - claim)
         affine = all(sp.diff(coef, r2) == 0 for r2 in CTRL_RATES)
-        out.append(Check("D1", f"dV6_dot/d{name} = {claim}", f"coefficient of {name} in V6_dot",
-                         res == 0 and affine, res, True, sec, conf.name, "chain rule, exact"))  # fmt: skip
+        out.append(
+            Check(
+                "D1",
+                f"dV6_dot/d{name} = {claim}",
+                f"coefficient of {name} in V6_dot",
+                res == 0 and affine,
+                res,
+                True,
+                sec,
+                conf.name,
+                "chain rule, exact",
+            )
+        )
     g, p = pcfg.gains, pcfg.vehicle
     claim = c.re + g.c2 * c.S2 - CTRL_RATES[4] / g.gamma3
     res = reduce_rho(sp.diff(vd, c.F3) - claim)
-    out.append(Check("D1", f"dV6_dot/dF3 = {claim}", "F3 enters through re_dot (33) and S2_dot (36)", res == 0, res,
-                     True, 0.0, conf.name, "chain rule, exact"))  # fmt: skip
+    out.append(
+        Check(
+            "D1",
+            f"dV6_dot/dF3 = {claim}",
+            "F3 enters through re_dot (33) and S2_dot (36)",
+            res == 0,
+            res,
+            True,
+            0.0,
+            conf.name,
+            "chain rule, exact",
+        )
+    )
     q = law_quantities(PROOF, pcfg, s)
     res = sp.simplify(sp.diff(q.rd, s.F2_hat) * p.m22 * q.rd_den_raw + 1)
-    out.append(Check("D1", "drd/dF2_hat = -1/(m22 vp cos psi_e) on the law (26)", "so F3 = ... - m33 rd_dot moves by "
-                     "m33 Delta F2_hat_dot/(m22 vp cos psi_e)", res == 0, res, True, 0.0, "raw law, guards off",
-                     "exact"))  # fmt: skip
+    out.append(
+        Check(
+            "D1",
+            "drd/dF2_hat = -1/(m22 vp cos psi_e) on the law (26)",
+            "so F3 = ... - m33 rd_dot moves by m33 Delta F2_hat_dot/(m22 vp cos psi_e)",
+            res == 0,
+            res,
+            True,
+            0.0,
+            "raw law, guards off",
+            "exact",
+        )
+    )
     return out
 
 
@@ -246,11 +287,23 @@ def predictor_order(p: VehicleParams, n: int = 20, seed: int = 23) -> OrderResul
     worst = np.zeros(ORDER + 1)
     c5 = []
     for _ in range(n):
-        X0 = [0.0, 0.0, rng.uniform(-3, 3), rng.uniform(0.2, 2) * rng.choice([-1, 1]),
-              rng.uniform(0.05, 1) * rng.choice([-1, 1]), rng.uniform(0.05, 0.5) * rng.choice([-1, 1])]  # fmt: skip
+        X0 = [
+            0.0,
+            0.0,
+            rng.uniform(-3, 3),
+            rng.uniform(0.2, 2) * rng.choice([-1, 1]),
+            rng.uniform(0.05, 1) * rng.choice([-1, 1]),
+            rng.uniform(0.05, 0.5) * rng.choice([-1, 1]),
+        ]
         tau = (rng.uniform(-1000, 1000), rng.uniform(-300, 300))
-        e, v = predict_state(TAYLOR, p, box, [Series([x]) for x in X0[:3]], [Series([x]) for x in X0[3:]],
-                             [AppliedPeriod(tau[0], tau[1], h)])  # fmt: skip
+        e, v = predict_state(
+            TAYLOR,
+            p,
+            box,
+            [Series([x]) for x in X0[:3]],
+            [Series([x]) for x in X0[3:]],
+            [AppliedPeriod(tau[0], tau[1], h)],
+        )
         pred = [Series.of(a) for a in (*e, *v)]
         exact = _flow_series(p, X0, tau)
         for a, b in zip(pred, exact):
@@ -277,15 +330,23 @@ def law_lipschitz(cfg: Config, n: int = 5000, seed: int = 20150622) -> Lipschitz
     q = law_quantities(CASADI, cfg.with_options(guards=False), s)
     # AD differentiates sgn to 0, so the Jacobians of T1, T2 are those of their smooth parts (a boundary
     # layer's finite slope is included)
-    rows = {"T1 (smooth part)": q.T1, "T2 (smooth part)": q.T2, "F1_hat_dot": q.F1_hat_dot,
-            "F2_hat_dot": q.F2_hat_dot, "F3_hat_dot": q.F3_hat_dot, "S1": q.S1, "S2": q.S2}  # fmt: skip
+    rows = {
+        "T1 (smooth part)": q.T1,
+        "T2 (smooth part)": q.T2,
+        "F1_hat_dot": q.F1_hat_dot,
+        "F2_hat_dot": q.F2_hat_dot,
+        "F3_hat_dot": q.F3_hat_dot,
+        "S1": q.S1,
+        "S2": q.S2,
+    }
     X = ca.vertcat(vecs["eta"], vecs["nu"])
     norms = [ca.norm_2(ca.jacobian(e, X)) for e in rows.values()]
     f = ca.Function("lip", [vecs["eta"], vecs["nu"], vecs["ctrl"], vecs["ref"]], [ca.vertcat(*norms)]).map(n)
     x = random_inputs(n, np.random.default_rng(seed))
     vals = np.asarray(f(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T))
-    return LipschitzResult(n, {k: (float(np.median(v)), float(np.percentile(v, 95)), float(np.max(v)))
-                               for k, v in zip(rows, vals)})  # fmt: skip
+    return LipschitzResult(
+        n, {k: (float(np.median(v)), float(np.percentile(v, 95)), float(np.max(v))) for k, v in zip(rows, vals)}
+    )
 
 
 @dataclass
@@ -305,9 +366,18 @@ def run_delay(cfg: Config, pcfgs: dict[str, ProofConfig], c: Coords, s: Signals,
     res = DelayResult()
     res.checks = state_rate_coefficients(pcfgs["paper"], c, s, ed, Configuration("paper", True, True))
     res.order = predictor_order(cfg.vehicle)
-    res.checks.append(Check("D2", "the predictor's one-period map has the exact flow's Taylor coefficients through h^4",
-                            f"max relative difference h^0..h^4 {max(res.order.rel_diff[:5]):.1e}, h^5 {res.order.rel_diff[5]:.1e}",
-                            res.order_holds, 0, True, 0.0, "nominal model (1), no disturbance", "Taylor-mode, double"))  # fmt: skip
+    res.checks.append(
+        Check(
+            "D2",
+            "the predictor's one-period map has the exact flow's Taylor coefficients through h^4",
+            f"max relative difference h^0..h^4 {max(res.order.rel_diff[:5]):.1e}, h^5 {res.order.rel_diff[5]:.1e}",
+            res.order_holds,
+            0,
+            True,
+            0.0,
+            "nominal model (1), no disturbance",
+            "Taylor-mode, double",
+        )
+    )
     res.lipschitz = law_lipschitz(cfg)
     return res
-

@@ -81,9 +81,7 @@ def printed_steps(pcfg: ProofConfig, c: Coords, s: Any) -> dict[str, Any]:
         "(32)": W + u1 + v3 + s1 + cross,
         "(37)": W + u1 + s1 + v3 + p.m33 * c.re * c.S2 + w3 + (c.re - F3_hat_dot / gm[2]) * Ft[2],
     }
-    st["(40)"] = st["(37)"] + p.m33 * c.S2 * (
-        (g.c2 * (c.F3 + s.tau_r) + T2 + F3_hat_dot) / p.m33 + c.Q2_dot_true
-    )
+    st["(40)"] = st["(37)"] + p.m33 * c.S2 * ((g.c2 * (c.F3 + s.tau_r) + T2 + F3_hat_dot) / p.m33 + c.Q2_dot_true)
     st["(42)"] = W + u1 + s1 + v3 + w3 + s2 + (c.re - F3_hat_dot / gm[2] + g.c2 * c.S2) * Ft[2]
     st["(44)"] = W + v3 + u1 + w3 + s1 + s2
     return st
@@ -112,7 +110,9 @@ _TITLES = {
 }
 
 
-def coordinate_rates(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, conf: Configuration) -> tuple[dict, Any, Any]:
+def coordinate_rates(
+    pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, conf: Configuration
+) -> tuple[dict, Any, Any]:
     """Rates of the coordinates (the proved error dynamics) under ``conf``, and the law's T1, T2 over them.
 
     The estimates keep their generic rates F_i_hat_dot (T1, T2 hold them too), for the caller to substitute.
@@ -147,9 +147,12 @@ def lyapunov_chain(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, conf
         ("(37)", "V5", {T1: T1_law, F1_hat_dot: rl.F1_hat_dot, F2_hat_dot: rl.F2_hat_dot}),
         ("(40)", "V6", {T1: T1_law, F1_hat_dot: rl.F1_hat_dot, F2_hat_dot: rl.F2_hat_dot}),
         ("(42)", "V6", {T1: T1_law, F1_hat_dot: rl.F1_hat_dot, F2_hat_dot: rl.F2_hat_dot, T2: T2_law}),
-        ("(44)", "V6", {T1: T1_law, F1_hat_dot: rl.F1_hat_dot, F2_hat_dot: rl.F2_hat_dot, T2: T2_law,
-                        F3_hat_dot: rl.F3_hat_dot}),
-    ]  # fmt: skip
+        (
+            "(44)",
+            "V6",
+            {T1: T1_law, F1_hat_dot: rl.F1_hat_dot, F2_hat_dot: rl.F2_hat_dot, T2: T2_law, F3_hat_dot: rl.F3_hat_dot},
+        ),
+    ]
     must = conf.must_hold
     checks, residuals = [], {}
     Vdot = {name: PROOF.time_derivative(V[name], rates) for name in V}
@@ -167,8 +170,15 @@ def lyapunov_chain(pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, conf
         residuals[eq] = res
         checks.append(
             Check(
-                eq, _TITLES[eq], f"{vname}_dot = RHS{eq}", res == 0, res,
-                must is not None and eq in must, sec, conf.name, "chain rule over the proved error dynamics",
+                eq,
+                _TITLES[eq],
+                f"{vname}_dot = RHS{eq}",
+                res == 0,
+                res,
+                must is not None and eq in must,
+                sec,
+                conf.name,
+                "chain rule over the proved error dynamics",
             )
-        )  # fmt: skip
+        )
     return ChainResult(conf, checks, residuals, apply_sign_rule(computed_last), printed["(44)"])

@@ -33,10 +33,27 @@ from symbolic.signals import CTRL_DOT, DIAG, INPUTS, Signals
 from .coords import Coords
 from .setting import law_build, lumped_F1, lumped_F2, lumped_F3, numeric_values, proof_config, proof_options
 
-__all__ = ["NumericLoop", "numeric_loop", "CrossCheck", "cross_check", "sample_states", "LAMBDIFY_MODULES",
-           "to_casadi", "compile_function", "FD_STEP", "LoopInputs",
-           "CIRCLE_T0", "realize", "evaluate", "RhsOf", "law_rhs_function", "rhs_name", "CasadiAnchor", "casadi_anchor",
-           "RTOL_ANCHOR"]  # fmt: skip
+__all__ = [
+    "NumericLoop",
+    "numeric_loop",
+    "CrossCheck",
+    "cross_check",
+    "sample_states",
+    "LAMBDIFY_MODULES",
+    "to_casadi",
+    "compile_function",
+    "FD_STEP",
+    "LoopInputs",
+    "CIRCLE_T0",
+    "realize",
+    "evaluate",
+    "RhsOf",
+    "law_rhs_function",
+    "rhs_name",
+    "CasadiAnchor",
+    "casadi_anchor",
+    "RTOL_ANCHOR",
+]
 
 LAMBDIFY_MODULES = [{"Min": ca.fmin, "Max": ca.fmax, "Abs": ca.fabs, "sqrt": ca.sqrt, "tanh": ca.tanh}]
 
@@ -82,7 +99,9 @@ class LoopInputs:
     @classmethod
     def make(cls) -> "LoopInputs":
         s, vecs = Signals.casadi()
-        return cls(s, vecs, ca.SX.sym("ref3", 2), ca.SX.sym("ref4", 2), ca.SX.sym("tau_w", 3), ca.SX.sym("tau_w_dot", 3))
+        return cls(
+            s, vecs, ca.SX.sym("ref3", 2), ca.SX.sym("ref4", 2), ca.SX.sym("tau_w", 3), ca.SX.sym("tau_w_dot", 3)
+        )
 
 
 def numeric_loop(
@@ -108,9 +127,21 @@ def numeric_loop(
 
     # V6 from the chain's own (SymPy) Lyapunov function, at the law's coordinates.
     P = ca.SX.sym("P", 3)
-    rho = {c.xe: q.xe, c.ye: q.ye, c.ue: q.ue, c.alpha_ve: q.alpha_ve, c.re: q.re, c.S1: q.S1, c.S2: q.S2,
-           c.vp: q.vp, c.cos_e: q.cos_e, c.sin_e: q.sin_e}  # fmt: skip
-    sig = {sp.Symbol(n, real=True): getattr(s, n) for n in ("F1_hat", "F2_hat", "F3_hat", "tau_u", "tau_r", "u", "v", "r")}
+    rho = {
+        c.xe: q.xe,
+        c.ye: q.ye,
+        c.ue: q.ue,
+        c.alpha_ve: q.alpha_ve,
+        c.re: q.re,
+        c.S1: q.S1,
+        c.S2: q.S2,
+        c.vp: q.vp,
+        c.cos_e: q.cos_e,
+        c.sin_e: q.sin_e,
+    }
+    sig = {
+        sp.Symbol(n, real=True): getattr(s, n) for n in ("F1_hat", "F2_hat", "F3_hat", "tau_u", "tau_r", "u", "v", "r")
+    }
     V6_P = to_casadi(V6_sym, {**rho, **sig, c.F1: P[0], c.F2: P[1], c.F3: P[2]}, cfg)
     V6_of = ca.Function("V6", [z, P], [V6_P])
     V6_const = ca.substitute(V6_P, P, F)
@@ -126,8 +157,9 @@ def numeric_loop(
     magnitude = ca.substitute(ca.sum1(ca.fabs(grad * f)), P, F) + ca.fabs(ca.dot(F - ctrl[2:5], D(F) / gam))
     inputs = [eta, nu, ctrl, ref, ref3, ref4, tw, twd]
     names = ["eta", "nu", "ctrl", "ref", "ref3", "ref4", "tau_w", "tau_w_dot"]
-    return NumericLoop(inputs, names, q, s, F, D(F), V6_const, V6_dot_const, V6_dot_true, fd_const, fd_true,
-                       magnitude, rho)  # fmt: skip
+    return NumericLoop(
+        inputs, names, q, s, F, D(F), V6_const, V6_dot_const, V6_dot_true, fd_const, fd_true, magnitude, rho
+    )
 
 
 def to_casadi(expr: Any, values: dict[sp.Symbol, Any], cfg: Config) -> ca.SX:
@@ -144,8 +176,14 @@ def to_casadi(expr: Any, values: dict[sp.Symbol, Any], cfg: Config) -> ca.SX:
 def compile_function(name: str, ins: list[ca.SX], outs: list[ca.SX], names: Sequence[str]) -> tuple[ca.Function, str]:
     """A Function, compiled to C by CasADi's JIT where a C compiler works (10x faster on 10^5 rows)."""
     try:
-        fn = ca.Function(name, ins, outs, list(names), [f"o{i}" for i in range(len(outs))],
-                         {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}})  # fmt: skip
+        fn = ca.Function(
+            name,
+            ins,
+            outs,
+            list(names),
+            [f"o{i}" for i in range(len(outs))],
+            {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}},
+        )
         fn(*[np.zeros(i.shape) for i in ins])
         return fn, "jit"
     except Exception:  # noqa: BLE001 - no working compiler: the interpreter is exact too, only slower
@@ -157,10 +195,15 @@ def sample_states(n: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
     x = random_inputs(n, rng)
     U = rng.uniform
     return {
-        "eta": x.eta, "nu": x.nu, "ctrl": x.ctrl, "ref": x.ref,
-        "ref3": U(-0.01, 0.01, (n, 2)), "ref4": U(-1e-3, 1e-3, (n, 2)),
-        "tau_w": U(-50, 50, (n, 3)), "tau_w_dot": U(-1, 1, (n, 3)),
-    }  # fmt: skip
+        "eta": x.eta,
+        "nu": x.nu,
+        "ctrl": x.ctrl,
+        "ref": x.ref,
+        "ref3": U(-0.01, 0.01, (n, 2)),
+        "ref4": U(-1e-3, 1e-3, (n, 2)),
+        "tau_w": U(-50, 50, (n, 3)),
+        "tau_w_dot": U(-1, 1, (n, 3)),
+    }
 
 
 @dataclass
@@ -189,11 +232,22 @@ RTOL_AD = 1e-11
 RTOL_FD = 1e-6
 
 
-_MEASURES = ("AD vs symbolic, F_dot = 0", "AD vs symbolic, F moving", "FD vs symbolic, F_dot = 0", "FD vs symbolic, F moving")
+_MEASURES = (
+    "AD vs symbolic, F_dot = 0",
+    "AD vs symbolic, F moving",
+    "FD vs symbolic, F_dot = 0",
+    "FD vs symbolic, F moving",
+)
 
 
-def cross_check(loops: dict[str, NumericLoop], predictions: dict[str, dict[str, Any]], c: Coords, cfg: Config,
-                n: int, seed: int = 20150622) -> list[CrossCheck]:  # fmt: skip
+def cross_check(
+    loops: dict[str, NumericLoop],
+    predictions: dict[str, dict[str, Any]],
+    c: Coords,
+    cfg: Config,
+    n: int,
+    seed: int = 20150622,
+) -> list[CrossCheck]:
     """Per law build: AD and FD of V6 vs RHS(44) + residual, held and dropped lumped-constant assumption.
 
     ``predictions[label] = {"const": V6_dot with F_dot = 0, "true": with F_dot free, "rhs44": RHS(44)}``,
@@ -203,9 +257,20 @@ def cross_check(loops: dict[str, NumericLoop], predictions: dict[str, dict[str, 
     ins, outs, keys, unevaluable = None, [], [], {}
     for label, nl in loops.items():
         ins = ins or nl.inputs
-        sig = {sp.Symbol(k, real=True): getattr(nl.s, k) for k in ("F1_hat", "F2_hat", "F3_hat", "tau_u", "tau_r", "u", "v", "r")}
-        vals = {**nl.rho, **sig, c.F1: nl.F[0], c.F2: nl.F[1], c.F3: nl.F[2],
-                c.F1_dot: nl.F_dot[0], c.F2_dot: nl.F_dot[1], c.F3_dot: nl.F_dot[2]}  # fmt: skip
+        sig = {
+            sp.Symbol(k, real=True): getattr(nl.s, k)
+            for k in ("F1_hat", "F2_hat", "F3_hat", "tau_u", "tau_r", "u", "v", "r")
+        }
+        vals = {
+            **nl.rho,
+            **sig,
+            c.F1: nl.F[0],
+            c.F2: nl.F[1],
+            c.F3: nl.F[2],
+            c.F1_dot: nl.F_dot[0],
+            c.F2_dot: nl.F_dot[1],
+            c.F3_dot: nl.F_dot[2],
+        }
         pr = predictions[label]
         try:
             predicted = [to_casadi(pr[k], vals, cfg) for k in ("const", "true", "rhs44")]
@@ -217,8 +282,10 @@ def cross_check(loops: dict[str, NumericLoop], predictions: dict[str, dict[str, 
             continue
         outs += [nl.V6_dot_const, nl.V6_dot_true, nl.V6_dot_fd_const, nl.V6_dot_fd_true, nl.magnitude, *predicted]
         keys.append(label)
-    out = [CrossCheck(label, n, RTOL_AD, RTOL_FD, dict.fromkeys(_MEASURES, math.nan), False, math.nan, 0.0, "none", [why])
-           for label, why in unevaluable.items()]  # fmt: skip
+    out = [
+        CrossCheck(label, n, RTOL_AD, RTOL_FD, dict.fromkeys(_MEASURES, math.nan), False, math.nan, 0.0, "none", [why])
+        for label, why in unevaluable.items()
+    ]
     if not keys:
         return out
     fn, engine = compile_function("uuv_dsmc_v6dot", ins, outs, loops[keys[0]].names)
@@ -229,12 +296,14 @@ def cross_check(loops: dict[str, NumericLoop], predictions: dict[str, dict[str, 
     for i, label in enumerate(keys):
         ad_c, ad_t, fd_c, fd_t, mag, pc, pt, p44 = res[8 * i : 8 * i + 8]
         scale = mag + np.abs(pt) + np.abs(pc)
-        worst = dict(zip(_MEASURES, (float(np.max(np.abs(a - p) / scale))
-                                     for a, p in ((ad_c, pc), (ad_t, pt), (fd_c, pc), (fd_t, pt)))))  # fmt: skip
-        finite = all(np.all(np.isfinite(a)) for a in (ad_c, ad_t, pc, pt))
-        passed = finite and all(
-            w <= (RTOL_AD if k.startswith("AD") else RTOL_FD) for k, w in worst.items()
+        worst = dict(
+            zip(
+                _MEASURES,
+                (float(np.max(np.abs(a - p) / scale)) for a, p in ((ad_c, pc), (ad_t, pt), (fd_c, pc), (fd_t, pt))),
+            )
         )
+        finite = all(np.all(np.isfinite(a)) for a in (ad_c, ad_t, pc, pt))
+        passed = finite and all(w <= (RTOL_AD if k.startswith("AD") else RTOL_FD) for k, w in worst.items())
         gap = float(np.max(np.abs(ad_c - p44) / scale))
         out.append(CrossCheck(label, n, RTOL_AD, RTOL_FD, worst, passed, gap, 0.0, engine))
     dt = time.perf_counter() - t0
@@ -252,10 +321,15 @@ def _fn(nl: NumericLoop, expr: Any) -> ca.Function:
     return ca.Function("f", nl.inputs, [expr])
 
 
-def realize(nl: NumericLoop, target: dict[str, float], F_hat: tuple[float, float, float] = (0.0, 0.0, 0.0),
-            tau_w_dot: tuple[float, float, float] = (0.0, 0.0, 0.0), lumped: bool = True,
-            solve: tuple[str, ...] = ("ue", "alpha_ve", "re", "S1", "S2"),
-            nu: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> dict[str, np.ndarray]:  # fmt: skip
+def realize(
+    nl: NumericLoop,
+    target: dict[str, float],
+    F_hat: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    tau_w_dot: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    lumped: bool = True,
+    solve: tuple[str, ...] = ("ue", "alpha_ve", "re", "S1", "S2"),
+    nu: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> dict[str, np.ndarray]:
     """A raw state on the circle at t = 0 whose coordinates are ``target``.
 
     ``target`` holds xe, ye, cos_e, ue, alpha_ve, re, S1, S2 and F1..F3 (the
@@ -275,10 +349,14 @@ def realize(nl: NumericLoop, target: dict[str, float], F_hat: tuple[float, float
     xe, ye = target["xe"], target["ye"]
     X = {
         "eta": np.array([xd + c * xe - s_ * ye, yd + s_ * xe + c * ye, psi]),
-        "nu": np.array(nu, dtype=float), "ctrl": np.array([0.0, 0.0, *F_hat]), "ref": ref,
-        "ref3": np.array(CIRCLE_T0["ref3"]), "ref4": np.array(CIRCLE_T0["ref4"]),
-        "tau_w": np.zeros(3), "tau_w_dot": np.array(tau_w_dot),
-    }  # fmt: skip
+        "nu": np.array(nu, dtype=float),
+        "ctrl": np.array([0.0, 0.0, *F_hat]),
+        "ref": ref,
+        "ref3": np.array(CIRCLE_T0["ref3"]),
+        "ref4": np.array(CIRCLE_T0["ref4"]),
+        "tau_w": np.zeros(3),
+        "tau_w_dot": np.array(tau_w_dot),
+    }
 
     def ev(expr: Any) -> np.ndarray:
         return np.asarray(_fn(nl, expr)(*[X[k] for k in nl.names])).ravel()
@@ -291,8 +369,13 @@ def realize(nl: NumericLoop, target: dict[str, float], F_hat: tuple[float, float
         X[vec][i] = (goal - a) / (b - a)
 
     q = nl.q
-    where = {"ue": (q.ue, "nu", 0), "alpha_ve": (q.alpha_ve, "nu", 1), "re": (q.re, "nu", 2),
-             "S1": (q.S1, "ctrl", 0), "S2": (q.S2, "ctrl", 1)}  # fmt: skip
+    where = {
+        "ue": (q.ue, "nu", 0),
+        "alpha_ve": (q.alpha_ve, "nu", 1),
+        "re": (q.re, "nu", 2),
+        "S1": (q.S1, "ctrl", 0),
+        "S2": (q.S2, "ctrl", 1),
+    }
     for name in ("ue", "alpha_ve", "re", "S1", "S2"):
         if name in solve:
             solve_affine(*where[name], target[name])
@@ -372,16 +455,34 @@ def casadi_anchor(cfg: Config, rhs_of: RhsOf = law_rhs_function, n: int = 20000,
         nv = numeric_values(cfg)
         args = [getattr(ss, f.name) for f in dataclasses.fields(ss)]
         fn = sp.lambdify(args, [getattr(q, k).xreplace(nv) for k in CTRL_DOT], modules=[{"sgn": np.sign}, "numpy"])
-        cols = {"x": x.eta[:, 0], "y": x.eta[:, 1], "psi": x.eta[:, 2], "u": x.nu[:, 0], "v": x.nu[:, 1], "r": x.nu[:, 2],
-                "tau_u": x.ctrl[:, 0], "tau_r": x.ctrl[:, 1], "F1_hat": x.ctrl[:, 2], "F2_hat": x.ctrl[:, 3],
-                "F3_hat": x.ctrl[:, 4], "xd": x.ref[:, 0], "yd": x.ref[:, 1], "xd_dot": x.ref[:, 2],
-                "yd_dot": x.ref[:, 3], "xd_ddot": x.ref[:, 4], "yd_ddot": x.ref[:, 5]}  # fmt: skip
+        cols = {
+            "x": x.eta[:, 0],
+            "y": x.eta[:, 1],
+            "psi": x.eta[:, 2],
+            "u": x.nu[:, 0],
+            "v": x.nu[:, 1],
+            "r": x.nu[:, 2],
+            "tau_u": x.ctrl[:, 0],
+            "tau_r": x.ctrl[:, 1],
+            "F1_hat": x.ctrl[:, 2],
+            "F2_hat": x.ctrl[:, 3],
+            "F3_hat": x.ctrl[:, 4],
+            "xd": x.ref[:, 0],
+            "yd": x.ref[:, 1],
+            "xd_dot": x.ref[:, 2],
+            "yd_dot": x.ref[:, 3],
+            "xd_ddot": x.ref[:, 4],
+            "yd_ddot": x.ref[:, 5],
+        }
         proof = np.column_stack([np.broadcast_to(v, (n,)) for v in fn(*[cols[a.name] for a in args])])
         a, b = emitted[keep], proof[keep]
         scale = np.sqrt(np.mean(b**2, axis=0))
         worst = float(np.max(np.abs(a - b) / (np.abs(b) + scale))) if len(a) else float("nan")
-        out.append(CasadiAnchor(variant, n, int(keep.sum()), worst, RTOL_ANCHOR, bool(len(a)) and worst <= RTOL_ANCHOR,
-                                rhs_name(rhs_of)))  # fmt: skip
+        out.append(
+            CasadiAnchor(
+                variant, n, int(keep.sum()), worst, RTOL_ANCHOR, bool(len(a)) and worst <= RTOL_ANCHOR, rhs_name(rhs_of)
+            )
+        )
     return out
 
 

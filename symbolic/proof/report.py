@@ -60,8 +60,12 @@ def _verdict(run: ProofRun) -> list[str]:
     ce = Configuration("paper", True, False)
     out.append(
         "- T2 (41) with the true Q2_dot needs the unknown F2"
-        + (" (checked: W1)" if run.wellposed and any(c.eq == "W1" and "needs the unknown F2" in c.title and c.holds
-                                                        for c in run.wellposed.checks) else "")
+        + (
+            " (checked: W1)"
+            if run.wellposed
+            and any(c.eq == "W1" and "needs the unknown F2" in c.title and c.holds for c in run.wellposed.checks)
+            else ""
+        )
         + ". With the certainty-equivalent Q2_dot (what any implementation, ours included, computes) the `paper` "
         f"law's steps {', '.join(_steps_off(run, ce)) or 'none'} fail; V6_dot - RHS(44) = {plain(ch[ce].residuals['(44)'])}, "
         "which has no sign."
@@ -71,9 +75,12 @@ def _verdict(run: ProofRun) -> list[str]:
     out.append(
         "- With the `corrected` F2 law (F2_hat_dot = alpha_ve + vp cos(psi_e) S2) and the certainty-equivalent "
         f"Q2_dot, (44) {'holds exactly' if res['(44)'] == 0 else 'does NOT hold: ' + plain(res['(44)'])}"
-        + (f"; the intermediate steps {', '.join(_steps_off(run, corr))} differ from print by "
-           f"{plain(res[_steps_off(run, corr)[0]])} (the printed (31) is replaced), cancelled at (42)."
-           if _steps_off(run, corr) else ".")
+        + (
+            f"; the intermediate steps {', '.join(_steps_off(run, corr))} differ from print by "
+            f"{plain(res[_steps_off(run, corr)[0]])} (the printed (31) is replaced), cancelled at (42)."
+            if _steps_off(run, corr)
+            else "."
+        )
     )
     free = Configuration("corrected", False, False)
     out.append(
@@ -83,13 +90,17 @@ def _verdict(run: ProofRun) -> list[str]:
     if run.wellposed:
         w5 = [c for c in run.wellposed.checks if c.eq == "W5" and c.holds]
         if w5:
-            out.append("  The lumped terms are not constant along solutions: " + "; ".join(c.title for c in w5[:2]) + ".")
+            out.append(
+                "  The lumped terms are not constant along solutions: " + "; ".join(c.title for c in w5[:2]) + "."
+            )
     moving = [x for x in run.counterexamples if "F moving" in x.config and x.verified]
     held = [x for x in run.counterexamples if "F moving" not in x.config and x.verified]
     if held or moving:
-        out.append(f"- Concrete states with V6_dot > 0, verified on the numeric closed loop: {len(held)} where only the "
-                   f"Q2_dot assumption/F2 law mismatch acts, {len(moving)} with constant disturbances and the lumped "
-                   "terms moving (see Counterexamples).")  # fmt: skip
+        out.append(
+            f"- Concrete states with V6_dot > 0, verified on the numeric closed loop: {len(held)} where only the "
+            f"Q2_dot assumption/F2 law mismatch acts, {len(moving)} with constant disturbances and the lumped "
+            "terms moving (see Counterexamples)."
+        )
     nonpos, zero, expo = _smt(run, "(44) RHS <="), _smt(run, "(44) RHS = 0"), _smt(run, "Theorem 1's")
     if nonpos and zero:
         out.append(
@@ -97,7 +108,9 @@ def _verdict(run: ProofRun) -> list[str]:
             f"the tracking errors (xe, ye, ue, alpha_ve, re, S1, S2): {zero.status} (z3)."
         )
     if expo and expo.status == "counterexample":
-        shown = ", ".join(f"{k} = {v:g}" for k, v in expo.model.items() if k in ("F1", "F1_hat", "F2", "F2_hat", "F3", "F3_hat") and v)
+        shown = ", ".join(
+            f"{k} = {v:g}" for k, v in expo.model.items() if k in ("F1", "F1_hat", "F2", "F2_hat", "F3", "F3_hat") and v
+        )
         out.append(
             "- RHS(44) does not contain F_i - F_i_hat, so V6_dot is only negative *semi*-definite in Theorem 1's state "
             "rho: the proof's step V6_dot <= -2 gamma V6 fails for every gamma > 0 at once (z3 model with all "
@@ -108,22 +121,31 @@ def _verdict(run: ProofRun) -> list[str]:
         w2 = {(c.config, c.title.split()[0]): c for c in run.wellposed.checks if c.eq == "W2"}
         free_ = sorted({k[1] for k, c in w2.items() if c.holds})
         dep = sorted({k[1] for k, c in w2.items() if not c.holds})
-        out.append(f"- Input-free as the paper assumes: {', '.join(free_) or 'none'}; NOT input-free: "
-                   f"{', '.join(dep) or 'none'} (it contains -m33 rd_dot; rd depends on r through Q1, and on u).")  # fmt: skip
+        out.append(
+            f"- Input-free as the paper assumes: {', '.join(free_) or 'none'}; NOT input-free: "
+            f"{', '.join(dep) or 'none'} (it contains -m33 rd_dot; rd depends on r through Q1, and on u)."
+        )
         for v in VARIANTS:
             f = run.wellposed.findings.get(v)
             if f:
-                out.append(f"  Real tau_r coefficient of re_dot times m33 [{v}]: {f['yaw_gain_ratio']}; "
-                           f"tau_u coefficient: {f['cross_gain']}.")  # fmt: skip
+                out.append(
+                    f"  Real tau_r coefficient of re_dot times m33 [{v}]: {f['yaw_gain_ratio']}; "
+                    f"tau_u coefficient: {f['cross_gain']}."
+                )
         pos = [r for r in run.smt if r.claim.startswith("yaw gain ratio > 0")]
         if pos:
-            out.append("  It vanishes where k2 xe = (1 [+gamma2/m22 corrected]) E vp cos(psi_e) and changes sign there; "
-                       "positive wherever vp |cos psi_e| (1 [+gamma2/m22]) >= k2: "
-                       + ", ".join(f"{r.claim.split('[')[-1].rstrip(']')} {r.status}" for r in pos) + ".")  # fmt: skip
+            out.append(
+                "  It vanishes where k2 xe = (1 [+gamma2/m22 corrected]) E vp cos(psi_e) and changes sign there; "
+                "positive wherever vp |cos psi_e| (1 [+gamma2/m22]) >= k2: "
+                + ", ".join(f"{r.claim.split('[')[-1].rstrip(']')} {r.status}" for r in pos)
+                + "."
+            )
         for g in run.gain_points[:1]:
-            out.append(f"  On the paper's circle (vp = {g['vp']:g} m/s, k2 = {run.cfg.gains.k2:g}) it vanishes e.g. at "
-                       f"psi_e = {g['psi_e']} rad, ye = 0, xe = {g['xe']:.3f} m (CasADi: {g['ratio at the point']:.1e}; "
-                       f"{g['ratio at xe + 0.05 m']:.2e} at xe + 5 cm).")  # fmt: skip
+            out.append(
+                f"  On the paper's circle (vp = {g['vp']:g} m/s, k2 = {run.cfg.gains.k2:g}) it vanishes e.g. at "
+                f"psi_e = {g['psi_e']} rad, ye = 0, xe = {g['xe']:.3f} m (CasADi: {g['ratio at the point']:.1e}; "
+                f"{g['ratio at xe + 0.05 m']:.2e} at xe + 5 cm)."
+            )
         w4 = [c for c in run.wellposed.checks if c.eq == "W4" and not c.holds]
         for c in w4:
             out.append(f"- law_quantities' `yaw_gain` (status bit) [{c.config}]: " + "; ".join(c.notes))
@@ -139,16 +161,19 @@ def _forward_verdict(run: ProofRun) -> list[str]:
     bad = [c.title for c in f.checks if not c.holds] + [r.claim for r in f.smt if not r.proved]
     return [
         "- **Forward supervisor (`[options] forward = true`).** "
-        + ("Proven on its expressions: a switch never moves tau or an estimate (at dt = 0 every continuous state "
-           "is itself, whatever the mode); the handover region and track's exit region are disjoint, and no switch "
-           f"back happens within a period in which |psi_e| moves less than {f.margins['psi_off - psi_on [rad]']:g} rad "
-           f"and e less than {f.margins['e_off - e_on [m]']:g} m; the approach's heading function 1 - cos(chi) "
-           "decreases at -turn_rate sin(chi) sigma(chi) <= 0, zero only at chi = 0; on a straight reference its "
-           "cross- and along-track errors decrease; the reversed motion psi_e = pi is no equilibrium of the "
-           "supervised loop (track leaves it, approach turns away from it). Measured only: the inner loops, "
-           "forward-safety of the handover region, convergence and switch counts of the switched loop "
-           "(docs/forward.md)."
-           if not bad else "FAILS: " + "; ".join(bad))
+        + (
+            "Proven on its expressions: a switch never moves tau or an estimate (at dt = 0 every continuous state "
+            "is itself, whatever the mode); the handover region and track's exit region are disjoint, and no switch "
+            f"back happens within a period in which |psi_e| moves less than {f.margins['psi_off - psi_on [rad]']:g} rad "
+            f"and e less than {f.margins['e_off - e_on [m]']:g} m; the approach's heading function 1 - cos(chi) "
+            "decreases at -turn_rate sin(chi) sigma(chi) <= 0, zero only at chi = 0; on a straight reference its "
+            "cross- and along-track errors decrease; the reversed motion psi_e = pi is no equilibrium of the "
+            "supervised loop (track leaves it, approach turns away from it). Measured only: the inner loops, "
+            "forward-safety of the handover region, convergence and switch counts of the switched loop "
+            "(docs/forward.md)."
+            if not bad
+            else "FAILS: " + "; ".join(bad)
+        )
     ]
 
 
@@ -161,9 +186,12 @@ def _adaptation_verdict(run: ProofRun) -> list[str]:
     out.append(
         "- **Adaptation gains.** With F_i_hat_dot = gamma_i (the paper's rate) and (F_i - F_i_hat)^2/(2 gamma_i) in "
         "V2, V4, V5, the chain (12)-(44) "
-        + ("holds with gamma1, gamma2, gamma3 positive symbols, i.e. for every gamma_i > 0, and reduces exactly to "
-           "the paper's V6 (39) and laws (23), (31), (43) at gamma_i = 1"
-           if all(c.holds for c in gam) else "does NOT carry over: " + "; ".join(c.title for c in gam if not c.holds))
+        + (
+            "holds with gamma1, gamma2, gamma3 positive symbols, i.e. for every gamma_i > 0, and reduces exactly to "
+            "the paper's V6 (39) and laws (23), (31), (43) at gamma_i = 1"
+            if all(c.holds for c in gam)
+            else "does NOT carry over: " + "; ".join(c.title for c in gam if not c.holds)
+        )
         + ". RHS(44) does not contain gamma_i: the gains change how fast the estimates move, not the bound on V6_dot."
     )
     ident = [c for c in a.checks if c.eq == "proj" and c.must_hold]
@@ -179,26 +207,35 @@ def _adaptation_verdict(run: ProofRun) -> list[str]:
         + ", ".join(f"{r.claim.split(':')[0].removeprefix('projection of ')} {r.status}" for r in signs)
         + " (z3, on `symbolic.guards.project_rate` itself, all bounds and gains). So V6_dot <= RHS(44) wherever the "
         "unprojected identity holds. Dropping the assumption, z3 finds states where the projection raises V6_dot ("
-        + ", ".join(r.status for r in dropped) + "). The Euler step's clamp never moves an estimate away from a true "
-        "value inside its interval: " + ", ".join(r.status for r in clamps) + "."
-        + (f" T1 (21) and T2 (41) hold the applied (projected) rate; with the raw one V6_dot would gain "
-           f"{plain(raw_T.residual)}, which has no sign." if raw_T is not None and not raw_T.holds else "")
+        + ", ".join(r.status for r in dropped)
+        + "). The Euler step's clamp never moves an estimate away from a true "
+        "value inside its interval: "
+        + ", ".join(r.status for r in clamps)
+        + "."
+        + (
+            f" T1 (21) and T2 (41) hold the applied (projected) rate; with the raw one V6_dot would gain "
+            f"{plain(raw_T.residual)}, which has no sign."
+            if raw_T is not None and not raw_T.holds
+            else ""
+        )
     )
     rv = a.reversed
     if rv is not None:
         ok = all(c.holds for c in rv.checks)
         out.append(
             "- **What V6 cannot see.** "
-            + ("Every error coordinate (xe, ye, ue, alpha_ve, re, S1, S2) and every F_i - F_i_hat vanish, and so does "
-               "V6, on the reversed motion psi_e = pi: x = xd, y = yd, psi = psi_d + pi, u = -vp, v = 0, "
-               "r = psi_d_dot + F2_hat/(m22 vp), tau_u = -F1_hat, tau_r = -F3_hat (exact, on law_quantities); all "
-               "rates of the error dynamics vanish there too: it is an equilibrium, like the forward one (psi_e = 0, "
-               "u = vp, r = psi_d_dot - F2_hat/(m22 vp)). V6 depends on psi_e only through cos(psi_e) in Q2, which "
-               "multiplies alpha_ve = 0. Theorem 1's conclusion (the errors tend to 0) therefore holds for the "
-               "reversed motion as well and cannot exclude it: the runs that settle into reverse tracking converge "
-               "in exactly the sense the theorem promises."
-               if ok else "the reversed-motion computation FAILS: "
-               + "; ".join(c.title for c in rv.checks if not c.holds))
+            + (
+                "Every error coordinate (xe, ye, ue, alpha_ve, re, S1, S2) and every F_i - F_i_hat vanish, and so does "
+                "V6, on the reversed motion psi_e = pi: x = xd, y = yd, psi = psi_d + pi, u = -vp, v = 0, "
+                "r = psi_d_dot + F2_hat/(m22 vp), tau_u = -F1_hat, tau_r = -F3_hat (exact, on law_quantities); all "
+                "rates of the error dynamics vanish there too: it is an equilibrium, like the forward one (psi_e = 0, "
+                "u = vp, r = psi_d_dot - F2_hat/(m22 vp)). V6 depends on psi_e only through cos(psi_e) in Q2, which "
+                "multiplies alpha_ve = 0. Theorem 1's conclusion (the errors tend to 0) therefore holds for the "
+                "reversed motion as well and cannot exclude it: the runs that settle into reverse tracking converge "
+                "in exactly the sense the theorem promises."
+                if ok
+                else "the reversed-motion computation FAILS: " + "; ".join(c.title for c in rv.checks if not c.holds)
+            )
         )
     return out
 
@@ -207,7 +244,9 @@ def summary(run: ProofRun, seconds: float | None = None) -> str:
     lines = ["symbolic.prove: the Lyapunov argument of Xu, Wang & Qiao (2015), Theorem 1, on symbolic.law"]
     rates = run.rates.checks
     lines.append(f"error dynamics (4)-(41): {sum(c.holds for c in rates)}/{len(rates)} hold")
-    lines.append(f"anchors (proof quantities == law_quantities): {sum(c.holds for c in run.anchors)}/{len(run.anchors)}")
+    lines.append(
+        f"anchors (proof quantities == law_quantities): {sum(c.holds for c in run.anchors)}/{len(run.anchors)}"
+    )
     lines.append("Lyapunov chain, V6_dot - RHS per step:")
     for conf in CONFIGURATIONS:
         ch = run.chains[conf]
@@ -217,40 +256,63 @@ def summary(run: ProofRun, seconds: float | None = None) -> str:
             lines.append(f"  {conf.short:38s} all of (12)-(44) hold as printed{tag}")
         else:
             r44 = ch.residuals["(44)"]
-            lines.append(f"  {conf.short:38s} off from print: {','.join(bad)}; (44) "
-                         + ("holds" if r44 == 0 else f"residual = {plain(r44)}") + tag)  # fmt: skip
+            lines.append(
+                f"  {conf.short:38s} off from print: {','.join(bad)}; (44) "
+                + ("holds" if r44 == 0 else f"residual = {plain(r44)}")
+                + tag
+            )
     if run.adaptation:
-        for eq, what in (("gamma", "adaptation gains (gamma_i symbols, = paper at 1)"), ("proj", "projection identity"),
-                         ("V6=0", "reversed equilibrium psi_e = pi in the zero set of V6")):
+        for eq, what in (
+            ("gamma", "adaptation gains (gamma_i symbols, = paper at 1)"),
+            ("proj", "projection identity"),
+            ("V6=0", "reversed equilibrium psi_e = pi in the zero set of V6"),
+        ):
             chk = [c for c in run.adaptation.checks if c.eq == eq and c.must_hold]
             lines.append(f"{what}: {sum(c.holds for c in chk)}/{len(chk)} hold")
     if run.delay:
         d1 = [c for c in run.delay.checks if c.eq == "D1"]
-        lines.append(f"measurement delay: V6_dot's coefficients in the controller-state rates {sum(c.holds for c in d1)}/{len(d1)} "
-                     f"hold; predictor order 4 (Taylor h^0..h^4) {'holds' if run.delay.order_holds else 'FAILS'}")  # fmt: skip
+        lines.append(
+            f"measurement delay: V6_dot's coefficients in the controller-state rates {sum(c.holds for c in d1)}/{len(d1)} "
+            f"hold; predictor order 4 (Taylor h^0..h^4) {'holds' if run.delay.order_holds else 'FAILS'}"
+        )
     if run.forward:
         fc = run.forward.checks
         lines.append(f"forward supervisor (options.forward): {sum(c.holds for c in fc)}/{len(fc)} hold")
     if run.wellposed:
         for c in run.wellposed.checks:
             if c.eq in ("W2", "W4") and not c.holds:
-                lines.append(f"  well-posedness {c.eq} [{c.config}]: NOT {c.title}" + (f" ({c.notes[0]})" if c.notes else ""))
+                lines.append(
+                    f"  well-posedness {c.eq} [{c.config}]: NOT {c.title}" + (f" ({c.notes[0]})" if c.notes else "")
+                )
     for r in run.smt:
         lines.append(f"SMT: {r.claim}: {r.status} ({r.seconds:.2f} s)")
     for x in run.cross:
-        lines.append(f"numeric {x.label}: {'pass' if x.passed else 'FAIL'} on {x.n} states "
-                     f"(worst AD {max(v for k, v in x.worst.items() if k.startswith('AD')):.1e}, "
-                     f"FD {max(v for k, v in x.worst.items() if k.startswith('FD')):.1e}; printed (44) alone off by {x.printed_gap:.1e})"
-                     + "".join(f"; {n}" for n in x.notes))  # fmt: skip
+        lines.append(
+            f"numeric {x.label}: {'pass' if x.passed else 'FAIL'} on {x.n} states "
+            f"(worst AD {max(v for k, v in x.worst.items() if k.startswith('AD')):.1e}, "
+            f"FD {max(v for k, v in x.worst.items() if k.startswith('FD')):.1e}; printed (44) alone off by {x.printed_gap:.1e})"
+            + "".join(f"; {n}" for n in x.notes)
+        )
     for x in run.rhs_anchor:
-        lines.append(f"CasADi anchor {x.variant}: {x.function} == proof law on {x.n_compared}/{x.n} states "
-                     f"(worst {x.worst:.1e}) {'pass' if x.passed else 'FAIL'}")
+        lines.append(
+            f"CasADi anchor {x.variant}: {x.function} == proof law on {x.n_compared}/{x.n} states "
+            f"(worst {x.worst:.1e}) {'pass' if x.passed else 'FAIL'}"
+        )
     for x in run.counterexamples:
         v = next((val for k, val in x.values.items() if k.startswith("V6_dot (AD")), float("nan"))
-        lines.append(f"counterexample [{x.config}]: V6_dot = {v:.4g} > 0 {'(verified)' if x.verified else '(NOT verified)'}")
+        lines.append(
+            f"counterexample [{x.config}]: V6_dot = {v:.4g} > 0 {'(verified)' if x.verified else '(NOT verified)'}"
+        )
     fails = run.failures()
-    lines.append("result: " + ("every statement that should hold holds" if not fails else
-                               f"FAIL, first failing lemma {run.failing_lemmas()[0] if run.failing_lemmas() else '-'}: " + "; ".join(fails[:5])))  # fmt: skip
+    lines.append(
+        "result: "
+        + (
+            "every statement that should hold holds"
+            if not fails
+            else f"FAIL, first failing lemma {run.failing_lemmas()[0] if run.failing_lemmas() else '-'}: "
+            + "; ".join(fails[:5])
+        )
+    )
     if seconds is not None:
         lines.append(f"time: {seconds:.1f} s")
     return "\n".join(lines)
@@ -278,7 +340,9 @@ def _adaptation_section(run: ProofRun) -> list[str]:
     for ch in a.checks:
         if ch.eq in ("gamma", "proj"):
             res = "" if ch.holds else f"${latex(ch.residual)}$"
-            md.append(f"| {ch.eq} | {ch.title} | {ch.config.split(' |')[0]} | {_status(ch.holds, ch.must_hold)} | {res} |")
+            md.append(
+                f"| {ch.eq} | {ch.title} | {ch.config.split(' |')[0]} | {_status(ch.holds, ch.must_hold)} | {res} |"
+            )
     md.append("")
     md.append("| claim (z3) | result | model |")
     md.append("|---|---|---|")
@@ -289,7 +353,9 @@ def _adaptation_section(run: ProofRun) -> list[str]:
     rv = a.reversed
     if rv is not None:
         md.append("## Zero set of V6: the reversed equilibrium\n")
-        md.append("Raw state (reference free, estimates free; psi_d = atan2(yd_dot, xd_dot), vp = |(xd_dot, yd_dot)|):\n")
+        md.append(
+            "Raw state (reference free, estimates free; psi_d = atan2(yd_dot, xd_dot), vp = |(xd_dot, yd_dot)|):\n"
+        )
         md.append("| signal | value |")
         md.append("|---|---|")
         for k, v in rv.state.items():
@@ -300,9 +366,12 @@ def _adaptation_section(run: ProofRun) -> list[str]:
         for ch in rv.checks:
             md.append(f"| {ch.title} | {ch.config.split(' |')[0]} | {_status(ch.holds, ch.must_hold)} |")
         md.append("")
-        md.append(f"The law's rhs Function (`{rv.function}`, guards on) at this state on the circle at t = 0 "
-                  "(F_hat = 40 N, 5 N, -3 N m): " + ", ".join(f"{k} = {v:.2g}" for k, v in rv.numeric.items())
-                  + " (T1, T2 = -ks sgn(S) of a rounding residual of S; sgn(0) = 0 in the proof and in C).\n")
+        md.append(
+            f"The law's rhs Function (`{rv.function}`, guards on) at this state on the circle at t = 0 "
+            "(F_hat = 40 N, 5 N, -3 N m): "
+            + ", ".join(f"{k} = {v:.2g}" for k, v in rv.numeric.items())
+            + " (T1, T2 = -ks sgn(S) of a rounding residual of S; sgn(0) = 0 in the proof and in C).\n"
+        )
     return md
 
 
@@ -403,11 +472,17 @@ def _forward_section(run: ProofRun) -> list[str]:
     for a in sorted({a for r in f.smt for a in r.axioms}):
         md.append(f"- Assumed in SMT, not proved by z3: {a}.")
     md.append("")
-    md.append("One-period bounds under which no switch is undone in the next period (psi_e and e as measured, so "
-              "the change of the measurement noise between two samples counts too): "
-              + "; ".join(f"{k} = {v:g}" for k, v in f.margins.items()) + ".\n")
-    md.append("The emitted step (CasADi, guards on) at the reversed motion on the circle at t = 0, stored mode track: "
-              + ", ".join(f"{k} = {v:g}" for k, v in f.numeric.items()) + ".\n")
+    md.append(
+        "One-period bounds under which no switch is undone in the next period (psi_e and e as measured, so "
+        "the change of the measurement noise between two samples counts too): "
+        + "; ".join(f"{k} = {v:g}" for k, v in f.margins.items())
+        + ".\n"
+    )
+    md.append(
+        "The emitted step (CasADi, guards on) at the reversed motion on the circle at t = 0, stored mode track: "
+        + ", ".join(f"{k} = {v:g}" for k, v in f.numeric.items())
+        + ".\n"
+    )
     return md
 
 
@@ -420,11 +495,15 @@ def _status(ok: bool, must: bool) -> str:
 def markdown(run: ProofRun, seconds: float | None = None) -> str:
     md: list[str] = []
     md.append("# Proof check of Theorem 1 (Xu, Wang & Qiao, Ocean Eng. 105, 2015)\n")
-    md.append("Generated by `python -m symbolic.prove`. Every statement below was computed from the law as "
-              "`symbolic.law.law_quantities` writes it (the expressions `codegen` emits), guards off, with every gain "
-              "and mass a positive symbol; nothing of the law is retyped in the proof.\n")  # fmt: skip
+    md.append(
+        "Generated by `python -m symbolic.prove`. Every statement below was computed from the law as "
+        "`symbolic.law.law_quantities` writes it (the expressions `codegen` emits), guards off, with every gain "
+        "and mass a positive symbol; nothing of the law is retyped in the proof.\n"
+    )
     fails = run.failures()
-    md.append(f"**Result:** {'every statement that should hold holds (exit 0)' if not fails else 'FAILURES (exit 1): ' + '; '.join(fails)}\n")
+    md.append(
+        f"**Result:** {'every statement that should hold holds (exit 0)' if not fails else 'FAILURES (exit 1): ' + '; '.join(fails)}\n"
+    )
     md.append("## Verdict\n")
     md += _verdict(run)
     md.append("")
@@ -460,8 +539,10 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
         md.append(f"| {ch.eq} | {ch.title} | {_status(ch.holds, ch.must_hold)} | {ch.method} | {ch.seconds:.2f} |")
     md.append("")
     n_ok = sum(a.holds for a in run.anchors)
-    md.append(f"**Anchors:** {n_ok}/{len(run.anchors)} re-composed quantities identical to `law_quantities`' "
-              "(E, S1, S2, Q2, F_i_hat_dot, T1, T2 per law build; shared coordinates across builds).")
+    md.append(
+        f"**Anchors:** {n_ok}/{len(run.anchors)} re-composed quantities identical to `law_quantities`' "
+        "(E, S1, S2, Q2, F_i_hat_dot, T1, T2 per law build; shared coordinates across builds)."
+    )
     bad = [a for a in run.anchors if not a.holds]
     for a in bad:
         md.append(f"- **FAILS:** {a.title}")
@@ -499,12 +580,18 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
         for v in VARIANTS:
             f = run.wellposed.findings.get(v)
             if f:
-                md.append(f"**Effective input gains ({v}).** Real coefficient of tau_r in re_dot, times m33 "
-                          "(1 in (33) as printed):\n")  # fmt: skip
-                md.append(f"$$ m_{{33}}\\,\\frac{{\\partial \\dot r_e}}{{\\partial \\tau_r}} = "
-                          f"{sp.latex(f['yaw_gain_ratio'], symbol_names=_NAMES)} $$\n")
-                md.append(f"$$ \\frac{{\\partial \\dot r_e}}{{\\partial \\tau_u}} = "
-                          f"{sp.latex(f['cross_gain'], symbol_names=_NAMES)} $$\n")
+                md.append(
+                    f"**Effective input gains ({v}).** Real coefficient of tau_r in re_dot, times m33 "
+                    "(1 in (33) as printed):\n"
+                )
+                md.append(
+                    f"$$ m_{{33}}\\,\\frac{{\\partial \\dot r_e}}{{\\partial \\tau_r}} = "
+                    f"{sp.latex(f['yaw_gain_ratio'], symbol_names=_NAMES)} $$\n"
+                )
+                md.append(
+                    f"$$ \\frac{{\\partial \\dot r_e}}{{\\partial \\tau_u}} = "
+                    f"{sp.latex(f['cross_gain'], symbol_names=_NAMES)} $$\n"
+                )
         md.append(
             "The yaw gain vanishes on the surface k2 xe = (1 [+gamma2/m22]) E vp cos(psi_e) and changes sign across it "
             "(below: the gain at the point and 5 cm further in xe). Since |xe| < E, it is positive wherever "
@@ -516,15 +603,21 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
         md.append("| variant | psi_e [rad] | xe [m] | ye | vp [m/s] | gain ratio at point (CasADi) | at xe + 0.05 m |")
         md.append("|---|---|---|---|---|---|---|")
         for g in run.gain_points:
-            md.append(f"| {g['variant']} | {g['psi_e']} | {g['xe']:.4f} | 0 | 1 | {g['ratio at the point']:.2e} | "
-                      f"{g['ratio at xe + 0.05 m']:.3e} |")  # fmt: skip
+            md.append(
+                f"| {g['variant']} | {g['psi_e']} | {g['xe']:.4f} | 0 | 1 | {g['ratio at the point']:.2e} | "
+                f"{g['ratio at xe + 0.05 m']:.3e} |"
+            )
         md.append("")
         if run.gain_points:
             g = run.gain_points[0]
-            md.append(f"Raw state of the first row (circle at t = 0): `{json.dumps({k: [round(v, 6) for v in x] for k, x in g['state'].items()})}`\n")
+            md.append(
+                f"Raw state of the first row (circle at t = 0): `{json.dumps({k: [round(v, 6) for v in x] for k, x in g['state'].items()})}`\n"
+            )
         div = run.wellposed.findings.get("divisors", {})
         if div:
-            md.append("Divisors of the emitted law: " + "; ".join(f"{v}: {', '.join(d)}" for v, d in div.items()) + ".\n")
+            md.append(
+                "Divisors of the emitted law: " + "; ".join(f"{v}: {', '.join(d)}" for v, d in div.items()) + ".\n"
+            )
     md += _adaptation_section(run)
     md += _delay_section(run)
     md += _forward_section(run)
@@ -534,7 +627,11 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
     shown = {id(r) for r in run.adaptation.smt} if run.adaptation else set()
     own = {id(r) for r in run.forward.smt} if run.forward else set()
     for r in (r for r in run.smt if id(r) not in shown | own):
-        model = "" if not r.model else ", ".join(f"{k}={v:.4g}" for k, v in r.model.items() if not k.startswith(("sqrt_", "abs_")))
+        model = (
+            ""
+            if not r.model
+            else ", ".join(f"{k}={v:.4g}" for k, v in r.model.items() if not k.startswith(("sqrt_", "abs_")))
+        )
         md.append(f"| {r.claim} | {r.status}{' (' + r.reason + ')' if r.reason else ''} | {r.seconds:.2f} | {model} |")
     md.append("")
     axioms = sorted({a for r in run.smt if id(r) not in own for a in r.axioms})
@@ -547,9 +644,15 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
         md.append(f"{x.how}; {'verified on the numeric closed loop' if x.verified else '**not verified**'}.\n")
         if x.smt is not None and x.smt.model:
             md.append("SMT model: " + ", ".join(f"{k} = {v:.6g}" for k, v in x.smt.model.items()) + "\n")
-        md.append("Raw state (eta = x, y, psi; nu = u, v, r; ctrl = tau_u, tau_r, F1_hat, F2_hat, F3_hat; "
-                  "ref = xd, yd, xd_dot, yd_dot, xd_ddot, yd_ddot; ref3; tau_w):\n")  # fmt: skip
-        md.append("```json\n" + json.dumps({k: [round(float(v), 10) for v in vals] for k, vals in x.state.items()}, indent=None) + "\n```\n")
+        md.append(
+            "Raw state (eta = x, y, psi; nu = u, v, r; ctrl = tau_u, tau_r, F1_hat, F2_hat, F3_hat; "
+            "ref = xd, yd, xd_dot, yd_dot, xd_ddot, yd_ddot; ref3; tau_w):\n"
+        )
+        md.append(
+            "```json\n"
+            + json.dumps({k: [round(float(v), 10) for v in vals] for k, vals in x.state.items()}, indent=None)
+            + "\n```\n"
+        )
         md.append("| quantity | value |")
         md.append("|---|---|")
         for k, v in x.values.items():
@@ -558,24 +661,33 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
     md.append("## Numeric cross-check\n")
     if run.cross:
         x0 = run.cross[0]
-        md.append(f"{x0.n} random states per law build (symbolic.sampling, |cos psi_e| >= 0.2, plus random reference "
-                  f"third/fourth derivatives and disturbances with rates); error relative to the size of the summed "
-                  f"terms. Tolerances: AD {x0.rtol_ad:g} (rounding only), FD {x0.rtol_fd:g} (step "
-                  f"{__import__('symbolic.proof.numeric', fromlist=['FD_STEP']).FD_STEP:g} s). Engine: {x0.engine}.\n")  # fmt: skip
+        md.append(
+            f"{x0.n} random states per law build (symbolic.sampling, |cos psi_e| >= 0.2, plus random reference "
+            f"third/fourth derivatives and disturbances with rates); error relative to the size of the summed "
+            f"terms. Tolerances: AD {x0.rtol_ad:g} (rounding only), FD {x0.rtol_fd:g} (step "
+            f"{__import__('symbolic.proof.numeric', fromlist=['FD_STEP']).FD_STEP:g} s). Engine: {x0.engine}.\n"
+        )
         md.append("| law | " + " | ".join(x0.worst) + " | pass | printed (44) alone, worst |")
         md.append("|---" * (len(x0.worst) + 3) + "|")
         for x in run.cross:
-            md.append(f"| {x.label} | " + " | ".join(f"{v:.1e}" for v in x.worst.values()) +
-                      f" | {'yes' if x.passed else '**no**'} | {x.printed_gap:.1e} |")  # fmt: skip
+            md.append(
+                f"| {x.label} | "
+                + " | ".join(f"{v:.1e}" for v in x.worst.values())
+                + f" | {'yes' if x.passed else '**no**'} | {x.printed_gap:.1e} |"
+            )
         md.append("")
     if run.rhs_anchor:
-        md.append("**CasADi anchor:** the proof's SymPy law, gains at the configured values, against "
-                  f"`{run.rhs_anchor[0].function}(cfg)` (guards as configured) on random states where no guard "
-                  "acts (codegen's own Function, `codegen.functions.rhs_function`, is anchored the same way by "
-                  "tests/codegen/test_anchor.py):\n")  # fmt: skip
+        md.append(
+            "**CasADi anchor:** the proof's SymPy law, gains at the configured values, against "
+            f"`{run.rhs_anchor[0].function}(cfg)` (guards as configured) on random states where no guard "
+            "acts (codegen's own Function, `codegen.functions.rhs_function`, is anchored the same way by "
+            "tests/codegen/test_anchor.py):\n"
+        )
         for x in run.rhs_anchor:
-            md.append(f"- {x.variant}: {x.n_compared}/{x.n} states compared, worst relative difference {x.worst:.1e} "
-                      f"(tolerance {x.rtol:g}): {'pass' if x.passed else '**FAIL**'}")
+            md.append(
+                f"- {x.variant}: {x.n_compared}/{x.n} states compared, worst relative difference {x.worst:.1e} "
+                f"(tolerance {x.rtol:g}): {'pass' if x.passed else '**FAIL**'}"
+            )
         md.append("")
     md.append("## Where this derivation differs from the spec transcription\n")
     ce = run.chains[Configuration("paper", True, False)]
@@ -589,13 +701,19 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
     if run.wellposed:
         f3 = [x for x in run.wellposed.checks if x.eq == "W2" and x.title.startswith("F3") and not x.holds]
         if f3:
-            md.append("- (33) holds only by defining F3 with the closed-loop rd_dot, which contains tau_r and tau_u (and "
-                      "its rate T2): F3 is not the input-free 'lumped uncertainty' the text describes.")
+            md.append(
+                "- (33) holds only by defining F3 with the closed-loop rd_dot, which contains tau_r and tau_u (and "
+                "its rate T2): F3 is not the input-free 'lumped uncertainty' the text describes."
+            )
     off = [x.eq for x in run.rates.checks if not x.holds]
-    md.append("- The spec's error dynamics (4), (11), (13), (16), (18), (25), (28), (33), (36), (38) were derived here, "
-              + ("and all agree with the transcription." if not off else f"and {', '.join(off)} do NOT agree."))
-    md.append("- The spec's F1 needs only the reference's second derivative (through ud_dot); F3 needs the third "
-              "(through rd_dot), which the controller never reads.\n")
+    md.append(
+        "- The spec's error dynamics (4), (11), (13), (16), (18), (25), (28), (33), (36), (38) were derived here, "
+        + ("and all agree with the transcription." if not off else f"and {', '.join(off)} do NOT agree.")
+    )
+    md.append(
+        "- The spec's F1 needs only the reference's second derivative (through ud_dot); F3 needs the third "
+        "(through rd_dot), which the controller never reads.\n"
+    )
     md.append("## Timings\n")
     md.append("| part | seconds |")
     md.append("|---|---|")
@@ -604,6 +722,8 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
     if seconds is not None:
         md.append(f"| **total (`python -m symbolic.prove`, in process)** | {seconds:.2f} |")
     md.append("")
-    md.append(f"Python {platform.python_version()}, SymPy {sp.__version__}, "
-              f"CasADi {__import__('casadi').__version__}, z3 {__import__('z3').get_version_string()}.\n")  # fmt: skip
+    md.append(
+        f"Python {platform.python_version()}, SymPy {sp.__version__}, "
+        f"CasADi {__import__('casadi').__version__}, z3 {__import__('z3').get_version_string()}.\n"
+    )
     return "\n".join(md)

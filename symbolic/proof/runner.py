@@ -85,7 +85,9 @@ class ProofRun:
         bad = [f"{c.eq} {c.title} [{c.config}]" for c in self.all_checks() if c.failed]
         bad += [f"SMT: {r.claim}: {r.status}" for r in self.smt if r.must_prove and not r.proved]
         bad += [f"numeric cross-check {x.label}: {'; '.join(x.notes) or x.worst}" for x in self.cross if not x.passed]
-        bad += [f"CasADi anchor {x.variant}: {x.worst:.1e} on {x.n_compared} rows" for x in self.rhs_anchor if not x.passed]
+        bad += [
+            f"CasADi anchor {x.variant}: {x.worst:.1e} on {x.n_compared} rows" for x in self.rhs_anchor if not x.passed
+        ]
         bad += [f"counterexample not verified: {x.config}" for x in self.counterexamples if not x.verified]
         return bad
 
@@ -117,7 +119,9 @@ def run_symbolic(cfg: Config | None = None, rhs_of: N.RhsOf = N.law_rhs_function
     t0 = time.perf_counter()
     anchors: list[Check] = []
     for (v, q2), q in builds.items():
-        anchors += anchor_checks(pcfgs[v], c, s, q, builds[("paper", False)], f"{v}, {'true F2' if q2 else 'F2_hat'} in Q2_dot")
+        anchors += anchor_checks(
+            pcfgs[v], c, s, q, builds[("paper", False)], f"{v}, {'true F2' if q2 else 'F2_hat'} in Q2_dot"
+        )
     t["anchors"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     chains = {conf: lyapunov_chain(pcfgs[conf.variant], c, s, ed, conf) for conf in CONFIGURATIONS}
@@ -127,9 +131,20 @@ def run_symbolic(cfg: Config | None = None, rhs_of: N.RhsOf = N.law_rhs_function
     t["gains, projection (with z3), zero set of V6"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     delay = run_delay(cfg, pcfgs, c, s, ed)
-    t["measurement delay: V6_dot's controller-state coefficients, predictor order, law Lipschitz"] = time.perf_counter() - t0
-    run = ProofRun(cfg, pcfgs["paper"].options.switching, ed, anchors, chains, timings=t, coords=c, adaptation=adaptation,
-                   delay=delay)  # fmt: skip
+    t["measurement delay: V6_dot's controller-state coefficients, predictor order, law Lipschitz"] = (
+        time.perf_counter() - t0
+    )
+    run = ProofRun(
+        cfg,
+        pcfgs["paper"].options.switching,
+        ed,
+        anchors,
+        chains,
+        timings=t,
+        coords=c,
+        adaptation=adaptation,
+        delay=delay,
+    )
     run.smt += adaptation.smt
     t0 = time.perf_counter()
     run.forward = run_forward(cfg)
@@ -145,26 +160,38 @@ def _smt(run: ProofRun) -> None:
     paper = run.chains[Configuration("paper", True, True)]
     errs = [c.xe, c.ye, c.ue, c.alpha_ve, c.re, c.S1, c.S2]
     run.smt.append(SG.prove_nonpositive(paper.rhs44, "(44) RHS <= 0 for all positive gains and masses", must=True))
-    run.smt.append(SG.prove_zero_only_at(paper.rhs44, errs, "(44) RHS = 0 only where xe = ye = ue = alpha_ve = re = S1 = S2 = 0",
-                                         must=True))  # fmt: skip
+    run.smt.append(
+        SG.prove_zero_only_at(
+            paper.rhs44, errs, "(44) RHS = 0 only where xe = ye = ue = alpha_ve = re = S1 = S2 = 0", must=True
+        )
+    )
     V6 = lyapunov_functions(pc, c, s)["V6"]
     run.smt.append(SG.exponential_rate_claim(paper.rhs44, V6, "Theorem 1's V6_dot <= -2 gamma V6 (some gamma > 0)"))
     if run.switching != "sign":
         S = sp.Symbol("S", real=True)
-        run.smt.append(SG.prove_nonpositive(-S * L.switch(PROOF, pc.options, S),
-                                            f"boundary layer: S {run.switching}(S/phi) >= 0", must=True))  # fmt: skip
+        run.smt.append(
+            SG.prove_nonpositive(
+                -S * L.switch(PROOF, pc.options, S), f"boundary layer: S {run.switching}(S/phi) >= 0", must=True
+            )
+        )
     # Where the yaw gain ratio is positive for sure: vp |cos psi_e| (1 + delta) >= k2, since |xe| < E.
     for v in VARIANTS:
         pcv = proof_config(run.cfg, v)
         delta = pcv.gains.gamma2 / pcv.vehicle.m22 if v == "corrected" else 0
         cond = sp.Abs(c.vp * c.cos_e) * (1 + delta) - pcv.gains.k2
-        run.smt.append(SG.prove_implies_positive(
-            yaw_gain_closed_form(pcv, c), [cond >= 0],
-            f"yaw gain ratio > 0 wherever vp |cos psi_e| (1 + delta) >= k2 [{v}]", must=True))  # fmt: skip
+        run.smt.append(
+            SG.prove_implies_positive(
+                yaw_gain_closed_form(pcv, c),
+                [cond >= 0],
+                f"yaw gain ratio > 0 wherever vp |cos psi_e| (1 + delta) >= k2 [{v}]",
+                must=True,
+            )
+        )
 
 
-def run_proof(cfg: Config | None = None, samples: int = 100_000, seed: int = 20150622,
-              rhs_of: N.RhsOf = N.law_rhs_function) -> ProofRun:  # fmt: skip
+def run_proof(
+    cfg: Config | None = None, samples: int = 100_000, seed: int = 20150622, rhs_of: N.RhsOf = N.law_rhs_function
+) -> ProofRun:
     """Everything: the exact chain, well-posedness, SMT, counterexamples, numeric cross-check.
 
     ``rhs_of(cfg)`` is the CasADi rhs Function the SymPy law is anchored to (and the reversed equilibrium evaluated
@@ -209,22 +236,44 @@ def run_proof(cfg: Config | None = None, samples: int = 100_000, seed: int = 201
 
 def _coords_of(nl: N.NumericLoop) -> dict[str, Any]:
     q = nl.q
-    return {"xe": q.xe, "ye": q.ye, "cos_e": q.cos_e, "ue": q.ue, "alpha_ve": q.alpha_ve, "re": q.re, "S1": q.S1,
-            "S2": q.S2, "F1": nl.F[0], "F2": nl.F[1], "F3": nl.F[2]}  # fmt: skip
+    return {
+        "xe": q.xe,
+        "ye": q.ye,
+        "cos_e": q.cos_e,
+        "ue": q.ue,
+        "alpha_ve": q.alpha_ve,
+        "re": q.re,
+        "S1": q.S1,
+        "S2": q.S2,
+        "F1": nl.F[0],
+        "F2": nl.F[1],
+        "F3": nl.F[2],
+    }
 
 
 def _counterexamples(run: ProofRun, loops: dict[str, N.NumericLoop]) -> None:
     c, cfg = run.coords, run.cfg
     nv = numeric_values(cfg)
     s = Signals.sympy()
-    bounds = {c.xe: (-5, 5), c.ye: (-5, 5), c.ue: (-2, 2), c.alpha_ve: (-2, 2), c.re: (-1, 1), c.S1: (-5, 5),
-              c.S2: (-5, 5), c.cos_e: (0.2, 1), s.F2_hat: (-50, 50), c.F2: (-50, 50)}  # fmt: skip
+    bounds = {
+        c.xe: (-5, 5),
+        c.ye: (-5, 5),
+        c.ue: (-2, 2),
+        c.alpha_ve: (-2, 2),
+        c.re: (-1, 1),
+        c.S1: (-5, 5),
+        c.S2: (-5, 5),
+        c.cos_e: (0.2, 1),
+        s.F2_hat: (-50, 50),
+        c.F2: (-50, 50),
+    }
     for conf, ch in run.chains.items():
         if not conf.lumped_constant or ch.residuals["(44)"] == 0:
             continue
         label = f"{conf.variant}, {'true F2' if conf.q2_true_f2 else 'F2_hat'} in Q2_dot"
-        smt = SG.find_positive(ch.V6_dot.xreplace(nv), f"V6_dot > 1 [{conf.short}]", bounds, 1.0, {c.vp: 1},
-                               timeout_ms=10000)  # fmt: skip
+        smt = SG.find_positive(
+            ch.V6_dot.xreplace(nv), f"V6_dot > 1 [{conf.short}]", bounds, 1.0, {c.vp: 1}, timeout_ms=10000
+        )
         nl = loops[label]
         if smt.status != "counterexample":
             run.counterexamples.append(Counterexample(conf.short, "SMT found no model", {}, {}, {}, False, smt))
@@ -234,12 +283,24 @@ def _counterexamples(run: ProofRun, loops: dict[str, N.NumericLoop]) -> None:
         tgt["cos_e"] = m["cos_e"]
         X = N.realize(nl, tgt, F_hat=(0.0, m.get("F2_hat", 0.0), 0.0))
         vals = N.evaluate(nl, X, {"V6_dot (AD, F held)": nl.V6_dot_const, **_coords_of(nl)})
-        pred = float(ch.V6_dot.xreplace(nv).xreplace({sp.Symbol(k, real=True) if k != "vp" else c.vp: v
-                                                      for k, v in {**m, "vp": 1.0}.items()}))  # fmt: skip
+        pred = float(
+            ch.V6_dot.xreplace(nv).xreplace(
+                {sp.Symbol(k, real=True) if k != "vp" else c.vp: v for k, v in {**m, "vp": 1.0}.items()}
+            )
+        )
         vals["V6_dot (symbolic, at the SMT model)"] = pred
         ok = vals["V6_dot (AD, F held)"] > 0 and abs(vals["V6_dot (AD, F held)"] - pred) <= 1e-9 * (1 + abs(pred))
-        run.counterexamples.append(Counterexample(conf.short, "SMT model over the coordinates, realised on the circle at t = 0",
-                                                  {k: v.tolist() for k, v in X.items()}, tgt, vals, ok, smt))  # fmt: skip
+        run.counterexamples.append(
+            Counterexample(
+                conf.short,
+                "SMT model over the coordinates, realised on the circle at t = 0",
+                {k: v.tolist() for k, v in X.items()},
+                tgt,
+                vals,
+                ok,
+                smt,
+            )
+        )
     # Lumped terms moving (constant disturbances, the paper's bias 0.1 m_ii): random search near the origin.
     rng = np.random.default_rng(7)
     n = 4000
@@ -248,13 +309,21 @@ def _counterexamples(run: ProofRun, loops: dict[str, N.NumericLoop]) -> None:
         nl = loops[label]
         best = _search_moving(nl, rng, n, cfg)
         if best is None:
-            run.counterexamples.append(Counterexample(f"{v}, F moving, F2_hat in Q2_dot", "random search found none", {}, {}, {}, False))
+            run.counterexamples.append(
+                Counterexample(f"{v}, F moving, F2_hat in Q2_dot", "random search found none", {}, {}, {}, False)
+            )
             continue
         X, vals = best
-        run.counterexamples.append(Counterexample(
-            f"{v}, F moving (constant disturbances 0.1 m_ii), F2_hat in Q2_dot",
-            f"best of {n} random states near the error origin on the circle at t = 0",
-            {k: np.asarray(x).tolist() for k, x in X.items()}, {}, vals, vals["V6_dot (AD, F moving)"] > 0))  # fmt: skip
+        run.counterexamples.append(
+            Counterexample(
+                f"{v}, F moving (constant disturbances 0.1 m_ii), F2_hat in Q2_dot",
+                f"best of {n} random states near the error origin on the circle at t = 0",
+                {k: np.asarray(x).tolist() for k, x in X.items()},
+                {},
+                vals,
+                vals["V6_dot (AD, F moving)"] > 0,
+            )
+        )
 
 
 def _search_moving(nl: N.NumericLoop, rng: np.random.Generator, n: int, cfg: Config):
@@ -266,15 +335,29 @@ def _search_moving(nl: N.NumericLoop, rng: np.random.Generator, n: int, cfg: Con
         "eta": np.column_stack([U(-0.5, 0.5, n), 100 + U(-0.5, 0.5, n), psi]),
         "nu": np.column_stack([1 + U(-0.3, 0.3, n), U(-0.2, 0.2, n), U(-0.05, 0.05, n)]),
         "ctrl": np.column_stack([U(-100, 100, n), U(-20, 20, n), U(-50, 50, n), U(-50, 50, n), U(-20, 20, n)]),
-        "ref": ref, "ref3": np.tile(N.CIRCLE_T0["ref3"], (n, 1)), "ref4": np.tile(N.CIRCLE_T0["ref4"], (n, 1)),
-        "tau_w": np.tile([0.1 * p.m11, 0.1 * p.m22, 0.1 * p.m33], (n, 1)), "tau_w_dot": np.zeros((n, 3)),
-    }  # fmt: skip
+        "ref": ref,
+        "ref3": np.tile(N.CIRCLE_T0["ref3"], (n, 1)),
+        "ref4": np.tile(N.CIRCLE_T0["ref4"], (n, 1)),
+        "tau_w": np.tile([0.1 * p.m11, 0.1 * p.m22, 0.1 * p.m33], (n, 1)),
+        "tau_w_dot": np.zeros((n, 3)),
+    }
     q = nl.q
     rhs44_terms = nl.V6_dot_true  # evaluated below with its decomposition
     Ft = nl.F - ca.vertcat(nl.s.F1_hat, nl.s.F2_hat, nl.s.F3_hat)
-    exprs = {"V6_dot (AD, F moving)": rhs44_terms, "V6_dot (AD, F held)": nl.V6_dot_const,
-             "sum (F_i - F_i_hat) F_i_dot / gamma_i": ca.dot(Ft, nl.F_dot / ca.DM([cfg.gains.gamma1, cfg.gains.gamma2, cfg.gains.gamma3])), "F1_dot": nl.F_dot[0], "F2_dot": nl.F_dot[1],
-             "F3_dot": nl.F_dot[2], "xe": q.xe, "ye": q.ye, "re": q.re, "S2": q.S2}  # fmt: skip
+    exprs = {
+        "V6_dot (AD, F moving)": rhs44_terms,
+        "V6_dot (AD, F held)": nl.V6_dot_const,
+        "sum (F_i - F_i_hat) F_i_dot / gamma_i": ca.dot(
+            Ft, nl.F_dot / ca.DM([cfg.gains.gamma1, cfg.gains.gamma2, cfg.gains.gamma3])
+        ),
+        "F1_dot": nl.F_dot[0],
+        "F2_dot": nl.F_dot[1],
+        "F3_dot": nl.F_dot[2],
+        "xe": q.xe,
+        "ye": q.ye,
+        "re": q.re,
+        "S2": q.S2,
+    }
     fn = ca.Function("f", nl.inputs, list(exprs.values())).map(n)
     vals = [np.asarray(v).ravel() for v in fn(*[X[k].T for k in nl.names])]
     i = int(np.argmax(vals[0]))
@@ -297,8 +380,19 @@ def _gain_zero(run: ProofRun, loops: dict[str, N.NumericLoop]) -> None:
             if not a < 1:
                 continue
             xe = a / np.sqrt(1 - a * a)
-            tgt = {"xe": xe, "ye": 0.0, "cos_e": np.cos(psi_e), "ue": 0.0, "alpha_ve": 0.0, "re": 0.0, "S1": 0.0,
-                   "S2": 0.0, "F1": 0.0, "F2": 0.0, "F3": 0.0}  # fmt: skip
+            tgt = {
+                "xe": xe,
+                "ye": 0.0,
+                "cos_e": np.cos(psi_e),
+                "ue": 0.0,
+                "alpha_ve": 0.0,
+                "re": 0.0,
+                "S1": 0.0,
+                "S2": 0.0,
+                "F1": 0.0,
+                "F2": 0.0,
+                "F3": 0.0,
+            }
             cfg_v = cfg.with_options(variant=v)
             cfg_v = dataclasses.replace(cfg_v, options=proof_options(cfg_v.options, v))
             ratio = W.yaw_input_gain_ratio(CASADI, cfg_v, nl.s)
@@ -308,6 +402,15 @@ def _gain_zero(run: ProofRun, loops: dict[str, N.NumericLoop]) -> None:
             X_after["eta"][1] += 0.05 * np.sin(X["eta"][2])
             r0 = N.evaluate(nl, X, {"ratio": ratio})["ratio"]
             r1 = N.evaluate(nl, X_after, {"ratio": ratio})["ratio"]
-            run.gain_points.append({"variant": v, "psi_e": psi_e, "xe": xe, "ye": 0.0, "vp": 1.0,
-                                    "ratio at the point": r0, "ratio at xe + 0.05 m": r1,
-                                    "state": {k: np.asarray(x).tolist() for k, x in X.items() if k in ("eta", "nu", "ref")}})  # fmt: skip
+            run.gain_points.append(
+                {
+                    "variant": v,
+                    "psi_e": psi_e,
+                    "xe": xe,
+                    "ye": 0.0,
+                    "vp": 1.0,
+                    "ratio at the point": r0,
+                    "ratio at xe + 0.05 m": r1,
+                    "state": {k: np.asarray(x).tolist() for k, x in X.items() if k in ("eta", "nu", "ref")},
+                }
+            )

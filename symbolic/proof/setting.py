@@ -22,9 +22,22 @@ from symbolic.config import Config, Options
 from symbolic.signals import Signals
 
 __all__ = [
-    "sgn", "PROOF", "SymbolicVehicle", "SymbolicGains", "ProofConfig", "proof_config", "proof_options",
-    "numeric_values", "RawLoop", "raw_loop", "law_build", "GENERIC_RATES", "lumped_F1", "lumped_F2", "lumped_F3",
-]  # fmt: skip
+    "sgn",
+    "PROOF",
+    "SymbolicVehicle",
+    "SymbolicGains",
+    "ProofConfig",
+    "proof_config",
+    "proof_options",
+    "numeric_values",
+    "RawLoop",
+    "raw_loop",
+    "law_build",
+    "GENERIC_RATES",
+    "lumped_F1",
+    "lumped_F2",
+    "lumped_F3",
+]
 
 #: sgn(S): the switching function of (21), (41) as an opaque function; the proof uses S sgn(S) = |S|.
 sgn = sp.Function("sgn", real=True)
@@ -169,10 +182,19 @@ def raw_loop(pcfg: ProofConfig, s: Signals | None = None, ctrl_rates: dict[str, 
     kin = model.kinematics(PROOF, s.psi, s.u, s.v, s.r)
     dyn = model.dynamics(PROOF, pcfg.vehicle, s.u, s.v, s.r, s.tau_u, s.tau_r, tau_w)
     rates: dict[Any, Any] = {
-        s.x: kin[0], s.y: kin[1], s.psi: kin[2], s.u: dyn[0], s.v: dyn[1], s.r: dyn[2],
-        s.xd: s.xd_dot, s.yd: s.yd_dot, s.xd_dot: s.xd_ddot, s.yd_dot: s.yd_ddot,
-        s.xd_ddot: ref3[0], s.yd_ddot: ref3[1],
-    }  # fmt: skip
+        s.x: kin[0],
+        s.y: kin[1],
+        s.psi: kin[2],
+        s.u: dyn[0],
+        s.v: dyn[1],
+        s.r: dyn[2],
+        s.xd: s.xd_dot,
+        s.yd: s.yd_dot,
+        s.xd_dot: s.xd_ddot,
+        s.yd_dot: s.yd_ddot,
+        s.xd_ddot: ref3[0],
+        s.yd_ddot: ref3[1],
+    }
     for name, rate in ctrl.items():
         rates[getattr(s, name)] = rate
     rates.update(zip(tau_w, tau_w_dot))
@@ -201,8 +223,15 @@ def lumped_F2(bk: Backend, p: Any, s: Signals, tau_w: Any) -> Any:
     return -p.m11 * s.u * s.r - model.d22(bk, p, s.v) * s.v + tau_w[1]
 
 
-def lumped_F3(bk: Backend, p: Any, s: Signals, tau_w: Any, q: L.LawQuantities,
-              D: Callable[[Any], Any] | None = None, rd_dot: Any = None) -> Any:  # fmt: skip
+def lumped_F3(
+    bk: Backend,
+    p: Any,
+    s: Signals,
+    tau_w: Any,
+    q: L.LawQuantities,
+    D: Callable[[Any], Any] | None = None,
+    rd_dot: Any = None,
+) -> Any:
     """F3 = (m11 - m22) u v - d33 r + tau_w3 - m33 rd_dot, below (38); rd_dot = ``D(q.rd)`` unless given."""
     if rd_dot is None:
         if D is None:

@@ -17,8 +17,17 @@ import z3
 
 from .checks import timed
 
-__all__ = ["Z3Translation", "SmtResult", "prove_nonpositive", "prove_zero_only_at", "find_positive",
-           "model_value", "exponential_rate_claim", "prove_implies_positive", "prove_nonpositive_given"]  # fmt: skip
+__all__ = [
+    "Z3Translation",
+    "SmtResult",
+    "prove_nonpositive",
+    "prove_zero_only_at",
+    "find_positive",
+    "model_value",
+    "exponential_rate_claim",
+    "prove_implies_positive",
+    "prove_nonpositive_given",
+]
 
 
 class Z3Translation:
@@ -163,8 +172,13 @@ def _solve(constraints: list[Any], tr: Z3Translation, timeout_ms: int) -> tuple[
 _STATUS = {"unsat": "proved", "sat": "counterexample", "unknown": "unknown"}
 
 
-def _run_smt(claim: str, constraints: Callable[[Z3Translation], list[Any]], timeout_ms: int, must: bool = False,
-         axioms: bool = True) -> SmtResult:  # fmt: skip
+def _run_smt(
+    claim: str,
+    constraints: Callable[[Z3Translation], list[Any]],
+    timeout_ms: int,
+    must: bool = False,
+    axioms: bool = True,
+) -> SmtResult:
     """Translate and solve ``constraints(tr)`` (unsat: the claim is proved), timed; ``axioms``: record tr's axioms."""
 
     def solve() -> tuple[Z3Translation, tuple[str, dict[str, float], str]]:
@@ -180,8 +194,9 @@ def prove_nonpositive(expr: Any, claim: str, timeout_ms: int = 20000, must: bool
     return _run_smt(claim, lambda tr: [tr(expr) > 0], timeout_ms, must)
 
 
-def prove_implies_positive(expr: Any, hypotheses: Iterable[Any], claim: str, timeout_ms: int = 20000,
-                           must: bool = False) -> SmtResult:  # fmt: skip
+def prove_implies_positive(
+    expr: Any, hypotheses: Iterable[Any], claim: str, timeout_ms: int = 20000, must: bool = False
+) -> SmtResult:
     """hypotheses (SymPy relations) imply expr > 0: unsat of hypotheses and expr <= 0."""
 
     def constraints(tr: Z3Translation) -> list[Any]:
@@ -191,21 +206,28 @@ def prove_implies_positive(expr: Any, hypotheses: Iterable[Any], claim: str, tim
     return _run_smt(claim, constraints, timeout_ms, must)
 
 
-def prove_nonpositive_given(expr: Any, hypotheses: Iterable[Any], claim: str, timeout_ms: int = 20000,
-                            must: bool = False) -> SmtResult:  # fmt: skip
+def prove_nonpositive_given(
+    expr: Any, hypotheses: Iterable[Any], claim: str, timeout_ms: int = 20000, must: bool = False
+) -> SmtResult:
     """hypotheses (SymPy relations) imply expr <= 0: unsat of hypotheses and expr > 0."""
     return _run_smt(claim, lambda tr: [tr(expr) > 0, *[tr.boolean(h) for h in hypotheses]], timeout_ms, must)
 
 
 def _relation(tr: Z3Translation, h: Any) -> Any:
-    ops = {sp.GreaterThan: lambda a, b: a >= b, sp.StrictGreaterThan: lambda a, b: a > b,
-           sp.LessThan: lambda a, b: a <= b, sp.StrictLessThan: lambda a, b: a < b,
-           sp.Eq: lambda a, b: a == b, sp.Ne: lambda a, b: a != b}  # fmt: skip
+    ops = {
+        sp.GreaterThan: lambda a, b: a >= b,
+        sp.StrictGreaterThan: lambda a, b: a > b,
+        sp.LessThan: lambda a, b: a <= b,
+        sp.StrictLessThan: lambda a, b: a < b,
+        sp.Eq: lambda a, b: a == b,
+        sp.Ne: lambda a, b: a != b,
+    }
     return ops[type(h)](tr(h.lhs), tr(h.rhs))
 
 
-def prove_zero_only_at(expr: Any, coords: Iterable[sp.Symbol], claim: str, timeout_ms: int = 20000,
-                       must: bool = False) -> SmtResult:  # fmt: skip
+def prove_zero_only_at(
+    expr: Any, coords: Iterable[sp.Symbol], claim: str, timeout_ms: int = 20000, must: bool = False
+) -> SmtResult:
     """expr = 0 implies every coordinate = 0: unsat of expr = 0 and some coordinate != 0."""
 
     def constraints(tr: Z3Translation) -> list[Any]:
@@ -215,8 +237,14 @@ def prove_zero_only_at(expr: Any, coords: Iterable[sp.Symbol], claim: str, timeo
     return _run_smt(claim, constraints, timeout_ms, must)
 
 
-def find_positive(expr: Any, claim: str, bounds: dict[sp.Symbol, tuple[float, float]], margin: float,
-                  fixed: dict[sp.Symbol, Any] | None = None, timeout_ms: int = 20000) -> SmtResult:  # fmt: skip
+def find_positive(
+    expr: Any,
+    claim: str,
+    bounds: dict[sp.Symbol, tuple[float, float]],
+    margin: float,
+    fixed: dict[sp.Symbol, Any] | None = None,
+    timeout_ms: int = 20000,
+) -> SmtResult:
     """A model of expr > margin within ``bounds`` (symbols in ``fixed`` set to values): a counterexample to <= 0."""
 
     def constraints(tr: Z3Translation) -> list[Any]:

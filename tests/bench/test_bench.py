@@ -20,12 +20,32 @@ from validation.bench import ROW_KEYS, main
 pytestmark = pytest.mark.bench
 
 # Rows that are n/a only when a tool or another engineer's module is absent, or skipped in --quick.
-MAY_BE_NA = {"ir_c_double", "ir_c_float32", "ir_c_double_noguards", "ir_sympy_peer", "ir_m4f", "ir_m4f_double",
-             "size_m4f_float32", "time_prove", "cycles_m4f_ctl_step", "cycles_m4f_ctl_step_longest",
-             "campaign_loop_only", "campaign_inprocess", "campaign_dask_1", "campaign_dask_2"}  # fmt: skip
+MAY_BE_NA = {
+    "ir_c_double",
+    "ir_c_float32",
+    "ir_c_double_noguards",
+    "ir_sympy_peer",
+    "ir_m4f",
+    "ir_m4f_double",
+    "size_m4f_float32",
+    "time_prove",
+    "cycles_m4f_ctl_step",
+    "cycles_m4f_ctl_step_longest",
+    "campaign_loop_only",
+    "campaign_inprocess",
+    "campaign_dask_1",
+    "campaign_dask_2",
+}
 # The SymForce peer's rows: n/a with the reason where SymForce (an optional extra, in `test`) is absent.
-SYMFORCE_KEYS = {"symforce_peer", "chain_symforce_peer", "rec_symforce_peer", "ops_symforce_peer", "ir_symforce_peer",
-                 "size_symforce_peer", "pow_symforce_peer"}  # fmt: skip
+SYMFORCE_KEYS = {
+    "symforce_peer",
+    "chain_symforce_peer",
+    "rec_symforce_peer",
+    "ops_symforce_peer",
+    "ir_symforce_peer",
+    "size_symforce_peer",
+    "pow_symforce_peer",
+}
 # A count that may legitimately be 0 (a SymForce release that prints x^(-1/2) as 1/sqrt(x)).
 MAY_BE_ZERO = {"pow_symforce_peer"}
 
@@ -63,7 +83,9 @@ def test_bench_quick_has_every_row(tmp_path):
     if rows["symforce_peer"]["value"] is not None:
         assert agreement["symforce_peer"] <= 1e-9
         assert "agrees to" in rows["symforce_peer"]["note"] and "this peer =" in rows["chain_symforce_peer"]["note"]
-    targets = {t["target"].split(" (")[0] + (" chained" if "chained" in t["target"] else ""): t for t in data["targets"]}
+    targets = {
+        t["target"].split(" (")[0] + (" chained" if "chained" in t["target"] else ""): t for t in data["targets"]
+    }
     assert "C double step <= 0.6x SymForce chained" in targets and "C double step <= 0.6x SymForce" in targets
     # The M4F cycle rows state their time at 168 MHz, and the target states the worst case.
     if rows["cycles_m4f_ctl_step"]["value"] is not None:

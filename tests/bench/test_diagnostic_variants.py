@@ -41,8 +41,13 @@ def test_trig_as_products_leaves_no_libm_trig(ng_text):
     assert len(notrig.splitlines()) == len(ng_text.splitlines())
 
 
-@pytest.mark.parametrize("rewrite, what", [(tau_from_dt, "tau_from_dt: expected 2 writes of tau"),
-                                           (trig_as_products, "trig_as_products: expected 1 cos call")])
+@pytest.mark.parametrize(
+    "rewrite, what",
+    [
+        (tau_from_dt, "tau_from_dt: expected 2 writes of tau"),
+        (trig_as_products, "trig_as_products: expected 1 cos call"),
+    ],
+)
 def test_rewrite_of_unexpected_shape_names_the_pattern(rewrite, what):
     with pytest.raises(RewriteError, match=what):
         rewrite("static int casadi_f0(void) { return 0; }\n")
@@ -50,7 +55,10 @@ def test_rewrite_of_unexpected_shape_names_the_pattern(rewrite, what):
 
 def test_diagnostic_rows_compare_each_variant_with_the_chained_row_it_varies():
     """diag_ng_* against the chained guards-off C (the SymForce row's reference), the others against the default C."""
-    impls = [Impl("diag_nonull", "x", Path("x.c"), "s", ""), Impl("diag_ng_cut", "y", Path("y.c"), "s", "", timing_only="tau = dt")]
+    impls = [
+        Impl("diag_nonull", "x", Path("x.c"), "s", ""),
+        Impl("diag_ng_cut", "y", Path("y.c"), "s", "", timing_only="tau = dt"),
+    ]
     c_ns = {"diag_nonull": [50.0], "diag_ng_cut": [40.0]}
     # Chained times chosen so that each ratio (to 60 ns guards on, 40 ns guards off) is distinct: 0.50 and 1.00.
     c_chain = {"c_double": [60.0], "c_double_noguards": [40.0], "diag_nonull": [30.0], "diag_ng_cut": [40.0]}

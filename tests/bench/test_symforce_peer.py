@@ -28,7 +28,7 @@ def test_generation_is_cached_by_the_law_hash(tmp_path):
     second = symforce_peer_source(cfg, tmp_path)
     assert not first.cached and second.cached and second.generate_seconds == 0.0
     assert first.header == second.header and first.law_hash == second.law_hash == law_hash(cfg)
-    assert first.total_ops > 0 and "extern \"C\" int symforce_step" in first.wrapper.read_text()
+    assert first.total_ops > 0 and 'extern "C" int symforce_step' in first.wrapper.read_text()
     # Another configuration is another law: its own cache entry.
     other = dataclasses.replace(cfg, gains=dataclasses.replace(cfg.gains, k1=cfg.gains.k1 * 2))
     assert law_hash(other) != law_hash(cfg)

@@ -60,13 +60,22 @@ def oracle_metrics(sim: Any) -> dict[str, Any]:
     if len(tau):
         tau_seq = np.vstack([np.zeros((1, 2)), tau])  # from the initial (zero) controller output
         out.update(
-            peak_tau_u=float(np.max(np.abs(tau[:, 0]))), peak_tau_r=float(np.max(np.abs(tau[:, 1]))),
-            tv_tau_u=float(np.sum(np.abs(np.diff(tau_seq[:, 0])))), tv_tau_r=float(np.sum(np.abs(np.diff(tau_seq[:, 1])))),
-            mean_abs_tau_u=float(np.mean(np.abs(tau[:, 0]))), mean_abs_tau_r=float(np.mean(np.abs(tau[:, 1]))),
-        )  # fmt: skip
+            peak_tau_u=float(np.max(np.abs(tau[:, 0]))),
+            peak_tau_r=float(np.max(np.abs(tau[:, 1]))),
+            tv_tau_u=float(np.sum(np.abs(np.diff(tau_seq[:, 0])))),
+            tv_tau_r=float(np.sum(np.abs(np.diff(tau_seq[:, 1])))),
+            mean_abs_tau_u=float(np.mean(np.abs(tau[:, 0]))),
+            mean_abs_tau_r=float(np.mean(np.abs(tau[:, 1]))),
+        )
     else:
-        out.update(peak_tau_u=math.nan, peak_tau_r=math.nan, tv_tau_u=math.nan, tv_tau_r=math.nan,
-                   mean_abs_tau_u=math.nan, mean_abs_tau_r=math.nan)
+        out.update(
+            peak_tau_u=math.nan,
+            peak_tau_r=math.nan,
+            tv_tau_u=math.nan,
+            tv_tau_r=math.nan,
+            mean_abs_tau_u=math.nan,
+            mean_abs_tau_r=math.nan,
+        )
     n = max(len(status), 1)
     out["saturated_fraction"] = float(np.count_nonzero(status & STATUS["SATURATED"]) / n)
     for bit, col in STATUS_COUNTS.items():
@@ -76,7 +85,9 @@ def oracle_metrics(sim: Any) -> dict[str, Any]:
     out["reverse_last_t"] = float(t[rev[-1]]) if rev.size else math.nan
     last_steps = last[: len(status)]
     out["reverse_bit_last_quarter"] = (
-        float(np.count_nonzero(status[last_steps] & STATUS["REVERSE"]) / np.count_nonzero(last_steps)) if np.any(last_steps) else 0.0
+        float(np.count_nonzero(status[last_steps] & STATUS["REVERSE"]) / np.count_nonzero(last_steps))
+        if np.any(last_steps)
+        else 0.0
     )
     # the forward supervisor's mode, step by step from ctl_init's approach; an error step has no mode of its own
     out.update(n_approach=0, mode_switches=0, t_handover=math.nan)  # without options.forward: no mode
@@ -84,7 +95,9 @@ def oracle_metrics(sim: Any) -> dict[str, Any]:
         ok = (status & (STATUS["ERR_INPUT"] | STATUS["ERR_NUMERIC"])) == 0
         approach = (status[ok] & STATUS["APPROACH"]) != 0
         track = np.flatnonzero(~approach)
-        out.update(n_approach=int(np.count_nonzero(approach)),
-                   mode_switches=int(np.count_nonzero(np.diff(np.concatenate([[True], approach])))),
-                   t_handover=float(t[: len(status)][ok][track[0]]) if track.size else math.nan)  # fmt: skip
+        out.update(
+            n_approach=int(np.count_nonzero(approach)),
+            mode_switches=int(np.count_nonzero(np.diff(np.concatenate([[True], approach])))),
+            t_handover=float(t[: len(status)][ok][track[0]]) if track.size else math.nan,
+        )
     return out

@@ -39,9 +39,20 @@ class Cluster:
         self.port = free_port()
         self.address = f"tcp://127.0.0.1:{self.port}"
         self.scheduler = subprocess.Popen(
-            [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", str(self.port),
-             "--no-dashboard"], env=_env(scheduler_env), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-        )  # fmt: skip
+            [
+                sys.executable,
+                "-m",
+                "distributed.cli.dask_scheduler",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                str(self.port),
+                "--no-dashboard",
+            ],
+            env=_env(scheduler_env),
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         self.workers: list[subprocess.Popen] = []
         deadline = time.monotonic() + START_TIMEOUT
         while True:
@@ -57,8 +68,16 @@ class Cluster:
     def start_worker(self, hooks: dict[str, str] | None = None) -> subprocess.Popen:
         """A one-thread worker without a nanny (the process is the worker: killing its pid kills it for good);
         ``hooks``: the environment of :mod:`tests.campaign.worker_hooks`, preloaded when given."""
-        cmd = [sys.executable, "-m", "distributed.cli.dask_worker", self.address, "--nthreads", "1", "--no-dashboard",
-               "--no-nanny"]  # fmt: skip
+        cmd = [
+            sys.executable,
+            "-m",
+            "distributed.cli.dask_worker",
+            self.address,
+            "--nthreads",
+            "1",
+            "--no-dashboard",
+            "--no-nanny",
+        ]
         if hooks is not None:
             cmd += ["--preload", str(HOOKS)]
         p = subprocess.Popen(cmd, env=_env(hooks), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

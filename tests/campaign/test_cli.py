@@ -43,7 +43,9 @@ def test_bad_arguments_exit_2_before_any_work(argv, needle, monkeypatch, capsys)
     assert needle in refused(main, argv, capsys)
 
 
-@pytest.mark.parametrize("address", ["tcp://[::1]:8786", "tcp://10.0.0.5:8786", "tls://sched.example:1", "tcp://[fe80::1%eth0]:9"])
+@pytest.mark.parametrize(
+    "address", ["tcp://[::1]:8786", "tcp://10.0.0.5:8786", "tls://sched.example:1", "tcp://[fe80::1%eth0]:9"]
+)
 def test_scheduler_addresses_dask_accepts_pass_the_check(address):
     ap = argparse.ArgumentParser()
     add_cluster_arguments(ap, 4)
@@ -84,8 +86,24 @@ def test_bad_spec_exits_2_naming_the_key(tmp_path, monkeypatch, capsys):
 
 def test_small_campaign_end_to_end_then_replay(small_spec_path, tmp_path, capsys):
     out = tmp_path / "out"
-    assert main(["--spec", str(small_spec_path), "--runs", "12", "--workers", "1", "--chunk-size", "5",
-                 "--out", str(out), "--no-progress"]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "--spec",
+                str(small_spec_path),
+                "--runs",
+                "12",
+                "--workers",
+                "1",
+                "--chunk-size",
+                "5",
+                "--out",
+                str(out),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     table = pd.read_parquet(out / "runs.parquet")
     assert list(table["run_id"]) == list(range(12))
     assert not (out / "parts").exists()  # merged and cleaned up

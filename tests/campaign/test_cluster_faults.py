@@ -42,8 +42,9 @@ def cluster():
     """One scheduler for the module; allowed-failures 1 (Dask's default is 3) so a chunk that kills its worker
     is given up after 2 deaths instead of 4: the same path, ~6 s less of worker restarts; worker-saturation 1
     (default 1.1) so a one-thread worker holds one task at a time and Dask blames the chunk that kills."""
-    c = Cluster({"DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1",
-                 "DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION": "1.0"})
+    c = Cluster(
+        {"DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "1", "DASK_DISTRIBUTED__SCHEDULER__WORKER_SATURATION": "1.0"}
+    )
     yield c
     c.close()
 
@@ -88,8 +89,13 @@ class _Command:
     """The command as a subprocess, its stderr read as it comes with each line's arrival time."""
 
     def __init__(self, argv: list[str], **kw):
-        self.proc = subprocess.Popen([sys.executable, "-m", "validation.campaign", *argv], stdout=subprocess.DEVNULL,
-                                     stderr=subprocess.PIPE, text=True, **kw)  # fmt: skip
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "validation.campaign", *argv],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+            **kw,
+        )
         self.lines: list[tuple[float, str]] = []
         self._reader = _in_thread(lambda: self.lines.extend((time.monotonic(), line) for line in self.proc.stderr))
 
@@ -117,12 +123,17 @@ def _resume(err: str) -> list[str]:
     return shlex.split(m.group(1))[3:]
 
 
-def test_a_worker_killed_by_pid_is_reported_once_and_the_table_is_clean(workers, small_spec_path, tmp_path, clean,
-                                                                        capsys):  # fmt: skip
+def test_a_worker_killed_by_pid_is_reported_once_and_the_table_is_clean(
+    workers, small_spec_path, tmp_path, clean, capsys
+):
     # each worker its own build cache: no shared filesystem, so each builds its loops and exports the corrected
     # variant's C (a configuration other than the default) itself
-    victim, _ = (workers.start_worker(hooks={"UUV_DSMC_TEST_CHUNK_SLEEP": CHUNK_SLEEP,
-                                             "UUV_DSMC_CACHE": str(tmp_path / f"cache{i}")}) for i in (1, 2))
+    victim, _ = (
+        workers.start_worker(
+            hooks={"UUV_DSMC_TEST_CHUNK_SLEEP": CHUNK_SLEEP, "UUV_DSMC_CACHE": str(tmp_path / f"cache{i}")}
+        )
+        for i in (1, 2)
+    )
     workers.wait_for_workers(2)
     out = tmp_path / "out"
 
@@ -141,14 +152,18 @@ def test_a_worker_killed_by_pid_is_reported_once_and_the_table_is_clean(workers,
 
 
 def test_every_worker_lost_ends_after_the_wait_keeping_chunks_and_the_resume_gives_the_clean_table(
-        workers, small_spec_path, tmp_path, clean, capsys):  # fmt: skip
+    workers, small_spec_path, tmp_path, clean, capsys
+):
     for _ in range(2):
         workers.start_worker(hooks={"UUV_DSMC_TEST_CHUNK_SLEEP": CHUNK_SLEEP})
     workers.wait_for_workers(2)
     out = tmp_path / "out"
     # with the progress bar: its clock must keep moving while nothing finishes
-    argv = [a for a in _argv(small_spec_path, out, "--scheduler", workers.address, "--worker-wait", str(SHORT_WAIT))
-            if a != "--no-progress"]  # fmt: skip
+    argv = [
+        a
+        for a in _argv(small_spec_path, out, "--scheduler", workers.address, "--worker-wait", str(SHORT_WAIT))
+        if a != "--no-progress"
+    ]
     cmd = _Command(argv)
     wait_for_parts(out)
     workers.kill_workers()
@@ -225,8 +240,9 @@ def test_a_chunk_that_kills_its_worker_every_time_ends_with_one_line(workers, sm
     _same(out, clean)
 
 
-def test_a_real_sigint_to_the_command_keeps_chunks_and_stops_its_local_cluster(small_spec_path, tmp_path, clean,
-                                                                                 workers, capsys):  # fmt: skip
+def test_a_real_sigint_to_the_command_keeps_chunks_and_stops_its_local_cluster(
+    small_spec_path, tmp_path, clean, workers, capsys
+):
     out = tmp_path / "out"
     env = dict(os.environ, DASK_DISTRIBUTED__WORKER__PRELOAD=f"['{HOOKS}']", UUV_DSMC_TEST_CHUNK_SLEEP=CHUNK_SLEEP)
     # its own process group, as a shell's foreground job: the SIGINT reaches the command and its workers alike
@@ -253,7 +269,7 @@ def test_a_real_sigint_to_the_command_keeps_chunks_and_stops_its_local_cluster(s
     workers.wait_for_workers(1)
     resume = _resume(err)
     i = resume.index("--workers")
-    assert main([*resume[:i], *resume[i + 2:], "--scheduler", workers.address]) == 0  # its rows on the running cluster
+    assert main([*resume[:i], *resume[i + 2 :], "--scheduler", workers.address]) == 0  # its rows on the running cluster
     _same(out, clean)
 
 

@@ -37,7 +37,7 @@ def test_a_config_that_sets_the_variant_pins_it_and_one_that_does_not_leaves_the
 def test_hash_and_digest_name_what_differs_from_the_default(tmp_path):
     default = load_controller(DEFAULT_NAME)
     assert default.digest() == "variant drawn per run" and config_differences(default.config) == []
-    c = load_controller(str(_write(tmp_path, "mine.toml", '[gains]\nk1 = 2.5\n[options]\ntau_u_max = 1500.0\n')))
+    c = load_controller(str(_write(tmp_path, "mine.toml", "[gains]\nk1 = 2.5\n[options]\ntau_u_max = 1500.0\n")))
     assert c.label == "mine"
     assert c.digest() == "gains.k1=2.5; options.tau_u_max=1500; variant drawn per run"
     assert [d[0] for d in config_differences(c.config)] == ["gains.k1", "options.tau_u_max"]
@@ -85,4 +85,5 @@ def test_the_spec_s_compensation_sets_delay_steps_unless_the_config_pins_it(tmp_
         assert {k: v for k, v in nocomp.apply(r).columns().items() if not k.startswith("controller")} == drawn
     plain = load_spec(None).draw(3, 2015)
     assert plain.compensation == "config" and default.apply(plain).controller == Config().with_options(
-        variant=plain.variant)
+        variant=plain.variant
+    )

@@ -43,7 +43,9 @@ def test_chunking_and_workers_give_identical_tables(reference_table, small_runs,
     """1 worker (an existing cluster, reached by --scheduler's path) with chunks of 5, and a fresh local
     cluster of 2 workers with chunks of 7: the Parquet tables equal the in-process one exactly."""
     ref = _parquet_roundtrip(reference_table, tmp_path / "ref.parquet")
-    with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=":0", silence_logs=logging.ERROR) as existing:
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, dashboard_address=":0", silence_logs=logging.ERROR
+    ) as existing:
         with open_client(None, existing.scheduler_address) as client:
             one = evaluate(small_runs, client, chunk_size=5, progress=False)
         assert existing.status.name == "running"  # open_client leaves an existing cluster alone
@@ -102,7 +104,8 @@ def test_a_local_worker_logs_at_error_level_only_when_the_user_asks(user_level, 
     env = {k: v for k, v in os.environ.items() if k != "DASK_DISTRIBUTED__LOGGING__DISTRIBUTED"}
     if user_level is not None:
         env["DASK_DISTRIBUTED__LOGGING__DISTRIBUTED"] = user_level
-    run = subprocess.run([sys.executable, "-c", _LOG_FROM_A_WORKER], env=env, capture_output=True, text=True,
-                         timeout=120, cwd=tmp_path)  # fmt: skip
+    run = subprocess.run(
+        [sys.executable, "-c", _LOG_FROM_A_WORKER], env=env, capture_output=True, text=True, timeout=120, cwd=tmp_path
+    )
     assert run.returncode == 0, run.stderr
     assert ("planted worker error" in run.stderr) == shown, run.stderr

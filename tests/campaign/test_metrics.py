@@ -49,8 +49,9 @@ def test_accumulators_equal_the_oracle_on_the_small_campaign(small_runs):
 
 
 def _nan_equal(a: dict, b: dict) -> bool:
-    return a.keys() == b.keys() and all(x == y or (isinstance(x, float) and math.isnan(x) and math.isnan(y)) for x, y in
-                                        ((a[k], b[k]) for k in a))  # fmt: skip
+    return a.keys() == b.keys() and all(
+        x == y or (isinstance(x, float) and math.isnan(x) and math.isnan(y)) for x, y in ((a[k], b[k]) for k in a)
+    )
 
 
 @pytest.mark.parametrize("factor", [1e-3, 0.05])

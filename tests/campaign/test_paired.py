@@ -22,11 +22,18 @@ TUNED = "docs/tune/paper/tuned.toml"
 
 def _table(n: int, seed: int) -> pd.DataFrame:
     rng = np.random.default_rng(seed)
-    return pd.DataFrame({
-        "run_id": np.arange(n), "converged": rng.random(n) < 0.8, "reversed": rng.random(n) < 0.4,
-        "e_rms_last_quarter": rng.lognormal(-2, 1, n), "tv_tau_r": rng.lognormal(3, 0.5, n), "finite": True,
-        "along": rng.uniform(-30, 30, n), "heading": rng.uniform(-math.pi, math.pi, n),
-    })  # fmt: skip
+    return pd.DataFrame(
+        {
+            "run_id": np.arange(n),
+            "converged": rng.random(n) < 0.8,
+            "reversed": rng.random(n) < 0.4,
+            "e_rms_last_quarter": rng.lognormal(-2, 1, n),
+            "tv_tau_r": rng.lognormal(3, 0.5, n),
+            "finite": True,
+            "along": rng.uniform(-30, 30, n),
+            "heading": rng.uniform(-math.pi, math.pi, n),
+        }
+    )
 
 
 def test_figures_equal_the_counts_and_medians_of_the_pairs():
@@ -37,9 +44,13 @@ def test_figures_equal_the_counts_and_medians_of_the_pairs():
     groups = [ALL_RUNS, "facing along, ahead", "facing along, behind", "facing away, ahead", "facing away, behind"]
     assert [(f.metric.name, f.group) for f in figures] == [(m.name, g) for m in PAIRED_METRICS for g in groups]
     facing, ahead = a["heading"].abs() <= math.pi / 2, a["along"] > 0
-    masks = {ALL_RUNS: np.ones(400, bool), "facing along, ahead": facing & ahead,
-             "facing along, behind": facing & ~ahead, "facing away, ahead": ~facing & ahead,
-             "facing away, behind": ~facing & ~ahead}  # fmt: skip
+    masks = {
+        ALL_RUNS: np.ones(400, bool),
+        "facing along, ahead": facing & ahead,
+        "facing along, behind": facing & ~ahead,
+        "facing away, ahead": ~facing & ahead,
+        "facing away, behind": ~facing & ~ahead,
+    }
     for f in figures:
         m = masks[f.group]
         assert f.runs == m.sum()
@@ -71,8 +82,28 @@ def test_two_configs_run_on_the_same_draws_end_to_end(small_spec_path, tmp_path,
     monkeypatch.setattr(cli, "open_client", in_process)
     monkeypatch.setattr(report, "write_plots", lambda df, out, prefix="": [])  # the comparison PNG stays
     out = tmp_path / "out"
-    assert main(["--spec", str(small_spec_path), "--runs", "16", "--chunk-size", "5", "--out", str(out),
-                 "--no-progress", "--config", "default", "--config", TUNED, "--variant", "paper"]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "--spec",
+                str(small_spec_path),
+                "--runs",
+                "16",
+                "--chunk-size",
+                "5",
+                "--out",
+                str(out),
+                "--no-progress",
+                "--config",
+                "default",
+                "--config",
+                TUNED,
+                "--variant",
+                "paper",
+            ]
+        )
+        == 0
+    )
     table = pd.read_parquet(out / "runs.parquet")
     assert list(table["controller"]) == ["default"] * 16 + ["tuned"] * 16
     a, b = (table[table["controller"] == c].reset_index(drop=True) for c in ("default", "tuned"))
@@ -85,16 +116,40 @@ def test_two_configs_run_on_the_same_draws_end_to_end(small_spec_path, tmp_path,
     assert b["config_diff"].iloc[0].startswith("gains.k1=2.17941; gains.k2=0.393075")
     assert (out / "comparison.png").stat().st_size > 10_000
     md = (out / "campaign.md").read_text()
-    for needle in ("## Paired comparison", "### `tuned` against `default` on the same 16 runs", "Newcombe",
-                   "paired bootstrap", "facing away, behind", "| gains.k1 | 2.17941 | 1.7 | 1/s |",
-                   "## Controller `tuned`", "--config docs/tune/paper/tuned.toml --variant paper --runs 16"):
+    for needle in (
+        "## Paired comparison",
+        "### `tuned` against `default` on the same 16 runs",
+        "Newcombe",
+        "paired bootstrap",
+        "facing away, behind",
+        "| gains.k1 | 2.17941 | 1.7 | 1/s |",
+        "## Controller `tuned`",
+        "--config docs/tune/paper/tuned.toml --variant paper --runs 16",
+    ):
         assert needle in md, needle
     f = {(x.metric.name, x.group): x for x in compare(a, b)}[("converged", ALL_RUNS)]
     assert f"| **converged**, all runs | 16 | {100 * f.a:.1f} % | {100 * f.b:.1f} % |" in md
 
     capsys.readouterr()
-    assert main(["--spec", str(small_spec_path), "--runs", "16", "--out", str(out), "--config", TUNED,
-                 "--variant", "paper", "--replay", "3"]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "--spec",
+                str(small_spec_path),
+                "--runs",
+                "16",
+                "--out",
+                str(out),
+                "--config",
+                TUNED,
+                "--variant",
+                "paper",
+                "--replay",
+                "3",
+            ]
+        )
+        == 0
+    )
     row = json.loads((out / "replay_3.json").read_text())
     for k in ("controller", "config_hash", "e_rms_last_quarter", "tv_tau_r", "reversed"):
         assert row[k] == b.loc[3, k], k
@@ -122,8 +177,26 @@ def test_compensation_and_forward_end_to_end(small_spec_path, tmp_path, monkeypa
     nocomp.write_text("[options]\ndelay_steps = 0\n")
     fwd.write_text("[options]\nforward = true\ndelay_steps = 0\n")
     out = tmp_path / "out"
-    assert main(["--spec", str(spec), "--runs", "12", "--out", str(out), "--no-progress", "--config", "default",
-                 "--config", str(nocomp), "--config", str(fwd)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "--spec",
+                str(spec),
+                "--runs",
+                "12",
+                "--out",
+                str(out),
+                "--no-progress",
+                "--config",
+                "default",
+                "--config",
+                str(nocomp),
+                "--config",
+                str(fwd),
+            ]
+        )
+        == 0
+    )
     table = pd.read_parquet(out / "runs.parquet")
     a, b, f = (table[table["controller"] == c].reset_index(drop=True) for c in ("default", "nocomp", "forward"))
     assert (a["controller_delay_steps"] == a["delay"]).all() and set(a["delay"]) == {0, 1, 2}
@@ -135,7 +208,13 @@ def test_compensation_and_forward_end_to_end(small_spec_path, tmp_path, monkeypa
     assert (f["n_approach"] > 0).all() and ((f["mode_switches"] == 0) == f["t_handover"].isna()).all()
     assert (a["mode_switches"] == 0).all() and a["t_handover"].isna().all()
     md = (out / "campaign.md").read_text()
-    for needle in ("## Delay compensation", "| true delay | `default`, compensation 0 | `default`, compensation 1 | `default`, compensation 2 | "
-                   "`nocomp`, compensation 0 |", "### Forward supervisor (`forward`)", "switches median / p99 / max",
-                   "| pinned: 0 |", "| the spec's compensation |"):
+    for needle in (
+        "## Delay compensation",
+        "| true delay | `default`, compensation 0 | `default`, compensation 1 | `default`, compensation 2 | "
+        "`nocomp`, compensation 0 |",
+        "### Forward supervisor (`forward`)",
+        "switches median / p99 / max",
+        "| pinned: 0 |",
+        "| the spec's compensation |",
+    ):
         assert needle in md, needle

@@ -15,12 +15,15 @@ pytestmark = pytest.mark.campaign
 TINY = "tests.sim.tiny_plant"
 
 
-@pytest.mark.parametrize("plant, needle", [
-    ("nosuch.module:Plant", "--plant nosuch.module:Plant: cannot import nosuch"),
-    (f"{TINY}:NoStep", f"--plant {TINY}:NoStep: the plant has no step() method"),
-    ("vehicle.fmu", "--plant vehicle.fmu: no such file"),
-    ("vehicle", "--plant vehicle: give module:factory (a Python plant) or a .fmu file (a plant FMU)"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "plant, needle",
+    [
+        ("nosuch.module:Plant", "--plant nosuch.module:Plant: cannot import nosuch"),
+        (f"{TINY}:NoStep", f"--plant {TINY}:NoStep: the plant has no step() method"),
+        ("vehicle.fmu", "--plant vehicle.fmu: no such file"),
+        ("vehicle", "--plant vehicle: give module:factory (a Python plant) or a .fmu file (a plant FMU)"),
+    ],
+)
 def test_an_unusable_plant_exits_2_with_one_line_before_any_work(plant, needle, tmp_path, monkeypatch, capsys):
     forbid(monkeypatch, cli, "_campaign", "open_client")
     assert main(["--plant", plant, "--out", str(tmp_path / "out")]) == 2
@@ -35,7 +38,10 @@ def test_a_python_plant_campaign_end_to_end_and_never_mixed_with_another_plant(s
     assert main([*args, "--plant", f"{TINY}:Paper"]) == 0
     table = pd.read_parquet(out / "runs.parquet")
     assert set(table["plant"]) == {f"{TINY}:Paper"} and table["finite"].all()
-    assert table["plant_applied"].iloc[0].startswith("f_m, f_Iz, f_X_udot") and "current" not in table["plant_applied"].iloc[0]
+    assert (
+        table["plant_applied"].iloc[0].startswith("f_m, f_Iz, f_X_udot")
+        and "current" not in table["plant_applied"].iloc[0]
+    )
     md = (out / "campaign.md").read_text()
     assert "## Plant" in md and f"Python plant `{TINY}:Paper`" in md and "--plant tests.sim.tiny_plant:Paper" in md
     capsys.readouterr()

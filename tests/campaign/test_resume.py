@@ -83,7 +83,8 @@ def test_another_spec_is_refused_naming_the_factor(small_spec_path, tmp_path, ca
 
 
 def test_an_interrupted_campaign_resumes_and_a_prefix_and_an_extension_reuse_what_matches(
-        small_spec_path, tmp_path, capsys, counted, monkeypatch):  # fmt: skip
+    small_spec_path, tmp_path, capsys, counted, monkeypatch
+):
     fresh = tmp_path / "fresh"
     assert main(_argv(small_spec_path, fresh, "--runs", "20")) == 0
     clean = _table(fresh)

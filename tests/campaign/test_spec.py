@@ -142,6 +142,7 @@ def test_runspec_fields_are_derived_from_the_vehicle_and_the_sensors():
     names = [f.name for f in dataclasses.fields(RunSpec)]
     assert [n for n in names if n.startswith("f_")] == [f"f_{f.name}" for f in dataclasses.fields(VehicleParams)]
     assert [n for n in names if n.startswith("noise_") and n not in ("noise_scale", "noise_seed")] == [
-        f"noise_{s}" for s in SENSORS]  # fmt: skip
+        f"noise_{s}" for s in SENSORS
+    ]
     run = load_spec(None).draw(3, 2015)
     assert set(run.plant_params(VehicleParams()).__dict__) == {f.name for f in dataclasses.fields(VehicleParams)}

@@ -29,8 +29,11 @@ def test_paired_difference_against_the_published_example():
     # Cavo et al. (2012): 59 both, 6 first only, 16 second only, 80 neither -> -0.0621 (95 % CI -0.1186 to -0.0046)
     # (the value the book's R package contingencytables prints, to 4 digits)
     d, lo, hi = paired_difference(59, 6, 16, 80)
-    assert (d, lo, hi) == (pytest.approx(-0.0621, abs=5e-5), pytest.approx(-0.1186, abs=5e-5),
-                           pytest.approx(-0.0046, abs=5e-5))  # fmt: skip
+    assert (d, lo, hi) == (
+        pytest.approx(-0.0621, abs=5e-5),
+        pytest.approx(-0.1186, abs=5e-5),
+        pytest.approx(-0.0046, abs=5e-5),
+    )
     # no discordant pair: the point estimate 0 inside a non-degenerate interval; all pairs one way: -1 or 1 bound
     d, lo, hi = paired_difference(50, 0, 0, 50)
     assert d == 0 and lo < 0 < hi

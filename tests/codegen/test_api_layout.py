@@ -32,8 +32,13 @@ def _step_status(name: str, n_ctrl: int, n_flags: int = len(STATUS_FLAGS)) -> ca
     ctrl, dt = ca.SX.sym("ctrl", n_ctrl), ca.SX.sym("dt")
     nxt = ctrl + dt * (eta[0] - ref[0] + nu[1])
     flags = ca.vertcat(*[ca.if_else(nxt[0] > k, 1, 0) for k in range(n_flags)])
-    return ca.Function(name, [eta, nu, ctrl, ref, dt], [nxt, nxt[0:2], flags],
-                       ["eta", "nu", "ctrl", "ref", "dt"], ["ctrl_next", "tau", "flags"])  # fmt: skip
+    return ca.Function(
+        name,
+        [eta, nu, ctrl, ref, dt],
+        [nxt, nxt[0:2], flags],
+        ["eta", "nu", "ctrl", "ref", "dt"],
+        ["ctrl_next", "tau", "flags"],
+    )
 
 
 def test_layout_of_the_law():

@@ -53,7 +53,9 @@ def test_step_uses_no_atan2():
 @pytest.mark.parametrize("src", SOURCES)
 def test_warning_free_on_host(tmp_path, src):
     require_tools("gcc")
-    proc = subprocess.run(["gcc", *WARN, "-c", str(GEN / src), "-o", str(tmp_path / "x.o")], capture_output=True, text=True)
+    proc = subprocess.run(
+        ["gcc", *WARN, "-c", str(GEN / src), "-o", str(tmp_path / "x.o")], capture_output=True, text=True
+    )
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr
 
 
@@ -119,10 +121,15 @@ def _header_define(header: str, name: str) -> int:
     return int(m.group(1))
 
 
-@pytest.mark.parametrize("prefix, cc, flags", [
-    ("uuv_dsmc", "gcc", []), ("uuv_dsmc_f32", "gcc", []),
-    ("uuv_dsmc", "arm-none-eabi-gcc", M4F), ("uuv_dsmc_f32", "arm-none-eabi-gcc", M4F),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "prefix, cc, flags",
+    [
+        ("uuv_dsmc", "gcc", []),
+        ("uuv_dsmc_f32", "gcc", []),
+        ("uuv_dsmc", "arm-none-eabi-gcc", M4F),
+        ("uuv_dsmc_f32", "arm-none-eabi-gcc", M4F),
+    ],
+)
 def test_stated_stack_bound_holds(tmp_path, prefix, cc, flags):
     # ctl_step's chain: every frame of the API object except init (ctl_step and
     # any helper not inlined), the exported step_status, every generated body
@@ -132,8 +139,11 @@ def test_stated_stack_bound_holds(tmp_path, prefix, cc, flags):
     require_tools(cc)
     frames: dict[str, dict[str, int]] = {}
     for src in (f"{prefix}.c", f"{prefix}_api.c"):
-        subprocess.run([cc, *WARN, *flags, "-fstack-usage", "-c", str(GEN / src), "-o", str(tmp_path / (src + ".o"))],
-                       check=True, cwd=tmp_path)  # fmt: skip
+        subprocess.run(
+            [cc, *WARN, *flags, "-fstack-usage", "-c", str(GEN / src), "-o", str(tmp_path / (src + ".o"))],
+            check=True,
+            cwd=tmp_path,
+        )
         su = [line.split("\t") for line in (tmp_path / (src + ".su")).read_text().splitlines()]
         assert all(q == "static" for _, _, q in su), su  # no dynamic (alloca/VLA) frames
         frames[src] = {where.rsplit(":", 1)[-1]: int(size) for where, size, _ in su}
@@ -141,7 +151,9 @@ def test_stated_stack_bound_holds(tmp_path, prefix, cc, flags):
     ctl = frames[f"{prefix}.c"]
     bodies = sum(v for k, v in ctl.items() if re.fullmatch(rf"{prefix}_f\d+", k))
     leaves = max([v for k, v in ctl.items() if re.fullmatch(rf"{prefix}_(sq|sign|fmin|fmax|fabs)", k)], default=0)
-    used = sum(v for k, v in api.items() if not k.endswith("_ctl_init")) + ctl[f"{prefix}_step_status"] + bodies + leaves
+    used = (
+        sum(v for k, v in api.items() if not k.endswith("_ctl_init")) + ctl[f"{prefix}_step_status"] + bodies + leaves
+    )
     stated = _header_define(f"{prefix}_api.h", f"{prefix.upper()}_STACK_BYTES")
     assert used <= stated - LIBM_STACK_ALLOWANCE, (used, stated)
 
@@ -170,7 +182,9 @@ def test_call_graph_has_no_cycle(tmp_path):
     edges: dict[str, set[str]] = {}
     for src in SOURCES[:4]:
         obj = tmp_path / (src + ".o")
-        subprocess.run(["gcc", *WARN, "-fcallgraph-info", "-c", str(GEN / src), "-o", str(obj)], check=True, cwd=tmp_path)
+        subprocess.run(
+            ["gcc", *WARN, "-fcallgraph-info", "-c", str(GEN / src), "-o", str(obj)], check=True, cwd=tmp_path
+        )
         ci = (tmp_path / (src + ".ci")).read_text()
         for a, b in re.findall(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"', ci):
             edges.setdefault(a, set()).add(b)

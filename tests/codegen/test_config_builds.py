@@ -32,8 +32,18 @@ from hypothesis import strategies as st
 
 from codegen.export import export
 from codegen.paths import GENERATED
-from symbolic.config import (_RANGES, DELAY_STEPS_MAX, KINDS, MAGNITUDE, Config, ConfigError, ForwardParams, Gains, Options,
-                             VehicleParams)  # fmt: skip
+from symbolic.config import (
+    _RANGES,
+    DELAY_STEPS_MAX,
+    KINDS,
+    MAGNITUDE,
+    Config,
+    ConfigError,
+    ForwardParams,
+    Gains,
+    Options,
+    VehicleParams,
+)
 from tests.toolchains import require_tools
 
 pytestmark = pytest.mark.codegen
@@ -79,8 +89,11 @@ def _values(m: Mapping[str, Any]) -> st.SearchStrategy:
     # An interval within (0, HI] ("in (0, 1)", "in (0, pi/2)"): its upper end from the range's own predicate.
     inside = _RANGES[sign][0]
     top = _upper_end(inside)
-    return st.one_of(st.just(LO), st.floats(math.log10(LO), math.log10(top)).map(lambda e: min(max(10.0**e, LO), top)),
-                     st.just(math.nextafter(top, 0.0))).filter(inside)  # fmt: skip
+    return st.one_of(
+        st.just(LO),
+        st.floats(math.log10(LO), math.log10(top)).map(lambda e: min(max(10.0**e, LO), top)),
+        st.just(math.nextafter(top, 0.0)),
+    ).filter(inside)
 
 
 def _upper_end(inside) -> float:
@@ -112,11 +125,18 @@ def _corner(vehicle: dict, gains: float, limits: float, supervisor: dict, **opti
     """Every vehicle field as given (others at +-HI), every gain and every real option at one magnitude, the
     forward supervisor's reals at ``limits`` where their range allows (its bounded ones and ``supervisor`` as given)."""
     v = {f.name: (HI if f.metadata["range"] == "positive" else -HI) for f in dataclasses.fields(VehicleParams)}
-    real = {f.name for f in dataclasses.fields(Options)
-            if "range" in f.metadata and "bounds" not in f.metadata and "unset" not in f.metadata}  # fmt: skip
+    real = {
+        f.name
+        for f in dataclasses.fields(Options)
+        if "range" in f.metadata and "bounds" not in f.metadata and "unset" not in f.metadata
+    }
     fw = {f.name: limits for f in dataclasses.fields(ForwardParams) if f.metadata.get("range") == "positive"}
-    return Config(VehicleParams(**{**v, **vehicle}), Gains(**{f.name: gains for f in dataclasses.fields(Gains)}),
-                  Options(**{n: limits for n in real}, **options), ForwardParams(**{**fw, **supervisor}))  # fmt: skip
+    return Config(
+        VehicleParams(**{**v, **vehicle}),
+        Gains(**{f.name: gains for f in dataclasses.fields(Gains)}),
+        Options(**{n: limits for n in real}, **options),
+        ForwardParams(**{**fw, **supervisor}),
+    )
 
 
 # The corners of the window where the folded constants are extreme: m22 = 2e18 with m33 = 1e-18 (m33/m22
@@ -125,13 +145,35 @@ def _corner(vehicle: dict, gains: float, limits: float, supervisor: dict, **opti
 # the first and the third with the forward supervisor (m11 k_u, m33 k_r, m11 - m22, 1/lookahead).
 SMALL_YAW = {"Iz": LO, "N_rdot": 0.0}
 CORNERS = [
-    _corner(SMALL_YAW, HI, LO, {"e_off": HI, "psi_on": LO, "psi_off": 1.5, "speed_margin": LO},
-            variant="corrected", switching="sat", forward=True),
-    _corner({}, LO, HI, {"e_on": LO, "psi_on": 1.5, "psi_off": 1.57, "speed_margin": 0.999999},
-            variant="corrected", switching="tanh", guards=False, delay_steps=DELAY_STEPS_MAX),
-    _corner({"m": LO, "X_udot": 0.0, "Y_vdot": 0.0, **SMALL_YAW}, LO, LO, {"e_off": 1.0}, variant="paper",
-            projection=False, forward=True),
-]  # fmt: skip
+    _corner(
+        SMALL_YAW,
+        HI,
+        LO,
+        {"e_off": HI, "psi_on": LO, "psi_off": 1.5, "speed_margin": LO},
+        variant="corrected",
+        switching="sat",
+        forward=True,
+    ),
+    _corner(
+        {},
+        LO,
+        HI,
+        {"e_on": LO, "psi_on": 1.5, "psi_off": 1.57, "speed_margin": 0.999999},
+        variant="corrected",
+        switching="tanh",
+        guards=False,
+        delay_steps=DELAY_STEPS_MAX,
+    ),
+    _corner(
+        {"m": LO, "X_udot": 0.0, "Y_vdot": 0.0, **SMALL_YAW},
+        LO,
+        LO,
+        {"e_off": 1.0},
+        variant="paper",
+        projection=False,
+        forward=True,
+    ),
+]
 
 
 def float32_constant_problems(text: str) -> list[str]:
@@ -157,9 +199,13 @@ def toolchain():
     require_tools("make", "gcc", "arm-none-eabi-gcc")
 
 
-@settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
-                                 HealthCheck.filter_too_much])  # fmt: skip
+@settings(
+    max_examples=EXAMPLES,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture, HealthCheck.filter_too_much],
+)
 @example(cfg=CORNERS[0])
 @example(cfg=CORNERS[1])
 @example(cfg=CORNERS[2])

@@ -35,7 +35,9 @@ def test_generated_is_fresh(tmp_path):
         old = (GENERATED / name).read_text()
         if new != old:
             diff = "".join(
-                difflib.unified_diff(old.splitlines(True), new.splitlines(True), f"generated/{name}", f"fresh/{name}", n=2)
+                difflib.unified_diff(
+                    old.splitlines(True), new.splitlines(True), f"generated/{name}", f"fresh/{name}", n=2
+                )
             )
             problems.append(diff[:4000])
     assert not problems, f"generated/ is stale; refresh with `{REFRESH}`:\n" + "\n".join(problems)
@@ -67,8 +69,12 @@ def test_config_changes_the_baked_numbers(tmp_path):
     f = tmp_path / "c.toml"
     f.write_text("[gains]\nk1 = 2.25\n")
     out = tmp_path / "out"
-    proc = subprocess.run([sys.executable, "-m", "codegen.export", "--out", str(out), "--config", str(f),
-                           "--variant", "corrected"], capture_output=True, text=True, check=True)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-m", "codegen.export", "--out", str(out), "--config", str(f), "--variant", "corrected"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert "uuv_dsmc_step:" in proc.stdout and "CasADi instructions" in proc.stdout
     text = (out / "uuv_dsmc.c").read_text()
     assert "gains.k1 = 2.25" in text and "variant = corrected" in text
@@ -78,8 +84,11 @@ def test_config_changes_the_baked_numbers(tmp_path):
 def test_bad_config_is_a_clear_error(tmp_path):
     f = tmp_path / "bad.toml"
     f.write_text("[gains]\nc2 = -1\n")
-    proc = subprocess.run([sys.executable, "-m", "codegen.export", "--out", str(tmp_path / "o"), "--config", str(f)],
-                          capture_output=True, text=True)  # fmt: skip
+    proc = subprocess.run(
+        [sys.executable, "-m", "codegen.export", "--out", str(tmp_path / "o"), "--config", str(f)],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2
     assert "gains.c2 = -1" in proc.stderr and "> 0" in proc.stderr
     assert "Traceback" not in proc.stderr

@@ -67,10 +67,20 @@ def test_inline_helpers_match_libm_and_casadi(tmp_path, prefix, analyser):
     src = tmp_path / "check.c"
     src.write_text(_CHECK)
     exe = tmp_path / "check"
-    defs = [f"-DREAL={real}", f"-DPREFIX={prefix}_", f"-DMIN={lo}", f"-DMAX={hi}", f"-DLIBMAX={fmax}", f"-DLIBMIN={fmin}"]
+    defs = [
+        f"-DREAL={real}",
+        f"-DPREFIX={prefix}_",
+        f"-DMIN={lo}",
+        f"-DMAX={hi}",
+        f"-DLIBMAX={fmax}",
+        f"-DLIBMIN={fmin}",
+    ]
     defs += ["-D__FRAMAC__"] if analyser else []
-    subprocess.run(["gcc", "-std=c99", "-O2", *defs, str(src), str(GEN / f"{prefix}.c"), "-o", str(exe), "-lm"],
-                   check=True, capture_output=True)  # fmt: skip
+    subprocess.run(
+        ["gcc", "-std=c99", "-O2", *defs, str(src), str(GEN / f"{prefix}.c"), "-o", str(exe), "-lm"],
+        check=True,
+        capture_output=True,
+    )
     run = subprocess.run([str(exe)], capture_output=True, text=True)
     assert run.returncode == 0, f"helpers differ from libm / CasADi's sign / NaN-keeping:\n{run.stdout}"
 

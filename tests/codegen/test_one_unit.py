@@ -23,7 +23,9 @@ pytestmark = pytest.mark.codegen
 def test_api_copy_is_the_step_status_body(prefix):
     c_text = (GEN / f"{prefix}.c").read_text()
     api = (GEN / f"{prefix}_api.c").read_text()
-    fn = re.search(rf"int {prefix}_step_status\(const casadi_real\*\* arg[^)]*\)\{{\n  return (casadi_f\d+)\(", c_text).group(1)
+    fn = re.search(
+        rf"int {prefix}_step_status\(const casadi_real\*\* arg[^)]*\)\{{\n  return (casadi_f\d+)\(", c_text
+    ).group(1)
     body = re.search(rf"^static int {fn}\(.*?\n\}}\n", c_text, re.M | re.S).group(0)
     copy = re.search(rf"^static int {BODY_NAME}\(.*?\n\}}\n", api, re.M | re.S).group(0)
     renamed = re.sub(r"\bcasadi_(sq|sign|fabs|fmax|fmin)\(", rf"{BODY_NAME}_\1(", body.replace(fn, BODY_NAME))

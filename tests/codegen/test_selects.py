@@ -39,11 +39,18 @@ def _body(*lines: str) -> str:
 
 
 def test_if_else_becomes_one_select_with_its_condition_written_in():
-    text, st = typed_selects(_body(
-        "  a0=arg[0][0];", "  a1=arg[0][1];",
-        "  a2=(a0<=a1);", "  a3=(a2?a1:0);", "  a2=(!a2);", "  a2=(a2?a0:0);", "  a3=(a3+a2);",
-        "  if (res[0]!=0) res[0][0]=a3;",
-    ))  # fmt: skip
+    text, st = typed_selects(
+        _body(
+            "  a0=arg[0][0];",
+            "  a1=arg[0][1];",
+            "  a2=(a0<=a1);",
+            "  a3=(a2?a1:0);",
+            "  a2=(!a2);",
+            "  a2=(a2?a0:0);",
+            "  a3=(a3+a2);",
+            "  if (res[0]!=0) res[0][0]=a3;",
+        )
+    )
     assert "  a1=arg[0][1];\n  a3=((a0<=a1)?a1:a0)+0;\n" in text, text
     assert "(!" not in text and "a2" not in text and "const int" not in text  # negation and condition slot gone
     assert (st.conditions, st.inlined, st.folded, st.removed) == (0, 1, 1, 1)
@@ -52,39 +59,74 @@ def test_if_else_becomes_one_select_with_its_condition_written_in():
 def test_no_fold_when_an_operand_is_overwritten_before_the_addition():
     # a0 is reassigned between if_else_zero(c, a0) and the addition: the select would read the new a0.
     # The condition reads a0 too, so where it is used after the reassignment it is kept as a named int.
-    text, st = typed_selects(_body(
-        "  a0=arg[0][0];", "  a1=arg[0][1];",
-        "  a2=(a0<=a1);", "  a3=(a2?a0:0);", "  a2=(!a2);", "  a0=(a1*a1);", "  a2=(a2?a1:0);", "  a3=(a3+a2);",
-        "  if (res[0]!=0) res[0][0]=a3;", "  if (res[0]!=0) res[0][1]=a0;",
-    ))  # fmt: skip
+    text, st = typed_selects(
+        _body(
+            "  a0=arg[0][0];",
+            "  a1=arg[0][1];",
+            "  a2=(a0<=a1);",
+            "  a3=(a2?a0:0);",
+            "  a2=(!a2);",
+            "  a0=(a1*a1);",
+            "  a2=(a2?a1:0);",
+            "  a3=(a3+a2);",
+            "  if (res[0]!=0) res[0][0]=a3;",
+            "  if (res[0]!=0) res[0][1]=a0;",
+        )
+    )
     assert st.folded == 0
-    assert "  a3=((a0<=a1)?a0:0);\n  const int b0=(!(a0<=a1));\n  a0=(a1*a1);\n  a2=(b0?a1:0);\n  a3=(a3+a2);\n" in text, text
+    assert (
+        "  a3=((a0<=a1)?a0:0);\n  const int b0=(!(a0<=a1));\n  a0=(a1*a1);\n  a2=(b0?a1:0);\n  a3=(a3+a2);\n" in text
+    ), text
 
 
 def test_no_fold_when_a_half_is_read_elsewhere():
-    text, st = typed_selects(_body(
-        "  a0=arg[0][0];", "  a1=arg[0][1];",
-        "  a2=(a0<a1);", "  a3=(a2?a1:0);", "  a2=(!a2);", "  a2=(a2?a0:0);", "  a4=(a3+a2);",
-        "  if (res[0]!=0) res[0][0]=a4;", "  if (res[0]!=0) res[0][1]=a3;",
-    ))  # fmt: skip
+    text, st = typed_selects(
+        _body(
+            "  a0=arg[0][0];",
+            "  a1=arg[0][1];",
+            "  a2=(a0<a1);",
+            "  a3=(a2?a1:0);",
+            "  a2=(!a2);",
+            "  a2=(a2?a0:0);",
+            "  a4=(a3+a2);",
+            "  if (res[0]!=0) res[0][0]=a4;",
+            "  if (res[0]!=0) res[0][1]=a3;",
+        )
+    )
     assert st.folded == 0 and "a4=(a3+a2);" in text
 
 
 def test_conditions_combine_in_one_expression_and_are_cast_where_read_as_numbers():
-    text, _ = typed_selects(_body(
-        "  a0=arg[0][0];", "  a1=arg[0][1];",
-        "  a2=(a0<a1);", "  a3=(a1<=a0);", "  a2=(a2&&a3);", "  a3=(a0==a1);", "  a2=(a2||a3);",
-        "  if (res[0]!=0) res[0][0]=a2;",
-    ))  # fmt: skip
+    text, _ = typed_selects(
+        _body(
+            "  a0=arg[0][0];",
+            "  a1=arg[0][1];",
+            "  a2=(a0<a1);",
+            "  a3=(a1<=a0);",
+            "  a2=(a2&&a3);",
+            "  a3=(a0==a1);",
+            "  a2=(a2||a3);",
+            "  if (res[0]!=0) res[0][0]=a2;",
+        )
+    )
     assert "res[0][0]=((casadi_real)(((a0<a1)&&(a1<=a0))||(a0==a1)));" in text, text
 
 
 def test_a_select_on_and_or_not_becomes_nested_selects():
-    text, _ = typed_selects(_body(
-        "  a0=arg[0][0];", "  a1=arg[0][1];",
-        "  a2=(a0<a1);", "  a3=(a1<=a0);", "  a2=(a2&&a3);", "  a3=(a0==a1);", "  a3=(!a3);", "  a2=(a2||a3);",
-        "  a4=(a2?a0:0);", "  if (res[0]!=0) res[0][0]=a4;",
-    ))  # fmt: skip
+    text, _ = typed_selects(
+        _body(
+            "  a0=arg[0][0];",
+            "  a1=arg[0][1];",
+            "  a2=(a0<a1);",
+            "  a3=(a1<=a0);",
+            "  a2=(a2&&a3);",
+            "  a3=(a0==a1);",
+            "  a3=(!a3);",
+            "  a2=(a2||a3);",
+            "  a4=(a2?a0:0);",
+            "  if (res[0]!=0) res[0][0]=a4;",
+        )
+    )
     # (p && q) || !r ? x : 0  ==  p ? (q ? x : (r ? 0 : x)) : (r ? 0 : x)
     assert "a4=((a0<a1)?((a1<=a0)?a0:((a0==a1)?0:a0)):((a0==a1)?0:a0));" in text, text
 

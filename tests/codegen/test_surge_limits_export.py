@@ -27,10 +27,12 @@ def test_an_asymmetric_export_states_its_interval(tmp_path):
         assert "Box of the controller state st->ctrl: TAU_U_MIN <= tau_u <= TAU_U_MAX" in header
         assert f"{P}_TAU_U_MIN <= tau_u <= {P}_TAU_U_MAX" in header  # the output struct's comment
         eva = (tmp_path / "analysis" / f"{P.lower()}_eva.c").read_text()
-        for line in (f"st.ctrl[0] = between({P}_TAU_U_MIN, {P}_TAU_U_MAX);",
-                     f"st.tau_last[0] = between({P}_TAU_U_MIN, {P}_TAU_U_MAX);",
-                     f"out_within_limits: {P}_TAU_U_MIN <= o.tau_u <= {P}_TAU_U_MAX",
-                     f"state_tau_in_box: {P}_TAU_U_MIN <= st.ctrl[0] <= {P}_TAU_U_MAX"):  # fmt: skip
+        for line in (
+            f"st.ctrl[0] = between({P}_TAU_U_MIN, {P}_TAU_U_MAX);",
+            f"st.tau_last[0] = between({P}_TAU_U_MIN, {P}_TAU_U_MAX);",
+            f"out_within_limits: {P}_TAU_U_MIN <= o.tau_u <= {P}_TAU_U_MAX",
+            f"state_tau_in_box: {P}_TAU_U_MIN <= st.ctrl[0] <= {P}_TAU_U_MAX",
+        ):
             assert line in eva, line
         assert f"-{P}_TAU_U_MAX" not in eva
     # The configuration listing of the C files names it (and only where set: see the test above).

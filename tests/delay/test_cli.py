@@ -10,11 +10,14 @@ from validation.delay.cli import main
 pytestmark = pytest.mark.closedloop
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["--runs", "0"], "--runs 0: must be 1 to 10000"),
-    (["--seed", "-1"], "--seed -1: must be >= 0"),
-    (["--out", "/nonexistent/folder"], "--out /nonexistent/folder: not a folder"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["--runs", "0"], "--runs 0: must be 1 to 10000"),
+        (["--seed", "-1"], "--seed -1: must be >= 0"),
+        (["--out", "/nonexistent/folder"], "--out /nonexistent/folder: not a folder"),
+    ],
+)
 def test_bad_arguments_exit_2(argv, words, capsys):
     with pytest.raises(SystemExit) as exc:
         main(argv)

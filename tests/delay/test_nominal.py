@@ -85,8 +85,14 @@ def test_the_position_quadrature_is_fourth_order():
 def _nominal_run(dt: float, seconds: float):
     s = Setup(circle(), NOMINAL, dt=dt, duration=seconds, noise_std=0.0)
     t = s.times()
-    return (dt, t, s.reference.ref(t), np.array(plant_parameters(s.plant)),
-            np.array(s.offset.plant_state(s.reference), dtype=float), np.zeros((s.n_steps, 3)))  # fmt: skip
+    return (
+        dt,
+        t,
+        s.reference.ref(t),
+        np.array(plant_parameters(s.plant)),
+        np.array(s.offset.plant_state(s.reference), dtype=float),
+        np.zeros((s.n_steps, 3)),
+    )
 
 
 @pytest.mark.parametrize("n", [1, 2, DELAY_STEPS_MAX])

@@ -92,7 +92,9 @@ def test_every_variable_is_described_and_every_unit_defined(fmu2_path):
 
 def test_the_baked_configuration_is_listed(fmu2_path, cfg):
     md = _md(fmu2_path)
-    consts = {sv.get("name"): sv[0].get("start") for sv in md.iter("ScalarVariable") if sv.get("variability") == "constant"}
+    consts = {
+        sv.get("name"): sv[0].get("start") for sv in md.iter("ScalarVariable") if sv.get("variability") == "constant"
+    }
     for section in (cfg.vehicle, cfg.gains, cfg.options):
         for name, value, _, _ in section.describe():
             assert float(consts[f"config.{section._section}.{name}"]) == value

@@ -71,8 +71,13 @@ def test_dt_max_itself_is_accepted(ctl, traj, cfg):
 # domain (codegen/domain.py): |x| > POS_MAX, |x - xd| > POS_ERR_MAX, |psi| > PSI_MAX, |u| > VEL_MAX,
 # |r| > YAW_RATE_MAX, |yd_ddot| > ACC_MAX.
 BAD_INPUTS = [(i, b) for b in (math.nan, math.inf, -math.inf) for i in (0, 2, 5, 6, 11)] + [
-    (0, 1.5e7), (0, 2.0e5), (2, 2.0e4), (3, 150.0), (5, -10.5), (11, 101.0),
-]  # fmt: skip
+    (0, 1.5e7),
+    (0, 2.0e5),
+    (2, 2.0e4),
+    (3, 150.0),
+    (5, -10.5),
+    (11, 101.0),
+]
 
 
 @pytest.mark.parametrize("which, bad", BAD_INPUTS)
@@ -191,8 +196,13 @@ def test_logging_on_traces_the_calls(fmu_path, traj):
         c.do_step(0.0, DT)
         calls = [r.message for r in c.log if r.category == "logCalls"]
         if c.fmi == "2":
-            expected = ["fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode",
-                        "fmi2SetReal", "fmi2DoStep"]  # fmt: skip
+            expected = [
+                "fmi2SetupExperiment",
+                "fmi2EnterInitializationMode",
+                "fmi2ExitInitializationMode",
+                "fmi2SetReal",
+                "fmi2DoStep",
+            ]
         else:
             expected = ["fmi3EnterInitializationMode", "fmi3ExitInitializationMode", "fmi3SetFloat64", "fmi3DoStep"]
         assert calls[: len(expected)] == expected
@@ -213,8 +223,9 @@ def test_fmi3_event_mode_is_refused_at_instantiation(fmu3_path):
     from fmpy.fmi3 import FMU3Slave
 
     md = read_model_description(str(fmu3_path))
-    slave = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(fmu3_path)), modelIdentifier="uuv_dsmc",
-                      instanceName="ctl")  # fmt: skip
+    slave = FMU3Slave(
+        guid=md.guid, unzipDirectory=extract(str(fmu3_path)), modelIdentifier="uuv_dsmc", instanceName="ctl"
+    )
     messages = []
     with pytest.raises(Exception, match="Failed to instantiate"):
         slave.instantiate(eventModeUsed=True, logMessage=lambda _e, _s, _c, msg: messages.append(msg.decode()))

@@ -71,8 +71,18 @@ def test_dead_code_in_the_accepted_branch_is_not_proven(tmp_path, capsys):
     text = api.read_text()
     assert text.count(anchor) == 1
     api.write_text(text.replace(anchor, "    if (dt < 0.0f) st->steps = 0u; /* planted: dead */\n" + anchor))
-    argv = ["--precision", "float32", "--analysis", "any", "--libfuzzer-runs", "0", "--generated", str(src),
-            "--out", str(tmp_path / "out")]  # fmt: skip
+    argv = [
+        "--precision",
+        "float32",
+        "--analysis",
+        "any",
+        "--libfuzzer-runs",
+        "0",
+        "--generated",
+        str(src),
+        "--out",
+        str(tmp_path / "out"),
+    ]
     assert cli.main(argv) == 1
     line = next(ln for ln in capsys.readouterr().out.splitlines() if "uuv_dsmc_f32" in ln and " any " in ln)
     verdict = line.split("NOT PROVEN: ", 1)[1]
@@ -92,7 +102,9 @@ def test_libfuzzer_finds_no_broken_promise(fuzz_dir, prefix):
     assert res.clean, res.problem()
     assert res.runs >= RUNS
     calls, inside, accepted = res.counts
-    print(f"{prefix}: {res.runs:,} inputs, {calls:,} calls of ctl_step, {inside:,} inside the domain, {accepted:,} accepted")
+    print(
+        f"{prefix}: {res.runs:,} inputs, {calls:,} calls of ctl_step, {inside:,} inside the domain, {accepted:,} accepted"
+    )
     # Each input makes an in-domain call from a state in the box (which the API must accept) and a
     # free one: at least half inside, and all of those accepted.
     assert calls > RUNS // 2 and inside >= calls / 2 and accepted >= calls / 2, res.counts
@@ -122,15 +134,18 @@ def test_libfuzzer_target_holds_asymmetric_surge_limits(fuzz_dir):
     assert accepted >= calls / 2, res.counts
 
 
-@pytest.mark.parametrize("argv, flag", [
-    (["--libfuzzer-runs", "-1"], "--libfuzzer-runs"),
-    (["--libfuzzer-runs", "x"], "--libfuzzer-runs"),
-    (["--jobs", "0"], "--jobs"),
-    (["--seed", "0"], "--seed"),
-    (["--precision", "half"], "--precision"),
-    (["--analysis", "all"], "--analysis"),
-    (["--generated", "/nonexistent"], "--generated"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv, flag",
+    [
+        (["--libfuzzer-runs", "-1"], "--libfuzzer-runs"),
+        (["--libfuzzer-runs", "x"], "--libfuzzer-runs"),
+        (["--jobs", "0"], "--jobs"),
+        (["--seed", "0"], "--seed"),
+        (["--precision", "half"], "--precision"),
+        (["--analysis", "all"], "--analysis"),
+        (["--generated", "/nonexistent"], "--generated"),
+    ],
+)
 def test_bad_arguments_are_refused_before_any_work(monkeypatch, capsys, argv, flag):
     forbid(monkeypatch, cli, "run_eva", "build_target", "run_target")
     err = refused(cli.main, argv, capsys)
@@ -153,8 +168,10 @@ def test_the_verdict_holds_at_the_expectations_and_names_every_shortfall():
     exp = EXPECTED[("uuv_dsmc_f32", "any")]
     ctl, law = (fn for fn, _ in exp.coverage)
     want = dict(exp.valid)
-    dead = _result(props={**{c: (n, 0, 0) for c, n in want.items()}, "Assertions": (want["Assertions"] - 3, 0, 0)},
-                   cover={ctl: (120, 182)})  # fmt: skip
+    dead = _result(
+        props={**{c: (n, 0, 0) for c, n in want.items()}, "Assertions": (want["Assertions"] - 3, 0, 0)},
+        cover={ctl: (120, 182)},
+    )
     why = dead.shortfalls()
     assert not dead.proven
     assert f"assertions: {want['Assertions'] - 3} valid, expected {want['Assertions']}" in why, why
@@ -174,8 +191,9 @@ def test_the_verdict_reads_the_expectations_of_the_configurations_code_shape():
     assert fwd.proven, fwd.shortfalls()
     as_default = EvaResult(fwd.prefix, fwd.analysis, 0, fwd.assertions, 1.0, [], "", fwd.properties, fwd.coverage)
     assert not as_default.proven and any("expected" in w for w in as_default.shortfalls())
-    unmeasured = EvaResult(fwd.prefix, fwd.analysis, 0, fwd.assertions, 1.0, [], "", fwd.properties, fwd.coverage,
-                           "switching=tanh")  # fmt: skip
+    unmeasured = EvaResult(
+        fwd.prefix, fwd.analysis, 0, fwd.assertions, 1.0, [], "", fwd.properties, fwd.coverage, "switching=tanh"
+    )
     assert not unmeasured.proven and "shaped 'switching=tanh'" in unmeasured.shortfalls()[-1]
     assert code_shape(Config()) == DEFAULT_SHAPE
     assert code_shape(Config().with_options(forward=True, delay_steps=2)) == "forward, delay_steps=2"
@@ -193,7 +211,9 @@ def test_the_shapes_table_of_docs_formal_md_is_the_expectations():
         shape = cells[0].rsplit("(`", 1)[1].rstrip("`)")
         prefix = {"double": "uuv_dsmc", "float32": "uuv_dsmc_f32"}[cells[1]]
         valid = dict(EXPECTED_BY_SHAPE[shape][(prefix, cells[2])].valid)
-        assert cells[3] == "0" and (int(cells[4]), int(cells[5])) == (valid["Assertions"], valid["Preconditions"]), cells
+        assert cells[3] == "0" and (int(cells[4]), int(cells[5])) == (valid["Assertions"], valid["Preconditions"]), (
+            cells
+        )
 
 
 def test_every_analysis_has_expectations_with_a_floor_for_the_step_and_the_law():

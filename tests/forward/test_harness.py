@@ -42,7 +42,11 @@ def test_paper_law_through_the_shim_is_the_campaign_row(tmp_path, precision):
         run = _short(run_id, precision=precision)
         ours, _ = shim_row(cand, run, tmp_path)
         ref = simulate(run, traces=False, cache_dir=tmp_path / "campaign").metrics
-        assert (ours["reversed"], ours["converged"], ours["finite"]) == (ref["reversed"], ref["converged"], ref["finite"])
+        assert (ours["reversed"], ours["converged"], ours["finite"]) == (
+            ref["reversed"],
+            ref["converged"],
+            ref["finite"],
+        )
         if precision == "double":
             assert ours["e_rms_last_quarter"] == ref["e_rms_last_quarter"]
         else:
@@ -52,8 +56,23 @@ def test_paper_law_through_the_shim_is_the_campaign_row(tmp_path, precision):
 def test_supervisor_counts_its_handover(tmp_path):
     # A start facing away from the reference: approach first (APPROACH for the first periods), then one
     # handover; never stern first at the end.
-    run = _short(4, along=-5.0, cross=0.0, heading=math.pi, delay=0, lag=0.0, noise_scale=0.0, duration=300.0, precision="double",
-                 noise_x=0.0, noise_y=0.0, noise_psi=0.0, noise_u=0.0, noise_v=0.0, noise_r=0.0)  # fmt: skip
+    run = _short(
+        4,
+        along=-5.0,
+        cross=0.0,
+        heading=math.pi,
+        delay=0,
+        lag=0.0,
+        noise_scale=0.0,
+        duration=300.0,
+        precision="double",
+        noise_x=0.0,
+        noise_y=0.0,
+        noise_psi=0.0,
+        noise_u=0.0,
+        noise_v=0.0,
+        noise_r=0.0,
+    )
     cand = parse_candidate("supervisor")
     row, tr = run_row(cand, run, tmp_path, traces=True)  # the campaign: the exported C API, the loop's counters
     approach = (tr.status >> 6) & 1
@@ -63,8 +82,11 @@ def test_supervisor_counts_its_handover(tmp_path):
     assert row["approach_time"] == pytest.approx(run.dt * int(approach.sum()), abs=1e-9)
     # the phase-1 shim over CasADi's plain emission of the same step counts the same, double to the last bit
     shim, _ = shim_row(cand, run, tmp_path)
-    assert (shim["switches"], shim["first_track_t"], shim["approach_time"]) == (row["switches"], row["first_track_t"],
-                                                                                 row["approach_time"])
+    assert (shim["switches"], shim["first_track_t"], shim["approach_time"]) == (
+        row["switches"],
+        row["first_track_t"],
+        row["approach_time"],
+    )
     assert shim["e_rms_last_quarter"] == row["e_rms_last_quarter"]
 
 
@@ -74,23 +96,28 @@ def test_stratified_ids_take_each_class_equally():
     assert sorted(classes) == sorted(START_CLASSES * 3) and ids == sorted(ids)
 
 
-@pytest.mark.parametrize("text, says", [
-    ("nonsense", "kind 'nonsense' is not one of"),
-    ("supervisor:e_on", "needs the form key=value"),
-    ("supervisor:e_on=x", "neither a number nor true/false"),
-    ("supervisor:e_onn=1", "e_onn"),
-    ("supervisor:e_on=9", "must be below forward.e_off"),
-    ("heading", "exactly one parameter, beta"),
-    ("paper:beta=1", "paper takes no parameters"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "text, says",
+    [
+        ("nonsense", "kind 'nonsense' is not one of"),
+        ("supervisor:e_on", "needs the form key=value"),
+        ("supervisor:e_on=x", "neither a number nor true/false"),
+        ("supervisor:e_onn=1", "e_onn"),
+        ("supervisor:e_on=9", "must be below forward.e_off"),
+        ("heading", "exactly one parameter, beta"),
+        ("paper:beta=1", "paper takes no parameters"),
+    ],
+)
 def test_bad_candidates_are_refused_with_the_reason(text, says):
     with pytest.raises(ValueError, match=None) as exc:
         parse_candidate(text)
     assert says in str(exc.value)
 
 
-@pytest.mark.parametrize("argv", [["--runs", "0"], ["--candidate", "nope"], ["--per-class", "-1"],
-                                  ["--candidate", "paper", "--candidate", "paper"]])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv",
+    [["--runs", "0"], ["--candidate", "nope"], ["--per-class", "-1"], ["--candidate", "paper", "--candidate", "paper"]],
+)
 def test_bad_arguments_exit_2(argv, capsys, tmp_path):
     with pytest.raises(SystemExit) as exc:
         main([*argv, "--out", str(tmp_path)])

@@ -18,7 +18,12 @@ pytestmark = pytest.mark.sil
 
 OPTS = Config().options
 GOOD = dict(eta=[1.0, 2.0, 0.3], nu=[1.0, 0.1, 0.05], ref=[0.0, 0.0, 1.0, 0.2, 0.01, 0.02], dt=0.01)
-BIT_OF_FLAG = {"singular_guard": "SINGULAR_GUARD", "yaw_gain_low": "YAW_GAIN_LOW", "reverse": "REVERSE", "saturated": "SATURATED"}
+BIT_OF_FLAG = {
+    "singular_guard": "SINGULAR_GUARD",
+    "yaw_gain_low": "YAW_GAIN_LOW",
+    "reverse": "REVERSE",
+    "saturated": "SATURATED",
+}
 
 
 @pytest.fixture(scope="module")

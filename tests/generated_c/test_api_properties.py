@@ -28,12 +28,36 @@ pytestmark = pytest.mark.sil
 OPTS = Config().options
 # The documented API contract (uuv_dsmc_status.h, docs/testing.md): dt in (0, DT_MAX], DT_MAX = 1 s.
 DT_MAX = 1.0
-FLT_MAX, FLT_MIN, DBL_MAX, DBL_MIN = 3.4028234663852886e38, 1.1754943508222875e-38, 1.7976931348623157e308, 2.2250738585072014e-308
+FLT_MAX, FLT_MIN, DBL_MAX, DBL_MIN = (
+    3.4028234663852886e38,
+    1.1754943508222875e-38,
+    1.7976931348623157e308,
+    2.2250738585072014e-308,
+)
 SPECIAL = [
-    0.0, -0.0, math.nan, -math.nan, math.inf, -math.inf,
-    5e-324, -5e-324, DBL_MIN, 1e-40, -1.4e-45, FLT_MIN, -FLT_MIN,
-    FLT_MAX, -FLT_MAX, 3.5e38, 1e19, -1e20, 1e30, -1e200, DBL_MAX, -DBL_MAX,
-]  # fmt: skip
+    0.0,
+    -0.0,
+    math.nan,
+    -math.nan,
+    math.inf,
+    -math.inf,
+    5e-324,
+    -5e-324,
+    DBL_MIN,
+    1e-40,
+    -1.4e-45,
+    FLT_MIN,
+    -FLT_MIN,
+    FLT_MAX,
+    -FLT_MAX,
+    3.5e38,
+    1e19,
+    -1e20,
+    1e30,
+    -1e200,
+    DBL_MAX,
+    -DBL_MAX,
+]
 # Plain ranges per input: x y psi u v r | xd yd xd_dot yd_dot xd_ddot yd_ddot | dt.
 PLAIN = [50, 50, 10, 3, 1, 1, 50, 50, 3, 3, 0.5, 0.5]
 
@@ -41,7 +65,9 @@ hard_value = st.one_of(
     st.sampled_from(SPECIAL),
     st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True),  # anything, incl. NaN payloads
     st.floats(min_value=-1e-30, max_value=1e-30, allow_subnormal=True),  # tiny and denormal
-    st.tuples(st.floats(min_value=1e6, max_value=DBL_MAX), st.booleans()).map(lambda t: t[0] if t[1] else -t[0]),  # huge
+    st.tuples(st.floats(min_value=1e6, max_value=DBL_MAX), st.booleans()).map(
+        lambda t: t[0] if t[1] else -t[0]
+    ),  # huge
 )
 # dt over the whole accepted interval (0, DT_MAX], as float32 values (width=32): the same period in both
 # precisions; a double below float32's least subnormal would reach the float32 API as 0, outside.
@@ -198,7 +224,6 @@ def test_strategies_reach_every_outcome(lib):
         # The issue's weighting: at least half the calls inside the domain, and accepted (states of
         # |ctrl| <= 3000 can leave the box, where ERR_NUMERIC is legal: hence accepted <= inside).
         assert inside >= calls / 2 and accepted >= calls / 2, (prefix, calls, inside, accepted)
-
 
 
 def _next_above(api: CompiledApi, x: float) -> float:

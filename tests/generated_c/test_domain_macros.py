@@ -27,8 +27,11 @@ pytestmark = pytest.mark.sil
 
 def _spellings(api_c: str) -> tuple[str, str]:
     """(analyser's, compilers') #define lines of WITHIN and FINITE, renamed WITHIN_FC/FINITE_FC and WITHIN_CC/FINITE_CC."""
-    m = re.search(r"^#ifdef __FRAMAC__\n(#define WITHIN.*\n#define FINITE.*\n)#else\n(#define WITHIN.*\n#define FINITE.*\n)#endif\n",
-                  api_c, re.M)  # fmt: skip
+    m = re.search(
+        r"^#ifdef __FRAMAC__\n(#define WITHIN.*\n#define FINITE.*\n)#else\n(#define WITHIN.*\n#define FINITE.*\n)#endif\n",
+        api_c,
+        re.M,
+    )
     assert m, "the API no longer spells WITHIN/FINITE as #ifdef __FRAMAC__ ... #else ... #endif"
     fc = m.group(1).replace("WITHIN(", "WITHIN_FC(").replace("FINITE(", "FINITE_FC(")
     cc = m.group(2).replace("WITHIN(", "WITHIN_CC(").replace("FINITE(", "FINITE_CC(")
@@ -98,7 +101,9 @@ def test_compiled_and_analysed_spellings_agree(tmp_path, prefix, real):
     require_tools("gcc")
     fc, cc = _spellings((GEN / f"{prefix}_api.c").read_text())
     header = (GEN / f"{prefix}_api.h").read_text()
-    names = sorted(set(re.findall(rf"WITHIN\(\w+(?:->\w+)?, ({prefix.upper()}_\w+)\)", (GEN / f"{prefix}_api.c").read_text())))
+    names = sorted(
+        set(re.findall(rf"WITHIN\(\w+(?:->\w+)?, ({prefix.upper()}_\w+)\)", (GEN / f"{prefix}_api.c").read_text()))
+    )
     assert len(names) >= 5, names  # POS_MAX, POS_ERR_MAX, PSI_MAX, VEL_MAX, YAW_RATE_MAX, ACC_MAX
     lims = [re.search(rf"^#define {n} (\S+)", header, re.M).group(1) for n in names]
     big = "FLT_MAX" if real == "float" else "DBL_MAX"

@@ -36,8 +36,11 @@ from validation.target.pil_inputs import COMPARE, edge_inputs, recorded_inputs
 pytestmark = pytest.mark.sil
 
 FORWARD = Config().with_options(forward=True)
-CONFIGS = {"forward": FORWARD, "delay2": Config().with_options(delay_steps=2),
-           "both": Config().with_options(forward=True, delay_steps=2)}  # fmt: skip
+CONFIGS = {
+    "forward": FORWARD,
+    "delay2": Config().with_options(delay_steps=2),
+    "both": Config().with_options(forward=True, delay_steps=2),
+}
 FP = FORWARD.forward
 N = 1000
 
@@ -52,7 +55,12 @@ def built(tmp_path_factory):
             cfg = cfg or CONFIGS[name]
             d = tmp_path_factory.mktemp(name)
             export(cfg, d / "c")
-            cache[name] = (cfg, d / "c", compile_generated(d / "c", d / "sil", cfg=cfg), compile_api(d / "c", d / "api"))
+            cache[name] = (
+                cfg,
+                d / "c",
+                compile_generated(d / "c", d / "sil", cfg=cfg),
+                compile_api(d / "c", d / "api"),
+            )
         return cache[name]
 
     return get
@@ -62,8 +70,8 @@ def _inputs(cfg: Config, n: int, rng: np.random.Generator) -> tuple:
     """random_inputs with the configuration's state beyond ctrl's five drawn in its box (the mode 0 or 1; the
     history's tau within the limits, its dt in (0, 0.1] s)."""
     x = random_inputs(n, rng)
-    box = state_box(cfg)[len(CTRL):]
-    names = controller_state(cfg)[len(CTRL):]
+    box = state_box(cfg)[len(CTRL) :]
+    names = controller_state(cfg)[len(CTRL) :]
     cols = []
     for name, (lo, hi) in zip(names, box):
         if name == "tracking":
@@ -145,10 +153,12 @@ def _forward_step(api: CompiledApi, pose, nu, tracking: float, dt: float = 0.05)
 
 
 # Each condition of the handover violated alone, by a margin well above rounding (1e-3 of its scale).
-OUTSIDE = {"heading": ((0.0, 0.0, FP.psi_on + 1e-3), (1.0, 0.0, 0.0)),
-           "distance": ((-(FP.e_on + 1e-3), 0.0, 0.0), (1.0, 0.0, 0.0)),
-           "lead": ((FP.lead_on + 1e-3, 0.0, 0.0), (1.0, 0.0, 0.0)),
-           "speed": ((0.0, 0.0, 0.0), (1.0 - FP.speed_on - 1e-3, 0.0, 0.0))}  # fmt: skip
+OUTSIDE = {
+    "heading": ((0.0, 0.0, FP.psi_on + 1e-3), (1.0, 0.0, 0.0)),
+    "distance": ((-(FP.e_on + 1e-3), 0.0, 0.0), (1.0, 0.0, 0.0)),
+    "lead": ((FP.lead_on + 1e-3, 0.0, 0.0), (1.0, 0.0, 0.0)),
+    "speed": ((0.0, 0.0, 0.0), (1.0 - FP.speed_on - 1e-3, 0.0, 0.0)),
+}
 
 
 @pytest.mark.parametrize("p", PRECISIONS, ids=lambda p: p.name)
@@ -188,22 +198,42 @@ def _calm_run(heading: float, along: float, cross: float, controller: Config, pr
     """A run of the default campaign made calm: circle, nominal plant and no disturbance, noise, delay or lag,
     dt = 0.05 s, 300 s; the start as given."""
     run = SPEC.draw(0, SPEC.seed)
-    plant = {f"f_{n}": 1.0 for n in ("m", "Iz", "X_udot", "Y_vdot", "N_rdot", "X_u", "X_uu", "Y_v", "Y_vv", "N_r", "N_rr")}
+    plant = {
+        f"f_{n}": 1.0 for n in ("m", "Iz", "X_udot", "Y_vdot", "N_rdot", "X_u", "X_uu", "Y_v", "Y_vv", "N_r", "N_rr")
+    }
     noise = {f"noise_{s}": 0.0 for s in ("x", "y", "psi", "u", "v", "r")}
-    return dataclasses.replace(run, scenario="circle", precision=precision, dt=0.05, duration=300.0,
-                               disturbance_scale=0.0, noise_scale=0.0, delay=0, lag=0.0, along=along, cross=cross,
-                               heading=heading, **plant, **noise, controller=controller)  # fmt: skip
+    return dataclasses.replace(
+        run,
+        scenario="circle",
+        precision=precision,
+        dt=0.05,
+        duration=300.0,
+        disturbance_scale=0.0,
+        noise_scale=0.0,
+        delay=0,
+        lag=0.0,
+        along=along,
+        cross=cross,
+        heading=heading,
+        **plant,
+        **noise,
+        controller=controller,
+    )
 
 
 @pytest.mark.parametrize("precision", ["double", "float32"])
-@pytest.mark.parametrize("start", ["facing exactly away", "exactly on the reference", "at |psi_e| = +pi/2",
-                                   "at |psi_e| = -pi/2"])  # fmt: skip
+@pytest.mark.parametrize(
+    "start", ["facing exactly away", "exactly on the reference", "at |psi_e| = +pi/2", "at |psi_e| = -pi/2"]
+)
 def test_hard_starts_end_bow_first_through_the_c_loop(start, precision, loop_cache):
     # The campaign's C loop over the exported forward C API (the status bits step by step). Facing exactly away
     # is the paper law's reversed equilibrium: the supervisor approaches first and hands over once.
-    heading, along, cross = {"facing exactly away": (math.pi, -5.0, 0.0), "exactly on the reference": (0.0, 0.0, 0.0),
-                             "at |psi_e| = +pi/2": (math.pi / 2, 0.0, 0.0),
-                             "at |psi_e| = -pi/2": (-math.pi / 2, 0.0, 0.0)}[start]  # fmt: skip
+    heading, along, cross = {
+        "facing exactly away": (math.pi, -5.0, 0.0),
+        "exactly on the reference": (0.0, 0.0, 0.0),
+        "at |psi_e| = +pi/2": (math.pi / 2, 0.0, 0.0),
+        "at |psi_e| = -pi/2": (-math.pi / 2, 0.0, 0.0),
+    }[start]
     sim = simulate(_calm_run(heading, along, cross, FORWARD, precision), cache_dir=loop_cache)
     m = sim.metrics
     approach = (sim.result.status & STATUS["APPROACH"]) != 0
@@ -243,7 +273,7 @@ def test_the_ring_fills_from_init_with_each_periods_own_dt(built, n):
             hist = np.array(api.ctrl[first:]).reshape(n, 3)
             want = np.zeros((n, 3))
             recent = np.array(applied[-n:], dtype=float)
-            want[n - len(recent):] = recent
+            want[n - len(recent) :] = recent
             assert np.array_equal(hist, want), (p.name, k)
 
 
@@ -263,8 +293,8 @@ def test_an_error_step_records_the_period_and_nothing_else(built):
         assert res.status == STATUS["ERR_INPUT"] and np.array_equal(res.tau, tau_last)
         after = api.ctrl
         assert np.array_equal(after[:first], before[:first]), "only the history may change on an error step"
-        assert np.array_equal(after[first:first + 3], before[first + 3:])
-        assert np.array_equal(after[first + 3:], [*tau_last, np.float32(0.07) if p == FLOAT32 else 0.07])
+        assert np.array_equal(after[first : first + 3], before[first + 3 :])
+        assert np.array_equal(after[first + 3 :], [*tau_last, np.float32(0.07) if p == FLOAT32 else 0.07])
         for bad_dt in (0.0, -0.01, math.nan, 1.5):
             res = api.step([math.nan, 2.0, 0.3], good[1], good[2], bad_dt)
             assert res.status == STATUS["ERR_INPUT"] and res.state_after == res.state_before
@@ -280,7 +310,7 @@ def test_the_c_prediction_is_the_predictor(built, n):
     cfg, _, raw, _ = built(f"delay{n}", _delay_cfg(n))
     eta, nu, ctrl, ref, _ = _inputs(cfg, 500, np.random.default_rng(n))
     got = np.array([raw.rhs(eta[i], nu[i], ctrl[i], ref[i])[2] for i in range(500)])
-    hist = history_from_vector(list(ctrl[:, len(CTRL):].T), n)
+    hist = history_from_vector(list(ctrl[:, len(CTRL) :].T), n)
     e, v = predict_state(NUMPY, cfg.vehicle, PREDICTION_BOX, tuple(eta.T), tuple(nu.T), hist)
     assert_close_columns(got, np.column_stack([*e, *v]), 1e-12, ETA + NU)
     assert not np.allclose(got[:, :2], eta[:, :2]), "a history of periods must move the prediction"

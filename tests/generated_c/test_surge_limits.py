@@ -23,8 +23,11 @@ from validation.host.api import ERROR_MASK, STATUS, CompiledApi, compile_api
 pytestmark = pytest.mark.sil
 
 TWIN = Config(options=Options(tau_u_max=239.0, tau_u_min=-133.0))
-CONFIGS = {"twin": TWIN, "no_reverse": Config(options=Options(tau_u_max=239.0, tau_u_min=0.0)),
-           "twin_forward": Config(options=Options(tau_u_max=239.0, tau_u_min=-133.0, forward=True))}  # fmt: skip
+CONFIGS = {
+    "twin": TWIN,
+    "no_reverse": Config(options=Options(tau_u_max=239.0, tau_u_min=0.0)),
+    "twin_forward": Config(options=Options(tau_u_max=239.0, tau_u_min=-133.0, forward=True)),
+}
 # A vehicle 50 m ahead of a reference moving at 1 m/s, itself at 3 m/s: the surge law brakes, tau_u falls.
 BRAKE = {"eta": [50.0, 0.0, 0.0], "nu": [3.0, 0.0, 0.0], "ref": [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]}
 # 500 m behind it at rest: the surge law pushes ahead.

@@ -66,8 +66,11 @@ def test_threshold_is_in_the_generated_c_and_both_spellings_agree(tmp_path):
     src = tmp_path / "vp_flag.c"
     src.write_text(_DRIVER % {"vp_f": vp + "f", "t_f": lit + "f", "vp_d": vp, "t_d": lit})
     exe = tmp_path / "vp_flag"
-    subprocess.run(["gcc", "-std=c99", "-O2", "-ffp-contract=off", str(src), "-o", str(exe), "-lm"], check=True,
-                   capture_output=True)  # fmt: skip
+    subprocess.run(
+        ["gcc", "-std=c99", "-O2", "-ffp-contract=off", str(src), "-o", str(exe), "-lm"],
+        check=True,
+        capture_output=True,
+    )
     run = subprocess.run([str(exe)], capture_output=True, text=True, timeout=600)
     assert run.returncode == 0 and run.stdout.strip() == "0", f"{run.stdout.strip()} values where the spellings differ"
 

@@ -35,8 +35,9 @@ def _project_files() -> list[str]:
     """The checkout's files as git sees them (tracked, and new ones not ignored), relative to the root."""
     if CHECKOUT is None or shutil.which("git") is None or not (CHECKOUT / ".git").exists():
         pytest.skip("needs a git checkout of the repository to build the wheel from")
-    out = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=CHECKOUT, capture_output=True,
-                         text=True, check=True).stdout  # fmt: skip
+    out = subprocess.run(
+        ["git", "ls-files", "-co", "--exclude-standard"], cwd=CHECKOUT, capture_output=True, text=True, check=True
+    ).stdout
     return [f for f in out.splitlines() if (CHECKOUT / f).is_file()]
 
 
@@ -57,8 +58,24 @@ def wheel(tmp_path_factory, project_files) -> Path:
         (src / f).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(CHECKOUT / f, src / f)
     # No build isolation and no index: setuptools and wheel come from the test extra, nothing is downloaded.
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation", "--no-index",
-                    "-w", str(dist), str(src)], check=True, capture_output=True, env=_clean_env())  # fmt: skip
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "-q",
+            "--no-deps",
+            "--no-build-isolation",
+            "--no-index",
+            "-w",
+            str(dist),
+            str(src),
+        ],
+        check=True,
+        capture_output=True,
+        env=_clean_env(),
+    )
     (whl,) = dist.glob("uuv_dsmc-*.whl")
     return whl
 
@@ -68,13 +85,23 @@ def venv_python(tmp_path_factory, wheel) -> Path:
     venv = tmp_path_factory.mktemp("venv")
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
     python = venv / "bin" / "python"
-    purelib = Path(subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                                  capture_output=True, text=True, check=True).stdout.strip())  # fmt: skip
+    purelib = Path(
+        subprocess.run(
+            [str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    )
     # The running interpreter's packages, behind the venv's; its pip then installs into the venv (sys.prefix).
     deps = [p for p in site.getsitepackages() + [sysconfig.get_paths()["purelib"]] if Path(p).is_dir()]
     (purelib / "_uuv_dsmc_test_dependencies.pth").write_text("\n".join(dict.fromkeys(deps)) + "\n")
-    subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-deps", "--no-index", "--ignore-installed",
-                    str(wheel)], check=True, capture_output=True, env=_clean_env())  # fmt: skip
+    subprocess.run(
+        [str(python), "-m", "pip", "install", "-q", "--no-deps", "--no-index", "--ignore-installed", str(wheel)],
+        check=True,
+        capture_output=True,
+        env=_clean_env(),
+    )
     return python
 
 
@@ -106,11 +133,17 @@ def test_wheel_holds_every_package_file_and_the_committed_c(wheel, project_files
 
 
 def test_installed_modules_come_from_the_venv(venv_python, tmp_path):
-    code = ("import codegen, symbolic, validation, codegen.paths as p; "
-            "print(codegen.__file__, symbolic.__file__, validation.__file__, p.CHECKOUT, p.GENERATED, sep='\\n')")  # fmt: skip
+    code = (
+        "import codegen, symbolic, validation, codegen.paths as p; "
+        "print(codegen.__file__, symbolic.__file__, validation.__file__, p.CHECKOUT, p.GENERATED, sep='\\n')"
+    )
     lines = _run(venv_python, ["-c", code], tmp_path).stdout.splitlines()
-    purelib = subprocess.run([str(venv_python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                             capture_output=True, text=True, check=True).stdout.strip()  # fmt: skip
+    purelib = subprocess.run(
+        [str(venv_python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
     assert purelib != sysconfig.get_paths()["purelib"]
     for module_file in lines[:3]:
         assert Path(module_file).is_relative_to(purelib), (module_file, purelib)
@@ -136,8 +169,11 @@ def test_installed_commands_run_from_a_temporary_folder(venv_python, tmp_path):
 
 def test_installed_closed_loop_finds_its_c_sources(venv_python, tmp_path):
     """The C closed loop, installed: validation/sim/csrc/ and the committed C come from the wheel (one short run)."""
-    proc = _run(venv_python, ["-m", "validation.reproduce", "--scenario", "circle", "--heading", "-0.3",
-                              "--no-crosscheck", "--out", "rep"], tmp_path)  # fmt: skip
+    proc = _run(
+        venv_python,
+        ["-m", "validation.reproduce", "--scenario", "circle", "--heading", "-0.3", "--no-crosscheck", "--out", "rep"],
+        tmp_path,
+    )
     assert "e RMS last 1/4" in proc.stdout, proc.stdout[-2000:]
     assert (tmp_path / "rep" / "circle.png").is_file() and (tmp_path / "rep" / "metrics.md").is_file()
 
@@ -152,7 +188,10 @@ def test_installed_bench_runs_without_the_test_suite(venv_python, tmp_path):
         assert rows[key]["value"] is None and "tests/spec_numpy.py" in rows[key]["note"], rows[key]
     # The C rows and the peers' agreement do not need the test suite.
     assert rows["c_double"]["value"] > 0 and rows["chain_c_double_noguards"]["value"] > 0
-    assert "| numpy per call (tests/spec_numpy.py + Euler step), 1-row arrays | n/a" in (tmp_path / "bench" / "bench.md").read_text()
+    assert (
+        "| numpy per call (tests/spec_numpy.py + Euler step), 1-row arrays | n/a"
+        in (tmp_path / "bench" / "bench.md").read_text()
+    )
 
 
 def test_the_console_script_lists_and_runs_the_commands(venv_python, tmp_path):
@@ -167,6 +206,7 @@ def test_the_console_script_lists_and_runs_the_commands(venv_python, tmp_path):
         assert f"  {c.name} " in proc.stdout and f"python -m {c.module}" in proc.stdout, c.name
     proc = subprocess.run([str(script), "config-doc"], cwd=tmp_path, env=_clean_env(), capture_output=True, text=True)
     assert proc.returncode == 0 and proc.stdout.startswith("<!-- GENERATED"), proc.stderr[-3000:]
-    proc = subprocess.run([str(script), "export", "--no-such-flag"], cwd=tmp_path, env=_clean_env(), capture_output=True,
-                          text=True)  # fmt: skip
+    proc = subprocess.run(
+        [str(script), "export", "--no-such-flag"], cwd=tmp_path, env=_clean_env(), capture_output=True, text=True
+    )
     assert proc.returncode == 2 and proc.stderr.startswith("uuv-dsmc export: error: unrecognized arguments")

@@ -51,16 +51,36 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m tests.mutation", description=__doc__.splitlines()[0])
     ap.add_argument("--sample", type=int, default=0, help="run a seeded random sample of N mutants (default 0: all)")
     ap.add_argument("--seed", type=int, default=16, help="seed of the sample, >= 0 (default 16)")
-    ap.add_argument("--files", nargs="+", choices=list(FILES), default=list(FILES), help="what to mutate (default: all)")
-    ap.add_argument("--before", default=DEFAULT_BEFORE, help=f"git revision of the tests scored as 'before' (default {DEFAULT_BEFORE})")
-    ap.add_argument("--no-before", action="store_true", help="score only the current tests (no rerun of the before-tests)")
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1,
-                    help=f"worker processes, 1 to 64 (default: the cores, {os.cpu_count() or 1})")
-    ap.add_argument("--timeout", type=float, default=300.0,
-                    help="seconds for one mutant (export, build, tests), 10 to 3600 (default 300)")
+    ap.add_argument(
+        "--files", nargs="+", choices=list(FILES), default=list(FILES), help="what to mutate (default: all)"
+    )
+    ap.add_argument(
+        "--before",
+        default=DEFAULT_BEFORE,
+        help=f"git revision of the tests scored as 'before' (default {DEFAULT_BEFORE})",
+    )
+    ap.add_argument(
+        "--no-before", action="store_true", help="score only the current tests (no rerun of the before-tests)"
+    )
+    ap.add_argument(
+        "--workers",
+        type=int,
+        default=os.cpu_count() or 1,
+        help=f"worker processes, 1 to 64 (default: the cores, {os.cpu_count() or 1})",
+    )
+    ap.add_argument(
+        "--timeout",
+        type=float,
+        default=300.0,
+        help="seconds for one mutant (export, build, tests), 10 to 3600 (default 300)",
+    )
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
-    ap.add_argument("--only", type=Path, default=None,
-                    help="run only the mutants named in this file, one a line as --list prints them (e.g. a run's survivors)")
+    ap.add_argument(
+        "--only",
+        type=Path,
+        default=None,
+        help="run only the mutants named in this file, one a line as --list prints them (e.g. a run's survivors)",
+    )
     ap.add_argument("--list", action="store_true", help="list the mutants and exit")
     ap.add_argument("--keep", action="store_true", help="keep the temporary project copy")
     args = ap.parse_args(argv)
@@ -90,8 +110,10 @@ def main(argv: list[str] | None = None) -> int:
     if wanted is not None:
         names = {f"{mutant_path(m)}: {m.label}" for m in muts}
         if missing := sorted(wanted - names):
-            print(f"error: --only {args.only}: {len(missing)} names are no mutant of --files, e.g. {missing[0]!r}",
-                  file=sys.stderr)  # fmt: skip
+            print(
+                f"error: --only {args.only}: {len(missing)} names are no mutant of --files, e.g. {missing[0]!r}",
+                file=sys.stderr,
+            )
             return 2
         muts = [m for m in muts if f"{mutant_path(m)}: {m.label}" in wanted]
     # Run in a seeded random order: any prefix (a run stopped with Ctrl-C) is a uniform sample too.
@@ -106,8 +128,11 @@ def main(argv: list[str] | None = None) -> int:
     # (where a non-interactive shell sets SIGINT to ignored).
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, _interrupt)
-    print(f"{len(muts)} of {total} mutants; {args.workers} workers preparing their project copies "
-          f"(reference export, baseline of the tests) ...", flush=True)  # fmt: skip
+    print(
+        f"{len(muts)} of {total} mutants; {args.workers} workers preparing their project copies "
+        f"(reference export, baseline of the tests) ...",
+        flush=True,
+    )
     outcomes = []
     t0 = time.perf_counter()
     load0, baseline, stale = os.getloadavg()[0], 0.0, []
@@ -123,8 +148,11 @@ def main(argv: list[str] | None = None) -> int:
             rate = i / (time.perf_counter() - t0)
             eta = (len(muts) - i) / rate
             by = f" by {o.after_by}" if o.after not in ("survived",) else ""
-            print(f"[{i}/{len(muts)}] {o.after:11s} {o.seconds:5.1f} s  {o.mutant}  {o.diff[:70]}{by[:110]}  "
-                  f"| {rate * 60:.1f}/min, ETA {eta / 60:.1f} min", flush=True)  # fmt: skip
+            print(
+                f"[{i}/{len(muts)}] {o.after:11s} {o.seconds:5.1f} s  {o.mutant}  {o.diff[:70]}{by[:110]}  "
+                f"| {rate * 60:.1f}/min, ETA {eta / 60:.1f} min",
+                flush=True,
+            )
     except KeyboardInterrupt:
         print(f"\ninterrupted: keeping the {len(outcomes)} finished mutants", file=sys.stderr)
     except WorkerError as exc:
@@ -136,7 +164,9 @@ def main(argv: list[str] | None = None) -> int:
             pool.close()
     wall = time.perf_counter() - t0
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "summary.md").write_text(summary_markdown(outcomes, total, args, wall, baseline, (load0, os.getloadavg()[0]), stale))
+    (args.out / "summary.md").write_text(
+        summary_markdown(outcomes, total, args, wall, baseline, (load0, os.getloadavg()[0]), stale)
+    )
     write_results(outcomes, args.out / "results.csv")
     print(f"wrote {args.out / 'summary.md'} and {args.out / 'results.csv'}")
     return 0

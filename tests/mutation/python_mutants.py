@@ -64,5 +64,7 @@ def python_mutants(root: Path) -> list[PyMutant]:
             line, col = mut.start_pos
             if rel == "symbolic/config.py" and line not in keep_config:
                 continue
-            out.append(PyMutant(rel, mut.operator_name, mut.occurrence, line, col, tuple(sorted(mut.operator_args.items()))))
+            out.append(
+                PyMutant(rel, mut.operator_name, mut.occurrence, line, col, tuple(sorted(mut.operator_args.items())))
+            )
     return sorted(out, key=lambda m: (m.path, m.line, m.col, m.operator, m.occurrence))

@@ -27,12 +27,17 @@ def scores(outcomes, key: str = "after") -> dict:
     equivalent = [o for o in survived if o.mutant in EQUIVALENT]
     exported = killed + len(survived)
     return {
-        "killed": killed, "export": c["export"], "incompetent": c["incompetent"], "survived": len(survived),
-        "equivalent": len(equivalent), "competent": exported + c["export"], "exported": exported,
+        "killed": killed,
+        "export": c["export"],
+        "incompetent": c["incompetent"],
+        "survived": len(survived),
+        "equivalent": len(equivalent),
+        "competent": exported + c["export"],
+        "exported": exported,
         "score_exported": killed / max(exported, 1),
         "score_target": killed / max(exported - len(equivalent), 1),
         "score_all": (killed + c["export"]) / max(exported + c["export"] - len(equivalent), 1),
-    }  # fmt: skip
+    }
 
 
 def _selection(args, n: int, total: int) -> str:
@@ -73,7 +78,9 @@ def summary_markdown(outcomes, total: int, args, wall: float, baseline: float = 
         "| tests | killed | killed at export | survived | of them equivalent | score: killed / (exported - equivalent) | score: exported mutants | score: all competent |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    rows = [("current", "after")] + ([] if args.no_before else [(f"before the oracle (tests at {args.before})", "before")])
+    rows = [("current", "after")] + (
+        [] if args.no_before else [(f"before the oracle (tests at {args.before})", "before")]
+    )
     for label, key in rows:
         s = scores(outcomes, key)
         lines.append(
@@ -81,19 +88,34 @@ def summary_markdown(outcomes, total: int, args, wall: float, baseline: float = 
             f"{s['score_target']:.1%} | {s['score_exported']:.1%} | {s['score_all']:.1%} |"
         )
     if not args.no_before:
-        lines += ["", "Before-tests deselected (they fail on the unmutated project: an API contract changed since):", ""]
+        lines += [
+            "",
+            "Before-tests deselected (they fail on the unmutated project: an API contract changed since):",
+            "",
+        ]
         lines += [f"- `{t}`" for t in stale] or ["- none"]
     kills = Counter(o.after_by.split("[")[0].split(" (")[0] for o in outcomes if o.after == "killed")
     lines += ["", "Killing tests (the first failure of each killed mutant):", "", "| test | mutants |", "|---|---|"]
     lines += [f"| `{t}` | {k} |" for t, k in kills.most_common()]
-    lines += ["", "Survivors (current tests):", "", "| mutant | default C changed | C the tests built changed | diff | why it survives |",
-              "|---|---|---|---|---|"]  # fmt: skip
+    lines += [
+        "",
+        "Survivors (current tests):",
+        "",
+        "| mutant | default C changed | C the tests built changed | diff | why it survives |",
+        "|---|---|---|---|---|",
+    ]
     for o in outcomes:
         if o.after == "survived":
             why = EQUIVALENT.get(o.mutant, "**not explained**")
             lines.append(f"| {o.mutant} | {o.c_changed} | {not o.c_same} | `{_cell(o.diff)}` | {why} |")
     if not args.no_before:
-        lines += ["", "Killed now but not before (the new tests' kills):", "", "| mutant | killed by | diff |", "|---|---|---|"]
+        lines += [
+            "",
+            "Killed now but not before (the new tests' kills):",
+            "",
+            "| mutant | killed by | diff |",
+            "|---|---|---|",
+        ]
         for o in outcomes:
             if o.after in ("killed", "timeout") and o.before in ("survived", "not run"):
                 lines.append(f"| {o.mutant} | {o.after_by} | `{_cell(o.diff)}` |")

@@ -98,10 +98,11 @@ class Workspace:
             subprocess.run(["tar", "-x", "-C", t], input=tar, check=True)
             shutil.copytree(Path(t) / "tests", self.dir / "tests_before")
         self.unchanged = {
-            p for p in (str(f.relative_to(self.dir)) for f in (self.dir / "tests").rglob("test_*.py"))
+            p
+            for p in (str(f.relative_to(self.dir)) for f in (self.dir / "tests").rglob("test_*.py"))
             if (self.dir / p.replace("tests/", "tests_before/", 1)).is_file()
             and filecmp.cmp(self.dir / p, self.dir / p.replace("tests/", "tests_before/", 1), shallow=False)
-        }  # fmt: skip
+        }
 
     def restore(self) -> None:
         """The mutable files as in the project (a killed worker may have left one mutated)."""
@@ -154,7 +155,9 @@ class Pool:
         s.ws.restore()
         parent, child = self.ctx.Pipe()
         s.proc = self.ctx.Process(
-            target=serve, args=(child, str(s.ws.dir), str(self.cache), str(ROOT), self.before, s.ws.unchanged), daemon=True
+            target=serve,
+            args=(child, str(s.ws.dir), str(self.cache), str(ROOT), self.before, s.ws.unchanged),
+            daemon=True,
         )
         s.proc.start()
         child.close()
@@ -215,8 +218,18 @@ class Pool:
         s.job, s.done = None, s.done + 1
         if "error" in res:
             raise WorkerError(res["error"])
-        return Outcome(name, kind, res["c_changed"], res["c_same"], res["after"], res["after_by"], res["before"],
-                       res["before_by"], res["seconds"], diff)  # fmt: skip
+        return Outcome(
+            name,
+            kind,
+            res["c_changed"],
+            res["c_same"],
+            res["after"],
+            res["after_by"],
+            res["before"],
+            res["before_by"],
+            res["seconds"],
+            diff,
+        )
 
     def run(self, mutants):
         """Yield one Outcome per mutant, in the order they finish."""
@@ -244,17 +257,30 @@ class Pool:
                         s.proc.join(10)
                         code = s.proc.exitcode
                         by = f"crash: the test process died (exit code {code})"
-                        res = {"c_changed": None, "c_same": None, "after": "killed", "after_by": by,
-                               "before": "not run", "before_by": "", "seconds": time.perf_counter() - s.busy_since}  # fmt: skip
+                        res = {
+                            "c_changed": None,
+                            "c_same": None,
+                            "after": "killed",
+                            "after_by": by,
+                            "before": "not run",
+                            "before_by": "",
+                            "seconds": time.perf_counter() - s.busy_since,
+                        }
                         out = self._finish(s, res)
                         self._restart(s)
                         yield out
                         continue
                     yield self._finish(s, res)
                 elif time.perf_counter() - s.busy_since >= self.timeout:
-                    res = {"c_changed": None, "c_same": None, "after": "timeout",
-                           "after_by": f"no answer in {self.timeout:g} s", "before": "not run", "before_by": "",
-                           "seconds": time.perf_counter() - s.busy_since}  # fmt: skip
+                    res = {
+                        "c_changed": None,
+                        "c_same": None,
+                        "after": "timeout",
+                        "after_by": f"no answer in {self.timeout:g} s",
+                        "before": "not run",
+                        "before_by": "",
+                        "seconds": time.perf_counter() - s.busy_since,
+                    }
                     out = self._finish(s, res)
                     self._restart(s)
                     yield out

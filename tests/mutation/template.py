@@ -15,8 +15,14 @@ __all__ = ["TextMutant", "template_mutants"]
 
 _REL = {"<=": ("<", ">="), ">=": (">", "<="), "<": ("<=", ">"), ">": (">=", "<"), "==": ("!=",), "!=": ("==",)}
 _TOKEN = re.compile(r"(<=|>=|==|!=|&&|\|\||(?<![<>=!-])[<>](?![<>=])|!\(|\b\d+u?\b|UUV_DSMC_[A-Z_]+)")
-_BITS = ("UUV_DSMC_SINGULAR_GUARD", "UUV_DSMC_YAW_GAIN_LOW", "UUV_DSMC_REVERSE", "UUV_DSMC_SATURATED",
-         "UUV_DSMC_ERR_INPUT", "UUV_DSMC_ERR_NUMERIC")  # fmt: skip
+_BITS = (
+    "UUV_DSMC_SINGULAR_GUARD",
+    "UUV_DSMC_YAW_GAIN_LOW",
+    "UUV_DSMC_REVERSE",
+    "UUV_DSMC_SATURATED",
+    "UUV_DSMC_ERR_INPUT",
+    "UUV_DSMC_ERR_NUMERIC",
+)
 
 
 @dataclass(frozen=True)
@@ -75,6 +81,6 @@ def template_mutants(text: str) -> list[TextMutant]:
                 news = (_BITS[(_BITS.index(tok) + 1) % len(_BITS)],)
             else:  # integer literal
                 digits = tok.rstrip("u")
-                news = (str(int(digits) + 1) + tok[len(digits):],)
+                news = (str(int(digits) + 1) + tok[len(digits) :],)
             muts += [TextMutant(n, col, tok, new) for new in news]
     return muts

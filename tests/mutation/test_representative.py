@@ -114,5 +114,7 @@ def test_template_mutant_dt_max_boundary_is_killed(tmp_path):
         c.write_text(text.replace(needle, f"dt < {prefix.upper()}_DT_MAX"))
     lib = compile_api(tmp_path, tmp_path / "build")
     for prefix in ("uuv_dsmc", "uuv_dsmc_f32"):
-        res = CompiledApi(lib, by_prefix(prefix)).step([1.0, 2.0, 0.3], [1.0, 0.1, 0.05], [0, 0, 1, 0.2, 0.01, 0.02], 1.0)
+        res = CompiledApi(lib, by_prefix(prefix)).step(
+            [1.0, 2.0, 0.3], [1.0, 0.1, 0.05], [0, 0, 1, 0.2, 0.01, 0.02], 1.0
+        )
         assert res.status & ERROR_MASK, "the mutant accepts dt = DT_MAX: the check would not kill it"

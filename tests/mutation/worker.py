@@ -79,7 +79,9 @@ FIRST = (
     "tests/generated_c/test_sil.py",
 )
 #: The same layers before the oracle and the pinned values (the test files of ``--before``).
-BEFORE = tuple(p.replace("tests/", "tests_before/", 1) for p in AFTER if not p.startswith("tests/oracle") and p not in NEWER_TESTS)
+BEFORE = tuple(
+    p.replace("tests/", "tests_before/", 1) for p in AFTER if not p.startswith("tests/oracle") and p not in NEWER_TESTS
+)
 #: Order of the test items, cheapest killer first (a stable sort; unlisted items last,
 #: in pytest's order). test_config's pins (pure Python, milliseconds) kill the
 #: config mutants; the oracle's comparison of the default build (two compiles)
@@ -224,8 +226,18 @@ class Worker:
         self.cache.install()
         self.n += 1
         order = _Order()
-        args = [*(["-x"] if stop else []), "-q", "-p", "no:cacheprovider", "-o", "addopts=--strict-markers",
-                "--basetemp", str(self.basetemp / str(self.n)), *(f"--deselect={d}" for d in deselect), *selection]  # fmt: skip
+        args = [
+            *(["-x"] if stop else []),
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "-o",
+            "addopts=--strict-markers",
+            "--basetemp",
+            str(self.basetemp / str(self.n)),
+            *(f"--deselect={d}" for d in deselect),
+            *selection,
+        ]
         code = int(pytest.main(args, plugins=[order]))
         shutil.rmtree(self.basetemp / str(self.n), ignore_errors=True)
         return code, order.first, set(self.cache.used), order.failed
@@ -265,17 +277,30 @@ class Worker:
             try:
                 importlib.import_module(_module_name(path))
             except Exception as exc:
-                return {**res, "after": "incompetent", "after_by": _one_line(exc), "before": "incompetent",
-                        "before_by": _one_line(exc), "seconds": time.perf_counter() - t0}  # fmt: skip
+                return {
+                    **res,
+                    "after": "incompetent",
+                    "after_by": _one_line(exc),
+                    "before": "incompetent",
+                    "before_by": _one_line(exc),
+                    "seconds": time.perf_counter() - t0,
+                }
         err = self.export(self.generated)
         if err:
             # The export is the same before and after the oracle: killed there in both.
-            return {**res, "after": "export", "after_by": err, "before": "export", "before_by": err,
-                    "seconds": time.perf_counter() - t0}  # fmt: skip
+            return {
+                **res,
+                "after": "export",
+                "after_by": err,
+                "before": "export",
+                "before_by": err,
+                "seconds": time.perf_counter() - t0,
+            }
         res["c_changed"] = not all(
             filecmp.cmp(self.reference / f.name, f, shallow=False)
-            for f in self.generated.iterdir() if (self.reference / f.name).exists()
-        )  # fmt: skip
+            for f in self.generated.iterdir()
+            if (self.reference / f.name).exists()
+        )
         code, first, used, _ = self.pytest(FIRST)
         if code == 0:
             code, first, more, _ = self.pytest(AFTER)

@@ -103,6 +103,7 @@ def rd_divisor_floor(law: spec.Law, rows: Rows, offsets) -> None:
 def yaw_gain(law: spec.Law, rows: Rows, offsets) -> None:
     """Effective yaw gain 1 - k2 xe/(E vp cos psi_e) across yaw_gain_min, moving xe."""
     ref, psi, ye = _ref(1.0), 0.3 + 0.5, -2.0
+
     def gain(xe: float) -> float:
         return float(spec.evaluate(law, [_pose(xe, ye, psi, ref)], [NU], [CTRL], [ref]).yaw_gain[0])
 
@@ -168,7 +169,9 @@ def anti_windup(law: spec.Law, rows: Rows, offsets) -> None:
                         return _T(law.with_(guards=False), [eta], [NU], [c], [ref], axis)
 
                     ctrl[est] = _solve_affine(rate_of, sign * rate_target)
-                    rows.add(f"windup axis {axis} {where} {sign:+g} T {sign * rate_target:+g}", eta, NU, ctrl, ref, 0.01)
+                    rows.add(
+                        f"windup axis {axis} {where} {sign:+g} T {sign * rate_target:+g}", eta, NU, ctrl, ref, 0.01
+                    )
 
 
 def switching_layer(law: spec.Law, rows: Rows, offsets) -> None:

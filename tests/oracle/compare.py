@@ -42,11 +42,16 @@ def rows(law: spec.Law, offsets) -> tuple[list[str], tuple[np.ndarray, ...]]:
 
 def _columns(actual, expected, rtol, names) -> list[str]:
     err = column_scaled_error(np.asarray(actual), expected)
-    return [f"{n}: {err[:, k].max():.2e} (row {int(err[:, k].argmax())})"
-            for k, n in enumerate(names) if not err[:, k].max() <= rtol]  # fmt: skip
+    return [
+        f"{n}: {err[:, k].max():.2e} (row {int(err[:, k].argmax())})"
+        for k, n in enumerate(names)
+        if not err[:, k].max() <= rtol
+    ]
 
 
-def problems(labels, expected_next, expected_flags, got_next, got_flags, rtol, got_rhs=None, expected=None) -> list[str]:
+def problems(
+    labels, expected_next, expected_flags, got_next, got_flags, rtol, got_rhs=None, expected=None
+) -> list[str]:
     """Every way the implementation differs from the oracle: columns beyond rtol, flags that differ by row."""
     out = _columns(got_next, expected_next, rtol, CTRL)
     bad = np.flatnonzero(np.any(np.asarray(got_flags) != expected_flags, axis=1))

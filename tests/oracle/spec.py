@@ -179,13 +179,16 @@ def evaluate(law: Law, eta, nu, ctrl, ref) -> Result:
     # Step 2 (15), (21), (23)
     S1 = law.c1 * ue + (F1h + tau_u) / law.m11 + xe / law.m11
     F1_dot = _project(law, F1h, law.gamma1 * (ue + law.c1 * S1), law.F1_hat_max)
-    T1 = (-law.c1 * (F1h + tau_u) - F1_dot - xe_dot - law.m11 * ue
-          - law.ks1 * _switch(law, S1) - law.ws1 * S1)  # fmt: skip
+    T1 = -law.c1 * (F1h + tau_u) - F1_dot - xe_dot - law.m11 * ue - law.ks1 * _switch(law, S1) - law.ws1 * S1
 
     # Step 3 (25)-(27), rd's divisor floored with its sign.
     Q1 = law.k2 * (1 / E - ye**2 / E**3) * ye_dot - law.k2 * xe * ye * xe_dot / E**3
     den_raw = P
-    den = np.where(den_raw >= 0, np.maximum(den_raw, law.rd_den_min), np.minimum(den_raw, -law.rd_den_min)) if law.guards else den_raw
+    den = (
+        np.where(den_raw >= 0, np.maximum(den_raw, law.rd_den_min), np.minimum(den_raw, -law.rd_den_min))
+        if law.guards
+        else den_raw
+    )
     rd = psi_d_dot + (-vp_dot * sin_e - F2h / law.m22 - Q1 - law.k3 * alpha_ve - ye / law.m22) / den
     re = r - rd
 
@@ -197,8 +200,7 @@ def evaluate(law: Law, eta, nu, ctrl, ref) -> Result:
     F2_raw = law.gamma2 * (alpha_ve if law.variant == "paper" else alpha_ve + P * S2)
     F2_dot = _project(law, F2h, F2_raw, law.F2_hat_max)
     F3_dot = _project(law, F3h, law.gamma3 * (re + law.c2 * S2), law.F3_hat_max)
-    T2 = (-law.c2 * (F3h + tau_r) - F3_dot - law.m33 * re - law.m33 * Q2_dot
-          - law.ks2 * _switch(law, S2) - law.ws2 * S2)  # fmt: skip
+    T2 = -law.c2 * (F3h + tau_r) - F3_dot - law.m33 * re - law.m33 * Q2_dot - law.ks2 * _switch(law, S2) - law.ws2 * S2
 
     # Anti-windup (README, Guards): the axis' input rate and its estimate's rate stop.
     if law.guards:

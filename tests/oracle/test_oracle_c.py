@@ -46,8 +46,13 @@ def test_double_rhs_and_step_equal_the_oracle(build):
     assert not problems(labels, nxt, flags, got_next, np.array([s[2] for s in st]), RTOL_F64, got_rhs, res)
     # Clamps and holds are exact operations: clamped values are exactly the bound, held rates exactly 0.
     law = build.law
-    boxes = ((law.tau_u_lo, law.tau_u_max), (-law.tau_r_max, law.tau_r_max), (-law.F1_hat_max, law.F1_hat_max),
-             (-law.F2_hat_max, law.F2_hat_max), (-law.F3_hat_max, law.F3_hat_max))  # fmt: skip
+    boxes = (
+        (law.tau_u_lo, law.tau_u_max),
+        (-law.tau_r_max, law.tau_r_max),
+        (-law.F1_hat_max, law.F1_hat_max),
+        (-law.F2_hat_max, law.F2_hat_max),
+        (-law.F3_hat_max, law.F3_hat_max),
+    )
     for k, (lo, hi) in enumerate(boxes):
         at = (nxt[:, k] == lo) | (nxt[:, k] == hi)
         assert at.any() or k >= 2, f"no row clamped on axis {k}"
@@ -94,12 +99,23 @@ def _domain_edges(law: spec.Law, beyond: float):
     base = ([3.0, -2.0, 0.5], [1.0, 0.1, 0.05], [0.0, 0.0, 1.0, 0.2, 0.01, 0.02], 0.01)
     # (which vector, index, bound); a position at POS_MAX with its reference
     # alongside (x = xd), y - yd at POS_ERR_MAX by moving y with yd = 0.
-    edges = [("eta", 0, law.pos_max), ("ref", 1, law.pos_max), ("eta", 1, law.pos_err_max), ("eta", 2, law.psi_max),
-             ("nu", 0, law.vel_max), ("nu", 1, law.vel_max), ("ref", 2, law.vel_max), ("ref", 3, law.vel_max),
-             ("nu", 2, law.yaw_rate_max), ("ref", 4, law.acc_max), ("ref", 5, law.acc_max), ("dt", 0, law.dt_max)]  # fmt: skip
+    edges = [
+        ("eta", 0, law.pos_max),
+        ("ref", 1, law.pos_max),
+        ("eta", 1, law.pos_err_max),
+        ("eta", 2, law.psi_max),
+        ("nu", 0, law.vel_max),
+        ("nu", 1, law.vel_max),
+        ("ref", 2, law.vel_max),
+        ("ref", 3, law.vel_max),
+        ("nu", 2, law.yaw_rate_max),
+        ("ref", 4, law.acc_max),
+        ("ref", 5, law.acc_max),
+        ("dt", 0, law.dt_max),
+    ]
     out = []
     for where, i, bound in edges:
-        for sign in ((1.0,) if where == "dt" else (1.0, -1.0)):
+        for sign in (1.0,) if where == "dt" else (1.0, -1.0):
             for factor in (1.0, 1.0 + beyond):
                 eta, nu, ref, dt = (list(base[0]), list(base[1]), list(base[2]), base[3])
                 v = sign * bound * factor

@@ -21,6 +21,5 @@ def loop(cfg, tmp_path_factory):
 def paper_runs(cfg, casadi_functions, loop):
     """scenario -> ScenarioRun: full horizon, dt = 0.01 s, default start, C loop and CasADi loop (~2 s each)."""
     return {
-        name: run_scenario(name, cfg, loop, casadi_functions["rhs"], casadi_functions["step"])
-        for name in REFERENCES
+        name: run_scenario(name, cfg, loop, casadi_functions["rhs"], casadi_functions["step"]) for name in REFERENCES
     }

@@ -24,7 +24,13 @@ def campaign_loop(tmp_path_factory):
 
 def _inputs(setup: Setup):
     t = setup.times()
-    return t, setup.reference.ref(t), setup.noise(), setup.offset.plant_state(setup.reference), np.array(plant_parameters(setup.plant))
+    return (
+        t,
+        setup.reference.ref(t),
+        setup.noise(),
+        setup.offset.plant_state(setup.reference),
+        np.array(plant_parameters(setup.plant)),
+    )
 
 
 @pytest.mark.parametrize("name", list(REFERENCES))
@@ -77,7 +83,9 @@ def api_lib(tmp_path_factory):
 def test_controller_reads_the_delayed_noisy_measurement(precision, delay, noisy, circle, campaign_loop, api_lib):
     """The loop's outputs equal the C API stepped from Python on X[k - delay] + noise[k], step by step, exactly."""
     setup, (t, ref, lam, x0, p) = circle
-    noise = np.random.default_rng(5).standard_normal((len(t), 6)) * [0.1, 0.1, 0.01, 0.02, 0.02, 0.005] if noisy else None
+    noise = (
+        np.random.default_rng(5).standard_normal((len(t), 6)) * [0.1, 0.1, 0.01, 0.02, 0.02, 0.005] if noisy else None
+    )
     run = campaign_loop.run(precision, setup.dt, t, ref, lam, x0, p, noise=noise, delay=delay)
     api = CompiledApi(api_lib, by_name(precision))
     for k in range(200):

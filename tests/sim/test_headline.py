@@ -26,10 +26,13 @@ pytestmark = pytest.mark.closedloop
 
 #: docs/validation.md table: (scenario, heading) -> e RMS last 1/4 [m].
 E_RMS = {
-    ("circle", -0.3): 0.090, ("circle", 0.3): 0.087,
-    ("dubins", -0.3): 0.090, ("dubins", 0.3): 0.088,
-    ("sinusoid", -0.3): 0.162, ("sinusoid", 0.3): 0.182,
-}  # fmt: skip
+    ("circle", -0.3): 0.090,
+    ("circle", 0.3): 0.087,
+    ("dubins", -0.3): 0.090,
+    ("dubins", 0.3): 0.088,
+    ("sinusoid", -0.3): 0.162,
+    ("sinusoid", 0.3): 0.182,
+}
 E_RMS_TOL = 1e-3
 REVERSE_S, REVERSE_TOL = 782.0, 1.0  # docs/validation.md: "yes (782 s)"
 PEAK_TAU_R, PEAK_TAU_R_TOL = 258.7, 4.0  # docs/validation.md: 258.7 N m in the table, "tau_r peak 259 N m"

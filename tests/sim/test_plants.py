@@ -91,18 +91,23 @@ def test_the_lag_reaches_an_external_plant_as_its_mean_over_the_period():
 
 
 def test_a_failing_python_plant_stops_the_run_with_its_own_error():
-    with pytest.raises(RuntimeError, match=r"Python plant tests.sim.tiny_plant:Breaks: ValueError: thruster 2 overheated"):
+    with pytest.raises(
+        RuntimeError, match=r"Python plant tests.sim.tiny_plant:Breaks: ValueError: thruster 2 overheated"
+    ):
         simulate(dataclasses.replace(_runs(1)[0], plant=parse_plant(f"{TINY}:Breaks")))
 
 
-@pytest.mark.parametrize("arg,needle", [
-    ("tests.sim.no_such_module:Paper", "cannot import tests.sim.no_such_module"),
-    (f"{TINY}:Missing", "has no attribute Missing"),
-    (f"{TINY}:NoStep", "has no step() method"),
-    (f"{TINY}:BadStep", "must return eta = (x, y, psi) and nu = (u, v, r)"),
-    ("Paper", "give module:factory"),
-    ("missing.fmu", "no such file"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "arg,needle",
+    [
+        ("tests.sim.no_such_module:Paper", "cannot import tests.sim.no_such_module"),
+        (f"{TINY}:Missing", "has no attribute Missing"),
+        (f"{TINY}:NoStep", "has no step() method"),
+        (f"{TINY}:BadStep", "must return eta = (x, y, psi) and nu = (u, v, r)"),
+        ("Paper", "give module:factory"),
+        ("missing.fmu", "no such file"),
+    ],
+)
 def test_an_unusable_plant_is_one_line_naming_it(arg, needle):
     with pytest.raises(PlantError) as exc:
         parse_plant(arg)
@@ -237,8 +242,12 @@ def test_reproduce_runs_the_scenarios_on_an_external_plant(tmp_path, capsys):
     from validation.sim import reproduce
 
     out = tmp_path / "rep"
-    assert reproduce.main(["--plant", f"{TINY}:Paper", "--scenario", "dubins", "--dt", "0.1", "--heading", "-0.3",
-                           "--out", str(out)]) == 0  # fmt: skip
+    assert (
+        reproduce.main(
+            ["--plant", f"{TINY}:Paper", "--scenario", "dubins", "--dt", "0.1", "--heading", "-0.3", "--out", str(out)]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     assert "external plant tests.sim.tiny_plant:Paper" in printed and "CasADi" not in printed
     assert (out / "dubins.png").stat().st_size > 10_000

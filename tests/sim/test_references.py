@@ -7,7 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from validation.sim.references import DUBINS_PATH, REFERENCES, Arc, Line, Reference, SegmentPath, get_reference, register
+from validation.sim.references import (
+    DUBINS_PATH,
+    REFERENCES,
+    Arc,
+    Line,
+    Reference,
+    SegmentPath,
+    get_reference,
+    register,
+)
 
 pytestmark = pytest.mark.closedloop
 
@@ -75,7 +84,9 @@ def test_segment_path_closes_a_loop():
     p = SegmentPath((0.0, 0.0), 0.3, tuple(x for _ in range(4) for x in (Line(10.0), Arc(5.0, math.pi / 2))), 2.0)
     end = p.derivatives(np.array([p.duration]))
     # 1e-9 m: eight segments summed in double on 10 m scales round at ~1e-14.
-    assert np.allclose(end[0, :, 0], [0, 0], atol=1e-9) and np.allclose(end[1, :, 0], [2 * math.cos(0.3), 2 * math.sin(0.3)])
+    assert np.allclose(end[0, :, 0], [0, 0], atol=1e-9) and np.allclose(
+        end[1, :, 0], [2 * math.cos(0.3), 2 * math.sin(0.3)]
+    )
     assert DUBINS_PATH.duration == pytest.approx(600.0)
 
 

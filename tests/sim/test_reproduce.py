@@ -47,7 +47,9 @@ def _direct(cfg, **setup_kw):
 
 def _same(row, m):
     # The CLI's row is the direct run's, to the digits the csv prints (repr: exact).
-    return all(float(row[k]) == getattr(m, k) for k in ("e_rms_last_quarter", "peak_tau_u", "peak_tau_r", "settle_time"))
+    return all(
+        float(row[k]) == getattr(m, k) for k in ("e_rms_last_quarter", "peak_tau_u", "peak_tau_r", "settle_time")
+    )
 
 
 def _differs(a, b):

@@ -18,20 +18,23 @@ def no_build(monkeypatch):
 DT_RANGE = "must be in [0.001, 1] s"
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--dt", "inf"], f"--dt inf: {DT_RANGE}"),
-    (["--dt", "nan"], f"--dt nan: {DT_RANGE}"),
-    (["--dt", "1e-9"], f"--dt 1e-09: {DT_RANGE}"),
-    (["--dt", "1e-4"], f"--dt 0.0001: {DT_RANGE}"),
-    (["--dt", "0"], f"--dt 0.0: {DT_RANGE}"),
-    (["--dt", "100"], f"--dt 100.0: {DT_RANGE}"),
-    (["--heading", "nan"], "--heading nan: must be a finite number"),
-    (["--heading", "0.3", "--heading", "inf"], "--heading inf: must be a finite number"),
-    (["--behind", "nan"], "--behind nan: must be a finite number"),
-    (["--left=-inf"], "--left -inf: must be a finite number"),
-    (["--seed", "-1"], "--seed -1: must be >= 0"),
-    (["--substeps", "0"], "--substeps 0: must be in [1, 100]"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--dt", "inf"], f"--dt inf: {DT_RANGE}"),
+        (["--dt", "nan"], f"--dt nan: {DT_RANGE}"),
+        (["--dt", "1e-9"], f"--dt 1e-09: {DT_RANGE}"),
+        (["--dt", "1e-4"], f"--dt 0.0001: {DT_RANGE}"),
+        (["--dt", "0"], f"--dt 0.0: {DT_RANGE}"),
+        (["--dt", "100"], f"--dt 100.0: {DT_RANGE}"),
+        (["--heading", "nan"], "--heading nan: must be a finite number"),
+        (["--heading", "0.3", "--heading", "inf"], "--heading inf: must be a finite number"),
+        (["--behind", "nan"], "--behind nan: must be a finite number"),
+        (["--left=-inf"], "--left -inf: must be a finite number"),
+        (["--seed", "-1"], "--seed -1: must be >= 0"),
+        (["--substeps", "0"], "--substeps 0: must be in [1, 100]"),
+    ],
+)
 def test_reproduce_refuses_bad_arguments(argv, message, tmp_path, capsys, no_build):
     assert message in refused(reproduce.main, [*argv, "--out", str(tmp_path / "out")], capsys)
     assert not (tmp_path / "out").exists()
@@ -49,10 +52,13 @@ def test_reproduce_reports_an_unwritable_out_folder(capsys, no_build):
     assert capsys.readouterr().err.startswith("error: --out /proc/x: cannot write (")
 
 
-@pytest.mark.parametrize("plant, needle", [
-    ("nosuch.module:Plant", "--plant nosuch.module:Plant: cannot import nosuch"),
-    ("missing.fmu", "--plant missing.fmu: no such file"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "plant, needle",
+    [
+        ("nosuch.module:Plant", "--plant nosuch.module:Plant: cannot import nosuch"),
+        ("missing.fmu", "--plant missing.fmu: no such file"),
+    ],
+)
 def test_reproduce_refuses_an_unusable_plant_in_one_line(plant, needle, tmp_path, capsys, no_build):
     assert reproduce.main(["--plant", plant, "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err

@@ -67,10 +67,17 @@ def test_engines_agree_until_the_singular_approach(cfg, casadi_functions, loop):
 # amplitude shrinks with dt, so it must not grow when dt halves, and the change is
 # bounded loosely (0.4); the other metrics are properties of the continuous loop.
 HALVING_BOUND = {
-    "e_rms_last_quarter": 0.01, "e_max_last_quarter": 0.05, "settle_time": 0.01,
-    "peak_tau_u": 0.01, "peak_tau_r": 0.05, "int_abs_tau_u": 0.001, "int_abs_tau_r": 0.03,
-    "max_abs_psi_e": 0.01, "tv_tau_u": 0.1, "tv_tau_r": 0.4,
-}  # fmt: skip
+    "e_rms_last_quarter": 0.01,
+    "e_max_last_quarter": 0.05,
+    "settle_time": 0.01,
+    "peak_tau_u": 0.01,
+    "peak_tau_r": 0.05,
+    "int_abs_tau_u": 0.001,
+    "int_abs_tau_r": 0.03,
+    "max_abs_psi_e": 0.01,
+    "tv_tau_u": 0.1,
+    "tv_tau_r": 0.4,
+}
 
 
 @pytest.mark.parametrize("name", list(REFERENCES))

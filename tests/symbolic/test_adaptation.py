@@ -39,10 +39,13 @@ def test_defaults_are_the_papers_unit_gains_and_projection_on():
     assert all("measured peak" in src[n] and "physical" in src[n] for n in BOUNDS.values())
 
 
-@pytest.mark.parametrize("field, value, message", [
-    ("gamma1", 0.0, "gains.gamma1 = 0.0: must be > 0, in [1e-18, 1e18] [N/m]"),
-    ("gamma3", -2.0, "gains.gamma3 = -2.0: must be > 0, in [1e-18, 1e18] [N m/rad]"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "field, value, message",
+    [
+        ("gamma1", 0.0, "gains.gamma1 = 0.0: must be > 0, in [1e-18, 1e18] [N/m]"),
+        ("gamma3", -2.0, "gains.gamma3 = -2.0: must be > 0, in [1e-18, 1e18] [N m/rad]"),
+    ],
+)
 def test_gains_must_be_positive(field, value, message):
     with pytest.raises(ConfigError) as exc:
         Gains(**{field: value})
@@ -100,8 +103,9 @@ def test_projection_zeroes_only_the_outward_rate_at_a_bound(cfg, rng):
 def test_projection_needs_the_guards(cfg, rng):
     x = random_inputs(50, rng)
     x.ctrl[:, 2] = cfg.options.F1_hat_max
-    assert np.array_equal(_rates(cfg.with_options(guards=False), x),
-                          _rates(cfg.with_options(guards=False, projection=False), x))  # fmt: skip
+    assert np.array_equal(
+        _rates(cfg.with_options(guards=False), x), _rates(cfg.with_options(guards=False, projection=False), x)
+    )
 
 
 def test_euler_step_clamps_the_estimates_into_their_box(cfg, rng):
@@ -111,7 +115,9 @@ def test_euler_step_clamps_the_estimates_into_their_box(cfg, rng):
     f = step_function(cfg)
     dt = np.full((1, len(x)), 0.5)
     nxt = np.asarray(f.map(len(x))(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T, dt)[0]).T
-    nxt_off = np.asarray(step_function(cfg.with_options(projection=False)).map(len(x))(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T, dt)[0]).T
+    nxt_off = np.asarray(
+        step_function(cfg.with_options(projection=False)).map(len(x))(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T, dt)[0]
+    ).T
     for i, name in BOUNDS.items():
         b = getattr(cfg.options, name)
         assert np.all(np.abs(nxt[:, i]) <= b)

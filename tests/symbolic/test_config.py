@@ -8,7 +8,17 @@ from pathlib import Path
 
 import pytest
 
-from symbolic.config import KINDS, MAGNITUDE, Config, ConfigError, ForwardParams, Gains, Options, VehicleParams, load_config
+from symbolic.config import (
+    KINDS,
+    MAGNITUDE,
+    Config,
+    ConfigError,
+    ForwardParams,
+    Gains,
+    Options,
+    VehicleParams,
+    load_config,
+)
 
 pytestmark = pytest.mark.symbolic
 
@@ -21,18 +31,32 @@ pytestmark = pytest.mark.symbolic
 PETTERSEN = "Xu, Wang & Qiao (2015), sec. 4, after Pettersen"
 PAPER = "Xu, Wang & Qiao (2015), sec. 4"
 VEHICLE = {  # spec sec. 1
-    "m": (185.0, "kg"), "Iz": (50.0, "kg m^2"),
-    "X_udot": (-30.0, "kg"), "Y_vdot": (-80.0, "kg"), "N_rdot": (-30.0, "kg m^2"),
-    "X_u": (-70.0, "kg/s"), "X_uu": (-100.0, "kg/m"), "Y_v": (-100.0, "kg/s"), "Y_vv": (-200.0, "kg/m"),
-    "N_r": (-50.0, "kg m^2/s"), "N_rr": (-100.0, "kg m^2"),
-}  # fmt: skip
+    "m": (185.0, "kg"),
+    "Iz": (50.0, "kg m^2"),
+    "X_udot": (-30.0, "kg"),
+    "Y_vdot": (-80.0, "kg"),
+    "N_rdot": (-30.0, "kg m^2"),
+    "X_u": (-70.0, "kg/s"),
+    "X_uu": (-100.0, "kg/m"),
+    "Y_v": (-100.0, "kg/s"),
+    "Y_vv": (-200.0, "kg/m"),
+    "N_r": (-50.0, "kg m^2/s"),
+    "N_rr": (-100.0, "kg m^2"),
+}
 GAINS = {  # spec sec. 3; gamma_i: issue 10 ("default 1.0, the paper")
-    "k1": (1.7, "1/s", PAPER), "k2": (1.0, "1/s", PAPER), "k3": (0.1, "1/s", PAPER),
-    "c1": (0.8, "1/s", PAPER), "c2": (1.3, "1/s", PAPER),
-    "ks1": (0.5, "N/s", PAPER), "ks2": (0.5, "N m/s", PAPER), "ws1": (1.0, "kg/s^2", PAPER), "ws2": (1.0, "kg m^2/s^2", PAPER),
-    "gamma1": (1.0, "N/m", "uuv-dsmc; 1 is the paper's"), "gamma2": (1.0, "N/m", "uuv-dsmc; 1 is the paper's"),
+    "k1": (1.7, "1/s", PAPER),
+    "k2": (1.0, "1/s", PAPER),
+    "k3": (0.1, "1/s", PAPER),
+    "c1": (0.8, "1/s", PAPER),
+    "c2": (1.3, "1/s", PAPER),
+    "ks1": (0.5, "N/s", PAPER),
+    "ks2": (0.5, "N m/s", PAPER),
+    "ws1": (1.0, "kg/s^2", PAPER),
+    "ws2": (1.0, "kg m^2/s^2", PAPER),
+    "gamma1": (1.0, "N/m", "uuv-dsmc; 1 is the paper's"),
+    "gamma2": (1.0, "N/m", "uuv-dsmc; 1 is the paper's"),
     "gamma3": (1.0, "N m/rad", "uuv-dsmc; 1 is the paper's"),
-}  # fmt: skip
+}
 OPTIONS = {
     "variant": ("paper", None, "uuv-dsmc option"),  # README (variant, switching)
     "switching": ("sign", None, "uuv-dsmc option"),  # README (variant, switching)
@@ -54,11 +78,23 @@ OPTIONS = {
 }
 # docs/forward.md, "Parameters" (the values chosen on the campaign's draws): (value, unit).
 FORWARD = {
-    "psi_on": (0.6, "rad"), "psi_off": (1.2, "rad"), "e_on": (2.0, "m"), "e_off": (8.0, "m"), "lead_on": (0.5, "m"),
-    "speed_on": (0.03, "m/s"), "lookahead": (10.0, "m"), "turn_rate": (0.5, "rad/s"), "speed_margin": (0.7, "1"),
-    "speed_scale": (5.0, "m"), "k_u": (0.5, "1/s"), "k_r": (2.0, "1/s"), "ki_u": (0.1, "1/s^2"), "ki_r": (0.25, "1/s^2"),
-    "input_lag": (0.3, "s"), "warm_start": (False, None),
-}  # fmt: skip
+    "psi_on": (0.6, "rad"),
+    "psi_off": (1.2, "rad"),
+    "e_on": (2.0, "m"),
+    "e_off": (8.0, "m"),
+    "lead_on": (0.5, "m"),
+    "speed_on": (0.03, "m/s"),
+    "lookahead": (10.0, "m"),
+    "turn_rate": (0.5, "rad/s"),
+    "speed_margin": (0.7, "1"),
+    "speed_scale": (5.0, "m"),
+    "k_u": (0.5, "1/s"),
+    "k_r": (2.0, "1/s"),
+    "ki_u": (0.1, "1/s^2"),
+    "ki_r": (0.25, "1/s^2"),
+    "input_lag": (0.3, "s"),
+    "warm_start": (False, None),
+}
 
 
 def _meta(cls):
@@ -112,12 +148,15 @@ def test_every_field_is_pinned():
     assert set(_meta(ForwardParams)) == set(FORWARD)
 
 
-@pytest.mark.parametrize("bad, says", [
-    ({"psi_on": 1.3}, "forward.psi_on = 1.3 must be below forward.psi_off = 1.2"),
-    ({"e_off": 1.0}, "forward.e_on = 2.0 must be below forward.e_off = 1.0"),
-    ({"psi_off": 2.0}, "forward.psi_off = 2.0: must be in (0, pi/2), at least 1e-18 [rad]"),
-    ({"speed_margin": 1.0}, "forward.speed_margin = 1.0: must be in (0, 1), at least 1e-18 [1]"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "bad, says",
+    [
+        ({"psi_on": 1.3}, "forward.psi_on = 1.3 must be below forward.psi_off = 1.2"),
+        ({"e_off": 1.0}, "forward.e_on = 2.0 must be below forward.e_off = 1.0"),
+        ({"psi_off": 2.0}, "forward.psi_off = 2.0: must be in (0, pi/2), at least 1e-18 [rad]"),
+        ({"speed_margin": 1.0}, "forward.speed_margin = 1.0: must be in (0, 1), at least 1e-18 [1]"),
+    ],
+)
 def test_forward_parameters_are_refused_naming_field_and_range(bad, says):
     with pytest.raises(ConfigError) as exc:
         ForwardParams(**bad)
@@ -142,7 +181,13 @@ def _metadata_problems(cls) -> list[str]:
         if "flag" in m or "choices" in m:
             needed: tuple[str, ...] = ("source", "doc")
         else:
-            needed = ("unit", "source", "kind", "bounds" if KINDS.get(m.get("kind")) and KINDS[m["kind"]].integer else "range", "doc")
+            needed = (
+                "unit",
+                "source",
+                "kind",
+                "bounds" if KINDS.get(m.get("kind")) and KINDS[m["kind"]].integer else "range",
+                "doc",
+            )
         problems += [f"{f.name}: no {k}" for k in needed if not m.get(k)]
         if m.get("kind") is not None and m["kind"] not in KINDS:
             problems.append(f"{f.name}: unknown kind {m['kind']!r}")
@@ -159,16 +204,29 @@ def test_metadata_check_sees_a_field_without_unit_or_source():
     # unit, which is why the former test (over describe()) could not.
     @dataclasses.dataclass(frozen=True)
     class Bad:
-        a: float = dataclasses.field(default=1.0, metadata={"source": "x", "range": "positive", "doc": "d", "kind": "gain"})
-        b: float = dataclasses.field(default=1.0, metadata={"unit": "m", "range": "positive", "doc": "d", "kind": "gain"})
+        a: float = dataclasses.field(
+            default=1.0, metadata={"source": "x", "range": "positive", "doc": "d", "kind": "gain"}
+        )
+        b: float = dataclasses.field(
+            default=1.0, metadata={"unit": "m", "range": "positive", "doc": "d", "kind": "gain"}
+        )
         c: bool = dataclasses.field(default=True, metadata={"flag": True, "doc": "d"})
-        d: float = dataclasses.field(default=1.0, metadata={"unit": "m", "source": "x", "range": "positive", "doc": "d"})
+        d: float = dataclasses.field(
+            default=1.0, metadata={"unit": "m", "source": "x", "range": "positive", "doc": "d"}
+        )
         e: int = dataclasses.field(default=1, metadata={"unit": "1", "source": "x", "doc": "d", "kind": "count"})
-        f: float = dataclasses.field(default=1.0, metadata={"unit": "m", "source": "x", "range": "positive", "doc": "d",
-                                                            "kind": "speed"})  # fmt: skip
+        f: float = dataclasses.field(
+            default=1.0, metadata={"unit": "m", "source": "x", "range": "positive", "doc": "d", "kind": "speed"}
+        )
 
-    assert _metadata_problems(Bad) == ["a: no unit", "b: no source", "c: no source", "d: no kind", "e: no bounds",
-                                       "f: unknown kind 'speed'"]  # fmt: skip
+    assert _metadata_problems(Bad) == [
+        "a: no unit",
+        "b: no source",
+        "c: no source",
+        "d: no kind",
+        "e: no bounds",
+        "f: unknown kind 'speed'",
+    ]
 
 
 def test_plant_scaling_scales_derived_masses():
@@ -184,7 +242,6 @@ def test_toml_roundtrip(tmp_path):
     assert c.vehicle.m == 200.0 and c.vehicle.m11 == 230.0
     assert c.gains.k1 == 2.5 and c.gains.k2 == 1.0
     assert c.options.variant == "corrected"
-
 
 
 @pytest.mark.parametrize("variant, switching", [("paper", "sign"), ("corrected", "sat"), ("paper", "tanh")])
@@ -205,6 +262,7 @@ def test_options_read_from_a_file_give_the_same_law_as_the_same_options_in_code(
     in_code = rhs_function(Config().with_options(variant=variant, switching=switching)).map(50)(*args)
     for a, b in zip(from_file, in_code):
         assert np.array_equal(np.asarray(a), np.asarray(b))
+
 
 @pytest.mark.parametrize(
     "toml, words",
@@ -236,7 +294,10 @@ def test_options_read_from_a_file_give_the_same_law_as_the_same_options_in_code(
         (b"[vehicle]\n# masse\xe9\nm = 185\n", ["not UTF-8 text", "byte 0xe9 on line 2"]),
         ("[gains]\nk1 = 1.0\n".encode("utf-16"), ["not UTF-8 text", "byte 0xff on line 1"]),
         (b"[gains]\nk1 = 1.0\x00\n", ["not valid TOML"]),
-        (b"[gains]\nk1 = " + b"9" * 400 + b"\n", ["gains.k1 = 999999...999 (an integer of 400 digits)", "beyond the range of a double"]),
+        (
+            b"[gains]\nk1 = " + b"9" * 400 + b"\n",
+            ["gains.k1 = 999999...999 (an integer of 400 digits)", "beyond the range of a double"],
+        ),
         (b"[gains]\nk1 = " + b"9" * 5000 + b"\n", ["not usable TOML", "4300 digits"]),
         (b"[gains]\nk1 = 1e400\n", ["gains.k1 = inf: must be a finite number > 0, in [1e-18, 1e18] [1/s]"]),
         (b"[gains]\nk2 = -nan\n", ["gains.k2 = nan: must be a finite number"]),
@@ -253,7 +314,7 @@ def test_options_read_from_a_file_give_the_same_law_as_the_same_options_in_code(
         (b"# comment\n" * 7000, ["larger than 64 KiB"]),
     ],
     ids=lambda v: repr(v)[:40] if isinstance(v, (str, bytes)) else "",  # a 5000-digit file is no test id
-)  # fmt: skip
+)
 def test_bad_values_named_with_range(tmp_path, toml, words):
     f = tmp_path / "bad.toml"
     f.write_bytes(toml if isinstance(toml, bytes) else toml.encode())
@@ -334,14 +395,17 @@ def test_magnitude_window_keeps_every_two_value_constant_normal_in_float32():
     assert all(FLT32_MIN < x < FLT32_MAX for x in extremes), extremes
 
 
-@pytest.mark.parametrize("section, name, value", [
-    ("options", "tau_u_max", 1e39),  # the issue's: 13 files exported, the float32 build failed
-    ("vehicle", "m", 1e300),
-    ("vehicle", "Iz", 1e19),
-    ("gains", "k1", 1e-40),  # a float32 subnormal: k1 would lose its digits
-    ("gains", "gamma2", 1e-50),  # flushed to 0 in float32: no adaptation at all
-    ("vehicle", "X_udot", -1e-30),  # nonzero, but its products are not float32 normals
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "section, name, value",
+    [
+        ("options", "tau_u_max", 1e39),  # the issue's: 13 files exported, the float32 build failed
+        ("vehicle", "m", 1e300),
+        ("vehicle", "Iz", 1e19),
+        ("gains", "k1", 1e-40),  # a float32 subnormal: k1 would lose its digits
+        ("gains", "gamma2", 1e-50),  # flushed to 0 in float32: no adaptation at all
+        ("vehicle", "X_udot", -1e-30),  # nonzero, but its products are not float32 normals
+    ],
+)
 def test_config_refuses_what_the_float32_c_cannot_hold(tmp_path, section, name, value):
     f = tmp_path / "f32.toml"
     f.write_text(f"[{section}]\n{name} = {value!r}\n")
@@ -381,9 +445,14 @@ def test_integer_fields_by_declaration():
         n: int = _int(3, "steps", "test", 0, 50, "a count")
 
     assert Section().n == 3 and type(Section(n=50).n) is int and Section(n=2.0).n == 2  # an integral float counts
-    for bad, words in [(51, "must be an integer in [0, 50] (steps)"), (-1, "must be an integer in [0, 50]"),
-                       (2.5, "non-integer"), (True, "got bool"), ("3", "got str"),
-                       (10**400, "(an integer of 401 digits)")]:  # fmt: skip
+    for bad, words in [
+        (51, "must be an integer in [0, 50] (steps)"),
+        (-1, "must be an integer in [0, 50]"),
+        (2.5, "non-integer"),
+        (True, "got bool"),
+        ("3", "got str"),
+        (10**400, "(an integer of 401 digits)"),
+    ]:
         with pytest.raises(ConfigError) as exc:
             Section(n=bad)
         assert str(exc.value).startswith("test.n = ") and words in str(exc.value), str(exc.value)
@@ -443,16 +512,23 @@ def test_diagonal_masses_give_the_same_model(tmp_path):
     assert (w.m11, w.m22, w.m33, w.m, w.Y_vdot) == (300.0, 120.0, 40.0, 120.0, 0.0)
 
 
-@pytest.mark.parametrize("text, says", [
-    ("m11 = 205.0\nm22 = 270.0\nm33 = 95.0\nm = 180.0\nN_rdot = -35.0\n",
-     ("[vehicle] gives m11, m22, m33 and m, N_rdot: give either the diagonal masses m11, m22, m33 or the mass and "
-      "added masses m, Iz, X_udot, Y_vdot, N_rdot, not both")),
-    ("m22 = 270.0\n", "[vehicle] gives m22 without m11, m33: the diagonal masses m11, m22, m33 go together"),
-    ("m11 = 205.0\nm22 = 0.0\nm33 = 95.0\n", "vehicle.m22 = 0.0: must be > 0, in [1e-18, 1e18] [kg]"),
-    ("m11 = 205.0\nm22 = 270.0\nm33 = \"95\"\n", "vehicle.m33 = '95': must be a real number > 0"),
-    ("m11 = 205.0\nm22 = 270.0\nm33 = 95.0\nX_uu = 1.0\n", "vehicle.X_uu = 1.0: must be <= 0"),
-    ("m11 = 205.0\nm22 = 270.0\nm33 = 95.0\nm23 = 19.0\n", "[vehicle] has unknown key(s) m23; allowed with m11"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "text, says",
+    [
+        (
+            "m11 = 205.0\nm22 = 270.0\nm33 = 95.0\nm = 180.0\nN_rdot = -35.0\n",
+            (
+                "[vehicle] gives m11, m22, m33 and m, N_rdot: give either the diagonal masses m11, m22, m33 or the mass and "
+                "added masses m, Iz, X_udot, Y_vdot, N_rdot, not both"
+            ),
+        ),
+        ("m22 = 270.0\n", "[vehicle] gives m22 without m11, m33: the diagonal masses m11, m22, m33 go together"),
+        ("m11 = 205.0\nm22 = 0.0\nm33 = 95.0\n", "vehicle.m22 = 0.0: must be > 0, in [1e-18, 1e18] [kg]"),
+        ('m11 = 205.0\nm22 = 270.0\nm33 = "95"\n', "vehicle.m33 = '95': must be a real number > 0"),
+        ("m11 = 205.0\nm22 = 270.0\nm33 = 95.0\nX_uu = 1.0\n", "vehicle.X_uu = 1.0: must be <= 0"),
+        ("m11 = 205.0\nm22 = 270.0\nm33 = 95.0\nm23 = 19.0\n", "[vehicle] has unknown key(s) m23; allowed with m11"),
+    ],
+)
 def test_diagonal_masses_refused_with_one_line(tmp_path, text, says):
     p = tmp_path / "bad.toml"
     p.write_text("[vehicle]\n" + text)
@@ -487,8 +563,9 @@ def test_mass_and_damping_matrices_give_their_diagonal(tmp_path):
     ]
     assert all(n.startswith(f"{p}: ") for n in notes)
     diagonal = tmp_path / "diag.toml"
-    diagonal.write_text("[vehicle]\nm11 = 205.0\nm22 = 270.0\nm33 = 95.0\nX_u = -35.0\nY_v = -110.0\nN_r = -55.0\n"
-                        "X_uu = -45.0\n")  # fmt: skip
+    diagonal.write_text(
+        "[vehicle]\nm11 = 205.0\nm22 = 270.0\nm33 = 95.0\nX_u = -35.0\nY_v = -110.0\nN_r = -55.0\nX_uu = -45.0\n"
+    )
     assert load_config(diagonal) == load_config(p)  # the same model (1)
 
 
@@ -504,17 +581,31 @@ def test_the_commands_print_the_neglected_terms_as_warnings(tmp_path, capsys):
     assert capsys.readouterr().err == ""
 
 
-@pytest.mark.parametrize("text, says", [
-    ("M = [[1.0, 0.0], [0.0, 1.0]]", "vehicle.M = an array: must be a 3x3 array of numbers, rows and columns surge, sway, yaw"),
-    ("M = 3.0", "vehicle.M = 3.0: must be a 3x3 array"),
-    ("M = [[205.0, 0, 0], [0, -1.0, 0], [0, 0, 95.0]]", "vehicle.M[1][1] = -1.0: must be > 0"),
-    ("M = [[205.0, 0, 0], [0, 270.0, \"x\"], [0, 0, 95.0]]", "vehicle.M[1][2] = 'x': must be a finite real number [kg m]"),
-    ("D = [[-35.0, 0, 0], [0, 110.0, 0], [0, 0, 55.0]]", "vehicle.D[0][0] = -35.0: must be >= 0"),
-    ("M = [[205.0, 0, 0], [0, 270.0, 0], [0, 0, 95.0]]\nIz = 60.0",
-     "[vehicle] gives M and Iz: M (the mass matrix, rigid body + added mass) gives m11, m22, m33; give one or the other"),
-    ("M = [[205.0, 0, 0], [0, 270.0, 0], [0, 0, 95.0]]\nm11 = 205.0", "[vehicle] gives M and m11: "),
-    ("D = [[35.0, 0, 0], [0, 110.0, 0], [0, 0, 55.0]]\nN_r = -50.0", "[vehicle] gives D and N_r: D (the linear damping"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "text, says",
+    [
+        (
+            "M = [[1.0, 0.0], [0.0, 1.0]]",
+            "vehicle.M = an array: must be a 3x3 array of numbers, rows and columns surge, sway, yaw",
+        ),
+        ("M = 3.0", "vehicle.M = 3.0: must be a 3x3 array"),
+        ("M = [[205.0, 0, 0], [0, -1.0, 0], [0, 0, 95.0]]", "vehicle.M[1][1] = -1.0: must be > 0"),
+        (
+            'M = [[205.0, 0, 0], [0, 270.0, "x"], [0, 0, 95.0]]',
+            "vehicle.M[1][2] = 'x': must be a finite real number [kg m]",
+        ),
+        ("D = [[-35.0, 0, 0], [0, 110.0, 0], [0, 0, 55.0]]", "vehicle.D[0][0] = -35.0: must be >= 0"),
+        (
+            "M = [[205.0, 0, 0], [0, 270.0, 0], [0, 0, 95.0]]\nIz = 60.0",
+            "[vehicle] gives M and Iz: M (the mass matrix, rigid body + added mass) gives m11, m22, m33; give one or the other",
+        ),
+        ("M = [[205.0, 0, 0], [0, 270.0, 0], [0, 0, 95.0]]\nm11 = 205.0", "[vehicle] gives M and m11: "),
+        (
+            "D = [[35.0, 0, 0], [0, 110.0, 0], [0, 0, 55.0]]\nN_r = -50.0",
+            "[vehicle] gives D and N_r: D (the linear damping",
+        ),
+    ],
+)
 def test_bad_matrices_are_refused_naming_the_entry(tmp_path, text, says):
     p = tmp_path / "bad.toml"
     p.write_text("[vehicle]\n" + text + "\n")

@@ -26,7 +26,9 @@ PAGE = Path(__file__).resolve().parents[2] / "docs" / "configuration.md"
 
 def test_configuration_page_is_fresh():
     new, old = config_doc.configuration_markdown(), PAGE.read_text()
-    diff = "".join(difflib.unified_diff(old.splitlines(True), new.splitlines(True), "docs/configuration.md", "fresh", n=2))
+    diff = "".join(
+        difflib.unified_diff(old.splitlines(True), new.splitlines(True), "docs/configuration.md", "fresh", n=2)
+    )
     assert new == old, f"docs/configuration.md is stale; refresh with `{config_doc.REFRESH}`:\n{diff[:4000]}"
 
 

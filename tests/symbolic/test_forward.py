@@ -43,10 +43,18 @@ VP = 1.0  # m/s, the straight reference's speed
 def step_function(cfg: Config) -> ca.Function:
     """step(eta, nu, ctrl, ref, dt) -> (ctrl_next, tau, flags) from controller_step."""
     n = len(controller_state(cfg))
-    eta, nu, ctrl, ref, dt = ca.SX.sym("eta", 3), ca.SX.sym("nu", 3), ca.SX.sym("ctrl", n), ca.SX.sym("ref", 6), ca.SX.sym("dt")
+    eta, nu, ctrl, ref, dt = (
+        ca.SX.sym("eta", 3),
+        ca.SX.sym("nu", 3),
+        ca.SX.sym("ctrl", n),
+        ca.SX.sym("ref", 6),
+        ca.SX.sym("dt"),
+    )
     s = Signals.from_vectors(eta, nu, ctrl, ref)
     st = controller_step(CASADI, cfg, s, [ctrl[len(CTRL) + i] for i in range(n - len(CTRL))], dt)
-    return ca.Function("step", [eta, nu, ctrl, ref, dt], [ca.vertcat(*st.ctrl_next), ca.vertcat(*st.tau), ca.vertcat(*st.flags)])
+    return ca.Function(
+        "step", [eta, nu, ctrl, ref, dt], [ca.vertcat(*st.ctrl_next), ca.vertcat(*st.tau), ca.vertcat(*st.flags)]
+    )
 
 
 STEP = {"cold": step_function(FORWARD), "warm": step_function(WARM)}
@@ -54,19 +62,31 @@ LINE_REF = np.array([0.0, 0.0, VP, 0.0, 0.0, 0.0])  # reference at the origin he
 MODE = len(CTRL)  # index of `tracking` in the controller state
 
 
-def one_step(kind: str, pose: tuple[float, float, float], nu: tuple[float, float, float], tracking: float, dt: float = DT,
-             ctrl: tuple[float, ...] = (0.0,) * 5) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:  # fmt: skip
+def one_step(
+    kind: str,
+    pose: tuple[float, float, float],
+    nu: tuple[float, float, float],
+    tracking: float,
+    dt: float = DT,
+    ctrl: tuple[float, ...] = (0.0,) * 5,
+) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
     cfg = FORWARD if kind == "cold" else WARM
     n_extra = len(extra_state(cfg)) - 1
     nxt, tau, flags = STEP[kind](pose, nu, [*ctrl, tracking, *([0.0] * n_extra)], LINE_REF, dt)
-    return np.asarray(nxt).ravel(), np.asarray(tau).ravel(), dict(zip(status_flag_names(cfg.options), np.asarray(flags).ravel()))
+    return (
+        np.asarray(nxt).ravel(),
+        np.asarray(tau).ravel(),
+        dict(zip(status_flag_names(cfg.options), np.asarray(flags).ravel())),
+    )
 
 
 def test_state_layout_extends_ctrl_only_with_forward():
     assert controller_state(Config()) == CTRL
     assert controller_state(FORWARD) == CTRL + FORWARD_STATE + FORWARD_INTEGRALS
     assert controller_state(WARM) == CTRL + FORWARD_STATE
-    assert status_flag_names(Config().options)[-1] == "saturated" and status_flag_names(FORWARD.options)[-1] == "approach"
+    assert (
+        status_flag_names(Config().options)[-1] == "saturated" and status_flag_names(FORWARD.options)[-1] == "approach"
+    )
 
 
 @pytest.mark.parametrize("variant", ["paper", "corrected"])
@@ -79,8 +99,13 @@ def test_forward_false_step_is_todays_emitted_step(variant):
     s, vecs = Signals.casadi()
     dt = ca.SX.sym("dt")
     st = controller_step(CASADI, cfg, s, (), dt)
-    ours = _function("uuv_dsmc_step_status", [vecs[n] for n in IN_NAMES] + [dt],
-                     [list(st.ctrl_next), list(st.tau), list(st.flags)], IN_NAMES + ["dt"], ["ctrl_next", "tau", "flags"])  # fmt: skip
+    ours = _function(
+        "uuv_dsmc_step_status",
+        [vecs[n] for n in IN_NAMES] + [dt],
+        [list(st.ctrl_next), list(st.tau), list(st.flags)],
+        IN_NAMES + ["dt"],
+        ["ctrl_next", "tau", "flags"],
+    )
     texts = []
     for f in (step_status_function(cfg), ours):
         cg = ca.CodeGenerator("x.c")
@@ -125,8 +150,11 @@ def test_track_holds_in_the_hysteresis_band():
     assert nxt0[MODE] == 0.0  # the same state from approach does not hand over: that is the hysteresis
 
 
-@pytest.mark.parametrize("pose", [(0.0, 0.0, FP.psi_off + 1e-3), (-(FP.e_off + 1e-3), 0.0, 0.0), (0.0, 0.0, math.pi)],
-                         ids=["heading", "distance", "facing away"])  # fmt: skip
+@pytest.mark.parametrize(
+    "pose",
+    [(0.0, 0.0, FP.psi_off + 1e-3), (-(FP.e_off + 1e-3), 0.0, 0.0), (0.0, 0.0, math.pi)],
+    ids=["heading", "distance", "facing away"],
+)
 def test_track_returns_to_approach_outside_its_region(pose):
     nxt, _, flags = one_step("cold", pose, (VP, 0.0, 0.0), tracking=1.0)
     assert nxt[MODE] == 0.0 and flags["approach"] == 1.0
@@ -165,9 +193,9 @@ def test_estimates_are_held_in_approach_and_the_integrals_while_tracking():
     n_extra = len(FORWARD_INTEGRALS)
     far = ((-20.0, 5.0, 1.0), (0.5, 0.1, 0.0))
     nxt = np.asarray(STEP["cold"](*far, [*ctrl, 0.0, 10.0, -4.0], LINE_REF, DT)[0]).ravel()
-    assert nxt[MODE] == 0.0 and tuple(nxt[2:5]) == ctrl[2:5] and tuple(nxt[MODE + 1:]) != (10.0, -4.0)
+    assert nxt[MODE] == 0.0 and tuple(nxt[2:5]) == ctrl[2:5] and tuple(nxt[MODE + 1 :]) != (10.0, -4.0)
     nxt = np.asarray(STEP["cold"](*INSIDE.values(), [*ctrl, 1.0, 10.0, -4.0], LINE_REF, DT)[0]).ravel()
-    assert nxt[MODE] == 1.0 and tuple(nxt[MODE + 1:]) == (10.0, -4.0) and len(nxt) == len(CTRL) + 1 + n_extra
+    assert nxt[MODE] == 1.0 and tuple(nxt[MODE + 1 :]) == (10.0, -4.0) and len(nxt) == len(CTRL) + 1 + n_extra
     warm = np.asarray(STEP["warm"](*far, [*ctrl, 0.0], LINE_REF, DT)[0]).ravel()
     assert warm[3] == ctrl[3] and (warm[2], warm[4]) != (ctrl[2], ctrl[4])  # F2_hat held, F1_hat, F3_hat integrate
 
@@ -215,7 +243,7 @@ def roll(cfg: Config, pose: tuple[float, float, float], ref, duration: float) ->
     """The closed loop from ``pose`` at rest, zero controller state, for ``duration`` s."""
     nx = len(controller_state(cfg))
     z, r, t = ca.SX.sym("z", 6 + nx), ca.SX.sym("r", 6), ca.SX.sym("t")
-    s = Signals.from_vectors(z[0:3], z[3:6], z[6:6 + len(CTRL)], r)
+    s = Signals.from_vectors(z[0:3], z[3:6], z[6 : 6 + len(CTRL)], r)
     st = controller_step(CASADI, cfg, s, [z[6 + len(CTRL) + i] for i in range(nx - len(CTRL))], DT)
     X = plant_step(CASADI, PlantSpec.paper(cfg.vehicle), [z[i] for i in range(6)], list(st.tau), (0.0, 0.0, 0.0), t, DT)
     n = int(round(duration / DT))
@@ -230,8 +258,12 @@ def roll(cfg: Config, pose: tuple[float, float, float], ref, duration: float) ->
 # on the line the paper's law settles to 0.2-0.27 m in 300 s (its estimates adapt slowly, gamma_i = 1),
 # so e < 0.5 m (the campaign's converged threshold) over the last quarter is a pass with margin;
 # forward means cos(psi_e) > 0.9 (|psi_e| < 26 deg: the crab angle against (45)'s sway part is ~0.2 rad).
-STARTS = {"on the reference, facing along": 0.0, "facing exactly away": math.pi, "at psi_e = +pi/2": math.pi / 2,
-          "at psi_e = -pi/2": -math.pi / 2}  # fmt: skip
+STARTS = {
+    "on the reference, facing along": 0.0,
+    "facing exactly away": math.pi,
+    "at psi_e = +pi/2": math.pi / 2,
+    "at psi_e = -pi/2": -math.pi / 2,
+}
 
 
 @pytest.mark.parametrize("start", list(STARTS))

@@ -26,7 +26,9 @@ def _sympy_function(cfg):
 def _casadi_matrix(cfg, x):
     s, vecs = Signals.casadi()
     q = law_quantities(CASADI, cfg, s).as_dict()
-    f = ca.Function("f", [vecs[k] for k in ("eta", "nu", "ctrl", "ref")], [ca.vertcat(*[q[n] for n in CTRL_DOT + DIAG])])
+    f = ca.Function(
+        "f", [vecs[k] for k in ("eta", "nu", "ctrl", "ref")], [ca.vertcat(*[q[n] for n in CTRL_DOT + DIAG])]
+    )
     return np.asarray(f.map(len(x))(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T)).T
 
 

@@ -17,10 +17,21 @@ from symbolic.config import DELAY_STEPS_MAX, Config
 from symbolic.law import controller_step, law_quantities
 from symbolic.model import dynamics, kinematics
 from symbolic.predictor import (
-    DELTA_MAX, AppliedPeriod, PredictionBox, _rotate, _small_rotation, controller_signals,
-    history_from_vector, history_size, history_state_names, history_vector, horizon, initial_history,
-    predict_state, shifted_history,
-)  # fmt: skip
+    DELTA_MAX,
+    AppliedPeriod,
+    PredictionBox,
+    _rotate,
+    _small_rotation,
+    controller_signals,
+    history_from_vector,
+    history_size,
+    history_state_names,
+    history_vector,
+    horizon,
+    initial_history,
+    predict_state,
+    shifted_history,
+)
 from symbolic.sampling import random_inputs
 from symbolic.signals import Signals
 
@@ -79,8 +90,13 @@ def test_delay_off_is_the_law_and_step_of_codegen_bit_for_bit():
     # codegen rewrites divisions as reciprocal products: the same law within a few roundings, not bitwise;
     # against the plain CasADi graph of law_quantities + euler_step it must be bitwise.
     ref_q = law_quantities(CASADI, cfg, s)
-    plain = guards.euler_step(CASADI, cfg.options, [vecs["ctrl"][i] for i in range(5)],
-                              [ref_q.T1, ref_q.T2, ref_q.F1_hat_dot, ref_q.F2_hat_dot, ref_q.F3_hat_dot], dt)  # fmt: skip
+    plain = guards.euler_step(
+        CASADI,
+        cfg.options,
+        [vecs["ctrl"][i] for i in range(5)],
+        [ref_q.T1, ref_q.T2, ref_q.F1_hat_dot, ref_q.F2_hat_dot, ref_q.F3_hat_dot],
+        dt,
+    )
     plain_f = ca.Function("plain", [vecs["eta"], vecs["nu"], vecs["ctrl"], vecs["ref"], dt], [ca.vertcat(*plain)])
     a = np.asarray(mine.map(200)(*args))
     assert np.array_equal(a, np.asarray(plain_f.map(200)(*args)))
@@ -112,6 +128,7 @@ def test_an_unfilled_history_predicts_over_the_periods_applied_so_far(n):
 
 def _rk4_body(nu: np.ndarray, psi: np.ndarray, period: AppliedPeriod) -> tuple[np.ndarray, np.ndarray]:
     """Classical RK4 of (psi, u, v, r) under model (1), written out here (the reference the predictor must equal)."""
+
     def f(x):
         d = dynamics(NUMPY, P, x[1], x[2], x[3], period.tau_u, period.tau_r)
         return np.array([x[3], *d])
@@ -140,7 +157,10 @@ def test_each_period_has_its_own_dt_and_psi_u_v_r_are_rk4():
     assert np.max(np.abs(np.array(v) - ref_nu)) < 1e-13
     assert np.max(np.abs(e[2] - ref_psi)) < 1e-13
     # the dt of each period matters: the same inputs with the two dt swapped predict another state
-    swapped = [AppliedPeriod(hist[0].tau_u, hist[0].tau_r, hist[1].dt), AppliedPeriod(hist[1].tau_u, hist[1].tau_r, hist[0].dt)]
+    swapped = [
+        AppliedPeriod(hist[0].tau_u, hist[0].tau_r, hist[1].dt),
+        AppliedPeriod(hist[1].tau_u, hist[1].tau_r, hist[0].dt),
+    ]
     _, vs = predict_state(NUMPY, P, BOX, eta, nu, swapped)
     assert np.min(np.abs(np.array(vs) - np.array(v)).max(axis=0)) > 1e-6
 
@@ -164,8 +184,10 @@ def test_position_is_the_corrected_trapezoid_of_the_kinematics():
     k3 = rates(nu + h / 2 * k2)
     k4 = rates(nu + h * k3)
     g = [np.array(kinematics(NUMPY, ps, *n)[:2]) for ps, n in ((eta[2], nu), (e[2], np.array(v)))]
-    gd = [np.array(kinematics(NUMPY, ps, a[0] - n[2] * n[1], a[1] + n[2] * n[0], 0)[:2])
-          for ps, n, a in ((eta[2], nu, k1), (e[2], np.array(v), k4))]  # fmt: skip
+    gd = [
+        np.array(kinematics(NUMPY, ps, a[0] - n[2] * n[1], a[1] + n[2] * n[0], 0)[:2])
+        for ps, n, a in ((eta[2], nu, k1), (e[2], np.array(v), k4))
+    ]
     dx = h / 2 * (g[0] + g[1]) + h * h / 12 * (gd[0] - gd[1])
     assert np.max(np.abs(np.array(e[:2]) - eta[:2] - dx)) < 1e-12
 
@@ -235,8 +257,11 @@ def test_the_step_at_a_prediction_is_the_step_evaluated_there(forward):
     at_pred = ca.Function("a", ins, [ca.vertcat(q.T1, q.T2, q.F2_hat_dot, q.S2, q.flags[2])])
     pred = ca.Function("p", ins, [ca.vertcat(sig.x, sig.y, sig.psi), ca.vertcat(sig.u, sig.v, sig.r)])
     q0 = law_quantities(CASADI, cfg, s)
-    plain = ca.Function("l", [vecs["eta"], vecs["nu"], vecs["ctrl"], vecs["ref"]],
-                        [ca.vertcat(q0.T1, q0.T2, q0.F2_hat_dot, q0.S2, q0.flags[2])])  # fmt: skip
+    plain = ca.Function(
+        "l",
+        [vecs["eta"], vecs["nu"], vecs["ctrl"], vecs["ref"]],
+        [ca.vertcat(q0.T1, q0.T2, q0.F2_hat_dot, q0.S2, q0.flags[2])],
+    )
     x = random_inputs(100, np.random.default_rng(9))
     hist = np.column_stack([x.ctrl[:, 0], x.ctrl[:, 1], x.dt[:, 0]] * 2).T
     args = (x.eta.T, x.nu.T, x.ctrl.T, x.ref.T, hist)
@@ -252,8 +277,11 @@ def test_the_maximum_delay_builds_and_steps():
     s, vecs = Signals.casadi()
     hv, dt = ca.SX.sym("h", history_size(cfg)), ca.SX.sym("dt")
     step = controller_step(CASADI, cfg, s, [hv[i] for i in range(history_size(cfg))], dt, box=BOX)
-    f = ca.Function("f", [vecs["eta"], vecs["nu"], vecs["ctrl"], vecs["ref"], hv, dt],
-                    [ca.vertcat(*step.ctrl_next[:5]), ca.vertcat(*step.ctrl_next[5:])])  # fmt: skip
+    f = ca.Function(
+        "f",
+        [vecs["eta"], vecs["nu"], vecs["ctrl"], vecs["ref"], hv, dt],
+        [ca.vertcat(*step.ctrl_next[:5]), ca.vertcat(*step.ctrl_next[5:])],
+    )
     x = random_inputs(10, np.random.default_rng(10))
     hist = np.tile(np.column_stack([x.ctrl[:, 0], x.ctrl[:, 1], x.dt[:, 0]]), DELAY_STEPS_MAX).T
     ctrl_next, hist_next = f.map(10)(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T, hist, x.dt.T)

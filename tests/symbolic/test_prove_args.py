@@ -19,12 +19,15 @@ def no_proof(monkeypatch):
     forbid(monkeypatch, runner, "run_proof")
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--samples", "-5"], "--samples -5: must be in [1, 10000000]"),
-    (["--samples", "0"], "--samples 0: must be in [1, 10000000]"),
-    (["--samples", "10000001"], "--samples 10000001: must be in [1, 10000000]"),
-    (["--seed", "-1"], "--seed -1: must be >= 0"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--samples", "-5"], "--samples -5: must be in [1, 10000000]"),
+        (["--samples", "0"], "--samples 0: must be in [1, 10000000]"),
+        (["--samples", "10000001"], "--samples 10000001: must be in [1, 10000000]"),
+        (["--seed", "-1"], "--seed -1: must be >= 0"),
+    ],
+)
 def test_prove_refuses_out_of_range_arguments(argv, message, capsys, no_proof):
     assert message in refused(prove.main, argv, capsys)
 
@@ -45,11 +48,14 @@ def test_prove_reports_a_bad_config_file(tmp_path, capsys, no_proof):
     assert "--config" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("where, words", [
-    (lambda t: t, "is a folder"),  # the issue's: refused only after the whole proof had run
-    (lambda t: t / "none" / "report.md", "folder"),
-    (lambda t: (t / "plain.txt").write_text("x") and t / "plain.txt" / "report.md", "is not a folder"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "where, words",
+    [
+        (lambda t: t, "is a folder"),  # the issue's: refused only after the whole proof had run
+        (lambda t: t / "none" / "report.md", "folder"),
+        (lambda t: (t / "plain.txt").write_text("x") and t / "plain.txt" / "report.md", "is not a folder"),
+    ],
+)
 def test_prove_refuses_a_report_path_it_cannot_write_before_any_work(tmp_path, capsys, no_proof, where, words):
     path = where(tmp_path)
     err = refused(prove.main, ["--report", str(path)], capsys)

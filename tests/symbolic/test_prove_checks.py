@@ -57,8 +57,11 @@ def test_yaw_input_gain_in_casadi_matches_the_closed_form(variant, rng):
     cfg = _cfg(variant)
     s, vecs = Signals.casadi()
     q = law_quantities(CASADI, cfg, s)
-    fn = ca.Function("g", [vecs[k] for k in ("eta", "nu", "ctrl", "ref")],
-                     [W.yaw_input_gain_ratio(CASADI, cfg, s), q.xe, q.ye, q.vp, q.cos_e, q.yaw_gain])  # fmt: skip
+    fn = ca.Function(
+        "g",
+        [vecs[k] for k in ("eta", "nu", "ctrl", "ref")],
+        [W.yaw_input_gain_ratio(CASADI, cfg, s), q.xe, q.ye, q.vp, q.cos_e, q.yaw_gain],
+    )
     x = random_inputs(2000, rng)
     g, xe, ye, vp, ce, law_gain = (np.asarray(o).ravel() for o in fn.map(2000)(x.eta.T, x.nu.T, x.ctrl.T, x.ref.T))
     extra = cfg.gains.gamma2 / cfg.vehicle.m22 if variant == "corrected" else 0.0
@@ -131,11 +134,34 @@ def test_numeric_cross_check_covers_1e5_states_and_discriminates(proof_run):
 
 def test_report_names_every_lemma_assumption_and_finding(proof_run):
     md = markdown(proof_run, 1.0)
-    for eq in ("(4)", "(11)", "(12)", "(13)", "(16)", "(17)", "(18)", "(24)", "(28)", "(32)", "(36)", "(37)", "(40)",
-               "(42)", "(44)"):  # fmt: skip
+    for eq in (
+        "(4)",
+        "(11)",
+        "(12)",
+        "(13)",
+        "(16)",
+        "(17)",
+        "(18)",
+        "(24)",
+        "(28)",
+        "(32)",
+        "(36)",
+        "(37)",
+        "(40)",
+        "(42)",
+        "(44)",
+    ):
         assert f"| {eq} |" in md, eq
-    for word in ("lumped_constant", "q2_true_f2", "known_inertia", "\\tilde F_2 S_2", "Counterexamples",
-                 "Well-posedness", "Timings", "m_{33}\\,\\frac{\\partial \\dot r_e}{\\partial \\tau_r}"):  # fmt: skip
+    for word in (
+        "lumped_constant",
+        "q2_true_f2",
+        "known_inertia",
+        "\\tilde F_2 S_2",
+        "Counterexamples",
+        "Well-posedness",
+        "Timings",
+        "m_{33}\\,\\frac{\\partial \\dot r_e}{\\partial \\tau_r}",
+    ):
         assert word in md, word
     assert "FAILS" not in md
 
@@ -143,8 +169,9 @@ def test_report_names_every_lemma_assumption_and_finding(proof_run):
 def test_cli_exits_0_and_writes_the_report(tmp_path):
     # Its time is a benchmark figure (python -m validation.bench), not asserted here.
     out = tmp_path / "proof.md"
-    p = subprocess.run([sys.executable, "-m", "symbolic.prove", "--report", str(out)], capture_output=True, text=True,
-                       timeout=600)  # fmt: skip
+    p = subprocess.run(
+        [sys.executable, "-m", "symbolic.prove", "--report", str(out)], capture_output=True, text=True, timeout=600
+    )
     assert p.returncode == 0, p.stdout + p.stderr
     assert "every statement that should hold holds" in p.stdout
     assert out.read_text().startswith("# Proof check of Theorem 1")
@@ -155,7 +182,9 @@ def test_cli_exits_1_and_names_the_lemma_for_a_broken_law(monkeypatch, capsys):
     from symbolic import prove
 
     orig = L.T1
-    monkeypatch.setattr(L, "T1", lambda m, g, o, m11, F1h, tu, F1hd, xed, ue, S1: orig(m, g, o, m11, F1h, tu, F1hd, -xed, ue, S1))
+    monkeypatch.setattr(
+        L, "T1", lambda m, g, o, m11, F1h, tu, F1hd, xed, ue, S1: orig(m, g, o, m11, F1h, tu, F1hd, -xed, ue, S1)
+    )
     assert prove.main(["--samples", "2000"]) == 1
     assert "first failing lemma (22)" in capsys.readouterr().out
 
@@ -168,7 +197,9 @@ def test_cli_names_the_lemma_when_the_cross_check_cannot_evaluate(monkeypatch, c
     from symbolic import prove
 
     orig = L.T2
-    monkeypatch.setattr(L, "T2", lambda m, g, o, m33, F3h, tr, F3hd, re, q2d, S2: orig(m, g, o, m33, F3h, tr, F3hd, re, 0 * q2d, S2))
+    monkeypatch.setattr(
+        L, "T2", lambda m, g, o, m33, F3h, tr, F3hd, re, q2d, S2: orig(m, g, o, m33, F3h, tr, F3hd, re, 0 * q2d, S2)
+    )
     assert prove.main(["--samples", "2000"]) == 1
     out = capsys.readouterr().out
     assert "first failing lemma (42)" in out
@@ -193,4 +224,6 @@ def test_boundary_layer_switching_terms_are_nonnegative_by_smt(switching):
 
 def test_law_divides_only_by_vp_cos_and_E(proof_run):
     assert all(ch.holds for ch in proof_run.wellposed.checks if ch.eq == "W6")
-    assert proof_run.wellposed.findings["divisors"]["paper"] == sorted(["E (>= 1)", "cos(psi_e)", "vp", "m11", "m22", "m33"])
+    assert proof_run.wellposed.findings["divisors"]["paper"] == sorted(
+        ["E (>= 1)", "cos(psi_e)", "vp", "m11", "m22", "m33"]
+    )

@@ -78,8 +78,14 @@ def test_the_series_prediction_is_the_numeric_prediction_at_a_small_h():
     x0, tau, hh = [0.0, 0.0, 0.4, 1.2, -0.3, 0.2], (300.0, -50.0), 1e-3
     h = D.Series([0.0, 1.0])
     box = PredictionBox(1e6, 1e6)
-    e, v = predict_state(D.TAYLOR, p, box, [D.Series([x]) for x in x0[:3]], [D.Series([x]) for x in x0[3:]],
-                         [AppliedPeriod(tau[0], tau[1], h)])  # fmt: skip
+    e, v = predict_state(
+        D.TAYLOR,
+        p,
+        box,
+        [D.Series([x]) for x in x0[:3]],
+        [D.Series([x]) for x in x0[3:]],
+        [AppliedPeriod(tau[0], tau[1], h)],
+    )
     series_at = [float(np.polyval(D.Series.of(a).c[::-1], hh)) for a in (*e, *v)]
     en, vn = predict_state(NUMPY, p, box, np.array(x0[:3]), np.array(x0[3:]), [AppliedPeriod(tau[0], tau[1], hh)])
     assert np.allclose(series_at, [*en, *vn], rtol=0, atol=1e-14)

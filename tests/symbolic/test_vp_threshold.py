@@ -53,7 +53,9 @@ def expected_threshold(vp_min: float) -> float | None:
     return t if _F32(t) == least_float(vp_min) else None
 
 
-VP_MINS = [0.05, 0.5, 1.0, 2.0, 0.1, 1e-3] + list(np.exp(np.random.default_rng(5).uniform(math.log(1e-4), math.log(10.0), 300)))
+VP_MINS = [0.05, 0.5, 1.0, 2.0, 0.1, 1e-3] + list(
+    np.exp(np.random.default_rng(5).uniform(math.log(1e-4), math.log(10.0), 300))
+)
 
 
 def test_threshold_is_the_least_square_reaching_vp_min_in_both_precisions():

@@ -44,13 +44,16 @@ def test_generated_holds_what_pil_requires():
 
 
 @pytest.mark.sil
-@pytest.mark.parametrize("argv, flag, allowed", [
-    (["--steps", "-1"], "--steps -1", "[1, 100000000]"),
-    (["--steps", "0"], "--steps 0", "[1, 100000000]"),
-    (["--steps", str(10**9)], f"--steps {10**9}", "[1, 100000000]"),
-    (["--seed", "-1"], "--seed -1", "[0, 2^64-1]"),
-    (["--seed", str(2**64)], f"--seed {2**64}", "[0, 2^64-1]"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv, flag, allowed",
+    [
+        (["--steps", "-1"], "--steps -1", "[1, 100000000]"),
+        (["--steps", "0"], "--steps 0", "[1, 100000000]"),
+        (["--steps", str(10**9)], f"--steps {10**9}", "[1, 100000000]"),
+        (["--seed", "-1"], "--seed -1", "[0, 2^64-1]"),
+        (["--seed", str(2**64)], f"--seed {2**64}", "[0, 2^64-1]"),
+    ],
+)
 def test_fuzz_refuses_out_of_range_arguments(argv, flag, allowed, capsys, no_heavy_work):
     err = refused(fuzz.main, argv, capsys)
     assert f"{flag}: must be in {allowed}" in err

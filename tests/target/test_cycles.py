@@ -24,7 +24,9 @@ def seq(*lines: str, start: int = 0x100) -> list[Insn]:
     out, addr = [], start
     for ln in lines:
         mn, _, ops = ln.partition(" ")
-        size = 4 if (mn.endswith(".w") or mn.startswith("v") or mn in ("bl", "mla", "mls", "smull", "sdiv", "udiv")) else 2
+        size = (
+            4 if (mn.endswith(".w") or mn.startswith("v") or mn in ("bl", "mla", "mls", "smull", "sdiv", "udiv")) else 2
+        )
         out.append(Insn(addr, size, mn.lower(), ops.strip().lower()))
         addr += size
     return out
@@ -220,8 +222,9 @@ def test_the_traced_stream_is_a_control_flow_path_of_the_disassembly(traced):
                 target = int(re.search(r"([0-9a-f]+)(?: <|$)", a.operands).group(1), 16)
                 assert b.addr == target, (hex(a.addr), a.mnemonic, a.operands, hex(b.addr))
             else:
-                assert a.base in ("bx", "blx", "pop", "ldr", "ldm", "ldmia", "tbb", "tbh") or a.operands.startswith("pc"), (
-                    hex(a.addr), a.mnemonic, a.operands, hex(b.addr))  # fmt: skip
+                assert a.base in ("bx", "blx", "pop", "ldr", "ldm", "ldmia", "tbb", "tbh") or a.operands.startswith(
+                    "pc"
+                ), (hex(a.addr), a.mnemonic, a.operands, hex(b.addr))
 
 
 @pytest.mark.pil
@@ -245,8 +248,14 @@ def test_cycles_per_call_exceed_instructions_by_the_fpu_and_memory_costs(traced)
 # --- the command ------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("argv, says", [(["--rows", "0"], "--rows = 0: must be >= 1"), (["--rows", "-5"], "--rows = -5: must be >= 1"),
-                                        (["--plot", "cycles.svg"], "--plot cycles.svg: must name a .png file")])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv, says",
+    [
+        (["--rows", "0"], "--rows = 0: must be >= 1"),
+        (["--rows", "-5"], "--rows = -5: must be >= 1"),
+        (["--plot", "cycles.svg"], "--plot cycles.svg: must name a .png file"),
+    ],
+)
 def test_the_trace_command_refuses_bad_arguments_before_any_build(monkeypatch, capsys, argv, says):
     from tests.cli import forbid, refused
     from validation.target import trace as tr

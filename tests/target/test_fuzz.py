@@ -78,10 +78,13 @@ def test_fuzz_loop_checks_asymmetric_surge_limits(tmp_path):
     assert run.returncode == 1 and "SATURATED 1 with tau (-133," in run.stderr, run.stderr[-2000:]
 
 
-@pytest.mark.parametrize("selftest, report", [
-    ("selftest-asan", "AddressSanitizer: stack-buffer-overflow"),
-    ("selftest-ubsan", "runtime error: signed integer overflow"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "selftest, report",
+    [
+        ("selftest-asan", "AddressSanitizer: stack-buffer-overflow"),
+        ("selftest-ubsan", "runtime error: signed integer overflow"),
+    ],
+)
 def test_sanitizers_are_active(fuzz_exe, selftest, report):
     # The fuzz build's own deliberate bugs must abort it: the flags are in effect.
     run = run_fuzzer(fuzz_exe, 1, SEED, selftest=selftest)

@@ -16,17 +16,20 @@ def no_heavy_work(monkeypatch):
     forbid(monkeypatch, settings, "load_settings")
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["--budget", "0"], ["--budget 0", "[1, 1,000,000]"]),
-    (["--budget", "x"], ["--budget", "invalid int"]),
-    (["--workers", "0"], ["--workers 0", "[1, 64]"]),
-    (["--workers", "65"], ["--workers 65", "[1, 64]"]),
-    (["--scheduler", "not an address"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
-    (["--scheduler", "10.0.0.5:8786"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
-    (["--scheduler", "tcp://10.0.0.5:8786", "--workers", "2"], ["--workers", "--scheduler"]),
-    (["--seed", "-1"], ["--seed -1", "[0, 2^31)"]),
-    (["--frobnicate"], ["unrecognized arguments", "--frobnicate"]),
-])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["--budget", "0"], ["--budget 0", "[1, 1,000,000]"]),
+        (["--budget", "x"], ["--budget", "invalid int"]),
+        (["--workers", "0"], ["--workers 0", "[1, 64]"]),
+        (["--workers", "65"], ["--workers 65", "[1, 64]"]),
+        (["--scheduler", "not an address"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
+        (["--scheduler", "10.0.0.5:8786"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
+        (["--scheduler", "tcp://10.0.0.5:8786", "--workers", "2"], ["--workers", "--scheduler"]),
+        (["--seed", "-1"], ["--seed -1", "[0, 2^31)"]),
+        (["--frobnicate"], ["unrecognized arguments", "--frobnicate"]),
+    ],
+)
 def test_bad_arguments(argv, words, capsys, no_heavy_work, tmp_path):
     err = refused(cli.main, argv + ["--out", str(tmp_path / "o")], capsys)
     for w in words:

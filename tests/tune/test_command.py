@@ -38,8 +38,15 @@ def test_the_command_tunes_and_writes_a_config_that_exports(tmp_path, monkeypatc
     printed = capsys.readouterr().out
     assert "generation 1/1" in printed and "median e RMS last 1/4" in printed
 
-    for name in ("tuned.toml", "tune.md", "convergence.png", "circle_paper_vs_tuned.png", "history.csv",
-                 "evaluations.csv", "cma_state.pkl"):
+    for name in (
+        "tuned.toml",
+        "tune.md",
+        "convergence.png",
+        "circle_paper_vs_tuned.png",
+        "history.csv",
+        "evaluations.csv",
+        "cma_state.pkl",
+    ):
         assert (out / name).is_file(), name
     tuned = load_config(out / "tuned.toml")
     # tuned.toml holds the best candidate evaluated (or the start point, if none beat it)

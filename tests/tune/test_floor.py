@@ -54,8 +54,20 @@ def test_a_converging_law_on_a_delayed_run_sits_on_the_floor(tmp_path, monkeypat
     """Why the floor limits the median: gains that settle (here the first tuning's, docs/tuning.md) on the circle
     at dt 0.1 s with 2 periods of delay, no noise or disturbance, end with e RMS = the floor, 0.2 m."""
     monkeypatch.setenv("UUV_DSMC_CACHE", str(tmp_path / "cache"))
-    gains = Gains(k1=0.7385, k2=0.6203, k3=0.04343, c1=4.86, c2=1.696, ks1=0.01834, ks2=0.1497, ws1=11.28,
-                  ws2=1.673, gamma1=4.855, gamma2=1.622, gamma3=0.1052)
+    gains = Gains(
+        k1=0.7385,
+        k2=0.6203,
+        k3=0.04343,
+        c1=4.86,
+        c2=1.696,
+        ks1=0.01834,
+        ks2=0.1497,
+        ws1=11.28,
+        ws2=1.673,
+        gamma1=4.855,
+        gamma2=1.622,
+        gamma3=0.1052,
+    )
     run = dataclasses.replace(RUNS["circle"], dt=0.1, delay=2, disturbance_scale=0.0)
     e = float(evaluate(with_controller([run], Config(gains=gains)), progress=False)["e_rms_last_quarter"][0])
     # measured 0.2000 against the floor 0.19999; 2 % leaves room for another law variant's settling, while any
@@ -63,16 +75,19 @@ def test_a_converging_law_on_a_delayed_run_sits_on_the_floor(tmp_path, monkeypat
     assert e == pytest.approx(latency_floor(run), rel=0.02)
 
 
-@pytest.mark.parametrize("argv, words", [
-    ([], ["--tuned", "required"]),
-    (["--tuned", "t.toml", "--seed", "-1"], ["--seed -1", "[0, 2^31)"]),
-    (["--tuned", "t.toml", "--workers", "0"], ["--workers 0", "[1, 64]"]),
-    (["--tuned", "t.toml", "--scheduler", "10.0.0.5:8786"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
-    (["--tuned", "t.toml", "--scheduler", "tcp://10.0.0.5"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
-    (["--tuned", "t.toml", "--scheduler", "tcp://10.0.0.5:99999"], ["--scheduler", "PORT 1 to 65535"]),
-    (["--tuned", "t.toml", "--scheduler", "tcp://10.0.0.5:8786", "--workers", "2"], ["--workers", "--scheduler"]),
-    (["--tuned", "t.toml", "--bound", "-1"], ["--bound -1", "[0, 100000]"]),
-])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        ([], ["--tuned", "required"]),
+        (["--tuned", "t.toml", "--seed", "-1"], ["--seed -1", "[0, 2^31)"]),
+        (["--tuned", "t.toml", "--workers", "0"], ["--workers 0", "[1, 64]"]),
+        (["--tuned", "t.toml", "--scheduler", "10.0.0.5:8786"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
+        (["--tuned", "t.toml", "--scheduler", "tcp://10.0.0.5"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
+        (["--tuned", "t.toml", "--scheduler", "tcp://10.0.0.5:99999"], ["--scheduler", "PORT 1 to 65535"]),
+        (["--tuned", "t.toml", "--scheduler", "tcp://10.0.0.5:8786", "--workers", "2"], ["--workers", "--scheduler"]),
+        (["--tuned", "t.toml", "--bound", "-1"], ["--bound -1", "[0, 100000]"]),
+    ],
+)
 def test_floor_command_refuses_bad_arguments(argv, words, capsys, monkeypatch):
     from tests.cli import forbid, refused
     from validation.tune import floor
@@ -115,8 +130,10 @@ def test_an_unreachable_scheduler_is_exit_2_naming_it(command, tmp_path, capsys)
     from validation.tune import cli, floor
 
     tuned = Path(__file__).resolve().parents[2] / "docs" / "tune" / "paper" / "tuned.toml"
-    argv = {"floor": (floor.main, ["--tuned", str(tuned)]),
-            "tune": (cli.main, ["--budget", "1", "--out", str(tmp_path / "o")])}[command]  # fmt: skip
+    argv = {
+        "floor": (floor.main, ["--tuned", str(tuned)]),
+        "tune": (cli.main, ["--budget", "1", "--out", str(tmp_path / "o")]),
+    }[command]
     address = "tcp://127.0.0.1:1"  # port 1 (tcpmux): nothing listens there on a test machine
     # Dask's connect timeout (30 s by default) shortened: the refusal, not the wait, is under test.
     with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):

@@ -17,8 +17,19 @@ LIMIT = 52.7  # N m: not a float32 number; the float32 C clamps at the float nea
 
 
 def _summary(peak_tau_r: float) -> Summary:
-    return Summary(runs=1, e_median=0.1, e_p95=0.2, converged=1.0, reversed=0.0, nonfinite=0.0, peak_tau_u=1.0,
-                   peak_tau_r=peak_tau_r, tv_tau_u_per_s=1.0, tv_tau_r_per_s=1.0, saturated=0.0)  # fmt: skip
+    return Summary(
+        runs=1,
+        e_median=0.1,
+        e_p95=0.2,
+        converged=1.0,
+        reversed=0.0,
+        nonfinite=0.0,
+        peak_tau_u=1.0,
+        peak_tau_r=peak_tau_r,
+        tv_tau_u_per_s=1.0,
+        tv_tau_r_per_s=1.0,
+        saturated=0.0,
+    )
 
 
 @pytest.fixture(scope="module")

@@ -21,11 +21,33 @@ from validation.tune.settings import Weights, load_settings
 
 pytestmark = pytest.mark.tune
 
-W = Weights(tracking=1.0, log_tracking=0.0, tracking_floor=0.005, effort=0.5, chattering_u=2.0, chattering_r=3.0, reversal=7.0, nonconvergence=11.0, nonfinite=13.0,
-            saturation=17.0, saturation_allowed=0.1)
-CLEAN = dict(e_rms_last_half=0.25, e_rms_last_quarter=0.2, converged=True, reversed=False, nonfinite=False,
-             peak_tau_u=300.0, peak_tau_r=20.0, mean_abs_tau_u=200.0, mean_abs_tau_r=10.0,
-             tv_tau_u_per_s=4.0, tv_tau_r_per_s=1.0, frac_saturated=0.05)
+W = Weights(
+    tracking=1.0,
+    log_tracking=0.0,
+    tracking_floor=0.005,
+    effort=0.5,
+    chattering_u=2.0,
+    chattering_r=3.0,
+    reversal=7.0,
+    nonconvergence=11.0,
+    nonfinite=13.0,
+    saturation=17.0,
+    saturation_allowed=0.1,
+)
+CLEAN = dict(
+    e_rms_last_half=0.25,
+    e_rms_last_quarter=0.2,
+    converged=True,
+    reversed=False,
+    nonfinite=False,
+    peak_tau_u=300.0,
+    peak_tau_r=20.0,
+    mean_abs_tau_u=200.0,
+    mean_abs_tau_r=10.0,
+    tv_tau_u_per_s=4.0,
+    tv_tau_r_per_s=1.0,
+    frac_saturated=0.05,
+)
 # J is a sum of a few doubles: exact up to rounding of that sum
 SUM = 1e-12
 
@@ -46,19 +68,26 @@ def test_with_the_log_term_halving_e_pays_the_same_on_a_small_and_a_large_error(
     """What the log term is for: J ranks by the geometric mean of e, so a run tracking to 2 cm counts as much
     as one at 20 cm (the linear mean is dominated by the large ones)."""
     w = Weights(**{**W.__dict__, "tracking": 0.0, "log_tracking": 1.0, "tracking_floor": 1e-6})
-    gain = lambda e: run_cost({**CLEAN, "e_rms_last_half": e}, w, 2000.0, 1000.0) - run_cost(  # noqa: E731
-        {**CLEAN, "e_rms_last_half": e / 2}, w, 2000.0, 1000.0)
+
+    def gain(e: float) -> float:
+        return run_cost({**CLEAN, "e_rms_last_half": e}, w, 2000.0, 1000.0) - run_cost(
+            {**CLEAN, "e_rms_last_half": e / 2}, w, 2000.0, 1000.0
+        )
+
     # ln(1 + e/f) - ln(1 + e/(2 f)) -> ln 2 for e >> f; with f = 1e-6 m the difference is below 1e-4
     assert gain(0.02) == pytest.approx(math.log(2.0), abs=1e-4)
     assert gain(0.2) == pytest.approx(math.log(2.0), abs=1e-4)
 
 
-@pytest.mark.parametrize("change, extra", [
-    (dict(reversed=True), 7.0),
-    (dict(converged=False), 11.0),
-    (dict(frac_saturated=0.1), 0.0),  # at the allowed fraction: no penalty yet
-    (dict(frac_saturated=0.3), 17.0 * 0.2),
-])
+@pytest.mark.parametrize(
+    "change, extra",
+    [
+        (dict(reversed=True), 7.0),
+        (dict(converged=False), 11.0),
+        (dict(frac_saturated=0.1), 0.0),  # at the allowed fraction: no penalty yet
+        (dict(frac_saturated=0.3), 17.0 * 0.2),
+    ],
+)
 def test_each_penalty_adds_its_weight(change, extra):
     base = run_cost(CLEAN, W, 2000.0, 1000.0)
     assert run_cost({**CLEAN, **change}, W, 2000.0, 1000.0) - base == pytest.approx(extra, rel=1e-9, abs=SUM)

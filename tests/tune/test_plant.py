@@ -15,11 +15,14 @@ TINY = "tests.sim.tiny_plant"
 
 
 @pytest.mark.parametrize("main", [cli.main, floor.main], ids=["tune", "floor"])
-@pytest.mark.parametrize("plant, needle", [
-    ("nosuch.module:Plant", "--plant nosuch.module:Plant: cannot import nosuch"),
-    (f"{TINY}:BadStep", "step(tau, dt) must return eta"),
-    ("missing.fmu", "--plant missing.fmu: no such file"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "plant, needle",
+    [
+        ("nosuch.module:Plant", "--plant nosuch.module:Plant: cannot import nosuch"),
+        (f"{TINY}:BadStep", "step(tau, dt) must return eta"),
+        ("missing.fmu", "--plant missing.fmu: no such file"),
+    ],
+)
 def test_an_unusable_plant_exits_2_with_one_line(main, plant, needle, tmp_path, monkeypatch, capsys):
     forbid(monkeypatch, run, "run_tuning")
     forbid(monkeypatch, floor, "floor_table")

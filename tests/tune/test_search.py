@@ -16,8 +16,20 @@ pytestmark = pytest.mark.tune
 
 VARIABLES = active_variables(Config())
 #: a known optimum inside the ranges, away from the paper's gains
-OPTIMUM = {"k1": 0.5, "k2": 2.0, "k3": 1.0, "c1": 3.0, "c2": 0.2, "ks1": 5.0, "ks2": 0.05, "ws1": 10.0, "ws2": 0.1,
-           "gamma1": 2.0, "gamma2": 0.5, "gamma3": 3.0}
+OPTIMUM = {
+    "k1": 0.5,
+    "k2": 2.0,
+    "k3": 1.0,
+    "c1": 3.0,
+    "c2": 0.2,
+    "ks1": 5.0,
+    "ks2": 0.05,
+    "ws1": 10.0,
+    "ws2": 0.1,
+    "gamma1": 2.0,
+    "gamma2": 0.5,
+    "gamma3": 3.0,
+}
 
 
 def log_distance(configs: list[Config]) -> list[float]:
@@ -39,8 +51,19 @@ class Interrupt:
 
 
 def run(out, resume=False, evaluator=log_distance, budget=48, seed=5, **kw):
-    return tune(Config(), VARIABLES, evaluator, budget=budget, popsize=8, sigma0=0.2, seed=seed, out=out,
-                resume=resume, progress=None, **kw)
+    return tune(
+        Config(),
+        VARIABLES,
+        evaluator,
+        budget=budget,
+        popsize=8,
+        sigma0=0.2,
+        seed=seed,
+        out=out,
+        resume=resume,
+        progress=None,
+        **kw,
+    )
 
 
 def test_the_search_improves_on_the_start_and_writes_its_history(tmp_path):
@@ -48,7 +71,9 @@ def test_the_search_improves_on_the_start_and_writes_its_history(tmp_path):
     assert r.finished and len(r.history) == 1 + generations_for(160, 8)
     assert r.start_value == log_distance([Config()])[0]
     assert r.best_value < 0.25 * r.start_value  # 20 generations of CMA-ES on a 9-12-d quadratic: far below the start
-    assert r.best_value == pytest.approx(log_distance([r.best])[0], rel=1e-12)  # the value belongs to the config returned
+    assert r.best_value == pytest.approx(
+        log_distance([r.best])[0], rel=1e-12
+    )  # the value belongs to the config returned
     best = [g.best_so_far for g in r.history]
     assert all(b1 <= b0 for b0, b1 in zip(best, best[1:]))  # best so far never rises
     with (tmp_path / HISTORY_FILE).open() as fh:

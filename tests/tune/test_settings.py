@@ -23,15 +23,18 @@ def test_a_spec_without_tune_table_gives_the_defaults(tmp_path):
     assert load_settings(spec) == load_settings()
 
 
-@pytest.mark.parametrize("text, words", [
-    ("[tune]\nbudgt = 3\n", ["unknown key", "budgt", "budget"]),
-    ("[tune]\ntraining_runs = 0\n", ["tune.training_runs = 0", "[1, 100000]"]),
-    ("[tune]\npopsize = 2.5\n", ["tune.popsize", "integer"]),
-    ("[tune.weights]\nreversal = -1.0\n", ["tune.weights.reversal = -1.0", "[0, 1e+06]"]),
-    ("[tune.weights]\nsaturation_allowed = 1.5\n", ["saturation_allowed", "[0, 1]"]),
-    ("[tune]\nsigma0 = true\n", ["tune.sigma0", "number"]),
-    ("[tune\n", ["not valid TOML"]),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("[tune]\nbudgt = 3\n", ["unknown key", "budgt", "budget"]),
+        ("[tune]\ntraining_runs = 0\n", ["tune.training_runs = 0", "[1, 100000]"]),
+        ("[tune]\npopsize = 2.5\n", ["tune.popsize", "integer"]),
+        ("[tune.weights]\nreversal = -1.0\n", ["tune.weights.reversal = -1.0", "[0, 1e+06]"]),
+        ("[tune.weights]\nsaturation_allowed = 1.5\n", ["saturation_allowed", "[0, 1]"]),
+        ("[tune]\nsigma0 = true\n", ["tune.sigma0", "number"]),
+        ("[tune\n", ["not valid TOML"]),
+    ],
+)
 def test_bad_values_name_key_and_range(tmp_path, text, words):
     spec = tmp_path / "campaign.toml"
     spec.write_text(text)

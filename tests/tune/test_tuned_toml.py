@@ -15,8 +15,14 @@ pytestmark = pytest.mark.tune
 
 def tuned_like() -> Config:
     """Gains of the kind a tuner returns: many digits, some tiny, some large; a non-default option."""
-    g = dataclasses.replace(Gains(), k1=1.1693404276321653, k2=0.20376548810758208, c1=9.582889770596282,
-                            ks2=1.2345678901234567e-05, ws1=87.65432109876543)
+    g = dataclasses.replace(
+        Gains(),
+        k1=1.1693404276321653,
+        k2=0.20376548810758208,
+        c1=9.582889770596282,
+        ks2=1.2345678901234567e-05,
+        ws1=87.65432109876543,
+    )
     return dataclasses.replace(Config(), gains=g).with_options(switching="tanh", boundary_layer=0.0123)
 
 
@@ -60,8 +66,10 @@ def test_tuned_toml_exports_to_c_with_the_tuned_gains(tmp_path):
 def test_the_options_of_a_vehicle_controller_are_kept(tmp_path):
     # Tuned with the forward supervisor (its own parameters) and delay compensation: both survive, the
     # count as a TOML integer, as a user writes it.
-    cfg = dataclasses.replace(tuned_like().with_options(forward=True, delay_steps=2),
-                              forward=dataclasses.replace(Config().forward, lookahead=12.5))  # fmt: skip
+    cfg = dataclasses.replace(
+        tuned_like().with_options(forward=True, delay_steps=2),
+        forward=dataclasses.replace(Config().forward, lookahead=12.5),
+    )
     path = write_tuned(cfg, tmp_path / "t.toml", "x")
     text = path.read_text()
     assert load_config(path) == cfg

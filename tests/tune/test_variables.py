@@ -30,7 +30,9 @@ def test_every_tuned_gain_has_one_row_and_the_paper_value_is_inside_its_range():
 def test_log_scale_puts_the_geometric_mean_in_the_middle():
     v = Variable("x", "gains", 0.01, 100.0, True, "test")
     assert v.from_unit(0.5) == pytest.approx(1.0, rel=ROUND_TRIP)
-    assert v.from_unit(0.0) == pytest.approx(0.01, rel=ROUND_TRIP) and v.from_unit(1.0) == pytest.approx(100.0, rel=ROUND_TRIP)
+    assert v.from_unit(0.0) == pytest.approx(0.01, rel=ROUND_TRIP) and v.from_unit(1.0) == pytest.approx(
+        100.0, rel=ROUND_TRIP
+    )
     assert v.from_unit(-3.0) == v.from_unit(0.0) and v.from_unit(7.0) == v.from_unit(1.0)  # clipped into the range
     assert v.to_unit(10.0) == pytest.approx(0.75, rel=ROUND_TRIP)
 

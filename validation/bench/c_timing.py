@@ -44,7 +44,9 @@ def _na_row(key: str, group: str, im: Impl) -> Row:
     return Row(key, group, im.label, None, "ns/call", note=f"n/a ({im.unavailable})")
 
 
-def _with_peer_notes(rows: list[Row], impls: list[Impl], per: dict[str, list[float]], extra: dict[str, str] | None = None) -> list[Row]:
+def _with_peer_notes(
+    rows: list[Row], impls: list[Impl], per: dict[str, list[float]], extra: dict[str, str] | None = None
+) -> list[Row]:
     """Append to each peer's row its ratio to our guards-off C (and ``extra[key]``)."""
     for r, im in zip(rows, impls):
         if im.key in PEER_KEYS and im.available:
@@ -52,11 +54,17 @@ def _with_peer_notes(rows: list[Row], impls: list[Impl], per: dict[str, list[flo
     return rows
 
 
-def tight_loop_rows(impls: list[Impl], c_ns: dict[str, list[float]], agreement: dict[str, float], ref_ns: float) -> list[Row]:
+def tight_loop_rows(
+    impls: list[Impl], c_ns: dict[str, list[float]], agreement: dict[str, float], ref_ns: float
+) -> list[Row]:
     """'C step, tight loop (independent calls)': the compared implementations, the peers last."""
     group = "C step, tight loop (independent calls)"
-    rows = [timing_row(im.key, group, im.label, c_ns[im.key], ref_ns, note=TIGHT_LOOP_NOTES[im.key]) if im.available
-            else _na_row(im.key, group, im) for im in impls]  # fmt: skip
+    rows = [
+        timing_row(im.key, group, im.label, c_ns[im.key], ref_ns, note=TIGHT_LOOP_NOTES[im.key])
+        if im.available
+        else _na_row(im.key, group, im)
+        for im in impls
+    ]
     agrees = {k: f"agrees to {agreement[k]:.1e} (rel.)" for k in PEER_KEYS if k in agreement}
     return _with_peer_notes(rows, impls, c_ns, agrees)
 
@@ -65,10 +73,24 @@ def chained_rows(impls: list[Impl], c_chain: dict[str, list[float]], ref_ns: flo
     """'C step, chained calls (latency)': ratios to the tight loop, and to our chained C double in the note."""
     group = "C step, chained calls (latency)"
     ref_chain = statistics.median(c_chain["c_double"])
-    rows = [timing_row(f"chain_{im.key}", group, im.label, c_chain[im.key], ref_ns,
-                       note="each call waits for the previous result" + (f"; ratio vs our chained C double: "
-                       f"{statistics.median(c_chain[im.key]) / ref_chain:.2f}" if im.key != "c_double" else ""))
-            if im.available else _na_row(f"chain_{im.key}", group, im) for im in impls]  # fmt: skip
+    rows = [
+        timing_row(
+            f"chain_{im.key}",
+            group,
+            im.label,
+            c_chain[im.key],
+            ref_ns,
+            note="each call waits for the previous result"
+            + (
+                f"; ratio vs our chained C double: {statistics.median(c_chain[im.key]) / ref_chain:.2f}"
+                if im.key != "c_double"
+                else ""
+            ),
+        )
+        if im.available
+        else _na_row(f"chain_{im.key}", group, im)
+        for im in impls
+    ]
     return _with_peer_notes(rows, impls, c_chain)
 
 
@@ -76,21 +98,39 @@ def recorded_rows(impls: list[Impl], c_rec: dict[str, list[float]], n_rows: int,
     """'C step, recorded closed loop (chained)': the circle run's first ``n_rows`` inputs, in order."""
     group = "C step, recorded closed loop (chained)"
     ref_rec = statistics.median(c_rec["c_double"])
-    rows = [timing_row(f"rec_{im.key}", group, im.label, c_rec[im.key], ref_ns,
-                       note=f"first {n_rows} periods of the circle run, in order, chained" + (f"; ratio vs our C double here: "
-                       f"{statistics.median(c_rec[im.key]) / ref_rec:.2f}" if im.key != "c_double" else ""))
-            if im.available else _na_row(f"rec_{im.key}", group, im) for im in impls]  # fmt: skip
+    rows = [
+        timing_row(
+            f"rec_{im.key}",
+            group,
+            im.label,
+            c_rec[im.key],
+            ref_ns,
+            note=f"first {n_rows} periods of the circle run, in order, chained"
+            + (
+                f"; ratio vs our C double here: {statistics.median(c_rec[im.key]) / ref_rec:.2f}"
+                if im.key != "c_double"
+                else ""
+            ),
+        )
+        if im.available
+        else _na_row(f"rec_{im.key}", group, im)
+        for im in impls
+    ]
     return _with_peer_notes(rows, impls, c_rec)
 
 
-def diagnostic_rows(impls: list[Impl], c_ns: dict[str, list[float]], c_chain: dict[str, list[float]], ref_ns: float) -> list[Row]:
+def diagnostic_rows(
+    impls: list[Impl], c_ns: dict[str, list[float]], c_chain: dict[str, list[float]], ref_ns: float
+) -> list[Row]:
     """'diagnostics (what limits the step)': variants of our C double, tight loop, with their chained time.
 
     The ``diag_ng_*`` variants are of the guards-off C and compare with its chained time (the SymForce
     row's reference); they compute other numbers on purpose, which the note says.
     """
-    refs = {True: (statistics.median(c_chain["c_double_noguards"]), "our chained C double, guards off"),
-            False: (statistics.median(c_chain["c_double"]), "our chained C double")}  # fmt: skip
+    refs = {
+        True: (statistics.median(c_chain["c_double_noguards"]), "our chained C double, guards off"),
+        False: (statistics.median(c_chain["c_double"]), "our chained C double"),
+    }
     rows = []
     for im in impls:
         ch = statistics.median(c_chain[im.key])

@@ -26,7 +26,12 @@ from .report import Row
 from .sizes import Sizes
 
 #: Row keys in table order, with their worker counts (None: not on Dask; 0: the C loop alone).
-CAMPAIGN_ROWS = (("campaign_loop_only", 0), ("campaign_inprocess", None), ("campaign_dask_1", 1), ("campaign_dask_2", 2))
+CAMPAIGN_ROWS = (
+    ("campaign_loop_only", 0),
+    ("campaign_inprocess", None),
+    ("campaign_dask_1", 1),
+    ("campaign_dask_2", 2),
+)
 _WHAT = {
     "campaign_loop_only": "campaign runs, the C loop alone (engine.simulate, C call timed)",
     "campaign_inprocess": "campaign runs in-process (engine.evaluate, no Dask: C loop + setup and row)",
@@ -60,7 +65,10 @@ def time_campaign(sz: Sizes) -> dict:
 
     simulate(runs[0])  # warm-up: builds the loop's C in this process
     loop_s = sum(simulate(r, traces=False).wall_time for r in runs)
-    out["campaign_loop_only"] = (len(runs) / loop_s, f"{simulated / loop_s:.0f}x real time over {simulated:.0f} simulated s")
+    out["campaign_loop_only"] = (
+        len(runs) / loop_s,
+        f"{simulated / loop_s:.0f}x real time over {simulated:.0f} simulated s",
+    )
 
     t0 = time.perf_counter()
     evaluate(runs, None, chunk, progress=False)
@@ -75,8 +83,11 @@ def time_campaign(sz: Sizes) -> dict:
             t1 = time.perf_counter()
             evaluate(runs, client, chunk, progress=False)
             wall = time.perf_counter() - t1
-        out[key] = (len(runs) / wall, f"{simulated / wall:.0f}x real time; chunks of {chunk}; cluster start {started:.1f} s "
-                    f"and the workers' C build not included")  # fmt: skip
+        out[key] = (
+            len(runs) / wall,
+            f"{simulated / wall:.0f}x real time; chunks of {chunk}; cluster start {started:.1f} s "
+            f"and the workers' C build not included",
+        )
     head = f"{len(runs)} runs of the default spec (seed {spec.seed}); "
     return {k: (v, head + note) for k, (v, note) in out.items()}
 
@@ -92,5 +103,15 @@ def campaign_rows(sz: Sizes) -> list[Row]:
     if why:
         return [Row(k, GROUP, _WHAT[k], None, "runs/s", note=f"n/a ({why})") for k, _ in CAMPAIGN_ROWS]
     floor = got["campaign_loop_only"][0]
-    return [Row(k, GROUP, _WHAT[k], got[k][0], "runs/s", note=got[k][1] + ("" if k == "campaign_loop_only" else
-                f"; {floor / got[k][0]:.2f}x the C loop alone's time per run")) for k, _ in CAMPAIGN_ROWS]  # fmt: skip
+    return [
+        Row(
+            k,
+            GROUP,
+            _WHAT[k],
+            got[k][0],
+            "runs/s",
+            note=got[k][1]
+            + ("" if k == "campaign_loop_only" else f"; {floor / got[k][0]:.2f}x the C loop alone's time per run"),
+        )
+        for k, _ in CAMPAIGN_ROWS
+    ]

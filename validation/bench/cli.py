@@ -56,8 +56,12 @@ DEFAULT_OUT = Path("out/bench")
 def _parse(argv: list[str] | None) -> tuple[argparse.Namespace, Sizes]:
     """The options and the sizes they give; refuses --calls/--rounds < 1."""
     ap = cli.parser("python -m validation.bench", __doc__.splitlines()[0])
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help="folder for bench.md and bench.json (default: out/bench/)")
-    ap.add_argument("--quick", action="store_true", help="small sizes, no prove (for the test; numbers are not meaningful)")
+    ap.add_argument(
+        "--out", type=Path, default=DEFAULT_OUT, help="folder for bench.md and bench.json (default: out/bench/)"
+    )
+    ap.add_argument(
+        "--quick", action="store_true", help="small sizes, no prove (for the test; numbers are not meaningful)"
+    )
     ap.add_argument("--calls", type=int, default=None, help="calls per repeat of each C driver")
     ap.add_argument("--rounds", type=int, default=None, help="interleaved repeats of the C drivers")
     ap.add_argument("--no-prove", action="store_true", help="do not time python -m symbolic.prove")

@@ -88,13 +88,26 @@ def m4f_static_ops(obj: Path, entry: str) -> dict[str, int]:
 
 def _host_size_row(im: Impl, size: int | None, s_ref: int | None) -> Row:
     if not im.available:
-        return Row(f"size_{im.key}", "code size", f"{im.label}: machine code of the step, host", None, "bytes",
-                   note=f"n/a ({im.unavailable})")  # fmt: skip
+        return Row(
+            f"size_{im.key}",
+            "code size",
+            f"{im.label}: machine code of the step, host",
+            None,
+            "bytes",
+            note=f"n/a ({im.unavailable})",
+        )
     body = f"{im.entry} (+ {im.body} if not inlined)" if im.body != im.entry else im.entry
     if im.cxx:
         body = "every text symbol of its translation unit (wrapper + template instantiation)"
-    return Row(f"size_{im.key}", "code size", f"{im.label}: machine code of the step, host", size, "bytes",
-               ratio=optional_ratio(size, s_ref), note=body + "; libm not included")  # fmt: skip
+    return Row(
+        f"size_{im.key}",
+        "code size",
+        f"{im.label}: machine code of the step, host",
+        size,
+        "bytes",
+        ratio=optional_ratio(size, s_ref),
+        note=body + "; libm not included",
+    )
 
 
 def _m4f_size_row(im: Impl, build: Path, s_ref: int | None) -> Row:
@@ -103,9 +116,15 @@ def _m4f_size_row(im: Impl, build: Path, s_ref: int | None) -> Row:
     m4_size = code_size(im, build, arm_cc, makefile_m4f_flags(), arm_nm, "m4f") if (arm_cc and arm_nm) else None
     m4_ops = m4f_static_ops(build / "size_m4f_c_float32.o", im.entry) if m4_size else {}
     m4_ops_note = ", ".join(f"{v} {k}" for k, v in m4_ops.items())
-    return Row("size_m4f_float32", "code size", "our C float32, machine code of the step, Cortex-M4F (Thumb-2)", m4_size, "bytes",
-               ratio=optional_ratio(m4_size, s_ref),
-               note=f"generated/Makefile M4F flags; {m4_ops_note}" if m4_size else "n/a (arm-none-eabi-gcc not available)")  # fmt: skip
+    return Row(
+        "size_m4f_float32",
+        "code size",
+        "our C float32, machine code of the step, Cortex-M4F (Thumb-2)",
+        m4_size,
+        "bytes",
+        ratio=optional_ratio(m4_size, s_ref),
+        note=f"generated/Makefile M4F flags; {m4_ops_note}" if m4_size else "n/a (arm-none-eabi-gcc not available)",
+    )
 
 
 def _pow_row(by: dict[str, Impl], build: Path) -> Row:
@@ -118,9 +137,15 @@ def _pow_row(by: dict[str, Impl], build: Path) -> Row:
     if n["symforce_peer"] is None:
         return Row("pow_symforce_peer", "code size", what, None, "calls", note="n/a (objdump not available)")
     n_src = len(re.findall(r"std::pow\(", (im.source.parent / "symforce_step.h").read_text()))
-    return Row("pow_symforce_peer", "code size", what, n["symforce_peer"], "calls",
-               note=f"{n_src} std::pow in its C++ (g++ turns those with exponent 2 into products; x^(-1/2), x^(-3/2) "
-               f"stay libm calls); ours guards off: {n['c_double_noguards']}, SymPy peer: {n['sympy_peer']}")  # fmt: skip
+    return Row(
+        "pow_symforce_peer",
+        "code size",
+        what,
+        n["symforce_peer"],
+        "calls",
+        note=f"{n_src} std::pow in its C++ (g++ turns those with exponent 2 into products; x^(-1/2), x^(-3/2) "
+        f"stay libm calls); ours guards off: {n['c_double_noguards']}, SymPy peer: {n['sympy_peer']}",
+    )
 
 
 def code_size_rows(by: dict[str, Impl], build: Path) -> list[Row]:
@@ -129,5 +154,8 @@ def code_size_rows(by: dict[str, Impl], build: Path) -> list[Row]:
     nm = shutil.which("nm") or "nm"
     sizes = {k: code_size(by[k], build, cc, BENCH_FLAGS, nm, "host") for k in HOST_SIZE_KEYS}
     s_ref = sizes["c_double"]
-    return [*(_host_size_row(by[k], sizes[k], s_ref) for k in HOST_SIZE_KEYS), _pow_row(by, build),
-            _m4f_size_row(by["c_float32"], build, s_ref)]  # fmt: skip
+    return [
+        *(_host_size_row(by[k], sizes[k], s_ref) for k in HOST_SIZE_KEYS),
+        _pow_row(by, build),
+        _m4f_size_row(by["c_float32"], build, s_ref),
+    ]

@@ -30,8 +30,17 @@ DRIVER = Path(__file__).resolve().parent / "csrc" / "bench_driver.c"
 #: Largest relative difference to our C double step each implementation may show (checked before timing).
 # The two peers evaluate the same double expressions in another order (their own CSE): 1e-9 leaves room for
 # cancellation on the random inputs (both measure ~1e-14) while a wrong term would show at O(1e-3) or more.
-AGREEMENT_LIMITS = {"c_double_noguards": 1e-12, "sympy_peer": 1e-9, "symforce_peer": 1e-9, "c_float32": 1e-3, "numpy_spec": 1e-9,
-                    "diag_casadi_raw": 0.0, "diag_recip": 1e-12, "diag_finite": 0.0, "diag_nonull": 0.0}  # fmt: skip
+AGREEMENT_LIMITS = {
+    "c_double_noguards": 1e-12,
+    "sympy_peer": 1e-9,
+    "symforce_peer": 1e-9,
+    "c_float32": 1e-3,
+    "numpy_spec": 1e-9,
+    "diag_casadi_raw": 0.0,
+    "diag_recip": 1e-12,
+    "diag_finite": 0.0,
+    "diag_nonull": 0.0,
+}
 
 
 @dataclass
@@ -48,7 +57,9 @@ class Impl:
     exe: Path | None = None
     cxx: bool = False  # C++ source (the SymForce peer): compiled with BENCH_CXX_FLAGS, linked with the C++ compiler
     unavailable: str = ""  # why it cannot be built here (its rows are n/a); '' when it can
-    timing_only: str = ""  # how its outputs differ from ours on purpose (not checked for agreement); '' when they must agree
+    timing_only: str = (
+        ""  # how its outputs differ from ours on purpose (not checked for agreement); '' when they must agree
+    )
 
     @property
     def available(self) -> bool:
@@ -107,25 +118,67 @@ def _symforce_impl(build: Path, cfg_ng: Config) -> tuple[Impl, SymforcePeer | No
 def _impl_list(build: Path, ng: Path, peer_name: str, symforce: Impl) -> list[Impl]:
     """The five compared implementations (MAIN_KEYS), then the six diagnostic variants (two of them timing only)."""
     return [
-        Impl("c_double", f"our C double, generated/{DOUBLE.source}", GENERATED / DOUBLE.source, DOUBLE.symbol("step"), ""),
-        Impl("c_float32", f"our C float32, generated/{FLOAT32.source}", GENERATED / FLOAT32.source, FLOAT32.symbol("step"), "",
-             FLOAT32.real),
+        Impl(
+            "c_double", f"our C double, generated/{DOUBLE.source}", GENERATED / DOUBLE.source, DOUBLE.symbol("step"), ""
+        ),
+        Impl(
+            "c_float32",
+            f"our C float32, generated/{FLOAT32.source}",
+            GENERATED / FLOAT32.source,
+            FLOAT32.symbol("step"),
+            "",
+            FLOAT32.real,
+        ),
         Impl("c_double_noguards", "our C double, guards off (build folder)", ng / "bench_ng.c", "bench_ng_step", ""),
         Impl("sympy_peer", "SymPy cse + C99CodePrinter, guards off", build / "sympy_peer.c", peer_name, peer_name),
         symforce,
-        Impl("diag_casadi_raw", "the default step as CasADi emits it, without codegen.emit's rewrites (libm fmin/fmax, branchy sign)",
-             build / "casadi_raw.c", "casadi_raw_step", ""),
-        Impl("diag_recip", "our C double + -freciprocal-math (divisions by a constant or a shared divisor become multiplications)",
-             GENERATED / DOUBLE.source, DOUBLE.symbol("step"), "", flags=("-freciprocal-math",)),
-        Impl("diag_finite", "our C double + -ffinite-math-only -fno-math-errno (no NaN or errno handling left anywhere)",
-             GENERATED / DOUBLE.source, DOUBLE.symbol("step"), "", flags=("-ffinite-math-only", "-fno-math-errno")),
-        Impl("diag_nonull", "our C double without CasADi's `arg[i]? arg[i][j] : 0` and `if (res[i]!=0)` tests",
-             build / "uuv_dsmc_nonull.c", DOUBLE.symbol("step"), ""),
-        Impl("diag_ng_cut", "our C double, guards off, with tau written from dt (chained calls no longer wait for the law's arithmetic)",
-             build / "bench_ng_cut.c", "bench_ng_step", "", timing_only="tau = dt"),
-        Impl("diag_ng_notrig", "our C double, guards off, with cos(psi), sin(psi) replaced by psi/2, psi/4 (no libm sincos call)",
-             build / "bench_ng_notrig.c", "bench_ng_step", "", timing_only="no sin/cos"),
-    ]  # fmt: skip
+        Impl(
+            "diag_casadi_raw",
+            "the default step as CasADi emits it, without codegen.emit's rewrites (libm fmin/fmax, branchy sign)",
+            build / "casadi_raw.c",
+            "casadi_raw_step",
+            "",
+        ),
+        Impl(
+            "diag_recip",
+            "our C double + -freciprocal-math (divisions by a constant or a shared divisor become multiplications)",
+            GENERATED / DOUBLE.source,
+            DOUBLE.symbol("step"),
+            "",
+            flags=("-freciprocal-math",),
+        ),
+        Impl(
+            "diag_finite",
+            "our C double + -ffinite-math-only -fno-math-errno (no NaN or errno handling left anywhere)",
+            GENERATED / DOUBLE.source,
+            DOUBLE.symbol("step"),
+            "",
+            flags=("-ffinite-math-only", "-fno-math-errno"),
+        ),
+        Impl(
+            "diag_nonull",
+            "our C double without CasADi's `arg[i]? arg[i][j] : 0` and `if (res[i]!=0)` tests",
+            build / "uuv_dsmc_nonull.c",
+            DOUBLE.symbol("step"),
+            "",
+        ),
+        Impl(
+            "diag_ng_cut",
+            "our C double, guards off, with tau written from dt (chained calls no longer wait for the law's arithmetic)",
+            build / "bench_ng_cut.c",
+            "bench_ng_step",
+            "",
+            timing_only="tau = dt",
+        ),
+        Impl(
+            "diag_ng_notrig",
+            "our C double, guards off, with cos(psi), sin(psi) replaced by psi/2, psi/4 (no libm sincos call)",
+            build / "bench_ng_notrig.c",
+            "bench_ng_step",
+            "",
+            timing_only="no sin/cos",
+        ),
+    ]
 
 
 def _compile_drivers(impls: list[Impl], build: Path) -> None:
@@ -140,7 +193,20 @@ def _compile_drivers(impls: list[Impl], build: Path) -> None:
         defs = (f"-DREAL={im.real}", f"-DSTEP={im.entry}")
         # -z now: bind libm at load time, so callgrind does not count the lazy binding of the first call.
         if not im.cxx:
-            run_checked([cc, *BENCH_FLAGS, *im.flags, *defs, str(DRIVER), str(im.source), "-o", str(im.exe), "-Wl,-z,now", "-lm"])
+            run_checked(
+                [
+                    cc,
+                    *BENCH_FLAGS,
+                    *im.flags,
+                    *defs,
+                    str(DRIVER),
+                    str(im.source),
+                    "-o",
+                    str(im.exe),
+                    "-Wl,-z,now",
+                    "-lm",
+                ]
+            )
             continue
         # The C++ peer: the same driver compiled as C, its wrapper as C++, linked by the C++ compiler.
         cxx, drv = find_cxx_compiler(), build / f"driver_{im.key}.o"
@@ -217,7 +283,9 @@ def check_agreement(impls: list[Impl], inputs: Path, n: int, build: Path, inp, t
         diff["numpy_spec"] = float(np.max(np.abs(ctrl_next - ref[:, :5]) / scale[:, :5]))
     unlimited = sorted(set(outs) - set(AGREEMENT_LIMITS) - {"c_double"})
     if unlimited:  # an implementation that must agree but has no limit would be timed unchecked
-        raise AssertionError(f"no agreement limit for {', '.join(unlimited)}: add one to AGREEMENT_LIMITS or set timing_only")
+        raise AssertionError(
+            f"no agreement limit for {', '.join(unlimited)}: add one to AGREEMENT_LIMITS or set timing_only"
+        )
     limits = {k: v for k, v in AGREEMENT_LIMITS.items() if k in diff}
     for k, lim in limits.items():
         if not diff[k] <= lim:

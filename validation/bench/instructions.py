@@ -23,8 +23,17 @@ def callgrind(im: Impl, inputs: Path, sz: Sizes, build: Path) -> tuple[float | N
     if shutil.which("valgrind") is None or not im.available:
         return None, {}
     out = build / f"callgrind_{im.key}.out"
-    cmd = ["valgrind", "--tool=callgrind", f"--toggle-collect={im.entry}", f"--callgrind-out-file={out}",
-           str(im.exe), "count", str(inputs), str(sz.n_rows), str(sz.grind_calls)]  # fmt: skip
+    cmd = [
+        "valgrind",
+        "--tool=callgrind",
+        f"--toggle-collect={im.entry}",
+        f"--callgrind-out-file={out}",
+        str(im.exe),
+        "count",
+        str(inputs),
+        str(sz.n_rows),
+        str(sz.grind_calls),
+    ]
     proc = run_checked(cmd)
     m = re.search(r"Collected\s*:\s*(\d+)", proc.stderr)
     if not m:
@@ -65,27 +74,43 @@ def m4f_instructions(build: Path) -> dict[str, tuple[float | None, str]]:
         out = {}
         for prec in PRECISIONS:
             mean, longest = rep.instructions(prec)["step"]
-            out[prec.name] = (float(mean), f"validation.target.pil.run_pil: mean over {rep.n_recorded} recorded inputs, longest {longest:.0f}")
+            out[prec.name] = (
+                float(mean),
+                f"validation.target.pil.run_pil: mean over {rep.n_recorded} recorded inputs, longest {longest:.0f}",
+            )
         return out
     except Exception as exc:  # another module's harness (or a missing QEMU): report it, do not fail the bench
         return na(f"n/a (validation.pil: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})")
 
 
-def host_instruction_rows(impls: list[Impl], grind: dict[str, float | None], shares: dict[str, dict[str, float]]) -> list[Row]:
+def host_instruction_rows(
+    impls: list[Impl], grind: dict[str, float | None], shares: dict[str, dict[str, float]]
+) -> list[Row]:
     """'instructions per call' on the host, one row per compared implementation (callgrind's per-call counts)."""
     g_ref = grind["c_double"]
-    return [Row(f"ir_{im.key}", "instructions per call", f"{im.label}, host (callgrind, incl. libm)", grind[im.key], "instr",
-                ratio=optional_ratio(grind[im.key], g_ref),
-                note=_grind_note(shares[im.key], im.entry) if grind[im.key]
-                else f"n/a ({im.unavailable or 'valgrind not available'})")
-            for im in impls]  # fmt: skip
+    return [
+        Row(
+            f"ir_{im.key}",
+            "instructions per call",
+            f"{im.label}, host (callgrind, incl. libm)",
+            grind[im.key],
+            "instr",
+            ratio=optional_ratio(grind[im.key], g_ref),
+            note=_grind_note(shares[im.key], im.entry)
+            if grind[im.key]
+            else f"n/a ({im.unavailable or 'valgrind not available'})",
+        )
+        for im in impls
+    ]
 
 
 def m4f_instruction_rows(m4: dict[str, tuple[float | None, str]], g_ref: float | None) -> list[Row]:
     """'instructions per call' on the Cortex-M4F (m4f_instructions), as ratios to our C double on the host."""
     rows = []
-    for prec, key, what in ((FLOAT32.name, "ir_m4f", "our C float32 on the Cortex-M4F (PIL, QEMU)"),
-                            (DOUBLE.name, "ir_m4f_double", "our C double on the Cortex-M4F (PIL; soft-float double)")):  # fmt: skip
+    for prec, key, what in (
+        (FLOAT32.name, "ir_m4f", "our C float32 on the Cortex-M4F (PIL, QEMU)"),
+        (DOUBLE.name, "ir_m4f_double", "our C double on the Cortex-M4F (PIL; soft-float double)"),
+    ):
         v, note = m4[prec]
         rows.append(Row(key, "instructions per call", what, v, "instr", ratio=optional_ratio(v, g_ref), note=note))
     return rows
@@ -105,8 +130,10 @@ def m4f_cycle_rows(build: Path, sz: Sizes) -> tuple[list[Row], dict]:
         rep = cycle_report(build / "trace", sz.cycle_rows)
     except Exception as exc:  # a missing cross toolchain or QEMU: report it, do not fail the bench
         why = f"n/a ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})"
-        return [Row("cycles_m4f_ctl_step", group, what_mean, None, unit, note=why),
-                Row("cycles_m4f_ctl_step_longest", group, what_long, None, unit, note=why)], {}  # fmt: skip
+        return [
+            Row("cycles_m4f_ctl_step", group, what_mean, None, unit, note=why),
+            Row("cycles_m4f_ctl_step_longest", group, what_long, None, unit, note=why),
+        ], {}
     us = 1e6 / CLOCK_HZ
     c = rep.cycles()
     lo, hi = rep.cycles(p=1), rep.cycles(p=3)
@@ -114,19 +141,42 @@ def m4f_cycle_rows(build: Path, sz: Sizes) -> tuple[list[Row], dict]:
     e = rep.cycles("edge")
     w = int(np.argmax(e))
     rows = [
-        Row("cycles_m4f_ctl_step", group, what_mean, rep.mean, unit, float(c.min()), float(c.max()),
+        Row(
+            "cycles_m4f_ctl_step",
+            group,
+            what_mean,
+            rep.mean,
+            unit,
+            float(c.min()),
+            float(c.max()),
             note=f"{rep.mean * us:.2f} us at {CLOCK_HZ / 1e6:.0f} MHz; {len(c)} rows, {rep.instructions_mean:.0f} instructions a call; "
             f"branch refill P = 1..3: {lo.mean():.0f}..{hi.mean():.0f}; +{rep.literal_loads_mean:.0f} if every literal-pool load "
             f"contends with the fetch; VDIV/VSQRT {kinds.get('fp div/sqrt', 0):.0f}, "
             f"VLDR/VSTR/VLDM {kinds.get('fp load/store', 0):.0f}, other FPU {kinds.get('fp 1-cycle ops and vmov', 0) + kinds.get('fp multiply-accumulate', 0):.0f} cycles; "
-            f"zero wait states"),
-        Row("cycles_m4f_ctl_step_longest", group, what_long, rep.longest, unit,
+            f"zero wait states",
+        ),
+        Row(
+            "cycles_m4f_ctl_step_longest",
+            group,
+            what_long,
+            rep.longest,
+            unit,
             note=f"{rep.longest * us:.2f} us at {CLOCK_HZ / 1e6:.0f} MHz; edge rows: longest {e[w]:.0f} cycles "
-            f"({e[w] * us:.1f} us, {rep.edge_labels[w]}: sinf/cosf range reduction)"),
-    ]  # fmt: skip
-    details = {"mean": rep.mean, "longest": rep.longest, "edge_longest": float(e[w]), "edge_longest_row": rep.edge_labels[w],
-               "mean_p1": float(lo.mean()), "mean_p3": float(hi.mean()), "mean_if_fp_loads_pipeline": rep.mean_fp_pipelined,
-               "literal_loads_per_call": rep.literal_loads_mean,
-               "by_kind": kinds, "assumptions": list(rep.assumptions), "clock_hz": CLOCK_HZ,
-               "per_call": [float(x) for x in c]}  # fmt: skip
+            f"({e[w] * us:.1f} us, {rep.edge_labels[w]}: sinf/cosf range reduction)",
+        ),
+    ]
+    details = {
+        "mean": rep.mean,
+        "longest": rep.longest,
+        "edge_longest": float(e[w]),
+        "edge_longest_row": rep.edge_labels[w],
+        "mean_p1": float(lo.mean()),
+        "mean_p3": float(hi.mean()),
+        "mean_if_fp_loads_pipeline": rep.mean_fp_pipelined,
+        "literal_loads_per_call": rep.literal_loads_mean,
+        "by_kind": kinds,
+        "assumptions": list(rep.assumptions),
+        "clock_hz": CLOCK_HZ,
+        "per_call": [float(x) for x in c],
+    }
     return rows, details

@@ -61,10 +61,14 @@ def time_closed_loop(sz: Sizes, loop) -> dict:
     wall = time.perf_counter() - t0
     simulated = sum(t.completed * t.setup.dt for t in trs)
     return {
-        "single": single, "n_steps": setup.n_steps, "horizon": setup.horizon,
-        "batch_rtf": simulated / wall, "batch_wall": wall, "batch_steps": sum(t.completed for t in trs),
+        "single": single,
+        "n_steps": setup.n_steps,
+        "horizon": setup.horizon,
+        "batch_rtf": simulated / wall,
+        "batch_wall": wall,
+        "batch_steps": sum(t.completed for t in trs),
         "batch_loop_only_rtf": simulated / sum(t.wall_time for t in trs),
-    }  # fmt: skip
+    }
 
 
 def closed_loop_rows(cl: dict, sz: Sizes, ref_ns: float) -> list[Row]:
@@ -73,10 +77,24 @@ def closed_loop_rows(cl: dict, sz: Sizes, ref_ns: float) -> list[Row]:
     per_period = cl["horizon"] / med / cl["n_steps"] * 1e9
     per_period_b = cl["batch_wall"] / cl["batch_steps"] * 1e9
     return [
-        Row("loop_single", "closed loop (C)", f"circle {cl['horizon']:g} s, dt 0.01 s, C controller + RK4 plant, one run", med,
-            "sim s / wall s", lo, hi, per_period / ref_ns,
-            note=f"{per_period:.0f} ns per control period; ratio = period / step time"),
-        Row("loop_batch", "closed loop (C)", f"{sz.batch} circle runs (seeds) in a batch, end to end (run_c_batch)", cl["batch_rtf"],
-            "sim s / wall s", ratio=per_period_b / ref_ns,
-            note=f"{per_period_b:.0f} ns per period incl. noise draws and arrays; loop alone {cl['batch_loop_only_rtf']:.3g}"),
-    ]  # fmt: skip
+        Row(
+            "loop_single",
+            "closed loop (C)",
+            f"circle {cl['horizon']:g} s, dt 0.01 s, C controller + RK4 plant, one run",
+            med,
+            "sim s / wall s",
+            lo,
+            hi,
+            per_period / ref_ns,
+            note=f"{per_period:.0f} ns per control period; ratio = period / step time",
+        ),
+        Row(
+            "loop_batch",
+            "closed loop (C)",
+            f"{sz.batch} circle runs (seeds) in a batch, end to end (run_c_batch)",
+            cl["batch_rtf"],
+            "sim s / wall s",
+            ratio=per_period_b / ref_ns,
+            note=f"{per_period_b:.0f} ns per period incl. noise draws and arrays; loop alone {cl['batch_loop_only_rtf']:.3g}",
+        ),
+    ]

@@ -27,13 +27,25 @@ def _symforce_ops_row(sfp, unavailable: str, ref_ops: int) -> Row:
     what = "SymForce peer, its 'Total ops' of the generated function (guards off)"
     if sfp is None:
         return Row("ops_symforce_peer", "operation counts", what, None, "ops", note=f"n/a ({unavailable})")
-    made = (f"header from the build folder's cache (law hash {sfp.law_hash[:12]})" if sfp.cached
-            else f"law built and generated in {sfp.generate_seconds:.1f} s")  # fmt: skip
-    return Row("ops_symforce_peer", "operation counts", what, sfp.total_ops, "ops", ratio=sfp.total_ops / ref_ops,
-               note=f"{made}; {sfp.n_pow_source} std::pow in its C++")  # fmt: skip
+    made = (
+        f"header from the build folder's cache (law hash {sfp.law_hash[:12]})"
+        if sfp.cached
+        else f"law built and generated in {sfp.generate_seconds:.1f} s"
+    )
+    return Row(
+        "ops_symforce_peer",
+        "operation counts",
+        what,
+        sfp.total_ops,
+        "ops",
+        ratio=sfp.total_ops / ref_ops,
+        note=f"{made}; {sfp.n_pow_source} std::pow in its C++",
+    )
 
 
-def op_count_rows(functions: dict[str, ca.Function], hists: dict[str, dict[str, int]], peer, sfp=None, sf_unavailable: str = "") -> list[Row]:
+def op_count_rows(
+    functions: dict[str, ca.Function], hists: dict[str, dict[str, int]], peer, sfp=None, sf_unavailable: str = ""
+) -> list[Row]:
     """'operation counts': ``hists`` are casadi_op_histogram of ``functions`` ('default', 'noguards'); the peers'.
 
     ``sfp`` is the SymForce peer (symforce_peer.SymforcePeer) or None, then ``sf_unavailable`` says why.
@@ -41,11 +53,32 @@ def op_count_rows(functions: dict[str, ca.Function], hists: dict[str, dict[str, 
     ops = {k: sum(h.values()) for k, h in hists.items()}
     group = "operation counts"
     return [
-        Row("ops_casadi", group, "our step, CasADi SX operations (guards on)", ops["default"], "ops", ratio=1.0,
-            note=f"{functions['default'].n_instructions()} SX instructions incl. input loads, constants, outputs"),
-        Row("ops_casadi_noguards", group, "our step, CasADi SX operations (guards off)", ops["noguards"], "ops",
-            ratio=ops["noguards"] / ops["default"], note=f"{functions['noguards'].n_instructions()} SX instructions"),
-        Row("ops_sympy_peer", group, "SymPy peer, count_ops after cse (guards off)", peer.count_ops, "ops",
-            ratio=peer.count_ops / ops["default"], note=f"{peer.n_cse} cse assignments; a*b*c counts 2"),
+        Row(
+            "ops_casadi",
+            group,
+            "our step, CasADi SX operations (guards on)",
+            ops["default"],
+            "ops",
+            ratio=1.0,
+            note=f"{functions['default'].n_instructions()} SX instructions incl. input loads, constants, outputs",
+        ),
+        Row(
+            "ops_casadi_noguards",
+            group,
+            "our step, CasADi SX operations (guards off)",
+            ops["noguards"],
+            "ops",
+            ratio=ops["noguards"] / ops["default"],
+            note=f"{functions['noguards'].n_instructions()} SX instructions",
+        ),
+        Row(
+            "ops_sympy_peer",
+            group,
+            "SymPy peer, count_ops after cse (guards off)",
+            peer.count_ops,
+            "ops",
+            ratio=peer.count_ops / ops["default"],
+            note=f"{peer.n_cse} cse assignments; a*b*c counts 2",
+        ),
         _symforce_ops_row(sfp, sf_unavailable, ops["default"]),
-    ]  # fmt: skip
+    ]

@@ -80,7 +80,9 @@ def time_python(inp, step: ca.Function, sz: Sizes) -> dict[str, list[float]]:
 
     big = random_inputs(sz.vec_rows, np.random.default_rng(7))
     if with_numpy:
-        res["numpy_vector"] = _time_per_row(lambda: numpy_step(big.eta, big.nu, big.ctrl, big.ref, big.dt), sz.vec_rows, sz.py_rounds)
+        res["numpy_vector"] = _time_per_row(
+            lambda: numpy_step(big.eta, big.nu, big.ctrl, big.ref, big.dt), sz.vec_rows, sz.py_rounds
+        )
     fmap = step.map(sz.vec_rows)
     args = [ca.DM(a.T) for a in (big.eta, big.nu, big.ctrl, big.ref, big.dt)]
     fmap(*args)  # warm-up
@@ -103,8 +105,21 @@ def python_rows(py: dict[str, list[float]], sz: Sizes, ref_ns: float) -> list[Ro
     return [
         numpy_row("numpy_call", "numpy per call (tests/spec_numpy.py + Euler step), 1-row arrays", "ns/call"),
         numpy_row("numpy_vector", f"numpy vectorised over {sz.vec_rows} rows, per row", "ns/row"),
-        timing_row("casadi_call", group, "CasADi Function uuv_dsmc_step called per call with numpy inputs", py["casadi_call"], ref_ns),
-        timing_row("casadi_buffer", group, "CasADi Function per call via its buffer interface (simulate.casadi_step)",
-                   py["casadi_buffer"], ref_ns),
-        timing_row("casadi_map", group, f"CasADi Function .map({sz.vec_rows}), per row", py["casadi_map"], ref_ns, "ns/row"),
-    ]  # fmt: skip
+        timing_row(
+            "casadi_call",
+            group,
+            "CasADi Function uuv_dsmc_step called per call with numpy inputs",
+            py["casadi_call"],
+            ref_ns,
+        ),
+        timing_row(
+            "casadi_buffer",
+            group,
+            "CasADi Function per call via its buffer interface (simulate.casadi_step)",
+            py["casadi_buffer"],
+            ref_ns,
+        ),
+        timing_row(
+            "casadi_map", group, f"CasADi Function .map({sz.vec_rows}), per row", py["casadi_map"], ref_ns, "ns/row"
+        ),
+    ]

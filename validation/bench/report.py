@@ -36,19 +36,60 @@ class Row:
 
 #: Every row the table has, in order (the test checks these).
 ROW_KEYS = (
-    "c_double", "c_float32", "c_double_noguards", "sympy_peer", "symforce_peer",
-    "chain_c_double", "chain_c_float32", "chain_c_double_noguards", "chain_sympy_peer", "chain_symforce_peer",
-    "rec_c_double", "rec_c_float32", "rec_c_double_noguards", "rec_sympy_peer", "rec_symforce_peer",
-    "diag_casadi_raw", "diag_recip", "diag_finite", "diag_nonull", "diag_ng_cut", "diag_ng_notrig",
-    "numpy_call", "numpy_vector", "casadi_call", "casadi_buffer", "casadi_map",
-    "ops_casadi", "ops_casadi_noguards", "ops_sympy_peer", "ops_symforce_peer",
-    "ir_c_double", "ir_c_float32", "ir_c_double_noguards", "ir_sympy_peer", "ir_symforce_peer", "ir_m4f", "ir_m4f_double",
-    "cycles_m4f_ctl_step", "cycles_m4f_ctl_step_longest",
-    "size_c_double", "size_c_double_noguards", "size_sympy_peer", "size_symforce_peer", "pow_symforce_peer", "size_m4f_float32",
-    "loop_single", "loop_batch",
-    "campaign_loop_only", "campaign_inprocess", "campaign_dask_1", "campaign_dask_2",
-    "time_prove", "time_export",
-)  # fmt: skip
+    "c_double",
+    "c_float32",
+    "c_double_noguards",
+    "sympy_peer",
+    "symforce_peer",
+    "chain_c_double",
+    "chain_c_float32",
+    "chain_c_double_noguards",
+    "chain_sympy_peer",
+    "chain_symforce_peer",
+    "rec_c_double",
+    "rec_c_float32",
+    "rec_c_double_noguards",
+    "rec_sympy_peer",
+    "rec_symforce_peer",
+    "diag_casadi_raw",
+    "diag_recip",
+    "diag_finite",
+    "diag_nonull",
+    "diag_ng_cut",
+    "diag_ng_notrig",
+    "numpy_call",
+    "numpy_vector",
+    "casadi_call",
+    "casadi_buffer",
+    "casadi_map",
+    "ops_casadi",
+    "ops_casadi_noguards",
+    "ops_sympy_peer",
+    "ops_symforce_peer",
+    "ir_c_double",
+    "ir_c_float32",
+    "ir_c_double_noguards",
+    "ir_sympy_peer",
+    "ir_symforce_peer",
+    "ir_m4f",
+    "ir_m4f_double",
+    "cycles_m4f_ctl_step",
+    "cycles_m4f_ctl_step_longest",
+    "size_c_double",
+    "size_c_double_noguards",
+    "size_sympy_peer",
+    "size_symforce_peer",
+    "pow_symforce_peer",
+    "size_m4f_float32",
+    "loop_single",
+    "loop_batch",
+    "campaign_loop_only",
+    "campaign_inprocess",
+    "campaign_dask_1",
+    "campaign_dask_2",
+    "time_prove",
+    "time_export",
+)
 
 
 def median_min_max(xs: list[float]) -> tuple[float, float, float]:
@@ -60,7 +101,9 @@ def optional_ratio(v: float | None, ref: float | None) -> float | None:
     return (v / ref) if (v and ref) else None
 
 
-def timing_row(key: str, group: str, what: str, xs: list[float], ref_ns: float, unit: str = "ns/call", note: str = "") -> Row:
+def timing_row(
+    key: str, group: str, what: str, xs: list[float], ref_ns: float, unit: str = "ns/call", note: str = ""
+) -> Row:
     """A timed row: median (min - max) over repeats, ratio to our C double step's ``ref_ns``."""
     med, lo, hi = median_min_max(xs)
     return Row(key, group, what, med, unit, lo, hi, med / ref_ns, note)
@@ -81,8 +124,12 @@ def _ratio_target(what: str, per: dict[str, list[float]], peer: str, goal: float
     return (what, r, f"<= {goal:g}", r <= goal)
 
 
-def targets(rows: list[Row], c_ns: dict[str, list[float]], c_chain: dict[str, list[float]],
-            tool_times: dict[str, tuple[float | None, str]]) -> list[dict]:  # fmt: skip
+def targets(
+    rows: list[Row],
+    c_ns: dict[str, list[float]],
+    c_chain: dict[str, list[float]],
+    tool_times: dict[str, tuple[float | None, str]],
+) -> list[dict]:
     """The goals the table is read against, each with its value and whether it is met (None: not measured)."""
     val = {r.key: r.value for r in rows}
     ref_ns = statistics.median(c_ns["c_double"])
@@ -92,16 +139,34 @@ def targets(rows: list[Row], c_ns: dict[str, list[float]], c_chain: dict[str, li
     goals = [
         _ratio_target("C double step <= 0.8x the SymPy peer (guards off, like for like)", c_ns, "sympy_peer", 0.8),
         ("C double step (default) <= 0.8x the SymPy peer", ref_ns / peer_ns, "<= 0.8", ref_ns / peer_ns <= 0.8),
-        _ratio_target("C double step <= 0.6x SymForce (guards off, like for like), tight loop", c_ns, "symforce_peer", 0.6),
-        _ratio_target("C double step <= 0.6x SymForce (guards off, like for like), chained", c_chain, "symforce_peer", 0.6),
-        ("float32 ctl_step on the M4F <= 1,000 estimated cycles mean (<= 6 us at 168 MHz); stated worst case: "
-         + (f"longest call {cyc_max:.0f} cycles = {cyc_max / 168:.2f} us" if cyc_max else "n/a"), cyc, "<= 1000",
-         (cyc <= 1000) if cyc is not None else None),
+        _ratio_target(
+            "C double step <= 0.6x SymForce (guards off, like for like), tight loop", c_ns, "symforce_peer", 0.6
+        ),
+        _ratio_target(
+            "C double step <= 0.6x SymForce (guards off, like for like), chained", c_chain, "symforce_peer", 0.6
+        ),
+        (
+            "float32 ctl_step on the M4F <= 1,000 estimated cycles mean (<= 6 us at 168 MHz); stated worst case: "
+            + (f"longest call {cyc_max:.0f} cycles = {cyc_max / 168:.2f} us" if cyc_max else "n/a"),
+            cyc,
+            "<= 1000",
+            (cyc <= 1000) if cyc is not None else None,
+        ),
         ("C double step >= 300x faster than numpy per call", *_at_least(val["numpy_call"], ref_ns, 300)),
-        ("closed loop >= 1000x real time (600 s circle, dt 0.01)", val["loop_single"], ">= 1000", val["loop_single"] >= 1000),
-        ("python -m symbolic.prove < 30 s", t_prove, "< 30 s", (t_prove < 30) if t_prove is not None and not n_prove else None),
+        (
+            "closed loop >= 1000x real time (600 s circle, dt 0.01)",
+            val["loop_single"],
+            ">= 1000",
+            val["loop_single"] >= 1000,
+        ),
+        (
+            "python -m symbolic.prove < 30 s",
+            t_prove,
+            "< 30 s",
+            (t_prove < 30) if t_prove is not None and not n_prove else None,
+        ),
         ("python -m codegen.export < 10 s", t_exp, "< 10 s", (t_exp < 10) if t_exp is not None and not n_exp else None),
-    ]  # fmt: skip
+    ]
     return [{"target": t, "value": v, "goal": g, "met": ok} for t, v, g, ok in goals]
 
 
@@ -117,10 +182,15 @@ def machine() -> dict[str, str]:
     cc = find_compiler()
     ccv = subprocess.run([cc, "--version"], capture_output=True, text=True).stdout.splitlines()
     return {
-        "cpu": cpu or platform.processor(), "nproc": str(os.cpu_count()), "system": platform.platform(),
-        "python": platform.python_version(), "numpy": np.__version__, "casadi": ca.__version__,
-        "cc": ccv[0] if ccv else cc, "flags": " ".join(BENCH_FLAGS),
-    }  # fmt: skip
+        "cpu": cpu or platform.processor(),
+        "nproc": str(os.cpu_count()),
+        "system": platform.platform(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "casadi": ca.__version__,
+        "cc": ccv[0] if ccv else cc,
+        "flags": " ".join(BENCH_FLAGS),
+    }
 
 
 def _fmt(x: float | None) -> str:
@@ -180,4 +250,6 @@ def write_report(out: Path, md: str, result: dict, command: str) -> None:
         plot_cycles(out / "m4f_cycles.png", cyc["per_call"], cyc["by_kind"], cyc["by_kind"].get("branch refills", 0.0))
         md += "\n![estimated cycles per call of the float32 ctl_step on the Cortex-M4F](m4f_cycles.png)\n"
     # the pair whole or not at all, even under Ctrl-C
-    cli.write_files(out, {"bench.md": md, "bench.json": json.dumps(_jsonable(result, command), indent=2, default=str) + "\n"})
+    cli.write_files(
+        out, {"bench.md": md, "bench.json": json.dumps(_jsonable(result, command), indent=2, default=str) + "\n"}
+    )

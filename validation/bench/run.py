@@ -39,7 +39,9 @@ def run_bench(sz: Sizes, build: Path, log: Callable[[str], None] = print) -> dic
     log("on the recorded closed-loop inputs: " + ", ".join(f"{k} {v:.2g}" for k, v in rec_agreement.items()))
 
     log(f"timing the C step: {sz.rounds} rounds x {sz.calls} calls per implementation and mode ...")
-    c_all = time_c([("time", "time", inputs, impls), ("chain", "chain", inputs, impls), ("rec", "chain", recorded, main_impls)], sz)
+    c_all = time_c(
+        [("time", "time", inputs, impls), ("chain", "chain", inputs, impls), ("rec", "chain", recorded, main_impls)], sz
+    )
     c_ns, c_chain, c_rec = c_all["time"], c_all["chain"], c_all["rec"]
     ref_ns = statistics.median(c_ns["c_double"])
     rows: list[Row] = [

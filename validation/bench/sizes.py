@@ -23,5 +23,18 @@ class Sizes:
 
     @classmethod
     def quick(cls) -> "Sizes":
-        return cls(n_rows=256, calls=5000, rounds=3, py_calls=100, py_rounds=2, vec_rows=2000,
-                   grind_calls=200, batch=3, loop_rounds=1, loop_duration=20.0, cycle_rows=100, campaign_runs=8, prove=False)  # fmt: skip
+        return cls(
+            n_rows=256,
+            calls=5000,
+            rounds=3,
+            py_calls=100,
+            py_rounds=2,
+            vec_rows=2000,
+            grind_calls=200,
+            batch=3,
+            loop_rounds=1,
+            loop_duration=20.0,
+            cycle_rows=100,
+            campaign_runs=8,
+            prove=False,
+        )

@@ -205,5 +205,6 @@ def symforce_peer_source(cfg: Config, build: Path) -> SymforcePeer:
         raise RuntimeError(f"{header} states no 'Total ops'")
     wrapper = cache / "symforce_peer.cc"
     wrapper.write_text(_WRAPPER.format(name=WRAPPER_NAME))
-    return SymforcePeer(header, wrapper, WRAPPER_NAME, int(m.group(1)), len(re.findall(r"std::pow\(", text)),
-                        seconds, cached, key)  # fmt: skip
+    return SymforcePeer(
+        header, wrapper, WRAPPER_NAME, int(m.group(1)), len(re.findall(r"std::pow\(", text)), seconds, cached, key
+    )

@@ -60,7 +60,7 @@ def sympy_peer_source(cfg: Config, name: str = "sympy_step") -> PeerSource:
     hist: Counter[str] = Counter()
     for e in exprs:
         v = sp.count_ops(e, visual=True)
-        for sym, k in (v.as_coefficients_dict().items() if v != 0 else ()):
+        for sym, k in v.as_coefficients_dict().items() if v != 0 else ():
             hist[str(sym)] += int(k)
 
     pr = C99CodePrinter()

@@ -52,6 +52,15 @@ def tooling_rows(times: dict[str, tuple[float | None, str]], ref_ns: float) -> l
     rows = []
     for key, what in TOOLS:
         t, note = times[key]
-        rows.append(Row(key, "tooling", what, t, "s", ratio=(t * 1e9 / ref_ns) if t else None,
-                        note=(note + "; " if note else "") + "ratio = time in C double steps" if t else note))  # fmt: skip
+        rows.append(
+            Row(
+                key,
+                "tooling",
+                what,
+                t,
+                "s",
+                ratio=(t * 1e9 / ref_ns) if t else None,
+                note=(note + "; " if note else "") + "ratio = time in C double steps" if t else note,
+            )
+        )
     return rows

@@ -36,8 +36,16 @@ from symbolic import cli
 from .cluster import default_workers, open_client, require_dask
 from .spec import RunSpec, load_spec
 
-__all__ = ["BENCH_DT", "BENCH_DURATION", "PYTHON_PLANT", "bench_runs", "timed_chunk", "campaign_throughput",
-           "plant_rows", "main"]  # fmt: skip
+__all__ = [
+    "BENCH_DT",
+    "BENCH_DURATION",
+    "PYTHON_PLANT",
+    "bench_runs",
+    "timed_chunk",
+    "campaign_throughput",
+    "plant_rows",
+    "main",
+]
 
 #: The test vehicle as a Python plant (validation.sim.vehicles.twin_plant).
 PYTHON_PLANT = "validation.sim.vehicles.twin_plant:TwinPlant"
@@ -95,8 +103,9 @@ def campaign_throughput(workers: int, runs: int, chunk_size: int | None = None, 
         wall = time.perf_counter() - t0
         sample = todo[: min(SPLIT_RUNS, runs)]
         per = max(1, len(sample) // workers)
-        parts = client.gather([client.submit(timed_chunk, sample[i : i + per], pure=False)
-                               for i in range(0, len(sample), per)])  # fmt: skip
+        parts = client.gather(
+            [client.submit(timed_chunk, sample[i : i + per], pure=False) for i in range(0, len(sample), per)]
+        )
     n = sum(p[0] for p in parts)
     return {
         "workers": workers,
@@ -121,31 +130,53 @@ def plant_rows(workers: int, runs: int, python_runs: int, fmu: Path | None = Non
             from validation.sim.vehicles.build import build_twin_fmu
 
             fmu = build_twin_fmu(Path(tmp)).path
-        rows = [dict(campaign_throughput(workers, runs), plant="built-in model (1)"),
-                dict(campaign_throughput(workers, runs, plant=parse_plant(str(fmu))), plant=f"plant FMU {Path(fmu).name}")]
+        rows = [
+            dict(campaign_throughput(workers, runs), plant="built-in model (1)"),
+            dict(campaign_throughput(workers, runs, plant=parse_plant(str(fmu))), plant=f"plant FMU {Path(fmu).name}"),
+        ]
     if python_runs:
-        rows.append(dict(campaign_throughput(workers, python_runs, plant=parse_plant(PYTHON_PLANT)),
-                         plant=f"Python plant {PYTHON_PLANT}"))  # fmt: skip
+        rows.append(
+            dict(
+                campaign_throughput(workers, python_runs, plant=parse_plant(PYTHON_PLANT)),
+                plant=f"Python plant {PYTHON_PLANT}",
+            )
+        )
     return rows
 
 
 def _row(r: dict[str, Any]) -> str:
-    return (f"| {r['workers']} | {r['runs']:,} | {r['wall_s']:.1f} | {r['cluster_start_s']:.1f} | {r['runs_per_s']:.1f} | "
-            f"{r['c_loop_ms']:.1f} | {r['in_worker_ms']:.1f} | {r['in_worker_cpu_ms']:.1f} | {r['cluster_ms']:.1f} |")  # fmt: skip
+    return (
+        f"| {r['workers']} | {r['runs']:,} | {r['wall_s']:.1f} | {r['cluster_start_s']:.1f} | {r['runs_per_s']:.1f} | "
+        f"{r['c_loop_ms']:.1f} | {r['in_worker_ms']:.1f} | {r['in_worker_cpu_ms']:.1f} | {r['cluster_ms']:.1f} |"
+    )
 
 
 @cli.command
 def main(argv: list[str] | None = None) -> int:
     ap = cli.parser("python -m validation.campaign.bench", __doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=10_000, help="runs of the end-to-end target row, >= 1 (default 10000)")
-    ap.add_argument("--scaling-runs", type=int, default=1_000, help="runs of the 1- vs 2-worker rows, >= 1 (default 1000)")
+    ap.add_argument(
+        "--scaling-runs", type=int, default=1_000, help="runs of the 1- vs 2-worker rows, >= 1 (default 1000)"
+    )
     ap.add_argument("--skip-scaling", action="store_true", help="only the end-to-end row")
-    ap.add_argument("--plant-runs", type=int, default=1_000,
-                    help="runs of the built-in vs plant FMU rows (the same draws), >= 1 (default 1000)")
-    ap.add_argument("--python-runs", type=int, default=20,
-                    help="runs of the Python plant row (the first of those draws), >= 0 (default 20: ~1.5 s a run)")
-    ap.add_argument("--fmu", type=Path, default=None,
-                    help="plant FMU of the FMU row (default: the test vehicle, built by python -m validation.vehicle_fmu)")
+    ap.add_argument(
+        "--plant-runs",
+        type=int,
+        default=1_000,
+        help="runs of the built-in vs plant FMU rows (the same draws), >= 1 (default 1000)",
+    )
+    ap.add_argument(
+        "--python-runs",
+        type=int,
+        default=20,
+        help="runs of the Python plant row (the first of those draws), >= 0 (default 20: ~1.5 s a run)",
+    )
+    ap.add_argument(
+        "--fmu",
+        type=Path,
+        default=None,
+        help="plant FMU of the FMU row (default: the test vehicle, built by python -m validation.vehicle_fmu)",
+    )
     ap.add_argument("--skip-plants", action="store_true", help="no external-plant rows")
     args = ap.parse_args(argv)
     for flag, v in (("--runs", args.runs), ("--scaling-runs", args.scaling_runs), ("--plant-runs", args.plant_runs)):
@@ -161,10 +192,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     cores = default_workers()
-    print(f"campaign throughput: runs of {BENCH_DURATION:g} s at dt = {BENCH_DT:g} s (60,000 periods), default spec "
-          f"otherwise; {cores} core(s)\n")  # fmt: skip
-    print("| workers | runs | wall [s] | cluster start [s] | runs/s | C loop [ms/run] | in worker [ms/run] | in worker CPU [ms/run] "
-          "| cluster [ms/run/worker] |")
+    print(
+        f"campaign throughput: runs of {BENCH_DURATION:g} s at dt = {BENCH_DT:g} s (60,000 periods), default spec "
+        f"otherwise; {cores} core(s)\n"
+    )
+    print(
+        "| workers | runs | wall [s] | cluster start [s] | runs/s | C loop [ms/run] | in worker [ms/run] | in worker CPU [ms/run] "
+        "| cluster [ms/run/worker] |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     rows = []
     if not args.skip_scaling:
@@ -175,16 +210,22 @@ def main(argv: list[str] | None = None) -> int:
     print(_row(main_row), flush=True)
     print()
     ok = "met" if main_row["wall_s"] <= 120 else "MISSED"
-    print(f"target: {args.runs:,} runs end to end on the default cluster ({cores} workers): {main_row['wall_s']:.1f} s "
-          f"(target <= 120 s for 10,000 runs: {ok if args.runs == 10_000 else 'n/a, other run count'})")  # fmt: skip
+    print(
+        f"target: {args.runs:,} runs end to end on the default cluster ({cores} workers): {main_row['wall_s']:.1f} s "
+        f"(target <= 120 s for 10,000 runs: {ok if args.runs == 10_000 else 'n/a, other run count'})"
+    )
     if rows:
         ratio = rows[1]["runs_per_s"] / rows[0]["runs_per_s"]
-        print(f"scaling: 2 workers / 1 worker throughput = {ratio:.2f}x (target >= 1.8x: {'met' if ratio >= 1.8 else 'MISSED'})")
+        print(
+            f"scaling: 2 workers / 1 worker throughput = {ratio:.2f}x (target >= 1.8x: {'met' if ratio >= 1.8 else 'MISSED'})"
+        )
     r = main_row
-    print(f"per run: C loop {r['c_loop_ms']:.1f} ms, whole run in a worker {r['in_worker_ms']:.1f} ms "
-          f"(+{r['in_worker_ms'] - r['c_loop_ms']:.1f} ms Python: setup, table row), cluster "
-          f"{r['cluster_ms']:.1f} ms per worker-slot (+{r['cluster_ms'] - r['in_worker_ms']:.1f} ms Dask, start, idle); "
-          f"CPU time of a run in a worker {r['in_worker_cpu_ms']:.1f} ms")  # fmt: skip
+    print(
+        f"per run: C loop {r['c_loop_ms']:.1f} ms, whole run in a worker {r['in_worker_ms']:.1f} ms "
+        f"(+{r['in_worker_ms'] - r['c_loop_ms']:.1f} ms Python: setup, table row), cluster "
+        f"{r['cluster_ms']:.1f} ms per worker-slot (+{r['cluster_ms'] - r['in_worker_ms']:.1f} ms Dask, start, idle); "
+        f"CPU time of a run in a worker {r['in_worker_cpu_ms']:.1f} ms"
+    )
     if not args.skip_plants:
         _plants(cores, args)
     return 0
@@ -193,26 +234,36 @@ def main(argv: list[str] | None = None) -> int:
 def _plants(workers: int, args: Any) -> None:
     from validation.sim.plants.protocol import PlantError
 
-    print(f"\nexternal plants on the same draws ({args.plant_runs:,} runs; the Python plant on the first "
-          f"{args.python_runs:,} of them), {workers} workers:\n")  # fmt: skip
+    print(
+        f"\nexternal plants on the same draws ({args.plant_runs:,} runs; the Python plant on the first "
+        f"{args.python_runs:,} of them), {workers} workers:\n"
+    )
     try:
         rows = plant_rows(workers, args.plant_runs, args.python_runs, args.fmu)
     except PlantError as exc:
         raise cli.UsageError(str(exc)) from None
-    print("| plant | runs | wall [s] | runs/s | C loop [ms/run] | in worker [ms/run] | in worker CPU [ms/run] | "
-          "runs/s of the built-in plant's |")
+    print(
+        "| plant | runs | wall [s] | runs/s | C loop [ms/run] | in worker [ms/run] | in worker CPU [ms/run] | "
+        "runs/s of the built-in plant's |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     base = rows[0]
     for r in rows:
-        print(f"| {r['plant']} | {r['runs']:,} | {r['wall_s']:.1f} | {r['runs_per_s']:.1f} | {r['c_loop_ms']:.1f} | "
-              f"{r['in_worker_ms']:.1f} | {r['in_worker_cpu_ms']:.1f} | {r['runs_per_s'] / base['runs_per_s']:.3f} |")
+        print(
+            f"| {r['plant']} | {r['runs']:,} | {r['wall_s']:.1f} | {r['runs_per_s']:.1f} | {r['c_loop_ms']:.1f} | "
+            f"{r['in_worker_ms']:.1f} | {r['in_worker_cpu_ms']:.1f} | {r['runs_per_s'] / base['runs_per_s']:.3f} |"
+        )
     fmu = rows[1]["runs_per_s"] / base["runs_per_s"]
-    print(f"\ntarget: plant FMU >= 1/5 of the built-in plant's runs/s: {fmu:.2f} ({'met' if fmu >= 0.2 else 'MISSED'}); "
-          f"per run in the C loop {rows[1]['c_loop_ms'] / base['c_loop_ms']:.2f} x the built-in plant's")  # fmt: skip
+    print(
+        f"\ntarget: plant FMU >= 1/5 of the built-in plant's runs/s: {fmu:.2f} ({'met' if fmu >= 0.2 else 'MISSED'}); "
+        f"per run in the C loop {rows[1]['c_loop_ms'] / base['c_loop_ms']:.2f} x the built-in plant's"
+    )
     if len(rows) > 2:
         py = rows[2]
-        print(f"Python plant: {py['runs_per_s']:.2f} runs/s, {py['c_loop_ms'] / base['c_loop_ms']:.0f} x the built-in "
-              f"plant's time per run in the loop ({1e3 * py['c_loop_ms'] / 60_000:.1f} us a control period)")
+        print(
+            f"Python plant: {py['runs_per_s']:.2f} runs/s, {py['c_loop_ms'] / base['c_loop_ms']:.0f} x the built-in "
+            f"plant's time per run in the loop ({1e3 * py['c_loop_ms'] / 60_000:.1f} us a control period)"
+        )
 
 
 if __name__ == "__main__":

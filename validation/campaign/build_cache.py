@@ -50,7 +50,9 @@ def controller_dir(cfg: Config, root: Path) -> Path:
         return GENERATED
     from codegen.export import export  # only for non-default configurations
 
-    return _atomic_dir(root / f"controller-{_digest(repr(cfg).encode(), *_generator_sources())}", lambda d: export(cfg, d))
+    return _atomic_dir(
+        root / f"controller-{_digest(repr(cfg).encode(), *_generator_sources())}", lambda d: export(cfg, d)
+    )
 
 
 def _generator_sources() -> list[bytes]:
@@ -64,16 +66,30 @@ def _generator_sources() -> list[bytes]:
 
 #: What computes a campaign row besides its RunSpec, relative to the source root: the committed controller C, the
 #: loop's C, and the Python that draws, builds, steps and measures (the law and the generator for exported configs).
-_ROW_CODE = ("symbolic", "codegen", "validation/host", "validation/sim", "validation/campaign/spec.py",
-             "validation/campaign/engine.py", "validation/campaign/metrics.py", "validation/campaign/build_cache.py")
+_ROW_CODE = (
+    "symbolic",
+    "codegen",
+    "validation/host",
+    "validation/sim",
+    "validation/campaign/spec.py",
+    "validation/campaign/engine.py",
+    "validation/campaign/metrics.py",
+    "validation/campaign/build_cache.py",
+)
 
 
 def row_code_digest() -> str:
     """A hash of the code that computes a row (:data:`_ROW_CODE` and generated/): two tables of the same spec and
     seed hold the same rows only if it is equal, so a resumed campaign checks it."""
     roots = [SOURCE_ROOT / p for p in _ROW_CODE]
-    files = sorted({f for r in roots for f in ([r] if r.is_file() else r.rglob("*"))
-                    if f.suffix in (".py", ".c", ".h", ".in") and "__pycache__" not in f.parts})  # fmt: skip
+    files = sorted(
+        {
+            f
+            for r in roots
+            for f in ([r] if r.is_file() else r.rglob("*"))
+            if f.suffix in (".py", ".c", ".h", ".in") and "__pycache__" not in f.parts
+        }
+    )
     files += sorted(p for p in GENERATED.iterdir() if p.suffix in (".c", ".h"))
     return _digest(*(p.read_bytes() for p in files))
 
@@ -88,8 +104,11 @@ def loop_for(cfg: Config, cache_dir: Path | None = None) -> CampaignLoop:
     plant_dir = _emitted_plant()
     plant_c = plant_dir / "uuv_campaign_plant.c"
     sources = loop_sources(ctl, plant_c)
-    digest = _digest(" ".join(HOST_FLAGS).encode(), *(p.read_bytes() for p in sources),
-                     (plant_dir / "uuv_campaign_plant.h").read_bytes())  # fmt: skip
+    digest = _digest(
+        " ".join(HOST_FLAGS).encode(),
+        *(p.read_bytes() for p in sources),
+        (plant_dir / "uuv_campaign_plant.h").read_bytes(),
+    )
 
     def build(d: Path) -> None:
         for name in ("uuv_campaign_plant.c", "uuv_campaign_plant.h"):

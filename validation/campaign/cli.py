@@ -37,8 +37,15 @@ from symbolic.config import VARIANTS, ConfigError
 from validation.sim.plants.protocol import PlantError
 from validation.sim.plants.ref import parse_plant
 
-from .cluster import (WORKER_WAIT, ClusterFault, SchedulerUnreachable, add_cluster_arguments, check_cluster_arguments,
-                      open_client, require_dask)  # fmt: skip
+from .cluster import (
+    WORKER_WAIT,
+    ClusterFault,
+    SchedulerUnreachable,
+    add_cluster_arguments,
+    check_cluster_arguments,
+    open_client,
+    require_dask,
+)
 from .controllers import DEFAULT_NAME, Controller, load_controller, unique_labels
 from .spec import SpecError, load_spec
 
@@ -58,32 +65,62 @@ MAX_WORKER_WAIT = 3600.0
 
 def _parser() -> argparse.ArgumentParser:
     ap = cli.parser("python -m validation.campaign", __doc__.splitlines()[0])
-    ap.add_argument("--spec", type=Path, default=None,
-                    help="campaign spec TOML (default: the shipped default.toml; 'basin.toml' names the basin family)")
-    ap.add_argument("--config", action="append", default=None, metavar="FILE.toml|default",
-                    help="controller configuration (vehicle, gains, options, as for python -m codegen.export); "
-                         "'default' is the default one; repeat to compare controllers on the same draws, each "
-                         f"against the first (at most {MAX_CONTROLLERS}; default: --config default)")
-    ap.add_argument("--variant", choices=VARIANTS, default=None,
-                    help="run this law variant in every run of every controller (default: a configuration that sets "
-                         "[options] variant runs it, one that does not runs the variant each run draws)")
-    ap.add_argument("--plant", default=None, metavar="builtin|MODULE:FACTORY|FILE.fmu",
-                    help="the simulated vehicle: the built-in model (1) (default), a Python plant (module:factory, "
-                         "importable on every worker) or a plant FMU (FMI 2 or 3 Co-Simulation); docs/plants.md")
+    ap.add_argument(
+        "--spec",
+        type=Path,
+        default=None,
+        help="campaign spec TOML (default: the shipped default.toml; 'basin.toml' names the basin family)",
+    )
+    ap.add_argument(
+        "--config",
+        action="append",
+        default=None,
+        metavar="FILE.toml|default",
+        help="controller configuration (vehicle, gains, options, as for python -m codegen.export); "
+        "'default' is the default one; repeat to compare controllers on the same draws, each "
+        f"against the first (at most {MAX_CONTROLLERS}; default: --config default)",
+    )
+    ap.add_argument(
+        "--variant",
+        choices=VARIANTS,
+        default=None,
+        help="run this law variant in every run of every controller (default: a configuration that sets "
+        "[options] variant runs it, one that does not runs the variant each run draws)",
+    )
+    ap.add_argument(
+        "--plant",
+        default=None,
+        metavar="builtin|MODULE:FACTORY|FILE.fmu",
+        help="the simulated vehicle: the built-in model (1) (default), a Python plant (module:factory, "
+        "importable on every worker) or a plant FMU (FMI 2 or 3 Co-Simulation); docs/plants.md",
+    )
     ap.add_argument("--runs", type=int, default=None, help=f"number of runs, 1 to {MAX_RUNS:,} (default: the spec's)")
     add_cluster_arguments(ap, MAX_WORKERS)
-    ap.add_argument("--worker-wait", type=float, default=WORKER_WAIT, metavar="SECONDS",
-                    help=f"how long a campaign left without any Dask worker waits for one before it stops, keeping "
-                         f"its finished chunks (default {WORKER_WAIT:g}; at most {MAX_WORKER_WAIT:g})")
+    ap.add_argument(
+        "--worker-wait",
+        type=float,
+        default=WORKER_WAIT,
+        metavar="SECONDS",
+        help=f"how long a campaign left without any Dask worker waits for one before it stops, keeping "
+        f"its finished chunks (default {WORKER_WAIT:g}; at most {MAX_WORKER_WAIT:g})",
+    )
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
-    ap.add_argument("--fresh", action="store_true",
-                    help="discard the finished runs --out holds (another campaign's, or this one's) and start over")
+    ap.add_argument(
+        "--fresh",
+        action="store_true",
+        help="discard the finished runs --out holds (another campaign's, or this one's) and start over",
+    )
     ap.add_argument("--seed", type=int, default=None, help="campaign seed, >= 0 (default: the spec's)")
-    ap.add_argument("--replay", type=int, default=None, metavar="RUN_ID",
-                    help="re-run this run alone and write its Figs. 4-6 panels (0 <= RUN_ID < runs; one --config)")
+    ap.add_argument(
+        "--replay",
+        type=int,
+        default=None,
+        metavar="RUN_ID",
+        help="re-run this run alone and write its Figs. 4-6 panels (0 <= RUN_ID < runs; one --config)",
+    )
     ap.add_argument("--chunk-size", type=int, default=None, help="runs per Dask task, >= 1 (default 50)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
-    return ap  # fmt: skip
+    return ap
 
 
 def _out_writable(out: Path) -> str | None:
@@ -185,10 +222,12 @@ def _campaign(spec, controllers: list[Controller], args: argparse.Namespace, arg
     reused = spec.runs * len(controllers) - to_compute
     where = args.scheduler or f"a local cluster of {args.workers or 'one worker per core'}"
     who = ", ".join(f"`{c.label}`" for c in controllers)
-    print(f"campaign: {spec.runs:,} runs of {spec.source}, seed {spec.seed}, controller(s) {who}; "
-          + (f"{reused:,} finished runs reused, " if reused else "")
-          + (f"{to_compute:,} to compute in chunks of {chunk} on {where}" if to_compute else "nothing to compute"),
-          file=sys.stderr)  # fmt: skip
+    print(
+        f"campaign: {spec.runs:,} runs of {spec.source}, seed {spec.seed}, controller(s) {who}; "
+        + (f"{reused:,} finished runs reused, " if reused else "")
+        + (f"{to_compute:,} to compute in chunks of {chunk} on {where}" if to_compute else "nothing to compute"),
+        file=sys.stderr,
+    )
     token = uuid.uuid4().hex[:8]  # Dask task keys unique to this invocation (a scheduler may serve several)
     plan: dict[str, tuple[Controller, int, int]] = {}
 
@@ -200,8 +239,12 @@ def _campaign(spec, controllers: list[Controller], args: argparse.Namespace, arg
                     a, b = todo[c.key][i]
                     name = f"{token}-{c.key}-{a}"
                     plan[name] = (c, a, b)
-                    yield engine.Chunk(name, f"runs {a}-{b - 1} of `{c.label}`", b - a,
-                                       lambda c=c, a=a, b=b: [c.apply(spec.draw(j, spec.seed)) for j in range(a, b)])
+                    yield engine.Chunk(
+                        name,
+                        f"runs {a}-{b - 1} of `{c.label}`",
+                        b - a,
+                        lambda c=c, a=a, b=b: [c.apply(spec.draw(j, spec.seed)) for j in range(a, b)],
+                    )
 
     def write_part(ch: Any, frame: Any) -> None:
         c, a, b = plan.pop(ch.name)
@@ -219,8 +262,14 @@ def _campaign(spec, controllers: list[Controller], args: argparse.Namespace, arg
                     if n:
                         print(f"--fresh: discarded {n:,} finished runs in {args.out}", file=sys.stderr)
                 store.begin(identity, controllers)
-                engine.evaluate_chunks(chunks(), to_compute, client, write_part, progress=not args.no_progress,
-                                       worker_wait=args.worker_wait)  # fmt: skip
+                engine.evaluate_chunks(
+                    chunks(),
+                    to_compute,
+                    client,
+                    write_part,
+                    progress=not args.no_progress,
+                    worker_wait=args.worker_wait,
+                )
         except KeyboardInterrupt:
             print(f"\ninterrupted: {_kept(store)}; resume with: {resume}", file=sys.stderr)
             return cli.Exit.INTERRUPTED
@@ -245,13 +294,17 @@ def _campaign(spec, controllers: list[Controller], args: argparse.Namespace, arg
         extra = (["--variant", args.variant] if args.variant else []) + (["--plant", args.plant] if args.plant else [])
         paths = write_report(table, spec, args.out, controllers, timing, args.spec, extra)
     except KeyboardInterrupt:  # rows are only ever renamed into place: all on disk; a rerun redoes the report
-        print(f"\ninterrupted while merging or writing the report: {_kept(store)}; finish with: "
-              f"{_resume_command(argv)}", file=sys.stderr)  # fmt: skip
+        print(
+            f"\ninterrupted while merging or writing the report: {_kept(store)}; finish with: {_resume_command(argv)}",
+            file=sys.stderr,
+        )
         return cli.Exit.INTERRUPTED
     report_s = time.perf_counter() - t1
     if to_compute:
-        print(f"computed {to_compute:,} runs in {compute_s:.1f} s ({to_compute / compute_s:,.0f} runs/s; cluster start "
-              f"and the workers' C builds included)" + (f"; {reused:,} reused" if reused else ""))  # fmt: skip
+        print(
+            f"computed {to_compute:,} runs in {compute_s:.1f} s ({to_compute / compute_s:,.0f} runs/s; cluster start "
+            f"and the workers' C builds included)" + (f"; {reused:,} reused" if reused else "")
+        )
     else:
         print(f"computed no run: all {len(table):,} were on disk")
     print(f"merged {len(table):,} rows into {store.table}, wrote the report: {report_s:.1f} s")

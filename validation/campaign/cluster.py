@@ -39,9 +39,23 @@ from typing import Any, Callable, Iterator
 
 from symbolic import cli
 
-__all__ = ["INSTALL_HINT", "SCHEDULER_FORM", "WORKER_WAIT", "SchedulerUnreachable", "ClusterFault", "AllWorkersLost",
-           "SchedulerLost", "ChunkKilledWorkers", "ClusterWatch", "require_dask", "open_client", "default_workers",
-           "add_cluster_arguments", "check_cluster_arguments", "connect_timeout"]  # fmt: skip
+__all__ = [
+    "INSTALL_HINT",
+    "SCHEDULER_FORM",
+    "WORKER_WAIT",
+    "SchedulerUnreachable",
+    "ClusterFault",
+    "AllWorkersLost",
+    "SchedulerLost",
+    "ChunkKilledWorkers",
+    "ClusterWatch",
+    "require_dask",
+    "open_client",
+    "default_workers",
+    "add_cluster_arguments",
+    "check_cluster_arguments",
+    "connect_timeout",
+]
 
 INSTALL_HINT = "python -m pip install 'uuv-dsmc[campaign]'  (dask[distributed], pandas, pyarrow, tqdm)"
 #: What --scheduler accepts: PROTOCOL://HOST:PORT, HOST a name, an IPv4 address or a bracketed IPv6 address
@@ -81,11 +95,18 @@ class ChunkKilledWorkers(ClusterFault):
 
 def add_cluster_arguments(ap: ArgumentParser, max_workers: int) -> None:
     """``--workers N`` (a local cluster's size, 1 to ``max_workers``) and ``--scheduler ADDRESS`` (an existing cluster)."""
-    ap.add_argument("--workers", type=int, default=None,
-                    help=f"local Dask worker processes, 1 to {max_workers} (default: one per core; not with --scheduler)")
-    ap.add_argument("--scheduler", default=None,
-                    help="address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a local cluster "
-                         "the command starts and stops)")  # fmt: skip
+    ap.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help=f"local Dask worker processes, 1 to {max_workers} (default: one per core; not with --scheduler)",
+    )
+    ap.add_argument(
+        "--scheduler",
+        default=None,
+        help="address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a local cluster "
+        "the command starts and stops)",
+    )
 
 
 def check_cluster_arguments(ap: ArgumentParser, args: Namespace, max_workers: int) -> None:
@@ -95,10 +116,14 @@ def check_cluster_arguments(ap: ArgumentParser, args: Namespace, max_workers: in
     if args.scheduler is not None:
         form = SCHEDULER_FORM.match(args.scheduler)
         if not form or not 1 <= int(form.group(3)) <= 65535:
-            ap.error(f"--scheduler {args.scheduler!r}: must be a scheduler address PROTOCOL://HOST:PORT "
-                     "(PORT 1 to 65535; an IPv6 HOST in brackets), e.g. tcp://10.0.0.5:8786 or tcp://[::1]:8786")
+            ap.error(
+                f"--scheduler {args.scheduler!r}: must be a scheduler address PROTOCOL://HOST:PORT "
+                "(PORT 1 to 65535; an IPv6 HOST in brackets), e.g. tcp://10.0.0.5:8786 or tcp://[::1]:8786"
+            )
         if args.workers is not None:
-            ap.error("--workers: not with --scheduler (it sizes a local cluster; an existing cluster has its own workers)")
+            ap.error(
+                "--workers: not with --scheduler (it sizes a local cluster; an existing cluster has its own workers)"
+            )
 
 
 def require_dask() -> None:
@@ -178,15 +203,17 @@ def _handshake(address: str, timeout: float) -> None:
     try:
         asyncio.run(asyncio.wait_for(identity(), timeout))
     except TimeoutError:
-        raise SchedulerUnreachable(f"cannot connect: {address} accepts connections but no Dask scheduler answered "
-                                   f"within {timeout:g} s") from None  # fmt: skip
+        raise SchedulerUnreachable(
+            f"cannot connect: {address} accepts connections but no Dask scheduler answered within {timeout:g} s"
+        ) from None
     except OSError as exc:
         raise SchedulerUnreachable(f"cannot connect: no Dask scheduler answered at {address} ({exc})") from None
 
 
 @contextmanager
-def open_client(workers: int | None, scheduler: str | None,
-                say: Callable[[str], None] = _say) -> Iterator["distributed.Client"]:  # noqa: F821
+def open_client(
+    workers: int | None, scheduler: str | None, say: Callable[[str], None] = _say
+) -> Iterator["distributed.Client"]:  # noqa: F821
     """A Client on a fresh LocalCluster (``scheduler`` None) or on the cluster at ``scheduler``.
 
     :class:`SchedulerUnreachable` if ``scheduler`` does not answer: at once when the
@@ -228,8 +255,9 @@ def _client(workers: int | None, scheduler: str | None, say: Callable[[str], Non
         try:
             client = Client(scheduler, timeout=timeout)
         except OSError as exc:  # distributed raises OSError (a timeout) for an address nobody answers at
-            raise SchedulerUnreachable(f"cannot connect: no Dask scheduler answered within {timeout:g} s "
-                                       f"({exc})") from exc  # fmt: skip
+            raise SchedulerUnreachable(
+                f"cannot connect: no Dask scheduler answered within {timeout:g} s ({exc})"
+            ) from exc
         with client:
             yield client
         return
@@ -240,9 +268,12 @@ def _client(workers: int | None, scheduler: str | None, say: Callable[[str], Non
             # A Ctrl-C while the cluster starts is held, not lost: the cluster is closed once up, then it stops us.
             with cli.interrupts_deferred():
                 cluster = LocalCluster(
-                    n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=":0",
                     silence_logs=logging.ERROR,
-                )  # fmt: skip
+                )
         except KeyboardInterrupt:
             if cluster is not None:
                 cluster.close()
@@ -262,8 +293,13 @@ class ClusterWatch:
     ``threads`` is the cluster's thread count at the last check.
     """
 
-    def __init__(self, client: Any, worker_wait: float = WORKER_WAIT, say: Callable[[str], None] = _say,
-                 refresh: Callable[[], None] | None = None):  # fmt: skip
+    def __init__(
+        self,
+        client: Any,
+        worker_wait: float = WORKER_WAIT,
+        say: Callable[[str], None] = _say,
+        refresh: Callable[[], None] | None = None,
+    ):
         self.client, self.worker_wait, self.say, self.refresh = client, worker_wait, say, refresh
         self.known: set[str] = set()
         self.lost: set[str] = set()
@@ -277,8 +313,9 @@ class ClusterWatch:
         try:
             return self.client.nthreads(callback_timeout=SCHEDULER_ANSWER)
         except (OSError, TimeoutError):
-            raise SchedulerLost(f"the Dask scheduler {self._address()} stopped answering (no answer within "
-                                f"{SCHEDULER_ANSWER:g} s)") from None  # fmt: skip
+            raise SchedulerLost(
+                f"the Dask scheduler {self._address()} stopped answering (no answer within {SCHEDULER_ANSWER:g} s)"
+            ) from None
 
     def _address(self) -> str:
         try:

@@ -62,7 +62,9 @@ class Controller:
     @property
     def key(self) -> str:
         """Hash of what decides the controller's runs: the whole configuration and what it pins."""
-        pins = [self.pins_variant] + ([True] if self.pins_delay_steps else [])  # the former key where nothing new is pinned
+        pins = [self.pins_variant] + (
+            [True] if self.pins_delay_steps else []
+        )  # the former key where nothing new is pinned
         text = json.dumps([repr(self.config), *pins])
         return hashlib.sha256(text.encode()).hexdigest()[:12]
 
@@ -141,8 +143,13 @@ def load_controller(arg: str, variant: str | None = None) -> Controller:
         return Controller(DEFAULT_NAME, cfg, variant is not None, DEFAULT_NAME)
     path = Path(arg)
     cfg = load_config(path, variant)
-    return Controller(_label(path.stem), cfg, variant is not None or _sets_option(path, "variant"), arg,
-                      _sets_option(path, "delay_steps"))
+    return Controller(
+        _label(path.stem),
+        cfg,
+        variant is not None or _sets_option(path, "variant"),
+        arg,
+        _sets_option(path, "delay_steps"),
+    )
 
 
 def _label(stem: str) -> str:
@@ -157,8 +164,10 @@ def unique_labels(controllers: list[Controller]) -> list[Controller]:
     out = []
     for c in controllers:
         if c.key in seen_keys:
-            raise ConfigError(f"--config {c.source}: the same controller as --config {seen_keys[c.key].source} "
-                              "(identical configuration and variant rule); give each controller once")  # fmt: skip
+            raise ConfigError(
+                f"--config {c.source}: the same controller as --config {seen_keys[c.key].source} "
+                "(identical configuration and variant rule); give each controller once"
+            )
         seen_keys[c.key] = c
         label, k = c.label, 2
         while label in labels:

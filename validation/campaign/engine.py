@@ -67,8 +67,20 @@ from .cluster import WORKER_WAIT, ChunkKilledWorkers, ClusterWatch, SchedulerLos
 from .metrics import fallback_windows, row_metrics, windows_of
 from .spec import RunSpec
 
-__all__ = ["CHUNK_SIZE", "Simulated", "Chunk", "setup_of", "draws_of", "external_plant", "simulate", "run_row", "evaluate_chunk",
-           "evaluate_chunks", "evaluate", "interruptible"]  # fmt: skip
+__all__ = [
+    "CHUNK_SIZE",
+    "Simulated",
+    "Chunk",
+    "setup_of",
+    "draws_of",
+    "external_plant",
+    "simulate",
+    "run_row",
+    "evaluate_chunk",
+    "evaluate_chunks",
+    "evaluate",
+    "interruptible",
+]
 
 #: Runs per Dask task: ~50 runs of 600 s at dt 0.01 take ~1 s, so the
 #: scheduler's ~2 ms a task is far below 1 % and a lost worker loses little.
@@ -101,9 +113,14 @@ def setup_of(run: RunSpec) -> Setup:
     plant = PlantSpec(run.plant_params(nominal), b, current)  # type: ignore[arg-type]
     offset = InitialOffset(behind=-run.along, left=run.cross, heading=run.heading)
     return Setup(
-        get_reference(run.scenario), plant, dt=run.dt, duration=run.duration, offset=offset,
-        seed=run.disturbance_seed, noise_std=run.disturbance_scale,
-    )  # fmt: skip
+        get_reference(run.scenario),
+        plant,
+        dt=run.dt,
+        duration=run.duration,
+        offset=offset,
+        seed=run.disturbance_seed,
+        noise_std=run.disturbance_scale,
+    )
 
 
 @lru_cache(maxsize=16)
@@ -154,9 +171,22 @@ def simulate(run: RunSpec, record_ctrl: bool = False, cache_dir: Path | None = N
 
     def one_pass(w):
         try:
-            return loop.run(run.precision, run.dt, t, ref, lam, x0, p, delay=run.delay, lag=run.lag,
-                            record_ctrl=record_ctrl, draws=draws_of(run), windows=w, traces=traces or record_ctrl,
-                            plant=None if plant is None else plant.interface)  # fmt: skip
+            return loop.run(
+                run.precision,
+                run.dt,
+                t,
+                ref,
+                lam,
+                x0,
+                p,
+                delay=run.delay,
+                lag=run.lag,
+                record_ctrl=record_ctrl,
+                draws=draws_of(run),
+                windows=w,
+                traces=traces or record_ctrl,
+                plant=None if plant is None else plant.interface,
+            )
         except RuntimeError:
             if plant is None:
                 raise
@@ -292,8 +322,9 @@ def evaluate(
 
     def chunk(i: int) -> Chunk:
         first, stop = i * chunk_size, min((i + 1) * chunk_size, n)
-        return Chunk(f"{token}-{i}", f"runs {first}-{stop - 1}", stop - first,
-                     lambda: [runs[j] for j in range(first, stop)])  # fmt: skip
+        return Chunk(
+            f"{token}-{i}", f"runs {first}-{stop - 1}", stop - first, lambda: [runs[j] for j in range(first, stop)]
+        )
 
     frames: dict[int, pd.DataFrame] = {}
     index = {}
@@ -350,8 +381,9 @@ IN_FLIGHT = 4
 POLL = 0.25
 
 
-def _on_cluster(client: Any, todo: Iterator[Chunk], finished: Callable[[Chunk, list], None],
-                watch: ClusterWatch) -> None:  # fmt: skip
+def _on_cluster(
+    client: Any, todo: Iterator[Chunk], finished: Callable[[Chunk, list], None], watch: ClusterWatch
+) -> None:
     """Submit ``todo`` with a bounded window; report each chunk as it completes; cancel the rest on any exception.
 
     A finished task's rows are fetched in a thread of their own, neither here nor in Dask's one callback
@@ -400,11 +432,14 @@ def _on_cluster(client: Any, todo: Iterator[Chunk], finished: Callable[[Chunk, l
                 fill()  # a worker may have joined: the window grows with the cluster
                 continue
             if isinstance(exc, KilledWorker):
-                raise ChunkKilledWorkers(f"chunk {futures[fut].label}: the worker running it died every time Dask "
-                                         f"tried, and Dask gave up on it (KilledWorker: {exc})") from None  # fmt: skip
+                raise ChunkKilledWorkers(
+                    f"chunk {futures[fut].label}: the worker running it died every time Dask "
+                    f"tried, and Dask gave up on it (KilledWorker: {exc})"
+                ) from None
             if isinstance(exc, (CancelledError, asyncio.CancelledError)):
-                raise SchedulerLost("lost the Dask scheduler (or it was restarted): it cancelled chunk "
-                                    f"{futures[fut].label}")  # fmt: skip
+                raise SchedulerLost(
+                    f"lost the Dask scheduler (or it was restarted): it cancelled chunk {futures[fut].label}"
+                )
             if exc is not None:
                 raise exc  # a run raised: its exception, with the worker's traceback
             finished(futures.pop(fut), rows)

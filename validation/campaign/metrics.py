@@ -21,12 +21,24 @@ from typing import Any
 from validation.host.api import STATUS
 from validation.sim.campaign_loop import ACCUMULATORS, Windows
 
-__all__ = ["REACH_BAND", "STATUS_COUNTS", "FORWARD_METRICS", "METRICS", "ACCUMULATORS", "windows_of", "fallback_windows", "row_metrics"]
+__all__ = [
+    "REACH_BAND",
+    "STATUS_COUNTS",
+    "FORWARD_METRICS",
+    "METRICS",
+    "ACCUMULATORS",
+    "windows_of",
+    "fallback_windows",
+    "row_metrics",
+]
 
 #: e below this counts as having reached the path [m] (the issue's "time to e < 1 m").
 REACH_BAND = 1.0
 #: Status bit -> column counting the steps it was raised in.
-STATUS_COUNTS = {name: f"n_{name.lower()}" for name in ("REVERSE", "YAW_GAIN_LOW", "SINGULAR_GUARD", "SATURATED", "ERR_INPUT", "ERR_NUMERIC")}
+STATUS_COUNTS = {
+    name: f"n_{name.lower()}"
+    for name in ("REVERSE", "YAW_GAIN_LOW", "SINGULAR_GUARD", "SATURATED", "ERR_INPUT", "ERR_NUMERIC")
+}
 #: The forward supervisor's metrics (options.forward; 0 switches, 0 steps in approach, t_handover nan without it).
 FORWARD_METRICS = ("n_approach", "mode_switches", "t_handover")
 
@@ -56,7 +68,7 @@ METRICS = {
     "n_approach": "steps with the APPROACH status bit: the forward supervisor in approach (0 without options.forward)",
     "mode_switches": "forward supervisor's mode changes over the run, from ctl_init's approach (error steps skipped)",
     "t_handover": "s, first step in track: the supervisor's first handover to the paper's law (nan: never, or no "
-                  "options.forward)",
+    "options.forward)",
 }
 
 
@@ -101,11 +113,23 @@ def row_metrics(acc: dict[str, float], dt: float, n_steps: int, converged_e_rms:
         "true_reverse_time": float(acc["n_behind"] * dt),
     }
     if k > 0:
-        out.update(peak_tau_u=acc["peak_tau_u"], peak_tau_r=acc["peak_tau_r"], tv_tau_u=acc["tv_tau_u"],
-                   tv_tau_r=acc["tv_tau_r"], mean_abs_tau_u=acc["sum_abs_tau_u"] / k, mean_abs_tau_r=acc["sum_abs_tau_r"] / k)  # fmt: skip
+        out.update(
+            peak_tau_u=acc["peak_tau_u"],
+            peak_tau_r=acc["peak_tau_r"],
+            tv_tau_u=acc["tv_tau_u"],
+            tv_tau_r=acc["tv_tau_r"],
+            mean_abs_tau_u=acc["sum_abs_tau_u"] / k,
+            mean_abs_tau_r=acc["sum_abs_tau_r"] / k,
+        )
     else:
-        out.update(peak_tau_u=math.nan, peak_tau_r=math.nan, tv_tau_u=math.nan, tv_tau_r=math.nan,
-                   mean_abs_tau_u=math.nan, mean_abs_tau_r=math.nan)
+        out.update(
+            peak_tau_u=math.nan,
+            peak_tau_r=math.nan,
+            tv_tau_u=math.nan,
+            tv_tau_r=math.nan,
+            mean_abs_tau_u=math.nan,
+            mean_abs_tau_r=math.nan,
+        )
     count = {bit: int(acc[f"bit{i}"]) for bit, i in _BIT_INDEX.items()}
     out["saturated_fraction"] = float(count["SATURATED"] / max(k, 1))
     for bit, col in STATUS_COUNTS.items():

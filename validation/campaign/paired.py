@@ -41,8 +41,18 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 from .starts import START_CLASS_DEFINITION, start_masks, starts_vary
 from .stats import paired_bootstrap_ratio, paired_difference
 
-__all__ = ["PAIRED_SEED", "RESAMPLES", "PairedMetric", "PAIRED_METRICS", "PairedFigure", "pair_runs", "compare",
-           "comparison_markdown", "comparison_headline", "comparison_plot"]  # fmt: skip
+__all__ = [
+    "PAIRED_SEED",
+    "RESAMPLES",
+    "PairedMetric",
+    "PAIRED_METRICS",
+    "PairedFigure",
+    "pair_runs",
+    "compare",
+    "comparison_markdown",
+    "comparison_headline",
+    "comparison_plot",
+]
 
 #: Seed of the paired bootstrap (each figure draws from (seed, its group and metric), so figures are independent
 #: of the order they are computed in).
@@ -100,10 +110,14 @@ def pair_runs(a: pd.DataFrame, b: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFr
             raise ValueError(f"paired comparison: table {name} holds run ids more than once")
     ids_a, ids_b = set(a["run_id"]), set(b["run_id"])
     if ids_a != ids_b:
-        raise ValueError(f"paired comparison needs the same runs: {len(ids_a - ids_b)} run(s) only in a, "
-                         f"{len(ids_b - ids_a)} only in b")  # fmt: skip
-    return (a.sort_values("run_id", kind="stable").reset_index(drop=True),
-            b.sort_values("run_id", kind="stable").reset_index(drop=True))  # fmt: skip
+        raise ValueError(
+            f"paired comparison needs the same runs: {len(ids_a - ids_b)} run(s) only in a, "
+            f"{len(ids_b - ids_a)} only in b"
+        )
+    return (
+        a.sort_values("run_id", kind="stable").reset_index(drop=True),
+        b.sort_values("run_id", kind="stable").reset_index(drop=True),
+    )
 
 
 def _values(df: pd.DataFrame, m: PairedMetric) -> np.ndarray:
@@ -122,12 +136,14 @@ def _figure(group: str, m: PairedMetric, a: pd.DataFrame, b: pd.DataFrame, seed:
     va, vb = _values(a, m), _values(b, m)
     stream = [seed, zlib.crc32(f"{group}/{m.name}".encode())]
     r, lo, hi = paired_bootstrap_ratio(va, vb, seed=stream, resamples=resamples)  # type: ignore[arg-type]
-    return PairedFigure(group, m, n, float(np.median(va)) if n else math.nan, float(np.median(vb)) if n else math.nan,
-                        r, lo, hi)  # fmt: skip
+    return PairedFigure(
+        group, m, n, float(np.median(va)) if n else math.nan, float(np.median(vb)) if n else math.nan, r, lo, hi
+    )
 
 
-def compare(a: pd.DataFrame, b: pd.DataFrame, seed: int = PAIRED_SEED,
-            resamples: int = RESAMPLES) -> list[PairedFigure]:  # fmt: skip
+def compare(
+    a: pd.DataFrame, b: pd.DataFrame, seed: int = PAIRED_SEED, resamples: int = RESAMPLES
+) -> list[PairedFigure]:
     """B against A (the baseline) on their common runs: every :data:`PAIRED_METRICS` figure, for all runs
     and, where the starts vary, per start class; in that order (metric-major)."""
     a, b = pair_runs(a, b)
@@ -173,8 +189,10 @@ def comparison_markdown(figures: list[PairedFigure], a_name: str, b_name: str) -
         f"{PAIRED_SEED}; a run that blew up counts as infinite). Start classes: "
         f"{START_CLASS_DEFINITION}.\n"
     )
-    lines = [f"| figure | runs | {a_name} | {b_name} | {b_name} vs {a_name} [95 % CI] "
-             f"| {a_name} only / {b_name} only |", "|---|---|---|---|---|---|"]  # fmt: skip
+    lines = [
+        f"| figure | runs | {a_name} | {b_name} | {b_name} vs {a_name} [95 % CI] | {a_name} only / {b_name} only |",
+        "|---|---|---|---|---|---|",
+    ]
     last = None
     for f in figures:
         title = f"**{f.metric.title}**" + (f" [{f.metric.unit}]" if f.metric.unit else "")
@@ -203,8 +221,9 @@ def comparison_plot(comparisons: dict[str, list[PairedFigure]], a_name: str, pat
             lo = np.array([fs[g].lower for g in groups]) * scale
             hi = np.array([fs[g].upper for g in groups]) * scale
             dy = ((k - 1) / 2 - j) * 0.5 / max(k, 1)  # the first challenger on top, as in the legend
-            ax.errorbar(est, y + dy, xerr=np.clip([est - lo, hi - est], 0, None), fmt="o", ms=4, capsize=3, lw=1.2,
-                        label=name)  # fmt: skip
+            ax.errorbar(
+                est, y + dy, xerr=np.clip([est - lo, hi - est], 0, None), fmt="o", ms=4, capsize=3, lw=1.2, label=name
+            )
         if m.kind == "fraction":
             ax.axvline(0.0, color="0.4", lw=0.8)
             ax.set_xlabel(f"{m.title}: B - A (percentage points)", fontsize=8)

@@ -38,7 +38,10 @@ def _edges(values: np.ndarray, nbins: int) -> np.ndarray:
 def basin_heatmap(df: pd.DataFrame, path: Path, title: str) -> Path:
     """Converged (top) and reversed (bottom) fraction over along x cross, one column per heading slice."""
     width = 2 * math.pi / HEADING_SLICES
-    slice_of = np.floor((np.mod(df["heading"].to_numpy() + math.pi + width / 2, 2 * math.pi)) / width).astype(int) % HEADING_SLICES
+    slice_of = (
+        np.floor((np.mod(df["heading"].to_numpy() + math.pi + width / 2, 2 * math.pi)) / width).astype(int)
+        % HEADING_SLICES
+    )
     ex, ey = _edges(df["along"].to_numpy(), 12), _edges(df["cross"].to_numpy(), 12)
     fig = Figure(figsize=(2.3 * HEADING_SLICES, 5.2))
     fig.suptitle(title, fontsize=9)
@@ -65,7 +68,9 @@ def basin_heatmap(df: pd.DataFrame, path: Path, title: str) -> Path:
 
 def factor_plot(df: pd.DataFrame, path: Path) -> Path | None:
     """Converged and reversed fraction (95 % Wilson bars) against each factor that varies."""
-    factors = [f for f in ("scenario", "controller_variant", "precision", "dt", "noise_scale", "delay") if df[f].nunique() > 1]
+    factors = [
+        f for f in ("scenario", "controller_variant", "precision", "dt", "noise_scale", "delay") if df[f].nunique() > 1
+    ]
     factors += [f for f in _NUMERIC if f in df and df[f].nunique() > 8 and f not in factors]
     if not factors:
         return None
@@ -87,8 +92,17 @@ def factor_plot(df: pd.DataFrame, path: Path) -> Path | None:
             x = (edges[1:] + edges[:-1]) / 2
         for metric, colour in (("converged", "tab:green"), ("reversed", "tab:red")):
             ci = np.array([wilson(int(g[metric].sum()), len(g)) for g in groups])
-            ax.errorbar(x, ci[:, 0], yerr=np.clip([ci[:, 0] - ci[:, 1], ci[:, 2] - ci[:, 0]], 0, 1), fmt="o-", ms=3, lw=1,
-                        color=colour, label=metric, capsize=2)  # fmt: skip
+            ax.errorbar(
+                x,
+                ci[:, 0],
+                yerr=np.clip([ci[:, 0] - ci[:, 1], ci[:, 2] - ci[:, 0]], 0, 1),
+                fmt="o-",
+                ms=3,
+                lw=1,
+                color=colour,
+                label=metric,
+                capsize=2,
+            )
         ax.set_ylim(-0.03, 1.03)
         ax.set_title("variant (that ran)" if f == "controller_variant" else f, fontsize=8)
         ax.tick_params(labelsize=7)
@@ -129,9 +143,14 @@ def write_plots(df: pd.DataFrame, out: Path, prefix: str = "") -> list[Path]:
     law = df["controller_variant"]
     if df["along"].nunique() > 1 and df["cross"].nunique() > 1:
         for v in sorted(law.unique()):
-            paths.append(basin_heatmap(df[law == v], out / f"{prefix}basin_{v}.png",
-                                       f"{prefix.rstrip('_') + ': ' if prefix else ''}{v} law: fraction of runs "
-                                       f"converged / reversed by start, per heading slice ({(law == v).sum()} runs)"))  # fmt: skip
+            paths.append(
+                basin_heatmap(
+                    df[law == v],
+                    out / f"{prefix}basin_{v}.png",
+                    f"{prefix.rstrip('_') + ': ' if prefix else ''}{v} law: fraction of runs "
+                    f"converged / reversed by start, per heading slice ({(law == v).sum()} runs)",
+                )
+            )
     p = factor_plot(df, out / f"{prefix}factors.png")
     if p is not None:
         paths.append(p)

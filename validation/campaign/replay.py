@@ -32,8 +32,18 @@ __all__ = ["trajectory_of", "replay_row", "replay"]
 def trajectory_of(sim: Simulated) -> Trajectory:
     """The run as a :class:`validation.sim.simulate.Trajectory` (controller state recorded)."""
     res, k = sim.result, sim.result.completed
-    return Trajectory(sim.setup, f"c-{sim.run.precision}", sim.t[: k + 1], res.X, res.ctrl, res.tau,
-                      sim.ref[: k + 1], sim.lam[:k], sim.wall_time, k)  # fmt: skip
+    return Trajectory(
+        sim.setup,
+        f"c-{sim.run.precision}",
+        sim.t[: k + 1],
+        res.X,
+        res.ctrl,
+        res.tau,
+        sim.ref[: k + 1],
+        sim.lam[:k],
+        sim.wall_time,
+        k,
+    )
 
 
 def replay_row(run: RunSpec) -> tuple[dict[str, Any], Simulated]:
@@ -66,12 +76,16 @@ def replay(spec: CampaignSpec, run_id: int, out: Path, controller: Controller | 
     row = {"controller": cols.pop("controller"), **row, **cols}  # the table's row: its columns in its order
     traj = trajectory_of(sim)
     json_path = Path(out) / f"replay_{run_id}.json"
-    json_path.write_text(json.dumps({k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()}, indent=1))
+    json_path.write_text(
+        json.dumps({k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()}, indent=1)
+    )
     print(f"wrote {json_path}")
     if traj.completed == 0:
         print("warning: the run blew up at its first step: nothing to plot", file=sys.stderr)
         return 0
     fns = {f.name(): f for f in controller_functions(run.controller)}
-    png = plot_run(analyse(traj, fns["uuv_dsmc_rhs"], run.controller), Path(out) / f"replay_{run_id}.png", _title(run, row))
+    png = plot_run(
+        analyse(traj, fns["uuv_dsmc_rhs"], run.controller), Path(out) / f"replay_{run_id}.png", _title(run, row)
+    )
     print(f"wrote {png}")
     return 0

@@ -161,9 +161,10 @@ _PLANT_FACTOR = _Factor("x nominal", "factor on a nominal plant coefficient", lo
 #: factor's number). The current is constant and uniform over a run (validation/sim/plant.py).
 ENVIRONMENT: dict[str, _Factor] = {
     "current_speed": _Factor("m/s", "ocean current speed, earth frame (0: still water)", lo=0.0, hi=5.0),
-    "current_direction": _Factor("rad", "direction the current flows toward, from +x toward +y as psi", lo=-2 * math.pi,
-                                 hi=2 * math.pi),
-}  # fmt: skip
+    "current_direction": _Factor(
+        "rad", "direction the current flows toward, from +x toward +y as psi", lo=-2 * math.pi, hi=2 * math.pi
+    ),
+}
 
 
 #: The compensation factor's words: the controller's own delay_steps, the run's drawn delay, none.
@@ -171,9 +172,11 @@ COMPENSATION_RULES = ("config", "matched", "off")
 #: Factors drawn after the plant's, in draw order (a factor added later goes last: no earlier draw moves).
 LATE_FACTORS: dict[str, _Factor] = {
     "compensation": _Factor(
-        "periods", "controller's delay compensation, options.delay_steps: 'config' (its own), 'matched' (= delay) "
+        "periods",
+        "controller's delay compensation, options.delay_steps: 'config' (its own), 'matched' (= delay) "
         f"or an integer 0..{DELAY_STEPS_MAX} ('off' = 0)",
-        options=(*COMPENSATION_RULES, *range(DELAY_STEPS_MAX + 1))),
+        options=(*COMPENSATION_RULES, *range(DELAY_STEPS_MAX + 1)),
+    ),
 }
 
 
@@ -192,6 +195,8 @@ def compensation_steps(compensation: str, delay: int) -> int | None:
     if compensation == "matched":
         return int(delay)
     return int(compensation)
+
+
 _KINDS = ("value", "uniform", "choice", "grid", "linspace")
 
 
@@ -220,7 +225,9 @@ class Distribution:
 
 def _parse_distribution(key: str, raw: Any, factor: _Factor) -> Distribution:
     if not isinstance(raw, Mapping) or len(raw) != 1 or next(iter(raw)) not in _KINDS:
-        raise SpecError(f"{key} = {raw!r}: must be a table with exactly one of {', '.join(_KINDS)} (e.g. {{value = ...}})")
+        raise SpecError(
+            f"{key} = {raw!r}: must be a table with exactly one of {', '.join(_KINDS)} (e.g. {{value = ...}})"
+        )
     kind, v = next(iter(raw.items()))
     discrete = factor.options is not None
     if kind == "value":
@@ -238,8 +245,12 @@ def _parse_distribution(key: str, raw: Any, factor: _Factor) -> Distribution:
             raise SpecError(f"{key}.uniform: {key} takes integers; use choice or grid with {factor.allowed()}")
         values = tuple(v)
     else:  # linspace
-        if not (isinstance(v, list) and len(v) == 3 and isinstance(v[2], int) and not isinstance(v[2], bool) and v[2] >= 1):
-            raise SpecError(f"{key}.linspace = {v!r}: must be [lo, hi, n] with n an integer >= 1, lo <= hi, {factor.allowed()}")
+        if not (
+            isinstance(v, list) and len(v) == 3 and isinstance(v[2], int) and not isinstance(v[2], bool) and v[2] >= 1
+        ):
+            raise SpecError(
+                f"{key}.linspace = {v!r}: must be [lo, hi, n] with n an integer >= 1, lo <= hi, {factor.allowed()}"
+            )
         lo, hi, n = v
         for x in (lo, hi):
             if not factor.admits(x):
@@ -291,13 +302,21 @@ def _run_fields() -> list[tuple[Any, ...]]:
     """RunSpec's fields: the drawn factors, one ``f_<coefficient>`` per VehicleParams field, one
     ``noise_<sensor>`` per sensor, the seeds and the controller (a new vehicle field or sensor is drawn as is)."""
     return [
-        ("run_id", int), ("seed", int),  # campaign seed
-        ("scenario", str), ("variant", str), ("precision", str),
-        ("dt", float), ("duration", float),  # [s]
-        ("disturbance_scale", float), ("noise_scale", float),  # x (45), x [noise]
-        ("delay", int), ("lag", float),  # [control periods], [s]
+        ("run_id", int),
+        ("seed", int),  # campaign seed
+        ("scenario", str),
+        ("variant", str),
+        ("precision", str),
+        ("dt", float),
+        ("duration", float),  # [s]
+        ("disturbance_scale", float),
+        ("noise_scale", float),  # x (45), x [noise]
+        ("delay", int),
+        ("lag", float),  # [control periods], [s]
         ("compensation", str),  # 'config', 'matched' or N: the controller's delay_steps (compensation_steps)
-        ("along", float), ("cross", float), ("heading", float),  # [m], [m], [rad]
+        ("along", float),
+        ("cross", float),
+        ("heading", float),  # [m], [m], [rad]
         *((f"f_{n}", float) for n in PLANT_FACTORS),
         *((f"noise_{s}", float) for s in SENSORS),  # [SENSOR_UNITS]
         ("disturbance_seed", int),  # key of the disturbance noise of (45) in the C loop's generator
@@ -312,12 +331,13 @@ def _run_fields() -> list[tuple[Any, ...]]:
         ("reproduce_disturbance", bool, field(default=False)),
         # the plant simulated: the built-in model (1), or an external one (--plant: validation.sim.plants)
         ("plant", PlantRef, field(default=BUILTIN)),
-    ]  # fmt: skip
+    ]
 
 
 #: One closed-loop run: every drawn parameter, the seeds of its random sequences, the controller.
-RunSpec = make_dataclass("RunSpec", _run_fields(), bases=(_RunSpecMethods,), frozen=True,
-                         namespace={"__module__": __name__})  # fmt: skip
+RunSpec = make_dataclass(
+    "RunSpec", _run_fields(), bases=(_RunSpecMethods,), frozen=True, namespace={"__module__": __name__}
+)
 RunSpec.__doc__ = """One closed-loop run: every drawn parameter, the seeds of its random sequences, the controller.
 
 Initial pose relative to the reference at t = 0 (its tangent frame):
@@ -386,11 +406,21 @@ class CampaignSpec:
         base = _with_variant(self.base, v["variant"])
         n = compensation_steps(comp, int(v["delay"]))
         return RunSpec(
-            run_id=int(run_id), seed=int(seed), scenario=v["scenario"], variant=v["variant"], precision=v["precision"],
-            dt=float(v["dt"]), duration=float(duration), disturbance_scale=float(v["disturbance_scale"]),
-            noise_scale=float(v["noise_scale"]), delay=int(v["delay"]), lag=float(v["lag"]), compensation=comp,
+            run_id=int(run_id),
+            seed=int(seed),
+            scenario=v["scenario"],
+            variant=v["variant"],
+            precision=v["precision"],
+            dt=float(v["dt"]),
+            duration=float(duration),
+            disturbance_scale=float(v["disturbance_scale"]),
+            noise_scale=float(v["noise_scale"]),
+            delay=int(v["delay"]),
+            lag=float(v["lag"]),
+            compensation=comp,
             along=float(v["along"]),
-            cross=float(v["cross"]), heading=float(v["heading"]),
+            cross=float(v["cross"]),
+            heading=float(v["heading"]),
             **{f"f_{n}": float(v[f"plant.{n}"]) for n in PLANT_FACTORS},
             **{f"noise_{s}": float(v["noise_scale"]) * sd for s, sd in zip(SENSORS, self.noise)},
             disturbance_seed=_key(dist_ss),
@@ -400,7 +430,7 @@ class CampaignSpec:
             current_direction=float(v["current_direction"]),
             controller=base if n is None else _with_delay_steps(base, n),
             plant=self.plant,
-        )  # fmt: skip
+        )
 
     def with_(self, **changes: Any) -> "CampaignSpec":
         return replace(self, **changes)
@@ -456,7 +486,9 @@ def _number(key: str, v: Any, ok: Any, statement: str, integer: bool = False) ->
     return int(v) if integer else float(v)
 
 
-def parse_spec(data: Mapping[str, Any], defaults: Mapping[str, Any] | None = None, source: str = "<spec>") -> CampaignSpec:
+def parse_spec(
+    data: Mapping[str, Any], defaults: Mapping[str, Any] | None = None, source: str = "<spec>"
+) -> CampaignSpec:
     """A :class:`CampaignSpec` from TOML data; keys absent fall back to ``defaults`` (the default spec's data)."""
     # [tune] holds the gain tuner's settings (validation.tune.settings checks it); the campaign ignores it
     _check_keys("spec", data, ("campaign", "draw", "noise", "tune"))

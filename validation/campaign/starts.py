@@ -23,8 +23,10 @@ START_CLASSES = (
     ("facing away, behind", False, False),
 )
 #: What the labels mean, for the reports' text.
-START_CLASS_DEFINITION = ("facing along: |psi_e(0)| <= pi/2, away: > pi/2; ahead: along > 0 (the start is ahead of "
-                          "the reference point), behind: along <= 0")  # fmt: skip
+START_CLASS_DEFINITION = (
+    "facing along: |psi_e(0)| <= pi/2, away: > pi/2; ahead: along > 0 (the start is ahead of "
+    "the reference point), behind: along <= 0"
+)
 
 
 def start_masks(df: pd.DataFrame) -> list[tuple[str, pd.Series]]:

@@ -63,8 +63,14 @@ def paired_difference(both: int, b_only: int, a_only: int, neither: int, z: floa
     return (d, max(-1.0, lower), min(1.0, upper))
 
 
-def paired_bootstrap_ratio(a: np.ndarray, b: np.ndarray, seed: int, resamples: int = 2000, level: float = 0.95,
-                           statistic: Callable[..., np.ndarray] = np.median) -> tuple[float, float, float]:
+def paired_bootstrap_ratio(
+    a: np.ndarray,
+    b: np.ndarray,
+    seed: int,
+    resamples: int = 2000,
+    level: float = 0.95,
+    statistic: Callable[..., np.ndarray] = np.median,
+) -> tuple[float, float, float]:
     """(stat(b) / stat(a), lower, upper): a ratio of two controllers' statistics (median by default) over
     the same runs, with the percentile interval of the paired bootstrap.
 

@@ -67,8 +67,10 @@ def _difference(there: dict[str, str], here: dict[str, str]) -> str:
     named = []
     for k in keys[:3]:
         if k == "code":
-            named.append(f"the code that computes a run changed (generated C, the loop, the law or the metrics: "
-                         f"{there.get(k)} there, {here.get(k)} here)")  # fmt: skip
+            named.append(
+                f"the code that computes a run changed (generated C, the loop, the law or the metrics: "
+                f"{there.get(k)} there, {here.get(k)} here)"
+            )
         else:
             named.append(f"{k} = {there.get(k, '(absent)')} there, {here.get(k, '(absent)')} here")
     more = f"; and {len(keys) - 3} more" if len(keys) > 3 else ""
@@ -213,24 +215,32 @@ class Store:
         way_out = "rerun with --fresh to discard them, or choose another --out"
         undescribed = self.parts.is_dir() and any(self.parts.iterdir()) and self._parts_meta() is None
         if self._legacy_parts() or undescribed:
-            raise CampaignMismatch(f"--out {self.out}: {self.parts} holds chunks of an unfinished campaign that an "
-                                   f"earlier version of this command wrote (their campaign cannot be compared); "
-                                   f"{way_out}")  # fmt: skip
+            raise CampaignMismatch(
+                f"--out {self.out}: {self.parts} holds chunks of an unfinished campaign that an "
+                f"earlier version of this command wrote (their campaign cannot be compared); "
+                f"{way_out}"
+            )
         meta = self._parts_meta()
         if meta is not None and meta.get("identity") != identity:
             n = _count(_union((p.first, p.stop) for p in self._part_files()))
-            raise CampaignMismatch(f"--out {self.out}: {self.parts} holds {n:,} finished runs of another campaign "
-                                   f"({_difference(meta.get('identity', {}), identity)}); {way_out}")  # fmt: skip
+            raise CampaignMismatch(
+                f"--out {self.out}: {self.parts} holds {n:,} finished runs of another campaign "
+                f"({_difference(meta.get('identity', {}), identity)}); {way_out}"
+            )
         if self.table.is_file():
             tmeta = self.table_meta()
             if tmeta is None:
-                raise CampaignMismatch(f"--out {self.out}: {self.table} does not say which campaign it holds (an "
-                                       f"earlier version wrote it); {way_out}")  # fmt: skip
+                raise CampaignMismatch(
+                    f"--out {self.out}: {self.table} does not say which campaign it holds (an "
+                    f"earlier version wrote it); {way_out}"
+                )
             if tmeta.get("identity") != identity:
                 diff = _difference(tmeta.get("identity", {}), identity)
                 rows = tmeta.get("rows", 0)
-                raise CampaignMismatch(f"--out {self.out}: {self.table} holds {rows:,} finished runs of another "
-                                       f"campaign ({diff}); {way_out}")  # fmt: skip
+                raise CampaignMismatch(
+                    f"--out {self.out}: {self.table} holds {rows:,} finished runs of another "
+                    f"campaign ({diff}); {way_out}"
+                )
 
     def done(self, key: str) -> list[tuple[int, int]]:
         """Run-id ranges of controller ``key`` already on disk (parts and finished table)."""
@@ -313,18 +323,26 @@ class Store:
                     tail = pd.read_parquet(p.path)
                     self.write(p.key, runs, p.stop, tail[tail["run_id"] >= runs])
                 merged.append(p.path)
-        meta = {"format": _FORMAT, "identity": identity, "rows": len(table), "runs": runs,
-                "controllers": [{"label": c.label, "key": c.key, "source": c.source, "digest": c.digest()}
-                                for c in controllers]}  # fmt: skip
+        meta = {
+            "format": _FORMAT,
+            "identity": identity,
+            "rows": len(table),
+            "runs": runs,
+            "controllers": [
+                {"label": c.label, "key": c.key, "source": c.source, "digest": c.digest()} for c in controllers
+            ],
+        }
         _write_atomic(self.table, lambda p: _write_table(table, p, meta))
         for path in merged:
             path.unlink(missing_ok=True)
         lines = []
         for p_key, p_ranges in self._left_in_parts().items():
             label = self._label_of(p_key)
-            lines.append(f"{_count(p_ranges):,} finished runs outside this campaign kept in {self.parts / p_key} "
-                         f"(runs {_say_ranges(p_ranges)} of `{label}`): a rerun that includes them reuses "
-                         "them")  # fmt: skip
+            lines.append(
+                f"{_count(p_ranges):,} finished runs outside this campaign kept in {self.parts / p_key} "
+                f"(runs {_say_ranges(p_ranges)} of `{label}`): a rerun that includes them reuses "
+                "them"
+            )
         if not lines:
             shutil.rmtree(self.parts, ignore_errors=True)
         return table, lines

@@ -50,14 +50,23 @@ def report_lines(results, drawn_delay: dict[int, int], stiff: dict[str, dict[str
     n = len({r.run_id for r in results})
     L = [f"# Delay compensation, phase 1: {label}", ""]
     if stiff:
-        L += ["## Issue 23's circle (dt 0.1 s, stiff gains k1 4, k2 2, c1 2, ws1 20), e RMS last quarter [m]", "",
-              "| predictor | " + " | ".join(stiff["none"]) + " |", "|---|" + "---|" * len(stiff["none"])]  # fmt: skip
+        L += [
+            "## Issue 23's circle (dt 0.1 s, stiff gains k1 4, k2 2, c1 2, ws1 20), e RMS last quarter [m]",
+            "",
+            "| predictor | " + " | ".join(stiff["none"]) + " |",
+            "|---|" + "---|" * len(stiff["none"]),
+        ]
         for model, row in stiff.items():
             L.append(f"| {model} | " + " | ".join(f"{v:.4f}" for v in row.values()) + " |")
         L.append("")
-    L += [f"## Mismatch: true delay x compensation, {n} draws of the default spec (paired)", "",
-          "Median e RMS over the last quarter [m] (90th percentile); non-finite runs counted in the cell.", "",
-          "| true delay \\ compensation | 0 | 1 | 2 |", "|---|---|---|---|"]  # fmt: skip
+    L += [
+        f"## Mismatch: true delay x compensation, {n} draws of the default spec (paired)",
+        "",
+        "Median e RMS over the last quarter [m] (90th percentile); non-finite runs counted in the cell.",
+        "",
+        "| true delay \\ compensation | 0 | 1 | 2 |",
+        "|---|---|---|---|",
+    ]
     for d in (0, 1, 2):
         cells = []
         for c in (0, 1, 2):
@@ -72,15 +81,23 @@ def report_lines(results, drawn_delay: dict[int, int], stiff: dict[str, dict[str
     cls = {d: [r for r in _cell(results, d, d) if drawn_delay[r.run_id] == d] for d in (0, 2)}
     c0, c2 = (_median(cls[d], lambda r: r.e_rms) for d in (0, 2))
     ok = lambda x: "met" if x <= TARGET_RATIO else "MISSED"  # noqa: E731
-    L += ["", "## Target preview (issue 23): matched compensation, delay-2 median <= 1.2 x delay-0 median", "",
-          "| comparison | delay 0 [m] | delay 2 [m] | ratio | target |", "|---|---|---|---|---|",
-          f"| paired: every draw at delay 0 (comp 0) and at delay 2 (comp 2) | {m00:.4f} | {m22:.4f} | {m22 / m00:.3f} | {ok(m22 / m00)} |",
-          f"| classes: draws whose drawn delay is 0 / 2 ({len(cls[0])} / {len(cls[2])} runs), matched | {c0:.4f} | {c2:.4f} | {c2 / c0:.3f} | {ok(c2 / c0)} |",
-          f"| paired, uncompensated: delay 2 with comp 0 | {m00:.4f} | {m20:.4f} | {m20 / m00:.3f} | {ok(m20 / m00)} |",
-          ""]  # fmt: skip
-    L += ["## The predictor's disturbance model: nominal (1) alone or with the tau_w implied by F_hat (matched cells)", "",
-          "| delay = comp | model | median e RMS [m] | runs where F_hat is better | median RMS of the predicted position's error [m] |",
-          "|---|---|---|---|---|"]  # fmt: skip
+    L += [
+        "",
+        "## Target preview (issue 23): matched compensation, delay-2 median <= 1.2 x delay-0 median",
+        "",
+        "| comparison | delay 0 [m] | delay 2 [m] | ratio | target |",
+        "|---|---|---|---|---|",
+        f"| paired: every draw at delay 0 (comp 0) and at delay 2 (comp 2) | {m00:.4f} | {m22:.4f} | {m22 / m00:.3f} | {ok(m22 / m00)} |",
+        f"| classes: draws whose drawn delay is 0 / 2 ({len(cls[0])} / {len(cls[2])} runs), matched | {c0:.4f} | {c2:.4f} | {c2 / c0:.3f} | {ok(c2 / c0)} |",
+        f"| paired, uncompensated: delay 2 with comp 0 | {m00:.4f} | {m20:.4f} | {m20 / m00:.3f} | {ok(m20 / m00)} |",
+        "",
+    ]
+    L += [
+        "## The predictor's disturbance model: nominal (1) alone or with the tau_w implied by F_hat (matched cells)",
+        "",
+        "| delay = comp | model | median e RMS [m] | runs where F_hat is better | median RMS of the predicted position's error [m] |",
+        "|---|---|---|---|---|",
+    ]
     for d in (1, 2):
         nom = {r.run_id: r for r in _cell(results, d, d)}
         fh = {r.run_id: r for r in _cell(results, d, d, "F_hat")}
@@ -88,9 +105,12 @@ def report_lines(results, drawn_delay: dict[int, int], stiff: dict[str, dict[str
             continue
         better = sum(fh[i].e_rms < nom[i].e_rms for i in fh)
         for model, rows in (("nominal", nom), ("F_hat", fh)):
-            L.append(f"| {d} | {model} | {_median(list(rows.values()), lambda r: r.e_rms):.4f} | "
-                     + (f"{better} of {len(fh)}" if model == "F_hat" else "") + " | "
-                     + f"{_median(list(rows.values()), lambda r: r.pred_pos_rms):.2e} |")  # fmt: skip
+            L.append(
+                f"| {d} | {model} | {_median(list(rows.values()), lambda r: r.e_rms):.4f} | "
+                + (f"{better} of {len(fh)}" if model == "F_hat" else "")
+                + " | "
+                + f"{_median(list(rows.values()), lambda r: r.pred_pos_rms):.2e} |"
+            )
     return L + [""]
 
 
@@ -112,8 +132,14 @@ def plot_mismatch(path: Path, results, title: str) -> Path:
     ax.set_yscale("log")
     ax.set_ylabel("e RMS, last quarter [m]")
     for i, vals in enumerate(data, 1):
-        ax.annotate(f"{np.median(vals):.3f}", (i, np.median(vals)), xytext=(0, 4), textcoords="offset points",
-                    ha="center", fontsize=7)  # fmt: skip
+        ax.annotate(
+            f"{np.median(vals):.3f}",
+            (i, np.median(vals)),
+            xytext=(0, 4),
+            textcoords="offset points",
+            ha="center",
+            fontsize=7,
+        )
     ax.set_title(title, fontsize=9)
     fig.savefig(path, dpi=120)
     return path
@@ -155,7 +181,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=None, help="campaign seed, >= 0 (default: the spec's, 2015)")
     ap.add_argument("--config", type=Path, default=None, help="controller configuration TOML (default: the paper's)")
     ap.add_argument("--out", type=Path, default=None, help="folder for delay.md, cells.csv, mismatch.png")
-    ap.add_argument("--limits", action="store_true", help="what limits matched compensation (factor by factor, horizon)")
+    ap.add_argument(
+        "--limits", action="store_true", help="what limits matched compensation (factor by factor, horizon)"
+    )
     args = ap.parse_args(argv)
     if not 1 <= args.runs <= MAX_RUNS:
         ap.error(f"--runs {args.runs}: must be 1 to {MAX_RUNS}")
@@ -172,8 +200,11 @@ def main(argv: list[str] | None = None) -> int:
     for note in notes:  # what model (1) neglects of [vehicle] M, D (symbolic.cli prints the same)
         print(f"warning: --config {note}", file=sys.stderr)
     if controller.options.delay_steps != 0:
-        print(f"error: --config {args.config}: options.delay_steps = {controller.options.delay_steps}; the study sets "
-              "the compensation per cell, leave it 0", file=sys.stderr)  # fmt: skip
+        print(
+            f"error: --config {args.config}: options.delay_steps = {controller.options.delay_steps}; the study sets "
+            "the compensation per cell, leave it 0",
+            file=sys.stderr,
+        )
         return 2
 
     from validation.campaign.spec import load_spec

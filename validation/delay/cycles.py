@@ -70,14 +70,19 @@ def step_status_with_history(cfg: Config, name: str) -> ca.Function:
     inputs = [vecs["eta"], vecs["nu"], vecs["ctrl"], hv, vecs["ref"], dt]
     outs = ca.cse([ca.vertcat(*nxt[:k]), ca.vertcat(nxt[0], nxt[1]), ca.vertcat(*step.flags), ca.vertcat(*nxt[k:])])
     outs = reciprocal_divisions(inputs, outs)
-    return ca.Function(name, inputs, outs, ["eta", "nu", "ctrl", "hist", "ref", "dt"], ["ctrl_next", "tau", "flags", "hist_next"])
+    return ca.Function(
+        name, inputs, outs, ["eta", "nu", "ctrl", "hist", "ref", "dt"], ["ctrl_next", "tau", "flags", "hist_next"]
+    )
 
 
 def _harness(entry: str, n_hist: int, n_rows: int, rows: np.ndarray) -> str:
     bits = np.asarray(rows, dtype=np.float32).view(np.uint32)
     data = ",\n".join("  {" + ", ".join(f"0x{b:08x}u" for b in row) + "}" for row in bits)
-    hist = (f"float h[{n_hist}]; for (k = 0; k < {n_hist}; k += 3) {{ h[k] = v[6]; h[k + 1] = v[7]; h[k + 2] = v[17]; }}"
-            if n_hist else "")  # fmt: skip
+    hist = (
+        f"float h[{n_hist}]; for (k = 0; k < {n_hist}; k += 3) {{ h[k] = v[6]; h[k + 1] = v[7]; h[k + 2] = v[17]; }}"
+        if n_hist
+        else ""
+    )
     args = "v, v + 3, v + 6, h, v + 11, v + 17" if n_hist else "v, v + 3, v + 6, v + 11, v + 17"
     return f"""/* Written by validation/delay/cycles.py: {entry} once per row from one call site (QEMU trace). */
 #include <stdint.h>
@@ -112,13 +117,22 @@ def _image(tc: Toolchain, build: Path, entry: str, n_hist: int, rows: np.ndarray
     src = build / f"trace_{entry}.c"
     src.write_text(_harness(entry, n_hist, len(rows), rows))
     inc = (f"-I{build}", f"-I{CSRC_PIL}")
-    objs = [tc.compile(src, build / f"trace_{entry}.o", flags + inc), tc.compile(CSRC_PIL / "startup.c", build / "startup.o", flags + inc),
-            tc.compile(build / "dly_f32.c", build / "dly_f32.o", flags + inc)]  # fmt: skip
-    elf = tc.link(objs, build / f"trace_{entry}.elf", (*flags, *LINK_FLAGS, f"-T{CSRC_PIL / 'm4f.ld'}", "-nostdlib"),
-                  ("-lm", "-lc", "-lgcc"))  # fmt: skip
+    objs = [
+        tc.compile(src, build / f"trace_{entry}.o", flags + inc),
+        tc.compile(CSRC_PIL / "startup.c", build / "startup.o", flags + inc),
+        tc.compile(build / "dly_f32.c", build / "dly_f32.o", flags + inc),
+    ]
+    elf = tc.link(
+        objs,
+        build / f"trace_{entry}.elf",
+        (*flags, *LINK_FLAGS, f"-T{CSRC_PIL / 'm4f.ld'}", "-nostdlib"),
+        ("-lm", "-lc", "-lgcc"),
+    )
     objdump = shutil.which("arm-none-eabi-objdump")
     if objdump is None:
-        raise ToolchainMissing("the cycle estimate needs arm-none-eabi-objdump: install with `apt-get install gcc-arm-none-eabi`")
+        raise ToolchainMissing(
+            "the cycle estimate needs arm-none-eabi-objdump: install with `apt-get install gcc-arm-none-eabi`"
+        )
     text = subprocess.run([objdump, "-d", str(elf)], capture_output=True, text=True, check=True).stdout
     insns = parse_objdump(text)
     m = re.search(rf"^([0-9a-f]+) <{entry}>:", text, re.M)
@@ -150,15 +164,22 @@ def step_cycles(n: int, rows: np.ndarray, build: Path, cfg: Config | None = None
     build.mkdir(parents=True, exist_ok=True)
     tc = find_toolchain()
     flags = makefile_flags(GENERATED / "Makefile")
-    fns = [step_status_function(cfg, "dly_step0"), step_status_with_history(cfg.with_options(delay_steps=n), "dly_stepN")]
-    for fname, text in emit_c(fns, cfg, CodegenOptions(name="dly_f32", casadi_real="float"), "delay cost estimate").items():
+    fns = [
+        step_status_function(cfg, "dly_step0"),
+        step_status_with_history(cfg.with_options(delay_steps=n), "dly_stepN"),
+    ]
+    for fname, text in emit_c(
+        fns, cfg, CodegenOptions(name="dly_f32", casadi_real="float"), "delay cost estimate"
+    ).items():
         (build / fname).write_text(text)
     out = {}
     for entry, nh in (("dly_step0", 0), ("dly_stepN", 3 * n)):
         img = _image(tc, build, entry, nh, rows, flags)
         out[entry] = trace_calls(tc, img, len(rows))
     sizes = {}
-    nm = subprocess.run([tc.nm, "-S", "--size-sort", str(build / "dly_f32.o")], capture_output=True, text=True, check=True).stdout
+    nm = subprocess.run(
+        [tc.nm, "-S", "--size-sort", str(build / "dly_f32.o")], capture_output=True, text=True, check=True
+    ).stdout
     for line in nm.splitlines():
         parts = line.split()
         if len(parts) == 4:
@@ -169,7 +190,9 @@ def step_cycles(n: int, rows: np.ndarray, build: Path, cfg: Config | None = None
 @cli.command
 def main(argv: list[str] | None = None) -> int:
     ap = cli.parser("python -m validation.delay.cycles", __doc__.splitlines()[0])
-    ap.add_argument("--rows", type=int, default=100, help="recorded closed-loop rows to trace, evenly spread (default 100)")
+    ap.add_argument(
+        "--rows", type=int, default=100, help="recorded closed-loop rows to trace, evenly spread (default 100)"
+    )
     ap.add_argument("--n", type=int, nargs="+", default=[1, 2, 10], help="delay_steps values (default 1 2 10)")
     ap.add_argument("--build", type=Path, default=None, help="build folder (default: a temporary one)")
     args = ap.parse_args(argv)
@@ -186,15 +209,22 @@ def main(argv: list[str] | None = None) -> int:
             build = args.build or Path(tmp)
             rows = recorded_inputs(None, build / "closed_loop").rows()
             rows = rows[np.linspace(0, len(rows) - 1, args.rows).astype(int)]
-            print(f"float32 step on the Cortex-M4F, {args.rows} recorded rows, P = {P_NOMINAL} (TRM timings over the QEMU trace)")
-            print("| delay_steps | step0 [cycles] | stepN [cycles] | added | ctl_step(N) estimate | x ctl_step(0) | stepN code [bytes] |")
+            print(
+                f"float32 step on the Cortex-M4F, {args.rows} recorded rows, P = {P_NOMINAL} (TRM timings over the QEMU trace)"
+            )
+            print(
+                "| delay_steps | step0 [cycles] | stepN [cycles] | added | ctl_step(N) estimate | x ctl_step(0) | stepN code [bytes] |"
+            )
             print("|---|---|---|---|---|---|---|")
             for n in args.n:
                 r = step_cycles(n, rows, build / f"n{n}")
                 add = r.mean("stepN") - r.mean("step0")
                 est = CTL_STEP_N0 + add
-                print(f"| {n} | {r.mean('step0'):.0f} | {r.mean('stepN'):.0f} | {add:.0f} | {est:.0f} | "
-                      f"{est / CTL_STEP_N0:.2f} | {r.code_bytes.get('dly_stepN', 0)} |", flush=True)  # fmt: skip
+                print(
+                    f"| {n} | {r.mean('step0'):.0f} | {r.mean('stepN'):.0f} | {add:.0f} | {est:.0f} | "
+                    f"{est / CTL_STEP_N0:.2f} | {r.code_bytes.get('dly_stepN', 0)} |",
+                    flush=True,
+                )
     except ToolchainMissing as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

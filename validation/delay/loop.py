@@ -33,8 +33,16 @@ from validation.host.build import build_shared
 from validation.sim.campaign_loop import emit_campaign_plant
 from validation.sim.plant import PLANT_PARAMS
 
-__all__ = ["BOX", "DISTURBANCE_MODELS", "MAX_DELAY", "lumped_disturbance_estimate", "controller_function",
-           "LoopRun", "DelayLoop", "delay_loop"]  # fmt: skip
+__all__ = [
+    "BOX",
+    "DISTURBANCE_MODELS",
+    "MAX_DELAY",
+    "lumped_disturbance_estimate",
+    "controller_function",
+    "LoopRun",
+    "DelayLoop",
+    "delay_loop",
+]
 
 CSRC = Path(__file__).resolve().parent / "csrc"
 #: The prediction's box: the C API's input domain (codegen/domain.py).
@@ -77,10 +85,18 @@ def controller_function(cfg: Config, disturbance: str = "none", name: str = "del
     tau_w = lumped_disturbance_estimate(CASADI, cfg, s) if disturbance == "F_hat" else ZERO_DISTURBANCE
     step = controller_step(CASADI, cfg, s, [hv[i] for i in range(history_size(cfg))], dt, box=BOX, tau_w=tau_w)
     sig, k = step.signals, len(CTRL)
-    outs = [ca.vertcat(*step.ctrl_next[:k]), ca.vertcat(*step.ctrl_next[k:]) if n else ca.SX(0, 1),
-            ca.vertcat(sig.x, sig.y, sig.psi, sig.u, sig.v, sig.r)]  # fmt: skip
-    return ca.Function(name, [vecs["eta"], vecs["nu"], vecs["ctrl"], hv, vecs["ref"], dt], ca.cse(outs),
-                       ["eta", "nu", "ctrl", "hist", "ref", "dt"], ["ctrl_next", "hist_next", "pred"])  # fmt: skip
+    outs = [
+        ca.vertcat(*step.ctrl_next[:k]),
+        ca.vertcat(*step.ctrl_next[k:]) if n else ca.SX(0, 1),
+        ca.vertcat(sig.x, sig.y, sig.psi, sig.u, sig.v, sig.r),
+    ]
+    return ca.Function(
+        name,
+        [vecs["eta"], vecs["nu"], vecs["ctrl"], hv, vecs["ref"], dt],
+        ca.cse(outs),
+        ["eta", "nu", "ctrl", "hist", "ref", "dt"],
+        ["ctrl_next", "hist_next", "pred"],
+    )
 
 
 @dataclass
@@ -112,16 +128,30 @@ class DelayLoop:
         self._fn = fn
 
     def run(
-        self, dt: float, t: np.ndarray, ref: np.ndarray, p: np.ndarray, x0: np.ndarray, lam: np.ndarray,
-        noise: np.ndarray | None = None, delay: int = 0, lag: float = 0.0, hist0: np.ndarray | None = None,
-    ) -> LoopRun:  # fmt: skip
+        self,
+        dt: float,
+        t: np.ndarray,
+        ref: np.ndarray,
+        p: np.ndarray,
+        x0: np.ndarray,
+        lam: np.ndarray,
+        noise: np.ndarray | None = None,
+        delay: int = 0,
+        lag: float = 0.0,
+        hist0: np.ndarray | None = None,
+    ) -> LoopRun:
         """One run from plant state ``x0``; ``delay`` periods of measurement delay, actuator lag ``lag`` [s] (0: none)."""
         n = len(t) - 1
         nh = history_size(self.cfg)
         if not 0 <= delay <= MAX_DELAY:
             raise ValueError(f"delay {delay}: must be 0 to {MAX_DELAY} control periods")
-        arrays = {"t": (t, (n + 1,)), "ref": (ref, (n + 1, 6)), "p": (p, (len(PLANT_PARAMS),)), "x0": (x0, (6,)),
-                  "lam": (lam, (n, 3))}  # fmt: skip
+        arrays = {
+            "t": (t, (n + 1,)),
+            "ref": (ref, (n + 1, 6)),
+            "p": (p, (len(PLANT_PARAMS),)),
+            "x0": (x0, (6,)),
+            "lam": (lam, (n, 3)),
+        }
         if noise is not None:
             arrays["noise"] = (noise, (n + 1, 6))
         if hist0 is not None:
@@ -131,8 +161,23 @@ class DelayLoop:
                 raise ValueError(f"{key}: need a C-contiguous float64 array of shape {shape}, got {a.shape} {a.dtype}")
         X, tau, pred = np.empty((n + 1, 6)), np.empty((n, 2)), np.empty((n, 6))
         inv_lag = 1.0 / lag if lag > 0 else 0.0
-        done = self._fn(n, float(dt), int(delay), nh, inv_lag, _ptr(t), _ptr(ref), _ptr(p), _ptr(x0), _ptr(lam),
-                        _ptr(noise), _ptr(hist0), _ptr(X), _ptr(tau), _ptr(pred))  # fmt: skip
+        done = self._fn(
+            n,
+            float(dt),
+            int(delay),
+            nh,
+            inv_lag,
+            _ptr(t),
+            _ptr(ref),
+            _ptr(p),
+            _ptr(x0),
+            _ptr(lam),
+            _ptr(noise),
+            _ptr(hist0),
+            _ptr(X),
+            _ptr(tau),
+            _ptr(pred),
+        )
         if done < 0:
             raise RuntimeError(f"{self.library}: delay_loop reported an error (a generated function or its arguments)")
         return LoopRun(done, X[: done + 1], tau[:done], pred[:done])
@@ -161,7 +206,10 @@ def delay_loop(cfg: Config, disturbance: str = "none") -> DelayLoop:
     cg = ca.CodeGenerator("delay_ctl.c", {"with_header": True, "casadi_int": "int"})
     cg.add(controller_function(cfg, disturbance))
     cg.generate(str(d) + "/")
-    lib = build_shared([CSRC / "delay_loop.c", d / "delay_ctl.c", root / "uuv_campaign_plant.c"], d / "libdelay_loop.so",
-                       extra_flags=(f"-I{d}", f"-I{root}"))  # fmt: skip
+    lib = build_shared(
+        [CSRC / "delay_loop.c", d / "delay_ctl.c", root / "uuv_campaign_plant.c"],
+        d / "libdelay_loop.so",
+        extra_flags=(f"-I{d}", f"-I{root}"),
+    )
     _BUILT[key] = loop = DelayLoop(lib, cfg, disturbance)
     return loop

@@ -37,8 +37,21 @@ from validation.sim.simulate import Setup
 
 from .loop import LoopRun, delay_loop
 
-__all__ = ["STIFF", "CELLS", "REMOVALS", "breakdown", "horizon_growth", "RunInputs", "run_inputs", "e_rms", "CellResult", "run_cell", "circle_stiff", "mismatch",
-           "progress_line"]
+__all__ = [
+    "STIFF",
+    "CELLS",
+    "REMOVALS",
+    "breakdown",
+    "horizon_growth",
+    "RunInputs",
+    "run_inputs",
+    "e_rms",
+    "CellResult",
+    "run_cell",
+    "circle_stiff",
+    "mismatch",
+    "progress_line",
+]
 
 #: The issue's hand-picked stiff gains: k1 4, k2 2, c1 2, ws1 20, the rest the paper's.
 STIFF = dataclasses.replace(Gains(), k1=4.0, k2=2.0, c1=2.0, ws1=20.0)
@@ -71,10 +84,20 @@ def run_inputs(run: RunSpec) -> RunInputs:
     std = run.noise_std
     noise = None
     if any(s != 0.0 for s in std):
-        noise = np.column_stack([s * gen.gaussian(run.noise_seed, i, n + 1) if s != 0.0 else np.zeros(n + 1)
-                                 for i, s in enumerate(std)])  # fmt: skip
-    return RunInputs(run.dt, run.duration, t, setup.reference.ref(t), np.array(plant_parameters(setup.plant)),
-                     np.array(setup.offset.plant_state(setup.reference), dtype=float), lam, noise, run.lag)  # fmt: skip
+        noise = np.column_stack(
+            [s * gen.gaussian(run.noise_seed, i, n + 1) if s != 0.0 else np.zeros(n + 1) for i, s in enumerate(std)]
+        )
+    return RunInputs(
+        run.dt,
+        run.duration,
+        t,
+        setup.reference.ref(t),
+        np.array(plant_parameters(setup.plant)),
+        np.array(setup.offset.plant_state(setup.reference), dtype=float),
+        lam,
+        noise,
+        run.lag,
+    )
 
 
 def e_rms(res: LoopRun, ref: np.ndarray, t: np.ndarray, duration: float, which: str = "last") -> float:
@@ -108,18 +131,23 @@ class CellResult:
     pred_pos_rms: float
 
 
-def run_cell(run: RunSpec, inputs: RunInputs, delay: int, comp: int, controller: Config, disturbance: str = "none") -> CellResult:
+def run_cell(
+    run: RunSpec, inputs: RunInputs, delay: int, comp: int, controller: Config, disturbance: str = "none"
+) -> CellResult:
     """``run`` with true delay ``delay`` and ``controller`` compensating ``comp`` periods."""
     cfg = controller.with_options(variant=run.variant, delay_steps=comp)
-    res = delay_loop(cfg, disturbance).run(inputs.dt, inputs.t, inputs.ref, inputs.p, inputs.x0, inputs.lam,
-                                           inputs.noise, delay=delay, lag=inputs.lag)  # fmt: skip
+    res = delay_loop(cfg, disturbance).run(
+        inputs.dt, inputs.t, inputs.ref, inputs.p, inputs.x0, inputs.lam, inputs.noise, delay=delay, lag=inputs.lag
+    )
     n = len(inputs.t) - 1
     k = res.completed
     dpos = res.pred[:k, :2] - res.X[:k, :2]
     if inputs.noise is not None:  # the measurement of step j is X[j - delay] + noise[j]
         dpos = dpos - inputs.noise[:k, :2]
     pred = float(np.sqrt(np.mean(np.sum(dpos**2, axis=1)))) if k else math.nan
-    return CellResult(run.run_id, delay, comp, disturbance, e_rms(res, inputs.ref, inputs.t, inputs.duration), k == n, pred)
+    return CellResult(
+        run.run_id, delay, comp, disturbance, e_rms(res, inputs.ref, inputs.t, inputs.duration), k == n, pred
+    )
 
 
 def circle_stiff(delay: int = 2, gains: Gains = STIFF, disturbance: str = "none") -> dict[str, float]:
@@ -137,21 +165,28 @@ def circle_stiff(delay: int = 2, gains: Gains = STIFF, disturbance: str = "none"
         res = delay_loop(base.with_options(delay_steps=n), disturbance).run(0.1, t, ref, p, x0, lam, delay=d)
         return e_rms(res, ref, t, s.horizon)
 
-    return {"no delay": one(0, 0), f"delay {delay}, uncompensated": one(delay, 0),
-            f"delay {delay}, compensated {delay}": one(delay, delay)}  # fmt: skip
+    return {
+        "no delay": one(0, 0),
+        f"delay {delay}, uncompensated": one(delay, 0),
+        f"delay {delay}, compensated {delay}": one(delay, delay),
+    }
 
 
 #: The cells of :func:`mismatch`: (true delay, compensation, disturbance model) for delays and compensations
 #: 0, 1, 2 with the nominal predictor, and the matched cells again with the F_hat model.
 CELLS: tuple[tuple[int, int, str], ...] = (
-    *((d, c, "none") for d in (0, 1, 2) for c in (0, 1, 2)), (1, 1, "F_hat"), (2, 2, "F_hat"),
+    *((d, c, "none") for d in (0, 1, 2) for c in (0, 1, 2)),
+    (1, 1, "F_hat"),
+    (2, 2, "F_hat"),
 )
 
 
 def mismatch(
-    runs: Sequence[RunSpec], controller: Config, cells: Sequence[tuple[int, int, str]] = CELLS,
+    runs: Sequence[RunSpec],
+    controller: Config,
+    cells: Sequence[tuple[int, int, str]] = CELLS,
     on_run: Callable[[int, list[CellResult]], None] | None = None,
-) -> list[CellResult]:  # fmt: skip
+) -> list[CellResult]:
     """Every run in every (true delay, compensation, disturbance model) cell, the draw's own delay replaced.
 
     ``on_run(i, results)`` after each run (progress, saving): a KeyboardInterrupt then loses only the run
@@ -192,8 +227,9 @@ def breakdown(runs: Sequence[RunSpec], controller: Config) -> list[tuple[str, fl
     return out
 
 
-def horizon_growth(runs: Sequence[RunSpec], controller: Config, ns: Sequence[int] = (1, 2, 5, 10), dt: float = 0.1
-                   ) -> list[tuple[int, float, float, float, float]]:  # fmt: skip
+def horizon_growth(
+    runs: Sequence[RunSpec], controller: Config, ns: Sequence[int] = (1, 2, 5, 10), dt: float = 0.1
+) -> list[tuple[int, float, float, float, float]]:
     """Per N, ``runs`` at ``dt``: median e RMS undelayed, delay N compensated, delay N uncompensated, and the
     median RMS error of the predicted position (the sensor's own noise taken out)."""
     out = []
@@ -203,8 +239,15 @@ def horizon_growth(runs: Sequence[RunSpec], controller: Config, ns: Sequence[int
     for n in ns:
         comp = [run_cell(r, i, n, n, controller) for r, i in zip(runs, inputs)]
         unc = [run_cell(r, i, n, 0, controller).e_rms for r, i in zip(runs, inputs)]
-        out.append((n, base, float(np.median([c.e_rms for c in comp])), float(np.median(unc)),
-                    float(np.median([c.pred_pos_rms for c in comp]))))  # fmt: skip
+        out.append(
+            (
+                n,
+                base,
+                float(np.median([c.e_rms for c in comp])),
+                float(np.median(unc)),
+                float(np.median([c.pred_pos_rms for c in comp])),
+            )
+        )
     return out
 
 

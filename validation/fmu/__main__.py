@@ -141,19 +141,26 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
 
     short = run_c(setup.with_(duration=TABLE_SECONDS), loop)
     res = simulate_table(fmu, short)
-    d = max(float(np.max(np.abs(res["tau_u"][1:] - short.tau[:, 0]))), float(np.max(np.abs(res["tau_r"][1:] - short.tau[:, 1]))))
+    d = max(
+        float(np.max(np.abs(res["tau_u"][1:] - short.tau[:, 0]))),
+        float(np.max(np.abs(res["tau_r"][1:] - short.tau[:, 1]))),
+    )
     good = bool(d <= TABLE_TOL) or not exact
-    print(f"[{_tag(d <= TABLE_TOL, exact)}] fmpy.simulate_fmu, input table of the C loop's first {TABLE_SECONDS:g} s "
-          f"({short.completed} steps): max |tau - tau_C| = {d:.3g} (tolerance {TABLE_TOL:g}{'' if exact else ', not applied to float32'})")  # fmt: skip
+    print(
+        f"[{_tag(d <= TABLE_TOL, exact)}] fmpy.simulate_fmu, input table of the C loop's first {TABLE_SECONDS:g} s "
+        f"({short.completed} steps): max |tau - tau_C| = {d:.3g} (tolerance {TABLE_TOL:g}{'' if exact else ', not applied to float32'})"
+    )
     ok &= good
 
     cmp = compare_closed_loop(setup, fmu, loop, cfg=cfg)
     n_entries = sum(getattr(cmp.c, a).size for a in ("X", "ctrl", "tau"))
     good = cmp.identical or not exact
-    print(f"[{_tag(cmp.identical, exact)}] closed loop, circle, {cmp.fmu.completed} of {cmp.c.completed} steps: FMU vs C loop "
-          f"{'bit-identical' if cmp.identical else 'differs'} ({sum(cmp.differing.values())} of {n_entries} entries differ; "
-          f"max |dX| = {cmp.max_abs_diff['X']:.3g}, |dctrl| = {cmp.max_abs_diff['ctrl']:.3g}, |dtau| = {cmp.max_abs_diff['tau']:.3g}); "
-          f"FMU loop {cmp.fmu.wall_time:.1f} s wall")  # fmt: skip
+    print(
+        f"[{_tag(cmp.identical, exact)}] closed loop, circle, {cmp.fmu.completed} of {cmp.c.completed} steps: FMU vs C loop "
+        f"{'bit-identical' if cmp.identical else 'differs'} ({sum(cmp.differing.values())} of {n_entries} entries differ; "
+        f"max |dX| = {cmp.max_abs_diff['X']:.3g}, |dctrl| = {cmp.max_abs_diff['ctrl']:.3g}, |dtau| = {cmp.max_abs_diff['tau']:.3g}); "
+        f"FMU loop {cmp.fmu.wall_time:.1f} s wall"
+    )
     ok &= good
 
     why = ecos_unavailable()
@@ -164,9 +171,11 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
 
         e = compare_closed_loop(setup, fmu, loop, "ecos", cfg)
         good = e.identical or not exact
-        print(f"[{_tag(e.identical, exact)}] closed loop through Ecos (ecospy {version('ecospy')}), circle, {e.fmu.completed} steps: "
-              f"{'bit-identical' if e.identical else 'differs'} ({sum(e.differing.values())} entries differ, "
-              f"max |dX| = {e.max_abs_diff['X']:.3g})")  # fmt: skip
+        print(
+            f"[{_tag(e.identical, exact)}] closed loop through Ecos (ecospy {version('ecospy')}), circle, {e.fmu.completed} steps: "
+            f"{'bit-identical' if e.identical else 'differs'} ({sum(e.differing.values())} entries differ, "
+            f"max |dX| = {e.max_abs_diff['X']:.3g})"
+        )
         ok &= good
 
     why = cmake_unavailable()
@@ -181,14 +190,18 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
         else:
             r = compare_closed_loop(setup, rebuilt, loop, cfg=cfg)
             good = not warnings and (r.identical or not exact)
-            print(f"[{_tag(not warnings and r.identical, exact)}] binary rebuilt from sources/ by fmpy's CMake project "
-                  f"(all warnings on: {'none' if not warnings else warnings}): closed loop {r.fmu.completed} steps "
-                  f"{'bit-identical' if r.identical else 'differs'}")  # fmt: skip
+            print(
+                f"[{_tag(not warnings and r.identical, exact)}] binary rebuilt from sources/ by fmpy's CMake project "
+                f"(all warnings on: {'none' if not warnings else warnings}): closed loop {r.fmu.completed} steps "
+                f"{'bit-identical' if r.identical else 'differs'}"
+            )
             ok &= good
 
     same = rollback_reproduces(fmu, cmp.c, ROLLBACK_AT, ROLLBACK_STEPS, cfg)
-    print(f"[{'ok' if same else 'FAIL'}] FMU state saved at step {ROLLBACK_AT}, restored (set and deserialized): "
-          f"the next {ROLLBACK_STEPS} steps {'repeat exactly' if same else 'differ'}")  # fmt: skip
+    print(
+        f"[{'ok' if same else 'FAIL'}] FMU state saved at step {ROLLBACK_AT}, restored (set and deserialized): "
+        f"the next {ROLLBACK_STEPS} steps {'repeat exactly' if same else 'differ'}"
+    )
     ok &= same
     if plot_dir is not None:
         print(f"wrote {plot_comparison(cmp, plot_dir / 'fmu_circle.png')}")

@@ -52,9 +52,13 @@ def simulate_table(fmu: Path, traj: Trajectory) -> np.ndarray:
 
     dt = traj.setup.dt
     return simulate_fmu(
-        str(fmu), stop_time=float(traj.t[-1]), step_size=dt, output_interval=dt, input=input_table(traj),
+        str(fmu),
+        stop_time=float(traj.t[-1]),
+        step_size=dt,
+        output_interval=dt,
+        input=input_table(traj),
         output=["tau_u", "tau_r", "status"],
-    )  # fmt: skip
+    )
 
 
 @dataclass(frozen=True)
@@ -79,8 +83,9 @@ def _bits_differ(a: np.ndarray, b: np.ndarray) -> int:
 IMPORTERS = ("fmpy", "ecos")
 
 
-def compare_closed_loop(setup: Setup, fmu: Path, loop: ClosedLoop, importer: str = "fmpy",
-                        cfg: Config | None = None) -> LoopComparison:  # fmt: skip
+def compare_closed_loop(
+    setup: Setup, fmu: Path, loop: ClosedLoop, importer: str = "fmpy", cfg: Config | None = None
+) -> LoopComparison:
     """Run the C loop and the FMU loop (driven by ``importer``) on ``setup``; compare them sample by sample, bit by bit."""
     c = run_c(setup, loop)
     if importer == "fmpy":

@@ -81,5 +81,15 @@ def run_fmu(setup: Setup, ctl, loop: ClosedLoop, engine: str = "fmu", cfg: Confi
             done = k
             break
     wall = time.perf_counter() - t0
-    return Trajectory(setup, engine, t[: done + 1], X[: done + 1], ctrl[: done + 1], tau[:done], ref[: done + 1],
-                      lam[:done], wall, done)  # fmt: skip
+    return Trajectory(
+        setup,
+        engine,
+        t[: done + 1],
+        X[: done + 1],
+        ctrl[: done + 1],
+        tau[:done],
+        ref[: done + 1],
+        lam[:done],
+        wall,
+        done,
+    )

@@ -24,9 +24,9 @@ def plot_comparison(cmp: LoopComparison, path: Path, dpi: int = 100) -> Path:
     FigureCanvasAgg(fig)
     verdict = "bit-identical" if cmp.identical else f"{sum(cmp.differing.values())} entries differ"
     fig.suptitle(
-        f"FMU (fmpy FMU2Slave) vs compiled C loop, {c.setup.reference.name}, dt = {c.setup.dt} s, "
-        f"{n} steps: {verdict}", fontsize=10,
-    )  # fmt: skip
+        f"FMU (fmpy FMU2Slave) vs compiled C loop, {c.setup.reference.name}, dt = {c.setup.dt} s, {n} steps: {verdict}",
+        fontsize=10,
+    )
     ax = fig.add_subplot(1, 3, 1)
     ax.plot(c.ref[:, 0], c.ref[:, 1], color="red", ls=":", lw=1.3, label="reference")
     ax.plot(c.X[:, 0], c.X[:, 1], color="tab:blue", lw=2.5, alpha=0.5, label="C loop")

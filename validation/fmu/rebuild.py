@@ -42,8 +42,10 @@ def rebuild_from_sources(fmu: Path, out: Path) -> tuple[Path, str]:
         create_cmake_settings(unzipped, build, all_warnings=True)
         source = Path(fmpy.__file__).parent / "c-code"
         log = []
-        for cmd in (["cmake", "-S", str(source), "-B", str(build)],
-                    ["cmake", "--build", str(build), "--target", "install", "--config", "Release"]):  # fmt: skip
+        for cmd in (
+            ["cmake", "-S", str(source), "-B", str(build)],
+            ["cmake", "--build", str(build), "--target", "install", "--config", "Release"],
+        ):
             proc = subprocess.run(cmd, capture_output=True, text=True)
             log.append(proc.stdout + proc.stderr)
             if proc.returncode != 0:

@@ -44,8 +44,12 @@ class FmuController:
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self._dir = extract(str(self.fmu), unzipdir=tempfile.mkdtemp(prefix="uuv_dsmc_fmu_"))
         self.log: list[LogRecord] = []
-        kw = dict(guid=self.md.guid, unzipDirectory=self._dir, modelIdentifier=self.md.coSimulation.modelIdentifier,
-                  instanceName=instance_name)  # fmt: skip
+        kw = dict(
+            guid=self.md.guid,
+            unzipDirectory=self._dir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=instance_name,
+        )
         if self.fmi == "2":
             self.slave = self._instantiate2(kw, logging_on)
         else:
@@ -82,7 +86,9 @@ class FmuController:
         from fmpy.fmi3 import FMU3Slave
 
         slave = FMU3Slave(**kw)
-        slave.instantiate(loggingOn=logging_on, logMessage=lambda _env, status, cat, msg: self._record(status, cat, msg))
+        slave.instantiate(
+            loggingOn=logging_on, logMessage=lambda _env, status, cat, msg: self._record(status, cat, msg)
+        )
         return slave
 
     # -- the calling sequence ------------------------------------------------------------------------

@@ -78,21 +78,36 @@ def _seed(text: str) -> int:
 def _parser() -> argparse.ArgumentParser:
     ap = cli.parser("python -m validation.formal", __doc__.splitlines()[0])
     ap.add_argument("--precision", choices=("both", *NAMES), default="both")
-    ap.add_argument("--analysis", choices=("both", *ANALYSES, "none"), default="both",
-                    help="any: every input bit pattern and NULLs; domain: inputs in the stated domain, no NaN/Inf; "
-                         "none: libFuzzer only")
-    ap.add_argument("--libfuzzer-runs", type=_runs, default=DEFAULT_RUNS, metavar="N",
-                    help=f"libFuzzer executions per precision (default {DEFAULT_RUNS:,}; 0 skips libFuzzer)")
+    ap.add_argument(
+        "--analysis",
+        choices=("both", *ANALYSES, "none"),
+        default="both",
+        help="any: every input bit pattern and NULLs; domain: inputs in the stated domain, no NaN/Inf; "
+        "none: libFuzzer only",
+    )
+    ap.add_argument(
+        "--libfuzzer-runs",
+        type=_runs,
+        default=DEFAULT_RUNS,
+        metavar="N",
+        help=f"libFuzzer executions per precision (default {DEFAULT_RUNS:,}; 0 skips libFuzzer)",
+    )
     ap.add_argument("--seed", type=_seed, default=20150622, help="libFuzzer seed")
     cli.add_generated_argument(ap, DEFAULT_OUT, "the generated C to analyse")
-    cli.add_config_arguments(ap, help="configuration to export and analyse instead of --generated (default: the paper's)")
-    ap.add_argument("--out", type=Path, default=None, help="keep logs, corpus and coverage here (default: a temp folder)")
+    cli.add_config_arguments(
+        ap, help="configuration to export and analyse instead of --generated (default: the paper's)"
+    )
+    ap.add_argument(
+        "--out", type=Path, default=None, help="keep logs, corpus and coverage here (default: a temp folder)"
+    )
     ap.add_argument("--jobs", type=_jobs, default=2, help="Frama-C analyses run at once (default 2)")
     return ap
 
 
 def _check_source(ap: argparse.ArgumentParser, source: Path, prefixes: list[str]) -> None:
-    cli.generated_folder(source, [name for p in map(by_prefix, prefixes) for name in (p.api_source, p.source, p.eva_driver)], ap)
+    cli.generated_folder(
+        source, [name for p in map(by_prefix, prefixes) for name in (p.api_source, p.source, p.eva_driver)], ap
+    )
 
 
 @contextmanager
@@ -109,8 +124,10 @@ def _eva_line(r: EvaResult) -> str:
     v, u, i = r.assertions
     verdict = "PROVEN" if r.proven else "NOT PROVEN: " + "; ".join(r.shortfalls())
     cover = ", ".join(f"{fn} {r.percent(fn):.1f} %" for fn, _ in (r.expected or Expected((), ())).coverage)
-    return (f"  {r.prefix:13s} {r.analysis:6s}  {r.alarms:3d} alarms  assertions {v} valid {u} unknown {i} invalid  "
-            f"statements reached: {cover}  {r.seconds:6.1f} s  {verdict}")  # fmt: skip
+    return (
+        f"  {r.prefix:13s} {r.analysis:6s}  {r.alarms:3d} alarms  assertions {v} valid {u} unknown {i} invalid  "
+        f"statements reached: {cover}  {r.seconds:6.1f} s  {verdict}"
+    )
 
 
 @cli.command
@@ -131,8 +148,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         jobs = [(p, a) for p in prefixes for a in analyses]
         if jobs:
-            print(f"== Frama-C/Eva: {frama_c_version()}; options {' '.join(EVA_OPTIONS)}; C of shape "
-                  f"'{code_shape(cfg)}' ==")
+            print(
+                f"== Frama-C/Eva: {frama_c_version()}; options {' '.join(EVA_OPTIONS)}; C of shape "
+                f"'{code_shape(cfg)}' =="
+            )
         with ThreadPoolExecutor(args.jobs) as ex, _cancelled_on_exit(ex):
             futures = [ex.submit(run_eva, p, a, args.generated, shape=code_shape(cfg)) for p, a in jobs]
             for k, fut in enumerate(futures, 1):
@@ -149,13 +168,18 @@ def main(argv: list[str] | None = None) -> int:
                 res = run_target(exe, p, args.libfuzzer_runs, args.seed, out / f"corpus_{p}", cfg=cfg)
                 state = "clean" if res.clean else f"FAILED: {res.problem()}"
                 calls, inside, accepted = res.counts
-                print(f"  {p:13s} {res.runs:,} runs in {res.seconds:.1f} s ({res.rate:,.0f}/s): {calls:,} calls of "
-                      f"ctl_step, {inside:,} inside the domain, {accepted:,} accepted steps  {state}", flush=True)  # fmt: skip
+                print(
+                    f"  {p:13s} {res.runs:,} runs in {res.seconds:.1f} s ({res.rate:,.0f}/s): {calls:,} calls of "
+                    f"ctl_step, {inside:,} inside the domain, {accepted:,} accepted steps  {state}",
+                    flush=True,
+                )
                 cli.write_text(out / f"libfuzzer_{p}.log", res.log)
                 ok &= res.clean and res.runs >= args.libfuzzer_runs
                 for cov in branch_coverage(p, args.generated, res.corpus, out / "build", cfg):
-                    print(f"    gcov {cov.file:20s} branches {cov.taken}/{cov.branches} taken ({cov.percent:.1f} %);"
-                          f" never taken on lines {cov.never_taken_lines}")  # fmt: skip
+                    print(
+                        f"    gcov {cov.file:20s} branches {cov.taken}/{cov.branches} taken ({cov.percent:.1f} %);"
+                        f" never taken on lines {cov.never_taken_lines}"
+                    )
     except KeyboardInterrupt:
         print("\ninterrupted: the lines above are what finished", file=sys.stderr)
         return cli.Exit.INTERRUPTED

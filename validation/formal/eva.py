@@ -26,8 +26,20 @@ from pathlib import Path
 from codegen.precision import by_prefix
 from symbolic.config import Config
 
-__all__ = ["ANALYSES", "EVA_OPTIONS", "COVERAGE_OPTIONS", "EXPECTED", "EXPECTED_BY_SHAPE", "DEFAULT_SHAPE",
-           "Expected", "EvaError", "EvaResult", "code_shape", "frama_c_version", "run_eva"]  # fmt: skip
+__all__ = [
+    "ANALYSES",
+    "EVA_OPTIONS",
+    "COVERAGE_OPTIONS",
+    "EXPECTED",
+    "EXPECTED_BY_SHAPE",
+    "DEFAULT_SHAPE",
+    "Expected",
+    "EvaError",
+    "EvaResult",
+    "code_shape",
+    "frama_c_version",
+    "run_eva",
+]
 
 #: analysis -> (driver macros, -warn-special-float)
 ANALYSES = {"any": ("-DEVA_INPUTS=1 -DEVA_STATE=1", "none"), "domain": ("-DEVA_INPUTS=2 -DEVA_STATE=1", "non-finite")}
@@ -62,15 +74,19 @@ class Expected:
 #: statements) or in the law (516-517), falls below them. In 'domain' every input is inside the domain:
 #: ctl_step's refusals (ERR_INPUT, ERR_NUMERIC) are dead by design, hence its lower floor there.
 EXPECTED: dict[tuple[str, str], Expected] = {
-    ("uuv_dsmc", "any"): Expected((("Assertions", 8), ("Preconditions", 3)),
-                                  (("uuv_dsmc_ctl_step", 91.7), ("step_status_body", 94.1))),  # 167/182, 486/516
-    ("uuv_dsmc", "domain"): Expected((("Assertions", 9), ("Preconditions", 8)),
-                                     (("uuv_dsmc_ctl_step", 74.1), ("step_status_body", 94.1))),  # 135/182, 486/516
-    ("uuv_dsmc_f32", "any"): Expected((("Assertions", 8), ("Preconditions", 5)),
-                                      (("uuv_dsmc_f32_ctl_step", 91.7), ("step_status_body", 94.1))),  # 167/182, 487/517
-    ("uuv_dsmc_f32", "domain"): Expected((("Assertions", 9), ("Preconditions", 8)),
-                                         (("uuv_dsmc_f32_ctl_step", 74.1), ("step_status_body", 94.1))),  # 135/182, 487/517
-}  # fmt: skip
+    ("uuv_dsmc", "any"): Expected(
+        (("Assertions", 8), ("Preconditions", 3)), (("uuv_dsmc_ctl_step", 91.7), ("step_status_body", 94.1))
+    ),  # 167/182, 486/516
+    ("uuv_dsmc", "domain"): Expected(
+        (("Assertions", 9), ("Preconditions", 8)), (("uuv_dsmc_ctl_step", 74.1), ("step_status_body", 94.1))
+    ),  # 135/182, 486/516
+    ("uuv_dsmc_f32", "any"): Expected(
+        (("Assertions", 8), ("Preconditions", 5)), (("uuv_dsmc_f32_ctl_step", 91.7), ("step_status_body", 94.1))
+    ),  # 167/182, 487/517
+    ("uuv_dsmc_f32", "domain"): Expected(
+        (("Assertions", 9), ("Preconditions", 8)), (("uuv_dsmc_f32_ctl_step", 74.1), ("step_status_body", 94.1))
+    ),  # 135/182, 487/517
+}
 
 
 #: The options that change which code the export emits (not only its constants), as code_shape names them.
@@ -85,7 +101,9 @@ def code_shape(cfg: Config | None = None) -> str:
     same properties for Eva."""
     cfg = cfg or Config()
     base = Config()
-    changed = [f"{n}={getattr(cfg.options, n)}" for n in _SHAPE_OPTIONS if getattr(cfg.options, n) != getattr(base.options, n)]
+    changed = [
+        f"{n}={getattr(cfg.options, n)}" for n in _SHAPE_OPTIONS if getattr(cfg.options, n) != getattr(base.options, n)
+    ]
     if cfg.options.forward and cfg.forward.warm_start:
         changed.append("warm_start=True")
     if not cfg.options.tau_u_symmetric:
@@ -99,38 +117,50 @@ def code_shape(cfg: Config | None = None) -> str:
 EXPECTED_BY_SHAPE: dict[str, dict[tuple[str, str], Expected]] = {
     DEFAULT_SHAPE: EXPECTED,
     "forward": {
-        ("uuv_dsmc_f32", "any"): Expected((("Assertions", 9), ("Preconditions", 8)),
-                                          (("uuv_dsmc_f32_ctl_step", 89.2), ("step_status_body", 92.7))),  # 175/196, 821/885
-        ("uuv_dsmc_f32", "domain"): Expected((("Assertions", 10), ("Preconditions", 19)),
-                                             (("uuv_dsmc_f32_ctl_step", 72.9), ("step_status_body", 92.7))),  # 143/196, 821/885
-        ("uuv_dsmc", "any"): Expected((("Assertions", 9), ("Preconditions", 6)),
-                                      (("uuv_dsmc_ctl_step", 89.2), ("step_status_body", 93.0))),  # 175/196, 823/884
-        ("uuv_dsmc", "domain"): Expected((("Assertions", 10), ("Preconditions", 19)),
-                                         (("uuv_dsmc_ctl_step", 72.9), ("step_status_body", 93.0))),  # 143/196, 823/884
+        ("uuv_dsmc_f32", "any"): Expected(
+            (("Assertions", 9), ("Preconditions", 8)), (("uuv_dsmc_f32_ctl_step", 89.2), ("step_status_body", 92.7))
+        ),  # 175/196, 821/885
+        ("uuv_dsmc_f32", "domain"): Expected(
+            (("Assertions", 10), ("Preconditions", 19)), (("uuv_dsmc_f32_ctl_step", 72.9), ("step_status_body", 92.7))
+        ),  # 143/196, 821/885
+        ("uuv_dsmc", "any"): Expected(
+            (("Assertions", 9), ("Preconditions", 6)), (("uuv_dsmc_ctl_step", 89.2), ("step_status_body", 93.0))
+        ),  # 175/196, 823/884
+        ("uuv_dsmc", "domain"): Expected(
+            (("Assertions", 10), ("Preconditions", 19)), (("uuv_dsmc_ctl_step", 72.9), ("step_status_body", 93.0))
+        ),  # 143/196, 823/884
     },
     "delay_steps=2": {
-        ("uuv_dsmc_f32", "any"): Expected((("Assertions", 10), ("Preconditions", 5)),
-                                          (("uuv_dsmc_f32_ctl_step", 86.8), ("step_status_body", 97.0))),  # 179/206, 972/1002
-        ("uuv_dsmc_f32", "domain"): Expected((("Assertions", 11), ("Preconditions", 10)),
-                                             (("uuv_dsmc_f32_ctl_step", 71.3), ("step_status_body", 97.0))),  # 147/206, 972/1002
-        ("uuv_dsmc", "any"): Expected((("Assertions", 10), ("Preconditions", 3)),
-                                      (("uuv_dsmc_ctl_step", 86.8), ("step_status_body", 97.0))),  # 179/206, 971/1001
-        ("uuv_dsmc", "domain"): Expected((("Assertions", 11), ("Preconditions", 8)),
-                                         (("uuv_dsmc_ctl_step", 71.3), ("step_status_body", 97.0))),  # 147/206, 971/1001
+        ("uuv_dsmc_f32", "any"): Expected(
+            (("Assertions", 10), ("Preconditions", 5)), (("uuv_dsmc_f32_ctl_step", 86.8), ("step_status_body", 97.0))
+        ),  # 179/206, 972/1002
+        ("uuv_dsmc_f32", "domain"): Expected(
+            (("Assertions", 11), ("Preconditions", 10)), (("uuv_dsmc_f32_ctl_step", 71.3), ("step_status_body", 97.0))
+        ),  # 147/206, 972/1002
+        ("uuv_dsmc", "any"): Expected(
+            (("Assertions", 10), ("Preconditions", 3)), (("uuv_dsmc_ctl_step", 86.8), ("step_status_body", 97.0))
+        ),  # 179/206, 971/1001
+        ("uuv_dsmc", "domain"): Expected(
+            (("Assertions", 11), ("Preconditions", 8)), (("uuv_dsmc_ctl_step", 71.3), ("step_status_body", 97.0))
+        ),  # 147/206, 971/1001
     },
     "forward, delay_steps=2": {
-        ("uuv_dsmc_f32", "any"): Expected((("Assertions", 10), ("Preconditions", 8)),
-                                          (("uuv_dsmc_f32_ctl_step", 85.0), ("step_status_body", 95.5))),  # 187/220, 1305/1366
-        ("uuv_dsmc_f32", "domain"): Expected((("Assertions", 11), ("Preconditions", 21)),
-                                             (("uuv_dsmc_f32_ctl_step", 70.4), ("step_status_body", 95.5))),  # 155/220, 1305/1366
-        ("uuv_dsmc", "any"): Expected((("Assertions", 10), ("Preconditions", 6)),
-                                      (("uuv_dsmc_ctl_step", 85.0), ("step_status_body", 95.5))),  # 187/220, 1304/1365
-        ("uuv_dsmc", "domain"): Expected((("Assertions", 11), ("Preconditions", 19)),
-                                         (("uuv_dsmc_ctl_step", 70.4), ("step_status_body", 95.5))),  # 155/220, 1304/1365
+        ("uuv_dsmc_f32", "any"): Expected(
+            (("Assertions", 10), ("Preconditions", 8)), (("uuv_dsmc_f32_ctl_step", 85.0), ("step_status_body", 95.5))
+        ),  # 187/220, 1305/1366
+        ("uuv_dsmc_f32", "domain"): Expected(
+            (("Assertions", 11), ("Preconditions", 21)), (("uuv_dsmc_f32_ctl_step", 70.4), ("step_status_body", 95.5))
+        ),  # 155/220, 1305/1366
+        ("uuv_dsmc", "any"): Expected(
+            (("Assertions", 10), ("Preconditions", 6)), (("uuv_dsmc_ctl_step", 85.0), ("step_status_body", 95.5))
+        ),  # 187/220, 1304/1365
+        ("uuv_dsmc", "domain"): Expected(
+            (("Assertions", 11), ("Preconditions", 19)), (("uuv_dsmc_ctl_step", 70.4), ("step_status_body", 95.5))
+        ),  # 155/220, 1304/1365
     },
     # measured on the +239 / -133 N export of docs/formal.md: the default table's counts and floors
     "tau_u_min": {k: EXPECTED[k] for k in (("uuv_dsmc_f32", "domain"), ("uuv_dsmc", "any"))},
-}  # fmt: skip
+}
 
 
 class EvaError(RuntimeError):
@@ -165,8 +195,10 @@ class EvaResult:
         exp = expected if expected is not None else self.expected
         out = [f"{self.alarms} alarm(s)"] if self.alarms else []
         if exp is None:
-            return out + [f"no expectations for {self.prefix} {self.analysis} of C shaped '{self.shape}' in "
-                          "validation/formal/eva.py EXPECTED_BY_SHAPE (measure it, read the run, add its line)"]
+            return out + [
+                f"no expectations for {self.prefix} {self.analysis} of C shaped '{self.shape}' in "
+                "validation/formal/eva.py EXPECTED_BY_SHAPE (measure it, read the run, add its line)"
+            ]
         for category, (_valid, unknown, invalid) in self.properties.items():
             if unknown or invalid:
                 out.append(f"{category.lower()}: {unknown} unknown, {invalid} invalid")
@@ -177,8 +209,10 @@ class EvaResult:
         for function, floor in exp.coverage:
             reached, total = self.coverage.get(function, (0, 0))
             if self.percent(function) < floor:
-                out.append(f"{function}: {reached} of {total} statements reached ({self.percent(function):.1f} %), "
-                           f"floor {floor:.1f} %")  # fmt: skip
+                out.append(
+                    f"{function}: {reached} of {total} statements reached ({self.percent(function):.1f} %), "
+                    f"floor {floor:.1f} %"
+                )
         return out
 
     @property
@@ -192,7 +226,7 @@ class EvaResult:
         for i, ln in enumerate(lines):
             if ln.startswith("[eva:alarm]"):
                 nxt = lines[i + 1].strip() if i + 1 < len(lines) else ""
-                out.append(f"{ln[len('[eva:alarm] '):].replace(' Warning: ', ' ').strip()} {nxt}".strip())
+                out.append(f"{ln[len('[eva:alarm] ') :].replace(' Warning: ', ' ').strip()} {nxt}".strip())
         return out
 
 
@@ -203,8 +237,15 @@ def frama_c_version() -> str:
     return subprocess.run([exe, "-version"], capture_output=True, text=True).stdout.strip()
 
 
-def run_eva(prefix: str, analysis: str, source_dir: Path, driver: Path | None = None,
-            extra: tuple[str, ...] = (), timeout: float = 1800.0, shape: str = DEFAULT_SHAPE) -> EvaResult:  # fmt: skip
+def run_eva(
+    prefix: str,
+    analysis: str,
+    source_dir: Path,
+    driver: Path | None = None,
+    extra: tuple[str, ...] = (),
+    timeout: float = 1800.0,
+    shape: str = DEFAULT_SHAPE,
+) -> EvaResult:
     """Analyse PREFIX_api.c + PREFIX.c + the driver (default: source_dir/analysis/PREFIX_eva.c), the C of a
     configuration of code shape ``shape`` (:func:`code_shape`), whose expectations the verdict reads."""
     if analysis not in ANALYSES:
@@ -216,9 +257,18 @@ def run_eva(prefix: str, analysis: str, source_dir: Path, driver: Path | None = 
     p = by_prefix(prefix)
     driver = Path(driver) if driver is not None else source_dir / p.eva_driver
     macros, special = ANALYSES[analysis]
-    cmd = [exe, *EVA_OPTIONS, "-warn-special-float", special, *extra,
-           f"-cpp-extra-args={macros} -I{source_dir}",
-           str(source_dir / p.api_source), str(source_dir / p.source), str(driver), *COVERAGE_OPTIONS]  # fmt: skip
+    cmd = [
+        exe,
+        *EVA_OPTIONS,
+        "-warn-special-float",
+        special,
+        *extra,
+        f"-cpp-extra-args={macros} -I{source_dir}",
+        str(source_dir / p.api_source),
+        str(source_dir / p.source),
+        str(driver),
+        *COVERAGE_OPTIONS,
+    ]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     seconds = time.perf_counter() - t0
@@ -226,8 +276,13 @@ def run_eva(prefix: str, analysis: str, source_dir: Path, driver: Path | None = 
     m = re.search(r"(\d+) alarms? generated by the analysis", log)
     props = {c: (int(v), int(u), int(i)) for c, v, u, i in _PROPERTY_LINE.findall(log)}
     cover = {f: (int(r), int(t)) for f, r, t in _COVERAGE_LINE.findall(log.partition("Statements analyzed by Eva")[2])}
-    if (proc.returncode != 0 or m is None or "Assertions" not in props or not cover
-            or "done for function main" not in log):  # fmt: skip
+    if (
+        proc.returncode != 0
+        or m is None
+        or "Assertions" not in props
+        or not cover
+        or "done for function main" not in log
+    ):
         raise EvaError(f"frama-c failed on {prefix} ({analysis}), exit {proc.returncode}:\n{log[-3000:]}")
     return EvaResult(prefix, analysis, int(m.group(1)), props["Assertions"], seconds, cmd, log, props, cover, shape)
 

@@ -59,8 +59,19 @@ def build_target(prefix: str, source_dir: Path, build_dir: Path, cfg: Config | N
     build_dir.mkdir(parents=True, exist_ok=True)
     write_state_header(cfg or Config(), build_dir)
     exe = build_dir / f"libfuzzer_{prefix}"
-    cmd = [clang, *_FLAGS, *_SANITIZE, *_define(prefix), f"-I{build_dir}", f"-I{source_dir}", str(TARGET),
-           *_sources(source_dir, prefix), "-lm", "-o", str(exe)]  # fmt: skip
+    cmd = [
+        clang,
+        *_FLAGS,
+        *_SANITIZE,
+        *_define(prefix),
+        f"-I{build_dir}",
+        f"-I{source_dir}",
+        str(TARGET),
+        *_sources(source_dir, prefix),
+        "-lm",
+        "-o",
+        str(exe),
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise BuildError(f"libFuzzer build failed ({' '.join(cmd)}):\n{proc.stderr[-2000:]}")
@@ -95,12 +106,20 @@ class FuzzResult:
         return "; ".join(lines[:3]) or self.log[-500:]
 
 
-def run_target(exe: Path, prefix: str, runs: int, seed: int, corpus: Path, timeout: float = 3600.0,
-               cfg: Config | None = None) -> FuzzResult:  # fmt: skip
+def run_target(
+    exe: Path, prefix: str, runs: int, seed: int, corpus: Path, timeout: float = 3600.0, cfg: Config | None = None
+) -> FuzzResult:
     """``runs`` executions from ``seed``, growing the corpus folder; crash inputs land next to it."""
     corpus.mkdir(parents=True, exist_ok=True)
-    cmd = [str(exe), f"-runs={runs}", f"-seed={seed}", f"-max_len={max_len(cfg)}", "-print_final_stats=1",
-           f"-artifact_prefix={corpus.parent}/crash-{prefix}-", str(corpus)]  # fmt: skip
+    cmd = [
+        str(exe),
+        f"-runs={runs}",
+        f"-seed={seed}",
+        f"-max_len={max_len(cfg)}",
+        "-print_final_stats=1",
+        f"-artifact_prefix={corpus.parent}/crash-{prefix}-",
+        str(corpus),
+    ]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     seconds = time.perf_counter() - t0
@@ -122,8 +141,9 @@ class Coverage:
         return 100.0 * self.taken / self.branches if self.branches else 100.0
 
 
-def branch_coverage(prefix: str, source_dir: Path, corpus: Path, build_dir: Path,
-                    cfg: Config | None = None) -> list[Coverage]:  # fmt: skip
+def branch_coverage(
+    prefix: str, source_dir: Path, corpus: Path, build_dir: Path, cfg: Config | None = None
+) -> list[Coverage]:
     """gcov branch coverage of PREFIX_api.c and PREFIX.c over the corpus (gcc --coverage replay build)."""
     gcc, gcov = shutil.which("gcc"), shutil.which("gcov")
     if gcc is None or gcov is None:
@@ -143,8 +163,19 @@ def branch_coverage(prefix: str, source_dir: Path, corpus: Path, build_dir: Path
     exe = work / "replay"
     # One object per source, so that the notes are NAME.gcno whatever gcc names a linked build's.
     for src in srcs:
-        cmd = [gcc, *_FLAGS, "-O0", "--coverage", "-DREPLAY_MAIN", *_define(prefix), "-I.", "-c", src,
-               "-o", Path(src).with_suffix(".o").name]  # fmt: skip
+        cmd = [
+            gcc,
+            *_FLAGS,
+            "-O0",
+            "--coverage",
+            "-DREPLAY_MAIN",
+            *_define(prefix),
+            "-I.",
+            "-c",
+            src,
+            "-o",
+            Path(src).with_suffix(".o").name,
+        ]
         proc = subprocess.run(cmd, capture_output=True, text=True, cwd=work)
         if proc.returncode != 0:
             raise BuildError(f"coverage build failed:\n{proc.stderr[-2000:]}")

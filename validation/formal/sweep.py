@@ -63,19 +63,37 @@ class SweepResult:
     @classmethod
     def parse(cls, line: str, seconds: float = 0.0) -> SweepResult:
         n, differ, libm_bad, max_s, worst_s, max_c, worst_c = line.split()
-        return cls(int(n), int(differ), int(libm_bad), float(max_s), float.fromhex(worst_s), float(max_c),
-                   float.fromhex(worst_c), seconds)  # fmt: skip
+        return cls(
+            int(n),
+            int(differ),
+            int(libm_bad),
+            float(max_s),
+            float.fromhex(worst_s),
+            float(max_c),
+            float.fromhex(worst_c),
+            seconds,
+        )
 
     def merged(self, other: SweepResult) -> SweepResult:
         s = max((self.max_s, self.worst_s), (other.max_s, other.worst_s))
         c = max((self.max_c, self.worst_c), (other.max_c, other.worst_c))
-        return SweepResult(self.n + other.n, self.differ + other.differ, self.libm_bad + other.libm_bad,
-                           s[0], s[1], c[0], c[1], self.seconds + other.seconds)  # fmt: skip
+        return SweepResult(
+            self.n + other.n,
+            self.differ + other.differ,
+            self.libm_bad + other.libm_bad,
+            s[0],
+            s[1],
+            c[0],
+            c[1],
+            self.seconds + other.seconds,
+        )
 
     def summary(self) -> str:
-        return (f"{self.n:,} values: {self.differ} where the __FRAMAC__ spelling differs, {self.libm_bad} beyond "
-                f"PSI_MAX not libm's; max error sin {self.max_s:.3f} ulp (x = {_hex(self.worst_s)}), "
-                f"cos {self.max_c:.3f} ulp (x = {_hex(self.worst_c)}), bound {ULP_BOUND}")  # fmt: skip
+        return (
+            f"{self.n:,} values: {self.differ} where the __FRAMAC__ spelling differs, {self.libm_bad} beyond "
+            f"PSI_MAX not libm's; max error sin {self.max_s:.3f} ulp (x = {_hex(self.worst_s)}), "
+            f"cos {self.max_c:.3f} ulp (x = {_hex(self.worst_c)}), bound {ULP_BOUND}"
+        )
 
 
 def _hex(x: float) -> str:
@@ -85,8 +103,11 @@ def _hex(x: float) -> str:
 
 def helper_text(c_text: str, framac: bool) -> str:
     """The helper from the generated float32 C, its __FRAMAC__ branches on or off, renamed sc_fc or sc_cc."""
-    m = re.search(rf"^#if defined\(__GNUC__\) && defined\(__OPTIMIZE__\).*?^static inline void {NAME}\(.*?^\}}\n",
-                  c_text, re.M | re.S)  # fmt: skip
+    m = re.search(
+        rf"^#if defined\(__GNUC__\) && defined\(__OPTIMIZE__\).*?^static inline void {NAME}\(.*?^\}}\n",
+        c_text,
+        re.M | re.S,
+    )
     if m is None:
         raise ValueError(f"{NAME} not found in the generated float32 C")
     text = m.group(0).replace("#ifdef __FRAMAC__", "#if 1" if framac else "#if 0")
@@ -110,7 +131,9 @@ def build_sweep(source_dir: Path, build_dir: Path) -> Path:
 def run_slice(exe: Path, dump: Path | None = None) -> SweepResult:
     """CI's fixed slice (edges and 2^21 seeded values); ``dump`` receives x, sin, cos of each as uint32."""
     t0 = time.perf_counter()
-    proc = subprocess.run([str(exe), "slice", *([str(dump)] if dump else [])], capture_output=True, text=True, check=True)
+    proc = subprocess.run(
+        [str(exe), "slice", *([str(dump)] if dump else [])], capture_output=True, text=True, check=True
+    )
     return SweepResult.parse(proc.stdout, time.perf_counter() - t0)
 
 
@@ -132,8 +155,12 @@ def run_sweep(exe: Path, jobs: int = 2, chunks: int = 32, progress=print) -> tup
         while todo or running:
             while todo and len(running) < jobs:
                 lo, hi = todo.pop(0)
-                running.append((subprocess.Popen([str(exe), "range", str(lo), str(hi)], stdout=subprocess.PIPE, text=True),
-                                time.perf_counter()))  # fmt: skip
+                running.append(
+                    (
+                        subprocess.Popen([str(exe), "range", str(lo), str(hi)], stdout=subprocess.PIPE, text=True),
+                        time.perf_counter(),
+                    )
+                )
             proc, started = running.pop(0)
             out, _ = proc.communicate()
             if proc.returncode == -signal.SIGINT:  # a terminal's Ctrl-C reached the chunk's process first
@@ -173,7 +200,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = cli.parser("python -m validation.formal.sweep", __doc__.splitlines()[0])
     cli.add_generated_argument(ap, DEFAULT_OUT, "the generated C whose float32 sin/cos helper is swept")
     ap.add_argument("--jobs", type=_positive(1, 64), default=2, help="processes at once, 1 to 64 (default 2)")
-    ap.add_argument("--chunks", type=_positive(1, 4096), default=32, help="bit ranges the sweep is cut into (default 32)")
+    ap.add_argument(
+        "--chunks", type=_positive(1, 4096), default=32, help="bit ranges the sweep is cut into (default 32)"
+    )
     ap.add_argument("--slice", action="store_true", help="CI's fixed slice (edges, 2^21 seeded values) instead")
     args = ap.parse_args(argv)
     source = cli.generated_folder(args.generated, [FLOAT32.source], ap)

@@ -33,15 +33,21 @@ def main(argv: list[str] | None = None) -> int:
     size.add_argument("--per-class", type=int, default=None, help="first N run ids of each start class")
     size.add_argument("--runs", type=int, default=None, help="run ids 0..N-1 (default 400)")
     size.add_argument("--ids", type=str, default=None, help="comma-separated run ids")
-    ap.add_argument("--duration", type=float, default=None, help="run length [s] for every draw (default: the scenario's)")
+    ap.add_argument(
+        "--duration", type=float, default=None, help="run length [s] for every draw (default: the scenario's)"
+    )
     ap.add_argument("--candidate", action="append", default=None, help="candidate SPEC (repeatable)")
     ap.add_argument("--out", type=Path, default=Path("out/forward"), help="output folder (default out/forward)")
     ap.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     ap.add_argument("--cache", type=Path, default=None, help="build folder (default DIR/build)")
     ap.add_argument("--no-progress", action="store_true")
     args = ap.parse_args(argv)
-    for flag, value, lo in (("--per-class", args.per_class, 1), ("--runs", args.runs, 1), ("--workers", args.workers, 1),
-                            ("--seed", args.seed, 0)):  # fmt: skip
+    for flag, value, lo in (
+        ("--per-class", args.per_class, 1),
+        ("--runs", args.runs, 1),
+        ("--workers", args.workers, 1),
+        ("--seed", args.seed, 0),
+    ):
         if value is not None and value < lo:
             ap.error(f"{flag} {value}: must be an integer >= {lo}")
     if args.duration is not None and not 0 < args.duration <= 1e5:
@@ -77,8 +83,9 @@ def main(argv: list[str] | None = None) -> int:
         ids = stratified_ids(spec, args.per_class, seed) if args.per_class else list(range(args.runs or 400))
     args.out.mkdir(parents=True, exist_ok=True)
     cache = args.cache or args.out / "build"
-    df, complete = evaluate(cands, spec, ids, seed, cache, workers=args.workers, progress=not args.no_progress,
-                            duration=args.duration)
+    df, complete = evaluate(
+        cands, spec, ids, seed, cache, workers=args.workers, progress=not args.no_progress, duration=args.duration
+    )
     if df.empty:
         print("interrupted before any run finished", file=sys.stderr)
         return 130
@@ -86,10 +93,14 @@ def main(argv: list[str] | None = None) -> int:
     baseline = "paper" if any(c.kind == "paper" for c in cands) else None
     if baseline is not None:
         baseline = next(c.name for c in cands if c.kind == "paper")
-    text = (f"Spec {spec.source}, seed {seed}, {len(ids)} run ids"
-            + (f", every run {args.duration:g} s" if args.duration is not None else "") + ", candidates: "
-            + "; ".join(f"{c.name} = {c.kind} {dict(c.params) or ''}".strip() for c in cands) + "\n\n"
-            + summary_markdown(df, baseline))  # fmt: skip
+    text = (
+        f"Spec {spec.source}, seed {seed}, {len(ids)} run ids"
+        + (f", every run {args.duration:g} s" if args.duration is not None else "")
+        + ", candidates: "
+        + "; ".join(f"{c.name} = {c.kind} {dict(c.params) or ''}".strip() for c in cands)
+        + "\n\n"
+        + summary_markdown(df, baseline)
+    )
     (args.out / "summary.md").write_text(text)
     print(text)
     sup = next((c.name for c in cands if c.kind == "supervisor"), None)

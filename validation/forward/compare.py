@@ -60,21 +60,43 @@ def _rows(args: tuple[Candidate, CampaignSpec, Sequence[int], int, str, float | 
         if duration is not None:
             run = dataclasses.replace(run, duration=duration)
         row, _ = run_row(cand, run, Path(cache))
-        out.append({"run_id": i, "scenario": run.scenario, "variant": run.variant, "precision": run.precision,
-                    "dt": run.dt, "delay": run.delay, "lag": run.lag, "along": run.along, "cross": run.cross,
-                    "heading": run.heading, "start_class": start_class(run.heading, run.along), **row})  # fmt: skip
+        out.append(
+            {
+                "run_id": i,
+                "scenario": run.scenario,
+                "variant": run.variant,
+                "precision": run.precision,
+                "dt": run.dt,
+                "delay": run.delay,
+                "lag": run.lag,
+                "along": run.along,
+                "cross": run.cross,
+                "heading": run.heading,
+                "start_class": start_class(run.heading, run.along),
+                **row,
+            }
+        )
     return out
 
 
 def evaluate(
-    candidates: Sequence[Candidate], spec: CampaignSpec, ids: Sequence[int], seed: int, cache: Path,
-    workers: int = 1, progress: bool = True, chunk: int = 25, duration: float | None = None,
+    candidates: Sequence[Candidate],
+    spec: CampaignSpec,
+    ids: Sequence[int],
+    seed: int,
+    cache: Path,
+    workers: int = 1,
+    progress: bool = True,
+    chunk: int = 25,
+    duration: float | None = None,
 ) -> tuple[pd.DataFrame, bool]:
     """Rows of every candidate on runs ``ids``; (frame, complete). Ctrl-C stops, keeping the finished chunks.
 
     ``duration`` [s] replaces every run's (None: each scenario's own).
     """
-    tasks = [(c, spec, ids[k:k + chunk], seed, str(cache), duration) for c in candidates for k in range(0, len(ids), chunk)]
+    tasks = [
+        (c, spec, ids[k : k + chunk], seed, str(cache), duration) for c in candidates for k in range(0, len(ids), chunk)
+    ]
     total, done, rows = len(candidates) * len(ids), 0, []
     t0 = time.perf_counter()
     complete = True
@@ -119,9 +141,14 @@ def _pct(k: int, n: int) -> str:
 
 def _group_row(label: str, d: pd.DataFrame, base: pd.DataFrame | None) -> dict[str, str]:
     n = len(d)
-    row = {"group": label, "runs": str(n), "reversed": _pct(int(d["reversed"].sum()), n),
-           "converged": _pct(int(d["converged"].sum()), n), "blew up": str(int((~d["finite"]).sum())),
-           "median e RMS [m]": f"{d['e_rms_last_quarter'].median():.3f}"}  # fmt: skip
+    row = {
+        "group": label,
+        "runs": str(n),
+        "reversed": _pct(int(d["reversed"].sum()), n),
+        "converged": _pct(int(d["converged"].sum()), n),
+        "blew up": str(int((~d["finite"]).sum())),
+        "median e RMS [m]": f"{d['e_rms_last_quarter'].median():.3f}",
+    }
     if base is not None:
         b = base.set_index("run_id").loc[d["run_id"]]
         row["e RMS ratio (medians)"] = f"{d['e_rms_last_quarter'].median() / b['e_rms_last_quarter'].median():.3f}"

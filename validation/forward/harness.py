@@ -48,8 +48,17 @@ from validation.sim.references import get_reference
 
 from .candidates import Candidate
 
-__all__ = ["SHIM", "STATS", "CONFIG_KINDS", "ShimLoop", "emit_candidate", "build_shim_loop", "loop_of", "run_row",
-           "shim_row"]
+__all__ = [
+    "SHIM",
+    "STATS",
+    "CONFIG_KINDS",
+    "ShimLoop",
+    "emit_candidate",
+    "build_shim_loop",
+    "loop_of",
+    "run_row",
+    "shim_row",
+]
 
 SHIM = Path(__file__).resolve().parent / "csrc"
 #: The shim's per-run counters of the supervisor's mode (csrc/shim_api.h, FWD_N_STATS).
@@ -121,8 +130,14 @@ def build_shim_loop(cand: Candidate, cfg: Config, cache: Path) -> ShimLoop:
             h.update(p.read_bytes())
         final = cache / f"loop-{h.hexdigest()[:16]}"
         if not (final / "libfwd_loop.so").is_file():
-            sources = [LOOP_CSRC / "campaign_loop.c", tmp / "uuv_campaign_plant.c", tmp / "fwd_step.c",
-                       tmp / "fwd_step_f32.c", tmp / "shim_uuv_dsmc.c", tmp / "shim_uuv_dsmc_f32.c"]  # fmt: skip
+            sources = [
+                LOOP_CSRC / "campaign_loop.c",
+                tmp / "uuv_campaign_plant.c",
+                tmp / "fwd_step.c",
+                tmp / "fwd_step_f32.c",
+                tmp / "shim_uuv_dsmc.c",
+                tmp / "shim_uuv_dsmc_f32.c",
+            ]
             # The shim's folder first: campaign_loop.c's "uuv_dsmc_api.h" must be the shim's.
             build_shared(sources, tmp / "libfwd_loop.so", extra_flags=(f"-I{SHIM}", f"-I{tmp}", *flags))
             try:
@@ -185,18 +200,29 @@ CONFIG_KINDS = ("paper", "supervisor")
 
 
 def _mode_columns(switches: float, approach_steps: float, first_track_step: float, dt: float) -> dict[str, Any]:
-    return {"switches": int(switches), "approach_time": approach_steps * dt,
-            "first_track_t": first_track_step * dt if first_track_step >= 0 else np.nan}  # fmt: skip
+    return {
+        "switches": int(switches),
+        "approach_time": approach_steps * dt,
+        "first_track_t": first_track_step * dt if first_track_step >= 0 else np.nan,
+    }
 
 
 def _campaign_row(cand: Candidate, run: RunSpec, cache: Path, traces: bool) -> tuple[dict[str, Any], Traces | None]:
     from validation.campaign.engine import simulate
 
-    sim = simulate(dataclasses.replace(run, controller=cand.config(run.controller)), record_ctrl=traces,
-                   cache_dir=Path(cache) / "campaign", traces=traces)  # fmt: skip
+    sim = simulate(
+        dataclasses.replace(run, controller=cand.config(run.controller)),
+        record_ctrl=traces,
+        cache_dir=Path(cache) / "campaign",
+        traces=traces,
+    )
     m = sim.metrics
     first = m["t_handover"] / run.dt if not np.isnan(m["t_handover"]) else -1.0
-    row: dict[str, Any] = {"candidate": cand.name, **m, **_mode_columns(m["mode_switches"], m["n_approach"], first, run.dt)}
+    row: dict[str, Any] = {
+        "candidate": cand.name,
+        **m,
+        **_mode_columns(m["mode_switches"], m["n_approach"], first, run.dt),
+    }
     tr = None
     if traces:
         res, k = sim.result, sim.result.completed
@@ -220,8 +246,21 @@ def shim_row(cand: Candidate, run: RunSpec, cache: Path, traces: bool = False) -
     windows = windows_of(run.duration)
 
     def once(w):
-        return loop.run(run.precision, run.dt, t, ref, None, x0, p, delay=run.delay, lag=run.lag,
-                        record_ctrl=traces, draws=draws_of(run), windows=w, traces=traces)  # fmt: skip
+        return loop.run(
+            run.precision,
+            run.dt,
+            t,
+            ref,
+            None,
+            x0,
+            p,
+            delay=run.delay,
+            lag=run.lag,
+            record_ctrl=traces,
+            draws=draws_of(run),
+            windows=w,
+            traces=traces,
+        )
 
     res = once(windows)
     again = fallback_windows(res.acc, windows, res.completed * run.dt)

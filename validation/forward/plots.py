@@ -47,7 +47,9 @@ def basin_pair(df: pd.DataFrame, left: str, right: str, path: Path, bins: int = 
             if col == 0:
                 ax.set_ylabel("start heading psi(0) - psi_d(0) [rad]", fontsize=8)
             fig.colorbar(im, ax=ax, fraction=0.046)
-    fig.suptitle("Same draws of the default campaign: paper law vs forward supervisor (dotted: |psi_e(0)| = pi/2)", fontsize=9)
+    fig.suptitle(
+        "Same draws of the default campaign: paper law vs forward supervisor (dotted: |psi_e(0)| = pi/2)", fontsize=9
+    )
     FigureCanvasAgg(fig)
     fig.savefig(path, dpi=90)
     return path

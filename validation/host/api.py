@@ -46,7 +46,12 @@ def _structs(real: type[ctypes._SimpleCData], n_ctrl: int):
         _fields_ = [("tau_u", real), ("tau_r", real), ("status", ctypes.c_uint32)]
 
     class State(ctypes.Structure):
-        _fields_ = [("ctrl", real * n_ctrl), ("tau_last", real * 2), ("steps", ctypes.c_uint32), ("status", ctypes.c_uint32)]
+        _fields_ = [
+            ("ctrl", real * n_ctrl),
+            ("tau_last", real * 2),
+            ("steps", ctypes.c_uint32),
+            ("status", ctypes.c_uint32),
+        ]
 
     return Measurement, Reference, Output, State
 
@@ -130,11 +135,15 @@ def in_domain(real: type[ctypes._SimpleCData], eta, nu, ref, dt: float, cfg: Con
         xd, yd, xd_dot, yd_dot, xd_ddot, yd_ddot = (t(a) for a in ref)
         return (
             all(ok(p, d.pos) for p in (x, y, xd, yd))
-            and ok(x - xd, d.pos_err) and ok(y - yd, d.pos_err) and ok(psi, d.psi)
-            and all(ok(w, d.vel) for w in (u, v, xd_dot, yd_dot)) and ok(r, d.yaw_rate)
-            and ok(xd_ddot, d.acc) and ok(yd_ddot, d.acc)
+            and ok(x - xd, d.pos_err)
+            and ok(y - yd, d.pos_err)
+            and ok(psi, d.psi)
+            and all(ok(w, d.vel) for w in (u, v, xd_dot, yd_dot))
+            and ok(r, d.yaw_rate)
+            and ok(xd_ddot, d.acc)
+            and ok(yd_ddot, d.acc)
             and bool(t(0) < t(dt) <= t(dt_max))
-        )  # fmt: skip
+        )
 
 
 def compile_api(source_dir: Path = GENERATED, build_dir: Path | None = None) -> Path:

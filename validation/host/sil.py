@@ -70,12 +70,14 @@ class CompiledController:
         sizes = {"ctrl_dot": len(continuous_state(cfg)), "diag": len(DIAG), "mode": 1, "pred": len(ETA) + len(NU)}
         self.rhs = CompiledFunction(self._lib, f"{prefix}_rhs", ins, tuple(sizes[o] for o in rhs_outputs(cfg)))
         self.step = CompiledFunction(self._lib, f"{prefix}_step", (*ins, 1), (n, 2))
-        self.step_status = CompiledFunction(self._lib, f"{prefix}_step_status", (*ins, 1),
-                                            (n, 2, len(status_flag_names(cfg.options))))  # fmt: skip
+        self.step_status = CompiledFunction(
+            self._lib, f"{prefix}_step_status", (*ins, 1), (n, 2, len(status_flag_names(cfg.options)))
+        )
 
 
-def compile_generated(source_dir: Path = GENERATED, build_dir: Path | None = None, name: str = DOUBLE.prefix,
-                      cfg: Config | None = None) -> CompiledController:  # fmt: skip
+def compile_generated(
+    source_dir: Path = GENERATED, build_dir: Path | None = None, name: str = DOUBLE.prefix, cfg: Config | None = None
+) -> CompiledController:
     """Compile ``source_dir/NAME.c`` (the export of ``cfg``, default configuration) into a shared library and load it."""
     build_dir = Path(build_dir) if build_dir is not None else Path(tempfile.mkdtemp(prefix="uuv_dsmc_sil_"))
     lib = build_shared([Path(source_dir) / f"{name}.c"], build_dir / f"lib{name}.so")

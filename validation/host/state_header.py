@@ -45,7 +45,8 @@ def state_header_text(cfg: Config) -> str:
     hist = history_state_names(cfg)
     lines = [
         f"/* {STATE_HEADER}: written by validation/host/state_header.py for one build (not generated/). */",
-        "#ifndef FUZZ_STATE_H", "#define FUZZ_STATE_H",
+        "#ifndef FUZZ_STATE_H",
+        "#define FUZZ_STATE_H",
         f"#define FUZZ_N_STATE {len(entries)} /* {', '.join(names)} */",
         "#define FUZZ_STATE_LO(M) {" + ", ".join(_c(e.box[0]) for e in entries) + "}",
         "#define FUZZ_STATE_HI(M) {" + ", ".join(_c(e.box[1]) for e in entries) + "}",
@@ -56,7 +57,7 @@ def state_header_text(cfg: Config) -> str:
         f"#define FUZZ_DELAY_STEPS {cfg.options.delay_steps}",
         f"#define FUZZ_TRACKING {names.index('tracking') if 'tracking' in names else -1}",
         "#endif",
-    ]  # fmt: skip
+    ]
     return "\n".join(lines) + "\n"
 
 

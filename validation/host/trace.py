@@ -23,26 +23,51 @@ from codegen.sincos import sincos_f32
 __all__ = ["Trace", "trace_step"]
 
 _UNARY: dict[int, Callable[[np.ndarray], np.ndarray]] = {
-    ca.OP_ASSIGN: lambda x: x, ca.OP_NEG: np.negative, ca.OP_SQ: np.square, ca.OP_TWICE: lambda x: x + x,
-    ca.OP_SQRT: np.sqrt, ca.OP_SIN: np.sin, ca.OP_COS: np.cos, ca.OP_TAN: np.tan, ca.OP_TANH: np.tanh,
-    ca.OP_FABS: np.abs, ca.OP_SIGN: np.sign, ca.OP_NOT: np.logical_not, ca.OP_INV: np.reciprocal,
-    ca.OP_EXP: np.exp, ca.OP_LOG: np.log, ca.OP_ATAN: np.arctan,
-}  # fmt: skip
+    ca.OP_ASSIGN: lambda x: x,
+    ca.OP_NEG: np.negative,
+    ca.OP_SQ: np.square,
+    ca.OP_TWICE: lambda x: x + x,
+    ca.OP_SQRT: np.sqrt,
+    ca.OP_SIN: np.sin,
+    ca.OP_COS: np.cos,
+    ca.OP_TAN: np.tan,
+    ca.OP_TANH: np.tanh,
+    ca.OP_FABS: np.abs,
+    ca.OP_SIGN: np.sign,
+    ca.OP_NOT: np.logical_not,
+    ca.OP_INV: np.reciprocal,
+    ca.OP_EXP: np.exp,
+    ca.OP_LOG: np.log,
+    ca.OP_ATAN: np.arctan,
+}
 _BINARY: dict[int, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
-    ca.OP_ADD: np.add, ca.OP_SUB: np.subtract, ca.OP_MUL: np.multiply, ca.OP_DIV: np.divide,
-    ca.OP_LT: np.less, ca.OP_LE: np.less_equal, ca.OP_EQ: np.equal, ca.OP_NE: np.not_equal,
-    ca.OP_AND: np.logical_and, ca.OP_OR: np.logical_or, ca.OP_ATAN2: np.arctan2, ca.OP_COPYSIGN: np.copysign,
+    ca.OP_ADD: np.add,
+    ca.OP_SUB: np.subtract,
+    ca.OP_MUL: np.multiply,
+    ca.OP_DIV: np.divide,
+    ca.OP_LT: np.less,
+    ca.OP_LE: np.less_equal,
+    ca.OP_EQ: np.equal,
+    ca.OP_NE: np.not_equal,
+    ca.OP_AND: np.logical_and,
+    ca.OP_OR: np.logical_or,
+    ca.OP_ATAN2: np.arctan2,
+    ca.OP_COPYSIGN: np.copysign,
     # np.fmin/np.fmax are C99's (a NaN operand yields the other one): the replay
     # keeps the C's values, and the NaN is seen where it was made, before the helper.
-    ca.OP_FMIN: np.fmin, ca.OP_FMAX: np.fmax, ca.OP_POW: np.power, ca.OP_CONSTPOW: np.power,
+    ca.OP_FMIN: np.fmin,
+    ca.OP_FMAX: np.fmax,
+    ca.OP_POW: np.power,
+    ca.OP_CONSTPOW: np.power,
     ca.OP_IF_ELSE_ZERO: lambda c, x: np.where(c != 0, x, 0),
-}  # fmt: skip
+}
 
 
 #: float32: the generated C takes sin and cos from one helper (codegen/sincos.py), not from libm.
 _UNARY_F32: dict[int, Callable[[np.ndarray], np.ndarray]] = {
-    ca.OP_SIN: lambda x: sincos_f32(x)[0], ca.OP_COS: lambda x: sincos_f32(x)[1],
-}  # fmt: skip
+    ca.OP_SIN: lambda x: sincos_f32(x)[0],
+    ca.OP_COS: lambda x: sincos_f32(x)[1],
+}
 
 
 @dataclass(frozen=True)

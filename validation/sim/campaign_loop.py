@@ -33,9 +33,22 @@ from validation.host.build import build_shared
 from .closed_loop import CSRC
 from .plant import PLANT_PARAMS, lagged_plant_step_function, param_plant_step_function
 
-__all__ = ["PRECISIONS", "loop_function", "CONTROLLER_SOURCES", "ACCUMULATORS", "Draws", "Windows", "LoopResult",
-           "PLANT_RESET", "PLANT_STEP", "PlantInterface", "CampaignLoop", "emit_campaign_plant", "loop_sources",
-           "build_campaign_loop"]  # fmt: skip
+__all__ = [
+    "PRECISIONS",
+    "loop_function",
+    "CONTROLLER_SOURCES",
+    "ACCUMULATORS",
+    "Draws",
+    "Windows",
+    "LoopResult",
+    "PLANT_RESET",
+    "PLANT_STEP",
+    "PlantInterface",
+    "CampaignLoop",
+    "emit_campaign_plant",
+    "loop_sources",
+    "build_campaign_loop",
+]
 
 #: The precisions the loop runs the controller in, by name (codegen.precision).
 PRECISIONS = NAMES
@@ -46,6 +59,8 @@ CONTROLLER_SOURCES = tuple(name for p in _CONTROLLERS for name in p.sources)
 def loop_function(precision: str) -> str:
     """The loop's C function for the controller precision called ``precision`` (campaign_loop.c)."""
     return "uuv_campaign_loop" + by_name(precision).tag
+
+
 #: Largest measurement delay the loop accepts [control periods].
 MAX_DELAY = 2
 
@@ -70,11 +85,36 @@ def loop_sources(ctl_dir: Path, plant_c: Path) -> list[Path]:
 #: (``validation.campaign.metrics`` turns them into a table row). ``bit0``..``bit6``: steps with status bit i;
 #: ``mode_switches``, ``first_track_t``: the forward supervisor's (0 and NaN without options.forward).
 ACCUMULATORS = (
-    "completed", "n_last", "sum_e2_last", "n_half", "sum_e2_half", "t_reach", "max_e2_after", "ahead_last",
-    "n_behind", "psi_e_abs_final", "peak_tau_u", "peak_tau_r", "tv_tau_u", "tv_tau_r", "sum_abs_tau_u",
-    "sum_abs_tau_r", "bit0", "bit1", "bit2", "bit3", "bit4", "bit5", "reverse_first_t", "reverse_last_t",
-    "n_last_steps", "reverse_last_steps", "bit6", "mode_switches", "first_track_t",
-)  # fmt: skip
+    "completed",
+    "n_last",
+    "sum_e2_last",
+    "n_half",
+    "sum_e2_half",
+    "t_reach",
+    "max_e2_after",
+    "ahead_last",
+    "n_behind",
+    "psi_e_abs_final",
+    "peak_tau_u",
+    "peak_tau_r",
+    "tv_tau_u",
+    "tv_tau_r",
+    "sum_abs_tau_u",
+    "sum_abs_tau_r",
+    "bit0",
+    "bit1",
+    "bit2",
+    "bit3",
+    "bit4",
+    "bit5",
+    "reverse_first_t",
+    "reverse_last_t",
+    "n_last_steps",
+    "reverse_last_steps",
+    "bit6",
+    "mode_switches",
+    "first_track_t",
+)
 #: Sensors in the measurement order of the loop (its noise streams 0..5).
 N_SENSORS = 6
 
@@ -132,16 +172,38 @@ class PlantInterface(ctypes.Structure):
 
 
 class _In(ctypes.Structure):
-    _fields_ = [("n", ctypes.c_int), ("dt", ctypes.c_double), ("delay", ctypes.c_int), ("inv_lag", ctypes.c_double),
-                ("t", _dp), ("ref", _dp), ("p", _dp), ("x0", _dp), ("lam", _dp), ("lam_key", ctypes.c_uint64),
-                ("lam_std", ctypes.c_double), ("noise", _dp), ("noise_key", ctypes.c_uint64),
-                ("noise_std", ctypes.c_double * N_SENSORS), ("t_last", ctypes.c_double), ("t_half", ctypes.c_double),
-                ("reach2", ctypes.c_double), ("plant", ctypes.POINTER(PlantInterface))]  # fmt: skip
+    _fields_ = [
+        ("n", ctypes.c_int),
+        ("dt", ctypes.c_double),
+        ("delay", ctypes.c_int),
+        ("inv_lag", ctypes.c_double),
+        ("t", _dp),
+        ("ref", _dp),
+        ("p", _dp),
+        ("x0", _dp),
+        ("lam", _dp),
+        ("lam_key", ctypes.c_uint64),
+        ("lam_std", ctypes.c_double),
+        ("noise", _dp),
+        ("noise_key", ctypes.c_uint64),
+        ("noise_std", ctypes.c_double * N_SENSORS),
+        ("t_last", ctypes.c_double),
+        ("t_half", ctypes.c_double),
+        ("reach2", ctypes.c_double),
+        ("plant", ctypes.POINTER(PlantInterface)),
+    ]
 
 
 class _Out(ctypes.Structure):
-    _fields_ = [("X", _dp), ("tau", _dp), ("ctrl", _dp), ("status", ctypes.POINTER(ctypes.c_uint32)), ("lam", _dp),
-                ("metrics", _dp), ("thrust", _dp)]  # fmt: skip
+    _fields_ = [
+        ("X", _dp),
+        ("tau", _dp),
+        ("ctrl", _dp),
+        ("status", ctypes.POINTER(ctypes.c_uint32)),
+        ("lam", _dp),
+        ("metrics", _dp),
+        ("thrust", _dp),
+    ]
 
 
 def _ptr(a: np.ndarray | None):
@@ -221,9 +283,26 @@ class CampaignLoop:
         d = draws or Draws(0, 0.0, 0, (0.0,) * N_SENSORS)
         if len(d.noise_std) != N_SENSORS:
             raise ValueError(f"draws.noise_std: need {N_SENSORS} standard deviations, got {len(d.noise_std)}")
-        inp = _In(n, float(dt), int(delay), 1.0 / lag if lag > 0 else 0.0, _ptr(t), _ptr(ref), _ptr(p), _ptr(x0),
-                  _ptr(lam), d.lam_key, d.lam_std, _ptr(noise), d.noise_key, (ctypes.c_double * N_SENSORS)(*d.noise_std),
-                  w.last, w.half, w.reach2, None if plant is None else ctypes.pointer(plant))  # fmt: skip
+        inp = _In(
+            n,
+            float(dt),
+            int(delay),
+            1.0 / lag if lag > 0 else 0.0,
+            _ptr(t),
+            _ptr(ref),
+            _ptr(p),
+            _ptr(x0),
+            _ptr(lam),
+            d.lam_key,
+            d.lam_std,
+            _ptr(noise),
+            d.noise_key,
+            (ctypes.c_double * N_SENSORS)(*d.noise_std),
+            w.last,
+            w.half,
+            w.reach2,
+            None if plant is None else ctypes.pointer(plant),
+        )
         acc = np.empty(len(ACCUMULATORS))
         # empty, not NaN-filled: the C writes every sample up to the one returned, and the rest is cut off
         X = np.empty((n + 1, 6)) if traces else None
@@ -232,8 +311,15 @@ class CampaignLoop:
         lam_out = np.empty((n, 3)) if traces else None
         ctrl = np.empty((n + 1, self.n_ctrl)) if record_ctrl else None
         thrust = np.empty((n, 2)) if traces else None
-        out = _Out(_ptr(X), _ptr(tau), _ptr(ctrl), None if status is None else status.ctypes.data_as(ctypes.POINTER(ctypes.c_uint32)),
-                   _ptr(lam_out), _ptr(acc), _ptr(thrust))  # fmt: skip
+        out = _Out(
+            _ptr(X),
+            _ptr(tau),
+            _ptr(ctrl),
+            None if status is None else status.ctypes.data_as(ctypes.POINTER(ctypes.c_uint32)),
+            _ptr(lam_out),
+            _ptr(acc),
+            _ptr(thrust),
+        )
         done = self._fns[precision](ctypes.byref(inp), ctypes.byref(out))
         if done < 0:
             what = "the external plant's reset or step" if plant is not None else "a generated plant function"
@@ -242,8 +328,16 @@ class CampaignLoop:
         def cut(a: np.ndarray | None, k: int) -> np.ndarray | None:
             return None if a is None else a[:k]
 
-        return LoopResult(done, dict(zip(ACCUMULATORS, acc.tolist())), cut(X, done + 1), cut(tau, done),
-                          cut(status, done), cut(ctrl, done + 1), cut(lam_out, done), cut(thrust, done))  # fmt: skip
+        return LoopResult(
+            done,
+            dict(zip(ACCUMULATORS, acc.tolist())),
+            cut(X, done + 1),
+            cut(tau, done),
+            cut(status, done),
+            cut(ctrl, done + 1),
+            cut(lam_out, done),
+            cut(thrust, done),
+        )
 
 
 def build_campaign_loop(ctl_dir: Path, build_dir: Path, plant_c: Path | None = None) -> CampaignLoop:

@@ -64,10 +64,25 @@ class ClosedLoop:
         #: Entries of the controller state (symbolic.signals.controller_state of the configuration it was built for).
         self.n_ctrl = int(self._lib.uuv_closed_loop_n_ctrl())
 
-    def run(self, dt: float, t: np.ndarray, ref: np.ndarray, lam: np.ndarray, X: np.ndarray, ctrl: np.ndarray, tau: np.ndarray) -> int:
+    def run(
+        self,
+        dt: float,
+        t: np.ndarray,
+        ref: np.ndarray,
+        lam: np.ndarray,
+        X: np.ndarray,
+        ctrl: np.ndarray,
+        tau: np.ndarray,
+    ) -> int:
         """Fill X[1:], ctrl[1:], tau in place; returns the completed steps (see closed_loop.c)."""
         n = len(t) - 1
-        shapes = {"ref": (ref, (n + 1, 6)), "lam": (lam, (n, 3)), "X": (X, (n + 1, 6)), "ctrl": (ctrl, (n + 1, self.n_ctrl)), "tau": (tau, (n, 2))}
+        shapes = {
+            "ref": (ref, (n + 1, 6)),
+            "lam": (lam, (n, 3)),
+            "X": (X, (n + 1, 6)),
+            "ctrl": (ctrl, (n + 1, self.n_ctrl)),
+            "tau": (tau, (n, 2)),
+        }
         for name, (a, shape) in shapes.items():
             if a.shape != shape or a.dtype != np.float64 or not a.flags.c_contiguous:
                 raise ValueError(f"{name}: need a C-contiguous float64 array of shape {shape}, got {a.shape} {a.dtype}")

@@ -140,20 +140,38 @@ def markdown_table(rows: list[Metrics], extra: list[dict] | None = None) -> str:
     """The metrics as a Markdown table, one row per run; ``extra`` adds preformatted columns."""
     extra = extra or [{} for _ in rows]
     head = [
-        "scenario", "start", "e RMS last 1/4 [m]", "e < 1 m from [s]", "peak abs(tau_u) [N]",
-        "peak abs(tau_r) [N m]", "int abs(tau_u) [N s]", "int abs(tau_r) [N m s]", "TV tau_u [N]",
-        "TV tau_r [N m]", "max abs(psi_e) [rad]", "reverse", "min abs(cos psi_e)",
-    ] + list(extra[0].keys() if extra else [])  # fmt: skip
+        "scenario",
+        "start",
+        "e RMS last 1/4 [m]",
+        "e < 1 m from [s]",
+        "peak abs(tau_u) [N]",
+        "peak abs(tau_r) [N m]",
+        "int abs(tau_u) [N s]",
+        "int abs(tau_r) [N m s]",
+        "TV tau_u [N]",
+        "TV tau_r [N m]",
+        "max abs(psi_e) [rad]",
+        "reverse",
+        "min abs(cos psi_e)",
+    ] + list(extra[0].keys() if extra else [])
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for m, x in zip(rows, extra):
         status = "" if m.completed else f" (stopped at {m.t_stop:.2f} s)"
         cells = [
-            m.scenario + status, m.start, _fmt(m.e_rms_last_quarter, ".3f"), _fmt(m.settle_time, ".1f"),
-            _fmt(m.peak_tau_u, ".1f"), _fmt(m.peak_tau_r, ".1f"), _fmt(m.int_abs_tau_u, ".3g"),
-            _fmt(m.int_abs_tau_r, ".3g"), _fmt(m.tv_tau_u, ".1f"), _fmt(m.tv_tau_r, ".1f"),
-            _fmt(m.max_abs_psi_e, ".2f"), f"yes ({m.reverse_time:.0f} s)" if m.reverse else "no",
+            m.scenario + status,
+            m.start,
+            _fmt(m.e_rms_last_quarter, ".3f"),
+            _fmt(m.settle_time, ".1f"),
+            _fmt(m.peak_tau_u, ".1f"),
+            _fmt(m.peak_tau_r, ".1f"),
+            _fmt(m.int_abs_tau_u, ".3g"),
+            _fmt(m.int_abs_tau_r, ".3g"),
+            _fmt(m.tv_tau_u, ".1f"),
+            _fmt(m.tv_tau_r, ".1f"),
+            _fmt(m.max_abs_psi_e, ".2f"),
+            f"yes ({m.reverse_time:.0f} s)" if m.reverse else "no",
             _fmt(m.min_abs_cos_psi_e, ".3f"),
-        ] + [str(v) for v in x.values()]  # fmt: skip
+        ] + [str(v) for v in x.values()]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -182,7 +200,12 @@ class EngineDifference:
     samples: int
 
     def within(self, position: float, heading: float, velocity: float, tau_rel: float) -> bool:
-        return self.position <= position and self.heading <= heading and self.velocity <= velocity and self.tau_rel <= tau_rel
+        return (
+            self.position <= position
+            and self.heading <= heading
+            and self.velocity <= velocity
+            and self.tau_rel <= tau_rel
+        )
 
 
 def engine_difference(a: Trajectory, b: Trajectory, until: float | None = None) -> EngineDifference:

@@ -107,20 +107,28 @@ def current_velocity(m: Backend, speed: Any, direction: Any) -> tuple[Any, Any]:
 
 def relative_velocity(m: Backend, psi: Any, u: Any, v: Any, current: Sequence[Any]) -> tuple[Any, Any]:
     """(u_r, v_r) = (u, v) - R(psi)^T V_c: the body velocity relative to the water from the one over ground."""
-    return (u - (m.cos(psi) * current[0] + m.sin(psi) * current[1]),
-            v - (-m.sin(psi) * current[0] + m.cos(psi) * current[1]))  # fmt: skip
+    return (
+        u - (m.cos(psi) * current[0] + m.sin(psi) * current[1]),
+        v - (-m.sin(psi) * current[0] + m.cos(psi) * current[1]),
+    )
 
 
 def ground_velocity(m: Backend, psi: Any, u_r: Any, v_r: Any, current: Sequence[Any]) -> tuple[Any, Any]:
     """(u, v) = (u_r, v_r) + R(psi)^T V_c: the inverse of :func:`relative_velocity`."""
-    return (u_r + (m.cos(psi) * current[0] + m.sin(psi) * current[1]),
-            v_r + (-m.sin(psi) * current[0] + m.cos(psi) * current[1]))  # fmt: skip
+    return (
+        u_r + (m.cos(psi) * current[0] + m.sin(psi) * current[1]),
+        v_r + (-m.sin(psi) * current[0] + m.cos(psi) * current[1]),
+    )
 
 
 def state_derivative(
-    m: Backend, p: VehicleParams, X: Sequence[Any], tau: Sequence[Any], tw: Sequence[Any],
+    m: Backend,
+    p: VehicleParams,
+    X: Sequence[Any],
+    tau: Sequence[Any],
+    tw: Sequence[Any],
     current: Sequence[Any] | None = None,
-) -> tuple:  # fmt: skip
+) -> tuple:
     """d/dt (x, y, psi, u, v, r) of model (1) at state ``X`` under ``tau`` = (tau_u, tau_r) and ``tw``.
 
     With ``current`` (V_cx, V_cy), ``X``'s velocities are relative to the water (u_r, v_r, r) and the
@@ -150,7 +158,9 @@ def _to_ground(m: Backend, plant: "PlantSpec", X: Sequence[Any]) -> tuple:
     return (X[0], X[1], X[2], *ground_velocity(m, X[2], X[3], X[4], plant.current), *X[5:])
 
 
-def rk4_step(m: Backend, plant: PlantSpec, X: Sequence[Any], tau: Sequence[Any], lam: Sequence[Any], t: Any, h: Any) -> tuple:
+def rk4_step(
+    m: Backend, plant: PlantSpec, X: Sequence[Any], tau: Sequence[Any], lam: Sequence[Any], t: Any, h: Any
+) -> tuple:
     """One classical RK4 step of length ``h`` from time ``t``; ``tau`` and ``lam`` held over it.
 
     With a current, ``X``'s velocities are relative to the water (:func:`plant_step` converts).
@@ -174,7 +184,14 @@ def _rk4(f: Any, X: Sequence[Any], t: Any, h: Any) -> tuple:
 
 
 def plant_step(
-    m: Backend, plant: PlantSpec, X: Sequence[Any], tau: Sequence[Any], lam: Sequence[Any], t: Any, dt: Any, substeps: int = 1
+    m: Backend,
+    plant: PlantSpec,
+    X: Sequence[Any],
+    tau: Sequence[Any],
+    lam: Sequence[Any],
+    t: Any,
+    dt: Any,
+    substeps: int = 1,
 ) -> tuple:
     """The plant over one control period ``dt``: ``substeps`` RK4 steps with the input held.
 
@@ -192,7 +209,9 @@ def plant_step_function(plant: PlantSpec, substeps: int = 1, name: str = "uuv_pl
     """``name(x[6], tau[2], lam[3], t, dt) -> x_next[6]``: :func:`plant_step` over CasADi, for C emission."""
     x, tau, lam = ca.SX.sym("x", 6), ca.SX.sym("tau", 2), ca.SX.sym("lam", 3)
     t, dt = ca.SX.sym("t"), ca.SX.sym("dt")
-    X = plant_step(CASADI, plant, [x[i] for i in range(6)], [tau[0], tau[1]], [lam[i] for i in range(3)], t, dt, substeps)
+    X = plant_step(
+        CASADI, plant, [x[i] for i in range(6)], [tau[0], tau[1]], [lam[i] for i in range(3)], t, dt, substeps
+    )
     return ca.Function(name, [x, tau, lam, t, dt], [ca.vertcat(*X)], ["x", "tau", "lam", "t", "dt"], ["x_next"])
 
 
@@ -206,8 +225,11 @@ PLANT_PARAMS = tuple(f.name for f in fields(VehicleParams)) + ("bias1", "bias2",
 
 def plant_parameters(plant: PlantSpec) -> list[float]:
     """``plant`` as the run-time parameter vector, in :data:`PLANT_PARAMS` order."""
-    return ([float(getattr(plant.params, f.name)) for f in fields(VehicleParams)] + [float(b) for b in plant.disturbance_bias]
-            + [float(c) for c in plant.current])  # fmt: skip
+    return (
+        [float(getattr(plant.params, f.name)) for f in fields(VehicleParams)]
+        + [float(b) for b in plant.disturbance_bias]
+        + [float(c) for c in plant.current]
+    )
 
 
 class _SymbolicParams:
@@ -224,13 +246,23 @@ class _SymbolicParams:
 
 def _symbolic_plant(p: Any) -> PlantSpec:
     n = len(fields(VehicleParams))
-    return PlantSpec(_SymbolicParams([p[i] for i in range(n)]), (p[n], p[n + 1], p[n + 2]),  # type: ignore[arg-type]
-                     (p[n + 3], p[n + 4]))  # fmt: skip
+    return PlantSpec(
+        _SymbolicParams([p[i] for i in range(n)]),
+        (p[n], p[n + 1], p[n + 2]),  # type: ignore[arg-type]
+        (p[n + 3], p[n + 4]),
+    )
 
 
 def lagged_plant_step(
-    m: Backend, plant: PlantSpec, X: Sequence[Any], tau_cmd: Sequence[Any], lam: Sequence[Any], t: Any, dt: Any,
-    inv_lag: Any, substeps: int = 1,
+    m: Backend,
+    plant: PlantSpec,
+    X: Sequence[Any],
+    tau_cmd: Sequence[Any],
+    lam: Sequence[Any],
+    t: Any,
+    dt: Any,
+    inv_lag: Any,
+    substeps: int = 1,
 ) -> tuple:
     """The plant behind a first-order actuator lag T dtau_a/dt = tau_cmd - tau_a, over one period ``dt``.
 
@@ -267,7 +299,16 @@ def param_plant_step_function(substeps: int = 1, name: str = "uuv_plant_p_step")
     """
     x, tau, lam = ca.SX.sym("x", 6), ca.SX.sym("tau", 2), ca.SX.sym("lam", 3)
     t, dt, p = ca.SX.sym("t"), ca.SX.sym("dt"), ca.SX.sym("p", len(PLANT_PARAMS))
-    X = plant_step(CASADI, _symbolic_plant(p), [x[i] for i in range(6)], [tau[0], tau[1]], [lam[i] for i in range(3)], t, dt, substeps)
+    X = plant_step(
+        CASADI,
+        _symbolic_plant(p),
+        [x[i] for i in range(6)],
+        [tau[0], tau[1]],
+        [lam[i] for i in range(3)],
+        t,
+        dt,
+        substeps,
+    )
     return ca.Function(name, [x, tau, lam, t, dt, p], [ca.vertcat(*X)], ["x", "tau", "lam", "t", "dt", "p"], ["x_next"])
 
 
@@ -275,7 +316,17 @@ def lagged_plant_step_function(substeps: int = 1, name: str = "uuv_plant_lag_ste
     """``name(x[8], tau_cmd[2], lam[3], t, dt, p[16], inv_lag) -> x_next[8]``: :func:`lagged_plant_step` for C."""
     x, tau, lam = ca.SX.sym("x", 8), ca.SX.sym("tau", 2), ca.SX.sym("lam", 3)
     t, dt, p, a = ca.SX.sym("t"), ca.SX.sym("dt"), ca.SX.sym("p", len(PLANT_PARAMS)), ca.SX.sym("inv_lag")
-    X = lagged_plant_step(CASADI, _symbolic_plant(p), [x[i] for i in range(8)], [tau[0], tau[1]], [lam[i] for i in range(3)], t, dt, a, substeps)
+    X = lagged_plant_step(
+        CASADI,
+        _symbolic_plant(p),
+        [x[i] for i in range(8)],
+        [tau[0], tau[1]],
+        [lam[i] for i in range(3)],
+        t,
+        dt,
+        a,
+        substeps,
+    )
     return ca.Function(
         name, [x, tau, lam, t, dt, p, a], [ca.vertcat(*X)], ["x", "tau", "lam", "t", "dt", "p", "inv_lag"], ["x_next"]
     )

@@ -207,28 +207,34 @@ DUBINS_PATH = SegmentPath(
 def circle() -> Reference:
     """Scenario 1: xd = 100 sin(0.01 t), yd = 100 cos(0.01 t), 600 s (constant speed 1 m/s, clockwise)."""
     return Reference(
-        "circle", 600.0, _circle_derivatives,
+        "circle",
+        600.0,
+        _circle_derivatives,
         "circle xd = 100 sin(0.01 t), yd = 100 cos(0.01 t), 1 m/s clockwise, 600 s",
-    )  # fmt: skip
+    )
 
 
 def dubins() -> Reference:
     """Scenario 2: line - 90 degree arc (R = 100 m) - line at 1 m/s, arc-to-line switch at 400 s, 600 s."""
     p = DUBINS_PATH
     return Reference(
-        "dubins", 600.0, p.derivatives,
+        "dubins",
+        600.0,
+        p.derivatives,
         "Dubins path from (0, 100) heading east at 1 m/s: line 242.9 m, right turn 90 deg R = 100 m "
         f"(t = {p.joints[0]:.1f}-{p.joints[1]:.0f} s), line 200 m south, 600 s",
         joints=p.joints,
-    )  # fmt: skip
+    )
 
 
 def sinusoid() -> Reference:
     """Scenario 3: xd = t, yd = 100 sin(0.01 t), 800 s (speed between 1 and sqrt(2) m/s)."""
     return Reference(
-        "sinusoid", 800.0, _sinusoid_derivatives,
+        "sinusoid",
+        800.0,
+        _sinusoid_derivatives,
         "sinusoid xd = t, yd = 100 sin(0.01 t), speed 1-1.41 m/s, 800 s",
-    )  # fmt: skip
+    )
 
 
 #: name -> factory; the paper's scenarios in the paper's order.

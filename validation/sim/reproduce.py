@@ -102,7 +102,9 @@ def run_scenario(
     return ScenarioRun(name, setup, c, py, sig, m, diff)
 
 
-def run_scenario_on(name: str, cfg: Config, loop: CampaignLoop, plant: PlantRef, rhs: ca.Function, **setup_kw) -> ScenarioRun:
+def run_scenario_on(
+    name: str, cfg: Config, loop: CampaignLoop, plant: PlantRef, rhs: ca.Function, **setup_kw
+) -> ScenarioRun:
     """Run reference ``name`` on the external ``plant`` (nominal parameters) in the campaign's C loop: the double C
     API, no noise, delay or lag; analyse it like :func:`run_scenario` (no cross-check)."""
     setup = Setup.paper(get_reference(name), cfg, **setup_kw)
@@ -119,10 +121,20 @@ def run_scenario_on(name: str, cfg: Config, loop: CampaignLoop, plant: PlantRef,
         raise bound.failure() from None
     wall = time.perf_counter() - t0
     k = res.completed
-    traj = Trajectory(setup, "c-external", t[: k + 1], res.X, res.ctrl, res.tau, ref[: k + 1], np.zeros((k, 3)), wall, k)
+    traj = Trajectory(
+        setup, "c-external", t[: k + 1], res.X, res.ctrl, res.tau, ref[: k + 1], np.zeros((k, 3)), wall, k
+    )
     thrust = res.thrust if plant.thrust else None
-    return ScenarioRun(name, setup, traj, None, analyse(traj, rhs, cfg), compute_metrics(traj, name, start_label(setup.offset)),
-                       None, thrust)  # fmt: skip
+    return ScenarioRun(
+        name,
+        setup,
+        traj,
+        None,
+        analyse(traj, rhs, cfg),
+        compute_metrics(traj, name, start_label(setup.offset)),
+        None,
+        thrust,
+    )
 
 
 def _figure_name(name: str, heading: float, primary: bool) -> str:
@@ -132,8 +144,11 @@ def _figure_name(name: str, heading: float, primary: bool) -> str:
 def _title(run: ScenarioRun, cfg: Config, plant: PlantRef | None = None) -> str:
     s = run.setup
     status = "" if run.c.finished else f"  STOPPED at t = {run.c.t[-1]:.2f} s (non-finite value)"
-    where = ("plant +10 %, " f"disturbances (45) seed {s.seed}" if plant is None or plant.builtin
-             else f"plant {plant.label} (as given)")  # fmt: skip
+    where = (
+        f"plant +10 %, disturbances (45) seed {s.seed}"
+        if plant is None or plant.builtin
+        else f"plant {plant.label} (as given)"
+    )
     return (
         f"{s.reference.description}\nstart {start_label(s.offset)} from the reference, dt = {s.dt:g} s, "
         f"variant '{cfg.options.variant}', switching '{cfg.options.switching}', {where}; "
@@ -145,22 +160,36 @@ def _title(run: ScenarioRun, cfg: Config, plant: PlantRef | None = None) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = cli.parser("python -m validation.reproduce", __doc__.splitlines()[0])
     ap.add_argument("--scenario", action="append", choices=list(REFERENCES), help="scenario (repeatable; default: all)")
-    ap.add_argument("--dt", type=float, default=0.01, help=f"control period [s], {DT_MIN:g} to options.dt_max (1 s by default; default 0.01)")
+    ap.add_argument(
+        "--dt",
+        type=float,
+        default=0.01,
+        help=f"control period [s], {DT_MIN:g} to options.dt_max (1 s by default; default 0.01)",
+    )
     cli.add_config_arguments(ap)
     ap.add_argument(
-        "--heading", type=float, action="append", default=None,
+        "--heading",
+        type=float,
+        action="append",
+        default=None,
         help="initial heading offset psi(0) - psi_d(0) [rad] (repeatable; default: -0.3 and +0.3; "
         "the first is the start of <scenario>.png)",
-    )  # fmt: skip
+    )
     ap.add_argument("--behind", type=float, default=15.0, help="initial offset behind the reference start [m]")
     ap.add_argument("--left", type=float, default=10.0, help="initial offset left of the reference start [m]")
     ap.add_argument("--seed", type=int, default=2015, help="seed of the disturbance noise, >= 0 (default 2015)")
-    ap.add_argument("--substeps", type=int, default=1, help=f"RK4 steps per control period, 1 to {MAX_SUBSTEPS} (default 1)")
+    ap.add_argument(
+        "--substeps", type=int, default=1, help=f"RK4 steps per control period, 1 to {MAX_SUBSTEPS} (default 1)"
+    )
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     ap.add_argument("--no-crosscheck", action="store_true", help="skip the Python/CasADi engine")
-    ap.add_argument("--plant", default=None, metavar="builtin|MODULE:FACTORY|FILE.fmu",
-                    help="run on an external plant instead of the built-in model (1) (a Python plant or a plant FMU, "
-                         "docs/plants.md); no cross-check then")  # fmt: skip
+    ap.add_argument(
+        "--plant",
+        default=None,
+        metavar="builtin|MODULE:FACTORY|FILE.fmu",
+        help="run on an external plant instead of the built-in model (1) (a Python plant or a plant FMU, "
+        "docs/plants.md); no cross-check then",
+    )
     args = ap.parse_args(argv)
     # Arguments are checked before anything is built; --dt after the configuration, which holds dt_max.
     if not 1 <= args.substeps <= MAX_SUBSTEPS:
@@ -182,9 +211,11 @@ def main(argv: list[str] | None = None) -> int:
     dt_max = cfg.options.dt_max
     if not (math.isfinite(args.dt) and DT_MIN <= args.dt <= dt_max):
         horizon = max(get_reference(n).duration for n in names)
-        ap.error(f"--dt {args.dt}: must be in [{DT_MIN:g}, {dt_max:g}] s (the C API refuses a period above "
-                 f"options.dt_max = {dt_max:g} s; the lower bound keeps a {horizon:g} s run at "
-                 f"{horizon / DT_MIN:,.0f} control periods or fewer)")  # fmt: skip
+        ap.error(
+            f"--dt {args.dt}: must be in [{DT_MIN:g}, {dt_max:g}] s (the C API refuses a period above "
+            f"options.dt_max = {dt_max:g} s; the lower bound keeps a {horizon:g} s run at "
+            f"{horizon / DT_MIN:,.0f} control periods or fewer)"
+        )
     out = args.out
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -215,9 +246,16 @@ def main(argv: list[str] | None = None) -> int:
                 offset = InitialOffset(args.behind, args.left, h)
                 if plant.builtin:
                     run = run_scenario(
-                        name, cfg, loop, rhs, None if args.no_crosscheck else step,
-                        dt=args.dt, offset=offset, seed=args.seed, substeps=args.substeps,
-                    )  # fmt: skip
+                        name,
+                        cfg,
+                        loop,
+                        rhs,
+                        None if args.no_crosscheck else step,
+                        dt=args.dt,
+                        offset=offset,
+                        seed=args.seed,
+                        substeps=args.substeps,
+                    )
                 else:
                     run = run_scenario_on(name, cfg, ext_loop, plant, rhs, dt=args.dt, offset=offset, seed=args.seed)
                 png = plot_run(run.signals, out / _figure_name(name, h, j == 0), _title(run, cfg, plant))
@@ -238,16 +276,24 @@ def main(argv: list[str] | None = None) -> int:
             "C wall [s]": f"{r.c.wall_time:.3f}",
             "CasADi wall [s]": f"{r.casadi.wall_time:.2f}" if r.casadi else "-",
             "max dp C-CasADi [m]": f"{r.difference.position:.1e}" if r.difference else "-",
-            **({"peak thrust delivered [N, N m]": f"{np.max(np.abs(r.thrust[:, 0])):.1f}, {np.max(np.abs(r.thrust[:, 1])):.1f}"}
-               if r.thrust is not None and len(r.thrust) else {}),
+            **(
+                {
+                    "peak thrust delivered [N, N m]": f"{np.max(np.abs(r.thrust[:, 0])):.1f}, {np.max(np.abs(r.thrust[:, 1])):.1f}"
+                }
+                if r.thrust is not None and len(r.thrust)
+                else {}
+            ),
         }
         for r in runs
     ]
     md = cli.write_text(
         out / "metrics.md",
         f"Control period dt = {args.dt:g} s, variant '{cfg.options.variant}', seed {args.seed}; "
-        + ("metrics of the C closed loop (engine (a)).\n\n" if plant.builtin else
-           f"plant `{plant.label}` ({plant.identity}), as given, in the campaign's C loop (no cross-check).\n\n")
+        + (
+            "metrics of the C closed loop (engine (a)).\n\n"
+            if plant.builtin
+            else f"plant `{plant.label}` ({plant.identity}), as given, in the campaign's C loop (no cross-check).\n\n"
+        )
         + markdown_table([r.metrics for r in runs], extra),
     )
     write_csv([r.metrics for r in runs], out / "metrics.csv", extra)
@@ -256,4 +302,3 @@ def main(argv: list[str] | None = None) -> int:
     if stopped:
         print(f"warning: runs stopped early at a non-finite value: {', '.join(stopped)}", file=sys.stderr)
     return cli.Exit.OK
-

@@ -88,7 +88,6 @@ class Setup:
     substeps: int = 1
     noise_std: float = 1.0  # standard deviation of lambda_i in (45); 0 switches the noise off
 
-
     def __post_init__(self) -> None:
         if not (self.dt > 0 and math.isfinite(self.dt)):
             raise ValueError(f"dt = {self.dt!r}: must be a positive number of seconds")
@@ -186,7 +185,18 @@ def _initial_arrays(setup: Setup, ctrl0: np.ndarray | None, n_ctrl: int = 5):
 
 
 def _cut(setup, engine, t, X, ctrl, tau, ref, lam, wall, done) -> Trajectory:
-    return Trajectory(setup, engine, t[: done + 1], X[: done + 1], ctrl[: done + 1], tau[:done], ref[: done + 1], lam[:done], wall, done)
+    return Trajectory(
+        setup,
+        engine,
+        t[: done + 1],
+        X[: done + 1],
+        ctrl[: done + 1],
+        tau[:done],
+        ref[: done + 1],
+        lam[:done],
+        wall,
+        done,
+    )
 
 
 def run_python(setup: Setup, step: StepFn, engine: str = "python", ctrl0: np.ndarray | None = None) -> Trajectory:

@@ -34,7 +34,17 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-__all__ = ["ASSUMPTIONS", "P_NOMINAL", "P_RANGE", "Insn", "Cost", "parse_objdump", "insn_cost", "stream_cost", "CallCycles"]
+__all__ = [
+    "ASSUMPTIONS",
+    "P_NOMINAL",
+    "P_RANGE",
+    "Insn",
+    "Cost",
+    "parse_objdump",
+    "insn_cost",
+    "stream_cost",
+    "CallCycles",
+]
 
 #: Pipeline refill of a taken branch (TRM Table 3-1 note: 1 to 3 cycles); the estimate and its bounds.
 P_NOMINAL = 2
@@ -60,12 +70,57 @@ _STORES = ("str", "strb", "strh", "strex", "strt", "strbt", "strht")
 _MULTI = ("ldm", "ldmia", "ldmfd", "ldmdb", "ldmea", "stm", "stmia", "stmea", "stmdb", "stmfd", "push", "pop")
 _FP_MULTI = ("vldmia", "vldmdb", "vldm", "vstmia", "vstmdb", "vstm", "vpush", "vpop")
 _FP_MAC = ("vmla", "vmls", "vnmla", "vnmls", "vfma", "vfms", "vfnma", "vfnms")
-_FP_ONE = ("vadd", "vsub", "vmul", "vnmul", "vabs", "vneg", "vcmp", "vcmpe", "vcvt", "vcvtr", "vcvtb", "vcvtt", "vmrs", "vmsr", "vmov")
+_FP_ONE = (
+    "vadd",
+    "vsub",
+    "vmul",
+    "vnmul",
+    "vabs",
+    "vneg",
+    "vcmp",
+    "vcmpe",
+    "vcvt",
+    "vcvtr",
+    "vcvtb",
+    "vcvtt",
+    "vmrs",
+    "vmsr",
+    "vmov",
+)
 _BASES = frozenset(
-    _LOADS + _STORES + _MULTI + _FP_MULTI + _FP_MAC + _FP_ONE
-    + ("ldrd", "strd", "vldr", "vstr", "vdiv", "vsqrt", "b", "bl", "blx", "bx", "cbz", "cbnz", "tbb", "tbh",
-       "mul", "muls", "mla", "mls", "smull", "umull", "smlal", "umlal", "sdiv", "udiv")
-)  # fmt: skip
+    _LOADS
+    + _STORES
+    + _MULTI
+    + _FP_MULTI
+    + _FP_MAC
+    + _FP_ONE
+    + (
+        "ldrd",
+        "strd",
+        "vldr",
+        "vstr",
+        "vdiv",
+        "vsqrt",
+        "b",
+        "bl",
+        "blx",
+        "bx",
+        "cbz",
+        "cbnz",
+        "tbb",
+        "tbh",
+        "mul",
+        "muls",
+        "mla",
+        "mls",
+        "smull",
+        "umull",
+        "smlal",
+        "umlal",
+        "sdiv",
+        "udiv",
+    )
+)
 _CORE_REG = re.compile(r"\b(r\d{1,2}|sp|lr|pc|ip|fp|sl|sb)\b")
 
 

@@ -45,8 +45,13 @@ MSAN = ("-fsanitize=memory", "-fsanitize-memory-track-origins=2", "-fno-omit-fra
 # -O1 -g: sanitizer reports with lines; -ffp-contract=off as the SIL builds.
 FLAGS = ("-std=c99", "-O1", "-g", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off")
 
-_SANITIZER_REPORT = re.compile(r"runtime error:|AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer|MemorySanitizer")
-_SUMMARY = re.compile(r"^(\w+): steps (\d+) accepted (\d+) err_input (\d+) err_numeric (\d+) saturated (\d+) singular_guard (\d+) nulls (\d+)$", re.M)
+_SANITIZER_REPORT = re.compile(
+    r"runtime error:|AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer|MemorySanitizer"
+)
+_SUMMARY = re.compile(
+    r"^(\w+): steps (\d+) accepted (\d+) err_input (\d+) err_numeric (\d+) saturated (\d+) singular_guard (\d+) nulls (\d+)$",
+    re.M,
+)
 
 
 @dataclass(frozen=True)
@@ -66,8 +71,13 @@ class FuzzRun:
         return {m[0]: dict(zip(keys, map(int, m[1:]))) for m in _SUMMARY.findall(self.stdout)}
 
 
-def build_fuzzer(build_dir: Path, source_dir: Path = GENERATED, sanitize: bool = True, memory: bool = False,
-                 cfg: Config | None = None) -> Path:  # fmt: skip
+def build_fuzzer(
+    build_dir: Path,
+    source_dir: Path = GENERATED,
+    sanitize: bool = True,
+    memory: bool = False,
+    cfg: Config | None = None,
+) -> Path:
     """Compile the fuzz loop with the API sources of ``source_dir`` (the export of ``cfg``, default configuration)
     into ``build_dir/api_fuzz``.
 
@@ -83,8 +93,18 @@ def build_fuzzer(build_dir: Path, source_dir: Path = GENERATED, sanitize: bool =
         exe, flags = build_dir / "api_fuzz_msan", MSAN
     else:
         cc, exe, flags = find_compiler(), build_dir / "api_fuzz", SANITIZE if sanitize else ()
-    cmd = [cc, *FLAGS, *flags, f"-I{build_dir}", f"-I{source_dir}", str(FUZZ_SOURCE),
-           *(str(Path(source_dir) / s) for s in SOURCES), "-lm", "-o", str(exe)]  # fmt: skip
+    cmd = [
+        cc,
+        *FLAGS,
+        *flags,
+        f"-I{build_dir}",
+        f"-I{source_dir}",
+        str(FUZZ_SOURCE),
+        *(str(Path(source_dir) / s) for s in SOURCES),
+        "-lm",
+        "-o",
+        str(exe),
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise BuildError(f"fuzz build failed ({shlex.join(cmd)}):\n{proc.stderr.strip()}")
@@ -95,8 +115,12 @@ def run_fuzzer(exe: Path, steps: int, seed: int, timeout: float = 120.0, selftes
     """Run the loop; ``selftest`` ('selftest-asan', 'selftest-ubsan', 'selftest-msan') runs a deliberate bug instead."""
     # detect_leaks: the loop allocates nothing, so any leak report is real;
     # abort_on_error=0: exit with a status instead of a core dump.
-    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=0", UBSAN_OPTIONS="print_stacktrace=1",
-               MSAN_OPTIONS="abort_on_error=0")  # fmt: skip
+    env = dict(
+        os.environ,
+        ASAN_OPTIONS="detect_leaks=1:abort_on_error=0",
+        UBSAN_OPTIONS="print_stacktrace=1",
+        MSAN_OPTIONS="abort_on_error=0",
+    )
     cmd = [str(exe), str(steps), str(seed), *([selftest] if selftest else [])]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     return FuzzRun(proc.returncode, proc.stdout, proc.stderr)
@@ -117,9 +141,15 @@ def _timeout(steps: int) -> float:
 @cli.command
 def main(argv: list[str] | None = None) -> int:
     ap = cli.parser("python -m validation.fuzz", __doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=200_000,
-                    help=f"random API calls per precision, 1 to {MAX_STEPS:,} (default 200,000)")  # fmt: skip
-    ap.add_argument("--seed", type=int, default=20150622, help="seed of the loop's generator, 0 to 2^64-1 (default 20150622)")
+    ap.add_argument(
+        "--steps",
+        type=int,
+        default=200_000,
+        help=f"random API calls per precision, 1 to {MAX_STEPS:,} (default 200,000)",
+    )
+    ap.add_argument(
+        "--seed", type=int, default=20150622, help="seed of the loop's generator, 0 to 2^64-1 (default 20150622)"
+    )
     cli.add_config_arguments(ap, help="configuration to export and fuzz (default: the committed C of the paper's)")
     args = ap.parse_args(argv)
     if not 1 <= args.steps <= MAX_STEPS:
@@ -143,7 +173,10 @@ def main(argv: list[str] | None = None) -> int:
             try:
                 run = run_fuzzer(exe, args.steps, args.seed, timeout=timeout)
             except subprocess.TimeoutExpired:
-                print(f"error: the fuzz loop ({what}) did not finish {args.steps} steps within {timeout:.0f} s", file=sys.stderr)
+                print(
+                    f"error: the fuzz loop ({what}) did not finish {args.steps} steps within {timeout:.0f} s",
+                    file=sys.stderr,
+                )
                 return cli.Exit.FAILED
             sys.stdout.write(run.stdout)
             sys.stderr.write(run.stderr)
@@ -151,4 +184,3 @@ def main(argv: list[str] | None = None) -> int:
             # the loop exits 1 at a contract violation, a sanitizer with its own status: a check failed either way
             status = status or (cli.Exit.FAILED if run.returncode else cli.Exit.OK)
     return status
-

@@ -68,9 +68,20 @@ class Toolchain:
         # -icount shift=0: one instruction per virtual ns, so SysTick (25 MHz
         # core clock) advances one tick every 40 instructions.
         return [
-            self.qemu, "-M", "mps2-an386", "-nographic", "-monitor", "none", "-serial", "none",
-            "-semihosting", "-icount", "shift=0", "-kernel", str(elf),
-        ]  # fmt: skip
+            self.qemu,
+            "-M",
+            "mps2-an386",
+            "-nographic",
+            "-monitor",
+            "none",
+            "-serial",
+            "none",
+            "-semihosting",
+            "-icount",
+            "shift=0",
+            "-kernel",
+            str(elf),
+        ]
 
 
 def _run(cmd: list[str], what: str) -> subprocess.CompletedProcess:
@@ -82,7 +93,12 @@ def _run(cmd: list[str], what: str) -> subprocess.CompletedProcess:
 
 def find_toolchain() -> Toolchain:
     """The tools on PATH, or ToolchainMissing naming what is absent and the apt packages to install."""
-    names = {"cc": "arm-none-eabi-gcc", "size": "arm-none-eabi-size", "nm": "arm-none-eabi-nm", "qemu": "qemu-system-arm"}
+    names = {
+        "cc": "arm-none-eabi-gcc",
+        "size": "arm-none-eabi-size",
+        "nm": "arm-none-eabi-nm",
+        "qemu": "qemu-system-arm",
+    }
     paths = {k: shutil.which(v) for k, v in names.items()}
     missing = [names[k] for k, p in paths.items() if p is None]
     if paths["cc"] is not None:

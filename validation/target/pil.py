@@ -44,7 +44,16 @@ from symbolic.guards import status_flag_names
 from symbolic.signals import controller_state
 
 from validation.host.api import CompiledApi, compile_api
-from .m4f import M4fError, Sizes, Toolchain, ToolchainMissing, double_routines, find_toolchain, map_contributions, section_sizes
+from .m4f import (
+    M4fError,
+    Sizes,
+    Toolchain,
+    ToolchainMissing,
+    double_routines,
+    find_toolchain,
+    map_contributions,
+    section_sizes,
+)
 from .pil_error import MARGIN, U32, U64, Comparison, HostRun, compare, error_row_problems, host_api, sensitivity
 from .pil_harness import HarnessOutput, Images, build_images, run_harness
 from .pil_inputs import COMPARE, ERROR, edge_inputs, recorded_inputs
@@ -114,7 +123,9 @@ class PilReport:
         h = self.harness[prec]
         rec = slice(0, self.n_recorded)
         out = {}
-        for col, (name, null) in enumerate((("ctl_step", "null_ctl"), ("step", "null_step"), ("step_status", "null_step"))):
+        for col, (name, null) in enumerate(
+            (("ctl_step", "null_ctl"), ("step", "null_step"), ("step_status", "null_step"))
+        ):
             out[name] = (h.mean_instructions(name, null), float(h.row_instructions(col)[rec].max()))
         return out
 
@@ -143,7 +154,9 @@ class PilReport:
             for name, (mean, worst) in self.instructions(prec).items():
                 tag = ""
                 if prec == FLOAT32 and name in ("ctl_step", "step"):
-                    tag = "  target <= 800: " + ("met" if mean <= TARGET_INSTRUCTIONS else f"MISSED by {mean - TARGET_INSTRUCTIONS:.0f}")
+                    tag = "  target <= 800: " + (
+                        "met" if mean <= TARGET_INSTRUCTIONS else f"MISSED by {mean - TARGET_INSTRUCTIONS:.0f}"
+                    )
                 L.append(f"  {prec.name:7s} {name:12s} mean {mean:9.1f}  longest {worst:8.0f} (+-40){tag}")
             hh = self.harness[prec]
             libm = {n: hh.mean_instructions(n, "null_math") for n in ("sin", "cos", "sqrt", "fmax", "fmin")}
@@ -165,27 +178,39 @@ class PilReport:
                 f"  {prec.prefix}: measured {st['ctl_step']} B (recorded rows {st['ctl_step_recorded']} B), "
                 f"stated {prec.PREFIX}_STACK_BYTES = {self.stack_stated[prec]} B"
             )
-        L.append(f"== float32 on the M4F vs double on the host ({self.n_recorded} recorded + {len(self.edge_labels)} edge rows) ==")
-        L.append(f"  bound: |y32 - y64| <= {MARGIN:g} u (sum|dy/dx| |x| + |y|), u = 2^-24, + 2 ks dt on tau rows with S inside its band")
+        L.append(
+            f"== float32 on the M4F vs double on the host ({self.n_recorded} recorded + {len(self.edge_labels)} edge rows) =="
+        )
+        L.append(
+            f"  bound: |y32 - y64| <= {MARGIN:g} u (sum|dy/dx| |x| + |y|), u = 2^-24, + 2 ks dt on tau rows with S inside its band"
+        )
         r, ri, ra = self.f32.ratio[rec], self.f32_input_only.ratio[rec], self.f32_arith_only.ratio[rec]
         sw = self.f32.switching[rec]
         cont = self.f32.off_band()[rec]
-        L.append("  error in units of u (sum|J x| + |y|), recorded rows off the switching band (max; input rounding alone; arithmetic alone):")
+        L.append(
+            "  error in units of u (sum|J x| + |y|), recorded rows off the switching band (max; input rounding alone; arithmetic alone):"
+        )
         for k, n in enumerate(self.f32.names):
             c = cont[:, k]
             L.append(f"    {n:7s} {r[c, k].max():6.3f}  {ri[c, k].max():6.3f}  {ra[c, k].max():6.3f}")
         colerr = self.f32.column_scale_error(self.host_ctrl, np.arange(len(self.f32.mask)) < self.n_recorded)
-        L.append("  relative to |y| + column RMS (tests/tolerance.py metric), recorded rows off the band: "
-                 + ", ".join(f"{n} {e:.1e}" for n, e in zip(self.f32.names, colerr)))  # fmt: skip
+        L.append(
+            "  relative to |y| + column RMS (tests/tolerance.py metric), recorded rows off the band: "
+            + ", ".join(f"{n} {e:.1e}" for n, e in zip(self.f32.names, colerr))
+        )
         fl = self.f32.flipped[rec]
         L.append(
             f"  rows with S1/S2 inside the switching band: {int(sw[:, 0].sum())}/{int(sw[:, 1].sum())}; "
             f"sign taken differently (error = the 2 ks dt jump): {int(fl[:, 0].sum())}/{int(fl[:, 1].sum())}"
         )
-        L.append(f"  status bits equal on all compared rows: {not np.any(self.f32.mask & (self.f32.status_target != self.f32.status_host))}")
+        L.append(
+            f"  status bits equal on all compared rows: {not np.any(self.f32.mask & (self.f32.status_target != self.f32.status_host))}"
+        )
         r64 = self.f64.ratio[self.f64.mask]
-        L.append(f"  double on the M4F vs host double: max {np.max(r64):.2f} u64 (sum|J x| + |y|), bit-identical "
-                 f"{np.mean(self.f64.err[self.f64.mask] == 0):.1%} of values")  # fmt: skip
+        L.append(
+            f"  double on the M4F vs host double: max {np.max(r64):.2f} u64 (sum|J x| + |y|), bit-identical "
+            f"{np.mean(self.f64.err[self.f64.mask] == 0):.1%} of values"
+        )
         L.append("== timing of this run (s) ==")
         L.append("  " + ", ".join(f"{k} {v:.2f}" for k, v in self.seconds.items()))
         L.append("== checks ==")
@@ -216,7 +241,9 @@ def _ctl_only_parts(img: Images) -> dict[str, Sizes]:
 
 
 def _symbols(tc: Toolchain, elf: Path) -> list[tuple[str, int]]:
-    out = subprocess.run([tc.nm, "--size-sort", "-S", "--reverse-sort", str(elf)], capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [tc.nm, "--size-sort", "-S", "--reverse-sort", str(elf)], capture_output=True, text=True, check=True
+    )
     syms = []
     for line in out.stdout.splitlines():
         p = line.split()
@@ -261,8 +288,14 @@ def run_pil(build_dir: Path, generated: Path = GENERATED, cfg: Config | None = N
     rows32 = rows.astype(np.float32).astype(np.float64)
     host_r = host_api(api64, rows32)
     raw64 = compile_generated(source_dir=generated, build_dir=build_dir / "host", cfg=cfg)
-    raw = np.array([raw64.step(*(r[0:3], r[3:6], r[6 : 6 + nc], r[6 + nc : 12 + nc], r[12 + nc :]))[0] if m
-                    else np.full(nc, np.nan) for r, m in zip(rows, kind == COMPARE)])  # fmt: skip
+    raw = np.array(
+        [
+            raw64.step(*(r[0:3], r[3:6], r[6 : 6 + nc], r[6 + nc : 12 + nc], r[12 + nc :]))[0]
+            if m
+            else np.full(nc, np.nan)
+            for r, m in zip(rows, kind == COMPARE)
+        ]
+    )
     sens = sensitivity(cfg, rows)
     cmp_mask = kind == COMPARE
     err_mask = kind == ERROR
@@ -308,12 +341,17 @@ def run_pil(build_dir: Path, generated: Path = GENERATED, cfg: Config | None = N
     p += f32_raw.problems("float32 raw step on the M4F vs host double")
     p += f64.problems("double API on the M4F vs host double")
     for prec, o, dtype in ((FLOAT32, o32, np.float32), (DOUBLE, o64, np.float64)):
-        p += error_row_problems(f"{prec.name} refused rows on the M4F", o.api_status, o.api_tau, o.api_ctrl, rows, err_mask,
-                                dtype, cfg)  # fmt: skip
+        p += error_row_problems(
+            f"{prec.name} refused rows on the M4F", o.api_status, o.api_tau, o.api_ctrl, rows, err_mask, dtype, cfg
+        )
         if o.stack["ctl_step"] > report.stack_stated[prec]:
-            p.append(f"{prec.name}: measured stack {o.stack['ctl_step']} B exceeds the stated {report.stack_stated[prec]} B")
+            p.append(
+                f"{prec.name}: measured stack {o.stack['ctl_step']} B exceeds the stated {report.stack_stated[prec]} B"
+            )
         if abs(o.instructions_per_tick - 40.0) > 0.01:
-            p.append(f"{prec.name}: SysTick calibration {o.instructions_per_tick:.3f} instructions per tick, expected 40 (-icount shift=0)")
+            p.append(
+                f"{prec.name}: SysTick calibration {o.instructions_per_tick:.3f} instructions per tick, expected 40 (-icount shift=0)"
+            )
     if report.doubles_in_ctl_only:
         p.append(f"double-precision routines in the float32 controller-only image: {report.doubles_in_ctl_only}")
     return report
@@ -322,10 +360,14 @@ def run_pil(build_dir: Path, generated: Path = GENERATED, cfg: Config | None = N
 @cli.command
 def main(argv: list[str] | None = None) -> int:
     ap = cli.parser("python -m validation.pil", __doc__.splitlines()[0])
-    ap.add_argument("--build", type=Path, default=None, help="build folder (default: a temporary one, removed unless --keep)")
+    ap.add_argument(
+        "--build", type=Path, default=None, help="build folder (default: a temporary one, removed unless --keep)"
+    )
     ap.add_argument("--keep", action="store_true", help="keep the temporary build folder and print its path")
     cli.add_generated_argument(ap, GENERATED, "the C sources to measure")
-    cli.add_config_arguments(ap, help="configuration to export and measure instead of --generated (default: the paper's)")
+    cli.add_config_arguments(
+        ap, help="configuration to export and measure instead of --generated (default: the paper's)"
+    )
     args = ap.parse_args(argv)
     cfg = cli.configuration(args)
     if cfg == Config():
@@ -355,4 +397,3 @@ def main(argv: list[str] | None = None) -> int:
     if args.keep or args.build is not None:
         print(f"build folder: {build}")
     return cli.Exit.FAILED if report.problems else cli.Exit.OK
-

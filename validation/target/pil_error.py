@@ -42,8 +42,19 @@ from symbolic.signals import DIAG, controller_state, history_state_names
 from validation.host.api import STATUS, CompiledApi
 from validation.host.compare import column_scaled_error
 
-__all__ = ["U32", "U64", "MARGIN", "Sensitivity", "HostRun", "Comparison", "sensitivity", "host_api", "compare", "after_refusal",
-           "error_row_problems"]
+__all__ = [
+    "U32",
+    "U64",
+    "MARGIN",
+    "Sensitivity",
+    "HostRun",
+    "Comparison",
+    "sensitivity",
+    "host_api",
+    "compare",
+    "after_refusal",
+    "error_row_problems",
+]
 
 U32 = 2.0**-24  # unit roundoff of float32
 U64 = 2.0**-53  # unit roundoff of double
@@ -148,9 +159,13 @@ class Comparison:
         out = []
         bad = self.mask[:, None] & ~(self.err <= self.allowed)
         for i, k in zip(*np.nonzero(bad)):
-            out.append(f"{what}: row {i} {self.names[k]} off by {self.err[i, k]:.3e} > allowed {self.allowed[i, k]:.3e}")
+            out.append(
+                f"{what}: row {i} {self.names[k]} off by {self.err[i, k]:.3e} > allowed {self.allowed[i, k]:.3e}"
+            )
         for i in np.nonzero(self.mask & (self.status_target != self.status_host))[0]:
-            out.append(f"{what}: row {i} status {self.status_target[i]:#x} on the target, {self.status_host[i]:#x} on the host")
+            out.append(
+                f"{what}: row {i} status {self.status_target[i]:#x} on the target, {self.status_host[i]:#x} on the host"
+            )
         return out
 
     def column_scale_error(self, host_ctrl: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
@@ -190,8 +205,9 @@ def compare(
     cols = ((0, 1),) + (((names.index(hist[-3]), names.index(hist[-2])),) if hist else ())
     for c in cols:
         allowed[:, list(c)] += np.where(switching, jumps, 0.0)
-    return Comparison(mask, err, continuous, allowed, switching, np.asarray(target_status, dtype=np.uint32), host.status,
-                      names, cols)  # fmt: skip
+    return Comparison(
+        mask, err, continuous, allowed, switching, np.asarray(target_status, dtype=np.uint32), host.status, names, cols
+    )
 
 
 def after_refusal(cfg: Config, ctrl: np.ndarray, tau_last: np.ndarray, dt: float, dtype) -> np.ndarray:
@@ -207,8 +223,16 @@ def after_refusal(cfg: Config, ctrl: np.ndarray, tau_last: np.ndarray, dt: float
     return out
 
 
-def error_row_problems(what: str, status: np.ndarray, tau: np.ndarray, ctrl: np.ndarray, rows: np.ndarray, mask: np.ndarray, dtype,
-                       cfg: Config | None = None) -> list[str]:  # fmt: skip
+def error_row_problems(
+    what: str,
+    status: np.ndarray,
+    tau: np.ndarray,
+    ctrl: np.ndarray,
+    rows: np.ndarray,
+    mask: np.ndarray,
+    dtype,
+    cfg: Config | None = None,
+) -> list[str]:
     """Rows with a non-finite input or dt out of range: ERR_INPUT, tau = last valid, state untouched (bit for bit,
     but for the delay history's record of the period: :func:`after_refusal`)."""
     cfg = cfg or Config()
@@ -221,6 +245,8 @@ def error_row_problems(what: str, status: np.ndarray, tau: np.ndarray, ctrl: np.
         if not np.array_equal(np.asarray(tau[i], dtype=dtype), expect[i, 6:8]):
             out.append(f"{what}: row {i} output {tau[i]} is not the last valid tau {expect[i, 6:8]}")
         before = expect[i, 6 : 6 + nc]
-        if not np.array_equal(np.asarray(ctrl[i], dtype=dtype), after_refusal(cfg, before, expect[i, 6:8], expect[i, -1], dtype)):
+        if not np.array_equal(
+            np.asarray(ctrl[i], dtype=dtype), after_refusal(cfg, before, expect[i, 6:8], expect[i, -1], dtype)
+        ):
             out.append(f"{what}: row {i} state.ctrl changed on a refused step (beyond the history's record)")
     return out

@@ -51,8 +51,9 @@ class Images:
     ctl_only_map: Path | None = None
 
 
-def build_images(tc: Toolchain, rows: np.ndarray, n_recorded: int, build_dir: Path, generated: Path = GENERATED,
-                 n_flags: int = 4) -> Images:  # fmt: skip
+def build_images(
+    tc: Toolchain, rows: np.ndarray, n_recorded: int, build_dir: Path, generated: Path = GENERATED, n_flags: int = 4
+) -> Images:
     """Cross-compile the controller objects, both harness images and the controller-only image."""
     if n_recorded > MAX_RECORDED:
         raise ValueError(f"{n_recorded} recorded rows: at most {MAX_RECORDED} (24-bit SysTick batch totals)")
@@ -127,7 +128,9 @@ def _decode(words: list[str], precision: Precision) -> np.ndarray:
     return np.array([int(w, 16) for w in words], dtype=np.uint64).view(np.float64)
 
 
-def parse_output(text: str, precision: Precision, n_rows: int, qemu_seconds: float = 0.0, n_ctrl: int = 5) -> HarnessOutput:
+def parse_output(
+    text: str, precision: Precision, n_rows: int, qemu_seconds: float = 0.0, n_ctrl: int = 5
+) -> HarnessOutput:
     """Decode the harness's records (``n_ctrl`` state entries a row); M4fError if any record is missing or malformed."""
     api: dict[int, list[str]] = {}
     raw: dict[int, list[str]] = {}
@@ -155,7 +158,9 @@ def parse_output(text: str, precision: Precision, n_rows: int, qemu_seconds: flo
     complete = all(sorted(d) == list(range(n_rows)) for d in (api, raw, per_row))
     if not ended or calib is None or not complete:
         tail = "\n".join(text.splitlines()[-5:])
-        raise M4fError(f"harness output incomplete ({len(api)}/{n_rows} rows, END {'seen' if ended else 'missing'}):\n{tail}")
+        raise M4fError(
+            f"harness output incomplete ({len(api)}/{n_rows} rows, END {'seen' if ended else 'missing'}):\n{tail}"
+        )
     a = [api[i] for i in range(n_rows)]
     s = [raw[i] for i in range(n_rows)]
     api_vals = np.array([_decode(r[1:], precision) for r in a])
@@ -176,8 +181,9 @@ def parse_output(text: str, precision: Precision, n_rows: int, qemu_seconds: flo
     )
 
 
-def run_harness(tc: Toolchain, elf: Path, precision: Precision, n_rows: int, timeout: float = 300.0,
-                n_ctrl: int = 5) -> HarnessOutput:  # fmt: skip
+def run_harness(
+    tc: Toolchain, elf: Path, precision: Precision, n_rows: int, timeout: float = 300.0, n_ctrl: int = 5
+) -> HarnessOutput:
     """Run one harness image in QEMU and decode it; M4fError on a fault, a non-zero exit or missing records."""
     run = QemuRun.of(tc, elf, timeout)
     if run.returncode != 0:

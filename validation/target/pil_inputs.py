@@ -26,8 +26,18 @@ from validation.sim.references import get_reference
 from validation.host.sampling import ControllerInputs
 from validation.sim.simulate import InitialOffset, Setup, run_c
 
-__all__ = ["WORDS", "COLUMN", "COMPARE", "ERROR", "RowLayout", "LabelledInputs", "recorded_inputs", "edge_inputs",
-           "as_rows", "write_inputs_c"]
+__all__ = [
+    "WORDS",
+    "COLUMN",
+    "COMPARE",
+    "ERROR",
+    "RowLayout",
+    "LabelledInputs",
+    "recorded_inputs",
+    "edge_inputs",
+    "as_rows",
+    "write_inputs_c",
+]
 
 #: Words per row in the harness for the paper's law: eta[3] nu[3] ctrl[5] ref[6] dt.
 WORDS = 18
@@ -82,7 +92,9 @@ def as_rows(x: ControllerInputs) -> np.ndarray:
 def _from_rows(rows: np.ndarray) -> ControllerInputs:
     rows = np.asarray(rows, dtype=float)
     lay = RowLayout(rows.shape[1] - 13)
-    return ControllerInputs(rows[:, 0:3], rows[:, 3:6], rows[:, lay.ctrl], rows[:, lay.ref], rows[:, lay.dt : lay.dt + 1])
+    return ControllerInputs(
+        rows[:, 0:3], rows[:, 3:6], rows[:, lay.ctrl], rows[:, lay.ref], rows[:, lay.dt : lay.dt + 1]
+    )
 
 
 def _run_rows(setup: Setup, loop, steps: np.ndarray) -> np.ndarray:
@@ -110,7 +122,9 @@ def recorded_inputs(cfg: Config | None = None, build_dir: Path | None = None, dt
     sin_steps = np.unique(np.concatenate([np.linspace(0, 79_999, 274).astype(int), np.arange(1675, 1727, 2)]))
     a = _run_rows(circle, loop, circle_steps)
     b = _run_rows(sinusoid, loop, sin_steps)
-    labels = tuple(f"circle-0.3 k={k}" for k in circle_steps[: len(a)]) + tuple(f"sinusoid+0.3 k={k}" for k in sin_steps[: len(b)])
+    labels = tuple(f"circle-0.3 k={k}" for k in circle_steps[: len(a)]) + tuple(
+        f"sinusoid+0.3 k={k}" for k in sin_steps[: len(b)]
+    )
     return LabelledInputs(_from_rows(np.vstack([a, b])), labels)
 
 
@@ -118,10 +132,28 @@ def recorded_inputs(cfg: Config | None = None, build_dir: Path | None = None, dt
 COLUMN = {
     name: i
     for i, name in enumerate(
-        ("x", "y", "psi", "u", "v", "r", "tau_u", "tau_r", "f1", "f2", "f3",
-         "xd", "yd", "xd_dot", "yd_dot", "xd_ddot", "yd_ddot", "dt")
+        (
+            "x",
+            "y",
+            "psi",
+            "u",
+            "v",
+            "r",
+            "tau_u",
+            "tau_r",
+            "f1",
+            "f2",
+            "f3",
+            "xd",
+            "yd",
+            "xd_dot",
+            "yd_dot",
+            "xd_ddot",
+            "yd_ddot",
+            "dt",
+        )
     )
-}  # fmt: skip
+}
 
 #: Kinds of edge rows: what the PIL check expects of them.
 COMPARE = "compare"  # finite, in the law's float range: float32 matches double within the tolerance
@@ -130,8 +162,26 @@ ERROR = "error"  # an input is non-finite or dt out of range: ERR_INPUT, output 
 
 def _base() -> np.ndarray:
     """A plain mid-run row: 2 m behind a reference moving at 1 m/s along +x, some state."""
-    values = dict(x=-2.0, y=1.5, psi=0.1, u=0.9, v=0.05, r=-0.02, tau_u=120.0, tau_r=4.0, f1=60.0, f2=-1.5, f3=3.0,
-                  xd=0.0, yd=0.0, xd_dot=1.0, yd_dot=0.0, xd_ddot=0.0, yd_ddot=0.01, dt=0.01)  # fmt: skip
+    values = dict(
+        x=-2.0,
+        y=1.5,
+        psi=0.1,
+        u=0.9,
+        v=0.05,
+        r=-0.02,
+        tau_u=120.0,
+        tau_r=4.0,
+        f1=60.0,
+        f2=-1.5,
+        f3=3.0,
+        xd=0.0,
+        yd=0.0,
+        xd_dot=1.0,
+        yd_dot=0.0,
+        xd_ddot=0.0,
+        yd_ddot=0.01,
+        dt=0.01,
+    )
     return _edit(np.zeros(WORDS), **values)
 
 
@@ -191,7 +241,7 @@ def edge_inputs(cfg: Config | None = None) -> tuple[LabelledInputs, tuple[str, .
         ("dt = +Inf", ERROR, _edit(dt=inf)),
     ]
     cfg = cfg or Config()
-    entries = state_entries(cfg)[len(CTRL):]
+    entries = state_entries(cfg)[len(CTRL) :]
     if entries:
         init = np.array([e.init for e in entries])
         cases = [(label, kind, np.concatenate([row[:11], init, row[11:]])) for label, kind, row in cases]
@@ -211,8 +261,10 @@ def edge_inputs(cfg: Config | None = None) -> tuple[LabelledInputs, tuple[str, .
             full = {n: (120.0 if n.endswith("tau_u") else 4.0 if n.endswith("tau_r") else 0.01) for n in hist}
             cases.append(("delay: a full history of plain periods", COMPARE, extra(**full)))
             o = cfg.options
-            corner = {n: (o.tau_u_max if n.endswith("tau_u") else -o.tau_r_max if n.endswith("tau_r") else o.dt_max)
-                      for n in hist}  # fmt: skip
+            corner = {
+                n: (o.tau_u_max if n.endswith("tau_u") else -o.tau_r_max if n.endswith("tau_r") else o.dt_max)
+                for n in hist
+            }
             cases.append(("delay: the history's box corner (tau at the limits, dt = dt_max)", COMPARE, extra(**corner)))
     rows = np.array([c[2] for c in cases]).astype(np.float32).astype(np.float64)  # float32-exact
     labels = tuple(c[0] for c in cases)
@@ -220,7 +272,9 @@ def edge_inputs(cfg: Config | None = None) -> tuple[LabelledInputs, tuple[str, .
     return LabelledInputs(_from_rows(rows), labels), kinds
 
 
-def write_inputs_c(rows: np.ndarray, n_recorded: int, build_dir: Path, real: str, n_flags: int = 4) -> tuple[Path, Path]:
+def write_inputs_c(
+    rows: np.ndarray, n_recorded: int, build_dir: Path, real: str, n_flags: int = 4
+) -> tuple[Path, Path]:
     """``pil_inputs.c``/``.h``: ``pil_in[PIL_N][PIL_WORDS]`` as bit patterns of ``real`` ('float' or 'double').
 
     The first ``n_recorded`` rows are the recorded ones (``PIL_N_RECORDED``):

@@ -42,7 +42,17 @@ from .m4f import M4fError, Toolchain, ToolchainMissing, find_toolchain, makefile
 from .pil_harness import CSRC_PIL, LINK_FLAGS
 from .pil_inputs import edge_inputs, recorded_inputs, write_inputs_c
 
-__all__ = ["CLOCK_HZ", "ENTRY", "TraceImage", "CycleReport", "build_trace_image", "trace_calls", "cycle_report", "plot_cycles", "main"]
+__all__ = [
+    "CLOCK_HZ",
+    "ENTRY",
+    "TraceImage",
+    "CycleReport",
+    "build_trace_image",
+    "trace_calls",
+    "cycle_report",
+    "plot_cycles",
+    "main",
+]
 
 #: The clock the issue sizes the part at (an STM32F4-class Cortex-M4F).
 CLOCK_HZ = 168e6
@@ -61,12 +71,15 @@ class TraceImage:
 def _objdump() -> str:
     tool = shutil.which("arm-none-eabi-objdump")
     if tool is None:
-        raise ToolchainMissing("the cycle estimate needs arm-none-eabi-objdump: install with `apt-get install gcc-arm-none-eabi`")
+        raise ToolchainMissing(
+            "the cycle estimate needs arm-none-eabi-objdump: install with `apt-get install gcc-arm-none-eabi`"
+        )
     return tool
 
 
-def build_trace_image(tc: Toolchain, rows: np.ndarray, build_dir: Path, generated: Path = GENERATED,
-                      n_flags: int = 4) -> TraceImage:  # fmt: skip
+def build_trace_image(
+    tc: Toolchain, rows: np.ndarray, build_dir: Path, generated: Path = GENERATED, n_flags: int = 4
+) -> TraceImage:
     """trace.elf: csrc/pil/trace.c over ``rows`` (float32), the controller, startup.c; decoded with objdump."""
     build_dir = Path(build_dir)
     flags = makefile_flags(Path(generated) / "Makefile")
@@ -75,8 +88,12 @@ def build_trace_image(tc: Toolchain, rows: np.ndarray, build_dir: Path, generate
     objs = [tc.compile(CSRC_PIL / n, build_dir / n.replace(".c", ".o"), flags + inc) for n in ("trace.c", "startup.c")]
     objs.append(tc.compile(c_inputs, build_dir / "pil_inputs.o", flags + inc))
     objs += [tc.compile(Path(generated) / n, build_dir / n.replace(".c", ".o"), flags + inc) for n in _SOURCES]
-    elf = tc.link(objs, build_dir / "trace.elf", (*flags, *LINK_FLAGS, f"-T{CSRC_PIL / 'm4f.ld'}", "-nostdlib"),
-                  ("-lm", "-lc", "-lgcc"))  # fmt: skip
+    elf = tc.link(
+        objs,
+        build_dir / "trace.elf",
+        (*flags, *LINK_FLAGS, f"-T{CSRC_PIL / 'm4f.ld'}", "-nostdlib"),
+        ("-lm", "-lc", "-lgcc"),
+    )
     text = subprocess.run([_objdump(), "-d", str(elf)], capture_output=True, text=True, check=True).stdout
     insns = parse_objdump(text)
     m = re.search(rf"^([0-9a-f]+) <{ENTRY}>:", text, re.M)
@@ -91,14 +108,35 @@ def build_trace_image(tc: Toolchain, rows: np.ndarray, build_dir: Path, generate
 _EXEC = re.compile(rb"^Trace \d+: 0x[0-9a-f]+ \[[0-9a-f]+/([0-9a-f]+)/")
 
 
-def trace_calls(tc: Toolchain, img: TraceImage, n_calls: int, timeout: float = 600.0,
-                on_call: Callable[[list[Insn], int], None] | None = None) -> list[CallCycles]:  # fmt: skip
+def trace_calls(
+    tc: Toolchain,
+    img: TraceImage,
+    n_calls: int,
+    timeout: float = 600.0,
+    on_call: Callable[[list[Insn], int], None] | None = None,
+) -> list[CallCycles]:
     """Run trace.elf in QEMU with one instruction per block, cut the logged addresses into calls, price each.
 
     ``on_call(stream, return_address)``, if given, sees every call's executed instructions (for the tests).
     """
-    cmd = [tc.qemu, "-M", "mps2-an386", "-nographic", "-monitor", "none", "-serial", "none", "-semihosting",
-           "-singlestep", "-d", "exec,nochain", "-D", "/dev/stdout", "-kernel", str(img.elf)]  # fmt: skip
+    cmd = [
+        tc.qemu,
+        "-M",
+        "mps2-an386",
+        "-nographic",
+        "-monitor",
+        "none",
+        "-serial",
+        "none",
+        "-semihosting",
+        "-singlestep",
+        "-d",
+        "exec,nochain",
+        "-D",
+        "/dev/stdout",
+        "-kernel",
+        str(img.elf),
+    ]
     calls: list[CallCycles] = []
     current: list[Insn] | None = None
     t0 = time.perf_counter()
@@ -187,7 +225,8 @@ class CycleReport:
             f"  if VLDR/VSTR pipelined as LDR/STR do (not assumed): mean {self.mean_fp_pipelined:.0f}",
             f"  if every literal-pool load (LDR/VLDR [pc, #imm]) lost a cycle to fetch contention (not assumed): "
             f"mean {self.mean + self.literal_loads_mean:.0f} ({self.literal_loads_mean:.0f} such loads a call)",
-            "  target mean <= 1,000 cycles (<= 6 us at 168 MHz): " + ("met" if self.mean <= 1000 else f"MISSED by {self.mean - 1000:.0f}"),
+            "  target mean <= 1,000 cycles (<= 6 us at 168 MHz): "
+            + ("met" if self.mean <= 1000 else f"MISSED by {self.mean - 1000:.0f}"),
         ]
         if len(e):
             L.append(f"  {len(e)} edge rows: longest {e[w]:.0f} cycles ({e[w] * us:.2f} us; {self.edge_labels[w]})")
@@ -209,9 +248,13 @@ def plot_cycles(path: Path, per_call: np.ndarray, by_kind: dict[str, float], ref
     # Bins of whole cycles (at least 1 wide, about 40 of them): calls that nearly all take one path stay visible.
     lo, hi = float(per_call.min()), float(per_call.max())
     width = max(1.0, np.ceil((hi - lo) / 40))
-    ax.hist(per_call, bins=np.arange(lo - width / 2, hi + width, width), color="#4c72b0", label=f"calls ({lo:.0f}-{hi:.0f})")
+    ax.hist(
+        per_call, bins=np.arange(lo - width / 2, hi + width, width), color="#4c72b0", label=f"calls ({lo:.0f}-{hi:.0f})"
+    )
     ax.axvline(1000, color="#c44e52", ls="--", label="target mean 1,000")
-    ax.axvline(per_call.mean(), color="k", label=f"mean {per_call.mean():.0f} ({per_call.mean() * 1e6 / CLOCK_HZ:.1f} us)")
+    ax.axvline(
+        per_call.mean(), color="k", label=f"mean {per_call.mean():.0f} ({per_call.mean() * 1e6 / CLOCK_HZ:.1f} us)"
+    )
     ax.set_xlabel(f"estimated cycles per call (P = {P_NOMINAL}, zero wait states)")
     ax.set_ylabel("calls")
     ax.legend(loc="upper left", fontsize=8)

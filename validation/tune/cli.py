@@ -37,21 +37,36 @@ _INSTALL = "python -m pip install 'uuv-dsmc[tune]' (cma, dask[distributed], pand
 def _parser() -> argparse.ArgumentParser:
     ap = cli.parser("python -m validation.tune", __doc__.splitlines()[0])
     cli.add_config_arguments(ap, help="vehicle and start gains, TOML (default: the paper's)")
-    ap.add_argument("--spec", type=Path, default=None, help="campaign spec, TOML, with an optional [tune] table (default: the default spec)")
+    ap.add_argument(
+        "--spec",
+        type=Path,
+        default=None,
+        help="campaign spec, TOML, with an optional [tune] table (default: the default spec)",
+    )
     add_plant_argument(ap)
-    ap.add_argument("--budget", type=int, default=None, help=f"candidate evaluations, 1 to {MAX_BUDGET:,} (default: [tune] budget)")
+    ap.add_argument(
+        "--budget", type=int, default=None, help=f"candidate evaluations, 1 to {MAX_BUDGET:,} (default: [tune] budget)"
+    )
     add_cluster_arguments(ap, MAX_WORKERS)
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
-    ap.add_argument("--seed", type=int, default=0, help="campaign seed of the training set and of CMA-ES, >= 0 (default 0)")
-    ap.add_argument("--resume", action="store_true", help="continue the tuning in --out from its last finished generation")
+    ap.add_argument(
+        "--seed", type=int, default=0, help="campaign seed of the training set and of CMA-ES, >= 0 (default 0)"
+    )
+    ap.add_argument(
+        "--resume", action="store_true", help="continue the tuning in --out from its last finished generation"
+    )
     return ap
 
 
 def add_plant_argument(ap: argparse.ArgumentParser) -> None:
     """``--plant``: the vehicle the runs simulate (the tuner and validation.tune.floor)."""
-    ap.add_argument("--plant", default=None, metavar="builtin|MODULE:FACTORY|FILE.fmu",
-                    help="the simulated vehicle: the built-in model (1) (default), a Python plant (module:factory) "
-                         "or a plant FMU; docs/plants.md")  # fmt: skip
+    ap.add_argument(
+        "--plant",
+        default=None,
+        metavar="builtin|MODULE:FACTORY|FILE.fmu",
+        help="the simulated vehicle: the built-in model (1) (default), a Python plant (module:factory) "
+        "or a plant FMU; docs/plants.md",
+    )
 
 
 def plant_spec(spec, arg: str | None):
@@ -115,9 +130,20 @@ def main(argv: list[str] | None = None) -> int:
     from .run import run_tuning
     from .search import ResumeError
 
-    job = TuneJob(config=cfg, spec=spec, settings=settings, budget=settings.budget if args.budget is None else args.budget,
-                  out=args.out, seed=args.seed, resume=args.resume, workers=args.workers, scheduler=args.scheduler,
-                  config_path=args.config, spec_path=args.spec, command=_command(argv))  # fmt: skip
+    job = TuneJob(
+        config=cfg,
+        spec=spec,
+        settings=settings,
+        budget=settings.budget if args.budget is None else args.budget,
+        out=args.out,
+        seed=args.seed,
+        resume=args.resume,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        config_path=args.config,
+        spec_path=args.spec,
+        command=_command(argv),
+    )
     try:
         return run_tuning(job)
     except ResumeError as exc:
@@ -125,6 +151,9 @@ def main(argv: list[str] | None = None) -> int:
     except SchedulerUnreachable as exc:
         raise cli.UsageError(f"--scheduler {args.scheduler}: {exc}") from None
     except KeyboardInterrupt:
-        print(f"\ninterrupted: every finished generation is kept in {args.out}; continue with "
-              f"{_command([*argv, '--resume']) if not args.resume else _command(argv)}", file=sys.stderr)
+        print(
+            f"\ninterrupted: every finished generation is kept in {args.out}; continue with "
+            f"{_command([*argv, '--resume']) if not args.resume else _command(argv)}",
+            file=sys.stderr,
+        )
         return cli.Exit.INTERRUPTED

@@ -29,8 +29,16 @@ FIGURES: dict[str, str] = {
     "frac_saturated": "fraction of steps with the SATURATED status bit",
 }
 
-_SAME = ("e_rms_last_half", "e_rms_last_quarter", "converged", "reversed", "peak_tau_u", "peak_tau_r",
-         "mean_abs_tau_u", "mean_abs_tau_r")
+_SAME = (
+    "e_rms_last_half",
+    "e_rms_last_quarter",
+    "converged",
+    "reversed",
+    "peak_tau_u",
+    "peak_tau_r",
+    "mean_abs_tau_u",
+    "mean_abs_tau_r",
+)
 
 
 def engine_figures(frame: Any) -> list[dict[str, Any]]:

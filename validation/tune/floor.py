@@ -39,13 +39,24 @@ def main(argv: list[str] | None = None) -> int:
     cli.add_config_arguments(ap, help="start configuration (default: the paper's)")
     ap.add_argument("--spec", type=Path, default=None, help="campaign spec (default: the default spec)")
     add_plant_argument(ap)
-    ap.add_argument("--seed", type=int, default=0, help="the tuning's --seed, >= 0: held-out runs at seed + validation_seed_offset")
+    ap.add_argument(
+        "--seed", type=int, default=0, help="the tuning's --seed, >= 0: held-out runs at seed + validation_seed_offset"
+    )
     add_cluster_arguments(ap, MAX_WORKERS)
-    ap.add_argument("--bound", type=int, default=0, metavar="N",
-                    help=f"then N evaluations (1 to {MAX_BOUND}) of CMA-ES minimising the held-out median itself, from "
-                         "the tuned gains: the lowest median a tuning could reach on these runs (default 0: off)")
-    ap.add_argument("--out", type=Path, default=DEFAULT_OUT,
-                    help=f"folder of the --bound search's state and tables; resumed if it holds one (default {DEFAULT_OUT})")
+    ap.add_argument(
+        "--bound",
+        type=int,
+        default=0,
+        metavar="N",
+        help=f"then N evaluations (1 to {MAX_BOUND}) of CMA-ES minimising the held-out median itself, from "
+        "the tuned gains: the lowest median a tuning could reach on these runs (default 0: off)",
+    )
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=DEFAULT_OUT,
+        help=f"folder of the --bound search's state and tables; resumed if it holds one (default {DEFAULT_OUT})",
+    )
     args = ap.parse_args(argv)
     if not 0 <= args.bound <= MAX_BOUND:
         ap.error(f"--bound {args.bound}: must be in [0, {MAX_BOUND}] evaluations")
@@ -72,7 +83,9 @@ def main(argv: list[str] | None = None) -> int:
         with cluster.open_client(args.workers, args.scheduler) as client:
             table = floor_table(start, tuned, runs, client)
             level = table[0]["level"]
-            print(f"{floor_count(runs, level)} of them have a latency floor above {level:.4f} m (1/3 of the start's median)\n")
+            print(
+                f"{floor_count(runs, level)} of them have a latency floor above {level:.4f} m (1/3 of the start's median)\n"
+            )
             _table(table, level)
             if args.bound:
                 try:
@@ -93,19 +106,23 @@ def _table(table: list[dict[str, float | str]], level: float) -> None:
     print(f"| condition | start median [m] | tuned median [m] | tuned / start | runs <= {level:.4f} m: start | tuned |")
     print("|---|---|---|---|---|---|")
     for row in table:
-        print(f"| {row['condition']} | {row['start']:.4f} | {row['tuned']:.4f} | {row['tuned'] / row['start']:.2f} | "
-              f"{row['start_below']} | {row['tuned_below']} |")
+        print(
+            f"| {row['condition']} | {row['start']:.4f} | {row['tuned']:.4f} | {row['tuned'] / row['start']:.2f} | "
+            f"{row['start_below']} | {row['tuned_below']} |"
+        )
 
 
 def _print_bound(bound, runs, level: float, out: Path) -> None:
     from .variables import active_variables, gain_values
 
     res, counts = bound.result, bound.counts
-    print(f"\nbound ({res.history[-1].evaluations} evaluations on the held-out runs themselves, state in {out}): "
-          f"median {res.start_value:.4f} -> {res.best_value:.4f} m, {res.best_value / (3 * level):.3f} of the start "
-          f"gains' median (target <= 1/3); {counts['below']} runs <= {level:.4f} m, of them {counts['free_below']} of "
-          f"the {counts['free']} runs whose latency floor is not above it (a median at or below it needs at least "
-          f"{(len(runs) + 1) // 2} of the {len(runs)})")
+    print(
+        f"\nbound ({res.history[-1].evaluations} evaluations on the held-out runs themselves, state in {out}): "
+        f"median {res.start_value:.4f} -> {res.best_value:.4f} m, {res.best_value / (3 * level):.3f} of the start "
+        f"gains' median (target <= 1/3); {counts['below']} runs <= {level:.4f} m, of them {counts['free_below']} of "
+        f"the {counts['free']} runs whose latency floor is not above it (a median at or below it needs at least "
+        f"{(len(runs) + 1) // 2} of the {len(runs)})"
+    )
     print("gains: " + ", ".join(f"{k} {v:.4g}" for k, v in gain_values(res.best, active_variables(res.best)).items()))
 
 

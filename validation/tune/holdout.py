@@ -40,8 +40,13 @@ class Summary:
 
 
 def _e(rows: Rows) -> np.ndarray:
-    return np.array([math.inf if r["nonfinite"] or not math.isfinite(r["e_rms_last_quarter"]) else r["e_rms_last_quarter"]
-                     for r in rows], dtype=float)
+    return np.array(
+        [
+            math.inf if r["nonfinite"] or not math.isfinite(r["e_rms_last_quarter"]) else r["e_rms_last_quarter"]
+            for r in rows
+        ],
+        dtype=float,
+    )
 
 
 def _finite_max(values: list[float]) -> float:
@@ -58,7 +63,9 @@ def summarise(rows: Rows) -> Summary:
     return Summary(
         runs=len(rows),
         e_median=float(np.percentile(e, 50, method="inverted_cdf")) if np.any(np.isinf(e)) else float(np.median(e)),
-        e_p95=float(np.percentile(e, 95, method="inverted_cdf")) if np.any(np.isinf(e)) else float(np.percentile(e, 95)),
+        e_p95=float(np.percentile(e, 95, method="inverted_cdf"))
+        if np.any(np.isinf(e))
+        else float(np.percentile(e, 95)),
         converged=frac("converged"),
         reversed=frac("reversed"),
         nonfinite=frac("nonfinite"),
@@ -97,21 +104,42 @@ def enforced_limit(limit: float) -> float:
     return max(float(limit), float(np.float32(limit)))
 
 
-def targets(start: Summary, tuned: Summary, tau_u_max: float, tau_r_max: float,
-            median_fraction: float = 1 / 3) -> list[Target]:  # fmt: skip
+def targets(
+    start: Summary, tuned: Summary, tau_u_max: float, tau_r_max: float, median_fraction: float = 1 / 3
+) -> list[Target]:
     """The issue's held-out targets, each with both values and whether tuned meets it (the median at most
     ``median_fraction`` of the start's: issue 11's 1/3, or issue 25's 0.6 on an external plant)."""
     goal = "<= 1/3 of start" if abs(median_fraction - 1 / 3) < 1e-12 else f"<= {median_fraction:g} x start"
     return [
-        Target("median e RMS last 1/4 [m]", start.e_median, tuned.e_median, goal,
-               tuned.e_median <= start.e_median * median_fraction),
+        Target(
+            "median e RMS last 1/4 [m]",
+            start.e_median,
+            tuned.e_median,
+            goal,
+            tuned.e_median <= start.e_median * median_fraction,
+        ),
         Target("p95 e RMS last 1/4 [m]", start.e_p95, tuned.e_p95, "<= start", tuned.e_p95 <= start.e_p95),
         Target("converged fraction", start.converged, tuned.converged, ">= start", tuned.converged >= start.converged),
-        Target("median TV tau_r per s [N m/s]", start.tv_tau_r_per_s, tuned.tv_tau_r_per_s, "<= start",
-               tuned.tv_tau_r_per_s <= start.tv_tau_r_per_s),
+        Target(
+            "median TV tau_r per s [N m/s]",
+            start.tv_tau_r_per_s,
+            tuned.tv_tau_r_per_s,
+            "<= start",
+            tuned.tv_tau_r_per_s <= start.tv_tau_r_per_s,
+        ),
         # a run's peak is compared with the limit its precision's C holds, not the double value
-        Target("peak abs(tau_u) [N]", start.peak_tau_u, tuned.peak_tau_u, f"<= {tau_u_max:g}",
-               tuned.peak_tau_u <= enforced_limit(tau_u_max)),
-        Target("peak abs(tau_r) [N m]", start.peak_tau_r, tuned.peak_tau_r, f"<= {tau_r_max:g}",
-               tuned.peak_tau_r <= enforced_limit(tau_r_max)),
+        Target(
+            "peak abs(tau_u) [N]",
+            start.peak_tau_u,
+            tuned.peak_tau_u,
+            f"<= {tau_u_max:g}",
+            tuned.peak_tau_u <= enforced_limit(tau_u_max),
+        ),
+        Target(
+            "peak abs(tau_r) [N m]",
+            start.peak_tau_r,
+            tuned.peak_tau_r,
+            f"<= {tau_r_max:g}",
+            tuned.peak_tau_r <= enforced_limit(tau_r_max),
+        ),
     ]

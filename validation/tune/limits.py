@@ -43,8 +43,17 @@ if TYPE_CHECKING:
     from .search import TuneResult
     from .settings import TuneSettings
 
-__all__ = ["latency_floor", "by_period_and_delay", "floor_count", "CONDITIONS", "floor_table", "median_evaluator",
-           "below_level", "Bound", "bound_search"]
+__all__ = [
+    "latency_floor",
+    "by_period_and_delay",
+    "floor_count",
+    "CONDITIONS",
+    "floor_table",
+    "median_evaluator",
+    "below_level",
+    "Bound",
+    "bound_search",
+]
 
 
 def latency_floor(run: RunSpec) -> float:
@@ -64,8 +73,9 @@ def floor_count(runs: Sequence[RunSpec], level: float) -> int:
     return sum(latency_floor(r) > level for r in runs)
 
 
-def by_period_and_delay(runs: Sequence[RunSpec], start: Sequence[Mapping[str, Any]],
-                        tuned: Sequence[Mapping[str, Any]]) -> list[dict[str, float]]:
+def by_period_and_delay(
+    runs: Sequence[RunSpec], start: Sequence[Mapping[str, Any]], tuned: Sequence[Mapping[str, Any]]
+) -> list[dict[str, float]]:
     """Per (dt, delay) group of ``runs``: count, median latency floor, median e RMS last 1/4 of start and tuned [m]."""
     if not len(runs) == len(start) == len(tuned):
         raise ValueError(f"{len(runs)} runs with {len(start)} and {len(tuned)} rows of figures")
@@ -73,11 +83,21 @@ def by_period_and_delay(runs: Sequence[RunSpec], start: Sequence[Mapping[str, An
     for i, r in enumerate(runs):
         groups.setdefault((r.dt, r.delay), []).append(i)
     e = lambda rows, idx: float(np.median([float(rows[i]["e_rms_last_quarter"]) for i in idx]))  # noqa: E731
-    return [{"dt": dt, "delay": delay, "runs": len(idx), "floor": float(np.median([latency_floor(runs[i]) for i in idx])),
-             "start": e(start, idx), "tuned": e(tuned, idx)} for (dt, delay), idx in sorted(groups.items())]
+    return [
+        {
+            "dt": dt,
+            "delay": delay,
+            "runs": len(idx),
+            "floor": float(np.median([latency_floor(runs[i]) for i in idx])),
+            "start": e(start, idx),
+            "tuned": e(tuned, idx),
+        }
+        for (dt, delay), idx in sorted(groups.items())
+    ]
 
 
 # --- the floor measurement: the held-out runs again with one limit removed at a time -------------------------
+
 
 def _quiet(r: RunSpec) -> RunSpec:
     return dataclasses.replace(r, noise_scale=0.0, **{f"noise_{s}": 0.0 for s in SENSORS})
@@ -93,7 +113,9 @@ CONDITIONS: dict[str, Callable[[RunSpec], RunSpec]] = {
 }
 
 
-def floor_table(start: Config, tuned: Config, runs: Sequence[RunSpec], client: Any = None) -> list[dict[str, float | str]]:
+def floor_table(
+    start: Config, tuned: Config, runs: Sequence[RunSpec], client: Any = None
+) -> list[dict[str, float | str]]:
     """Per condition of :data:`CONDITIONS`: median e RMS last 1/4 of both gain sets on the held-out ``runs`` and how
     many runs each has below 1/3 of the start gains' median as drawn (the target's level)."""
     from .training import evaluate_figures  # the engine batch: imported here so the floor functions stay light
@@ -103,12 +125,21 @@ def floor_table(start: Config, tuned: Config, runs: Sequence[RunSpec], client: A
         a, b = evaluate_figures([start, tuned], [change(r) for r in runs], client, chunk_size=25)
         ea, eb = (np.array([float(x["e_rms_last_quarter"]) for x in rows_]) for rows_ in (a, b))
         level = float(np.median(ea)) / 3 if level is None else level
-        rows.append({"condition": name, "start": float(np.median(ea)), "tuned": float(np.median(eb)),
-                     "start_below": int(np.sum(ea <= level)), "tuned_below": int(np.sum(eb <= level)), "level": level})
+        rows.append(
+            {
+                "condition": name,
+                "start": float(np.median(ea)),
+                "tuned": float(np.median(eb)),
+                "start_below": int(np.sum(ea <= level)),
+                "tuned_below": int(np.sum(eb <= level)),
+                "level": level,
+            }
+        )
     return rows
 
 
 # --- the bound: the lowest held-out median a search that sees the held-out runs finds ----------------------------
+
 
 def median_evaluator(runs: Sequence[RunSpec], client: Any = None) -> Callable[[list[Config]], list[float]]:
     """``configs -> median e RMS last 1/4 over runs`` [m] (the target's figure, nothing else: no constraint on
@@ -126,8 +157,11 @@ def below_level(runs: Sequence[RunSpec], rows: Sequence[Mapping[str, Any]], leve
     """How many ``runs`` end at or below ``level`` [m], in all and among those whose latency floor is not above it."""
     e = [float(x["e_rms_last_quarter"]) for x in rows]
     free = [latency_floor(r) <= level for r in runs]
-    return {"below": int(sum(x <= level for x in e)), "free": int(sum(free)),
-            "free_below": int(sum(x <= level and f for x, f in zip(e, free)))}
+    return {
+        "below": int(sum(x <= level for x in e)),
+        "free": int(sum(free)),
+        "free_below": int(sum(x <= level and f for x, f in zip(e, free))),
+    }
 
 
 @dataclass(frozen=True)
@@ -138,8 +172,9 @@ class Bound:
     counts: dict[str, int]  # below_level of the best gains
 
 
-def bound_search(tuned: Config, runs: Sequence[RunSpec], level: float, budget: int, settings: TuneSettings, out: Path,
-                 client: Any) -> Bound:  # fmt: skip
+def bound_search(
+    tuned: Config, runs: Sequence[RunSpec], level: float, budget: int, settings: TuneSettings, out: Path, client: Any
+) -> Bound:
     """CMA-ES from ``tuned`` minimising the median of ``runs`` themselves, ``budget`` evaluations, state in ``out``
     (resumed if it holds one); :class:`~.search.ResumeError` if that state is not this search's."""
     from .search import STATE_FILE, tune
@@ -148,6 +183,16 @@ def bound_search(tuned: Config, runs: Sequence[RunSpec], level: float, budget: i
 
     variables = active_variables(tuned)
     # the tuner's own population and step (the spec's [tune] table): the start is already a tuned point
-    res = tune(tuned, variables, median_evaluator(runs, client), budget, settings.popsize, settings.sigma0, 0, out,
-               resume=(out / STATE_FILE).exists(), tag="held-out median bound")
+    res = tune(
+        tuned,
+        variables,
+        median_evaluator(runs, client),
+        budget,
+        settings.popsize,
+        settings.sigma0,
+        0,
+        out,
+        resume=(out / STATE_FILE).exists(),
+        tag="held-out median bound",
+    )
     return Bound(res, below_level(runs, evaluate_figures([res.best], runs, client)[0], level))

@@ -24,8 +24,19 @@ from .search import Generation
 from .settings import TuneSettings
 from .variables import Variable
 
-__all__ = ["TUNED_TOML", "TUNE_MD", "CONVERGENCE_PNG", "CIRCLE_PNG", "config_toml", "write_tuned", "plot_convergence",
-           "RunArrays", "plot_circle", "Report", "write_report"]
+__all__ = [
+    "TUNED_TOML",
+    "TUNE_MD",
+    "CONVERGENCE_PNG",
+    "CIRCLE_PNG",
+    "config_toml",
+    "write_tuned",
+    "plot_convergence",
+    "RunArrays",
+    "plot_circle",
+    "Report",
+    "write_report",
+]
 
 TUNED_TOML = "tuned.toml"
 TUNE_MD = "tune.md"
@@ -147,10 +158,12 @@ def plot_circle(start: RunArrays, tuned: RunArrays, path: Path, title: str) -> P
     a.set_ylabel("y (m)")
     a.set_title("(a) trajectory", fontsize=9)
     for axis, ylabel, name in (
-        (ax[0, 1], "e (m), log scale", "(b) position error"), (ax[0, 2], "psi_e (rad)", "(c) heading error"),
-        (ax[1, 0], "tau_u (N)", "(d) surge force"), (ax[1, 1], "tau_r (N m)", "(e) yaw torque"),
+        (ax[0, 1], "e (m), log scale", "(b) position error"),
+        (ax[0, 2], "psi_e (rad)", "(c) heading error"),
+        (ax[1, 0], "tau_u (N)", "(d) surge force"),
+        (ax[1, 1], "tau_r (N m)", "(e) yaw torque"),
         (ax[1, 2], "e (m)", "(f) position error, last half (the objective's window)"),
-    ):  # fmt: skip
+    ):
         axis.set_xlabel("t (s)")
         axis.set_ylabel(ylabel)
         axis.set_title(name, fontsize=9)
@@ -202,13 +215,17 @@ def _table(head: list[str], rows: list[list[str]]) -> list[str]:
 
 def _summary_rows(a: Summary, b: Summary) -> list[list[str]]:
     fields = [
-        ("median e RMS last 1/4 [m]", "e_median", ".4f"), ("p95 e RMS last 1/4 [m]", "e_p95", ".4f"),
+        ("median e RMS last 1/4 [m]", "e_median", ".4f"),
+        ("p95 e RMS last 1/4 [m]", "e_p95", ".4f"),
         ("converged (e RMS last 1/4 < converged_e_rms)", "converged", ".3f"),
         ("reversed (cos psi_e < 0 over the last 1/4)", "reversed", ".3f"),
-        ("non-finite", "nonfinite", ".3f"), ("peak abs(tau_u) [N]", "peak_tau_u", ".1f"),
-        ("peak abs(tau_r) [N m]", "peak_tau_r", ".1f"), ("median TV tau_u per s [N/s]", "tv_tau_u_per_s", ".3f"),
-        ("median TV tau_r per s [N m/s]", "tv_tau_r_per_s", ".3f"), ("mean time saturated [fraction]", "saturated", ".4f"),
-    ]  # fmt: skip
+        ("non-finite", "nonfinite", ".3f"),
+        ("peak abs(tau_u) [N]", "peak_tau_u", ".1f"),
+        ("peak abs(tau_r) [N m]", "peak_tau_r", ".1f"),
+        ("median TV tau_u per s [N/s]", "tv_tau_u_per_s", ".3f"),
+        ("median TV tau_r per s [N m/s]", "tv_tau_r_per_s", ".3f"),
+        ("mean time saturated [fraction]", "saturated", ".4f"),
+    ]
     return [[label, _g(getattr(a, key), spec), _g(getattr(b, key), spec)] for label, key, spec in fields]
 
 
@@ -221,77 +238,180 @@ def _plant(plant: Any) -> str:
 def write_report(r: Report, out: Path) -> Path:
     """tune.md in ``out``."""
     lines = [
-        "# Gain tuning report", "",
-        f"Command: `{r.command}`", "",
+        "# Gain tuning report",
+        "",
+        f"Command: `{r.command}`",
+        "",
         f"Vehicle configuration: {r.config_path}; simulated plant: {_plant(r.plant)}; campaign spec: {r.spec_path}; "
         f"seed {r.seed}; "
         f"{r.settings.training_runs} training runs per candidate, {r.validation_start.runs} held-out runs "
         f"(seed {r.seed + r.settings.validation_seed_offset}); CMA-ES population {r.settings.popsize}, "
         f"sigma0 {r.settings.sigma0:g}, {r.history[-1].evaluations} evaluations in {len(r.history) - 1} generations; "
-        f"workers: {r.workers}.", "",
-        f"Time: tuning {r.tune_seconds:.0f} s, held-out check {r.holdout_seconds:.0f} s.", "",
+        f"workers: {r.workers}.",
+        "",
+        f"Time: tuning {r.tune_seconds:.0f} s, held-out check {r.holdout_seconds:.0f} s.",
+        "",
         f"Objective J on the training set: start gains {r.start_value:.4g}, tuned {r.tuned_value:.4g} "
-        f"({r.tuned_value / r.start_value:.3f} of the start).", "",
-        "## Gains", "",
-    ]  # fmt: skip
+        f"({r.tuned_value / r.start_value:.3f} of the start).",
+        "",
+        "## Gains",
+        "",
+    ]
     rows = []
     for v in r.variables:
         a, b = getattr(getattr(r.start, v.section), v.name), getattr(getattr(r.tuned, v.section), v.name)
         rows.append([v.name, _g(a), _g(b), _g(b / a, ".3g"), f"[{v.low:g}, {v.high:g}]"])
     lines += _table(["gain", "start (paper)", "tuned", "tuned / start", "search range (log)"], rows)
-    lines += ["", f"The tuned configuration is `{TUNED_TOML}`; `python -m codegen.export --config {TUNED_TOML} --out DIR` "
-              "turns it into C.", "",
-              "## Held-out check", "",
-              f"{r.validation_start.runs} runs of the campaign spec at another seed (other parameter errors, "
-              "disturbances, noise and starts), both gain sets on the very same runs:", ""]
-    lines += _table(["figure", "start (paper) gains", "tuned gains"], _summary_rows(r.validation_start, r.validation_tuned))
-    lines += ["", f"Run for run: tuned has the lower e RMS in {100 * r.validation_paired['tuned_better']:.1f} % of the runs; "
-              f"median ratio tuned / start {r.validation_paired['median_ratio']:.3f}.", "", "Targets:", ""]
-    lines += _table(["target", "start", "tuned", "goal", "met"],
-                    [[t.name, _g(t.start), _g(t.tuned), t.goal, "yes" if t.met else "**no**"] for t in r.targets])
+    lines += [
+        "",
+        f"The tuned configuration is `{TUNED_TOML}`; `python -m codegen.export --config {TUNED_TOML} --out DIR` "
+        "turns it into C.",
+        "",
+        "## Held-out check",
+        "",
+        f"{r.validation_start.runs} runs of the campaign spec at another seed (other parameter errors, "
+        "disturbances, noise and starts), both gain sets on the very same runs:",
+        "",
+    ]
+    lines += _table(
+        ["figure", "start (paper) gains", "tuned gains"], _summary_rows(r.validation_start, r.validation_tuned)
+    )
+    lines += [
+        "",
+        f"Run for run: tuned has the lower e RMS in {100 * r.validation_paired['tuned_better']:.1f} % of the runs; "
+        f"median ratio tuned / start {r.validation_paired['median_ratio']:.3f}.",
+        "",
+        "Targets:",
+        "",
+    ]
+    lines += _table(
+        ["target", "start", "tuned", "goal", "met"],
+        [[t.name, _g(t.start), _g(t.tuned), t.goal, "yes" if t.met else "**no**"] for t in r.targets],
+    )
     if r.by_delay:
         third = r.validation_start.e_median * r.median_fraction
         level = "1/3 of" if abs(r.median_fraction - 1 / 3) < 1e-12 else f"{r.median_fraction:g} x"
-        lines += ["", "### What limits the median: measurement delay", "",
-                  "The controller sees the vehicle delay x dt seconds late and compares it with the reference now; a law "
-                  "that drives its measured error to zero leaves the true vehicle ahead by the distance the reference "
-                  "covers meanwhile (the latency floor: RMS over the last quarter of |p_d(t) - p_d(t - delay dt)|, "
-                  "`validation.tune.floor`). No gain set removes it for every delay at once.", ""]
+        lines += [
+            "",
+            "### What limits the median: measurement delay",
+            "",
+            "The controller sees the vehicle delay x dt seconds late and compares it with the reference now; a law "
+            "that drives its measured error to zero leaves the true vehicle ahead by the distance the reference "
+            "covers meanwhile (the latency floor: RMS over the last quarter of |p_d(t) - p_d(t - delay dt)|, "
+            "`validation.tune.floor`). No gain set removes it for every delay at once.",
+            "",
+        ]
         if r.floor_above_target is not None:
-            lines += [f"{r.floor_above_target} of the {r.validation_start.runs} held-out runs have a latency floor above "
-                      f"{level} the start gains' median ({third:.4f} m, the target): the median can reach that only if at least half "
-                      "of all runs are below it, i.e. almost all of the others.", ""]
-        lines += _table(["dt [s]", "delay [periods]", "runs", "latency floor [m] (median)", "start e RMS last 1/4 [m] (median)",
-                         "tuned e RMS last 1/4 [m] (median)"],
-                        [[f"{g['dt']:g}", str(g["delay"]), str(g["runs"]), _g(g["floor"], ".4f"), _g(g["start"], ".4f"),
-                          _g(g["tuned"], ".4f")] for g in r.by_delay])
+            lines += [
+                f"{r.floor_above_target} of the {r.validation_start.runs} held-out runs have a latency floor above "
+                f"{level} the start gains' median ({third:.4f} m, the target): the median can reach that only if at least half "
+                "of all runs are below it, i.e. almost all of the others.",
+                "",
+            ]
+        lines += _table(
+            [
+                "dt [s]",
+                "delay [periods]",
+                "runs",
+                "latency floor [m] (median)",
+                "start e RMS last 1/4 [m] (median)",
+                "tuned e RMS last 1/4 [m] (median)",
+            ],
+            [
+                [
+                    f"{g['dt']:g}",
+                    str(g["delay"]),
+                    str(g["runs"]),
+                    _g(g["floor"], ".4f"),
+                    _g(g["start"], ".4f"),
+                    _g(g["tuned"], ".4f"),
+                ]
+                for g in r.by_delay
+            ],
+        )
     external = r.plant is not None and not r.plant.builtin
-    what = ("the external plant, its exposed coefficients of model (1) x 1.1 as the built-in plant's, still water, no "
-            "disturbance (45) (a force inside model (1))" if external
-            else "plant 10 % heavier than the configuration's vehicle; disturbances (45), seed 2015")
-    lines += ["", "## The paper's three scenarios from the paper's start", "",
-              f"15 m behind, 10 m left, -0.3 rad; {what}.", ""]
+    what = (
+        "the external plant, its exposed coefficients of model (1) x 1.1 as the built-in plant's, still water, no "
+        "disturbance (45) (a force inside model (1))"
+        if external
+        else "plant 10 % heavier than the configuration's vehicle; disturbances (45), seed 2015"
+    )
+    lines += [
+        "",
+        "## The paper's three scenarios from the paper's start",
+        "",
+        f"15 m behind, 10 m left, -0.3 rad; {what}.",
+        "",
+    ]
     srows = []
     for a, b in zip(r.scenarios_start, r.scenarios_tuned):
         for label, x in (("paper", a), ("tuned", b)):
-            srows.append([a["scenario"], label, _g(x["e_rms_last_quarter"], ".4f"), "yes" if x["converged"] else "no",
-                          "yes" if x["reversed"] else "no", _g(x["peak_tau_u"], ".1f"), _g(x["peak_tau_r"], ".1f"),
-                          _g(x["tv_tau_u_per_s"], ".3f"), _g(x["tv_tau_r_per_s"], ".3f"), _g(x["frac_saturated"], ".4f")])
-    lines += _table(["scenario", "gains", "e RMS last 1/4 [m]", "converged", "reversed", "peak abs(tau_u) [N]",
-                     "peak abs(tau_r) [N m]", "TV tau_u per s [N/s]", "TV tau_r per s [N m/s]", "time saturated"], srows)
-    lines += ["", f"![circle, paper vs tuned]({CIRCLE_PNG})", "", "## Objective history", "",
-              f"![convergence]({CONVERGENCE_PNG})", ""]
-    lines += _table(["generation", "evaluations", "best", "median", "sigma", "best so far", "wall [s]"],
-                    [[str(g.index), str(g.evaluations), _g(g.best), _g(g.median), _g(g.sigma, ".3f"),
-                      _g(g.best_so_far), f"{g.wall_time:.1f}"] for g in r.history])
+            srows.append(
+                [
+                    a["scenario"],
+                    label,
+                    _g(x["e_rms_last_quarter"], ".4f"),
+                    "yes" if x["converged"] else "no",
+                    "yes" if x["reversed"] else "no",
+                    _g(x["peak_tau_u"], ".1f"),
+                    _g(x["peak_tau_r"], ".1f"),
+                    _g(x["tv_tau_u_per_s"], ".3f"),
+                    _g(x["tv_tau_r_per_s"], ".3f"),
+                    _g(x["frac_saturated"], ".4f"),
+                ]
+            )
+    lines += _table(
+        [
+            "scenario",
+            "gains",
+            "e RMS last 1/4 [m]",
+            "converged",
+            "reversed",
+            "peak abs(tau_u) [N]",
+            "peak abs(tau_r) [N m]",
+            "TV tau_u per s [N/s]",
+            "TV tau_r per s [N m/s]",
+            "time saturated",
+        ],
+        srows,
+    )
+    lines += [
+        "",
+        f"![circle, paper vs tuned]({CIRCLE_PNG})",
+        "",
+        "## Objective history",
+        "",
+        f"![convergence]({CONVERGENCE_PNG})",
+        "",
+    ]
+    lines += _table(
+        ["generation", "evaluations", "best", "median", "sigma", "best so far", "wall [s]"],
+        [
+            [
+                str(g.index),
+                str(g.evaluations),
+                _g(g.best),
+                _g(g.median),
+                _g(g.sigma, ".3f"),
+                _g(g.best_so_far),
+                f"{g.wall_time:.1f}",
+            ]
+            for g in r.history
+        ],
+    )
     w = r.settings.weights
-    lines += ["", "## Objective and search ranges", "",
-              f"J = mean over the training runs of {w.tracking:g} e RMS over the last half [m] "
-              f"+ {w.log_tracking:g} ln(1 + e RMS over the last half / {w.tracking_floor:g} m) "
-              f"+ {w.effort:g} (mean abs(tau_u)/tau_u_max + mean abs(tau_r)/tau_r_max) "
-              f"+ {w.chattering_u:g} TV tau_u per s / tau_u_max + {w.chattering_r:g} TV tau_r per s / tau_r_max "
-              f"+ {w.reversal:g} [reversed] + {w.nonconvergence:g} [not converged] "
-              f"+ {w.saturation:g} max(0, time saturated - {w.saturation_allowed:g}); a non-finite run costs "
-              f"{w.nonfinite + w.nonconvergence:g}.", ""]
+    lines += [
+        "",
+        "## Objective and search ranges",
+        "",
+        f"J = mean over the training runs of {w.tracking:g} e RMS over the last half [m] "
+        f"+ {w.log_tracking:g} ln(1 + e RMS over the last half / {w.tracking_floor:g} m) "
+        f"+ {w.effort:g} (mean abs(tau_u)/tau_u_max + mean abs(tau_r)/tau_r_max) "
+        f"+ {w.chattering_u:g} TV tau_u per s / tau_u_max + {w.chattering_r:g} TV tau_r per s / tau_r_max "
+        f"+ {w.reversal:g} [reversed] + {w.nonconvergence:g} [not converged] "
+        f"+ {w.saturation:g} max(0, time saturated - {w.saturation_allowed:g}); a non-finite run costs "
+        f"{w.nonfinite + w.nonconvergence:g}.",
+        "",
+    ]
     lines += _table(["gain", "low", "high", "why"], [[v.name, f"{v.low:g}", f"{v.high:g}", v.why] for v in r.variables])
     return cli.write_text(Path(out) / TUNE_MD, "\n".join(lines) + "\n")

@@ -32,8 +32,17 @@ from symbolic.config import Config
 
 from .variables import Variable, decode, encode, gain_values
 
-__all__ = ["STATE_FILE", "HISTORY_FILE", "EVALUATIONS_FILE", "EvaluateBatch", "Generation", "TuneResult",
-           "ResumeError", "generations_for", "tune"]
+__all__ = [
+    "STATE_FILE",
+    "HISTORY_FILE",
+    "EVALUATIONS_FILE",
+    "EvaluateBatch",
+    "Generation",
+    "TuneResult",
+    "ResumeError",
+    "generations_for",
+    "tune",
+]
 
 STATE_FILE = "cma_state.pkl"
 HISTORY_FILE = "history.csv"
@@ -94,10 +103,17 @@ def _atomic_write(path: Path, data: bytes) -> None:
 
 def _write_tables(out: Path, state: dict, variables: tuple[Variable, ...]) -> None:
     names = [v.name for v in variables]
-    rows = [[g.index, g.evaluations, repr(g.best), repr(g.median), repr(g.sigma), repr(g.best_so_far),
-             f"{g.wall_time:.3f}"] + [repr(g.gains[n]) for n in names] for g in state["history"]]
-    _write_csv(out / HISTORY_FILE, ["generation", "evaluations", "best", "median", "sigma", "best_so_far", "wall_s"]
-               + [f"best_{n}" for n in names], rows)
+    rows = [
+        [g.index, g.evaluations, repr(g.best), repr(g.median), repr(g.sigma), repr(g.best_so_far), f"{g.wall_time:.3f}"]
+        + [repr(g.gains[n]) for n in names]
+        for g in state["history"]
+    ]
+    _write_csv(
+        out / HISTORY_FILE,
+        ["generation", "evaluations", "best", "median", "sigma", "best_so_far", "wall_s"]
+        + [f"best_{n}" for n in names],
+        rows,
+    )
     _write_csv(out / EVALUATIONS_FILE, ["generation", "candidate", "objective"] + names, state["evaluated"])
 
 
@@ -108,7 +124,9 @@ def _write_csv(path: Path, head: list[str], rows: list[list]) -> None:
         w.writerows(rows)
 
 
-def _fingerprint(base: Config, variables: tuple[Variable, ...], popsize: int, sigma0: float, seed: int, tag: str) -> dict:
+def _fingerprint(
+    base: Config, variables: tuple[Variable, ...], popsize: int, sigma0: float, seed: int, tag: str
+) -> dict:
     return {"base": base, "variables": variables, "popsize": popsize, "sigma0": sigma0, "seed": seed, "tag": tag}
 
 
@@ -124,8 +142,10 @@ def _load_state(out: Path, fingerprint: dict) -> dict:
         raise ResumeError(f"--resume: {path} is not a tuner state of this version")
     for key, value in fingerprint.items():
         if state["fingerprint"].get(key) != value:
-            raise ResumeError(f"--resume: the state in {out} was made with another {key} "
-                              f"({state['fingerprint'].get(key)!r}, now {value!r}); use a new --out or the same arguments")
+            raise ResumeError(
+                f"--resume: the state in {out} was made with another {key} "
+                f"({state['fingerprint'].get(key)!r}, now {value!r}); use a new --out or the same arguments"
+            )
     return state
 
 
@@ -165,20 +185,30 @@ def tune(
     if resume:
         state = _load_state(out, fingerprint)
         resumed_at = state["history"][-1].index
-        say(f"resuming after generation {resumed_at} ({state['history'][-1].evaluations} evaluations, "
-            f"best J {state['best_value']:.4g})")
+        say(
+            f"resuming after generation {resumed_at} ({state['history'][-1].evaluations} evaluations, "
+            f"best J {state['best_value']:.4g})"
+        )
     else:
         x0 = encode(base, variables)
         t0 = time.perf_counter()
         j0 = float(evaluate_batch([base])[0])
         es = cma.CMAEvolutionStrategy(
-            list(x0), sigma0,
+            list(x0),
+            sigma0,
             {"bounds": [0.0, 1.0], "popsize": popsize, "seed": seed + 1, "randn": _Randn(seed), "verbose": -9},
-        )  # fmt: skip
+        )
         start = Generation(0, 1, j0, j0, sigma0, j0, time.perf_counter() - t0, gain_values(base, variables))
-        state = {"version": _STATE_VERSION, "fingerprint": fingerprint, "es": es, "best_config": base,
-                 "best_value": j0, "start_value": j0, "history": [start],
-                 "evaluated": [[0, 0, repr(j0)] + [repr(v) for v in gain_values(base, variables).values()]]}
+        state = {
+            "version": _STATE_VERSION,
+            "fingerprint": fingerprint,
+            "es": es,
+            "best_config": base,
+            "best_value": j0,
+            "start_value": j0,
+            "history": [start],
+            "evaluated": [[0, 0, repr(j0)] + [repr(v) for v in gain_values(base, variables).values()]],
+        }
         save(state)
         say(f"generation 0 (start point): J {j0:.4g} in {start.wall_time:.1f} s")
 
@@ -201,21 +231,39 @@ def tune(
             state["best_value"], state["best_config"] = finite[i], configs[i]
         wall = time.perf_counter() - t0
         best_cfg = state["best_config"]
-        state["history"].append(Generation(
-            g, state["history"][-1].evaluations + len(xs), min(finite), float(np.median(finite)), float(es.sigma),
-            state["best_value"], wall, gain_values(best_cfg, variables)))  # fmt: skip
-        state["evaluated"] += [[g, k, repr(v)] + [repr(x) for x in gain_values(c, variables).values()]
-                               for k, (v, c) in enumerate(zip(values, configs))]
+        state["history"].append(
+            Generation(
+                g,
+                state["history"][-1].evaluations + len(xs),
+                min(finite),
+                float(np.median(finite)),
+                float(es.sigma),
+                state["best_value"],
+                wall,
+                gain_values(best_cfg, variables),
+            )
+        )
+        state["evaluated"] += [
+            [g, k, repr(v)] + [repr(x) for x in gain_values(c, variables).values()]
+            for k, (v, c) in enumerate(zip(values, configs))
+        ]
         save(state)  # only now is the generation finished: Ctrl-C before this line loses only this generation
         done_gen = g
         times.append(wall)
         eta = (n_gen - g) * float(np.mean(times[-5:]))
         h = state["history"][-1]
-        say(f"generation {g}/{n_gen}: {h.evaluations} evaluations, best J {h.best_so_far:.4g} "
+        say(
+            f"generation {g}/{n_gen}: {h.evaluations} evaluations, best J {h.best_so_far:.4g} "
             f"(this generation {h.best:.4g}, median {h.median:.4g}), sigma {h.sigma:.3f}, "
-            f"{wall:.1f} s, ETA {_fmt_eta(eta)}")
+            f"{wall:.1f} s, ETA {_fmt_eta(eta)}"
+        )
     return TuneResult(
-        best=state["best_config"], best_value=state["best_value"],
-        start_value=state["start_value"], history=list(state["history"]), finished=done_gen >= n_gen,
-        resumed_at=resumed_at, wall_time=time.perf_counter() - t_call, state=state,
-    )  # fmt: skip
+        best=state["best_config"],
+        best_value=state["best_value"],
+        start_value=state["start_value"],
+        history=list(state["history"]),
+        finished=done_gen >= n_gen,
+        resumed_at=resumed_at,
+        wall_time=time.perf_counter() - t_call,
+        state=state,
+    )

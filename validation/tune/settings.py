@@ -57,7 +57,9 @@ class _Checked:
         names = {f.name for f in dataclasses.fields(cls)} - set(extra)  # type: ignore[arg-type]
         unknown = sorted(set(data) - names - set(extra))
         if unknown:
-            raise SettingsError(f"[{cls._table}] has unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(names | set(extra)))}")
+            raise SettingsError(
+                f"[{cls._table}] has unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(names | set(extra)))}"
+            )
 
 
 @dataclass(frozen=True)

@@ -26,8 +26,15 @@ from .objective import objective
 from .search import EvaluateBatch
 from .settings import TuneSettings
 
-__all__ = ["PAPER_SCENARIOS", "PAPER_SEED", "draw_runs", "paper_runs", "with_controller", "evaluate_figures",
-           "training_evaluator"]
+__all__ = [
+    "PAPER_SCENARIOS",
+    "PAPER_SEED",
+    "draw_runs",
+    "paper_runs",
+    "with_controller",
+    "evaluate_figures",
+    "training_evaluator",
+]
 
 PAPER_SCENARIOS = ("circle", "dubins", "sinusoid")
 #: The disturbance seed of ``python -m validation.reproduce`` (its --seed default).
@@ -44,13 +51,30 @@ def paper_runs(spec: CampaignSpec) -> list[RunSpec]:
     no measurement noise, delay, lag or current, double precision (on an external plant: its own parameters, no (45))."""
     start = InitialOffset()  # 15 m behind, 10 m left, -0.3 rad: the start of the paper's figures in reproduce
     template = spec.draw(0, 0)
-    return [dataclasses.replace(
-        template, run_id=i, scenario=name, precision="double", dt=0.01, duration=get_reference(name).duration,
-        disturbance_scale=1.0, noise_scale=0.0, delay=0, lag=0.0, along=-start.behind, cross=start.left,
-        heading=start.heading, disturbance_seed=PAPER_SEED, reproduce_disturbance=True, current_speed=0.0,
-        current_direction=0.0,
-        **{f"f_{n}": PLANT_FACTOR for n in PLANT_FACTORS}, **{f"noise_{s}": 0.0 for s in SENSORS},
-    ) for i, name in enumerate(PAPER_SCENARIOS)]  # fmt: skip
+    return [
+        dataclasses.replace(
+            template,
+            run_id=i,
+            scenario=name,
+            precision="double",
+            dt=0.01,
+            duration=get_reference(name).duration,
+            disturbance_scale=1.0,
+            noise_scale=0.0,
+            delay=0,
+            lag=0.0,
+            along=-start.behind,
+            cross=start.left,
+            heading=start.heading,
+            disturbance_seed=PAPER_SEED,
+            reproduce_disturbance=True,
+            current_speed=0.0,
+            current_direction=0.0,
+            **{f"f_{n}": PLANT_FACTOR for n in PLANT_FACTORS},
+            **{f"noise_{s}": 0.0 for s in SENSORS},
+        )
+        for i, name in enumerate(PAPER_SCENARIOS)
+    ]
 
 
 def with_controller(runs: Sequence[RunSpec], cfg: Config) -> list[RunSpec]:
@@ -61,8 +85,13 @@ def with_controller(runs: Sequence[RunSpec], cfg: Config) -> list[RunSpec]:
     return [dataclasses.replace(r, controller=r.compensated(cfg), variant=cfg.options.variant) for r in runs]
 
 
-def evaluate_figures(configs: Sequence[Config], runs: Sequence[RunSpec], client: Any = None,
-                     progress: bool = False, chunk_size: int | None = None) -> list[list[dict[str, Any]]]:
+def evaluate_figures(
+    configs: Sequence[Config],
+    runs: Sequence[RunSpec],
+    client: Any = None,
+    progress: bool = False,
+    chunk_size: int | None = None,
+) -> list[list[dict[str, Any]]]:
     """Figures of every run for every configuration: all in one engine batch, split back per configuration.
 
     ``chunk_size`` None: one task per configuration, so each worker compiles a candidate's C once (a
@@ -74,7 +103,7 @@ def evaluate_figures(configs: Sequence[Config], runs: Sequence[RunSpec], client:
     chunk = max(1, len(runs)) if chunk_size is None else chunk_size
     rows = engine_figures(evaluate(batch, client=client, chunk_size=chunk, progress=progress))
     n = len(runs)
-    return [rows[i * n:(i + 1) * n] for i in range(len(configs))]
+    return [rows[i * n : (i + 1) * n] for i in range(len(configs))]
 
 
 def training_evaluator(spec: CampaignSpec, settings: TuneSettings, seed: int, client: Any = None) -> EvaluateBatch:
@@ -83,6 +112,8 @@ def training_evaluator(spec: CampaignSpec, settings: TuneSettings, seed: int, cl
 
     def evaluate_batch(configs: list[Config]) -> list[float]:
         per = evaluate_figures(configs, runs, client)
-        return [objective(rows, settings.weights, c.options.tau_u_max, c.options.tau_r_max) for c, rows in zip(configs, per)]
+        return [
+            objective(rows, settings.weights, c.options.tau_u_max, c.options.tau_r_max) for c, rows in zip(configs, per)
+        ]
 
     return evaluate_batch

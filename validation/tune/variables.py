@@ -35,7 +35,9 @@ class Variable:
 
     def __post_init__(self) -> None:
         if not (0 < self.low < self.high if self.log else self.low < self.high):
-            raise ValueError(f"variable {self.name}: need 0 < low < high (log) or low < high, got [{self.low}, {self.high}]")
+            raise ValueError(
+                f"variable {self.name}: need 0 < low < high (log) or low < high, got [{self.low}, {self.high}]"
+            )
 
     def to_unit(self, value: float) -> float:
         """The gain's coordinate in [0, 1] (values outside the range map outside [0, 1])."""
@@ -59,23 +61,57 @@ _SPEED = (
 VARIABLES: tuple[Variable, ...] = (
     Variable("k1", "gains", 0.1, 4.0, True, "surge " + _SPEED + " (paper 1.7)"),
     Variable("k2", "gains", 0.1, 4.0, True, "sway virtual-velocity " + _SPEED + " (paper 1)"),
-    Variable("k3", "gains", 0.01, 5.0, True,
-             "virtual-velocity error decay rate [1/s]: 100 s to 0.2 s time constant; the paper's 0.1 sits near the slow end"),
-    Variable("c1", "gains", 0.05, 10.0, True,
-             "surge surface slope [1/s]: 20 s to 0.1 s (ten control periods at dt = 0.01 s, the fastest the sampled law follows)"),
+    Variable(
+        "k3",
+        "gains",
+        0.01,
+        5.0,
+        True,
+        "virtual-velocity error decay rate [1/s]: 100 s to 0.2 s time constant; the paper's 0.1 sits near the slow end",
+    ),
+    Variable(
+        "c1",
+        "gains",
+        0.05,
+        10.0,
+        True,
+        "surge surface slope [1/s]: 20 s to 0.1 s (ten control periods at dt = 0.01 s, the fastest the sampled law follows)",
+    ),
     Variable("c2", "gains", 0.05, 10.0, True, "yaw surface slope [1/s], same span as c1"),
-    Variable("ks1", "gains", 0.01, 50.0, True,
-             "surge switching rate [N/s]: per period it moves tau_u by ks1 dt, 1e-4 to 0.5 N at dt = 0.01 s, "
-             "well below the 20 N disturbance bias: switching never dominates the input"),
+    Variable(
+        "ks1",
+        "gains",
+        0.01,
+        50.0,
+        True,
+        "surge switching rate [N/s]: per period it moves tau_u by ks1 dt, 1e-4 to 0.5 N at dt = 0.01 s, "
+        "well below the 20 N disturbance bias: switching never dominates the input",
+    ),
     Variable("ks2", "gains", 0.01, 50.0, True, "yaw switching rate [N m/s], same span as ks1"),
-    Variable("ws1", "gains", 0.01, 100.0, True,
-             "surge reaching gain [kg/s^2]: four decades around the paper's 1 (the S1 decay rate ws1/m11 spans 5e-5 to 0.5 1/s)"),
-    Variable("ws2", "gains", 0.01, 100.0, True, "yaw reaching gain [kg m^2/s^2], same span as ws1 (ws2/m33 up to 1.25 1/s)"),
-    Variable("gamma1", "gains", 0.1, 10.0, True, "F1 adaptation gain: one decade either side of the paper's implicit 1"),
+    Variable(
+        "ws1",
+        "gains",
+        0.01,
+        100.0,
+        True,
+        "surge reaching gain [kg/s^2]: four decades around the paper's 1 (the S1 decay rate ws1/m11 spans 5e-5 to 0.5 1/s)",
+    ),
+    Variable(
+        "ws2", "gains", 0.01, 100.0, True, "yaw reaching gain [kg m^2/s^2], same span as ws1 (ws2/m33 up to 1.25 1/s)"
+    ),
+    Variable(
+        "gamma1", "gains", 0.1, 10.0, True, "F1 adaptation gain: one decade either side of the paper's implicit 1"
+    ),
     Variable("gamma2", "gains", 0.1, 10.0, True, "F2 adaptation gain, as gamma1"),
     Variable("gamma3", "gains", 0.1, 10.0, True, "F3 adaptation gain, as gamma1"),
-    Variable("boundary_layer", "options", 1e-3, 1.0, True,
-             "phi of sat/tanh switching: from nearly sgn to a layer ten times the default 0.1"),
+    Variable(
+        "boundary_layer",
+        "options",
+        1e-3,
+        1.0,
+        True,
+        "phi of sat/tanh switching: from nearly sgn to a layer ten times the default 0.1",
+    ),
 )
 
 

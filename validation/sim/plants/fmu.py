@@ -42,12 +42,20 @@ OUTPUTS = ("x", "y", "psi", "u", "v", "r")
 STARTS = ("x0", "y0", "psi0", "u0", "v0", "r0")
 THRUST = ("thrust_u", "thrust_r")
 _REAL = ("Real", "Float64")
-_CONTRACT = ("a plant FMU has inputs tau_u, tau_r; outputs x, y, psi, u, v, r; parameters x0, y0, psi0, u0, v0, r0 "
-             "(docs/plants.md)")  # fmt: skip
+_CONTRACT = (
+    "a plant FMU has inputs tau_u, tau_r; outputs x, y, psi, u, v, r; parameters x0, y0, psi0, u0, v0, r0 "
+    "(docs/plants.md)"
+)
 # binaries/<platform>/ of this machine, per FMI version (FMI 2.0 sec. 2.1.9, FMI 3.0 sec. 2.5.1.2)
-_PLATFORMS = {"2": {("Linux", "x86_64"): "linux64", ("Darwin", "x86_64"): "darwin64"},
-              "3": {("Linux", "x86_64"): "x86_64-linux", ("Linux", "aarch64"): "aarch64-linux",
-                    ("Darwin", "x86_64"): "x86_64-darwin", ("Darwin", "arm64"): "aarch64-darwin"}}  # fmt: skip
+_PLATFORMS = {
+    "2": {("Linux", "x86_64"): "linux64", ("Darwin", "x86_64"): "darwin64"},
+    "3": {
+        ("Linux", "x86_64"): "x86_64-linux",
+        ("Linux", "aarch64"): "aarch64-linux",
+        ("Darwin", "x86_64"): "x86_64-darwin",
+        ("Darwin", "arm64"): "aarch64-darwin",
+    },
+}
 _SUFFIX = {"Linux": ".so", "Darwin": ".dylib"}
 
 
@@ -119,8 +127,10 @@ def check_fmu(path: Path, where: str) -> FmuInfo:
             raise PlantError(f"{where}: lacks {what} {name} ({_CONTRACT})")
         if v.causality != causality or v.type not in _REAL:
             article = "an" if v.causality[0] in "aeiou" else "a"
-            raise PlantError(f"{where}: {name} is {article} {v.causality} of type {v.type}; it must be a Real (FMI 3: "
-                             f"Float64) {causality} ({_CONTRACT})")  # fmt: skip
+            raise PlantError(
+                f"{where}: {name} is {article} {v.causality} of type {v.type}; it must be a Real (FMI 3: "
+                f"Float64) {causality} ({_CONTRACT})"
+            )
         return int(v.valueReference)
 
     vr_in = tuple(need(n, "input", "input") for n in INPUTS)
@@ -132,7 +142,12 @@ def check_fmu(path: Path, where: str) -> FmuInfo:
         vr_thrust = None
     exposed = []
     for v in md.modelVariables:
-        if v.causality == "parameter" and v.type in _REAL and v.name not in STARTS and v.variability in ("fixed", "tunable"):
+        if (
+            v.causality == "parameter"
+            and v.type in _REAL
+            and v.name not in STARTS
+            and v.variability in ("fixed", "tunable")
+        ):
             try:
                 nominal = float(v.start)
             except (TypeError, ValueError):
@@ -144,9 +159,12 @@ def check_fmu(path: Path, where: str) -> FmuInfo:
         raise PlantError(f"{where}: no FMI {fmi} binary platform for {key[0]} {key[1]} here")
     binary = f"binaries/{folder}/{md.coSimulation.modelIdentifier}{_SUFFIX.get(key[0], '.so')}"
     if binary not in names:
-        raise PlantError(f"{where}: lacks {binary} (a binary for this platform; a source-only FMU must be compiled first)")
-    return FmuInfo(fmi, md.coSimulation.modelIdentifier, md.guid or "", binary, vr_in, vr_out, vr_start, vr_thrust,
-                   tuple(exposed))  # fmt: skip
+        raise PlantError(
+            f"{where}: lacks {binary} (a binary for this platform; a source-only FMU must be compiled first)"
+        )
+    return FmuInfo(
+        fmi, md.coSimulation.modelIdentifier, md.guid or "", binary, vr_in, vr_out, vr_start, vr_thrust, tuple(exposed)
+    )
 
 
 # --- the driver: csrc/fmu_plant.c, built once per process into the cache ------------------------------------
@@ -171,12 +189,24 @@ def driver(cache_dir: Path | None = None) -> ctypes.CDLL:
     src = CSRC / "fmu_plant.c"
     headers = _fmi_headers()
     hdr = sorted(headers.glob("fmi[23]*.h"))
-    folder = atomic_dir(root / f"fmudriver-{digest(' '.join(HOST_FLAGS).encode(), src.read_bytes(), *(h.read_bytes() for h in hdr))}",
-                        lambda d: build_shared([src], d / "libuuv_fmu_plant.so", (f"-I{headers}", "-ldl")))  # fmt: skip
+    folder = atomic_dir(
+        root / f"fmudriver-{digest(' '.join(HOST_FLAGS).encode(), src.read_bytes(), *(h.read_bytes() for h in hdr))}",
+        lambda d: build_shared([src], d / "libuuv_fmu_plant.so", (f"-I{headers}", "-ldl")),
+    )
     lib = ctypes.CDLL(str(folder / "libuuv_fmu_plant.so"))
     u = ctypes.POINTER(ctypes.c_uint)
-    lib.uuv_fmu_plant_open.argtypes = [ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p, u, u, u, u,
-                                       ctypes.c_char_p, ctypes.c_int]  # fmt: skip
+    lib.uuv_fmu_plant_open.argtypes = [
+        ctypes.c_char_p,
+        ctypes.c_int,
+        ctypes.c_char_p,
+        ctypes.c_char_p,
+        u,
+        u,
+        u,
+        u,
+        ctypes.c_char_p,
+        ctypes.c_int,
+    ]
     lib.uuv_fmu_plant_open.restype = ctypes.c_void_p
     lib.uuv_fmu_plant_set_parameters.argtypes = [ctypes.c_void_p, ctypes.c_int, u, ctypes.POINTER(ctypes.c_double)]
     lib.uuv_fmu_plant_set_parameters.restype = ctypes.c_int
@@ -228,14 +258,23 @@ class FmuPlant:
         err = ctypes.create_string_buffer(512)
         i = self.info
         self._handle = self._lib.uuv_fmu_plant_open(
-            str(folder / i.binary).encode(), int(i.fmi), i.token.encode(), location.encode(), _uints(i.vr_inputs),
-            _uints(i.vr_outputs), _uints(i.vr_starts), None if i.vr_thrust is None else _uints(i.vr_thrust), err, len(err),
-        )  # fmt: skip
+            str(folder / i.binary).encode(),
+            int(i.fmi),
+            i.token.encode(),
+            location.encode(),
+            _uints(i.vr_inputs),
+            _uints(i.vr_outputs),
+            _uints(i.vr_starts),
+            None if i.vr_thrust is None else _uints(i.vr_thrust),
+            err,
+            len(err),
+        )
         if not self._handle:
             raise RuntimeError(f"plant FMU {name}: {err.value.decode(errors='replace')}")
         fn = lambda sym: ctypes.cast(getattr(self._lib, sym), ctypes.c_void_p).value  # noqa: E731
-        self.interface = PlantInterface(self._handle, PLANT_RESET(fn("uuv_fmu_plant_reset")),
-                                        PLANT_STEP(fn("uuv_fmu_plant_step")))  # fmt: skip
+        self.interface = PlantInterface(
+            self._handle, PLANT_RESET(fn("uuv_fmu_plant_reset")), PLANT_STEP(fn("uuv_fmu_plant_step"))
+        )
         self._by_name = {n: vr for n, _, vr in self.info.exposed}
 
     def configure(self, values: Mapping[str, float]) -> None:

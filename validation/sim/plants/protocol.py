@@ -93,8 +93,10 @@ def load_factory(target: str, where: str = "--plant") -> Callable[[], Any]:
     try:
         mod = importlib.import_module(module)
     except ImportError as exc:
-        raise PlantError(f"{where} {target}: cannot import {module} ({exc}); it must be importable here and on every "
-                         "worker (installed, or on PYTHONPATH)") from None  # fmt: skip
+        raise PlantError(
+            f"{where} {target}: cannot import {module} ({exc}); it must be importable here and on every "
+            "worker (installed, or on PYTHONPATH)"
+        ) from None
     except Exception as exc:  # the module's own code failed: say so in one line
         raise PlantError(f"{where} {target}: importing {module} raised {type(exc).__name__}: {exc}") from None
     obj: Any = mod
@@ -123,17 +125,24 @@ def check_plant(plant: Any, where: str) -> PlantInfo:
     """
     for method in ("reset", "step"):
         if not callable(getattr(plant, method, None)):
-            raise PlantError(f"{where}: the plant has no {method}() method (the protocol: reset(eta, nu), "
-                             "step(tau, dt) -> (eta, nu); docs/plants.md)")  # fmt: skip
+            raise PlantError(
+                f"{where}: the plant has no {method}() method (the protocol: reset(eta, nu), "
+                "step(tau, dt) -> (eta, nu); docs/plants.md)"
+            )
     params: tuple[tuple[str, float], ...] = ()
     raw = getattr(plant, "parameters", None)
     if raw is not None:
         if not isinstance(raw, Mapping):
-            raise PlantError(f"{where}: the plant's parameters must be a mapping name -> nominal value, "
-                             f"got {type(raw).__name__}")  # fmt: skip
+            raise PlantError(
+                f"{where}: the plant's parameters must be a mapping name -> nominal value, got {type(raw).__name__}"
+            )
         for name, value in raw.items():
-            if not isinstance(name, str) or isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value):
+            if (
+                not isinstance(name, str)
+                or isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not math.isfinite(value)
+            ):
                 raise PlantError(f"{where}: parameter {name!r} = {value!r}: parameters map names to finite numbers")
             params += ((name, float(value)),)
         if not callable(getattr(plant, "set_parameters", None)):
@@ -150,8 +159,10 @@ def check_plant(plant: Any, where: str) -> PlantInfo:
         raise PlantError(f"{where}: step(tau, dt) must return (eta, nu), got {type(out).__name__}")
     eta, nu = _floats(out[0], 3), _floats(out[1], 3)
     if eta is None or nu is None or not all(map(math.isfinite, eta + nu)):
-        raise PlantError(f"{where}: step(tau, dt) must return eta = (x, y, psi) and nu = (u, v, r), 3 + 3 finite "
-                         f"numbers; got {out!r}")  # fmt: skip
+        raise PlantError(
+            f"{where}: step(tau, dt) must return eta = (x, y, psi) and nu = (u, v, r), 3 + 3 finite "
+            f"numbers; got {out!r}"
+        )
     if thrust:
         try:
             th = _floats(plant.thrust(), 2)

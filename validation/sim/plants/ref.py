@@ -91,7 +91,9 @@ def parse_plant(arg: str | None, where: str = "--plant") -> PlantRef:
     try:
         plant = factory()
     except Exception as exc:
-        raise PlantError(f"{where} {arg}: calling {arg.partition(':')[2]}() raised {type(exc).__name__}: {exc}") from None
+        raise PlantError(
+            f"{where} {arg}: calling {arg.partition(':')[2]}() raised {type(exc).__name__}: {exc}"
+        ) from None
     info = check_plant(plant, f"{where} {arg}")
     return PlantRef("python", arg, _module_digest(arg), info.parameters, info.thrust)
 

@@ -46,8 +46,22 @@ import casadi as ca
 
 from symbolic.backend import CASADI, Backend
 
-__all__ = ["TwinParams", "PARAMETERS", "STARTS", "STATE", "H_MAX", "mass_matrix", "coriolis", "damping",
-           "allocation", "delivered", "accelerations", "rk4_step", "model_functions", "parameter_vector"]  # fmt: skip
+__all__ = [
+    "TwinParams",
+    "PARAMETERS",
+    "STARTS",
+    "STATE",
+    "H_MAX",
+    "mass_matrix",
+    "coriolis",
+    "damping",
+    "allocation",
+    "delivered",
+    "accelerations",
+    "rk4_step",
+    "model_functions",
+    "parameter_vector",
+]
 
 
 def _c(default: float, unit: str, why: str) -> Any:
@@ -61,16 +75,24 @@ class TwinParams:
     # rigid body (names shared with model (1): the campaign's coefficient factors scale them)
     m: float = _c(180.0, "kg", "rigid-body mass; the paper's vehicle has 185 kg")
     Iz: float = _c(60.0, "kg m^2", "yaw inertia about the body origin; paper 50 kg m^2")
-    x_g: float = _c(0.05, "m", "centre of gravity 5 cm ahead of the body origin (the thrusters' plane): gives m x_g to m23")
+    x_g: float = _c(
+        0.05, "m", "centre of gravity 5 cm ahead of the body origin (the thrusters' plane): gives m x_g to m23"
+    )
     # added mass (Fossen's hydrodynamic derivatives, nonpositive on the diagonal)
     X_udot: float = _c(-25.0, "kg", "surge added mass, 14 % of m (a slender hull: 5-15 %)")
     Y_vdot: float = _c(-90.0, "kg", "sway added mass, half of m (a slender hull: about the displaced mass or less)")
-    Y_rdot: float = _c(-10.0, "kg m", "sway-yaw added mass, = N_vdot (symmetric added-mass matrix); with m x_g, m23 = 19 kg m")
+    Y_rdot: float = _c(
+        -10.0, "kg m", "sway-yaw added mass, = N_vdot (symmetric added-mass matrix); with m x_g, m23 = 19 kg m"
+    )
     N_rdot: float = _c(-35.0, "kg m^2", "yaw added inertia, 58 % of Iz")
     # damping (nonpositive, as VehicleParams'); cross terms at 10-20 % of the diagonal ones
     X_u: float = _c(-35.0, "kg/s", "linear surge damping; paper 70 kg/s: a cleaner hull")
-    X_uu: float = _c(-45.0, "kg/m", "quadratic surge damping X_u|u|: 1.4 m/s (the sinusoid's top speed) takes 138 N, "
-                     "the 240 N ahead give 2.0 m/s, the 130 N astern 1.36 m/s")
+    X_uu: float = _c(
+        -45.0,
+        "kg/m",
+        "quadratic surge damping X_u|u|: 1.4 m/s (the sinusoid's top speed) takes 138 N, "
+        "the 240 N ahead give 2.0 m/s, the 130 N astern 1.36 m/s",
+    )
     Y_v: float = _c(-110.0, "kg/s", "linear sway damping; paper 100 kg/s")
     Y_r: float = _c(-15.0, "kg m/s", "sway force from yaw rate, 14 % of Y_v")
     N_v: float = _c(-12.0, "kg m/s", "yaw moment from sway, 11 % of Y_v: D is not symmetric (Y_r != N_v)")
@@ -82,11 +104,21 @@ class TwinParams:
     N_rv: float = _c(-8.0, "kg m", "cross quadratic yaw damping N_|r|v")
     N_rr: float = _c(-90.0, "kg m^2", "quadratic yaw damping N_r|r|; paper 100 kg m^2")
     # thrusters
-    thrust_ahead: float = _c(120.0, "N", "largest thrust of one thruster ahead: the pair gives +240 N (the issue's +239 N)")
-    thrust_astern: float = _c(65.0, "N", "largest thrust of one thruster astern: the pair gives -130 N (the issue's -133 N)")
-    arm: float = _c(0.28, "m", "each thruster's distance from the centreline: at most 0.28 (120 + 65) = 51.8 N m of yaw")
-    thruster_time: float = _c(0.1, "s", "thruster first-order time constant, a small brushless thruster's spin-up "
-                              "(with 0.3 s the paper gains limit-cycled at 0.4-0.7 m from the paper's start)")
+    thrust_ahead: float = _c(
+        120.0, "N", "largest thrust of one thruster ahead: the pair gives +240 N (the issue's +239 N)"
+    )
+    thrust_astern: float = _c(
+        65.0, "N", "largest thrust of one thruster astern: the pair gives -130 N (the issue's -133 N)"
+    )
+    arm: float = _c(
+        0.28, "m", "each thruster's distance from the centreline: at most 0.28 (120 + 65) = 51.8 N m of yaw"
+    )
+    thruster_time: float = _c(
+        0.1,
+        "s",
+        "thruster first-order time constant, a small brushless thruster's spin-up "
+        "(with 0.3 s the paper gains limit-cycled at 0.4-0.7 m from the paper's start)",
+    )
     # environment (names the campaign sets to its drawn current)
     current_speed: float = _c(0.2, "m/s", "the vehicle's own current, used where no campaign draw sets it (reproduce)")
     current_direction: float = _c(math.pi / 2, "rad", "where the current flows toward, from +x toward +y (as psi): +y")
@@ -131,9 +163,11 @@ def coriolis(p: Any, u: Any, v: Any, r: Any) -> tuple[Any, Any, Any]:
 def damping(m: Backend, p: Any, u: Any, v: Any, r: Any) -> tuple[Any, Any, Any]:
     """D(nu) nu, the hydrodynamic damping forces with their sign flipped (they oppose the motion) [N, N, N m]."""
     au, av, ar = m.abs(u), m.abs(v), m.abs(r)
-    return (-(p.X_u * u + p.X_uu * au * u),
-            -(p.Y_v * v + p.Y_r * r + p.Y_vv * av * v + p.Y_vr * av * r + p.Y_rv * ar * v),
-            -(p.N_v * v + p.N_r * r + p.N_rr * ar * r + p.N_vr * av * r + p.N_rv * ar * v))  # fmt: skip
+    return (
+        -(p.X_u * u + p.X_uu * au * u),
+        -(p.Y_v * v + p.Y_r * r + p.Y_vv * av * v + p.Y_vr * av * r + p.Y_rv * ar * v),
+        -(p.N_v * v + p.N_r * r + p.N_rr * ar * r + p.N_vr * av * r + p.N_rv * ar * v),
+    )
 
 
 def allocation(m: Backend, p: Any, tau_u: Any, tau_r: Any) -> tuple[Any, Any]:
@@ -176,8 +210,12 @@ def rk4_step(m: Backend, p: Any, X: Sequence[Any], tau: Sequence[Any], h: Any) -
     def f(s: Any, Y: Sequence[Any]) -> tuple:
         _, _, ps, ur, vr, rr = Y
         Xf, Nf = delivered(p, *thrust(s))
-        return (m.cos(ps) * ur - m.sin(ps) * vr + cx, m.sin(ps) * ur + m.cos(ps) * vr + cy, rr,
-                *accelerations(m, p, ur, vr, rr, Xf, Nf))  # fmt: skip
+        return (
+            m.cos(ps) * ur - m.sin(ps) * vr + cx,
+            m.sin(ps) * ur + m.cos(ps) * vr + cy,
+            rr,
+            *accelerations(m, p, ur, vr, rr, Xf, Nf),
+        )
 
     def to_water(ps: Any, ug: Any, vg: Any) -> tuple[Any, Any]:
         return (ug - (m.cos(ps) * cx + m.sin(ps) * cy), vg - (-m.sin(ps) * cx + m.cos(ps) * cy))

@@ -59,7 +59,7 @@ class TwinPlant:
             self._p[PARAMETERS.index(name)] = float(value)
 
     def reset(self, eta: Sequence[float], nu: Sequence[float]) -> None:
-        self._p[-len(STARTS):] = [*eta, *nu]
+        self._p[-len(STARTS) :] = [*eta, *nu]
         self._x = self._init(self._p)
 
     def step(self, tau: Sequence[float], dt: float) -> tuple[list[float], list[float]]:
