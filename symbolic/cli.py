@@ -72,6 +72,7 @@ __all__ = [
     "INTERRUPTED",
     "interrupt_handler",
     "stop_if_interrupted",
+    "spawned_children_ignore_sigint",
     "add_config_arguments",
     "configuration",
     "configurations",
@@ -184,6 +185,36 @@ def stop_if_interrupted() -> None:
     """Raise KeyboardInterrupt if a Ctrl-C was received (:data:`INTERRUPTED`), for a command between its stages."""
     if INTERRUPTED.is_set():
         raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def spawned_children_ignore_sigint(prelude: str = "") -> Iterator[None]:
+    """Children multiprocessing spawns in the block (restarted ones too) ignore SIGINT; this process keeps its own.
+
+    Ctrl-C reaches the whole foreground process group: worker processes (a
+    campaign's Dask workers, the mutation tool's) would each die with a
+    KeyboardInterrupt traceback while the command is still stopping them.
+    Ignored there, the interrupt is left to the command, which stops its
+    workers itself. Only SIG_IGN survives an exec, and this process must not
+    ignore it itself (a Ctrl-C while the workers start would be lost), so the
+    children's interpreter is started through a short shell wrapper that
+    ignores SIGINT before it execs Python, which keeps an inherited SIG_IGN;
+    ``prelude`` is a shell line the wrapper runs first (an ``export``).
+    """
+    import multiprocessing.spawn as spawn
+    import shlex
+    import tempfile
+
+    exe = spawn.get_executable()
+    with tempfile.TemporaryDirectory(prefix="uuv_dsmc_spawn_") as folder:
+        wrapper = Path(folder) / "python"
+        wrapper.write_text(f"#!/bin/sh\ntrap '' INT\n{prelude}\nexec {shlex.quote(os.fsdecode(exe))} \"$@\"\n")
+        wrapper.chmod(0o700)
+        spawn.set_executable(str(wrapper))
+        try:
+            yield
+        finally:
+            spawn.set_executable(exe)
 
 
 # --- --config / --variant -----------------------------------------------------------------------------------------

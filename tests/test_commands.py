@@ -182,6 +182,8 @@ INTERRUPTED = (
     Interrupted("validation.delay", ("--runs", "20", "--out", "OUT")),  # builds, then the cells' runs
     # builds and QEMU's traces: ~10 s idle (one --n alone finished within the 2 s on an idle machine)
     Interrupted("validation.delay.cycles", ("--rows", "50", "--n", "1", "2", "10")),
+    # the workers' copies, reference export and baseline tests (minutes); the template's mutants need no cosmic-ray
+    Interrupted("validation.mutation", ("--files", "template", "--no-before", "--workers", "1", "--out", "OUT")),
 )
 
 

@@ -3,8 +3,9 @@
 Layers, bottom to top (``LAYERS``: each layer and the layers under it that it
 builds on): symbolic <- symbolic.proof; symbolic <- codegen <- validation.host
 <- validation.sim <- validation.target, .campaign, .formal, .fmu <- .tune,
-.bench. The main job (``validation/__main__.py``), ``uuv-dsmc``'s dispatcher
-and the thin entry points at ``validation/*.py`` stand on top of everything.
+.bench; validation.host <- .mutation. The main job (``validation/__main__.py``),
+``uuv-dsmc``'s dispatcher and the thin entry points at ``validation/*.py``
+stand on top of everything.
 Every import counts, function-local ("lazy") ones included, and there is no
 exception list: an import up or beside its layer fails, and so does any cycle
 of imports between modules, inside one package too.
@@ -43,6 +44,8 @@ LAYERS: dict[str, set[str]] = {
         "validation.target",
         "validation.campaign",
     },
+    # The mutation tool: mutants of symbolic/ and codegen's template, exported and built with validation.host.
+    "validation.mutation": {"symbolic", "codegen", "validation.host"},
     # Issue 23's phase-1 evidence: its own closed loop, campaign draws, the M4F cost estimate.
     "validation.delay": {
         "symbolic",

@@ -67,6 +67,7 @@ COMMANDS: tuple[Command, ...] = (
     Command("delay-study", "validation.delay", "validation.delay.cli:main", "delay compensation on campaign draws"),
     Command("delay-cycles", "validation.delay.cycles", "validation.delay.cycles:main", "M4F cycles of the predictor"),
     Command("bench", "validation.bench", "validation.bench.cli:main", "speed and size of the step, and its peers"),
+    Command("mutation", "validation.mutation", "validation.mutation.cli:main", "mutation score (dev: a git checkout)"),
 )
 
 PROG = "uuv-dsmc"

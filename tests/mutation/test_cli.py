@@ -1,13 +1,13 @@
-"""`python -m tests.mutation` refuses bad arguments before building anything; its mutant lists are complete."""
+"""`python -m validation.mutation` refuses bad arguments before building anything; its mutant lists are complete."""
 
 from __future__ import annotations
 
 import pytest
 
 from tests.cli import forbid, refused
-from tests.mutation import cli
-from tests.mutation.python_mutants import config_default_lines
-from tests.mutation.template import template_mutants
+from validation.mutation import cli
+from validation.mutation.python_mutants import config_default_lines
+from validation.mutation.template import template_mutants
 
 pytestmark = pytest.mark.mutation
 
@@ -46,7 +46,7 @@ def test_every_equivalence_names_a_mutant_of_todays_sources():
     # ours and always listed; the Python ones need cosmic-ray (the mutation extra, not installed by CI).
     import importlib.util
 
-    from tests.mutation.equivalent import EQUIVALENT
+    from validation.mutation.equivalent import EQUIVALENT
 
     with_python = importlib.util.find_spec("cosmic_ray") is not None
     muts = cli.all_mutants(list(cli.FILES)) if with_python else template_mutants((cli.ROOT / cli.TEMPLATE).read_text())

@@ -1,6 +1,6 @@
 """A fixed set of representative mutants, each of which the behaviour tests must kill (CI).
 
-The full run (``python -m tests.mutation``) takes an hour or more; these are
+The full run (``python -m validation.mutation``) takes an hour or more; these are
 the faults the issue found slipping through before the oracle, planted
 in-process: the law rebuilt as CasADi Functions with one guard, flag or
 default changed, compared with the oracle exactly as tests/oracle compares the

@@ -27,14 +27,11 @@ from __future__ import annotations
 import logging
 import os
 import re
-import shlex
 import socket
 import sys
-import tempfile
 import time
 from argparse import ArgumentParser, Namespace
 from contextlib import contextmanager
-from pathlib import Path
 from typing import Any, Callable, Iterator
 
 from symbolic import cli
@@ -262,7 +259,7 @@ def _client(workers: int | None, scheduler: str | None, say: Callable[[str], Non
             yield client
         return
     n = workers if workers is not None else default_workers()
-    with _workers_ignore_sigint():
+    with cli.spawned_children_ignore_sigint(_WORKER_LOGS):
         cluster = None
         try:
             # A Ctrl-C while the cluster starts is held, not lost: the cluster is closed once up, then it stops us.
@@ -353,36 +350,8 @@ class ClusterWatch:
             raise AllWorkersLost(f"{what} and none came back within {self.worker_wait:g} s")
 
 
-#: The worker processes' own Dask log level, unless the user's environment sets one: critical, because what a
+#: The worker processes' own Dask log level (a line of their interpreter's wrapper), unless the user's environment sets one: critical, because what a
 #: worker logs at error level is a shutdown race (a heartbeat to a scheduler already closed by Ctrl-C, printed
 #: as a traceback) or what the command reports itself (a task's exception reaches the client; a lost worker
 #: is :class:`ClusterWatch`'s line).
 _WORKER_LOGS = 'export DASK_DISTRIBUTED__LOGGING__DISTRIBUTED="${DASK_DISTRIBUTED__LOGGING__DISTRIBUTED:-critical}"'
-
-
-@contextmanager
-def _workers_ignore_sigint() -> Iterator[None]:
-    """Worker processes spawned in the block (restarted ones too) start with SIGINT ignored; this process keeps its own.
-
-    Ctrl-C reaches the whole foreground process group: the workers would each
-    die with a KeyboardInterrupt traceback while the command is still
-    cancelling. Ignored there, the interrupt is left to the command, which
-    cancels the pending tasks and closes the cluster (its nannies stop the
-    workers). Only SIG_IGN survives an exec, and this process must not ignore
-    it itself (a Ctrl-C while the cluster starts would be lost), so the
-    workers' interpreter is started through a short shell wrapper that
-    ignores SIGINT before it execs Python, which keeps an inherited SIG_IGN.
-    The wrapper also sets the workers' Dask log level (:data:`_WORKER_LOGS`).
-    """
-    import multiprocessing.spawn as spawn
-
-    exe = spawn.get_executable()
-    with tempfile.TemporaryDirectory(prefix="uuv_dsmc_spawn_") as folder:
-        wrapper = Path(folder) / "python"
-        wrapper.write_text(f"#!/bin/sh\ntrap '' INT\n{_WORKER_LOGS}\nexec {shlex.quote(os.fsdecode(exe))} \"$@\"\n")
-        wrapper.chmod(0o700)
-        spawn.set_executable(str(wrapper))
-        try:
-            yield
-        finally:
-            spawn.set_executable(exe)

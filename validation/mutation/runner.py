@@ -30,6 +30,8 @@ from dataclasses import dataclass, field
 from multiprocessing.connection import wait
 from pathlib import Path
 
+from symbolic import cli
+
 from .python_mutants import MUTATED_FILES, PyMutant
 from .template import TextMutant
 from .worker import AFTER, BEFORE, serve
@@ -81,28 +83,37 @@ def _diff_line(orig: str, mutated: str | None) -> str:
 
 
 class Workspace:
-    """A copy of the project's tracked files in a temporary folder, with the before-tests beside."""
+    """A copy of the project's tracked files in a temporary folder, with the before-tests beside (none: None)."""
 
-    def __init__(self, before_rev: str, keep: bool = False):
+    def __init__(self, before_rev: str | None, keep: bool = False):
         self.dir = Path(tempfile.mkdtemp(prefix="uuv_mutation_"))
         self.keep = keep
-        files = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True).stdout.split(b"\0")
-        for f in filter(None, files):
-            src, dst = ROOT / f.decode(), self.dir / f.decode()
-            if src.is_file():
-                dst.parent.mkdir(parents=True, exist_ok=True)
-                shutil.copy2(src, dst)
-        # The tests as they were at before_rev, as package tests_before.
-        tar = subprocess.run(["git", "archive", before_rev, "tests"], cwd=ROOT, capture_output=True, check=True).stdout
-        with tempfile.TemporaryDirectory() as t:
-            subprocess.run(["tar", "-x", "-C", t], input=tar, check=True)
-            shutil.copytree(Path(t) / "tests", self.dir / "tests_before")
-        self.unchanged = {
-            p
-            for p in (str(f.relative_to(self.dir)) for f in (self.dir / "tests").rglob("test_*.py"))
-            if (self.dir / p.replace("tests/", "tests_before/", 1)).is_file()
-            and filecmp.cmp(self.dir / p, self.dir / p.replace("tests/", "tests_before/", 1), shallow=False)
-        }
+        try:
+            files = subprocess.run(["git", "ls-files", "-z"], cwd=ROOT, capture_output=True, check=True).stdout.split(
+                b"\0"
+            )
+            for f in filter(None, files):
+                src, dst = ROOT / f.decode(), self.dir / f.decode()
+                if src.is_file():
+                    dst.parent.mkdir(parents=True, exist_ok=True)
+                    shutil.copy2(src, dst)
+            self.unchanged: set[str] = set()
+            if before_rev is not None:  # the tests as they were at before_rev, as package tests_before
+                tar = subprocess.run(
+                    ["git", "archive", before_rev, "tests"], cwd=ROOT, capture_output=True, check=True
+                ).stdout
+                with tempfile.TemporaryDirectory() as t:
+                    subprocess.run(["tar", "-x", "-C", t], input=tar, check=True)
+                    shutil.copytree(Path(t) / "tests", self.dir / "tests_before")
+                self.unchanged = {
+                    p
+                    for p in (str(f.relative_to(self.dir)) for f in (self.dir / "tests").rglob("test_*.py"))
+                    if (self.dir / p.replace("tests/", "tests_before/", 1)).is_file()
+                    and filecmp.cmp(self.dir / p, self.dir / p.replace("tests/", "tests_before/", 1), shallow=False)
+                }
+        except BaseException:  # Ctrl-C or a failed git command during the copy: no half copy left in TMPDIR
+            shutil.rmtree(self.dir, ignore_errors=True)
+            raise
 
     def restore(self) -> None:
         """The mutable files as in the project (a killed worker may have left one mutated)."""
@@ -136,9 +147,11 @@ class Pool:
         self.timeout = timeout
         self.before = before
         self.cache = Path(tempfile.mkdtemp(prefix="uuv_mutation_cc_"))
-        self.slots = [_Slot(Workspace(before_rev, keep)) for _ in range(workers)]
+        self.slots: list[_Slot] = []
         self.keep = keep
         try:
+            for _ in range(workers):  # one by one, so that a Ctrl-C during the copies leaves none of them behind
+                self.slots.append(_Slot(Workspace(before_rev if before else None, keep)))
             for s in self.slots:  # start all, then wait for all: the baselines run in parallel
                 self._spawn(s)
             for s in self.slots:
@@ -288,7 +301,7 @@ class Pool:
 
 def write_results(outcomes: list[Outcome], path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", newline="") as fh:
+    with cli.replacing(path) as part, part.open("w", newline="") as fh:  # whole or the previous one
         w = csv.writer(fh)
         w.writerow(Outcome.__dataclass_fields__)
         for o in outcomes:

@@ -1,15 +1,15 @@
-"""``python -m tests.mutation``: mutation score of the law, guards, config defaults and C API template.
+"""``python -m validation.mutation``: mutation score of the law, guards, config defaults and C API template.
 
-    python -m tests.mutation [--sample N] [--seed S] [--files law guards config template ...]
+    python -m validation.mutation [--sample N] [--seed S] [--files law guards config template ...]
                              [--before REV | --no-before] [--workers N] [--timeout S]
                              [--out DIR] [--only FILE] [--list] [--keep]
 
 Enumerates every mutant (cosmic-ray's operators over symbolic/law.py,
-symbolic/guards.py and the defaults in symbolic/config.py; tests.mutation.template
+symbolic/guards.py and the defaults in symbolic/config.py; validation.mutation.template
 over codegen/templates/api.c.in), runs all of them or a seeded sample of N, and
 writes results.csv and summary.md (score before and after, each survivor with its
 diff) into --out. The mutants run on --workers persistent worker processes
-(tests.mutation.worker: heavy imports once, the mutated module reloaded from
+(validation.mutation.worker: heavy imports once, the mutated module reloaded from
 source per mutant, C regenerated and compiled, the tests in-process). One
 progress line per mutant with rate and ETA; Ctrl-C stops the run and keeps
 every mutant that finished.
@@ -17,13 +17,14 @@ every mutant that finished.
 
 from __future__ import annotations
 
-import argparse
 import os
 import random
 import signal
 import sys
 import time
 from pathlib import Path
+
+from symbolic import cli
 
 from .python_mutants import python_mutants
 from .report import summary_markdown
@@ -41,14 +42,17 @@ def _interrupt(_signum, _frame):
 
 
 def all_mutants(files: list[str]) -> list:
-    muts = [m for m in python_mutants(ROOT) if m.path in [FILES[f] for f in files]]
+    """The mutants of ``files`` (keys of :data:`FILES`); the Python ones need cosmic-ray, the template's do not."""
+    wanted = [FILES[f] for f in files if f != "template"]
+    muts = [m for m in python_mutants(ROOT) if m.path in wanted] if wanted else []
     if "template" in files:
         muts += template_mutants((ROOT / TEMPLATE).read_text())
     return muts
 
 
+@cli.command
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m tests.mutation", description=__doc__.splitlines()[0])
+    ap = cli.parser("python -m validation.mutation", description=__doc__.splitlines()[0])
     ap.add_argument("--sample", type=int, default=0, help="run a seeded random sample of N mutants (default 0: all)")
     ap.add_argument("--seed", type=int, default=16, help="seed of the sample, >= 0 (default 16)")
     ap.add_argument(
@@ -99,11 +103,18 @@ def main(argv: list[str] | None = None) -> int:
             wanted = {ln.strip() for ln in args.only.read_text().splitlines() if ln.strip()}
         except OSError as exc:
             ap.error(f"--only {args.only}: cannot read it ({exc.strerror})")
-    try:
-        import cosmic_ray  # noqa: F401
-    except ImportError:
-        print("error: cosmic-ray is not installed; pip install -e '.[mutation]'", file=sys.stderr)
-        return 2
+    if not (ROOT / ".git").exists() or not (ROOT / "tests").is_dir():
+        # the mutants are scored by the project's tests in a copy of its git checkout (and its history for --before)
+        raise cli.UsageError(
+            f"the mutation tool runs in a git checkout of the project with its tests/; {ROOT} is not one"
+        )
+    if any(f != "template" for f in args.files):
+        try:
+            import cosmic_ray  # noqa: F401
+        except ImportError:
+            raise cli.UsageError(
+                "cosmic-ray is not installed (pip install -e '.[mutation]'); --files template needs none"
+            ) from None
 
     muts = all_mutants(args.files)
     total = len(muts)
@@ -126,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
 
     # Stop cleanly on Ctrl-C and on SIGTERM, also when started in the background
     # (where a non-interactive shell sets SIGINT to ignored).
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGINT, cli.interrupt_handler)
     signal.signal(signal.SIGTERM, _interrupt)
     print(
         f"{len(muts)} of {total} mutants; {args.workers} workers preparing their project copies "
@@ -136,37 +147,45 @@ def main(argv: list[str] | None = None) -> int:
     outcomes = []
     t0 = time.perf_counter()
     load0, baseline, stale = os.getloadavg()[0], 0.0, []
-    pool = None
-    try:
-        pool = Pool(args.workers, args.before, not args.no_before, args.timeout, keep=args.keep)
-        baseline, stale = time.perf_counter() - t0, pool.stale
-        print(f"baseline passes ({baseline:.0f} s); workspaces {', '.join(map(str, pool.dirs))}", flush=True)
-        t0 = time.perf_counter()
-        for i, o in enumerate(pool.run(muts), start=1):
-            outcomes.append(o)
-            write_results(outcomes, args.out / "results.csv")
-            rate = i / (time.perf_counter() - t0)
-            eta = (len(muts) - i) / rate
-            by = f" by {o.after_by}" if o.after not in ("survived",) else ""
-            print(
-                f"[{i}/{len(muts)}] {o.after:11s} {o.seconds:5.1f} s  {o.mutant}  {o.diff[:70]}{by[:110]}  "
-                f"| {rate * 60:.1f}/min, ETA {eta / 60:.1f} min",
-                flush=True,
-            )
-    except KeyboardInterrupt:
-        print(f"\ninterrupted: keeping the {len(outcomes)} finished mutants", file=sys.stderr)
-    except WorkerError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        if not outcomes:
-            return 1
-    finally:
-        if pool is not None:
-            pool.close()
+    # the workers (restarted ones too) leave a Ctrl-C to the command, which stops them and keeps what finished
+    with cli.spawned_children_ignore_sigint():
+        pool = None
+        try:
+            pool = Pool(args.workers, args.before, not args.no_before, args.timeout, keep=args.keep)
+            baseline, stale = time.perf_counter() - t0, pool.stale
+            print(f"baseline passes ({baseline:.0f} s); workspaces {', '.join(map(str, pool.dirs))}", flush=True)
+            t0 = time.perf_counter()
+            for i, o in enumerate(pool.run(muts), start=1):
+                outcomes.append(o)
+                write_results(outcomes, args.out / "results.csv")
+                rate = i / (time.perf_counter() - t0)
+                eta = (len(muts) - i) / rate
+                by = f" by {o.after_by}" if o.after not in ("survived",) else ""
+                print(
+                    f"[{i}/{len(muts)}] {o.after:11s} {o.seconds:5.1f} s  {o.mutant}  {o.diff[:70]}{by[:110]}  "
+                    f"| {rate * 60:.1f}/min, ETA {eta / 60:.1f} min",
+                    flush=True,
+                )
+        except KeyboardInterrupt:
+            code = cli.Exit.INTERRUPTED
+            print(f"\ninterrupted: keeping the {len(outcomes)} finished mutants", file=sys.stderr)
+        except WorkerError as exc:
+            code = cli.Exit.FAILED
+            print(f"error: {exc}", file=sys.stderr)
+            if not outcomes:
+                return code
+        else:
+            code = cli.Exit.OK
+        finally:
+            if pool is not None:
+                pool.close()
     wall = time.perf_counter() - t0
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "summary.md").write_text(
-        summary_markdown(outcomes, total, args, wall, baseline, (load0, os.getloadavg()[0]), stale)
-    )
-    write_results(outcomes, args.out / "results.csv")
+    with cli.interrupts_deferred():  # a second Ctrl-C waits for the two files, written whole
+        cli.write_text(
+            args.out / "summary.md",
+            summary_markdown(outcomes, total, args, wall, baseline, (load0, os.getloadavg()[0]), stale),
+        )
+        write_results(outcomes, args.out / "results.csv")
     print(f"wrote {args.out / 'summary.md'} and {args.out / 'results.csv'}")
-    return 0
+    return code

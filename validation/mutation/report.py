@@ -55,7 +55,7 @@ def summary_markdown(outcomes, total: int, args, wall: float, baseline: float = 
     lines = [
         "# Mutation run",
         "",
-        f"`python -m tests.mutation {' '.join(getattr(args, 'argv', []))}`".replace(" `", "`"),
+        f"`python -m validation.mutation {' '.join(getattr(args, 'argv', []))}`".replace(" `", "`"),
         "",
         f"{n} of {total} mutants ({_selection(args, n, total)}), "
         f"files {', '.join(args.files)}; {args.workers} workers; "

@@ -1,0 +1,8 @@
+"""`python -m validation.mutation`: see :mod:`validation.mutation.cli`."""
+
+import sys
+
+from .cli import main
+
+if __name__ == "__main__":
+    sys.exit(main())
