@@ -1,0 +1,1 @@
+"""The mutation tool (validation.mutation): its argument checks, mutant lists, representative mutants in-process."""

@@ -43,7 +43,7 @@ def test_config_mutants_are_the_field_defaults_only():
 def test_every_equivalence_names_a_mutant_of_todays_sources():
     # Names carry line numbers, so an edit above a mutated line renames its mutants; a stale key would
     # leave a survivor "not explained" and an explanation pointing at nothing. The template's mutants are
-    # ours and always listed; the Python ones need cosmic-ray (the mutation extra, not installed by CI).
+    # ours and always listed; the Python ones need cosmic-ray (in the test extra, so CI lists them too).
     import importlib.util
 
     from validation.mutation.equivalent import EQUIVALENT
