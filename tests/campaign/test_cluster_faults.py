@@ -22,6 +22,7 @@ import pandas as pd
 import pytest
 
 from validation.campaign import cli, report
+from validation.campaign.cluster import SCHEDULER_ANSWER
 from validation.campaign.cli import main
 
 from .processes import HOOKS, START_TIMEOUT, Cluster, free_port, wait_for_parts
@@ -296,3 +297,41 @@ def test_a_silent_scheduler_says_connecting_and_fails_after_the_connect_timeout(
     assert "connecting to tcp://127.0.0.1:" in err and "(up to 2 s)" in err and "Traceback" not in err, err
     assert took < 2.0 + SLACK
     assert not out.exists()
+
+
+def test_the_scheduler_lost_ends_within_its_answer_bound_keeping_chunks_and_the_resume_gives_the_clean_table(
+    small_spec_path, tmp_path, clean
+):
+    own = Cluster()  # its own scheduler: the module's serves the other tests
+    try:
+        for _ in range(2):
+            own.start_worker(hooks={"UUV_DSMC_TEST_CHUNK_SLEEP": CHUNK_SLEEP})
+        own.wait_for_workers(2)
+        out = tmp_path / "out"
+        cmd = _Command(_argv(small_spec_path, out, "--scheduler", own.address))
+        wait_for_parts(out)
+        own.scheduler.kill()
+        own.scheduler.wait()
+        killed = time.monotonic()
+        rc, err = cmd.wait()
+    finally:
+        own.close()
+    assert rc == 1, err
+    assert cmd.when("error:") - killed <= SCHEDULER_ANSWER + SLACK, err
+    assert "Traceback" not in err
+    errors = [line for line in err.splitlines() if line.startswith("error:")]
+    # either path names the scheduler: the watch's "stopped answering", or Dask's cancelling the chunks in flight
+    assert len(errors) == 1 and "Dask scheduler" in errors[0] and "kept in" in errors[0], err
+    kept = len(list((out / "parts").glob("*/runs-*.parquet")))
+    assert 1 <= kept < 12
+    with pytest.MonkeyPatch.context() as mp:  # the rest in-process, as the clean table was made
+        mp.setattr(cli, "open_client", _in_process)
+        resume = _resume(err)
+        i = resume.index("--scheduler")
+        assert main([*resume[:i], *resume[i + 2 :]]) == 0
+    _same(out, clean)
+
+
+@contextlib.contextmanager
+def _in_process(workers, scheduler, say=None):
+    yield None

@@ -27,6 +27,8 @@ def no_heavy_work(monkeypatch):
         (["--scheduler", "10.0.0.5:8786"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
         (["--scheduler", "tcp://10.0.0.5:8786", "--workers", "2"], ["--workers", "--scheduler"]),
         (["--seed", "-1"], ["--seed -1", "[0, 2^31)"]),
+        (["--worker-wait", "0"], ["--worker-wait 0", "(0, 3600]"]),
+        (["--worker-wait", "inf"], ["--worker-wait inf", "(0, 3600]"]),
         (["--frobnicate"], ["unrecognized arguments", "--frobnicate"]),
     ],
 )

@@ -81,6 +81,7 @@ def test_a_converging_law_on_a_delayed_run_sits_on_the_floor(tmp_path, monkeypat
         ([], ["--tuned", "required"]),
         (["--tuned", "t.toml", "--seed", "-1"], ["--seed -1", "[0, 2^31)"]),
         (["--tuned", "t.toml", "--workers", "0"], ["--workers 0", "[1, 64]"]),
+        (["--tuned", "t.toml", "--worker-wait", "-1"], ["--worker-wait -1", "(0, 3600]"]),
         (["--tuned", "t.toml", "--scheduler", "10.0.0.5:8786"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
         (["--tuned", "t.toml", "--scheduler", "tcp://10.0.0.5"], ["--scheduler", "PROTOCOL://HOST:PORT"]),
         (["--tuned", "t.toml", "--scheduler", "tcp://10.0.0.5:99999"], ["--scheduler", "PORT 1 to 65535"]),
@@ -120,6 +121,29 @@ def test_floor_command_runs_on_the_cluster_it_is_given(monkeypatch):
     with pytest.raises(Reached):
         floor.main(["--tuned", str(tuned), "--scheduler", "tcp://10.0.0.5:8786"])
     assert asked == [(None, "tcp://10.0.0.5:8786")]
+
+
+def test_a_cluster_fault_is_exit_1_with_one_line(monkeypatch, capsys):
+    """Every worker lost (or the scheduler) while the floor's runs are out: one error line, exit 1, no traceback
+    (the tuner's own case runs on real processes: tests/tune/test_cluster_faults.py)."""
+    from contextlib import contextmanager
+
+    from validation.campaign import cluster
+    from validation.tune import floor
+
+    @contextmanager
+    def no_cluster(workers, scheduler):
+        yield None
+
+    def lost(*args, **kwargs):
+        raise cluster.AllWorkersLost("every Dask worker was lost and none came back within 2 s")
+
+    monkeypatch.setattr(cluster, "open_client", no_cluster)
+    monkeypatch.setattr(floor, "floor_table", lost)
+    tuned = Path(__file__).resolve().parents[2] / "docs" / "tune" / "paper" / "tuned.toml"
+    assert floor.main(["--tuned", str(tuned), "--worker-wait", "2"]) == 1
+    err = capsys.readouterr().err
+    assert err.strip() == "error: every Dask worker was lost and none came back within 2 s", err
 
 
 @pytest.mark.parametrize("command", ["floor", "tune"])

@@ -23,7 +23,6 @@ computed); 130 interrupted (finished chunks kept).
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import shlex
 import sys
@@ -38,7 +37,6 @@ from validation.sim.plants.protocol import PlantError
 from validation.sim.plants.ref import parse_plant
 
 from .cluster import (
-    WORKER_WAIT,
     ClusterFault,
     SchedulerUnreachable,
     add_cluster_arguments,
@@ -49,7 +47,7 @@ from .cluster import (
 from .controllers import DEFAULT_NAME, Controller, load_controller, unique_labels
 from .spec import SpecError, load_spec
 
-__all__ = ["DEFAULT_OUT", "MAX_RUNS", "MAX_WORKERS", "MAX_CONTROLLERS", "MAX_WORKER_WAIT", "main"]
+__all__ = ["DEFAULT_OUT", "MAX_RUNS", "MAX_WORKERS", "MAX_CONTROLLERS", "main"]
 
 DEFAULT_OUT = Path("out/campaign")
 #: Most rows one command accepts (runs x controllers): the merged table (~60 columns, ~0.5 kB a row in memory) of
@@ -59,8 +57,6 @@ MAX_RUNS = 2_000_000
 MAX_WORKERS = 256
 #: Most --config one campaign compares (the comparison's PNG keeps each challenger apart up to about this many).
 MAX_CONTROLLERS = 8
-#: Longest --worker-wait [s].
-MAX_WORKER_WAIT = 3600.0
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -96,14 +92,6 @@ def _parser() -> argparse.ArgumentParser:
     )
     ap.add_argument("--runs", type=int, default=None, help=f"number of runs, 1 to {MAX_RUNS:,} (default: the spec's)")
     add_cluster_arguments(ap, MAX_WORKERS)
-    ap.add_argument(
-        "--worker-wait",
-        type=float,
-        default=WORKER_WAIT,
-        metavar="SECONDS",
-        help=f"how long a campaign left without any Dask worker waits for one before it stops, keeping "
-        f"its finished chunks (default {WORKER_WAIT:g}; at most {MAX_WORKER_WAIT:g})",
-    )
     ap.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     ap.add_argument(
         "--fresh",
@@ -149,8 +137,6 @@ def main(argv: list[str] | None = None) -> int:
     if args.runs is not None and not 1 <= args.runs <= MAX_RUNS:
         ap.error(f"--runs {args.runs}: must be in [1, {MAX_RUNS}]")
     check_cluster_arguments(ap, args, MAX_WORKERS)
-    if not (math.isfinite(args.worker_wait) and 0 < args.worker_wait <= MAX_WORKER_WAIT):
-        ap.error(f"--worker-wait {args.worker_wait:g}: must be in (0, {MAX_WORKER_WAIT:g}] seconds")
     if args.seed is not None and args.seed < 0:
         ap.error(f"--seed {args.seed}: must be >= 0")
     if args.replay is not None and args.replay < 0:

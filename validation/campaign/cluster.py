@@ -25,6 +25,7 @@ back, then :class:`AllWorkersLost`), the scheduler gone (:class:`SchedulerLost`)
 from __future__ import annotations
 
 import logging
+import math
 import os
 import re
 import socket
@@ -90,8 +91,13 @@ class ChunkKilledWorkers(ClusterFault):
     held, so the task named may be one that ran next to the one that kills."""
 
 
+#: Longest --worker-wait [s].
+MAX_WORKER_WAIT = 3600.0
+
+
 def add_cluster_arguments(ap: ArgumentParser, max_workers: int) -> None:
-    """``--workers N`` (a local cluster's size, 1 to ``max_workers``) and ``--scheduler ADDRESS`` (an existing cluster)."""
+    """``--workers N`` (a local cluster's size, 1 to ``max_workers``), ``--scheduler ADDRESS`` (an existing cluster)
+    and ``--worker-wait S`` (how long a command left without any worker waits for one, :class:`ClusterWatch`)."""
     ap.add_argument(
         "--workers",
         type=int,
@@ -104,12 +110,22 @@ def add_cluster_arguments(ap: ArgumentParser, max_workers: int) -> None:
         help="address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a local cluster "
         "the command starts and stops)",
     )
+    ap.add_argument(
+        "--worker-wait",
+        type=float,
+        default=WORKER_WAIT,
+        metavar="SECONDS",
+        help=f"how long the command, left without any Dask worker, waits for one before it stops, keeping "
+        f"what finished (default {WORKER_WAIT:g}; at most {MAX_WORKER_WAIT:g})",
+    )
 
 
 def check_cluster_arguments(ap: ArgumentParser, args: Namespace, max_workers: int) -> None:
     """``ap.error`` (exit 2, one line naming the option and its allowed values) for a bad --workers/--scheduler pair."""
     if args.workers is not None and not 1 <= args.workers <= max_workers:
         ap.error(f"--workers {args.workers}: must be in [1, {max_workers}] local worker processes")
+    if not (math.isfinite(args.worker_wait) and 0 < args.worker_wait <= MAX_WORKER_WAIT):
+        ap.error(f"--worker-wait {args.worker_wait:g}: must be in (0, {MAX_WORKER_WAIT:g}] seconds")
     if args.scheduler is not None:
         form = SCHEDULER_FORM.match(args.scheduler)
         if not form or not 1 <= int(form.group(3)) <= 65535:

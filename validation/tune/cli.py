@@ -2,7 +2,7 @@
 
     python -m validation.tune [--config VEHICLE.toml] [--variant paper|corrected] [--spec CAMPAIGN.toml]
                               [--plant builtin|MODULE:FACTORY|FILE.fmu] [--budget N] [--workers N]
-                              [--scheduler ADDRESS] [--out DIR] [--seed N] [--resume]
+                              [--scheduler ADDRESS] [--worker-wait S] [--out DIR] [--seed N] [--resume]
 
 Writes into --out: tuned.toml (load it with --config anywhere, e.g.
 ``python -m codegen.export --config tuned.toml``), tune.md, convergence.png,
@@ -21,7 +21,12 @@ import sys
 from pathlib import Path
 
 from symbolic import cli
-from validation.campaign.cluster import SchedulerUnreachable, add_cluster_arguments, check_cluster_arguments
+from validation.campaign.cluster import (
+    ClusterFault,
+    SchedulerUnreachable,
+    add_cluster_arguments,
+    check_cluster_arguments,
+)
 from validation.sim.plants.protocol import PlantError
 from validation.sim.plants.ref import parse_plant
 
@@ -140,6 +145,7 @@ def main(argv: list[str] | None = None) -> int:
         resume=args.resume,
         workers=args.workers,
         scheduler=args.scheduler,
+        worker_wait=args.worker_wait,
         config_path=args.config,
         spec_path=args.spec,
         command=_command(argv),
@@ -151,9 +157,18 @@ def main(argv: list[str] | None = None) -> int:
     except SchedulerUnreachable as exc:
         raise cli.UsageError(f"--scheduler {args.scheduler}: {exc}") from None
     except KeyboardInterrupt:
-        print(
-            f"\ninterrupted: every finished generation is kept in {args.out}; continue with "
-            f"{_command([*argv, '--resume']) if not args.resume else _command(argv)}",
-            file=sys.stderr,
-        )
+        print(f"\ninterrupted: {_kept(argv, args.out)}", file=sys.stderr)
         return cli.Exit.INTERRUPTED
+    except ClusterFault as exc:  # every worker lost, the scheduler gone, a candidate that kills its workers
+        print(f"error: {exc}; {_kept(argv, args.out)}", file=sys.stderr)
+        return cli.Exit.FAILED
+
+
+def _kept(argv: list[str], out: Path) -> str:
+    """What --out keeps and the command that carries on from it: with --resume once a generation finished."""
+    from .search import STATE_FILE
+
+    if (out / STATE_FILE).is_file():
+        args = argv if "--resume" in argv else [*argv, "--resume"]
+        return f"every finished generation is kept in {out}; continue with {_command(args)}"
+    return f"no generation finished; run it again with {_command([a for a in argv if a != '--resume'])}"

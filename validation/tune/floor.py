@@ -19,7 +19,12 @@ import sys
 from pathlib import Path
 
 from symbolic import cli
-from validation.campaign.cluster import SchedulerUnreachable, add_cluster_arguments, check_cluster_arguments
+from validation.campaign.cluster import (
+    ClusterFault,
+    SchedulerUnreachable,
+    add_cluster_arguments,
+    check_cluster_arguments,
+)
 
 from .cli import add_plant_argument, plant_spec
 from .job import MAX_WORKERS
@@ -81,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(runs)} held-out runs (seed {args.seed + settings.validation_seed_offset}); ", end="", flush=True)
     try:
         with cluster.open_client(args.workers, args.scheduler) as client:
-            table = floor_table(start, tuned, runs, client)
+            table = floor_table(start, tuned, runs, client, args.worker_wait)
             level = table[0]["level"]
             print(
                 f"{floor_count(runs, level)} of them have a latency floor above {level:.4f} m (1/3 of the start's median)\n"
@@ -93,12 +98,20 @@ def main(argv: list[str] | None = None) -> int:
                 except OSError as exc:
                     raise cli.UsageError(f"--out {args.out}: cannot write ({exc.strerror or exc})") from None
                 try:
-                    bound = bound_search(tuned, runs, level, args.bound, settings, args.out, client)
+                    bound = bound_search(tuned, runs, level, args.bound, settings, args.out, client, args.worker_wait)
                 except ResumeError as exc:
                     raise cli.UsageError(f"--out {args.out}: {exc}") from None
                 _print_bound(bound, runs, level, args.out)
     except SchedulerUnreachable as exc:
         raise cli.UsageError(f"--scheduler {args.scheduler}: {exc}") from None
+    except ClusterFault as exc:  # every worker lost, the scheduler gone: the bound's finished generations are kept
+        kept = (
+            f"; the bound's finished generations are kept in {args.out} (the same command resumes)"
+            if args.bound
+            else ""
+        )
+        print(f"error: {exc}{kept}", file=sys.stderr)
+        return cli.Exit.FAILED
     return cli.Exit.OK
 
 

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from symbolic.config import Config
+from validation.campaign.cluster import WORKER_WAIT
 from validation.campaign.spec import CampaignSpec
 
 from .settings import TuneSettings
@@ -35,6 +36,7 @@ class TuneJob:
     resume: bool = False
     workers: int | None = None  # a local cluster's size (None: one per core)
     scheduler: str | None = None  # an existing cluster's address instead
+    worker_wait: float = WORKER_WAIT  # [s] left without any worker, how long it waits for one before it stops
     config_path: Path | None = None
     spec_path: Path | None = None
     command: str = "python -m validation.tune"

@@ -114,7 +114,7 @@ CONDITIONS: dict[str, Callable[[RunSpec], RunSpec]] = {
 
 
 def floor_table(
-    start: Config, tuned: Config, runs: Sequence[RunSpec], client: Any = None
+    start: Config, tuned: Config, runs: Sequence[RunSpec], client: Any = None, worker_wait: float | None = None
 ) -> list[dict[str, float | str]]:
     """Per condition of :data:`CONDITIONS`: median e RMS last 1/4 of both gain sets on the held-out ``runs`` and how
     many runs each has below 1/3 of the start gains' median as drawn (the target's level)."""
@@ -122,7 +122,7 @@ def floor_table(
 
     rows, level = [], None
     for name, change in CONDITIONS.items():
-        a, b = evaluate_figures([start, tuned], [change(r) for r in runs], client, chunk_size=25)
+        a, b = evaluate_figures([start, tuned], [change(r) for r in runs], client, chunk_size=25, **_wait(worker_wait))
         ea, eb = (np.array([float(x["e_rms_last_quarter"]) for x in rows_]) for rows_ in (a, b))
         level = float(np.median(ea)) / 3 if level is None else level
         rows.append(
@@ -141,13 +141,20 @@ def floor_table(
 # --- the bound: the lowest held-out median a search that sees the held-out runs finds ----------------------------
 
 
-def median_evaluator(runs: Sequence[RunSpec], client: Any = None) -> Callable[[list[Config]], list[float]]:
+def _wait(worker_wait: float | None) -> dict[str, float]:
+    """evaluate_figures' worker_wait keyword where one is given (None: the engine's default)."""
+    return {} if worker_wait is None else {"worker_wait": worker_wait}
+
+
+def median_evaluator(
+    runs: Sequence[RunSpec], client: Any = None, worker_wait: float | None = None
+) -> Callable[[list[Config]], list[float]]:
     """``configs -> median e RMS last 1/4 over runs`` [m] (the target's figure, nothing else: no constraint on
     convergence or effort, so the bound is the most favourable to the target)."""
     from .training import evaluate_figures
 
     def evaluate_batch(configs: list[Config]) -> list[float]:
-        per = evaluate_figures(configs, runs, client)
+        per = evaluate_figures(configs, runs, client, **_wait(worker_wait))
         return [float(np.median([float(x["e_rms_last_quarter"]) for x in rows])) for rows in per]
 
     return evaluate_batch
@@ -173,7 +180,14 @@ class Bound:
 
 
 def bound_search(
-    tuned: Config, runs: Sequence[RunSpec], level: float, budget: int, settings: TuneSettings, out: Path, client: Any
+    tuned: Config,
+    runs: Sequence[RunSpec],
+    level: float,
+    budget: int,
+    settings: TuneSettings,
+    out: Path,
+    client: Any,
+    worker_wait: float | None = None,
 ) -> Bound:
     """CMA-ES from ``tuned`` minimising the median of ``runs`` themselves, ``budget`` evaluations, state in ``out``
     (resumed if it holds one); :class:`~.search.ResumeError` if that state is not this search's."""
@@ -186,7 +200,7 @@ def bound_search(
     res = tune(
         tuned,
         variables,
-        median_evaluator(runs, client),
+        median_evaluator(runs, client, worker_wait),
         budget,
         settings.popsize,
         settings.sigma0,
@@ -195,4 +209,4 @@ def bound_search(
         resume=(out / STATE_FILE).exists(),
         tag="held-out median bound",
     )
-    return Bound(res, below_level(runs, evaluate_figures([res.best], runs, client)[0], level))
+    return Bound(res, below_level(runs, evaluate_figures([res.best], runs, client, **_wait(worker_wait))[0], level))

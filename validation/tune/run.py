@@ -50,7 +50,7 @@ def run_tuning(job: TuneJob) -> int:
         result = tune(
             cfg,
             variables,
-            training_evaluator(spec, settings, job.seed, client),
+            training_evaluator(spec, settings, job.seed, client, job.worker_wait),
             job.budget,
             settings.popsize,
             settings.sigma0,
@@ -75,7 +75,12 @@ def run_tuning(job: TuneJob) -> int:
         runs = draw_runs(spec, settings.validation_runs, job.seed + settings.validation_seed_offset)
         paper = paper_runs(spec)
         start_all, tuned_all = evaluate_figures(
-            [cfg, result.best], runs + paper, client, progress=True, chunk_size=HOLDOUT_CHUNK
+            [cfg, result.best],
+            runs + paper,
+            client,
+            progress=True,
+            chunk_size=HOLDOUT_CHUNK,
+            worker_wait=job.worker_wait,
         )
     n = len(runs)
     start_rows, tuned_rows = start_all[:n], tuned_all[:n]

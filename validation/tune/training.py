@@ -15,6 +15,7 @@ import dataclasses
 from typing import Any, Sequence
 
 from symbolic.config import Config
+from validation.campaign.cluster import WORKER_WAIT
 from validation.campaign.engine import evaluate
 from validation.campaign.spec import PLANT_FACTORS, SENSORS, CampaignSpec, RunSpec
 from validation.sim.plant import PLANT_FACTOR
@@ -91,27 +92,31 @@ def evaluate_figures(
     client: Any = None,
     progress: bool = False,
     chunk_size: int | None = None,
+    worker_wait: float = WORKER_WAIT,
 ) -> list[list[dict[str, Any]]]:
     """Figures of every run for every configuration: all in one engine batch, split back per configuration.
 
     ``chunk_size`` None: one task per configuration, so each worker compiles a candidate's C once (a
     build, ~2 s, costs more than its 24 training runs, ~1 s; a chunk spanning two candidates would
     compile on two workers). The held-out check of two configurations on hundreds of runs passes smaller
-    chunks, for progress and load balance.
+    chunks, for progress and load balance. ``worker_wait``: how long a cluster left without any worker waits
+    for one before :class:`~validation.campaign.cluster.AllWorkersLost` (the engine's cluster watch).
     """
     batch = [r for cfg in configs for r in with_controller(runs, cfg)]
     chunk = max(1, len(runs)) if chunk_size is None else chunk_size
-    rows = engine_figures(evaluate(batch, client=client, chunk_size=chunk, progress=progress))
+    rows = engine_figures(evaluate(batch, client=client, chunk_size=chunk, progress=progress, worker_wait=worker_wait))
     n = len(runs)
     return [rows[i * n : (i + 1) * n] for i in range(len(configs))]
 
 
-def training_evaluator(spec: CampaignSpec, settings: TuneSettings, seed: int, client: Any = None) -> EvaluateBatch:
+def training_evaluator(
+    spec: CampaignSpec, settings: TuneSettings, seed: int, client: Any = None, worker_wait: float = WORKER_WAIT
+) -> EvaluateBatch:
     """``configs -> J`` over the training set of ``spec`` (one engine batch per call)."""
     runs = draw_runs(spec, settings.training_runs, seed)
 
     def evaluate_batch(configs: list[Config]) -> list[float]:
-        per = evaluate_figures(configs, runs, client)
+        per = evaluate_figures(configs, runs, client, worker_wait=worker_wait)
         return [
             objective(rows, settings.weights, c.options.tau_u_max, c.options.tau_r_max) for c, rows in zip(configs, per)
         ]
