@@ -416,7 +416,8 @@ def _surge_limit_values(p: Precision, cfg: Config) -> dict[str, str]:
         ""
         if cfg.options.tau_u_symmetric
         else (
-            f"\n#define {p.PREFIX}_TAU_U_MIN ({p.literal(cfg.options.tau_u_min)}) /* N: astern surge force limit, <= 0 */"
+            f"\n#define {p.PREFIX}_TAU_U_MIN ({p.literal(cfg.options.tau_u_min)}) "
+            "/* N: astern surge force limit, <= 0 */"
         )
     )
     doc = "|tau_u| <= TAU_U_MAX" if cfg.options.tau_u_symmetric else "TAU_U_MIN <= tau_u <= TAU_U_MAX"
@@ -469,7 +470,8 @@ def _precision_note(p: Precision) -> str:
         " *\n"
         f" * float32 and large positions: x is stored to {float32_ulp(1e6):g} m near 1e6 m and to\n"
         f" * {float32_ulp(pos_max):g} m near POS_MAX, and the error x - xd is only as good. Give positions in a local\n"
-        f" * origin near the mission (within 10 km, x to {float32_ulp(1e4) * 1000:.2g} mm) and move it as the vehicle travels."
+        f" * origin near the mission (within 10 km, x to {float32_ulp(1e4) * 1000:.2g} mm) "
+        "and move it as the vehicle travels."
     )
 
 

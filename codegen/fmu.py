@@ -91,7 +91,8 @@ class FmuResult:
 
 
 def fmi_headers(fmi: str = "2") -> Path:
-    """fmpy's folder of FMI headers (fmi2Functions.h, fmi3Functions.h, ...); FmuError with the install hint if absent."""
+    """fmpy's folder of FMI headers (fmi2Functions.h, fmi3Functions.h, ...);
+    FmuError with the install hint if absent."""
     spec = importlib.util.find_spec("fmpy")
     if spec is None or spec.origin is None:
         raise FmuError(f"the FMI headers are missing: {INSTALL_HINT}")
@@ -235,7 +236,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return cli.Exit.FAILED
     print(
-        f"wrote {result.path} (FMI {args.fmi}.0 Co-Simulation, {args.precision}, {result.n_variables} variables, GUID {result.guid})"
+        f"wrote {result.path} (FMI {args.fmi}.0 Co-Simulation, {args.precision}, {result.n_variables} variables, "
+        f"GUID {result.guid})"
     )
     for name in result.members:
         print(f"  {name}")

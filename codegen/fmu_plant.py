@@ -184,7 +184,8 @@ def _model_c(model: PlantModel, folder: Path) -> dict[str, str]:
 
 
 def build_plant_fmu(model: PlantModel, out: Path, fmi: str = "2") -> FmuResult:
-    """Write ``out/<name>.fmu``; FmuError (no headers, platform), BuildError (compile) or OutputError, an OSError (out)."""
+    """Write ``out/<name>.fmu``; FmuError (no headers, platform),
+    BuildError (compile) or OutputError, an OSError (out)."""
     if fmi not in FMI_VERSIONS:
         raise FmuError(f"FMI {fmi!r}: one of {', '.join(FMI_VERSIONS)}")
     fmi_headers(fmi)  # what is missing, before any work

@@ -68,7 +68,8 @@ def division_count(f: ca.Function) -> int:
 
 
 def reciprocal_divisions(inputs: list[ca.SX], outputs: list[ca.SX]) -> list[ca.SX]:
-    """``outputs`` (SX over the symbols ``inputs``) with the divisions rewritten by the rules of the module docstring."""
+    """``outputs`` (SX over the symbols ``inputs``) with the divisions rewritten
+    by the rules of the module docstring."""
     f = ca.Function("reciprocal_pass", inputs, outputs, {"live_variables": False, "cse": False})
     n = f.n_instructions()
     ops = [f.instruction_id(k) for k in range(n)]

@@ -77,7 +77,9 @@ _CONDITION_DOCS = {
     "yaw_gain_low": "effective yaw input gain 1 - d rd/d r below yaw_gain_min (or negative)",
     "reverse": "|psi_e| > pi/2: the vehicle tracks the reference backwards",
     "saturated": "tau_u or tau_r at its actuator limit (anti-windup active)",
-    "approach": "forward supervisor in its approach mode (line of sight, options.forward): the paper's law is not running",
+    "approach": (
+        "forward supervisor in its approach mode (line of sight, options.forward): the paper's law is not running"
+    ),
 }
 _EVERY_FLAG = STATUS_FLAGS + FORWARD_FLAGS
 if set(_CONDITION_DOCS) != set(_EVERY_FLAG):  # a new flag of the law needs its bit's documentation here

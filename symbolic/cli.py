@@ -292,7 +292,8 @@ def generated_folder(folder: Path, required: Sequence[str], ap: argparse.Argumen
 
 
 def _part(path: Path) -> Path:
-    """Where ``path`` is written before it is renamed into place: same folder, hidden, the suffix kept (savefig reads it)."""
+    """Where ``path`` is written before it is renamed into place: same folder, hidden, the suffix kept
+    (savefig reads it)."""
     return path.with_name(f".{path.stem}.{os.getpid()}.part{path.suffix}")
 
 

@@ -419,8 +419,8 @@ class VehicleParams(_Validated):
         split = [n for n in _SPLIT if n in data]
         if split:
             raise ConfigError(
-                f"[vehicle] gives {', '.join(n for n in _DIAGONAL if n in data)} and {', '.join(split)}: give either the "
-                f"diagonal masses {', '.join(_DIAGONAL)} or the mass and added masses {', '.join(_SPLIT)}, not both"
+                f"[vehicle] gives {', '.join(n for n in _DIAGONAL if n in data)} and {', '.join(split)}: give either "
+                f"the diagonal masses {', '.join(_DIAGONAL)} or the mass and added masses {', '.join(_SPLIT)}, not both"
             )
         missing = [n for n in _DIAGONAL if n not in data]
         if missing:
@@ -803,8 +803,8 @@ class ForwardParams(_Validated):
         "1/s^2",
         FORWARD,
         "positive",
-        "approach speed integral gain: F1_approach_dot = -ki_u m11 (u_a - U), so F1_approach estimates the lumped F1 of (13) "
-        "(s^2 + k_u s + ki_u: damping k_u/(2 sqrt(ki_u)))",
+        "approach speed integral gain: F1_approach_dot = -ki_u m11 (u_a - U), "
+        "so F1_approach estimates the lumped F1 of (13) (s^2 + k_u s + ki_u: damping k_u/(2 sqrt(ki_u)))",
         kind="gain",
     )
     ki_r: float = _num(
@@ -812,7 +812,8 @@ class ForwardParams(_Validated):
         "1/s^2",
         FORWARD,
         "positive",
-        "approach yaw integral gain: F3_approach_dot = -ki_r m33 (r_a - r), F3_approach estimates the lumped F3 of (33)",
+        "approach yaw integral gain: F3_approach_dot = -ki_r m33 (r_a - r), "
+        "F3_approach estimates the lumped F3 of (33)",
         kind="gain",
     )
     input_lag: float = _num(
@@ -831,8 +832,9 @@ class ForwardParams(_Validated):
             "flag": True,
             "source": FORWARD,
             "doc": (
-                "true: the approach's integral action is F1_hat, F3_hat themselves (no F1_approach, F3_approach state), so the "
-                "paper's law starts from the lumped terms measured in approach; false: the F_i_hat are held in approach"
+                "true: the approach's integral action is F1_hat, F3_hat themselves (no F1_approach, F3_approach "
+                "state), so the paper's law starts from the lumped terms measured in approach; false: "
+                "the F_i_hat are held in approach"
             ),
         },
     )

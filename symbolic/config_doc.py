@@ -128,8 +128,8 @@ def _example_error(**options: float) -> str:
     raise AssertionError(f"{options or 'gains.k1 = -1.0'} was accepted")  # pragma: no cover - the range check is broken
 
 
-#: The example of the page's section on M and D: the shipped test vehicle's (docs/plants.md; D = -[[X_u, 0, 0], [0, Y_v, Y_r],
-#: [0, N_v, N_r]] of validation/sim/vehicles/twin.py, its linear damping).
+#: The example of the page's section on M and D: the shipped test vehicle's (docs/plants.md;
+#: D = -[[X_u, 0, 0], [0, Y_v, Y_r], [0, N_v, N_r]] of validation/sim/vehicles/twin.py, its linear damping).
 _MATRICES_EXAMPLE = {
     "M": [[205.0, 0.0, 0.0], [0.0, 270.0, 19.0], [0.0, 19.0, 95.0]],
     "D": [[35.0, 0.0, 0.0], [0.0, 110.0, 15.0], [0.0, 12.0, 55.0]],
@@ -178,7 +178,8 @@ def _vehicle_model_terms() -> list[str]:
         f"  D = [{drows}]",
         "  ```",
         "",
-        f"  gives m11, m22, m33 = {v.m11:g}, {v.m22:g}, {v.m33:g} and X_u, Y_v, N_r = {v.X_u:g}, {v.Y_v:g}, {v.N_r:g}, with",
+        f"  gives m11, m22, m33 = {v.m11:g}, {v.m22:g}, {v.m33:g} "
+        f"and X_u, Y_v, N_r = {v.X_u:g}, {v.Y_v:g}, {v.N_r:g}, with",
         "",
         "  ```text",
         *(f"  warning: --config FILE.toml: FILE.toml: {n}" for n in notes),
@@ -246,7 +247,8 @@ def configuration_markdown() -> str:
         "Every real of the kinds coefficient, gain and limit is baked into the generated C as a constant,",
         "in the float32 file as a float. So is what CasADi folds from two of them: m11 = m - X_udot",
         "(m22, m33 alike), their reciprocals, vp_min^2, 1/boundary_layer, gamma2/m33, m33/m22. With",
-        f"every magnitude in [{_sci(MAGNITUDE[0])}, {_sci(MAGNITUDE[1])}] each of those is a normal float (within [5e-37, 2e36];",
+        f"every magnitude in [{_sci(MAGNITUDE[0])}, {_sci(MAGNITUDE[1])}] each of those is a normal float "
+        "(within [5e-37, 2e36];",
         "float32's normal range is [1.2e-38, 3.4e38]): none is flushed to 0 or to a subnormal, none",
         "overflows, which the Makefile's -Werror refuses (`floating constant exceeds range of 'float'`).",
         "A value outside is refused, e.g. `[options] tau_u_max = 1e39`:",

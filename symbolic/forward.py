@@ -94,7 +94,8 @@ def sideslip(m: Backend, u: Any, v: Any, u_floor: Any) -> tuple[Any, Any]:
 
 
 def los_heading_error(sin_e: Any, cos_e: Any, sin_b: Any, cos_b: Any, cos_phi: Any, sin_phi: Any) -> tuple[Any, Any]:
-    """(sin chi, cos chi), chi = psi_e + beta - phi: the course (heading + sideslip) minus the line of sight psi_d + phi.
+    """(sin chi, cos chi), chi = psi_e + beta - phi: the course (heading + sideslip)
+    minus the line of sight psi_d + phi.
 
     Steering the course rather than the heading lets a steady sway (a current,
     the sway part of (45)) be crabbed against (Fossen 2021, sec. 12.4.2).
@@ -173,7 +174,8 @@ def approach_rates(
 
 
 def handover(m: Backend, fp: ForwardParams, cos_e: Any, e2: Any, along: Any, U: Any, vp: Any) -> Any:
-    """Approach -> track: |psi_e| <= psi_on, e <= e_on, at most lead_on ahead of the reference point, |U - vp| <= speed_on."""
+    """Approach -> track: |psi_e| <= psi_on, e <= e_on, at most lead_on ahead of the reference point,
+    |U - vp| <= speed_on."""
     near = m.logic_and(m.logic_and(cos_e >= math.cos(fp.psi_on), e2 <= fp.e_on**2), along <= fp.lead_on)
     return m.logic_and(near, m.abs(U - vp) <= fp.speed_on)
 

@@ -181,7 +181,8 @@ def _period(
     tau_w: Sequence[Any],
     last: bool,
 ) -> tuple[Any, tuple, tuple | None, tuple, tuple]:
-    """One stored period: (psi increment, nu_next, drift at nu_next or None, start share, end share of the displacement).
+    """One stored period: (psi increment, nu_next, drift at nu_next or None, start share,
+    end share of the displacement).
 
     RK4 on (psi, u, v, r) with (tau_u, tau_r) and tau_w held; nu_next clamped into ``box``. ``drift``: the
     input-free body rates at ``nu`` (the previous period's end drift: only the inputs changed). The end
@@ -263,7 +264,8 @@ def predicted_signals(
     history: Sequence[AppliedPeriod],
     tau_w: Sequence[Any] = ZERO_DISTURBANCE,
 ) -> Signals:
-    """``s`` with its measured eta, nu replaced by their prediction over ``history`` (controller state, reference kept)."""
+    """``s`` with its measured eta, nu replaced by their prediction over ``history`` (controller state,
+    reference kept)."""
     eta, nu = predict_state(m, cfg.vehicle, box, (s.x, s.y, s.psi), (s.u, s.v, s.r), history, tau_w)
     return replace(s, x=eta[0], y=eta[1], psi=eta[2], u=nu[0], v=nu[1], r=nu[2])
 

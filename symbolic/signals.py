@@ -100,7 +100,8 @@ class StateEntry:
     ``box`` = (lo, hi), each a number or the name of an ``[options]`` field
     (``"-tau_u_max"``: its negative); :func:`state_box` evaluates it for a
     configuration. The tables hold the symmetric surge box; :func:`state_entries`
-    gives tau_u's entries the box (``"tau_u_min"``, ``"tau_u_max"``) where options.tau_u_min is set. ``kept_by`` says what keeps a step's result inside the box
+    gives tau_u's entries the box (``"tau_u_min"``, ``"tau_u_max"``) where
+    options.tau_u_min is set. ``kept_by`` says what keeps a step's result inside the box
     for every state inside it: ``None`` the step itself (always), ``"guards"``
     the clamps of options.guards, ``"projection"`` options.projection (with the
     guards). Outside that condition the box is the proof's assumption only.
@@ -189,7 +190,8 @@ _HISTORY_ENTRY = {
 
 
 def history_state_names(cfg: Config) -> tuple[str, ...]:
-    """``hist{j}_{tau_u,tau_r,dt}``, j = 0 (oldest) .. N-1 (newest): the history in the C state's order; () for N = 0."""
+    """``hist{j}_{tau_u,tau_r,dt}``, j = 0 (oldest) .. N-1 (newest): the history in the C state's order;
+    () for N = 0."""
     return tuple(f"hist{j}_{f}" for j in range(cfg.options.delay_steps) for f in HISTORY_FIELDS)
 
 
@@ -237,7 +239,8 @@ def controller_state(cfg: Config) -> tuple[str, ...]:
 
 
 def state_entries(cfg: Config) -> tuple[StateEntry, ...]:
-    """The :class:`StateEntry` of every element of :func:`controller_state`, in its order (surge box: :func:`surge_box`)."""
+    """The :class:`StateEntry` of every element of :func:`controller_state`, in its order
+    (surge box: :func:`surge_box`)."""
     hist = {e.name: e for e in history_entries(cfg)}
     entries = (hist[n] if n in hist else STATE_ENTRIES[n] for n in controller_state(cfg))
     return tuple(_with_surge_box(cfg, e) for e in entries)

@@ -1,4 +1,5 @@
-"""README and docs/ stay true: the two commands match CI, links resolve, named commands exist, no pre-move module paths."""
+"""README and docs/ stay true: the two commands match CI, links resolve, named commands exist,
+no pre-move module paths."""
 
 from __future__ import annotations
 

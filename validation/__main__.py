@@ -113,7 +113,8 @@ def _run(cfg: Config, args: argparse.Namespace, build: Path) -> int:
         cfg, Setup.paper(get_reference("circle"), cfg).plant, build_dir=build / "loop", controller_dir=args.out
     )
     print(
-        f"closed loop, paper's setup (sec. 4), compiled C vs CasADi in the loop (bound {ENGINE_AGREEMENT['position']:g} m):"
+        "closed loop, paper's setup (sec. 4), compiled C vs CasADi in the loop "
+        f"(bound {ENGINE_AGREEMENT['position']:g} m):"
     )
     for name in REFERENCES:
         run = run_scenario(name, cfg, loop, rhs, step)

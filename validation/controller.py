@@ -39,7 +39,8 @@ from validation.sim.cache import atomic_dir, digest
 
 __all__ = ["Controller", "Tau", "Status", "MEASUREMENT", "REFERENCE", "default_cache_dir", "ConfigError", "BuildError"]
 
-#: The measurement's fields, in the order of a sequence: eta = (x, y, psi) [m, m, rad], nu = (u, v, r) [m/s, m/s, rad/s].
+#: The measurement's fields, in the order of a sequence: eta = (x, y, psi) [m, m, rad],
+#: nu = (u, v, r) [m/s, m/s, rad/s].
 MEASUREMENT = ETA + NU
 #: The reference's fields: position [m], velocity [m/s] and acceleration [m/s^2] of the reference point.
 REFERENCE = REF

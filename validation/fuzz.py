@@ -1,4 +1,5 @@
-"""`python -m validation.fuzz`: the documented command, kept where users call it; the code lives in :mod:`validation.target.fuzz`."""
+"""`python -m validation.fuzz`: the documented command, kept where users call it;
+the code lives in :mod:`validation.target.fuzz`."""
 
 import sys
 

@@ -1,4 +1,5 @@
-"""`python -m validation.pil`: the documented command, kept where users call it; the code lives in :mod:`validation.target.pil`."""
+"""`python -m validation.pil`: the documented command, kept where users call it;
+the code lives in :mod:`validation.target.pil`."""
 
 import sys
 

@@ -1,4 +1,5 @@
-"""`python -m validation.reproduce`: the documented command, kept where users call it; the code lives in :mod:`validation.sim.reproduce`."""
+"""`python -m validation.reproduce`: the documented command, kept where users call it;
+the code lives in :mod:`validation.sim.reproduce`."""
 
 import sys
 

@@ -1,4 +1,5 @@
-"""`python -m validation.vehicle_fmu`: the shipped test vehicle as a plant FMU; the code lives in :mod:`validation.sim.vehicles.build`."""
+"""`python -m validation.vehicle_fmu`: the shipped test vehicle as a plant FMU;
+the code lives in :mod:`validation.sim.vehicles.build`."""
 
 import sys
 

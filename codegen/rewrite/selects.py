@@ -49,7 +49,8 @@ from .base import Mismatch, excerpt, named_pass
 __all__ = ["SelectStats", "typed_selects"]
 
 _BODY = re.compile(
-    r"(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, casadi_real\* w, int mem\) \{\n)"
+    r"(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, "
+    r"casadi_int\* iw, casadi_real\* w, int mem\) \{\n)"
     r"(.*?)(\n  return 0;\n\}\n)",
     re.S,
 )

@@ -251,7 +251,8 @@ def projection_sign(pcfg: ProofConfig) -> list[SG.SmtResult]:
 def reversed_equilibrium(
     pcfg: ProofConfig, c: Coords, s: Any, ed: ErrorDynamics, cfg: Config, rhs_of: RhsOf = law_rhs_function
 ) -> ReversedEquilibrium:
-    """psi = psi_d + pi, x = xd, y = yd, u = -vp, v = 0, r = rd, tau_u = -F1_hat, tau_r = -F3_hat: every coordinate 0."""
+    """psi = psi_d + pi, x = xd, y = yd, u = -vp, v = 0, r = rd, tau_u = -F1_hat, tau_r = -F3_hat:
+    every coordinate 0."""
     q = law_build(pcfg, s)
     p = pcfg.vehicle
     state = _reversed_state(s, p.m22, sp.atan2(s.yd_dot, s.xd_dot), sp.sqrt(s.xd_dot**2 + s.yd_dot**2), q.psi_d_dot)

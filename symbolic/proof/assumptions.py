@@ -84,7 +84,8 @@ INPUTS_INSIDE_LIMITS = Assumption(
     "holds tau_u = -F1 (13) and tau_r = -F3 (33): at the target it asks -tau_u_max < F1 < -tau_u_min, |F3| < tau_r_max",
     r"\tau_{u,\min} < \tau_u < \tau_{u,\max},\ |\tau_r| < \tau_{r,\max}",
     False,
-    "uuv-dsmc guards ([options] tau_u_min, tau_u_max, tau_r_max; symbolic/guards.py); the proof's setting.proof_options",
+    "uuv-dsmc guards ([options] tau_u_min, tau_u_max, tau_r_max; symbolic/guards.py); "
+    "the proof's setting.proof_options",
 )
 ASSUMPTIONS = (LUMPED_CONSTANT, Q2_TRUE_F2, KNOWN_INERTIA, DOMAIN, ESTIMATE_BOUNDS, INPUTS_INSIDE_LIMITS)
 

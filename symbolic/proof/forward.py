@@ -1,4 +1,5 @@
-"""The forward supervisor (options.forward, symbolic/forward.py): what is proven about it, on the expressions the C comes from.
+"""The forward supervisor (options.forward, symbolic/forward.py): what is proven about it,
+on the expressions the C comes from.
 
 Every statement is computed from the functions of :mod:`symbolic.forward` and
 the step :func:`symbolic.law.controller_step` builds from them; nothing of the
@@ -299,7 +300,8 @@ def lyapunov_checks(cfg: Config) -> tuple[list[Check], list[SG.SmtResult]]:
 
 
 def reversed_checks(cfg: Config) -> list[Check]:
-    """At the reversed motion (psi_e = pi on the reference point, u = -vp): the supervisor leaves it, the approach turns."""
+    """At the reversed motion (psi_e = pi on the reference point, u = -vp): the supervisor leaves it,
+    the approach turns."""
     fc = forward_config(cfg).with_options(guards=False)
     s = Signals.sympy()
     q = law_quantities(SYMPY, fc, s)

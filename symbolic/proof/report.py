@@ -67,8 +67,8 @@ def _verdict(run: ProofRun) -> list[str]:
             else ""
         )
         + ". With the certainty-equivalent Q2_dot (what any implementation, ours included, computes) the `paper` "
-        f"law's steps {', '.join(_steps_off(run, ce)) or 'none'} fail; V6_dot - RHS(44) = {plain(ch[ce].residuals['(44)'])}, "
-        "which has no sign."
+        f"law's steps {', '.join(_steps_off(run, ce)) or 'none'} fail; V6_dot - RHS(44) = "
+        f"{plain(ch[ce].residuals['(44)'])}, which has no sign."
     )
     corr = Configuration("corrected", True, False)
     res = ch[corr].residuals
@@ -164,8 +164,8 @@ def _forward_verdict(run: ProofRun) -> list[str]:
         + (
             "Proven on its expressions: a switch never moves tau or an estimate (at dt = 0 every continuous state "
             "is itself, whatever the mode); the handover region and track's exit region are disjoint, and no switch "
-            f"back happens within a period in which |psi_e| moves less than {f.margins['psi_off - psi_on [rad]']:g} rad "
-            f"and e less than {f.margins['e_off - e_on [m]']:g} m; the approach's heading function 1 - cos(chi) "
+            f"back happens within a period in which |psi_e| moves less than {f.margins['psi_off - psi_on [rad]']:g} "
+            f"rad and e less than {f.margins['e_off - e_on [m]']:g} m; the approach's heading function 1 - cos(chi) "
             "decreases at -turn_rate sin(chi) sigma(chi) <= 0, zero only at chi = 0; on a straight reference its "
             "cross- and along-track errors decrease; the reversed motion psi_e = pi is no equilibrium of the "
             "supervised loop (track leaves it, approach turns away from it). Measured only: the inner loops, "
@@ -200,7 +200,8 @@ def _adaptation_verdict(run: ProofRun) -> list[str]:
     dropped = [r for r in a.smt if "dropped" in r.claim]
     raw_T = next((c for c in a.checks if c.eq == "proj" and not c.must_hold), None)
     out.append(
-        "- **Projection.** V6_dot with the projected rates = V6_dot without - sum (F_i - F_i_hat)(proj_i - raw_i)/gamma_i: "
+        "- **Projection.** V6_dot with the projected rates = V6_dot without - sum "
+        "(F_i - F_i_hat)(proj_i - raw_i)/gamma_i: "
         + ("exact identity" if ident and all(c.holds for c in ident) else "**identity FAILS**")
         + f" ({', '.join(c.config.split(' |')[0] for c in ident)} builds). Each added term is <= 0 whenever "
         "|F_i| <= F_i_max (assumption `estimate_bounds`): "
@@ -272,8 +273,9 @@ def summary(run: ProofRun, seconds: float | None = None) -> str:
     if run.delay:
         d1 = [c for c in run.delay.checks if c.eq == "D1"]
         lines.append(
-            f"measurement delay: V6_dot's coefficients in the controller-state rates {sum(c.holds for c in d1)}/{len(d1)} "
-            f"hold; predictor order 4 (Taylor h^0..h^4) {'holds' if run.delay.order_holds else 'FAILS'}"
+            "measurement delay: V6_dot's coefficients in the controller-state rates "
+            f"{sum(c.holds for c in d1)}/{len(d1)} hold; predictor order 4 "
+            f"(Taylor h^0..h^4) {'holds' if run.delay.order_holds else 'FAILS'}"
         )
     if run.forward:
         fc = run.forward.checks
@@ -290,8 +292,8 @@ def summary(run: ProofRun, seconds: float | None = None) -> str:
         lines.append(
             f"numeric {x.label}: {'pass' if x.passed else 'FAIL'} on {x.n} states "
             f"(worst AD {max(v for k, v in x.worst.items() if k.startswith('AD')):.1e}, "
-            f"FD {max(v for k, v in x.worst.items() if k.startswith('FD')):.1e}; printed (44) alone off by {x.printed_gap:.1e})"
-            + "".join(f"; {n}" for n in x.notes)
+            f"FD {max(v for k, v in x.worst.items() if k.startswith('FD')):.1e}; "
+            f"printed (44) alone off by {x.printed_gap:.1e})" + "".join(f"; {n}" for n in x.notes)
         )
     for x in run.rhs_anchor:
         lines.append(
@@ -502,7 +504,7 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
     )
     fails = run.failures()
     md.append(
-        f"**Result:** {'every statement that should hold holds (exit 0)' if not fails else 'FAILURES (exit 1): ' + '; '.join(fails)}\n"
+        f"**Result:** {'every statement that should hold holds (exit 0)' if not fails else 'FAILURES (exit 1): ' + '; '.join(fails)}\n"  # noqa: E501
     )
     md.append("## Verdict\n")
     md += _verdict(run)
@@ -611,7 +613,8 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
         if run.gain_points:
             g = run.gain_points[0]
             md.append(
-                f"Raw state of the first row (circle at t = 0): `{json.dumps({k: [round(v, 6) for v in x] for k, x in g['state'].items()})}`\n"
+                "Raw state of the first row (circle at t = 0): "
+                f"`{json.dumps({k: [round(v, 6) for v in x] for k, x in g['state'].items()})}`\n"
             )
         div = run.wellposed.findings.get("divisors", {})
         if div:
@@ -694,8 +697,9 @@ def markdown(run: ProofRun, seconds: float | None = None) -> str:
     gap = next((x for x in run.rates.checks if x.title.startswith("certainty equivalence")), None)
     md.append(
         "- The spec and the paper write T2 (41) with Q2_dot containing alpha_ve_dot of (28), i.e. the unknown F2; "
-        "the law computes it by certainty equivalence (v_dot -> F2_hat/m22). The gap is vp cos(psi_e) (F2 - F2_hat)/m33 "
-        f"({'proved' if gap and gap.holds else 'NOT proved'}), and with the `paper` F2 law it is what makes "
+        "the law computes it by certainty equivalence (v_dot -> F2_hat/m22). "
+        f"The gap is vp cos(psi_e) (F2 - F2_hat)/m33 ({'proved' if gap and gap.holds else 'NOT proved'}), "
+        "and with the `paper` F2 law it is what makes "
         f"{', '.join(c_.eq for c_ in ce.checks if not c_.holds) or 'nothing'} differ from print."
     )
     if run.wellposed:

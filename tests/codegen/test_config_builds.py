@@ -64,7 +64,8 @@ magnitude = st.one_of(
 
 
 def field_values(f: dataclasses.Field) -> st.SearchStrategy:
-    """Every value field ``f`` allows, from its metadata; a field that may be left out (options.tau_u_min) left out too."""
+    """Every value field ``f`` allows, from its metadata; a field that may be left out
+    (options.tau_u_min) left out too."""
     if "unset" in f.metadata:
         return st.one_of(st.none(), _values(f.metadata))
     return _values(f.metadata)

@@ -1,4 +1,5 @@
-"""[options] tau_u_min (issue 25) in the exported files: the headers' define and box, the Eva driver's box and assertions.
+"""[options] tau_u_min (issue 25) in the exported files: the headers' define and box,
+the Eva driver's box and assertions.
 
 Left out (every committed file of generated/), nothing names TAU_U_MIN; set, the lower surge
 limit is the define everywhere the symmetric export writes -TAU_U_MAX.

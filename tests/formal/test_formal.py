@@ -103,7 +103,8 @@ def test_libfuzzer_finds_no_broken_promise(fuzz_dir, prefix):
     assert res.runs >= RUNS
     calls, inside, accepted = res.counts
     print(
-        f"{prefix}: {res.runs:,} inputs, {calls:,} calls of ctl_step, {inside:,} inside the domain, {accepted:,} accepted"
+        f"{prefix}: {res.runs:,} inputs, {calls:,} calls of ctl_step, {inside:,} inside the domain, "
+        f"{accepted:,} accepted"
     )
     # Each input makes an in-domain call from a state in the box (which the API must accept) and a
     # free one: at least half inside, and all of those accepted.

@@ -26,9 +26,11 @@ pytestmark = pytest.mark.sil
 
 
 def _spellings(api_c: str) -> tuple[str, str]:
-    """(analyser's, compilers') #define lines of WITHIN and FINITE, renamed WITHIN_FC/FINITE_FC and WITHIN_CC/FINITE_CC."""
+    """(analyser's, compilers') #define lines of WITHIN and FINITE,
+    renamed WITHIN_FC/FINITE_FC and WITHIN_CC/FINITE_CC."""
     m = re.search(
-        r"^#ifdef __FRAMAC__\n(#define WITHIN.*\n#define FINITE.*\n)#else\n(#define WITHIN.*\n#define FINITE.*\n)#endif\n",
+        r"^#ifdef __FRAMAC__\n(#define WITHIN.*\n#define FINITE.*\n)#else\n"
+        r"(#define WITHIN.*\n#define FINITE.*\n)#endif\n",
         api_c,
         re.M,
     )

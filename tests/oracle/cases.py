@@ -126,7 +126,8 @@ def reverse(law: spec.Law, rows: Rows, offsets) -> None:
 
 
 def actuator_clamp(law: spec.Law, rows: Rows, offsets) -> None:
-    """The Euler step landing across each limit (tau_u_min where set), per axis: dt solved so tau + dt T = limit (1 + d)."""
+    """The Euler step landing across each limit (tau_u_min where set), per axis:
+    dt solved so tau + dt T = limit (1 + d)."""
     ref = _ref(1.0)
     eta = _pose(3.0, -2.0, 0.3 + 0.2, ref)
     for axis, sign, limit in _limits(law):

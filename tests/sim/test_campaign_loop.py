@@ -1,4 +1,5 @@
-"""The campaign's C loop (csrc/campaign_loop.c): with nothing varied it is the existing loop bit for bit; each addition acts."""
+"""The campaign's C loop (csrc/campaign_loop.c): with nothing varied it is the existing loop bit for bit;
+each addition acts."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""The campaign loop's counter-based Gaussian generator: N(0, 1) numbers, independent streams, a pure function of its counter.
+"""The campaign loop's counter-based Gaussian generator: N(0, 1) numbers, independent streams,
+a pure function of its counter.
 
 Tolerances come from the sample size N: a sample mean of N unit-variance numbers has standard
 deviation 1/sqrt(N), a sample variance sqrt(2/N), a correlation 1/sqrt(N); each bound is 5 of

@@ -1,4 +1,5 @@
-"""symbolic.cli, the one command shape: exit codes, one-line usage errors, --config/--variant, --generated, whole files."""
+"""symbolic.cli, the one command shape: exit codes, one-line usage errors, --config/--variant, --generated,
+whole files."""
 
 from __future__ import annotations
 

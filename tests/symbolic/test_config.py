@@ -518,8 +518,8 @@ def test_diagonal_masses_give_the_same_model(tmp_path):
         (
             "m11 = 205.0\nm22 = 270.0\nm33 = 95.0\nm = 180.0\nN_rdot = -35.0\n",
             (
-                "[vehicle] gives m11, m22, m33 and m, N_rdot: give either the diagonal masses m11, m22, m33 or the mass and "
-                "added masses m, Iz, X_udot, Y_vdot, N_rdot, not both"
+                "[vehicle] gives m11, m22, m33 and m, N_rdot: give either the diagonal masses m11, m22, m33 or the "
+                "mass and added masses m, Iz, X_udot, Y_vdot, N_rdot, not both"
             ),
         ),
         ("m22 = 270.0\n", "[vehicle] gives m22 without m11, m33: the diagonal masses m11, m22, m33 go together"),
@@ -597,7 +597,8 @@ def test_the_commands_print_the_neglected_terms_as_warnings(tmp_path, capsys):
         ("D = [[-35.0, 0, 0], [0, 110.0, 0], [0, 0, 55.0]]", "vehicle.D[0][0] = -35.0: must be >= 0"),
         (
             "M = [[205.0, 0, 0], [0, 270.0, 0], [0, 0, 95.0]]\nIz = 60.0",
-            "[vehicle] gives M and Iz: M (the mass matrix, rigid body + added mass) gives m11, m22, m33; give one or the other",
+            "[vehicle] gives M and Iz: M (the mass matrix, rigid body + added mass) gives m11, m22, m33; "
+            "give one or the other",
         ),
         ("M = [[205.0, 0, 0], [0, 270.0, 0], [0, 0, 95.0]]\nm11 = 205.0", "[vehicle] gives M and m11: "),
         (

@@ -1,4 +1,5 @@
-"""The forward supervisor (options.forward, symbolic/forward.py): each mode, each switch, and closed loops from hard starts.
+"""The forward supervisor (options.forward, symbolic/forward.py): each mode, each switch,
+and closed loops from hard starts.
 
 Single steps evaluate the step of symbolic.law.controller_step as a CasADi
 Function at chosen states; the closed loops roll one period (that step and

@@ -1,4 +1,5 @@
-"""`python -m validation.pil` and `python -m validation.fuzz` refuse bad arguments with exit 2 and a message, before any build."""
+"""`python -m validation.pil` and `python -m validation.fuzz` refuse bad arguments with exit 2 and a message,
+before any build."""
 
 from __future__ import annotations
 

@@ -167,7 +167,8 @@ def test_input_rows_reach_c_bit_exactly(tmp_path):
     main = tmp_path / "main.c"
     main.write_text(
         '#include <stdio.h>\n#include "pil_inputs.h"\n'
-        'int main(void){unsigned i,j;for(i=0;i<PIL_N;i++)for(j=0;j<PIL_WORDS;j++)printf("%08x\\n",pil_in[i][j]);return 0;}\n'
+        "int main(void){unsigned i,j;for(i=0;i<PIL_N;i++)for(j=0;j<PIL_WORDS;j++)"
+        'printf("%08x\\n",pil_in[i][j]);return 0;}\n'
     )
     exe = tmp_path / "rt"
     subprocess.run(["gcc", "-std=c99", f"-I{tmp_path}", str(main), str(src), "-o", str(exe)], check=True)

@@ -149,7 +149,8 @@ def _pow_row(by: dict[str, Impl], build: Path) -> Row:
 
 
 def code_size_rows(by: dict[str, Impl], build: Path) -> list[Row]:
-    """'code size': the host rows of HOST_SIZE_KEYS, the peer's pow calls, our C float32 on the M4F (ratios to our C double)."""
+    """'code size': the host rows of HOST_SIZE_KEYS, the peer's pow calls, our C float32 on the M4F
+    (ratios to our C double)."""
     cc = find_compiler()
     nm = shutil.which("nm") or "nm"
     sizes = {k: code_size(by[k], build, cc, BENCH_FLAGS, nm, "host") for k in HOST_SIZE_KEYS}

@@ -164,7 +164,8 @@ def _impl_list(build: Path, ng: Path, peer_name: str, symforce: Impl) -> list[Im
         ),
         Impl(
             "diag_ng_cut",
-            "our C double, guards off, with tau written from dt (chained calls no longer wait for the law's arithmetic)",
+            "our C double, guards off, with tau written from dt "
+            "(chained calls no longer wait for the law's arithmetic)",
             build / "bench_ng_cut.c",
             "bench_ng_step",
             "",

@@ -149,11 +149,12 @@ def m4f_cycle_rows(build: Path, sz: Sizes) -> tuple[list[Row], dict]:
             unit,
             float(c.min()),
             float(c.max()),
-            note=f"{rep.mean * us:.2f} us at {CLOCK_HZ / 1e6:.0f} MHz; {len(c)} rows, {rep.instructions_mean:.0f} instructions a call; "
-            f"branch refill P = 1..3: {lo.mean():.0f}..{hi.mean():.0f}; +{rep.literal_loads_mean:.0f} if every literal-pool load "
-            f"contends with the fetch; VDIV/VSQRT {kinds.get('fp div/sqrt', 0):.0f}, "
-            f"VLDR/VSTR/VLDM {kinds.get('fp load/store', 0):.0f}, other FPU {kinds.get('fp 1-cycle ops and vmov', 0) + kinds.get('fp multiply-accumulate', 0):.0f} cycles; "
-            f"zero wait states",
+            note=f"{rep.mean * us:.2f} us at {CLOCK_HZ / 1e6:.0f} MHz; {len(c)} rows, {rep.instructions_mean:.0f} "
+            f"instructions a call; branch refill P = 1..3: {lo.mean():.0f}..{hi.mean():.0f}; "
+            f"+{rep.literal_loads_mean:.0f} if every literal-pool load contends with the fetch; VDIV/VSQRT "
+            f"{kinds.get('fp div/sqrt', 0):.0f}, VLDR/VSTR/VLDM {kinds.get('fp load/store', 0):.0f}, other FPU "
+            f"{kinds.get('fp 1-cycle ops and vmov', 0) + kinds.get('fp multiply-accumulate', 0):.0f} cycles; "
+            "zero wait states",
         ),
         Row(
             "cycles_m4f_ctl_step_longest",

@@ -95,6 +95,7 @@ def closed_loop_rows(cl: dict, sz: Sizes, ref_ns: float) -> list[Row]:
             cl["batch_rtf"],
             "sim s / wall s",
             ratio=per_period_b / ref_ns,
-            note=f"{per_period_b:.0f} ns per period incl. noise draws and arrays; loop alone {cl['batch_loop_only_rtf']:.3g}",
+            note=f"{per_period_b:.0f} ns per period incl. noise draws and arrays; "
+            f"loop alone {cl['batch_loop_only_rtf']:.3g}",
         ),
     ]

@@ -197,8 +197,8 @@ def main(argv: list[str] | None = None) -> int:
         f"otherwise; {cores} core(s)\n"
     )
     print(
-        "| workers | runs | wall [s] | cluster start [s] | runs/s | C loop [ms/run] | in worker [ms/run] | in worker CPU [ms/run] "
-        "| cluster [ms/run/worker] |"
+        "| workers | runs | wall [s] | cluster start [s] | runs/s | C loop [ms/run] | in worker [ms/run] "
+        "| in worker CPU [ms/run] | cluster [ms/run/worker] |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
     rows = []
@@ -217,7 +217,8 @@ def main(argv: list[str] | None = None) -> int:
     if rows:
         ratio = rows[1]["runs_per_s"] / rows[0]["runs_per_s"]
         print(
-            f"scaling: 2 workers / 1 worker throughput = {ratio:.2f}x (target >= 1.8x: {'met' if ratio >= 1.8 else 'MISSED'})"
+            f"scaling: 2 workers / 1 worker throughput = {ratio:.2f}x (target >= 1.8x: "
+            f"{'met' if ratio >= 1.8 else 'MISSED'})"
         )
     r = main_row
     print(

@@ -94,7 +94,8 @@ class ChunkKilledWorkers(ClusterFault):
 
 
 def add_cluster_arguments(ap: ArgumentParser, max_workers: int) -> None:
-    """``--workers N`` (a local cluster's size, 1 to ``max_workers``) and ``--scheduler ADDRESS`` (an existing cluster)."""
+    """``--workers N`` (a local cluster's size, 1 to ``max_workers``) and ``--scheduler ADDRESS``
+    (an existing cluster)."""
     ap.add_argument(
         "--workers",
         type=int,

@@ -1,4 +1,5 @@
-"""The campaign's PNGs (Agg canvas, files only): basin heatmaps, convergence against each factor, e RMS distributions."""
+"""The campaign's PNGs (Agg canvas, files only): basin heatmaps, convergence against each factor,
+e RMS distributions."""
 
 from __future__ import annotations
 

@@ -54,11 +54,12 @@ def replay_row(run: RunSpec) -> tuple[dict[str, Any], Simulated]:
 
 def _title(run: RunSpec, row: dict[str, Any]) -> str:
     return (
-        f"campaign run {run.run_id} (seed {run.seed}): {run.scenario}, {run.controller.options.variant} law, {run.precision} C, dt = {run.dt:g} s, "
-        f"start {run.along:+.1f} m along, {run.cross:+.1f} m cross, {run.heading:+.2f} rad\n"
-        f"disturbance x{run.disturbance_scale:.2f}, noise x{run.noise_scale:g}, delay {run.delay}, lag {run.lag:.3f} s; "
-        f"e RMS last 1/4 {row['e_rms_last_quarter']:.3g} m, converged {row['converged']}, reversed {row['reversed']}"
-        + ("" if row["finite"] else f", BLEW UP at t = {row['t_stop']:.2f} s")
+        f"campaign run {run.run_id} (seed {run.seed}): {run.scenario}, {run.controller.options.variant} law, "
+        f"{run.precision} C, dt = {run.dt:g} s, start {run.along:+.1f} m along, {run.cross:+.1f} m cross, "
+        f"{run.heading:+.2f} rad\n"
+        f"disturbance x{run.disturbance_scale:.2f}, noise x{run.noise_scale:g}, delay {run.delay}, "
+        f"lag {run.lag:.3f} s; e RMS last 1/4 {row['e_rms_last_quarter']:.3g} m, converged {row['converged']}, "
+        f"reversed {row['reversed']}" + ("" if row["finite"] else f", BLEW UP at t = {row['t_stop']:.2f} s")
     )
 
 

@@ -200,7 +200,8 @@ def _law_headline(df: pd.DataFrame) -> str:
         d = df[df["controller_variant"] == v]
         ahead = d[d["along"] > 0]
         lines.append(
-            f"- **{v} law**: converged {_ci(int(d['converged'].sum()), len(d))}, reversed {_ci(int(d['reversed'].sum()), len(d))}"
+            f"- **{v} law**: converged {_ci(int(d['converged'].sum()), len(d))}, "
+            f"reversed {_ci(int(d['reversed'].sum()), len(d))}"
             + (
                 f"; from starts ahead of the reference {_ci(int(ahead['reversed'].sum()), len(ahead))} reverse"
                 if len(ahead)

@@ -13,7 +13,8 @@ Layout of ``--out``:
 A campaign's *identity* is what decides a row besides the run id and the
 controller: the spec's draws, noise levels, threshold and duration, the seed,
 the plant (``--plant``: the built-in one, a Python plant's module:factory and
-source hash, or a plant FMU's SHA-256), and the code that computes a row (:func:`~validation.campaign.build_cache.row_code_digest`).
+source hash, or a plant FMU's SHA-256), and the code that computes a row
+(:func:`~validation.campaign.build_cache.row_code_digest`).
 Every run is drawn from (seed, run id) alone, so rows of the same identity
 and controller are the same whatever the run count, chunking or workers
 were: a rerun reuses them (a prefix or an extension of the runs, more or

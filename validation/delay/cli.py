@@ -87,15 +87,18 @@ def report_lines(results, drawn_delay: dict[int, int], stiff: dict[str, dict[str
         "",
         "| comparison | delay 0 [m] | delay 2 [m] | ratio | target |",
         "|---|---|---|---|---|",
-        f"| paired: every draw at delay 0 (comp 0) and at delay 2 (comp 2) | {m00:.4f} | {m22:.4f} | {m22 / m00:.3f} | {ok(m22 / m00)} |",
-        f"| classes: draws whose drawn delay is 0 / 2 ({len(cls[0])} / {len(cls[2])} runs), matched | {c0:.4f} | {c2:.4f} | {c2 / c0:.3f} | {ok(c2 / c0)} |",
+        f"| paired: every draw at delay 0 (comp 0) and at delay 2 (comp 2) | {m00:.4f} | {m22:.4f} "
+        f"| {m22 / m00:.3f} | {ok(m22 / m00)} |",
+        f"| classes: draws whose drawn delay is 0 / 2 ({len(cls[0])} / {len(cls[2])} runs), matched "
+        f"| {c0:.4f} | {c2:.4f} | {c2 / c0:.3f} | {ok(c2 / c0)} |",
         f"| paired, uncompensated: delay 2 with comp 0 | {m00:.4f} | {m20:.4f} | {m20 / m00:.3f} | {ok(m20 / m00)} |",
         "",
     ]
     L += [
         "## The predictor's disturbance model: nominal (1) alone or with the tau_w implied by F_hat (matched cells)",
         "",
-        "| delay = comp | model | median e RMS [m] | runs where F_hat is better | median RMS of the predicted position's error [m] |",
+        "| delay = comp | model | median e RMS [m] | runs where F_hat is better "
+        "| median RMS of the predicted position's error [m] |",
         "|---|---|---|---|---|",
     ]
     for d in (1, 2):

@@ -62,7 +62,8 @@ _WORDS = 18
 
 
 def step_status_with_history(cfg: Config, name: str) -> ca.Function:
-    """``name(eta, nu, ctrl, hist[3N], ref, dt) -> (ctrl_next[5], tau[2], flags[4], hist_next[3N])``, as codegen builds a step."""
+    """``name(eta, nu, ctrl, hist[3N], ref, dt) -> (ctrl_next[5], tau[2], flags[4], hist_next[3N])``,
+    as codegen builds a step."""
     s, vecs = Signals.casadi()
     hv, dt = ca.SX.sym("hist", history_size(cfg)), ca.SX.sym("dt")
     step = controller_step(CASADI, cfg, s, [hv[i] for i in range(history_size(cfg))], dt, box=BOX)
@@ -210,10 +211,12 @@ def main(argv: list[str] | None = None) -> int:
             rows = recorded_inputs(None, build / "closed_loop").rows()
             rows = rows[np.linspace(0, len(rows) - 1, args.rows).astype(int)]
             print(
-                f"float32 step on the Cortex-M4F, {args.rows} recorded rows, P = {P_NOMINAL} (TRM timings over the QEMU trace)"
+                f"float32 step on the Cortex-M4F, {args.rows} recorded rows, P = {P_NOMINAL} "
+                "(TRM timings over the QEMU trace)"
             )
             print(
-                "| delay_steps | step0 [cycles] | stepN [cycles] | added | ctl_step(N) estimate | x ctl_step(0) | stepN code [bytes] |"
+                "| delay_steps | step0 [cycles] | stepN [cycles] | added | ctl_step(N) estimate | x ctl_step(0) | "
+                "stepN code [bytes] |"
             )
             print("|---|---|---|---|---|---|---|")
             for n in args.n:

@@ -140,7 +140,8 @@ class DelayLoop:
         lag: float = 0.0,
         hist0: np.ndarray | None = None,
     ) -> LoopRun:
-        """One run from plant state ``x0``; ``delay`` periods of measurement delay, actuator lag ``lag`` [s] (0: none)."""
+        """One run from plant state ``x0``; ``delay`` periods of measurement delay,
+        actuator lag ``lag`` [s] (0: none)."""
         n = len(t) - 1
         nh = history_size(self.cfg)
         if not 0 <= delay <= MAX_DELAY:
@@ -197,7 +198,8 @@ def _build_root() -> Path:
 
 
 def delay_loop(cfg: Config, disturbance: str = "none") -> DelayLoop:
-    """The loop of controller ``cfg`` (its options.delay_steps) with the predictor's ``disturbance`` model, built once."""
+    """The loop of controller ``cfg`` (its options.delay_steps) with the predictor's ``disturbance`` model,
+    built once."""
     key = (cfg, disturbance)
     if key in _BUILT:
         return _BUILT[key]

@@ -148,7 +148,8 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
     good = bool(d <= TABLE_TOL) or not exact
     print(
         f"[{_tag(d <= TABLE_TOL, exact)}] fmpy.simulate_fmu, input table of the C loop's first {TABLE_SECONDS:g} s "
-        f"({short.completed} steps): max |tau - tau_C| = {d:.3g} (tolerance {TABLE_TOL:g}{'' if exact else ', not applied to float32'})"
+        f"({short.completed} steps): max |tau - tau_C| = {d:.3g} (tolerance "
+        f"{TABLE_TOL:g}{'' if exact else ', not applied to float32'})"
     )
     ok &= good
 
@@ -156,9 +157,11 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
     n_entries = sum(getattr(cmp.c, a).size for a in ("X", "ctrl", "tau"))
     good = cmp.identical or not exact
     print(
-        f"[{_tag(cmp.identical, exact)}] closed loop, circle, {cmp.fmu.completed} of {cmp.c.completed} steps: FMU vs C loop "
-        f"{'bit-identical' if cmp.identical else 'differs'} ({sum(cmp.differing.values())} of {n_entries} entries differ; "
-        f"max |dX| = {cmp.max_abs_diff['X']:.3g}, |dctrl| = {cmp.max_abs_diff['ctrl']:.3g}, |dtau| = {cmp.max_abs_diff['tau']:.3g}); "
+        f"[{_tag(cmp.identical, exact)}] closed loop, circle, {cmp.fmu.completed} of {cmp.c.completed} steps: "
+        f"FMU vs C loop {'bit-identical' if cmp.identical else 'differs'} "
+        f"({sum(cmp.differing.values())} of {n_entries} entries differ; "
+        f"max |dX| = {cmp.max_abs_diff['X']:.3g}, |dctrl| = {cmp.max_abs_diff['ctrl']:.3g}, "
+        f"|dtau| = {cmp.max_abs_diff['tau']:.3g}); "
         f"FMU loop {cmp.fmu.wall_time:.1f} s wall"
     )
     ok &= good
@@ -172,7 +175,8 @@ def _run_checks(cfg: Config, fmu: Path, precision: str, tmp: Path, plot_dir: Pat
         e = compare_closed_loop(setup, fmu, loop, "ecos", cfg)
         good = e.identical or not exact
         print(
-            f"[{_tag(e.identical, exact)}] closed loop through Ecos (ecospy {version('ecospy')}), circle, {e.fmu.completed} steps: "
+            f"[{_tag(e.identical, exact)}] closed loop through Ecos (ecospy {version('ecospy')}), circle, "
+            f"{e.fmu.completed} steps: "
             f"{'bit-identical' if e.identical else 'differs'} ({sum(e.differing.values())} entries differ, "
             f"max |dX| = {e.max_abs_diff['X']:.3g})"
         )

@@ -86,7 +86,8 @@ IMPORTERS = ("fmpy", "ecos")
 def compare_closed_loop(
     setup: Setup, fmu: Path, loop: ClosedLoop, importer: str = "fmpy", cfg: Config | None = None
 ) -> LoopComparison:
-    """Run the C loop and the FMU loop (driven by ``importer``) on ``setup``; compare them sample by sample, bit by bit."""
+    """Run the C loop and the FMU loop (driven by ``importer``) on ``setup``; compare them sample by sample,
+    bit by bit."""
     c = run_c(setup, loop)
     if importer == "fmpy":
         ctl = FmuController(fmu)

@@ -1,4 +1,5 @@
-"""Frama-C/Eva on one precision's C API: the generated driver (generated/analysis/PREFIX_eva.c), one analysis, its summary.
+"""Frama-C/Eva on one precision's C API: the generated driver (generated/analysis/PREFIX_eva.c), one analysis,
+its summary.
 
 Two analyses per precision (the driver's EVA_INPUTS):
 

@@ -1,4 +1,5 @@
-"""libFuzzer on each precision's C API (clang, -fsanitize=fuzzer,address,undefined), and gcov branch coverage of its corpus.
+"""libFuzzer on each precision's C API (clang, -fsanitize=fuzzer,address,undefined),
+and gcov branch coverage of its corpus.
 
 The target (csrc/libfuzzer.c) checks the API's promises after every call and
 aborts on a broken one, which libFuzzer reports with the input that did it.

@@ -143,7 +143,8 @@ def _chunks(n: int) -> list[tuple[int, int]]:
 
 
 def run_sweep(exe: Path, jobs: int = 2, chunks: int = 32, progress=print) -> tuple[SweepResult, int]:
-    """Every float32 |x| <= PSI_MAX in ``chunks`` bit ranges, ``jobs`` processes at a time: (merged result, chunks done).
+    """Every float32 |x| <= PSI_MAX in ``chunks`` bit ranges, ``jobs`` processes at a time:
+    (merged result, chunks done).
 
     On Ctrl-C the running processes are stopped and the finished chunks returned (the caller says so).
     """

@@ -78,7 +78,8 @@ class CompiledController:
 def compile_generated(
     source_dir: Path = GENERATED, build_dir: Path | None = None, name: str = DOUBLE.prefix, cfg: Config | None = None
 ) -> CompiledController:
-    """Compile ``source_dir/NAME.c`` (the export of ``cfg``, default configuration) into a shared library and load it."""
+    """Compile ``source_dir/NAME.c`` (the export of ``cfg``, default configuration)
+    into a shared library and load it."""
     build_dir = Path(build_dir) if build_dir is not None else Path(tempfile.mkdtemp(prefix="uuv_dsmc_sil_"))
     lib = build_shared([Path(source_dir) / f"{name}.c"], build_dir / f"lib{name}.so")
     return CompiledController(lib, name, cfg)

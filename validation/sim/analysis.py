@@ -101,7 +101,8 @@ def diag_rates_function(rhs: ca.Function) -> ca.Function:
 
 
 def analyse(traj: Trajectory, rhs: ca.Function, cfg: Config) -> RunSignals:
-    """Signals of ``traj`` at its controller samples; ``rhs`` is the controller's uuv_dsmc_rhs, ``cfg`` its nominal model."""
+    """Signals of ``traj`` at its controller samples; ``rhs`` is the controller's uuv_dsmc_rhs,
+    ``cfg`` its nominal model."""
     n = traj.completed
     if n == 0:
         raise ValueError("the run stopped at its first step: nothing to analyse")

@@ -1,4 +1,5 @@
-"""The campaign's closed loop in C: ``csrc/campaign_loop.c`` with the C API of both precisions and a parameterised plant.
+"""The campaign's closed loop in C: ``csrc/campaign_loop.c``
+with the C API of both precisions and a parameterised plant.
 
 What a robustness campaign varies and :mod:`.closed_loop` keeps fixed:
 measurement noise and delay, an actuator first-order lag, the float32
@@ -135,7 +136,8 @@ class Draws:
 
 @dataclass(frozen=True)
 class Windows:
-    """Metric windows [s]: samples with t >= ``last`` (the last quarter), t >= ``half``; e^2 < ``reach2`` [m^2] reached."""
+    """Metric windows [s]: samples with t >= ``last`` (the last quarter), t >= ``half``;
+    e^2 < ``reach2`` [m^2] reached."""
 
     last: float
     half: float

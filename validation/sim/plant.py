@@ -101,7 +101,8 @@ class PlantSpec:
 
 
 def current_velocity(m: Backend, speed: Any, direction: Any) -> tuple[Any, Any]:
-    """(V_cx, V_cy) [m/s] of a current of ``speed`` [m/s] flowing toward ``direction`` [rad] (from +x toward +y, as psi)."""
+    """(V_cx, V_cy) [m/s] of a current of ``speed`` [m/s] flowing toward ``direction`` [rad]
+    (from +x toward +y, as psi)."""
     return (speed * m.cos(direction), speed * m.sin(direction))
 
 

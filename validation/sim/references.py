@@ -51,7 +51,8 @@ class Reference:
     joints: tuple[float, ...] = ()
 
     def ref(self, t: np.ndarray | float) -> np.ndarray:
-        """The controller's ref input at times ``t``: shape (n, 6), columns (xd, yd, xd_dot, yd_dot, xd_ddot, yd_ddot)."""
+        """The controller's ref input at times ``t``: shape (n, 6),
+        columns (xd, yd, xd_dot, yd_dot, xd_ddot, yd_ddot)."""
         d = self.derivatives(np.atleast_1d(np.asarray(t, dtype=float)))
         return np.column_stack([d[0, 0], d[0, 1], d[1, 0], d[1, 1], d[2, 0], d[2, 1]])
 

@@ -278,7 +278,8 @@ def main(argv: list[str] | None = None) -> int:
             "max dp C-CasADi [m]": f"{r.difference.position:.1e}" if r.difference else "-",
             **(
                 {
-                    "peak thrust delivered [N, N m]": f"{np.max(np.abs(r.thrust[:, 0])):.1f}, {np.max(np.abs(r.thrust[:, 1])):.1f}"
+                    "peak thrust delivered [N, N m]": f"{np.max(np.abs(r.thrust[:, 0])):.1f}, "
+                    f"{np.max(np.abs(r.thrust[:, 1])):.1f}"
                 }
                 if r.thrust is not None and len(r.thrust)
                 else {}

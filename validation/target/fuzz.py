@@ -49,7 +49,8 @@ _SANITIZER_REPORT = re.compile(
     r"runtime error:|AddressSanitizer|LeakSanitizer|UndefinedBehaviorSanitizer|MemorySanitizer"
 )
 _SUMMARY = re.compile(
-    r"^(\w+): steps (\d+) accepted (\d+) err_input (\d+) err_numeric (\d+) saturated (\d+) singular_guard (\d+) nulls (\d+)$",
+    r"^(\w+): steps (\d+) accepted (\d+) err_input (\d+) err_numeric (\d+) "
+    r"saturated (\d+) singular_guard (\d+) nulls (\d+)$",
     re.M,
 )
 

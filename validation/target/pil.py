@@ -166,7 +166,8 @@ class PilReport:
         trig_part = "sin/cos by the fused helper in line" if self.fused_sincos else f"sinf + cosf {trig:.0f}"
         L.append(
             f"  float32 ctl_step = step_status {f['step_status'][0]:.0f} ({trig_part}, the rest the generated body) "
-            f"+ API wrapper {f['ctl_step'][0] - f['step_status'][0]:.0f} (input/output finiteness checks, copies, flags)"
+            f"+ API wrapper {f['ctl_step'][0] - f['step_status'][0]:.0f} "
+            "(input/output finiteness checks, copies, flags)"
         )
         edge_ctl = h.row_instructions(0)[self.n_recorded :]
         worst = int(np.argmax(edge_ctl))
@@ -179,16 +180,19 @@ class PilReport:
                 f"stated {prec.PREFIX}_STACK_BYTES = {self.stack_stated[prec]} B"
             )
         L.append(
-            f"== float32 on the M4F vs double on the host ({self.n_recorded} recorded + {len(self.edge_labels)} edge rows) =="
+            "== float32 on the M4F vs double on the host "
+            f"({self.n_recorded} recorded + {len(self.edge_labels)} edge rows) =="
         )
         L.append(
-            f"  bound: |y32 - y64| <= {MARGIN:g} u (sum|dy/dx| |x| + |y|), u = 2^-24, + 2 ks dt on tau rows with S inside its band"
+            f"  bound: |y32 - y64| <= {MARGIN:g} u (sum|dy/dx| |x| + |y|), u = 2^-24, "
+            "+ 2 ks dt on tau rows with S inside its band"
         )
         r, ri, ra = self.f32.ratio[rec], self.f32_input_only.ratio[rec], self.f32_arith_only.ratio[rec]
         sw = self.f32.switching[rec]
         cont = self.f32.off_band()[rec]
         L.append(
-            "  error in units of u (sum|J x| + |y|), recorded rows off the switching band (max; input rounding alone; arithmetic alone):"
+            "  error in units of u (sum|J x| + |y|), recorded rows off the switching band "
+            "(max; input rounding alone; arithmetic alone):"
         )
         for k, n in enumerate(self.f32.names):
             c = cont[:, k]
@@ -204,7 +208,8 @@ class PilReport:
             f"sign taken differently (error = the 2 ks dt jump): {int(fl[:, 0].sum())}/{int(fl[:, 1].sum())}"
         )
         L.append(
-            f"  status bits equal on all compared rows: {not np.any(self.f32.mask & (self.f32.status_target != self.f32.status_host))}"
+            "  status bits equal on all compared rows: "
+            f"{not np.any(self.f32.mask & (self.f32.status_target != self.f32.status_host))}"
         )
         r64 = self.f64.ratio[self.f64.mask]
         L.append(
@@ -350,7 +355,8 @@ def run_pil(build_dir: Path, generated: Path = GENERATED, cfg: Config | None = N
             )
         if abs(o.instructions_per_tick - 40.0) > 0.01:
             p.append(
-                f"{prec.name}: SysTick calibration {o.instructions_per_tick:.3f} instructions per tick, expected 40 (-icount shift=0)"
+                f"{prec.name}: SysTick calibration {o.instructions_per_tick:.3f} instructions per tick, "
+                "expected 40 (-icount shift=0)"
             )
     if report.doubles_in_ctl_only:
         p.append(f"double-precision routines in the float32 controller-only image: {report.doubles_in_ctl_only}")

@@ -145,7 +145,8 @@ class Comparison:
 
     @property
     def flipped(self) -> np.ndarray:
-        """(n, 2): switching rows where tau_u / tau_r did take the other sign of S (error beyond the continuous part)."""
+        """(n, 2): switching rows where tau_u / tau_r did take the other sign of S
+        (error beyond the continuous part)."""
         return self.switching & (self.err[:, :2] > self.continuous[:, :2])
 
     def off_band(self) -> np.ndarray:

@@ -218,10 +218,11 @@ class CycleReport:
         us = 1e6 / CLOCK_HZ
         L = [
             "== float32 ctl_step on the Cortex-M4F: cycle estimate (TRM timings over the QEMU instruction trace) ==",
-            f"  {len(self.recorded)} recorded closed-loop rows: mean {self.mean:.0f} cycles ({self.mean * us:.2f} us at "
-            f"{CLOCK_HZ / 1e6:.0f} MHz), longest {self.longest:.0f} ({self.longest * us:.2f} us); "
+            f"  {len(self.recorded)} recorded closed-loop rows: mean {self.mean:.0f} cycles ({self.mean * us:.2f} us "
+            f"at {CLOCK_HZ / 1e6:.0f} MHz), longest {self.longest:.0f} ({self.longest * us:.2f} us); "
             f"{self.instructions_mean:.0f} instructions a call",
-            f"  pipeline refill P = {P_RANGE[0]}..{P_RANGE[1]}: mean {lo.mean():.0f}..{hi.mean():.0f}, longest {lo.max():.0f}..{hi.max():.0f}",
+            f"  pipeline refill P = {P_RANGE[0]}..{P_RANGE[1]}: mean {lo.mean():.0f}..{hi.mean():.0f}, "
+            f"longest {lo.max():.0f}..{hi.max():.0f}",
             f"  if VLDR/VSTR pipelined as LDR/STR do (not assumed): mean {self.mean_fp_pipelined:.0f}",
             f"  if every literal-pool load (LDR/VLDR [pc, #imm]) lost a cycle to fetch contention (not assumed): "
             f"mean {self.mean + self.literal_loads_mean:.0f} ({self.literal_loads_mean:.0f} such loads a call)",

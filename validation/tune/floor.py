@@ -1,8 +1,8 @@
 """`python -m validation.tune.floor`: what limits the held-out median, measured (docs/tuning.md).
 
-    python -m validation.tune.floor --tuned TOML [--config START.toml] [--variant paper|corrected] [--spec CAMPAIGN.toml]
-                                    [--plant builtin|MODULE:FACTORY|FILE.fmu] [--seed N] [--workers N]
-                                    [--scheduler ADDRESS] [--bound N] [--out DIR]
+    python -m validation.tune.floor --tuned TOML [--config START.toml] [--variant paper|corrected]
+                                    [--spec CAMPAIGN.toml] [--plant builtin|MODULE:FACTORY|FILE.fmu] [--seed N]
+                                    [--workers N] [--scheduler ADDRESS] [--bound N] [--out DIR]
 
 The held-out runs of a tuning (seed + validation_seed_offset), again with one
 limit removed at a time (:data:`~.limits.CONDITIONS`), for the start and the
@@ -84,7 +84,8 @@ def main(argv: list[str] | None = None) -> int:
             table = floor_table(start, tuned, runs, client)
             level = table[0]["level"]
             print(
-                f"{floor_count(runs, level)} of them have a latency floor above {level:.4f} m (1/3 of the start's median)\n"
+                f"{floor_count(runs, level)} of them have a latency floor above {level:.4f} m "
+                "(1/3 of the start's median)\n"
             )
             _table(table, level)
             if args.bound:

@@ -232,7 +232,10 @@ def _summary_rows(a: Summary, b: Summary) -> list[list[str]]:
 def _plant(plant: Any) -> str:
     if plant is None or plant.builtin:
         return "the built-in model (1)"
-    return f"`{plant.label}` ({'plant FMU' if plant.kind == 'fmu' else 'Python plant'}, draws applied: {applied_draws(plant)})"
+    return (
+        f"`{plant.label}` ({'plant FMU' if plant.kind == 'fmu' else 'Python plant'}, draws applied: "
+        f"{applied_draws(plant)})"
+    )
 
 
 def write_report(r: Report, out: Path) -> Path:
@@ -304,8 +307,8 @@ def write_report(r: Report, out: Path) -> Path:
         if r.floor_above_target is not None:
             lines += [
                 f"{r.floor_above_target} of the {r.validation_start.runs} held-out runs have a latency floor above "
-                f"{level} the start gains' median ({third:.4f} m, the target): the median can reach that only if at least half "
-                "of all runs are below it, i.e. almost all of the others.",
+                f"{level} the start gains' median ({third:.4f} m, the target): the median can reach that only if at "
+                "least half of all runs are below it, i.e. almost all of the others.",
                 "",
             ]
         lines += _table(

@@ -34,7 +34,8 @@ HOLDOUT_CHUNK = 25
 
 
 def run_tuning(job: TuneJob) -> int:
-    """Run ``job`` (exit status 0); Ctrl-C propagates as KeyboardInterrupt, every finished generation kept in its out."""
+    """Run ``job`` (exit status 0); Ctrl-C propagates as KeyboardInterrupt,
+    every finished generation kept in its out."""
     cfg, spec, settings, out, command = job.config, job.spec, job.settings, job.out, job.command
     variables = active_variables(cfg)
     tag = f"spec={job.spec_path or 'default'}; training_runs={settings.training_runs}; weights={settings.weights}"
@@ -64,7 +65,8 @@ def run_tuning(job: TuneJob) -> int:
         toml = write_tuned(
             result.best,
             out / TUNED_TOML,
-            f"Tuned by: {command}\nTraining objective J {result.best_value:.6g} (start gains {result.start_value:.6g}).\n"
+            f"Tuned by: {command}\nTraining objective J {result.best_value:.6g} "
+            f"(start gains {result.start_value:.6g}).\n"
             "Export to C: python -m codegen.export --config tuned.toml --out DIR",
         )
         print(
@@ -126,7 +128,8 @@ def run_tuning(job: TuneJob) -> int:
     )
     for t in tg:
         print(
-            f"  {t.name:32s} start {t.start:10.4g}  tuned {t.tuned:10.4g}  goal {t.goal:18s} {'met' if t.met else 'NOT MET'}"
+            f"  {t.name:32s} start {t.start:10.4g}  tuned {t.tuned:10.4g}  goal {t.goal:18s} "
+            f"{'met' if t.met else 'NOT MET'}"
         )
     print(f"wrote {md}, {out / CONVERGENCE_PNG}, {out / CIRCLE_PNG}; tuning {tune_s:.0f} s, held-out {holdout_s:.0f} s")
     return cli.Exit.OK

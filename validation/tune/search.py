@@ -93,7 +93,8 @@ class TuneResult:
 
 
 def generations_for(budget: int, popsize: int) -> int:
-    """Generations a budget of candidate evaluations buys: whole generations only, never above the budget, at least 1."""
+    """Generations a budget of candidate evaluations buys: whole generations only, never above the budget,
+    at least 1."""
     return max(1, budget // popsize)
 
 

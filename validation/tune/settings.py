@@ -58,7 +58,8 @@ class _Checked:
         unknown = sorted(set(data) - names - set(extra))
         if unknown:
             raise SettingsError(
-                f"[{cls._table}] has unknown key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(names | set(extra)))}"
+                f"[{cls._table}] has unknown key(s) {', '.join(unknown)}; allowed: "
+                f"{', '.join(sorted(names | set(extra)))}"
             )
 
 

@@ -48,7 +48,8 @@ def draw_runs(spec: CampaignSpec, count: int, seed: int) -> list[RunSpec]:
 
 def paper_runs(spec: CampaignSpec) -> list[RunSpec]:
     """Section 4's three runs as RunSpecs: the paper's start, plant +10 %, disturbances (45) seed 2015, dt 0.01,
-    no measurement noise, delay, lag or current, double precision (on an external plant: its own parameters, no (45))."""
+    no measurement noise, delay, lag or current, double precision
+    (on an external plant: its own parameters, no (45))."""
     start = InitialOffset()  # 15 m behind, 10 m left, -0.3 rad: the start of the paper's figures in reproduce
     template = spec.draw(0, 0)
     return [

@@ -75,7 +75,8 @@ VARIABLES: tuple[Variable, ...] = (
         0.05,
         10.0,
         True,
-        "surge surface slope [1/s]: 20 s to 0.1 s (ten control periods at dt = 0.01 s, the fastest the sampled law follows)",
+        "surge surface slope [1/s]: 20 s to 0.1 s (ten control periods at dt = 0.01 s, "
+        "the fastest the sampled law follows)",
     ),
     Variable("c2", "gains", 0.05, 10.0, True, "yaw surface slope [1/s], same span as c1"),
     Variable(
@@ -94,7 +95,8 @@ VARIABLES: tuple[Variable, ...] = (
         0.01,
         100.0,
         True,
-        "surge reaching gain [kg/s^2]: four decades around the paper's 1 (the S1 decay rate ws1/m11 spans 5e-5 to 0.5 1/s)",
+        "surge reaching gain [kg/s^2]: four decades around the paper's 1 "
+        "(the S1 decay rate ws1/m11 spans 5e-5 to 0.5 1/s)",
     ),
     Variable(
         "ws2", "gains", 0.01, 100.0, True, "yaw reaching gain [kg m^2/s^2], same span as ws1 (ws2/m33 up to 1.25 1/s)"

@@ -223,7 +223,8 @@ _SOURCE = "source.fmu"
 
 
 def _unpacked(data: bytes, sha: str, root: Path) -> Path:
-    """The FMU's files under ``root/fmu-<hash>`` (and the FMU itself as ``source.fmu``): unpacked once, whole or absent."""
+    """The FMU's files under ``root/fmu-<hash>`` (and the FMU itself as ``source.fmu``): unpacked once,
+    whole or absent."""
 
     def fill(d: Path) -> None:
         import io

@@ -113,6 +113,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return cli.Exit.FAILED
     print(
-        f"wrote {result.path} (FMI {args.fmi}.0 Co-Simulation plant, {result.n_variables} variables, GUID {result.guid})"
+        f"wrote {result.path} (FMI {args.fmi}.0 Co-Simulation plant, {result.n_variables} variables, "
+        f"GUID {result.guid})"
     )
     return cli.Exit.OK

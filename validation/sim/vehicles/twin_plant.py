@@ -1,4 +1,5 @@
-"""The test vehicle as a Python plant (:mod:`validation.sim.plants.protocol`): ``--plant validation.sim.vehicles.twin_plant:TwinPlant``.
+"""The test vehicle as a Python plant (:mod:`validation.sim.plants.protocol`):
+``--plant validation.sim.vehicles.twin_plant:TwinPlant``.
 
 It evaluates the very CasADi functions the plant FMU is compiled from
 (:func:`~.twin.model_functions`), through CasADi's own evaluator, so the Python
