@@ -208,4 +208,4 @@ static inline void {name}(casadi_real x, casadi_real* s, casadi_real* c) {{
   *s = (q & 2) ? -a : a;
   *c = ((q + 1) & 2) ? -b : b;
 }}
-"""
+"""  # noqa: E501 - C text (generated as written): one line of it is longer than 120

@@ -1,4 +1,5 @@
-"""The linter configured in pyproject.toml ([tool.ruff]) passes over the whole project, as CI runs it."""
+"""The linter and the formatter configured in pyproject.toml ([tool.ruff]) pass over the whole project, as CI runs
+them: ``ruff check`` finds nothing (line length included) and ``ruff format --check`` would change no file."""
 
 from __future__ import annotations
 
@@ -6,11 +7,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_ruff_finds_nothing():
-    res = subprocess.run(
-        [sys.executable, "-m", "ruff", "check", "--no-cache", str(ROOT)], cwd=ROOT, capture_output=True, text=True
-    )
+@pytest.mark.parametrize(
+    "command", [["check", "--no-cache"], ["format", "--check", "--no-cache"]], ids=["lint", "format"]
+)
+def test_ruff_finds_nothing(command):
+    res = subprocess.run([sys.executable, "-m", "ruff", *command, str(ROOT)], cwd=ROOT, capture_output=True, text=True)
     assert res.returncode == 0, res.stdout + res.stderr

@@ -46,7 +46,7 @@ int main(void) {
     printf("%%llu\n", bad);
     return bad != 0;
 }
-"""
+"""  # noqa: E501 - C text (generated as written): one line of it is longer than 120
 
 
 def _casadi_literal(x: float) -> str:

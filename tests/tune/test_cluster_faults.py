@@ -29,7 +29,7 @@ SLACK = 10.0
 
 
 class _Tune:
-    """`python -m validation.tune` as a subprocess; its stdout and stderr lines read as they come, with arrival times."""
+    """`python -m validation.tune` as a subprocess; its stdout and stderr lines read as they come, with their times."""
 
     def __init__(self, argv: list[str]):
         self.proc = subprocess.Popen(

@@ -366,8 +366,8 @@ class ClusterWatch:
             raise AllWorkersLost(f"{what} and none came back within {self.worker_wait:g} s")
 
 
-#: The worker processes' own Dask log level (a line of their interpreter's wrapper), unless the user's environment sets one: critical, because what a
-#: worker logs at error level is a shutdown race (a heartbeat to a scheduler already closed by Ctrl-C, printed
-#: as a traceback) or what the command reports itself (a task's exception reaches the client; a lost worker
-#: is :class:`ClusterWatch`'s line).
+#: The worker processes' own Dask log level (a line of their interpreter's wrapper), unless the user's
+#: environment sets one: critical, because what a worker logs at error level is a shutdown race (a heartbeat to
+#: a scheduler already closed by Ctrl-C, printed as a traceback) or what the command reports itself (a task's
+#: exception reaches the client; a lost worker is :class:`ClusterWatch`'s line).
 _WORKER_LOGS = 'export DASK_DISTRIBUTED__LOGGING__DISTRIBUTED="${DASK_DISTRIBUTED__LOGGING__DISTRIBUTED:-critical}"'

@@ -59,7 +59,8 @@ def summary_markdown(outcomes, total: int, args, wall: float, baseline: float = 
         "",
         f"{n} of {total} mutants ({_selection(args, n, total)}), "
         f"files {', '.join(args.files)}; {args.workers} workers; "
-        f"mutants {wall / 60:.1f} min ({wall / max(n, 1):.2f} s of wall time per mutant) after a {baseline:.0f} s baseline"
+        f"mutants {wall / 60:.1f} min ({wall / max(n, 1):.2f} s of wall time per mutant) "
+        f"after a {baseline:.0f} s baseline"
         + (f"; load average {load[0]:.1f} at the start, {load[1]:.1f} at the end" if load else "")
         + ".",
         "",
@@ -75,7 +76,8 @@ def summary_markdown(outcomes, total: int, args, wall: float, baseline: float = 
         f"{args.timeout:g} s (counted as killed); `export`: `codegen.export` fails on the mutated project "
         "(it cannot ship its C); `incompetent`: the mutated module does not import.",
         "",
-        "| tests | killed | killed at export | survived | of them equivalent | score: killed / (exported - equivalent) | score: exported mutants | score: all competent |",
+        "| tests | killed | killed at export | survived | of them equivalent "
+        "| score: killed / (exported - equivalent) | score: exported mutants | score: all competent |",
         "|---|---|---|---|---|---|---|---|",
     ]
     rows = [("current", "after")] + (

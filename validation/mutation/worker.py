@@ -1,4 +1,4 @@
-"""A persistent mutation worker: heavy imports once, then per mutant the mutated source fresh, C regenerated, tests in-process.
+"""A persistent mutation worker: heavy imports once, then per mutant its source fresh, C regenerated, tests in-process.
 
 One worker per core, each in its own copy of the project (:class:`runner.Workspace`).
 Per mutant (:func:`Worker.run`):
