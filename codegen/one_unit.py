@@ -4,7 +4,7 @@
 (arrays of input and output pointers, ``res[i] != 0`` tests on every output).
 Called across translation units, the compiler must build those arrays in
 ``ctl_step``, read the inputs back through them and test every output pointer
-(about 80 cycles a call on a Cortex-M4F, docs/benchmarks-symforce-cycles.md).
+(what that costs a call on a Cortex-M4F: step 5 of docs/benchmarks-symforce-cycles.md).
 :func:`step_body_copy` takes the body of that function (``casadi_fN``) and the
 helpers it calls from the emitted ``PREFIX.c`` text, as ``static`` functions
 with names of their own, for ``PREFIX_api.c``: called once there, the compiler

@@ -7,8 +7,8 @@ become their float forms (sinf, ...) and every floating constant gets the
 ``f`` suffix. Then each function's ``cosf(a)`` and ``sinf(a)`` of one
 argument become one call of a static inline ``NAME_sincos(a, &s, &c)``
 (:mod:`codegen.sincos`: its C text and its NumPy model; one Cody-Waite
-reduction, two minimax polynomials; about 150 cycles a call fewer on a
-Cortex-M4F than newlib's pair).
+reduction, two minimax polynomials; fewer Cortex-M4F cycles than newlib's
+pair: step 9 of docs/benchmarks-symforce-cycles.md).
 """
 
 from __future__ import annotations

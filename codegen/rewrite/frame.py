@@ -70,7 +70,7 @@ def silence_unused_parameters(c_text: str) -> str:
 @named_pass
 def required_inputs(c_text: str) -> str:
     """CasADi's input reads ``arg[i]? arg[i][j] : 0`` as ``arg[i][j]``: every input pointer must be valid
-    (ours are all required; the tests cost 430 bytes of the float32 step on a Cortex-M4F). Null *outputs*
+    (ours are all required, and each test costs code and a branch in every call). Null *outputs*
     are still skipped."""
     return sub_all(_OPTIONAL_INPUT, r"arg[\1][\2]", c_text, "optional input read 'arg[i]? arg[i][j] : 0'", "arg[")
 
