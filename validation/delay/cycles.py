@@ -20,8 +20,6 @@ ctl_step(0) + (stepN - step0).
 
 from __future__ import annotations
 
-import re
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -43,11 +41,11 @@ from symbolic.predictor import history_size
 from symbolic.signals import CTRL
 from symbolic.signals import Signals
 from validation.host.sil import GENERATED
-from validation.target.cycles import P_NOMINAL, CallCycles, parse_objdump
+from validation.target.cycles import P_NOMINAL, CallCycles
 from validation.target.m4f import M4fError, Toolchain, ToolchainMissing, find_toolchain, makefile_flags
 from validation.target.pil_inputs import recorded_inputs
 from validation.target.pil_harness import CSRC_PIL, LINK_FLAGS
-from validation.target.trace import TraceImage, trace_calls
+from validation.target.trace import TraceImage, trace_calls, trace_image_of
 
 from .loop import BOX
 
@@ -129,20 +127,7 @@ def _image(tc: Toolchain, build: Path, entry: str, n_hist: int, rows: np.ndarray
         (*flags, *LINK_FLAGS, f"-T{CSRC_PIL / 'm4f.ld'}", "-nostdlib"),
         ("-lm", "-lc", "-lgcc"),
     )
-    objdump = shutil.which("arm-none-eabi-objdump")
-    if objdump is None:
-        raise ToolchainMissing(
-            "the cycle estimate needs arm-none-eabi-objdump: install with `apt-get install gcc-arm-none-eabi`"
-        )
-    text = subprocess.run([objdump, "-d", str(elf)], capture_output=True, text=True, check=True).stdout
-    insns = parse_objdump(text)
-    m = re.search(rf"^([0-9a-f]+) <{entry}>:", text, re.M)
-    main = re.search(r"^[0-9a-f]+ <main>:\n(.*?)(?:\n\n|\Z)", text, re.S | re.M)
-    calls = re.findall(rf"^\s*([0-9a-f]+):.*\tbl\s+[0-9a-f]+ <{entry}>", main.group(1), re.M) if main else []
-    if not m or len(calls) != 1:
-        raise RuntimeError(f"{elf}: expected {entry} and one call of it in main, found {len(calls)}")
-    site = int(calls[0], 16)
-    return TraceImage(elf, int(m.group(1), 16), site + insns[site].size, insns)
+    return trace_image_of(elf, entry)
 
 
 @dataclass

@@ -23,7 +23,6 @@ import ctypes
 import dataclasses
 import hashlib
 import os
-import re
 import shutil
 import tempfile
 from dataclasses import dataclass
@@ -34,6 +33,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from codegen.rewrite.float32 import float32_math
 from symbolic.config import Config
 from symbolic.guards import status_flag_names
 from validation.campaign.engine import draws_of, setup_of
@@ -64,15 +64,6 @@ SHIM = Path(__file__).resolve().parent / "csrc"
 #: The shim's per-run counters of the supervisor's mode (csrc/shim_api.h, FWD_N_STATS).
 STATS = ("switches", "approach_steps", "final_tracking", "last_switch_step", "first_track_step")
 
-_F32_CALLS = re.compile(r"\b(sin|cos|tan|atan2|sqrt|fabs|copysign|fmin|fmax|tanh|exp|log|floor|fmod)\(")
-_DOUBLE_LITERAL = re.compile(r"(?<![\w.])(\d+\.\d*(?:e[+-]?\d+)?)(?![\w.])")  # 1.5, 1.5e-01 and CasADi's "1."
-
-
-def _single_precision(text: str) -> str:
-    """CasADi's C with casadi_real float, made to compute in float: sinf for sin, 1.5f for 1.5, ..."""
-    text = _F32_CALLS.sub(lambda mt: mt.group(1) + "f(", text)
-    return _DOUBLE_LITERAL.sub(lambda mt: mt.group(1) + "f", text)
-
 
 def emit_candidate(fn64: ca.Function, fn32: ca.Function, out: Path) -> None:
     """Write fwd_step.c/.h (double) and fwd_step_f32.c/.h (float) and the two wrappers into ``out``."""
@@ -82,7 +73,7 @@ def emit_candidate(fn64: ca.Function, fn32: ca.Function, out: Path) -> None:
         cg.generate(str(out) + "/")
         if real == "float":
             c = out / f"{fn.name()}.c"
-            c.write_text(_single_precision(c.read_text()))
+            c.write_text(float32_math(c.read_text()))  # sinf for sin, 1.5f for 1.5: no double left
     for prefix, real, fn in (("uuv_dsmc", "double", fn64), ("uuv_dsmc_f32", "float", fn32)):
         (out / f"shim_{prefix}.c").write_text(
             f'#include "{fn.name()}.h"\n#define P {prefix}\n#define REAL {real}\n#define FN {fn.name()}\n'

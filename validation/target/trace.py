@@ -48,6 +48,7 @@ __all__ = [
     "TraceImage",
     "CycleReport",
     "build_trace_image",
+    "trace_image_of",
     "trace_calls",
     "cycle_report",
     "plot_cycles",
@@ -94,13 +95,18 @@ def build_trace_image(
         (*flags, *LINK_FLAGS, f"-T{CSRC_PIL / 'm4f.ld'}", "-nostdlib"),
         ("-lm", "-lc", "-lgcc"),
     )
+    return trace_image_of(elf, ENTRY)
+
+
+def trace_image_of(elf: Path, entry: str) -> TraceImage:
+    """The :class:`TraceImage` of a linked harness whose ``main`` calls ``entry`` from exactly one site."""
     text = subprocess.run([_objdump(), "-d", str(elf)], capture_output=True, text=True, check=True).stdout
     insns = parse_objdump(text)
-    m = re.search(rf"^([0-9a-f]+) <{ENTRY}>:", text, re.M)
+    m = re.search(rf"^([0-9a-f]+) <{entry}>:", text, re.M)
     main = re.search(r"^[0-9a-f]+ <main>:\n(.*?)(?:\n\n|\Z)", text, re.S | re.M)
-    calls = re.findall(rf"^\s*([0-9a-f]+):.*\tbl\s+[0-9a-f]+ <{ENTRY}>", main.group(1), re.M) if main else []
+    calls = re.findall(rf"^\s*([0-9a-f]+):.*\tbl\s+[0-9a-f]+ <{entry}>", main.group(1), re.M) if main else []
     if not m or len(calls) != 1:
-        raise M4fError(f"{elf}: expected {ENTRY} and one call of it in main, found {len(calls)} call sites")
+        raise M4fError(f"{elf}: expected {entry} and one call of it in main, found {len(calls)} call sites")
     site = int(calls[0], 16)
     return TraceImage(elf, int(m.group(1), 16), site + insns[site].size, insns)
 
