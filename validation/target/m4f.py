@@ -64,24 +64,12 @@ class Toolchain:
         _run([self.cc, *flags, *map(str, objects), "-o", str(elf), *libs], "link")
         return elf
 
-    def qemu_command(self, elf: Path) -> list[str]:
-        # -icount shift=0: one instruction per virtual ns, so SysTick (25 MHz
-        # core clock) advances one tick every 40 instructions.
-        return [
-            self.qemu,
-            "-M",
-            "mps2-an386",
-            "-nographic",
-            "-monitor",
-            "none",
-            "-serial",
-            "none",
-            "-semihosting",
-            "-icount",
-            "shift=0",
-            "-kernel",
-            str(elf),
-        ]
+    def qemu_command(self, elf: Path, timing: tuple[str, ...] = ("-icount", "shift=0")) -> list[str]:
+        """QEMU running ``elf`` on the MPS2-AN386 board (a Cortex-M4F) with semihosting; ``timing`` are the
+        options on how it executes. The default, -icount shift=0: one instruction per virtual ns, so SysTick
+        (25 MHz core clock) advances one tick every 40 instructions."""
+        board = ["-M", "mps2-an386", "-nographic", "-monitor", "none", "-serial", "none", "-semihosting"]
+        return [self.qemu, *board, *timing, "-kernel", str(elf)]
 
 
 def _run(cmd: list[str], what: str) -> subprocess.CompletedProcess:

@@ -125,24 +125,8 @@ def trace_calls(
 
     ``on_call(stream, return_address)``, if given, sees every call's executed instructions (for the tests).
     """
-    cmd = [
-        tc.qemu,
-        "-M",
-        "mps2-an386",
-        "-nographic",
-        "-monitor",
-        "none",
-        "-serial",
-        "none",
-        "-semihosting",
-        "-singlestep",
-        "-d",
-        "exec,nochain",
-        "-D",
-        "/dev/stdout",
-        "-kernel",
-        str(img.elf),
-    ]
+    # one instruction per translation block, each block's execution logged: the executed addresses in order
+    cmd = tc.qemu_command(img.elf, ("-singlestep", "-d", "exec,nochain", "-D", "/dev/stdout"))
     calls: list[CallCycles] = []
     current: list[Insn] | None = None
     t0 = time.perf_counter()
