@@ -125,6 +125,19 @@ class Workspace:
             shutil.rmtree(self.dir, ignore_errors=True)
 
 
+def _unanswered(fate: str, by: str, since: float) -> dict:
+    """The result of a mutant whose worker gave none (it died, or did not answer in time): ``fate`` by ``by``."""
+    return {
+        "c_changed": None,
+        "c_same": None,
+        "after": fate,
+        "after_by": by,
+        "before": "not run",
+        "before_by": "",
+        "seconds": time.perf_counter() - since,
+    }
+
+
 class WorkerError(RuntimeError):
     """A worker could not start (its baseline failed) or failed on its own, not because of a mutant."""
 
@@ -270,31 +283,13 @@ class Pool:
                         s.proc.join(10)
                         code = s.proc.exitcode
                         by = f"crash: the test process died (exit code {code})"
-                        res = {
-                            "c_changed": None,
-                            "c_same": None,
-                            "after": "killed",
-                            "after_by": by,
-                            "before": "not run",
-                            "before_by": "",
-                            "seconds": time.perf_counter() - s.busy_since,
-                        }
-                        out = self._finish(s, res)
+                        out = self._finish(s, _unanswered("killed", by, s.busy_since))
                         self._restart(s)
                         yield out
                         continue
                     yield self._finish(s, res)
                 elif time.perf_counter() - s.busy_since >= self.timeout:
-                    res = {
-                        "c_changed": None,
-                        "c_same": None,
-                        "after": "timeout",
-                        "after_by": f"no answer in {self.timeout:g} s",
-                        "before": "not run",
-                        "before_by": "",
-                        "seconds": time.perf_counter() - s.busy_since,
-                    }
-                    out = self._finish(s, res)
+                    out = self._finish(s, _unanswered("timeout", f"no answer in {self.timeout:g} s", s.busy_since))
                     self._restart(s)
                     yield out
 
