@@ -187,3 +187,21 @@ def test_no_compiler_is_a_build_error_that_says_so(monkeypatch, tmp_path):
     with pytest.raises(BuildError, match=r"^no C compiler found \(tried /nonexistent/cc\)"):
         Controller.build(cache_dir=tmp_path)
     assert not list(tmp_path.iterdir())  # nothing half-built left in the cache
+
+
+def test_a_config_in_matrix_terms_warns_what_model_1_neglects(cache, tmp_path):
+    """A TOML configuration given as M and D matrices builds, with one UserWarning per off-diagonal term that
+    model (1) leaves out (the commands print the same lines as ``warning:``)."""
+    import warnings
+
+    from tests.symbolic.test_config import MATRICES_TOML
+
+    p = tmp_path / "md.toml"
+    p.write_text(MATRICES_TOML)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        ctl = Controller.build(p, cache_dir=cache)
+    neglected = [str(w.message) for w in caught if issubclass(w.category, UserWarning)]
+    assert len(neglected) == 4 and all(m.startswith(f"config {p}: vehicle.") for m in neglected), neglected
+    assert all(w.filename == __file__ for w in caught), "the warning points at the caller's line"
+    assert ctl.config.vehicle.m22 == 270.0  # the diagonal is used

@@ -22,6 +22,7 @@ from __future__ import annotations
 import os
 import subprocess
 import tempfile
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -81,10 +82,14 @@ def _config(config: Config | Path | str | None) -> Config:
     if config is None or isinstance(config, Config):
         return config or Config()
     if isinstance(config, (str, os.PathLike)):
+        notes: list[str] = []
         try:
-            return load_config(Path(config))
+            cfg = load_config(Path(config), notes=notes)
         except ConfigError as exc:
             raise ConfigError(f"config: {exc}") from None
+        for note in notes:  # what of the file model (1) neglects: a Python caller gets it as a warning
+            warnings.warn(f"config {note}", UserWarning, stacklevel=3)
+        return cfg
     raise ValueError(
         f"config: a symbolic.config.Config, the path of a TOML configuration or None, got {type(config).__name__}"
     )

@@ -119,3 +119,17 @@ def test_small_campaign_end_to_end_then_replay(small_spec_path, tmp_path, capsys
     for k in ("e_rms_last_quarter", "t_reach", "n_reverse", "peak_tau_u", "reversed", "converged"):
         assert row[k] == (None if pd.isna(expected[k]) else expected[k]), k
     assert (out / "replay_4.png").stat().st_size > 10_000
+
+
+def test_a_config_in_matrix_terms_warns_what_model_1_neglects(tmp_path, monkeypatch, capsys):
+    """The campaign runs a config given as M and D matrices, and says on stderr, one warning line per term, what
+    of them model (1) leaves out (as every command with --config does: tests/symbolic/test_config.py)."""
+    from tests.symbolic.test_config import MATRICES_TOML
+
+    monkeypatch.setattr(cli, "_campaign", lambda *a, **k: 0)  # up to the campaign itself: the config is loaded
+    p = tmp_path / "md.toml"
+    p.write_text(MATRICES_TOML)
+    assert main(["--config", "default", "--config", str(p), "--out", str(tmp_path / "out")]) == 0
+    err = capsys.readouterr().err.splitlines()
+    warned = [ln for ln in err if ln.startswith("warning: --config")]
+    assert len(warned) == 4 and all(ln.startswith(f"warning: --config {p}: vehicle.") for ln in warned), err

@@ -156,11 +156,14 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return cli.Exit.USAGE
+    notes: list[str] = []
     try:
-        controllers = unique_labels([load_controller(n, args.variant) for n in names])
+        controllers = unique_labels([load_controller(n, args.variant, notes) for n in names])
     except ConfigError as exc:
         print(f"error: --config: {exc}", file=sys.stderr)
         return cli.Exit.USAGE
+    for note in notes:  # the controller is used; the user told what of the file model (1) leaves out
+        print(f"warning: --config {note}", file=sys.stderr)
     try:
         spec = load_spec(args.spec)
     except SpecError as exc:

@@ -133,16 +133,17 @@ def _sets_option(path: Path, name: str) -> bool:
     return isinstance(options, dict) and name in options
 
 
-def load_controller(arg: str, variant: str | None = None) -> Controller:
+def load_controller(arg: str, variant: str | None = None, notes: list[str] | None = None) -> Controller:
     """The controller ``--config ARG`` names (``default`` or a TOML file); ``variant`` (--variant) pins every one.
 
-    :class:`~symbolic.config.ConfigError` (one line naming the file, key and allowed values) if the file is refused.
+    :class:`~symbolic.config.ConfigError` (one line naming the file, key and allowed values) if the file is refused;
+    ``notes`` receives what the file says that model (1) neglects, as :func:`~symbolic.config.load_config`'s do.
     """
     if arg == DEFAULT_NAME:
         cfg = load_config(None, variant)
         return Controller(DEFAULT_NAME, cfg, variant is not None, DEFAULT_NAME)
     path = Path(arg)
-    cfg = load_config(path, variant)
+    cfg = load_config(path, variant, notes)
     return Controller(
         _label(path.stem),
         cfg,
