@@ -25,6 +25,7 @@ __all__ = [
     "REFERENCE",
     "model_variables",
     "config_unit",
+    "config_constants",
 ]
 
 #: FMI unit name -> exponents of the SI base units (FMI 2.0 section 2.2.2, BaseUnit attributes).
@@ -187,26 +188,34 @@ def config_unit(unit: str, where: str) -> str | None:
     return _CONFIG_UNITS[unit]
 
 
-def _config_vars(cfg: Config) -> list[Var]:
-    """Every configuration field baked into the C, as a constant (listed, not settable)."""
+def config_constants(cfg: Config) -> list[tuple[str, Any, dataclasses.Field]]:
+    """(FMU variable name, value, field) of every configuration field the FMU lists as a constant: each section
+    the C is built from ([forward] only where forward is on), a field left out (options.tau_u_min None: what it
+    stands for is another field's value) not listed. validation.fmu checks an FMU against exactly this list."""
     out = []
     sections = (cfg.vehicle, cfg.gains, cfg.options) + ((cfg.forward,) if cfg.options.forward else ())
     for section in sections:
         for f in dataclasses.fields(section):
-            value, doc = getattr(section, f.name), f.metadata["doc"]
-            if value is None:  # left out (options.tau_u_min): what it stands for is another field's value
-                continue
-            name = f"config.{section._section}.{f.name}"
-            source = f.metadata["source"]
-            if "flag" in f.metadata:
-                out.append(Var(name, "Boolean", "local", "constant", f"{doc} ({source})", value))
-            elif "choices" in f.metadata:
-                out.append(Var(name, "String", "local", "constant", f"{doc} ({source})", value))
-            elif "bounds" in f.metadata:  # an integer field (options.delay_steps): a count, unit "1"
-                out.append(Var(name, "Integer", "local", "constant", f"{doc} ({source})", int(value)))
-            else:
-                unit = config_unit(f.metadata["unit"], name)
-                out.append(Var(name, "Real", "local", "constant", f"{doc} ({source})", value, unit))
+            value = getattr(section, f.name)
+            if value is not None:
+                out.append((f"config.{section._section}.{f.name}", value, f))
+    return out
+
+
+def _config_vars(cfg: Config) -> list[Var]:
+    """Every configuration field baked into the C, as a constant (listed, not settable)."""
+    out = []
+    for name, value, f in config_constants(cfg):
+        doc, source = f.metadata["doc"], f.metadata["source"]
+        if "flag" in f.metadata:
+            out.append(Var(name, "Boolean", "local", "constant", f"{doc} ({source})", value))
+        elif "choices" in f.metadata:
+            out.append(Var(name, "String", "local", "constant", f"{doc} ({source})", value))
+        elif "bounds" in f.metadata:  # an integer field (options.delay_steps): a count, unit "1"
+            out.append(Var(name, "Integer", "local", "constant", f"{doc} ({source})", int(value)))
+        else:
+            unit = config_unit(f.metadata["unit"], name)
+            out.append(Var(name, "Real", "local", "constant", f"{doc} ({source})", value, unit))
     return out
 
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from codegen.compiler import BuildError
 from codegen.fmu import FMI_VERSIONS, PRECISIONS, FmuError, build_fmu, fmi_headers
+from codegen.fmu_model import config_constants
 from symbolic import cli
 from symbolic.config import Config
 
@@ -61,18 +62,15 @@ def _config_of_fmu(fmu: Path) -> tuple[dict[str, object], str]:
 def _check_fmu_matches(fmu: Path, cfg: Config) -> str | None:
     """Why ``fmu`` was not built from ``cfg`` (None if it was)."""
     consts, _ = _config_of_fmu(fmu)
-    sections = (cfg.vehicle, cfg.gains, cfg.options) + ((cfg.forward,) if cfg.options.forward else ())
-    for section in sections:
-        for name in section.__dataclass_fields__:
-            key, want = f"config.{section._section}.{name}", getattr(section, name)
-            got = consts.get(key)
-            if want is None:  # a field left out (options.tau_u_min) is not listed: the FMU must not list it either
-                if got is not None:
-                    return f"{key} = {got!r} in the FMU, left out in the configuration"
-                continue
-            same = (float(got) == want) if isinstance(want, float) else (str(got).lower() == str(want).lower())
-            if got is None or not same:
-                return f"{key} = {got!r} in the FMU, {want!r} in the configuration"
+    wanted = {name: value for name, value, _field in config_constants(cfg)}  # what the build of cfg lists
+    extra = sorted(set(consts) - set(wanted))  # e.g. a tau_u_min, or [forward], the configuration leaves out
+    if extra:
+        return f"{extra[0]} = {consts[extra[0]]!r} in the FMU, left out in the configuration"
+    for key, want in wanted.items():
+        got = consts.get(key)
+        same = (float(got) == want) if isinstance(want, float) else (str(got).lower() == str(want).lower())
+        if got is None or not same:
+            return f"{key} = {got!r} in the FMU, {want!r} in the configuration"
     return None
 
 
