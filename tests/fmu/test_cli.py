@@ -85,3 +85,25 @@ def test_check_refuses_build_choices_with_a_given_fmu(fmu2_path, capsys, monkeyp
     forbid(monkeypatch, V, "build_fmu", "_run_checks")
     assert V.main(["--fmu", str(fmu2_path), "--fmi", "3"]) == 2
     assert "with --fmu they come from the file" in capsys.readouterr().err
+
+
+def test_the_check_wants_exactly_the_constants_the_build_lists(monkeypatch, tmp_path):
+    """An FMU of cfg lists codegen.fmu_model.config_constants(cfg), no more, no less: a constant the
+    configuration leaves out (a tau_u_min, [forward] of a non-forward config) is a mismatch as a changed value is."""
+    from codegen.fmu_model import config_constants
+    from symbolic.config import Config
+
+    cfg = Config()
+    listed = {name: value for name, value, _f in config_constants(cfg)}
+    assert "config.options.tau_u_min" not in listed and not any(n.startswith("config.forward.") for n in listed)
+
+    def fmu_listing(consts):
+        monkeypatch.setattr(V, "_config_of_fmu", lambda fmu: (consts, "double"))
+        return V._check_fmu_matches(tmp_path / "x.fmu", cfg)
+
+    assert fmu_listing(dict(listed)) is None
+    extra = fmu_listing({**listed, "config.options.tau_u_min": -133.0})
+    assert extra == "config.options.tau_u_min = -133.0 in the FMU, left out in the configuration"
+    missing = dict(listed)
+    del missing["config.gains.k1"]
+    assert fmu_listing(missing) == "config.gains.k1 = None in the FMU, 1.7 in the configuration"

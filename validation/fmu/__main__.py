@@ -68,8 +68,10 @@ def _check_fmu_matches(fmu: Path, cfg: Config) -> str | None:
         return f"{extra[0]} = {consts[extra[0]]!r} in the FMU, left out in the configuration"
     for key, want in wanted.items():
         got = consts.get(key)
-        same = (float(got) == want) if isinstance(want, float) else (str(got).lower() == str(want).lower())
-        if got is None or not same:
+        same = got is not None and (
+            (float(got) == want) if isinstance(want, float) else (str(got).lower() == str(want).lower())
+        )
+        if not same:
             return f"{key} = {got!r} in the FMU, {want!r} in the configuration"
     return None
 
