@@ -68,9 +68,9 @@
  *   options.rd_den_min = 0.05 m/s (uuv-dsmc guard)
  *   options.tau_u_max = 2000.0 N (uuv-dsmc guard)
  *   options.tau_r_max = 1000.0 N m (uuv-dsmc guard)
- *   options.F1_hat_max = 2000.0 N (uuv-dsmc projection; measured peak over the paper's six runs 236 N (sinusoid, +0.3 rad); physical: tracking holds tau_u = -F1 (13), so |F1| > tau_u_max (2000 N) cannot be tracked)
- *   options.F2_hat_max = 1000.0 N (uuv-dsmc projection; measured peak over the paper's six runs 7.5 N (circle, +0.3 rad); physical: |F2| <= m11 |u r| + d22 |v| + |tau_w2| = 645 + 300 + 31 N at |u| = 3 m/s, |r| = 1 rad/s, |v| = 1 m/s and (45) with |lambda| <= 2)
- *   options.F3_hat_max = 1000.0 N m (uuv-dsmc projection; measured peak over the paper's six runs 49 N m (sinusoid, +0.3 rad); physical: tracking holds tau_r = -F3 (33), so |F3| > tau_r_max (1000 N m) cannot be tracked)
+ *   options.F1_hat_max = 2000.0 N (uuv-dsmc projection; far above the estimates' peaks in the paper's six runs (docs/adaptation.md); physical: tracking holds tau_u = -F1 (13), so |F1| > tau_u_max (2000 N) cannot be tracked)
+ *   options.F2_hat_max = 1000.0 N (uuv-dsmc projection; far above the estimates' peaks in the paper's six runs (docs/adaptation.md); physical: |F2| <= m11 |u r| + d22 |v| + |tau_w2| = 645 + 300 + 31 N at |u| = 3 m/s, |r| = 1 rad/s, |v| = 1 m/s and (45) with |lambda| <= 2)
+ *   options.F3_hat_max = 1000.0 N m (uuv-dsmc projection; far above the estimates' peaks in the paper's six runs (docs/adaptation.md); physical: tracking holds tau_r = -F3 (33), so |F3| > tau_r_max (1000 N m) cannot be tracked)
  *   options.dt_max = 1.0 s (uuv-dsmc C API)
  *   options.yaw_gain_min = 0.1 1 (uuv-dsmc status)
  */

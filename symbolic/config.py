@@ -52,9 +52,11 @@ __all__ = [
 PAPER = "Xu, Wang & Qiao (2015), sec. 4"
 PETTERSEN = "Xu, Wang & Qiao (2015), sec. 4, after Pettersen"
 GAMMA = "uuv-dsmc; 1 is the paper's (23), (31), (43), cf. Ioannou & Sun (1996) sec. 4.3"
-#: Why the projection bounds are what they are (measured peaks: the paper's six
-#: reproduce runs, 3 scenarios x headings -0.3/+0.3, dt = 0.01 s, projection off).
-F_BOUND = "uuv-dsmc projection; measured peak over the paper's six runs {peak}; physical: {why}"
+#: Why the projection bounds are what they are: far above what the estimates reach in the paper's six reproduce
+#: runs (docs/adaptation.md measures the peaks), and what the actuators or the physics bound the lumped terms by.
+F_BOUND = (
+    "uuv-dsmc projection; far above the estimates' peaks in the paper's six runs (docs/adaptation.md); physical: {why}"
+)
 
 VARIANTS = ("paper", "corrected")
 #: Largest options.delay_steps (docs/delay.md, "The maximum"): 1 s of latency at dt 0.1 s; each
@@ -634,7 +636,6 @@ class Options(_Validated):
         2000.0,
         "N",
         F_BOUND.format(
-            peak="236 N (sinusoid, +0.3 rad)",
             why="tracking holds tau_u = -F1 (13), so |F1| > tau_u_max (2000 N) cannot be tracked",
         ),
         "positive",
@@ -645,7 +646,6 @@ class Options(_Validated):
         1000.0,
         "N",
         F_BOUND.format(
-            peak="7.5 N (circle, +0.3 rad)",
             why="|F2| <= m11 |u r| + d22 |v| + |tau_w2| = 645 + 300 + 31 N at |u| = 3 m/s, "
             "|r| = 1 rad/s, |v| = 1 m/s and (45) with |lambda| <= 2",
         ),
@@ -657,7 +657,6 @@ class Options(_Validated):
         1000.0,
         "N m",
         F_BOUND.format(
-            peak="49 N m (sinusoid, +0.3 rad)",
             why="tracking holds tau_r = -F3 (33), so |F3| > tau_r_max (1000 N m) cannot be tracked",
         ),
         "positive",

@@ -36,7 +36,7 @@ def test_defaults_are_the_papers_unit_gains_and_projection_on():
     units = {n: u for n, _v, u, _s in Config().options.describe()}
     assert (units["F1_hat_max"], units["F2_hat_max"], units["F3_hat_max"]) == ("N", "N", "N m")
     src = {n: s for n, _v, _u, s in Config().options.describe()}
-    assert all("measured peak" in src[n] and "physical" in src[n] for n in BOUNDS.values())
+    assert all("docs/adaptation.md" in src[n] and "physical" in src[n] for n in BOUNDS.values())
 
 
 @pytest.mark.parametrize(
