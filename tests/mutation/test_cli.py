@@ -28,6 +28,13 @@ def test_bad_arguments_are_refused_before_any_work(monkeypatch, capsys, argv, wo
     assert words in refused(cli.main, argv, capsys)
 
 
+def test_a_before_revision_outside_the_history_is_one_line_exit_2(monkeypatch, capsys):
+    forbid(monkeypatch, cli, "all_mutants", "Pool")
+    assert cli.main(["--before", "0123456789abcdef0123456789abcdef01234567"]) == 2
+    err = capsys.readouterr().err
+    assert "--before 0123456789abcdef0123456789abcdef01234567: no such commit" in err and "--no-before" in err, err
+
+
 def test_template_mutants_skip_comments_and_placeholders():
     text = "/* a < b */\n#define X (1 < 2)\nif (a <= ${max}) return 0; /* c == d */\n"
     muts = template_mutants(text)

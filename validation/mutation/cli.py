@@ -20,6 +20,7 @@ from __future__ import annotations
 import os
 import random
 import signal
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -108,6 +109,15 @@ def main(argv: list[str] | None = None) -> int:
         raise cli.UsageError(
             f"the mutation tool runs in a git checkout of the project with its tests/; {ROOT} is not one"
         )
+    if not args.no_before:
+        found = subprocess.run(
+            ["git", "cat-file", "-e", f"{args.before}^{{commit}}"], cwd=ROOT, capture_output=True, check=False
+        )
+        if found.returncode != 0:
+            raise cli.UsageError(
+                f"--before {args.before}: no such commit in {ROOT} (a shallow clone? fetch its history), "
+                "or score only the current tests with --no-before"
+            )
     if any(f != "template" for f in args.files):
         try:
             import cosmic_ray  # noqa: F401
