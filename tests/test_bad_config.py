@@ -51,8 +51,15 @@ def test_the_list_of_commands_is_every_command_with_a_config_option():
     for top in ("symbolic", "codegen", "validation"):
         for path in (ROOT / top).rglob("*.py"):
             text = path.read_text()
-            names = {n.name for n in ast.walk(ast.parse(text)) if isinstance(n, ast.FunctionDef)}
-            if "main" in names and ('"--config"' in text or "add_config_arguments(ap" in text):
+            nodes = list(ast.walk(ast.parse(text)))
+            names = {n.name for n in nodes if isinstance(n, ast.FunctionDef)}
+            # a call of (cli.)add_config_arguments, however the formatter lays its arguments out
+            adds = any(
+                isinstance(n, ast.Call)
+                and getattr(n.func, "attr", getattr(n.func, "id", None)) == "add_config_arguments"
+                for n in nodes
+            )
+            if "main" in names and ('"--config"' in text or adds):
                 rel = path.relative_to(ROOT).with_suffix("")
                 found.add(".".join(rel.parts))
     assert found == {module for _, module, _ in B.COMMANDS}

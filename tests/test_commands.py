@@ -123,8 +123,11 @@ def test_uuv_dsmc_help_lists_every_command_and_refuses_an_unknown_one(capsys):
 
 #: Runs MODULE as ``python -m`` does (runpy), after importing it once: the signal is meant for the work, not for
 #: Python's first second of imports (a Ctrl-C there is Python's own: a traceback, and death by SIGINT).
+#: Runs a command as a terminal's foreground job would: with Python's own Ctrl-C handler, even where pytest itself
+#: was started in the background of a non-interactive shell (SIGINT ignored there, and SIG_IGN is inherited).
 LAUNCHER = """
-import importlib, importlib.util, pathlib, runpy, sys, warnings
+import importlib, importlib.util, pathlib, runpy, signal, sys, warnings
+signal.signal(signal.SIGINT, signal.default_int_handler)
 warnings.filterwarnings("ignore", "'.*' found in sys.modules", RuntimeWarning)  # runpy: imported above on purpose
 module, ready = sys.argv[1], sys.argv[2]
 spec = importlib.util.find_spec(module)
