@@ -10,6 +10,7 @@ fixed 10^6 executions per precision CI asks for.
 from __future__ import annotations
 
 import shutil
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -31,34 +32,8 @@ RUNS = 1_000_000  # the issue's CI minimum per precision
 SEED = 20150622
 
 
-@pytest.mark.parametrize("prefix", PREFIXES)
-@pytest.mark.parametrize("analysis", sorted(ANALYSES))
-def test_eva_proves_the_api(prefix, analysis):
-    require_tools("frama-c")
-    r = run_eva(prefix, analysis, GENERATED)
-    assert r.alarms == 0, "\n".join(r.alarm_lines())
-    # The verdict's own table (validation.formal.eva.EXPECTED): every property valid and as many as
-    # measured ('any' 8 assertions, 'domain' 9 with err_numeric_unreachable), ctl_step's and the law's
-    # statement coverage at their floors.
-    assert r.proven, r.shortfalls()
-
-
-def test_eva_reports_a_planted_division_by_zero(tmp_path):
-    # Not vacuous: a copy of the driver that divides by the low status bits
-    # (0 for every accepted step) must give an alarm at that line.
-    require_tools("frama-c")
-    text = (GENERATED / FLOAT32.eva_driver).read_text()
-    anchor = "    ret = uuv_dsmc_f32_ctl_step(pst, pm, pr, dt, po);\n"
-    assert text.count(anchor) == 1
-    planted = tmp_path / "planted_eva.c"
-    planted.write_text(text.replace(anchor, anchor + "    ret = 100u / (ret & 3u); /* planted */\n"))
-    # Precision 0: the planted alarm does not need the partitioning, and the run is short.
-    r = run_eva(FLOAT32.prefix, "any", GENERATED, driver=planted, extra=("-eva-precision", "0"))
-    assert r.alarms >= 1
-    assert any("planted_eva.c" in a and "division by zero" in a for a in r.alarm_lines()), r.alarm_lines()
-
-
-def test_dead_code_in_the_accepted_branch_is_not_proven(tmp_path, capsys):
+def test_dead_code_in_the_accepted_branch_is_not_proven(tmp_path, capsys, eva_runs):
+    # (Placed first and asking for eva_runs: the four real analyses start in the background while this runs.)
     # The issue's hole: Eva neither proves nor counts what it finds unreachable, so a step whose
     # accepted branch holds dead code had no alarm, nothing unknown, and was PROVEN. A copy of the
     # float32 API with one planted statement that no accepted step reaches (dt > 0 there) must now
@@ -87,6 +62,49 @@ def test_dead_code_in_the_accepted_branch_is_not_proven(tmp_path, capsys):
     line = next(ln for ln in capsys.readouterr().out.splitlines() if "uuv_dsmc_f32" in ln and " any " in ln)
     verdict = line.split("NOT PROVEN: ", 1)[1]
     assert verdict.startswith("uuv_dsmc_f32_ctl_step: ") and "floor 91.7 %" in verdict and ";" not in verdict, line
+
+
+@pytest.fixture(scope="module")
+def eva_runs():
+    """The four real analyses (both precisions x any/domain), two at a time from the first test that asks: each is
+    one single-threaded Frama-C process of one to two minutes and CI has two cores, so the module takes about half
+    the wall time it would in sequence (the planted-dead-code analysis runs beside them)."""
+    require_tools("frama-c")
+    with ThreadPoolExecutor(2) as pool:
+        runs = {
+            (prefix, analysis): pool.submit(run_eva, prefix, analysis, GENERATED)
+            for analysis in sorted(ANALYSES)
+            for prefix in PREFIXES
+        }
+        yield runs
+        for run in runs.values():  # a run no selected test asked for (pytest -k) is not waited for
+            run.cancel()
+
+
+@pytest.mark.parametrize("prefix", PREFIXES)
+@pytest.mark.parametrize("analysis", sorted(ANALYSES))
+def test_eva_proves_the_api(prefix, analysis, eva_runs):
+    r = eva_runs[(prefix, analysis)].result()
+    assert r.alarms == 0, "\n".join(r.alarm_lines())
+    # The verdict's own table (validation.formal.eva.EXPECTED): every property valid and as many as
+    # measured ('any' 8 assertions, 'domain' 9 with err_numeric_unreachable), ctl_step's and the law's
+    # statement coverage at their floors.
+    assert r.proven, r.shortfalls()
+
+
+def test_eva_reports_a_planted_division_by_zero(tmp_path):
+    # Not vacuous: a copy of the driver that divides by the low status bits
+    # (0 for every accepted step) must give an alarm at that line.
+    require_tools("frama-c")
+    text = (GENERATED / FLOAT32.eva_driver).read_text()
+    anchor = "    ret = uuv_dsmc_f32_ctl_step(pst, pm, pr, dt, po);\n"
+    assert text.count(anchor) == 1
+    planted = tmp_path / "planted_eva.c"
+    planted.write_text(text.replace(anchor, anchor + "    ret = 100u / (ret & 3u); /* planted */\n"))
+    # Precision 0: the planted alarm does not need the partitioning, and the run is short.
+    r = run_eva(FLOAT32.prefix, "any", GENERATED, driver=planted, extra=("-eva-precision", "0"))
+    assert r.alarms >= 1
+    assert any("planted_eva.c" in a and "division by zero" in a for a in r.alarm_lines()), r.alarm_lines()
 
 
 @pytest.fixture(scope="module")
