@@ -50,7 +50,7 @@ def test_config_mutants_are_the_field_defaults_only():
 def test_every_equivalence_names_a_mutant_of_todays_sources():
     # Names carry line numbers, so an edit above a mutated line renames its mutants; a stale key would
     # leave a survivor "not explained" and an explanation pointing at nothing. The template's mutants are
-    # ours and always listed; the Python ones need cosmic-ray (in the test extra, so CI lists them too).
+    # ours and always listed; the Python ones need cosmic-ray (the mutation extra; without it the next test).
     import importlib.util
 
     from validation.mutation.equivalent import EQUIVALENT
@@ -62,3 +62,66 @@ def test_every_equivalence_names_a_mutant_of_todays_sources():
     assert checked, "no equivalence key checked"
     stale = sorted(checked - names)
     assert not stale, f"equivalent.py names mutants that no longer exist: {stale}"
+
+
+#: The source text a cosmic-ray operator mutates, by the operator's name (the first operand of its name).
+_TOKENS = {
+    "Eq": "==",
+    "NotEq": "!=",
+    "Lt": "<",
+    "LtE": "<=",
+    "Gt": ">",
+    "GtE": ">=",
+    "Is": " is ",
+    "IsNot": " is not ",
+    "In": " in ",
+    "NotIn": " not in ",
+    "Add": "+",
+    "Sub": "-",
+    "Mul": "*",
+    "Div": "/",
+    "FloorDiv": "//",
+    "Mod": "%",
+    "Pow": "**",
+    "LShift": "<<",
+    "RShift": ">>",
+    "BitOr": "|",
+    "BitAnd": "&",
+    "BitXor": "^",
+}
+
+
+def _mutated_text(operator: str) -> str | None:
+    """What must stand on the line of a mutant of ``operator`` (None: an operator this check does not know)."""
+    kind, _, operands = operator.removeprefix("core/").partition("_")
+    if kind in ("ReplaceComparisonOperator", "ReplaceBinaryOperator"):
+        return _TOKENS.get(operands.split("_")[0])
+    return {"ReplaceTrueWithFalse": "True", "ReplaceFalseWithTrue": "False"}.get(kind)
+
+
+def test_every_python_equivalence_points_at_a_line_holding_what_it_mutates():
+    """Without cosmic-ray (CI's case): each equivalence of a Python mutant names a line of today's source that
+    holds the operator it mutates (a number for NumberReplacer). An edit above it moves the line, and a moved
+    key almost always lands on a line without that operator: the check cosmic-ray's full list makes above, in
+    the small."""
+    import re
+
+    from validation.mutation.equivalent import EQUIVALENT
+
+    keys = [k for k in EQUIVALENT if not k.startswith(cli.TEMPLATE + ":")]
+    assert keys, "no Python equivalence"
+    wrong = []
+    for key in keys:
+        m = re.fullmatch(r"(\S+): line (\d+): (\S+) #\d+", key)
+        assert m, key
+        path, line, operator = m.group(1), int(m.group(2)), m.group(3)
+        text = (cli.ROOT / path).read_text().splitlines()[line - 1]
+        token = _mutated_text(operator)
+        if operator == "core/NumberReplacer":
+            ok = re.search(r"\d", text) is not None
+        else:
+            assert token is not None, f"{key}: an operator this check does not know"
+            ok = token in text
+        if not ok:
+            wrong.append(f"{key}: line {line} is {text.strip()!r}")
+    assert not wrong, "equivalences at lines that do not hold what they mutate:\n" + "\n".join(wrong)
