@@ -20,7 +20,7 @@ from symbolic.config import Config
 from symbolic.signals import controller_state
 from validation.host.sil import CompiledFunction
 from validation.sim.closed_loop import ClosedLoop
-from validation.sim.simulate import Setup, Trajectory
+from validation.sim.simulate import Setup, Trajectory, trajectory_until
 
 from .slave import FMI_OK
 
@@ -81,15 +81,4 @@ def run_fmu(setup: Setup, ctl, loop: ClosedLoop, engine: str = "fmu", cfg: Confi
             done = k
             break
     wall = time.perf_counter() - t0
-    return Trajectory(
-        setup,
-        engine,
-        t[: done + 1],
-        X[: done + 1],
-        ctrl[: done + 1],
-        tau[:done],
-        ref[: done + 1],
-        lam[:done],
-        wall,
-        done,
-    )
+    return trajectory_until(setup, engine, t, X, ctrl, tau, ref, lam, wall, done)

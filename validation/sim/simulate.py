@@ -45,6 +45,7 @@ __all__ = [
     "run_python",
     "run_c",
     "run_c_batch",
+    "trajectory_until",
 ]
 
 StepFn = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -184,7 +185,8 @@ def _initial_arrays(setup: Setup, ctrl0: np.ndarray | None, n_ctrl: int = 5):
     return X, ctrl, tau
 
 
-def _cut(setup, engine, t, X, ctrl, tau, ref, lam, wall, done) -> Trajectory:
+def trajectory_until(setup, engine, t, X, ctrl, tau, ref, lam, wall, done) -> Trajectory:
+    """The Trajectory of a run's arrays up to step ``done`` (the last finite state; ``done`` periods applied)."""
     return Trajectory(
         setup,
         engine,
@@ -221,7 +223,7 @@ def run_python(setup: Setup, step: StepFn, engine: str = "python", ctrl0: np.nda
             done = k  # as the C loop: step k failed, keep samples 0..k
             break
     wall = time.perf_counter() - t0
-    return _cut(setup, engine, t, X, ctrl, tau, ref, lam, wall, done)
+    return trajectory_until(setup, engine, t, X, ctrl, tau, ref, lam, wall, done)
 
 
 def run_c(setup: Setup, loop, ctrl0: np.ndarray | None = None, ref: np.ndarray | None = None) -> Trajectory:
@@ -238,7 +240,7 @@ def run_c(setup: Setup, loop, ctrl0: np.ndarray | None = None, ref: np.ndarray |
     t0 = time.perf_counter()
     done = loop.run(setup.dt, t, ref, lam, X, ctrl, tau)
     wall = time.perf_counter() - t0
-    return _cut(setup, "c", t, X, ctrl, tau, ref, lam, wall, done)
+    return trajectory_until(setup, "c", t, X, ctrl, tau, ref, lam, wall, done)
 
 
 def run_c_batch(setups: list[Setup], loop) -> list[Trajectory]:

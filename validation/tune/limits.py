@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping, Sequence
 import numpy as np
 
 from symbolic.config import Config
+from validation.campaign.cluster import WORKER_WAIT
 from validation.campaign.spec import SENSORS, RunSpec
 from validation.sim.references import get_reference
 
@@ -114,7 +115,7 @@ CONDITIONS: dict[str, Callable[[RunSpec], RunSpec]] = {
 
 
 def floor_table(
-    start: Config, tuned: Config, runs: Sequence[RunSpec], client: Any = None, worker_wait: float | None = None
+    start: Config, tuned: Config, runs: Sequence[RunSpec], client: Any = None, worker_wait: float = WORKER_WAIT
 ) -> list[dict[str, float | str]]:
     """Per condition of :data:`CONDITIONS`: median e RMS last 1/4 of both gain sets on the held-out ``runs`` and how
     many runs each has below 1/3 of the start gains' median as drawn (the target's level)."""
@@ -122,7 +123,9 @@ def floor_table(
 
     rows, level = [], None
     for name, change in CONDITIONS.items():
-        a, b = evaluate_figures([start, tuned], [change(r) for r in runs], client, chunk_size=25, **_wait(worker_wait))
+        a, b = evaluate_figures(
+            [start, tuned], [change(r) for r in runs], client, chunk_size=25, worker_wait=worker_wait
+        )
         ea, eb = (np.array([float(x["e_rms_last_quarter"]) for x in rows_]) for rows_ in (a, b))
         level = float(np.median(ea)) / 3 if level is None else level
         rows.append(
@@ -141,20 +144,15 @@ def floor_table(
 # --- the bound: the lowest held-out median a search that sees the held-out runs finds ----------------------------
 
 
-def _wait(worker_wait: float | None) -> dict[str, float]:
-    """evaluate_figures' worker_wait keyword where one is given (None: the engine's default)."""
-    return {} if worker_wait is None else {"worker_wait": worker_wait}
-
-
 def median_evaluator(
-    runs: Sequence[RunSpec], client: Any = None, worker_wait: float | None = None
+    runs: Sequence[RunSpec], client: Any = None, worker_wait: float = WORKER_WAIT
 ) -> Callable[[list[Config]], list[float]]:
     """``configs -> median e RMS last 1/4 over runs`` [m] (the target's figure, nothing else: no constraint on
     convergence or effort, so the bound is the most favourable to the target)."""
     from .training import evaluate_figures
 
     def evaluate_batch(configs: list[Config]) -> list[float]:
-        per = evaluate_figures(configs, runs, client, **_wait(worker_wait))
+        per = evaluate_figures(configs, runs, client, worker_wait=worker_wait)
         return [float(np.median([float(x["e_rms_last_quarter"]) for x in rows])) for rows in per]
 
     return evaluate_batch
@@ -187,7 +185,7 @@ def bound_search(
     settings: TuneSettings,
     out: Path,
     client: Any,
-    worker_wait: float | None = None,
+    worker_wait: float = WORKER_WAIT,
 ) -> Bound:
     """CMA-ES from ``tuned`` minimising the median of ``runs`` themselves, ``budget`` evaluations, state in ``out``
     (resumed if it holds one); :class:`~.search.ResumeError` if that state is not this search's."""
@@ -209,4 +207,4 @@ def bound_search(
         resume=(out / STATE_FILE).exists(),
         tag="held-out median bound",
     )
-    return Bound(res, below_level(runs, evaluate_figures([res.best], runs, client, **_wait(worker_wait))[0], level))
+    return Bound(res, below_level(runs, evaluate_figures([res.best], runs, client, worker_wait=worker_wait)[0], level))
